@@ -1,0 +1,60 @@
+"""One error root for etkb; each error also subclasses the builtin it resembles."""
+
+from __future__ import annotations
+
+__all__ = ["EtkbError", "RuleSyntaxError", "KnowledgeBaseError", "SchemaVersionError"]
+
+
+class EtkbError(Exception):
+    """The root of every error etkb raises on purpose."""
+
+
+class RuleSyntaxError(EtkbError, ValueError):
+    """A rule file or trace that does not parse.
+
+    ``str()`` gives ``path:line:col: message`` followed by the source line and a
+    caret under the offending column.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        path: str | None = None,
+        line: int = 1,
+        column: int = 1,
+        source_line: str = "",
+        expected: tuple[str, ...] = (),
+    ) -> None:
+        self.message = message
+        self.path = path
+        self.line = line
+        self.column = column
+        self.source_line = source_line
+        self.expected = expected
+        super().__init__(self.__str__())
+
+    def location(self) -> str:
+        return f"{self.path or '<string>'}:{self.line}:{self.column}"
+
+    def context(self, width: int = 80) -> str:
+        """The offending line (a window of it, if long) with a caret under the column."""
+        text = "".join(ch if ch.isprintable() else "?" for ch in self.source_line.rstrip("\r\n"))
+        col = max(self.column - 1, 0)
+        start = max(0, col - width // 2) if len(text) > width else 0
+        window = text[start:start + width]
+        prefix = "..." if start else ""
+        suffix = "..." if start + width < len(text) else ""
+        return f"    {prefix}{window}{suffix}\n    {' ' * (len(prefix) + col - start)}^"
+
+    def __str__(self) -> str:
+        head = f"{self.location()}: {self.message}"
+        return f"{head}\n{self.context()}" if self.source_line else head
+
+
+class KnowledgeBaseError(EtkbError, RuntimeError):
+    """A knowledge base that cannot be opened, read or written as asked."""
+
+
+class SchemaVersionError(KnowledgeBaseError):
+    """A knowledge base written by a newer etkb than this one."""

@@ -1,0 +1,200 @@
+"""The half field as a graph of place homes (paper: Figure 2, Section 3).
+
+Homes are numbered row-major from the goal line, starting at 1. On the paper's
+4 x 4 field::
+
+      goal line  (goal mouth = homes 2 and 3)
+       1   2   3   4
+       5   6   7   8
+       9  10  11  12
+      13  14  15  16
+      halfway line
+
+Moves are king moves, so every question of the form "who is next to whom" is a
+question to the :mod:`networkx` graph held by :class:`Field`.
+
+>>> f = Field()
+>>> sorted(f.neighbours(1))
+[2, 5, 6]
+>>> f.goals
+(2, 3)
+>>> f.mirror(5)
+8
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import networkx as nx
+
+__all__ = ["Field", "DEFAULT_FIELD"]
+
+
+@dataclass(frozen=True)
+class Field:
+    """A W x H half field of place homes.
+
+    ``width`` counts homes along the goal line, ``height`` rows from the goal line
+    to the halfway line. ``goal_homes`` defaults to the middle cell(s) of the goal
+    row: the middle two when ``width`` is even, the middle one when it is odd.
+    """
+
+    width: int = 4
+    height: int = 4
+    goal_homes: tuple[int, ...] | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 2:
+                raise ValueError(f"{name} must be a whole number >= 2, actual value: {value!r}")
+        if self.goal_homes is not None:
+            goals = tuple(self.goal_homes)
+            if not goals:
+                raise ValueError("goal_homes must name at least one home of the goal row")
+            for g in goals:
+                if not (isinstance(g, int) and 1 <= g <= self.width):
+                    raise ValueError(
+                        f"goal_homes must be homes of the goal row 1..{self.width}, "
+                        f"actual value: {g!r}"
+                    )
+            object.__setattr__(self, "goal_homes", tuple(sorted(set(goals))))
+
+    # -- numbering -----------------------------------------------------------
+
+    @property
+    def size(self) -> int:
+        """The number of place homes."""
+        return self.width * self.height
+
+    @property
+    def homes(self) -> range:
+        """All home numbers, ``1..size``."""
+        return range(1, self.size + 1)
+
+    @cached_property
+    def goals(self) -> tuple[int, ...]:
+        """The goal homes: the ball scores when it enters one of these."""
+        if self.goal_homes is not None:
+            return self.goal_homes
+        w = self.width
+        if w % 2 == 0:
+            return (w // 2, w // 2 + 1)
+        return (w // 2 + 1,)
+
+    def contains(self, home: object) -> bool:
+        """True when ``home`` is a home number of this field."""
+        return isinstance(home, int) and not isinstance(home, bool) and 1 <= home <= self.size
+
+    def check(self, home: object, name: str = "home") -> int:
+        """Return ``home`` if it is on the field, else raise ``ValueError`` naming ``name``."""
+        if not self.contains(home):
+            raise ValueError(f"{name} must be a home 1..{self.size} of the field, actual value: {home!r}")
+        return home  # type: ignore[return-value]
+
+    def cell(self, home: int) -> tuple[int, int]:
+        """``(row, column)`` of a home, both from 0; row 0 is the goal row."""
+        self.check(home)
+        return divmod(home - 1, self.width)
+
+    def home(self, row: int, column: int) -> int:
+        """The home at ``(row, column)``."""
+        if not (0 <= row < self.height and 0 <= column < self.width):
+            raise ValueError(f"(row, column) must lie on the {self.width}x{self.height} field, "
+                             f"actual value: {(row, column)!r}")
+        return row * self.width + column + 1
+
+    def centre(self, home: int) -> tuple[float, float]:
+        """The centre of a home in cell units: ``(column + 0.5, row + 0.5)``."""
+        r, c = self.cell(home)
+        return (c + 0.5, r + 0.5)
+
+    # -- the graph -----------------------------------------------------------
+
+    @cached_property
+    def graph(self) -> nx.Graph:
+        """The king-move adjacency graph; node attributes ``row``, ``column``, ``goal``."""
+        g = nx.Graph(width=self.width, height=self.height)
+        for h in self.homes:
+            r, c = divmod(h - 1, self.width)
+            g.add_node(h, row=r, column=c, goal=h in self.goals)
+        for h in self.homes:
+            r, c = divmod(h - 1, self.width)
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    rr, cc = r + dr, c + dc
+                    if (dr or dc) and 0 <= rr < self.height and 0 <= cc < self.width:
+                        g.add_edge(h, rr * self.width + cc + 1)
+        return g
+
+    @cached_property
+    def _neighbours(self) -> dict[int, frozenset[int]]:
+        return {h: frozenset(self.graph.neighbors(h)) for h in self.homes}
+
+    def neighbours(self, home: int) -> frozenset[int]:
+        """The homes one king move from ``home``."""
+        try:
+            return self._neighbours[home]
+        except (KeyError, TypeError):
+            self.check(home)
+            raise
+
+    def adjacent(self, a: int, b: int) -> bool:
+        """True when ``a`` and ``b`` are one king move apart."""
+        return b in self.neighbours(a)
+
+    def distance(self, a: int, b: int, metric: str = "euclidean") -> float:
+        """Distance between home centres: ``euclidean``, ``chebyshev`` or ``manhattan``."""
+        (ax, ay), (bx, by) = self.centre(a), self.centre(b)
+        dx, dy = abs(ax - bx), abs(ay - by)
+        if metric == "euclidean":
+            return math.hypot(dx, dy)
+        if metric == "chebyshev":
+            return max(dx, dy)
+        if metric == "manhattan":
+            return dx + dy
+        raise ValueError(f"metric must be 'euclidean', 'chebyshev' or 'manhattan', actual value: {metric!r}")
+
+    # -- symmetry ------------------------------------------------------------
+
+    def mirror(self, home: int) -> int:
+        """The left-right mirror image of ``home`` (1 <-> 4, 2 <-> 3, 5 <-> 8 on 4 x 4)."""
+        r, c = self.cell(home)
+        return self.home(r, self.width - 1 - c)
+
+    def mirror_all(self, homes: Iterable[int]) -> tuple[int, ...]:
+        """Mirror every home of ``homes``, keeping their order."""
+        return tuple(self.mirror(h) for h in homes)
+
+    def reflect(self, home: int) -> int:
+        """Reflect a half-field home across the halfway line into the whole field.
+
+        The whole field has ``2 * height`` rows numbered on from the goal line, so
+        home ``h`` in row ``r`` maps to the home in row ``2 * height - 1 - r`` of
+        the whole field (16 -> 17 and 1 -> 29 on 4 x 4).
+        """
+        r, c = self.cell(home)
+        return (2 * self.height - 1 - r) * self.width + c + 1
+
+    def to_half(self, whole_home: int) -> tuple[int, bool]:
+        """Map a whole-field home to ``(half-field home, reflected)``.
+
+        The inverse of :meth:`reflect` for homes of the far half; homes of the near
+        half map to themselves with ``reflected`` false.
+        """
+        total = 2 * self.size
+        if not (isinstance(whole_home, int) and 1 <= whole_home <= total):
+            raise ValueError(f"whole_home must be a home 1..{total} of the whole field, "
+                             f"actual value: {whole_home!r}")
+        r, c = divmod(whole_home - 1, self.width)
+        if r < self.height:
+            return whole_home, False
+        return self.home(2 * self.height - 1 - r, c), True
+
+
+DEFAULT_FIELD = Field()
+"""The paper's 4 x 4 half field with goal homes 2 and 3."""

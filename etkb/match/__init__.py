@@ -1,0 +1,1 @@
+"""Stage 4 of the paper: the continuous field, mapping positions to place homes, the match."""

@@ -1,0 +1,1 @@
+"""The trace-language grammar files, shipped inside the etkb package."""
