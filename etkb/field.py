@@ -137,11 +137,10 @@ class Field:
 
     def neighbours(self, home: int) -> frozenset[int]:
         """The homes one king move from ``home``."""
-        try:
+        if type(home) is int and home in self._neighbours:  # not bool, not 2.0
             return self._neighbours[home]
-        except (KeyError, TypeError):
-            self.check(home)
-            raise
+        self.check(home)
+        raise AssertionError("unreachable")
 
     def adjacent(self, a: int, b: int) -> bool:
         """True when ``a`` and ``b`` are one king move apart."""
