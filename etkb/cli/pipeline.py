@@ -1,0 +1,39 @@
+"""``etkb reproduce``: the paper's four stages end to end, and the report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from . import cli
+
+
+@cli.command()
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("out"),
+              show_default=True, help="Folder for the report, figures, rule files and the KB.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of every random choice; the same seed gives the same report.")
+@click.option("--quick", is_flag=True, help="Tiny budgets: the whole pipeline in seconds.")
+@click.option("--progress/--no-progress", default=True, show_default=True,
+              help="Show progress bars on long stages.")
+@click.option("--json", "as_json", is_flag=True, help="Print the results as JSON on stdout.")
+def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool) -> None:
+    """Run the whole paper: learn, compress, build the knowledge base, map, play.
+
+    Stage 1-2 learns the half-field navigation values with eligibility traces
+    (Figures 3 and 4), extracts and compresses the traces into rule files and
+    compares them with Tables 2-17; stage 3 builds the SQLite knowledge base and
+    decides under obstacles, learning on a miss; stage 4 compares the clustering
+    methods (Figure 6) and plays a small match. Open OUT/index.html first.
+    """
+    from ..pipeline import run_pipeline
+
+    echo = (lambda msg: click.echo(msg, err=True)) if as_json else click.echo
+    summary = run_pipeline(out, seed=seed, quick=quick, progress=progress and not as_json,
+                           echo=echo)
+    if as_json:
+        click.echo(json.dumps(summary, indent=2, default=str))
+    else:
+        click.echo(f"Report: {out / 'index.html'}")

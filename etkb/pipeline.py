@@ -1,0 +1,168 @@
+"""The whole paper, end to end: ``etkb reproduce``.
+
+Each stage of the paper has one library function,
+``reproduce_stage(out, *, seed, quick, progress) -> dict``, that writes its
+artefacts under ``out`` and returns what it measured. This module runs them in
+order and writes the report a person opens first (``index.html``, with the same
+content as ``report.md``). Every number in the report comes from the stage
+results of this run; none is typed in.
+"""
+
+from __future__ import annotations
+
+import html
+import importlib
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = ["Stage", "STAGES", "run_pipeline", "write_report"]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the pipeline: where its ``reproduce_stage`` lives and what it shows."""
+
+    key: str
+    """short name, also the sub-folder of the output folder"""
+    title: str
+    """the heading of its section in the report"""
+    module: str
+    """dotted path of the module holding ``reproduce_stage``"""
+
+    def function(self) -> Callable[..., dict[str, Any]]:
+        fn: Callable[..., dict[str, Any]] = importlib.import_module(self.module).reproduce_stage
+        return fn
+
+
+STAGES: tuple[Stage, ...] = (
+    Stage("learn", "Stages 1-2: learning, traces and compression (Figures 3-4, Tables 2-17)",
+          "learner.experiments"),
+    Stage("kb", "Stage 3: the knowledge base and the inference engine", "etkb.kb_stage"),
+    Stage("mapping", "Stage 4: mapping positions to place homes (Figure 6)", "etkb.match.figure6"),
+    Stage("match", "Stage 4: the match (Figure 5)", "etkb.match.stage"),
+)
+
+
+def run_pipeline(
+    out: Path,
+    *,
+    seed: int = 0,
+    quick: bool = False,
+    progress: bool = True,
+    stages: Sequence[Stage] = STAGES,
+    echo: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Run every stage into ``out/<stage.key>/`` and write ``out/index.html``.
+
+    Returns ``{"seed", "quick", "stages": {key: result}, "seconds": {key: s}}``;
+    the same is written to ``out/results.json``.
+    """
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, Any] = {}
+    seconds: dict[str, float] = {}
+    for i, stage in enumerate(stages, 1):
+        echo(f"[{i}/{len(stages)}] {stage.title}")
+        start = time.perf_counter()
+        stage_out = out / stage.key
+        stage_out.mkdir(parents=True, exist_ok=True)
+        results[stage.key] = stage.function()(stage_out, seed=seed, quick=quick, progress=progress)
+        seconds[stage.key] = round(time.perf_counter() - start, 2)
+        echo(f"      done in {seconds[stage.key]:.1f} s")
+    summary = {"seed": seed, "quick": quick, "stages": results, "seconds": seconds}
+    (out / "results.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    write_report(out, summary, stages)
+    return summary
+
+
+# -- the report ---------------------------------------------------------------
+
+
+def _headline(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """``result["headline"]`` rows, or else one row per scalar the stage returned."""
+    if "headline" in result:
+        return [r for r in result["headline"] if isinstance(r, dict)]
+    return [{"what": k.replace("_", " "), "ours": v, "paper": ""}
+            for k, v in result.items()
+            if isinstance(v, (int, float, str, bool)) and not _is_file(v)]
+
+
+def _is_file(value: object) -> bool:
+    return isinstance(value, str) and "." in value[-6:] and " " not in value and "/" not in value[:1]
+
+
+def _all_paths(value: object) -> list[str]:
+    if isinstance(value, dict):
+        return [p for v in value.values() for p in _all_paths(v)]
+    if isinstance(value, (list, tuple)):
+        return [p for v in value for p in _all_paths(v)]
+    return [str(value)] if isinstance(value, (str, Path)) and _is_file(str(value)) else []
+
+
+def _files(result: dict[str, Any], key: str) -> list[str]:
+    """The stage's figures (``key="figures"``) or other artefacts, as paths under its folder."""
+    if key in result:
+        return [str(p) for p in result[key]]
+    found = list(dict.fromkeys(_all_paths(result)))
+    pngs = [p for p in found if p.endswith(".png")]
+    return pngs if key == "figures" else [p for p in found if p not in pngs]
+
+
+def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] = STAGES) -> Path:
+    """Write ``report.md`` and ``index.html`` from a pipeline summary; returns the HTML path."""
+    md: list[str] = [f"# etkb: the paper, reproduced (seed {summary['seed']}"
+                     f"{', quick run' if summary['quick'] else ''})", ""]
+    body: list[str] = []
+    for stage in stages:
+        result = summary["stages"].get(stage.key)
+        if result is None:
+            continue
+        md += [f"## {stage.title}", ""]
+        body.append(f"<section><h2>{html.escape(stage.title)}</h2>")
+        rows = _headline(result)
+        if rows:
+            md += ["| what | etkb (this run) | the paper |", "| --- | --- | --- |"]
+            body.append("<table><tr><th>what</th><th>etkb (this run)</th><th>the paper</th></tr>")
+            for r in rows:
+                what, ours, paper = (str(r.get(k, "")) for k in ("what", "ours", "paper"))
+                md.append(f"| {what} | {ours} | {paper} |")
+                body.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>"
+                                             for x in (what, ours, paper)) + "</tr>")
+            body.append("</table>")
+            md.append("")
+        for fig in _files(result, "figures"):
+            path = f"{stage.key}/{fig}"
+            md += [f"![{fig}]({path})", ""]
+            body.append(f'<figure><img src="{html.escape(path)}" alt="{html.escape(fig)}">'
+                        f"<figcaption>{html.escape(fig)}</figcaption></figure>")
+        links = _files(result, "artefacts")
+        if links:
+            md.append("Artefacts: " + ", ".join(f"[{a}]({stage.key}/{a})" for a in links))
+            md.append("")
+            body.append("<p>Artefacts: " + ", ".join(
+                f'<a href="{html.escape(stage.key + "/" + a)}">{html.escape(a)}</a>'
+                for a in links) + "</p>")
+        md.append(f"_{summary['seconds'].get(stage.key, 0):.1f} s_")
+        md.append("")
+        body.append("</section>")
+    (out / "report.md").write_text("\n".join(md))
+    page = out / "index.html"
+    page.write_text(
+        "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
+        "<title>etkb: the paper, reproduced</title><style>"
+        "body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;"
+        "text-align:left}th{background:#eee}img{max-width:100%;border:1px solid #ddd}"
+        "figure{margin:1em 0}</style></head><body>"
+        f"<h1>etkb: the paper, reproduced <small>(seed {summary['seed']}"
+        f"{', quick run' if summary['quick'] else ''})</small></h1>"
+        "<p>Every number below was computed in this run. "
+        "<a href='results.json'>results.json</a> · <a href='report.md'>report.md</a></p>"
+        + "".join(body) + "</body></html>\n"
+    )
+    return page
