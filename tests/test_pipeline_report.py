@@ -1,0 +1,48 @@
+"""The pipeline runner and its report, driven by stand-in stages."""
+
+import json
+import sys
+import types
+
+import pytest
+
+from etkb.pipeline import Stage, run_pipeline
+
+
+@pytest.fixture
+def fake_stage(monkeypatch):
+    mod = types.ModuleType("fake_stage_for_tests")
+
+    def reproduce_stage(out, *, seed, quick, progress=True):
+        (out / "curve.png").write_bytes(b"\x89PNG\r\n")
+        (out / "rows.csv").write_text("a,b\n")
+        return {"headline": [{"what": "rows", "ours": 200 + seed, "paper": 211}],
+                "figures": ["curve.png"], "artefacts": ["rows.csv"]}
+
+    mod.reproduce_stage = reproduce_stage
+    monkeypatch.setitem(sys.modules, mod.__name__, mod)
+    return Stage("fake", "A stand-in stage", mod.__name__)
+
+
+def test_report_shows_the_numbers_the_stages_returned(tmp_path, fake_stage):
+    summary = run_pipeline(tmp_path, seed=7, stages=[fake_stage], echo=lambda _: None)
+    assert summary["stages"]["fake"]["headline"][0]["ours"] == 207
+    page = (tmp_path / "index.html").read_text()
+    assert "<td>207</td>" in page and "fake/curve.png" in page and "fake/rows.csv" in page
+    assert "| rows | 207 | 211 |" in (tmp_path / "report.md").read_text()
+    assert json.loads((tmp_path / "results.json").read_text())["seed"] == 7
+
+
+def test_stage_without_headline_reports_its_scalars(tmp_path, monkeypatch):
+    mod = types.ModuleType("bare_stage_for_tests")
+    mod.reproduce_stage = lambda out, **kw: {"goal_rate": 0.5, "replay": "replay.html"}
+    monkeypatch.setitem(sys.modules, mod.__name__, mod)
+    run_pipeline(tmp_path, stages=[Stage("bare", "Bare", mod.__name__)], echo=lambda _: None)
+    page = (tmp_path / "index.html").read_text()
+    assert "goal rate" in page and "bare/replay.html" in page
+
+
+@pytest.mark.parametrize("seed", [-1, True, 1.5])
+def test_bad_seed_is_a_value_error_naming_it(tmp_path, seed):
+    with pytest.raises(ValueError, match="seed must be"):
+        run_pipeline(tmp_path, seed=seed, stages=[])
