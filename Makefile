@@ -17,12 +17,12 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 run: $(VENV)/.installed
-	$(BIN)/etkb lint rules/paper/tables.etr
+	$(BIN)/etkb reproduce --out $(OUT) --seed 0
 
 test: $(VENV)/.installed
 	$(BIN)/ruff check etkb learner tests benchmarks
 	$(BIN)/mypy etkb learner
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest tests etkb learner docs README.md
 
 bench: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
