@@ -202,8 +202,10 @@ def split_ties(trace: Trace, groups: tuple[int, ...]) -> Trace | None:
 # -- writing a count ---------------------------------------------------------
 
 
-def _chain(k: int) -> Product:
-    return Product(tuple(Num(v) for v in range(k, 0, -1)))
+def _chain(k: int) -> Expr:
+    # A tie of one home is 1! = 1, written as the number (a one-factor product
+    # would print the same and parse back as the number).
+    return Num(1) if k <= 1 else Product(tuple(Num(v) for v in range(k, 0, -1)))
 
 
 def count_expression(balls: int, groups: tuple[int, ...]) -> Expr | None:

@@ -93,7 +93,9 @@ class Field:
     def check(self, home: object, name: str = "home") -> int:
         """Return ``home`` if it is on the field, else raise ``ValueError`` naming ``name``."""
         if not self.contains(home):
-            raise ValueError(f"{name} must be a home 1..{self.size} of the field, actual value: {home!r}")
+            raise ValueError(
+                f"{name} must be a home 1..{self.size} of the field, actual value: {home!r}"
+            )
         return home  # type: ignore[return-value]
 
     def cell(self, home: int) -> tuple[int, int]:
@@ -156,7 +158,9 @@ class Field:
             return max(dx, dy)
         if metric == "manhattan":
             return dx + dy
-        raise ValueError(f"metric must be 'euclidean', 'chebyshev' or 'manhattan', actual value: {metric!r}")
+        raise ValueError(
+            f"metric must be 'euclidean', 'chebyshev' or 'manhattan', actual value: {metric!r}"
+        )
 
     # -- symmetry ------------------------------------------------------------
 

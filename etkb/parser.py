@@ -19,7 +19,11 @@ from typing import Any
 
 from lark import Lark, Token, v_args
 from lark.exceptions import (
-    UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError,
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    UnexpectedToken,
+    VisitError,
 )
 from lark.lexer import Token as LexToken
 from lark.tree import Meta
@@ -27,8 +31,24 @@ from lark.visitors import Transformer_NonRecursive
 
 from .errors import RuleSyntaxError
 from .syntax import (
-    Blank, Block, Comment, Condition, Count, FieldHeader, Goal, Group, Home, Joint, Num,
-    Product, Rule, RuleFile, Span, Sum, Tie, Trace,
+    Blank,
+    Block,
+    Comment,
+    Condition,
+    Count,
+    FieldHeader,
+    Goal,
+    Group,
+    Home,
+    Joint,
+    Num,
+    Product,
+    Rule,
+    RuleFile,
+    Span,
+    Sum,
+    Tie,
+    Trace,
 )
 
 __all__ = ["parse_trace", "parse_rule", "parse_rule_file", "load_rule_file", "grammar_text"]
@@ -222,7 +242,10 @@ def _source_line(text: str, line: int) -> str:
     return text[start:] if end < 0 else text[start:end]
 
 
-def _syntax_error(err: Exception, text: str, path: str | None, line_offset: int = 0) -> RuleSyntaxError:
+def _syntax_error(
+    err: Exception, text: str, path: str | None, line_offset: int = 0
+) -> RuleSyntaxError:
+    expected: tuple[str, ...] = ()
     if isinstance(err, _Failure):
         line, column, message, expected = err.line, err.column, err.message, ()
     else:
@@ -234,12 +257,14 @@ def _syntax_error(err: Exception, text: str, path: str | None, line_offset: int 
             line, column = len(lines), len(lines[-1]) + 1
         expected = _expected(err)
         if isinstance(err, UnexpectedCharacters):
-            got = repr(text[err.pos_in_stream]) if err.pos_in_stream < len(text) else "end of input"
+            pos = err.pos_in_stream or 0
+            got = repr(text[pos]) if pos < len(text) else "end of input"
             message = f"unexpected character {got}"
         elif isinstance(err, UnexpectedToken) and err.token.type != "$END":
             shown = str(err.token)
             shown = shown if len(shown) <= 20 else shown[:17] + "..."
-            message = "unexpected end of line" if err.token.type == "_NL" else f"unexpected {shown!r}"
+            message = ("unexpected end of line" if err.token.type == "_NL"
+                       else f"unexpected {shown!r}")
         else:
             message = "unexpected end of input"
         if expected:
@@ -293,5 +318,6 @@ def load_rule_file(path: str | Path) -> RuleFile:
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
-        raise RuleSyntaxError(f"not UTF-8 text ({err.reason} at byte {err.start})", path=str(p)) from None
+        raise RuleSyntaxError(f"not UTF-8 text ({err.reason} at byte {err.start})",
+                              path=str(p)) from None
     return parse_rule_file(text, path=str(p))

@@ -16,8 +16,27 @@ from __future__ import annotations
 from typing import Literal
 
 from .syntax import (
-    Blank, Block, Comment, Condition, Count, Entry, Expr, FieldHeader, Goal, Group, Home, Item,
-    Joint, Num, Product, Rule, RuleFile, Step, Sum, Tie, Trace,
+    Blank,
+    Block,
+    Comment,
+    Condition,
+    Count,
+    Entry,
+    Expr,
+    FieldHeader,
+    Goal,
+    Group,
+    Home,
+    Item,
+    Joint,
+    Num,
+    Product,
+    Rule,
+    RuleFile,
+    Step,
+    Sum,
+    Tie,
+    Trace,
 )
 
 __all__ = ["Style", "STYLES", "format_trace", "format_count", "format_condition", "format_rule",
