@@ -169,7 +169,7 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
     def rule(self, meta: Meta, c: list[Any]) -> Rule:
         rule_id, condition, trace, *rest = c
         count = next((x for x in rest if isinstance(x, Count)), None)
-        comment = next((str(x)[1:] for x in rest if isinstance(x, LexToken)), None)
+        comment = next((str(x)[1:].rstrip() for x in rest if isinstance(x, LexToken)), None)
         return Rule(condition, trace, rule_id, count, comment, _span(meta))
 
     def goals(self, meta: Meta, c: list[Token]) -> tuple[int, ...]:
@@ -180,7 +180,7 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
         return FieldHeader(_int(c[0]), _int(c[2]), goals, _span(meta))
 
     def comment(self, meta: Meta, c: list[Token]) -> Comment:
-        return Comment(str(c[0])[1:], _span(meta))
+        return Comment(str(c[0])[1:].rstrip(), _span(meta))
 
     def blank(self, meta: Meta, c: list[Any]) -> Blank:
         return Blank(None)

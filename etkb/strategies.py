@@ -111,9 +111,9 @@ def conditions(max_value: int = BIG) -> st.SearchStrategy[Condition]:
 
 
 def comments() -> st.SearchStrategy[str]:
-    """Comment text: anything but a line break."""
+    """Comment text: anything but a line break; trailing whitespace is not kept."""
     return st.text(st.characters(exclude_characters="\n", exclude_categories=["Cs"]),
-                   max_size=30)
+                   max_size=30).map(str.rstrip)
 
 
 def rules(max_value: int = BIG) -> st.SearchStrategy[Rule]:
