@@ -1,0 +1,201 @@
+"""How our robots choose a move each tick: the engine, and the two baselines.
+
+Every decider answers one call, ``choose(view) -> Choice``. The :class:`View` is
+what a robot knows at the start of a tick: the place homes of the discrete model
+(its own, the ball's, the occupied ones) and the continuous positions behind them.
+A :class:`Choice` says what to do in the continuous world:
+
+- ``move``: run toward the centre of ``robot_to`` (the engine's move off the ball);
+- ``dribble``: take the ball and carry it toward the centre of ``ball_to`` (or,
+  for the straight baseline, toward ``point``);
+- ``shoot``: take the ball and kick it at the goal;
+- ``chase``: run at the ball (the straight baseline off the ball);
+- ``hold``: stay (no legal move).
+
+The deciders:
+
+- :class:`EngineDecider`: the paper's way. The inference engine (or a
+  knowledge-base decider that learns on a miss) answers ``decide(robot, ball,
+  occupied)`` and the decision is carried out.
+- :class:`StraightDecider`: straight to the ball, then straight at the goal,
+  ignoring every obstacle; shoots from a goal home, as the engine's ``Goal`` does.
+- :class:`RandomDecider`: a uniformly random legal move of the discrete model
+  (a free neighbour home off the ball; a free neighbour of the ball's home, or the
+  goal from a goal home, on the ball). The draw is kept while the situation
+  (robot, ball, occupied homes) stays the same, so the robot does not jitter
+  inside a home.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol
+
+import numpy as np
+
+from ..field import Field
+
+__all__ = ["View", "Choice", "Decider", "EngineDecider", "StraightDecider", "RandomDecider",
+           "Kind"]
+
+Kind = Literal["move", "dribble", "shoot", "chase", "hold"]
+
+
+@dataclass(frozen=True, slots=True)
+class View:
+    """What one of our robots sees at the start of a tick."""
+
+    robot: int
+    """the robot's place home, as the engine reads it (never the ball's home)"""
+    ball: int
+    """the ball's place home"""
+    occupied: tuple[int, ...]
+    """homes of every other agent, sorted, without the robot's and the ball's homes"""
+    position: tuple[float, float]
+    """the robot's position, metres"""
+    ball_position: tuple[float, float]
+    """the ball's position, metres"""
+    has_ball: bool
+    """whether this robot carries the ball"""
+
+
+@dataclass(frozen=True, slots=True)
+class Choice:
+    """A decision carried into the continuous world, with where it came from."""
+
+    kind: Kind
+    robot_to: int | None = None
+    """the home the robot goes to (the engine's ``robot_to``)"""
+    ball_to: int | None = None
+    """the home the robot dribbles the ball to"""
+    point: tuple[float, float] | None = None
+    """a continuous target, for deciders that ignore the homes"""
+    rule: str = ""
+    """the rule that fired (``file:line`` or an id), or the baseline's name"""
+    explanation: str = ""
+    """why, in words"""
+    kb: Literal["hit", "miss", ""] = ""
+    """for a knowledge-base decider: answered from the KB, or learned on a miss"""
+
+
+class Decider(Protocol):
+    """Chooses one robot's move for one tick."""
+
+    name: str
+
+    def choose(self, view: View) -> Choice:
+        """The move for ``view``."""
+        ...
+
+
+def _rule_name(decision: Any) -> str:
+    """A short, stable name for the rule behind a decision: ``file:line``, else ``row N``."""
+    source = getattr(decision, "source", None)
+    if source and source[0] is not None:
+        file = str(source[0]).replace("\\", "/").rsplit("/", 1)[-1]
+        return f"{file}:{source[1]}" if source[1] else file
+    rule = getattr(decision, "rule", None)
+    if rule is None:
+        return ""
+    return f"row {rule.id}" if getattr(rule, "id", None) is not None else "rule"
+
+
+class EngineDecider:
+    """Carries out the decisions of an inference engine or a learning KB decider.
+
+    ``source`` is anything with ``decide(robot, ball, occupied) -> Decision``
+    (``legal``, ``robot_to``, ``ball_to``, ``goal``, ``rule``, ``explanation``).
+    When the source counts hits and misses (``hits``/``misses`` attributes, as a
+    decider that learns on a miss does), each choice is marked ``hit`` or ``miss``
+    by whether the miss counter moved.
+    """
+
+    def __init__(self, source: Any, name: str = "engine") -> None:
+        if not callable(getattr(source, "decide", None)):
+            raise ValueError(f"source must have a decide(robot, ball, occupied) method, "
+                             f"actual value: {source!r}")
+        self.source = source
+        self.name = name
+        self._counts = hasattr(source, "misses")
+
+    def choose(self, view: View) -> Choice:
+        misses = self.source.misses if self._counts else 0
+        d = self.source.decide(view.robot, view.ball, view.occupied)
+        kb: Literal["hit", "miss", ""] = ""
+        if self._counts:
+            kb = "miss" if self.source.misses != misses else "hit"
+        rule = _rule_name(d)
+        why = str(getattr(d, "explanation", ""))
+        if not d.legal:
+            return Choice("hold", rule=rule, explanation=why, kb=kb)
+        if d.goal:
+            return Choice("shoot", rule=rule, explanation=why, kb=kb)
+        if d.ball_to is not None:
+            return Choice("dribble", robot_to=d.robot_to, ball_to=d.ball_to, rule=rule,
+                          explanation=why, kb=kb)
+        return Choice("move", robot_to=d.robot_to, rule=rule, explanation=why, kb=kb)
+
+
+class StraightDecider:
+    """Straight to the ball, then straight at the goal centre; obstacles ignored."""
+
+    name = "straight"
+
+    def __init__(self, field: Field, goal_point: tuple[float, float]) -> None:
+        self.goals = frozenset(field.goals)
+        self.goal_point = goal_point
+
+    def choose(self, view: View) -> Choice:
+        if not view.has_ball:
+            return Choice("chase", point=view.ball_position, rule="straight",
+                          explanation="run straight at the ball")
+        if view.ball in self.goals:
+            return Choice("shoot", rule="straight", explanation="the ball is in a goal home: shoot")
+        return Choice("dribble", point=self.goal_point, rule="straight",
+                      explanation="carry the ball straight at the goal centre")
+
+
+class RandomDecider:
+    """A uniformly random legal move of the discrete model, redrawn when the situation changes.
+
+    Keeps one memory, so each robot needs its own instance.
+    """
+
+    name = "random"
+
+    def __init__(self, field: Field, rng: np.random.Generator) -> None:
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy Generator, actual value: {rng!r}")
+        self.field = field
+        self.rng = rng
+        self.goals = frozenset(field.goals)
+        self._last: tuple[tuple[int, int, tuple[int, ...]], Choice] | None = None
+
+    def choose(self, view: View) -> Choice:
+        # One decider per robot: its memory is that robot's last situation and draw.
+        key = (view.robot, view.ball, view.occupied)
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        choice = self._draw(view)
+        self._last = (key, choice)
+        return choice
+
+    def _draw(self, view: View) -> Choice:
+        blocked = set(view.occupied)
+        if self.field.adjacent(view.robot, view.ball):
+            options: list[int | None] = [h for h in sorted(self.field.neighbours(view.ball))
+                                         if h not in blocked]
+            if view.ball in self.goals:
+                options.append(None)  # None stands for the shot
+            if not options:
+                return Choice("hold", rule="random", explanation="no legal move")
+            pick = options[int(self.rng.integers(len(options)))]
+            if pick is None:
+                return Choice("shoot", rule="random", explanation="random legal move: the goal")
+            return Choice("dribble", robot_to=view.ball, ball_to=pick, rule="random",
+                          explanation=f"random legal move: dribble to {pick}")
+        free = sorted(h for h in self.field.neighbours(view.robot) if h not in blocked)
+        if not free:
+            return Choice("hold", rule="random", explanation="no legal move")
+        to = free[int(self.rng.integers(len(free)))]
+        return Choice("move", robot_to=to, rule="random", explanation=f"random legal move: to {to}")

@@ -1,0 +1,65 @@
+"""The rivals' behaviours: simple, deterministic targets, one function each.
+
+Each behaviour looks at the positions of the tick (the ball and our robots) and
+returns the point its rival runs toward this tick; the match moves the rival
+there at its top speed and lets it challenge for the ball when it is close
+(:class:`~etkb.match.physics.Physics` ``tackle_radius`` / ``catch_radius``).
+
+- ``keeper`` holds the goal line: it stands one metre in front of the line and
+  follows the ball's ``y``, never leaving the goal mouth (posts minus half a metre).
+- ``chaser`` chases the ball: it runs straight at it.
+- ``marker`` marks: it stands goal-side of the nearest of our robots that does not
+  carry the ball (two metres from him, toward the goal centre); when every robot
+  of ours is on the ball (one attacker alone) it covers the shot instead, standing
+  on the line from the ball to the goal centre a third of the way from the ball.
+
+>>> from etkb.match.geometry import RCSS
+>>> keeper((30.0, 20.0), (), None, RCSS)
+(51.5, 6.51)
+>>> chaser((30.0, 20.0), (), None, RCSS)
+(30.0, 20.0)
+>>> marker((22.5, 0.0), ((10.0, 0.0),), 0, RCSS)
+(32.5, 0.0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Literal
+
+from .geometry import HalfField
+
+__all__ = ["Role", "BEHAVIOURS", "keeper", "chaser", "marker"]
+
+Role = Literal["keeper", "chaser", "marker"]
+Point = tuple[float, float]
+Behaviour = Callable[[Point, Sequence[Point], "int | None", HalfField], Point]
+
+
+def keeper(ball: Point, ours: Sequence[Point], carrier: int | None, pitch: HalfField) -> Point:
+    """Hold the goal line: one metre out, following the ball's ``y`` inside the posts."""
+    reach = max(pitch.goal_width / 2 - 0.5, 0.0)
+    return (pitch.length - 1.0, round(min(max(ball[1], -reach), reach), 6))
+
+
+def chaser(ball: Point, ours: Sequence[Point], carrier: int | None, pitch: HalfField) -> Point:
+    """Chase the ball: run straight at it."""
+    return ball
+
+
+def marker(ball: Point, ours: Sequence[Point], carrier: int | None, pitch: HalfField) -> Point:
+    """Mark the nearest robot of ours off the ball, goal-side; alone, cover the shot."""
+    gx, gy = pitch.goal_centre
+    free = [p for i, p in enumerate(ours) if i != carrier]
+    if free:
+        # The nearest free robot to the ball is the likeliest receiver of a pass.
+        px, py = min(free, key=lambda p: math.hypot(p[0] - ball[0], p[1] - ball[1]))
+        dx, dy = gx - px, gy - py
+        d = math.hypot(dx, dy) or 1.0
+        return (px + 2.0 * dx / d, py + 2.0 * dy / d)
+    return (ball[0] + (gx - ball[0]) / 3.0, ball[1] + (gy - ball[1]) / 3.0)
+
+
+BEHAVIOURS: dict[str, Behaviour] = {"keeper": keeper, "chaser": chaser, "marker": marker}
+"""Every rival role by name."""

@@ -1,0 +1,453 @@
+"""A small match on the half field, in ticks (paper: Section 4, fourth stage, Figure 5).
+
+Each tick:
+
+1. every agent and the ball are mapped to place homes (the grid mapper by default,
+   the paper's "mapping the coordinates of environmental factors");
+2. each robot of ours builds its :class:`~etkb.match.agents.View` (its home, the
+   ball's home, every other agent's home as occupied) and its decider chooses;
+3. our robots act (run toward the chosen home's centre, dribble, shoot), the
+   rivals follow their behaviours (:mod:`etkb.match.rivals`), the ball rolls or is
+   carried (:mod:`etkb.match.physics`);
+4. the ball is won, lost, saved, scored or sent out, and an attack that ended is
+   restarted on the next tick from a fresh seeded layout.
+
+A match is a sequence of **attacks**. Each starts from a kick-off layout (our robots
+near the halfway line, the ball loose in midfield, the keeper on its line, the
+defenders in front of the goal) and ends with a goal, a shot wide, the ball out,
+back over the halfway line, a tackle or save by a rival, or a timeout.
+
+Reading the continuous world as the discrete model: when a robot stands in the
+ball's own home (the discrete model never has that), it is read as standing in the
+neighbour home of the ball's home nearest to its position: the side it came from,
+so it is next to the ball, as a robot about to dribble is.
+
+Randomness comes from three streams spawned from the seed, so that every decider
+meets the same kick-off layouts (common random numbers): layouts, play (tackles,
+saves, shot errors) and the deciders' own (the random baseline).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from .agents import Choice, Decider, View
+from .geometry import RCSS, HalfField
+from .mapping import GridMapper, Mapper
+from .physics import Ball, BallOutcome, Physics, crossing, roll, segment_distance, step_toward
+from .rivals import BEHAVIOURS, Role
+
+__all__ = ["MatchConfig", "Agent", "Match", "MatchResult", "Ending", "ENDINGS"]
+
+Ending = Literal["goal", "wide", "out", "back", "tackle", "save", "timeout"]
+ENDINGS: tuple[Ending, ...] = ("goal", "wide", "out", "back", "tackle", "save", "timeout")
+"""How an attack can end, in the order the results list them."""
+
+
+@dataclass(frozen=True)
+class MatchConfig:
+    """The shape of a match."""
+
+    ticks: int = 600
+    """length of the match in ticks (one tick is a 100 ms simulator cycle)"""
+    attack_ticks: int = 200
+    """an attack that has not ended after this many ticks ends as a timeout"""
+    teammates: int = 0
+    """robots of ours besides the striker; they decide with the same decider kind"""
+    rivals: tuple[Role, ...] = ("keeper", "chaser", "marker")
+    """the rivals' roles (:mod:`etkb.match.rivals`)"""
+    physics: Physics = field(default_factory=Physics)
+    """speeds, radii and probabilities of play"""
+    pitch: HalfField = field(default=RCSS)
+    """the half field and its place-home grid"""
+
+    def __post_init__(self) -> None:
+        for name in ("ticks", "attack_ticks"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"{name} must be a whole number >= 1, actual value: {value!r}")
+        if not isinstance(self.teammates, int) or isinstance(self.teammates, bool) \
+                or not 0 <= self.teammates <= 4:
+            raise ValueError(f"teammates must be a whole number 0..4, actual value: "
+                             f"{self.teammates!r}")
+        object.__setattr__(self, "rivals", tuple(self.rivals))
+        for role in self.rivals:
+            if role not in BEHAVIOURS:
+                raise ValueError(f"rivals must be roles {sorted(BEHAVIOURS)}, "
+                                 f"actual value: {role!r}")
+        if len(self.rivals) > 6:
+            raise ValueError(f"rivals must name at most 6 rivals, actual value: {self.rivals!r}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready description (for the log's header)."""
+        p = self.pitch
+        return {
+            "ticks": self.ticks, "attack_ticks": self.attack_ticks, "teammates": self.teammates,
+            "rivals": list(self.rivals), "physics": asdict(self.physics),
+            "pitch": {"length": p.length, "width": p.width, "goal_width": p.goal_width,
+                      "grid": [p.grid.width, p.grid.height], "goals": list(p.grid.goals)},
+        }
+
+
+@dataclass(slots=True)
+class Agent:
+    """A player on the field: ours (deciding) or a rival (following a behaviour)."""
+
+    name: str
+    team: Literal["us", "them"]
+    role: str
+    x: float = 0.0
+    y: float = 0.0
+
+
+@dataclass(frozen=True)
+class MatchResult:
+    """What a match did: its attacks, how they ended, and what the deciders knew."""
+
+    seed: int
+    decider: str
+    ticks: int
+    attacks: int
+    goals: int
+    endings: dict[str, int]
+    """attacks by how they ended (``ENDINGS``); an attack cut by the match's end is not counted"""
+    ticks_to_goal: tuple[int, ...]
+    """for each goal, the ticks from its kick-off"""
+    collisions: int
+    """times a robot of ours entered a home another agent occupied"""
+    decisions: int
+    hits: int
+    """decisions answered from the knowledge base"""
+    misses: int
+    """decisions that missed the knowledge base (and were learned, for a learning decider)"""
+    holds: int
+    """decisions with no legal move"""
+
+    @property
+    def goal_rate(self) -> float:
+        """Goals per finished attack."""
+        return self.goals / self.attacks if self.attacks else 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["ticks_to_goal"] = list(self.ticks_to_goal)
+        d["goal_rate"] = round(self.goal_rate, 6)
+        return d
+
+
+Record = dict[str, Any]
+
+
+class Match:
+    """One seeded match: our robots with their deciders against the rivals.
+
+    ``deciders`` holds one decider per robot of ours (the striker first, then
+    ``config.teammates`` teammates). ``record`` keeps a JSON-ready record of every
+    tick (:attr:`log`), memberships included; without it the match maps with the
+    grid's homes only, which is what long comparisons want.
+    """
+
+    def __init__(self, deciders: Sequence[Decider], *, seed: int,
+                 config: MatchConfig | None = None, mapper: Mapper | None = None,
+                 record: bool = True) -> None:
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+        self.config = config = config or MatchConfig()
+        if len(deciders) != 1 + config.teammates:
+            raise ValueError(f"deciders must hold one decider per robot of ours "
+                             f"({1 + config.teammates}), actual count: {len(deciders)}")
+        self.seed = seed
+        self.deciders = list(deciders)
+        self.pitch = pitch = config.pitch
+        self.mapper: Mapper = mapper if mapper is not None else GridMapper(pitch)
+        self.record = record
+        self.field = pitch.grid
+        layout_ss, play_ss = np.random.SeedSequence(seed).spawn(2)
+        self.layout_rng = np.random.default_rng(layout_ss)
+        self.play_rng = np.random.default_rng(play_ss)
+
+        self.ours = [Agent("striker", "us", "striker")]
+        self.ours += [Agent(f"mate {i + 1}", "us", "mate") for i in range(config.teammates)]
+        self.rivals = [Agent(f"{role} {i + 1}", "them", role)
+                       for i, role in enumerate(config.rivals)]
+        self.agents = self.ours + self.rivals
+        self._behaviour = [BEHAVIOURS[a.role] for a in self.rivals]
+        self.ball = Ball(0.0, 0.0)
+        self.centres = [pitch.centre(h) for h in self.field.homes]
+        self._neighbours = {h: sorted(self.field.neighbours(h)) for h in self.field.homes}
+
+        self.tick = 0
+        self.attack = 0
+        self.attack_start = 0
+        self.goals = 0
+        self._restart = True
+        self._prev_homes: list[int] | None = None
+        self._prev_occupied: list[frozenset[int]] = []
+        self.endings: dict[str, int] = dict.fromkeys(ENDINGS, 0)
+        self.ticks_to_goal: list[int] = []
+        self.collisions = 0
+        self.decisions = self.hits = self.misses = self.holds = 0
+        self.log: list[Record] = []
+
+    # -- one tick ----------------------------------------------------------------
+
+    def step(self) -> Record | None:
+        """Play one tick; return its record (``None`` when not recording)."""
+        events: list[str] = []
+        if self._restart:
+            self._kickoff()
+            events.append("kickoff")
+        points = [(a.x, a.y) for a in self.agents]
+        points.append((self.ball.x, self.ball.y))
+        owner = self.ball.owner
+        if self.record:
+            homes_a, memberships = self.mapper.map(np.array(points))
+            homes = homes_a.tolist()
+        else:
+            homes = _homes(self.mapper, points)
+        ball_home = homes[-1]
+        self._count_collisions(homes)
+
+        views: list[View] = []
+        choices: list[Choice] = []
+        for i, decider in enumerate(self.deciders):
+            view = self._view(i, homes, ball_home)
+            choice = decider.choose(view)
+            views.append(view)
+            choices.append(choice)
+            self.decisions += 1
+            if choice.kb == "hit":
+                self.hits += 1
+            elif choice.kb == "miss":
+                self.misses += 1
+            if choice.kind == "hold":
+                self.holds += 1
+
+        bx0, by0 = self.ball.x, self.ball.y
+        for i, choice in enumerate(choices):
+            self._act(i, choice, events)
+        ball_pts = [(a.x, a.y) for a in self.ours]
+        ball_xy = (self.ball.x, self.ball.y)
+        carrier = self.ball.owner
+        sp = self.config.physics
+        for agent, behaviour in zip(self.rivals, self._behaviour, strict=True):
+            tx, ty = behaviour(ball_xy, ball_pts, carrier, self.pitch)
+            speed = sp.keeper_speed if agent.role == "keeper" else sp.defender_speed
+            agent.x, agent.y = self._onto(*step_toward(agent.x, agent.y, tx, ty, speed))
+
+        ending = self._ball(bx0, by0, events)
+        record = None
+        if self.record:
+            record = self._record(points, owner, homes, memberships, views, choices, events)
+            self.log.append(record)
+        self.tick += 1
+        if ending is None and self.tick - self.attack_start >= self.config.attack_ticks:
+            ending = "timeout"
+        if ending is not None:
+            self._end(ending)
+            if record is not None:
+                record["events"].append(ending)
+        return record
+
+    def _view(self, i: int, homes: list[int], ball_home: int) -> View:
+        me = self.ours[i]
+        robot = homes[i]
+        if robot == ball_home:
+            # Read as the neighbour of the ball's home nearest to the robot: next to it.
+            robot = min(self._neighbours[ball_home],
+                        key=lambda h: (self.centres[h - 1][0] - me.x) ** 2
+                        + (self.centres[h - 1][1] - me.y) ** 2)
+        occupied = tuple(sorted({h for j, h in enumerate(homes[:-1])
+                                 if j != i and h != robot and h != ball_home}))
+        return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
+                    self.ball.owner == i)
+
+    def _act(self, i: int, choice: Choice, events: list[str]) -> None:
+        me, ball, sp = self.ours[i], self.ball, self.config.physics
+        has_ball = ball.owner == i
+        kind = choice.kind
+        if kind == "hold":
+            return
+        if kind == "move" and choice.robot_to is not None:
+            cx, cy = self.centres[choice.robot_to - 1]
+            me.x, me.y = self._onto(*step_toward(me.x, me.y, cx, cy, sp.robot_speed))
+            if has_ball:
+                self._carry(me, cx, cy)
+            return
+        if kind == "chase" or not has_ball:
+            if i and kind != "chase" and ball.owner is not None:
+                return  # a teammate stays off a ball a robot of ours already carries
+            me.x, me.y = self._onto(*step_toward(me.x, me.y, ball.x, ball.y, sp.robot_speed))
+            return
+        if kind == "shoot":
+            self._shoot(me, events)
+            return
+        # dribble with the ball
+        if choice.point is not None:
+            tx, ty = choice.point
+        else:
+            assert choice.ball_to is not None
+            tx, ty = self.centres[choice.ball_to - 1]
+        me.x, me.y = self._onto(*step_toward(me.x, me.y, tx, ty, sp.dribble_speed))
+        self._carry(me, tx, ty)
+
+    def _carry(self, me: Agent, tx: float, ty: float) -> None:
+        # The ball sits just in front of its carrier, on the way to the target.
+        dx, dy = tx - me.x, ty - me.y
+        d = math.hypot(dx, dy)
+        off = self.config.physics.carry_offset
+        if d > 1e-9:
+            self.ball.x, self.ball.y = me.x + off * dx / d, me.y + off * dy / d
+        self.ball.vx = self.ball.vy = 0.0
+
+    def _shoot(self, me: Agent, events: list[str]) -> None:
+        sp, ball = self.config.physics, self.ball
+        gx, gy = self.pitch.goal_centre
+        # Aim inside the far post from the keeper: the open side of the goal.
+        keepers = [a for a in self.rivals if a.role == "keeper"]
+        aim = max(self.pitch.goal_width / 2 - 1.0, 0.0)
+        if keepers:
+            gy += -aim if keepers[0].y >= 0 else aim
+        error = float(self.play_rng.normal(0.0, sp.shot_error))
+        angle = math.atan2(gy - ball.y, gx - ball.x) + error
+        ball.vx, ball.vy = sp.shot_speed * math.cos(angle), sp.shot_speed * math.sin(angle)
+        ball.owner = None
+        events.append("shot")
+
+    def _ball(self, bx0: float, by0: float, events: list[str]) -> Ending | None:
+        """Roll or carry the ball, then let robots and rivals win it."""
+        ball, sp = self.ball, self.config.physics
+        outcome: BallOutcome
+        if ball.owner is None and (ball.vx or ball.vy):
+            outcome = roll(ball, self.pitch, sp)
+        else:
+            outcome = crossing(bx0, by0, ball.x, ball.y, self.pitch)
+        if outcome != "rolling":
+            return outcome
+        # Rivals challenge first: a ball within reach of a rival's run this tick.
+        for agent in self.rivals:
+            keeper = agent.role == "keeper"
+            reach = sp.catch_radius if keeper else sp.tackle_radius
+            if segment_distance(agent.x, agent.y, bx0, by0, ball.x, ball.y) <= reach:
+                p = sp.catch_probability if keeper else sp.tackle_probability
+                if float(self.play_rng.random()) < p:
+                    events.append(f"{'save' if keeper else 'tackle'} by {agent.name}")
+                    return "save" if keeper else "tackle"
+        if ball.owner is None and ball.speed <= sp.control_max_ball_speed:
+            near = [(math.hypot(a.x - ball.x, a.y - ball.y), i) for i, a in enumerate(self.ours)]
+            d, i = min(near)
+            if d <= sp.control_radius:
+                ball.owner = i
+                ball.vx = ball.vy = 0.0
+                events.append(f"{self.ours[i].name} has the ball")
+        return None
+
+    def _count_collisions(self, homes: list[int]) -> None:
+        prev = self._prev_homes
+        if prev is not None:
+            for i in range(len(self.ours)):
+                if homes[i] != prev[i] and homes[i] in self._prev_occupied[i]:
+                    self.collisions += 1
+        self._prev_homes = homes
+        others = homes[:-1]
+        self._prev_occupied = [frozenset(h for j, h in enumerate(others) if j != i)
+                               for i in range(len(self.ours))]
+
+    def _onto(self, x: float, y: float) -> tuple[float, float]:
+        half = self.pitch.width / 2
+        return (min(max(x, 0.0), self.pitch.length), min(max(y, -half), half))
+
+    # -- attacks -----------------------------------------------------------------
+
+    def _kickoff(self) -> None:
+        """Place everyone for a new attack from the layout stream (same draws every attack)."""
+        rng, length, half = self.layout_rng, self.pitch.length, self.pitch.width / 2
+        u = rng.random((len(self.agents) + 1, 2)).tolist()
+        for agent, (a, b) in zip(self.agents, u, strict=False):
+            if agent.team == "us":
+                agent.x, agent.y = (0.02 + 0.2 * a) * length, (b * 2 - 1) * 0.8 * half
+            elif agent.role == "keeper":
+                agent.x, agent.y = length - 1.0, 0.0
+            else:
+                agent.x, agent.y = (0.55 + 0.3 * a) * length, (b * 2 - 1) * 0.6 * half
+        a, b = u[-1]
+        self.ball = Ball((0.2 + 0.4 * a) * length, (b * 2 - 1) * 0.8 * half)
+        self._restart = False
+        self._prev_homes = None
+        self.attack_start = self.tick
+
+    def _end(self, ending: Ending) -> None:
+        self.endings[ending] += 1
+        self.attack += 1
+        if ending == "goal":
+            self.goals += 1
+            self.ticks_to_goal.append(self.tick - self.attack_start)
+        self._restart = True
+
+    # -- the whole match ---------------------------------------------------------
+
+    def play(self, progress: Callable[[int], None] | None = None) -> MatchResult:
+        """Play the configured number of ticks; ``progress(n)`` is told of every 100."""
+        for _ in range(self.config.ticks):
+            self.step()
+            if progress is not None and self.tick % 100 == 0:
+                progress(100)
+        if progress is not None and self.tick % 100:
+            progress(self.tick % 100)
+        return self.result()
+
+    def result(self) -> MatchResult:
+        """The match so far, as a :class:`MatchResult`."""
+        return MatchResult(
+            seed=self.seed, decider=self.deciders[0].name, ticks=self.tick, attacks=self.attack,
+            goals=self.goals, endings=dict(self.endings), ticks_to_goal=tuple(self.ticks_to_goal),
+            collisions=self.collisions, decisions=self.decisions, hits=self.hits,
+            misses=self.misses, holds=self.holds,
+        )
+
+    # -- the log -----------------------------------------------------------------
+
+    def header(self) -> Record:
+        """The log's header: what was played, on which field, by whom."""
+        return {
+            "format": "etkb-match-log", "version": 1, "seed": self.seed,
+            "config": self.config.as_dict(),
+            "centres": [[round(x, 4), round(y, 4)] for x, y in self.centres],
+            "roster": [{"name": a.name, "team": a.team, "role": a.role} for a in self.agents],
+            "deciders": [d.name for d in self.deciders],
+        }
+
+    def _record(self, points: list[tuple[float, float]], owner: int | None, homes: list[int],
+                memberships: Any, views: list[View], choices: list[Choice],
+                events: list[str]) -> Record:
+        """The tick as the log keeps it: positions at its start, homes, decisions, events.
+
+        Positions are the mapped ones (the start of the tick, agents then the ball),
+        so that they agree with the homes and memberships beside them.
+        """
+        return {
+            "t": self.tick, "attack": self.attack, "score": self.goals,
+            "positions": [[round(x, 3), round(y, 3)] for x, y in points], "homes": homes,
+            "memberships": np.round(memberships, 3).tolist(),
+            "owner": owner,
+            "decisions": [{
+                "robot": i,
+                "view": {"robot": v.robot, "ball": v.ball, "occupied": list(v.occupied)},
+                "kind": c.kind, "robot_to": c.robot_to, "ball_to": c.ball_to,
+                "rule": c.rule, "explanation": c.explanation, "kb": c.kb,
+            } for i, (v, c) in enumerate(zip(views, choices, strict=True))],
+            "events": events,
+        }
+
+
+def _homes(mapper: Mapper, points: list[tuple[float, float]]) -> list[int]:
+    fast = getattr(mapper, "homes", None)
+    if fast is not None:
+        homes: list[int] = fast(np.array(points)).tolist()
+        return homes
+    return mapper.map(np.array(points))[0].tolist()  # type: ignore[no-any-return]
