@@ -59,6 +59,10 @@ MAX_NUMBER_DIGITS = 9
 MAX_NESTING = 32
 """Deepest parenthesis nesting a count expression may have."""
 
+MAX_LINE_LENGTH = 10_000
+"""Longest line a rule file may have: a rule is a line a person reads, and the limit
+keeps a runaway line (a 10 MB blob) from being lexed at all."""
+
 _EXPECTED_NAMES = {
     "INT": "a number", "_NL": "end of line", "$END": "end of input", "COMMENT": "a comment",
     "MINUS": "'-'", "LPAR": "'('", "RPAR": "')'", "LSQB": "'['", "RSQB": "']'",
@@ -300,6 +304,19 @@ def parse_rule(text: str, *, path: str | None = None) -> Rule:
     return result
 
 
+def _check_line_lengths(text: str, path: str | None) -> None:
+    if len(text) <= MAX_LINE_LENGTH:
+        return
+    start = 0
+    for number, line in enumerate(text.split("\n"), start=1):
+        if len(line) > MAX_LINE_LENGTH:
+            raise RuleSyntaxError(
+                f"line too long ({len(line)} characters; at most {MAX_LINE_LENGTH})",
+                path=path, line=number, column=MAX_LINE_LENGTH + 1,
+                source_line=line[:MAX_LINE_LENGTH + 40])
+        start += len(line) + 1
+
+
 def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
     """Parse the text of a whole rule file.
 
@@ -308,6 +325,7 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
     """
     if text.endswith("\n"):
         text = text[:-1]
+    _check_line_lengths(text, path)
     entries = _run("start", text, path)
     return RuleFile(tuple(entries), path)
 

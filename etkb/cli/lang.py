@@ -1,3 +1,155 @@
 """``etkb lint``, ``etkb fmt`` and ``etkb show``: the rule-file commands."""
 
 from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from ..errors import RuleSyntaxError
+from ..lint import Diagnostic, lint_file
+from ..parser import parse_rule_file
+from ..printer import STYLES, format_count, format_rule_file, format_trace
+from ..syntax import Blank, Entry, RuleFile
+from ..tiers import rule_tiers
+from . import cli
+
+__all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines"]
+
+
+def _read(path: str) -> str:
+    """The text of a rule file; unreadable or non-UTF-8 files are a CLI error."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise click.ClickException(f"{path}: cannot read the file: {err.strerror or err}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise click.ClickException(
+            f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+
+
+def _parse(path: str) -> RuleFile:
+    try:
+        return parse_rule_file(_read(path), path=path)
+    except RuleSyntaxError as err:
+        raise click.ClickException(f"{err}\n(run `etkb lint {path}` for every error)") from None
+
+
+@cli.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--format", "output", type=click.Choice(["text", "json"]), default="text",
+              show_default=True, help="Diagnostics as text lines or one JSON list.")
+@click.option("--coverage", is_flag=True,
+              help="Also list every robot/ball condition that no general rule covers (W601).")
+def lint(files: tuple[str, ...], output: str, coverage: bool) -> None:
+    """Check rule files; print `path:line:col: CODE message` for each finding.
+
+    Exit status 0 when there are no errors (warnings only or clean), 1 when any
+    file has an error. Codes: E (errors) and W (warnings), documented in
+    docs/language.md.
+    """
+    diagnostics: list[Diagnostic] = []
+    for path in files:
+        diagnostics.extend(lint_file(path, coverage=coverage))
+    errors = sum(d.severity == "error" for d in diagnostics)
+    warnings = len(diagnostics) - errors
+    if output == "json":
+        click.echo(json.dumps([d.as_dict() for d in diagnostics], ensure_ascii=False, indent=2))
+    else:
+        for d in diagnostics:
+            click.echo(d.format())
+        click.echo(f"{len(files)} file{'s' * (len(files) != 1)}: {errors} error"
+                   f"{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}", err=True)
+    sys.exit(1 if errors else 0)
+
+
+def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
+    """Runs of blank lines become one; blank lines at the start and end go."""
+    entries: list[Entry] = []
+    for entry in rule_file.entries:
+        if isinstance(entry, Blank) and (not entries or isinstance(entries[-1], Blank)):
+            continue
+        entries.append(entry)
+    while entries and isinstance(entries[-1], Blank):
+        entries.pop()
+    return RuleFile(tuple(entries) or (Blank(),), rule_file.path)
+
+
+@cli.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--check", is_flag=True,
+              help="Change nothing; exit 1 and name the files that would change.")
+@click.option("--style", type=click.Choice(STYLES), default="paper", show_default=True,
+              help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
+def fmt(files: tuple[str, ...], check: bool, style: str) -> None:
+    """Rewrite rule files in canonical form (one space between parts, one blank line at most)."""
+    changed = []
+    for path in files:
+        text = _read(path)
+        try:
+            rule_file = parse_rule_file(text, path=path)
+        except RuleSyntaxError as err:
+            raise click.ClickException(f"{err}\n(not formatted; run `etkb lint {path}`)") from None
+        canonical = format_rule_file(collapse_blank_lines(rule_file), style)  # type: ignore[arg-type]
+        if canonical == text:
+            continue
+        changed.append(path)
+        if check:
+            click.echo(f"would reformat {path}")
+        else:
+            Path(path).write_text(canonical, encoding="utf-8")
+            click.echo(f"reformatted {path}")
+    if check and changed:
+        sys.exit(1)
+
+
+def show_records(rule_file: RuleFile) -> list[dict[str, object]]:
+    """One JSON-ready record per rule: what ``etkb show --format json`` prints."""
+    records: list[dict[str, object]] = []
+    for rule in rule_file.rules:
+        c = rule.condition
+        record: dict[str, object] = {
+            "id": rule.id,
+            "line": rule.span.line if rule.span else None,
+            "robot": c.robot,
+            "balls": list(c.balls),
+            "occupied": list(c.occupied),
+            "free": list(c.free),
+            "trace": format_trace(rule.trace, "plain"),
+            "tiers": [list(t) for t in rule_tiers(rule)],
+            "goal": rule.trace.is_goal,
+            "count": rule.count.total if rule.count else None,
+        }
+        records.append(record)
+    return records
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--format", "output", type=click.Choice(["json", "text"]), default="text",
+              show_default=True, help="One JSON list of rules, or one line per rule.")
+def show(file: str, output: str) -> None:
+    """Print each rule's condition, trace, ranked tiers of destination homes and count.
+
+    A joint move a<>b is shown in the tiers as the home the ball goes to (the
+    robot's home); Goal has no tiers and `"goal": true`.
+    """
+    rule_file = _parse(file)
+    records = show_records(rule_file)
+    if output == "json":
+        click.echo(json.dumps(records, ensure_ascii=False, indent=2))
+        return
+    for rule, record in zip(rule_file.rules, records, strict=True):
+        head = "rule" if rule.id is None else f"row {rule.id}"
+        tiers = " > ".join("{" + ",".join(map(str, t)) + "}" for t in record["tiers"])  # type: ignore[attr-defined]
+        count = f"  count {format_count(rule.count, 'plain')}" if rule.count else ""
+        occupancy = "".join(f" {k} {' '.join(map(str, record[k]))}"  # type: ignore[call-overload]
+                            for k in ("occupied", "free") if record[k])
+        click.echo(f"{head} (line {record['line']}): robot {record['robot']} ball "
+                   f"{'-'.join(map(str, record['balls']))}{occupancy}: "  # type: ignore[call-overload]
+                   f"{record['trace']}  tiers {tiers or 'Goal'}{count}")
+
