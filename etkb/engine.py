@@ -81,7 +81,8 @@ class Decision:
 
     ``robot_to`` is where the robot goes (``None`` when there is no legal move);
     ``ball_to`` is where the ball goes, ``None`` when the robot moves without it.
-    ``goal`` is true for a ``Goal`` trace: the robot scores. ``tier`` is the index
+    ``goal`` is true for a ``Goal`` trace (the ball lies in a goal home next to the
+    robot: score). ``tier`` is the index
     (from 0) of the tier that gave the move; ``skipped`` the occupied homes passed
     over before it, in scanning order.
     """
@@ -92,6 +93,8 @@ class Decision:
     robot_to: int | None
     ball_to: int | None
     goal: bool
+    scores: bool
+    """the move scores: a ``Goal`` trace, or the ball dribbled into a goal home"""
     move: Move
     rule: Rule | None
     source: tuple[str | None, int | None] | None
@@ -119,6 +122,7 @@ class Decision:
         return {
             "robot": self.robot, "ball": self.ball, "legal": self.legal,
             "robot_to": self.robot_to, "ball_to": self.ball_to, "goal": self.goal,
+            "scores": self.scores,
             "move": self.move, "rule_id": self.rule_id, "kb_rule": self.ref,
             "condition": None if self.rule is None else format_condition(self.rule.condition),
             "trace": None if self.rule is None else format_trace(self.rule.trace, "plain"),
@@ -138,6 +142,8 @@ def _explain(d: Decision) -> str:
     where = ""
     if d.source and d.source[0] is not None:
         where = f" ({d.source[0]}:{d.source[1]})" if d.source[1] else f" ({d.source[0]})"
+    elif d.ref is not None:
+        where = f" (knowledge-base rule {d.ref})"
     cond = format_condition(d.rule.condition)
     lines = [f"condition: {cond} matched {_name(d.rule)}{where}"]
     spec = d.rule.condition.specificity
@@ -162,6 +168,8 @@ def _explain(d: Decision) -> str:
                      f"to {d.ball_to} and takes the ball's home {d.robot_to}")
     else:
         lines.append(f"tier {d.tier + 1}: the robot walks to {d.robot_to}")
+    if d.scores:
+        lines.append(f"the ball enters goal home {d.ball_to}: this move scores")
     if len(tier) > 1:
         target = d.ball_to if d.move == "dribble" else d.robot_to
         order = " then ".join(map(str, reversed(tier)))
@@ -290,9 +298,9 @@ class Engine:
         common = dict(robot=robot, ball=ball, rule=rule, source=source, ref=er.ref)
         scan: list[tuple[int, Decision]] = []
         skipped: list[int] = []
-        if rule.trace.is_goal or any(isinstance(i, Goal) for i in rule.trace.items):
-            d = self._outcome(legal=True, robot_to=robot, ball_to=ball, goal=True, move="goal",
-                              tier=0, skipped=(), _tiers=((ball,),), **common)
+        if any(isinstance(i, Goal) for i in rule.trace.items) and adjacent and ball in f.goals:
+            d = self._outcome(legal=True, robot_to=robot, ball_to=ball, goal=True, scores=True,
+                              move="goal", tier=0, skipped=(), _tiers=((ball,),), **common)
             scan.append((0, d))
         tiers = rule.trace.ranked()
         shown = tuple(tuple(_step_home(s) for s in tier) for tier in tiers)
@@ -303,8 +311,8 @@ class Engine:
                     continue
                 kind, robot_to, ball_to, needs = move
                 d = self._outcome(legal=True, robot_to=robot_to, ball_to=ball_to, goal=False,
-                                  move=kind, tier=t, skipped=tuple(skipped), _tiers=shown,
-                                  **common)
+                                  scores=ball_to in f.goals, move=kind, tier=t,
+                                  skipped=tuple(skipped), _tiers=shown, **common)
                 bit = 0 if needs is None else 1 << (needs - 1)
                 scan.append((bit, d))
                 if needs is not None:
@@ -314,8 +322,9 @@ class Engine:
             if scan and scan[-1][0] == 0:
                 break
         why = ("every home of the trace is occupied" if scan
-               else "the trace names no move this field allows")
-        none = self._outcome(legal=False, robot_to=None, ball_to=None, goal=False, move="none",
+               else "the trace names no move this field allows here")
+        none = self._outcome(legal=False, robot_to=None, ball_to=None, goal=False, scores=False,
+                             move="none",
                              tier=None, skipped=tuple(skipped), _tiers=shown, _why_none=why,
                              **common)
         return occ, free, tuple(scan), none
@@ -327,7 +336,8 @@ class Engine:
         d = self._no_rule.get(key)
         if d is None:
             d = Decision(robot=robot, ball=ball, legal=False, robot_to=None, ball_to=None,
-                         goal=False, move="none", rule=None, source=None, tier=None, skipped=())
+                         goal=False, scores=False, move="none", rule=None, source=None,
+                         tier=None, skipped=())
             self._no_rule[key] = d
         return d
 
