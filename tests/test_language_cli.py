@@ -107,7 +107,8 @@ def test_fmt_check_passes_on_the_papers_tables(runner):
 
 def test_fmt_refuses_a_file_that_does_not_parse(runner, tmp_path):
     result = runner.invoke(cli, ["fmt", write(tmp_path, "row 1: robot\n")])
-    assert result.exit_code == 1 and "expected" in result.output and "Traceback" not in result.output
+    assert result.exit_code == 1 and "expected" in result.output
+    assert "Traceback" not in result.output
 
 
 def test_show_json_gives_the_documented_fields(runner):
