@@ -337,7 +337,8 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
                 yield from once(Diagnostic(
                     path, *_at(rule.trace.span), "E203",
                     f"home {home} is listed {n} times{for_ball}", fix="keep its first place"))
-        missing = sorted(expected - set(destinations))
+        # An occupied home is left out on purpose: the condition says it is blocked.
+        missing = sorted(expected - set(destinations) - set(c.occupied))
         if missing:
             yield from once(Diagnostic(
                 path, *_at(rule.trace.span), "W202",
@@ -437,7 +438,7 @@ def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:
     return Diagnostic(
         path, *where, "E402",
         f"{_name(second)} and {_name(first)} both match robot {a.robot} ball {balls}"
-        + ("" if general else " under the same occupancy")
+        + ("" if general else " (some occupancy satisfies both)")
         + " with equal specificity and different traces",
         fix="make one condition more specific, or remove one rule")
 

@@ -84,7 +84,7 @@ def test_equally_specific_occupancy_rules_that_can_both_match_conflict():
     base = "rule: robot 1 ball 12 occupied 6 -> 2-5\n"
     assert "E402" in codes(base + "rule: robot 1 ball 12 occupied 5 -> 6-2\n")
     # 6 occupied in one and free in the other: never both match.
-    assert codes(base + "rule: robot 1 ball 12 free 6 -> 6-2\n") == ["W202", "W202"]
+    assert "E402" not in codes(base + "rule: robot 1 ball 12 free 6 -> 6-2\n")
     # more specific is not a conflict
     assert "E402" not in codes(base + "rule: robot 1 ball 12 occupied 5 6 -> 2\n")
 
@@ -117,3 +117,7 @@ def test_a_binary_file_is_one_E002(tmp_path):
     path = tmp_path / "x.etr"
     path.write_bytes(b"row 1\xff\xfe")
     assert [d.code for d in lint_file(path)] == ["E002"]
+
+
+def test_a_home_the_condition_says_is_occupied_may_be_left_out():
+    assert codes("rule: robot 1 ball 12 occupied 6 -> 2-5\n") == []
