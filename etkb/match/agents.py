@@ -12,6 +12,10 @@ A :class:`Choice` says what to do in the continuous world:
 - ``chase``: run at the ball (the straight baseline off the ball);
 - ``hold``: stay (no legal move).
 
+Deciders that reason in homes (the engine, the random legal mover) also steer
+around occupied homes on the way (``avoids_occupied``): a straight run from one
+home's centre to a diagonal neighbour's would clip the homes beside them.
+
 The deciders:
 
 - :class:`EngineDecider`: the paper's way. The inference engine (or a
@@ -82,6 +86,8 @@ class Decider(Protocol):
     """Chooses one robot's move for one tick."""
 
     name: str
+    avoids_occupied: bool
+    """whether the robot, moving in the continuous world, steers around occupied homes"""
 
     def choose(self, view: View) -> Choice:
         """The move for ``view``."""
@@ -116,6 +122,7 @@ class EngineDecider:
                              f"actual value: {source!r}")
         self.source = source
         self.name = name
+        self.avoids_occupied = True
         self._counts = hasattr(source, "misses")
 
     def choose(self, view: View) -> Choice:
@@ -140,6 +147,7 @@ class StraightDecider:
     """Straight to the ball, then straight at the goal centre; obstacles ignored."""
 
     name = "straight"
+    avoids_occupied = False
 
     def __init__(self, field: Field, goal_point: tuple[float, float]) -> None:
         self.goals = frozenset(field.goals)
@@ -162,6 +170,7 @@ class RandomDecider:
     """
 
     name = "random"
+    avoids_occupied = True
 
     def __init__(self, field: Field, rng: np.random.Generator) -> None:
         if not isinstance(rng, np.random.Generator):

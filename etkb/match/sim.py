@@ -12,15 +12,17 @@ Each tick:
 4. the ball is won, lost, saved, scored or sent out, and an attack that ended is
    restarted on the next tick from a fresh seeded layout.
 
-A match is a sequence of **attacks**. Each starts from a kick-off layout (our robots
-near the halfway line, the ball loose in midfield, the keeper on its line, the
-defenders in front of the goal) and ends with a goal, a shot wide, the ball out,
+A match is a sequence of **attacks**. Each starts from a kick-off layout (our
+striker on the ball in our part of the half, teammates near it, the keeper on its
+line, the defenders in front of the goal) and ends with a goal, a shot wide, the ball out,
 back over the halfway line, a tackle or save by a rival, or a timeout.
 
 Reading the continuous world as the discrete model: when a robot stands in the
-ball's own home (the discrete model never has that), it is read as standing in the
-neighbour home of the ball's home nearest to its position: the side it came from,
-so it is next to the ball, as a robot about to dribble is.
+ball's own home (the discrete model never has that), the carrier is read as
+standing in the ball's previous home (a dribble of the discrete model leaves the
+robot in the ball's old home) and any other robot in the neighbour of the ball's
+home nearest to it. Either way it is next to the ball, as a robot about to
+dribble is.
 
 Randomness comes from three streams spawned from the seed, so that every decider
 meets the same kick-off layouts (common random numbers): layouts, play (tackles,
@@ -61,6 +63,11 @@ class MatchConfig:
     """robots of ours besides the striker; they decide with the same decider kind"""
     rivals: tuple[Role, ...] = ("keeper", "chaser", "marker")
     """the rivals' roles (:mod:`etkb.match.rivals`)"""
+    keeper_occupies: bool = False
+    """whether the goalkeeper counts as an obstacle in its place home. It stands on the
+    goal line, which the goal homes share; counted, it would close its half of the
+    goal mouth to every move of the discrete model for the whole match, so by
+    default it does not, and the shot has to beat it instead"""
     physics: Physics = field(default_factory=Physics)
     """speeds, radii and probabilities of play"""
     pitch: HalfField = field(default=RCSS)
@@ -88,7 +95,8 @@ class MatchConfig:
         p = self.pitch
         return {
             "ticks": self.ticks, "attack_ticks": self.attack_ticks, "teammates": self.teammates,
-            "rivals": list(self.rivals), "physics": asdict(self.physics),
+            "rivals": list(self.rivals), "keeper_occupies": self.keeper_occupies,
+            "physics": asdict(self.physics),
             "pitch": {"length": p.length, "width": p.width, "goal_width": p.goal_width,
                       "grid": [p.grid.width, p.grid.height], "goals": list(p.grid.goals)},
         }
@@ -103,6 +111,8 @@ class Agent:
     role: str
     x: float = 0.0
     y: float = 0.0
+    station: tuple[float, float] = (0.0, 0.0)
+    """where the agent stood at the attack's kick-off"""
 
 
 @dataclass(frozen=True)
@@ -142,6 +152,9 @@ class MatchResult:
 
 Record = dict[str, Any]
 
+_TURNS = tuple(s * math.radians(a) for a in (20, 40, 60, 80, 100) for s in (1, -1))
+"""Headings tried, in order, when the straight step would enter an occupied home."""
+
 
 class Match:
     """One seeded match: our robots with their deciders against the rivals.
@@ -177,9 +190,16 @@ class Match:
                        for i, role in enumerate(config.rivals)]
         self.agents = self.ours + self.rivals
         self._behaviour = [BEHAVIOURS[a.role] for a in self.rivals]
+        self._avoids = [bool(getattr(d, "avoids_occupied", True)) for d in self.deciders]
+        # Indices of the agents that occupy their homes (all but, by default, the keeper).
+        self._obstacles = [j for j, a in enumerate(self.agents)
+                           if config.keeper_occupies or a.role != "keeper"]
         self.ball = Ball(0.0, 0.0)
         self.centres = [pitch.centre(h) for h in self.field.homes]
         self._neighbours = {h: sorted(self.field.neighbours(h)) for h in self.field.homes}
+        self._neighbour_sets = {h: frozenset(n) for h, n in self._neighbours.items()}
+        self._ball_home: int | None = None
+        self._ball_from: int | None = None
 
         self.tick = 0
         self.attack = 0
@@ -211,6 +231,8 @@ class Match:
         else:
             homes = _homes(self.mapper, points)
         ball_home = homes[-1]
+        if ball_home != self._ball_home:
+            self._ball_from, self._ball_home = self._ball_home, ball_home
         self._count_collisions(homes)
 
         views: list[View] = []
@@ -230,13 +252,13 @@ class Match:
 
         bx0, by0 = self.ball.x, self.ball.y
         for i, choice in enumerate(choices):
-            self._act(i, choice, events)
+            self._act(i, choice, views[i], events)
         ball_pts = [(a.x, a.y) for a in self.ours]
         ball_xy = (self.ball.x, self.ball.y)
         carrier = self.ball.owner
         sp = self.config.physics
         for agent, behaviour in zip(self.rivals, self._behaviour, strict=True):
-            tx, ty = behaviour(ball_xy, ball_pts, carrier, self.pitch)
+            tx, ty = behaviour(ball_xy, ball_pts, carrier, self.pitch, agent.station)
             speed = sp.keeper_speed if agent.role == "keeper" else sp.defender_speed
             agent.x, agent.y = self._onto(*step_toward(agent.x, agent.y, tx, ty, speed))
 
@@ -258,31 +280,45 @@ class Match:
         me = self.ours[i]
         robot = homes[i]
         if robot == ball_home:
-            # Read as the neighbour of the ball's home nearest to the robot: next to it.
-            robot = min(self._neighbours[ball_home],
-                        key=lambda h: (self.centres[h - 1][0] - me.x) ** 2
-                        + (self.centres[h - 1][1] - me.y) ** 2)
-        occupied = tuple(sorted({h for j, h in enumerate(homes[:-1])
-                                 if j != i and h != robot and h != ball_home}))
+            robot = self._beside(i, ball_home)
+        occupied = tuple(sorted({homes[j] for j in self._obstacles
+                                 if j != i and homes[j] != robot and homes[j] != ball_home}))
         return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
                     self.ball.owner == i)
 
-    def _act(self, i: int, choice: Choice, events: list[str]) -> None:
+    def _beside(self, i: int, ball_home: int) -> int:
+        """The home a robot standing in the ball's home is read as standing in.
+
+        The carrier stands in the ball's previous home: in the discrete model a
+        dribble puts the ball in a new home and the robot in the ball's old one.
+        Any other robot (or the carrier before the ball has moved) stands in the
+        neighbour of the ball's home nearest to it.
+        """
+        came = self._ball_from
+        if self.ball.owner == i and came is not None and came in self._neighbour_sets[ball_home]:
+            return came
+        me = self.ours[i]
+        return min(self._neighbours[ball_home],
+                   key=lambda h: (self.centres[h - 1][0] - me.x) ** 2
+                   + (self.centres[h - 1][1] - me.y) ** 2)
+
+    def _act(self, i: int, choice: Choice, view: View, events: list[str]) -> None:
         me, ball, sp = self.ours[i], self.ball, self.config.physics
         has_ball = ball.owner == i
         kind = choice.kind
+        blocked = view.occupied if self._avoids[i] else ()
         if kind == "hold":
             return
         if kind == "move" and choice.robot_to is not None:
             cx, cy = self.centres[choice.robot_to - 1]
-            me.x, me.y = self._onto(*step_toward(me.x, me.y, cx, cy, sp.robot_speed))
+            self._run(me, cx, cy, sp.robot_speed, blocked)
             if has_ball:
                 self._carry(me, cx, cy)
             return
         if kind == "chase" or not has_ball:
             if i and kind != "chase" and ball.owner is not None:
                 return  # a teammate stays off a ball a robot of ours already carries
-            me.x, me.y = self._onto(*step_toward(me.x, me.y, ball.x, ball.y, sp.robot_speed))
+            self._run(me, ball.x, ball.y, sp.robot_speed, blocked)
             return
         if kind == "shoot":
             self._shoot(me, events)
@@ -293,8 +329,38 @@ class Match:
         else:
             assert choice.ball_to is not None
             tx, ty = self.centres[choice.ball_to - 1]
-        me.x, me.y = self._onto(*step_toward(me.x, me.y, tx, ty, sp.dribble_speed))
+        self._run(me, tx, ty, sp.dribble_speed, blocked)
         self._carry(me, tx, ty)
+
+    def _run(self, me: Agent, tx: float, ty: float, speed: float, blocked: tuple[int, ...]) -> None:
+        """Step toward a target; with ``blocked`` homes, turn aside rather than enter one."""
+        x, y = self._onto(*step_toward(me.x, me.y, tx, ty, speed))
+        if blocked:
+            here = self._cell(me.x, me.y)
+            there = self._cell(x, y)
+            if there != here and there in blocked:
+                x, y = self._steer(me, tx, ty, speed, here, blocked)
+        me.x, me.y = x, y
+
+    def _steer(self, me: Agent, tx: float, ty: float, speed: float, here: int,
+               blocked: tuple[int, ...]) -> tuple[float, float]:
+        # Turn the heading by growing angles, either way, until the step stays out
+        # of the occupied homes; if no heading does, wait a tick.
+        heading = math.atan2(ty - me.y, tx - me.x)
+        for turn in _TURNS:
+            a = heading + turn
+            x, y = self._onto(me.x + speed * math.cos(a), me.y + speed * math.sin(a))
+            cell = self._cell(x, y)
+            if cell == here or cell not in blocked:
+                return (x, y)
+        return (me.x, me.y)
+
+    def _cell(self, x: float, y: float) -> int:
+        """The grid home of a position on the field (the grid mapper's rule, in floats)."""
+        p, g = self.pitch, self.field
+        row = min(int((p.length - x) / p.cell_length), g.height - 1)
+        col = min(int((y + p.width / 2) / p.cell_width), g.width - 1)
+        return row * g.width + col + 1
 
     def _carry(self, me: Agent, tx: float, ty: float) -> None:
         # The ball sits just in front of its carrier, on the way to the target.
@@ -348,14 +414,19 @@ class Match:
         return None
 
     def _count_collisions(self, homes: list[int]) -> None:
+        # A collision: a robot of ours enters a home that, on the tick before, held
+        # another agent counted as an obstacle and not the ball (going into the ball's
+        # home is going for the ball, which the discrete model allows; the engine's
+        # ``occupied`` excludes it too).
         prev = self._prev_homes
         if prev is not None:
             for i in range(len(self.ours)):
                 if homes[i] != prev[i] and homes[i] in self._prev_occupied[i]:
                     self.collisions += 1
         self._prev_homes = homes
-        others = homes[:-1]
-        self._prev_occupied = [frozenset(h for j, h in enumerate(others) if j != i)
+        ball_home = homes[-1]
+        self._prev_occupied = [frozenset(homes[j] for j in self._obstacles
+                                         if j != i and homes[j] != ball_home)
                                for i in range(len(self.ours))]
 
     def _onto(self, x: float, y: float) -> tuple[float, float]:
@@ -365,20 +436,29 @@ class Match:
     # -- attacks -----------------------------------------------------------------
 
     def _kickoff(self) -> None:
-        """Place everyone for a new attack from the layout stream (same draws every attack)."""
+        """Place everyone for a new attack from the layout stream (same draws every attack).
+
+        The striker starts with the ball between 5% and 30% of the way from the
+        halfway line, anywhere across the middle 80% of the width; teammates start
+        in the same band, the keeper on its line, the defenders between 50% and 80%.
+        """
         rng, length, half = self.layout_rng, self.pitch.length, self.pitch.width / 2
-        u = rng.random((len(self.agents) + 1, 2)).tolist()
-        for agent, (a, b) in zip(self.agents, u, strict=False):
+        u = rng.random((len(self.agents), 2)).tolist()
+        for agent, (a, b) in zip(self.agents, u, strict=True):
             if agent.team == "us":
-                agent.x, agent.y = (0.02 + 0.2 * a) * length, (b * 2 - 1) * 0.8 * half
+                agent.x, agent.y = (0.05 + 0.25 * a) * length, (b * 2 - 1) * 0.8 * half
             elif agent.role == "keeper":
                 agent.x, agent.y = length - 1.0, 0.0
             else:
-                agent.x, agent.y = (0.55 + 0.3 * a) * length, (b * 2 - 1) * 0.6 * half
-        a, b = u[-1]
-        self.ball = Ball((0.2 + 0.4 * a) * length, (b * 2 - 1) * 0.8 * half)
+                agent.x, agent.y = (0.5 + 0.3 * a) * length, (b * 2 - 1) * 0.6 * half
+        for agent in self.agents:
+            agent.station = (agent.x, agent.y)
+        striker = self.ours[0]
+        off = self.config.physics.carry_offset
+        self.ball = Ball(striker.x + off, striker.y, owner=0)
         self._restart = False
         self._prev_homes = None
+        self._ball_home = self._ball_from = None
         self.attack_start = self.tick
 
     def _end(self, ending: Ending) -> None:
