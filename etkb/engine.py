@@ -56,7 +56,8 @@ from .parser import load_rule_file
 from .printer import format_condition, format_trace
 from .syntax import Goal, Home, Joint, Rule, RuleFile, Step
 
-__all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask", "Move"]
+__all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask", "Move",
+           "Target", "destination_tiers"]
 
 Move = Literal["walk", "dribble", "joint", "goal", "none"]
 
@@ -492,6 +493,41 @@ class Engine:
     def outcome(self, index: int, robot: int, ball: int) -> Decision:
         """The :class:`Decision` behind a batch entry (``outcome`` -1 means no rule)."""
         return self.outcomes[index] if index >= 0 else self._no_rule_decision(robot, ball)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One step of a trace, read for a robot and ball: the move and where each goes."""
+
+    move: Move
+    robot_to: int
+    ball_to: int | None
+    must_be_free: int | None
+    """the home that must be empty for the step to be legal (None: always legal)"""
+
+
+def destination_tiers(field: Field, rule: Rule, robot: int, ball: int
+                      ) -> tuple[tuple[Target, ...], ...]:
+    """The rule's ranked tiers as moves for this robot and ball, in printed order.
+
+    Steps this field cannot mean here are left out (see the module doc); a ``Goal``
+    trace gives one tier with the scoring move. Row 19 for robot 2, ball 6:
+    the joint (ball to 2), then ball to 3, 7, 11, 10, 5, 9.
+    """
+    adjacent = field.adjacent(robot, ball)
+    if rule.trace.is_goal:
+        ok = adjacent and ball in field.goals
+        return ((Target("goal", robot, ball, None),),) if ok else ()
+    out = []
+    for tier in rule.trace.ranked():
+        targets = []
+        for step in tier:
+            move = _resolve(field, robot, ball, adjacent, step)
+            if move is not None:
+                targets.append(Target(*move))
+        if targets:
+            out.append(tuple(targets))
+    return tuple(out)
 
 
 def _step_home(step: Step) -> int:

@@ -49,7 +49,7 @@ from .syntax import Comment, Condition, FieldHeader, Home, Joint, Rule, RuleFile
 
 __all__ = [
     "SCHEMA_VERSION", "DEFAULT_KB", "KnowledgeBase", "Source", "StoredRule", "ImportReport",
-    "KBDiff", "Why", "open_kb", "field_text", "parse_field_text", "condition_key",
+    "KBDiff", "Why", "open_kb", "same_field", "field_text", "parse_field_text", "condition_key",
 ]
 
 SCHEMA_VERSION = 1
@@ -72,6 +72,11 @@ def parse_field_text(text: str) -> Field:
     size, _, goals = text.partition(" goal ")
     w, _, h = size.partition("x")
     return Field(int(w), int(h), tuple(int(g) for g in goals.split()) or None)
+
+
+def same_field(a: Field, b: Field) -> bool:
+    """Fields equal as fields: size and goal homes (however the goals were given)."""
+    return (a.width, a.height, a.goals) == (b.width, b.height, b.goals)
 
 
 def _homes(values: Iterable[int]) -> str:
@@ -279,7 +284,7 @@ class KnowledgeBase:
                 ])
         self._check_version()
         self.field = parse_field_text(self._meta()["field"])
-        if requested is not None and requested != self.field:
+        if requested is not None and not same_field(requested, self.field):
             raise KnowledgeBaseError(f"{self.path}: written for the field {field_text(self.field)},"
                                      f" not {field_text(requested)}")
 
@@ -452,10 +457,8 @@ class KnowledgeBase:
             raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
 
     def _lint(self, rf: RuleFile) -> None:
-        try:
-            from . import lint  # written beside this module; optional until it exists
-        except ImportError:
-            return
+        from . import lint
+
         errors = _lint_errors(lint, rf)
         if errors:
             raise KnowledgeBaseError("nothing imported, the linter reports errors:\n"
@@ -475,7 +478,7 @@ class KnowledgeBase:
         header = rf.header
         if header is not None:
             theirs = Field(header.width, header.height, header.goals or None)
-            if theirs != self.field:
+            if not same_field(theirs, self.field):
                 raise KnowledgeBaseError(
                     f"nothing imported: {rf.path or 'the rule file'} is written for the field "
                     f"{field_text(theirs)}, the knowledge base for {field_text(self.field)}")
@@ -677,20 +680,8 @@ def _exploded(source: KnowledgeBase | RuleFile | str | Path
 
 
 def _lint_errors(lint: Any, rf: RuleFile) -> list[str]:
-    """Error-severity diagnostics of :mod:`etkb.lint` for ``rf``, as text lines."""
-    run = getattr(lint, "lint_rule_file", None) or getattr(lint, "lint", None)
-    if run is None:
-        return []
-    try:
-        diagnostics = run(rf)
-    except TypeError:
-        return []
-    out = []
-    for d in diagnostics:
-        severity = str(getattr(d, "severity", "error")).lower()
-        if "error" in severity:
-            out.append(str(d))
-    return out
+    """Error-severity diagnostics of :mod:`etkb.lint` for ``rf``, one line each."""
+    return [d.format() for d in lint.lint_rule_file(rf) if d.severity == "error"]
 
 
 def _now() -> str:
