@@ -114,3 +114,19 @@ def test_the_paper_count_rule_multiplies_ball_homes_by_the_sum_of_factorials():
     rule = parse_rule("row 4: robot 1 ball 9-10-13-14 -> <u>6-5</u>-2 count (1+1+1+1)×(2×1)=8")
     assert tie_sizes(rule.trace) == (2,)
     assert paper_count(rule.trace, len(rule.condition.balls)) == 8
+
+
+def test_the_committed_paper_findings_are_what_the_linter_finds_today():
+    from etkb.findings import findings, findings_markdown
+
+    assert (ROOT / "docs/paper-findings.md").read_text(encoding="utf-8") == findings_markdown()
+    f = findings()
+    assert f["errors"] == 0 and f["count_column_total"] == PAPER_TRACES
+
+
+def test_the_language_stage_writes_its_report_and_returns_its_numbers(tmp_path):
+    from etkb.findings import reproduce_stage
+
+    result = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    assert result["rows"] == PAPER_ROWS and result["errors"] == 0
+    assert all((tmp_path / name).exists() for name in result["files"])
