@@ -1,0 +1,276 @@
+"""``etkb kb ...``, ``etkb decide`` and ``etkb explain``: the knowledge base and the engine.
+
+The knowledge base is ``etkb.sqlite`` in the current folder unless ``--kb`` names
+another (:data:`etkb.kb.DEFAULT_KB`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from ..engine import Decision, Engine
+from ..errors import EtkbError
+from ..field import Field
+from ..kb import DEFAULT_KB, KnowledgeBase
+from ..paper import paper_rules_path
+from ..printer import format_rule
+from . import cli
+
+__all__ = ["kb", "decide", "explain"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _kb_option(f: F) -> F:
+    return click.option("--kb", "kb_path", default=DEFAULT_KB, show_default=True,
+                        type=click.Path(dir_okay=False),
+                        help="The knowledge-base file.")(f)
+
+
+def _json_option(f: F) -> F:
+    return click.option("--json", "as_json", is_flag=True, help="Print JSON.")(f)
+
+
+@contextmanager
+def _errors() -> Iterator[None]:
+    """Library errors and bad values become a CLI error: the message and exit status 1."""
+    try:
+        yield
+    except (EtkbError, ValueError, OSError) as err:
+        raise click.ClickException(str(err)) from None
+
+
+def _open(path: str, *, create: bool = False) -> KnowledgeBase:
+    if not create and not Path(path).exists():
+        raise click.ClickException(
+            f"{path}: no such knowledge base (create one with `etkb kb init --paper --kb {path}`,"
+            f" or give rules with --rules FILE)")
+    with _errors():
+        return KnowledgeBase(path, create=create)
+
+
+def _homes(values: tuple[str, ...]) -> tuple[int, ...]:
+    out = []
+    for v in values:
+        for part in v.replace(",", " ").split():
+            try:
+                out.append(int(part))
+            except ValueError:
+                raise click.BadParameter(f"must be home numbers, actual value: {part!r}",
+                                         param_hint="--occupied") from None
+    return tuple(out)
+
+
+def _print_json(data: object) -> None:
+    click.echo(json.dumps(data, indent=2, ensure_ascii=False))
+
+
+@cli.group()
+def kb() -> None:
+    """The knowledge base: an SQLite file of rules with their provenance.
+
+    Default file: etkb.sqlite in the current folder (--kb FILE for another).
+    """
+
+
+@kb.command("init")
+@_kb_option
+@click.option("--field", "field_spec", default="4x4", show_default=True,
+              help="Field size WxH (goal homes: the middle of the goal row).")
+@click.option("--paper", is_flag=True, help="Import the paper's Tables 2-17 as well.")
+def kb_init(kb_path: str, field_spec: str, paper: bool) -> None:
+    """Create a knowledge base (an existing one is opened and left as it is)."""
+    try:
+        w, h = (int(x) for x in field_spec.lower().split("x"))
+    except ValueError:
+        raise click.BadParameter(f"must be WxH, actual value: {field_spec!r}",
+                                 param_hint="--field") from None
+    with _errors():
+        existed = Path(kb_path).exists()
+        with KnowledgeBase(kb_path, field=Field(w, h)) as base:
+            if paper:
+                report = base.import_file(paper_rules_path())
+                click.echo(f"imported {report.added} rules from the paper's tables "
+                           f"({report.unchanged} already present)")
+            click.echo(f"{'opened' if existed else 'created'} {kb_path}: {len(base)} rules")
+
+
+@kb.command("import")
+@click.argument("files", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
+@_kb_option
+@click.option("--no-lint", is_flag=True, help="Import without running the linter first.")
+def kb_import(files: tuple[str, ...], kb_path: str, no_lint: bool) -> None:
+    """Import rule files, each in one transaction: all its rules or none."""
+    with _errors(), KnowledgeBase(kb_path) as base:
+        for f in files:
+            report = base.import_file(f, lint=not no_lint)
+            click.echo(f"{f}: {report.added} rules added, {report.unchanged} already present")
+
+
+@kb.command("export")
+@_kb_option
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write to this file.")
+@click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
+              show_default=True, help="Ties as <u>a-b</u> (paper) or [a-b] (plain).")
+def kb_export(kb_path: str, output: str | None, style: str) -> None:
+    """Write every rule as a rule file (to stdout, or --output)."""
+    base = _open(kb_path)
+    with _errors(), base:
+        text = base.export(output, style=style)
+    if output is None:
+        click.echo(text, nl=False)
+    else:
+        click.echo(f"wrote {output}")
+
+
+@kb.command("list")
+@_kb_option
+@click.option("--robot", type=int, help="Only rules for this robot home.")
+@click.option("--ball", type=int, help="With --robot: only rules for this ball home.")
+@click.option("--occupied", multiple=True,
+              help="With --robot and --ball: only rules whose condition holds.")
+@_json_option
+def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[str, ...],
+            as_json: bool) -> None:
+    """List stored rules (all, one robot's, or those matching a condition)."""
+    base = _open(kb_path)
+    with _errors(), base:
+        if ball is not None:
+            if robot is None:
+                raise click.UsageError("--ball needs --robot")
+            occ = _homes(occupied) if occupied else None
+            stored = base.query(robot, ball, occ)
+        else:
+            stored = base.rules(robot=robot)
+    if as_json:
+        _print_json([{"kb_id": s.id, "rule": format_rule(s.rule, "plain"),
+                      "source": s.source.describe(), "line": s.line,
+                      "q_values": None if s.q_values is None else list(s.q_values)}
+                     for s in stored])
+        return
+    for s in stored:
+        where = f"{s.source.file}:{s.line}" if s.source.kind == "file" else s.source.describe()
+        click.echo(f"{s.id:>5}  {format_rule(s.rule)}    [{where}]")
+
+
+@kb.command("stats")
+@_kb_option
+@_json_option
+def kb_stats(kb_path: str, as_json: bool) -> None:
+    """Rules per robot home, traces summarised, coverage, sources."""
+    base = _open(kb_path)
+    with _errors(), base:
+        stats = base.stats()
+    if as_json:
+        _print_json(stats)
+        return
+    click.echo(f"{stats['path']}: schema {stats['schema_version']}, field {stats['field']}")
+    click.echo(f"rules: {stats['rules']} ({stats['general_rules']} general, "
+               f"{stats['specific_rules']} with occupancy conditions; "
+               f"{stats['rules_from_files']} from rule files, {stats['learned_rules']} learned)")
+    click.echo(f"traces summarised (count column): {stats['traces_summarised']}")
+    click.echo("trace kinds: " + ", ".join(f"{k} {v}" for k, v in stats["trace_kinds"].items()))
+    per = stats["rules_per_robot"]
+    click.echo("rules per robot home: " + " ".join(f"{h}:{n}" for h, n in per.items()))
+    click.echo(f"coverage: {stats['covered']} of {stats['conditions']} robot/ball conditions "
+               f"have a general rule")
+    if stats["uncovered"]:
+        click.echo("uncovered: " + ", ".join(stats["uncovered"]))
+
+
+@kb.command("diff")
+@click.argument("other", type=click.Path(exists=True, dir_okay=False))
+@_kb_option
+def kb_diff(other: str, kb_path: str) -> None:
+    """What OTHER (a knowledge base or a rule file) adds (+), removes (-) or changes (~).
+
+    Exit status 0 when they answer every condition alike, 1 when they differ.
+    """
+    base = _open(kb_path)
+    with _errors(), base:
+        diff = base.diff(other)
+    for line in diff.lines():
+        click.echo(line)
+    if diff.empty:
+        click.echo("no differences")
+    else:
+        raise SystemExit(1)
+
+
+def _decide_options(f: F) -> F:
+    f = click.option("--json", "as_json", is_flag=True, help="Print JSON.")(f)
+    f = click.option("--rules", "rules_path", type=click.Path(exists=True, dir_okay=False),
+                     help="Decide from this rule file instead of a knowledge base.")(f)
+    f = _kb_option(f)
+    f = click.option("--occupied", multiple=True,
+                     help="Occupied homes (repeat, or '6,7').")(f)
+    f = click.option("--ball", type=int, required=True, help="The ball's home.")(f)
+    f = click.option("--robot", type=int, required=True, help="The robot's home.")(f)
+    return f
+
+
+def _show(d: Decision) -> str:
+    if not d.legal:
+        head = "no legal move"
+    elif d.goal:
+        head = f"Goal: score from home {d.robot}"
+    elif d.ball_to is None:
+        head = f"move the robot to {d.robot_to}"
+    else:
+        head = f"dribble: the ball to {d.ball_to}, the robot to {d.robot_to}"
+    return f"{head}\n{d.explanation}"
+
+
+@cli.command()
+@_decide_options
+@click.option("--learn", is_flag=True,
+              help="On a miss, learn a rule and store it in the knowledge base.")
+def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
+           rules_path: str | None, as_json: bool, learn: bool) -> None:
+    """Where the robot goes now: the move, the rule that fired, and why."""
+    occ = _homes(occupied)
+    with _errors():
+        if rules_path is not None:
+            if learn:
+                raise click.UsageError("--learn stores rules in a knowledge base, not --rules")
+            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ)
+        else:
+            with _open(kb_path) as base:
+                if learn:
+                    from ..learning import LearningDecider
+
+                    d = LearningDecider(base).decide(robot, ball, occ)
+                else:
+                    d = base.engine().decide(robot, ball, occ)
+    if as_json:
+        _print_json(d.as_dict())
+    else:
+        click.echo(_show(d))
+
+
+@cli.command()
+@_decide_options
+def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
+            rules_path: str | None, as_json: bool) -> None:
+    """Why: the decision, the rule behind it, where it came from and its values."""
+    occ = _homes(occupied)
+    with _errors():
+        if rules_path is not None:
+            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ)
+            if as_json:
+                _print_json({"decision": d.as_dict()})
+            else:
+                click.echo(_show(d))
+            return
+        with _open(kb_path) as base:
+            why = base.explain(robot, ball, occ)
+    if as_json:
+        _print_json(why.as_dict())
+    else:
+        click.echo(why.text())
