@@ -155,7 +155,7 @@ def _hungarian(a: Array, b: Array) -> NDArray[np.int64]:
     return perm
 
 
-def _fit_map(src: Array, dst: Array, transform: Transform) -> Array:
+def _fit_map(src: Array, dst: Array, transform: str) -> Array:
     if transform == "projective" and len(src) >= 4:
         return homography(src, dst)
     A, *_ = np.linalg.lstsq(np.c_[src, np.ones(len(src))], dst, rcond=None)
@@ -221,7 +221,7 @@ def _nearest(a: Array, b: Array) -> NDArray[np.int64]:
     return np.argmin(_sq_dist(a, b), axis=1)  # type: ignore[no-any-return]
 
 
-def _trimmed_fit(src: Array, dst: Array, transform: Transform) -> Array:
+def _trimmed_fit(src: Array, dst: Array, transform: str) -> Array:
     """Least-squares map, refitted on the 75 % of pairs with the smallest residuals."""
     M = _fit_map(src, dst, transform)
     r = ((_apply(M, src) - dst) ** 2).sum(1)
