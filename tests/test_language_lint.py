@@ -121,3 +121,11 @@ def test_a_binary_file_is_one_E002(tmp_path):
 
 def test_a_home_the_condition_says_is_occupied_may_be_left_out():
     assert codes("rule: robot 1 ball 12 occupied 6 -> 2-5\n") == []
+
+
+def test_every_code_is_documented_in_the_language_guide():
+    from pathlib import Path
+
+    guide = (Path(__file__).resolve().parent.parent / "docs/language.md").read_text()
+    for code, info in CODES.items():
+        assert f"### {code} " in guide, f"{code} ({info.summary}) is not documented"
