@@ -467,28 +467,30 @@ class Engine:
             raise ValueError(f"occupied_mask must have the shape of robots {r.shape}, "
                              f"actual value: {m.shape}")
         m = np.ascontiguousarray(m.astype(np.uint64, copy=False))
-        r = r.astype(np.int64, copy=False)
-        b = b.astype(np.int64, copy=False)
-        bad = _first_bad(r, b, m, size)
-        if bad is not None:
-            name, i, value = bad
-            what = {
-                "robots": f"robots must be homes 1..{size} of the field",
-                "balls": f"balls must be homes 1..{size} of the field",
-                "same": "balls must be on another home than the robot",
-                "occupied_mask": f"occupied_mask must set only bits 0..{size - 1}",
-                "own": "occupied_mask must not mark the robot's or the ball's own home",
-            }[name]
-            raise ValueError(f"{what}, actual value at index {i}: {value!r}")
+        r = np.ascontiguousarray(r.astype(np.int64, copy=False))
+        b = np.ascontiguousarray(b.astype(np.int64, copy=False))
         arrays = self._batch_arrays()
-        out = np.empty(r.shape[0], dtype=np.int32)
-        _kernel(r, b, m, self._stride, *arrays[:7], len(self.outcomes), out)
-        o_robot, o_ball, o_legal, o_goal, o_rule, o_tier = arrays[7:]
-        return BatchDecisions(
-            legal=o_legal[out], robot_to=o_robot[out], ball_to=o_ball[out], goal=o_goal[out],
-            rule=o_rule[out], tier=o_tier[out], outcome=np.where(out < len(self.outcomes),
-                                                                 out, -1),
-        )
+        n = r.shape[0]
+        outs = (np.empty(n, np.int32), np.empty(n, np.int16), np.empty(n, np.int16),
+                np.empty(n, np.bool_), np.empty(n, np.bool_), np.empty(n, np.int32),
+                np.empty(n, np.int16))
+        # One compiled pass checks every entry and decides it; the first bad entry stops it.
+        bad = np.zeros(2, dtype=np.int64)
+        _kernel(r, b, m, size, self._stride, *arrays, len(self.outcomes), *outs, bad)
+        if bad[0]:
+            kind, i = int(bad[0]), int(bad[1])
+            value = {1: r, 2: b, 3: b, 4: m, 5: m}[kind][i]
+            what = {
+                1: f"robots must be homes 1..{size} of the field",
+                2: f"balls must be homes 1..{size} of the field",
+                3: "balls must be on another home than the robot",
+                4: f"occupied_mask must set only bits 0..{size - 1}",
+                5: "occupied_mask must not mark the robot's or the ball's own home",
+            }[kind]
+            raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")
+        outcome, robot_to, ball_to, legal, goal, rule, tier = outs
+        return BatchDecisions(legal=legal, robot_to=robot_to, ball_to=ball_to, goal=goal,
+                              rule=rule, tier=tier, outcome=outcome)
 
     def outcome(self, index: int, robot: int, ball: int) -> Decision:
         """The :class:`Decision` behind a batch entry (``outcome`` -1 means no rule)."""
@@ -555,37 +557,38 @@ def _resolve(f: Field, robot: int, ball: int, adjacent: bool, step: Step
     return ("walk", h, None, h)
 
 
-def _first_bad(r: np.ndarray, b: np.ndarray, m: np.ndarray, size: int
-               ) -> tuple[str, int, object] | None:
-    for name, a in (("robots", r), ("balls", b)):
-        wrong = (a < 1) | (a > size)
-        if wrong.any():
-            i = int(np.argmax(wrong))
-            return name, i, int(a[i])
-    same = r == b
-    if same.any():
-        i = int(np.argmax(same))
-        return "same", i, int(b[i])
-    if size < 64:
-        wrong = (m >> np.uint64(size)) != 0
-        if wrong.any():
-            i = int(np.argmax(wrong))
-            return "occupied_mask", i, int(m[i])
+def _kernel_py(r, b, m, size, stride, pair_start, r_occ, r_free, r_start, r_none,  # type: ignore[no-untyped-def]  # noqa: E501
+               c_bit, c_out, o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
+               out, out_robot, out_ball, out_legal, out_goal, out_rule, out_tier, bad):
+    """The batch loop: check, look up, scan; compiled by numba (runs as Python without it).
+
+    ``bad`` receives ``(kind, index)`` of the first bad entry: 1 robot off the field,
+    2 ball off the field, 3 robot on the ball's home, 4 mask bits past the field,
+    5 mask marking the robot's or the ball's home.
+    """
     one = np.uint64(1)
-    own = ((m >> (r - 1).astype(np.uint64)) & one) | ((m >> (b - 1).astype(np.uint64)) & one)
-    if own.any():
-        i = int(np.argmax(own != 0))
-        return "own", i, int(m[i])
-    return None
-
-
-def _kernel_py(r, b, m, stride, pair_start, r_occ, r_free, r_start, r_none,  # type: ignore[no-untyped-def]
-               c_bit, c_out, no_rule, out):
-    """The batch loop; compiled by numba (the same code runs without it)."""
+    high = np.uint64(0) if size >= 64 else ~((one << np.uint64(size)) - one)
     for i in range(r.shape[0]):
-        p = r[i] * stride + b[i]
+        robot = r[i]
+        ball = b[i]
         mask = m[i]
-        res = no_rule
+        if robot < 1 or robot > size:
+            bad[0], bad[1] = 1, i
+            return
+        if ball < 1 or ball > size:
+            bad[0], bad[1] = 2, i
+            return
+        if robot == ball:
+            bad[0], bad[1] = 3, i
+            return
+        if mask & high:
+            bad[0], bad[1] = 4, i
+            return
+        if (mask >> np.uint64(robot - 1)) & one or (mask >> np.uint64(ball - 1)) & one:
+            bad[0], bad[1] = 5, i
+            return
+        p = robot * stride + ball
+        res = n_outcomes
         for k in range(pair_start[p], pair_start[p + 1]):
             occ = r_occ[k]
             if (occ & mask) == occ and (r_free[k] & mask) == 0:
@@ -595,7 +598,13 @@ def _kernel_py(r, b, m, stride, pair_start, r_occ, r_free, r_start, r_none,  # t
                         res = c_out[c]
                         break
                 break
-        out[i] = res
+        out[i] = res if res < n_outcomes else -1
+        out_robot[i] = o_robot[res]
+        out_ball[i] = o_ball[res]
+        out_legal[i] = o_legal[res]
+        out_goal[i] = o_goal[res]
+        out_rule[i] = o_rule[res]
+        out_tier[i] = o_tier[res]
 
 
 _kernel: Callable[..., None]
