@@ -17,7 +17,7 @@ import numpy as np
 from .mdp import HalfFieldMDP, Tables
 
 __all__ = ["DEFAULT_GAMMA", "value_iteration", "greedy_values", "optimal_actions",
-           "percent_optimal", "reachable"]
+           "percent_optimal", "reachable", "Scorer"]
 
 DEFAULT_GAMMA = 1.0
 """The discount the reference uses by default.
@@ -93,6 +93,22 @@ def optimal_actions(q_star: np.ndarray, tables: Tables, tol: float = _TOL) -> np
     return tables.mask & np.isfinite(q_star) & (q_star >= v - tol * scale)
 
 
+class Scorer:
+    """:func:`percent_optimal` against one fixed Q*, with the optimal actions precomputed."""
+
+    def __init__(self, q_star: np.ndarray, tables: Tables) -> None:
+        self.states = tables.starts[np.isfinite(q_star[tables.starts].max(axis=1))]
+        self.mask = tables.mask[self.states]
+        self.bad = self.mask & ~optimal_actions(q_star, tables)[self.states]
+
+    def __call__(self, q: np.ndarray) -> float:
+        if self.states.size == 0:
+            return 100.0
+        qm = np.where(self.mask, q[self.states], -np.inf)
+        greedy = qm == qm.max(axis=1, keepdims=True)
+        return float(100.0 * (~np.any(greedy & self.bad, axis=1)).mean())
+
+
 def percent_optimal(q: np.ndarray, q_star: np.ndarray, tables: Tables) -> float:
     """% of non-terminal states (goal in reach) whose greedy actions of ``q`` are all optimal.
 
@@ -100,11 +116,4 @@ def percent_optimal(q: np.ndarray, q_star: np.ndarray, tables: Tables) -> float:
     (exact float equality: a learned table rarely ties, and when it does every tied
     action must be optimal).
     """
-    states = tables.starts[np.isfinite(q_star[tables.starts].max(axis=1))]
-    if states.size == 0:
-        return 100.0
-    qm = np.where(tables.mask[states], q[states], -np.inf)
-    greedy = qm == qm.max(axis=1, keepdims=True)
-    best = optimal_actions(q_star, tables)[states]
-    ok = ~np.any(greedy & ~best, axis=1)
-    return float(100.0 * ok.mean())
+    return Scorer(q_star, tables)(q)

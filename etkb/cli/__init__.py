@@ -26,6 +26,7 @@ def cli() -> None:
 def _register() -> None:
     # Importing a command module registers its commands on ``cli``.
     from . import lang, pipeline  # noqa: F401
+    from . import learn  # noqa: F401
     from . import kb  # noqa: F401
 
 
