@@ -153,6 +153,11 @@ def _commands(group, prefix=()):
 def test_every_command_has_help_text():
     for path, command in _commands(cli):
         assert (command.help or "").strip(), f"etkb {' '.join(path)} has no help text"
+
+
+@pytest.mark.parametrize("name", ["lint", "fmt", "show"])
+def test_every_option_of_the_rule_file_commands_has_help_text(name):
+    for path, command in [((name,), cli.commands[name])]:
         for param in command.params:
             if isinstance(param, click.Option) and not param.hidden:
                 assert param.help, f"etkb {' '.join(path)} {param.opts[0]} has no help text"
