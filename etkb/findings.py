@@ -51,6 +51,7 @@ def findings() -> dict[str, Any]:
             by_code[d.code].add(rule.id)
     printed = load_paper_rules()
     corrected = load_paper_rules(corrected=True)
+    uncovered = [d for d in lint_file(paper_rules_path(), coverage=True) if d.code == "W601"]
 
     def total(rule_file: Any, fn: Any) -> int:
         return sum(fn(r.trace, len(r.condition.balls)) for r in rule_file.rules)
@@ -66,6 +67,8 @@ def findings() -> dict[str, Any]:
         "count_rule_total_corrected": total(corrected, paper_count),
         "orderings_total_corrected": total(corrected, orderings),
         "errata": len(load_errata()),
+        "conditions": 16 * 15,
+        "conditions_without_rule": [d.message.removeprefix("no rule for ") for d in uncovered],
     }
 
 
@@ -167,6 +170,10 @@ def findings_markdown() -> str:
         "ball 5 alone is the more specific statement and comes first, and the engine "
         "takes the first of equally specific rules: it follows row 206, which is what "
         "row 206 says.",
+        f"- **Coverage (W601, `{COMMAND} --coverage`)**: of the {f['conditions']} "
+        "conditions of the 4 × 4 field (robot home, ball home, robot ≠ ball), "
+        f"{len(f['conditions_without_rule'])} have no row: "
+        f"{'; '.join(f['conditions_without_rule'])}.",
         "- **An underline inside a number** (row 80): the text prints `-1<u>2-8</u>-`, "
         "which does not parse; it is `<u>12-8</u>`. This one correction is applied in "
         "the transcription itself (errata, `applied = true`).",
