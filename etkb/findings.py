@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .counting import orderings, paper_count
-from .lint import CODES, Diagnostic, lint_file
+from .lint import CODES, Diagnostic, field_of, lint_file
 from .paper import load_errata, load_paper_rules, paper_rules_path
 from .printer import format_count, format_trace
 from .syntax import Rule
@@ -67,7 +67,7 @@ def findings() -> dict[str, Any]:
         "count_rule_total_corrected": total(corrected, paper_count),
         "orderings_total_corrected": total(corrected, orderings),
         "errata": len(load_errata()),
-        "conditions": 16 * 15,
+        "conditions": field_of(printed).size * (field_of(printed).size - 1),
         "conditions_without_rule": [d.message.removeprefix("no rule for ") for d in uncovered],
     }
 
@@ -171,7 +171,7 @@ def findings_markdown() -> str:
         "takes the first of equally specific rules: it follows row 206, which is what "
         "row 206 says.",
         f"- **Coverage (W601, `{COMMAND} --coverage`)**: of the {f['conditions']} "
-        "conditions of the 4 × 4 field (robot home, ball home, robot ≠ ball), "
+        "conditions of the field (robot home, ball home, robot ≠ ball), "
         f"{len(f['conditions_without_rule'])} have no row: "
         f"{'; '.join(f['conditions_without_rule'])}.",
         "- **An underline inside a number** (row 80): the text prints `-1<u>2-8</u>-`, "

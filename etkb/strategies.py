@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
+from .counting import canonical_count
+from .field import DEFAULT_FIELD, Field
 from .parser import MAX_NUMBER_DIGITS
 from .syntax import (
     Blank,
@@ -40,7 +42,7 @@ from .syntax import (
 __all__ = [
     "numbers", "homes", "joints", "steps", "ties", "blocks", "items", "traces",
     "expressions", "counts", "conditions", "comments", "rules", "headers", "entries",
-    "rule_files", "field_homes",
+    "rule_files", "field_homes", "field_rules",
 ]
 
 BIG = 10**MAX_NUMBER_DIGITS - 1
@@ -141,3 +143,32 @@ def rule_files(max_value: int = BIG) -> st.SearchStrategy[RuleFile]:
 def field_homes(size: int = 16) -> st.SearchStrategy[int]:
     """Homes of a field of ``size`` homes (for rules that should lint clean of range errors)."""
     return st.integers(1, size)
+
+
+@st.composite
+def field_rules(draw: st.DrawFn, field: Field = DEFAULT_FIELD) -> Rule:
+    """A rule that lints clean on ``field``: every neighbour ranked once, ties drawn
+    at random, a joint move for the robot's home when it is next to the ball, and
+    the count column the paper's rule gives."""
+    robot = draw(st.sampled_from(list(field.homes)))
+    ball = draw(st.sampled_from([h for h in field.homes if h != robot]))
+    adjacent = field.adjacent(robot, ball)
+    if adjacent and ball in field.goals:
+        trace = Trace((Goal(),))
+    else:
+        anchor = ball if adjacent else robot
+        order = draw(st.permutations(sorted(field.neighbours(anchor))))
+        steps_: list[Home | Joint] = [Joint(robot, ball) if h == robot else Home(h)
+                                      for h in order]
+        cuts = draw(st.lists(st.integers(1, 3), min_size=len(steps_), max_size=len(steps_)))
+        ranked: list[Home | Joint | Tie] = []
+        i = 0
+        for k in cuts:
+            if i >= len(steps_):
+                break
+            group = steps_[i:i + k]
+            ranked.append(Tie(tuple(group)) if len(group) > 1 else group[0])
+            i += k
+        trace = Trace(tuple(ranked))
+    return Rule(Condition(robot, (ball,)), trace, draw(st.one_of(st.none(), numbers(999))),
+                canonical_count(trace, 1))

@@ -3,9 +3,13 @@
 from collections import Counter
 
 import pytest
+from hypothesis import given, settings
 
+from etkb import strategies as s
+from etkb.field import Field
 from etkb.lint import CODES, lint_file, lint_text
 from etkb.paper import paper_rules_path
+from etkb.printer import format_rule
 
 
 def codes(text, **kw):
@@ -129,3 +133,15 @@ def test_every_code_is_documented_in_the_language_guide():
     guide = (Path(__file__).resolve().parent.parent / "docs/language.md").read_text()
     for code, info in CODES.items():
         assert f"### {code} " in guide, f"{code} ({info.summary}) is not documented"
+
+
+@settings(max_examples=150, deadline=None)
+@given(rule=s.field_rules())
+def test_a_rule_that_ranks_every_neighbour_with_the_papers_count_lints_clean(rule):
+    assert lint_text(format_rule(rule) + "\n") == []
+
+
+@settings(max_examples=50, deadline=None)
+@given(rule=s.field_rules(Field(5, 3)))
+def test_lint_reads_the_field_from_the_header(rule):
+    assert lint_text("field 5x3\n" + format_rule(rule) + "\n") == []
