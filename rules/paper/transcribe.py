@@ -93,18 +93,29 @@ def read_rows(paper: str) -> tuple[list[Row], list[Erratum]]:
         printed = _trace(trace)
         fixed = _SPLIT_NUMBER.sub(lambda m: f"<u>{m.group(1)}{m.group(2)}", printed)
         if fixed != printed:
-            errata.append(Erratum(
-                int(number), "underline-inside-number", printed, fixed,
-                "The underline starts inside a home number: the PDF prints "
-                f"'{_SPLIT_NUMBER.search(printed).group(0)}', which is not a trace "  # type: ignore[union-attr]
-                "(two homes with no '-' between them). The digits belong together "
-                "as one home under the underline, which also gives the row the "
-                "three tie groups its count column lists. Applied in tables.etr, "
-                "because the printed text does not parse.",
-                True,
-            ))
+            errata.append(_inside_number(int(number), printed, fixed, _count(count)))
         rows.append(Row(int(number), int(robot), balls, fixed, _count(count), printed, table))
     return rows, errata
+
+
+def _inside_number(row: int, printed: str, fixed: str, count: str) -> Erratum:
+    glitch = _SPLIT_NUMBER.search(printed)
+    assert glitch is not None
+    rule = parse_rule(f"rule: robot 1 ball 2 -> {fixed} count {count}")
+    split = implied_split(rule.count)
+    groups = " | ".join("-".join(str(m.number) for m in t.members)  # type: ignore[union-attr]
+                        for t in rule.trace.ties())
+    agrees = (f"The corrected tie groups {groups} are the ones the count column "
+              f"{count} lists. " if split is not None and split.groups == tie_sizes(rule.trace)
+              else "")
+    return Erratum(
+        row, "underline-inside-number", printed, fixed,
+        f"The underline starts inside a home number: the text prints '{glitch.group(0)}', "
+        "which is not a trace (two homes with no '-' between them). The digits belong "
+        f"together as one home under the underline. {agrees}Applied in tables.etr, "
+        "because the printed text does not parse.",
+        True,
+    )
 
 
 def merged_underlines(rows: list[Row]) -> list[Erratum]:
