@@ -28,6 +28,7 @@ def _register() -> None:
     from . import lang, pipeline  # noqa: F401
     from . import learn  # noqa: F401
     from . import kb  # noqa: F401
+    from . import match  # noqa: F401
 
 
 _register()

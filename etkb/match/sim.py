@@ -260,7 +260,8 @@ class Match:
         for agent, behaviour in zip(self.rivals, self._behaviour, strict=True):
             tx, ty = behaviour(ball_xy, ball_pts, carrier, self.pitch, agent.station)
             speed = sp.keeper_speed if agent.role == "keeper" else sp.defender_speed
-            agent.x, agent.y = self._onto(*step_toward(agent.x, agent.y, tx, ty, speed))
+            # Targets lie on the field and the field is convex: no clipping needed.
+            agent.x, agent.y = step_toward(agent.x, agent.y, tx, ty, speed)
 
         ending = self._ball(bx0, by0, events)
         record = None
@@ -334,7 +335,7 @@ class Match:
 
     def _run(self, me: Agent, tx: float, ty: float, speed: float, blocked: tuple[int, ...]) -> None:
         """Step toward a target; with ``blocked`` homes, turn aside rather than enter one."""
-        x, y = self._onto(*step_toward(me.x, me.y, tx, ty, speed))
+        x, y = step_toward(me.x, me.y, tx, ty, speed)  # on the field: targets are
         if blocked:
             here = self._cell(me.x, me.y)
             there = self._cell(x, y)
@@ -396,9 +397,13 @@ class Match:
         if outcome != "rolling":
             return outcome
         # Rivals challenge first: a ball within reach of a rival's run this tick.
+        moved = abs(ball.x - bx0) + abs(ball.y - by0)
         for agent in self.rivals:
             keeper = agent.role == "keeper"
             reach = sp.catch_radius if keeper else sp.tackle_radius
+            # Cheap rejection first: too far from the ball's end point to touch its path.
+            if abs(agent.x - ball.x) + abs(agent.y - ball.y) > 2 * reach + moved:
+                continue
             if segment_distance(agent.x, agent.y, bx0, by0, ball.x, ball.y) <= reach:
                 p = sp.catch_probability if keeper else sp.tackle_probability
                 if float(self.play_rng.random()) < p:

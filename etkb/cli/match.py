@@ -1,0 +1,164 @@
+"""``etkb match`` and ``etkb match compare``: play a match and watch it; measure it."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ..errors import EtkbError
+from ..match.compare import Comparison, compare, comparison_table
+from ..match.play import KINDS, SCENARIOS, play_match, write_match
+from ..match.sim import ENDINGS, MatchConfig
+from . import cli
+
+__all__ = ["match", "match_compare"]
+
+
+def _config(ticks: int, scenario: str, teammates: int) -> MatchConfig:
+    try:
+        return MatchConfig(ticks=ticks, rivals=SCENARIOS[scenario], teammates=teammates)
+    except ValueError as err:
+        raise click.ClickException(str(err)) from None
+
+
+def _bar(length: int, label: str, show: bool) -> Any:
+    # Only on a terminal: piped output stays clean.
+    return click.progressbar(length=length, label=label, file=sys.stderr,
+                             hidden=not show or length < 2 or not sys.stderr.isatty())
+
+
+@cli.group(invoke_without_command=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the match: the same seed plays the same match.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("out/match"), show_default=True,
+              help="Folder for match.json (every tick) and replay.html (the page).")
+@click.option("--ticks", type=click.IntRange(min=1), default=600, show_default=True,
+              help="Length of the match in ticks (100 ms each).")
+@click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
+              help="How our robots decide: kb (rules + learning on a miss), engine (rules "
+                   "only), straight, random.")
+@click.option("--rivals", "scenario", type=click.Choice(sorted(SCENARIOS)), default="mixed",
+              show_default=True, help="The rivals' line-up (see docs/match.md).")
+@click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
+              help="Robots of ours besides the striker.")
+@click.option("--rules", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Rule file to decide with (default: the paper's Tables 2-17).")
+@click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Knowledge base file to decide from and grow (created from --rules if "
+                   "missing; default: a fresh one in the output folder).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@click.pass_context
+def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
+          teammates: int, rules: str | None, kb_path: Path | None, as_json: bool) -> None:
+    """Play a seeded match on the half field and write its replay page and log.
+
+    Our robots map their positions to place homes every tick and decide with the
+    knowledge base (learning a rule on a miss); the rivals follow the behaviours of
+    the chosen line-up. Open OUT/replay.html in a browser to watch it.
+    """
+    if ctx.invoked_subcommand is not None:
+        return
+    config = _config(ticks, scenario, teammates)
+    out.mkdir(parents=True, exist_ok=True)
+    if decider == "kb" and kb_path is None:
+        kb_path = out / "kb.sqlite"
+        if kb_path.exists():
+            kb_path.unlink()  # a fresh knowledge base each run, so the match is reproducible
+    try:
+        with _bar(ticks, "playing", not as_json) as bar:
+            run = play_match(seed, decider=decider, config=config, rules=rules, kb_path=kb_path,
+                             progress=bar.update)
+        paths = write_match(out, run, title=f"etkb match ({scenario})")
+    except (EtkbError, ValueError, OSError) as err:
+        raise click.ClickException(str(err)) from None
+    summary = run.summary()
+    if as_json:
+        click.echo(json.dumps({"summary": summary, "scenario": scenario,
+                               "files": {k: str(p) for k, p in paths.items()}}, indent=2))
+        return
+    r = run.result
+    click.echo(f"seed {seed}, {ticks} ticks, decider {decider}, rivals {scenario} "
+               f"({', '.join(config.rivals)}), teammates {teammates}")
+    click.echo(f"goals: {r.goals} in {r.attacks} attacks (goal rate {r.goal_rate:.3f})")
+    click.echo("attacks ended by: " + ", ".join(f"{e} {r.endings[e]}" for e in ENDINGS
+                                                if r.endings[e]))
+    click.echo(f"collisions with occupied homes: {r.collisions}; decisions: {r.decisions}, "
+               f"with no legal move: {r.holds}")
+    if run.kb_rules_before is not None:
+        click.echo(f"knowledge base: {r.hits} hits, {r.misses} misses; grew from "
+                   f"{run.kb_rules_before} to {run.kb_rules_after} rules")
+        for e in run.learned:
+            what = e["rule"] or e["detail"]
+            click.echo(f"  miss ({e['reason']}) robot {e['robot']} ball {e['ball']} occupied "
+                       f"{e['occupied'] or 'none'}: {e['outcome']}: {what}")
+    click.echo(f"replay: {paths['replay']}")
+    click.echo(f"log:    {paths['log']}")
+
+
+@match.command("compare")
+@click.option("--matches", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Seeded matches per decider and line-up.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Match k plays seed SEED + k.")
+@click.option("--ticks", type=click.IntRange(min=1), default=200, show_default=True,
+              help="Length of each match in ticks.")
+@click.option("--rivals", "scenarios", type=click.Choice(sorted(SCENARIOS)), multiple=True,
+              help="Line-up(s) to play against (repeatable; default: all).")
+@click.option("--decider", "deciders", type=click.Choice(KINDS), multiple=True,
+              help="Decider kind(s) to compare (repeatable; default: all).")
+@click.option("--teammates", type=click.IntRange(0, 4), default=0, show_default=True,
+              help="Robots of ours besides the striker.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: one per decider, at most the CPUs).")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Also write comparison.json and comparison.md here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
+def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
+                  deciders: tuple[str, ...], teammates: int, workers: int | None,
+                  out: Path | None, as_json: bool) -> None:
+    """Compare the knowledge base with the baselines over many seeded matches.
+
+    Every decider plays the same matches; the table gives goal rate, ticks to goal,
+    collisions with occupied homes and knowledge-base hits and misses.
+    """
+    names = scenarios or tuple(sorted(SCENARIOS))
+    kinds = deciders or KINDS
+    results: list[Comparison] = []
+    try:
+        with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
+            for name in names:
+                results.append(compare(matches, seed=seed, config=_config(ticks, name, teammates),
+                                       deciders=kinds, workers=workers, scenario=name,
+                                       progress=bar.update))
+    except (EtkbError, ValueError, OSError) as err:
+        raise click.ClickException(str(err)) from None
+    command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
+               + "".join(f" --rivals {n}" for n in scenarios)
+               + "".join(f" --decider {k}" for k in deciders)
+               + (f" --teammates {teammates}" if teammates else ""))
+    md = comparison_markdown(results, command)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "comparison.json").write_text(json.dumps(
+            {"command": command, "comparisons": [c.as_dict() for c in results]}, indent=2) + "\n")
+        (out / "comparison.md").write_text(md + "\n")
+    if as_json:
+        click.echo(json.dumps({"command": command,
+                               "comparisons": [c.as_dict() for c in results]}, indent=2))
+    else:
+        click.echo(md)
+
+
+def comparison_markdown(results: list[Comparison], command: str) -> str:
+    """Every line-up's table, with the command that makes them."""
+    parts = [f"`{command}`", ""]
+    for c in results:
+        rivals = ", ".join(c.config.rivals)
+        parts += [f"**{c.scenario}** ({rivals}; {c.matches} matches of {c.config.ticks} ticks, "
+                  f"{c.seconds:.1f} s)", "", comparison_table(c), ""]
+    return "\n".join(parts).rstrip()

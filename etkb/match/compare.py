@@ -1,0 +1,268 @@
+"""The engine against the baselines over many seeded matches (paper: Section 4, fourth stage).
+
+The paper claims "online experience and high decision-making power in the face of
+new situations". :func:`compare` measures it: every decider kind plays the same
+seeded matches (match ``k`` of a comparison from ``seed`` plays seed ``seed + k``,
+so ``etkb match --seed <seed + k>`` replays it), and each row of the result gives
+
+- the goal rate (goals per finished attack) and goals per match;
+- ticks to goal (mean and median over the goals);
+- collisions: entries of a robot of ours into a home another agent occupied,
+  per match;
+- knowledge-base hits and misses, the rules learned, and the decisions with no
+  legal move (``holds``).
+
+The ``kb`` decider keeps one knowledge base through the whole series, as a robot
+that learns while it plays would: the misses of match 1 are hits in match 2. The
+comparison reports how the knowledge base grew. Each decider kind runs in its own
+worker process when ``workers`` > 1 (the matches of one kind run in order).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import statistics
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .play import KINDS, play_match
+from .sim import ENDINGS, MatchConfig, MatchResult
+
+__all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table"]
+
+
+@dataclass(frozen=True)
+class DeciderSummary:
+    """One decider kind over the matches of a comparison."""
+
+    decider: str
+    matches: int
+    attacks: int
+    goals: int
+    goal_rate: float
+    """goals per finished attack"""
+    goals_per_match: float
+    ticks_to_goal_mean: float | None
+    ticks_to_goal_median: float | None
+    collisions_per_match: float
+    collisions: int
+    decisions: int
+    hits: int
+    misses: int
+    learned: int
+    holds: int
+    endings: dict[str, int]
+    kb_rules_before: int | None = None
+    kb_rules_after: int | None = None
+    seconds: float = 0.0
+    """wall time of this decider's matches"""
+
+
+def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | None = None,
+              kb_after: int | None = None, learned: int = 0, seconds: float = 0.0
+              ) -> DeciderSummary:
+    """Pool the results of one decider's matches."""
+    n = len(results)
+    attacks = sum(r.attacks for r in results)
+    goals = sum(r.goals for r in results)
+    ttg = [t for r in results for t in r.ticks_to_goal]
+    collisions = sum(r.collisions for r in results)
+    endings: dict[str, int] = {e: sum(r.endings.get(e, 0) for r in results) for e in ENDINGS}
+    return DeciderSummary(
+        decider=decider, matches=n, attacks=attacks, goals=goals,
+        goal_rate=goals / attacks if attacks else 0.0,
+        goals_per_match=goals / n if n else 0.0,
+        ticks_to_goal_mean=statistics.fmean(ttg) if ttg else None,
+        ticks_to_goal_median=float(statistics.median(ttg)) if ttg else None,
+        collisions_per_match=collisions / n if n else 0.0, collisions=collisions,
+        decisions=sum(r.decisions for r in results), hits=sum(r.hits for r in results),
+        misses=sum(r.misses for r in results), learned=learned,
+        holds=sum(r.holds for r in results), endings=endings,
+        kb_rules_before=kb_before, kb_rules_after=kb_after, seconds=seconds,
+    )
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The deciders side by side over the same seeded matches."""
+
+    seed: int
+    matches: int
+    config: MatchConfig
+    rows: tuple[DeciderSummary, ...]
+    seconds: float
+    scenario: str = ""
+    learned_rules: tuple[str, ...] = field(default=())
+    """the rules the ``kb`` decider learned, in the order it learned them (plain text)"""
+
+    def row(self, decider: str) -> DeciderSummary:
+        for r in self.rows:
+            if r.decider == decider:
+                return r
+        raise KeyError(decider)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"seed": self.seed, "matches": self.matches, "scenario": self.scenario,
+                "config": self.config.as_dict(), "seconds": round(self.seconds, 3),
+                "rows": [asdict(r) for r in self.rows], "learned_rules": list(self.learned_rules)}
+
+
+# -- running -------------------------------------------------------------------
+
+_COUNTER: Any = None
+
+
+def _init_worker(counter: Any) -> None:
+    global _COUNTER
+    _COUNTER = counter
+
+
+def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
+              rules: str | None) -> tuple[DeciderSummary, tuple[str, ...]]:
+    """Play ``matches`` seeded matches with one decider kind (in a worker or in-process)."""
+    from ..engine import Engine
+    from ..learning import LearningDecider
+    from .play import default_rules, open_match_kb
+
+    start = time.perf_counter()
+    results: list[MatchResult] = []
+    learned: tuple[str, ...] = ()
+    with tempfile.TemporaryDirectory() as tmp:
+        source: Any = None
+        kb = None
+        if kind == "kb":
+            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules)
+            source = LearningDecider(kb)
+        elif kind == "engine":
+            source = Engine.from_rule_file(rules if rules is not None else default_rules())
+        before = len(kb) if kb is not None else None
+        for k in range(matches):
+            run = play_match(seed + k, decider=kind, config=config, source=source, record=False)
+            results.append(run.result)
+            learned += tuple(e["rule"] for e in run.learned if e["rule"])
+            if _COUNTER is not None:
+                with _COUNTER.get_lock():
+                    _COUNTER.value += 1
+        after = len(kb) if kb is not None else None
+        n_learned = source.learned if isinstance(source, LearningDecider) else 0
+        if kb is not None:
+            kb.close()
+    return summarise(kind, results, kb_before=before, kb_after=after, learned=n_learned,
+                     seconds=time.perf_counter() - start), learned
+
+
+def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = None,
+            deciders: Sequence[str] = KINDS, rules: str | Path | None = None,
+            workers: int | None = None, scenario: str = "",
+            progress: Callable[[int], None] | None = None) -> Comparison:
+    """Play ``matches`` seeded matches with every decider kind and pool the results.
+
+    ``progress(n)`` is told of finished matches (all kinds together, ``matches *
+    len(deciders)`` in all). ``workers`` defaults to one process per decider kind,
+    at most the machine's CPUs; 1 plays everything in this process.
+    """
+    if not isinstance(matches, int) or isinstance(matches, bool) or matches < 1:
+        raise ValueError(f"matches must be a whole number >= 1, actual value: {matches!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+    for kind in deciders:
+        if kind not in KINDS:
+            raise ValueError(f"deciders must be among {', '.join(KINDS)}, actual value: {kind!r}")
+    config = config or MatchConfig(ticks=200)
+    rules_s = None if rules is None else str(rules)
+    if workers is None:
+        workers = min(len(deciders), os.cpu_count() or 1)
+    start = time.perf_counter()
+    out: dict[str, tuple[DeciderSummary, tuple[str, ...]]] = {}
+    if workers <= 1 or len(deciders) == 1:
+        for kind in deciders:
+            out[kind] = _in_process(kind, seed, matches, config, rules_s, progress)
+    else:
+        ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        counter = ctx.Value("i", 0)
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                 initializer=_init_worker, initargs=(counter,)) as pool:
+            futures = {kind: pool.submit(_run_kind, kind, seed, matches, config, rules_s)
+                       for kind in deciders}
+            told = 0
+            while not all(f.done() for f in futures.values()):
+                time.sleep(0.05)
+                told = _tell(progress, counter.value, told)
+            _tell(progress, counter.value, told)
+            out = {kind: f.result() for kind, f in futures.items()}
+    rows = tuple(out[k][0] for k in deciders)
+    learned = out["kb"][1] if "kb" in out else ()
+    return Comparison(seed, matches, config, rows, time.perf_counter() - start, scenario,
+                      learned)
+
+
+def _tell(progress: Callable[[int], None] | None, done: int, told: int) -> int:
+    if progress is not None and done > told:
+        progress(done - told)
+    return max(done, told)
+
+
+def _in_process(kind: str, seed: int, matches: int, config: MatchConfig, rules: str | None,
+                progress: Callable[[int], None] | None) -> tuple[DeciderSummary, tuple[str, ...]]:
+    """:func:`_run_kind` in this process, counting matches straight into ``progress``."""
+    global _COUNTER
+    _COUNTER = None if progress is None else _Tally(progress)
+    try:
+        return _run_kind(kind, seed, matches, config, rules)
+    finally:
+        _COUNTER = None
+
+
+class _Tally:
+    """Quacks like ``multiprocessing.Value`` for in-process runs: tells ``progress`` at once."""
+
+    def __init__(self, progress: Callable[[int], None]) -> None:
+        self._progress = progress
+        self._value = 0
+
+    def get_lock(self) -> Any:
+        from contextlib import nullcontext
+
+        return nullcontext()
+
+    @property
+    def value(self) -> int:
+        return self._value
+
+    @value.setter
+    def value(self, v: int) -> None:
+        self._progress(v - self._value)
+        self._value = v
+
+
+# -- the table -----------------------------------------------------------------
+
+
+def _fmt(value: float | None, digits: int = 1) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def comparison_table(cmp: Comparison) -> str:
+    """The comparison as a Markdown table, one row per decider."""
+    head = ("| decider | goal rate (goals/attack) | goals/match | ticks to goal (mean, median) "
+            "| collisions/match | KB hits | KB misses | rules learned | holds | "
+            "attacks ended by tackle / save / wide / timeout |")
+    lines = [head, "|" + " --- |" * 10]
+    for r in cmp.rows:
+        e = r.endings
+        growth = "—"
+        if r.kb_rules_before is not None:
+            growth = f"{r.learned} ({r.kb_rules_before} → {r.kb_rules_after} rules)"
+        lines.append(
+            f"| {r.decider} | {r.goal_rate:.3f} | {r.goals_per_match:.2f} | "
+            f"{_fmt(r.ticks_to_goal_mean)}, {_fmt(r.ticks_to_goal_median, 0)} | "
+            f"{r.collisions_per_match:.2f} | {r.hits if r.decider == 'kb' else '—'} | "
+            f"{r.misses if r.decider == 'kb' else '—'} | {growth} | "
+            f"{r.holds} | {e['tackle']} / {e['save']} / {e['wide']} / {e['timeout']} |")
+    return "\n".join(lines)

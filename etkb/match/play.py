@@ -1,0 +1,186 @@
+"""Playing one match end to end: the deciders, the knowledge base, the log and the replay.
+
+:func:`play_match` sets up our robots' deciders of one kind (:data:`KINDS`), plays
+a seeded :class:`~etkb.match.sim.Match` and returns a :class:`MatchRun`: the
+result, the log (header, summary and every tick) and, for the ``kb`` decider, how
+the knowledge base grew. :func:`write_match` writes the log as JSON and the replay
+page beside it.
+
+The decider kinds:
+
+``kb``
+    the paper's third and fourth stages: a knowledge base (SQLite) holding the
+    rules, answered by the inference engine, learning a new rule on a miss
+    (:class:`etkb.learning.LearningDecider`);
+``engine``
+    the same rules straight from the rule file, without learning: a miss is a
+    robot with no legal move, which holds;
+``straight``
+    straight to the ball, then straight at the goal, ignoring obstacles;
+``random``
+    a random legal move of the discrete model.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from collections.abc import Callable
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from ..engine import Engine
+from ..printer import format_rule
+from .agents import Decider, EngineDecider, RandomDecider, StraightDecider
+from .replay import write_replay
+from .rivals import Role
+from .sim import Match, MatchConfig, MatchResult
+
+__all__ = ["KINDS", "Kind", "SCENARIOS", "MatchRun", "RuleSource", "play_match", "write_match",
+           "default_rules", "build_deciders", "open_match_kb"]
+
+Kind = Literal["kb", "engine", "straight", "random"]
+KINDS: tuple[Kind, ...] = ("kb", "engine", "straight", "random")
+"""Every decider kind, the paper's first."""
+
+SCENARIOS: dict[str, tuple[Role, ...]] = {
+    "zones": ("keeper", "zone", "zone", "zone"),
+    "press": ("keeper", "chaser", "marker"),
+    "mixed": ("keeper", "chaser", "zone", "zone"),
+}
+"""Named rival line-ups: static zone defenders (the obstacles of the paper's second
+stage), a pressing chaser with a marker, and a mix of both."""
+
+RuleSource = str | Path
+
+
+def default_rules() -> Path:
+    """The paper's Tables 2-17 as shipped with etkb."""
+    from ..paper import paper_rules_path
+
+    return paper_rules_path()
+
+
+def open_match_kb(path: Path, rules: RuleSource | None = None) -> Any:
+    """The knowledge base at ``path``; a new file is filled from ``rules`` (the paper's)."""
+    from ..kb import KnowledgeBase
+
+    fresh = not path.exists()
+    kb = KnowledgeBase(path)
+    if fresh:
+        kb.import_file(rules if rules is not None else default_rules())
+    return kb
+
+
+def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = None
+                   ) -> list[Decider]:
+    """One decider per robot of ours. ``source`` is the engine or learning decider behind
+    ``kb``/``engine``; ``seed`` feeds the random baseline's own stream."""
+    robots = 1 + config.teammates
+    pitch = config.pitch
+    if kind in ("kb", "engine"):
+        if source is None:
+            raise ValueError(f"source must be given for the {kind!r} decider")
+        return [EngineDecider(source, kind) for _ in range(robots)]
+    if kind == "straight":
+        return [StraightDecider(pitch.grid, pitch.goal_centre) for _ in range(robots)]
+    if kind == "random":
+        # Child 2 of the match's seed sequence: the match itself uses children 0 and 1.
+        ss = np.random.SeedSequence(seed).spawn(3)[2]
+        return [RandomDecider(pitch.grid, np.random.default_rng(s)) for s in ss.spawn(robots)]
+    raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {kind!r}")
+
+
+@dataclass(frozen=True)
+class MatchRun:
+    """One match played: its result, its log, and what the knowledge base learned."""
+
+    result: MatchResult
+    log: dict[str, Any] | None
+    """``{"header", "summary", "ticks"}``, or ``None`` when not recorded"""
+    kb_rules_before: int | None = None
+    kb_rules_after: int | None = None
+    learned: tuple[dict[str, Any], ...] = field(default=())
+    """each miss: the situation, why it missed, and the rule stored (plain text)"""
+
+    def summary(self) -> dict[str, Any]:
+        """The result and the knowledge base's growth, JSON-ready."""
+        out = self.result.as_dict()
+        if self.kb_rules_before is not None:
+            out["kb_rules_before"] = self.kb_rules_before
+            out["kb_rules_after"] = self.kb_rules_after
+            out["learned"] = list(self.learned)
+        return out
+
+
+def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None = None,
+               rules: RuleSource | None = None, kb: Any = None, kb_path: Path | None = None,
+               record: bool = True, source: Any = None,
+               progress: Callable[[int], None] | None = None) -> MatchRun:
+    """Play one seeded match with our robots all deciding with ``decider``.
+
+    For ``kb``: ``kb`` is an open knowledge base to decide from and grow, or else
+    ``kb_path`` names its file (created from ``rules`` when missing), or else a
+    temporary knowledge base is filled from ``rules`` (the paper's by default).
+    For ``engine``: the rules come from ``rules``. ``source`` overrides both with a
+    ready engine or learning decider (what a series of matches passes on).
+    """
+    from ..learning import LearningDecider
+
+    config = config or MatchConfig()
+    if decider not in KINDS:
+        raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {decider!r}")
+    with ExitStack() as stack:
+        if source is None and decider == "kb":
+            if kb is None:
+                if kb_path is None:
+                    tmp = Path(stack.enter_context(tempfile.TemporaryDirectory()))
+                    kb_path = tmp / "kb.sqlite"
+                kb = open_match_kb(kb_path, rules)
+                stack.callback(kb.close)
+            source = LearningDecider(kb)
+        elif source is None and decider == "engine":
+            source = Engine.from_rule_file(rules if rules is not None else default_rules())
+        learning = source if isinstance(source, LearningDecider) else None
+        before = _kb_size(learning)
+        events_before = len(learning.events) if learning is not None else 0
+        deciders = build_deciders(decider, config=config, seed=seed, source=source)
+        match = Match(deciders, seed=seed, config=config, record=record)
+        result = match.play(progress)
+        learned: tuple[dict[str, Any], ...] = ()
+        if learning is not None:
+            learned = tuple(_learn_event(learning, e) for e in learning.events[events_before:])
+        run = MatchRun(result, None, before, _kb_size(learning), learned)
+        if record:
+            run = MatchRun(result, {"header": match.header(), "summary": run.summary(),
+                                    "ticks": match.log},
+                           run.kb_rules_before, run.kb_rules_after, learned)
+        return run
+
+
+def _kb_size(learning: Any) -> int | None:
+    return None if learning is None else len(learning.kb)
+
+
+def _learn_event(learning: Any, event: Any) -> dict[str, Any]:
+    text = None
+    if event.rule_id is not None:
+        text = format_rule(learning.kb.get(event.rule_id).rule, "plain")
+    return {"robot": event.robot, "ball": event.ball, "occupied": list(event.occupied),
+            "reason": event.reason, "outcome": event.outcome, "rule_id": event.rule_id,
+            "rule": text, "detail": event.detail}
+
+
+def write_match(out: Path, run: MatchRun, *, title: str = "etkb match") -> dict[str, Path]:
+    """Write ``match.json`` (the log) and ``replay.html`` (the page) under ``out``."""
+    if run.log is None:
+        raise ValueError("run must be recorded (play_match(record=True)) to be written")
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = out / "match.json"
+    log_path.write_text(json.dumps(run.log, separators=(",", ":")) + "\n", encoding="utf-8")
+    page = write_replay(out / "replay.html", run.log, title=title)
+    return {"log": log_path, "replay": page}
