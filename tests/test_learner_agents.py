@@ -1,0 +1,184 @@
+"""learner.core and learner.agents: update rules, determinism, checkpoints, compiled = plain."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from learner import core
+from learner.agents import Agent, AgentConfig
+from learner.mdp import HalfFieldMDP
+from learner.values import percent_optimal, value_iteration
+
+
+def run_tiny(alg, trace, n_steps, next_state, reward, q, alpha=0.5, lam=0.5, compiled=False):
+    """One episode on a hand-built model, greedy (epsilon 0), from state 0."""
+    mask = next_state >= 0
+    terminal = np.zeros(next_state.shape[0], dtype=np.bool_)
+    terminal[-1] = True
+    fn = core.run_block_jit if compiled else core.run_block
+    steps, rets = np.zeros(1, np.int64), np.zeros(1)
+    with np.errstate(over="ignore"):
+        fn(q, next_state, reward, mask, terminal, np.array([0], np.int64), alg, trace, n_steps,
+           lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, 0, 1, np.array([7], np.uint64), steps, rets)
+    return q, int(steps[0]), float(rets[0])
+
+
+# State 0 has a self-loop (action 0, reward -1) and an exit (action 1, reward 0) to the
+# terminal state 1. Greedy: the loop (Q 0 > -0.1), the loop again (chosen before the
+# update), then the exit. Hand-computed with alpha 0.5, lambda 0.5, gamma 1:
+#   step 1  delta -1:               Q(0,0) = -0.5
+#   step 2  delta -1 - 0.1 + 0.5:   accumulating e = 1 + 0.5 -> Q(0,0) = -0.95
+#                                   replacing    e = 1       -> Q(0,0) = -0.8
+#   step 3  delta 0 + 0.1:          Q(0,1) = -0.05; Q(0,0) += 0.05 * e
+#                                   accumulating e = 0.5 + 0.25, replacing e = 0.5
+LOOP_NEXT = np.array([[0, 1], [-1, -1]], dtype=np.int64)
+LOOP_REWARD = np.array([[-1.0, 0.0], [0.0, 0.0]])
+
+
+def loop_q() -> np.ndarray:
+    return np.array([[0.0, -0.1], [0.0, 0.0]])
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_accumulating_traces_sum_the_visits(compiled):
+    q, steps, ret = run_tiny(core.SARSA_LAMBDA, core.ACCUMULATING, 10, LOOP_NEXT, LOOP_REWARD,
+                             loop_q(), compiled=compiled)
+    assert (steps, ret) == (3, -2.0)
+    assert q[0, 0] == pytest.approx(-0.95 + 0.05 * 0.75)
+    assert q[0, 1] == pytest.approx(-0.05)
+
+
+def test_replacing_traces_keep_only_the_latest_visit():
+    q, _, _ = run_tiny(core.SARSA_LAMBDA, core.REPLACING, 10, LOOP_NEXT, LOOP_REWARD, loop_q())
+    assert q[0, 0] == pytest.approx(-0.8 + 0.05 * 0.5)
+
+
+# A chain 0 -> 1 -> 2 -> terminal 3, one action, reward -1 per step.
+CHAIN_NEXT = np.array([[1], [2], [3], [-1]], dtype=np.int64)
+CHAIN_REWARD = np.array([[-1.0], [-1.0], [-1.0], [0.0]])
+
+
+def test_sarsa_lambda_spreads_the_error_back_along_the_trace():
+    q, _, _ = run_tiny(core.SARSA_LAMBDA, core.REPLACING, 10, CHAIN_NEXT, CHAIN_REWARD,
+                       np.zeros((4, 1)))
+    # deltas are -1 each step; eligibility 1, 0.5, 0.25 back in time
+    assert q[:3, 0] == pytest.approx([-0.5 - 0.25 - 0.125, -0.5 - 0.25, -0.5])
+
+
+def test_truncation_to_n_steps_forgets_older_pairs():
+    q, _, _ = run_tiny(core.SARSA_LAMBDA, core.REPLACING, 2, CHAIN_NEXT, CHAIN_REWARD,
+                       np.zeros((4, 1)))
+    assert q[0, 0] == pytest.approx(-0.75)  # the third step no longer reaches state 0
+
+
+def test_n_step_sarsa_backs_up_n_rewards():
+    q, _, _ = run_tiny(core.NSTEP_SARSA, core.REPLACING, 2, CHAIN_NEXT, CHAIN_REWARD,
+                       np.zeros((4, 1)))
+    # G(0) = -1 - 1 + Q(2) = -2; G(1) = -1 - 1 (episode ends); G(2) = -1
+    assert q[:3, 0] == pytest.approx([-1.0, -1.0, -0.5])
+
+
+def reference_lambda(mdp, alg, trace, episodes, eps, alpha, lam, seed):
+    """Sutton & Barto's full-table eligibility traces (12.7, 12.10), same random draws."""
+    t = mdp.tables
+    q = np.zeros((t.n_states, t.n_actions))
+    rs = np.array([seed], np.uint64)
+    with np.errstate(over="ignore"):
+        for _ in range(episodes):
+            e = np.zeros_like(q)
+            s = int(t.starts[int(core.next_u01(rs) * t.starts.size)])
+            a = core._choose(q, t.mask, s, eps, rs)
+            while True:
+                s2, r = int(t.next_state[s, a]), t.reward[s, a]
+                if trace == "replacing":
+                    e[s, a] = 1.0
+                else:
+                    e[s, a] += 1.0
+                if t.terminal[s2]:
+                    q += alpha * (r - q[s, a]) * e
+                    break
+                a2 = core._choose(q, t.mask, s2, eps, rs)
+                best = core._max_q(q, t.mask, s2)
+                greedy = q[s2, a2] == best
+                target = r + (best if alg == "q_lambda" else q[s2, a2])
+                q += alpha * (target - q[s, a]) * e
+                e *= lam
+                if alg == "q_lambda" and not greedy:
+                    e[:] = 0.0
+                s, a = s2, a2
+    return q
+
+
+@pytest.mark.parametrize("alg, trace", [("sarsa_lambda", "accumulating"),
+                                        ("sarsa_lambda", "replacing"),
+                                        ("q_lambda", "replacing")])
+def test_untruncated_traces_match_the_textbook_full_table_update(alg, trace):
+    mdp = HalfFieldMDP()
+    cfg = AgentConfig(algorithm=alg, trace=trace, n_steps=0, epsilon=0.3, alpha=0.2, lam=0.8)
+    agent = Agent(mdp, cfg, np.random.default_rng(0), compiled=False)
+    seed = int(agent._rs[0])
+    agent.run(150)
+    ref = reference_lambda(mdp, alg, trace, 150, 0.3, 0.2, 0.8, seed)
+    assert agent.q == pytest.approx(ref, abs=1e-9)
+
+
+def test_the_same_seed_gives_the_same_table_bit_for_bit():
+    mdp = HalfFieldMDP()
+    cfg = AgentConfig(n_steps=3, trace="accumulating")
+    a = Agent(mdp, cfg, np.random.default_rng(42))
+    b = Agent(mdp, cfg, np.random.default_rng(42))
+    sa, sb = a.run(500), b.run(500)
+    assert np.array_equal(a.q, b.q) and np.array_equal(sa.steps, sb.steps)
+    c = Agent(mdp, cfg, np.random.default_rng(43))
+    c.run(500)
+    assert not np.array_equal(a.q, c.q)
+
+
+@pytest.mark.parametrize("algorithm", ["sarsa_lambda", "nstep_sarsa", "q_lambda"])
+def test_compiled_and_plain_paths_agree_bit_for_bit(algorithm):
+    mdp = HalfFieldMDP()
+    cfg = AgentConfig(algorithm=algorithm, epsilon=0.2, epsilon_decay=0.01, alpha_decay=0.01)
+    fast = Agent(mdp, cfg, np.random.default_rng(5), compiled=True)
+    slow = Agent(mdp, cfg, np.random.default_rng(5), compiled=False)
+    sf, ss = fast.run(60), slow.run(60)
+    assert np.array_equal(fast.q, slow.q)
+    assert np.array_equal(sf.steps, ss.steps) and np.array_equal(sf.returns, ss.returns)
+
+
+def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
+    mdp = HalfFieldMDP()
+    cfg = AgentConfig(epsilon=0.3, epsilon_decay=0.001)
+    whole = Agent(mdp, cfg, np.random.default_rng(9))
+    whole.run(800)
+    first = Agent(mdp, cfg, np.random.default_rng(9))
+    first.run(300)
+    path = first.save(tmp_path / "ckpt.npz")
+    resumed = Agent.load(path)
+    assert resumed.episodes_done == 300 and resumed.config == cfg
+    resumed.run(500)
+    assert np.array_equal(whole.q, resumed.q)
+    assert whole.steps_done == resumed.steps_done
+
+
+def test_glie_q_lambda_reaches_an_all_optimal_policy():
+    from learner.experiments import GLIE_Q_LAMBDA
+
+    mdp = HalfFieldMDP()
+    qs = value_iteration(mdp)
+    agent = Agent(mdp, GLIE_Q_LAMBDA, np.random.default_rng(0))
+    agent.run(15_000)
+    assert percent_optimal(agent.q, qs, mdp.tables) == 100.0
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"algorithm": "td"}, "algorithm must be one of"),
+    ({"trace": "dutch"}, "trace must be 'accumulating' or 'replacing'"),
+    ({"lam": 1.5}, r"lam must be a number in \[0.0, 1.0\], actual value: 1.5"),
+    ({"gamma": 0.0}, r"gamma must be a number in \(0.0, 1.0\]"),
+    ({"algorithm": "nstep_sarsa", "n_steps": 0}, "n_steps must be >= 1 for nstep_sarsa"),
+    ({"n_steps": -1}, "n_steps must be a whole number >= 0"),
+])
+def test_config_rejects_bad_values_naming_the_field(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        AgentConfig(**kwargs)

@@ -1,0 +1,104 @@
+"""learner.extract and learner.compress: ties, the paper's conventions, the round trip."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from etkb.lint import lint_text
+from etkb.parser import parse_rule_file
+from etkb.printer import format_rule_file, format_trace
+from learner.compress import compress, expand, learned_traces, rule_file, totals
+from learner.extract import extract_trace, rank, trace_from_tiers
+from learner.mdp import HalfFieldMDP
+from learner.solve import solve
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def exact():
+    mdp = HalfFieldMDP()
+    q = np.asarray(solve(mdp))
+    return mdp, q, learned_traces(mdp, q)
+
+
+def test_equal_values_form_one_tie_and_the_order_inside_is_nearest_the_ball(exact):
+    mdp, _, _ = exact
+    tiers = rank(mdp, {2: -3.0, 5: -4.0, 6: -3.0}, 1, 12)
+    assert [t.targets for t in tiers] == [(6, 2), (5,)]
+    assert [t.value for t in tiers] == [-3.0, -4.0]
+
+
+def test_ties_are_decided_with_a_documented_tolerance_not_raw_floats(exact):
+    mdp, _, _ = exact
+    near = rank(mdp, {2: -3.0, 5: -4.0, 6: -3.0 + 1e-12}, 1, 12)
+    assert len(near) == 2
+    apart = rank(mdp, {2: -3.0, 5: -4.0, 6: -2.9}, 1, 12, tol=1e-9)
+    assert len(apart) == 3
+    assert len(rank(mdp, {2: -math.inf, 5: -math.inf}, 1, 12)) == 1
+
+
+def test_apart_trace_prints_ties_in_rank_order(exact):
+    mdp, q, _ = exact
+    trace, _ = extract_trace(mdp, q, 1, 12)
+    assert format_trace(trace) == "<u>6-2</u>-5"
+
+
+def test_next_to_the_ball_best_tier_comes_before_a_descending_block(exact):
+    mdp, q, _ = exact
+    trace, tiers = extract_trace(mdp, q, 5, 10)
+    assert format_trace(trace, "plain") == "[6-7-5<>10]-([11-9]-[14-15-13])"
+    assert [t.value for t in tiers] == [-1.0, -2.0, -3.0]
+
+
+def test_a_single_best_home_next_to_the_ball_is_printed_alone(exact):
+    mdp, q, _ = exact
+    trace, _ = extract_trace(mdp, q, 4, 8)
+    assert format_trace(trace, "plain") == "3-([4<>8-7]-[11-12])"
+
+
+def test_a_terminal_condition_is_goal(exact):
+    mdp, q, _ = exact
+    assert extract_trace(mdp, q, 6, 3)[0].is_goal
+    assert trace_from_tiers((), 6, 3, True, terminal=True).is_goal
+
+
+def test_greedy_rollout_returns_give_the_same_traces_as_exact_values(exact):
+    mdp, q, traces = exact
+    assert learned_traces(mdp, q, exact=False) == traces
+
+
+def test_compress_merges_ball_homes_with_identical_traces(exact):
+    _, _, traces = exact
+    rules = compress(traces)
+    row = next(r for r in rules if r.condition.robot == 1 and 3 in r.condition.balls)
+    assert row.condition.balls == (3, 4)
+    assert row.count is not None and row.count.total == 4  # (1+1)×(2×1)
+    t = totals(rules)
+    assert t["conditions"] == 240 and t["rows"] < 240
+
+
+def test_compress_print_parse_expand_gives_the_same_traces(exact):
+    mdp, _, traces = exact
+    for style in ("paper", "plain"):
+        text = format_rule_file(rule_file(compress(traces), mdp.field, ("header",)), style)
+        assert expand(parse_rule_file(text)) == traces
+
+
+def test_expand_refuses_a_condition_named_twice(exact):
+    _, _, traces = exact
+    rules = compress(traces)
+    with pytest.raises(ValueError, match="each condition once"):
+        expand(rules + rules[:1])
+
+
+def test_the_committed_learned_rules_are_current_and_lint_clean(exact):
+    mdp, _, traces = exact
+    path = ROOT / "rules" / "learned" / "4x4.etr"
+    text = path.read_text(encoding="utf-8")
+    assert expand(parse_rule_file(text)) == traces
+    assert lint_text(text, str(path), coverage=True) == []

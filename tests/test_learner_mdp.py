@@ -1,0 +1,126 @@
+"""learner.mdp and learner.env: transitions and rewards on hand-checked states."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from etkb.field import Field
+from learner.env import EpisodeOverError, HalfFieldEnv
+from learner.mdp import HalfFieldMDP, Rewards
+
+
+@pytest.fixture
+def mdp() -> HalfFieldMDP:
+    return HalfFieldMDP()
+
+
+def move(mdp: HalfFieldMDP, robot: int, ball: int, target: int):
+    mover = ball if mdp.adjacent(robot, ball) else robot
+    return mdp.transition(robot, ball, mdp.action_to(mover, target))
+
+
+def test_robot_apart_moves_to_a_neighbour_and_pays_a_step(mdp):
+    t = move(mdp, 1, 12, 6)
+    assert t.next_state == (6, 12) and t.reward == -1.0
+    assert not t.dribble and not t.away and not t.terminal
+
+
+def test_moving_strictly_away_from_the_ball_costs_minus_100_instead_of_minus_1(mdp):
+    # 6 -> 1 with the ball in 16: Euclidean distance 3.54 -> 4.24.
+    t = move(mdp, 6, 16, 1)
+    assert t.away and t.reward == -100.0
+
+
+def test_a_sideways_move_at_equal_distance_is_not_away(mdp):
+    # Robot 2, ball 10: distance sqrt(1 + 4); from 7 also sqrt(1 + 4).
+    t = move(mdp, 2, 10, 7)
+    assert not t.away and t.reward == -1.0
+
+
+def test_next_to_the_ball_the_robot_dribbles_it_and_takes_its_home(mdp):
+    t = move(mdp, 10, 11, 7)
+    assert t.dribble and t.next_state == (11, 7) and t.reward == -1.0
+
+
+def test_pushing_the_ball_onto_the_robots_home_is_the_joint_swap(mdp):
+    t = move(mdp, 2, 6, 2)
+    assert t.next_state == (6, 2) and t.terminal and t.reward == 0.0
+
+
+def test_dribbling_into_a_goal_home_ends_the_episode_with_the_goal_reward(mdp):
+    t = move(mdp, 4, 8, 3)
+    assert t.terminal and t.reward == 0.0
+
+
+def test_dribble_away_rule_is_a_parameter():
+    strict = HalfFieldMDP(rewards=Rewards(dribble_away="separation"))
+    # 10 -> 11 pushing the ball 11 -> 6 leaves robot 11 and ball 6 diagonal (sqrt 2 > 1).
+    assert move(strict, 10, 11, 6).reward == -100.0
+    assert move(HalfFieldMDP(), 10, 11, 6).reward == -1.0
+
+
+def test_the_metric_is_a_parameter():
+    # Robot 2 -> 3 with the ball in 9: Euclidean 2.24 -> 2.83 is away, Chebyshev 2 -> 2 is not.
+    assert move(HalfFieldMDP(), 2, 9, 3).away
+    assert not move(HalfFieldMDP(rewards=Rewards(metric="chebyshev")), 2, 9, 3).away
+
+
+def test_a_ball_in_a_goal_home_with_the_robot_apart_is_not_terminal(mdp):
+    assert not mdp.terminal(1, 3)
+    assert mdp.terminal(2, 3) and mdp.terminal(7, 2)
+    t = move(mdp, 1, 3, 2)
+    assert t.terminal and t.reward == 0.0
+
+
+def test_occupied_homes_block_robot_and_ball(mdp):
+    blocked = HalfFieldMDP(occupied=frozenset({6, 7}))
+    assert set(blocked.candidates(1, 12)) == {2, 5}
+    assert 7 not in blocked.candidates(10, 11)
+    assert set(mdp.candidates(1, 12)) == {2, 5, 6}
+
+
+def test_tables_agree_with_transitions():
+    m = HalfFieldMDP(Field(5, 3), frozenset({8}))
+    t = m.tables
+    for r, b in m.states():
+        s = m.index(r, b)
+        for a in range(m.n_actions):
+            tr = m.transition(r, b, a)
+            assert t.mask[s, a] == (tr is not None)
+            if tr is not None:
+                assert m.state(t.next_state[s, a]) == tr.next_state
+                assert t.reward[s, a] == tr.reward
+    assert not t.next_state.flags.writeable
+
+
+def test_rewards_reject_bad_values():
+    with pytest.raises(ValueError, match="metric must be"):
+        Rewards(metric="taxicab")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="away must be a number"):
+        Rewards(away="x")  # type: ignore[arg-type]
+
+
+def test_env_follows_the_gymnasium_contract():
+    env = HalfFieldEnv(max_episode_steps=2)
+    obs, info = env.reset(seed=3)
+    assert obs == env.mdp.index(info["robot"], info["ball"])
+    obs2, _ = HalfFieldEnv().reset(seed=3)
+    assert obs == obs2
+    obs, info = env.reset(options={"robot": 13, "ball": 16})
+    mask = env.action_masks()
+    assert mask.dtype == np.bool_ and mask.sum() == 3
+    a = int(np.flatnonzero(mask)[0])
+    _, reward, terminated, truncated, info = env.step(a)
+    assert isinstance(reward, float) and not terminated and not truncated
+    _, _, terminated, truncated, _ = env.step(int(np.flatnonzero(env.action_masks())[0]))
+    assert truncated and not terminated
+    with pytest.raises(EpisodeOverError):
+        env.step(0)
+
+
+def test_env_rejects_a_masked_action_naming_it():
+    env = HalfFieldEnv()
+    env.reset(options={"robot": 1, "ball": 12})
+    with pytest.raises(ValueError, match="action must be allowed"):
+        env.step(0)  # towards the goal line from the goal row: off the field
