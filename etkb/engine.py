@@ -607,10 +607,16 @@ def _kernel_py(r, b, m, size, stride, pair_start, r_occ, r_free, r_start, r_none
         out_tier[i] = o_tier[res]
 
 
-_kernel: Callable[..., None]
-try:
-    import numba
+_compiled: list[Callable[..., None]] = []
 
-    _kernel = numba.njit(cache=True, nogil=True)(_kernel_py)
-except ImportError:  # pragma: no cover - numba is a dependency; keep the engine usable
-    _kernel = _kernel_py
+
+def _kernel(*args: object) -> None:
+    """Run the batch loop, compiling it with numba on first use (import stays quick)."""
+    if not _compiled:
+        try:
+            import numba
+        except ImportError:  # pragma: no cover - numba is a dependency; stay usable
+            _compiled.append(_kernel_py)
+        else:
+            _compiled.append(numba.njit(cache=True, nogil=True)(_kernel_py))
+    _compiled[0](*args)
