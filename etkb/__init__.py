@@ -8,6 +8,8 @@ keep them as rules in a knowledge base, and decide moves under obstacles.
 
 from .errors import EtkbError, KnowledgeBaseError, RuleSyntaxError, SchemaVersionError
 from .field import DEFAULT_FIELD, Field
+from .lint import lint_file, lint_text
+from .paper import load_paper_rules, paper_rules_path
 from .parser import load_rule_file, parse_rule, parse_rule_file, parse_trace
 from .printer import format_rule, format_rule_file, format_trace
 
@@ -17,4 +19,5 @@ __all__ = [
     "DEFAULT_FIELD", "EtkbError", "Field", "KnowledgeBaseError", "RuleSyntaxError",
     "SchemaVersionError", "format_rule", "format_rule_file", "format_trace", "load_rule_file",
     "parse_rule", "parse_rule_file", "parse_trace",
+    "lint_file", "lint_text", "load_paper_rules", "paper_rules_path",
 ]
