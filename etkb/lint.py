@@ -33,12 +33,24 @@ from .printer import format_count, format_trace
 from .syntax import Blank, FieldHeader, Home, Joint, Rule, RuleFile, Span
 
 __all__ = ["Severity", "Code", "CODES", "Diagnostic", "lint_text", "lint_file", "lint_rule_file",
-           "field_of", "MAX_FIELD_HOMES"]
+           "field_of", "parse_leniently", "read_rule_bytes", "MAX_FIELD_HOMES", "MAX_FILE_BYTES"]
 
 Severity = Literal["error", "warning"]
 
 MAX_FIELD_HOMES = 4096
 """Largest field a header may declare (a 64 x 64 half field)."""
+
+MAX_FILE_BYTES = 64 * 1024 * 1024
+"""Largest rule file read; more is refused unread (``/dev/zero`` must not hang lint)."""
+
+
+def read_rule_bytes(path: str | Path) -> bytes:
+    """The bytes of a rule file, refusing more than :data:`MAX_FILE_BYTES` (OSError)."""
+    with open(path, "rb") as handle:
+        data = handle.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise OSError(f"larger than {MAX_FILE_BYTES // (1024 * 1024)} MB")
+    return data
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,7 +123,7 @@ def lint_file(path: str | Path, *, coverage: bool = False) -> list[Diagnostic]:
     """Lint a rule file on disk; unreadable or non-UTF-8 files give E002."""
     p = Path(path)
     try:
-        data = p.read_bytes()
+        data = read_rule_bytes(p)
     except OSError as err:
         return [Diagnostic(str(p), 1, 1, "E002", f"cannot read the file: {err.strerror or err}")]
     try:

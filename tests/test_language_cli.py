@@ -161,3 +161,8 @@ def test_every_option_of_the_rule_file_commands_has_help_text(name):
         for param in command.params:
             if isinstance(param, click.Option) and not param.hidden:
                 assert param.help, f"etkb {' '.join(path)} {param.opts[0]} has no help text"
+
+
+def test_lint_refuses_an_endless_file_instead_of_hanging(runner):
+    result = runner.invoke(cli, ["lint", "/dev/zero"])
+    assert result.exit_code == 1 and "E002 cannot read the file: larger than" in result.output

@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from ..errors import RuleSyntaxError
-from ..lint import Diagnostic, lint_file
+from ..lint import Diagnostic, lint_file, read_rule_bytes
 from ..parser import parse_rule_file
 from ..printer import STYLES, format_count, format_rule_file, format_trace
 from ..syntax import Blank, Entry, RuleFile
@@ -22,7 +22,7 @@ __all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines"]
 def _read(path: str) -> str:
     """The text of a rule file; unreadable or non-UTF-8 files are a CLI error."""
     try:
-        data = Path(path).read_bytes()
+        data = read_rule_bytes(path)
     except OSError as err:
         raise click.ClickException(f"{path}: cannot read the file: {err.strerror or err}") from None
     try:
