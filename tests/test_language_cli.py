@@ -1,6 +1,7 @@
 """``etkb lint``, ``etkb fmt`` and ``etkb show`` through click's runner."""
 
 import json
+import os
 
 import click
 import pytest
@@ -163,6 +164,7 @@ def test_every_option_of_the_rule_file_commands_has_help_text(name):
                 assert param.help, f"etkb {' '.join(path)} {param.opts[0]} has no help text"
 
 
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
 def test_lint_refuses_an_endless_file_instead_of_hanging(runner):
     result = runner.invoke(cli, ["lint", "/dev/zero"])
     assert result.exit_code == 1 and "E002 cannot read the file: larger than" in result.output
