@@ -26,7 +26,7 @@ background:#f4f4f1}
 header{padding:10px 16px;background:#1d3b2a;color:#fff}
 header h1{font-size:18px;margin:0 0 2px}header p{margin:0;opacity:.85}
 main{display:flex;gap:16px;padding:12px 16px;align-items:flex-start;flex-wrap:wrap}
-#pitch{background:#2f7d3b;border-radius:4px;box-shadow:0 1px 4px #0004}
+#pitch{border-radius:4px;box-shadow:0 1px 4px #0004}
 aside{flex:1;min-width:320px;max-width:560px}
 .controls{display:flex;gap:6px;align-items:center;margin:8px 0}
 .controls input[type=range]{flex:1}

@@ -1,0 +1,75 @@
+"""The baseline comparison on a few matches."""
+
+import pytest
+
+from etkb.match.compare import compare, comparison_table
+from etkb.match.play import KINDS, SCENARIOS
+from etkb.match.sim import MatchConfig
+
+CONFIG = MatchConfig(ticks=150, rivals=SCENARIOS["zones"])
+
+
+@pytest.fixture(scope="module")
+def small():
+    return compare(6, seed=0, config=CONFIG, workers=1, scenario="zones")
+
+
+def test_every_decider_gets_a_row_over_the_same_matches(small):
+    assert [r.decider for r in small.rows] == list(KINDS)
+    assert all(r.matches == 6 for r in small.rows)
+    assert all(r.decisions == 6 * 150 for r in small.rows)
+
+
+def test_only_the_knowledge_base_counts_hits_and_misses(small):
+    kb = small.row("kb")
+    assert kb.hits + kb.misses == kb.decisions
+    assert kb.kb_rules_after == kb.kb_rules_before + kb.learned
+    assert len(small.learned_rules) == kb.learned
+    for name in ("engine", "straight", "random"):
+        row = small.row(name)
+        assert row.hits == row.misses == 0 and row.kb_rules_before is None
+
+
+def test_learning_on_a_miss_leaves_no_robot_without_a_move_where_the_rules_alone_do(small):
+    # The paper's tables lack 10 conditions; the rules alone hold there, the KB learns.
+    assert small.row("engine").holds > 0
+    assert small.row("kb").holds <= small.row("engine").holds
+
+
+def test_the_straight_baseline_is_the_one_that_enters_occupied_homes(small):
+    assert small.row("straight").collisions >= small.row("kb").collisions
+
+
+def test_the_comparison_is_reproducible_and_the_same_in_worker_processes(small):
+    again = compare(6, seed=0, config=CONFIG, workers=2, scenario="zones",
+                    deciders=("kb", "straight"))
+    for name in ("kb", "straight"):
+        a, b = small.row(name), again.row(name)
+        assert (a.goals, a.attacks, a.collisions, a.hits, a.misses, a.endings) == \
+               (b.goals, b.attacks, b.collisions, b.hits, b.misses, b.endings)
+
+
+def test_progress_hears_of_every_match():
+    told = []
+    compare(2, config=MatchConfig(ticks=30), deciders=("straight", "random"), workers=1,
+            progress=told.append)
+    assert sum(told) == 4
+
+
+def test_the_table_has_a_row_per_decider(small):
+    table = comparison_table(small).splitlines()
+    assert len(table) == 2 + len(KINDS)
+    assert table[2].startswith("| kb |")
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"matches": 0}, "matches must be a whole number >= 1, actual value: 0"),
+    ({"seed": -2}, "seed must be a whole number >= 0, actual value: -2"),
+    ({"deciders": ("kb", "magic")}, "deciders must be among kb, engine, straight, random, "
+                                    "actual value: 'magic'"),
+])
+def test_bad_comparison_input_is_refused(kwargs, message):
+    args = {"matches": 1, **kwargs}
+    with pytest.raises(ValueError) as err:
+        compare(**args)
+    assert str(err.value) == message

@@ -1,0 +1,96 @@
+"""The replay page: self-contained, and drawn by a real headless browser."""
+
+import json
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from etkb.match.play import play_match, write_match
+from etkb.match.replay import replay_html
+from etkb.match.sim import MatchConfig
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="chromium is not installed (Debian: apt-get install -y chromium); "
+           "the replay page is not checked in a browser")
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory):
+    out = tmp_path_factory.mktemp("match")
+    run = play_match(0, decider="kb", config=MatchConfig(ticks=80, teammates=1))
+    return write_match(out, run), run
+
+
+def test_the_page_loads_nothing_from_the_network(replay):
+    paths, _ = replay
+    page = paths["replay"].read_text()
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)
+    assert "@import" not in page and "url(" not in page
+
+
+def test_the_page_embeds_the_whole_log(replay):
+    paths, run = replay
+    page = paths["replay"].read_text()
+    data = re.search(r"<script id='match-log' type='application/json'>(.*?)</script>", page,
+                     re.S).group(1)
+    assert json.loads(data.replace("<\\/", "</")) == json.loads(paths["log"].read_text())
+    assert json.loads(paths["log"].read_text()) == json.loads(json.dumps(run.log))
+
+
+def test_text_that_would_close_the_script_is_escaped():
+    log = {"header": {"seed": 0, "deciders": []}, "ticks": [{"events": ["</script><b>"]}]}
+    page = replay_html(log)
+    assert "</script><b>" not in page
+
+
+def test_a_log_without_ticks_is_refused():
+    with pytest.raises(ValueError, match="log must hold at least one tick"):
+        replay_html({"header": {}, "ticks": []})
+
+
+def _chromium(*args, tmp_path):
+    profile = tmp_path / "profile"
+    profile.mkdir(exist_ok=True)
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+           "--no-first-run", "--disable-background-networking", "--disable-component-update",
+           "--disable-sync", f"--user-data-dir={profile}", "--virtual-time-budget=3000", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=90)
+
+
+@needs_chromium
+def test_the_browser_runs_the_page_script_to_the_end(replay, tmp_path):
+    paths, _ = replay
+    done = _chromium("--dump-dom", paths["replay"].as_uri() + "?t=20", tmp_path=tmp_path)
+    assert 'data-drawn="yes"' in done.stdout, done.stderr[-2000:]
+    assert "tick 20 / 79" in done.stdout
+    assert "striker:" in done.stdout  # the decision card of our robot
+
+
+@needs_chromium
+def test_the_screenshot_shows_the_field_the_agents_and_the_shading(replay, tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    paths, _ = replay
+    shot = tmp_path / "shot.png"
+    _chromium(f"--screenshot={shot}", "--window-size=1300,800",
+              paths["replay"].as_uri() + "?t=10", tmp_path=tmp_path)
+    assert shot.exists(), "chromium wrote no screenshot"
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=np.int16).reshape(-1, 3)
+
+    def share(rgb, tol=6):
+        return float((np.abs(pixels - np.array(rgb)) <= tol).all(axis=1).mean())
+
+    # Only the script paints these: the two shades of the place-home grid, our robots'
+    # blue, the defenders' red. (The canvas itself has no background of its own.)
+    assert share((0x33, 0x86, 0x41)) > 0.03
+    assert share((0x2c, 0x76, 0x38)) > 0.03
+    assert share((0x1f, 0x5f, 0xd1), tol=10) > 0.0002
+    assert share((0xd0, 0x31, 0x2d), tol=10) > 0.0002
+    # The membership shading tints some homes yellow-green.
+    r, g, b = pixels.T
+    assert ((r > 0x50) & (g > 0x90) & (b < 0x50)).any()
