@@ -31,6 +31,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
+from threadpoolctl import threadpool_limits
 
 from .fuzzy import FuzzyCMeans, MultipleKernelFCM, _sq_dist
 from .geometry import RCSS, HalfField
@@ -74,7 +75,10 @@ class KMeans:
     def fit(self, X: ArrayLike) -> KMeans:
         from sklearn.cluster import KMeans as SkKMeans
 
-        km = SkKMeans(self.n_clusters, n_init=self.n_init, random_state=self.seed).fit(X)
+        # One thread: on small data, OpenMP threads competing with other work on a
+        # loaded machine made k-means 20x slower, and they gain little when idle.
+        with threadpool_limits(1):
+            km = SkKMeans(self.n_clusters, n_init=self.n_init, random_state=self.seed).fit(X)
         self.labels_, self.centres_ = km.labels_.astype(np.int64), km.cluster_centers_
         return self
 
@@ -98,7 +102,8 @@ class Ward:
         from sklearn.cluster import AgglomerativeClustering
 
         data = np.asarray(X, dtype=np.float64)
-        lab = AgglomerativeClustering(self.n_clusters, linkage="ward").fit(data).labels_
+        with threadpool_limits(1):
+            lab = AgglomerativeClustering(self.n_clusters, linkage="ward").fit(data).labels_
         self.labels_ = lab.astype(np.int64)
         self.centres_ = np.array([data[lab == c].mean(0) for c in range(self.n_clusters)])
         return self

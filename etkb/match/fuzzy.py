@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from threadpoolctl import threadpool_limits
 
 from .kernels import Kernel, default_kernels
 from .mapping import check_fuzzifier, fcm_memberships
@@ -173,9 +174,9 @@ class MultipleKernelFCM:
     """the base kernels ``k_l``; ``None`` gives :func:`default_kernels` of the data"""
     m: float = 2.0
     """the fuzzifier, > 1"""
-    max_iter: int = 200
+    max_iter: int = 150
     """the most iterations per restart"""
-    tol: float = 1e-5
+    tol: float = 1e-4
     """stop when no membership changes by more than this"""
     n_init: int = 1
     """restarts; the one with the lowest objective is kept"""
@@ -194,6 +195,11 @@ class MultipleKernelFCM:
     kernels_: tuple[Kernel, ...] = field(init=False, repr=False)
 
     def fit(self, X: ArrayLike) -> MultipleKernelFCM:
+        # The products are small (n x n by n x 16); BLAS threads only contend.
+        with threadpool_limits(1):
+            return self._fit(X)
+
+    def _fit(self, X: ArrayLike) -> MultipleKernelFCM:
         m = _check_common(self.n_clusters, self.m, self.max_iter, self.tol, self.n_init)
         data = _as_data(X, self.n_clusters)
         if not isinstance(self.max_train, int) or self.max_train < self.n_clusters:
@@ -215,6 +221,7 @@ class MultipleKernelFCM:
             grams.append(K * s)
             diags.append(np.diag(K) * s)
             scales.append(s)
+        G, Gd = np.stack(grams), np.stack(diags)
         best: tuple[float, Array, Array, list[float]] | None = None
         for _ in range(self.n_init):
             v0 = _initial_centres(train, self.n_clusters, rng, self.init_centres)
@@ -222,7 +229,7 @@ class MultipleKernelFCM:
             w = np.full(len(kernels), 1.0 / len(kernels))
             history: list[float] = []
             for _ in range(self.max_iter):
-                D = self._distances(u, m, grams, diags)            # step 1: centres
+                D = self._distances(u, m, G, Gd)            # step 1: centres
                 beta = np.einsum("ic,lic->l", u**m, D)
                 w = self._weights(beta)                              # step 2: weights
                 Dw = np.einsum("l,lic->ic", w**2, D)
@@ -242,7 +249,7 @@ class MultipleKernelFCM:
         self._train, self._scales = train, np.array(scales)
         um = u_train**m
         self._a = um / um.sum(0)
-        self._cnorm = np.array([np.einsum("jc,jk,kc->c", self._a, K, self._a) for K in grams])
+        self._cnorm = (self._a[None] * (G @ self._a)).sum(1)
         self._m = m
         self.centres_ = self._a.T @ train  # input-space view of the centres, for matching
         self.memberships_ = self.memberships(data)
@@ -250,15 +257,13 @@ class MultipleKernelFCM:
         return self
 
     @staticmethod
-    def _distances(u: Array, m: float, grams: list[Array], diags: list[Array]) -> Array:
+    def _distances(u: Array, m: float, grams: Array, diags: Array) -> Array:
         """``D[l, i, c]``: squared feature-space distance of point i to centre c in kernel l."""
         um = u**m
         a = um / um.sum(0)
-        out = np.empty((len(grams), *u.shape))
-        for l_, (K, kd) in enumerate(zip(grams, diags, strict=True)):
-            Ka = K @ a
-            out[l_] = kd[:, None] - 2.0 * Ka + (a * Ka).sum(0)[None, :]
-        return np.maximum(out, 0.0)
+        Ka = grams @ a                      # (L, n, c), one batched product
+        out = diags[:, :, None] - 2.0 * Ka + (a[None] * Ka).sum(1)[:, None, :]
+        return np.maximum(out, 0.0)  # type: ignore[no-any-return]
 
     @staticmethod
     def _weights(beta: Array) -> Array:

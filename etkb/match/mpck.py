@@ -36,7 +36,8 @@ from scipy.spatial import ConvexHull, QhullError
 
 from .fuzzy import _initial_centres
 
-__all__ = ["Constraints", "MPCKMeans", "explore_consolidate", "random_queries", "Oracle"]
+__all__ = ["Constraints", "MPCKMeans", "Oracle", "explore_consolidate", "random_queries",
+           "truth_oracle"]
 
 Array = NDArray[np.float64]
 Oracle = Callable[[int, int], bool]

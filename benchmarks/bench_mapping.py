@@ -1,0 +1,86 @@
+"""Mapping speed and the Figure 6 comparison at larger sizes.
+
+    python benchmarks/bench_mapping.py                 # speed only (seconds)
+    python benchmarks/bench_mapping.py --figure 10000  # plus ARI per method on 10k points
+
+Speed: mapping the 23 objects of a full tick (22 players and the ball) with the fixed
+grid, printed against a baseline measured in the same run (the scalar ``home_of`` per
+object, a plain Python loop), and MKFC's fit on 1,000 points and its out-of-sample map
+of one tick.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import timeit
+
+import numpy as np
+from sklearn.metrics import adjusted_rand_score
+
+from etkb.match.clustering import ClusterMapper, method
+from etkb.match.figure6 import ari_vs_queries, summarise
+from etkb.match.fuzzy import MultipleKernelFCM
+from etkb.match.geometry import RCSS
+from etkb.match.mapping import GridMapper
+from etkb.match.synthetic import field_sample
+
+
+def per_call(fn, number: int) -> float:
+    fn()
+    return min(timeit.repeat(fn, number=number, repeat=5)) / number
+
+
+def speed() -> None:
+    rng = np.random.default_rng(0)
+    tick = rng.uniform([0, -34], [52.5, 34], size=(23, 2))
+    grid = GridMapper()
+    base = per_call(lambda: [RCSS.home_of(x, y) for x, y in tick], 2000)
+    full = per_call(lambda: grid.map(tick), 20000)
+    homes = per_call(lambda: grid.homes(tick), 20000)
+    print(f"baseline  scalar home_of x 23 (Python loop)  {base * 1e6:8.1f} us")
+    print(f"grid      map(23) homes + memberships      {full * 1e6:8.1f} us"
+          f"  ({base / full:5.1f}x faster than baseline)")
+    print(f"grid      homes(23) only                    {homes * 1e6:8.1f} us"
+          f"  ({base / homes:5.1f}x faster than baseline)")
+    data = field_sample(1000, seed=0)
+    t0 = time.perf_counter()
+    mk = MultipleKernelFCM(seed=0).fit(data.points)
+    fit = time.perf_counter() - t0
+    mk_map = per_call(lambda: mk.memberships(tick), 200)
+    km = ClusterMapper(method("kmeans", seed=0)).fit(data.points)
+    km_map = per_call(lambda: km.map(tick), 2000)
+    print(f"MKFC      fit on 1,000 points ({len(mk.objective_)} iterations)  {fit * 1e3:8.1f} ms")
+    print(f"MKFC      map(23) against 1,000 training points {mk_map * 1e6:8.1f} us"
+          f"  ({mk_map / full:5.1f}x the grid)")
+    print(f"k-means   map(23) after fit                 {km_map * 1e6:8.1f} us"
+          f"  ({km_map / full:5.1f}x the grid)")
+
+
+def figure(n: int, seeds: int) -> None:
+    t0 = time.perf_counter()
+    scores = ari_vs_queries(n=n, seeds=tuple(range(seeds)), queries=(0, 200),
+                            methods=("grid", "kmeans", "ward", "fcm", "mkfc", "mpck_ec"))
+    ari = summarise(scores)
+    print(f"\nARI on {n} points, {seeds} seeds ({time.perf_counter() - t0:.0f} s):")
+    for m, by_q in ari.items():
+        cells = "  ".join(f"{q:>3} queries {mean:.3f} ± {std:.3f}"
+                          for q, (mean, std) in by_q.items())
+        print(f"  {m:<8} {cells}")
+    data = field_sample(n, seed=0)
+    homes, _ = GridMapper().map(data.points)
+    print(f"  (grid on seed 0: {adjusted_rand_score(data.truth, homes):.3f})")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--figure", type=int, metavar="N", help="also score methods on N points")
+    parser.add_argument("--seeds", type=int, default=3)
+    args = parser.parse_args()
+    speed()
+    if args.figure:
+        figure(args.figure, args.seeds)
+
+
+if __name__ == "__main__":
+    main()

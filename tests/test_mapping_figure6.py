@@ -1,0 +1,47 @@
+"""The Figure 6 stage: scores per method and query budget, files written, reproducible."""
+
+import csv
+
+import pytest
+
+from etkb.match.figure6 import ari_vs_queries, camera_frame, reproduce_stage, summarise
+
+
+def test_fixed_methods_score_the_same_at_every_budget_and_mpck_changes_with_queries():
+    scores = ari_vs_queries(n=250, seeds=(0,), queries=(0, 150),
+                            methods=("grid", "kmeans", "mpck_ec"))
+    s = summarise(scores)
+    assert s["grid"][0] == s["grid"][150] and s["kmeans"][0] == s["kmeans"][150]
+    assert s["mpck_ec"][0] != s["mpck_ec"][150]
+    assert all(-0.5 <= x.ari <= 1.0 and 0.0 <= x.accuracy <= 1.0 for x in scores)
+
+
+def test_unknown_methods_and_budgets_are_refused():
+    with pytest.raises(ValueError, match="methods must be among"):
+        ari_vs_queries(n=50, seeds=(0,), methods=("dbscan",))
+    with pytest.raises(ValueError, match="queries must be whole numbers >= 0"):
+        ari_vs_queries(n=50, seeds=(0,), queries=(-1,), methods=("grid",))
+
+
+def test_camera_frame_grid_needs_calibration_and_clustering_does_not():
+    acc = summarise(camera_frame(n=400, seeds=(0,), methods=("kmeans",)), "accuracy")
+    assert acc["grid_calibrated"][0][0] > 0.85
+    assert acc["kmeans"][0][0] > acc["grid_bbox"][0][0]
+
+
+def test_scores_repeat_exactly_for_a_seed():
+    def run():
+        return ari_vs_queries(n=200, seeds=(3,), queries=(0, 60),
+                              methods=("fcm", "mkfc", "mpck_ec", "mkfc_ec"))
+    assert run() == run()
+
+
+def test_quick_stage_writes_its_artefacts(tmp_path):
+    a = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    for name in a["artefacts"]:
+        assert (tmp_path / name).stat().st_size > 0
+    with (tmp_path / "figure6.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert {r["method"] for r in rows} >= {"grid", "mkfc", "mpck_ec", "kmeans", "ward", "fcm"}
+    assert set(a["ari"]) == {r["method"] for r in rows}
+    assert a["camera_accuracy"]["grid_calibrated"] > a["camera_accuracy"]["grid_bbox"]
