@@ -39,6 +39,8 @@ class Stage:
 
 
 STAGES: tuple[Stage, ...] = (
+    Stage("language", "The trace language: what the linter finds in Tables 2-17",
+          "etkb.findings"),
     Stage("learn", "Stages 1-2: learning, traces and compression (Figures 3-4, Tables 2-17)",
           "learner.experiments"),
     Stage("kb", "Stage 3: the knowledge base and the inference engine", "etkb.kb_stage"),
@@ -93,7 +95,8 @@ def _headline(result: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _is_file(value: object) -> bool:
-    return isinstance(value, str) and "." in value[-6:] and " " not in value and "/" not in value[:1]
+    return (isinstance(value, str) and "." in value[-6:] and " " not in value
+            and not value.startswith("/"))
 
 
 def _all_paths(value: object) -> list[str]:

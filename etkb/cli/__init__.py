@@ -25,10 +25,7 @@ def cli() -> None:
 
 def _register() -> None:
     # Importing a command module registers its commands on ``cli``.
-    from . import lang, pipeline  # noqa: F401
-    from . import learn  # noqa: F401
-    from . import kb  # noqa: F401
-    from . import match  # noqa: F401
+    from . import kb, lang, learn, match, pipeline  # noqa: F401
 
 
 _register()
