@@ -334,6 +334,24 @@ class KnowledgeBase:
             raise
         conn.execute("COMMIT")
 
+    @contextmanager
+    def snapshot(self) -> Iterator[None]:
+        """A read transaction: every read inside sees one state of the file.
+
+        In WAL mode a reader keeps the snapshot it started with, so a rule can never
+        be read beside a source list from before another process added its source.
+        Nested uses and reads inside a write transaction share the open transaction.
+        """
+        conn = self.db.conn
+        if conn.in_transaction:
+            yield
+            return
+        conn.execute("BEGIN")
+        try:
+            yield
+        finally:
+            conn.execute("COMMIT")
+
     # -- reading ----------------------------------------------------------------
 
     def _source(self, row: dict[str, Any]) -> Source:
@@ -369,16 +387,18 @@ class KnowledgeBase:
         if source_id is not None:
             where.append("source_id = ?")
             args.append(source_id)
-        rows = list(self.db.table("rules").rows_where(" and ".join(where) or None, args,
-                                                      order_by="id"))
-        return self._stored(rows)
+        with self.snapshot():
+            rows = list(self.db.table("rules").rows_where(" and ".join(where) or None, args,
+                                                          order_by="id"))
+            return self._stored(rows)
 
     def get(self, rule_id: int) -> StoredRule:
         """One stored rule by its KB id."""
-        rows = list(self.db.table("rules").rows_where("id = ?", [rule_id]))
-        if not rows:
-            raise KnowledgeBaseError(f"{self.path}: no rule with id {rule_id}")
-        return self._stored(rows)[0]
+        with self.snapshot():
+            rows = list(self.db.table("rules").rows_where("id = ?", [rule_id]))
+            if not rows:
+                raise KnowledgeBaseError(f"{self.path}: no rule with id {rule_id}")
+            return self._stored(rows)[0]
 
     def __len__(self) -> int:
         return self.db.table("rules").count
@@ -393,14 +413,15 @@ class KnowledgeBase:
         """
         robot = self.field.check(robot, "robot")
         ball = self.field.check(ball, "ball")
-        ids = [r["rule_id"] for r in self.db.query(
-            "select rule_id from conditions where robot = ? and ball = ? order by rule_id",
-            [robot, ball])]
-        if not ids:
-            return []
-        rows = list(self.db.table("rules").rows_where(
-            f"id in ({','.join('?' * len(ids))})", ids, order_by="id"))
-        found = self._stored(rows)
+        with self.snapshot():
+            ids = [r["rule_id"] for r in self.db.query(
+                "select rule_id from conditions where robot = ? and ball = ? order by rule_id",
+                [robot, ball])]
+            if not ids:
+                return []
+            rows = list(self.db.table("rules").rows_where(
+                f"id in ({','.join('?' * len(ids))})", ids, order_by="id"))
+            found = self._stored(rows)
         if occupied is not None:
             occ = {self.field.check(h, "occupied") for h in occupied}
             found = [s for s in found if set(s.condition.occupied) <= occ
@@ -431,11 +452,12 @@ class KnowledgeBase:
 
     def engine(self) -> Engine:
         """An engine over the current rules, rebuilt only when the KB changed."""
-        version = self._version()
-        if self._engine is None or version != self._engine_version:
-            self._engine = Engine(self.engine_rules(), self.field)
-            self._engine_version = version
-        return self._engine
+        with self.snapshot():
+            version = self._version()
+            if self._engine is None or version != self._engine_version:
+                self._engine = Engine(self.engine_rules(), self.field)
+                self._engine_version = version
+            return self._engine
 
     # -- writing ------------------------------------------------------------------
 
@@ -626,6 +648,10 @@ class KnowledgeBase:
 
     def stats(self) -> dict[str, Any]:
         """Rules per robot home, traces summarised, coverage and where rules came from."""
+        with self.snapshot():
+            return self._stats()
+
+    def _stats(self) -> dict[str, Any]:
         f = self.field
         rows = list(self.db.query("select robot, balls, specificity, trace, tiers, count, "
                                   "source_id from rules"))

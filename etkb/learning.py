@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from .engine import Decision, Engine
+from .errors import KnowledgeBaseError
 from .kb import KnowledgeBase
 from .syntax import Condition, Count, Rule, Trace
 
@@ -117,6 +118,10 @@ class LearningDecider:
         """The engine's decision, learning a rule first when the KB has none that applies."""
         occ = tuple(occupied)
         d = self.engine.decide(robot, ball, occ)  # validates the input
+        if not d.legal:
+            # Another process may have added rules since: reread (cheap if unchanged).
+            self._engine = self.kb.engine()
+            d = self._engine.decide(robot, ball, occ)
         if d.legal:
             self.hits += 1
             return d
@@ -153,10 +158,18 @@ class LearningDecider:
                 return None, "a rule with this exact condition exists and is blocked"
         rule = Rule(condition, result.trace, None, learned_count(result.trace))
         params = dict(result.params)
-        rule_id = self.kb.add_rule(
-            rule, algorithm=result.algorithm, params=params,
-            seed=_int_or_none(params.get("seed")), episodes=_int_or_none(params.get("episodes")),
-            q_values=result.tier_values)
+        try:
+            rule_id = self.kb.add_rule(
+                rule, algorithm=result.algorithm, params=params,
+                seed=_int_or_none(params.get("seed")),
+                episodes=_int_or_none(params.get("episodes")), q_values=result.tier_values)
+        except KnowledgeBaseError:
+            # Another process sharing the KB stored a rule for this condition first:
+            # the KB's rule stands (the engine reread below follows it).
+            stored = self.kb.query(robot, ball, occupied)
+            if not stored:
+                raise
+            return stored[0].id, "another writer stored a rule for this condition first"
         return rule_id, f"rollout reaches the goal in {len(result.rollout) - 1} moves"
 
 

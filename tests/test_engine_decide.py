@@ -231,3 +231,18 @@ def test_other_field_sizes_work():
     e = engine("field 5x3 goal 3\nrule: robot 7 ball 15 -> [8-12]-2\n")
     assert (e.field.size, e.field.goals) == (15, (3,))
     assert e.decide(7, 15).robot_to == 12 and e.decide(7, 15, [12]).robot_to == 8
+
+
+def test_destination_tiers_agree_with_the_language_tiers_on_the_paper():
+    from etkb.tiers import tiers
+
+    f = Field()
+    for rule in parse_rule_file(paper_rules_path().read_text(encoding="utf-8")).rules:
+        robot = rule.condition.robot
+        for ball in rule.condition.balls:
+            ours = destination_tiers(f, rule, robot, ball)
+            mine = [tuple(t.ball_to if t.move in ("dribble", "joint") else t.robot_to
+                          for t in tier) for tier in ours if tier[0].move != "goal"]
+            theirs = [tuple(h for h in tier if h in {x for t in mine for x in t})
+                      for tier in tiers(rule.trace, robot)]
+            assert mine == [t for t in theirs if t]

@@ -85,3 +85,15 @@ def test_learned_rules_lint_clean_and_export_and_reimport_identically(kb, tmp_pa
     with KnowledgeBase(tmp_path / "again.sqlite") as again:
         again.import_file(tmp_path / "all.etr")
         assert [s.rule for s in again.rules()] == [s.rule for s in kb.rules()]
+
+
+def test_a_rule_another_writer_stored_first_is_followed(kb, tmp_path):
+    other = KnowledgeBase(kb.path)
+    decider = LearningDecider(kb)
+    decider.decide(1, 12)  # builds the engine before the other writer adds its rule
+    other.import_file(parse_rule_file("rule: robot 1 ball 16 -> 2-6-5\n"), lint=False)
+    other.close()
+    # The decider's engine is stale; before learning it rereads the KB and finds the rule.
+    d = decider.decide(1, 16)
+    assert d.legal and d.robot_to == 2 and len(kb) == 212
+    assert decider.counters() == {"hits": 2, "misses": 0, "learned": 0, "unlearnable": 0}
