@@ -218,7 +218,12 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True)
         "artefacts": ["paper.sqlite", "kb.sqlite", "kb.etr", "examples.json", "learning.json",
                       "explain.txt"],
     }
-    result["headline"] = [
+    comparison: list[dict[str, Any]] = []
+    if learned_cmp:
+        comparison = [{"what": f"{learned_file.name if learned_file else ''} vs Tables 2-17: "
+                          "conditions agreeing / differing",
+                  "ours": f"{learned_cmp['agree']} / {learned_cmp['differ']}", "paper": ""}]
+    result["headline"] = comparison + [
         {"what": "rules in the KB from Tables 2-17", "ours": imported.added, "paper": 211},
         {"what": "traces they summarise (count column)", "ours": stats["traces_summarised"],
          "paper": 761},
@@ -232,6 +237,8 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True)
          "ours": f"{learned_uncovered}/{len(uncovered)}", "paper": "10 of 240 have no row"},
         {"what": "layouts blocking every listed home that box the robot in",
          "ours": f"{boxed}/{blocked}", "paper": ""},
+        {"what": "partial expert rule with every listed home occupied: rules learned",
+         "ours": expert_learned, "paper": ""},
         {"what": "coverage after learning", "ours": f"{final['covered']}/240", "paper": ""},
         {"what": "export then reimport identical", "ours": identical, "paper": ""},
         {"what": "decide, median µs", "ours": timing["decide_median_us"], "paper": ""},
