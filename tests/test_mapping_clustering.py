@@ -115,17 +115,25 @@ def test_explore_starts_farthest_first(data):
     assert {a, b} == {first, int(np.argmax(d))}
 
 
-def test_consolidate_asks_the_nearest_neighbourhood_first(data):
-    oracle = truth_oracle(data.truth)
-    explored = explore_consolidate(data.points, 16, 10_000, oracle, seed=0)
-    n_explore = explored.queries
-    small = explore_consolidate(data.points, 16, 400, oracle, seed=0)
-    # With a budget past exploration, consolidation queries a point first against the
-    # neighbourhood whose centroid is nearest; with truth answers that one is right
-    # most of the time, so consolidation needs about one query per point.
-    assert n_explore >= 400 or len(small.neighbourhoods) >= 12
-    joined = sum(len(h) for h in small.neighbourhoods) - len(small.neighbourhoods)
-    assert joined >= 0.5 * (small.queries - 150)
+def test_consolidate_asks_the_nearest_neighbourhood_first():
+    # Three tight, far-apart blobs: exploration needs 1 + 2 = 3 queries; after that each
+    # consolidation query goes first to the nearest neighbourhood, which is the right
+    # one, so every consolidation answer is a must-link and no query is wasted.
+    rng = np.random.default_rng(0)
+    centres = np.array([[0.0, 0.0], [100.0, 0.0], [0.0, 100.0]])
+    X = np.vstack([c + rng.normal(0, 1.0, size=(30, 2)) for c in centres])
+    truth = np.repeat([0, 1, 2], 30)
+    asked = []
+
+    def oracle(i, j):
+        asked.append((i, j))
+        return bool(truth[i] == truth[j])
+
+    cons = explore_consolidate(X, 3, 3 + 20, oracle, seed=1)
+    assert len(cons.neighbourhoods) == 3 and cons.queries == 23 == len(asked)
+    consolidation = asked[3:]
+    assert all(truth[i] == truth[j] for i, j in consolidation)
+    assert sum(len(h) for h in cons.neighbourhoods) == 3 + 20
 
 
 def test_random_queries_ask_exactly_the_budget(data):

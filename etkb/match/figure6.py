@@ -199,7 +199,7 @@ def plot_figure6(scores: Sequence[Score], path: Path, *, title: str) -> None:
     import matplotlib.pyplot as plt
 
     summary = summarise(scores)
-    fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=120)
+    fig, ax = plt.subplots(figsize=(9.5, 4.8), dpi=120)
     styles = {"grid": ("k", "--"), "kmeans": ("tab:blue", "-"), "ward": ("tab:green", "-"),
               "fcm": ("tab:purple", "-"), "mkfc": ("tab:red", "-"),
               "mpck_ec": ("tab:orange", "-"), "mpck_random": ("tab:orange", ":"),
@@ -211,12 +211,14 @@ def plot_figure6(scores: Sequence[Score], path: Path, *, title: str) -> None:
         colour, ls = styles.get(m, ("grey", "-"))
         ax.plot(q, mean, ls, color=colour, marker="o" if m in QUERY_METHODS else None,
                 ms=3, label=LABELS.get(m, m))
-        ax.fill_between(q, mean - std, mean + std, color=colour, alpha=0.12)
+        # The fixed methods' bands span the whole plot: keep them faint.
+        ax.fill_between(q, mean - std, mean + std, color=colour,
+                        alpha=0.15 if m in QUERY_METHODS else 0.05)
     ax.set_xlabel("number of pairwise queries")
     ax.set_ylabel("adjusted Rand index (mean ± std over seeds)")
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
