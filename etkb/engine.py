@@ -83,9 +83,11 @@ class Decision:
     ``robot_to`` is where the robot goes (``None`` when there is no legal move);
     ``ball_to`` is where the ball goes, ``None`` when the robot moves without it.
     ``goal`` is true for a ``Goal`` trace (the ball lies in a goal home next to the
-    robot: score). ``tier`` is the index
-    (from 0) of the tier that gave the move; ``skipped`` the occupied homes passed
-    over before it, in scanning order.
+    robot: score). ``tier`` is the index (from 0) of the tier that gave the move;
+    ``skipped`` the occupied homes passed over before it, in scanning order.
+
+    An engine builds each possible decision once and returns the same object for
+    every query that leads to it, so decisions compare by identity.
     """
 
     robot: int
@@ -250,6 +252,8 @@ class Engine:
         by_pair: dict[tuple[int, int], list[int]] = {}
         for index, er in enumerate(self.rules):
             c = er.rule.condition
+            if not all(field.contains(h) for h in (*c.occupied, *c.free)):
+                continue  # a condition on a home off the field can never hold
             for ball in c.balls:
                 if field.contains(c.robot) and field.contains(ball) and c.robot != ball:
                     by_pair.setdefault((c.robot, ball), []).append(index)
@@ -293,8 +297,8 @@ class Engine:
         er = self.rules[index]
         rule, f = er.rule, self.field
         source = (er.file, er.line)
-        occ = sum(1 << (h - 1) for h in set(rule.condition.occupied) if f.contains(h))
-        free = sum(1 << (h - 1) for h in set(rule.condition.free) if f.contains(h))
+        occ = sum(1 << (h - 1) for h in set(rule.condition.occupied))
+        free = sum(1 << (h - 1) for h in set(rule.condition.free))
         adjacent = f.adjacent(robot, ball)
         common = dict(robot=robot, ball=ball, rule=rule, source=source, ref=er.ref)
         scan: list[tuple[int, Decision]] = []

@@ -246,3 +246,8 @@ def test_destination_tiers_agree_with_the_language_tiers_on_the_paper():
             theirs = [tuple(h for h in tier if h in {x for t in mine for x in t})
                       for tier in tiers(rule.trace, robot)]
             assert mine == [t for t in theirs if t]
+
+
+def test_a_condition_on_a_home_off_the_field_never_holds():
+    e = engine("rule: robot 1 ball 12 -> 2\nrule: robot 1 ball 12 occupied 99 -> 5\n")
+    assert e.decide(1, 12).robot_to == 2 and e.decide(1, 12, [6]).robot_to == 2
