@@ -32,7 +32,7 @@ The deciders:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -76,10 +76,19 @@ class Choice:
     """a continuous target, for deciders that ignore the homes"""
     rule: str = ""
     """the rule that fired (``file:line`` or an id), or the baseline's name"""
-    explanation: str = ""
-    """why, in words"""
+    note: str = ""
+    """why, in words (for deciders without an engine decision behind them)"""
     kb: Literal["hit", "miss", ""] = ""
     """for a knowledge-base decider: answered from the KB, or learned on a miss"""
+    decision: Any = field(default=None, compare=False, repr=False)
+    """the engine's decision behind the choice, whose explanation is written on demand"""
+
+    @property
+    def explanation(self) -> str:
+        """Why, in words: the engine's explanation (built only when asked for) or the note."""
+        if self.decision is not None:
+            return str(self.decision.explanation)
+        return self.note
 
 
 class Decider(Protocol):
@@ -124,6 +133,7 @@ class EngineDecider:
         self.name = name
         self.avoids_occupied = True
         self._counts = hasattr(source, "misses")
+        self._cache: dict[tuple[Any, str], Choice] = {}
 
     def choose(self, view: View) -> Choice:
         misses = self.source.misses if self._counts else 0
@@ -131,16 +141,25 @@ class EngineDecider:
         kb: Literal["hit", "miss", ""] = ""
         if self._counts:
             kb = "miss" if self.source.misses != misses else "hit"
+        # An engine answers with the same Decision objects again and again: one Choice
+        # each (the dict holds the decisions, so their identities stay theirs).
+        key = (d, kb)
+        choice = self._cache.get(key)
+        if choice is None:
+            choice = self._cache[key] = self._carry_out(d, kb)
+        return choice
+
+    @staticmethod
+    def _carry_out(d: Any, kb: Literal["hit", "miss", ""]) -> Choice:
         rule = _rule_name(d)
-        why = str(getattr(d, "explanation", ""))
         if not d.legal:
-            return Choice("hold", rule=rule, explanation=why, kb=kb)
+            return Choice("hold", rule=rule, kb=kb, decision=d)
         if d.goal:
-            return Choice("shoot", rule=rule, explanation=why, kb=kb)
+            return Choice("shoot", rule=rule, kb=kb, decision=d)
         if d.ball_to is not None:
-            return Choice("dribble", robot_to=d.robot_to, ball_to=d.ball_to, rule=rule,
-                          explanation=why, kb=kb)
-        return Choice("move", robot_to=d.robot_to, rule=rule, explanation=why, kb=kb)
+            return Choice("dribble", robot_to=d.robot_to, ball_to=d.ball_to, rule=rule, kb=kb,
+                          decision=d)
+        return Choice("move", robot_to=d.robot_to, rule=rule, kb=kb, decision=d)
 
 
 class StraightDecider:
@@ -156,11 +175,11 @@ class StraightDecider:
     def choose(self, view: View) -> Choice:
         if not view.has_ball:
             return Choice("chase", point=view.ball_position, rule="straight",
-                          explanation="run straight at the ball")
+                          note="run straight at the ball")
         if view.ball in self.goals:
-            return Choice("shoot", rule="straight", explanation="the ball is in a goal home: shoot")
+            return Choice("shoot", rule="straight", note="the ball is in a goal home: shoot")
         return Choice("dribble", point=self.goal_point, rule="straight",
-                      explanation="carry the ball straight at the goal centre")
+                      note="carry the ball straight at the goal centre")
 
 
 class RandomDecider:
@@ -197,14 +216,14 @@ class RandomDecider:
             if view.ball in self.goals:
                 options.append(None)  # None stands for the shot
             if not options:
-                return Choice("hold", rule="random", explanation="no legal move")
+                return Choice("hold", rule="random", note="no legal move")
             pick = options[int(self.rng.integers(len(options)))]
             if pick is None:
-                return Choice("shoot", rule="random", explanation="random legal move: the goal")
+                return Choice("shoot", rule="random", note="random legal move: the goal")
             return Choice("dribble", robot_to=view.ball, ball_to=pick, rule="random",
-                          explanation=f"random legal move: dribble to {pick}")
+                          note=f"random legal move: dribble to {pick}")
         free = sorted(h for h in self.field.neighbours(view.robot) if h not in blocked)
         if not free:
-            return Choice("hold", rule="random", explanation="no legal move")
+            return Choice("hold", rule="random", note="no legal move")
         to = free[int(self.rng.integers(len(free)))]
-        return Choice("move", robot_to=to, rule="random", explanation=f"random legal move: to {to}")
+        return Choice("move", robot_to=to, rule="random", note=f"random legal move: to {to}")

@@ -307,7 +307,9 @@ class Match:
         me, ball, sp = self.ours[i], self.ball, self.config.physics
         has_ball = ball.owner == i
         kind = choice.kind
-        blocked = view.occupied if self._avoids[i] else ()
+        # Steer around the homes that really hold an obstacle (not the view's, which
+        # leaves out the home the robot is read as standing in).
+        blocked = self._prev_occupied[i] if self._avoids[i] else frozenset()
         if kind == "hold":
             return
         if kind == "move" and choice.robot_to is not None:
@@ -333,7 +335,8 @@ class Match:
         self._run(me, tx, ty, sp.dribble_speed, blocked)
         self._carry(me, tx, ty)
 
-    def _run(self, me: Agent, tx: float, ty: float, speed: float, blocked: tuple[int, ...]) -> None:
+    def _run(self, me: Agent, tx: float, ty: float, speed: float, blocked: frozenset[int]
+             ) -> None:
         """Step toward a target; with ``blocked`` homes, turn aside rather than enter one."""
         x, y = step_toward(me.x, me.y, tx, ty, speed)  # on the field: targets are
         if blocked:
@@ -344,7 +347,7 @@ class Match:
         me.x, me.y = x, y
 
     def _steer(self, me: Agent, tx: float, ty: float, speed: float, here: int,
-               blocked: tuple[int, ...]) -> tuple[float, float]:
+               blocked: frozenset[int]) -> tuple[float, float]:
         # Turn the heading by growing angles, either way, until the step stays out
         # of the occupied homes; if no heading does, wait a tick.
         heading = math.atan2(ty - me.y, tx - me.x)

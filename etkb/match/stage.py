@@ -19,14 +19,14 @@ from .compare import Comparison, compare, comparison_table
 from .play import KINDS, SCENARIOS, play_match, write_match
 from .sim import MatchConfig
 
-__all__ = ["reproduce_stage", "DEMO", "FULL", "QUICK"]
+__all__ = ["reproduce_stage"]
 
-DEMO = {"ticks": 600, "teammates": 1, "scenario": "mixed"}
+DEMO_TICKS, DEMO_TEAMMATES, DEMO_SCENARIO = 600, 1, "mixed"
 """The demonstration match: 60 s of play, striker and one teammate against the mixed line-up."""
-FULL = {"matches": 300, "ticks": 200}
+FULL_MATCHES, FULL_TICKS = 300, 200
 """The comparison of a default run: per line-up, matches of 200 ticks for every decider."""
-QUICK = {"matches": 12, "ticks": 100, "demo_ticks": 150}
-"""The comparison and match of a quick run (seconds)."""
+QUICK_MATCHES, QUICK_TICKS, QUICK_DEMO_TICKS = 12, 100, 150
+"""The comparison and the match of a quick run (seconds)."""
 
 PAPER_CLAIM = ("no figures; \"online experience and high decision-making power in the face of "
                "new situations\" (Section 5)")
@@ -37,13 +37,13 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
     """Play the demonstration match and the comparison under ``out``; return what they measured."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    demo_ticks = QUICK["demo_ticks"] if quick else DEMO["ticks"]
-    matches = QUICK["matches"] if quick else FULL["matches"]
-    ticks = QUICK["ticks"] if quick else FULL["ticks"]
+    demo_ticks = QUICK_DEMO_TICKS if quick else DEMO_TICKS
+    matches = QUICK_MATCHES if quick else FULL_MATCHES
+    ticks = QUICK_TICKS if quick else FULL_TICKS
     show = progress and sys.stderr.isatty()
 
-    config = MatchConfig(ticks=demo_ticks, rivals=SCENARIOS[str(DEMO["scenario"])],
-                         teammates=int(DEMO["teammates"]))
+    config = MatchConfig(ticks=demo_ticks, rivals=SCENARIOS[DEMO_SCENARIO],
+                         teammates=DEMO_TEAMMATES)
     kb_path = out / "kb.sqlite"
     if kb_path.exists():
         kb_path.unlink()  # a fresh knowledge base: the same seed plays the same match
@@ -51,7 +51,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
                            hidden=not show) as bar:
         run = play_match(seed, decider="kb", config=config, kb_path=kb_path,
                          progress=bar.update)
-    paths = write_match(out, run, title=f"etkb match ({DEMO['scenario']}, seed {seed})")
+    paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO}, seed {seed})")
 
     comparisons: list[Comparison] = []
     names = sorted(SCENARIOS)
@@ -72,7 +72,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
 
     r = run.result
     headline: list[dict[str, Any]] = [
-        {"what": f"demo match (seed {seed}, {demo_ticks} ticks, {DEMO['scenario']} line-up): "
+        {"what": f"demo match (seed {seed}, {demo_ticks} ticks, {DEMO_SCENARIO} line-up): "
                  "goals / attacks",
          "ours": f"{r.goals} / {r.attacks}", "paper": "a small match (Figure 5)"},
         {"what": "demo match: knowledge base hits / misses; rules before → after",
