@@ -1,0 +1,207 @@
+"""Steps per second of the learning loop: compiled vs pure Python vs MushroomRL.
+
+Run: ``.venv/bin/python benchmarks/bench_learner.py [--episodes N]``
+
+Every contender plays SARSA(lambda) with replacing traces truncated to the last 4
+pairs, epsilon 0.1 and alpha 0.1 constant, on the same half-field MDP (the 4 x 4
+field, the paper's rewards), and the ratios are against the measurements of this
+same run:
+
+* ``compiled``      learner.core.run_block_jit (numba; compile time excluded, measured apart)
+* ``plain``         the same source run as plain Python (the agreement test's path)
+* ``careful-py``    a pure-Python loop written for speed: lists, random.Random, a
+                    4-entry trace window
+* ``textbook-py``   the textbook loop: a full numpy eligibility table decayed and
+                    applied every step
+* ``mushroom``      MushroomRL 1.10.2 ``SARSALambda`` (if importable): the same
+                    dynamics as a MushroomRL ``Environment``; MushroomRL has no action
+                    masks, so a disallowed action leaves the state unchanged with the
+                    step reward
+
+MushroomRL is not in the ``bench`` extra: version 1.10.2 pins numpy 1.24.4 and
+torch 2.5.1, which would downgrade the project's numpy. To include it, install it
+without its pins: ``.venv/bin/pip install --no-deps mushroom-rl==1.10.2
+opencv-python-headless pygame torch`` (it imports cv2 and pygame at import time).
+The comparison is skipped, with a message, when it cannot be imported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from learner.agents import Agent, AgentConfig
+from learner.mdp import HalfFieldMDP
+
+N_STEPS, LAM, GAMMA, EPS, ALPHA = 4, 0.9, 1.0, 0.1, 0.1
+
+
+def bench_compiled(mdp: HalfFieldMDP, episodes: int, compiled: bool = True) -> tuple[int, float]:
+    agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(0), compiled=compiled)
+    t0 = time.perf_counter()
+    agent.run(episodes)
+    return agent.steps_done, time.perf_counter() - t0
+
+
+def bench_careful(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
+    t = mdp.tables
+    allowed = [[int(a) for a in np.flatnonzero(t.mask[s])] for s in range(t.n_states)]
+    nxt = t.next_state.tolist()
+    rew = t.reward.tolist()
+    term = t.terminal.tolist()
+    starts = t.starts.tolist()
+    q = [[0.0] * t.n_actions for _ in range(t.n_states)]
+    rng = random.Random(0)
+    rnd, choice = rng.random, rng.choice
+    decay = GAMMA * LAM
+
+    def choose(s: int) -> int:
+        acts = allowed[s]
+        if rnd() < EPS:
+            return choice(acts)
+        row = q[s]
+        best = max(row[a] for a in acts)
+        return choice([a for a in acts if row[a] == best])
+
+    steps = 0
+    t0 = time.perf_counter()
+    for _ in range(episodes):
+        s = choice(starts)
+        a = choose(s)
+        window: list[tuple[int, int]] = []
+        while True:
+            s2 = nxt[s][a]
+            r = rew[s][a]
+            steps += 1
+            if (s, a) in window:
+                window.remove((s, a))  # replacing: the latest visit only
+            window.append((s, a))
+            if len(window) > N_STEPS:
+                window.pop(0)
+            if term[s2]:
+                delta = r - q[s][a]
+            else:
+                a2 = choose(s2)
+                delta = r + GAMMA * q[s2][a2] - q[s][a]
+            w = ALPHA * delta
+            for ps, pa in reversed(window):
+                q[ps][pa] += w
+                w *= decay
+            if term[s2]:
+                break
+            s, a = s2, a2
+    return steps, time.perf_counter() - t0
+
+
+def bench_textbook(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
+    t = mdp.tables
+    q = np.zeros((t.n_states, t.n_actions))
+    rng = np.random.default_rng(0)
+
+    def choose(s: int) -> int:
+        acts = np.flatnonzero(t.mask[s])
+        if rng.random() < EPS:
+            return int(rng.choice(acts))
+        vals = q[s, acts]
+        return int(rng.choice(acts[vals == vals.max()]))
+
+    steps = 0
+    t0 = time.perf_counter()
+    for _ in range(episodes):
+        e = np.zeros_like(q)
+        s = int(rng.choice(t.starts))
+        a = choose(s)
+        while True:
+            s2, r = int(t.next_state[s, a]), float(t.reward[s, a])
+            steps += 1
+            e[s, a] = 1.0
+            if t.terminal[s2]:
+                q += ALPHA * (r - q[s, a]) * e
+                break
+            a2 = choose(s2)
+            q += ALPHA * (r + GAMMA * q[s2, a2] - q[s, a]) * e
+            e *= GAMMA * LAM
+            s, a = s2, a2
+    return steps, time.perf_counter() - t0
+
+
+def bench_mushroom(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float] | str:
+    try:
+        from mushroom_rl.algorithms.value import SARSALambda
+        from mushroom_rl.core import Core, Environment, MDPInfo
+        from mushroom_rl.policy import EpsGreedy
+        from mushroom_rl.utils.parameters import Parameter
+        from mushroom_rl.utils.spaces import Discrete
+    except Exception as err:  # not installed, or its torch does not load
+        return f"not available ({type(err).__name__}: {err})"
+    t = mdp.tables
+    counter = {"steps": 0}
+
+    class HalfField(Environment):  # type: ignore[misc]
+        def __init__(self) -> None:
+            super().__init__(MDPInfo(Discrete(t.n_states), Discrete(t.n_actions), GAMMA, 1000))
+            self._rng = np.random.default_rng(0)
+            self._s = 0
+
+        def reset(self, state: object = None) -> np.ndarray:
+            self._s = int(t.starts[self._rng.integers(t.starts.size)])
+            return np.array([self._s])
+
+        def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, dict]:
+            a = int(action[0])
+            counter["steps"] += 1
+            if not t.mask[self._s, a]:
+                return np.array([self._s]), -1.0, False, {}
+            r = float(t.reward[self._s, a])
+            self._s = int(t.next_state[self._s, a])
+            return np.array([self._s]), r, bool(t.terminal[self._s]), {}
+
+    env = HalfField()
+    agent = SARSALambda(env.info, EpsGreedy(epsilon=Parameter(EPS)), Parameter(ALPHA),
+                        lambda_coeff=LAM, trace="replacing")
+    t0 = time.perf_counter()
+    Core(agent, env).learn(n_episodes=episodes, n_steps_per_fit=1, quiet=True)
+    return counter["steps"], time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--episodes", type=int, default=80_000,
+                    help="episodes for the compiled loop (the others play fewer, see below)")
+    args = ap.parse_args()
+    mdp = HalfFieldMDP()
+    t0 = time.perf_counter()
+    bench_compiled(mdp, 10)  # load (or compile) the cached JIT
+    warm = time.perf_counter() - t0
+    n = args.episodes
+    runs: list[tuple[str, int, Callable[[], tuple[int, float] | str]]] = [
+        ("compiled", n, lambda: bench_compiled(mdp, n)),
+        ("plain", max(1, n // 80), lambda: bench_compiled(mdp, max(1, n // 80), False)),
+        ("careful-py", max(1, n // 4), lambda: bench_careful(mdp, max(1, n // 4))),
+        ("textbook-py", max(1, n // 80), lambda: bench_textbook(mdp, max(1, n // 80))),
+        ("mushroom", max(1, n // 16), lambda: bench_mushroom(mdp, max(1, n // 16))),
+    ]
+    print(f"JIT load/compile before timing: {warm:.2f} s")
+    rates: dict[str, float] = {}
+    for name, episodes, fn in runs:
+        res = fn()
+        if isinstance(res, str):
+            print(f"{name:12s} {res}")
+            continue
+        steps, secs = res
+        rates[name] = steps / secs
+        print(f"{name:12s} {episodes:>7d} episodes {steps:>9d} steps {secs:8.3f} s "
+              f"{rates[name]:>14,.0f} steps/s")
+    print()
+    base = rates["compiled"]
+    for name, rate in rates.items():
+        if name != "compiled":
+            print(f"compiled / {name:12s} = {base / rate:>10,.1f}x")
+
+
+if __name__ == "__main__":
+    main()
