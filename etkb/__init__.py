@@ -6,8 +6,11 @@ paper's notation (:mod:`etkb.syntax`, :mod:`etkb.parser`, :mod:`etkb.printer`),
 keep them as rules in a knowledge base, and decide moves under obstacles.
 """
 
+from .engine import Decision, Engine
 from .errors import EtkbError, KnowledgeBaseError, RuleSyntaxError, SchemaVersionError
 from .field import DEFAULT_FIELD, Field
+from .kb import KnowledgeBase
+from .learning import LearningDecider
 from .lint import lint_file, lint_text
 from .paper import load_paper_rules, paper_rules_path
 from .parser import load_rule_file, parse_rule, parse_rule_file, parse_trace
@@ -20,4 +23,5 @@ __all__ = [
     "SchemaVersionError", "format_rule", "format_rule_file", "format_trace", "load_rule_file",
     "parse_rule", "parse_rule_file", "parse_trace",
     "lint_file", "lint_text", "load_paper_rules", "paper_rules_path",
+    "Decision", "Engine", "KnowledgeBase", "LearningDecider",
 ]
