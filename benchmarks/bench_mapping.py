@@ -1,6 +1,6 @@
 """Mapping speed and the Figure 6 comparison at larger sizes.
 
-    python benchmarks/bench_mapping.py                 # speed only (seconds)
+    python benchmarks/bench_mapping.py                 # speed and pairing (seconds)
     python benchmarks/bench_mapping.py --figure 10000  # plus ARI per method on 10k points
 
 Speed: mapping the 23 objects of a full tick (22 players and the ball) with the fixed
@@ -18,7 +18,7 @@ import timeit
 import numpy as np
 from sklearn.metrics import adjusted_rand_score
 
-from etkb.match.clustering import ClusterMapper, method
+from etkb.match.clustering import ClusterMapper, match_homes, method
 from etkb.match.figure6 import ari_vs_queries, summarise
 from etkb.match.fuzzy import MultipleKernelFCM
 from etkb.match.geometry import RCSS
@@ -57,6 +57,21 @@ def speed() -> None:
           f"  ({km_map / full:5.1f}x the grid)")
 
 
+def pairing(n: int = 1000, seeds: int = 4) -> None:
+    """Clusters to homes, one to one (Hungarian) against nearest home: points right."""
+    print(f"\nclusters -> homes on {n} points, seeds 0..{seeds - 1}: fraction in the true home")
+    for name in ("kmeans", "fcm", "mkfc", "ward"):
+        acc = {"hungarian": [], "nearest": []}
+        for seed in range(seeds):
+            data = field_sample(n, seed=seed)
+            model = method(name, seed=seed).fit(data.points)
+            for how in acc:
+                homes = match_homes(model.centres_, pairing=how)[0][model.labels_]
+                acc[how].append(float((homes == data.truth).mean()))
+        print(f"  {name:<7} hungarian {np.mean(acc['hungarian']):.3f}"
+              f"   nearest {np.mean(acc['nearest']):.3f}")
+
+
 def figure(n: int, seeds: int) -> None:
     t0 = time.perf_counter()
     scores = ari_vs_queries(n=n, seeds=tuple(range(seeds)), queries=(0, 200),
@@ -78,6 +93,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     args = parser.parse_args()
     speed()
+    pairing()
     if args.figure:
         figure(args.figure, args.seeds)
 
