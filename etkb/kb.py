@@ -264,6 +264,9 @@ class KnowledgeBase:
         elif tables - {"sources", "rules", "conditions"}:
             raise KnowledgeBaseError(f"{self.path}: an SQLite file that is not an etkb "
                                      f"knowledge base (tables: {', '.join(sorted(tables))})")
+        if set(_SCHEMA) <= tables and "schema_version" in self._meta():
+            self._opened(requested)  # nothing to create: no write lock needed to open
+            return
         if self.db.journal_mode != "wal":
             self.db.enable_wal()
         with self.transaction():
@@ -282,6 +285,9 @@ class KnowledgeBase:
                     {"key": "field", "value": field_text(f)},
                     {"key": "created_at", "value": _now()},
                 ])
+        self._opened(requested)
+
+    def _opened(self, requested: Field | None) -> None:
         self._check_version()
         self.field = parse_field_text(self._meta()["field"])
         if requested is not None and not same_field(requested, self.field):
