@@ -23,7 +23,7 @@ from etkb.match.figure6 import ari_vs_queries, summarise
 from etkb.match.fuzzy import MultipleKernelFCM
 from etkb.match.geometry import RCSS
 from etkb.match.mapping import GridMapper
-from etkb.match.synthetic import field_sample
+from etkb.match.synthetic import field_sample, random_camera
 
 
 def per_call(fn, number: int) -> float:
@@ -72,6 +72,28 @@ def pairing(n: int = 1000, seeds: int = 4) -> None:
               f"   nearest {np.mean(acc['nearest']):.3f}")
 
 
+def mkfc_weights(n: int = 1000, seeds: int = 5) -> None:
+    """The kernel weights MKFC learns on field data (default kernels)."""
+    ws = np.array([MultipleKernelFCM(seed=s).fit(field_sample(n, seed=s).points).weights_
+                   for s in range(seeds)])
+    print(f"\nMKFC weights on {n} points, seeds 0..{seeds - 1} (Gaussian 0.15, 0.3, 0.6 "
+          f"x RMS radius, linear): mean {np.round(ws.mean(0), 3).tolist()}")
+
+
+def camera_failures(n: int = 800, seeds: int = 12) -> None:
+    """k-means + projective matching per camera seed: points right against the best pairing."""
+    print(f"\ncamera frame, k-means on {n} points: fraction right (majority-vote pairing)")
+    for seed in range(seeds):
+        data = field_sample(n, seed=seed)
+        px = random_camera(seed).to_image(data.points)
+        mapper = ClusterMapper(method("kmeans", seed=0), transform="projective").fit(px)
+        labels = mapper.clusterer.labels_
+        best = np.array([np.bincount(data.truth[labels == c], minlength=17).argmax()
+                         for c in range(16)])
+        print(f"  camera seed {seed:>2}: {(mapper.fitted_homes() == data.truth).mean():.3f}"
+              f"  ({(best[labels] == data.truth).mean():.3f})")
+
+
 def figure(n: int, seeds: int) -> None:
     t0 = time.perf_counter()
     scores = ari_vs_queries(n=n, seeds=tuple(range(seeds)), queries=(0, 200),
@@ -94,6 +116,8 @@ def main() -> None:
     args = parser.parse_args()
     speed()
     pairing()
+    mkfc_weights()
+    camera_failures()
     if args.figure:
         figure(args.figure, args.seeds)
 

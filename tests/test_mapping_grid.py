@@ -44,6 +44,16 @@ def test_a_point_on_a_centre_belongs_to_it_fully_and_a_border_point_is_shared():
     assert homes.tolist() == [6, 6]
 
 
+def test_grid_mapper_and_geometry_agree_on_every_border_and_corner():
+    g = RCSS
+    xs = np.arange(g.grid.height + 1) * g.cell_length
+    ys = -g.width / 2 + np.arange(g.grid.width + 1) * g.cell_width
+    pts = np.array([(x, y) for x in xs for y in ys])
+    mapper = GridMapper()
+    assert mapper.homes(pts).tolist() == g.homes_of(pts).tolist()
+    assert mapper.map(pts)[0].tolist() == [g.home_of(x, y) for x, y in pts]
+
+
 def test_a_larger_fuzzifier_spreads_the_memberships():
     p = [[40.0, -12.0]]
     crisp = GridMapper(m=1.5).map(p)[1].max()

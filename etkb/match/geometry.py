@@ -201,7 +201,17 @@ class HalfField:
             if not _finite_number(value):
                 raise ValueError(f"{name} must be a finite number of metres, "
                                  f"actual value: {value!r}")
-        return int(self.homes_of(np.array([[x, y]], dtype=np.float64), outside=outside)[0])
+        # Plain floats: one position does not need numpy's per-call overhead.
+        half = self.width / 2
+        cx, cy = min(max(float(x), 0.0), self.length), min(max(float(y), -half), half)
+        if outside == "raise" and max(abs(cx - x), abs(cy - y)) > self.margin:
+            self.clip([[x, y]], outside="raise")  # raises with the standard message
+        if outside not in ("raise", "clip"):
+            raise ValueError(f"outside must be 'raise' or 'clip', actual value: {outside!r}")
+        g = self.grid
+        row = min(int((self.length - cx) / self.cell_length), g.height - 1)
+        col = min(int((cy + half) / self.cell_width), g.width - 1)
+        return row * g.width + col + 1
 
     # -- other frames --------------------------------------------------------------
 

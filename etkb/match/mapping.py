@@ -116,7 +116,9 @@ class GridMapper:
         object.__setattr__(self, "_lo", np.array([0.0, -g.width / 2]))
         object.__setattr__(self, "_hi", np.array([g.length, g.width / 2]))
         object.__setattr__(self, "_origin", np.array([g.length, -g.width / 2]))
-        object.__setattr__(self, "_scale", np.array([-1.0 / g.cell_length, 1.0 / g.cell_width]))
+        # Divided, not multiplied by a reciprocal: the same rounding as HalfField.homes_of,
+        # so both agree on points exactly on a border.
+        object.__setattr__(self, "_scale", np.array([-g.cell_length, g.cell_width]))
         object.__setattr__(self, "_last", np.array([g.grid.height - 1, g.grid.width - 1]))
         object.__setattr__(self, "_stride", np.array([g.grid.width, 1]))
 
@@ -144,12 +146,12 @@ class GridMapper:
     def homes(self, points: ArrayLike) -> NDArray[np.int64]:
         """Only the homes of ``points`` (the cell index), without memberships."""
         xy = self._onto_field(points)
-        rc = np.minimum(((xy - self._origin) * self._scale).astype(np.int64), self._last)
+        rc = np.minimum(((xy - self._origin) / self._scale).astype(np.int64), self._last)
         return rc @ self._stride + 1
 
     def map(self, points: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         xy = self._onto_field(points)
-        rc = np.minimum(((xy - self._origin) * self._scale).astype(np.int64), self._last)
+        rc = np.minimum(((xy - self._origin) / self._scale).astype(np.int64), self._last)
         dx = xy[:, 0:1] - self._cx
         dy = xy[:, 1:2] - self._cy
         dx *= dx
