@@ -63,6 +63,11 @@ class Field:
                         f"actual value: {g!r}"
                     )
             object.__setattr__(self, "goal_homes", tuple(sorted(set(goals))))
+        else:
+            # Resolve the default now, so that Field(4, 4) == Field(4, 4, (2, 3)).
+            w = self.width
+            middle = (w // 2, w // 2 + 1) if w % 2 == 0 else (w // 2 + 1,)
+            object.__setattr__(self, "goal_homes", middle)
 
     # -- numbering -----------------------------------------------------------
 
@@ -79,12 +84,8 @@ class Field:
     @cached_property
     def goals(self) -> tuple[int, ...]:
         """The goal homes: the ball scores when it enters one of these."""
-        if self.goal_homes is not None:
-            return self.goal_homes
-        w = self.width
-        if w % 2 == 0:
-            return (w // 2, w // 2 + 1)
-        return (w // 2 + 1,)
+        assert self.goal_homes is not None  # resolved in __post_init__
+        return self.goal_homes
 
     def contains(self, home: object) -> bool:
         """True when ``home`` is a home number of this field."""

@@ -65,3 +65,8 @@ def test_bad_field_size_is_a_value_error_naming_the_argument():
         Field(1, 4)
     with pytest.raises(ValueError, match="goal_homes must be homes of the goal row"):
         Field(4, 4, goal_homes=(5,))
+
+
+def test_default_goal_homes_compare_equal_to_the_same_homes_given():
+    assert Field(4, 4) == Field(4, 4, (3, 2))
+    assert hash(Field(6, 5)) == hash(Field(6, 5, (3, 4)))
