@@ -28,7 +28,8 @@ that applies:
 ``model-difference``     none of the above
 
 The paper's asymmetry sets a ceiling: of each mirror pair of conditions whose paper
-traces disagree, a symmetric model matches at most one.
+traces disagree (mirrored), a symmetric model matches at most one, and of two rows
+for one condition at most one; the ceiling is the best such a model can do.
 """
 
 from __future__ import annotations
@@ -239,21 +240,32 @@ def compare(mdp: HalfFieldMDP | None = None, gamma: float = 1.0) -> Comparison:
                  if (r, b) not in covered]
     duplicates = [(r, b, tuple(x.id or 0 for x in rules)) for (r, b), rules in by_cond.items()
                   if len(rules) > 1]
-    # Ceiling: a mirror pair whose paper tiers disagree (after mirroring) costs one.
+    # Ceiling: the best a left-right symmetric model can do. For each condition and
+    # its mirror image, try every tie structure a row of the pair prints (mirrored
+    # where needed) and keep the one that matches most of the pair's rows.
     apart = [x for x in results if x.kind == "apart"]
-    lost = 0
-    seen: set[tuple[int, int]] = set()
+    rules_by_id = {r.id: r for r in corrected}
+
+    def matches(x: ConditionResult, tiers: Tiers) -> bool:
+        own = _paper_tiers(x.paper, x.robot, False)
+        return _sets(own) == _sets(tiers) or _count_consistent(rules_by_id[x.row], own, tiers)
+
+    at: dict[tuple[int, int], list[ConditionResult]] = {}
     for x in apart:
-        key = (x.robot, x.ball)
-        mk = (f.mirror(x.robot), f.mirror(x.ball))
-        if key in seen or mk not in by_cond:
+        at.setdefault((x.robot, x.ball), []).append(x)
+    ceiling = 0
+    done: set[tuple[int, int]] = set()
+    for key, xs in at.items():
+        mk = (f.mirror(key[0]), f.mirror(key[1]))
+        if key in done:
             continue
-        seen.update({key, mk})
-        mine = _paper_tiers(x.paper, x.robot, False)
-        theirs = _paper_tiers(by_cond[mk][0].trace, mk[0], False)
-        if _sets(mine) != _sets(_mirror_tiers(f, theirs)):
-            lost += 1
-    return Comparison(f, results, uncovered, duplicates, len(apart) - lost,
+        done.update({key, mk})
+        ys = at.get(mk, [])
+        options = [_paper_tiers(x.paper, x.robot, False) for x in xs]
+        options += [_mirror_tiers(f, _paper_tiers(y.paper, y.robot, False)) for y in ys]
+        ceiling += max(sum(matches(x, t) for x in xs)
+                       + sum(matches(y, _mirror_tiers(f, t)) for y in ys) for t in options)
+    return Comparison(f, results, uncovered, duplicates, ceiling,
                       {"gamma": gamma, **mdp.rewards.as_dict()})
 
 
