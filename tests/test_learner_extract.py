@@ -102,3 +102,29 @@ def test_the_committed_learned_rules_are_current_and_lint_clean(exact):
     text = path.read_text(encoding="utf-8")
     assert expand(parse_rule_file(text)) == traces
     assert lint_text(text, str(path), coverage=True) == []
+
+
+def _conditions():
+    from hypothesis import strategies as st
+
+    pairs = st.tuples(st.integers(1, 16), st.integers(1, 16)).filter(lambda p: p[0] != p[1])
+    return pairs
+
+
+def test_compress_round_trips_any_assignment_of_traces():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from etkb.strategies import traces
+
+    @settings(max_examples=60, deadline=None)
+    @given(st.dictionaries(_conditions(), st.sampled_from(range(4)), min_size=1, max_size=30),
+           st.lists(traces(16), min_size=4, max_size=4))
+    def check(assignment, pool):
+        mapping = {k: pool[i] for k, i in assignment.items()}
+        rules = compress(mapping)
+        text = format_rule_file(rule_file(rules, HalfFieldMDP().field))
+        assert expand(parse_rule_file(text)) == mapping
+        assert sum(len(r.condition.balls) for r in rules) == len(mapping)
+
+    check()
