@@ -272,7 +272,40 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True)
     ari = summarise(scores)
     top = max(queries)
     cam_acc = summarise(cam, "accuracy")
+
+    def pm(m: str, q: int) -> str:
+        mean, std = ari[m][q]
+        return f"{mean:.3f} ± {std:.3f}"
+
+    where = f"{n} points, seeds {seeds[0]}..{seeds[-1]}"
+    headline: list[dict[str, Any]] = [
+        {"what": f"ARI, fixed grid ({where}; the ceiling: noise crosses borders)",
+         "ours": pm("grid", 0), "paper": ""},
+        {"what": "ARI, MKFC (the paper's method) / fuzzy c-means",
+         "ours": f"{pm('mkfc', 0)} / {pm('fcm', 0)}",
+         "paper": "MKFC beats k-means, HC and MPCK-means (Figure 6)"},
+        {"what": "ARI, k-means ×10 / hierarchical (ward)",
+         "ours": f"{pm('kmeans', 0)} / {pm('ward', 0)}", "paper": "below MKFC (Figure 6)"},
+        {"what": f"ARI, MPCK-means with E&C queries: 0 → {top} queries",
+         "ours": f"{pm('mpck_ec', 0)} → {pm('mpck_ec', top)}",
+         "paper": "levels off; below MKFC (Figure 6)"},
+        {"what": f"ARI, MPCK-means with random queries: 0 → {top} queries",
+         "ours": f"{pm('mpck_random', 0)} → {pm('mpck_random', top)}", "paper": ""},
+        {"what": f"ARI, MKFC seeded by E&C neighbourhoods: 0 → {top} queries",
+         "ours": f"{pm('mkfc_ec', 0)} → {pm('mkfc_ec', top)}",
+         "paper": "MKFC rises with the number of queries (Figure 6)"},
+        {"what": "uncalibrated camera frame, points in their true home: grid with the true "
+                 "calibration / grid with a bounding-box calibration / k-means + projective "
+                 "matching / MKFC + projective matching",
+         "ours": " / ".join(f"{cam_acc[m][0][0]:.3f}"
+                            for m in ("grid_calibrated", "grid_bbox", "kmeans", "mkfc")),
+         "paper": ""},
+    ]
     return {
+        "headline": headline,
+        "figures": ["figure6.png", "camera_frame.png"],
+        "artefacts": ["figure6.png", "figure6.csv", "figure6_scores.csv",
+                      "camera_frame.png", "camera_frame.csv"],
         "ari": {m: round(by_q[top][0], 4) for m, by_q in ari.items()},
         "ari_at_0_queries": {m: round(by_q[0][0], 4) for m, by_q in ari.items()},
         "queries": top,
@@ -280,6 +313,4 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True)
         "seeds": list(seeds),
         "camera_accuracy": {m: round(v[0][0], 4) for m, v in cam_acc.items()},
         "seconds": round(time.perf_counter() - t0, 1),
-        "artefacts": ["figure6.png", "figure6.csv", "figure6_scores.csv",
-                      "camera_frame.png", "camera_frame.csv"],
     }
