@@ -200,3 +200,16 @@ def test_clustering_recovers_homes_where_the_fixed_grid_cannot(seed):
     assert (mapper.fitted_homes() == data.truth).mean() > 0.85
     grid = GridMapper(outside="clip").map(pixels)[0]
     assert (grid == data.truth).mean() < 0.2
+
+
+def test_nearest_pairing_lets_a_split_home_keep_both_clusters():
+    # Two clusters inside home 6 and none in home 16: nearest pairing gives both to 6;
+    # one to one, the Hungarian method must send one of them to a wrong home.
+    centres = np.array(RCSS.centres)
+    centres[15] = centres[5] + [2.0, 2.0]
+    nearest = match_homes(centres)[0]
+    assert nearest[15] == 6 and nearest[5] == 6
+    hungarian = match_homes(centres, pairing="hungarian")[0]
+    assert sorted(hungarian.tolist()) == list(range(1, 17))
+    with pytest.raises(ValueError, match="pairing must be 'nearest' or 'hungarian'"):
+        match_homes(centres, pairing="greedy")

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from threadpoolctl import threadpool_limits
 
-from .kernels import Kernel, default_kernels
+from .kernels import Gaussian, Kernel, default_kernels
 from .mapping import check_fuzzifier, fcm_memberships
 
 __all__ = ["FuzzyCMeans", "MultipleKernelFCM", "kmeanspp"]
@@ -247,6 +247,7 @@ class MultipleKernelFCM:
         # each kernel's centre-norm term a_c^T K_l a_c.
         self.kernels_ = kernels
         self._train, self._scales = train, np.array(scales)
+        self._train_sq = (train * train).sum(1)
         um = u_train**m
         self._a = um / um.sum(0)
         self._cnorm = (self._a[None] * (G @ self._a)).sum(1)
@@ -278,10 +279,19 @@ class MultipleKernelFCM:
         """Combined kernel-space squared distances ``(n, n_clusters)`` of (new) points."""
         data = np.asarray(X, dtype=np.float64)
         out = np.zeros((len(data), self.n_clusters))
+        d2: Array | None = None
         for l_, kern in enumerate(self.kernels_):
             s = self._scales[l_]
-            Kx = kern.matrix(data, self._train) * s
-            d = kern.diag(data)[:, None] * s - 2.0 * (Kx @ self._a) + self._cnorm[l_][None, :]
+            if isinstance(kern, Gaussian):
+                # Every Gaussian shares one matrix of squared distances to the training
+                # points (with their norms kept from the fit): most of a tick's cost.
+                if d2 is None:
+                    d2 = np.maximum((data * data).sum(1)[:, None] - 2.0 * (data @ self._train.T)
+                                    + self._train_sq[None, :], 0.0)
+                Kx = np.exp(d2 * (-0.5 / kern.sigma**2))
+            else:
+                Kx = kern.matrix(data, self._train)
+            d = (kern.diag(data)[:, None] - 2.0 * (Kx @ self._a)) * s + self._cnorm[l_][None, :]
             out += self.weights_[l_] ** 2 * np.maximum(d, 0.0)
         return out
 
