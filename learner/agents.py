@@ -170,7 +170,8 @@ class Agent:
         ev_ep: list[int] = []
         ev_pc: list[float] = []
         done = 0
-        score = Scorer(q_star, self.tables) if q_star is not None else None
+        score = (Scorer(q_star, self.tables, compiled=self.compiled)
+                 if q_star is not None else None)
         while done < episodes:
             n = min(block, episodes - done)
             self._block(n, steps[done:done + n], returns[done:done + n])

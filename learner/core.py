@@ -31,7 +31,7 @@ from numba import njit
 from numba.extending import register_jitable
 
 __all__ = ["SARSA_LAMBDA", "NSTEP_SARSA", "Q_LAMBDA", "ACCUMULATING", "REPLACING",
-           "run_block", "run_block_jit", "next_u01"]
+           "run_block", "run_block_jit", "next_u01", "score_greedy", "score_greedy_jit"]
 
 SARSA_LAMBDA, NSTEP_SARSA, Q_LAMBDA = 0, 1, 2
 ACCUMULATING, REPLACING = 0, 1
@@ -245,3 +245,33 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
 
 run_block_jit = njit(cache=True, nogil=True)(run_block)
 """The compiled :func:`run_block` (numba, cached on disk after the first compile)."""
+
+
+@register_jitable
+def score_greedy(q: np.ndarray, states: np.ndarray, mask: np.ndarray, bad: np.ndarray) -> float:
+    """% of ``states`` whose greedy actions of ``q`` (ties included) avoid every ``bad`` action.
+
+    ``mask`` and ``bad`` are bool [len(states), A]: allowed actions, and allowed
+    actions that are not optimal. The compiled twin of :class:`learner.values.Scorer`.
+    """
+    n = states.shape[0]
+    if n == 0:
+        return 100.0
+    good = 0
+    for i in range(n):
+        s = states[i]
+        best = -np.inf
+        for a in range(q.shape[1]):
+            if mask[i, a] and q[s, a] > best:
+                best = q[s, a]
+        ok = True
+        for a in range(q.shape[1]):
+            if bad[i, a] and q[s, a] == best:
+                ok = False
+                break
+        good += ok
+    return 100.0 * (good / n)  # the order numpy uses: 100 * mean
+
+
+score_greedy_jit = njit(cache=True, nogil=True)(score_greedy)
+"""The compiled :func:`score_greedy`."""

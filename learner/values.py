@@ -96,12 +96,19 @@ def optimal_actions(q_star: np.ndarray, tables: Tables, tol: float = _TOL) -> np
 class Scorer:
     """:func:`percent_optimal` against one fixed Q*, with the optimal actions precomputed."""
 
-    def __init__(self, q_star: np.ndarray, tables: Tables) -> None:
+    def __init__(self, q_star: np.ndarray, tables: Tables, *, compiled: bool = False) -> None:
         self.states = tables.starts[np.isfinite(q_star[tables.starts].max(axis=1))]
-        self.mask = tables.mask[self.states]
-        self.bad = self.mask & ~optimal_actions(q_star, tables)[self.states]
+        self.mask = np.ascontiguousarray(tables.mask[self.states])
+        self.bad = np.ascontiguousarray(self.mask & ~optimal_actions(q_star, tables)[self.states])
+        self._fn = None
+        if compiled:  # the learning loop's compiled twin (numba), for long sweeps
+            from .core import score_greedy_jit
+
+            self._fn = score_greedy_jit
 
     def __call__(self, q: np.ndarray) -> float:
+        if self._fn is not None:
+            return float(self._fn(q, self.states, self.mask, self.bad))
         if self.states.size == 0:
             return 100.0
         qm = np.where(self.mask, q[self.states], -np.inf)

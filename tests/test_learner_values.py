@@ -77,3 +77,13 @@ def test_percent_optimal_is_100_for_q_star_and_drops_for_a_bad_table(setup):
 def test_gamma_must_be_in_range():
     with pytest.raises(ValueError, match="gamma must be a number in"):
         value_iteration(HalfFieldMDP(), 0.0)
+
+
+def test_compiled_scorer_agrees_with_numpy(setup):
+    from learner.values import Scorer
+
+    mdp, qs = setup
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = np.round(rng.normal(-3, 2, size=qs.shape))  # whole numbers: plenty of ties
+        assert Scorer(qs, mdp.tables)(q) == Scorer(qs, mdp.tables, compiled=True)(q)
