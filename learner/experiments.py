@@ -256,7 +256,13 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
     exact = learned_traces(mdp, q_star)
     same = sum(from_table[k] == exact[k] for k in exact)
     comparison = compare(mdp)
-    write_report(comparison, out / "reproduction.md")
+    write_report(comparison, out / "reproduction.md", command="etkb reproduce (stage learn)")
+    from .obstacles import compare_layouts, summarise
+
+    layouts = summarise(compare_layouts(50 if quick else 500, seed=seed))
+    columns = ["layouts", "optimal", "longer", "stuck", "loop", "optimal_share",
+               "mean_extra_steps_when_longer"]
+    _write_csv(out / "obstacles.csv", columns, [[layouts[k] for k in columns]])
     t = totals(rules, mdp.field)
     return {
         "figure3": fig3,
@@ -272,8 +278,10 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
         "conditions": t["conditions"],
         "learned_table_traces_equal_exact": f"{same}/{len(exact)}",
         "agreement": comparison.headline(),
+        "obstacles": layouts,
         "artefacts": {"figure3_png": "figure3.png", "figure3_csv": "figure3.csv",
                       "figure4_paper_png": "figure4_paper.png",
                       "figure4_glie_png": "figure4_glie-q-lambda.png",
-                      "rules": "learned_4x4.etr", "reproduction": "reproduction.md"},
+                      "rules": "learned_4x4.etr", "reproduction": "reproduction.md",
+                      "obstacles_csv": "obstacles.csv"},
     }
