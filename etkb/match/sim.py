@@ -61,8 +61,8 @@ class MatchConfig:
     """an attack that has not ended after this many ticks ends as a timeout"""
     teammates: int = 0
     """robots of ours besides the striker; they decide with the same decider kind"""
-    rivals: tuple[Role, ...] = ("keeper", "chaser", "marker")
-    """the rivals' roles (:mod:`etkb.match.rivals`)"""
+    rivals: tuple[Role, ...] = ("keeper", "chaser", "zone", "zone")
+    """the rivals' roles (:mod:`etkb.match.rivals`); the default is the ``mixed`` line-up"""
     keeper_occupies: bool = False
     """whether the goalkeeper counts as an obstacle in its place home. It stands on the
     goal line, which the goal homes share; counted, it would close its half of the
@@ -319,8 +319,8 @@ class Match:
                 self._carry(me, cx, cy)
             return
         if kind == "chase" or not has_ball:
-            if i and kind != "chase" and ball.owner is not None:
-                return  # a teammate stays off a ball a robot of ours already carries
+            if ball.owner is not None and ball.owner != i:
+                return  # a robot of ours does not run at a ball its teammate carries
             self._run(me, ball.x, ball.y, sp.robot_speed, blocked)
             return
         if kind == "shoot":
