@@ -26,10 +26,16 @@ from typing import Literal
 
 import numpy as np
 
+from etkb.errors import EtkbError
+
 from . import core
 from .mdp import HalfFieldMDP, Rewards
 
-__all__ = ["AgentConfig", "Agent", "RunStats", "ALGORITHMS", "TRACES"]
+__all__ = ["AgentConfig", "Agent", "RunStats", "CheckpointError", "ALGORITHMS", "TRACES"]
+
+
+class CheckpointError(EtkbError, ValueError):
+    """A file that is not a checkpoint written by :meth:`Agent.save`."""
 
 Algorithm = Literal["sarsa_lambda", "nstep_sarsa", "q_lambda"]
 TraceKind = Literal["accumulating", "replacing"]
@@ -215,18 +221,21 @@ class Agent:
         """Resume from a checkpoint written by :meth:`save`."""
         from etkb.field import Field
 
-        with np.load(Path(path), allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            q = np.array(data["q"], dtype=np.float64)
-            rs = np.array(data["rs"], dtype=np.uint64)
-        width, height, goals = meta["field"]
-        mdp = HalfFieldMDP(Field(width, height, tuple(goals)), frozenset(meta["occupied"]),
-                           Rewards(**meta["rewards"]))
-        agent = cls(mdp, AgentConfig(**meta["config"]), np.random.default_rng(0),
-                    compiled=compiled)
-        if q.shape != agent.q.shape:
-            raise ValueError(f"path holds a table of shape {q.shape}, the model needs "
-                             f"{agent.q.shape}")
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                q = np.array(data["q"], dtype=np.float64)
+                rs = np.array(data["rs"], dtype=np.uint64)
+            width, height, goals = meta["field"]
+            mdp = HalfFieldMDP(Field(width, height, tuple(goals)), frozenset(meta["occupied"]),
+                               Rewards(**meta["rewards"]))
+            config = AgentConfig(**meta["config"])
+        except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
+            raise CheckpointError(f"{path}: not an agent checkpoint ({err})") from None
+        agent = cls(mdp, config, np.random.default_rng(0), compiled=compiled)
+        if q.shape != agent.q.shape or rs.shape != (1,):
+            raise CheckpointError(f"{path}: holds a table of shape {q.shape}, the model needs "
+                                  f"{agent.q.shape}")
         agent.q = q
         agent._rs = rs
         agent.episodes_done = int(meta["episodes_done"])

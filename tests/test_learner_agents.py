@@ -182,3 +182,12 @@ def test_glie_q_lambda_reaches_an_all_optimal_policy():
 def test_config_rejects_bad_values_naming_the_field(kwargs, message):
     with pytest.raises(ValueError, match=message):
         AgentConfig(**kwargs)
+
+
+def test_loading_something_that_is_not_a_checkpoint_raises_checkpoint_error(tmp_path):
+    from learner.agents import CheckpointError
+
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, q=np.zeros(3))
+    with pytest.raises(CheckpointError, match="not an agent checkpoint"):
+        Agent.load(bad)

@@ -76,3 +76,9 @@ def test_every_learn_command_has_help_text():
     group = cli.commands["learn"]
     for name, command in group.commands.items():  # type: ignore[attr-defined]
         assert command.help, name
+
+
+def test_cli_reports_an_unwritable_folder_without_a_traceback():
+    r = CliRunner().invoke(cli, ["learn", "figure3", "--episodes", "5", "--no-progress",
+                                 "--out", "/proc/no-such-folder"])
+    assert r.exit_code == 1 and "Error:" in r.output and "Traceback" not in r.output

@@ -6,12 +6,15 @@ other areas' commands never pay for numpy-heavy imports or the JIT.
 
 from __future__ import annotations
 
+import functools
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
+from ..errors import EtkbError
 from . import cli
 
 _CONFIGS = ("paper", "glie-q-lambda", "glie-sarsa")
@@ -22,6 +25,22 @@ def _emit(summary: dict[str, Any], as_json: bool, text: str) -> None:
         click.echo(json.dumps(summary, indent=2, default=str))
     else:
         click.echo(text)
+
+
+def _friendly(f: Callable[..., None]) -> Callable[..., None]:
+    """Library and file errors become a message and exit status 1, never a traceback."""
+
+    @functools.wraps(f)
+    def run(*args: Any, **kwargs: Any) -> None:
+        try:
+            f(*args, **kwargs)
+        except (EtkbError, ValueError) as err:
+            raise click.ClickException(str(err)) from None
+        except OSError as err:
+            where = f": {err.filename}" if err.filename else ""
+            raise click.ClickException(f"{err.strerror or err}{where}") from None
+
+    return run
 
 
 def _seed_option(f: Any) -> Any:
@@ -70,6 +89,7 @@ def learn() -> None:
 @_seed_option
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @_json_option
+@_friendly
 def figure3(out: Path, episodes: int, config_name: str, n_steps: int | None, seed: int,
             progress: bool, as_json: bool) -> None:
     """Figure 3: cumulative episodes against cumulative steps (CSV + PNG)."""
@@ -108,6 +128,7 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 @_seed_option
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @_json_option
+@_friendly
 def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every: int, seed: int,
             progress: bool, as_json: bool) -> None:
     """Figure 4: % optimal against episodes, one curve per number of steps 1..5."""
@@ -132,6 +153,7 @@ def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every
 @_seed_option
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @_json_option
+@_friendly
 def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_every: int,
             seed: int, progress: bool, as_json: bool) -> None:
     """When the greedy policy becomes all-optimal: constant epsilon vs GLIE, per steps 1..5."""
@@ -152,6 +174,7 @@ def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_eve
 @click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
               show_default=True, help="Tie notation: <u>a-b</u> (paper) or [a-b] (plain).")
 @_json_option
+@_friendly
 def rules(out: Path, width: int, height: int, style: str, as_json: bool) -> None:
     """Extract every condition's trace from exact values and write the compressed rule file."""
     from etkb.field import Field
@@ -191,6 +214,7 @@ def rules(out: Path, width: int, height: int, style: str, as_json: bool) -> None
 @click.option("--scan/--no-scan", default=True, show_default=True,
               help="Add the table over discounts, away-metrics and dribbling rules.")
 @_json_option
+@_friendly
 def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     """Compare our traces with Tables 2-17 row by row and write the report."""
     from learner.reproduction import compare, model_scan, write_report
@@ -212,6 +236,7 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
               help="Each layout has 1 .. this many obstacles.")
 @_seed_option
 @_json_option
+@_friendly
 def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> None:
     """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known."""
     from learner.obstacles import compare_layouts, summarise
@@ -230,6 +255,7 @@ def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> Non
 @click.option("--width", type=click.IntRange(min=2), default=4, show_default=True)
 @click.option("--height", type=click.IntRange(min=2), default=4, show_default=True)
 @_json_option
+@_friendly
 def solve(robot: int, ball: int, occupied: tuple[int, ...], width: int, height: int,
           as_json: bool) -> None:
     """The trace for one situation, learned exactly under the given obstacles."""
