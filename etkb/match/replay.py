@@ -7,7 +7,8 @@ explanation, a timeline slider, play/pause and step buttons. The match log is
 embedded in the page as JSON and drawn by a small inline script on a canvas; the
 page loads nothing from the network.
 
-Keys: space plays or pauses, the arrow keys step one tick, Home/End jump.
+Keys: space plays or pauses, the arrow keys step one tick, Home/End jump; a list
+of buttons jumps to every end of an attack and every knowledge-base miss.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ background:#f7f7f7;padding:6px;border-radius:3px}
 .kb-hit{color:#1a6b2a}.kb-miss{color:#a33}
 .events{min-height:1.4em;color:#6b3d00}
 table{border-collapse:collapse}td{padding:0 8px 0 0}
+.mark{font-size:12px;padding:1px 6px;margin:2px}.mark.goal{background:#e4f5e0}
 .legend span{display:inline-block;width:10px;height:10px;border-radius:50%;margin:0 4px 0 10px}
 """
 
@@ -129,7 +131,8 @@ function draw(i){
       (d.ball_to ? ', ball → ' + d.ball_to : '') + kb +
       '</h2><table><tr><td>robot home</td><td>' + v.robot + '</td><td>ball home</td><td>' + v.ball +
       '</td><td>occupied</td><td>' + (v.occupied.join(', ') || 'none') + '</td></tr></table>' +
-      '<div>rule: ' + esc(d.rule || '—') + '</div><pre>' + esc(d.explanation) + '</pre></div>';
+      '<div>rule: ' + esc(d.rule || '—') + ' · does: ' + esc(d.action || '') + '</div>' +
+      '<pre>' + esc(d.explanation) + '</pre></div>';
   }).join('');
   slider.value = i;
 }
@@ -151,6 +154,16 @@ document.addEventListener('keydown', e => {
   else if (e.key === 'ArrowRight') draw(Math.min(T.length - 1, +slider.value + 1));
   else if (e.key === 'ArrowLeft') draw(Math.max(0, +slider.value - 1));
   else if (e.key === 'Home') draw(0); else if (e.key === 'End') draw(T.length - 1); });
+// Jump list: the ticks where an attack ended or the knowledge base missed (and learned).
+const marks = [];
+T.forEach((k, i) => {
+  k.events.forEach(e => { if (['goal', 'wide', 'tackle', 'save', 'out', 'back', 'timeout']
+    .includes(e)) marks.push([i, e]); });
+  if (k.decisions.some(d => d.kb === 'miss')) marks.push([i, 'KB miss']); });
+const jump = document.getElementById('jump');
+marks.forEach(([i, e]) => { const b = document.createElement('button');
+  b.textContent = e + ' @' + T[i].t; b.className = 'mark' + (e === 'goal' ? ' goal' : '');
+  b.onclick = () => draw(i); jump.appendChild(b); });
 const start = new URLSearchParams(location.search).get('t');
 draw(Math.min(T.length - 1, Math.max(0, +(start || 0))));
 document.body.dataset.drawn = 'yes';
@@ -199,6 +212,7 @@ def replay_html(log: dict[str, Any], *, title: str = "etkb match") -> str:
         "<select id='speed' title='ms per tick'><option value='200'>slow</option>"
         "<option value='100' selected>1×</option><option value='40'>fast</option></select></div>"
         "<div id='tick'></div><div id='events' class='events'></div><div id='decisions'></div>"
+        "<div class='card'><h2>jump to</h2><div id='jump'></div></div>"
         "</aside></main>"
         f"<script id='match-log' type='application/json'>{data}</script>"
         f"<script>{_JS}</script></body></html>\n"

@@ -251,8 +251,7 @@ class Match:
                 self.holds += 1
 
         bx0, by0 = self.ball.x, self.ball.y
-        for i, choice in enumerate(choices):
-            self._act(i, choice, views[i], events)
+        actions = [self._act(i, choice, views[i], events) for i, choice in enumerate(choices)]
         ball_pts = [(a.x, a.y) for a in self.ours]
         ball_xy = (self.ball.x, self.ball.y)
         carrier = self.ball.owner
@@ -266,7 +265,8 @@ class Match:
         ending = self._ball(bx0, by0, events)
         record = None
         if self.record:
-            record = self._record(points, owner, homes, memberships, views, choices, events)
+            record = self._record(points, owner, homes, memberships, views, choices, actions,
+                                  events)
             self.log.append(record)
         self.tick += 1
         if ending is None and self.tick - self.attack_start >= self.config.attack_ticks:
@@ -303,7 +303,8 @@ class Match:
                    key=lambda h: (self.centres[h - 1][0] - me.x) ** 2
                    + (self.centres[h - 1][1] - me.y) ** 2)
 
-    def _act(self, i: int, choice: Choice, view: View, events: list[str]) -> None:
+    def _act(self, i: int, choice: Choice, view: View, events: list[str]) -> str:
+        """Carry out one robot's choice; return what it did, in a few words."""
         me, ball, sp = self.ours[i], self.ball, self.config.physics
         has_ball = ball.owner == i
         kind = choice.kind
@@ -311,29 +312,32 @@ class Match:
         # leaves out the home the robot is read as standing in).
         blocked = self._prev_occupied[i] if self._avoids[i] else frozenset()
         if kind == "hold":
-            return
+            return "stays: no legal move"
         if kind == "move" and choice.robot_to is not None:
             cx, cy = self.centres[choice.robot_to - 1]
             self._run(me, cx, cy, sp.robot_speed, blocked)
             if has_ball:
                 self._carry(me, cx, cy)
-            return
+            return f"runs toward the centre of home {choice.robot_to}"
         if kind == "chase" or not has_ball:
             if ball.owner is not None and ball.owner != i:
-                return  # a robot of ours does not run at a ball its teammate carries
+                return "waits: a teammate has the ball"
             self._run(me, ball.x, ball.y, sp.robot_speed, blocked)
-            return
+            return "runs at the ball"
         if kind == "shoot":
             self._shoot(me, events)
-            return
+            return "shoots"
         # dribble with the ball
         if choice.point is not None:
             tx, ty = choice.point
+            where = "the goal centre"
         else:
             assert choice.ball_to is not None
             tx, ty = self.centres[choice.ball_to - 1]
+            where = f"the centre of home {choice.ball_to}"
         self._run(me, tx, ty, sp.dribble_speed, blocked)
         self._carry(me, tx, ty)
+        return f"carries the ball toward {where}"
 
     def _run(self, me: Agent, tx: float, ty: float, speed: float, blocked: frozenset[int]
              ) -> None:
@@ -512,7 +516,7 @@ class Match:
 
     def _record(self, points: list[tuple[float, float]], owner: int | None, homes: list[int],
                 memberships: Any, views: list[View], choices: list[Choice],
-                events: list[str]) -> Record:
+                actions: list[str], events: list[str]) -> Record:
         """The tick as the log keeps it: positions at its start, homes, decisions, events.
 
         Positions are the mapped ones (the start of the tick, agents then the ball),
@@ -527,8 +531,8 @@ class Match:
                 "robot": i,
                 "view": {"robot": v.robot, "ball": v.ball, "occupied": list(v.occupied)},
                 "kind": c.kind, "robot_to": c.robot_to, "ball_to": c.ball_to,
-                "rule": c.rule, "explanation": c.explanation, "kb": c.kb,
-            } for i, (v, c) in enumerate(zip(views, choices, strict=True))],
+                "rule": c.rule, "explanation": c.explanation, "kb": c.kb, "action": a,
+            } for i, (v, c, a) in enumerate(zip(views, choices, actions, strict=True))],
             "events": events,
         }
 
