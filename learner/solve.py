@@ -39,7 +39,8 @@ class LearnedRule:
     trace: Trace
     """ranked candidate homes under the obstacles, ties grouped; occupied homes left out"""
     tier_values: tuple[float, ...]
-    """the value (cumulative reward) behind each tier, best first"""
+    """the value (cumulative reward) behind each tier, best first; ``-inf`` for a last
+    tier of homes from which no goal can be reached under the obstacles"""
     reaches_goal: bool
     """a greedy rollout under the obstacles reaches a goal home"""
     rollout: tuple[tuple[int, int], ...]
@@ -62,8 +63,9 @@ def learn_rule(field: Field, robot: int, ball: int, occupied: frozenset[int] = f
                rewards: Rewards | None = None) -> LearnedRule:
     """The trace for ``robot`` and ``ball`` on ``field`` with ``occupied`` homes blocked.
 
-    Raises ``ValueError`` naming the argument for a home off the field, robot and
-    ball on one home, or robot or ball on an occupied home.
+    With no free candidate home the trace is empty (``Trace(())``) and
+    ``reaches_goal`` is false. Raises ``ValueError`` naming the argument for a home
+    off the field, robot and ball on one home, or robot or ball on an occupied home.
     """
     if not isinstance(field, Field):
         raise ValueError(f"field must be an etkb Field, actual value: {field!r}")
