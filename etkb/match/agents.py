@@ -104,7 +104,11 @@ class Decider(Protocol):
 
 
 def _rule_name(decision: Any) -> str:
-    """A short, stable name for the rule behind a decision: ``file:line``, else ``row N``."""
+    """A short, stable name for the rule behind a decision.
+
+    ``file:line`` for a rule from a file, else ``row N``, else ``kb rule N`` (a rule
+    learned into a knowledge base, by its id there).
+    """
     source = getattr(decision, "source", None)
     if source and source[0] is not None:
         file = str(source[0]).replace("\\", "/").rsplit("/", 1)[-1]
@@ -112,7 +116,10 @@ def _rule_name(decision: Any) -> str:
     rule = getattr(decision, "rule", None)
     if rule is None:
         return ""
-    return f"row {rule.id}" if getattr(rule, "id", None) is not None else "rule"
+    if getattr(rule, "id", None) is not None:
+        return f"row {rule.id}"
+    ref = getattr(decision, "ref", None)
+    return f"kb rule {ref}" if ref is not None else "rule"
 
 
 class EngineDecider:

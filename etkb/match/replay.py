@@ -105,13 +105,17 @@ function draw(i){
   k.homes.forEach((h, j) => { const [x, y, w, hh] = cellRect(h);
     cx.strokeStyle = j < N ? colour(H.roster[j]) : '#fff'; cx.lineWidth = j === who ? 3 : 1.5;
     cx.strokeRect(x + 2 + 2*j, y + 2 + 2*j, w - 4 - 4*j, hh - 4 - 4*j); });
-  k.decisions.forEach(d => { const p = k.positions[d.robot];
-    if (d.robot_to){ const [x1, y1] = centre(d.robot_to);
+  // Arrows for what each robot did: white dashed where it runs, yellow where the ball goes.
+  k.decisions.forEach(d => { const p = k.positions[d.robot], b = k.positions[N];
+    const act = d.action || '';
+    if (act.startsWith('runs toward') && d.robot_to){ const [x1, y1] = centre(d.robot_to);
       arrow(X(p[1]), Y(p[0]), x1, y1, 'rgba(255,255,255,.9)', [5, 4]); }
-    if (d.ball_to){ const b = k.positions[N], [x1, y1] = centre(d.ball_to);
+    if (act === 'runs at the ball')
+      arrow(X(p[1]), Y(p[0]), X(b[1]), Y(b[0]), 'rgba(255,255,255,.9)', [5, 4]);
+    if (act.startsWith('carries')){
+      const [x1, y1] = d.ball_to ? centre(d.ball_to) : [X(0), Y(P.length)];
       arrow(X(b[1]), Y(b[0]), x1, y1, '#ffe14d'); }
-    if (d.kind === 'shoot'){ const b = k.positions[N];
-      arrow(X(b[1]), Y(b[0]), X(0), Y(P.length), '#ffe14d'); } });
+    if (act === 'shoots') arrow(X(b[1]), Y(b[0]), X(0), Y(P.length), '#ffe14d'); });
   H.roster.forEach((a, j) => { const p = k.positions[j];
     cx.fillStyle = colour(a); cx.strokeStyle = '#fff'; cx.lineWidth = 2;
     cx.beginPath(); cx.arc(X(p[1]), Y(p[0]), 8, 0, 2*Math.PI); cx.fill(); cx.stroke();
