@@ -30,12 +30,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from etkb.syntax import Block, Goal, Home, Joint, Step, Tie, Trace
+from etkb.syntax import Block, Goal, Home, Item, Joint, Step, Tie, Trace
 
 from .mdp import HalfFieldMDP
 
 __all__ = ["Tier", "candidate_values", "rollout_values", "rank", "trace_from_tiers",
-           "extract_trace", "greedy_rollout", "EXACT_TOL"]
+           "extract_trace", "greedy_rollout", "paper_notation", "EXACT_TOL"]
 
 EXACT_TOL = 1e-9
 """Values closer than this (relative to max(1, |value|)) are one tier."""
@@ -164,3 +164,26 @@ def extract_trace(mdp: HalfFieldMDP, q: np.ndarray, robot: int, ball: int, *,
     values = (candidate_values if exact else rollout_values)(mdp, q, r, b)
     tiers = rank(mdp, values, r, b, tol)
     return trace_from_tiers(tiers, r, b, mdp.adjacent(r, b)), tiers
+
+
+def paper_notation(trace: Trace) -> Trace:
+    """``trace`` as Tables 2-17 print a dribbling row: no underlines, the order kept.
+
+    The paper marks ties only where the robot is apart from the ball; a trace with a
+    block (a dribbling condition) loses its tie groups, which become left-to-right
+    order (``[2-3]-([1<>6-7-5]-[10-11-9])`` -> ``2-3-(1<>6-7-5-10-11-9)``). Other
+    traces are returned unchanged. The run-time tie information is lost, so the
+    learned rule files keep the exact notation by default.
+    """
+    if not any(isinstance(i, Block) for i in trace.items):
+        return trace
+
+    def flat(items: tuple[Item, ...] | tuple[Step | Tie, ...]) -> list[Step]:
+        out: list[Step] = []
+        for i in items:
+            out.extend(i.members if isinstance(i, Tie) else (i,))  # type: ignore[arg-type]
+        return out
+
+    head = [i for i in trace.items if not isinstance(i, Block)]
+    block = next(i for i in trace.items if isinstance(i, Block))
+    return Trace((*flat(tuple(head)), Block(tuple(flat(block.items)))))

@@ -128,3 +128,13 @@ def test_compress_round_trips_any_assignment_of_traces():
         assert sum(len(r.condition.balls) for r in rules) == len(mapping)
 
     check()
+
+
+def test_paper_notation_prints_dribbling_rows_without_ties_like_row_6(exact):
+    from learner.extract import paper_notation
+
+    mdp, q, _ = exact
+    trace, _ = extract_trace(mdp, q, 1, 6)
+    assert format_trace(paper_notation(trace)) == "2-3-(1<>6-7-5-10-11-9)"
+    apart, _ = extract_trace(mdp, q, 1, 12)
+    assert paper_notation(apart) == apart

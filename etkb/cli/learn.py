@@ -173,9 +173,13 @@ def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_eve
 @click.option("--height", type=click.IntRange(min=2), default=4, show_default=True)
 @click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
               show_default=True, help="Tie notation: <u>a-b</u> (paper) or [a-b] (plain).")
+@click.option("--paper-notation", is_flag=True,
+              help="Print dribbling rows as Tables 2-17 do, without tie groups (the "
+                   "engine then reads their ties as left-to-right order).")
 @_json_option
 @_friendly
-def rules(out: Path, width: int, height: int, style: str, as_json: bool) -> None:
+def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
+          as_json: bool) -> None:
     """Extract every condition's trace from exact values and write the compressed rule file."""
     from etkb.field import Field
     from etkb.lint import lint_text
@@ -186,7 +190,12 @@ def rules(out: Path, width: int, height: int, style: str, as_json: bool) -> None
 
     f = Field(width, height)
     mdp = HalfFieldMDP(f)
-    rows = compress(learned_traces(mdp, solve(mdp)))
+    traces = learned_traces(mdp, solve(mdp))
+    if paper_notation:
+        from learner.extract import paper_notation as notation
+
+        traces = {k: notation(t) for k, t in traces.items()}
+    rows = compress(traces)
     t = totals(rows, f)
     header = (f"Rules learned on the {width}x{height} half field (paper stages 1-2).",
               "Exact values: value iteration on the half-field MDP, undiscounted; goal 0,",
@@ -196,6 +205,8 @@ def rules(out: Path, width: int, height: int, style: str, as_json: bool) -> None
               "paper's count rule",
               f"({t['traces_paper_convention']} counting dribbling rows as the paper does, "
               "1 per ball home).")
+    if paper_notation:
+        header += ("Dribbling rows printed as in Tables 2-17: without tie groups.",)
     text = format_rule_file(rule_file(rows, f, header), style)  # type: ignore[arg-type]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")
