@@ -197,7 +197,8 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
         traces = {k: notation(t) for k, t in traces.items()}
     rows = compress(traces)
     t = totals(rows, f)
-    header = (f"Rules learned on the {width}x{height} half field (paper stages 1-2).",
+    header: tuple[str, ...] = (
+              f"Rules learned on the {width}x{height} half field (paper stages 1-2).",
               "Exact values: value iteration on the half-field MDP, undiscounted; goal 0,",
               "step -1, moving away from the ball -100 (Euclidean, strict increase).",
               "Ties are equal whole-number returns. Regenerate: etkb learn rules",
