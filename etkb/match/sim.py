@@ -207,7 +207,9 @@ class Match:
         self.goals = 0
         self._restart = True
         self._prev_homes: list[int] | None = None
-        self._prev_occupied: list[frozenset[int]] = []
+        # Per robot of ours: the homes holding an obstacle this tick (the ball's aside);
+        # what it steers around now and what counts as a collision on the next tick.
+        self._obstacle_homes: list[frozenset[int]] = []
         self.endings: dict[str, int] = dict.fromkeys(ENDINGS, 0)
         self.ticks_to_goal: list[int] = []
         self.collisions = 0
@@ -252,12 +254,12 @@ class Match:
 
         bx0, by0 = self.ball.x, self.ball.y
         actions = [self._act(i, choice, views[i], events) for i, choice in enumerate(choices)]
-        ball_pts = [(a.x, a.y) for a in self.ours]
+        ours_xy = [(a.x, a.y) for a in self.ours]
         ball_xy = (self.ball.x, self.ball.y)
         carrier = self.ball.owner
         sp = self.config.physics
         for agent, behaviour in zip(self.rivals, self._behaviour, strict=True):
-            tx, ty = behaviour(ball_xy, ball_pts, carrier, self.pitch, agent.station)
+            tx, ty = behaviour(ball_xy, ours_xy, carrier, self.pitch, agent.station)
             speed = sp.keeper_speed if agent.role == "keeper" else sp.defender_speed
             # Targets lie on the field and the field is convex: no clipping needed.
             agent.x, agent.y = step_toward(agent.x, agent.y, tx, ty, speed)
@@ -310,7 +312,7 @@ class Match:
         kind = choice.kind
         # Steer around the homes that really hold an obstacle (not the view's, which
         # leaves out the home the robot is read as standing in).
-        blocked = self._prev_occupied[i] if self._avoids[i] else frozenset()
+        blocked = self._obstacle_homes[i] if self._avoids[i] else frozenset()
         if kind == "hold":
             return "stays: no legal move"
         if kind == "move" and choice.robot_to is not None:
@@ -433,11 +435,11 @@ class Match:
         prev = self._prev_homes
         if prev is not None:
             for i in range(len(self.ours)):
-                if homes[i] != prev[i] and homes[i] in self._prev_occupied[i]:
+                if homes[i] != prev[i] and homes[i] in self._obstacle_homes[i]:
                     self.collisions += 1
         self._prev_homes = homes
         ball_home = homes[-1]
-        self._prev_occupied = [frozenset(homes[j] for j in self._obstacles
+        self._obstacle_homes = [frozenset(homes[j] for j in self._obstacles
                                          if j != i and homes[j] != ball_home)
                                for i in range(len(self.ours))]
 
