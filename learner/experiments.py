@@ -235,7 +235,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
     out.mkdir(parents=True, exist_ok=True)
     seeds = tuple(range(seed, seed + (2 if quick else 20)))
     episodes = 2_000 if quick else 80_000
-    glie_episodes = 2_000 if quick else 10_000
+    glie_episodes = 8_000 if quick else 10_000
     fig3 = figure3(out, seed=seed, episodes=episodes, progress=progress)
     paper = figure4(out, seeds=seeds, episodes=episodes, config=PAPER, name="figure4_paper",
                     progress=progress)
@@ -264,7 +264,36 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
                "mean_extra_steps_when_longer"]
     _write_csv(out / "obstacles.csv", columns, [[layouts[k] for k in columns]])
     t = totals(rules, mdp.field)
+    h = comparison.headline()
+    g4 = glie["per_n_steps"]["4"]
+    p4 = paper["per_n_steps"]["4"]
+    first = g4["median_first_all_optimal"]
+    headline = [
+        {"what": "episode the greedy policy becomes all-optimal (4 steps)",
+         "ours": (f"GLIE Q(lambda): median {first:.0f}, {g4['stayed_all_optimal']}/{g4['runs']}"
+                  f" runs stay" if first is not None else "GLIE Q(lambda): not reached"),
+         "paper": "about 57,800 of 80,000"},
+        {"what": "paper's set-up (SARSA(lambda), eps 0.1): runs all-optimal, 4 steps",
+         "ours": f"{p4['stayed_all_optimal']}/{p4['runs']} (final {p4['final_percent_mean']:.1f}"
+                 f" % optimal)", "paper": "optimal at about 57,800"},
+        {"what": "rows / conditions", "ours": f"{t['rows']} / {t['conditions']}",
+         "paper": f"211 / {t['conditions'] - h['uncovered_conditions']}"},
+        {"what": "traces by the count rule (paper convention)",
+         "ours": f"{t['traces']} ({t['traces_paper_convention']})", "paper": "761"},
+        {"what": "apart conditions: top-1 / exact ties / ceiling",
+         "ours": f"{h['apart_top1']} / {h['apart_ties_exact']} / {h['apart_ceiling']}",
+         "paper": "Tables 2-17"},
+        {"what": "dribbling conditions: top-1 / best tier",
+         "ours": f"{h['dribble_top1']} / {h['dribble_best_tier_exact']}", "paper": "Tables 2-17"},
+        {"what": "learned table's traces equal the exact ones",
+         "ours": f"{same}/{len(exact)}", "paper": ""},
+        {"what": "obstacle layouts: obstacle-free rules optimal",
+         "ours": f"{layouts['optimal']}/{layouts['layouts']} (longer {layouts['longer']}, "
+                 f"loop {layouts['loop']}, stuck {layouts['stuck']})",
+         "paper": "minimal computational burden"},
+    ]
     return {
+        "headline": headline,
         "figure3": fig3,
         "figure4_paper": paper["per_n_steps"],
         "figure4_glie_q_lambda": glie["per_n_steps"],
