@@ -196,7 +196,21 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True)
         json.dumps([d.as_dict() for d in paper_lint()], ensure_ascii=False, indent=2) + "\n",
         encoding="utf-8")
     result = findings()
-    result["files"] = ["paper-findings.md", "paper-lint.json"]
+    uncovered = result["conditions_without_rule"]
+    result["headline"] = [
+        {"what": "rows transcribed from Tables 2-17", "ours": result["rows"], "paper": 211},
+        {"what": "traces in the count column", "ours": result["count_column_total"],
+         "paper": 761},
+        {"what": "lint errors / warnings on the tables as printed",
+         "ours": f"{result['errors']} / {result['warnings']}", "paper": ""},
+        {"what": "traces by the paper's own count rule: as printed / errata applied",
+         "ours": f"{result['count_rule_total_printed']} / {result['count_rule_total_corrected']}",
+         "paper": 761},
+        {"what": "PDF glitches in the errata", "ours": result["errata"], "paper": ""},
+        {"what": "conditions with no row", "ours": f"{len(uncovered)} of {result['conditions']}",
+         "paper": ""},
+    ]
+    result["artefacts"] = ["paper-findings.md", "paper-lint.json"]
     return result
 
 

@@ -110,7 +110,8 @@ def _all_paths(value: object) -> list[str]:
 def _files(result: dict[str, Any], key: str) -> list[str]:
     """The stage's figures (``key="figures"``) or other artefacts, as paths under its folder."""
     if key in result:
-        return [str(p) for p in result[key]]
+        value = result[key]
+        return [str(p) for p in (value.values() if isinstance(value, dict) else value)]
     found = list(dict.fromkeys(_all_paths(result)))
     pngs = [p for p in found if p.endswith(".png")]
     return pngs if key == "figures" else [p for p in found if p not in pngs]
