@@ -113,14 +113,16 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Decider kind(s) to compare (repeatable; default: all).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=0, show_default=True,
               help="Robots of ours besides the striker.")
+@click.option("--rules", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Rule file for kb and engine (default: the paper's Tables 2-17).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per decider, at most the CPUs).")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Also write comparison.json and comparison.md here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
-                  deciders: tuple[str, ...], teammates: int, workers: int | None,
-                  out: Path | None, as_json: bool) -> None:
+                  deciders: tuple[str, ...], teammates: int, rules: str | None,
+                  workers: int | None, out: Path | None, as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.
 
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
@@ -133,14 +135,15 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
         with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
             for name in names:
                 results.append(compare(matches, seed=seed, config=_config(ticks, name, teammates),
-                                       deciders=kinds, workers=workers, scenario=name,
-                                       progress=bar.update))
+                                       deciders=kinds, rules=rules, workers=workers,
+                                       scenario=name, progress=bar.update))
     except (EtkbError, ValueError, OSError) as err:
         raise click.ClickException(str(err)) from None
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
                + "".join(f" --rivals {n}" for n in scenarios)
                + "".join(f" --decider {k}" for k in deciders)
-               + (f" --teammates {teammates}" if teammates else ""))
+               + (f" --teammates {teammates}" if teammates else "")
+               + (f" --rules {rules}" if rules else ""))
     md = comparison_markdown(results, command)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
