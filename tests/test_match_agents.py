@@ -7,6 +7,7 @@ from etkb.engine import Engine
 from etkb.field import DEFAULT_FIELD
 from etkb.match.agents import EngineDecider, RandomDecider, StraightDecider, View
 from etkb.match.geometry import RCSS
+from etkb.paper import paper_rules_path
 from etkb.parser import parse_rule_file
 
 RULES = parse_rule_file(
@@ -41,7 +42,7 @@ def test_a_learning_source_marks_hits_and_misses(tmp_path):
     from etkb.learning import LearningDecider
 
     kb = KnowledgeBase(tmp_path / "kb.sqlite")
-    kb.import_file("rules/paper/tables.etr")
+    kb.import_file(paper_rules_path())
     d = EngineDecider(LearningDecider(kb), "kb")
     assert d.choose(view(1, 12)).kb == "hit"
     # Robot 10 and ball 14 is one of the conditions Tables 2-17 lack.

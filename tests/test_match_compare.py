@@ -2,8 +2,8 @@
 
 import pytest
 
-from etkb.match.compare import compare, comparison_table
-from etkb.match.play import KINDS, SCENARIOS
+from etkb.match.compare import compare, comparison_table, summarise
+from etkb.match.play import KINDS, SCENARIOS, play_match
 from etkb.match.sim import MatchConfig
 
 CONFIG = MatchConfig(ticks=150, rivals=SCENARIOS["zones"])
@@ -47,6 +47,13 @@ def test_the_comparison_is_reproducible_and_the_same_in_worker_processes(small):
         a, b = small.row(name), again.row(name)
         assert (a.goals, a.attacks, a.collisions, a.hits, a.misses, a.endings) == \
                (b.goals, b.attacks, b.collisions, b.hits, b.misses, b.endings)
+
+
+def test_match_k_of_a_comparison_is_the_match_of_seed_plus_k():
+    cmp = compare(3, seed=10, config=CONFIG, deciders=("straight",), workers=1)
+    alone = [play_match(10 + k, decider="straight", config=CONFIG, record=False).result
+             for k in range(3)]
+    assert cmp.row("straight") == summarise("straight", alone, seconds=cmp.row("straight").seconds)
 
 
 def test_progress_hears_of_every_match():

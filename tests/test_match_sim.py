@@ -10,6 +10,7 @@ from etkb.match.agents import EngineDecider, RandomDecider, StraightDecider
 from etkb.match.geometry import RCSS
 from etkb.match.play import SCENARIOS, play_match
 from etkb.match.sim import ENDINGS, Match, MatchConfig
+from etkb.paper import paper_rules_path
 
 ROW_FILE = "field 4x4 goal 2 3\nrow 19: robot 2 ball 6 -> 2<>6-(3-7-11-10-5-9) count 1\n"
 
@@ -82,7 +83,7 @@ def test_a_robot_with_the_ball_in_a_goal_home_and_an_open_goal_scores():
 
 
 def test_the_engine_never_chooses_an_occupied_home():
-    engine = Engine.from_rule_file("rules/paper/tables.etr")
+    engine = Engine.from_rule_file(paper_rules_path())
     m = Match([EngineDecider(engine)], seed=2, config=MatchConfig(ticks=300))
     m.play()
     for t in m.log:
