@@ -94,3 +94,15 @@ def test_the_screenshot_shows_the_field_the_agents_and_the_shading(replay, tmp_p
     # The membership shading tints some homes yellow-green.
     r, g, b = pixels.T
     assert ((r > 0x50) & (g > 0x90) & (b < 0x50)).any()
+
+
+def test_one_tick_is_drawn_as_a_picture(replay, tmp_path):
+    from PIL import Image
+
+    from etkb.match.figure5 import draw_tick, telling_tick
+
+    _, run = replay
+    png = draw_tick(run.log, telling_tick(run.log), tmp_path / "figure5.png")
+    assert Image.open(png).size[0] > 400
+    with pytest.raises(ValueError, match="index must be a tick 0..79 of the log"):
+        draw_tick(run.log, 80, tmp_path / "x.png")

@@ -1,7 +1,7 @@
 """The fourth stage for the one-command pipeline: a match to watch and the comparison.
 
-:func:`reproduce_stage` plays the seeded demonstration match (``replay.html`` and
-``match.json``) and compares the knowledge base with the baselines against every
+:func:`reproduce_stage` plays the seeded demonstration match (``replay.html``,
+``match.json`` and one tick of it drawn as ``figure5.png``) and compares the knowledge base with the baselines against every
 rival line-up (``comparison.md`` and ``comparison.json``). Every number it returns
 was measured in that run.
 """
@@ -16,6 +16,7 @@ from typing import Any
 import click
 
 from .compare import Comparison, compare, comparison_table
+from .figure5 import draw_tick, telling_tick
 from .play import KINDS, SCENARIOS, play_match, write_match
 from .sim import MatchConfig
 
@@ -52,6 +53,8 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
         run = play_match(seed, decider="kb", config=config, kb_path=kb_path,
                          progress=bar.update)
     paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO}, seed {seed})")
+    assert run.log is not None
+    draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
 
     comparisons: list[Comparison] = []
     names = sorted(SCENARIOS)
@@ -101,6 +104,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
             "paper": ""})
     return {
         "headline": headline,
+        "figures": ["figure5.png"],
         "artefacts": ["replay.html", "match.json", "comparison.md", "comparison.json", "kb.sqlite"],
         "goal_rates": rates,
         "demo": {"goals": r.goals, "attacks": r.attacks, "hits": r.hits, "misses": r.misses,
