@@ -1,9 +1,9 @@
 """The fourth stage for the one-command pipeline: a match to watch and the comparison.
 
 :func:`reproduce_stage` plays the seeded demonstration match (``replay.html``,
-``match.json`` and one tick of it drawn as ``figure5.png``) and compares the knowledge base with the baselines against every
-rival line-up (``comparison.md`` and ``comparison.json``). Every number it returns
-was measured in that run.
+``match.json``, and one tick of it drawn as ``figure5.png``) and compares the
+knowledge base with the baselines against every rival line-up (``comparison.md``
+and ``comparison.json``). Every number it returns was measured in that run.
 """
 
 from __future__ import annotations
