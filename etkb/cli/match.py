@@ -11,6 +11,7 @@ import click
 
 from ..errors import EtkbError
 from ..match.compare import Comparison, compare, comparison_table
+from ..match.figure5 import draw_tick, telling_tick
 from ..match.play import KINDS, SCENARIOS, play_match, write_match
 from ..match.sim import ENDINGS, MatchConfig
 from . import cli
@@ -36,7 +37,8 @@ def _bar(length: int, label: str, show: bool) -> Any:
               help="Seed of the match: the same seed plays the same match.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path),
               default=Path("out/match"), show_default=True,
-              help="Folder for match.json (every tick) and replay.html (the page).")
+              help="Folder for match.json (every tick), replay.html (the page) and "
+                   "figure5.png (one tick).")
 @click.option("--ticks", type=click.IntRange(min=1), default=600, show_default=True,
               help="Length of the match in ticks (100 ms each).")
 @click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
@@ -74,6 +76,8 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
             run = play_match(seed, decider=decider, config=config, rules=rules, kb_path=kb_path,
                              progress=bar.update)
         paths = write_match(out, run, title=f"etkb match ({scenario})")
+        assert run.log is not None
+        paths["picture"] = draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
     except (EtkbError, ValueError, OSError) as err:
         raise click.ClickException(str(err)) from None
     summary = run.summary()
@@ -98,6 +102,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
                        f"{e['occupied'] or 'none'}: {e['outcome']}: {what}")
     click.echo(f"replay: {paths['replay']}")
     click.echo(f"log:    {paths['log']}")
+    click.echo(f"still:  {paths['picture']} (tick {telling_tick(run.log)})")
 
 
 @match.command("compare")
