@@ -13,13 +13,14 @@ from __future__ import annotations
 import html
 import importlib
 import json
+import shutil
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Stage", "STAGES", "run_pipeline", "write_report"]
+__all__ = ["Stage", "STAGES", "run_pipeline", "write_report", "write_results_doc"]
 
 
 @dataclass(frozen=True)
@@ -117,56 +118,103 @@ def _files(result: dict[str, Any], key: str) -> list[str]:
     return pngs if key == "figures" else [p for p in found if p not in pngs]
 
 
-def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] = STAGES) -> Path:
-    """Write ``report.md`` and ``index.html`` from a pipeline summary; returns the HTML path."""
-    md: list[str] = [f"# etkb: the paper, reproduced (seed {summary['seed']}"
-                     f"{', quick run' if summary['quick'] else ''})", ""]
-    body: list[str] = []
+def _title(summary: dict[str, Any]) -> str:
+    return (f"etkb: the paper, reproduced (seed {summary['seed']}"
+            f"{', quick run' if summary['quick'] else ''})")
+
+
+def _rows(result: dict[str, Any]) -> list[tuple[str, str, str]]:
+    return [tuple(str(r.get(k, "")) for k in ("what", "ours", "paper"))  # type: ignore[misc]
+            for r in _headline(result)]
+
+
+def _markdown(summary: dict[str, Any], stages: Sequence[Stage], prefix: str,
+              artefacts: bool) -> str:
+    md: list[str] = [f"# {_title(summary)}", ""]
     for stage in stages:
         result = summary["stages"].get(stage.key)
         if result is None:
             continue
         md += [f"## {stage.title}", ""]
-        body.append(f"<section><h2>{html.escape(stage.title)}</h2>")
-        rows = _headline(result)
+        rows = _rows(result)
         if rows:
             md += ["| what | etkb (this run) | the paper |", "| --- | --- | --- |"]
-            body.append("<table><tr><th>what</th><th>etkb (this run)</th><th>the paper</th></tr>")
-            for r in rows:
-                what, ours, paper = (str(r.get(k, "")) for k in ("what", "ours", "paper"))
-                md.append(f"| {what} | {ours} | {paper} |")
-                body.append("<tr>" + "".join(f"<td>{html.escape(x)}</td>"
-                                             for x in (what, ours, paper)) + "</tr>")
-            body.append("</table>")
+            md += [f"| {what} | {ours} | {paper} |" for what, ours, paper in rows]
             md.append("")
         for fig in _files(result, "figures"):
-            path = f"{stage.key}/{fig}"
-            md += [f"![{fig}]({path})", ""]
-            body.append(f'<figure><img src="{html.escape(path)}" alt="{html.escape(fig)}">'
-                        f"<figcaption>{html.escape(fig)}</figcaption></figure>")
+            md += [f"![{fig}]({prefix}{stage.key}/{fig})", ""]
+        links = _files(result, "artefacts")
+        if artefacts and links:
+            md += ["Artefacts: " + ", ".join(f"[{a}]({prefix}{stage.key}/{a})" for a in links), ""]
+        md += [f"_{summary['seconds'].get(stage.key, 0):.1f} s_", ""]
+    return "\n".join(md)
+
+
+def _html(summary: dict[str, Any], stages: Sequence[Stage]) -> str:
+    e = html.escape
+    body: list[str] = []
+    for stage in stages:
+        result = summary["stages"].get(stage.key)
+        if result is None:
+            continue
+        body.append(f"<section><h2>{e(stage.title)}</h2>")
+        rows = _rows(result)
+        if rows:
+            body.append("<table><tr><th>what</th><th>etkb (this run)</th><th>the paper</th></tr>")
+            body += ["<tr>" + "".join(f"<td>{e(x)}</td>" for x in row) + "</tr>" for row in rows]
+            body.append("</table>")
+        for fig in _files(result, "figures"):
+            path = e(f"{stage.key}/{fig}")
+            body.append(f'<figure><img src="{path}" alt="{e(fig)}"><figcaption>{e(fig)}'
+                        "</figcaption></figure>")
         links = _files(result, "artefacts")
         if links:
-            md.append("Artefacts: " + ", ".join(f"[{a}]({stage.key}/{a})" for a in links))
-            md.append("")
             body.append("<p>Artefacts: " + ", ".join(
-                f'<a href="{html.escape(stage.key + "/" + a)}">{html.escape(a)}</a>'
-                for a in links) + "</p>")
-        md.append(f"_{summary['seconds'].get(stage.key, 0):.1f} s_")
-        md.append("")
+                f'<a href="{e(stage.key + "/" + a)}">{e(a)}</a>' for a in links) + "</p>")
+        body.append(f"<p><small>{summary['seconds'].get(stage.key, 0):.1f} s</small></p>")
         body.append("</section>")
-    (out / "report.md").write_text("\n".join(md))
-    page = out / "index.html"
-    page.write_text(
+    return (
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
-        "<title>etkb: the paper, reproduced</title><style>"
+        f"<title>{e(_title(summary))}</title><style>"
         "body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
         "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;"
         "text-align:left}th{background:#eee}img{max-width:100%;border:1px solid #ddd}"
         "figure{margin:1em 0}</style></head><body>"
-        f"<h1>etkb: the paper, reproduced <small>(seed {summary['seed']}"
-        f"{', quick run' if summary['quick'] else ''})</small></h1>"
+        f"<h1>{e(_title(summary))}</h1>"
         "<p>Every number below was computed in this run. "
         "<a href='results.json'>results.json</a> · <a href='report.md'>report.md</a></p>"
         + "".join(body) + "</body></html>\n"
     )
+
+
+def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] = STAGES) -> Path:
+    """Write ``report.md`` and ``index.html`` from a pipeline summary; returns the HTML path."""
+    (out / "report.md").write_text(_markdown(summary, stages, "", artefacts=True))
+    page = out / "index.html"
+    page.write_text(_html(summary, stages))
     return page
+
+
+def write_results_doc(out: Path, summary: dict[str, Any], doc: Path,
+                      stages: Sequence[Stage] = STAGES) -> Path:
+    """Write the report as a Markdown page ``doc`` with its figures in a folder beside it.
+
+    This is how ``docs/results.md`` is made (``etkb reproduce --results-doc
+    docs/results.md``): the figures are copied next to the page, so it reads on a
+    forge without the output folder.
+    """
+    figures = doc.parent / doc.stem
+    for stage in stages:
+        result = summary["stages"].get(stage.key)
+        for fig in _files(result, "figures") if result else []:
+            target = figures / stage.key / fig
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(out / stage.key / fig, target)
+    command = "etkb reproduce --out out --seed {seed}{quick} --results-doc {doc}".format(
+        seed=summary["seed"], quick=" --quick" if summary["quick"] else "", doc=doc.as_posix())
+    text = _markdown(summary, stages, f"{doc.stem}/", artefacts=False)
+    head, _, rest = text.partition("\n")
+    doc.write_text(f"{head}\n\nGenerated by `{command}`; do not edit by hand. Every number "
+                   "was computed in that run; the artefacts are in its output folder.\n"
+                   f"{rest}\n")
+    return doc

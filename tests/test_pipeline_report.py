@@ -46,3 +46,15 @@ def test_stage_without_headline_reports_its_scalars(tmp_path, monkeypatch):
 def test_bad_seed_is_a_value_error_naming_it(tmp_path, seed):
     with pytest.raises(ValueError, match="seed must be"):
         run_pipeline(tmp_path, seed=seed, stages=[])
+
+
+def test_results_doc_copies_figures_beside_the_page(tmp_path, fake_stage):
+    from etkb.pipeline import write_results_doc
+
+    out = tmp_path / "out"
+    summary = run_pipeline(out, stages=[fake_stage], echo=lambda _: None)
+    doc = write_results_doc(out, summary, tmp_path / "docs" / "results.md", [fake_stage])
+    text = doc.read_text()
+    assert "![curve.png](results/fake/curve.png)" in text and "| rows | 200 | 211 |" in text
+    assert "etkb reproduce" in text and "rows.csv" not in text
+    assert (tmp_path / "docs" / "results" / "fake" / "curve.png").is_file()

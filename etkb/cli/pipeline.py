@@ -19,7 +19,11 @@ from . import cli
 @click.option("--progress/--no-progress", default=True, show_default=True,
               help="Show progress bars on long stages.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON on stdout.")
-def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool) -> None:
+@click.option("--results-doc", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Also write the report as this Markdown page, figures beside it "
+                   "(how docs/results.md is made).")
+def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool,
+              results_doc: Path | None) -> None:
     """Run the whole paper: learn, compress, build the knowledge base, map, play.
 
     Stage 1-2 learns the half-field navigation values with eligibility traces
@@ -28,11 +32,14 @@ def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool) 
     decides under obstacles, learning on a miss; stage 4 compares the clustering
     methods (Figure 6) and plays a small match. Open OUT/index.html first.
     """
-    from ..pipeline import run_pipeline
+    from ..pipeline import run_pipeline, write_results_doc
 
     echo = (lambda msg: click.echo(msg, err=True)) if as_json else click.echo
     summary = run_pipeline(out, seed=seed, quick=quick, progress=progress and not as_json,
                            echo=echo)
+    if results_doc is not None:
+        write_results_doc(out, summary, results_doc)
+        echo(f"Results page: {results_doc}")
     if as_json:
         click.echo(json.dumps(summary, indent=2, default=str))
     else:
