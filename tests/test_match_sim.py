@@ -128,3 +128,16 @@ def test_a_match_needs_one_decider_per_robot_and_a_whole_seed():
         Match([straight], seed=-1)
     with pytest.raises(ValueError, match="rng must be a numpy Generator"):
         RandomDecider(RCSS.grid, 3)  # type: ignore[arg-type]
+
+
+def test_a_match_maps_through_a_fitted_clustering_mapper_reproducibly():
+    from etkb.match.play import make_mapper
+
+    config = MatchConfig(ticks=80)
+    runs = [play_match(3, decider="kb", config=config,
+                       mapper=make_mapper("kmeans", config=config, seed=3)) for _ in range(2)]
+    assert runs[0].log == runs[1].log
+    assert runs[0].log["header"]["mapper"] == "KMeans"
+    assert play_match(3, decider="kb", config=config).log["header"]["mapper"] == "grid"
+    with pytest.raises(ValueError, match="mapper must be one of grid, mkfc"):
+        make_mapper("dbscan", config=config)

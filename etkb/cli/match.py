@@ -12,7 +12,7 @@ import click
 from ..errors import EtkbError
 from ..match.compare import Comparison, compare, comparison_table
 from ..match.figure5 import draw_tick, telling_tick
-from ..match.play import KINDS, SCENARIOS, play_match, write_match
+from ..match.play import KINDS, MAPPERS, SCENARIOS, make_mapper, play_match, write_match
 from ..match.sim import ENDINGS, MatchConfig
 from . import cli
 
@@ -53,10 +53,14 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Knowledge base file to decide from and grow (created from --rules if "
                    "missing; default: a fresh one in the output folder).")
+@click.option("--mapper", type=click.Choice(MAPPERS), default="grid", show_default=True,
+              help="Positions to place homes: the fixed grid, or a clustering method fitted "
+                   "on 1,000 synthetic field positions (mkfc is the paper's).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
-          teammates: int, rules: str | None, kb_path: Path | None, as_json: bool) -> None:
+          teammates: int, rules: str | None, kb_path: Path | None, mapper: str,
+          as_json: bool) -> None:
     """Play a seeded match on the half field and write its replay page and log.
 
     Our robots map their positions to place homes every tick and decide with the
@@ -72,9 +76,10 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
         if kb_path.exists():
             kb_path.unlink()  # a fresh knowledge base each run, so the match is reproducible
     try:
+        mapping = make_mapper(mapper, config=config, seed=seed)
         with _bar(ticks, "playing", not as_json) as bar:
             run = play_match(seed, decider=decider, config=config, rules=rules, kb_path=kb_path,
-                             progress=bar.update)
+                             mapper=mapping, progress=bar.update)
         paths = write_match(out, run, title=f"etkb match ({scenario})")
         assert run.log is not None
         paths["picture"] = draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
@@ -87,7 +92,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
         return
     r = run.result
     click.echo(f"seed {seed}, {ticks} ticks, decider {decider}, rivals {scenario} "
-               f"({', '.join(config.rivals)}), teammates {teammates}")
+               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}")
     click.echo(f"goals: {r.goals} in {r.attacks} attacks (goal rate {r.goal_rate:.3f})")
     click.echo("attacks ended by: " + ", ".join(f"{e} {r.endings[e]}" for e in ENDINGS
                                                 if r.endings[e]))

@@ -36,12 +36,13 @@ import numpy as np
 from ..engine import Engine
 from ..printer import format_rule
 from .agents import Decider, EngineDecider, RandomDecider, StraightDecider
+from .mapping import GridMapper, Mapper
 from .replay import write_replay
 from .rivals import Role
 from .sim import Match, MatchConfig, MatchResult
 
-__all__ = ["KINDS", "Kind", "SCENARIOS", "MatchRun", "RuleSource", "play_match", "write_match",
-           "default_rules", "build_deciders", "open_match_kb"]
+__all__ = ["KINDS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource", "play_match",
+           "write_match", "default_rules", "build_deciders", "open_match_kb", "make_mapper"]
 
 Kind = Literal["kb", "engine", "straight", "random"]
 KINDS: tuple[Kind, ...] = ("kb", "engine", "straight", "random")
@@ -56,6 +57,29 @@ SCENARIOS: dict[str, tuple[Role, ...]] = {
 stage), a pressing chaser with a marker, and a mix of both."""
 
 RuleSource = str | Path
+
+MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
+"""How positions become place homes: the fixed grid (the run-time default) or a
+clustering method fitted on a synthetic sample of field positions (the paper's own
+method is ``mkfc``, multiple-kernel fuzzy c-means)."""
+
+
+def make_mapper(name: str, *, config: MatchConfig, seed: int = 0, sample: int = 1000) -> Mapper:
+    """The mapper called ``name`` (:data:`MAPPERS`) for ``config``'s field.
+
+    A clustering mapper is fitted on ``sample`` positions drawn around the home
+    centres (:func:`etkb.match.synthetic.field_sample`, seeded), its clusters matched
+    to the place homes; the grid needs no fitting.
+    """
+    if name == "grid":
+        return GridMapper(config.pitch)
+    if name not in MAPPERS:
+        raise ValueError(f"mapper must be one of {', '.join(MAPPERS)}, actual value: {name!r}")
+    from .clustering import ClusterMapper, method
+    from .synthetic import field_sample
+
+    data = field_sample(sample, seed=seed, geometry=config.pitch)
+    return ClusterMapper(method(name, seed=seed), geometry=config.pitch).fit(data.points)
 
 
 def default_rules() -> Path:
@@ -119,7 +143,7 @@ class MatchRun:
 
 def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None = None,
                rules: RuleSource | None = None, kb: Any = None, kb_path: Path | None = None,
-               record: bool = True, source: Any = None,
+               record: bool = True, source: Any = None, mapper: Mapper | None = None,
                progress: Callable[[int], None] | None = None) -> MatchRun:
     """Play one seeded match with our robots all deciding with ``decider``.
 
@@ -128,6 +152,7 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     temporary knowledge base is filled from ``rules`` (the paper's by default).
     For ``engine``: the rules come from ``rules``. ``source`` overrides both with a
     ready engine or learning decider (what a series of matches passes on).
+    ``mapper`` maps positions to homes (default: the grid; see :func:`make_mapper`).
     """
     from ..learning import LearningDecider
 
@@ -149,7 +174,7 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
         before = _kb_size(learning)
         events_before = len(learning.events) if learning is not None else 0
         deciders = build_deciders(decider, config=config, seed=seed, source=source)
-        match = Match(deciders, seed=seed, config=config, record=record)
+        match = Match(deciders, seed=seed, config=config, record=record, mapper=mapper)
         result = match.play(progress)
         learned: tuple[dict[str, Any], ...] = ()
         if learning is not None:

@@ -514,6 +514,7 @@ class Match:
             "centres": [[round(x, 4), round(y, 4)] for x, y in self.centres],
             "roster": [{"name": a.name, "team": a.team, "role": a.role} for a in self.agents],
             "deciders": [d.name for d in self.deciders],
+            "mapper": _mapper_name(self.mapper),
         }
 
     def _record(self, points: list[tuple[float, float]], owner: int | None, homes: list[int],
@@ -537,6 +538,14 @@ class Match:
             } for i, (v, c, a) in enumerate(zip(views, choices, actions, strict=True))],
             "events": events,
         }
+
+
+def _mapper_name(mapper: Mapper) -> str:
+    """``grid``, or the clustering method's class name behind a cluster mapper."""
+    if isinstance(mapper, GridMapper):
+        return "grid"
+    inner = getattr(mapper, "clusterer", None)
+    return type(inner if inner is not None else mapper).__name__
 
 
 def _homes(mapper: Mapper, points: list[tuple[float, float]]) -> list[int]:
