@@ -129,4 +129,4 @@ def test_the_language_stage_writes_its_report_and_returns_its_numbers(tmp_path):
 
     result = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
     assert result["rows"] == PAPER_ROWS and result["errors"] == 0
-    assert all((tmp_path / name).exists() for name in result["files"])
+    assert all((tmp_path / name).exists() for name in result["artefacts"])
