@@ -144,7 +144,10 @@ def _explain(d: Decision) -> str:
                 f"(the knowledge base has no condition for this situation)")
     where = ""
     if d.source and d.source[0] is not None:
-        where = f" ({d.source[0]}:{d.source[1]})" if d.source[1] else f" ({d.source[0]})"
+        from .paper import display_path  # the paper module imports the parser: keep it lazy
+
+        shown = display_path(d.source[0])
+        where = f" ({shown}:{d.source[1]})" if d.source[1] else f" ({shown})"
     elif d.ref is not None:
         where = f" (knowledge-base rule {d.ref})"
     cond = format_condition(d.rule.condition)

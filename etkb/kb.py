@@ -43,6 +43,7 @@ import sqlite_utils
 from .engine import Decision, Engine, EngineRule
 from .errors import KnowledgeBaseError, SchemaVersionError
 from .field import DEFAULT_FIELD, Field
+from .paper import display_path
 from .parser import load_rule_file, parse_rule_file
 from .printer import format_condition, format_count, format_rule, format_trace
 from .syntax import Comment, Condition, FieldHeader, Home, Joint, Rule, RuleFile, Step
@@ -516,7 +517,8 @@ class KnowledgeBase:
         digest = None
         if rf.path is not None and Path(rf.path).exists():
             digest = hashlib.sha256(Path(rf.path).read_bytes()).hexdigest()
-        src = {"kind": "file", "file": rf.path, "sha256": digest}
+        src = {"kind": "file", "file": display_path(rf.path) if rf.path else None,
+               "sha256": digest}
         lines = [r.span.line if r.span else None for r in rf.rules]
         return self._write(rf.rules, src, lines, [None] * len(rf.rules), progress, rf.path)
 

@@ -28,8 +28,8 @@ from .errors import EtkbError
 from .parser import load_rule_file, parse_rule_file, parse_trace
 from .syntax import Rule, RuleFile, Trace
 
-__all__ = ["Erratum", "paper_rules_path", "errata_path", "load_errata", "load_paper_rules",
-           "apply_errata", "PAPER_ROWS", "PAPER_TRACES"]
+__all__ = ["Erratum", "paper_rules_path", "display_path", "errata_path", "load_errata",
+           "load_paper_rules", "apply_errata", "PAPER_ROWS", "PAPER_TRACES"]
 
 PAPER_ROWS = 211
 """Rows of Tables 2-17."""
@@ -70,6 +70,25 @@ def _resource(name: str) -> Traversable | Path:
 def paper_rules_path() -> Path:
     """The path of ``tables.etr`` (inside the installed package)."""
     return Path(str(_resource("tables.etr")))
+
+
+def display_path(path: str | Path) -> str:
+    """How a rule file's path is shown in explanations and stored as a rule's source.
+
+    The paper's files, wherever the package is installed, read ``rules/paper/...``;
+    a file under the working folder reads relative to it; anything else as given.
+    Machine-specific install paths thus never reach a knowledge base or a replay.
+    """
+    p = Path(path)
+    try:
+        resolved = p.resolve()
+    except OSError:
+        return str(path)
+    rules_root = paper_rules_path().resolve().parent.parent
+    for root, prefix in ((rules_root, "rules/"), (Path.cwd().resolve(), "")):
+        if resolved.is_relative_to(root):
+            return prefix + resolved.relative_to(root).as_posix()
+    return str(path)
 
 
 def errata_path() -> Path:
