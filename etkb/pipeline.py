@@ -33,6 +33,8 @@ class Stage:
     """the heading of its section in the report"""
     module: str
     """dotted path of the module holding ``reproduce_stage``"""
+    glance: tuple[str, ...] = ()
+    """headline rows whose ``what`` contains one of these go into the report's summary"""
 
     def function(self) -> Callable[..., dict[str, Any]]:
         fn: Callable[..., dict[str, Any]] = importlib.import_module(self.module).reproduce_stage
@@ -41,12 +43,14 @@ class Stage:
 
 STAGES: tuple[Stage, ...] = (
     Stage("language", "The trace language: what the linter finds in Tables 2-17",
-          "etkb.findings"),
+          "etkb.findings", ("rows transcribed", "traces in the count column")),
     Stage("learn", "Stages 1-2: learning, traces and compression (Figures 3-4, Tables 2-17)",
-          "learner.experiments"),
-    Stage("kb", "Stage 3: the knowledge base and the inference engine", "etkb.kb_stage"),
-    Stage("mapping", "Stage 4: mapping positions to place homes (Figure 6)", "etkb.match.figure6"),
-    Stage("match", "Stage 4: the match (Figure 5)", "etkb.match.stage"),
+          "learner.experiments", ("all-optimal", "rows / conditions", "count rule", "top-1")),
+    Stage("kb", "Stage 3: the knowledge base and the inference engine", "etkb.kb_stage",
+          ("conditions of Tables 2-17 answered", "learned on a miss")),
+    Stage("mapping", "Stage 4: mapping positions to place homes (Figure 6)", "etkb.match.figure6",
+          ("ARI, fixed grid", "ARI, MKFC (the paper", "ARI, k-means", "E&C queries")),
+    Stage("match", "Stage 4: the match (Figure 5)", "etkb.match.stage", ("goal rate",)),
 )
 
 
@@ -128,9 +132,25 @@ def _rows(result: dict[str, Any]) -> list[tuple[str, str, str]]:
             for r in _headline(result)]
 
 
+def _glance(summary: dict[str, Any], stages: Sequence[Stage]) -> list[tuple[str, str, str]]:
+    """The headline rows each stage marks for the summary at the top of the report."""
+    rows: list[tuple[str, str, str]] = []
+    for stage in stages:
+        result = summary["stages"].get(stage.key)
+        if result is not None and stage.glance:
+            rows += [r for r in _rows(result) if any(g in r[0] for g in stage.glance)]
+    return rows
+
+
 def _markdown(summary: dict[str, Any], stages: Sequence[Stage], prefix: str,
               artefacts: bool) -> str:
     md: list[str] = [f"# {_title(summary)}", ""]
+    glance = _glance(summary, stages)
+    if glance:
+        md += ["## At a glance", "", "| what | etkb (this run) | the paper |",
+               "| --- | --- | --- |"]
+        md += [f"| {what} | {ours} | {paper} |" for what, ours, paper in glance]
+        md.append("")
     for stage in stages:
         result = summary["stages"].get(stage.key)
         if result is None:
@@ -153,6 +173,12 @@ def _markdown(summary: dict[str, Any], stages: Sequence[Stage], prefix: str,
 def _html(summary: dict[str, Any], stages: Sequence[Stage]) -> str:
     e = html.escape
     body: list[str] = []
+    glance = _glance(summary, stages)
+    if glance:
+        body.append("<section><h2>At a glance</h2><table><tr><th>what</th>"
+                    "<th>etkb (this run)</th><th>the paper</th></tr>")
+        body += ["<tr>" + "".join(f"<td>{e(x)}</td>" for x in row) + "</tr>" for row in glance]
+        body.append("</table></section>")
     for stage in stages:
         result = summary["stages"].get(stage.key)
         if result is None:

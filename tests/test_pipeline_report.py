@@ -21,7 +21,7 @@ def fake_stage(monkeypatch):
 
     mod.reproduce_stage = reproduce_stage
     monkeypatch.setitem(sys.modules, mod.__name__, mod)
-    return Stage("fake", "A stand-in stage", mod.__name__)
+    return Stage("fake", "A stand-in stage", mod.__name__, glance=("rows",))
 
 
 def test_report_shows_the_numbers_the_stages_returned(tmp_path, fake_stage):
@@ -29,7 +29,8 @@ def test_report_shows_the_numbers_the_stages_returned(tmp_path, fake_stage):
     assert summary["stages"]["fake"]["headline"][0]["ours"] == 207
     page = (tmp_path / "index.html").read_text()
     assert "<td>207</td>" in page and "fake/curve.png" in page and "fake/rows.csv" in page
-    assert "| rows | 207 | 211 |" in (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert report.count("| rows | 207 | 211 |") == 2  # at a glance, and in its section
     assert json.loads((tmp_path / "results.json").read_text())["seed"] == 7
 
 
