@@ -15,7 +15,14 @@ other previous traces in the knowledge base along with the environmental conditi
   occupied. The learner (:func:`learner.solve.learn_rule`, imported here and only
   here) computes a trace for the current situation; if its rollout reaches the goal
   the trace is stored as a new rule with its condition and provenance, and the move
-  is taken from it.
+  is taken from it;
+* **loop** — given the attack's :class:`AttackHistory`, a legal answer that would
+  follow a trace back to a situation the robot has already been in during this
+  attack, under the same occupancy, is a miss too: that trace does not lead to
+  the goal, the robot sees it from its own history, and a new trace is learned
+  for the current situation under the current obstacles (stored only if its
+  rollout reaches the goal, with the loop in its provenance). The engine then
+  prefers the new, more specific rule.
 
 Which occupied homes become the condition
     the occupied **candidate homes** of the move: the robot's neighbours when it
@@ -40,9 +47,91 @@ from .errors import KnowledgeBaseError
 from .kb import KnowledgeBase
 from .syntax import Condition, Count, Rule, Trace
 
-__all__ = ["LearningDecider", "LearnEvent", "learning_condition", "learned_count"]
+__all__ = ["LearningDecider", "LearnEvent", "AttackHistory", "Situation", "learning_condition",
+           "learned_count"]
 
 Outcome = Literal["hit", "learned", "unlearnable"]
+Reason = Literal["no rule", "blocked", "loop"]
+
+Situation = tuple[int, int]
+"""``(robot, ball)``: where the robot and the ball are, in homes."""
+
+
+class AttackHistory:
+    """The situations one robot has reached by following its decisions in one attack.
+
+    A chain of ``(robot, ball)`` situations under one occupancy, each the one the
+    previous decision leads to. :meth:`observe` adds the situation a robot is in
+    and returns the loop it closes, if any: the situations from its last visit back
+    to it. The chain starts afresh when the occupancy changes or the robot ends up
+    somewhere its last decision does not lead (a tackle, the ball rolling, a home
+    clipped on the way): only a return made by following the traces themselves is
+    a loop. A situation already found on a loop in this attack does not count again,
+    so an attack misses at most once per situation.
+
+    One history per robot; :meth:`clear` it when a new attack begins.
+    """
+
+    __slots__ = ("_chain", "_last", "_index", "_occupied", "_expect", "_settled")
+
+    def __init__(self) -> None:
+        self._chain: list[Situation] = []
+        self._index: dict[Situation, int] = {}
+        self._last: Situation | None = None
+        self._occupied: tuple[int, ...] | None = None
+        self._expect: Situation | None = None
+        self._settled: set[tuple[Situation, tuple[int, ...]]] = set()
+
+    def clear(self) -> None:
+        """Forget the attack: the next situation starts a new chain."""
+        self._chain.clear()
+        self._index.clear()
+        self._last = self._occupied = self._expect = None
+        self._settled.clear()
+
+    @property
+    def chain(self) -> tuple[Situation, ...]:
+        """The situations of the current chain, in the order they were reached."""
+        return tuple(self._chain)
+
+    def observe(self, robot: int, ball: int, occupied: tuple[int, ...]
+                ) -> tuple[Situation, ...] | None:
+        """Add the situation the robot is in; the loop it closes (first = last), or ``None``.
+
+        ``occupied`` must be sorted. Observing the situation the robot is already in
+        (a robot stays in a home for several ticks) changes nothing.
+        """
+        here = (robot, ball)
+        if here == self._last and occupied == self._occupied:
+            return None
+        if occupied != self._occupied or here != self._expect:
+            self._restart(here, occupied)
+            return None
+        at = self._index.get(here)
+        self._append(here)
+        if at is None or (here, occupied) in self._settled:
+            return None
+        self._settled.add((here, occupied))
+        return tuple(self._chain[at:])
+
+    def follow(self, robot_to: int | None, ball_to: int | None, ball: int) -> None:
+        """Note where the decision just taken leads (no legal move: nowhere new)."""
+        if robot_to is None:
+            self._expect = self._last
+        else:
+            self._expect = (robot_to, ball if ball_to is None else ball_to)
+
+    def _restart(self, here: Situation, occupied: tuple[int, ...]) -> None:
+        self._chain.clear()
+        self._index.clear()
+        self._occupied = occupied
+        self._append(here)
+
+    def _append(self, here: Situation) -> None:
+        # The index keeps each situation's latest place: a loop is read from there.
+        self._index[here] = len(self._chain)
+        self._chain.append(here)
+        self._last = here
 
 
 @dataclass(frozen=True)
@@ -52,11 +141,13 @@ class LearnEvent:
     robot: int
     ball: int
     occupied: tuple[int, ...]
-    reason: Literal["no rule", "blocked"]
+    reason: Reason
     outcome: Literal["learned", "unlearnable"]
     rule_id: int | None
     """the KB id of the rule stored (None when nothing was stored)"""
     detail: str = ""
+    loop: tuple[Situation, ...] = ()
+    """for a loop: the ``(robot, ball)`` situations of the loop, from this one back to it"""
 
 
 def learning_condition(kb_field: Any, robot: int, ball: int, occupied: Iterable[int]
@@ -84,6 +175,10 @@ class LearningDecider:
     ``learn`` defaults to :func:`learner.solve.learn_rule` (exact values on the known
     model); any callable with its signature and result type will do. ``rewards`` is
     passed through to it.
+
+    ``misses`` and ``learned`` count every miss and every rule stored;
+    ``loop_misses`` and ``loops_learned`` count the part of them that were loops
+    (only a caller that passes ``history`` to :meth:`decide` has any).
     """
 
     kb: KnowledgeBase
@@ -93,6 +188,8 @@ class LearningDecider:
     misses: int = 0
     learned: int = 0
     unlearnable: int = 0
+    loop_misses: int = 0
+    loops_learned: int = 0
     events: list[LearnEvent] = field(default_factory=list)
     _engine: Engine | None = field(default=None, repr=False)
 
@@ -114,33 +211,52 @@ class LearningDecider:
         return {"hits": self.hits, "misses": self.misses, "learned": self.learned,
                 "unlearnable": self.unlearnable}
 
-    def decide(self, robot: int, ball: int, occupied: Iterable[int] = ()) -> Decision:
-        """The engine's decision, learning a rule first when the KB has none that applies."""
+    def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
+               history: AttackHistory | None = None) -> Decision:
+        """The engine's decision, learning a rule first when the KB has none that applies.
+
+        With ``history`` (the robot's :class:`AttackHistory` for this attack, which
+        this call updates): back in a situation it reached earlier in the attack by
+        following its decisions, under the same occupancy, the KB's answer would go
+        round the loop again, and is a miss as well (reason ``loop``).
+        """
         occ = tuple(occupied)
         d = self.engine.decide(robot, ball, occ)  # validates the input
         if not d.legal:
             # Another process may have added rules since: reread (cheap if unchanged).
             self._engine = self.kb.engine()
             d = self._engine.decide(robot, ball, occ)
-        if d.legal:
+        loop: tuple[Situation, ...] | None = None
+        if history is not None:
+            occ_sorted = tuple(sorted(set(occ)))
+            loop = history.observe(d.robot, d.ball, occ_sorted)
+        if d.legal and loop is None:
             self.hits += 1
-            return d
+            return _followed(d, history)
         self.misses += 1
-        reason: Literal["no rule", "blocked"] = "no rule" if d.rule is None else "blocked"
-        rule_id, detail = self._learn(d.robot, d.ball, occ)
+        reason: Reason = "no rule" if d.rule is None else "blocked"
+        if d.legal:
+            reason = "loop"
+            self.loop_misses += 1
+        cycle = loop if d.legal and loop is not None else ()
+        rule_id, detail = self._learn(d.robot, d.ball, occ, cycle or None)
+        if cycle:
+            detail = f"the KB's traces go round a loop ({_loop_text(cycle)}); {detail}"
+        event = LearnEvent(d.robot, d.ball, tuple(sorted(occ)), reason,
+                           "unlearnable" if rule_id is None else "learned", rule_id, detail,
+                           cycle)
+        self.events.append(event)
         if rule_id is None:
             self.unlearnable += 1
-            self.events.append(LearnEvent(d.robot, d.ball, tuple(sorted(occ)), reason,
-                                          "unlearnable", None, detail))
-            return d
+            return _followed(d, history)  # a loop that cannot be learned is still followed
         self.learned += 1
-        self.events.append(LearnEvent(d.robot, d.ball, tuple(sorted(occ)), reason, "learned",
-                                      rule_id, detail))
+        if reason == "loop":
+            self.loops_learned += 1
         self._engine = self.kb.engine()
-        return self._engine.decide(d.robot, d.ball, occ)
+        return _followed(self._engine.decide(d.robot, d.ball, occ), history)
 
-    def _learn(self, robot: int, ball: int, occupied: tuple[int, ...]
-               ) -> tuple[int | None, str]:
+    def _learn(self, robot: int, ball: int, occupied: tuple[int, ...],
+               loop: tuple[Situation, ...] | None = None) -> tuple[int | None, str]:
         learn = self.learn
         if learn is None:
             from learner.solve import learn_rule  # the one place etkb needs the learner
@@ -158,6 +274,10 @@ class LearningDecider:
                 return None, "a rule with this exact condition exists and is blocked"
         rule = Rule(condition, result.trace, None, learned_count(result.trace))
         params = dict(result.params)
+        if loop is not None:
+            # Why it was learned: the KB's own traces went round this loop.
+            params["miss"] = "loop"
+            params["loop"] = [list(s) for s in loop]
         try:
             rule_id = self.kb.add_rule(
                 rule, algorithm=result.algorithm, params=params,
@@ -171,6 +291,16 @@ class LearningDecider:
                 raise
             return stored[0].id, "another writer stored a rule for this condition first"
         return rule_id, f"rollout reaches the goal in {len(result.rollout) - 1} moves"
+
+
+def _followed(d: Decision, history: AttackHistory | None) -> Decision:
+    if history is not None:
+        history.follow(d.robot_to, d.ball_to, d.ball)
+    return d
+
+
+def _loop_text(loop: tuple[Situation, ...]) -> str:
+    return " -> ".join(f"robot {r} ball {b}" for r, b in loop)
 
 
 def _int_or_none(value: object) -> int | None:

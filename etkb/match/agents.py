@@ -38,9 +38,10 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from ..field import Field
+from ..learning import AttackHistory
 
 __all__ = ["View", "Choice", "Decider", "EngineDecider", "StraightDecider", "RandomDecider",
-           "Kind"]
+           "Kind", "reset_for_attack"]
 
 Kind = Literal["move", "dribble", "shoot", "chase", "hold"]
 
@@ -78,8 +79,9 @@ class Choice:
     """the rule that fired (``file:line`` or an id), or the baseline's name"""
     note: str = ""
     """why, in words (for deciders without an engine decision behind them)"""
-    kb: Literal["hit", "miss", ""] = ""
-    """for a knowledge-base decider: answered from the KB, or learned on a miss"""
+    kb: Literal["hit", "miss", "loop", ""] = ""
+    """for a knowledge-base decider: answered from the KB, or learned on a miss (``loop``:
+    a miss because the KB's answer would have gone round a loop again)"""
     decision: Any = field(default=None, compare=False, repr=False)
     """the engine's decision behind the choice, whose explanation is written on demand"""
 
@@ -101,6 +103,13 @@ class Decider(Protocol):
     def choose(self, view: View) -> Choice:
         """The move for ``view``."""
         ...
+
+
+def reset_for_attack(decider: object) -> None:
+    """Tell a decider that a new attack begins (deciders that keep no history ignore it)."""
+    reset = getattr(decider, "reset", None)
+    if reset is not None:
+        reset()
 
 
 def _rule_name(decision: Any) -> str:
@@ -129,10 +138,15 @@ class EngineDecider:
     (``legal``, ``robot_to``, ``ball_to``, ``goal``, ``rule``, ``explanation``).
     When the source counts hits and misses (``hits``/``misses`` attributes, as a
     decider that learns on a miss does), each choice is marked ``hit`` or ``miss``
-    by whether the miss counter moved.
+    by whether the miss counter moved, ``loop`` when its ``loop_misses`` did.
+
+    ``loops``: keep this robot's :class:`~etkb.learning.AttackHistory` and pass it to
+    the source (a :class:`~etkb.learning.LearningDecider`), so that a trace that
+    brings the robot back to where it has been in the attack is a miss;
+    :meth:`reset` starts a new attack. One decider per robot, then.
     """
 
-    def __init__(self, source: Any, name: str = "engine") -> None:
+    def __init__(self, source: Any, name: str = "engine", *, loops: bool = False) -> None:
         if not callable(getattr(source, "decide", None)):
             raise ValueError(f"source must have a decide(robot, ball, occupied) method, "
                              f"actual value: {source!r}")
@@ -140,14 +154,32 @@ class EngineDecider:
         self.name = name
         self.avoids_occupied = True
         self._counts = hasattr(source, "misses")
+        self._loops = self._counts and hasattr(source, "loop_misses")
+        self._history: AttackHistory | None = None
+        if loops:
+            if not self._loops:
+                raise ValueError(f"source must learn on a loop (a LearningDecider) for "
+                                 f"loops=True, actual value: {source!r}")
+            self._history = AttackHistory()
         self._cache: dict[tuple[Any, str], Choice] = {}
+
+    def reset(self) -> None:
+        """A new attack: forget where the robot has been."""
+        if self._history is not None:
+            self._history.clear()
 
     def choose(self, view: View) -> Choice:
         misses = self.source.misses if self._counts else 0
-        d = self.source.decide(view.robot, view.ball, view.occupied)
-        kb: Literal["hit", "miss", ""] = ""
+        loops = self.source.loop_misses if self._loops else 0
+        if self._history is not None:
+            d = self.source.decide(view.robot, view.ball, view.occupied, history=self._history)
+        else:
+            d = self.source.decide(view.robot, view.ball, view.occupied)
+        kb: Literal["hit", "miss", "loop", ""] = ""
         if self._counts:
             kb = "miss" if self.source.misses != misses else "hit"
+            if self._loops and self.source.loop_misses != loops:
+                kb = "loop"
         # An engine answers with the same Decision objects again and again: one Choice
         # each (the dict holds the decisions, so their identities stay theirs).
         key = (d, kb)
@@ -157,7 +189,7 @@ class EngineDecider:
         return choice
 
     @staticmethod
-    def _carry_out(d: Any, kb: Literal["hit", "miss", ""]) -> Choice:
+    def _carry_out(d: Any, kb: Literal["hit", "miss", "loop", ""]) -> Choice:
         rule = _rule_name(d)
         if not d.legal:
             return Choice("hold", rule=rule, kb=kb, decision=d)

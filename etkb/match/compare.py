@@ -9,8 +9,10 @@ so ``etkb match --seed <seed + k>`` replays it), and each row of the result give
 - ticks to goal (mean and median over the goals);
 - collisions: entries of a robot of ours into a home another agent occupied,
   per match;
-- knowledge-base hits and misses, the rules learned, and the decisions with no
-  legal move (``holds``).
+- knowledge-base hits and misses, the misses that were loops (the knowledge
+  base's traces brought a robot back to a situation of the same attack, under
+  the same occupancy) and the rules learned on them, every rule learned, and
+  the decisions with no legal move (``holds``).
 
 The ``kb`` decider keeps one knowledge base through the whole series, as a robot
 that learns while it plays would: the misses of match 1 are hits in match 2. The
@@ -62,11 +64,15 @@ class DeciderSummary:
     kb_rules_after: int | None = None
     seconds: float = 0.0
     """wall time of this decider's matches"""
+    loops: int = 0
+    """the misses that were loops"""
+    loops_learned: int = 0
+    """the rules learned on a loop (part of ``learned``)"""
 
 
 def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | None = None,
-              kb_after: int | None = None, learned: int = 0, seconds: float = 0.0
-              ) -> DeciderSummary:
+              kb_after: int | None = None, learned: int = 0, seconds: float = 0.0,
+              loops_learned: int = 0) -> DeciderSummary:
     """Pool the results of one decider's matches."""
     n = len(results)
     attacks = sum(r.attacks for r in results)
@@ -85,6 +91,7 @@ def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | 
         misses=sum(r.misses for r in results), learned=learned,
         holds=sum(r.holds for r in results), endings=endings,
         kb_rules_before=kb_before, kb_rules_after=kb_after, seconds=seconds,
+        loops=sum(r.loops for r in results), loops_learned=loops_learned,
     )
 
 
@@ -151,10 +158,11 @@ def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
                     _COUNTER.value += 1
         after = len(kb) if kb is not None else None
         n_learned = source.learned if isinstance(source, LearningDecider) else 0
+        n_loops = source.loops_learned if isinstance(source, LearningDecider) else 0
         if kb is not None:
             kb.close()
     return summarise(kind, results, kb_before=before, kb_after=after, learned=n_learned,
-                     seconds=time.perf_counter() - start), learned
+                     seconds=time.perf_counter() - start, loops_learned=n_loops), learned
 
 
 def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = None,
@@ -251,9 +259,9 @@ def _fmt(value: float | None, digits: int = 1) -> str:
 def comparison_table(cmp: Comparison) -> str:
     """The comparison as a Markdown table, one row per decider."""
     head = ("| decider | goal rate (goals/attack) | goals/match | ticks to goal (mean, median) "
-            "| collisions/match | KB hits | KB misses | rules learned | holds | "
-            "attacks ended by tackle / save / wide / timeout |")
-    lines = [head, "|" + " --- |" * 10]
+            "| collisions/match | KB hits | KB misses | of them loops (rules learned) "
+            "| rules learned | holds | attacks ended by tackle / save / wide / timeout |")
+    lines = [head, "|" + " --- |" * 11]
     for r in cmp.rows:
         e = r.endings
         growth = "—"
@@ -263,6 +271,7 @@ def comparison_table(cmp: Comparison) -> str:
             f"| {r.decider} | {r.goal_rate:.3f} | {r.goals_per_match:.2f} | "
             f"{_fmt(r.ticks_to_goal_mean)}, {_fmt(r.ticks_to_goal_median, 0)} | "
             f"{r.collisions_per_match:.2f} | {r.hits if r.decider == 'kb' else '—'} | "
-            f"{r.misses if r.decider == 'kb' else '—'} | {growth} | "
+            f"{r.misses if r.decider == 'kb' else '—'} | "
+            f"{f'{r.loops} ({r.loops_learned})' if r.decider == 'kb' else '—'} | {growth} | "
             f"{r.holds} | {e['tackle']} / {e['save']} / {e['wide']} / {e['timeout']} |")
     return "\n".join(lines)

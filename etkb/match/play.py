@@ -11,7 +11,9 @@ The decider kinds:
 ``kb``
     the paper's third and fourth stages: a knowledge base (SQLite) holding the
     rules, answered by the inference engine, learning a new rule on a miss
-    (:class:`etkb.learning.LearningDecider`);
+    (:class:`etkb.learning.LearningDecider`); a trace that brings a robot back to a
+    situation it has been in during the attack, under the same occupancy, is a miss
+    too (a loop);
 ``engine``
     the same rules straight from the rule file, without learning: a miss is a
     robot with no legal move, which holds;
@@ -100,16 +102,19 @@ def open_match_kb(path: Path, rules: RuleSource | None = None) -> Any:
     return kb
 
 
-def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = None
-                   ) -> list[Decider]:
+def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = None,
+                   loops: bool = True) -> list[Decider]:
     """One decider per robot of ours. ``source`` is the engine or learning decider behind
-    ``kb``/``engine``; ``seed`` feeds the random baseline's own stream."""
+    ``kb``/``engine``; ``seed`` feeds the random baseline's own stream. ``loops``: a
+    learning decider also counts a loop of its traces within an attack as a miss
+    (each robot keeps its own history of the attack)."""
     robots = 1 + config.teammates
     pitch = config.pitch
     if kind in ("kb", "engine"):
         if source is None:
             raise ValueError(f"source must be given for the {kind!r} decider")
-        return [EngineDecider(source, kind) for _ in range(robots)]
+        learns = loops and hasattr(source, "loop_misses")
+        return [EngineDecider(source, kind, loops=learns) for _ in range(robots)]
     if kind == "straight":
         return [StraightDecider(pitch.grid, pitch.goal_centre) for _ in range(robots)]
     if kind == "random":
@@ -144,7 +149,7 @@ class MatchRun:
 def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None = None,
                rules: RuleSource | None = None, kb: Any = None, kb_path: Path | None = None,
                record: bool = True, source: Any = None, mapper: Mapper | None = None,
-               progress: Callable[[int], None] | None = None) -> MatchRun:
+               progress: Callable[[int], None] | None = None, loops: bool = True) -> MatchRun:
     """Play one seeded match with our robots all deciding with ``decider``.
 
     For ``kb``: ``kb`` is an open knowledge base to decide from and grow, or else
@@ -153,6 +158,8 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     For ``engine``: the rules come from ``rules``. ``source`` overrides both with a
     ready engine or learning decider (what a series of matches passes on).
     ``mapper`` maps positions to homes (default: the grid; see :func:`make_mapper`).
+    ``loops=False`` turns off learning on a loop (the knowledge base then misses only
+    where it has no rule or every tier is occupied).
     """
     from ..learning import LearningDecider
 
@@ -173,7 +180,8 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
         learning = source if isinstance(source, LearningDecider) else None
         before = _kb_size(learning)
         events_before = len(learning.events) if learning is not None else 0
-        deciders = build_deciders(decider, config=config, seed=seed, source=source)
+        deciders = build_deciders(decider, config=config, seed=seed, source=source,
+                                  loops=loops)
         match = Match(deciders, seed=seed, config=config, record=record, mapper=mapper)
         result = match.play(progress)
         learned: tuple[dict[str, Any], ...] = ()
@@ -195,9 +203,12 @@ def _learn_event(learning: Any, event: Any) -> dict[str, Any]:
     text = None
     if event.rule_id is not None:
         text = format_rule(learning.kb.get(event.rule_id).rule, "plain")
-    return {"robot": event.robot, "ball": event.ball, "occupied": list(event.occupied),
-            "reason": event.reason, "outcome": event.outcome, "rule_id": event.rule_id,
-            "rule": text, "detail": event.detail}
+    out = {"robot": event.robot, "ball": event.ball, "occupied": list(event.occupied),
+           "reason": event.reason, "outcome": event.outcome, "rule_id": event.rule_id,
+           "rule": text, "detail": event.detail}
+    if event.loop:
+        out["loop"] = [list(s) for s in event.loop]
+    return out
 
 
 def write_match(out: Path, run: MatchRun, *, title: str = "etkb match") -> dict[str, Path]:

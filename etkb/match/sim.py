@@ -38,7 +38,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .agents import Choice, Decider, View
+from .agents import Choice, Decider, View, reset_for_attack
 from .geometry import RCSS, HalfField
 from .mapping import GridMapper, Mapper
 from .physics import Ball, BallOutcome, Physics, crossing, roll, segment_distance, step_toward
@@ -137,6 +137,9 @@ class MatchResult:
     """decisions that missed the knowledge base (and were learned, for a learning decider)"""
     holds: int
     """decisions with no legal move"""
+    loops: int = 0
+    """the misses that were loops: the KB's traces had brought the robot back to a
+    situation of the same attack, under the same occupancy"""
 
     @property
     def goal_rate(self) -> float:
@@ -213,7 +216,7 @@ class Match:
         self.endings: dict[str, int] = dict.fromkeys(ENDINGS, 0)
         self.ticks_to_goal: list[int] = []
         self.collisions = 0
-        self.decisions = self.hits = self.misses = self.holds = 0
+        self.decisions = self.hits = self.misses = self.holds = self.loops = 0
         self.log: list[Record] = []
 
     # -- one tick ----------------------------------------------------------------
@@ -249,6 +252,9 @@ class Match:
                 self.hits += 1
             elif choice.kb == "miss":
                 self.misses += 1
+            elif choice.kb == "loop":
+                self.misses += 1
+                self.loops += 1
             if choice.kind == "hold":
                 self.holds += 1
 
@@ -474,6 +480,8 @@ class Match:
         self._prev_homes = None
         self._ball_home = self._ball_from = None
         self.attack_start = self.tick
+        for decider in self.deciders:
+            reset_for_attack(decider)  # a loop is a return within one attack
 
     def _end(self, ending: Ending) -> None:
         self.endings[ending] += 1
@@ -501,7 +509,7 @@ class Match:
             seed=self.seed, decider=self.deciders[0].name, ticks=self.tick, attacks=self.attack,
             goals=self.goals, endings=dict(self.endings), ticks_to_goal=tuple(self.ticks_to_goal),
             collisions=self.collisions, decisions=self.decisions, hits=self.hits,
-            misses=self.misses, holds=self.holds,
+            misses=self.misses, holds=self.holds, loops=self.loops,
         )
 
     # -- the log -----------------------------------------------------------------

@@ -78,8 +78,10 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
         {"what": f"demo match (seed {seed}, {demo_ticks} ticks, {DEMO_SCENARIO} line-up): "
                  "goals / attacks",
          "ours": f"{r.goals} / {r.attacks}", "paper": "a small match (Figure 5)"},
-        {"what": "demo match: knowledge base hits / misses; rules before → after",
-         "ours": f"{r.hits} / {r.misses}; {run.kb_rules_before} → {run.kb_rules_after}",
+        {"what": "demo match: knowledge base hits / misses (of them loops); rules before → "
+                 "after",
+         "ours": f"{r.hits} / {r.misses} ({r.loops}); {run.kb_rules_before} → "
+                 f"{run.kb_rules_after}",
          "paper": "new traces that reach the goal are added (Section 4, third stage)"},
     ]
     rates: dict[str, dict[str, float]] = {}
@@ -98,9 +100,10 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
                     f"{rnd.collisions_per_match:.2f}",
             "paper": "obstacle avoidance (Section 4, second stage)"})
         headline.append({
-            "what": f"{c.scenario}: KB hits / misses, rules learned; decisions with no legal "
-                    "move without learning",
-            "ours": f"{kb.hits} / {kb.misses}, {kb.learned}; {c.row('engine').holds}",
+            "what": f"{c.scenario}: KB hits / misses (of them loops), rules learned (of them on "
+                    "a loop); decisions with no legal move without learning",
+            "ours": f"{kb.hits} / {kb.misses} ({kb.loops}), {kb.learned} ({kb.loops_learned}); "
+                    f"{c.row('engine').holds}",
             "paper": ""})
     return {
         "headline": headline,
@@ -108,6 +111,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: bool = True
         "artefacts": ["replay.html", "match.json", "comparison.md", "comparison.json", "kb.sqlite"],
         "goal_rates": rates,
         "demo": {"goals": r.goals, "attacks": r.attacks, "hits": r.hits, "misses": r.misses,
+                 "loops": r.loops,
                  "kb_rules_before": run.kb_rules_before, "kb_rules_after": run.kb_rules_after,
                  "collisions": r.collisions},
         "comparison_seconds": round(sum(c.seconds for c in comparisons), 2),
