@@ -5,10 +5,11 @@
 
 A tick is everything the match does in one cycle: map every agent and the ball to
 place homes with the grid mapper, decide for every robot of ours (the knowledge
-base with learning on a miss, through the inference engine), move everyone, roll
-the ball, resolve tackles and saves. Printed beside it, measured in the same run:
-its parts alone (the grid mapping of the tick's objects, one engine decision), so
-the ratios say where a tick's time goes. Aim: a tick under 100 us.
+base with learning on a miss, a loop within an attack counting as one, through the
+inference engine), move everyone, roll the ball, resolve tackles and saves; once
+without the attack histories that find the loops, for their cost. Printed beside
+it, measured in the same run: its parts alone (the grid mapping of the tick's
+objects, one engine decision), so the ratios say where a tick's time goes. Aim: a tick under 100 us.
 
 The comparison plays every decider kind (kb, engine, straight, random) over the
 same seeded matches of 200 ticks against one line-up, one worker process per
@@ -35,17 +36,17 @@ from etkb.match.sim import Match, MatchConfig
 
 
 def tick_times(scenario: str, teammates: int, record: bool, ticks: int = 3000,
-               ) -> tuple[float, Match]:
+               loops: bool = True) -> tuple[float, Match]:
     """Median seconds per tick over ``ticks`` ticks of one kb match (learning warmed up)."""
     config = MatchConfig(ticks=ticks, rivals=SCENARIOS[scenario], teammates=teammates)
     with tempfile.TemporaryDirectory() as tmp:
         kb = open_match_kb(Path(tmp) / "kb.sqlite")
         source = LearningDecider(kb)
         # Warm up: the first misses of a knowledge base learn (milliseconds each).
-        Match(build_deciders("kb", config=config, seed=99, source=source), seed=99,
-              config=config, record=False).play()
-        match = Match(build_deciders("kb", config=config, seed=0, source=source), seed=0,
-                      config=config, record=record)
+        Match(build_deciders("kb", config=config, seed=99, source=source, loops=loops),
+              seed=99, config=config, record=False).play()
+        match = Match(build_deciders("kb", config=config, seed=0, source=source, loops=loops),
+                      seed=0, config=config, record=record)
         times = []
         for _ in range(ticks):
             t0 = time.perf_counter()
@@ -73,17 +74,18 @@ def main() -> None:
     ap.add_argument("--scenario", default="zones", choices=sorted(SCENARIOS))
     args = ap.parse_args()
 
-    print("one tick (median of 3,000; kb decider with learning on a miss, grid mapper)")
+    print("one tick (median of 3,000; kb decider with learning on a miss or a loop, grid mapper)")
     base: float | None = None
-    for teammates, record in ((0, False), (1, False), (3, False), (1, True)):
-        t, match = tick_times(args.scenario, teammates, record)
+    for teammates, record, loops in ((0, False, True), (0, False, False), (1, False, True),
+                                     (3, False, True), (1, True, True)):
+        t, match = tick_times(args.scenario, teammates, record, loops=loops)
         if base is None:
             mapping, decide = parts(match)
             base = t
             print(f"  parts alone: grid homes of {len(match.agents) + 1} objects "
                   f"{mapping * 1e6:.1f} us, one engine decide {decide * 1e6:.2f} us")
         what = f"{1 + teammates} of ours, {len(match.rivals)} rivals" + (
-            ", recording the log" if record else "")
+            ", recording the log" if record else "") + ("" if loops else ", no loop learning")
         print(f"  tick, {what:<35} {t * 1e6:6.1f} us  ({t / base:4.2f}x the 1-robot tick)")
 
     matches = 100 if args.quick else 1000

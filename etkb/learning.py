@@ -40,6 +40,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, Literal
 
 from .engine import Decision, Engine
@@ -257,11 +258,7 @@ class LearningDecider:
 
     def _learn(self, robot: int, ball: int, occupied: tuple[int, ...],
                loop: tuple[Situation, ...] | None = None) -> tuple[int | None, str]:
-        learn = self.learn
-        if learn is None:
-            from learner.solve import learn_rule  # the one place etkb needs the learner
-
-            learn = learn_rule
+        learn = self.learn if self.learn is not None else _learn_exact
         result = learn(self.field, robot, ball, frozenset(occupied), rewards=self.rewards)
         if not result.trace.items:
             return None, "no move is possible: every candidate home is occupied"
@@ -291,6 +288,20 @@ class LearningDecider:
                 raise
             return stored[0].id, "another writer stored a rule for this condition first"
         return rule_id, f"rollout reaches the goal in {len(result.rollout) - 1} moves"
+
+
+@lru_cache(maxsize=1024)
+def _learn_exact(field: Any, robot: int, ball: int, occupied: frozenset[int], *,
+                 rewards: Any = None) -> Any:
+    """:func:`learner.solve.learn_rule`, remembered.
+
+    Its values are exact, so the same situation always learns the same trace: a
+    situation met again (a loop that cannot reach the goal, a robot boxed in,
+    attack after attack) is not solved again.
+    """
+    from learner.solve import learn_rule  # the one place etkb needs the learner
+
+    return learn_rule(field, robot, ball, occupied, rewards=rewards)
 
 
 def _followed(d: Decision, history: AttackHistory | None) -> Decision:

@@ -54,3 +54,20 @@ def test_the_comparison_counts_the_loops_and_the_rules_learned_on_them():
     assert "of them loops (rules learned)" in head
     assert f"| {kb.misses} | {kb.loops} ({kb.loops_learned}) |" in row
     assert "| — | — | — |" in engine
+
+
+def test_compare_no_loops_plays_the_knowledge_base_as_before_loops_were_misses():
+    import json
+
+    from click.testing import CliRunner
+
+    from etkb.cli import cli
+
+    args = ["match", "compare", "--matches", "20", "--ticks", "200", "--rivals", "zones",
+            "--decider", "kb", "--json"]
+    on = json.loads(CliRunner().invoke(cli, args).output)
+    off = json.loads(CliRunner().invoke(cli, [*args, "--no-loops"]).output)
+    assert off["command"].endswith("--no-loops")
+    kb_on, kb_off = on["comparisons"][0]["rows"][0], off["comparisons"][0]["rows"][0]
+    assert kb_off["loops"] == kb_off["loops_learned"] == 0 < kb_on["loops"]
+    assert kb_off["misses"] < kb_on["misses"]

@@ -129,10 +129,13 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Worker processes (default: one per decider, at most the CPUs).")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Also write comparison.json and comparison.md here.")
+@click.option("--loops/--no-loops", default=True, show_default=True,
+              help="Whether kb counts a loop of its traces within an attack as a miss and "
+                   "learns on it (--no-loops: only where no rule applies).")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
                   deciders: tuple[str, ...], teammates: int, rules: str | None,
-                  workers: int | None, out: Path | None, as_json: bool) -> None:
+                  workers: int | None, out: Path | None, loops: bool, as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.
 
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
@@ -146,14 +149,15 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
             for name in names:
                 results.append(compare(matches, seed=seed, config=_config(ticks, name, teammates),
                                        deciders=kinds, rules=rules, workers=workers,
-                                       scenario=name, progress=bar.update))
+                                       scenario=name, progress=bar.update, loops=loops))
     except (EtkbError, ValueError, OSError) as err:
         raise click.ClickException(str(err)) from None
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
                + "".join(f" --rivals {n}" for n in scenarios)
                + "".join(f" --decider {k}" for k in deciders)
                + (f" --teammates {teammates}" if teammates else "")
-               + (f" --rules {rules}" if rules else ""))
+               + (f" --rules {rules}" if rules else "")
+               + ("" if loops else " --no-loops"))
     md = comparison_markdown(results, command)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)

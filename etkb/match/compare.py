@@ -131,7 +131,7 @@ def _init_worker(counter: Any) -> None:
 
 
 def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
-              rules: str | None) -> tuple[DeciderSummary, tuple[str, ...]]:
+              rules: str | None, loops: bool = True) -> tuple[DeciderSummary, tuple[str, ...]]:
     """Play ``matches`` seeded matches with one decider kind (in a worker or in-process)."""
     from ..engine import Engine
     from ..learning import LearningDecider
@@ -150,7 +150,8 @@ def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
             source = Engine.from_rule_file(rules if rules is not None else default_rules())
         before = len(kb) if kb is not None else None
         for k in range(matches):
-            run = play_match(seed + k, decider=kind, config=config, source=source, record=False)
+            run = play_match(seed + k, decider=kind, config=config, source=source, record=False,
+                             loops=loops)
             results.append(run.result)
             learned += tuple(e["rule"] for e in run.learned if e["rule"])
             if _COUNTER is not None:
@@ -168,12 +169,13 @@ def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
 def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = None,
             deciders: Sequence[str] = KINDS, rules: str | Path | None = None,
             workers: int | None = None, scenario: str = "",
-            progress: Callable[[int], None] | None = None) -> Comparison:
+            progress: Callable[[int], None] | None = None, loops: bool = True) -> Comparison:
     """Play ``matches`` seeded matches with every decider kind and pool the results.
 
     ``progress(n)`` is told of finished matches (all kinds together, ``matches *
     len(deciders)`` in all). ``workers`` defaults to one process per decider kind,
-    at most the machine's CPUs; 1 plays everything in this process.
+    at most the machine's CPUs; 1 plays everything in this process. ``loops=False``
+    plays the ``kb`` decider without counting a loop of its traces as a miss.
     """
     if not isinstance(matches, int) or isinstance(matches, bool) or matches < 1:
         raise ValueError(f"matches must be a whole number >= 1, actual value: {matches!r}")
@@ -190,13 +192,13 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
     out: dict[str, tuple[DeciderSummary, tuple[str, ...]]] = {}
     if workers <= 1 or len(deciders) == 1:
         for kind in deciders:
-            out[kind] = _in_process(kind, seed, matches, config, rules_s, progress)
+            out[kind] = _in_process(kind, seed, matches, config, rules_s, progress, loops)
     else:
         ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
         counter = ctx.Value("i", 0)
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                  initializer=_init_worker, initargs=(counter,)) as pool:
-            futures = {kind: pool.submit(_run_kind, kind, seed, matches, config, rules_s)
+            futures = {kind: pool.submit(_run_kind, kind, seed, matches, config, rules_s, loops)
                        for kind in deciders}
             told = 0
             while not all(f.done() for f in futures.values()):
@@ -217,12 +219,13 @@ def _tell(progress: Callable[[int], None] | None, done: int, told: int) -> int:
 
 
 def _in_process(kind: str, seed: int, matches: int, config: MatchConfig, rules: str | None,
-                progress: Callable[[int], None] | None) -> tuple[DeciderSummary, tuple[str, ...]]:
+                progress: Callable[[int], None] | None, loops: bool = True
+                ) -> tuple[DeciderSummary, tuple[str, ...]]:
     """:func:`_run_kind` in this process, counting matches straight into ``progress``."""
     global _COUNTER
     _COUNTER = None if progress is None else _Tally(progress)
     try:
-        return _run_kind(kind, seed, matches, config, rules)
+        return _run_kind(kind, seed, matches, config, rules, loops)
     finally:
         _COUNTER = None
 
