@@ -221,6 +221,8 @@ class LearningDecider:
         following its decisions, under the same occupancy, the KB's answer would go
         round the loop again, and is a miss as well (reason ``loop``).
         """
+        if history is not None and not isinstance(history, AttackHistory):
+            raise ValueError(f"history must be an AttackHistory, actual value: {history!r}")
         occ = tuple(occupied)
         d = self.engine.decide(robot, ball, occ)  # validates the input
         if not d.legal:

@@ -175,3 +175,9 @@ def test_a_loop_counts_once_per_situation_and_attack_and_clear_forgets_it():
     assert go_round() == [None] * 4
     history.clear()
     assert history.chain == () and go_round()[2] is not None
+
+
+def test_a_history_that_is_not_an_attack_history_is_refused(kb):
+    with pytest.raises(ValueError) as err:
+        LearningDecider(kb).decide(1, 5, OCC, history=[(1, 5)])
+    assert str(err.value) == "history must be an AttackHistory, actual value: [(1, 5)]"

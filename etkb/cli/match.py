@@ -99,11 +99,14 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     click.echo(f"collisions with occupied homes: {r.collisions}; decisions: {r.decisions}, "
                f"with no legal move: {r.holds}")
     if run.kb_rules_before is not None:
-        click.echo(f"knowledge base: {r.hits} hits, {r.misses} misses; grew from "
-                   f"{run.kb_rules_before} to {run.kb_rules_after} rules")
+        click.echo(f"knowledge base: {r.hits} hits, {r.misses} misses ({r.loops} of them "
+                   f"loops); grew from {run.kb_rules_before} to {run.kb_rules_after} rules")
         for e in run.learned:
             what = e["rule"] or e["detail"]
-            click.echo(f"  miss ({e['reason']}) robot {e['robot']} ball {e['ball']} occupied "
+            why = e["reason"]
+            if e.get("loop"):
+                why += " of robot/ball " + " ".join(f"{r}/{b}" for r, b in e["loop"])
+            click.echo(f"  miss ({why}) robot {e['robot']} ball {e['ball']} occupied "
                        f"{e['occupied'] or 'none'}: {e['outcome']}: {what}")
     click.echo(f"replay: {paths['replay']}")
     click.echo(f"log:    {paths['log']}")
