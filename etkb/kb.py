@@ -243,6 +243,7 @@ class KnowledgeBase:
     def __init__(self, path: str | Path, *, field: Field | None = None,
                  create: bool = True, timeout: float = BUSY_TIMEOUT_S) -> None:
         self.path = Path(path)
+        self._parsed: dict[str, Rule] = {}
         if not create and not self.path.exists():
             raise KnowledgeBaseError(f"{self.path}: no such knowledge base "
                                      f"(create one with 'etkb kb init')")
@@ -376,12 +377,17 @@ class KnowledgeBase:
         if not rows:
             return []
         sources = {s.id: s for s in self.sources()}
-        # One parse of all rule texts (a rule file) is much faster than one per rule.
-        parsed = parse_rule_file("\n".join(r["text"] for r in rows)).rules
+        # Rule texts never change once stored, so each is parsed once per open KB (the
+        # engine is rebuilt after every learned rule); the new ones in a single parse,
+        # which is much faster than one per rule.
+        new = [t for t in dict.fromkeys(r["text"] for r in rows) if t not in self._parsed]
+        if new:
+            parsed = parse_rule_file("\n".join(new)).rules
+            self._parsed.update(zip(new, parsed, strict=True))
         return [
-            StoredRule(r["id"], rule, sources[r["source_id"]], r["line"],
+            StoredRule(r["id"], self._parsed[r["text"]], sources[r["source_id"]], r["line"],
                        None if r["q_values"] is None else tuple(json.loads(r["q_values"])))
-            for r, rule in zip(rows, parsed, strict=True)
+            for r in rows
         ]
 
     def rules(self, *, robot: int | None = None, source_id: int | None = None
