@@ -47,6 +47,7 @@ from etkb.paper import load_paper_rules
 from etkb.printer import format_trace
 from etkb.syntax import Block, Rule, Tie, Trace
 from etkb.tiers import tiers as trace_tiers
+from etkb.transform import mirror_tiers
 
 from .extract import extract_trace
 from .mdp import HalfFieldMDP, Rewards
@@ -138,10 +139,6 @@ def _count_consistent(rule: Rule, paper: Tiers, ours: Tiers) -> bool:
     contiguous = all(r == list(range(r[0], r[0] + len(r))) for r in runs)
     ordered = all(a[-1] < b[0] for a, b in zip(runs, runs[1:], strict=False))
     return sizes == split.groups and contiguous and ordered
-
-
-def _mirror_tiers(f: Field, t: Tiers) -> Tiers:
-    return tuple(tuple(f.mirror(h) for h in tier) for tier in t)
 
 
 @dataclass
@@ -262,9 +259,9 @@ def compare(mdp: HalfFieldMDP | None = None, gamma: float = 1.0) -> Comparison:
         done.update({key, mk})
         ys = at.get(mk, [])
         options = [_paper_tiers(x.paper, x.robot, False) for x in xs]
-        options += [_mirror_tiers(f, _paper_tiers(y.paper, y.robot, False)) for y in ys]
+        options += [mirror_tiers(f, _paper_tiers(y.paper, y.robot, False)) for y in ys]
         ceiling += max(sum(matches(x, t) for x in xs)
-                       + sum(matches(y, _mirror_tiers(f, t)) for y in ys) for t in options)
+                       + sum(matches(y, mirror_tiers(f, t)) for y in ys) for t in options)
     return Comparison(f, results, uncovered, duplicates, ceiling,
                       {"gamma": gamma, **mdp.rewards.as_dict()})
 
@@ -282,7 +279,7 @@ def _classify(mdp: HalfFieldMDP, rule: Rule, ball: int, pt: Tiers, pp: Tiers, ou
     mk = (f.mirror(robot), f.mirror(ball))
     if mk in by_cond:
         other = _paper_tiers(by_cond[mk][0].trace, mk[0], dribble)
-        if not _structure(pt, _mirror_tiers(f, other), dribble):
+        if not _structure(pt, mirror_tiers(f, other), dribble):
             return "paper-asymmetry"
     return "model-difference"
 

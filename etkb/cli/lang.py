@@ -1,4 +1,4 @@
-"""``etkb lint``, ``etkb fmt`` and ``etkb show``: the rule-file commands."""
+"""``etkb lint``, ``fmt``, ``show``, ``mirror`` and ``symmetry``: the rule-file commands."""
 
 from __future__ import annotations
 
@@ -12,11 +12,13 @@ from ..errors import RuleSyntaxError
 from ..lint import Diagnostic, lint_file, read_rule_bytes
 from ..parser import parse_rule_file
 from ..printer import STYLES, format_count, format_rule_file, format_trace
-from ..syntax import Blank, Entry, RuleFile
+from ..syntax import Blank, Comment, Entry, RuleFile
 from ..tiers import rule_tiers
+from ..transform import mirror_rule_file, symmetry
 from . import cli
 
-__all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines"]
+__all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines", "mirror",
+           "symmetry_command"]
 
 
 def _read(path: str) -> str:
@@ -153,3 +155,75 @@ def show(file: str, output: str) -> None:
                    f"{'-'.join(map(str, record['balls']))}{occupancy}: "  # type: ignore[call-overload]
                    f"{record['trace']}  tiers {tiers or 'Goal'}{count}")
 
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
+              help="Write the mirrored file here instead of printing it.")
+@click.option("--style", type=click.Choice(STYLES), default="paper", show_default=True,
+              help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
+@click.option("--drop-ids", is_flag=True,
+              help="Write the mirrored rules as `rule:` without the source's row numbers.")
+def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
+    """Mirror a rule file left to right (1 <-> 4, 2 <-> 3, 5 <-> 8 on 4x4).
+
+    Every home of every condition and trace is mirrored on the field of the file's
+    header; rankings, tie groups (in their printed order), counts and comments are
+    kept. The output is in canonical form and opens with a comment naming FILE.
+    Mirroring the output again gives FILE's rules back.
+    """
+    rule_file = _parse(file)
+    try:
+        mirrored = mirror_rule_file(rule_file, keep_ids=not drop_ids)
+    except ValueError as err:
+        raise click.ClickException(f"{file}: {err} (run `etkb lint {file}`)") from None
+    note = Comment(f" Mirrored left-right from {file} by `etkb mirror`.")
+    mirrored = RuleFile((note, *collapse_blank_lines(mirrored).entries))
+    text = format_rule_file(mirrored, style)  # type: ignore[arg-type]
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    try:
+        Path(out).write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise click.ClickException(f"{out}: cannot write the file: {err.strerror or err}") from None
+    click.echo(f"wrote {out}", err=True)
+
+
+@cli.command("symmetry")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--format", "output", type=click.Choice(["text", "json"]), default="text",
+              show_default=True, help="A summary and each disagreeing pair, or one JSON object.")
+@click.option("--all", "show_all", is_flag=True,
+              help="In text, list every mirror pair, the exact ones too.")
+def symmetry_command(file: str, output: str, show_all: bool) -> None:
+    """How left-right symmetric a rule file is.
+
+    Each condition (robot, ball, occupancy) whose mirror condition also has a rule
+    makes a mirror pair; the first rule's trace, mirrored, equals the second's
+    `exact`ly, in `ranking` only (same homes in the same order, tie groups or
+    blocks aside), or `differ`s. `same tiers` counts the pairs whose ranked tiers
+    agree as sets (the order inside a tie aside).
+    """
+    rule_file = _parse(file)
+    try:
+        report = symmetry(rule_file)
+    except ValueError as err:
+        raise click.ClickException(f"{file}: {err} (run `etkb lint {file}`)") from None
+    if output == "json":
+        click.echo(json.dumps(report.as_dict(), ensure_ascii=False, indent=2))
+        return
+    for p in report.pairs:
+        if p.agreement == "exact" and not show_all:
+            continue
+        record = p.as_dict()
+        rows = f"row {p.rule.id}" if p.rule.id is not None else "rule"
+        other = f"row {p.other.id}" if p.other.id is not None else "rule"
+        click.echo(f"{p.agreement:7} robot {p.condition[0]} ball {p.condition[1]} ({rows}: "
+                   f"{record['trace']}) ~ robot {p.mirror[0]} ball {p.mirror[1]} ({other}: "
+                   f"{record['mirror_trace']}){'' if p.same_tiers else '  tiers differ'}")
+    s = report.summary()
+    click.echo(f"{s['pairs']} mirror pairs: {s['exact']} exact, {s['ranking']} same ranking "
+               f"(grouping aside), {s['differ']} differ; {s['same_tiers']} with the same tiers; "
+               f"{s['unpaired']} condition{'s' * (s['unpaired'] != 1)} whose mirror has no rule")
