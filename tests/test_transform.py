@@ -17,7 +17,7 @@ from etkb.paper import load_paper_rules, paper_rules_path
 from etkb.parser import parse_rule, parse_rule_file
 from etkb.printer import format_rule, format_rule_file
 from etkb.strategies import field_rules
-from etkb.syntax import Condition, Joint, Rule, RuleFile, Tie, Trace
+from etkb.syntax import Block, Condition, Joint, Rule, RuleFile, Tie, Trace
 from etkb.transform import (
     mirror_rule,
     mirror_rule_file,
@@ -235,6 +235,25 @@ def test_symmetry_of_the_paper_tables_where_the_robot_is_apart_from_the_ball():
     assert sum(p.same_tiers for p in apart) == 33
 
 
+def reverse_ties(trace: Trace) -> Trace:
+    def item(i):
+        if isinstance(i, Tie):
+            return Tie(i.members[::-1])
+        if isinstance(i, Block):
+            return Block(tuple(item(x) for x in i.items))
+        return i
+    return Trace(tuple(item(i) for i in trace.items))
+
+
+def test_the_paper_tables_agree_more_often_with_tie_order_kept_than_reversed():
+    # The other reading of a mirrored tie (members reversed) would make fewer of the
+    # paper's mirror pairs exact: 24 instead of 40 as printed.
+    pairs = symmetry(PAPER).pairs
+    reversed_exact = sum(reverse_ties(mirror_trace(p.rule.trace, F)) == p.other.trace
+                         for p in pairs)
+    assert (sum(p.agreement == "exact" for p in pairs), reversed_exact) == (40, 24)
+
+
 def test_symmetry_classifies_exact_ranking_and_differ():
     text = ("row 3: robot 1 ball 12 -> <u>6-2</u>-5\n"
             "row 50: robot 4 ball 9 -> <u>7-3</u>-8\n"   # exact mirror of row 3
@@ -331,6 +350,9 @@ def test_reflected_paper_tables_lint_errors_are_only_the_goal_rows():
     errors = Counter(d.code for d in diagnostics if d.severity == "error")
     goal_conditions = sum(len(r.condition.balls) for r in PAPER_RULES if r.trace.is_goal)
     assert errors == {"E205": goal_conditions} == {"E205": 10}
+    # The half field's rules never rank a home across the halfway line.
+    omitted = Counter(d.code for d in lint_rule_file(PAPER))["W202"]
+    assert (omitted, Counter(d.code for d in diagnostics)["W202"]) == (10, 65)
 
 
 # -- the CLI ------------------------------------------------------------------------
