@@ -44,6 +44,7 @@ from typing import Literal
 
 from .field import Field
 from .lint import field_of
+from .printer import format_trace
 from .syntax import (
     Block,
     Comment,
@@ -203,6 +204,10 @@ def mirror_key(field: Field, key: ConditionKey) -> ConditionKey:
             tuple(sorted(field.mirror_all(free))))
 
 
+def _key_dict(key: ConditionKey) -> dict[str, object]:
+    return {"robot": key[0], "ball": key[1], "occupied": list(key[2]), "free": list(key[3])}
+
+
 @dataclass(frozen=True)
 class MirrorPair:
     """A condition, its mirror condition, the rule each is answered by, and how they agree.
@@ -225,12 +230,7 @@ class MirrorPair:
     same_tiers: bool
 
     def as_dict(self) -> dict[str, object]:
-        from .printer import format_trace
-
-        def key(k: ConditionKey) -> dict[str, object]:
-            return {"robot": k[0], "ball": k[1], "occupied": list(k[2]), "free": list(k[3])}
-
-        return {"condition": key(self.condition), "mirror": key(self.mirror),
+        return {"condition": _key_dict(self.condition), "mirror": _key_dict(self.mirror),
                 "row": self.rule.id, "mirror_row": self.other.id,
                 "trace": format_trace(self.rule.trace, "plain"),
                 "mirror_trace": format_trace(self.other.trace, "plain"),
@@ -257,8 +257,7 @@ class SymmetryReport:
     def as_dict(self) -> dict[str, object]:
         return {"field": f"{self.field.width}x{self.field.height}", **self.summary(),
                 "mirror_pairs": [p.as_dict() for p in self.pairs],
-                "unpaired_conditions": [list(k[:2]) + [list(k[2]), list(k[3])]
-                                        for k in self.unpaired]}
+                "unpaired_conditions": [_key_dict(k) for k in self.unpaired]}
 
 
 def _flat(t: Tiers) -> tuple[int, ...]:

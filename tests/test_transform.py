@@ -404,6 +404,7 @@ def test_cli_symmetry_text_and_json_on_the_paper_tables(runner):
     assert (data["pairs"], data["exact"], len(data["mirror_pairs"])) == (112, 40, 112)
     assert data["mirror_pairs"][0]["condition"] == {"robot": 1, "ball": 3, "occupied": [],
                                                     "free": []}
+    assert data["unpaired_conditions"][0] == {"robot": 1, "ball": 12, "occupied": [], "free": []}
 
 
 def test_cli_symmetry_all_lists_the_exact_pairs_too(runner, tmp_path):

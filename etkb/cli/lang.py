@@ -171,7 +171,8 @@ def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
     Every home of every condition and trace is mirrored on the field of the file's
     header; rankings, tie groups (in their printed order), counts and comments are
     kept. The output is in canonical form and opens with a comment naming FILE.
-    Mirroring the output again gives FILE's rules back.
+    Mirroring the output again gives FILE's rules back (without their row
+    numbers after --drop-ids).
     """
     rule_file = _parse(file)
     try:
