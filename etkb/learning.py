@@ -68,7 +68,8 @@ class AttackHistory:
     somewhere its last decision does not lead (a tackle, the ball rolling, a home
     clipped on the way): only a return made by following the traces themselves is
     a loop. A situation already found on a loop in this attack does not count again,
-    so an attack misses at most once per situation.
+    so an attack misses at most once per situation. :meth:`interrupt` ends the
+    chain without forgetting those.
 
     One history per robot; :meth:`clear` it when a new attack begins.
     """
@@ -85,10 +86,21 @@ class AttackHistory:
 
     def clear(self) -> None:
         """Forget the attack: the next situation starts a new chain."""
+        self.interrupt()
+        self._settled.clear()
+
+    def interrupt(self) -> None:
+        """End the chain: what the robot does for now is no trace to go round.
+
+        A match interrupts the history of a robot off the ball: while a teammate
+        carries it or a shot is on its way, the robot's own trace does not make the
+        attack go on or stall, and its coming and going is no loop to learn from.
+        The next situation observed starts a new chain; the situations already
+        found on a loop in this attack stay counted.
+        """
         self._chain.clear()
         self._index.clear()
         self._last = self._occupied = self._expect = None
-        self._settled.clear()
 
     @property
     def chain(self) -> tuple[Situation, ...]:

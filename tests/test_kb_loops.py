@@ -181,3 +181,27 @@ def test_a_history_that_is_not_an_attack_history_is_refused(kb):
     with pytest.raises(ValueError) as err:
         LearningDecider(kb).decide(1, 5, OCC, history=[(1, 5)])
     assert str(err.value) == "history must be an AttackHistory, actual value: [(1, 5)]"
+
+
+def test_an_interrupted_chain_sees_no_return_across_the_interruption():
+    history = AttackHistory()
+    history.observe(*SWAP[0], OCC)
+    history.follow(SWAP[1][0], SWAP[1][1], SWAP[0][1])
+    history.observe(*SWAP[1], OCC)
+    history.follow(SWAP[0][0], SWAP[0][1], SWAP[1][1])
+    history.interrupt()  # a teammate took the ball; it gave it back where it was
+    assert history.chain == ()
+    assert history.observe(*SWAP[0], OCC) is None and history.chain == (SWAP[0],)
+
+
+def test_an_interruption_keeps_the_loops_already_counted_in_the_attack():
+    history = AttackHistory()
+    for here, there in ((SWAP[0], SWAP[1]), (SWAP[1], SWAP[0])):
+        history.observe(*here, OCC)
+        history.follow(there[0], there[1], here[1])
+    assert history.observe(*SWAP[0], OCC) is not None
+    history.interrupt()
+    for here, there in ((SWAP[0], SWAP[1]), (SWAP[1], SWAP[0])):
+        history.observe(*here, OCC)
+        history.follow(there[0], there[1], here[1])
+    assert history.observe(*SWAP[0], OCC) is None  # counted once in this attack already

@@ -71,3 +71,32 @@ def test_compare_no_loops_plays_the_knowledge_base_as_before_loops_were_misses()
     kb_on, kb_off = on["comparisons"][0]["rows"][0], off["comparisons"][0]["rows"][0]
     assert kb_off["loops"] == kb_off["loops_learned"] == 0 < kb_on["loops"]
     assert kb_off["misses"] < kb_on["misses"]
+
+
+MATES = MatchConfig(ticks=200, teammates=3, rivals=SCENARIOS["mixed"])
+
+
+@pytest.fixture(scope="module")
+def crowded():
+    # Seed 0 with three teammates: before the history was limited to the carrier, its 7
+    # loops were all teammates walking to and fro while the striker had the ball.
+    return play_match(0, decider="kb", config=MATES)
+
+
+def test_a_robot_off_the_ball_meets_no_loop(crowded):
+    # Off the ball a robot waits while a teammate carries it, or walks while a shot is
+    # on its way: its coming and going is not the traces going round.
+    marked = [(t["owner"], d["robot"]) for t in crowded.log["ticks"] for d in t["decisions"]
+              if d["kb"] == "loop"]
+    assert all(owner == robot for owner, robot in marked)
+    assert crowded.result.loops == len(marked) == 0
+
+
+def test_the_carrier_still_learns_on_a_loop_with_teammates_on_the_field():
+    config = MatchConfig(ticks=200, teammates=1, rivals=SCENARIOS["zones"])
+    run = play_match(19, decider="kb", config=config)
+    loops = [e for e in run.learned if e["reason"] == "loop"]
+    assert loops and all(e["outcome"] == "learned" for e in loops)
+    marked = [(t["owner"], d["robot"]) for t in run.log["ticks"] for d in t["decisions"]
+              if d["kb"] == "loop"]
+    assert (0, 0) in marked and len(marked) == len(loops)

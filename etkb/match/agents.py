@@ -143,7 +143,9 @@ class EngineDecider:
     ``loops``: keep this robot's :class:`~etkb.learning.AttackHistory` and pass it to
     the source (a :class:`~etkb.learning.LearningDecider`), so that a trace that
     brings the robot back to where it has been in the attack is a miss;
-    :meth:`reset` starts a new attack. One decider per robot, then.
+    :meth:`reset` starts a new attack. One decider per robot, then. The history
+    covers the robot's play on the ball only: off it (``view.has_ball`` false) the
+    chain is interrupted and the source decides without it.
     """
 
     def __init__(self, source: Any, name: str = "engine", *, loops: bool = False) -> None:
@@ -171,7 +173,13 @@ class EngineDecider:
     def choose(self, view: View) -> Choice:
         misses = self.source.misses if self._counts else 0
         loops = self.source.loop_misses if self._loops else 0
-        if self._history is not None:
+        if self._history is not None and not view.has_ball:
+            # Off the ball the robot's trace cannot make the attack go on or stall: a
+            # teammate carries the ball (this robot waits or walks where the carrier's
+            # moves take it), or a shot is on its way. Its coming and going is no loop.
+            self._history.interrupt()
+            d = self.source.decide(view.robot, view.ball, view.occupied)
+        elif self._history is not None:
             d = self.source.decide(view.robot, view.ball, view.occupied, history=self._history)
         else:
             d = self.source.decide(view.robot, view.ball, view.occupied)

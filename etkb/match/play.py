@@ -11,9 +11,9 @@ The decider kinds:
 ``kb``
     the paper's third and fourth stages: a knowledge base (SQLite) holding the
     rules, answered by the inference engine, learning a new rule on a miss
-    (:class:`etkb.learning.LearningDecider`); a trace that brings a robot back to a
-    situation it has been in during the attack, under the same occupancy, is a miss
-    too (a loop);
+    (:class:`etkb.learning.LearningDecider`); a trace that brings the robot carrying
+    the ball back to a situation it has been in during the attack, under the same
+    occupancy, is a miss too (a loop);
 ``engine``
     the same rules straight from the rule file, without learning: a miss is a
     robot with no legal move, which holds;
@@ -107,7 +107,7 @@ def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = N
     """One decider per robot of ours. ``source`` is the engine or learning decider behind
     ``kb``/``engine``; ``seed`` feeds the random baseline's own stream. ``loops``: a
     learning decider also counts a loop of its traces within an attack as a miss
-    (each robot keeps its own history of the attack)."""
+    (each robot keeps its own history of the attack, while it carries the ball)."""
     robots = 1 + config.teammates
     pitch = config.pitch
     if kind in ("kb", "engine"):
