@@ -51,7 +51,6 @@ from .syntax import Condition, Count, Rule, Trace
 __all__ = ["LearningDecider", "LearnEvent", "AttackHistory", "Situation", "learning_condition",
            "learned_count"]
 
-Outcome = Literal["hit", "learned", "unlearnable"]
 Reason = Literal["no rule", "blocked", "loop"]
 
 Situation = tuple[int, int]

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, replace
+from functools import cache
 from importlib import resources
 from importlib.abc import Traversable
 from pathlib import Path
@@ -72,6 +73,12 @@ def paper_rules_path() -> Path:
     return Path(str(_resource("tables.etr")))
 
 
+@cache
+def _rules_root() -> Path:
+    """The installed ``rules/`` folder (resolved once: it does not move)."""
+    return paper_rules_path().resolve().parent.parent
+
+
 def display_path(path: str | Path) -> str:
     """How a rule file's path is shown in explanations and stored as a rule's source.
 
@@ -84,8 +91,7 @@ def display_path(path: str | Path) -> str:
         resolved = p.resolve()
     except OSError:
         return str(path)
-    rules_root = paper_rules_path().resolve().parent.parent
-    for root, prefix in ((rules_root, "rules/"), (Path.cwd().resolve(), "")):
+    for root, prefix in ((_rules_root(), "rules/"), (Path.cwd().resolve(), "")):
         if resolved.is_relative_to(root):
             return prefix + resolved.relative_to(root).as_posix()
     return str(path)

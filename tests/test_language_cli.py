@@ -5,7 +5,7 @@ import os
 
 import click
 import pytest
-from click.testing import CliRunner
+from support import write
 
 from etkb.cli import cli
 from etkb.paper import paper_rules_path
@@ -13,15 +13,6 @@ from etkb.paper import paper_rules_path
 CLEAN = "field 4x4 goal 2 3\nrow 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2\n"
 
 
-@pytest.fixture()
-def runner():
-    return CliRunner()
-
-
-def write(tmp_path, text, name="r.etr"):
-    path = tmp_path / name
-    path.write_bytes(text if isinstance(text, bytes) else text.encode())
-    return str(path)
 
 
 def test_lint_exits_0_on_a_clean_file(runner, tmp_path):

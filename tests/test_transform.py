@@ -5,9 +5,9 @@ from collections import Counter
 
 import click
 import pytest
-from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support import write
 
 from etkb.cli import cli
 from etkb.engine import Decision, Engine
@@ -358,15 +358,6 @@ def test_reflected_paper_tables_lint_errors_are_only_the_goal_rows():
 # -- the CLI ------------------------------------------------------------------------
 
 
-@pytest.fixture()
-def runner():
-    return CliRunner()
-
-
-def write(tmp_path, text, name="r.etr"):
-    path = tmp_path / name
-    path.write_bytes(text if isinstance(text, bytes) else text.encode())
-    return str(path)
 
 
 def test_cli_mirror_prints_the_canonical_mirrored_file_with_a_header_comment(runner, tmp_path):
