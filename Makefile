@@ -20,9 +20,10 @@ run: $(VENV)/.installed
 	$(BIN)/etkb reproduce --out $(OUT) --seed 0
 
 test: $(VENV)/.installed
-	$(BIN)/ruff check etkb learner tests benchmarks
-	$(BIN)/mypy etkb learner
-	$(BIN)/python -m pytest tests etkb learner docs README.md
+	$(BIN)/ruff check etkb tests benchmarks
+	$(BIN)/mypy -p etkb
+	$(BIN)/lint-imports
+	$(BIN)/python -m pytest tests etkb docs README.md
 
 bench: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

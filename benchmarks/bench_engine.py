@@ -3,8 +3,8 @@
 For the paper's 211 rules (Tables 2-17), the same random queries (a robot, a ball and
 0-4 occupied homes) go to:
 
-* ``etkb decide``        -- :meth:`etkb.engine.Engine.decide`, the explanation left unbuilt;
-* ``etkb batch``         -- :meth:`etkb.engine.Engine.decide_batch`, arrays in, arrays out;
+* ``etkb decide``        -- :meth:`etkb.engine.core.Engine.decide`, the explanation left unbuilt;
+* ``etkb batch``         -- :meth:`etkb.engine.core.Engine.decide_batch`, arrays in, arrays out;
 * ``dict + ties``        -- a plain dict of (robot, ball) -> tiers and a right-to-left scan;
 * ``sqlite select``      -- one indexed SELECT per query, then the same decode and scan;
 * ``clips deffunction``  -- CLIPS (clipspy), the whole query in one deffunction (at best);
@@ -27,9 +27,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from etkb.engine import Engine, destination_tiers, occupied_mask
-from etkb.paper import paper_rules_path
-from etkb.parser import load_rule_file
+from etkb.engine.core import Engine, destination_tiers, occupied_mask
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import load_rule_file
 
 Query = tuple[int, int, tuple[int, ...]]
 

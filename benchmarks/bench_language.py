@@ -13,9 +13,9 @@ from collections.abc import Callable
 
 from lark import Lark
 
-from etkb.lint import lint_text
-from etkb.paper import paper_rules_path
-from etkb.parser import _Build, _parser, grammar_text, parse_rule_file
+from etkb.lang.lint import lint_text
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import _Build, _parser, grammar_text, parse_rule_file
 
 REPEATS = 15
 

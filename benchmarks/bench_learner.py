@@ -7,7 +7,7 @@ pairs, epsilon 0.1 and alpha 0.1 constant, on the same half-field MDP (the 4 x 4
 field, the paper's rewards), and the ratios are against the measurements of this
 same run:
 
-* ``compiled``      learner.core.run_block_jit (numba; compile time excluded, measured apart)
+* ``compiled``      etkb.learner.core.run_block_jit (numba; compile time excluded, measured apart)
 * ``plain``         the same source run as plain Python (the agreement test's path)
 * ``careful-py``    a pure-Python loop written for speed: lists, random.Random, a
                     4-entry trace window
@@ -34,8 +34,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from learner.agents import Agent, AgentConfig
-from learner.mdp import HalfFieldMDP
+from etkb.learner.agents import Agent, AgentConfig
+from etkb.learner.mdp import HalfFieldMDP
 
 N_STEPS, LAM, GAMMA, EPS, ALPHA = 4, 0.9, 1.0, 0.1, 0.1
 

@@ -18,12 +18,12 @@ import timeit
 import numpy as np
 from sklearn.metrics import adjusted_rand_score
 
-from etkb.match.clustering import ClusterMapper, match_homes, method
-from etkb.match.figure6 import ari_vs_queries, summarise
-from etkb.match.fuzzy import MultipleKernelFCM
-from etkb.match.geometry import RCSS
-from etkb.match.mapping import GridMapper
-from etkb.match.synthetic import field_sample, random_camera
+from etkb.mapping.clustering import ClusterMapper, match_homes, method
+from etkb.mapping.figure6 import ari_vs_queries, summarise
+from etkb.mapping.fuzzy import MultipleKernelFCM
+from etkb.mapping.geometry import RCSS
+from etkb.mapping.grid import GridMapper
+from etkb.mapping.synthetic import field_sample, random_camera
 
 
 def per_call(fn, number: int) -> float:

@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from etkb.learning import LearningDecider
+from etkb.decide.learning import LearningDecider
+from etkb.mapping.grid import GridMapper
 from etkb.match.compare import compare
-from etkb.match.mapping import GridMapper
 from etkb.match.play import SCENARIOS, build_deciders, open_match_kb
 from etkb.match.sim import Match, MatchConfig
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from etkb.engine import Engine, destination_tiers, occupied_mask
+from etkb.engine.core import Engine, destination_tiers, occupied_mask
 from etkb.field import Field
-from etkb.paper import paper_rules_path
-from etkb.parser import parse_rule, parse_rule_file
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import parse_rule, parse_rule_file
 
 
 def engine(text: str, field: Field | None = None) -> Engine:
@@ -234,7 +234,7 @@ def test_other_field_sizes_work():
 
 
 def test_destination_tiers_agree_with_the_language_tiers_on_the_paper():
-    from etkb.tiers import tiers
+    from etkb.lang.tiers import tiers
 
     f = Field()
     for rule in parse_rule_file(paper_rules_path().read_text(encoding="utf-8")).rules:

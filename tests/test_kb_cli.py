@@ -6,7 +6,7 @@ import pytest
 from click.testing import CliRunner
 
 from etkb.cli import cli
-from etkb.paper import paper_rules_path
+from etkb.lang.paper import paper_rules_path
 
 
 @pytest.fixture

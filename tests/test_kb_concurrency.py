@@ -7,14 +7,14 @@ import sys
 import textwrap
 import time
 
-from etkb.kb import KnowledgeBase
-from etkb.paper import paper_rules_path
+from etkb.kb.store import KnowledgeBase
+from etkb.lang.paper import paper_rules_path
 
 WRITER = textwrap.dedent("""
     import sys, time
     from pathlib import Path
-    from etkb.kb import KnowledgeBase
-    from etkb.parser import parse_rule
+    from etkb.kb.store import KnowledgeBase
+    from etkb.lang.parser import parse_rule
     path, me, go = sys.argv[1], int(sys.argv[2]), Path(sys.argv[3])
     kb = KnowledgeBase(path)
     while not go.exists():          # start both writers together
@@ -31,8 +31,8 @@ WRITER = textwrap.dedent("""
 
 KILLED = textwrap.dedent("""
     import sys, time
-    from etkb.kb import KnowledgeBase
-    from etkb.parser import parse_rule_file
+    from etkb.kb.store import KnowledgeBase
+    from etkb.lang.parser import parse_rule_file
     kb = KnowledgeBase(sys.argv[1])
     rules = "".join(f"rule: robot 1 ball 16 occupied {h} -> 2\\n" for h in range(3, 16))
     def stop_after_three(i, rule):

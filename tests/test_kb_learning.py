@@ -2,11 +2,11 @@
 
 import pytest
 
-from etkb.kb import KnowledgeBase
-from etkb.learning import LearningDecider, learning_condition
-from etkb.lint import lint_text
-from etkb.paper import paper_rules_path
-from etkb.parser import parse_rule_file
+from etkb.decide.learning import LearningDecider, learning_condition
+from etkb.kb.store import KnowledgeBase
+from etkb.lang.lint import lint_text
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import parse_rule_file
 
 
 @pytest.fixture

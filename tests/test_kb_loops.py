@@ -2,11 +2,11 @@
 
 import pytest
 
-from etkb.engine import Engine
-from etkb.kb import KnowledgeBase
-from etkb.learning import AttackHistory, LearningDecider
-from etkb.lint import lint_text
-from etkb.paper import paper_rules_path
+from etkb.decide.learning import AttackHistory, LearningDecider
+from etkb.engine.core import Engine
+from etkb.kb.store import KnowledgeBase
+from etkb.lang.lint import lint_text
+from etkb.lang.paper import paper_rules_path
 
 # Rows 7 and 58 of Tables 2-17 with homes 2 and 6 occupied: robot 1 ball 5 swaps to
 # robot 5 ball 1 (`2-6-1<>5`), which swaps back (`2-6-5<>1`).
@@ -65,14 +65,14 @@ def test_a_two_state_swap_loop_is_a_miss_and_the_learned_rule_is_stored_and_brea
     assert stored.source.params["loop"] == [[1, 5], [5, 1], [1, 5]]
     # The engine picks the new, more specific rule under that occupancy, the paper's
     # row 7 without it.
-    engine = kb.engine()
+    engine = Engine.from_kb(kb)
     assert engine.decide(*SWAP[0], OCC).ref == event.rule_id
     assert engine.decide(*SWAP[0], (2,)).rule_id == 7
     errors = [x for x in lint_text(kb.export()) if x.severity == "error"]
     assert errors == []
     # From there the traces reach the goal without coming back.
     seen, _ = _walk(decider, SWAP[0], OCC, history=AttackHistory())
-    assert len(seen) == len(set(seen)) and kb.engine().decide(*seen[-1], OCC).scores
+    assert len(seen) == len(set(seen)) and Engine.from_kb(kb).decide(*seen[-1], OCC).scores
 
 
 def test_a_loop_whose_learned_trace_cannot_reach_the_goal_stores_nothing_and_is_followed(kb):

@@ -6,9 +6,9 @@ from pathlib import Path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from etkb.engine import Engine
-from etkb.kb import KnowledgeBase
-from etkb.syntax import Block, Condition, Home, Joint, Rule, RuleFile, Tie, Trace
+from etkb.engine.core import Engine
+from etkb.kb.store import KnowledgeBase
+from etkb.lang.syntax import Block, Condition, Home, Joint, Rule, RuleFile, Tie, Trace
 
 home = st.integers(1, 16)
 step = st.one_of(st.builds(Home, home), st.builds(Joint, home, home))

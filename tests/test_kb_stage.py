@@ -2,11 +2,11 @@
 
 import json
 
-from etkb.kb_stage import reproduce_stage
+from etkb.stages.knowledge import reproduce_stage
 
 
 def test_reproduce_stage_builds_checks_and_grows_the_kb(tmp_path):
-    result = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    result = reproduce_stage(tmp_path, seed=0, quick=True)
     assert result["rules_imported"] == 211 and result["traces_summarised"] == 761
     assert result["conditions_answered"] == result["conditions_in_tables"] == 231
     assert result["learned_on_missing_condition"] == result["uncovered_conditions"] == 10

@@ -4,12 +4,13 @@ import sqlite3
 
 import pytest
 
-from etkb.engine import Engine
+from etkb.decide.why import explain
+from etkb.engine.core import Engine
 from etkb.errors import KnowledgeBaseError, RuleSyntaxError, SchemaVersionError
 from etkb.field import Field
-from etkb.kb import SCHEMA_VERSION, KnowledgeBase
-from etkb.paper import paper_rules_path
-from etkb.parser import load_rule_file, parse_rule, parse_rule_file
+from etkb.kb.store import SCHEMA_VERSION, KnowledgeBase
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import load_rule_file, parse_rule, parse_rule_file
 
 
 @pytest.fixture
@@ -116,7 +117,7 @@ def test_rules_of_one_file_may_disagree_and_the_engine_follows_the_first(paper_k
     # The paper's rows 206 and 208 both answer robot 16, ball 5.
     with KnowledgeBase(paper_kb) as kb:
         assert [s.rule.id for s in kb.query(16, 5)] == [206, 208]
-        assert kb.engine().decide(16, 5).rule_id == 206
+        assert Engine.from_kb(kb).decide(16, 5).rule_id == 206
 
 
 def test_the_kb_engine_cites_file_and_line(paper_kb):
@@ -191,11 +192,11 @@ def test_explain_shows_rule_source_and_values(kb):
     kb.import_file(parse_rule_file("row 3: robot 1 ball 12 -> [6-2]-5\n"))
     kb.add_rule(parse_rule("rule: robot 1 ball 12 occupied 6 -> 2-5"), algorithm="value-iteration",
                 params={"gamma": 1.0}, q_values=[-3.0, -4.0])
-    why = kb.explain(1, 12, occupied=[6]).text()
+    why = explain(kb, 1, 12, occupied=[6]).text()
     assert "learned by value-iteration" in why and "gamma 1.0" in why
     assert "tier 1 (2): -3; tier 2 (5): -4" in why
     assert "also for this robot and ball" in why and "row 3" in why
-    assert "not recorded" in kb.explain(1, 12).text()
+    assert "not recorded" in explain(kb, 1, 12).text()
 
 
 def test_a_file_the_linter_finds_an_error_in_imports_nothing(kb, tmp_path):

@@ -8,7 +8,7 @@ import pytest
 from support import write
 
 from etkb.cli import cli
-from etkb.paper import paper_rules_path
+from etkb.lang.paper import paper_rules_path
 
 CLEAN = "field 4x4 goal 2 3\nrow 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2\n"
 

@@ -3,8 +3,8 @@
 import pytest
 from hypothesis import given, settings
 
-from etkb import strategies as s
-from etkb.counting import (
+from etkb.lang import strategies as s
+from etkb.lang.counting import (
     Split,
     canonical_count,
     count_expression,
@@ -14,8 +14,8 @@ from etkb.counting import (
     split_ties,
     tie_sizes,
 )
-from etkb.parser import parse_rule, parse_trace
-from etkb.printer import format_count, format_trace
+from etkb.lang.parser import parse_rule, parse_trace
+from etkb.lang.printer import format_count, format_trace
 
 
 def count_of(text):

@@ -3,11 +3,11 @@
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from etkb import strategies as s
 from etkb.errors import RuleSyntaxError
-from etkb.lint import lint_text
-from etkb.parser import parse_rule, parse_rule_file, parse_trace
-from etkb.printer import format_rule_file
+from etkb.lang import strategies as s
+from etkb.lang.lint import lint_text
+from etkb.lang.parser import parse_rule, parse_rule_file, parse_trace
+from etkb.lang.printer import format_rule_file
 
 FUZZ = settings(max_examples=300, deadline=None)
 

@@ -5,11 +5,11 @@ from collections import Counter
 import pytest
 from hypothesis import given, settings
 
-from etkb import strategies as s
 from etkb.field import Field
-from etkb.lint import CODES, lint_file, lint_text
-from etkb.paper import paper_rules_path
-from etkb.printer import format_rule
+from etkb.lang import strategies as s
+from etkb.lang.lint import CODES, lint_file, lint_text
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.printer import format_rule
 
 
 def codes(text, **kw):

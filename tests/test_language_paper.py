@@ -6,16 +6,16 @@ from pathlib import Path
 
 import pytest
 
-from etkb.counting import paper_count, tie_sizes
-from etkb.paper import (
+from etkb.lang.counting import paper_count, tie_sizes
+from etkb.lang.paper import (
     PAPER_ROWS,
     PAPER_TRACES,
     load_errata,
     load_paper_rules,
     paper_rules_path,
 )
-from etkb.parser import parse_rule, parse_trace
-from etkb.printer import format_rule, format_rule_file, format_trace
+from etkb.lang.parser import parse_rule, parse_trace
+from etkb.lang.printer import format_rule, format_rule_file, format_trace
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT.parent / "shared" / "paper" / "000_02f791f776ed9ce4.txt"
@@ -117,7 +117,7 @@ def test_the_paper_count_rule_multiplies_ball_homes_by_the_sum_of_factorials():
 
 
 def test_the_committed_paper_findings_are_what_the_linter_finds_today():
-    from etkb.findings import findings, findings_markdown
+    from etkb.lang.findings import findings, findings_markdown
 
     assert (ROOT / "docs/paper-findings.md").read_text(encoding="utf-8") == findings_markdown()
     f = findings()
@@ -125,8 +125,8 @@ def test_the_committed_paper_findings_are_what_the_linter_finds_today():
 
 
 def test_the_language_stage_writes_its_report_and_returns_its_numbers(tmp_path):
-    from etkb.findings import reproduce_stage
+    from etkb.stages.language import reproduce_stage
 
-    result = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    result = reproduce_stage(tmp_path, seed=0, quick=True)
     assert result["rows"] == PAPER_ROWS and result["errors"] == 0
     assert all((tmp_path / name).exists() for name in result["artefacts"])

@@ -3,10 +3,10 @@
 import pytest
 from hypothesis import given, settings
 
-from etkb import strategies as s
-from etkb.parser import parse_rule, parse_rule_file, parse_trace
-from etkb.printer import STYLES, format_rule, format_rule_file, format_trace
-from etkb.syntax import Block, Joint, Tie
+from etkb.lang import strategies as s
+from etkb.lang.parser import parse_rule, parse_rule_file, parse_trace
+from etkb.lang.printer import STYLES, format_rule, format_rule_file, format_trace
+from etkb.lang.syntax import Block, Joint, Tie
 
 EXAMPLES = settings(max_examples=150, deadline=None)
 

@@ -1,14 +1,14 @@
-"""learner.core and learner.agents: update rules, determinism, checkpoints, compiled = plain."""
+"""etkb.learner.core and .agents: update rules, determinism, checkpoints, compiled = plain."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from learner import core
-from learner.agents import Agent, AgentConfig
-from learner.mdp import HalfFieldMDP
-from learner.values import percent_optimal, value_iteration
+from etkb.learner import core
+from etkb.learner.agents import Agent, AgentConfig
+from etkb.learner.mdp import HalfFieldMDP
+from etkb.learner.values import percent_optimal, value_iteration
 
 
 def run_tiny(alg, trace, n_steps, next_state, reward, q, alpha=0.5, lam=0.5, compiled=False):
@@ -162,7 +162,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
 
 
 def test_glie_q_lambda_reaches_an_all_optimal_policy():
-    from learner.experiments import GLIE_Q_LAMBDA
+    from etkb.learner.experiments import GLIE_Q_LAMBDA
 
     mdp = HalfFieldMDP()
     qs = value_iteration(mdp)
@@ -185,7 +185,7 @@ def test_config_rejects_bad_values_naming_the_field(kwargs, message):
 
 
 def test_loading_something_that_is_not_a_checkpoint_raises_checkpoint_error(tmp_path):
-    from learner.agents import CheckpointError
+    from etkb.learner.agents import CheckpointError
 
     bad = tmp_path / "bad.npz"
     np.savez(bad, q=np.zeros(3))

@@ -1,4 +1,4 @@
-"""learner.extract and learner.compress: ties, the paper's conventions, the round trip."""
+"""etkb.learner.extract and etkb.learner.compress: ties, the paper's conventions, the round trip."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from etkb.lint import lint_text
-from etkb.parser import parse_rule_file
-from etkb.printer import format_rule_file, format_trace
-from learner.compress import compress, expand, learned_traces, rule_file, totals
-from learner.extract import extract_trace, rank, trace_from_tiers
-from learner.mdp import HalfFieldMDP
-from learner.solve import solve
+from etkb.lang.lint import lint_text
+from etkb.lang.parser import parse_rule_file
+from etkb.lang.printer import format_rule_file, format_trace
+from etkb.learner.compress import compress, expand, learned_traces, rule_file, totals
+from etkb.learner.extract import extract_trace, rank, trace_from_tiers
+from etkb.learner.mdp import HalfFieldMDP
+from etkb.learner.solve import solve
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -115,7 +115,7 @@ def test_compress_round_trips_any_assignment_of_traces():
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
-    from etkb.strategies import traces
+    from etkb.lang.strategies import traces
 
     @settings(max_examples=60, deadline=None)
     @given(st.dictionaries(_conditions(), st.sampled_from(range(4)), min_size=1, max_size=30),
@@ -131,7 +131,7 @@ def test_compress_round_trips_any_assignment_of_traces():
 
 
 def test_paper_notation_prints_dribbling_rows_without_ties_like_row_6(exact):
-    from learner.extract import paper_notation
+    from etkb.learner.extract import paper_notation
 
     mdp, q, _ = exact
     trace, _ = extract_trace(mdp, q, 1, 6)

@@ -7,13 +7,13 @@ import json
 from click.testing import CliRunner
 
 from etkb.cli import cli
-from learner.experiments import reproduce_stage
-from learner.obstacles import compare_layouts, summarise
-from learner.reproduction import CLASSES, compare
+from etkb.learner.obstacles import compare_layouts, summarise
+from etkb.learner.reproduction import CLASSES, compare
+from etkb.stages.learning import reproduce_stage
 
 
 def test_reproduce_stage_quick_writes_its_artefacts(tmp_path):
-    s = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    s = reproduce_stage(tmp_path, seed=0, quick=True)
     for rel in s["artefacts"].values():
         assert (tmp_path / rel).is_file()
     assert s["paper_rows"] == 211 and s["rows"] > 0

@@ -1,4 +1,4 @@
-"""learner.solve.learn_rule: the trace learned on a knowledge-base miss."""
+"""etkb.learner.solve.learn_rule: the trace learned on a knowledge-base miss."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import dataclasses
 import pytest
 
 from etkb.field import DEFAULT_FIELD, Field
-from etkb.printer import format_trace
-from etkb.syntax import Trace
-from learner.mdp import Rewards
-from learner.solve import LearnedRule, learn_rule
+from etkb.lang.printer import format_trace
+from etkb.lang.syntax import Trace
+from etkb.learner.mdp import Rewards
+from etkb.learner.solve import LearnedRule, learn_rule
 
 
 def test_learn_rule_ranks_the_papers_row_3_with_exact_tie_values():

@@ -4,19 +4,19 @@ import numpy as np
 import pytest
 from sklearn.metrics import adjusted_rand_score
 
-from etkb.match.clustering import ClusterMapper, match_homes, method
-from etkb.match.fuzzy import FuzzyCMeans, MultipleKernelFCM
-from etkb.match.geometry import RCSS
-from etkb.match.kernels import Gaussian, Linear, Polynomial
-from etkb.match.mapping import GridMapper, Mapper
-from etkb.match.mpck import (
+from etkb.mapping.clustering import ClusterMapper, match_homes, method
+from etkb.mapping.fuzzy import FuzzyCMeans, MultipleKernelFCM
+from etkb.mapping.geometry import RCSS
+from etkb.mapping.grid import GridMapper, Mapper
+from etkb.mapping.kernels import Gaussian, Linear, Polynomial
+from etkb.mapping.mpck import (
     Constraints,
     MPCKMeans,
     explore_consolidate,
     random_queries,
     truth_oracle,
 )
-from etkb.match.synthetic import field_sample, random_camera
+from etkb.mapping.synthetic import field_sample, random_camera
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,8 @@ import csv
 
 import pytest
 
-from etkb.match.figure6 import ari_vs_queries, camera_frame, reproduce_stage, summarise
+from etkb.mapping.figure6 import ari_vs_queries, camera_frame, summarise
+from etkb.stages.mapping import reproduce_stage
 
 
 def test_fixed_methods_score_the_same_at_every_budget_and_mpck_changes_with_queries():
@@ -37,7 +38,7 @@ def test_scores_repeat_exactly_for_a_seed():
 
 
 def test_quick_stage_writes_its_artefacts(tmp_path):
-    a = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    a = reproduce_stage(tmp_path, seed=0, quick=True)
     for name in a["artefacts"]:
         assert (tmp_path / name).stat().st_size > 0
     with (tmp_path / "figure6.csv").open() as f:

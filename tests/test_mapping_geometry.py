@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from etkb.field import Field
-from etkb.match.geometry import RCSS, SSL_DIV_A, SSL_DIV_B, HalfField
+from etkb.mapping.geometry import RCSS, SSL_DIV_A, SSL_DIV_B, HalfField
 
 
 def test_home_1_is_the_goal_row_cell_on_the_attackers_left():

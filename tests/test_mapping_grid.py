@@ -8,9 +8,9 @@ import pytest
 from sklearn.metrics import adjusted_rand_score
 
 from etkb.field import Field
-from etkb.match.geometry import RCSS, HalfField
-from etkb.match.mapping import GridMapper, Mapper, fcm_memberships
-from etkb.match.synthetic import field_sample
+from etkb.mapping.geometry import RCSS, HalfField
+from etkb.mapping.grid import GridMapper, Mapper, fcm_memberships
+from etkb.mapping.synthetic import field_sample
 
 DATA = Path(__file__).parent / "data" / "rcss_see_global.csv"
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from etkb.engine import Engine
+from etkb.engine.core import Engine
 from etkb.field import DEFAULT_FIELD
-from etkb.match.agents import EngineDecider, RandomDecider, StraightDecider, View
-from etkb.match.geometry import RCSS
-from etkb.paper import paper_rules_path
-from etkb.parser import parse_rule_file
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import parse_rule_file
+from etkb.mapping.geometry import RCSS
+from etkb.match.deciders import EngineDecider, RandomDecider, StraightDecider, View
 
 RULES = parse_rule_file(
     "row 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2\n"
@@ -38,8 +38,8 @@ def test_the_engine_decider_names_the_rule_and_explains():
 
 
 def test_a_learning_source_marks_hits_and_misses(tmp_path):
-    from etkb.kb import KnowledgeBase
-    from etkb.learning import LearningDecider
+    from etkb.decide.learning import LearningDecider
+    from etkb.kb.store import KnowledgeBase
 
     kb = KnowledgeBase(tmp_path / "kb.sqlite")
     kb.import_file(paper_rules_path())

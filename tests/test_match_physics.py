@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from etkb.match.geometry import RCSS, SSL_DIV_B
+from etkb.mapping.geometry import RCSS, SSL_DIV_B
 from etkb.match.physics import Ball, Physics, crossing, roll, segment_distance, step_toward
 
 

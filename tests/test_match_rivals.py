@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from etkb.match.agents import StraightDecider
-from etkb.match.geometry import RCSS
+from etkb.mapping.geometry import RCSS
+from etkb.match.deciders import StraightDecider
 from etkb.match.rivals import ZONE_REACH, chaser, keeper, marker, zone
 from etkb.match.sim import Match, MatchConfig
 

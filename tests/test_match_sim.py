@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from etkb.engine import Engine
-from etkb.match.agents import EngineDecider, RandomDecider, StraightDecider
-from etkb.match.geometry import RCSS
+from etkb.engine.core import Engine
+from etkb.lang.paper import paper_rules_path
+from etkb.mapping.geometry import RCSS
+from etkb.match.deciders import EngineDecider, RandomDecider, StraightDecider
 from etkb.match.play import SCENARIOS, play_match
 from etkb.match.sim import ENDINGS, Match, MatchConfig
-from etkb.paper import paper_rules_path
 
 ROW_FILE = "field 4x4 goal 2 3\nrow 19: robot 2 ball 6 -> 2<>6-(3-7-11-10-5-9) count 1\n"
 

@@ -3,11 +3,11 @@
 import json
 
 from etkb.match.play import KINDS, SCENARIOS
-from etkb.match.stage import reproduce_stage
+from etkb.stages.match import reproduce_stage
 
 
 def test_the_quick_stage_writes_its_artefacts_and_returns_what_they_hold(tmp_path):
-    result = reproduce_stage(tmp_path, seed=0, quick=True, progress=False)
+    result = reproduce_stage(tmp_path, seed=0, quick=True)
     for name in result["artefacts"] + result["figures"]:
         assert (tmp_path / name).exists(), name
     saved = json.loads((tmp_path / "comparison.json").read_text())

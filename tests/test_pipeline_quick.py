@@ -5,7 +5,7 @@ import json
 from click.testing import CliRunner
 
 from etkb.cli import cli
-from etkb.pipeline import STAGES
+from etkb.stages.pipeline import STAGES
 
 
 def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):

@@ -1,27 +1,21 @@
 """The pipeline runner and its report, driven by stand-in stages."""
 
 import json
-import sys
-import types
 
 import pytest
 
-from etkb.pipeline import Stage, run_pipeline
+from etkb.stages.pipeline import Stage, run_pipeline
 
 
 @pytest.fixture
-def fake_stage(monkeypatch):
-    mod = types.ModuleType("fake_stage_for_tests")
-
-    def reproduce_stage(out, *, seed, quick, progress=True):
+def fake_stage():
+    def reproduce_stage(out, *, seed, quick, progress):
         (out / "curve.png").write_bytes(b"\x89PNG\r\n")
         (out / "rows.csv").write_text("a,b\n")
         return {"headline": [{"what": "rows", "ours": 200 + seed, "paper": 211}],
                 "figures": ["curve.png"], "artefacts": ["rows.csv"]}
 
-    mod.reproduce_stage = reproduce_stage
-    monkeypatch.setitem(sys.modules, mod.__name__, mod)
-    return Stage("fake", "A stand-in stage", mod.__name__, glance=("rows",))
+    return Stage("fake", "A stand-in stage", reproduce_stage, glance=("rows",))
 
 
 def test_report_shows_the_numbers_the_stages_returned(tmp_path, fake_stage):
@@ -34,11 +28,11 @@ def test_report_shows_the_numbers_the_stages_returned(tmp_path, fake_stage):
     assert json.loads((tmp_path / "results.json").read_text())["seed"] == 7
 
 
-def test_stage_without_headline_reports_its_scalars(tmp_path, monkeypatch):
-    mod = types.ModuleType("bare_stage_for_tests")
-    mod.reproduce_stage = lambda out, **kw: {"goal_rate": 0.5, "replay": "replay.html"}
-    monkeypatch.setitem(sys.modules, mod.__name__, mod)
-    run_pipeline(tmp_path, stages=[Stage("bare", "Bare", mod.__name__)], echo=lambda _: None)
+def test_stage_without_headline_reports_its_scalars(tmp_path):
+    def bare(out, **kw):
+        return {"goal_rate": 0.5, "replay": "replay.html"}
+
+    run_pipeline(tmp_path, stages=[Stage("bare", "Bare", bare)], echo=lambda _: None)
     page = (tmp_path / "index.html").read_text()
     assert "goal rate" in page and "bare/replay.html" in page
 
@@ -50,7 +44,7 @@ def test_bad_seed_is_a_value_error_naming_it(tmp_path, seed):
 
 
 def test_results_doc_copies_figures_beside_the_page(tmp_path, fake_stage):
-    from etkb.pipeline import write_results_doc
+    from etkb.stages.pipeline import write_results_doc
 
     out = tmp_path / "out"
     summary = run_pipeline(out, stages=[fake_stage], echo=lambda _: None)

@@ -10,15 +10,15 @@ from hypothesis import strategies as st
 from support import write
 
 from etkb.cli import cli
-from etkb.engine import Decision, Engine
+from etkb.engine.core import Decision, Engine
 from etkb.field import DEFAULT_FIELD, Field
-from etkb.lint import lint_rule_file, lint_text
-from etkb.paper import load_paper_rules, paper_rules_path
-from etkb.parser import parse_rule, parse_rule_file
-from etkb.printer import format_rule, format_rule_file
-from etkb.strategies import field_rules
-from etkb.syntax import Block, Condition, Joint, Rule, RuleFile, Tie, Trace
-from etkb.transform import (
+from etkb.lang.lint import lint_rule_file, lint_text
+from etkb.lang.paper import load_paper_rules, paper_rules_path
+from etkb.lang.parser import parse_rule, parse_rule_file
+from etkb.lang.printer import format_rule, format_rule_file
+from etkb.lang.strategies import field_rules
+from etkb.lang.syntax import Block, Condition, Joint, Rule, RuleFile, Tie, Trace
+from etkb.lang.transform import (
     mirror_rule,
     mirror_rule_file,
     mirror_trace,

@@ -1,7 +1,7 @@
 """``etkb kb ...``, ``etkb decide`` and ``etkb explain``: the knowledge base and the engine.
 
 The knowledge base is ``etkb.sqlite`` in the current folder unless ``--kb`` names
-another (:data:`etkb.kb.DEFAULT_KB`).
+another (:data:`etkb.kb.store.DEFAULT_KB`).
 """
 
 from __future__ import annotations
@@ -14,12 +14,12 @@ from typing import Any, TypeVar
 
 import click
 
-from ..engine import Decision, Engine
+from ..engine.core import Decision, Engine
 from ..errors import EtkbError
 from ..field import Field
-from ..kb import DEFAULT_KB, KnowledgeBase
-from ..paper import paper_rules_path
-from ..printer import format_rule
+from ..kb.store import DEFAULT_KB, KnowledgeBase
+from ..lang.paper import paper_rules_path
+from ..lang.printer import format_rule
 from . import cli
 
 __all__ = ["kb", "decide", "explain"]
@@ -243,11 +243,11 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
         else:
             with _open(kb_path) as base:
                 if learn:
-                    from ..learning import LearningDecider
+                    from ..decide.learning import LearningDecider
 
                     d = LearningDecider(base).decide(robot, ball, occ)
                 else:
-                    d = base.engine().decide(robot, ball, occ)
+                    d = Engine.from_kb(base).decide(robot, ball, occ)
     if as_json:
         _print_json(d.as_dict())
     else:
@@ -268,8 +268,10 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
             else:
                 click.echo(_show(d))
             return
+        from ..decide.why import explain as explain_decision
+
         with _open(kb_path) as base:
-            why = base.explain(robot, ball, occ)
+            why = explain_decision(base, robot, ball, occ)
     if as_json:
         _print_json(why.as_dict())
     else:

@@ -9,12 +9,12 @@ from pathlib import Path
 import click
 
 from ..errors import RuleSyntaxError
-from ..lint import Diagnostic, lint_file, read_rule_bytes
-from ..parser import parse_rule_file
-from ..printer import STYLES, format_count, format_rule_file, format_trace
-from ..syntax import Blank, Comment, Entry, RuleFile
-from ..tiers import rule_tiers
-from ..transform import mirror_rule_file, symmetry
+from ..lang.lint import Diagnostic, lint_file, read_rule_bytes
+from ..lang.parser import parse_rule_file
+from ..lang.printer import STYLES, format_count, format_rule_file, format_trace
+from ..lang.syntax import Blank, Comment, Entry, RuleFile
+from ..lang.tiers import rule_tiers
+from ..lang.transform import mirror_rule_file, symmetry
 from . import cli
 
 __all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines", "mirror",

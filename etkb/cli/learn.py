@@ -16,6 +16,7 @@ import click
 
 from ..errors import EtkbError
 from . import cli
+from .options import reporter
 
 _CONFIGS = ("paper", "glie-q-lambda", "glie-sarsa")
 
@@ -62,7 +63,7 @@ def _out_option(default: str) -> Any:
 def _config(name: str, n_steps: int | None = None) -> Any:
     from dataclasses import replace
 
-    from learner.experiments import CONFIGS
+    from ..learner.experiments import CONFIGS
 
     cfg = CONFIGS[name]
     return cfg if n_steps is None else replace(cfg, n_steps=n_steps)
@@ -83,7 +84,7 @@ def learn() -> None:
 @click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
               help="Episodes to play (the paper: 80,000).")
 @click.option("--config", "config_name", type=click.Choice(_CONFIGS), default="paper",
-              show_default=True, help="Agent configuration (learner.experiments.CONFIGS).")
+              show_default=True, help="Agent configuration (etkb.learner.experiments.CONFIGS).")
 @click.option("--n-steps", type=click.IntRange(min=0), default=None,
               help="Number of steps (trace truncation); default: the configuration's (4).")
 @_seed_option
@@ -93,10 +94,10 @@ def learn() -> None:
 def figure3(out: Path, episodes: int, config_name: str, n_steps: int | None, seed: int,
             progress: bool, as_json: bool) -> None:
     """Figure 3: cumulative episodes against cumulative steps (CSV + PNG)."""
-    from learner.experiments import figure3 as run
+    from ..learner.experiments import figure3 as run
 
     s = run(out, seed=seed, episodes=episodes, config=_config(config_name, n_steps),
-            progress=progress and not as_json)
+            progress=reporter(progress, as_json=as_json))
     _emit(s, as_json, f"{s['episodes']} episodes, {s['steps']} steps; mean steps per episode "
                       f"{s['mean_steps_first_1pct']:.1f} (first 1%) -> "
                       f"{s['mean_steps_last_1pct']:.2f} (last 1%)\nwrote {out / s['png']}")
@@ -122,7 +123,7 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 @click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
               help="Runs per number of steps (seeds SEED .. SEED+N-1).")
 @click.option("--config", "config_name", type=click.Choice(_CONFIGS), default="paper",
-              show_default=True, help="Agent configuration (learner.experiments.CONFIGS).")
+              show_default=True, help="Agent configuration (etkb.learner.experiments.CONFIGS).")
 @click.option("--eval-every", type=click.IntRange(min=1), default=100, show_default=True,
               help="Score the greedy policy every this many episodes.")
 @_seed_option
@@ -132,11 +133,11 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every: int, seed: int,
             progress: bool, as_json: bool) -> None:
     """Figure 4: % optimal against episodes, one curve per number of steps 1..5."""
-    from learner.experiments import figure4 as run
+    from ..learner.experiments import figure4 as run
 
     s = run(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
             config=_config(config_name), eval_every=eval_every,
-            name=f"figure4_{config_name}", progress=progress and not as_json)
+            name=f"figure4_{config_name}", progress=reporter(progress, as_json=as_json))
     _emit(s, as_json, _figure4_text(s, out))
 
 
@@ -157,11 +158,11 @@ def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every
 def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_every: int,
             seed: int, progress: bool, as_json: bool) -> None:
     """When the greedy policy becomes all-optimal: constant epsilon vs GLIE, per steps 1..5."""
-    from learner.experiments import optimal_study
+    from ..learner.experiments import optimal_study
 
     s = optimal_study(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
                       glie_episodes=glie_episodes, eval_every=eval_every,
-                      progress=progress and not as_json)
+                      progress=reporter(progress, as_json=as_json))
     _emit(s, as_json, "\n\n".join(_figure4_text(v, out) for v in s.values()))
 
 
@@ -181,18 +182,18 @@ def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_eve
 def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
           as_json: bool) -> None:
     """Extract every condition's trace from exact values and write the compressed rule file."""
-    from etkb.field import Field
-    from etkb.lint import lint_text
-    from etkb.printer import format_rule_file
-    from learner.compress import compress, learned_traces, rule_file, totals
-    from learner.mdp import HalfFieldMDP
-    from learner.solve import solve
+    from ..field import Field
+    from ..lang.lint import lint_text
+    from ..lang.printer import format_rule_file
+    from ..learner.compress import compress, learned_traces, rule_file, totals
+    from ..learner.mdp import HalfFieldMDP
+    from ..learner.solve import solve
 
     f = Field(width, height)
     mdp = HalfFieldMDP(f)
     traces = learned_traces(mdp, solve(mdp))
     if paper_notation:
-        from learner.extract import paper_notation as notation
+        from ..learner.extract import paper_notation as notation
 
         traces = {k: notation(t) for k, t in traces.items()}
     rows = compress(traces)
@@ -229,7 +230,7 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
 @_friendly
 def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     """Compare our traces with Tables 2-17 row by row and write the report."""
-    from learner.reproduction import compare, model_scan, write_report
+    from ..learner.reproduction import compare, model_scan, write_report
 
     c = compare()
     write_report(c, out, scan=model_scan() if scan else None,
@@ -251,7 +252,7 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
 @_friendly
 def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> None:
     """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known."""
-    from learner.obstacles import compare_layouts, summarise
+    from ..learner.obstacles import compare_layouts, summarise
 
     s = summarise(compare_layouts(layouts, obstacles=tuple(range(1, max_obstacles + 1)),
                                   seed=seed))
@@ -271,9 +272,9 @@ def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> Non
 def solve(robot: int, ball: int, occupied: tuple[int, ...], width: int, height: int,
           as_json: bool) -> None:
     """The trace for one situation, learned exactly under the given obstacles."""
-    from etkb.field import Field
-    from etkb.printer import format_trace
-    from learner.solve import learn_rule
+    from ..field import Field
+    from ..lang.printer import format_trace
+    from ..learner.solve import learn_rule
 
     try:
         rule = learn_rule(Field(width, height), robot, ball, frozenset(occupied))

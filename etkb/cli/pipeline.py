@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from . import cli
+from .options import ClickReporter
 
 
 @cli.command()
@@ -32,11 +33,11 @@ def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool,
     decides under obstacles, learning on a miss; stage 4 compares the clustering
     methods (Figure 6) and plays a small match. Open OUT/index.html first.
     """
-    from ..pipeline import run_pipeline, write_results_doc
+    from ..stages.pipeline import run_pipeline, write_results_doc
 
     echo = (lambda msg: click.echo(msg, err=True)) if as_json else click.echo
-    summary = run_pipeline(out, seed=seed, quick=quick, progress=progress and not as_json,
-                           echo=echo)
+    report = ClickReporter(bars=progress and not as_json, note=echo)
+    summary = run_pipeline(out, seed=seed, quick=quick, progress=report, echo=echo)
     if results_doc is not None:
         write_results_doc(out, summary, results_doc)
         echo(f"Results page: {results_doc}")

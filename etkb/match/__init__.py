@@ -1,1 +1,1 @@
-"""Stage 4 of the paper: the continuous field, mapping positions to place homes, the match."""
+"""The match on the half field (Figure 5): physics, rivals, deciders, play, comparisons, replay."""

@@ -133,8 +133,8 @@ def _init_worker(counter: Any) -> None:
 def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
               rules: str | None, loops: bool = True) -> tuple[DeciderSummary, tuple[str, ...]]:
     """Play ``matches`` seeded matches with one decider kind (in a worker or in-process)."""
-    from ..engine import Engine
-    from ..learning import LearningDecider
+    from ..decide.learning import LearningDecider
+    from ..engine.core import Engine
     from .play import default_rules, open_match_kb
 
     start = time.perf_counter()

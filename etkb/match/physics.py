@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from .geometry import HalfField
+from ..mapping.geometry import HalfField
 
 __all__ = ["Physics", "Ball", "BallOutcome", "step_toward", "segment_distance", "crossing", "roll"]
 
@@ -122,7 +122,7 @@ def crossing(x0: float, y0: float, x1: float, y1: float, pitch: HalfField) -> Ba
     between two ticks: the ``y`` where the path meets ``x = length`` decides goal
     (strictly between the posts) or wide.
 
-    >>> from etkb.match.geometry import RCSS
+    >>> from etkb.mapping.geometry import RCSS
     >>> crossing(50.0, 0.0, 53.0, 1.0, RCSS), crossing(50.0, 10.0, 53.0, 10.0, RCSS)
     ('goal', 'wide')
     >>> crossing(10.0, 33.5, 10.5, 34.5, RCSS), crossing(0.5, 0.0, -0.1, 0.0, RCSS)

@@ -11,7 +11,7 @@ The decider kinds:
 ``kb``
     the paper's third and fourth stages: a knowledge base (SQLite) holding the
     rules, answered by the inference engine, learning a new rule on a miss
-    (:class:`etkb.learning.LearningDecider`); a trace that brings the robot carrying
+    (:class:`etkb.decide.learning.LearningDecider`); a trace that brings the robot carrying
     the ball back to a situation it has been in during the attack, under the same
     occupancy, is a miss too (a loop);
 ``engine``
@@ -35,10 +35,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..engine import Engine
-from ..printer import format_rule
-from .agents import Decider, EngineDecider, RandomDecider, StraightDecider
-from .mapping import GridMapper, Mapper
+from ..engine.core import Engine
+from ..lang.printer import format_rule
+from ..mapping.grid import GridMapper, Mapper
+from .deciders import Decider, EngineDecider, RandomDecider, StraightDecider
 from .replay import write_replay
 from .rivals import Role
 from .sim import Match, MatchConfig, MatchResult
@@ -70,15 +70,15 @@ def make_mapper(name: str, *, config: MatchConfig, seed: int = 0, sample: int = 
     """The mapper called ``name`` (:data:`MAPPERS`) for ``config``'s field.
 
     A clustering mapper is fitted on ``sample`` positions drawn around the home
-    centres (:func:`etkb.match.synthetic.field_sample`, seeded), its clusters matched
+    centres (:func:`etkb.mapping.synthetic.field_sample`, seeded), its clusters matched
     to the place homes; the grid needs no fitting.
     """
     if name == "grid":
         return GridMapper(config.pitch)
     if name not in MAPPERS:
         raise ValueError(f"mapper must be one of {', '.join(MAPPERS)}, actual value: {name!r}")
-    from .clustering import ClusterMapper, method
-    from .synthetic import field_sample
+    from ..mapping.clustering import ClusterMapper, method
+    from ..mapping.synthetic import field_sample
 
     data = field_sample(sample, seed=seed, geometry=config.pitch)
     return ClusterMapper(method(name, seed=seed), geometry=config.pitch).fit(data.points)
@@ -86,14 +86,14 @@ def make_mapper(name: str, *, config: MatchConfig, seed: int = 0, sample: int = 
 
 def default_rules() -> Path:
     """The paper's Tables 2-17 as shipped with etkb."""
-    from ..paper import paper_rules_path
+    from ..lang.paper import paper_rules_path
 
     return paper_rules_path()
 
 
 def open_match_kb(path: Path, rules: RuleSource | None = None) -> Any:
     """The knowledge base at ``path``; a new file is filled from ``rules`` (the paper's)."""
-    from ..kb import KnowledgeBase
+    from ..kb.store import KnowledgeBase
 
     fresh = not path.exists()
     kb = KnowledgeBase(path)
@@ -161,7 +161,7 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     ``loops=False`` turns off learning on a loop (the knowledge base then misses only
     where it has no rule or every tier is occupied).
     """
-    from ..learning import LearningDecider
+    from ..decide.learning import LearningDecider
 
     config = config or MatchConfig()
     if decider not in KINDS:

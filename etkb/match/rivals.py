@@ -17,7 +17,7 @@ there at its top speed and lets it challenge for the ball when it is close
   of ours is on the ball (one attacker alone) it covers the shot instead, standing
   on the line from the ball to the goal centre a third of the way from the ball.
 
->>> from etkb.match.geometry import RCSS
+>>> from etkb.mapping.geometry import RCSS
 >>> keeper((30.0, 20.0), (), None, RCSS)
 (51.5, 6.51)
 >>> chaser((30.0, 20.0), (), None, RCSS)
@@ -34,7 +34,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Literal
 
-from .geometry import HalfField
+from ..mapping.geometry import HalfField
 
 __all__ = ["Role", "BEHAVIOURS", "ZONE_REACH", "keeper", "chaser", "marker", "zone"]
 

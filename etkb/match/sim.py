@@ -4,7 +4,7 @@ Each tick:
 
 1. every agent and the ball are mapped to place homes (the grid mapper by default,
    the paper's "mapping the coordinates of environmental factors");
-2. each robot of ours builds its :class:`~etkb.match.agents.View` (its home, the
+2. each robot of ours builds its :class:`~etkb.match.deciders.View` (its home, the
    ball's home, every other agent's home as occupied) and its decider chooses;
 3. our robots act (run toward the chosen home's centre, dribble, shoot), the
    rivals follow their behaviours (:mod:`etkb.match.rivals`), the ball rolls or is
@@ -38,9 +38,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .agents import Choice, Decider, View, reset_for_attack
-from .geometry import RCSS, HalfField
-from .mapping import GridMapper, Mapper
+from ..mapping.geometry import RCSS, HalfField
+from ..mapping.grid import GridMapper, Mapper
+from .deciders import Choice, Decider, View, reset_for_attack
 from .physics import Ball, BallOutcome, Physics, crossing, roll, segment_distance, step_toward
 from .rivals import BEHAVIOURS, Role
 

@@ -1,0 +1,5 @@
+"""``python -m etkb``: the same command line as ``etkb``."""
+
+from .cli import main
+
+main()

@@ -1,0 +1,130 @@
+"""What every ``etkb`` command shares: its options, its error wrapper, its progress bars.
+
+One dialect for the whole command line: ``--json`` wherever a program may read
+the output, ``--seed`` for every random choice, ``--quiet`` and
+``--progress/--no-progress`` for what goes to standard error, and one wrapper
+that turns every library error into a message and a non-zero exit.
+
+This module imports only click, so that ``etkb --help`` stays fast; the library
+is imported inside each command.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+__all__ = ["F", "json_option", "seed_option", "quiet_option", "progress_option", "out_option",
+           "friendly", "errors", "print_json", "emit", "ClickReporter", "reporter"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def json_option(f: F) -> F:
+    """``--json``: print one JSON document on stdout instead of text."""
+    return click.option("--json", "as_json", is_flag=True,
+                        help="Print the result as JSON on stdout (for programs).")(f)
+
+
+def seed_option(f: F) -> F:
+    """``--seed``: the seed of every random choice."""
+    return click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+                        help="Seed of every random choice; the same seed, the same result.")(f)
+
+
+def quiet_option(f: F) -> F:
+    """``--quiet``: no progress bars or notes on standard error."""
+    return click.option("--quiet", "-q", is_flag=True,
+                        help="Print only the result: no progress bars or notes.")(f)
+
+
+def progress_option(f: F) -> F:
+    """``--progress/--no-progress``: progress bars on long runs (only on a terminal)."""
+    return click.option("--progress/--no-progress", default=True, show_default=True,
+                        help="Show progress bars on long runs (only on a terminal).")(f)
+
+
+def out_option(default: str, what: str) -> Callable[[F], F]:
+    """``--out DIR``: the folder a command writes into."""
+    return click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+                        default=Path(default), show_default=True, help=what)
+
+
+def _message(err: BaseException) -> str:
+    if isinstance(err, OSError) and err.strerror:
+        where = f"{err.filename}: " if err.filename else ""
+        return f"{where}{err.strerror}"
+    return str(err)
+
+
+@contextmanager
+def errors() -> Iterator[None]:
+    """Library errors, bad values and file errors become a message and exit status 1."""
+    from ..errors import EtkbError
+
+    try:
+        yield
+    except (EtkbError, ValueError, TypeError, OSError) as err:
+        raise click.ClickException(_message(err)) from None
+
+
+def friendly(f: F) -> F:
+    """Decorate a command so that :func:`errors` wraps its whole body."""
+
+    @functools.wraps(f)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        with errors():
+            return f(*args, **kwargs)
+
+    return run  # type: ignore[return-value]
+
+
+def print_json(data: object) -> None:
+    """One JSON document on stdout."""
+    click.echo(json.dumps(data, indent=2, ensure_ascii=False, default=str))
+
+
+def emit(summary: object, as_json: bool, text: str) -> None:
+    """``summary`` as JSON with ``--json``, else the human-readable ``text``."""
+    if as_json:
+        print_json(summary)
+    else:
+        click.echo(text)
+
+
+class ClickReporter:
+    """A :class:`etkb.progress.Reporter` drawing click progress bars on standard error.
+
+    Bars appear only on a terminal, so piped output stays clean; notes go to
+    ``note`` (standard output unless a command prints JSON there).
+    """
+
+    def __init__(self, *, bars: bool = True, notes: bool = True,
+                 note: Callable[[str], None] | None = None) -> None:
+        self.bars = bars and sys.stderr.isatty()
+        self.notes = notes
+        self._note = note or (lambda text: click.echo(text))
+
+    @contextmanager
+    def bar(self, total: int, label: str) -> Iterator[Callable[[int], None]]:
+        with click.progressbar(length=max(total, 1), label=label, file=sys.stderr,
+                               hidden=not self.bars or total < 2) as bar:
+            yield bar.update
+
+    def say(self, text: str) -> None:
+        if self.notes:
+            self._note(f"      {text}")
+
+
+def reporter(progress: bool = True, *, as_json: bool = False, quiet: bool = False
+             ) -> ClickReporter:
+    """The reporter for a command's ``--progress``, ``--json`` and ``--quiet``."""
+    return ClickReporter(bars=progress and not as_json and not quiet,
+                         notes=not as_json and not quiet)

@@ -1,0 +1,1 @@
+"""Deciding with a knowledge base: learn on a miss, notice loops within an attack, say why."""

@@ -1,0 +1,331 @@
+"""Learning on a miss: a decider that answers from the knowledge base and learns what it lacks.
+
+Section 4, third stage: "To perform each new move, if the existing conditions
+correspond to one of the conditions in the knowledge base, the previous eligibility
+traces will be followed without new calculations, otherwise, a new trace will be
+determined. If the new trace leads us to the desired goal, it will be added to the
+other previous traces in the knowledge base along with the environmental conditions."
+
+:class:`LearningDecider` does exactly that:
+
+* **hit** — the engine over the KB finds a legal move: it is returned, nothing is
+  computed;
+* **miss** — there is no rule for the robot and ball (10 of the 240 conditions of
+  the 4 x 4 field have no row in Tables 2-17), or the matching rule's every tier is
+  occupied. The learner (:func:`etkb.learner.solve.learn_rule`, imported here and only
+  here) computes a trace for the current situation; if its rollout reaches the goal
+  the trace is stored as a new rule with its condition and provenance, and the move
+  is taken from it;
+* **loop** — given the attack's :class:`AttackHistory`, a legal answer that would
+  follow a trace back to a situation the robot has already been in during this
+  attack, under the same occupancy, is a miss too: that trace does not lead to
+  the goal, the robot sees it from its own history, and a new trace is learned
+  for the current situation under the current obstacles (stored only if its
+  rollout reaches the goal, with the loop in its provenance). The engine then
+  prefers the new, more specific rule.
+
+Which occupied homes become the condition
+    the occupied **candidate homes** of the move: the robot's neighbours when it
+    walks to the ball, the ball's neighbours when it dribbles. Those are the only
+    homes that can make a tier legal or illegal, and the learned trace leaves them
+    out, so the rule must not fire when they are free (a general rule, or a less
+    specific one, answers then). Obstacles farther away shape the learned values but
+    not which moves exist; putting them in the condition would make a rule that
+    almost never recurs. If a rule with exactly that condition already exists (it
+    was blocked by a larger layout), the condition names every occupied home of the
+    layout instead, which is then strictly more specific.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any, Literal
+
+from ..engine.core import Decision, Engine
+from ..errors import KnowledgeBaseError
+from ..kb.store import KnowledgeBase
+from ..lang.syntax import Condition, Count, Rule, Trace
+
+__all__ = ["LearningDecider", "LearnEvent", "AttackHistory", "Situation", "learning_condition",
+           "learned_count"]
+
+Reason = Literal["no rule", "blocked", "loop"]
+
+Situation = tuple[int, int]
+"""``(robot, ball)``: where the robot and the ball are, in homes."""
+
+
+class AttackHistory:
+    """The situations one robot has reached by following its decisions in one attack.
+
+    A chain of ``(robot, ball)`` situations under one occupancy, each the one the
+    previous decision leads to. :meth:`observe` adds the situation a robot is in
+    and returns the loop it closes, if any: the situations from its last visit back
+    to it. The chain starts afresh when the occupancy changes or the robot ends up
+    somewhere its last decision does not lead (a tackle, the ball rolling, a home
+    clipped on the way): only a return made by following the traces themselves is
+    a loop. A situation already found on a loop in this attack does not count again,
+    so an attack misses at most once per situation. :meth:`interrupt` ends the
+    chain without forgetting those.
+
+    One history per robot; :meth:`clear` it when a new attack begins.
+    """
+
+    __slots__ = ("_chain", "_last", "_index", "_occupied", "_expect", "_settled")
+
+    def __init__(self) -> None:
+        self._chain: list[Situation] = []
+        self._index: dict[Situation, int] = {}
+        self._last: Situation | None = None
+        self._occupied: tuple[int, ...] | None = None
+        self._expect: Situation | None = None
+        self._settled: set[tuple[Situation, tuple[int, ...]]] = set()
+
+    def clear(self) -> None:
+        """Forget the attack: the next situation starts a new chain."""
+        self.interrupt()
+        self._settled.clear()
+
+    def interrupt(self) -> None:
+        """End the chain: what the robot does for now is no trace to go round.
+
+        A match interrupts the history of a robot off the ball: while a teammate
+        carries it or a shot is on its way, the robot's own trace does not make the
+        attack go on or stall, and its coming and going is no loop to learn from.
+        The next situation observed starts a new chain; the situations already
+        found on a loop in this attack stay counted.
+        """
+        self._chain.clear()
+        self._index.clear()
+        self._last = self._occupied = self._expect = None
+
+    @property
+    def chain(self) -> tuple[Situation, ...]:
+        """The situations of the current chain, in the order they were reached."""
+        return tuple(self._chain)
+
+    def observe(self, robot: int, ball: int, occupied: tuple[int, ...]
+                ) -> tuple[Situation, ...] | None:
+        """Add the situation the robot is in; the loop it closes (first = last), or ``None``.
+
+        ``occupied`` must be sorted. Observing the situation the robot is already in
+        (a robot stays in a home for several ticks) changes nothing.
+        """
+        here = (robot, ball)
+        if here == self._last and occupied == self._occupied:
+            return None
+        if occupied != self._occupied or here != self._expect:
+            self._restart(here, occupied)
+            return None
+        at = self._index.get(here)
+        self._append(here)
+        if at is None or (here, occupied) in self._settled:
+            return None
+        self._settled.add((here, occupied))
+        return tuple(self._chain[at:])
+
+    def follow(self, robot_to: int | None, ball_to: int | None, ball: int) -> None:
+        """Note where the decision just taken leads (no legal move: nowhere new)."""
+        if robot_to is None:
+            self._expect = self._last
+        else:
+            self._expect = (robot_to, ball if ball_to is None else ball_to)
+
+    def _restart(self, here: Situation, occupied: tuple[int, ...]) -> None:
+        self._chain.clear()
+        self._index.clear()
+        self._occupied = occupied
+        self._append(here)
+
+    def _append(self, here: Situation) -> None:
+        # The index keeps each situation's latest place: a loop is read from there.
+        self._index[here] = len(self._chain)
+        self._chain.append(here)
+        self._last = here
+
+
+@dataclass(frozen=True)
+class LearnEvent:
+    """One miss: the situation, why it missed, and what learning did about it."""
+
+    robot: int
+    ball: int
+    occupied: tuple[int, ...]
+    reason: Reason
+    outcome: Literal["learned", "unlearnable"]
+    rule_id: int | None
+    """the KB id of the rule stored (None when nothing was stored)"""
+    detail: str = ""
+    loop: tuple[Situation, ...] = ()
+    """for a loop: the ``(robot, ball)`` situations of the loop, from this one back to it"""
+
+
+def learning_condition(kb_field: Any, robot: int, ball: int, occupied: Iterable[int]
+                       ) -> Condition:
+    """The condition a rule learned in this situation is stored with (see the module doc)."""
+    occ = set(occupied)
+    if kb_field.adjacent(robot, ball):
+        candidates = set(kb_field.neighbours(ball)) - {robot}
+    else:
+        candidates = set(kb_field.neighbours(robot))
+    return Condition(robot, (ball,), tuple(sorted(occ & candidates)))
+
+
+def learned_count(trace: Trace) -> Count:
+    """The paper's count column for a learned one-ball rule (``2×1=2``, ``1`` ...)."""
+    from ..lang.counting import canonical_count
+
+    return canonical_count(trace, 1)
+
+
+@dataclass
+class LearningDecider:
+    """Decide from a knowledge base; on a miss, learn, check, store, and decide again.
+
+    ``learn`` defaults to :func:`etkb.learner.solve.learn_rule` (exact values on the known
+    model); any callable with its signature and result type will do. ``rewards`` is
+    passed through to it.
+
+    ``misses`` and ``learned`` count every miss and every rule stored;
+    ``loop_misses`` and ``loops_learned`` count the part of them that were loops
+    (only a caller that passes ``history`` to :meth:`decide` has any).
+    """
+
+    kb: KnowledgeBase
+    rewards: Any = None
+    learn: Callable[..., Any] | None = None
+    hits: int = 0
+    misses: int = 0
+    learned: int = 0
+    unlearnable: int = 0
+    loop_misses: int = 0
+    loops_learned: int = 0
+    events: list[LearnEvent] = field(default_factory=list)
+    _engine: Engine | None = field(default=None, repr=False)
+
+    @property
+    def field(self) -> Any:
+        return self.kb.field
+
+    @property
+    def engine(self) -> Engine:
+        if self._engine is None:
+            self._engine = Engine.from_kb(self.kb)
+        return self._engine
+
+    def refresh(self) -> None:
+        """Re-read the KB (after another process or the caller changed it)."""
+        self._engine = Engine.from_kb(self.kb)
+
+    def counters(self) -> dict[str, int]:
+        return {"hits": self.hits, "misses": self.misses, "learned": self.learned,
+                "unlearnable": self.unlearnable}
+
+    def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
+               history: AttackHistory | None = None) -> Decision:
+        """The engine's decision, learning a rule first when the KB has none that applies.
+
+        With ``history`` (the robot's :class:`AttackHistory` for this attack, which
+        this call updates): back in a situation it reached earlier in the attack by
+        following its decisions, under the same occupancy, the KB's answer would go
+        round the loop again, and is a miss as well (reason ``loop``).
+        """
+        if history is not None and not isinstance(history, AttackHistory):
+            raise ValueError(f"history must be an AttackHistory, actual value: {history!r}")
+        occ = tuple(occupied)
+        d = self.engine.decide(robot, ball, occ)  # validates the input
+        if not d.legal:
+            # Another process may have added rules since: reread (cheap if unchanged).
+            self._engine = Engine.from_kb(self.kb)
+            d = self._engine.decide(robot, ball, occ)
+        loop: tuple[Situation, ...] | None = None
+        if history is not None:
+            occ_sorted = tuple(sorted(set(occ)))
+            loop = history.observe(d.robot, d.ball, occ_sorted)
+        if d.legal and loop is None:
+            self.hits += 1
+            return _followed(d, history)
+        self.misses += 1
+        reason: Reason = "no rule" if d.rule is None else "blocked"
+        if d.legal:
+            reason = "loop"
+            self.loop_misses += 1
+        cycle = loop if d.legal and loop is not None else ()
+        rule_id, detail = self._learn(d.robot, d.ball, occ, cycle or None)
+        if cycle:
+            detail = f"the KB's traces go round a loop ({_loop_text(cycle)}); {detail}"
+        event = LearnEvent(d.robot, d.ball, tuple(sorted(occ)), reason,
+                           "unlearnable" if rule_id is None else "learned", rule_id, detail,
+                           cycle)
+        self.events.append(event)
+        if rule_id is None:
+            self.unlearnable += 1
+            return _followed(d, history)  # a loop that cannot be learned is still followed
+        self.learned += 1
+        if reason == "loop":
+            self.loops_learned += 1
+        self._engine = Engine.from_kb(self.kb)
+        return _followed(self._engine.decide(d.robot, d.ball, occ), history)
+
+    def _learn(self, robot: int, ball: int, occupied: tuple[int, ...],
+               loop: tuple[Situation, ...] | None = None) -> tuple[int | None, str]:
+        learn = self.learn if self.learn is not None else _learn_exact
+        result = learn(self.field, robot, ball, frozenset(occupied), rewards=self.rewards)
+        if not result.trace.items:
+            return None, "no move is possible: every candidate home is occupied"
+        if not result.reaches_goal:
+            return None, "the learned trace does not reach the goal; nothing stored"
+        condition = learning_condition(self.field, robot, ball, occupied)
+        if self.kb.has_condition(condition):
+            condition = Condition(robot, (ball,), tuple(sorted(set(occupied))))
+            if self.kb.has_condition(condition):
+                return None, "a rule with this exact condition exists and is blocked"
+        rule = Rule(condition, result.trace, None, learned_count(result.trace))
+        params = dict(result.params)
+        if loop is not None:
+            # Why it was learned: the KB's own traces went round this loop.
+            params["miss"] = "loop"
+            params["loop"] = [list(s) for s in loop]
+        try:
+            rule_id = self.kb.add_rule(
+                rule, algorithm=result.algorithm, params=params,
+                seed=_int_or_none(params.get("seed")),
+                episodes=_int_or_none(params.get("episodes")), q_values=result.tier_values)
+        except KnowledgeBaseError:
+            # Another process sharing the KB stored a rule for this condition first:
+            # the KB's rule stands (the engine reread below follows it).
+            stored = self.kb.query(robot, ball, occupied)
+            if not stored:
+                raise
+            return stored[0].id, "another writer stored a rule for this condition first"
+        return rule_id, f"rollout reaches the goal in {len(result.rollout) - 1} moves"
+
+
+@lru_cache(maxsize=1024)
+def _learn_exact(field: Any, robot: int, ball: int, occupied: frozenset[int], *,
+                 rewards: Any = None) -> Any:
+    """:func:`etkb.learner.solve.learn_rule`, remembered.
+
+    Its values are exact, so the same situation always learns the same trace: a
+    situation met again (a loop that cannot reach the goal, a robot boxed in,
+    attack after attack) is not solved again.
+    """
+    from ..learner.solve import learn_rule  # the one place etkb needs the learner
+
+    return learn_rule(field, robot, ball, occupied, rewards=rewards)
+
+
+def _followed(d: Decision, history: AttackHistory | None) -> Decision:
+    if history is not None:
+        history.follow(d.robot_to, d.ball_to, d.ball)
+    return d
+
+
+def _loop_text(loop: tuple[Situation, ...]) -> str:
+    return " -> ".join(f"robot {r} ball {b}" for r, b in loop)
+
+
+def _int_or_none(value: object) -> int | None:
+    return value if isinstance(value, int) and not isinstance(value, bool) else None

@@ -1,0 +1,76 @@
+"""Why a knowledge base decides what it does: the rule, where it came from, its values.
+
+:func:`explain` is ``etkb explain``: the engine's decision over the knowledge base,
+the stored rule that gave it (its source, line and the values behind each tier)
+and the other rules for the same robot and ball.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from ..engine.core import Decision, Engine
+from ..kb.store import KnowledgeBase, StoredRule
+from ..lang.printer import format_rule
+
+__all__ = ["Why", "explain"]
+
+
+@dataclass(frozen=True)
+class Why:
+    """``etkb explain``: a decision, the rule behind it, where that came from, its values."""
+
+    decision: Decision
+    stored: StoredRule | None
+    others: tuple[StoredRule, ...]
+    """the other rules for the same robot and ball, most specific first"""
+
+    def text(self) -> str:
+        lines = [self.decision.explanation]
+        s = self.stored
+        if s is not None:
+            where = s.source.describe() + (f", line {s.line}" if s.line else "")
+            lines.append(f"from: knowledge-base rule {s.id}, {where}"
+                         f" (added {s.source.created_at})")
+            if s.source.kind == "learned" and s.source.params:
+                params = ", ".join(f"{k} {v}" for k, v in sorted(s.source.params.items()))
+                lines.append(f"learning run: {params}")
+            if s.q_values is not None:
+                tiers = s.rule.trace.ranked()
+                shown = ["-".join(str(getattr(x, "number", x)) for x in t) for t in tiers]
+                pairs = [f"tier {i + 1} ({h}): {v:g}" for i, (h, v)
+                         in enumerate(zip(shown, s.q_values, strict=False))]
+                lines.append("values behind each tier: " + "; ".join(pairs))
+            else:
+                lines.append("values behind each tier: not recorded (imported from a rule file)")
+        for o in self.others:
+            lines.append(f"also for this robot and ball: knowledge-base rule {o.id}: "
+                         f"{format_rule(o.rule, 'plain')}")
+        return "\n".join(lines)
+
+    def as_dict(self) -> dict[str, Any]:
+        s = self.stored
+        out: dict[str, Any] = {"decision": self.decision.as_dict()}
+        if s is not None:
+            out["rule"] = {"kb_id": s.id, "text": format_rule(s.rule, "plain"), "line": s.line,
+                           "q_values": None if s.q_values is None else list(s.q_values),
+                           "source": {"id": s.source.id, "kind": s.source.kind,
+                                      "file": s.source.file, "algorithm": s.source.algorithm,
+                                      "params": s.source.params, "seed": s.source.seed,
+                                      "episodes": s.source.episodes,
+                                      "created_at": s.source.created_at}}
+        out["others"] = [{"kb_id": o.id, "text": format_rule(o.rule, "plain")}
+                         for o in self.others]
+        return out
+
+
+def explain(kb: KnowledgeBase, robot: int, ball: int, occupied: Iterable[int] = ()) -> Why:
+    """Why the engine over ``kb`` decides what it does: rule, provenance, values."""
+    occ = tuple(occupied)
+    d = Engine.from_kb(kb).decide(robot, ball, occ)
+    stored = kb.get(d.ref) if d.ref is not None else None
+    others = tuple(s for s in kb.query(d.robot, d.ball)
+                   if stored is None or s.id != stored.id)
+    return Why(d, stored, others)

@@ -1,0 +1,649 @@
+"""The inference engine: facts in (robot, ball, occupied homes), a move out.
+
+The paper's second and third stages (Section 4) read a trace as a ranking of the
+homes a robot may move to next. The engine applies that reading:
+
+* A trace is a sequence of ranked **tiers** (:meth:`etkb.lang.syntax.Trace.ranked`):
+  every tie group is one tier, every other step a tier of one. The first tier with
+  a free home wins.
+* Inside a tie the homes are scanned **right to left** in printed order and the
+  first empty one is taken: the paper's "right-to-left prioritization of the place
+  homes not currently occupied". Row 3, ``<u>6-2</u>-5``: 2 if it is empty, else
+  6, else 5.
+* When the robot is **not next to** the ball a tier home is where the robot walks.
+  When it **is next to** the ball a tier home is where it dribbles the ball, and the
+  robot takes the ball's old home. A joint ``a<>b`` swaps them: the ball goes to the
+  robot's home and the robot to the ball's (always legal, both homes are theirs).
+  ``Goal`` scores.
+* A rule whose condition names occupied or free homes beats a general rule for the
+  same robot and ball: among the rules whose condition holds, the most specific
+  decides, and only it (a blocked specific rule does not fall back to a general one;
+  that situation is a miss for :class:`etkb.decide.learning.LearningDecider`). Two matching
+  rules of equal specificity are a lint error; the engine takes the first in order.
+* Steps a trace cannot mean on this field (a home that is not a neighbour of the
+  mover, a joint that is not {robot, ball}) are never chosen; the linter reports them.
+
+Every possible outcome is built once, when the engine is made, so a query is a
+table look-up and a short scan, and :attr:`Decision.explanation` is written only
+when asked for.
+
+>>> from etkb.lang.parser import parse_rule_file
+>>> engine = Engine.from_rule_file(parse_rule_file(
+...     "row 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2\\n"
+...     "row 19: robot 2 ball 6 -> 2<>6-(3-7-11-10-5-9) count 1\\n"))
+>>> engine.decide(1, 12).robot_to, engine.decide(1, 12, occupied=[2]).robot_to
+(2, 6)
+>>> engine.decide(1, 12, occupied=[2, 6]).robot_to
+5
+>>> d = engine.decide(2, 6)
+>>> d.ball_to, d.robot_to
+(2, 6)
+"""
+
+from __future__ import annotations
+
+import numbers
+import weakref
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from ..field import DEFAULT_FIELD, Field
+from ..files import display_path
+from ..kb.store import KnowledgeBase
+from ..lang.parser import load_rule_file
+from ..lang.printer import format_condition, format_trace
+from ..lang.syntax import Goal, Home, Joint, Rule, RuleFile, Step
+
+__all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask", "Move",
+           "Target", "destination_tiers"]
+
+Move = Literal["walk", "dribble", "joint", "goal", "none"]
+
+_BY_KB: weakref.WeakKeyDictionary[KnowledgeBase, tuple[tuple[int, int], Engine]] = (
+    weakref.WeakKeyDictionary())
+"""The engine last built over each open knowledge base, with the KB version it saw."""
+
+
+@dataclass(frozen=True)
+class EngineRule:
+    """A rule as the engine holds it: the rule, where it was written, and a reference.
+
+    ``ref`` is opaque to the engine; a knowledge base puts its rule id there so that a
+    decision can be traced back to its provenance.
+    """
+
+    rule: Rule
+    file: str | None = None
+    line: int | None = None
+    ref: int | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """The answer to one query: the move, the rule that fired, and why.
+
+    ``robot_to`` is where the robot goes (``None`` when there is no legal move);
+    ``ball_to`` is where the ball goes, ``None`` when the robot moves without it.
+    ``goal`` is true for a ``Goal`` trace (the ball lies in a goal home next to the
+    robot: score). ``tier`` is the index (from 0) of the tier that gave the move;
+    ``skipped`` the occupied homes passed over before it, in scanning order.
+
+    An engine builds each possible decision once and returns the same object for
+    every query that leads to it, so decisions compare by identity.
+    """
+
+    robot: int
+    ball: int
+    legal: bool
+    robot_to: int | None
+    ball_to: int | None
+    goal: bool
+    scores: bool
+    """the move scores: a ``Goal`` trace, or the ball dribbled into a goal home"""
+    move: Move
+    rule: Rule | None
+    source: tuple[str | None, int | None] | None
+    tier: int | None
+    skipped: tuple[int, ...]
+    ref: int | None = None
+    index: int = field(default=-1, repr=False)
+    """The outcome's number inside its engine (what the batch API returns)."""
+    _tiers: tuple[tuple[int, ...], ...] = field(default=(), repr=False)
+    _why_none: str = field(default="", repr=False)
+
+    @property
+    def rule_id(self) -> int | None:
+        """The row number of the rule that fired (``None`` for anonymous or no rule)."""
+        return None if self.rule is None else self.rule.id
+
+    @cached_property
+    def explanation(self) -> str:
+        """Why this move: the condition matched, the tier chosen, homes skipped, ties."""
+        return _explain(self)
+
+    def as_dict(self) -> dict[str, object]:
+        """A JSON-ready summary (the CLI's ``--json``)."""
+        file, line = self.source if self.source else (None, None)
+        return {
+            "robot": self.robot, "ball": self.ball, "legal": self.legal,
+            "robot_to": self.robot_to, "ball_to": self.ball_to, "goal": self.goal,
+            "scores": self.scores,
+            "move": self.move, "rule_id": self.rule_id, "kb_rule": self.ref,
+            "condition": None if self.rule is None else format_condition(self.rule.condition),
+            "trace": None if self.rule is None else format_trace(self.rule.trace, "plain"),
+            "file": file, "line": line, "tier": self.tier, "skipped": list(self.skipped),
+            "explanation": self.explanation,
+        }
+
+
+def _name(rule: Rule) -> str:
+    return "rule" if rule.id is None else f"row {rule.id}"
+
+
+def _explain(d: Decision) -> str:
+    if d.rule is None:
+        return (f"no rule for robot {d.robot} ball {d.ball}: no legal move "
+                f"(the knowledge base has no condition for this situation)")
+    where = ""
+    if d.source and d.source[0] is not None:
+
+        shown = display_path(d.source[0])
+        where = f" ({shown}:{d.source[1]})" if d.source[1] else f" ({shown})"
+    elif d.ref is not None:
+        where = f" (knowledge-base rule {d.ref})"
+    cond = format_condition(d.rule.condition)
+    lines = [f"condition: {cond} matched {_name(d.rule)}{where}"]
+    spec = d.rule.condition.specificity
+    if spec:
+        lines.append(f"  the rule names {spec} occupancy fact(s), so it beats a general rule")
+    lines.append(f"trace: {format_trace(d.rule.trace, 'plain')}")
+    if d.skipped:
+        lines.append("skipped as occupied: " + ", ".join(map(str, d.skipped)))
+    if not d.legal:
+        lines.append(f"no legal move: {d._why_none}")
+        return "\n".join(lines)
+    assert d.tier is not None
+    tier = d._tiers[d.tier] if d.tier < len(d._tiers) else ()
+    if d.move == "goal":
+        lines.append(f"tier 1 (Goal): the ball lies in goal home {d.ball}; score")
+        return "\n".join(lines)
+    if d.move == "joint":
+        lines.append(f"tier {d.tier + 1}: joint move {d.robot}<>{d.ball}: the ball goes to "
+                     f"{d.ball_to}, the robot to {d.robot_to}")
+    elif d.move == "dribble":
+        lines.append(f"tier {d.tier + 1}: the robot is next to the ball, so it dribbles the ball "
+                     f"to {d.ball_to} and takes the ball's home {d.robot_to}")
+    else:
+        lines.append(f"tier {d.tier + 1}: the robot walks to {d.robot_to}")
+    if d.scores:
+        lines.append(f"the ball enters goal home {d.ball_to}: this move scores")
+    if len(tier) > 1:
+        target = d.ball_to if d.move == "dribble" else d.robot_to
+        order = " then ".join(map(str, reversed(tier)))
+        lines.append(f"tie: {'-'.join(map(str, tier))} have equal cumulative reward; scanning "
+                     f"right to left ({order}), {target} is the first empty home")
+    return "\n".join(lines)
+
+
+def occupied_mask(homes: Iterable[int]) -> int:
+    """The bit mask the batch API takes: bit ``h - 1`` set for each occupied home ``h``."""
+    mask = 0
+    for h in homes:
+        mask |= 1 << (int(h) - 1)
+    return mask
+
+
+@dataclass(frozen=True)
+class BatchDecisions:
+    """The batch API's answer: one entry per query, as arrays.
+
+    ``robot_to`` and ``ball_to`` hold -1 where the value is ``None``; ``rule`` holds
+    the index of the rule in :attr:`Engine.rules` (-1: none); ``tier`` -1 when there
+    is no legal move; ``outcome`` indexes :attr:`Engine.outcomes` (the full
+    :class:`Decision`, explanation included, for any entry).
+    """
+
+    legal: np.ndarray
+    robot_to: np.ndarray
+    ball_to: np.ndarray
+    goal: np.ndarray
+    rule: np.ndarray
+    tier: np.ndarray
+    outcome: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.outcome.shape[0])
+
+
+# -- compiling rules into outcomes --------------------------------------------
+
+
+@dataclass
+class _Compiled:
+    """Per (robot, ball): the matching rules, most specific first, and their scans."""
+
+    rules: list[tuple[int, int, tuple[tuple[int, Decision], ...], Decision]]
+    indices: list[int]
+
+
+def _as_home(value: object, name: str, size: int) -> int:
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_):
+        v = int(value)
+        if 1 <= v <= size:
+            return v
+    raise ValueError(f"{name} must be a home 1..{size} of the field, actual value: {value!r}")
+
+
+class Engine:
+    """Decides moves from rules: ``decide(robot, ball, occupied)`` and ``decide_batch``.
+
+    Build it with :meth:`from_rule_file` (a path or a parsed :class:`RuleFile`),
+    :meth:`from_kb` (a :class:`etkb.kb.store.KnowledgeBase`) or directly from
+    :class:`EngineRule` objects. The engine is immutable; make a new one when the
+    rules change.
+    """
+
+    def __init__(self, rules: Sequence[EngineRule], field: Field = DEFAULT_FIELD) -> None:
+        if field.size > 64:
+            # Occupancy is a 64-bit mask in the batch kernel.
+            raise ValueError(f"field must have at most 64 homes, actual value: {field.size}")
+        self.field = field
+        self.rules: tuple[EngineRule, ...] = tuple(rules)
+        self.outcomes: list[Decision] = []
+        n = field.size
+        self._stride = n + 1
+        self._table: list[_Compiled | None] = [None] * (self._stride * self._stride)
+        by_pair: dict[tuple[int, int], list[int]] = {}
+        for index, er in enumerate(self.rules):
+            c = er.rule.condition
+            if not all(field.contains(h) for h in (*c.occupied, *c.free)):
+                continue  # a condition on a home off the field can never hold
+            for ball in c.balls:
+                if field.contains(c.robot) and field.contains(ball) and c.robot != ball:
+                    by_pair.setdefault((c.robot, ball), []).append(index)
+        for (robot, ball), indices in by_pair.items():
+            # Most specific first; equal specificity keeps rule order (lint reports it).
+            indices.sort(key=lambda i: -self.rules[i].rule.condition.specificity)
+            self._table[robot * self._stride + ball] = _Compiled(
+                [self._compile(robot, ball, i) for i in indices], indices)
+        self._no_rule: dict[int, Decision] = {}
+        self._arrays: tuple[np.ndarray, ...] | None = None
+
+    # -- construction ----------------------------------------------------------
+
+    @classmethod
+    def from_rule_file(cls, source: str | Path | RuleFile, field: Field | None = None) -> Engine:
+        """An engine over one rule file (its ``field`` header, if any, sets the field)."""
+        rf = source if isinstance(source, RuleFile) else load_rule_file(source)
+        if field is None:
+            header = rf.header
+            field = (Field(header.width, header.height, header.goals or None)
+                     if header is not None else DEFAULT_FIELD)
+        rules = [EngineRule(r, rf.path, r.span.line if r.span else None) for r in rf.rules]
+        return cls(rules, field)
+
+    @classmethod
+    def from_kb(cls, kb: KnowledgeBase, field: Field | None = None) -> Engine:
+        """An engine over every rule of a knowledge base, rebuilt only when the KB changed.
+
+        File and line of each rule are kept, and its KB id becomes the decision's
+        ``ref``, so a decision can be traced back to where the rule came from.
+        """
+        if not isinstance(kb, KnowledgeBase):
+            raise TypeError(f"kb must be a KnowledgeBase, actual value: {kb!r}")
+        with kb.snapshot():
+            version = kb.version()
+            cached = _BY_KB.get(kb)
+            if cached is not None and cached[0] == version and field is None:
+                return cached[1]
+            rules = []
+            for s in kb.rules():
+                file = s.source.file if s.source.kind == "file" else None
+                rules.append(EngineRule(s.rule, file, s.line if file else None, s.id))
+            engine = cls(rules, field or kb.field)
+            if field is None:
+                _BY_KB[kb] = (version, engine)
+            return engine
+
+    def _outcome(self, **kw: object) -> Decision:
+        d = Decision(index=len(self.outcomes), **kw)  # type: ignore[arg-type]
+        self.outcomes.append(d)
+        return d
+
+    def _compile(self, robot: int, ball: int, index: int
+                 ) -> tuple[int, int, tuple[tuple[int, Decision], ...], Decision]:
+        er = self.rules[index]
+        rule, f = er.rule, self.field
+        source = (er.file, er.line)
+        occ = sum(1 << (h - 1) for h in set(rule.condition.occupied))
+        free = sum(1 << (h - 1) for h in set(rule.condition.free))
+        adjacent = f.adjacent(robot, ball)
+        common = dict(robot=robot, ball=ball, rule=rule, source=source, ref=er.ref)
+        scan: list[tuple[int, Decision]] = []
+        skipped: list[int] = []
+        if any(isinstance(i, Goal) for i in rule.trace.items) and adjacent and ball in f.goals:
+            d = self._outcome(legal=True, robot_to=robot, ball_to=ball, goal=True, scores=True,
+                              move="goal", tier=0, skipped=(), _tiers=((ball,),), **common)
+            scan.append((0, d))
+        tiers = rule.trace.ranked()
+        shown = tuple(tuple(_step_home(s) for s in tier) for tier in tiers)
+        for t, tier in enumerate(tiers):
+            for step in reversed(tier):  # right to left inside a tie
+                move = _resolve(f, robot, ball, adjacent, step)
+                if move is None:
+                    continue
+                kind, robot_to, ball_to, needs = move
+                d = self._outcome(legal=True, robot_to=robot_to, ball_to=ball_to, goal=False,
+                                  scores=ball_to in f.goals, move=kind, tier=t,
+                                  skipped=tuple(skipped), _tiers=shown, **common)
+                bit = 0 if needs is None else 1 << (needs - 1)
+                scan.append((bit, d))
+                if needs is not None:
+                    skipped.append(needs)
+                if bit == 0:
+                    break  # an always-legal step ends the scan: nothing after it is reachable
+            if scan and scan[-1][0] == 0:
+                break
+        why = ("every home of the trace is occupied" if scan
+               else "the trace names no move this field allows here")
+        none = self._outcome(legal=False, robot_to=None, ball_to=None, goal=False, scores=False,
+                             move="none",
+                             tier=None, skipped=tuple(skipped), _tiers=shown, _why_none=why,
+                             **common)
+        return occ, free, tuple(scan), none
+
+    # -- queries ----------------------------------------------------------------
+
+    def _no_rule_decision(self, robot: int, ball: int) -> Decision:
+        key = robot * self._stride + ball
+        d = self._no_rule.get(key)
+        if d is None:
+            d = Decision(robot=robot, ball=ball, legal=False, robot_to=None, ball_to=None,
+                         goal=False, scores=False, move="none", rule=None, source=None,
+                         tier=None, skipped=())
+            self._no_rule[key] = d
+        return d
+
+    def decide(self, robot: int, ball: int, occupied: Iterable[int] = ()) -> Decision:
+        """Where the robot goes now, and why.
+
+        ``occupied`` lists the homes holding an obstacle (team mates, opponents,
+        anything else). Raises ``ValueError`` naming the argument for a home off the
+        field, the robot on the ball's home, or an occupied home that is the robot's
+        or the ball's own.
+        """
+        size = self.field.size
+        if type(robot) is not int or not 0 < robot <= size:
+            robot = _as_home(robot, "robot", size)
+        if type(ball) is not int or not 0 < ball <= size:
+            ball = _as_home(ball, "ball", size)
+        if robot == ball:
+            raise ValueError(f"ball must be on another home than the robot, actual value: {ball!r}"
+                             f" (robot {robot})")
+        mask = 0
+        if occupied:
+            for h in occupied:
+                if type(h) is not int or not 0 < h <= size:
+                    h = _as_home(h, "occupied", size)
+                if h == robot or h == ball:
+                    who = "robot" if h == robot else "ball"
+                    raise ValueError(f"occupied must not contain the {who}'s own home, "
+                                     f"actual value: {h!r}")
+                mask |= 1 << (h - 1)
+        compiled = self._table[robot * self._stride + ball]
+        if compiled is None:
+            return self._no_rule_decision(robot, ball)
+        for occ, free, scan, none in compiled.rules:
+            if occ & mask == occ and not free & mask:
+                for bit, d in scan:
+                    if not bit & mask:
+                        return d
+                return none
+        return self._no_rule_decision(robot, ball)
+
+    def rules_for(self, robot: int, ball: int) -> tuple[EngineRule, ...]:
+        """The rules whose condition names this robot and ball, most specific first."""
+        compiled = self._table[_as_home(robot, "robot", self.field.size) * self._stride
+                               + _as_home(ball, "ball", self.field.size)]
+        if compiled is None:
+            return ()
+        return tuple(self.rules[i] for i in compiled.indices)
+
+    def covers(self, robot: int, ball: int) -> bool:
+        """True when some rule names this robot and ball (in any occupancy)."""
+        return self._table[robot * self._stride + ball] is not None
+
+    # -- the batch API ------------------------------------------------------------
+
+    def _batch_arrays(self) -> tuple[np.ndarray, ...]:
+        if self._arrays is not None:
+            return self._arrays
+        pairs = self._stride * self._stride
+        pair_start = np.zeros(pairs + 1, dtype=np.int32)
+        r_occ: list[int] = []
+        r_free: list[int] = []
+        r_start: list[int] = []
+        r_none: list[int] = []
+        c_bit: list[int] = []
+        c_out: list[int] = []
+        for p in range(pairs):
+            pair_start[p] = len(r_occ)
+            compiled = self._table[p]
+            if compiled is None:
+                continue
+            for occ, free, scan, none in compiled.rules:
+                r_occ.append(occ)
+                r_free.append(free)
+                r_start.append(len(c_bit))
+                r_none.append(none.index)
+                for bit, d in scan:
+                    c_bit.append(bit)
+                    c_out.append(d.index)
+        pair_start[pairs] = len(r_occ)
+        r_start.append(len(c_bit))
+        # One extra outcome past the engine's: "no rule" (expanded per query afterwards).
+        rule_of = {id(er.rule): i for i, er in enumerate(self.rules)}
+        outs = self.outcomes
+        o_robot = np.array([-1 if d.robot_to is None else d.robot_to for d in outs] + [-1],
+                           dtype=np.int16)
+        o_ball = np.array([-1 if d.ball_to is None else d.ball_to for d in outs] + [-1],
+                          dtype=np.int16)
+        o_legal = np.array([d.legal for d in outs] + [False], dtype=np.bool_)
+        o_goal = np.array([d.goal for d in outs] + [False], dtype=np.bool_)
+        o_rule = np.array([rule_of.get(id(d.rule), -1) for d in outs] + [-1], dtype=np.int32)
+        o_tier = np.array([-1 if d.tier is None else d.tier for d in outs] + [-1], dtype=np.int16)
+        self._arrays = (
+            pair_start, np.array(r_occ, dtype=np.uint64), np.array(r_free, dtype=np.uint64),
+            np.array(r_start, dtype=np.int32), np.array(r_none, dtype=np.int32),
+            np.array(c_bit, dtype=np.uint64), np.array(c_out, dtype=np.int32),
+            o_robot, o_ball, o_legal, o_goal, o_rule, o_tier,
+        )
+        return self._arrays
+
+    def decide_batch(self, robots: object, balls: object, occupied_mask: object = 0
+                     ) -> BatchDecisions:
+        """Decide many situations at once: numpy arrays in, arrays out.
+
+        ``robots`` and ``balls`` are integer arrays of equal length; ``occupied_mask``
+        an integer array (or one integer for all) with bit ``h - 1`` set for each
+        occupied home ``h`` (:func:`occupied_mask` builds one). The same bad input as
+        :meth:`decide` raises ``ValueError`` naming the argument and the first bad index.
+        """
+        size = self.field.size
+        r = np.ascontiguousarray(robots)
+        b = np.ascontiguousarray(balls)
+        for name, a in (("robots", r), ("balls", b)):
+            if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer):
+                raise ValueError(f"{name} must be a 1-d integer array, actual value: "
+                                 f"array of dtype {a.dtype} and shape {a.shape}")
+        if r.shape != b.shape:
+            raise ValueError(f"balls must have the shape of robots {r.shape}, "
+                             f"actual value: {b.shape}")
+        m = np.asarray(occupied_mask)
+        if not np.issubdtype(m.dtype, np.integer):
+            raise ValueError(f"occupied_mask must be an integer bit mask array, actual value: "
+                             f"array of dtype {m.dtype}")
+        if m.ndim == 0:
+            m = np.full(r.shape, m, dtype=np.uint64)
+        elif m.shape != r.shape:
+            raise ValueError(f"occupied_mask must have the shape of robots {r.shape}, "
+                             f"actual value: {m.shape}")
+        m = np.ascontiguousarray(m.astype(np.uint64, copy=False))
+        r = np.ascontiguousarray(r.astype(np.int64, copy=False))
+        b = np.ascontiguousarray(b.astype(np.int64, copy=False))
+        arrays = self._batch_arrays()
+        n = r.shape[0]
+        outs = (np.empty(n, np.int32), np.empty(n, np.int16), np.empty(n, np.int16),
+                np.empty(n, np.bool_), np.empty(n, np.bool_), np.empty(n, np.int32),
+                np.empty(n, np.int16))
+        # One compiled pass checks every entry and decides it; the first bad entry stops it.
+        bad = np.zeros(2, dtype=np.int64)
+        _kernel(r, b, m, size, self._stride, *arrays, len(self.outcomes), *outs, bad)
+        if bad[0]:
+            kind, i = int(bad[0]), int(bad[1])
+            value = {1: r, 2: b, 3: b, 4: m, 5: m}[kind][i]
+            what = {
+                1: f"robots must be homes 1..{size} of the field",
+                2: f"balls must be homes 1..{size} of the field",
+                3: "balls must be on another home than the robot",
+                4: f"occupied_mask must set only bits 0..{size - 1}",
+                5: "occupied_mask must not mark the robot's or the ball's own home",
+            }[kind]
+            raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")
+        outcome, robot_to, ball_to, legal, goal, rule, tier = outs
+        return BatchDecisions(legal=legal, robot_to=robot_to, ball_to=ball_to, goal=goal,
+                              rule=rule, tier=tier, outcome=outcome)
+
+    def outcome(self, index: int, robot: int, ball: int) -> Decision:
+        """The :class:`Decision` behind a batch entry (``outcome`` -1 means no rule)."""
+        return self.outcomes[index] if index >= 0 else self._no_rule_decision(robot, ball)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One step of a trace, read for a robot and ball: the move and where each goes."""
+
+    move: Move
+    robot_to: int
+    ball_to: int | None
+    must_be_free: int | None
+    """the home that must be empty for the step to be legal (None: always legal)"""
+
+
+def destination_tiers(field: Field, rule: Rule, robot: int, ball: int
+                      ) -> tuple[tuple[Target, ...], ...]:
+    """The rule's ranked tiers as moves for this robot and ball, in printed order.
+
+    Steps this field cannot mean here are left out (see the module doc); a ``Goal``
+    trace gives one tier with the scoring move. Row 19 for robot 2, ball 6:
+    the joint (ball to 2), then ball to 3, 7, 11, 10, 5, 9.
+    """
+    adjacent = field.adjacent(robot, ball)
+    if rule.trace.is_goal:
+        ok = adjacent and ball in field.goals
+        return ((Target("goal", robot, ball, None),),) if ok else ()
+    out = []
+    for tier in rule.trace.ranked():
+        targets = []
+        for step in tier:
+            move = _resolve(field, robot, ball, adjacent, step)
+            if move is not None:
+                targets.append(Target(*move))
+        if targets:
+            out.append(tuple(targets))
+    return tuple(out)
+
+
+def _step_home(step: Step) -> int:
+    return step.number if isinstance(step, Home) else step.first
+
+
+def _resolve(f: Field, robot: int, ball: int, adjacent: bool, step: Step
+             ) -> tuple[Move, int, int | None, int | None] | None:
+    """``(move, robot_to, ball_to, home that must be free)`` for a step, or None if unusable."""
+    if isinstance(step, Joint):
+        if step.homes == frozenset((robot, ball)) and adjacent:
+            return ("joint", ball, robot, None)
+        return None
+    h = step.number
+    if not f.contains(h) or h == ball:
+        return None
+    if adjacent:
+        if h == robot:  # dribbling the ball onto the robot's home is the swap
+            return ("joint", ball, robot, None)
+        if not f.adjacent(ball, h):
+            return None
+        return ("dribble", ball, h, h)
+    if h == robot or not f.adjacent(robot, h):
+        return None
+    return ("walk", h, None, h)
+
+
+def _kernel_py(r, b, m, size, stride, pair_start, r_occ, r_free, r_start, r_none,  # type: ignore[no-untyped-def]  # noqa: E501
+               c_bit, c_out, o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
+               out, out_robot, out_ball, out_legal, out_goal, out_rule, out_tier, bad):
+    """The batch loop: check, look up, scan; compiled by numba (runs as Python without it).
+
+    ``bad`` receives ``(kind, index)`` of the first bad entry: 1 robot off the field,
+    2 ball off the field, 3 robot on the ball's home, 4 mask bits past the field,
+    5 mask marking the robot's or the ball's home.
+    """
+    one = np.uint64(1)
+    high = np.uint64(0) if size >= 64 else ~((one << np.uint64(size)) - one)
+    for i in range(r.shape[0]):
+        robot = r[i]
+        ball = b[i]
+        mask = m[i]
+        if robot < 1 or robot > size:
+            bad[0], bad[1] = 1, i
+            return
+        if ball < 1 or ball > size:
+            bad[0], bad[1] = 2, i
+            return
+        if robot == ball:
+            bad[0], bad[1] = 3, i
+            return
+        if mask & high:
+            bad[0], bad[1] = 4, i
+            return
+        if (mask >> np.uint64(robot - 1)) & one or (mask >> np.uint64(ball - 1)) & one:
+            bad[0], bad[1] = 5, i
+            return
+        p = robot * stride + ball
+        res = n_outcomes
+        for k in range(pair_start[p], pair_start[p + 1]):
+            occ = r_occ[k]
+            if (occ & mask) == occ and (r_free[k] & mask) == 0:
+                res = r_none[k]
+                for c in range(r_start[k], r_start[k + 1]):
+                    if (c_bit[c] & mask) == 0:
+                        res = c_out[c]
+                        break
+                break
+        out[i] = res if res < n_outcomes else -1
+        out_robot[i] = o_robot[res]
+        out_ball[i] = o_ball[res]
+        out_legal[i] = o_legal[res]
+        out_goal[i] = o_goal[res]
+        out_rule[i] = o_rule[res]
+        out_tier[i] = o_tier[res]
+
+
+_compiled: list[Callable[..., None]] = []
+
+
+def _kernel(*args: object) -> None:
+    """Run the batch loop, compiling it with numba on first use (import stays quick)."""
+    if not _compiled:
+        try:
+            import numba
+        except ImportError:  # pragma: no cover - numba is a dependency; stay usable
+            _compiled.append(_kernel_py)
+        else:
+            _compiled.append(numba.njit(cache=True, nogil=True)(_kernel_py))
+    _compiled[0](*args)

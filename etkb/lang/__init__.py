@@ -1,0 +1,1 @@
+"""The trace language: AST, parser, printer, counting, tiers, linter, and the paper's tables."""

@@ -1,0 +1,40 @@
+"""A trace as ranked tiers of destination homes: what ``etkb show`` prints and the engine reads.
+
+Each tie group is one tier and every other step a tier of one, in printed order
+(blocks opened). A plain home is where the robot goes (ball apart) or where the
+ball goes (robot next to it); a joint move ``a<>b`` is the swap, so the ball goes
+to the robot's home. ``Goal`` has no tiers.
+
+>>> from etkb.lang.parser import parse_trace
+>>> tiers(parse_trace("2<>6-(3-[7-11])"), robot=2)
+((2,), (3,), (7, 11))
+>>> tiers(parse_trace("Goal"), robot=1)
+()
+"""
+
+from __future__ import annotations
+
+from .syntax import Home, Joint, Rule, Step, Trace
+
+__all__ = ["destination", "tiers", "rule_tiers"]
+
+
+def destination(step: Step, robot: int) -> int:
+    """The home a step sends the ball or robot to (a joint: the robot's home)."""
+    if isinstance(step, Home):
+        return step.number
+    if isinstance(step, Joint):
+        return robot
+    raise TypeError(f"step must be a Home or a Joint, actual value: {step!r}")
+
+
+def tiers(trace: Trace, robot: int) -> tuple[tuple[int, ...], ...]:
+    """The ranked tiers of ``trace`` for a robot on home ``robot``."""
+    if trace.is_goal:
+        return ()
+    return tuple(tuple(destination(s, robot) for s in tier) for tier in trace.ranked())
+
+
+def rule_tiers(rule: Rule) -> tuple[tuple[int, ...], ...]:
+    """The ranked tiers of a rule's trace, for the rule's own robot home."""
+    return tiers(rule.trace, rule.condition.robot)

@@ -1,0 +1,277 @@
+"""The learning loop, written once and run two ways: compiled by numba, or as plain Python.
+
+:func:`run_block` plays ``n_episodes`` episodes on the flat tables of
+:class:`etkb.learner.mdp.Tables` and updates ``q`` in place. The same source is the
+plain-Python path (``register_jitable`` functions run as ordinary Python when
+called from Python) and, through :data:`run_block_jit`, the compiled one
+(``@njit(cache=True)``: compiled once, then loaded from the on-disk cache).
+Both consume the same random numbers in the same order, so they agree bit for bit.
+
+Randomness comes from a SplitMix64 stream whose 64-bit state lives in a
+one-element ``uint64`` array ``rs``; the caller seeds it from a
+``numpy.random.Generator`` and keeps it between blocks, so a run split into
+blocks (or checkpointed and resumed) draws exactly the numbers of one long run.
+
+The updates follow Sutton & Barto (2018):
+
+* SARSA(lambda), Section 12.7, with the eligibility of a pair ``(γλ)^k`` for a
+  visit ``k`` steps ago: **accumulating** traces sum over visits, **replacing**
+  traces keep only the latest visit (Section 12.3's ``e <- 1``). Traces are
+  **truncated** to the last ``n_steps`` visited pairs, the paper's "number of
+  steps" (Section 2-2-3 and Figure 4); ``n_steps = 0`` keeps the whole episode.
+* Watkins Q(lambda), Section 12.10: the target is ``r + γ max Q(s', ·)`` and the
+  traces are cut after an exploratory (non-greedy) action.
+* n-step SARSA, Section 7.2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numba.extending import register_jitable
+
+__all__ = ["SARSA_LAMBDA", "NSTEP_SARSA", "Q_LAMBDA", "ACCUMULATING", "REPLACING",
+           "run_block", "run_block_jit", "next_u01", "score_greedy", "score_greedy_jit"]
+
+SARSA_LAMBDA, NSTEP_SARSA, Q_LAMBDA = 0, 1, 2
+ACCUMULATING, REPLACING = 0, 1
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
+
+
+@register_jitable
+def next_u01(rs: np.ndarray) -> float:
+    """The next SplitMix64 draw as a float in [0, 1) (53 random bits)."""
+    s = rs[0] + _GOLDEN
+    rs[0] = s
+    z = (s ^ (s >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    z = z ^ (z >> _S31)
+    return float(z >> _S11) * _TO_UNIT
+
+
+@register_jitable
+def _max_q(q: np.ndarray, mask: np.ndarray, s: int) -> float:
+    best = -np.inf
+    for a in range(q.shape[1]):
+        if mask[s, a] and q[s, a] > best:
+            best = q[s, a]
+    return best
+
+
+@register_jitable
+def _choose(q: np.ndarray, mask: np.ndarray, s: int, eps: float, rs: np.ndarray) -> int:
+    """Epsilon-greedy over the allowed actions; greedy ties broken uniformly at random."""
+    n_actions = q.shape[1]
+    if next_u01(rs) < eps:
+        k = 0
+        for a in range(n_actions):
+            if mask[s, a]:
+                k += 1
+        j = int(next_u01(rs) * k)
+        for a in range(n_actions):
+            if mask[s, a]:
+                if j == 0:
+                    return a
+                j -= 1
+    best = -np.inf
+    nb = 0
+    first = -1
+    for a in range(n_actions):
+        if mask[s, a]:
+            v = q[s, a]
+            if v > best:
+                best = v
+                nb = 1
+                first = a
+            elif v == best:
+                nb += 1
+    if nb == 1:
+        return first
+    j = int(next_u01(rs) * nb)
+    for a in range(n_actions):
+        if mask[s, a] and q[s, a] == best:
+            if j == 0:
+                return a
+            j -= 1
+    return first
+
+
+@register_jitable
+def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, alpha, alg, trace_kind,
+                          n_steps, lam, gamma, max_steps, rs, buf_s, buf_a):
+    """One episode of SARSA(lambda) or Watkins Q(lambda); returns (steps, return)."""
+    cap = buf_s.shape[0]
+    decay = gamma * lam
+    head = 0
+    length = 0
+    total = 0.0
+    a = _choose(q, mask, s, eps, rs)
+    t = 0
+    while True:
+        s2 = next_state[s, a]
+        r = reward[s, a]
+        total += r
+        t += 1
+        buf_s[head] = s
+        buf_a[head] = a
+        head = (head + 1) % cap
+        if length < cap:
+            length += 1
+        done = terminal[s2]
+        a2 = -1
+        greedy = True
+        if done:
+            target = r
+        else:
+            a2 = _choose(q, mask, s2, eps, rs)
+            best = _max_q(q, mask, s2)
+            greedy = q[s2, a2] == best
+            if alg == 2:  # Watkins Q(lambda): bootstrap on the greedy value
+                target = r + gamma * best
+            else:
+                target = r + gamma * q[s2, a2]
+        delta = target - q[s, a]
+        # Newest pair first: its eligibility is 1, then (γλ)^k for k steps back.
+        w = 1.0
+        for k in range(length):
+            i = (head - 1 - k) % cap
+            ps = buf_s[i]
+            pa = buf_a[i]
+            use = True
+            if trace_kind == 1:  # replacing: only the latest visit of a pair counts
+                for kk in range(k):
+                    j = (head - 1 - kk) % cap
+                    if buf_s[j] == ps and buf_a[j] == pa:
+                        use = False
+                        break
+            if use:
+                q[ps, pa] += alpha * delta * w
+            w *= decay
+        if done or t >= max_steps:
+            return t, total
+        if alg == 2 and not greedy:
+            length = 0  # Watkins: an exploratory action cuts the traces
+        s = s2
+        a = a2
+
+
+@register_jitable
+def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, alpha, n, gamma,
+                         max_steps, rs, buf_s, buf_a, buf_r):
+    """One episode of n-step SARSA (Sutton & Barto, Section 7.2); returns (steps, return)."""
+    m = n + 1
+    buf_s[0] = s
+    buf_a[0] = _choose(q, mask, s, eps, rs)
+    big = max_steps + n + 2
+    end = big  # T of the book; stays big until the episode ends
+    truncated = False
+    total = 0.0
+    t = 0
+    while True:
+        if t < end:
+            st = buf_s[t % m]
+            at = buf_a[t % m]
+            s2 = next_state[st, at]
+            r = reward[st, at]
+            total += r
+            buf_s[(t + 1) % m] = s2
+            buf_r[(t + 1) % m] = r
+            if terminal[s2]:
+                end = t + 1
+            else:
+                buf_a[(t + 1) % m] = _choose(q, mask, s2, eps, rs)
+                if t + 1 >= max_steps:
+                    end = t + 1
+                    truncated = True
+        tau = t - n + 1
+        if tau >= 0:
+            g = 0.0
+            disc = 1.0
+            last = tau + n if tau + n < end else end
+            for i in range(tau + 1, last + 1):
+                g += disc * buf_r[i % m]
+                disc *= gamma
+            if tau + n < end or truncated:
+                g += disc * q[buf_s[last % m], buf_a[last % m]]
+            ps = buf_s[tau % m]
+            pa = buf_a[tau % m]
+            q[ps, pa] += alpha * (g - q[ps, pa])
+        if tau == end - 1:
+            return end, total
+        t += 1
+
+
+def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: np.ndarray,
+              terminal: np.ndarray, starts: np.ndarray, alg: int, trace_kind: int, n_steps: int,
+              lam: float, gamma: float, eps0: float, eps_decay: float, alpha0: float,
+              alpha_decay: float, max_steps: int, episode0: int, n_episodes: int,
+              rs: np.ndarray, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
+    """Play ``n_episodes`` episodes (global numbers ``episode0 ...``); returns the steps taken.
+
+    Episode ``k`` uses ``eps0 / (1 + eps_decay * k)`` and ``alpha0 / (1 + alpha_decay * k)``;
+    its length and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
+    """
+    cap = n_steps if n_steps > 0 else max_steps + 1
+    buf_s = np.zeros(cap + 1, dtype=np.int64)
+    buf_a = np.zeros(cap + 1, dtype=np.int64)
+    buf_r = np.zeros(cap + 1, dtype=np.float64)
+    if alg != 1:
+        buf_s = buf_s[:cap]
+        buf_a = buf_a[:cap]
+    n_starts = starts.shape[0]
+    steps_total = 0
+    for i in range(n_episodes):
+        k = episode0 + i
+        eps = eps0 / (1.0 + eps_decay * k)
+        alpha = alpha0 / (1.0 + alpha_decay * k)
+        s = starts[int(next_u01(rs) * n_starts)]
+        if alg == 1:
+            t, ret = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, alpha,
+                                          n_steps, gamma, max_steps, rs, buf_s, buf_a, buf_r)
+        else:
+            t, ret = _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, alpha,
+                                           alg, trace_kind, n_steps, lam, gamma, max_steps, rs,
+                                           buf_s, buf_a)
+        out_steps[i] = t
+        out_returns[i] = ret
+        steps_total += t
+    return steps_total
+
+
+run_block_jit = njit(cache=True, nogil=True)(run_block)
+"""The compiled :func:`run_block` (numba, cached on disk after the first compile)."""
+
+
+@register_jitable
+def score_greedy(q: np.ndarray, states: np.ndarray, mask: np.ndarray, bad: np.ndarray) -> float:
+    """% of ``states`` whose greedy actions of ``q`` (ties included) avoid every ``bad`` action.
+
+    ``mask`` and ``bad`` are bool [len(states), A]: allowed actions, and allowed
+    actions that are not optimal. The compiled twin of :class:`etkb.learner.values.Scorer`.
+    """
+    n = states.shape[0]
+    if n == 0:
+        return 100.0
+    good = 0
+    for i in range(n):
+        s = states[i]
+        best = -np.inf
+        for a in range(q.shape[1]):
+            if mask[i, a] and q[s, a] > best:
+                best = q[s, a]
+        ok = True
+        for a in range(q.shape[1]):
+            if bad[i, a] and q[s, a] == best:
+                ok = False
+                break
+        good += ok
+    return 100.0 * (good / n)  # the order numpy uses: 100 * mean
+
+
+score_greedy_jit = njit(cache=True, nogil=True)(score_greedy)
+"""The compiled :func:`score_greedy`."""

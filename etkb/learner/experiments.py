@@ -1,0 +1,206 @@
+"""The paper's learning experiments (Section 4, Figures 3 and 4) and the all-optimal study.
+
+* :func:`figure3` — the timeline: cumulative episodes against cumulative steps.
+* :func:`figure4` — % optimal (:func:`etkb.learner.values.percent_optimal`) against
+  episodes, one curve per number of steps 1..5, several seeds with a band.
+* :func:`optimal_study` — per configuration and number of steps, the episode at
+  which the greedy policy first becomes all-optimal and whether it stays so.
+
+The pipeline's stage 1-2 (:mod:`etkb.stages.learning`) runs them with the learned
+rules and the comparison with Tables 2-17.
+
+Every function writes CSV and PNG files under ``out`` and returns plain numbers.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..progress import SILENT, Reporter
+from .agents import Agent, AgentConfig
+from .mdp import HalfFieldMDP
+from .values import value_iteration
+
+__all__ = ["PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "CONFIGS", "figure3", "figure4",
+           "optimal_study", "first_all_optimal", "write_csv"]
+
+PAPER = AgentConfig()
+"""The paper's set-up: SARSA(lambda), epsilon 0.1 and alpha 0.1 constant, 4 steps."""
+
+GLIE_Q_LAMBDA = AgentConfig(algorithm="q_lambda", alpha=1.0, epsilon=1.0, epsilon_decay=0.001)
+"""Watkins Q(lambda) with a GLIE schedule: epsilon = 1 / (1 + episode / 1000).
+
+alpha = 1 is exact on this deterministic model (a backup copies its target)."""
+
+GLIE_SARSA = AgentConfig(epsilon=0.3, epsilon_decay=0.001, alpha=0.3)
+"""SARSA(lambda) with epsilon = 0.3 / (1 + episode / 1000): GLIE, constant alpha."""
+
+CONFIGS: dict[str, AgentConfig] = {"paper": PAPER, "glie-q-lambda": GLIE_Q_LAMBDA,
+                                   "glie-sarsa": GLIE_SARSA}
+
+
+@dataclass(frozen=True)
+class AllOptimal:
+    """When one run's greedy policy first became all-optimal, and whether it stayed."""
+
+    episode: int | None
+    """the first scored episode at 100 % optimal (None: never)"""
+    stays: bool
+    """it stayed at 100 % at every later scoring point"""
+    final_percent: float
+
+
+def first_all_optimal(eval_episodes: np.ndarray, eval_percent: np.ndarray) -> AllOptimal:
+    """Read :class:`AllOptimal` off a run's scoring points."""
+    hit = np.flatnonzero(eval_percent >= 100.0)
+    final = float(eval_percent[-1]) if eval_percent.size else float("nan")
+    if hit.size == 0:
+        return AllOptimal(None, False, final)
+    i = int(hit[0])
+    return AllOptimal(int(eval_episodes[i]), bool(np.all(eval_percent[i:] >= 100.0)), final)
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+# -- Figure 3 ------------------------------------------------------------------
+
+
+def figure3(out: Path, *, seed: int = 0, episodes: int = 80_000, config: AgentConfig = PAPER,
+            mdp: HalfFieldMDP | None = None, progress: Reporter = SILENT) -> dict[str, Any]:
+    """The timeline of Figure 3: ``figure3.csv`` (episode, steps, cumulative steps) and PNG."""
+    mdp = mdp or HalfFieldMDP()
+    agent = Agent(mdp, config, np.random.default_rng(seed))
+    with progress.bar(episodes, "Figure 3") as update:
+        stats = agent.run(episodes, on_block=update)
+    cum = np.cumsum(stats.steps)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "figure3.csv", ["episode", "steps", "cumulative_steps"],
+               list(zip(stats.episodes.tolist(), stats.steps.tolist(), cum.tolist(),
+                        strict=True)))
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(cum, stats.episodes, lw=1.2)
+    ax.set_xlabel("cumulative steps")
+    ax.set_ylabel("cumulative episodes")
+    ax.set_title(f"Figure 3: timeline ({config.algorithm}, {config.n_steps} steps, seed {seed})")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "figure3.png", dpi=120)
+    plt.close(fig)
+    early = float(np.mean(stats.steps[: max(1, episodes // 100)]))
+    late = float(np.mean(stats.steps[-max(1, episodes // 100):]))
+    return {"episodes": episodes, "steps": int(cum[-1]) if cum.size else 0,
+            "mean_steps_first_1pct": early, "mean_steps_last_1pct": late,
+            "csv": "figure3.csv", "png": "figure3.png"}
+
+
+# -- Figure 4 ------------------------------------------------------------------
+
+
+def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int = 80_000,
+            config: AgentConfig = PAPER, n_steps: Sequence[int] = (1, 2, 3, 4, 5),
+            eval_every: int = 100, mdp: HalfFieldMDP | None = None, name: str = "figure4",
+            progress: Reporter = SILENT) -> dict[str, Any]:
+    """% optimal against episodes per number of steps; ``<name>.csv``, ``<name>_optimal.csv``, PNG.
+
+    The curve is the mean over ``seeds``, the band their minimum to maximum.
+    """
+    if not seeds:
+        raise ValueError("seeds must name at least one seed, actual value: ()")
+    mdp = mdp or HalfFieldMDP()
+    q_star = value_iteration(mdp, config.gamma)
+    curves: dict[int, np.ndarray] = {}
+    marks: dict[int, list[AllOptimal]] = {}
+    x = np.arange(eval_every, episodes + 1, eval_every)
+    with progress.bar(len(n_steps) * len(seeds) * episodes, name) as update:
+        for n in n_steps:
+            cfg = replace(config, n_steps=n)
+            runs = []
+            marks[n] = []
+            for seed in seeds:
+                agent = Agent(mdp, cfg, np.random.default_rng([seed, n]))
+                st = agent.run(episodes, eval_every=eval_every, q_star=q_star, on_block=update)
+                runs.append(st.eval_percent)
+                marks[n].append(first_all_optimal(st.eval_episodes, st.eval_percent))
+            curves[n] = np.vstack(runs)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for n, c in curves.items():
+        for j, ep in enumerate(x.tolist()):
+            col = c[:, j]
+            rows.append([n, ep, float(col.mean()), float(col.min()), float(col.max())])
+    write_csv(out / f"{name}.csv", ["n_steps", "episode", "mean_percent", "min_percent",
+                                     "max_percent"], rows)
+    write_csv(out / f"{name}_optimal.csv",
+               ["n_steps", "seed", "first_all_optimal_episode", "stays", "final_percent"],
+               [[n, s, m.episode if m.episode is not None else "", m.stays, m.final_percent]
+                for n in n_steps for s, m in zip(seeds, marks[n], strict=True)])
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for n, c in curves.items():
+        line, = ax.plot(x, c.mean(axis=0), lw=1.3, label=f"{n} steps")
+        ax.fill_between(x, c.min(axis=0), c.max(axis=0), color=line.get_color(), alpha=0.15)
+    ax.set_xlabel("episodes")
+    ax.set_ylabel("% optimal (greedy policy vs Q*)")
+    ax.set_title(f"Figure 4: {config.algorithm}, eps {config.epsilon}"
+                 f"{' decaying' if config.epsilon_decay else ''}, {len(seeds)} seeds")
+    ax.set_ylim(0, 101)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out / f"{name}.png", dpi=120)
+    plt.close(fig)
+    return {"name": name, "config": asdict(config), "episodes": episodes, "seeds": list(seeds),
+            "per_n_steps": {str(n): _summary(marks[n], curves[n]) for n in n_steps},
+            "csv": f"{name}.csv", "optimal_csv": f"{name}_optimal.csv", "png": f"{name}.png"}
+
+
+def _summary(marks: list[AllOptimal], curve: np.ndarray) -> dict[str, Any]:
+    reached = [m.episode for m in marks if m.episode is not None]
+    stayed = [m.episode for m in marks if m.episode is not None and m.stays]
+    return {
+        "runs": len(marks),
+        "reached_all_optimal": len(reached),
+        "stayed_all_optimal": len(stayed),
+        "median_first_all_optimal": float(np.median(stayed)) if stayed else None,
+        "max_first_all_optimal": max(stayed) if stayed else None,
+        "final_percent_mean": float(curve[:, -1].mean()),
+        "final_percent_min": float(curve[:, -1].min()),
+    }
+
+
+def optimal_study(out: Path, *, seeds: Sequence[int] = tuple(range(20)),
+                  episodes: int = 80_000, glie_episodes: int = 20_000,
+                  configs: dict[str, AgentConfig] | None = None, eval_every: int = 100,
+                  progress: Reporter = SILENT) -> dict[str, Any]:
+    """Figure 4 for each configuration of :data:`CONFIGS` (the paper's and the GLIE ones)."""
+    configs = CONFIGS if configs is None else configs
+    result = {}
+    for key, cfg in configs.items():
+        n_ep = episodes if key == "paper" else glie_episodes
+        result[key] = figure4(out, seeds=seeds, episodes=n_ep, config=cfg,
+                              eval_every=eval_every, name=f"figure4_{key}", progress=progress)
+    (out / "optimal_study.json").write_text(json.dumps(result, indent=2) + "\n")
+    return result

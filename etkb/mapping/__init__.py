@@ -1,0 +1,1 @@
+"""Continuous positions to place homes: field geometry, the grid, fuzzy clustering, Figure 6."""

@@ -1,0 +1,242 @@
+"""The paper's Figure 6 on data whose truth is known, and the camera-frame case.
+
+:func:`ari_vs_queries` scores every mapping method by the adjusted Rand index
+(scikit-learn's ``adjusted_rand_score``) against the true homes of a synthetic field
+sample (:func:`etkb.mapping.synthetic.field_sample`), over seeds, for a range of
+pairwise-query budgets. Methods that ask no queries score the same at every budget.
+The query-using methods are MPCK-means with Explore & Consolidate queries, MPCK-means
+with random pairs, and MKFC started from the E&C neighbourhoods' centroids (a variant
+of ours: the paper does not say how its method uses queries).
+
+:func:`camera_frame` scores the methods on the same kind of sample seen through an
+uncalibrated camera (:func:`etkb.mapping.synthetic.random_camera`): there the fixed grid
+needs a calibration it does not have, and clustering plus the projective matching of
+:func:`etkb.mapping.clustering.match_homes` recovers the homes.
+
+:func:`reproduce_stage` writes both as CSV and PNG files and returns the headline
+numbers computed in the run.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from sklearn.metrics import adjusted_rand_score
+
+from ..progress import SILENT, Reporter
+from .clustering import MPCK, ClusterMapper, method
+from .fuzzy import MultipleKernelFCM
+from .geometry import RCSS, HalfField
+from .grid import GridMapper
+from .mpck import explore_consolidate, random_queries, truth_oracle
+from .synthetic import field_sample, random_camera
+
+__all__ = ["Score", "ari_vs_queries", "camera_frame", "summarise", "FIXED_METHODS", "QUERY_METHODS"]
+
+FIXED_METHODS = ("grid", "kmeans", "ward", "fcm", "mkfc")
+"""Methods that use no queries (k-means with 10 restarts)."""
+QUERY_METHODS = ("mpck_ec", "mpck_random", "mkfc_ec")
+"""Methods whose result depends on the query budget."""
+
+LABELS = {
+    "grid": "fixed grid (ceiling)", "kmeans": "k-means x10", "ward": "hierarchical (ward)",
+    "fcm": "fuzzy c-means", "mkfc": "MKFC (the paper's method)",
+    "mpck_ec": "MPCK-means, E&C queries", "mpck_random": "MPCK-means, random queries",
+    "mkfc_ec": "MKFC seeded by E&C",
+}
+
+
+@dataclass(frozen=True)
+class Score:
+    """One method's score on one sample."""
+
+    method: str
+    queries: int
+    seed: int
+    ari: float
+    accuracy: float
+    """fraction of points mapped to their true home (after matching clusters to homes)"""
+
+
+def _score(name: str, queries: int, seed: int, truth: NDArray[np.int64],
+           labels: NDArray[np.int64], homes: NDArray[np.int64]) -> Score:
+    return Score(name, queries, seed, float(adjusted_rand_score(truth, labels)),
+                 float((homes == truth).mean()))
+
+
+def _fixed(name: str, X: NDArray[np.float64], seed: int,
+           geometry: HalfField) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    if name == "grid":
+        homes = GridMapper(geometry).map(X)[0]
+        return homes, homes
+    mapper = ClusterMapper(method(name, seed=seed), geometry).fit(X)
+    return mapper.clusterer.labels_, mapper.fitted_homes()
+
+
+def ari_vs_queries(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
+                   queries: Sequence[int] = (0, 25, 50, 100, 150, 200, 300),
+                   geometry: HalfField = RCSS, methods: Sequence[str] = FIXED_METHODS
+                   + QUERY_METHODS, progress: Reporter = SILENT) -> list[Score]:
+    """Score ``methods`` on ``field_sample(n, seed=s)`` for each seed and query budget."""
+    unknown = set(methods) - set(FIXED_METHODS) - set(QUERY_METHODS)
+    if unknown:
+        raise ValueError(f"methods must be among {FIXED_METHODS + QUERY_METHODS}, "
+                         f"actual value: {sorted(unknown)}")
+    if any(not isinstance(q, int) or q < 0 for q in queries):
+        raise ValueError(f"queries must be whole numbers >= 0, actual value: {list(queries)}")
+    scores: list[Score] = []
+    for seed in seeds:
+        t0 = time.perf_counter()
+        data = field_sample(n, seed=seed, geometry=geometry)
+        X, truth = data.points, data.truth
+        for name in methods:
+            if name in FIXED_METHODS:
+                labels, homes = _fixed(name, X, seed, geometry)
+                scores += [_score(name, q, seed, truth, labels, homes) for q in queries]
+        oracle = truth_oracle(truth)
+        for q in queries:
+            ec = explore_consolidate(X, geometry.n_homes, q, oracle, seed=seed)
+            for name in methods:
+                if name == "mpck_ec" or name == "mpck_random":
+                    cons = ec if name == "mpck_ec" else random_queries(len(X), q, oracle, seed=seed)
+                    mapper = ClusterMapper(MPCK(cons, geometry.n_homes, seed=seed), geometry)
+                    mapper.fit(X)
+                    scores.append(_score(name, q, seed, truth, mapper.clusterer.labels_,
+                                         mapper.fitted_homes()))
+                elif name == "mkfc_ec":
+                    seeds_xy = np.array([X[list(h)].mean(0) for h in ec.neighbourhoods]) \
+                        if ec.neighbourhoods else None
+                    mk = MultipleKernelFCM(geometry.n_homes, seed=seed, init_centres=seeds_xy)
+                    mapper = ClusterMapper(mk, geometry).fit(X)
+                    scores.append(_score(name, q, seed, truth, mk.labels_,
+                                         mapper.fitted_homes()))
+        progress.say(f"figure 6: seed {seed} done in {time.perf_counter() - t0:.1f} s")
+    return scores
+
+
+def summarise(scores: Sequence[Score],
+              field: str = "ari") -> dict[str, dict[int, tuple[float, float]]]:
+    """``{method: {queries: (mean, std over seeds)}}`` of ``field`` (``ari`` or ``accuracy``)."""
+    groups: dict[str, dict[int, list[float]]] = {}
+    for s in scores:
+        groups.setdefault(s.method, {}).setdefault(s.queries, []).append(getattr(s, field))
+    return {m: {q: (float(np.mean(v)), float(np.std(v))) for q, v in sorted(by_q.items())}
+            for m, by_q in groups.items()}
+
+
+def camera_frame(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
+                 geometry: HalfField = RCSS,
+                 methods: Sequence[str] = ("kmeans", "ward", "fcm", "mkfc"),
+                 progress: Reporter = SILENT) -> list[Score]:
+    """Score the grid and clustering methods on positions seen through a random camera.
+
+    ``grid_calibrated`` is the grid given the true calibration (not available in
+    practice: the reference), ``grid_bbox`` the grid after stretching the image's
+    bounding box of the points onto the field (a naive calibration), and each
+    clustering method clusters the pixels and matches clusters to homes with a
+    projective fit (:func:`etkb.mapping.clustering.match_homes`).
+    """
+    out: list[Score] = []
+    rot = np.array([[0.0, -1.0], [1.0, 0.0]])
+    for seed in seeds:
+        data = field_sample(n, seed=seed, geometry=geometry)
+        cam = random_camera(seed, geometry)
+        px = cam.to_image(data.points)
+        grid = GridMapper(geometry, outside="clip")
+        h = grid.map(cam.to_field(px))[0]
+        out.append(_score("grid_calibrated", 0, seed, data.truth, h, h))
+        turned = px @ rot.T
+        lo, hi = turned.min(0), turned.max(0)
+        box = (turned - lo) / (hi - lo) * [geometry.length, geometry.width] \
+            + [0.0, -geometry.width / 2]
+        h = grid.map(box)[0]
+        out.append(_score("grid_bbox", 0, seed, data.truth, h, h))
+        for name in methods:
+            mapper = ClusterMapper(method(name, seed=seed), geometry,
+                                   transform="projective").fit(px)
+            homes = mapper.fitted_homes()
+            # ARI of the homes, not the raw clusters: the matching is part of the method.
+            out.append(_score(name, 0, seed, data.truth, homes, homes))
+        progress.say(f"camera frame: seed {seed} done")
+    return out
+
+
+def write_scores(path: Path, scores: Sequence[Score]) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "queries", "seed", "ari", "accuracy"])
+        for s in scores:
+            w.writerow([s.method, s.queries, s.seed, f"{s.ari:.6f}", f"{s.accuracy:.6f}"])
+
+
+def write_summary(path: Path, scores: Sequence[Score]) -> None:
+    ari, acc = summarise(scores, "ari"), summarise(scores, "accuracy")
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "queries", "ari_mean", "ari_std", "accuracy_mean", "accuracy_std"])
+        for m, by_q in ari.items():
+            for q, (mean, std) in by_q.items():
+                am, asd = acc[m][q]
+                w.writerow([m, q, f"{mean:.4f}", f"{std:.4f}", f"{am:.4f}", f"{asd:.4f}"])
+
+
+def plot_figure6(scores: Sequence[Score], path: Path, *, title: str) -> None:
+    """ARI against number of queries: mean line and a band of one standard deviation."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    summary = summarise(scores)
+    fig, ax = plt.subplots(figsize=(9.5, 4.8), dpi=120)
+    styles = {"grid": ("k", "--"), "kmeans": ("tab:blue", "-"), "ward": ("tab:green", "-"),
+              "fcm": ("tab:purple", "-"), "mkfc": ("tab:red", "-"),
+              "mpck_ec": ("tab:orange", "-"), "mpck_random": ("tab:orange", ":"),
+              "mkfc_ec": ("tab:red", ":")}
+    for m, by_q in summary.items():
+        q = np.array(list(by_q))
+        mean = np.array([v[0] for v in by_q.values()])
+        std = np.array([v[1] for v in by_q.values()])
+        colour, ls = styles.get(m, ("grey", "-"))
+        ax.plot(q, mean, ls, color=colour, marker="o" if m in QUERY_METHODS else None,
+                ms=3, label=LABELS.get(m, m))
+        # The fixed methods' bands span the whole plot: keep them faint.
+        ax.fill_between(q, mean - std, mean + std, color=colour,
+                        alpha=0.15 if m in QUERY_METHODS else 0.05)
+    ax.set_xlabel("number of pairwise queries")
+    ax.set_ylabel("adjusted Rand index (mean ± std over seeds)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_camera(scores: Sequence[Score], path: Path) -> None:
+    """Bar chart: fraction of points in their true home, field frame vs camera frame."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    acc = summarise(scores, "accuracy")
+    names = list(acc)
+    means = [acc[m][0][0] for m in names]
+    stds = [acc[m][0][1] for m in names]
+    fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=120)
+    ax.bar(range(len(names)), means, yerr=stds, color="tab:blue", alpha=0.8, capsize=3)
+    ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=8)
+    ax.set_ylabel("points in their true home")
+    ax.set_ylim(0, 1)
+    ax.set_title("Uncalibrated camera frame: positions in pixels", fontsize=10)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,113 @@
+"""The fourth stage for the one-command pipeline: a match to watch and the comparison.
+
+:func:`reproduce_stage` plays the seeded demonstration match (``replay.html``,
+``match.json``, and one tick of it drawn as ``figure5.png``) and compares the
+knowledge base with the baselines against every rival line-up (``comparison.md``
+and ``comparison.json``). Every number it returns was measured in that run.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from ..match.compare import Comparison, compare, comparison_table
+from ..match.figure5 import draw_tick, telling_tick
+from ..match.play import KINDS, SCENARIOS, play_match, write_match
+from ..match.sim import MatchConfig
+from ..progress import SILENT, Reporter
+
+__all__ = ["reproduce_stage"]
+
+DEMO_TICKS, DEMO_TEAMMATES, DEMO_SCENARIO = 600, 1, "mixed"
+"""The demonstration match: 60 s of play, striker and one teammate against the mixed line-up."""
+FULL_MATCHES, FULL_TICKS = 300, 200
+"""The comparison of a default run: per line-up, matches of 200 ticks for every decider."""
+QUICK_MATCHES, QUICK_TICKS, QUICK_DEMO_TICKS = 12, 100, 150
+"""The comparison and the match of a quick run (seconds)."""
+
+PAPER_CLAIM = ("no figures; \"online experience and high decision-making power in the face of "
+               "new situations\" (Section 5)")
+
+
+def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT
+                    ) -> dict[str, Any]:
+    """Play the demonstration match and the comparison under ``out``; return what they measured."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    demo_ticks = QUICK_DEMO_TICKS if quick else DEMO_TICKS
+    matches = QUICK_MATCHES if quick else FULL_MATCHES
+    ticks = QUICK_TICKS if quick else FULL_TICKS
+
+    config = MatchConfig(ticks=demo_ticks, rivals=SCENARIOS[DEMO_SCENARIO],
+                         teammates=DEMO_TEAMMATES)
+    kb_path = out / "kb.sqlite"
+    if kb_path.exists():
+        kb_path.unlink()  # a fresh knowledge base: the same seed plays the same match
+    with progress.bar(demo_ticks, "match") as update:
+        run = play_match(seed, decider="kb", config=config, kb_path=kb_path, progress=update)
+    paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO}, seed {seed})")
+    assert run.log is not None
+    draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
+
+    comparisons: list[Comparison] = []
+    names = sorted(SCENARIOS)
+    with progress.bar(matches * len(KINDS) * len(names), "comparison") as update:
+        for name in names:
+            comparisons.append(compare(matches, seed=seed, scenario=name,
+                                       config=MatchConfig(ticks=ticks, rivals=SCENARIOS[name]),
+                                       progress=update))
+    command = f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
+    md = [f"`{command}`", ""]
+    for c in comparisons:
+        md += [f"**{c.scenario}** ({', '.join(c.config.rivals)}; {c.matches} matches of "
+               f"{c.config.ticks} ticks)", "", comparison_table(c), ""]
+    (out / "comparison.md").write_text("\n".join(md))
+    (out / "comparison.json").write_text(json.dumps(
+        {"command": command, "comparisons": [c.as_dict() for c in comparisons]}, indent=2) + "\n")
+
+    r = run.result
+    headline: list[dict[str, Any]] = [
+        {"what": f"demo match (seed {seed}, {demo_ticks} ticks, {DEMO_SCENARIO} line-up): "
+                 "goals / attacks",
+         "ours": f"{r.goals} / {r.attacks}", "paper": "a small match (Figure 5)"},
+        {"what": "demo match: knowledge base hits / misses (of them loops); rules before → "
+                 "after",
+         "ours": f"{r.hits} / {r.misses} ({r.loops}); {run.kb_rules_before} → "
+                 f"{run.kb_rules_after}",
+         "paper": "new traces that reach the goal are added (Section 4, third stage)"},
+    ]
+    rates: dict[str, dict[str, float]] = {}
+    for c in comparisons:
+        rates[c.scenario] = {row.decider: round(row.goal_rate, 4) for row in c.rows}
+        kb, straight, rnd = c.row("kb"), c.row("straight"), c.row("random")
+        headline.append({
+            "what": f"{c.scenario} ({', '.join(c.config.rivals)}): goal rate kb / engine only / "
+                    f"straight / random ({c.matches} matches)",
+            "ours": " / ".join(f"{c.row(k).goal_rate:.3f}" for k in KINDS),
+            "paper": PAPER_CLAIM})
+        headline.append({
+            "what": f"{c.scenario}: collisions with occupied homes per match, kb / straight / "
+                    "random",
+            "ours": f"{kb.collisions_per_match:.2f} / {straight.collisions_per_match:.2f} / "
+                    f"{rnd.collisions_per_match:.2f}",
+            "paper": "obstacle avoidance (Section 4, second stage)"})
+        headline.append({
+            "what": f"{c.scenario}: KB hits / misses (of them loops), rules learned (of them on "
+                    "a loop); decisions with no legal move without learning",
+            "ours": f"{kb.hits} / {kb.misses} ({kb.loops}), {kb.learned} ({kb.loops_learned}); "
+                    f"{c.row('engine').holds}",
+            "paper": ""})
+    return {
+        "headline": headline,
+        "figures": ["figure5.png"],
+        "artefacts": ["replay.html", "match.json", "comparison.md", "comparison.json", "kb.sqlite"],
+        "goal_rates": rates,
+        "demo": {"goals": r.goals, "attacks": r.attacks, "hits": r.hits, "misses": r.misses,
+                 "loops": r.loops,
+                 "kb_rules_before": run.kb_rules_before, "kb_rules_after": run.kb_rules_after,
+                 "collisions": r.collisions},
+        "comparison_seconds": round(sum(c.seconds for c in comparisons), 2),
+        "files": {k: str(p.relative_to(out)) for k, p in paths.items()},
+    }

@@ -1,1 +1,0 @@
-"""Rule files shipped with etkb: the paper's Tables 2-17 (``paper/tables.etr``) and errata."""
