@@ -1,0 +1,1 @@
+"""The RoboCup Soccer Simulator 2D: its protocol, clients, scenarios, and the KB player."""
