@@ -6,7 +6,11 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: run test lint typecheck bench clean
+RCSS_TARBALL ?= ../shared/vendor/rcssserver-19.0.0.tar.gz
+RCSS_CACHE ?= .cache/rcssserver
+RCSS_BIN := $(RCSS_CACHE)/build/rcssserver
+
+.PHONY: run test lint typecheck bench clean rcssserver
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -30,3 +34,17 @@ bench: $(VENV)/.installed
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info
+
+# The RoboCup Soccer Simulator 2D server, built once from the upstream release tarball
+# into a git-ignored cache (see docs/rcss.md). Never copies the server's source into
+# the repository; the build folder lives outside the unpacked source.
+rcssserver: $(RCSS_BIN)
+
+$(RCSS_BIN):
+	@test -f '$(RCSS_TARBALL)' || { echo "rcssserver: no tarball at $(RCSS_TARBALL) (set RCSS_TARBALL=...)"; exit 2; }
+	rm -rf '$(RCSS_CACHE)/src' '$(RCSS_CACHE)/build'
+	mkdir -p '$(RCSS_CACHE)/src' '$(RCSS_CACHE)/build'
+	tar -xzf '$(RCSS_TARBALL)' -C '$(RCSS_CACHE)/src' --strip-components=1
+	cd '$(RCSS_CACHE)/build' && cmake -DCMAKE_BUILD_TYPE=Release ../src >cmake.log
+	$(MAKE) -C '$(RCSS_CACHE)/build' -j2 RCSSServer >'$(RCSS_CACHE)/make.log'
+	@echo "rcssserver built: $(RCSS_BIN)"
