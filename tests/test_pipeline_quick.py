@@ -1,11 +1,31 @@
 """The real pipeline, every stage, on the quick budget, through the CLI."""
 
 import json
+from pathlib import Path
+from typing import Any
 
 from click.testing import CliRunner
 
 from etkb.cli import cli
 from etkb.stages.pipeline import STAGES
+
+GOLDEN = Path(__file__).parent / "data" / "reproduce_quick_seed0.json"
+"""What ``etkb reproduce --quick --seed 0`` measured before the package was laid out
+in layers, less its timings: a refactoring must give the same numbers."""
+
+TIMING_KEYS = {"seconds", "comparison_seconds", "timing", "decide_median_us"}
+
+
+def measured(value: Any) -> Any:
+    """A pipeline summary without its timings (keys, and headline rows of speed)."""
+    if isinstance(value, dict):
+        return {k: measured(v) for k, v in value.items()
+                if k not in TIMING_KEYS and not k.endswith(("_seconds", "_per_s"))}
+    if isinstance(value, list):
+        return [measured(v) for v in value
+                if not (isinstance(v, dict) and "µs" in str(v.get("what", ""))
+                        or isinstance(v, dict) and "per second" in str(v.get("what", "")))]
+    return value
 
 
 def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):
@@ -25,6 +45,9 @@ def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):
     # numbers come from this run: the paper's rows, counted from the transcription
     language = summary["stages"]["language"]
     assert language["rows"] == 211 and language["count_column_total"] == 761
+    # the same numbers as before the package was laid out in layers, timings aside
+    golden = json.loads(GOLDEN.read_text(encoding="utf-8"))
+    assert measured(json.loads(json.dumps(summary))) == golden
 
 
 def test_reproduce_refuses_a_negative_seed():
