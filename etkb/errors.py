@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-__all__ = ["EtkbError", "RuleSyntaxError", "KnowledgeBaseError", "SchemaVersionError"]
+__all__ = ["EtkbError", "RuleSyntaxError", "KnowledgeBaseError", "SchemaVersionError",
+           "UnreadableFileError", "OutputConflictError"]
 
 
 class EtkbError(Exception):
@@ -58,3 +59,13 @@ class KnowledgeBaseError(EtkbError, RuntimeError):
 
 class SchemaVersionError(KnowledgeBaseError):
     """A knowledge base written by a newer etkb than this one."""
+
+
+class UnreadableFileError(EtkbError, OSError):
+    """An input etkb refuses to read: not a regular file (a FIFO, a device, a folder)
+    or larger than the limit for its kind. ``str()`` names the file."""
+
+
+class OutputConflictError(EtkbError, FileExistsError):
+    """A write or a deletion refused because the file is not etkb's to change: it exists
+    in an output folder and etkb did not write it, or it is not a regular file."""

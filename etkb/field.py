@@ -31,7 +31,16 @@ from functools import cached_property
 
 import networkx as nx
 
-__all__ = ["Field", "DEFAULT_FIELD"]
+__all__ = ["Field", "DEFAULT_FIELD", "MAX_FIELD_HOMES"]
+
+MAX_FIELD_HOMES = 256
+"""The most place homes a field may have (16 x 16; the paper's field has 16).
+
+Every command meets a field through :class:`Field`, so this one check bounds them
+all: a rule file's header (lint E103), ``kb init --field``, a knowledge base's
+recorded field, ``mirror`` and ``symmetry``. Work grows with the square of the
+homes (every robot/ball condition), so the bound keeps ``kb stats`` and
+``lint --coverage`` to a fraction of a second and a few MB."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +61,9 @@ class Field:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 2:
                 raise ValueError(f"{name} must be a whole number >= 2, actual value: {value!r}")
+        if self.width * self.height > MAX_FIELD_HOMES:
+            raise ValueError(f"a {self.width}x{self.height} field has more than {MAX_FIELD_HOMES}"
+                             f" place homes, the most etkb handles")
         if self.goal_homes is not None:
             goals = tuple(self.goal_homes)
             if not goals:

@@ -1,12 +1,41 @@
-"""Files as users see them: the paths etkb shows and stores."""
+"""Files as users see them: the paths etkb shows, how it reads and how it writes.
+
+Three promises live here, so that every command keeps them the same way:
+
+* **Reads are bounded.** :func:`read_bounded` reads only regular files (a FIFO, a
+  device or a folder is refused before a byte is read, so ``/dev/zero`` or a pipe
+  with no writer can neither fill memory nor hang) and at most a given size.
+* **Writes are atomic.** :func:`atomic_write` and :func:`atomic_open` write a
+  temporary file in the same folder, flush and fsync it, and rename it over the
+  target: a reader, or a process killed at any moment, sees the old file or the
+  new one, never a partial one. The target's permissions are kept.
+* **etkb never overwrites or deletes what it did not create.** Inside an
+  :class:`OutputFolder` (every ``--out``), etkb keeps a list of the files it wrote,
+  ``.etkb-files.json``. It writes beside any other file without touching it, and
+  refuses, with a message naming the file, to write over or delete a file that is
+  not on that list.
+"""
 
 from __future__ import annotations
 
+import contextvars
+import json
+import os
+import stat
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import IO, Any
 
+from .errors import OutputConflictError, UnreadableFileError
 from .rules import RULES_DIR
 
-__all__ = ["display_path"]
+__all__ = ["display_path", "read_bounded", "atomic_write", "atomic_open", "OutputFolder",
+           "claim", "discard", "MANIFEST"]
+
+MANIFEST = ".etkb-files.json"
+"""The list of files etkb wrote in an output folder (relative paths, JSON)."""
 
 
 def display_path(path: str | Path) -> str:
@@ -25,3 +54,297 @@ def display_path(path: str | Path) -> str:
         if resolved.is_relative_to(root):
             return prefix + resolved.relative_to(root).as_posix()
     return str(path)
+
+
+# -- reading ------------------------------------------------------------------------
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def read_bounded(path: str | Path, limit: int, *, what: str = "file") -> bytes:
+    """The bytes of the regular file ``path``, refusing more than ``limit`` bytes.
+
+    The file is opened without blocking (a FIFO with no writer would otherwise
+    hang the open) and checked with ``fstat`` before anything is read; at most
+    ``limit + 1`` bytes are ever read, so a file that grows while being read is
+    refused too. Raises :class:`~etkb.errors.UnreadableFileError` (an ``OSError``)
+    naming the file, or the ``OSError`` of the open (no such file, permission).
+    """
+    name = os.fspath(path)
+    fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise UnreadableFileError(f"{name}: {_kind(info.st_mode)}, not a regular {what}; "
+                                      f"etkb reads only regular files")
+        if info.st_size > limit:
+            raise UnreadableFileError(f"{name}: {_size(info.st_size)}, larger than the "
+                                      f"{_size(limit)} a {what} may have")
+        os.set_blocking(fd, True)
+        chunks, total = [], 0
+        while total <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+    finally:
+        os.close(fd)
+    if total > limit:
+        raise UnreadableFileError(f"{name}: larger than the {_size(limit)} a {what} may have")
+    return b"".join(chunks)
+
+
+def _size(n: int) -> str:
+    return f"{n / (1024 * 1024):.0f} MB" if n >= 1024 * 1024 else f"{n:,} bytes"
+
+
+# -- writing ------------------------------------------------------------------------
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _target(path: str | Path) -> Path:
+    """Where a write to ``path`` lands: through a symbolic link to its target."""
+    p = Path(path)
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
+@contextmanager
+def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "utf-8",
+                newline: str | None = None) -> Iterator[IO[Any]]:
+    """A file handle whose contents replace ``path`` atomically when the block ends.
+
+    The data goes to a temporary file in the same folder; on a clean exit it is
+    flushed, fsynced and renamed over ``path`` (the folder is fsynced too). If the
+    block raises, or the process dies, ``path`` is untouched and the temporary file
+    is removed (or, after a kill, left as a hidden ``.NAME.*.tmp`` beside it). An
+    existing file keeps its permissions; a new one gets the umask's. Refuses a
+    target that is read-only or not a regular file. Inside an
+    :class:`OutputFolder`, the target is first claimed (:func:`claim`).
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode must be 'w' or 'wb', actual value: {mode!r}")
+    target = _target(path)
+    claim(target)
+    try:
+        info: os.stat_result | None = os.stat(target)
+    except FileNotFoundError:
+        info = None
+    if info is not None:
+        if not stat.S_ISREG(info.st_mode):
+            raise OutputConflictError(f"{target}: {_kind(info.st_mode)}; etkb writes only "
+                                      "regular files")
+        if not os.access(target, os.W_OK):
+            raise PermissionError(13, "the file is read-only; not changed", str(target))
+    permissions = stat.S_IMODE(info.st_mode) if info is not None else 0o666 & ~_umask()
+    folder = target.parent
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        binary = mode == "wb"
+        with os.fdopen(fd, mode, **({} if binary else {"encoding": encoding,
+                                                       "newline": newline})) as handle:
+            yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, permissions)
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    _fsync_folder(folder)
+
+
+def _fsync_folder(folder: Path) -> None:
+    # The rename is durable only once the folder's entry is on disk; some file
+    # systems cannot open a folder for that, which costs durability, not atomicity.
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path: str | Path, data: str | bytes, *, encoding: str = "utf-8") -> Path:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_open`); returns ``path``."""
+    if isinstance(data, bytes):
+        with atomic_open(path, "wb") as handle:
+            handle.write(data)
+    else:
+        with atomic_open(path, "w", encoding=encoding, newline="") as handle:
+            handle.write(data)
+    return Path(path)
+
+
+# -- output folders -------------------------------------------------------------------
+
+_ACTIVE: contextvars.ContextVar[tuple[OutputFolder, ...]] = contextvars.ContextVar(
+    "etkb_output_folders", default=())
+
+
+class OutputFolder:
+    """A folder etkb writes a run's files into (``--out``), never touching others' files.
+
+    Used as a context manager around the run: while it is active, every
+    :func:`atomic_write` under the folder, and every :func:`claim` (before a
+    knowledge base is created, a figure saved), checks the target against the
+    folder's list of files etkb wrote there (``.etkb-files.json``): a file that
+    exists and is not on the list is refused with :class:`OutputConflictError`,
+    before a byte of it changes; one that is on the list, or new, is added to the
+    list and written. :func:`discard` deletes only files on the list. Files etkb
+    did not write stay byte-identical.
+
+    >>> import tempfile
+    >>> root = Path(tempfile.mkdtemp())
+    >>> _ = (root / "notes.txt").write_text("mine")
+    >>> with OutputFolder(root):
+    ...     _ = atomic_write(root / "report.md", "etkb's")
+    ...     atomic_write(root / "notes.txt", "overwritten?")
+    Traceback (most recent call last):
+    ...
+    etkb.errors.OutputConflictError: ...notes.txt: exists and was not written by etkb ...
+    >>> (root / "notes.txt").read_text()
+    'mine'
+    """
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self._files: set[str] | None = None
+        self._token: contextvars.Token[tuple[OutputFolder, ...]] | None = None
+
+    def __enter__(self) -> OutputFolder:
+        if self.root.exists() and not self.root.is_dir():
+            raise OutputConflictError(f"{self.root}: exists and is not a folder")
+        self.root.mkdir(parents=True, exist_ok=True)
+        self._files = self._load()
+        self._token = _ACTIVE.set((*_ACTIVE.get(), self))
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._token is not None:
+            _ACTIVE.reset(self._token)
+            self._token = None
+
+    @property
+    def manifest(self) -> Path:
+        return self.root / MANIFEST
+
+    def _load(self) -> set[str]:
+        if not self.manifest.exists():
+            return set()
+        try:
+            data = json.loads(read_bounded(self.manifest, 16 * 1024 * 1024, what="file list"))
+            files = data["files"]
+            if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+                raise TypeError
+        except (ValueError, KeyError, TypeError):
+            raise OutputConflictError(
+                f"{self.manifest}: not etkb's list of the files it wrote here; etkb will not "
+                "write into this folder (choose another --out)") from None
+        return set(files)
+
+    def _relative(self, path: Path) -> str | None:
+        try:
+            return Path(os.path.abspath(path)).relative_to(
+                Path(os.path.abspath(self.root))).as_posix()
+        except ValueError:
+            return None
+
+    def owns(self, path: str | Path) -> bool:
+        """True when etkb wrote ``path`` in this folder (it is on the list)."""
+        rel = self._relative(Path(path))
+        return rel is not None and rel in (self._files or set())
+
+    def claim(self, path: str | Path) -> Path:
+        """Take ``path`` (under the folder) for etkb: refuse a file etkb did not write."""
+        p = Path(path)
+        rel = self._relative(p)
+        if rel is None or rel == MANIFEST:
+            if rel == MANIFEST:
+                raise OutputConflictError(f"{p}: etkb's own list of files; not written over")
+            return p
+        files = self._files if self._files is not None else self._load()
+        if rel in files:
+            return p
+        if os.path.lexists(p):
+            raise OutputConflictError(
+                f"{p}: exists and was not written by etkb in {self.root}; etkb never overwrites "
+                "or deletes a file it did not create (move it away, or choose another --out)")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        files.add(rel)
+        self._files = files
+        self._save()
+        return p
+
+    def discard(self, path: str | Path) -> None:
+        """Delete ``path`` (and an SQLite file's ``-wal``/``-shm``) if etkb wrote it."""
+        p = Path(path)
+        if not os.path.lexists(p):
+            return
+        if not self.owns(p):
+            raise OutputConflictError(
+                f"{p}: exists and was not written by etkb in {self.root}; etkb never overwrites "
+                "or deletes a file it did not create (move it away, or choose another --out)")
+        for extra in (p, Path(f"{p}-wal"), Path(f"{p}-shm"), Path(f"{p}-journal")):
+            try:
+                extra.unlink()
+            except FileNotFoundError:
+                pass
+
+    def _save(self) -> None:
+        text = json.dumps({"written_by": "etkb", "files": sorted(self._files or ())},
+                          indent=1) + "\n"
+        with atomic_open(self.manifest, "w") as handle:
+            handle.write(text)
+
+
+def _folder_of(path: Path) -> OutputFolder | None:
+    for folder in reversed(_ACTIVE.get()):
+        if folder._relative(path) is not None:
+            return folder
+    return None
+
+
+def claim(path: str | Path) -> Path:
+    """Take ``path`` for writing: inside an active :class:`OutputFolder`, refuse a file
+    etkb did not write there; elsewhere (a file the user named) return it unchanged."""
+    p = Path(path)
+    folder = _folder_of(p)
+    if folder is None or Path(os.path.abspath(p)) == Path(os.path.abspath(folder.manifest)):
+        return p
+    return folder.claim(p)
+
+
+def discard(path: str | Path) -> None:
+    """Delete ``path`` if etkb wrote it in the active output folder; else refuse.
+
+    Outside every active output folder nothing is deleted and the call refuses:
+    etkb deletes only what its list says it created.
+    """
+    p = Path(path)
+    folder = _folder_of(p)
+    if folder is None:
+        if os.path.lexists(p):
+            raise OutputConflictError(f"{p}: etkb deletes only files it wrote in an output "
+                                      "folder; not deleted")
+        return
+    folder.discard(p)

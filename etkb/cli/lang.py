@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import click
 
 from ..errors import RuleSyntaxError
-from ..lang.lint import Diagnostic, lint_file, read_rule_bytes
-from ..lang.parser import parse_rule_file
+from ..files import atomic_write
+from ..lang.lint import Diagnostic, lint_file
+from ..lang.parser import parse_rule_file, read_rule_text
 from ..lang.printer import STYLES, format_count, format_rule_file, format_trace
 from ..lang.syntax import Blank, Comment, Entry, RuleFile
 from ..lang.tiers import rule_tiers
@@ -22,16 +22,15 @@ __all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines", "mirro
 
 
 def _read(path: str) -> str:
-    """The text of a rule file; unreadable or non-UTF-8 files are a CLI error."""
+    """The text of a rule file (the shared bounded reader); any failure is a CLI error."""
     try:
-        data = read_rule_bytes(path)
+        return read_rule_text(path)
+    except RuleSyntaxError as err:  # not UTF-8
+        raise click.ClickException(str(err)) from None
     except OSError as err:
-        raise click.ClickException(f"{path}: cannot read the file: {err.strerror or err}") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as err:
         raise click.ClickException(
-            f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+            f"{path}: cannot read the file: {err.strerror}" if err.strerror else str(err)
+        ) from None
 
 
 def _parse(path: str) -> RuleFile:
@@ -88,25 +87,55 @@ def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
 @click.option("--style", type=click.Choice(STYLES), default="paper", show_default=True,
               help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
 def fmt(files: tuple[str, ...], check: bool, style: str) -> None:
-    """Rewrite rule files in canonical form (one space between parts, one blank line at most)."""
-    changed = []
+    """Rewrite rule files in canonical form (one space between parts, one blank line at most).
+
+    Each file is replaced atomically (a kill at any moment leaves the old file or
+    the new one), and only after its new text has been parsed back to the same
+    rules. A file that cannot be read or formatted is named on standard error and
+    left as it was; the others are still formatted, and the exit status is 1.
+    """
+    changed, failed = [], 0
     for path in files:
-        text = _read(path)
         try:
-            rule_file = parse_rule_file(text, path=path)
-        except RuleSyntaxError as err:
-            raise click.ClickException(f"{err}\n(not formatted; run `etkb lint {path}`)") from None
-        canonical = format_rule_file(collapse_blank_lines(rule_file), style)  # type: ignore[arg-type]
-        if canonical == text:
-            continue
-        changed.append(path)
-        if check:
-            click.echo(f"would reformat {path}")
-        else:
-            Path(path).write_text(canonical, encoding="utf-8")
+            text = _read(path)
+            canonical = _canonical(path, text, style)
+            if canonical == text:
+                continue
+            changed.append(path)
+            if check:
+                click.echo(f"would reformat {path}")
+                continue
+            try:
+                atomic_write(path, canonical)
+            except OSError as err:
+                raise click.ClickException(
+                    f"{path}: not formatted, cannot write the file: {err.strerror}"
+                    if err.strerror else f"not formatted: {err}") from None
             click.echo(f"reformatted {path}")
-    if check and changed:
+        except click.ClickException as err:
+            click.echo(f"Error: {err.format_message()}", err=True)
+            failed += 1
+    if failed or (check and changed):
         sys.exit(1)
+
+
+def _canonical(path: str, text: str, style: str) -> str:
+    """The canonical text of a rule file, checked to parse back to the same rules."""
+    try:
+        rule_file = parse_rule_file(text, path=path)
+    except RuleSyntaxError as err:
+        raise click.ClickException(f"{err}\n(not formatted; run `etkb lint {path}`)") from None
+    canonical = format_rule_file(collapse_blank_lines(rule_file), style)  # type: ignore[arg-type]
+    try:
+        again = parse_rule_file(canonical, path=path)
+    except RuleSyntaxError as err:
+        raise click.ClickException(
+            f"{path}: not formatted: the canonical text would not parse ({err.message} at "
+            f"line {err.line}), so the file is left as it is") from None
+    if again.rules != rule_file.rules or again.header != rule_file.header:
+        raise click.ClickException(f"{path}: not formatted: the canonical text would not give "
+                                   "the same rules back, so the file is left as it is")
+    return canonical
 
 
 def show_records(rule_file: RuleFile) -> list[dict[str, object]]:
@@ -186,9 +215,11 @@ def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
         click.echo(text, nl=False)
         return
     try:
-        Path(out).write_text(text, encoding="utf-8")
+        atomic_write(out, text)
     except OSError as err:
-        raise click.ClickException(f"{out}: cannot write the file: {err.strerror or err}") from None
+        raise click.ClickException(
+            f"{out}: cannot write the file: {err.strerror}" if err.strerror else str(err)
+        ) from None
     click.echo(f"wrote {out}", err=True)
 
 

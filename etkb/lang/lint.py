@@ -27,8 +27,10 @@ from typing import Literal
 
 from ..errors import RuleSyntaxError
 from ..field import DEFAULT_FIELD, Field
+from ..field import MAX_FIELD_HOMES as _MAX_FIELD_HOMES
+from ..files import read_bounded
 from .counting import implied_split, paper_count, split_ties, tie_sizes
-from .parser import parse_rule_file
+from .parser import MAX_FILE_BYTES, parse_rule_file, read_rule_text
 from .printer import format_count, format_trace
 from .syntax import Blank, FieldHeader, Home, Joint, Rule, RuleFile, Span
 
@@ -37,20 +39,13 @@ __all__ = ["Severity", "Code", "CODES", "Diagnostic", "lint_text", "lint_file", 
 
 Severity = Literal["error", "warning"]
 
-MAX_FIELD_HOMES = 4096
-"""Largest field a header may declare (a 64 x 64 half field)."""
-
-MAX_FILE_BYTES = 64 * 1024 * 1024
-"""Largest rule file read; more is refused unread (``/dev/zero`` must not hang lint)."""
+MAX_FIELD_HOMES = _MAX_FIELD_HOMES
+"""Largest field a header may declare (:data:`etkb.field.MAX_FIELD_HOMES`)."""
 
 
 def read_rule_bytes(path: str | Path) -> bytes:
     """The bytes of a rule file, refusing more than :data:`MAX_FILE_BYTES` (OSError)."""
-    with open(path, "rb") as handle:
-        data = handle.read(MAX_FILE_BYTES + 1)
-    if len(data) > MAX_FILE_BYTES:
-        raise OSError(f"larger than {MAX_FILE_BYTES // (1024 * 1024)} MB")
-    return data
+    return read_bounded(path, MAX_FILE_BYTES, what="rule file")
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,16 +118,13 @@ def lint_file(path: str | Path, *, coverage: bool = False) -> list[Diagnostic]:
     """Lint a rule file on disk; unreadable or non-UTF-8 files give E002."""
     p = Path(path)
     try:
-        data = read_rule_bytes(p)
+        text = read_rule_text(p)
+    except RuleSyntaxError as err:
+        return [Diagnostic(str(p), err.line, err.column, "E002", err.message)]
     except OSError as err:
-        return [Diagnostic(str(p), 1, 1, "E002", f"cannot read the file: {err.strerror or err}")]
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as err:
-        line = data.count(b"\n", 0, err.start) + 1
-        column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
-        return [Diagnostic(str(p), line, column, "E002",
-                           f"not UTF-8 text ({err.reason} at byte {err.start})")]
+        reason = err.strerror or str(err).removeprefix(f"{p}: ")
+        message = f"cannot read the file: {reason}"
+        return [Diagnostic(str(p), 1, 1, "E002", message)]
     return lint_text(text, str(p), coverage=coverage)
 
 
@@ -224,11 +216,6 @@ def _header_field(rule_file: RuleFile, path: str, out: list[Diagnostic]) -> Fiel
     if not headers:
         return DEFAULT_FIELD
     h = headers[0]
-    if h.width * h.height > MAX_FIELD_HOMES:
-        out.append(Diagnostic(path, *_at(h.span), "E103",
-                              f"a {h.width}x{h.height} field has more than {MAX_FIELD_HOMES} "
-                              "homes; checked against the 4x4 field instead"))
-        return DEFAULT_FIELD
     try:
         return field_of(rule_file)
     except ValueError as err:
@@ -411,15 +398,79 @@ def _check_conditions(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic
                                  f"{_at(ids[rule.id].span)[0]}")
             else:
                 ids[rule.id] = rule
-    by_robot: dict[int, list[Rule]] = {}
+    yield from _duplicates(rules, path)
+    yield from _conflicts(rules, path)
+
+
+def _duplicates(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
+    """W401 once per repeated rule, with the number of copies: linear in the rules."""
+    first: dict[tuple[object, ...], Rule] = {}
+    copies: dict[tuple[object, ...], list[Rule]] = {}
     for rule in rules:
-        by_robot.setdefault(rule.condition.robot, []).append(rule)
-    for group in by_robot.values():
-        for i, first in enumerate(group):
-            for second in group[i + 1:]:
-                d = _pair(first, second, path)
-                if d is not None:
+        key = _identity(rule)
+        if key in first:
+            copies.setdefault(key, []).append(rule)
+        else:
+            first[key] = rule
+    for key, repeats in copies.items():
+        original, second = first[key], repeats[0]
+        more = (f"; {len(repeats)} copies in all, on lines "
+                f"{_lines(repeats)}" if len(repeats) > 1 else "")
+        yield Diagnostic(path, *_at(second.span), "W401",
+                         f"{_name(second)} repeats {_name(original)} (same condition, same "
+                         f"trace){more}", fix="remove it" if len(repeats) == 1 else "remove them")
+
+
+def _identity(rule: Rule) -> tuple[object, ...]:
+    c = rule.condition
+    return (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free), rule.trace)
+
+
+def _lines(rules: list[Rule], shown: int = 5) -> str:
+    lines = [str(_at(r.span)[0]) for r in rules]
+    return ", ".join(lines[:shown]) + (f" and {len(lines) - shown} more"
+                                       if len(lines) > shown else "")
+
+
+def _conflicts(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
+    """E402 and W403: each rule against the earlier rules it may clash with.
+
+    Rules are bucketed by robot, ball home and specificity (only those can clash);
+    inside a bucket, rules with one condition and one trace form a group and only
+    each group's first rule is compared, so repeated rules cost nothing and a rule
+    is reported once per bucket, against the first earlier rule it clashes with.
+    """
+    seen: set[tuple[object, ...]] = set()
+    buckets: dict[tuple[int, int, int], dict[object, list[Rule]]] = {}
+    for rule in rules:
+        key = _identity(rule)
+        if key in seen:
+            continue  # an exact copy: W401's, and it clashes as its original does
+        seen.add(key)
+        c = rule.condition
+        said: set[Diagnostic] = set()  # a merged row meets one earlier row on each ball
+        for ball in dict.fromkeys(c.balls):
+            bucket = buckets.setdefault((c.robot, ball, c.specificity), {})
+            for d in _first_clash(bucket, rule, path):
+                if d not in said:
+                    said.add(d)
                     yield d
+            bucket.setdefault(rule.trace, []).append(rule)
+
+
+def _first_clash(bucket: dict[object, list[Rule]], rule: Rule, path: str
+                 ) -> Iterator[Diagnostic]:
+    # Rules with the same trace never clash; of the others, a general rule clashes
+    # with the first of each trace (every occupancy satisfies both), so the search
+    # ends at once; rules with occupancy conditions look on until a compatible one.
+    for trace, earlier_rules in bucket.items():
+        if trace == rule.trace:
+            continue
+        for earlier in earlier_rules:
+            d = _pair(earlier, rule, path)
+            if d is not None:
+                yield d
+                return
 
 
 def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:

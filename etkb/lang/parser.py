@@ -30,6 +30,7 @@ from lark.tree import Meta
 from lark.visitors import Transformer_NonRecursive
 
 from ..errors import RuleSyntaxError
+from ..files import read_bounded
 from .syntax import (
     Blank,
     Block,
@@ -51,7 +52,8 @@ from .syntax import (
     Trace,
 )
 
-__all__ = ["parse_trace", "parse_rule", "parse_rule_file", "load_rule_file", "grammar_text"]
+__all__ = ["parse_trace", "parse_rule", "parse_rule_file", "load_rule_file", "read_rule_text",
+           "decode_rule_bytes", "grammar_text", "MAX_FILE_BYTES", "MAX_LINE_LENGTH"]
 
 MAX_NUMBER_DIGITS = 9
 """Home numbers and counts longer than this are syntax errors, not huge ints."""
@@ -323,6 +325,8 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
     Raises :class:`~etkb.errors.RuleSyntaxError` at the first syntax error, with
     path, line and column; :mod:`etkb.lang.lint` reports every line's error instead.
     """
+    if text.startswith("\ufeff"):
+        text = text[1:]
     if text.endswith("\n"):
         text = text[:-1]
     _check_line_lengths(text, path)
@@ -330,12 +334,39 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
     return RuleFile(tuple(entries), path)
 
 
-def load_rule_file(path: str | Path) -> RuleFile:
-    """Read and parse a rule file (UTF-8)."""
-    p = Path(path)
+MAX_FILE_BYTES = 8 * 1024 * 1024
+"""Largest rule file (or stored KB text) etkb reads: more is refused unread. Tables
+2-17 take 13 KB; 8 MB holds some 150,000 rules (every condition of the largest field)."""
+
+
+def decode_rule_bytes(data: bytes, path: str | None = None) -> str:
+    """The text of a rule file's bytes: UTF-8, a leading byte-order mark dropped.
+
+    Line ends are left as they are: a line ends at ``\\n`` (``\\r\\n`` is one line
+    end, a lone ``\\r`` is blank space), for the parser and the linter alike.
+    Non-UTF-8 bytes raise :class:`~etkb.errors.RuleSyntaxError` at their line and column.
+    """
     try:
-        text = p.read_text(encoding="utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
         raise RuleSyntaxError(f"not UTF-8 text ({err.reason} at byte {err.start})",
-                              path=str(p)) from None
-    return parse_rule_file(text, path=str(p))
+                              path=path, line=line, column=column) from None
+    return text[1:] if text.startswith("\ufeff") else text
+
+
+def read_rule_text(path: str | Path) -> str:
+    """The text of a rule file: the one reader every command uses.
+
+    Only a regular file of at most :data:`MAX_FILE_BYTES` is read (a FIFO, a device
+    or a folder raises :class:`~etkb.errors.UnreadableFileError`, an ``OSError``,
+    before anything is read); see :func:`decode_rule_bytes` for the decoding.
+    """
+    data = read_bounded(path, MAX_FILE_BYTES, what="rule file")
+    return decode_rule_bytes(data, str(path))
+
+
+def load_rule_file(path: str | Path) -> RuleFile:
+    """Read (:func:`read_rule_text`) and parse a rule file."""
+    return parse_rule_file(read_rule_text(path), path=str(path))
