@@ -152,9 +152,9 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
     folder = target.parent
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
     try:
-        binary = mode == "wb"
-        with os.fdopen(fd, mode, **({} if binary else {"encoding": encoding,
-                                                       "newline": newline})) as handle:
+        handle: IO[Any] = (os.fdopen(fd, "wb") if mode == "wb" else
+                           os.fdopen(fd, "w", encoding=encoding, newline=newline))
+        with handle:
             yield handle
             handle.flush()
             os.fsync(handle.fileno())

@@ -158,4 +158,5 @@ def test_every_option_of_the_rule_file_commands_has_help_text(name):
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
 def test_lint_refuses_an_endless_file_instead_of_hanging(runner):
     result = runner.invoke(cli, ["lint", "/dev/zero"])
-    assert result.exit_code == 1 and "E002 cannot read the file: a character device, not a regular" in result.output
+    assert result.exit_code == 1
+    assert "E002 cannot read the file: a character device, not a regular" in result.output
