@@ -38,6 +38,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..control import BallTrack, carry_position, cell_of, read_robot_home, shot_aim, steer
+from ..control import target_point as _target
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from .deciders import Choice, Decider, View, reset_for_attack
@@ -155,9 +157,6 @@ class MatchResult:
 
 Record = dict[str, Any]
 
-_TURNS = tuple(s * math.radians(a) for a in (20, 40, 60, 80, 100) for s in (1, -1))
-"""Headings tried, in order, when the straight step would enter an occupied home."""
-
 
 class Match:
     """One seeded match: our robots with their deciders against the rivals.
@@ -199,10 +198,7 @@ class Match:
                            if config.keeper_occupies or a.role != "keeper"]
         self.ball = Ball(0.0, 0.0)
         self.centres = [pitch.centre(h) for h in self.field.homes]
-        self._neighbours = {h: sorted(self.field.neighbours(h)) for h in self.field.homes}
-        self._neighbour_sets = {h: frozenset(n) for h, n in self._neighbours.items()}
-        self._ball_home: int | None = None
-        self._ball_from: int | None = None
+        self._track = BallTrack()
 
         self.tick = 0
         self.attack = 0
@@ -236,8 +232,7 @@ class Match:
         else:
             homes = _homes(self.mapper, points)
         ball_home = homes[-1]
-        if ball_home != self._ball_home:
-            self._ball_from, self._ball_home = self._ball_home, ball_home
+        self._track.update(ball_home)
         self._count_collisions(homes)
 
         views: list[View] = []
@@ -296,20 +291,11 @@ class Match:
                     self.ball.owner == i)
 
     def _beside(self, i: int, ball_home: int) -> int:
-        """The home a robot standing in the ball's home is read as standing in.
-
-        The carrier stands in the ball's previous home: in the discrete model a
-        dribble puts the ball in a new home and the robot in the ball's old one.
-        Any other robot (or the carrier before the ball has moved) stands in the
-        neighbour of the ball's home nearest to it.
-        """
-        came = self._ball_from
-        if self.ball.owner == i and came is not None and came in self._neighbour_sets[ball_home]:
-            return came
+        """The home a robot standing in the ball's home is read as standing in
+        (:func:`etkb.control.read_robot_home`)."""
         me = self.ours[i]
-        return min(self._neighbours[ball_home],
-                   key=lambda h: (self.centres[h - 1][0] - me.x) ** 2
-                   + (self.centres[h - 1][1] - me.y) ** 2)
+        return read_robot_home(self.field, self.centres, ball_home, x=me.x, y=me.y,
+                               carrier=self.ball.owner == i, ball_from=self._track.came_from)
 
     def _act(self, i: int, choice: Choice, view: View, events: list[str]) -> str:
         """Carry out one robot's choice; return what it did, in a few words."""
@@ -322,7 +308,7 @@ class Match:
         if kind == "hold":
             return "stays: no legal move"
         if kind == "move" and choice.robot_to is not None:
-            cx, cy = self.centres[choice.robot_to - 1]
+            cx, cy = _target(self.centres, choice.robot_to)
             self._run(me, cx, cy, sp.robot_speed, blocked)
             if has_ball:
                 self._carry(me, cx, cy)
@@ -336,13 +322,9 @@ class Match:
             self._shoot(me, events)
             return "shoots"
         # dribble with the ball
-        if choice.point is not None:
-            tx, ty = choice.point
-            where = "the goal centre"
-        else:
-            assert choice.ball_to is not None
-            tx, ty = self.centres[choice.ball_to - 1]
-            where = f"the centre of home {choice.ball_to}"
+        tx, ty = _target(self.centres, choice.ball_to, choice.point)
+        where = ("the goal centre" if choice.point is not None
+                 else f"the centre of home {choice.ball_to}")
         self._run(me, tx, ty, sp.dribble_speed, blocked)
         self._carry(me, tx, ty)
         return f"carries the ball toward {where}"
@@ -352,49 +334,24 @@ class Match:
         """Step toward a target; with ``blocked`` homes, turn aside rather than enter one."""
         x, y = step_toward(me.x, me.y, tx, ty, speed)  # on the field: targets are
         if blocked:
-            here = self._cell(me.x, me.y)
-            there = self._cell(x, y)
+            here = cell_of(self.pitch, me.x, me.y)
+            there = cell_of(self.pitch, x, y)
             if there != here and there in blocked:
-                x, y = self._steer(me, tx, ty, speed, here, blocked)
+                x, y = steer(self.pitch, me.x, me.y, tx, ty, speed, here, blocked)
         me.x, me.y = x, y
-
-    def _steer(self, me: Agent, tx: float, ty: float, speed: float, here: int,
-               blocked: frozenset[int]) -> tuple[float, float]:
-        # Turn the heading by growing angles, either way, until the step stays out
-        # of the occupied homes; if no heading does, wait a tick.
-        heading = math.atan2(ty - me.y, tx - me.x)
-        for turn in _TURNS:
-            a = heading + turn
-            x, y = self._onto(me.x + speed * math.cos(a), me.y + speed * math.sin(a))
-            cell = self._cell(x, y)
-            if cell == here or cell not in blocked:
-                return (x, y)
-        return (me.x, me.y)
-
-    def _cell(self, x: float, y: float) -> int:
-        """The grid home of a position on the field (the grid mapper's rule, in floats)."""
-        p, g = self.pitch, self.field
-        row = min(int((p.length - x) / p.cell_length), g.height - 1)
-        col = min(int((y + p.width / 2) / p.cell_width), g.width - 1)
-        return row * g.width + col + 1
 
     def _carry(self, me: Agent, tx: float, ty: float) -> None:
         # The ball sits just in front of its carrier, on the way to the target.
-        dx, dy = tx - me.x, ty - me.y
-        d = math.hypot(dx, dy)
-        off = self.config.physics.carry_offset
-        if d > 1e-9:
-            self.ball.x, self.ball.y = me.x + off * dx / d, me.y + off * dy / d
+        at = carry_position(me.x, me.y, tx, ty, self.config.physics.carry_offset)
+        if at is not None:
+            self.ball.x, self.ball.y = at
         self.ball.vx = self.ball.vy = 0.0
 
     def _shoot(self, me: Agent, events: list[str]) -> None:
         sp, ball = self.config.physics, self.ball
-        gx, gy = self.pitch.goal_centre
         # Aim inside the far post from the keeper: the open side of the goal.
         keepers = [a for a in self.rivals if a.role == "keeper"]
-        aim = max(self.pitch.goal_width / 2 - 1.0, 0.0)
-        if keepers:
-            gy += -aim if keepers[0].y >= 0 else aim
+        gx, gy = shot_aim(self.pitch, keepers[0].y if keepers else None)
         error = float(self.play_rng.normal(0.0, sp.shot_error))
         angle = math.atan2(gy - ball.y, gx - ball.x) + error
         ball.vx, ball.vy = sp.shot_speed * math.cos(angle), sp.shot_speed * math.sin(angle)
@@ -449,10 +406,6 @@ class Match:
                                          if j != i and homes[j] != ball_home)
                                for i in range(len(self.ours))]
 
-    def _onto(self, x: float, y: float) -> tuple[float, float]:
-        half = self.pitch.width / 2
-        return (min(max(x, 0.0), self.pitch.length), min(max(y, -half), half))
-
     # -- attacks -----------------------------------------------------------------
 
     def _kickoff(self) -> None:
@@ -478,7 +431,7 @@ class Match:
         self.ball = Ball(striker.x + off, striker.y, owner=0)
         self._restart = False
         self._prev_homes = None
-        self._ball_home = self._ball_from = None
+        self._track.reset()
         self.attack_start = self.tick
         for decider in self.deciders:
             reset_for_attack(decider)  # a loop is a return within one attack
