@@ -171,9 +171,6 @@ def test_the_paper_rules_answer_every_condition_of_tables_2_to_17(paper):
     ((1, 99), "ball must be a home 1..16 of the field, actual value: 99"),
     ((True, 5), "robot must be a home 1..16 of the field, actual value: True"),
     ((1.0, 5), "robot must be a home 1..16 of the field, actual value: 1.0"),
-    ((3, 3), "ball must be on another home than the robot, actual value: 3 (robot 3)"),
-    ((1, 12, [1]), "occupied must not contain the robot's own home, actual value: 1"),
-    ((1, 12, [12]), "occupied must not contain the ball's own home, actual value: 12"),
     ((1, 12, [0]), "occupied must be a home 1..16 of the field, actual value: 0"),
     ((1, 12, ["6"]), "occupied must be a home 1..16 of the field, actual value: '6'"),
 ])
@@ -181,6 +178,20 @@ def test_bad_input_is_a_value_error_naming_the_argument(paper, args, message):
     with pytest.raises(ValueError) as err:
         paper.decide(*args)
     assert str(err.value) == message
+
+
+def test_the_robot_on_the_balls_home_is_a_fact_with_no_move(paper):
+    d = paper.decide(3, 3, [7])
+    assert d.on_ball and not d.legal and d.rule is None and d.move == "none"
+    assert "stands on the ball's home 3" in d.explanation
+    assert paper.decide(3, 3) is d
+    assert not paper.decide(1, 12).on_ball
+
+
+def test_an_obstacle_on_the_robots_or_the_balls_home_is_left_out(paper):
+    for occ in ([1], [12], [1, 12]):
+        assert paper.decide(1, 12, occ) is paper.decide(1, 12)
+    assert paper.decide(1, 12, [2, 12]) is paper.decide(1, 12, [2])
 
 
 def test_numpy_integers_are_accepted_as_homes(paper):
@@ -216,15 +227,21 @@ def test_batch_decisions_agree_with_single_decisions(paper):
 
 @pytest.mark.parametrize("robots,balls,mask,message", [
     ([1, 0], [2, 3], 0, "robots must be homes 1..16 of the field, actual value at index 1: 0"),
-    ([1, 2], [2, 2], 0, "balls must be on another home than the robot, actual value at index 1: 2"),
-    ([1], [12], 1, "occupied_mask must not mark the robot's or the ball's own home, "
-                   "actual value at index 0: 1"),
     ([1], [12], 1 << 16, "occupied_mask must set only bits 0..15, actual value at index 0: 65536"),
 ])
 def test_batch_bad_input_names_the_argument_and_index(paper, robots, balls, mask, message):
     with pytest.raises(ValueError) as err:
         paper.decide_batch(np.array(robots), np.array(balls), np.array(mask))
     assert str(err.value) == message
+
+
+def test_batch_takes_the_robot_on_the_balls_home_and_obstacles_there_as_facts(paper):
+    out = paper.decide_batch(np.array([2, 1, 1]), np.array([2, 12, 12]),
+                             np.array([0, 1, (1 << 11) | (1 << 1)], dtype=np.uint64))
+    assert out.outcome[0] == -1 and not out.legal[0]
+    assert paper.outcome(int(out.outcome[0]), 2, 2).on_ball
+    assert paper.outcome(int(out.outcome[1]), 1, 12) is paper.decide(1, 12)
+    assert paper.outcome(int(out.outcome[2]), 1, 12) is paper.decide(1, 12, [2])
 
 
 def test_other_field_sizes_work():

@@ -67,7 +67,6 @@ def test_list_by_condition(run):
 
 
 @pytest.mark.parametrize("args,message", [
-    (("decide", "--robot", "1", "--ball", "1"), "ball must be on another home than the robot"),
     (("decide", "--robot", "1", "--ball", "12", "--kb", "none.sqlite"),
      "none.sqlite: no such knowledge base"),
     (("decide", "--robot", "0", "--ball", "12"), "robot must be a home 1..16"),

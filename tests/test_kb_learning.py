@@ -97,3 +97,12 @@ def test_a_rule_another_writer_stored_first_is_followed(kb, tmp_path):
     d = decider.decide(1, 16)
     assert d.legal and d.robot_to == 2 and len(kb) == 212
     assert decider.counters() == {"hits": 2, "misses": 0, "learned": 0, "unlearnable": 0}
+
+
+def test_the_robot_on_the_balls_home_is_no_miss_and_learns_nothing(kb):
+    calls = []
+    decider = LearningDecider(kb, learn=lambda *a, **k: calls.append(a))
+    d = decider.decide(6, 6, [6, 7])
+    assert d.on_ball and not d.legal
+    assert (decider.hits, decider.misses, calls) == (0, 0, [])
+    assert decider.decide(1, 12, [1, 12]).legal and calls == []

@@ -234,8 +234,10 @@ class LearningDecider:
         """
         if history is not None and not isinstance(history, AttackHistory):
             raise ValueError(f"history must be an AttackHistory, actual value: {history!r}")
-        occ = tuple(occupied)
-        d = self.engine.decide(robot, ball, occ)  # validates the input
+        d = self.engine.decide(robot, ball, occupied)  # validates the input
+        if d.on_ball:
+            return d  # a fact of the continuous world, not a gap in the KB: nothing to learn
+        occ = tuple(h for h in occupied if h != robot and h != ball)
         if not d.legal:
             # Another process may have added rules since: reread (cheap if unchanged).
             self._engine = Engine.from_kb(self.kb)

@@ -117,6 +117,11 @@ class Decision:
     _why_none: str = field(default="", repr=False)
 
     @property
+    def on_ball(self) -> bool:
+        """The robot stands on the ball's home (a fact of the continuous world, no move)."""
+        return self.robot == self.ball
+
+    @property
     def rule_id(self) -> int | None:
         """The row number of the rule that fired (``None`` for anonymous or no rule)."""
         return None if self.rule is None else self.rule.id
@@ -146,6 +151,10 @@ def _name(rule: Rule) -> str:
 
 
 def _explain(d: Decision) -> str:
+    if d.robot == d.ball:
+        return (f"the robot stands on the ball's home {d.ball}: the discrete model has no such "
+                f"situation and no rule names it; read the robot as beside the ball (its "
+                f"previous or nearest neighbour home) and decide again")
     if d.rule is None:
         return (f"no rule for robot {d.robot} ball {d.ball}: no legal move "
                 f"(the knowledge base has no condition for this situation)")
@@ -374,8 +383,14 @@ class Engine:
 
         ``occupied`` lists the homes holding an obstacle (team mates, opponents,
         anything else). Raises ``ValueError`` naming the argument for a home off the
-        field, the robot on the ball's home, or an occupied home that is the robot's
-        or the ball's own.
+        field.
+
+        The continuous world has situations the discrete model does not, and they are
+        facts, not errors: a robot standing on the ball's home gets a decision with no
+        legal move and no rule (:attr:`Decision.on_ball`; a caller reads the robot as
+        beside the ball first, :func:`etkb.control.read_robot_home`), and an obstacle on
+        the robot's or the ball's own home is left out (no move of the discrete model
+        enters the robot's home, and going into the ball's is going for the ball).
         """
         size = self.field.size
         if type(robot) is not int or not 0 < robot <= size:
@@ -383,18 +398,14 @@ class Engine:
         if type(ball) is not int or not 0 < ball <= size:
             ball = _as_home(ball, "ball", size)
         if robot == ball:
-            raise ValueError(f"ball must be on another home than the robot, actual value: {ball!r}"
-                             f" (robot {robot})")
+            return self._no_rule_decision(robot, ball)
         mask = 0
         if occupied:
             for h in occupied:
                 if type(h) is not int or not 0 < h <= size:
                     h = _as_home(h, "occupied", size)
-                if h == robot or h == ball:
-                    who = "robot" if h == robot else "ball"
-                    raise ValueError(f"occupied must not contain the {who}'s own home, "
-                                     f"actual value: {h!r}")
-                mask |= 1 << (h - 1)
+                if h != robot and h != ball:
+                    mask |= 1 << (h - 1)
         compiled = self._table[robot * self._stride + ball]
         if compiled is None:
             return self._no_rule_decision(robot, ball)
@@ -506,13 +517,11 @@ class Engine:
         _kernel(r, b, m, size, self._stride, *arrays, len(self.outcomes), *outs, bad)
         if bad[0]:
             kind, i = int(bad[0]), int(bad[1])
-            value = {1: r, 2: b, 3: b, 4: m, 5: m}[kind][i]
+            value = {1: r, 2: b, 4: m}[kind][i]
             what = {
                 1: f"robots must be homes 1..{size} of the field",
                 2: f"balls must be homes 1..{size} of the field",
-                3: "balls must be on another home than the robot",
                 4: f"occupied_mask must set only bits 0..{size - 1}",
-                5: "occupied_mask must not mark the robot's or the ball's own home",
             }[kind]
             raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")
         outcome, robot_to, ball_to, legal, goal, rule, tier = outs
@@ -590,8 +599,9 @@ def _kernel_py(r, b, m, size, stride, pair_start, r_occ, r_free, r_start, r_none
     """The batch loop: check, look up, scan; compiled by numba (runs as Python without it).
 
     ``bad`` receives ``(kind, index)`` of the first bad entry: 1 robot off the field,
-    2 ball off the field, 3 robot on the ball's home, 4 mask bits past the field,
-    5 mask marking the robot's or the ball's home.
+    2 ball off the field, 4 mask bits past the field. (A robot on the ball's home,
+    kind 3 once, and a mask marking the robot's or the ball's home, kind 5, are facts
+    now: see :meth:`Engine.decide`.)
     """
     one = np.uint64(1)
     high = np.uint64(0) if size >= 64 else ~((one << np.uint64(size)) - one)
@@ -605,15 +615,12 @@ def _kernel_py(r, b, m, size, stride, pair_start, r_occ, r_free, r_start, r_none
         if ball < 1 or ball > size:
             bad[0], bad[1] = 2, i
             return
-        if robot == ball:
-            bad[0], bad[1] = 3, i
-            return
         if mask & high:
             bad[0], bad[1] = 4, i
             return
-        if (mask >> np.uint64(robot - 1)) & one or (mask >> np.uint64(ball - 1)) & one:
-            bad[0], bad[1] = 5, i
-            return
+        # An obstacle on the robot's or the ball's own home is left out; the robot on
+        # the ball's home finds no compiled rule (no condition names it).
+        mask &= ~((one << np.uint64(robot - 1)) | (one << np.uint64(ball - 1)))
         p = robot * stride + ball
         res = n_outcomes
         for k in range(pair_start[p], pair_start[p + 1]):
