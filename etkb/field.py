@@ -28,8 +28,10 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
-import networkx as nx
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = ["Field", "DEFAULT_FIELD"]
 
@@ -121,22 +123,25 @@ class Field:
     @cached_property
     def graph(self) -> nx.Graph:
         """The king-move adjacency graph; node attributes ``row``, ``column``, ``goal``."""
+        import networkx as nx  # only where the graph is wanted: lint and the CLI start faster
+
         g = nx.Graph(width=self.width, height=self.height)
         for h in self.homes:
             r, c = divmod(h - 1, self.width)
             g.add_node(h, row=r, column=c, goal=h in self.goals)
-        for h in self.homes:
-            r, c = divmod(h - 1, self.width)
-            for dr in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    rr, cc = r + dr, c + dc
-                    if (dr or dc) and 0 <= rr < self.height and 0 <= cc < self.width:
-                        g.add_edge(h, rr * self.width + cc + 1)
+        g.add_edges_from((h, n) for h, around in self._neighbours.items() for n in around)
         return g
 
     @cached_property
     def _neighbours(self) -> dict[int, frozenset[int]]:
-        return {h: frozenset(self.graph.neighbors(h)) for h in self.homes}
+        out = {}
+        for h in self.homes:
+            r, c = divmod(h - 1, self.width)
+            out[h] = frozenset(rr * self.width + cc + 1
+                               for rr in (r - 1, r, r + 1) for cc in (c - 1, c, c + 1)
+                               if (rr, cc) != (r, c) and 0 <= rr < self.height
+                               and 0 <= cc < self.width)
+        return out
 
     def neighbours(self, home: int) -> frozenset[int]:
         """The homes one king move from ``home``."""

@@ -1,4 +1,12 @@
-"""Small helpers shared by the test modules (importable: pytest puts tests/ on the path)."""
+"""Small helpers shared by the test modules (``from tests.support import ...``)."""
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+"""The checkout the tests run in."""
+
+DATA = ROOT / "tests" / "data"
+"""Recorded inputs the tests read."""
 
 
 def write(tmp_path, text, name="r.etr"):

@@ -6,25 +6,23 @@ another (:data:`etkb.kb.store.DEFAULT_KB`).
 
 from __future__ import annotations
 
-import json
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING
 
 import click
 
-from ..engine.core import Decision, Engine
-from ..errors import EtkbError
-from ..field import Field
-from ..kb.store import DEFAULT_KB, KnowledgeBase
-from ..lang.paper import paper_rules_path
-from ..lang.printer import format_rule
 from . import cli
+from .options import F, errors, json_option, print_json
+
+if TYPE_CHECKING:
+    from ..engine.core import Decision
+    from ..kb.store import KnowledgeBase
 
 __all__ = ["kb", "decide", "explain"]
 
-F = TypeVar("F", bound=Callable[..., Any])
+DEFAULT_KB = "etkb.sqlite"
+"""The knowledge base without ``--kb`` (:data:`etkb.kb.store.DEFAULT_KB`, named here so
+that ``etkb --help`` need not import the store)."""
 
 
 def _kb_option(f: F) -> F:
@@ -33,25 +31,14 @@ def _kb_option(f: F) -> F:
                         help="The knowledge-base file.")(f)
 
 
-def _json_option(f: F) -> F:
-    return click.option("--json", "as_json", is_flag=True, help="Print JSON.")(f)
-
-
-@contextmanager
-def _errors() -> Iterator[None]:
-    """Library errors and bad values become a CLI error: the message and exit status 1."""
-    try:
-        yield
-    except (EtkbError, ValueError, OSError) as err:
-        raise click.ClickException(str(err)) from None
-
-
 def _open(path: str, *, create: bool = False) -> KnowledgeBase:
     if not create and not Path(path).exists():
         raise click.ClickException(
             f"{path}: no such knowledge base (create one with `etkb kb init --paper --kb {path}`,"
             f" or give rules with --rules FILE)")
-    with _errors():
+    from ..kb.store import KnowledgeBase
+
+    with errors():
         return KnowledgeBase(path, create=create)
 
 
@@ -65,10 +52,6 @@ def _homes(values: tuple[str, ...]) -> tuple[int, ...]:
                 raise click.BadParameter(f"must be home numbers, actual value: {part!r}",
                                          param_hint="--occupied") from None
     return tuple(out)
-
-
-def _print_json(data: object) -> None:
-    click.echo(json.dumps(data, indent=2, ensure_ascii=False))
 
 
 @cli.group()
@@ -86,12 +69,16 @@ def kb() -> None:
 @click.option("--paper", is_flag=True, help="Import the paper's Tables 2-17 as well.")
 def kb_init(kb_path: str, field_spec: str, paper: bool) -> None:
     """Create a knowledge base (an existing one is opened and left as it is)."""
+    from ..field import Field
+    from ..kb.store import KnowledgeBase
+    from ..lang.paper import paper_rules_path
+
     try:
         w, h = (int(x) for x in field_spec.lower().split("x"))
     except ValueError:
         raise click.BadParameter(f"must be WxH, actual value: {field_spec!r}",
                                  param_hint="--field") from None
-    with _errors():
+    with errors():
         existed = Path(kb_path).exists()
         with KnowledgeBase(kb_path, field=Field(w, h)) as base:
             if paper:
@@ -107,7 +94,9 @@ def kb_init(kb_path: str, field_spec: str, paper: bool) -> None:
 @click.option("--no-lint", is_flag=True, help="Import without running the linter first.")
 def kb_import(files: tuple[str, ...], kb_path: str, no_lint: bool) -> None:
     """Import rule files, each in one transaction: all its rules or none."""
-    with _errors(), KnowledgeBase(kb_path) as base:
+    from ..kb.store import KnowledgeBase
+
+    with errors(), KnowledgeBase(kb_path) as base:
         for f in files:
             report = base.import_file(f, lint=not no_lint)
             click.echo(f"{f}: {report.added} rules added, {report.unchanged} already present")
@@ -121,7 +110,7 @@ def kb_import(files: tuple[str, ...], kb_path: str, no_lint: bool) -> None:
 def kb_export(kb_path: str, output: str | None, style: str) -> None:
     """Write every rule as a rule file (to stdout, or --output)."""
     base = _open(kb_path)
-    with _errors(), base:
+    with errors(), base:
         text = base.export(output, style=style)
     if output is None:
         click.echo(text, nl=False)
@@ -135,12 +124,14 @@ def kb_export(kb_path: str, output: str | None, style: str) -> None:
 @click.option("--ball", type=int, help="With --robot: only rules for this ball home.")
 @click.option("--occupied", multiple=True,
               help="With --robot and --ball: only rules whose condition holds.")
-@_json_option
+@json_option
 def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[str, ...],
             as_json: bool) -> None:
     """List stored rules (all, one robot's, or those matching a condition)."""
+    from ..lang.printer import format_rule
+
     base = _open(kb_path)
-    with _errors(), base:
+    with errors(), base:
         if ball is not None:
             if robot is None:
                 raise click.UsageError("--ball needs --robot")
@@ -149,7 +140,7 @@ def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[s
         else:
             stored = base.rules(robot=robot)
     if as_json:
-        _print_json([{"kb_id": s.id, "rule": format_rule(s.rule, "plain"),
+        print_json([{"kb_id": s.id, "rule": format_rule(s.rule, "plain"),
                       "source": s.source.describe(), "line": s.line,
                       "q_values": None if s.q_values is None else list(s.q_values)}
                      for s in stored])
@@ -161,14 +152,14 @@ def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[s
 
 @kb.command("stats")
 @_kb_option
-@_json_option
+@json_option
 def kb_stats(kb_path: str, as_json: bool) -> None:
     """Rules per robot home, traces summarised, coverage, sources."""
     base = _open(kb_path)
-    with _errors(), base:
+    with errors(), base:
         stats = base.stats()
     if as_json:
-        _print_json(stats)
+        print_json(stats)
         return
     click.echo(f"{stats['path']}: schema {stats['schema_version']}, field {stats['field']}")
     click.echo(f"rules: {stats['rules']} ({stats['general_rules']} general, "
@@ -193,7 +184,7 @@ def kb_diff(other: str, kb_path: str) -> None:
     Exit status 0 when they answer every condition alike, 1 when they differ.
     """
     base = _open(kb_path)
-    with _errors(), base:
+    with errors(), base:
         diff = base.diff(other)
     for line in diff.lines():
         click.echo(line)
@@ -204,7 +195,7 @@ def kb_diff(other: str, kb_path: str) -> None:
 
 
 def _decide_options(f: F) -> F:
-    f = click.option("--json", "as_json", is_flag=True, help="Print JSON.")(f)
+    f = json_option(f)
     f = click.option("--rules", "rules_path", type=click.Path(exists=True, dir_okay=False),
                      help="Decide from this rule file instead of a knowledge base.")(f)
     f = _kb_option(f)
@@ -234,8 +225,10 @@ def _show(d: Decision) -> str:
 def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
            rules_path: str | None, as_json: bool, learn: bool) -> None:
     """Where the robot goes now: the move, the rule that fired, and why."""
+    from ..engine.core import Engine
+
     occ = _homes(occupied)
-    with _errors():
+    with errors():
         if rules_path is not None:
             if learn:
                 raise click.UsageError("--learn stores rules in a knowledge base, not --rules")
@@ -249,7 +242,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
                 else:
                     d = Engine.from_kb(base).decide(robot, ball, occ)
     if as_json:
-        _print_json(d.as_dict())
+        print_json(d.as_dict())
     else:
         click.echo(_show(d))
 
@@ -259,12 +252,14 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
 def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
             rules_path: str | None, as_json: bool) -> None:
     """Why: the decision, the rule behind it, where it came from and its values."""
+    from ..engine.core import Engine
+
     occ = _homes(occupied)
-    with _errors():
+    with errors():
         if rules_path is not None:
             d = Engine.from_rule_file(rules_path).decide(robot, ball, occ)
             if as_json:
-                _print_json({"decision": d.as_dict()})
+                print_json({"decision": d.as_dict()})
             else:
                 click.echo(_show(d))
             return
@@ -273,6 +268,6 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
         with _open(kb_path) as base:
             why = explain_decision(base, robot, ball, occ)
     if as_json:
-        _print_json(why.as_dict())
+        print_json(why.as_dict())
     else:
         click.echo(why.text())

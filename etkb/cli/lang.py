@@ -2,27 +2,41 @@
 
 from __future__ import annotations
 
-import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from ..errors import RuleSyntaxError
-from ..lang.lint import Diagnostic, lint_file, read_rule_bytes
-from ..lang.parser import parse_rule_file
-from ..lang.printer import STYLES, format_count, format_rule_file, format_trace
-from ..lang.syntax import Blank, Comment, Entry, RuleFile
-from ..lang.tiers import rule_tiers
-from ..lang.transform import mirror_rule_file, symmetry
 from . import cli
+from .options import F, print_json
 
-__all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines", "mirror",
-           "symmetry_command"]
+if TYPE_CHECKING:
+    from ..lang.syntax import RuleFile
+
+__all__ = ["lint", "fmt", "show", "mirror", "symmetry_command"]
+
+STYLES = ("paper", "plain")
+"""The printer's styles (:data:`etkb.lang.printer.STYLES`), named here so that
+``etkb --help`` need not import the printer."""
+
+
+def _format_option(what: str) -> Callable[[F], F]:
+    """``--json``, and ``--format text|json`` as its older spelling."""
+    def decorate(f: F) -> F:
+        f = click.option("--json", "as_json", is_flag=True,
+                         help=f"Print {what} as JSON (the same as --format json).")(f)
+        return click.option("--format", "output", type=click.Choice(["text", "json"]),
+                            default="text", show_default=True,
+                            help=f"{what[0].upper()}{what[1:]} as text, or JSON.")(f)
+    return decorate
 
 
 def _read(path: str) -> str:
     """The text of a rule file; unreadable or non-UTF-8 files are a CLI error."""
+    from ..lang.lint import read_rule_bytes
+
     try:
         data = read_rule_bytes(path)
     except OSError as err:
@@ -35,6 +49,9 @@ def _read(path: str) -> str:
 
 
 def _parse(path: str) -> RuleFile:
+    from ..errors import RuleSyntaxError
+    from ..lang.parser import parse_rule_file
+
     try:
         return parse_rule_file(_read(path), path=path)
     except RuleSyntaxError as err:
@@ -43,42 +60,31 @@ def _parse(path: str) -> RuleFile:
 
 @cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--format", "output", type=click.Choice(["text", "json"]), default="text",
-              show_default=True, help="Diagnostics as text lines or one JSON list.")
+@_format_option("the diagnostics")
 @click.option("--coverage", is_flag=True,
               help="Also list every robot/ball condition that no general rule covers (W601).")
-def lint(files: tuple[str, ...], output: str, coverage: bool) -> None:
+def lint(files: tuple[str, ...], output: str, as_json: bool, coverage: bool) -> None:
     """Check rule files; print `path:line:col: CODE message` for each finding.
 
     Exit status 0 when there are no errors (warnings only or clean), 1 when any
     file has an error. Codes: E (errors) and W (warnings), documented in
     docs/language.md.
     """
+    from ..lang.lint import Diagnostic, lint_file
+
     diagnostics: list[Diagnostic] = []
     for path in files:
         diagnostics.extend(lint_file(path, coverage=coverage))
     errors = sum(d.severity == "error" for d in diagnostics)
     warnings = len(diagnostics) - errors
-    if output == "json":
-        click.echo(json.dumps([d.as_dict() for d in diagnostics], ensure_ascii=False, indent=2))
+    if as_json or output == "json":
+        print_json([d.as_dict() for d in diagnostics])
     else:
         for d in diagnostics:
             click.echo(d.format())
         click.echo(f"{len(files)} file{'s' * (len(files) != 1)}: {errors} error"
                    f"{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}", err=True)
     sys.exit(1 if errors else 0)
-
-
-def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
-    """Runs of blank lines become one; blank lines at the start and end go."""
-    entries: list[Entry] = []
-    for entry in rule_file.entries:
-        if isinstance(entry, Blank) and (not entries or isinstance(entries[-1], Blank)):
-            continue
-        entries.append(entry)
-    while entries and isinstance(entries[-1], Blank):
-        entries.pop()
-    return RuleFile(tuple(entries) or (Blank(),), rule_file.path)
 
 
 @cli.command()
@@ -89,6 +95,10 @@ def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
               help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
 def fmt(files: tuple[str, ...], check: bool, style: str) -> None:
     """Rewrite rule files in canonical form (one space between parts, one blank line at most)."""
+    from ..errors import RuleSyntaxError
+    from ..lang.parser import parse_rule_file
+    from ..lang.printer import collapse_blank_lines, format_rule_file
+
     changed = []
     for path in files:
         text = _read(path)
@@ -109,41 +119,22 @@ def fmt(files: tuple[str, ...], check: bool, style: str) -> None:
         sys.exit(1)
 
 
-def show_records(rule_file: RuleFile) -> list[dict[str, object]]:
-    """One JSON-ready record per rule: what ``etkb show --format json`` prints."""
-    records: list[dict[str, object]] = []
-    for rule in rule_file.rules:
-        c = rule.condition
-        record: dict[str, object] = {
-            "id": rule.id,
-            "line": rule.span.line if rule.span else None,
-            "robot": c.robot,
-            "balls": list(c.balls),
-            "occupied": list(c.occupied),
-            "free": list(c.free),
-            "trace": format_trace(rule.trace, "plain"),
-            "tiers": [list(t) for t in rule_tiers(rule)],
-            "goal": rule.trace.is_goal,
-            "count": rule.count.total if rule.count else None,
-        }
-        records.append(record)
-    return records
-
-
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--format", "output", type=click.Choice(["json", "text"]), default="text",
-              show_default=True, help="One JSON list of rules, or one line per rule.")
-def show(file: str, output: str) -> None:
+@_format_option("the rules (one line each)")
+def show(file: str, output: str, as_json: bool) -> None:
     """Print each rule's condition, trace, ranked tiers of destination homes and count.
 
     A joint move a<>b is shown in the tiers as the home the ball goes to (the
     robot's home); Goal has no tiers and `"goal": true`.
     """
+    from ..lang.printer import format_count
+    from ..lang.tiers import rule_records
+
     rule_file = _parse(file)
-    records = show_records(rule_file)
-    if output == "json":
-        click.echo(json.dumps(records, ensure_ascii=False, indent=2))
+    records = rule_records(rule_file)
+    if as_json or output == "json":
+        print_json(records)
         return
     for rule, record in zip(rule_file.rules, records, strict=True):
         head = "rule" if rule.id is None else f"row {rule.id}"
@@ -174,6 +165,10 @@ def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
     Mirroring the output again gives FILE's rules back (without their row
     numbers after --drop-ids).
     """
+    from ..lang.printer import collapse_blank_lines, format_rule_file
+    from ..lang.syntax import Comment, RuleFile
+    from ..lang.transform import mirror_rule_file
+
     rule_file = _parse(file)
     try:
         mirrored = mirror_rule_file(rule_file, keep_ids=not drop_ids)
@@ -194,11 +189,10 @@ def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
 
 @cli.command("symmetry")
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--format", "output", type=click.Choice(["text", "json"]), default="text",
-              show_default=True, help="A summary and each disagreeing pair, or one JSON object.")
+@_format_option("a summary and each disagreeing pair")
 @click.option("--all", "show_all", is_flag=True,
               help="In text, list every mirror pair, the exact ones too.")
-def symmetry_command(file: str, output: str, show_all: bool) -> None:
+def symmetry_command(file: str, output: str, as_json: bool, show_all: bool) -> None:
     """How left-right symmetric a rule file is.
 
     Each condition (robot, ball, occupancy) whose mirror condition also has a rule
@@ -207,13 +201,15 @@ def symmetry_command(file: str, output: str, show_all: bool) -> None:
     blocks aside), or `differ`s. `same tiers` counts the pairs whose ranked tiers
     agree as sets (the order inside a tie aside).
     """
+    from ..lang.transform import symmetry
+
     rule_file = _parse(file)
     try:
         report = symmetry(rule_file)
     except ValueError as err:
         raise click.ClickException(f"{file}: {err} (run `etkb lint {file}`)") from None
-    if output == "json":
-        click.echo(json.dumps(report.as_dict(), ensure_ascii=False, indent=2))
+    if as_json or output == "json":
+        print_json(report.as_dict())
         return
     for p in report.pairs:
         if p.agreement == "exact" and not show_all:

@@ -6,58 +6,45 @@ other areas' commands never pay for numpy-heavy imports or the JIT.
 
 from __future__ import annotations
 
-import functools
-import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
-from ..errors import EtkbError
 from . import cli
-from .options import reporter
+from .options import F, emit, friendly, json_option, progress_option, reporter, seed_option
 
 _CONFIGS = ("paper", "glie-q-lambda", "glie-sarsa")
-
-
-def _emit(summary: dict[str, Any], as_json: bool, text: str) -> None:
-    if as_json:
-        click.echo(json.dumps(summary, indent=2, default=str))
-    else:
-        click.echo(text)
-
-
-def _friendly(f: Callable[..., None]) -> Callable[..., None]:
-    """Library and file errors become a message and exit status 1, never a traceback."""
-
-    @functools.wraps(f)
-    def run(*args: Any, **kwargs: Any) -> None:
-        try:
-            f(*args, **kwargs)
-        except (EtkbError, ValueError) as err:
-            raise click.ClickException(str(err)) from None
-        except OSError as err:
-            where = f": {err.filename}" if err.filename else ""
-            raise click.ClickException(f"{err.strerror or err}{where}") from None
-
-    return run
-
-
-def _seed_option(f: Any) -> Any:
-    return click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-                        help="Seed of every random choice; the same seed, the same result.")(f)
-
-
-def _json_option(f: Any) -> Any:
-    return click.option("--json", "as_json", is_flag=True,
-                        help="Print a JSON summary on stdout.")(f)
 
 
 def _out_option(default: str) -> Any:
     return click.option("--out", type=click.Path(file_okay=False, path_type=Path),
                         default=Path(default), show_default=True,
                         help="Folder for the CSV and PNG files.")
+
+
+def _run_options(f: F) -> F:
+    """What every learning run takes: --seed, --progress, --json and the error wrapper."""
+    for option in (friendly, json_option, progress_option, seed_option):
+        f = option(f)
+    return f
+
+
+def _sweep_options(episodes_help: str, eval_every: int) -> Any:
+    """The options of a sweep over seeds and numbers of steps (figure4, optimal)."""
+    def decorate(f: F) -> F:
+        f = _run_options(f)
+        f = click.option("--eval-every", type=click.IntRange(min=1), default=eval_every,
+                         show_default=True,
+                         help="Score the greedy policy every this many episodes.")(f)
+        f = click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20,
+                         show_default=True,
+                         help="Runs per configuration and number of steps (seeds SEED .. "
+                              "SEED+N-1).")(f)
+        f = click.option("--episodes", type=click.IntRange(min=1), default=80_000,
+                         show_default=True, help=episodes_help)(f)
+        return _out_option("out/learn")(f)  # type: ignore[no-any-return]
+    return decorate
 
 
 def _config(name: str, n_steps: int | None = None) -> Any:
@@ -87,10 +74,7 @@ def learn() -> None:
               show_default=True, help="Agent configuration (etkb.learner.experiments.CONFIGS).")
 @click.option("--n-steps", type=click.IntRange(min=0), default=None,
               help="Number of steps (trace truncation); default: the configuration's (4).")
-@_seed_option
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
+@_run_options
 def figure3(out: Path, episodes: int, config_name: str, n_steps: int | None, seed: int,
             progress: bool, as_json: bool) -> None:
     """Figure 3: cumulative episodes against cumulative steps (CSV + PNG)."""
@@ -98,7 +82,7 @@ def figure3(out: Path, episodes: int, config_name: str, n_steps: int | None, see
 
     s = run(out, seed=seed, episodes=episodes, config=_config(config_name, n_steps),
             progress=reporter(progress, as_json=as_json))
-    _emit(s, as_json, f"{s['episodes']} episodes, {s['steps']} steps; mean steps per episode "
+    emit(s, as_json, f"{s['episodes']} episodes, {s['steps']} steps; mean steps per episode "
                       f"{s['mean_steps_first_1pct']:.1f} (first 1%) -> "
                       f"{s['mean_steps_last_1pct']:.2f} (last 1%)\nwrote {out / s['png']}")
 
@@ -117,19 +101,9 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 
 
 @learn.command()
-@_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes per run.")
-@click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Runs per number of steps (seeds SEED .. SEED+N-1).")
+@_sweep_options("Episodes per run.", eval_every=100)
 @click.option("--config", "config_name", type=click.Choice(_CONFIGS), default="paper",
               show_default=True, help="Agent configuration (etkb.learner.experiments.CONFIGS).")
-@click.option("--eval-every", type=click.IntRange(min=1), default=100, show_default=True,
-              help="Score the greedy policy every this many episodes.")
-@_seed_option
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
 def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every: int, seed: int,
             progress: bool, as_json: bool) -> None:
     """Figure 4: % optimal against episodes, one curve per number of steps 1..5."""
@@ -138,23 +112,13 @@ def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every
     s = run(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
             config=_config(config_name), eval_every=eval_every,
             name=f"figure4_{config_name}", progress=reporter(progress, as_json=as_json))
-    _emit(s, as_json, _figure4_text(s, out))
+    emit(s, as_json, _figure4_text(s, out))
 
 
 @learn.command()
-@_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes for the paper's constant-epsilon runs.")
+@_sweep_options("Episodes for the paper's constant-epsilon runs.", eval_every=50)
 @click.option("--glie-episodes", type=click.IntRange(min=1), default=20_000, show_default=True,
               help="Episodes for the GLIE runs.")
-@click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Runs per configuration and number of steps.")
-@click.option("--eval-every", type=click.IntRange(min=1), default=50, show_default=True,
-              help="Score the greedy policy every this many episodes.")
-@_seed_option
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
 def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_every: int,
             seed: int, progress: bool, as_json: bool) -> None:
     """When the greedy policy becomes all-optimal: constant epsilon vs GLIE, per steps 1..5."""
@@ -163,22 +127,24 @@ def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_eve
     s = optimal_study(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
                       glie_episodes=glie_episodes, eval_every=eval_every,
                       progress=reporter(progress, as_json=as_json))
-    _emit(s, as_json, "\n\n".join(_figure4_text(v, out) for v in s.values()))
+    emit(s, as_json, "\n\n".join(_figure4_text(v, out) for v in s.values()))
 
 
 @learn.command()
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
               default=Path("rules/learned/4x4.etr"), show_default=True,
               help="The rule file to write.")
-@click.option("--width", type=click.IntRange(min=2), default=4, show_default=True)
-@click.option("--height", type=click.IntRange(min=2), default=4, show_default=True)
+@click.option("--width", type=click.IntRange(min=2), default=4, show_default=True,
+              help="Columns of place homes on the half field.")
+@click.option("--height", type=click.IntRange(min=2), default=4, show_default=True,
+              help="Rows of place homes on the half field.")
 @click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
               show_default=True, help="Tie notation: <u>a-b</u> (paper) or [a-b] (plain).")
 @click.option("--paper-notation", is_flag=True,
               help="Print dribbling rows as Tables 2-17 do, without tie groups (the "
                    "engine then reads their ties as left-to-right order).")
-@_json_option
-@_friendly
+@json_option
+@friendly
 def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
           as_json: bool) -> None:
     """Extract every condition's trace from exact values and write the compressed rule file."""
@@ -214,7 +180,7 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
     out.write_text(text, encoding="utf-8")
     problems = [d for d in lint_text(text, str(out), coverage=True)]
     summary = {**t, "path": str(out), "lint": [str(d) for d in problems]}
-    _emit(summary, as_json, f"wrote {out}: {t['rows']} rows, {t['conditions']} conditions, "
+    emit(summary, as_json, f"wrote {out}: {t['rows']} rows, {t['conditions']} conditions, "
                             f"{t['traces']} traces; lint: {len(problems)} diagnostics")
     if problems:
         raise SystemExit(1)
@@ -226,8 +192,8 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
               help="The Markdown report to write.")
 @click.option("--scan/--no-scan", default=True, show_default=True,
               help="Add the table over discounts, away-metrics and dribbling rules.")
-@_json_option
-@_friendly
+@json_option
+@friendly
 def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     """Compare our traces with Tables 2-17 row by row and write the report."""
     from ..learner.reproduction import compare, model_scan, write_report
@@ -236,7 +202,7 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     write_report(c, out, scan=model_scan() if scan else None,
                  command="etkb learn reproduction" + ("" if scan else " --no-scan"))
     h = c.headline()
-    _emit({**h, "path": str(out)}, as_json,
+    emit({**h, "path": str(out)}, as_json,
           f"apart: top-1 {h['apart_top1']}, ties {h['apart_ties_exact']} (ceiling "
           f"{h['apart_ceiling']}), pairwise {h['apart_pairwise']}; dribbling: top-1 "
           f"{h['dribble_top1']}, best tier {h['dribble_best_tier_exact']}\nwrote {out}")
@@ -247,16 +213,16 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
               help="Random obstacle layouts to compare.")
 @click.option("--max-obstacles", type=click.IntRange(min=1, max=8), default=3, show_default=True,
               help="Each layout has 1 .. this many obstacles.")
-@_seed_option
-@_json_option
-@_friendly
+@seed_option
+@json_option
+@friendly
 def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> None:
     """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known."""
     from ..learner.obstacles import compare_layouts, summarise
 
     s = summarise(compare_layouts(layouts, obstacles=tuple(range(1, max_obstacles + 1)),
                                   seed=seed))
-    _emit(s, as_json, f"{s['layouts']} layouts: optimal {s['optimal']} "
+    emit(s, as_json, f"{s['layouts']} layouts: optimal {s['optimal']} "
                       f"({100 * s['optimal_share']:.1f}%), longer {s['longer']} (extra steps "
                       f"{s['extra_steps_histogram']}), looping {s['loop']}, stuck {s['stuck']}")
 
@@ -265,10 +231,12 @@ def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> Non
 @click.argument("robot", type=int)
 @click.argument("ball", type=int)
 @click.option("--occupied", "-o", type=int, multiple=True, help="An occupied home (repeatable).")
-@click.option("--width", type=click.IntRange(min=2), default=4, show_default=True)
-@click.option("--height", type=click.IntRange(min=2), default=4, show_default=True)
-@_json_option
-@_friendly
+@click.option("--width", type=click.IntRange(min=2), default=4, show_default=True,
+              help="Columns of place homes on the half field.")
+@click.option("--height", type=click.IntRange(min=2), default=4, show_default=True,
+              help="Rows of place homes on the half field.")
+@json_option
+@friendly
 def solve(robot: int, ball: int, occupied: tuple[int, ...], width: int, height: int,
           as_json: bool) -> None:
     """The trace for one situation, learned exactly under the given obstacles."""
@@ -283,6 +251,6 @@ def solve(robot: int, ball: int, occupied: tuple[int, ...], width: int, height: 
     s = {"trace": format_trace(rule.trace), "tier_values": list(rule.tier_values),
          "reaches_goal": rule.reaches_goal, "rollout": [list(x) for x in rule.rollout],
          "params": rule.params}
-    _emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   values {list(rule.tier_values)}; "
+    emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   values {list(rule.tier_values)}; "
                       f"rollout {' '.join(f'{r}/{b}' for r, b in rule.rollout)}"
                       f"{'' if rule.reaches_goal else '  (does not reach the goal)'}")

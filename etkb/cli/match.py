@@ -2,26 +2,33 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
-from ..errors import EtkbError
-from ..match.compare import Comparison, compare, comparison_table
-from ..match.figure5 import draw_tick, telling_tick
-from ..match.play import KINDS, MAPPERS, SCENARIOS, make_mapper, play_match, write_match
-from ..match.sim import ENDINGS, MatchConfig
 from . import cli
+from .options import errors, json_option, print_json
+
+if TYPE_CHECKING:
+    from ..match.sim import MatchConfig
 
 __all__ = ["match", "match_compare"]
 
+# The choices of etkb.match.play, named here so that `etkb --help` need not import the
+# match (a test checks that they agree).
+KINDS = ("kb", "engine", "straight", "random")
+SCENARIOS = ("mixed", "press", "zones")
+MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
+
 
 def _config(ticks: int, scenario: str, teammates: int) -> MatchConfig:
+    from ..match.play import SCENARIOS as LINE_UPS
+    from ..match.sim import MatchConfig
+
     try:
-        return MatchConfig(ticks=ticks, rivals=SCENARIOS[scenario], teammates=teammates)
+        return MatchConfig(ticks=ticks, rivals=LINE_UPS[scenario], teammates=teammates)
     except ValueError as err:
         raise click.ClickException(str(err)) from None
 
@@ -44,7 +51,7 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
               help="How our robots decide: kb (rules + learning on a miss), engine (rules "
                    "only), straight, random.")
-@click.option("--rivals", "scenario", type=click.Choice(sorted(SCENARIOS)), default="mixed",
+@click.option("--rivals", "scenario", type=click.Choice(SCENARIOS), default="mixed",
               show_default=True, help="The rivals' line-up (see docs/match.md).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
               help="Robots of ours besides the striker.")
@@ -56,7 +63,7 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @click.option("--mapper", type=click.Choice(MAPPERS), default="grid", show_default=True,
               help="Positions to place homes: the fixed grid, or a clustering method fitted "
                    "on 1,000 synthetic field positions (mkfc is the paper's).")
-@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@json_option
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
           teammates: int, rules: str | None, kb_path: Path | None, mapper: str,
@@ -69,13 +76,17 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     """
     if ctx.invoked_subcommand is not None:
         return
+    from ..match.figure5 import draw_tick, telling_tick
+    from ..match.play import make_mapper, play_match, write_match
+    from ..match.sim import ENDINGS
+
     config = _config(ticks, scenario, teammates)
     out.mkdir(parents=True, exist_ok=True)
     if decider == "kb" and kb_path is None:
         kb_path = out / "kb.sqlite"
         if kb_path.exists():
             kb_path.unlink()  # a fresh knowledge base each run, so the match is reproducible
-    try:
+    with errors():
         mapping = make_mapper(mapper, config=config, seed=seed)
         with _bar(ticks, "playing", not as_json) as bar:
             run = play_match(seed, decider=decider, config=config, rules=rules, kb_path=kb_path,
@@ -83,12 +94,10 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
         paths = write_match(out, run, title=f"etkb match ({scenario})")
         assert run.log is not None
         paths["picture"] = draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
-    except (EtkbError, ValueError, OSError) as err:
-        raise click.ClickException(str(err)) from None
     summary = run.summary()
     if as_json:
-        click.echo(json.dumps({"summary": summary, "scenario": scenario,
-                               "files": {k: str(p) for k, p in paths.items()}}, indent=2))
+        print_json({"summary": summary, "scenario": scenario,
+                    "files": {k: str(p) for k, p in paths.items()}})
         return
     r = run.result
     click.echo(f"seed {seed}, {ticks} ticks, decider {decider}, rivals {scenario} "
@@ -120,7 +129,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Match k plays seed SEED + k.")
 @click.option("--ticks", type=click.IntRange(min=1), default=200, show_default=True,
               help="Length of each match in ticks.")
-@click.option("--rivals", "scenarios", type=click.Choice(sorted(SCENARIOS)), multiple=True,
+@click.option("--rivals", "scenarios", type=click.Choice(SCENARIOS), multiple=True,
               help="Line-up(s) to play against (repeatable; default: all).")
 @click.option("--decider", "deciders", type=click.Choice(KINDS), multiple=True,
               help="Decider kind(s) to compare (repeatable; default: all).")
@@ -135,7 +144,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "
                    "learns on it (--no-loops: only where no rule applies).")
-@click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
+@json_option
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
                   deciders: tuple[str, ...], teammates: int, rules: str | None,
                   workers: int | None, out: Path | None, loops: bool, as_json: bool) -> None:
@@ -144,17 +153,17 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
     collisions with occupied homes and knowledge-base hits and misses.
     """
+    from ..match.compare import Comparison, compare, comparison_markdown, write_comparison
+
     names = scenarios or tuple(sorted(SCENARIOS))
     kinds = deciders or KINDS
     results: list[Comparison] = []
-    try:
+    with errors():
         with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
             for name in names:
                 results.append(compare(matches, seed=seed, config=_config(ticks, name, teammates),
                                        deciders=kinds, rules=rules, workers=workers,
                                        scenario=name, progress=bar.update, loops=loops))
-    except (EtkbError, ValueError, OSError) as err:
-        raise click.ClickException(str(err)) from None
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
                + "".join(f" --rivals {n}" for n in scenarios)
                + "".join(f" --decider {k}" for k in deciders)
@@ -163,22 +172,9 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
                + ("" if loops else " --no-loops"))
     md = comparison_markdown(results, command)
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "comparison.json").write_text(json.dumps(
-            {"command": command, "comparisons": [c.as_dict() for c in results]}, indent=2) + "\n")
-        (out / "comparison.md").write_text(md + "\n")
+        with errors():
+            write_comparison(out, results, command)
     if as_json:
-        click.echo(json.dumps({"command": command,
-                               "comparisons": [c.as_dict() for c in results]}, indent=2))
+        print_json({"command": command, "comparisons": [c.as_dict() for c in results]})
     else:
         click.echo(md)
-
-
-def comparison_markdown(results: list[Comparison], command: str) -> str:
-    """Every line-up's table, with the command that makes them."""
-    parts = [f"`{command}`", ""]
-    for c in results:
-        rivals = ", ".join(c.config.rivals)
-        parts += [f"**{c.scenario}** ({rivals}; {c.matches} matches of {c.config.ticks} ticks, "
-                  f"{c.seconds:.1f} s)", "", comparison_table(c), ""]
-    return "\n".join(parts).rstrip()

@@ -14,9 +14,10 @@ to the robot's home. ``Goal`` has no tiers.
 
 from __future__ import annotations
 
-from .syntax import Home, Joint, Rule, Step, Trace
+from .printer import format_trace
+from .syntax import Home, Joint, Rule, RuleFile, Step, Trace
 
-__all__ = ["destination", "tiers", "rule_tiers"]
+__all__ = ["destination", "tiers", "rule_tiers", "rule_records"]
 
 
 def destination(step: Step, robot: int) -> int:
@@ -38,3 +39,24 @@ def tiers(trace: Trace, robot: int) -> tuple[tuple[int, ...], ...]:
 def rule_tiers(rule: Rule) -> tuple[tuple[int, ...], ...]:
     """The ranked tiers of a rule's trace, for the rule's own robot home."""
     return tiers(rule.trace, rule.condition.robot)
+
+
+def rule_records(rule_file: RuleFile) -> list[dict[str, object]]:
+    """One JSON-ready record per rule: what ``etkb show --json`` prints."""
+    records: list[dict[str, object]] = []
+    for rule in rule_file.rules:
+        c = rule.condition
+        record: dict[str, object] = {
+            "id": rule.id,
+            "line": rule.span.line if rule.span else None,
+            "robot": c.robot,
+            "balls": list(c.balls),
+            "occupied": list(c.occupied),
+            "free": list(c.free),
+            "trace": format_trace(rule.trace, "plain"),
+            "tiers": [list(t) for t in rule_tiers(rule)],
+            "goal": rule.trace.is_goal,
+            "count": rule.count.total if rule.count else None,
+        }
+        records.append(record)
+    return records

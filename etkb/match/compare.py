@@ -22,6 +22,7 @@ worker process when ``workers`` > 1 (the matches of one kind run in order).
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import statistics
@@ -36,7 +37,8 @@ from typing import Any
 from .play import KINDS, play_match
 from .sim import ENDINGS, MatchConfig, MatchResult
 
-__all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table"]
+__all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table",
+           "comparison_markdown", "write_comparison"]
 
 
 @dataclass(frozen=True)
@@ -278,3 +280,21 @@ def comparison_table(cmp: Comparison) -> str:
             f"{f'{r.loops} ({r.loops_learned})' if r.decider == 'kb' else '—'} | {growth} | "
             f"{r.holds} | {e['tackle']} / {e['save']} / {e['wide']} / {e['timeout']} |")
     return "\n".join(lines)
+
+
+def comparison_markdown(results: list[Comparison], command: str) -> str:
+    """Every line-up's table, with the command that makes them."""
+    parts = [f"`{command}`", ""]
+    for c in results:
+        rivals = ", ".join(c.config.rivals)
+        parts += [f"**{c.scenario}** ({rivals}; {c.matches} matches of {c.config.ticks} ticks, "
+                  f"{c.seconds:.1f} s)", "", comparison_table(c), ""]
+    return "\n".join(parts).rstrip()
+
+
+def write_comparison(out: Path, results: Sequence[Comparison], command: str) -> None:
+    """``comparison.json`` and ``comparison.md`` in ``out``: the tables and what made them."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "comparison.json").write_text(json.dumps(
+        {"command": command, "comparisons": [c.as_dict() for c in results]}, indent=2) + "\n")
+    (out / "comparison.md").write_text(comparison_markdown(list(results), command) + "\n")

@@ -11,7 +11,9 @@ from pathlib import Path
 
 import pytest
 
-TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.md"
+from tests.support import ROOT
+
+TUTORIAL = ROOT / "docs" / "tutorial.md"
 
 
 def console_steps(text: str) -> list[tuple[str, str]]:

@@ -72,11 +72,6 @@ def test_cli_rules_writes_a_lint_clean_file(tmp_path):
     assert json.loads(r.output)["lint"] == [] and out.is_file()
 
 
-def test_every_learn_command_has_help_text():
-    group = cli.commands["learn"]
-    for name, command in group.commands.items():  # type: ignore[attr-defined]
-        assert command.help, name
-
 
 def test_cli_reports_an_unwritable_folder_without_a_traceback():
     r = CliRunner().invoke(cli, ["learn", "figure3", "--episodes", "5", "--no-progress",

@@ -3,12 +3,11 @@
 import json
 import os
 
-import click
 import pytest
-from support import write
 
 from etkb.cli import cli
 from etkb.lang.paper import paper_rules_path
+from tests.support import write
 
 CLEAN = "field 4x4 goal 2 3\nrow 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2\n"
 
@@ -133,26 +132,6 @@ def test_show_text_prints_one_line_per_rule(runner):
 def test_show_a_file_with_a_syntax_error_exits_1_with_the_caret(runner, tmp_path):
     result = runner.invoke(cli, ["show", write(tmp_path, "row 1: robot 1 ball\n")])
     assert result.exit_code == 1 and "^" in result.output
-
-
-def _commands(group, prefix=()):
-    for name, command in group.commands.items():
-        yield prefix + (name,), command
-        if isinstance(command, click.Group):
-            yield from _commands(command, prefix + (name,))
-
-
-def test_every_command_has_help_text():
-    for path, command in _commands(cli):
-        assert (command.help or "").strip(), f"etkb {' '.join(path)} has no help text"
-
-
-@pytest.mark.parametrize("name", ["lint", "fmt", "show"])
-def test_every_option_of_the_rule_file_commands_has_help_text(name):
-    for path, command in [((name,), cli.commands[name])]:
-        for param in command.params:
-            if isinstance(param, click.Option) and not param.hidden:
-                assert param.help, f"etkb {' '.join(path)} {param.opts[0]} has no help text"
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")

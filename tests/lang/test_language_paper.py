@@ -2,7 +2,6 @@
 
 import importlib.util
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -16,8 +15,8 @@ from etkb.lang.paper import (
 )
 from etkb.lang.parser import parse_rule, parse_trace
 from etkb.lang.printer import format_rule, format_rule_file, format_trace
+from tests.support import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT.parent / "shared" / "paper" / "000_02f791f776ed9ce4.txt"
 
 

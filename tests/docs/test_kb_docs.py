@@ -1,9 +1,10 @@
 """The Python session in docs/python-session.md runs as written."""
 
 import doctest
-from pathlib import Path
 
-DOC = Path(__file__).resolve().parent.parent / "docs" / "python-session.md"
+from tests.support import ROOT
+
+DOC = ROOT / "docs" / "python-session.md"
 
 
 def test_the_python_session_runs_as_written():

@@ -86,10 +86,3 @@ def test_a_file_with_an_error_imports_nothing_from_the_cli(run, tmp_path):
     out = CliRunner().invoke(cli, ["kb", "import", "bad.etr"])
     assert out.exit_code == 1 and "nothing imported" in out.output
     assert json.loads(run("kb", "stats", "--json").output)["rules"] == 0
-
-
-def test_every_command_has_help_text():
-    group = cli.commands["kb"]
-    commands = [cli.commands["decide"], cli.commands["explain"], group, *group.commands.values()]
-    for command in commands:
-        assert command.help and command.help.strip()

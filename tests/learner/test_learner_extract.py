@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,7 @@ from etkb.learner.compress import compress, expand, learned_traces, rule_file, t
 from etkb.learner.extract import extract_trace, rank, trace_from_tiers
 from etkb.learner.mdp import HalfFieldMDP
 from etkb.learner.solve import solve
-
-ROOT = Path(__file__).resolve().parent.parent
+from tests.support import ROOT
 
 
 @pytest.fixture(scope="module")

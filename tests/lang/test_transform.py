@@ -3,11 +3,9 @@
 import json
 from collections import Counter
 
-import click
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import write
 
 from etkb.cli import cli
 from etkb.engine.core import Decision, Engine
@@ -26,6 +24,7 @@ from etkb.lang.transform import (
     symmetry,
     whole_field,
 )
+from tests.support import write
 
 PAPER = load_paper_rules()
 CORRECTED = load_paper_rules(corrected=True)
@@ -430,14 +429,6 @@ def test_cli_mirror_unwritable_output_is_an_error(runner, tmp_path):
     result = runner.invoke(cli, ["mirror", path, "-o", str(tmp_path / "no" / "such" / "m.etr")])
     assert result.exit_code == 1 and "cannot write the file" in result.output
 
-
-@pytest.mark.parametrize("command", ["mirror", "symmetry"])
-def test_cli_help_describes_every_option(runner, command):
-    options = [p for p in cli.commands[command].params if isinstance(p, click.Option)]
-    assert options and all(o.help for o in options)
-    result = runner.invoke(cli, [command, "--help"])
-    assert result.exit_code == 0
-    assert all(o.help.split()[0] in result.output for o in options)
 
 
 def test_symmetry_report_of_an_empty_rule_file_is_empty():

@@ -1,15 +1,15 @@
 """The real pipeline, every stage, on the quick budget, through the CLI."""
 
 import json
-from pathlib import Path
 from typing import Any
 
 from click.testing import CliRunner
 
 from etkb.cli import cli
 from etkb.stages.pipeline import STAGES
+from tests.support import DATA
 
-GOLDEN = Path(__file__).parent / "data" / "reproduce_quick_seed0.json"
+GOLDEN = DATA / "reproduce_quick_seed0.json"
 """What ``etkb reproduce --quick --seed 0`` measured before the package was laid out
 in layers, less its timings: a refactoring must give the same numbers."""
 

@@ -10,6 +10,7 @@ from etkb.lang import strategies as s
 from etkb.lang.lint import CODES, lint_file, lint_text
 from etkb.lang.paper import paper_rules_path
 from etkb.lang.printer import format_rule
+from tests.support import ROOT
 
 
 def codes(text, **kw):
@@ -128,9 +129,8 @@ def test_a_home_the_condition_says_is_occupied_may_be_left_out():
 
 
 def test_every_code_is_documented_in_the_language_guide():
-    from pathlib import Path
 
-    guide = (Path(__file__).resolve().parent.parent / "docs/language.md").read_text()
+    guide = (ROOT / "docs/language.md").read_text()
     for code, info in CODES.items():
         assert f"### {code} " in guide, f"{code} ({info.summary}) is not documented"
 

@@ -57,9 +57,3 @@ def test_bad_input_is_a_message_and_a_non_zero_exit(tmp_path):
                                    "--ticks", "5", "--out", str(tmp_path / "o")])
     assert bad.exit_code == 1 and "Error:" in bad.output and bad.exception is not None
     assert isinstance(bad.exception, SystemExit)
-
-
-def test_every_match_command_has_help_text():
-    for args in (["match", "--help"], ["match", "compare", "--help"]):
-        result = CliRunner().invoke(cli, args)
-        assert result.exit_code == 0 and "Usage:" in result.output

@@ -1,7 +1,6 @@
 """The fixed grid mapper: homes, FCM memberships, recorded simulator positions, ARI figures."""
 
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,12 +10,13 @@ from etkb.field import Field
 from etkb.mapping.geometry import RCSS, HalfField
 from etkb.mapping.grid import GridMapper, Mapper, fcm_memberships
 from etkb.mapping.synthetic import field_sample
+from tests.support import DATA
 
-DATA = Path(__file__).parent / "data" / "rcss_see_global.csv"
+SEE_GLOBAL = DATA / "rcss_see_global.csv"
 
 
 def _recorded():
-    with DATA.open() as f:
+    with SEE_GLOBAL.open() as f:
         rows = [r for r in csv.DictReader(line for line in f if not line.startswith("#"))]
     return rows
 

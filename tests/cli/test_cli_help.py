@@ -1,0 +1,52 @@
+"""Every command explains itself, and the CLI's own copies of the library's names agree."""
+
+import click
+import pytest
+
+from etkb.cli import cli
+
+
+def _commands(group: click.Group, prefix: tuple[str, ...] = ()):
+    for name, command in sorted(group.commands.items()):
+        yield prefix + (name,), command
+        if isinstance(command, click.Group):
+            yield from _commands(command, prefix + (name,))
+
+
+COMMANDS = list(_commands(cli))
+
+
+@pytest.mark.parametrize("path, command", COMMANDS, ids=[" ".join(p) for p, _ in COMMANDS])
+def test_every_command_and_option_has_help(runner, path, command):
+    assert (command.help or "").strip(), f"etkb {' '.join(path)} has no help text"
+    for param in command.params:
+        if isinstance(param, click.Option) and not param.hidden:
+            assert param.help, f"etkb {' '.join(path)} {param.opts[0]} has no help text"
+    result = runner.invoke(cli, [*path, "--help"])
+    assert result.exit_code == 0 and "Usage:" in result.output
+
+
+def test_the_cli_names_the_library_s_choices():
+    """The CLI spells some choices out so that `etkb --help` imports no library module."""
+    from etkb.cli import kb, lang, learn, match
+    from etkb.kb.store import DEFAULT_KB
+    from etkb.lang.printer import STYLES
+    from etkb.learner.experiments import CONFIGS
+    from etkb.match import play
+
+    assert kb.DEFAULT_KB == DEFAULT_KB and lang.STYLES == STYLES
+    assert set(learn._CONFIGS) == set(CONFIGS)
+    assert match.KINDS == play.KINDS and match.MAPPERS == play.MAPPERS
+    assert set(match.SCENARIOS) == set(play.SCENARIOS)
+
+
+def test_help_imports_no_library_module():
+    """`etkb --help` pays only for click: the library loads inside each command."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from etkb.cli import cli; "
+            "heavy = {'numpy', 'lark', 'sqlite_utils', 'networkx', 'matplotlib', 'numba'}; "
+            "print(sorted(heavy & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
