@@ -25,6 +25,7 @@ question to the :mod:`networkx` graph held by :class:`Field`.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -106,7 +107,12 @@ class Field:
         return isinstance(home, int) and not isinstance(home, bool) and 1 <= home <= self.size
 
     def check(self, home: object, name: str = "home") -> int:
-        """Return ``home`` if it is on the field, else raise ``ValueError`` naming ``name``."""
+        """Return ``home`` if it is on the field, else raise ``ValueError`` naming ``name``.
+
+        Any whole number type is taken (a numpy integer too) and returned as ``int``.
+        """
+        if isinstance(home, numbers.Integral) and not isinstance(home, bool):
+            home = int(home)
         if not self.contains(home):
             raise ValueError(
                 f"{name} must be a home 1..{self.size} of the field, actual value: {home!r}"

@@ -19,6 +19,7 @@ Three promises live here, so that every command keeps them the same way:
 from __future__ import annotations
 
 import contextvars
+import io
 import json
 import os
 import stat
@@ -31,7 +32,8 @@ from typing import IO, Any
 from .errors import OutputConflictError, UnreadableFileError
 from .rules import RULES_DIR
 
-__all__ = ["display_path", "read_bounded", "atomic_write", "atomic_open", "OutputFolder",
+__all__ = ["display_path", "read_bounded", "atomic_write", "atomic_open", "atomic_figure",
+           "OutputFolder",
            "claim", "discard", "MANIFEST"]
 
 MANIFEST = ".etkb-files.json"
@@ -184,6 +186,13 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+def atomic_figure(figure: Any, path: str | Path, **options: Any) -> Path:
+    """Save a matplotlib ``figure`` to ``path`` atomically, in the format of its suffix."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=Path(path).suffix.lstrip(".") or "png", **options)
+    return atomic_write(path, buffer.getvalue())
+
+
 def atomic_write(path: str | Path, data: str | bytes, *, encoding: str = "utf-8") -> Path:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_open`); returns ``path``."""
     if isinstance(data, bytes):
@@ -274,21 +283,27 @@ class OutputFolder:
         rel = self._relative(Path(path))
         return rel is not None and rel in (self._files or set())
 
-    def claim(self, path: str | Path) -> Path:
-        """Take ``path`` (under the folder) for etkb: refuse a file etkb did not write."""
+    def check(self, path: str | Path) -> str | None:
+        """Refuse ``path`` if it exists and etkb did not write it; its name in the list."""
         p = Path(path)
         rel = self._relative(p)
-        if rel is None or rel == MANIFEST:
-            if rel == MANIFEST:
-                raise OutputConflictError(f"{p}: etkb's own list of files; not written over")
-            return p
-        files = self._files if self._files is not None else self._load()
-        if rel in files:
-            return p
+        if rel == MANIFEST:
+            raise OutputConflictError(f"{p}: etkb's own list of files; not written over")
+        if rel is None or rel in (self._files or set()):
+            return rel
         if os.path.lexists(p):
             raise OutputConflictError(
                 f"{p}: exists and was not written by etkb in {self.root}; etkb never overwrites "
                 "or deletes a file it did not create (move it away, or choose another --out)")
+        return rel
+
+    def claim(self, path: str | Path) -> Path:
+        """Take ``path`` (under the folder) for etkb: refuse a file etkb did not write."""
+        p = Path(path)
+        rel = self.check(p)
+        files = self._files if self._files is not None else self._load()
+        if rel is None or rel in files:
+            return p
         p.parent.mkdir(parents=True, exist_ok=True)
         files.add(rel)
         self._files = files

@@ -7,6 +7,9 @@ Commands live in one module per area and register themselves on :data:`cli`.
 
 from __future__ import annotations
 
+import os
+import sys
+
 import click
 
 from .. import __version__
@@ -32,5 +35,24 @@ _register()
 
 
 def main() -> None:
-    """Console-script entry point."""
-    cli(prog_name="etkb")
+    """Console-script entry point: never a traceback, always a message and an exit status.
+
+    Commands turn the errors they expect into messages (:func:`etkb.cli.options.errors`);
+    this is the last resort for the ones nobody expected. ``ETKB_TRACEBACK=1`` shows
+    the traceback for a bug report.
+    """
+    try:
+        cli(prog_name="etkb")
+    except BrokenPipeError:  # the reader of stdout went away (``etkb kb list | head``)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(1)
+    except MemoryError:
+        sys.stderr.write("Error: out of memory; the input is too large for this machine\n")
+        sys.exit(1)
+    except Exception as err:
+        if os.environ.get("ETKB_TRACEBACK"):
+            raise
+        sys.stderr.write(f"Error: etkb failed unexpectedly ({type(err).__name__}: {err}). "
+                         "This is a bug: please report it with the command that caused it "
+                         "(ETKB_TRACEBACK=1 shows the traceback).\n")
+        sys.exit(2)

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import click
 
 from . import cli
-from .options import F, errors, json_option, print_json
+from .options import HOME, F, errors, json_option, print_json
 
 if TYPE_CHECKING:
     from ..engine.core import Decision
@@ -31,7 +31,9 @@ def _kb_option(f: F) -> F:
                         help="The knowledge-base file.")(f)
 
 
-def _open(path: str, *, create: bool = False) -> KnowledgeBase:
+def _open(path: str, *, create: bool = False, readonly: bool = False) -> KnowledgeBase:
+    """The knowledge base at ``path``; ``readonly`` for commands that only read it (they
+    never create or change anything, not even the journal mode)."""
     if not create and not Path(path).exists():
         raise click.ClickException(
             f"{path}: no such knowledge base (create one with `etkb kb init --paper --kb {path}`,"
@@ -39,7 +41,7 @@ def _open(path: str, *, create: bool = False) -> KnowledgeBase:
     from ..kb.store import KnowledgeBase
 
     with errors():
-        return KnowledgeBase(path, create=create)
+        return KnowledgeBase(path, create=create, readonly=readonly)
 
 
 def _homes(values: tuple[str, ...]) -> tuple[int, ...]:
@@ -47,6 +49,8 @@ def _homes(values: tuple[str, ...]) -> tuple[int, ...]:
     for v in values:
         for part in v.replace(",", " ").split():
             try:
+                if not (part.isascii() and part.isdigit()) or len(part) > 9:
+                    raise ValueError(part)  # int() also reads "1_0" and "١"
                 out.append(int(part))
             except ValueError:
                 raise click.BadParameter(f"must be home numbers, actual value: {part!r}",
@@ -74,7 +78,11 @@ def kb_init(kb_path: str, field_spec: str, paper: bool) -> None:
     from ..lang.paper import paper_rules_path
 
     try:
-        w, h = (int(x) for x in field_spec.lower().split("x"))
+        parts = field_spec.lower().split("x")
+        if len(parts) != 2 or not all(p.isascii() and p.isdigit() and len(p) <= 9
+                                      for p in parts):
+            raise ValueError(field_spec)
+        w, h = (int(x) for x in parts)
     except ValueError:
         raise click.BadParameter(f"must be WxH, actual value: {field_spec!r}",
                                  param_hint="--field") from None
@@ -109,7 +117,7 @@ def kb_import(files: tuple[str, ...], kb_path: str, no_lint: bool) -> None:
               show_default=True, help="Ties as <u>a-b</u> (paper) or [a-b] (plain).")
 def kb_export(kb_path: str, output: str | None, style: str) -> None:
     """Write every rule as a rule file (to stdout, or --output)."""
-    base = _open(kb_path)
+    base = _open(kb_path, readonly=True)
     with errors(), base:
         text = base.export(output, style=style)
     if output is None:
@@ -120,8 +128,8 @@ def kb_export(kb_path: str, output: str | None, style: str) -> None:
 
 @kb.command("list")
 @_kb_option
-@click.option("--robot", type=int, help="Only rules for this robot home.")
-@click.option("--ball", type=int, help="With --robot: only rules for this ball home.")
+@click.option("--robot", type=HOME, help="Only rules for this robot home.")
+@click.option("--ball", type=HOME, help="With --robot: only rules for this ball home.")
 @click.option("--occupied", multiple=True,
               help="With --robot and --ball: only rules whose condition holds.")
 @json_option
@@ -130,7 +138,10 @@ def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[s
     """List stored rules (all, one robot's, or those matching a condition)."""
     from ..lang.printer import format_rule
 
-    base = _open(kb_path)
+    if robot is not None and robot == ball:
+        raise click.BadParameter("must be another home than --robot, as in `etkb decide`, "
+                                 f"actual value: {ball}", param_hint="--ball")
+    base = _open(kb_path, readonly=True)
     with errors(), base:
         if ball is not None:
             if robot is None:
@@ -155,7 +166,7 @@ def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[s
 @json_option
 def kb_stats(kb_path: str, as_json: bool) -> None:
     """Rules per robot home, traces summarised, coverage, sources."""
-    base = _open(kb_path)
+    base = _open(kb_path, readonly=True)
     with errors(), base:
         stats = base.stats()
     if as_json:
@@ -183,7 +194,7 @@ def kb_diff(other: str, kb_path: str) -> None:
 
     Exit status 0 when they answer every condition alike, 1 when they differ.
     """
-    base = _open(kb_path)
+    base = _open(kb_path, readonly=True)
     with errors(), base:
         diff = base.diff(other)
     for line in diff.lines():
@@ -201,8 +212,8 @@ def _decide_options(f: F) -> F:
     f = _kb_option(f)
     f = click.option("--occupied", multiple=True,
                      help="Occupied homes (repeat, or '6,7').")(f)
-    f = click.option("--ball", type=int, required=True, help="The ball's home.")(f)
-    f = click.option("--robot", type=int, required=True, help="The robot's home.")(f)
+    f = click.option("--ball", type=HOME, required=True, help="The ball's home.")(f)
+    f = click.option("--robot", type=HOME, required=True, help="The robot's home.")(f)
     return f
 
 
@@ -234,7 +245,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
                 raise click.UsageError("--learn stores rules in a knowledge base, not --rules")
             d = Engine.from_rule_file(rules_path).decide(robot, ball, occ)
         else:
-            with _open(kb_path) as base:
+            with _open(kb_path, readonly=not learn) as base:
                 if learn:
                     from ..decide.learning import LearningDecider
 
@@ -265,7 +276,7 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
             return
         from ..decide.why import explain as explain_decision
 
-        with _open(kb_path) as base:
+        with _open(kb_path, readonly=True) as base:
             why = explain_decision(base, robot, ball, occ)
     if as_json:
         print_json(why.as_dict())

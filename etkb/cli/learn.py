@@ -11,6 +11,7 @@ from typing import Any
 
 import click
 
+from ..files import atomic_write
 from . import cli
 from .options import F, emit, friendly, json_option, progress_option, reporter, seed_option
 
@@ -177,7 +178,7 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
         header += ("Dribbling rows printed as in Tables 2-17: without tie groups.",)
     text = format_rule_file(rule_file(rows, f, header), style)  # type: ignore[arg-type]
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    atomic_write(out, text)
     problems = [d for d in lint_text(text, str(out), coverage=True)]
     summary = {**t, "path": str(out), "lint": [str(d) for d in problems]}
     emit(summary, as_json, f"wrote {out}: {t['rows']} rows, {t['conditions']} conditions, "

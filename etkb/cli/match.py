@@ -21,6 +21,8 @@ __all__ = ["match", "match_compare"]
 KINDS = ("kb", "engine", "straight", "random")
 SCENARIOS = ("mixed", "press", "zones")
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
+MAX_TICKS = 36_000
+"""The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 
 
 def _config(ticks: int, scenario: str, teammates: int) -> MatchConfig:
@@ -46,8 +48,8 @@ def _bar(length: int, label: str, show: bool) -> Any:
               default=Path("out/match"), show_default=True,
               help="Folder for match.json (every tick), replay.html (the page) and "
                    "figure5.png (one tick).")
-@click.option("--ticks", type=click.IntRange(min=1), default=600, show_default=True,
-              help="Length of the match in ticks (100 ms each).")
+@click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=600, show_default=True,
+              help="Length of the match in ticks (100 ms each; at most 36,000, an hour).")
 @click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
               help="How our robots decide: kb (rules + learning on a miss), engine (rules "
                    "only), straight, random.")
@@ -76,17 +78,26 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     """
     if ctx.invoked_subcommand is not None:
         return
+    from ..errors import OutputConflictError
+    from ..files import OutputFolder, claim, discard
     from ..match.figure5 import draw_tick, telling_tick
     from ..match.play import make_mapper, play_match, write_match
     from ..match.sim import ENDINGS
 
     config = _config(ticks, scenario, teammates)
-    out.mkdir(parents=True, exist_ok=True)
-    if decider == "kb" and kb_path is None:
-        kb_path = out / "kb.sqlite"
-        if kb_path.exists():
-            kb_path.unlink()  # a fresh knowledge base each run, so the match is reproducible
-    with errors():
+    with errors(), OutputFolder(out):
+        if decider == "kb" and kb_path is None:
+            kb_path = out / "kb.sqlite"
+            try:
+                # A fresh knowledge base each run, so the match is reproducible; only
+                # one etkb made here is replaced, never one the user grew with --kb.
+                discard(kb_path)
+            except OutputConflictError:
+                raise click.ClickException(
+                    f"{kb_path}: a knowledge base etkb did not create in {out}; match never "
+                    f"replaces it (grow it with --kb {kb_path}, or choose another --out)"
+                ) from None
+            claim(kb_path)
         mapping = make_mapper(mapper, config=config, seed=seed)
         with _bar(ticks, "playing", not as_json) as bar:
             run = play_match(seed, decider=decider, config=config, rules=rules, kb_path=kb_path,
@@ -127,8 +138,8 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Seeded matches per decider and line-up.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Match k plays seed SEED + k.")
-@click.option("--ticks", type=click.IntRange(min=1), default=200, show_default=True,
-              help="Length of each match in ticks.")
+@click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=200, show_default=True,
+              help="Length of each match in ticks (at most 36,000).")
 @click.option("--rivals", "scenarios", type=click.Choice(SCENARIOS), multiple=True,
               help="Line-up(s) to play against (repeatable; default: all).")
 @click.option("--decider", "deciders", type=click.Choice(KINDS), multiple=True,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import json
+import sqlite3
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -21,7 +22,8 @@ from typing import Any, TypeVar
 
 import click
 
-__all__ = ["F", "json_option", "seed_option", "quiet_option", "progress_option", "out_option",
+__all__ = ["F", "HOME",
+           "json_option", "seed_option", "quiet_option", "progress_option", "out_option",
            "friendly", "errors", "print_json", "emit", "ClickReporter", "reporter"]
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -73,6 +75,36 @@ def errors() -> Iterator[None]:
         yield
     except (EtkbError, ValueError, TypeError, OSError) as err:
         raise click.ClickException(_message(err)) from None
+    except sqlite3.Error as err:  # the library names the file; this is the safety net
+        raise click.ClickException(f"SQLite: {err}") from None
+    except MemoryError:
+        raise click.ClickException("out of memory; the input is too large for this "
+                                   "machine") from None
+    except RecursionError:
+        raise click.ClickException("the input is nested too deeply") from None
+
+
+class HomeNumber(click.ParamType):
+    """A place-home number written in ASCII digits, as the rule language writes it.
+
+    Python's ``int`` also reads ``1_0`` and other scripts' digits (``١``); the rule
+    language does not, so neither does the command line.
+    """
+
+    name = "home"
+
+    def convert(self, value: Any, param: click.Parameter | None,
+                ctx: click.Context | None) -> int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        text = str(value).strip()
+        if not (text.isascii() and text.isdigit()) or len(text) > 9:
+            self.fail(f"must be a home number (digits 0-9), actual value: {value!r}", param, ctx)
+        return int(text)
+
+
+HOME = HomeNumber()
+"""The click type of ``--robot``, ``--ball`` and other home numbers."""
 
 
 def friendly(f: F) -> F:

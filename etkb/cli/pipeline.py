@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from . import cli
-from .options import ClickReporter
+from .options import ClickReporter, errors
 
 
 @cli.command()
@@ -37,9 +37,11 @@ def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool,
 
     echo = (lambda msg: click.echo(msg, err=True)) if as_json else click.echo
     report = ClickReporter(bars=progress and not as_json, note=echo)
-    summary = run_pipeline(out, seed=seed, quick=quick, progress=report, echo=echo)
+    with errors():
+        summary = run_pipeline(out, seed=seed, quick=quick, progress=report, echo=echo)
+        if results_doc is not None:
+            write_results_doc(out, summary, results_doc)
     if results_doc is not None:
-        write_results_doc(out, summary, results_doc)
         echo(f"Results page: {results_doc}")
     if as_json:
         click.echo(json.dumps(summary, indent=2, default=str))

@@ -68,6 +68,11 @@ class Why:
 
 def explain(kb: KnowledgeBase, robot: int, ball: int, occupied: Iterable[int] = ()) -> Why:
     """Why the engine over ``kb`` decides what it does: rule, provenance, values."""
+    if occupied is None:
+        occupied = ()
+    if isinstance(occupied, str | bytes) or not isinstance(occupied, Iterable):
+        raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
+                        f"{occupied!r}")
     occ = tuple(occupied)
     d = Engine.from_kb(kb).decide(robot, ball, occ)
     stored = kb.get(d.ref) if d.ref is not None else None

@@ -401,6 +401,9 @@ class Engine:
             return self._no_rule_decision(robot, ball)
         mask = 0
         if occupied:
+            if isinstance(occupied, str | bytes) or not hasattr(occupied, "__iter__"):
+                raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
+                                f"{occupied!r}")
             for h in occupied:
                 if type(h) is not int or not 0 < h <= size:
                     h = _as_home(h, "occupied", size)

@@ -27,9 +27,12 @@ middle of an import leaves the previous contents as they were. See
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+import os
 import sqlite3
+import urllib.parse
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -40,10 +43,10 @@ from typing import Any
 
 import sqlite_utils
 
-from ..errors import KnowledgeBaseError, SchemaVersionError
+from ..errors import KnowledgeBaseError, RuleSyntaxError, SchemaVersionError
 from ..field import DEFAULT_FIELD, Field
-from ..files import display_path
-from ..lang.parser import load_rule_file, parse_rule_file
+from ..files import atomic_write, display_path
+from ..lang.parser import MAX_LINE_LENGTH, load_rule_file, parse_rule_file
 from ..lang.printer import format_condition, format_count, format_rule, format_trace
 from ..lang.syntax import Comment, Condition, FieldHeader, Home, Joint, Rule, RuleFile, Step
 
@@ -192,31 +195,77 @@ class KnowledgeBase:
     """
 
     def __init__(self, path: str | Path, *, field: Field | None = None,
-                 create: bool = True, timeout: float = BUSY_TIMEOUT_S) -> None:
+                 create: bool = True, timeout: float = BUSY_TIMEOUT_S,
+                 readonly: bool = False) -> None:
         self.path = Path(path)
+        self.readonly = readonly
+        """Opened read-only: nothing is created or changed, not even the journal mode."""
         self._parsed: dict[str, Rule] = {}
-        if not create and not self.path.exists():
+        if (readonly or not create) and not self.path.exists():
             raise KnowledgeBaseError(f"{self.path}: no such knowledge base "
                                      f"(create one with 'etkb kb init')")
+        if self.path.exists() and not self.path.is_file():
+            raise KnowledgeBaseError(f"{self.path}: not a regular file, not a knowledge base")
         try:
-            conn = sqlite3.connect(str(self.path), timeout=timeout)
+            conn = _connect(self.path, timeout, readonly)
             conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
             self.db = sqlite_utils.Database(conn)
-            self._setup(field)
+            if readonly:
+                self._check_schema()
+                self._opened(field)
+            else:
+                self._setup(field)
         except sqlite3.DatabaseError as err:
             raise KnowledgeBaseError(f"{self.path}: not a knowledge base ({err})") from None
+        except sqlite3.Error as err:
+            raise KnowledgeBaseError(_sqlite_message(self.path, err)) from None
 
     # -- opening and the schema -------------------------------------------------
 
-    def _setup(self, requested: Field | None) -> None:
+    def _check_schema(self) -> None:
+        """Refuse, changing nothing, an SQLite file that is not a whole etkb knowledge base."""
         tables = set(self.db.table_names())
+        if not tables:
+            raise KnowledgeBaseError(f"{self.path}: an empty file, not a knowledge base "
+                                     f"(create one with 'etkb kb init'); not changed")
         if "meta" in tables:
             self._check_version()
-        elif tables - {"sources", "rules", "conditions"}:
-            raise KnowledgeBaseError(f"{self.path}: an SQLite file that is not an etkb "
-                                     f"knowledge base (tables: {', '.join(sorted(tables))})")
-        if set(_SCHEMA) <= tables and "schema_version" in self._meta():
-            self._opened(requested)  # nothing to create: no write lock needed to open
+        missing = sorted(set(_SCHEMA) - tables)
+        if "meta" not in tables or "schema_version" not in self._meta():
+            raise KnowledgeBaseError(
+                f"{self.path}: an SQLite file that is not an etkb knowledge base (tables: "
+                f"{', '.join(sorted(tables))}); not changed")
+        if missing:
+            raise KnowledgeBaseError(f"{self.path}: a damaged knowledge base, table"
+                                     f"{'s' * (len(missing) > 1)} {', '.join(missing)} missing;"
+                                     " not changed")
+
+    def _check_rows(self) -> None:
+        """Refuse rows a hand edit left inconsistent, naming the first rule it broke."""
+        checks = (
+            ("select id, line, source_id from rules where source_id not in "
+             "(select id from sources) limit 1", "names source {2!r}, which the sources table "
+                                                 "does not hold"),
+            ("select rule_id, null, robot, ball from conditions where typeof(robot) != 'integer'"
+             " or typeof(ball) != 'integer' or typeof(occupied) not in ('text', 'null') or "
+             "typeof(free) not in ('text', 'null') limit 1",
+             "has a condition row whose robot or ball is not a home number ({2!r}, {3!r})"),
+            ("select rule_id, null from conditions where rule_id not in (select id from rules) "
+             "limit 1", "is named by a condition row, but the rules table does not hold it"),
+            ("select id, line, robot from rules where typeof(robot) != 'integer' or "
+             "typeof(text) != 'text' limit 1", "has a robot or a text of the wrong type"),
+        )
+        for sql, what in checks:
+            row = self.db.execute(sql).fetchone()
+            if row is not None:
+                raise self._damaged({"id": row[0], "line": row[1]}, what.format(*row))
+
+    def _setup(self, requested: Field | None) -> None:
+        tables = set(self.db.table_names())
+        if tables:
+            # Only a new, empty file gets a schema: anything else is opened as it is.
+            self._check_schema()
+            self._opened(requested)
             return
         if self.db.journal_mode != "wal":
             self.db.enable_wal()
@@ -240,13 +289,21 @@ class KnowledgeBase:
 
     def _opened(self, requested: Field | None) -> None:
         self._check_version()
-        self.field = parse_field_text(self._meta()["field"])
+        self._check_rows()
+        text = self._meta().get("field")
+        try:
+            if not isinstance(text, str):
+                raise ValueError("no field recorded")
+            self.field = parse_field_text(text)
+        except ValueError as err:
+            raise KnowledgeBaseError(f"{self.path}: the meta table's field {text!r} is not a "
+                                     f"field ({err}); was the file edited by hand?") from None
         if requested is not None and not same_field(requested, self.field):
             raise KnowledgeBaseError(f"{self.path}: written for the field {field_text(self.field)},"
                                      f" not {field_text(requested)}")
 
     def _meta(self) -> dict[str, str]:
-        return {r["key"]: r["value"] for r in self.db.table("meta").rows}
+        return {str(r["key"]): r["value"] for r in self.db.table("meta").rows}
 
     def _check_version(self) -> None:
         raw = self._meta().get("schema_version")
@@ -331,13 +388,58 @@ class KnowledgeBase:
         # which is much faster than one per rule.
         new = [t for t in dict.fromkeys(r["text"] for r in rows) if t not in self._parsed]
         if new:
-            parsed = parse_rule_file("\n".join(new)).rules
-            self._parsed.update(zip(new, parsed, strict=True))
+            self._parsed.update(self._parse_stored(rows, new))
+        for r in rows:
+            if r["source_id"] not in sources:
+                raise self._damaged(r, f"names source {r['source_id']!r}, which the sources "
+                                       "table does not hold")
         return [
             StoredRule(r["id"], self._parsed[r["text"]], sources[r["source_id"]], r["line"],
-                       None if r["q_values"] is None else tuple(json.loads(r["q_values"])))
+                       self._q_values(r))
             for r in rows
         ]
+
+    def _damaged(self, row: dict[str, Any], what: str) -> KnowledgeBaseError:
+        line = f" (from line {row.get('line')})" if row.get("line") else ""
+        return KnowledgeBaseError(f"{self.path}: stored rule id {row.get('id')}{line} {what}; "
+                                  "was the file edited by hand?")
+
+    def _parse_stored(self, rows: list[dict[str, Any]], texts: list[str]) -> dict[str, Rule]:
+        """Stored rule texts parsed and checked like a rule file's lines: each must be
+        one rule, within the line limit, on the knowledge base's field."""
+        row_of = {r["text"]: r for r in rows}
+        for t in texts:
+            if not isinstance(t, str) or "\n" in t or "\r" in t or len(t) > MAX_LINE_LENGTH:
+                raise self._damaged(row_of[t], "has a text that is not one rule line")
+        try:
+            parsed = parse_rule_file("\n".join(texts)).rules
+        except RuleSyntaxError:
+            parsed = ()
+        if len(parsed) != len(texts):
+            for t in texts:  # find the culprit
+                try:
+                    if len(parse_rule_file(t).rules) != 1:
+                        raise self._damaged(row_of[t], f"has a text that is not a rule: {t!r}")
+                except RuleSyntaxError as err:
+                    raise self._damaged(row_of[t], f"does not parse: {err.message} at column "
+                                                   f"{err.column} of {t[:80]!r}") from None
+        out = dict(zip(texts, parsed, strict=True))
+        for t, rule in out.items():
+            bad = _off_field(rule, self.field)
+            if bad:
+                raise self._damaged(row_of[t], f"names homes {bad} that are not on the "
+                                               f"{self.field.width}x{self.field.height} field")
+        return out
+
+    def _q_values(self, row: dict[str, Any]) -> tuple[float, ...] | None:
+        if row["q_values"] is None:
+            return None
+        try:
+            values = json.loads(row["q_values"])
+            return tuple(float(v) for v in values)
+        except (TypeError, ValueError):
+            raise self._damaged(row, f"has q_values that are not a list of numbers: "
+                                     f"{str(row['q_values'])[:80]!r}") from None
 
     def rules(self, *, robot: int | None = None, source_id: int | None = None
               ) -> list[StoredRule]:
@@ -385,6 +487,9 @@ class KnowledgeBase:
                 f"id in ({','.join('?' * len(ids))})", ids, order_by="id"))
             found = self._stored(rows)
         if occupied is not None:
+            if isinstance(occupied, str | bytes) or not hasattr(occupied, "__iter__"):
+                raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
+                                f"{occupied!r}")
             occ = {self.field.check(h, "occupied") for h in occupied}
             found = [s for s in found if set(s.condition.occupied) <= occ
                      and not set(s.condition.free) & occ]
@@ -403,15 +508,15 @@ class KnowledgeBase:
         problems = []
         f = self.field
         for r in rules:
-            c = r.condition
-            homes = [c.robot, *c.balls, *c.occupied, *c.free]
-            for s in r.trace.steps():
-                homes.extend((s.first, s.second) if isinstance(s, Joint) else (s.number,))
-            bad = sorted({h for h in homes if not f.contains(h)})
+            bad = _off_field(r, f)
+            line = r.span.line if r.span else "?"
             if bad:
-                line = r.span.line if r.span else "?"
                 problems.append(f"{path or '<rules>'}:{line}: homes {bad} are not on the "
                                 f"{f.width}x{f.height} field")
+            elif len(format_rule(r, "paper")) > MAX_LINE_LENGTH:
+                # Stored as its canonical line, the rule could never be read back.
+                problems.append(f"{path or '<rules>'}:{line}: the rule's canonical text is "
+                                f"longer than {MAX_LINE_LENGTH} characters")
         if problems:
             raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
 
@@ -558,17 +663,23 @@ class KnowledgeBase:
 
         text = format_rule_file(self.rule_file(), style)  # type: ignore[arg-type]
         if path is not None:
-            Path(path).write_text(text, encoding="utf-8")
+            atomic_write(path, text)
         return text
 
     def exploded(self) -> dict[tuple[int, int, str, str], str]:
         """Every exploded condition and the trace the KB follows for it (first rule wins)."""
         out: dict[tuple[int, int, str, str], str] = {}
         for row in self.db.query(
-                "select c.robot, c.ball, c.occupied, c.free, r.trace from conditions c "
-                "join rules r on r.id = c.rule_id order by r.id"):
-            out.setdefault((row["robot"], row["ball"], row["occupied"], row["free"]),
-                           row["trace"])
+                "select c.rule_id, c.robot, c.ball, c.occupied, c.free, r.trace from "
+                "conditions c join rules r on r.id = c.rule_id order by r.id"):
+            key = (row["robot"], row["ball"], row["occupied"], row["free"])
+            if not (self.field.contains(key[0]) and self.field.contains(key[1])
+                    and all(isinstance(k, str) and all(p.isdigit() and p.isascii()
+                                                       for p in k.split()) for k in key[2:])
+                    and isinstance(row["trace"], str)):
+                raise self._damaged({"id": row["rule_id"]},
+                                    f"has a condition row that is not a condition: {key!r}")
+            out.setdefault(key, row["trace"])
         return out
 
     def diff(self, other: KnowledgeBase | RuleFile | str | Path) -> KBDiff:
@@ -633,7 +744,7 @@ def _exploded(source: KnowledgeBase | RuleFile | str | Path
     if isinstance(source, KnowledgeBase):
         return source.exploded()
     if isinstance(source, (str, Path)) and str(source).endswith((".sqlite", ".db", ".sqlite3")):
-        with KnowledgeBase(source, create=False) as kb:
+        with KnowledgeBase(source, readonly=True) as kb:
             return kb.exploded()
     rf = source if isinstance(source, RuleFile) else load_rule_file(source)
     out: dict[tuple[int, int, str, str], str] = {}
@@ -641,6 +752,83 @@ def _exploded(source: KnowledgeBase | RuleFile | str | Path
         for b in r.condition.balls:
             out.setdefault(condition_key(r.condition, b), format_trace(r.trace, "paper"))
     return out
+
+
+def _off_field(rule: Rule, f: Field) -> list[int]:
+    """The homes of ``rule`` (condition and trace) that are not on the field ``f``."""
+    c = rule.condition
+    homes = [c.robot, *c.balls, *c.occupied, *c.free]
+    for s in rule.trace.steps():
+        homes.extend((s.first, s.second) if isinstance(s, Joint) else (s.number,))
+    return sorted({h for h in homes if not f.contains(h)})
+
+
+def _connect(path: Path, timeout: float, readonly: bool) -> sqlite3.Connection:
+    """A connection to ``path``; read-only ones never create or change the file.
+
+    A WAL-mode file in a folder we may not write cannot get its shared-memory
+    file, so it is opened as immutable there (nobody can be writing to it then
+    through this folder's permissions, and its last checkpointed state is read).
+    """
+    if not readonly:
+        return sqlite3.connect(str(path), timeout=timeout)
+    if os.access(path, os.W_OK) and os.access(path.parent, os.W_OK):
+        # Opened for writing but refusing every change (query_only), so that as the
+        # last connection it removes the -wal and -shm files SQLite makes for readers
+        # of a WAL-mode file: a read leaves the folder as it found it.
+        conn = sqlite3.connect(str(path), timeout=timeout)
+        conn.execute("PRAGMA query_only = 1")
+        return conn
+    uri = "file:" + urllib.parse.quote(str(path.absolute())) + "?mode=ro"
+    conn = sqlite3.connect(uri, uri=True, timeout=timeout)
+    try:
+        conn.execute("select count(*) from sqlite_master").fetchone()
+    except sqlite3.OperationalError:
+        conn.close()
+        if os.access(path.parent, os.W_OK):
+            raise
+        conn = sqlite3.connect(uri + "&immutable=1", uri=True, timeout=timeout)
+    return conn
+
+
+def _sqlite_message(path: Path, err: sqlite3.Error) -> str:
+    text = str(err)
+    if "locked" in text or "busy" in text:
+        return (f"{path}: the knowledge base is locked by another process (waited "
+                f"{BUSY_TIMEOUT_S:.0f} s); try again when it has finished")
+    if "readonly" in text or "read-only" in text:
+        return f"{path}: the knowledge base is read-only ({text}); nothing was changed"
+    return f"{path}: {text}"
+
+
+def _guarded(method: Callable[..., Any]) -> Callable[..., Any]:
+    """``method``, with SQLite errors and hand-edited rows turned into a
+    :class:`KnowledgeBaseError` naming the file (arguments' own errors pass)."""
+
+    @functools.wraps(method)
+    def run(self: KnowledgeBase, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return method(self, *args, **kwargs)
+        except sqlite3.Error as err:
+            raise KnowledgeBaseError(_sqlite_message(self.path, err)) from None
+        except (KeyError, IndexError, json.JSONDecodeError, UnicodeDecodeError) as err:
+            raise KnowledgeBaseError(f"{self.path}: inconsistent contents ({type(err).__name__}: "
+                                     f"{err}); was the file edited by hand?") from None
+
+    return run
+
+
+# Every public method of the knowledge base reads or writes SQLite; none lets an
+# sqlite3 error or a hand-edited row's KeyError escape without naming the file.
+for _name in ("sources", "rules", "get", "__len__", "query", "version", "import_file",
+              "add_rule", "has_condition", "rule_file", "export", "exploded", "diff", "stats",
+              "schema_version"):
+    _attr = KnowledgeBase.__dict__[_name]
+    if isinstance(_attr, property):
+        setattr(KnowledgeBase, _name, property(_guarded(_attr.fget)))  # type: ignore[arg-type]
+    else:
+        setattr(KnowledgeBase, _name, _guarded(_attr))
+del _name, _attr
 
 
 def _lint_errors(lint: Any, rf: RuleFile) -> list[str]:
@@ -653,6 +841,7 @@ def _now() -> str:
 
 
 def open_kb(path: str | Path = DEFAULT_KB, *, create: bool = False,
-            field: Field | None = None) -> KnowledgeBase:
-    """Open a knowledge base (``create=True`` makes it if missing)."""
-    return KnowledgeBase(path, field=field, create=create)
+            field: Field | None = None, readonly: bool = False) -> KnowledgeBase:
+    """Open a knowledge base (``create=True`` makes it if missing; ``readonly=True``
+    opens it without ever creating or changing anything)."""
+    return KnowledgeBase(path, field=field, create=create, readonly=readonly)

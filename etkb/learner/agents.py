@@ -27,6 +27,7 @@ from typing import Literal
 import numpy as np
 
 from ..errors import EtkbError
+from ..files import atomic_open
 from . import core
 from .mdp import HalfFieldMDP, Rewards
 
@@ -211,7 +212,7 @@ class Agent:
                 "steps_done": self.steps_done,
                 "field": [self.mdp.field.width, self.mdp.field.height, list(self.mdp.field.goals)],
                 "occupied": sorted(self.mdp.occupied), "rewards": self.mdp.rewards.as_dict()}
-        with p.open("wb") as fh:
+        with atomic_open(p, "wb") as fh:
             np.savez(fh, q=self.q, rs=self._rs, meta=np.array(json.dumps(meta)))
         return p
 

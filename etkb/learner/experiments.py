@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..files import atomic_figure, atomic_open, atomic_write
 from ..progress import SILENT, Reporter
 from .agents import Agent, AgentConfig
 from .mdp import HalfFieldMDP
@@ -78,7 +79,7 @@ def _plt() -> Any:
 
 def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
@@ -107,7 +108,7 @@ def figure3(out: Path, *, seed: int = 0, episodes: int = 80_000, config: AgentCo
     ax.set_title(f"Figure 3: timeline ({config.algorithm}, {config.n_steps} steps, seed {seed})")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "figure3.png", dpi=120)
+    atomic_figure(fig, out / "figure3.png", dpi=120)
     plt.close(fig)
     early = float(np.mean(stats.steps[: max(1, episodes // 100)]))
     late = float(np.mean(stats.steps[-max(1, episodes // 100):]))
@@ -170,7 +171,7 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()
-    fig.savefig(out / f"{name}.png", dpi=120)
+    atomic_figure(fig, out / f"{name}.png", dpi=120)
     plt.close(fig)
     return {"name": name, "config": asdict(config), "episodes": episodes, "seeds": list(seeds),
             "per_n_steps": {str(n): _summary(marks[n], curves[n]) for n in n_steps},
@@ -202,5 +203,5 @@ def optimal_study(out: Path, *, seeds: Sequence[int] = tuple(range(20)),
         n_ep = episodes if key == "paper" else glie_episodes
         result[key] = figure4(out, seeds=seeds, episodes=n_ep, config=cfg,
                               eval_every=eval_every, name=f"figure4_{key}", progress=progress)
-    (out / "optimal_study.json").write_text(json.dumps(result, indent=2) + "\n")
+    atomic_write(out / "optimal_study.json", json.dumps(result, indent=2) + "\n")
     return result

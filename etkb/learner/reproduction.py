@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from ..field import Field
+from ..files import atomic_write
 from ..lang.counting import implied_split
 from ..lang.paper import load_paper_rules
 from ..lang.printer import format_trace
@@ -361,6 +362,6 @@ def write_report(c: Comparison, path: Path, *, scan: list[dict[str, Any]] | None
                      f"{r.pairs_agree}/{r.pairs} | {mark} | {r.cls or ''} |")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    atomic_write(path, "\n".join(lines) + "\n")
     return path
 

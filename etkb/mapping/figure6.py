@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from sklearn.metrics import adjusted_rand_score
 
+from ..files import atomic_figure, atomic_open
 from ..progress import SILENT, Reporter
 from .clustering import MPCK, ClusterMapper, method
 from .fuzzy import MultipleKernelFCM
@@ -168,7 +169,7 @@ def camera_frame(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
 
 
 def write_scores(path: Path, scores: Sequence[Score]) -> None:
-    with path.open("w", newline="") as f:
+    with atomic_open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "queries", "seed", "ari", "accuracy"])
         for s in scores:
@@ -177,7 +178,7 @@ def write_scores(path: Path, scores: Sequence[Score]) -> None:
 
 def write_summary(path: Path, scores: Sequence[Score]) -> None:
     ari, acc = summarise(scores, "ari"), summarise(scores, "accuracy")
-    with path.open("w", newline="") as f:
+    with atomic_open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "queries", "ari_mean", "ari_std", "accuracy_mean", "accuracy_std"])
         for m, by_q in ari.items():
@@ -215,7 +216,7 @@ def plot_figure6(scores: Sequence[Score], path: Path, *, title: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
-    fig.savefig(path)
+    atomic_figure(fig, path)
     plt.close(fig)
 
 
@@ -238,5 +239,5 @@ def plot_camera(scores: Sequence[Score], path: Path) -> None:
     ax.set_title("Uncalibrated camera frame: positions in pixels", fontsize=10)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path)
+    atomic_figure(fig, path)
     plt.close(fig)

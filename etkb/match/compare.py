@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..files import OutputFolder, atomic_write
 from .play import KINDS, play_match
 from .sim import ENDINGS, MatchConfig, MatchResult
 
@@ -294,7 +295,7 @@ def comparison_markdown(results: list[Comparison], command: str) -> str:
 
 def write_comparison(out: Path, results: Sequence[Comparison], command: str) -> None:
     """``comparison.json`` and ``comparison.md`` in ``out``: the tables and what made them."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "comparison.json").write_text(json.dumps(
-        {"command": command, "comparisons": [c.as_dict() for c in results]}, indent=2) + "\n")
-    (out / "comparison.md").write_text(comparison_markdown(list(results), command) + "\n")
+    with OutputFolder(out):
+        atomic_write(out / "comparison.json", json.dumps(
+            {"command": command, "comparisons": [c.as_dict() for c in results]}, indent=2) + "\n")
+        atomic_write(out / "comparison.md", comparison_markdown(list(results), command) + "\n")

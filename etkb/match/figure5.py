@@ -12,6 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from ..files import atomic_figure
+
 __all__ = ["draw_tick", "telling_tick"]
 
 _COLOURS = {"us": "#1f5fd1", "keeper": "#f29d12", "them": "#d0312d"}
@@ -96,6 +98,6 @@ def draw_tick(log: dict[str, Any], index: int, path: str | Path) -> Path:
              "shading: the ball's membership degrees in the place homes"]
     ax.set_title("\n".join(lines), fontsize=8.5, loc="left")
     path = Path(path)
-    fig.savefig(path, bbox_inches="tight")
+    atomic_figure(fig, path, bbox_inches="tight")
     plt.close(fig)
     return path

@@ -36,6 +36,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ..engine.core import Engine
+from ..files import atomic_open
 from ..lang.printer import format_rule
 from ..mapping.grid import GridMapper, Mapper
 from .deciders import Decider, EngineDecider, RandomDecider, StraightDecider
@@ -217,6 +218,8 @@ def write_match(out: Path, run: MatchRun, *, title: str = "etkb match") -> dict[
         raise ValueError("run must be recorded (play_match(record=True)) to be written")
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "match.json"
-    log_path.write_text(json.dumps(run.log, separators=(",", ":")) + "\n", encoding="utf-8")
+    with atomic_open(log_path, "w") as handle:  # streamed: no second copy of the log in memory
+        json.dump(run.log, handle, separators=(",", ":"))
+        handle.write("\n")
     page = write_replay(out / "replay.html", run.log, title=title)
     return {"log": log_path, "replay": page}

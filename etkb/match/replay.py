@@ -18,6 +18,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..files import atomic_write
+
 __all__ = ["write_replay", "replay_html"]
 
 _CSS = """
@@ -226,5 +228,5 @@ def replay_html(log: dict[str, Any], *, title: str = "etkb match") -> str:
 def write_replay(path: str | Path, log: dict[str, Any], *, title: str = "etkb match") -> Path:
     """Write the replay page of ``log`` to ``path``; returns the path."""
     path = Path(path)
-    path.write_text(replay_html(log, title=title), encoding="utf-8")
+    atomic_write(path, replay_html(log, title=title))
     return path

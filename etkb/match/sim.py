@@ -53,6 +53,12 @@ ENDINGS: tuple[Ending, ...] = ("goal", "wide", "out", "back", "tackle", "save", 
 """How an attack can end, in the order the results list them."""
 
 
+MAX_TICKS = 36_000
+"""The longest match: an hour of play at 100 ms a tick. A recorded match keeps every
+tick in memory for its replay page (about 4 KB a tick with four rivals), so the
+bound keeps a match under a few hundred MB."""
+
+
 @dataclass(frozen=True)
 class MatchConfig:
     """The shape of a match."""
@@ -80,6 +86,9 @@ class MatchConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name} must be a whole number >= 1, actual value: {value!r}")
+        if self.ticks > MAX_TICKS:
+            raise ValueError(f"ticks must be at most {MAX_TICKS:,} (an hour of play), "
+                             f"actual value: {self.ticks!r}")
         if not isinstance(self.teammates, int) or isinstance(self.teammates, bool) \
                 or not 0 <= self.teammates <= 4:
             raise ValueError(f"teammates must be a whole number 0..4, actual value: "

@@ -11,7 +11,6 @@ are all taken. Every number returned is computed in the run.
 from __future__ import annotations
 
 import json
-import shutil
 import statistics
 import time
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 from ..decide.learning import LearningDecider
 from ..decide.why import explain
 from ..engine.core import Engine
+from ..files import atomic_write, claim, discard
 from ..kb.store import KnowledgeBase
 from ..lang.lint import lint_text
 from ..lang.paper import paper_rules_path
@@ -93,8 +93,9 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     out.mkdir(parents=True, exist_ok=True)
     tables = paper_rules_path()
     paper_kb = out / "paper.sqlite"
-    for p in out.glob("*.sqlite*"):
-        p.unlink()
+    for name in ("paper.sqlite", "kb.sqlite", "reimported.sqlite"):
+        discard(out / name)  # etkb's own knowledge bases of an earlier run; never another's
+        claim(out / name)
 
     # 1. The paper's tables, and the engine over them.
     with KnowledgeBase(paper_kb) as kb:
@@ -117,13 +118,13 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
             row3[occ] = d.robot_to
         else:
             row19[occ] = d.ball_to
-    (out / "examples.json").write_text(json.dumps(examples, indent=2) + "\n", encoding="utf-8")
+    atomic_write(out / "examples.json", json.dumps(examples, indent=2) + "\n")
 
     # 2. The learner's rules, compared with the paper's and used where the paper has none.
     learned_file = learned_rules_path()
     learned_cmp: dict[str, Any] = {}
     work_kb = out / "kb.sqlite"
-    shutil.copyfile(paper_kb, work_kb)
+    atomic_write(work_kb, paper_kb.read_bytes())
     with KnowledgeBase(work_kb) as kb:
         if learned_file is not None:
             rf = load_rule_file(learned_file)
@@ -172,17 +173,14 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
         events = [e.__dict__ for e in decider.events]
         kb_rules = [s.rule for s in kb.rules()]
         why = explain(kb, 6, 16, (7, 10, 11)).text()
-    (out / "learning.json").write_text(json.dumps(events, indent=2, default=str) + "\n",
-                                       encoding="utf-8")
-    (out / "explain.txt").write_text(why + "\n", encoding="utf-8")
+    atomic_write(out / "learning.json", json.dumps(events, indent=2, default=str) + "\n")
+    atomic_write(out / "explain.txt", why + "\n")
 
     again_path = out / "reimported.sqlite"
     with KnowledgeBase(again_path) as again:
         again.import_file(export_path)
         identical = [s.rule for s in again.rules()] == kb_rules
-    again_path.unlink()
-    for extra in out.glob("reimported.sqlite-*"):
-        extra.unlink()
+    discard(again_path)
 
     timing = _timing(engine, 20_000 if quick else 200_000, seed)
     progress.say(f"decide median {timing['decide_median_us']} µs, batch "
@@ -237,6 +235,6 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
         {"what": "batch decisions per second", "ours": timing["batch_decisions_per_s"],
          "paper": ""},
     ]
-    (out / "summary.json").write_text(json.dumps(result, indent=2, default=str) + "\n",
+    atomic_write(out / "summary.json", json.dumps(result, indent=2, default=str) + "\n",
                                       encoding="utf-8")
     return result

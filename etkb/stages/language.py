@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..files import atomic_write
 from ..lang.findings import findings, findings_markdown, paper_lint
 from ..progress import SILENT, Reporter
 
@@ -16,8 +17,8 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
                     ) -> dict[str, Any]:
     """Lint the paper's tables into ``out``; ``seed`` and ``quick`` change nothing here."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "paper-findings.md").write_text(findings_markdown(), encoding="utf-8")
-    (out / "paper-lint.json").write_text(
+    atomic_write(out / "paper-findings.md", findings_markdown())
+    atomic_write(out / "paper-lint.json",
         json.dumps([d.as_dict() for d in paper_lint()], ensure_ascii=False, indent=2) + "\n",
         encoding="utf-8")
     result = findings()

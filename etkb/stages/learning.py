@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ..files import atomic_write
 from ..lang.printer import format_rule_file
 from ..learner.agents import Agent
 from ..learner.compress import compress, learned_traces, rule_file, totals
@@ -46,7 +47,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     mdp = HalfFieldMDP()
     q_star = np.asarray(solve(mdp))
     rules = compress(learned_traces(mdp, q_star))
-    (out / "learned_4x4.etr").write_text(format_rule_file(rule_file(rules, mdp.field, (
+    atomic_write(out / "learned_4x4.etr", format_rule_file(rule_file(rules, mdp.field, (
         "Rules learned on the 4x4 half field: exact values (value iteration, undiscounted).",))))
     # The traces a learned table gives (greedy-rollout returns) against the exact ones.
     agent = Agent(mdp, GLIE_Q_LAMBDA, np.random.default_rng(seed))

@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..files import atomic_write, claim, discard
 from ..match.compare import Comparison, compare, comparison_table
 from ..match.figure5 import draw_tick, telling_tick
 from ..match.play import KINDS, SCENARIOS, play_match, write_match
@@ -43,8 +44,8 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     config = MatchConfig(ticks=demo_ticks, rivals=SCENARIOS[DEMO_SCENARIO],
                          teammates=DEMO_TEAMMATES)
     kb_path = out / "kb.sqlite"
-    if kb_path.exists():
-        kb_path.unlink()  # a fresh knowledge base: the same seed plays the same match
+    discard(kb_path)  # a fresh knowledge base (only etkb's own): the same seed, the same match
+    claim(kb_path)
     with progress.bar(demo_ticks, "match") as update:
         run = play_match(seed, decider="kb", config=config, kb_path=kb_path, progress=update)
     paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO}, seed {seed})")
@@ -63,8 +64,8 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     for c in comparisons:
         md += [f"**{c.scenario}** ({', '.join(c.config.rivals)}; {c.matches} matches of "
                f"{c.config.ticks} ticks)", "", comparison_table(c), ""]
-    (out / "comparison.md").write_text("\n".join(md))
-    (out / "comparison.json").write_text(json.dumps(
+    atomic_write(out / "comparison.md", "\n".join(md))
+    atomic_write(out / "comparison.json", json.dumps(
         {"command": command, "comparisons": [c.as_dict() for c in comparisons]}, indent=2) + "\n")
 
     r = run.result
