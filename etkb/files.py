@@ -34,7 +34,7 @@ from .rules import RULES_DIR
 
 __all__ = ["display_path", "read_bounded", "atomic_write", "atomic_open", "atomic_figure",
            "OutputFolder",
-           "claim", "discard", "MANIFEST"]
+           "output_folder", "claim", "discard", "MANIFEST"]
 
 MANIFEST = ".etkb-files.json"
 """The list of files etkb wrote in an output folder (relative paths, JSON)."""
@@ -337,6 +337,21 @@ def _folder_of(path: Path) -> OutputFolder | None:
         if folder._relative(path) is not None:
             return folder
     return None
+
+
+@contextmanager
+def output_folder(root: str | Path) -> Iterator[OutputFolder]:
+    """``root`` as an :class:`OutputFolder`, or the active one that already holds it.
+
+    For library functions that write a folder of their own files (a pipeline stage):
+    run alone they keep their list in ``root``; inside a run's output folder, in its.
+    """
+    existing = _folder_of(Path(root))
+    if existing is not None:
+        yield existing
+        return
+    with OutputFolder(root) as folder:
+        yield folder
 
 
 def claim(path: str | Path) -> Path:

@@ -4,13 +4,13 @@ import os
 import stat
 
 import pytest
-from support import write
 
 from etkb.cli import cli
 from etkb.errors import OutputConflictError, RuleSyntaxError, UnreadableFileError
 from etkb.files import OutputFolder, atomic_write, discard, read_bounded
 from etkb.lang.lint import lint_file, lint_text
 from etkb.lang.parser import MAX_LINE_LENGTH, load_rule_file, read_rule_text
+from tests.support import write
 
 RULE = "row 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2\n"
 

@@ -6,6 +6,7 @@ other areas' commands never pay for numpy-heavy imports or the JIT.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -13,15 +14,30 @@ import click
 
 from ..files import atomic_write
 from . import cli
-from .options import F, emit, friendly, json_option, progress_option, reporter, seed_option
+from .options import F, emit, errors, friendly, json_option, progress_option, reporter, seed_option
 
 _CONFIGS = ("paper", "glie-q-lambda", "glie-sarsa")
 
 
 def _out_option(default: str) -> Any:
-    return click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-                        default=Path(default), show_default=True,
-                        help="Folder for the CSV and PNG files.")
+    """``--out DIR``, an output folder (docs/files.md): etkb's files are replaced, the
+    user's are never touched."""
+    option = click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+                          default=Path(default), show_default=True,
+                          help="Folder for the CSV and PNG files (other files in it are "
+                               "left as they are).")
+
+    def decorate(f: F) -> F:
+        @functools.wraps(f)
+        def run(*args: Any, **kwargs: Any) -> Any:
+            from ..files import OutputFolder
+
+            with errors(), OutputFolder(kwargs["out"]):
+                return f(*args, **kwargs)
+
+        return option(run)  # type: ignore[return-value]
+
+    return decorate
 
 
 def _run_options(f: F) -> F:

@@ -21,7 +21,7 @@ import numpy as np
 from ..decide.learning import LearningDecider
 from ..decide.why import explain
 from ..engine.core import Engine
-from ..files import atomic_write, claim, discard
+from ..files import atomic_write, claim, discard, output_folder
 from ..kb.store import KnowledgeBase
 from ..lang.lint import lint_text
 from ..lang.paper import paper_rules_path
@@ -89,6 +89,11 @@ def _timing(engine: Engine, n: int, seed: int) -> dict[str, float]:
 def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT
                     ) -> dict[str, Any]:
     """Build, check and grow the knowledge base under ``out``; return the headline numbers."""
+    with output_folder(out):  # etkb's files of an earlier run are replaced, no others
+        return _reproduce(Path(out), seed=seed, quick=quick, progress=progress)
+
+
+def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter) -> dict[str, Any]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     tables = paper_rules_path()

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..files import atomic_write, claim, discard
+from ..files import atomic_write, claim, discard, output_folder
 from ..match.compare import Comparison, compare, comparison_table
 from ..match.figure5 import draw_tick, telling_tick
 from ..match.play import KINDS, SCENARIOS, play_match, write_match
@@ -35,6 +35,11 @@ PAPER_CLAIM = ("no figures; \"online experience and high decision-making power i
 def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT
                     ) -> dict[str, Any]:
     """Play the demonstration match and the comparison under ``out``; return what they measured."""
+    with output_folder(out):  # etkb's files of an earlier run are replaced, no others
+        return _reproduce(Path(out), seed=seed, quick=quick, progress=progress)
+
+
+def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter) -> dict[str, Any]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     demo_ticks = QUICK_DEMO_TICKS if quick else DEMO_TICKS
