@@ -28,7 +28,7 @@ from .protocol import (
     ServerParam,
     Think,
 )
-from .transport import Connection, ServerGone
+from .transport import Connection, ServerGone, drain
 
 __all__ = ["Player", "PlayerState", "VERSIONS", "check_version", "check_team"]
 
@@ -137,6 +137,7 @@ class Player:
             return False
         self.think_pending = True
         self.state.thinks += 1
+        drain(self.conn, self.handle)
         return True
 
     def command(self, text: str) -> None:

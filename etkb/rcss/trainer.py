@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 from .protocol import ErrorReply, Hear, Init, Message, Ok, SeeGlobal, Think
-from .transport import Connection, ServerGone
+from .transport import Connection, ServerGone, drain
 
 __all__ = ["Trainer"]
 
@@ -76,6 +76,7 @@ class Trainer:
         except ServerGone:
             return False
         self.think_pending = True
+        drain(self.conn, self.handle)
         return True
 
     # -- commands (queued, sent by done) -------------------------------------------

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 from .protocol import ErrorReply, Message, ProtocolError, WarningReply, parse
 
-__all__ = ["Connection", "Transcript", "ServerGone", "MAX_DATAGRAM"]
+__all__ = ["Connection", "Transcript", "ServerGone", "MAX_DATAGRAM", "drain"]
 
 MAX_DATAGRAM = 16384
 """Large enough for the biggest server datagram (``server_param`` is about 4 kB)."""
@@ -188,3 +188,25 @@ class Connection:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def drain(conn: Connection, handle: Callable[[Message], None]) -> int:
+    """Hand every datagram already waiting on ``conn`` to ``handle``; how many there were.
+
+    In synch mode a client must act on the latest step. Thinks the server sent while
+    the client was busy elsewhere (connecting another client, say) belong to steps the
+    server has already given up waiting for; answering each of them would put every
+    later command one step late. So after a ``think`` the clients read what else is
+    already there, keep the newest state, and answer once.
+    """
+    n = 0
+    while True:
+        try:
+            msg = conn.receive(0)
+        except ProtocolError:
+            n += 1
+            continue
+        if msg is None:
+            return n
+        handle(msg)
+        n += 1

@@ -1,0 +1,135 @@
+"""A choice carried out as the server's commands: ``turn``, ``dash`` and ``kick``.
+
+The same continuous-world rules as the own match (:mod:`etkb.control`): walk to the
+chosen home's centre, stepping around occupied homes; dribble the ball toward the
+target home's centre; shoot at the goal. In the simulator they become one command
+per cycle, computed from the trainer's ground truth and rcssserver's default
+player type:
+
+- to go somewhere the player turns to face it (the turn is divided by
+  ``1 + inertia_moment * speed``, so the command asks for more) and otherwise dashes;
+- a kick gives the ball the velocity it should have: the wanted velocity less the
+  ball's own, divided by the kick's effectiveness, which falls with the ball's
+  distance and direction from the body (rcssserver's ``kick_power_rate`` rule).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Set
+
+from ..control import cell_of, steer, target_point
+from ..mapping.geometry import HalfField
+from ..match.deciders import Choice
+from .adapter import KICKABLE, Situation
+
+__all__ = ["Act", "command_for", "go_to", "kick_to"]
+
+INERTIA_MOMENT = 5.0
+KICK_POWER_RATE = 0.027
+KICKABLE_MARGIN = 0.7
+PLAYER_SIZE = 0.3
+BALL_SIZE = 0.085
+MAX_POWER = 100.0
+DRIBBLE_SPEED = 0.75
+"""m/cycle the ball is given on a dribble kick (it runs about 4 m in 6 cycles)"""
+SHOT_SPEED = 2.7
+"""m/cycle for a shot (ball_accel_max; ball_speed_max is 3)"""
+
+
+def _norm(angle: float) -> float:
+    a = (angle + 180.0) % 360.0 - 180.0
+    return 180.0 if a == -180.0 else a
+
+
+def go_to(s: Situation, tx: float, ty: float, *, power: float = MAX_POWER,
+          tolerance: float = 10.0) -> str:
+    """Turn toward ``(tx, ty)`` when off by more than ``tolerance`` degrees, else dash."""
+    me = s.me
+    dx, dy = tx - me.x, ty - me.y
+    if math.hypot(dx, dy) < 0.3:
+        return "(turn 0)"
+    off = _norm(math.degrees(math.atan2(dy, dx)) - me.body)
+    if abs(off) > tolerance:
+        speed = math.hypot(me.vx, me.vy)
+        moment = max(-180.0, min(180.0, off * (1.0 + INERTIA_MOMENT * speed)))
+        return f"(turn {moment:.1f})"
+    return f"(dash {power:.0f})"
+
+
+def kick_to(s: Situation, tx: float, ty: float, speed: float) -> str:
+    """The kick that sends the ball toward ``(tx, ty)`` at ``speed`` m/cycle (capped at 100)."""
+    me = s.me
+    bx, by, bvx, bvy = s.ball
+    heading = math.atan2(ty - by, tx - bx)
+    ax = speed * math.cos(heading) - bvx
+    ay = speed * math.sin(heading) - bvy
+    # Effectiveness of a kick for the ball's distance and its direction from the body.
+    rel = abs(_norm(math.degrees(math.atan2(by - me.y, bx - me.x)) - me.body))
+    gap = max(s.ball_dist - PLAYER_SIZE - BALL_SIZE, 0.0)
+    eff = KICK_POWER_RATE * max(1.0 - 0.25 * rel / 180.0 - 0.25 * gap / KICKABLE_MARGIN, 0.05)
+    power = min(math.hypot(ax, ay) / eff, MAX_POWER)
+    direction = _norm(math.degrees(math.atan2(ay, ax)) - me.body)
+    return f"(kick {power:.1f} {direction:.1f})"
+
+
+class Act:
+    """Turns a choice into one command per cycle, for one player on one pitch."""
+
+    def __init__(self, pitch: HalfField, centres: list[tuple[float, float]], *,
+                 avoids_occupied: bool = True) -> None:
+        self.pitch = pitch
+        self.centres = centres
+        self.avoids = avoids_occupied
+
+    def command(self, choice: Choice, s: Situation) -> tuple[str, str]:
+        """``(command, what it does in words)`` for ``choice`` in ``s``."""
+        return command_for(choice, s, self.pitch, self.centres,
+                           frozenset(s.rival_homes) if self.avoids else frozenset())
+
+    def shoots(self, choice: Choice, s: Situation) -> bool:
+        """True when this cycle's command for ``choice`` is the shot's kick."""
+        return choice.kind == "shoot" and s.ball_dist <= KICKABLE
+
+
+def command_for(choice: Choice, s: Situation, pitch: HalfField,
+                centres: list[tuple[float, float]], blocked: Set[int]) -> tuple[str, str]:
+    """The command carrying out ``choice`` now (see the module doc)."""
+    bx, by, bvx, bvy = s.ball
+    kind = choice.kind
+    if kind == "hold":
+        return "(turn 0)", "stays: no legal move"
+    if kind == "move" and choice.robot_to is not None:
+        tx, ty = target_point(centres, choice.robot_to)
+        what = f"walks toward the centre of home {choice.robot_to}"
+        return _walk(s, tx, ty, pitch, blocked), what
+    if s.ball_dist > KICKABLE:
+        # Not on the ball (chase, or a dribble or shot before the touch): run at where
+        # the ball will be, around occupied homes when the decider reasons in homes.
+        return _walk(s, bx + bvx, by + bvy, pitch, blocked), "runs at the ball"
+    if kind == "shoot":
+        gx, gy = pitch.goal_centre
+        return kick_to(s, gx, gy, SHOT_SPEED), "shoots at the goal"
+    tx, ty = target_point(centres, choice.ball_to, choice.point)
+    where = "the goal" if choice.point is not None else f"the centre of home {choice.ball_to}"
+    return kick_to(s, tx, ty, DRIBBLE_SPEED), f"dribbles the ball toward {where}"
+
+
+def _walk(s: Situation, tx: float, ty: float, pitch: HalfField, blocked: Set[int]) -> str:
+    me = s.me
+    if blocked:
+        x, y = min(max(me.x, 0.0), pitch.length), min(max(me.y, -pitch.width / 2),
+                                                       pitch.width / 2)
+        here = cell_of(pitch, x, y)
+        d = math.hypot(tx - x, ty - y)
+        if d > 1e-9:
+            step = min(1.0, d)
+            nx, ny = x + step * (tx - x) / d, y + step * (ty - y) / d
+            there = cell_of(pitch, min(max(nx, 0.0), pitch.length),
+                            min(max(ny, -pitch.width / 2), pitch.width / 2))
+            if there != here and there in blocked:
+                wx, wy = steer(pitch, x, y, tx, ty, 2.0, here, blocked)
+                if (wx, wy) == (x, y):
+                    return "(turn 0)"  # boxed in: wait
+                tx, ty = wx, wy
+    return go_to(s, tx, ty)

@@ -1,0 +1,218 @@
+"""The deciders a simulator episode can use, built and warm before kick-off.
+
+- ``kb``: the knowledge base (the paper's Tables 2-17, plus whatever it learns) with
+  a :class:`BackgroundLearner`: a hit is answered at once; on a miss the learning
+  runs in a worker thread while the robot makes a safe move (the straight line:
+  at the ball, then at the goal), and the learned rule is stored and followed as
+  soon as it is ready. Each choice says which happened (``kb`` and ``note``).
+- ``engine``: the paper's rules only, through :class:`~etkb.engine.core.Engine`
+  (a miss is no legal move: the robot stays).
+- ``straight``: :class:`~etkb.match.deciders.StraightDecider`, the baseline.
+
+:func:`build_decider` also warms the chosen decider: the engine's tables are built,
+the ten conditions the paper's tables lack are learned and stored before the first
+kick-off (with no obstacles), and one decision of every situation is taken once.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from ..decide.learning import LearningDecider
+from ..engine.core import Engine
+from ..kb.store import KnowledgeBase
+from ..lang.paper import paper_rules_path
+from ..mapping.geometry import HalfField
+from ..match.deciders import Choice, EngineDecider, StraightDecider, View
+
+__all__ = ["DeciderKind", "DECIDERS", "BackgroundLearner", "build_decider", "Warmup"]
+
+DeciderKind = Literal["kb", "engine", "straight"]
+DECIDERS: tuple[DeciderKind, ...] = ("kb", "engine", "straight")
+
+Key = tuple[int, int, frozenset[int]]
+
+
+class BackgroundLearner:
+    """A knowledge-base decider whose misses never stall a cycle (see the module doc)."""
+
+    name = "kb"
+    avoids_occupied = True
+
+    def __init__(self, kb: KnowledgeBase, pitch: HalfField) -> None:
+        self.kb = kb
+        self._results: dict[Key, Any] = {}
+        self.learning = LearningDecider(kb, learn=self._learned)
+        self.fallback = StraightDecider(pitch.grid, pitch.goal_centre)
+        self._engine_decider = EngineDecider(self.learning.engine, "kb")
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="etkb-learn")
+        self._job: tuple[Key, Future[Any]] | None = None
+        self.hits = self.misses = self.fallbacks = self.learned = self.unlearnable = 0
+        self.learn_seconds: list[float] = []
+
+    def _learned(self, field: Any, robot: int, ball: int, occupied: frozenset[int], *,
+                 rewards: Any = None) -> Any:
+        """The learning decider's ``learn``: the worker's result (computed here if absent)."""
+        key = (robot, ball, occupied)
+        if key not in self._results:
+            self._results[key] = _learn(field, robot, ball, occupied)
+        return self._results[key]
+
+    def choose(self, view: View) -> Choice:
+        d = self.learning.engine.decide(view.robot, view.ball, view.occupied)
+        if d.legal:
+            self.hits += 1
+            c = self._engine_decider._carry_out(d, "hit")
+            return c
+        occ = frozenset(h for h in view.occupied if h not in (view.robot, view.ball))
+        key = (view.robot, view.ball, occ)
+        self._collect()
+        if key in self._results:
+            before = self.learning.learned
+            d = self.learning.decide(view.robot, view.ball, tuple(sorted(occ)))
+            self.misses += 1
+            if self.learning.learned > before:
+                self.learned += 1
+                self._engine_decider = EngineDecider(self.learning.engine, "kb")
+            if d.legal:
+                c = EngineDecider._carry_out(d, "miss")
+                return Choice(c.kind, c.robot_to, c.ball_to, c.point, c.rule,
+                              "learned in the background, then followed", "miss", d)
+            self.unlearnable += 1
+        elif self._job is None:
+            self._job = (key, self._pool.submit(_timed, self.learning.field, *key))
+        self.fallbacks += 1
+        c = self.fallback.choose(view)
+        return Choice(c.kind, c.robot_to, c.ball_to, c.point, "fallback: straight",
+                      "a miss: learning in the background; meanwhile the straight line",
+                      "miss")
+
+    def _collect(self) -> None:
+        if self._job is not None and self._job[1].done():
+            key, fut = self._job
+            self._job = None
+            result, seconds = fut.result()
+            self._results[key] = result
+            self.learn_seconds.append(seconds)
+
+    def reset(self) -> None:
+        """A new episode (nothing kept per episode; the KB keeps what it learned)."""
+
+    def close(self) -> None:
+        """Wait for a learning job still running, and stop the worker."""
+        self._pool.shutdown(wait=True)
+
+
+def _learn(field: Any, robot: int, ball: int, occupied: frozenset[int]) -> Any:
+    from ..learner.solve import learn_rule
+
+    return learn_rule(field, robot, ball, occupied)
+
+
+def _timed(field: Any, robot: int, ball: int, occupied: frozenset[int]) -> tuple[Any, float]:
+    t = time.perf_counter()
+    result = _learn(field, robot, ball, occupied)
+    return result, time.perf_counter() - t
+
+
+class RulesOnly:
+    """The engine over the paper's rules; a miss is no legal move (the robot stays)."""
+
+    name = "engine"
+    avoids_occupied = True
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+        self.inner = EngineDecider(engine, "engine")
+        self.hits = self.misses = self.fallbacks = 0
+
+    def choose(self, view: View) -> Choice:
+        c = self.inner.choose(view)
+        if c.kind == "hold":
+            self.misses += 1
+        else:
+            self.hits += 1
+        return c
+
+    def reset(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+class Straight:
+    """The straight-line baseline (no knowledge base)."""
+
+    name = "straight"
+    avoids_occupied = False
+
+    def __init__(self, pitch: HalfField) -> None:
+        self.inner = StraightDecider(pitch.grid, pitch.goal_centre)
+        self.hits = self.misses = self.fallbacks = 0
+
+    def choose(self, view: View) -> Choice:
+        return self.inner.choose(view)
+
+    def reset(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+@dataclass(frozen=True)
+class Warmup:
+    """What warming the decider took, before kick-off."""
+
+    seconds: float
+    learned: int
+    """conditions learned and stored before kick-off"""
+    kb_rules: int | None
+
+
+def build_decider(kind: str, pitch: HalfField, *, kb_path: Path | None = None
+                  ) -> tuple[BackgroundLearner | RulesOnly | Straight, Warmup]:
+    """The decider ``kind`` (:data:`DECIDERS`), built and warm (see the module doc).
+
+    ``kb_path``: the knowledge base ``kb`` decides from and grows (a new file is
+    filled with the paper's rules); required for ``kb``.
+    """
+    if kind not in DECIDERS:
+        raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, actual value: {kind!r}")
+    t0 = time.perf_counter()
+    field = pitch.grid
+    if kind == "straight":
+        return Straight(pitch), Warmup(time.perf_counter() - t0, 0, None)
+    if kind == "engine":
+        engine = Engine.from_rule_file(paper_rules_path(), field)
+        _touch(engine, field)
+        return RulesOnly(engine), Warmup(time.perf_counter() - t0, 0, len(engine.rules))
+    if kb_path is None:
+        raise ValueError("kb_path must be given for the kb decider, actual value: None")
+    fresh = not kb_path.exists()
+    kb = KnowledgeBase(kb_path)
+    if fresh:
+        kb.import_file(paper_rules_path())
+    learner = BackgroundLearner(kb, pitch)
+    engine = learner.learning.engine
+    learned = 0
+    for r in field.homes:
+        for b in field.homes:
+            if r != b and not engine.covers(r, b):
+                d = learner.learning.decide(r, b, ())
+                learned += d.legal
+    learner._engine_decider = EngineDecider(learner.learning.engine, "kb")
+    _touch(learner.learning.engine, field)
+    return learner, Warmup(time.perf_counter() - t0, learned, len(learner.learning.engine.rules))
+
+
+def _touch(engine: Engine, field: Any) -> None:
+    # One query per situation: the first decision in play is then as fast as any other.
+    for r in field.homes:
+        for b in field.homes:
+            engine.decide(r, b, ())

@@ -1,0 +1,407 @@
+"""Episodes against a running rcssserver: the trainer places, the player plays, rivals run.
+
+:func:`play_episodes` connects the rival processes (each its own player on the
+``Rivals`` team), then the trainer, then our player, and plays ``episodes``
+episodes in synch mode. Each episode:
+
+1. the trainer puts the ball and our player at seeded random places on the
+   attacked half (ball ``x`` in [10, 45] m, player ``x`` in [5, 45] m, both ``y``
+   within 25 m of the centre line; the player faces a random way), the rivals in
+   their places (static rivals on the centres of distinct random homes that hold
+   neither the ball nor the player; chasers in front of the goal), restores
+   stamina and sets ``play_on``;
+2. every cycle the adapter reads the trainer's ``see_global``, the decider chooses
+   (a choice is kept as a :class:`~etkb.rcss.adapter.Plan` until carried out or no
+   longer valid), and one command goes to the server;
+3. the episode ends with a **goal** (the referee's ``goal_l_N``), the ball **out**
+   over a touchline or the goal line, **back** over the halfway line, a **tackle**
+   (a rival within kicking distance of the ball: it has won it), or a **timeout**
+   after ``cycles`` cycles; a wall-clock bound ends it as **stalled**.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from ..mapping.geometry import RCSS, HalfField
+from ..mapping.grid import GridMapper, Mapper
+from ..match.deciders import Choice
+from .act import Act
+from .adapter import KICKABLE, Adapter, Plan, Situation
+from .deciders import DECIDERS, build_decider
+from .player import Player
+from .protocol import SeeGlobal
+from .rivals import RivalProcess
+from .trainer import Trainer
+from .transport import ServerGone
+
+__all__ = ["Scenario", "EpisodeResult", "RunResult", "play_episodes", "RIVALS", "ENDINGS",
+           "TEAM", "RIVAL_TEAM"]
+
+RivalsKind = Literal["none", "static", "chasers"]
+RIVALS: tuple[RivalsKind, ...] = ("none", "static", "chasers")
+ENDINGS = ("goal", "out", "back", "tackle", "timeout", "stalled")
+TEAM = "ETKB"
+RIVAL_TEAM = "Rivals"
+_RIVAL_COUNT = {"none": 0, "static": 3, "chasers": 2}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What to play: how many episodes, against whom, with which decider."""
+
+    episodes: int = 30
+    rivals: RivalsKind = "none"
+    decider: str = "kb"
+    seed: int = 0
+    cycles: int = 300
+    """an episode not over after this many cycles is a timeout"""
+    episode_seconds: float = 60.0
+    """wall-clock bound of one episode (a stalled server or client ends it)"""
+    max_plan_cycles: int = 60
+    """a kept decision older than this is decided again"""
+
+    def __post_init__(self) -> None:
+        for name in ("episodes", "cycles", "seed", "max_plan_cycles"):
+            v = getattr(self, name)
+            low = 0 if name == "seed" else 1
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ValueError(f"{name} must be a whole number >= {low}, actual value: {v!r}")
+        if self.rivals not in RIVALS:
+            raise ValueError(f"rivals must be one of {', '.join(RIVALS)}, "
+                             f"actual value: {self.rivals!r}")
+        if self.decider not in DECIDERS:
+            raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, "
+                             f"actual value: {self.decider!r}")
+        if not isinstance(self.episode_seconds, int | float) or not self.episode_seconds > 0:
+            raise ValueError(f"episode_seconds must be a number > 0, "
+                             f"actual value: {self.episode_seconds!r}")
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One episode: how it ended, after how many cycles, and what the decider did."""
+
+    episode: int
+    ending: str
+    cycles: int
+    start: dict[str, Any]
+    decisions: int
+    """decisions taken (a kept plan is one decision, however many cycles it lasts)"""
+    hits: int
+    misses: int
+    fallbacks: int
+    """cycles the robot made the safe move while a miss was learned in the background"""
+    tackles: int
+    wall_seconds: float
+
+    @property
+    def goal(self) -> bool:
+        return self.ending == "goal"
+
+
+@dataclass
+class RunResult:
+    """Every episode of a run, with the server's refusals and the client's timings."""
+
+    scenario: Scenario
+    episodes: list[EpisodeResult] = field(default_factory=list)
+    server_errors: list[tuple[str, str, str]] = field(default_factory=list)
+    """``(connection, commands, error)`` of every ``error`` reply"""
+    warnings: list[tuple[str, str, str]] = field(default_factory=list)
+    malformed: int = 0
+    warmup_seconds: float = 0.0
+    first_decision_ms: float | None = None
+    cycle_us: list[float] = field(default_factory=list, repr=False)
+    """per-cycle client work (read, map, decide, command), microseconds"""
+    learned_before_kickoff: int = 0
+    learned: int = 0
+    learn_ms: list[float] = field(default_factory=list)
+    rival_pids: list[int] = field(default_factory=list)
+    rivals_ended: bool = True
+
+    def summary(self) -> dict[str, Any]:
+        """The run's table row: goals per episode, cycles to goal, endings, timings."""
+        eps = self.episodes
+        n = len(eps)
+        goals = sum(e.goal for e in eps)
+        to_goal = sorted(e.cycles for e in eps if e.goal)
+        endings = {k: sum(e.ending == k for e in eps) for k in ENDINGS}
+        cyc = sorted(self.cycle_us)
+        lo, hi = wilson(goals, n)
+        return {
+            "rivals": self.scenario.rivals, "decider": self.scenario.decider,
+            "episodes": n, "goals": goals, "goals_per_episode": round(goals / n, 4) if n else 0,
+            "goals_95ci": [round(lo, 4), round(hi, 4)],
+            "median_cycles_to_goal": _median(to_goal), "endings": endings,
+            "timeouts": endings["timeout"], "tackles": endings["tackle"],
+            "decisions": sum(e.decisions for e in eps), "hits": sum(e.hits for e in eps),
+            "misses": sum(e.misses for e in eps), "fallback_cycles": sum(e.fallbacks for e in eps),
+            "learned_before_kickoff": self.learned_before_kickoff, "learned": self.learned,
+            "learn_ms_median": _median(sorted(self.learn_ms)),
+            "server_errors": len(self.server_errors), "malformed_datagrams": self.malformed,
+            "warmup_s": round(self.warmup_seconds, 3),
+            "first_decision_ms": (None if self.first_decision_ms is None
+                                  else round(self.first_decision_ms, 3)),
+            "cycle_us_median": _median(cyc), "cycle_us_p99": _pct(cyc, 0.99),
+            "rivals_ended": self.rivals_ended,
+        }
+
+
+def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score 95% interval of a proportion ``k / n``.
+
+    >>> [round(v, 3) for v in wilson(28, 30)]
+    [0.787, 0.982]
+    """
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def _median(xs: list[float] | list[int]) -> float | None:
+    if not xs:
+        return None
+    m = len(xs) // 2
+    return float(xs[m]) if len(xs) % 2 else (xs[m - 1] + xs[m]) / 2
+
+
+def _pct(xs: list[float], q: float) -> float | None:
+    if not xs:
+        return None
+    return round(xs[min(len(xs) - 1, int(q * len(xs)))], 1)
+
+
+# -- one run -------------------------------------------------------------------------
+
+
+def play_episodes(scenario: Scenario, *, host: str = "127.0.0.1", port: int = 6000,
+                  kb_path: Path | None = None, mapper: Mapper | None = None,
+                  pitch: HalfField = RCSS, record: bool = False,
+                  on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None]
+                  | None = None, version: int = 15) -> RunResult:
+    """Play the scenario against the server at ``host:port`` (trainer at ``port + 1``).
+
+    ``on_episode(result, log)`` is told of each episode as it ends (``log``, the
+    episode's per-cycle records, only with ``record``). Every rival process is ended
+    before this returns, whatever happens.
+    """
+    decider, warm = build_decider(scenario.decider, pitch, kb_path=kb_path)
+    run = RunResult(scenario, warmup_seconds=warm.seconds, learned_before_kickoff=warm.learned)
+    rivals = [RivalProcess("static" if scenario.rivals == "static" else "chaser", team=RIVAL_TEAM,
+                           host=host, port=port, version=version)
+              for _ in range(_RIVAL_COUNT[scenario.rivals])]
+    trainer: Trainer | None = None
+    player: Player | None = None
+    try:
+        for r in rivals:
+            r.start()
+            assert r.pid is not None
+            run.rival_pids.append(r.pid)
+        trainer = Trainer(host=host, port=port + 1, version=version)
+        trainer.connect()
+        player = Player(TEAM, host=host, port=port, version=version)
+        player.connect()
+        game = _Game(scenario, trainer, player, [r.unum or 0 for r in rivals], decider,
+                     mapper or GridMapper(pitch, outside="clip"), pitch, run, record)
+        for episode in range(scenario.episodes):
+            result, log = game.episode(episode)
+            run.episodes.append(result)
+            if on_episode is not None:
+                on_episode(result, log)
+    finally:
+        decider.close()
+        run.learned = int(getattr(decider, "learned", 0))
+        run.learn_ms = [s * 1000 for s in getattr(decider, "learn_seconds", [])]
+        for name, conn in (("trainer", trainer.conn if trainer else None),
+                           ("player", player.conn if player else None)):
+            if conn is not None:
+                run.server_errors += [(name, c, e) for c, e in conn.errors]
+                run.warnings += [(name, c, e) for c, e in conn.warnings]
+                run.malformed += conn.malformed
+        if player is not None:
+            player.bye()
+        if trainer is not None:
+            trainer.bye()
+        for r in rivals:
+            r.stop()
+        run.rivals_ended = all(r.ended for r in rivals)
+    return run
+
+
+class _Game:
+    """The loop of one connection set: episodes, cycles, plans."""
+
+    def __init__(self, scenario: Scenario, trainer: Trainer, player: Player,
+                 rival_unums: list[int], decider: Any, mapper: Mapper, pitch: HalfField,
+                 run: RunResult, record: bool) -> None:
+        self.s = scenario
+        self.trainer = trainer
+        self.player = player
+        self.rival_unums = rival_unums
+        self.decider = decider
+        self.pitch = pitch
+        self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch)
+        self.act = Act(pitch, self.adapter.centres,
+                       avoids_occupied=bool(getattr(decider, "avoids_occupied", True)))
+        self.run = run
+        self.record = record
+        self.mapper = mapper
+
+    def _step(self, timeout: float) -> SeeGlobal:
+        """Wait for both thinks of this step; the trainer's world of this step."""
+        if not (self.player.pump(timeout) and self.trainer.pump(timeout)):
+            raise ServerGone(f"the server sent no think within {timeout:g} s")
+        world = self.trainer.world
+        if world is None:
+            raise ServerGone("the trainer has no see_global (is (eye on) refused?)")
+        return world
+
+    def _done(self) -> None:
+        self.trainer.done()
+        self.player.done()
+
+    def _place(self, episode: int) -> dict[str, Any]:
+        rng = np.random.default_rng([self.s.seed, episode])
+        bx, by = float(rng.uniform(10, 45)), float(rng.uniform(-25, 25))
+        px, py = float(rng.uniform(5, 45)), float(rng.uniform(-25, 25))
+        body = float(rng.uniform(-180, 180))
+        t = self.trainer
+        t.move_ball(bx, by)
+        t.move_player(TEAM, self.player.state.unum or 1, px, py, body)
+        rivals = []
+        if self.s.rivals == "static":
+            taken = {self.pitch.home_of(bx, by), self.pitch.home_of(px, py)}
+            free = [h for h in self.pitch.grid.homes if h not in taken]
+            homes = rng.choice(free, size=len(self.rival_unums), replace=False).tolist()
+            for unum, h in zip(self.rival_unums, homes, strict=True):
+                x, y = self.pitch.centre(h)
+                t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
+                rivals.append({"unum": unum, "home": h, "x": round(x, 3), "y": round(y, 3)})
+        elif self.s.rivals == "chasers":
+            for unum in self.rival_unums:
+                x, y = float(rng.uniform(38, 50)), float(rng.uniform(-15, 15))
+                t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
+                rivals.append({"unum": unum, "x": round(x, 3), "y": round(y, 3)})
+        t.recover()
+        t.change_mode("play_on")
+        return {"ball": [round(bx, 3), round(by, 3)], "player": [round(px, 3), round(py, 3)],
+                "body": round(body, 1), "rivals": rivals}
+
+    def episode(self, episode: int) -> tuple[EpisodeResult, list[dict[str, Any]] | None]:
+        wall0 = time.monotonic()
+        deadline = wall0 + self.s.episode_seconds
+        world = self._step(10.0)
+        start = self._place(episode)
+        self._done()
+        self.adapter.reset()
+        self.decider.reset()
+        log: list[dict[str, Any]] | None = [] if self.record else None
+        plan: Plan | None = None
+        t0: int | None = None
+        decisions = hits = misses = fallbacks = 0
+        ending = "stalled"
+        cycles = 0
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                ending = "stalled"
+                break
+            try:
+                world = self._step(min(left, 5.0))
+            except ServerGone:
+                if time.monotonic() >= deadline:
+                    break
+                raise
+            if t0 is None:
+                if self.trainer.play_mode != "play_on":
+                    self._done()
+                    continue
+                t0 = world.time
+            cycles = world.time - t0
+            tick0 = time.perf_counter_ns()
+            end = self._ending(world, cycles)
+            if end is not None:
+                ending = end
+                self._done()
+                break
+            s = self.adapter.read(world)
+            why = plan.finished(s, self.s.max_plan_cycles) if plan is not None else "none"
+            if why is not None:
+                first = self.run.first_decision_ms is None
+                t_dec = time.perf_counter_ns()
+                choice = self.decider.choose(s.view)
+                if first:
+                    self.run.first_decision_ms = (time.perf_counter_ns() - t_dec) / 1e6
+                plan = Plan(choice, s.time, s.view.robot, s.view.ball, s.view.occupied)
+                decisions += 1
+                if choice.kb == "hit":
+                    hits += 1
+                elif choice.kb == "miss":
+                    misses += 1
+                if choice.rule == "fallback: straight":
+                    fallbacks += 1
+                    plan = None  # the safe move is re-aimed every cycle until learned
+            choice = plan.choice if plan is not None else choice
+            command, action = self.act.command(choice, s)
+            if plan is not None and self.act.shoots(choice, s):
+                plan.kicked = True
+            self.player.command(command)
+            self.run.cycle_us.append((time.perf_counter_ns() - tick0) / 1000)
+            if log is not None:
+                log.append(self._record(s, choice, command, action, why))
+            self._done()
+        result = EpisodeResult(episode, ending, cycles, start, decisions, hits, misses,
+                               fallbacks, int(ending == "tackle"), time.monotonic() - wall0)
+        return result, log
+
+    def _ending(self, world: SeeGlobal, cycles: int) -> str | None:
+        for h in self.trainer.hears:
+            if h.mode is not None and h.mode.startswith("goal_l"):
+                return "goal"
+        b = world.ball
+        if b is None:
+            return None
+        if b.x > self.pitch.length + 0.085:
+            return "goal" if abs(b.y) < self.pitch.goal_width / 2 else "out"
+        if abs(b.y) > self.pitch.width / 2 + 0.085:
+            return "out"
+        if b.x < -0.085:
+            return "back"
+        for p in world.players:
+            if p.team == RIVAL_TEAM and math.hypot(p.x - b.x, p.y - b.y) <= KICKABLE:
+                return "tackle"
+        if cycles >= self.s.cycles:
+            return "timeout"
+        return None
+
+    def _record(self, s: Situation, choice: Choice, command: str, action: str,
+                why: str | None) -> dict[str, Any]:
+        return {
+            "t": s.time, "me": [round(s.me.x, 3), round(s.me.y, 3), round(s.me.body, 1)],
+            "ball": [round(v, 3) for v in s.ball],
+            "rivals": [[round(r.x, 3), round(r.y, 3)] for r in s.rivals],
+            "homes": {"robot": s.robot_home, "read": s.view.robot, "ball": s.view.ball,
+                      "rivals": list(s.rival_homes), "occupied": list(s.view.occupied)},
+            "has_ball": s.view.has_ball,
+            "choice": {"kind": choice.kind, "robot_to": choice.robot_to,
+                       "ball_to": choice.ball_to, "rule": choice.rule, "kb": choice.kb,
+                       "explanation": choice.explanation},
+            "decided": why is not None, "why": why, "command": command, "action": action,
+        }
+
+
+def scenario_dict(s: Scenario) -> dict[str, Any]:
+    """The scenario as JSON."""
+    return asdict(s)
