@@ -1,0 +1,214 @@
+"""``etkb rcss play`` and ``etkb rcss server``: the knowledge base in the real simulator."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+
+from . import cli
+from .options import errors, json_option, print_json, quiet_option, seed_option
+
+__all__ = ["rcss", "rcss_play", "rcss_server"]
+
+
+@cli.group()
+def rcss() -> None:
+    """Play in the RoboCup Soccer Simulator 2D (rcssserver 19, protocol 15-19).
+
+    rcssserver is on no package registry: build it with
+    `make rcssserver RCSS_TARBALL=rcssserver-19.0.0.tar.gz` (docs/rcss.md says where
+    upstream publishes it and which Debian packages the build needs), then start one
+    with `etkb rcss server` and play with `etkb rcss play`.
+    """
+
+
+@rcss.command("play")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="The server's host; the trainer's port is --port + 1.")
+@click.option("--port", type=click.IntRange(1024, 65533), default=6000, show_default=True,
+              help="The server's player port.")
+@click.option("--episodes", type=click.IntRange(min=1), default=30, show_default=True,
+              help="Episodes to play; each starts from a seeded random placement.")
+@click.option("--rivals", type=click.Choice(["none", "static", "chasers"]), default="none",
+              show_default=True,
+              help="none; static: 3 rivals standing in random homes; chasers: 2 rivals "
+                   "running at the ball. Each rival is its own process, ended by the run.")
+@click.option("--decider", type=click.Choice(["kb", "engine", "straight"]), default="kb",
+              show_default=True,
+              help="kb: the knowledge base, learning on a miss in the background; engine: "
+                   "the paper's rules only; straight: straight at the ball, then the goal.")
+@seed_option
+@click.option("--cycles", type=click.IntRange(min=1), default=300, show_default=True,
+              help="An episode not over after this many server cycles is a timeout.")
+@click.option("--episode-seconds", type=click.FloatRange(min=0.1), default=60.0,
+              show_default=True, help="Wall-clock bound of one episode (then: stalled).")
+@click.option("--mapper", type=click.Choice(["grid", "mkfc", "fcm", "kmeans", "ward"]),
+              default="grid", show_default=True,
+              help="How positions become place homes: the grid, or a clustering mapper.")
+@click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None,
+              help="Knowledge base the kb decider uses and grows (default: kb.sqlite in "
+                   "--out, filled with the paper's rules when new).")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("out/rcss"), show_default=True,
+              help="Folder for results.json, results.md and episodes/ (a log and a replay "
+                   "page per episode). Only files etkb wrote there are ever replaced.")
+@click.option("--replay/--no-replay", default=True, show_default=True,
+              help="Write each episode's replay page (episodes/episode-NNNN.html).")
+@click.option("--start-server", is_flag=True,
+              help="Start a local rcssserver for this run (synch mode, noise off unless "
+                   "--noise) and end it afterwards. It listens on every interface of this "
+                   "network namespace: run inside `unshare -n` where you can.")
+@click.option("--noise/--no-noise", default=False, show_default=True,
+              help="With --start-server: the server's movement, kick and wind noise.")
+@click.option("--server", "server_binary", type=click.Path(dir_okay=False, path_type=Path),
+              default=None,
+              help="With --start-server: the rcssserver binary (default: $ETKB_RCSSSERVER, "
+                   "then the make rcssserver cache, then PATH).")
+@json_option
+@quiet_option
+def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
+              cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
+              out: Path, replay: bool, start_server: bool, noise: bool,
+              server_binary: Path | None, as_json: bool, quiet: bool) -> None:
+    """Play episodes against a running rcssserver and write the results.
+
+    The server must run in synch mode with the trainer on (`etkb rcss server` starts
+    one so). Each episode the trainer places the ball and the player at random on the
+    attacked half; it ends with a goal, the ball out or back over the halfway line, a
+    rival winning the ball (a tackle), or a timeout. Prints the results table (or
+    JSON with --json); progress goes to standard error, one line per episode.
+    """
+    with errors():
+        _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
+              kb_path, out, replay, start_server, noise, server_binary, as_json, quiet)
+
+
+def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
+          cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
+          out: Path, replay: bool, start_server: bool, noise: bool,
+          server_binary: Path | None, as_json: bool, quiet: bool) -> None:
+    from ..match.play import make_mapper
+    from ..match.sim import MatchConfig
+    from ..rcss.results import OutDir, planned_names, results_markdown, write_episode
+    from ..rcss.runner import Scenario, play_episodes, scenario_dict
+    from ..rcss.server import LocalServer
+    from ..rcss.transport import ServerGone
+
+    scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
+                        seed=seed, cycles=cycles, episode_seconds=episode_seconds)
+    outdir = OutDir(out)
+    outdir.check(planned_names(episodes))
+    if decider == "kb" and kb_path is None:
+        kb_path = outdir.claim("kb.sqlite")
+    mapper = None if mapper_name == "grid" else make_mapper(mapper_name, config=MatchConfig(),
+                                                            seed=seed)
+    say = (lambda text: None) if quiet or as_json else (
+        lambda text: click.echo(text, err=True))
+    sc = scenario_dict(scenario)
+
+    def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
+        if log is not None:
+            write_episode(outdir, result, log, scenario=sc, replay=replay)
+        say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
+            f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
+
+    server = None
+    processes: dict[str, Any] = {}
+    t0 = time.monotonic()
+    try:
+        if start_server:
+            server = LocalServer(server_binary, port=port, noise=noise).start()
+            host = "127.0.0.1"
+            say(f"rcssserver started (pid {server.pid}, ports {port}-{port + 2}, noise "
+                f"{'on' if noise else 'off'})")
+        try:
+            run = play_episodes(scenario, host=host, port=port, kb_path=kb_path,
+                                mapper=mapper, record=True, on_episode=on_episode)
+        except ServerGone as exc:
+            raise click.ClickException(f"{exc} (is an rcssserver running in synch mode with "
+                                       f"server::coach=true at {host}:{port}? `etkb rcss "
+                                       f"server` starts one)") from None
+    finally:
+        if server is not None:
+            code = server.stop()
+            processes["server"] = {"pid": server.pid, "exit": code, "ended": server.ended,
+                                   "missed_cycles": server.console.count("missed a cycle")}
+    processes["rivals"] = [{"pid": pid} for pid in run.rival_pids]
+    processes["rivals_ended"] = run.rivals_ended
+    summary = run.summary()
+    summary["wall_s"] = round(time.monotonic() - t0, 2)
+    summary["errors"] = [list(e) for e in run.server_errors]
+    summary["warnings"] = [list(w) for w in run.warnings]
+    summary["processes"] = processes
+    summary["scenario"] = sc
+    summary["out"] = str(out)
+    summary["episodes_detail"] = [
+        {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
+         "decisions": e.decisions, "hits": e.hits, "misses": e.misses,
+         "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
+    outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
+    table = results_markdown(run)
+    outdir.write("results.md", table)
+    if as_json:
+        print_json(summary)
+    else:
+        click.echo(table.split("\n\n| episode |")[0].rstrip())
+        click.echo(f"\nwritten: {out}/results.json, results.md, episodes/")
+    if run.server_errors:
+        click.echo(f"the server refused {len(run.server_errors)} command(s): "
+                   f"{run.server_errors[:3]}", err=True)
+        sys.exit(1)
+
+
+@rcss.command("server")
+@click.option("--port", type=click.IntRange(1024, 65533), default=6000, show_default=True,
+              help="The player port; the trainer's is port + 1, the online coach's + 2.")
+@click.option("--noise/--no-noise", default=False, show_default=True,
+              help="The server's movement, kick and wind noise (off: a noise-free world).")
+@click.option("--server", "server_binary", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="The rcssserver binary (default: $ETKB_RCSSSERVER, then "
+                                 "the make rcssserver cache, then PATH).")
+@click.option("--seconds", type=click.FloatRange(min=0.1), default=None,
+              help="Stop after this many seconds (default: run until Ctrl-C).")
+@json_option
+def rcss_server(port: int, noise: bool, server_binary: Path | None, seconds: float | None,
+                as_json: bool) -> None:
+    """Start a local rcssserver for `etkb rcss play`, in the foreground.
+
+    Synch mode, trainer (offline coach) on, half time and game logs off, offside
+    off; noise as chosen. The server listens on UDP ports PORT..PORT+2 on every
+    interface of this network namespace and has no option to bind loopback only:
+    on a shared machine run it inside `unshare -n` (then `ip link set lo up`).
+    Its configuration files go to a temporary folder, removed when it stops.
+    """
+    from ..rcss.server import LocalServer
+
+    with errors():
+        server = LocalServer(server_binary, port=port, noise=noise).start()
+        info = {"pid": server.pid, "binary": str(server.binary), "port": port,
+                "trainer_port": port + 1, "noise": noise, "options": server.options}
+        if as_json:
+            print_json(info)
+        else:
+            click.echo(f"rcssserver running (pid {server.pid}) on UDP {port} (players), "
+                       f"{port + 1} (trainer), {port + 2} (coach); noise "
+                       f"{'on' if noise else 'off'}. Ctrl-C stops it.")
+        sys.stdout.flush()
+        try:
+            deadline = None if seconds is None else time.monotonic() + seconds
+            while server.proc is not None and server.proc.poll() is None:
+                if deadline is not None and time.monotonic() >= deadline:
+                    break
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            code = server.stop()
+        if not as_json:
+            click.echo(f"rcssserver stopped (exit status {code})")

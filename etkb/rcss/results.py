@@ -1,0 +1,214 @@
+"""What a run leaves behind: the results table, per-episode logs and replay pages.
+
+Files are written atomically (a temporary file in the same folder, flushed, synced
+to disk, then renamed over the target), and only files etkb wrote itself are ever
+replaced: the output folder keeps a list of them (``etkb-files.json``), and a file
+that would be written but exists without being on that list stops the run with an
+error before anything is written.
+
+An episode's log is one JSON object per cycle (``episode-0001.jsonl``); its replay
+page (``episode-0001.html``) is the project's match replay
+(:mod:`etkb.match.replay`), fed with the episode turned into the match log's shape.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..mapping.geometry import RCSS, HalfField
+from ..mapping.grid import GridMapper, Mapper
+from ..match.replay import replay_html
+from .runner import EpisodeResult, RunResult
+
+__all__ = ["OutDir", "episode_replay_log", "results_markdown", "MANIFEST"]
+
+MANIFEST = "etkb-files.json"
+
+
+class OutDir:
+    """An output folder that etkb writes atomically and never clobbers (see the module doc)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        if self.path.exists() and not self.path.is_dir():
+            raise ValueError(f"out must be a folder, actual value: {str(self.path)!r} is a file")
+        self._mine: set[str] = set()
+        manifest = self.path / MANIFEST
+        if manifest.is_file():
+            try:
+                data = json.loads(manifest.read_text(encoding="utf-8"))
+                self._mine = set(data.get("files", []))
+            except (OSError, ValueError, AttributeError):
+                raise ValueError(f"out has an unreadable {MANIFEST}; refusing to write in "
+                                 f"{str(self.path)!r}") from None
+        elif manifest.exists():
+            raise ValueError(f"out has a {MANIFEST} that is not a file; refusing to write")
+
+    def check(self, names: list[str]) -> None:
+        """Raise ``FileExistsError`` if any of ``names`` exists and etkb did not write it."""
+        for name in [*names, MANIFEST]:
+            p = self.path / name
+            if p.exists() and name != MANIFEST and name not in self._mine:
+                raise FileExistsError(f"refusing to overwrite {p}: it exists and was not "
+                                      f"written by etkb (choose another --out)")
+
+    def claim(self, name: str) -> Path:
+        """Note ``name`` as etkb's (a file another part of etkb creates, such as a KB)."""
+        self.check([name])
+        if name not in self._mine:
+            self.path.mkdir(parents=True, exist_ok=True)
+            self._mine.add(name)
+            _atomic(self.path / MANIFEST, json.dumps(
+                {"format": "etkb-files", "files": sorted(self._mine)}, indent=1) + "\n")
+        return self.path / name
+
+    def write(self, name: str, data: str) -> Path:
+        """Write ``data`` to ``name`` atomically and note it as etkb's."""
+        self.check([name])
+        target = self.path / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _atomic(target, data)
+        if name not in self._mine:
+            self._mine.add(name)
+            _atomic(self.path / MANIFEST, json.dumps(
+                {"format": "etkb-files", "files": sorted(self._mine)}, indent=1) + "\n")
+        return target
+
+
+def _atomic(target: Path, data: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def episode_names(i: int) -> tuple[str, str]:
+    """The log and the replay page of episode ``i`` (from 0)."""
+    return (f"episodes/episode-{i + 1:04d}.jsonl", f"episodes/episode-{i + 1:04d}.html")
+
+
+def episode_replay_log(result: EpisodeResult, records: list[dict[str, Any]], *,
+                       scenario: dict[str, Any], pitch: HalfField = RCSS,
+                       mapper: Mapper | None = None) -> dict[str, Any]:
+    """The episode in the match log's shape (``header``, ``summary``, ``ticks``)."""
+    mapper = mapper or GridMapper(pitch, outside="clip")
+    n_rivals = max((len(r["rivals"]) for r in records), default=0)
+    roster = [{"name": "ETKB 1", "team": "us", "role": "striker"}]
+    roster += [{"name": f"rival {i + 1}", "team": "them", "role": "chaser"
+                if scenario.get("rivals") == "chasers" else "zone"} for i in range(n_rivals)]
+    header = {
+        "format": "etkb-match-log", "version": 1, "seed": scenario.get("seed"),
+        "config": {"ticks": len(records), "attack_ticks": scenario.get("cycles"),
+                   "teammates": 0, "rivals": [r["role"] for r in roster[1:]],
+                   "pitch": {"length": pitch.length, "width": pitch.width,
+                             "goal_width": pitch.goal_width,
+                             "grid": [pitch.grid.width, pitch.grid.height],
+                             "goals": list(pitch.grid.goals)}},
+        "centres": [[round(x, 4), round(y, 4)] for x, y in
+                    (pitch.centre(h) for h in pitch.grid.homes)],
+        "roster": roster, "deciders": [str(scenario.get("decider"))], "mapper": "grid",
+        "source": "rcssserver", "episode": result.episode + 1,
+    }
+    ticks = []
+    half = pitch.width / 2
+    for k, r in enumerate(records):
+        rivals = r["rivals"] + [r["rivals"][-1]] * (n_rivals - len(r["rivals"])) \
+            if r["rivals"] else []
+        pts = [r["me"][:2], *rivals, r["ball"][:2]]
+        xy = np.array([[min(max(x, 0.0), pitch.length), min(max(y, -half), half)]
+                       for x, y in pts], dtype=np.float64)
+        homes, memberships = mapper.map(xy)
+        c = r["choice"]
+        last = k == len(records) - 1
+        ticks.append({
+            "t": r["t"], "attack": 0, "score": int(last and result.goal),
+            "positions": [[round(float(x), 3), round(float(y), 3)] for x, y in pts],
+            "homes": [int(h) for h in homes],
+            "memberships": np.round(memberships, 3).tolist(),
+            "owner": 0 if r["has_ball"] else None,
+            "decisions": [{
+                "robot": 0,
+                "view": {"robot": r["homes"]["read"], "ball": r["homes"]["ball"],
+                         "occupied": r["homes"]["occupied"]},
+                "kind": c["kind"], "robot_to": c["robot_to"], "ball_to": c["ball_to"],
+                "rule": c["rule"], "explanation": c["explanation"], "kb": c["kb"],
+                "action": _action(r["action"]),
+            }],
+            "events": ([result.ending] if last else [])
+            + (["decided: " + str(r["why"])] if r["decided"] else []),
+        })
+    summary = {"goals": int(result.goal), "attacks": 1, "collisions": 0,
+               "ending": result.ending, "cycles": result.cycles}
+    return {"header": header, "summary": summary, "ticks": ticks}
+
+
+def _action(text: str) -> str:
+    # The replay page draws an arrow for "runs toward ..." and "carries the ball ...".
+    if text.startswith("walks toward"):
+        return "runs toward" + text[len("walks toward"):]
+    if text.startswith("dribbles the ball"):
+        return "carries the ball" + text[len("dribbles the ball"):]
+    return text
+
+
+def results_markdown(run: RunResult) -> str:
+    """The run's results as a Markdown table, one row per episode after the summary."""
+    s = run.summary()
+    lo, hi = s["goals_95ci"]
+    med = s["median_cycles_to_goal"]
+    lines = [
+        f"# rcssserver episodes: decider {s['decider']}, rivals {s['rivals']}", "",
+        "| episodes | goals/episode (95% CI) | median cycles to goal | timeouts | tackles "
+        "| out | back | stalled |",
+        "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        f"| {s['episodes']} | {s['goals_per_episode']:.2f} ({lo:.2f}-{hi:.2f}) | "
+        f"{'-' if med is None else f'{med:g}'} | {s['timeouts']} | {s['tackles']} | "
+        f"{s['endings']['out']} | {s['endings']['back']} | {s['endings']['stalled']} |", "",
+        f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses, "
+        f"{s['fallback_cycles']} cycles of the safe move while learning); rules learned "
+        f"before kick-off {s['learned_before_kickoff']}, during play {s['learned']}. "
+        f"Server error replies: {s['server_errors']}. Client work per cycle: median "
+        f"{s['cycle_us_median']} us, 99th percentile {s['cycle_us_p99']} us.", "",
+        "| episode | ending | cycles | decisions | hits | misses | start ball | start player |",
+        "| ---: | --- | ---: | ---: | ---: | ---: | --- | --- |",
+    ]
+    for e in run.episodes:
+        lines.append(f"| {e.episode + 1} | {e.ending} | {e.cycles} | {e.decisions} | {e.hits} "
+                     f"| {e.misses} | {e.start['ball']} | {e.start['player']} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_episode(out: OutDir, result: EpisodeResult, records: list[dict[str, Any]], *,
+                  scenario: dict[str, Any], replay: bool = True) -> list[Path]:
+    """Write an episode's log (and its replay page); the paths written."""
+    log_name, page_name = episode_names(result.episode)
+    paths = [out.write(log_name, "".join(json.dumps(r, separators=(",", ":")) + "\n"
+                                         for r in records))]
+    if replay and records:
+        log = episode_replay_log(result, records, scenario=scenario)
+        title = f"etkb on rcssserver: episode {result.episode + 1}, {result.ending}"
+        paths.append(out.write(page_name, replay_html(log, title=title)))
+    return paths
+
+
+def planned_names(episodes: int) -> list[str]:
+    """Every file a run of ``episodes`` episodes writes (to check before playing)."""
+    names = ["results.json", "results.md"]
+    for i in range(episodes):
+        names += list(episode_names(i))
+    return names
