@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import time
 from pathlib import Path
@@ -118,6 +119,10 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
             f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
 
+    def on_term(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended
+
+    signal.signal(signal.SIGTERM, on_term)
     server = None
     processes: dict[str, Any] = {}
     t0 = time.monotonic()
@@ -150,7 +155,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     summary["out"] = str(out)
     summary["episodes_detail"] = [
         {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
-         "decisions": e.decisions, "hits": e.hits, "misses": e.misses,
+         "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
          "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
     outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
     table = results_markdown(run)

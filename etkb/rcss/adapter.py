@@ -47,6 +47,7 @@ class Situation:
     ball: tuple[float, float, float, float]
     """x, y, vx, vy"""
     rivals: tuple[GlobalPlayer, ...]
+    """every other player on the field"""
     view: View
     robot_home: int
     """the robot's own mapped home (the view's ``robot`` is the read one)"""
@@ -81,7 +82,10 @@ class Adapter:
         if world.ball is None:
             raise ValueError("world must show the ball, actual value: no ball")
         b = world.ball
-        rivals = tuple(p for p in world.players if p.team != self.team and p.team)
+        # Every other player is an obstacle (rivals, and teammates if any), as in the
+        # own match; a nameless slot (a bare reconnect) is no one.
+        rivals = tuple(p for p in world.players
+                       if p.team and not (p.team == self.team and p.unum == self.unum))
         points = [(me.x, me.y), (b.x, b.y), *((r.x, r.y) for r in rivals)]
         homes = _homes(self.mapper, self._onto(points))
         robot_home, ball_home = homes[0], homes[1]

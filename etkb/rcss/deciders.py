@@ -4,7 +4,10 @@
   a :class:`BackgroundLearner`: a hit is answered at once; on a miss the learning
   runs in a worker thread while the robot makes a safe move (the straight line:
   at the ball, then at the goal), and the learned rule is stored and followed as
-  soon as it is ready. Each choice says which happened (``kb`` and ``note``).
+  soon as it is ready. A return, by the KB's own traces, to a situation of the same
+  episode under the same obstacles is a loop (the paper's rows 72 and 27 send a
+  robot from 5 to 2 and back for the ball in 11); the safe move breaks it. Each
+  choice says which happened (``kb``: ``hit``, ``miss`` or ``loop``; ``note``).
 - ``engine``: the paper's rules only, through :class:`~etkb.engine.core.Engine`
   (a miss is no legal move: the robot stays).
 - ``straight``: :class:`~etkb.match.deciders.StraightDecider`, the baseline.
@@ -22,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from ..decide.learning import LearningDecider
+from ..decide.learning import AttackHistory, LearningDecider
 from ..engine.core import Engine
 from ..kb.store import KnowledgeBase
 from ..lang.paper import paper_rules_path
@@ -51,7 +54,10 @@ class BackgroundLearner:
         self._engine_decider = EngineDecider(self.learning.engine, "kb")
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="etkb-learn")
         self._job: tuple[Key, Future[Any]] | None = None
+        self._history = AttackHistory()
+        self._loops: set[Key] = set()
         self.hits = self.misses = self.fallbacks = self.learned = self.unlearnable = 0
+        self.loops = 0
         self.learn_seconds: list[float] = []
 
     def _learned(self, field: Any, robot: int, ball: int, occupied: frozenset[int], *,
@@ -63,13 +69,25 @@ class BackgroundLearner:
         return self._results[key]
 
     def choose(self, view: View) -> Choice:
-        d = self.learning.engine.decide(view.robot, view.ball, view.occupied)
-        if d.legal:
-            self.hits += 1
-            c = self._engine_decider._carry_out(d, "hit")
-            return c
         occ = frozenset(h for h in view.occupied if h not in (view.robot, view.ball))
         key = (view.robot, view.ball, occ)
+        if key in self._loops:
+            return self._safe(view, "loop", "a loop of the KB's traces in this episode: "
+                              "broken with the straight line")
+        d = self.learning.engine.decide(view.robot, view.ball, view.occupied)
+        if d.legal:
+            if self._history.observe(view.robot, view.ball, tuple(sorted(occ))) is not None:
+                # Back where the KB's own traces brought the robot before, under the same
+                # obstacles: following them again goes round the loop (a walk from 5 to 2
+                # and from 2 to 5 for the ball in 11, say). A rule with the same condition
+                # exists, so none can be stored; the straight line breaks the loop.
+                self._loops.add(key)
+                self.loops += 1
+                return self._safe(view, "loop", "a loop of the KB's traces in this episode: "
+                                  "broken with the straight line")
+            self._history.follow(d.robot_to, d.ball_to, d.ball)
+            self.hits += 1
+            return self._engine_decider._carry_out(d, "hit")
         self._collect()
         if key in self._results:
             before = self.learning.learned
@@ -85,11 +103,14 @@ class BackgroundLearner:
             self.unlearnable += 1
         elif self._job is None:
             self._job = (key, self._pool.submit(_timed, self.learning.field, *key))
+        return self._safe(view, "miss", "a miss: learning in the background; meanwhile "
+                          "the straight line")
+
+    def _safe(self, view: View, kb: Literal["miss", "loop"], note: str) -> Choice:
         self.fallbacks += 1
+        self._history.interrupt()
         c = self.fallback.choose(view)
-        return Choice(c.kind, c.robot_to, c.ball_to, c.point, "fallback: straight",
-                      "a miss: learning in the background; meanwhile the straight line",
-                      "miss")
+        return Choice(c.kind, c.robot_to, c.ball_to, c.point, "fallback: straight", note, kb)
 
     def _collect(self) -> None:
         if self._job is not None and self._job[1].done():
@@ -100,7 +121,9 @@ class BackgroundLearner:
             self.learn_seconds.append(seconds)
 
     def reset(self) -> None:
-        """A new episode (nothing kept per episode; the KB keeps what it learned)."""
+        """A new episode: forget its history and its loops (the KB keeps what it learned)."""
+        self._history.clear()
+        self._loops.clear()
 
     def close(self) -> None:
         """Wait for a learning job still running, and stop the worker."""

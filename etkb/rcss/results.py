@@ -179,7 +179,8 @@ def results_markdown(run: RunResult) -> str:
         f"| {s['episodes']} | {s['goals_per_episode']:.2f} ({lo:.2f}-{hi:.2f}) | "
         f"{'-' if med is None else f'{med:g}'} | {s['timeouts']} | {s['tackles']} | "
         f"{s['endings']['out']} | {s['endings']['back']} | {s['endings']['stalled']} |", "",
-        f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses, "
+        f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses of which "
+        f"{s['loops']} loops, "
         f"{s['fallback_cycles']} cycles of the safe move while learning); rules learned "
         f"before kick-off {s['learned_before_kickoff']}, during play {s['learned']}. "
         f"Server error replies: {s['server_errors']}. Client work per cycle: median "

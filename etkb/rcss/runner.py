@@ -101,6 +101,8 @@ class EpisodeResult:
     """cycles the robot made the safe move while a miss was learned in the background"""
     tackles: int
     wall_seconds: float
+    loops: int = 0
+    """decisions where the KB's traces had come round a loop (broken with the safe move)"""
 
     @property
     def goal(self) -> bool:
@@ -143,7 +145,8 @@ class RunResult:
             "median_cycles_to_goal": _median(to_goal), "endings": endings,
             "timeouts": endings["timeout"], "tackles": endings["tackle"],
             "decisions": sum(e.decisions for e in eps), "hits": sum(e.hits for e in eps),
-            "misses": sum(e.misses for e in eps), "fallback_cycles": sum(e.fallbacks for e in eps),
+            "misses": sum(e.misses for e in eps), "loops": sum(e.loops for e in eps),
+            "fallback_cycles": sum(e.fallbacks for e in eps),
             "learned_before_kickoff": self.learned_before_kickoff, "learned": self.learned,
             "learn_ms_median": _median(sorted(self.learn_ms)),
             "server_errors": len(self.server_errors), "malformed_datagrams": self.malformed,
@@ -310,7 +313,7 @@ class _Game:
         log: list[dict[str, Any]] | None = [] if self.record else None
         plan: Plan | None = None
         t0: int | None = None
-        decisions = hits = misses = fallbacks = 0
+        decisions = hits = misses = fallbacks = loops = 0
         ending = "stalled"
         cycles = 0
         while True:
@@ -348,8 +351,9 @@ class _Game:
                 decisions += 1
                 if choice.kb == "hit":
                     hits += 1
-                elif choice.kb == "miss":
+                elif choice.kb in ("miss", "loop"):
                     misses += 1
+                    loops += choice.kb == "loop"
                 if choice.rule == "fallback: straight":
                     fallbacks += 1
                     plan = None  # the safe move is re-aimed every cycle until learned
@@ -363,7 +367,8 @@ class _Game:
                 log.append(self._record(s, choice, command, action, why))
             self._done()
         result = EpisodeResult(episode, ending, cycles, start, decisions, hits, misses,
-                               fallbacks, int(ending == "tackle"), time.monotonic() - wall0)
+                               fallbacks, int(ending == "tackle"), time.monotonic() - wall0,
+                               loops)
         return result, log
 
     def _ending(self, world: SeeGlobal, cycles: int) -> str | None:

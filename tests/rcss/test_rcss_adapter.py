@@ -1,0 +1,230 @@
+"""The adapter, the plans, the commands and the output folder, without a server."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+from transcripts import datagram, records
+
+from etkb.cli import cli
+from etkb.kb.store import KnowledgeBase
+from etkb.lang.paper import paper_rules_path
+from etkb.mapping.geometry import RCSS
+from etkb.match.deciders import Choice
+from etkb.match.replay import replay_html
+from etkb.rcss import protocol as P
+from etkb.rcss.act import Act, go_to, kick_to
+from etkb.rcss.adapter import Adapter, Plan
+from etkb.rcss.deciders import BackgroundLearner, build_decider
+from etkb.rcss.results import MANIFEST, OutDir, episode_replay_log
+from etkb.rcss.runner import EpisodeResult, Scenario, wilson
+
+
+def world(text: str) -> P.SeeGlobal:
+    m = P.parse(text.encode() + b"\0")
+    assert isinstance(m, P.SeeGlobal)
+    return m
+
+
+def test_the_recorded_kick_cycle_reads_as_the_robot_beside_the_ball_with_it():
+    recs = records("episode_v15_nonoise.trainer.jsonl")
+    kick = next(r for r in recs if r.get("msg", "").startswith("(see_global 55 "))
+    a = Adapter("PyKB", 1)
+    s = a.read(world(kick["msg"]))
+    assert s.view.ball == RCSS.home_of(30.0054, 12.059)
+    assert s.view.has_ball and s.ball_dist <= 1.085
+    # On the ball's home, the robot is read in a neighbour of it, never the ball's home.
+    assert s.robot_home == s.view.ball and s.view.robot in RCSS.grid.neighbours(s.view.ball)
+    assert s.view.occupied == (RCSS.home_of(40, 25),)  # the passive teammate counts too
+
+
+def test_positions_off_the_half_field_map_onto_its_border():
+    a = Adapter("A", 1)
+    s = a.read(world('(see_global 3 ((b) -20 40 0 0) ((p "A" 1) 60 -50 0 0 0 0))'))
+    assert s.view.ball == 16 and s.robot_home == 1
+
+
+def test_a_missing_player_is_a_value_error():
+    with pytest.raises(ValueError, match="world must show player A 1"):
+        Adapter("A", 1).read(world("(see_global 3 ((b) 1 2 0 0))"))
+
+
+def _situation(me=(20.0, 0.0, 0.0), ball=(30.0, 0.0), rivals=()):
+    me = (*me, 0.0)[:3]
+    text = (f'(see_global 7 ((b) {ball[0]} {ball[1]} 0 0) ((p "A" 1) {me[0]} {me[1]} 0 0 '
+            f'{me[2]} 0)' + "".join(f' ((p "R" {i + 1}) {x} {y} 0 0 0 0)'
+                                    for i, (x, y) in enumerate(rivals)) + ")")
+    return Adapter("A", 1).read(world(text))
+
+
+def test_a_walk_is_kept_until_it_reaches_its_home_or_stops_being_valid():
+    s = _situation(me=(5.0, -30.0), ball=(30.0, 0.0))  # robot in 13, ball in 7
+    assert (s.view.robot, s.view.ball) == (13, 7)
+    plan = Plan(Choice("move", robot_to=10), s.time, 13, 7, ())
+    assert plan.finished(s, 60) is None  # still on its way: keep it
+    clipped = _situation(me=(12.0, -14.0), ball=(30.0, 0.0))  # through home 14
+    assert clipped.view.robot == 14 and plan.finished(clipped, 60) is None
+    assert plan.finished(_situation(me=(20.0, -10.0), ball=(30.0, 0.0)), 60) == "reached"
+    assert plan.finished(_situation(me=(5.0, -30.0), ball=(30.0, 20.0)), 60) == \
+        "the ball moved"
+    assert plan.finished(_situation(me=(5.0, -30.0), rivals=[(20.0, -10.0)]), 60) == \
+        "target taken"
+    old = Plan(Choice("move", robot_to=10), s.time - 60, 13, 7, ())
+    assert old.finished(s, 60) == "too old"
+
+
+def test_a_dribble_ends_when_the_ball_reaches_its_home_or_is_lost():
+    plan = Plan(Choice("dribble", robot_to=7, ball_to=3), 7, 11, 7, ())
+    assert plan.finished(_situation(me=(29.0, 0.5), ball=(30.0, 0.5)), 60) is None
+    assert plan.finished(_situation(me=(40.0, 1.0), ball=(42.0, 1.0)), 60) == "reached"
+    assert plan.finished(_situation(me=(20.0, 1.0), ball=(30.0, 1.0)), 60) == "lost the ball"
+
+
+def test_commands_turn_then_dash_and_kick_toward_the_target():
+    s = _situation(me=(20.0, 0.0, 90.0))
+    assert go_to(s, 30.0, 0.0) == "(turn -90.0)"
+    s = _situation(me=(20.0, 0.0, 0.0))
+    assert go_to(s, 30.0, 0.0) == "(dash 100)"
+    near = _situation(me=(29.5, 0.0, 0.0), ball=(30.0, 0.0))
+    kick = kick_to(near, 52.5, 0.0, 2.7)
+    power, direction = (float(v) for v in kick[len("(kick "):-1].split())
+    assert 0 < power <= 100 and abs(direction) < 1e-6
+    side = kick_to(near, 30.0, 20.0, 0.75)
+    assert float(side[len("(kick "):-1].split()[1]) == pytest.approx(90.0)
+
+
+def test_a_walk_steps_around_an_occupied_home():
+    act = Act(RCSS, [RCSS.centre(h) for h in RCSS.grid.homes])
+    # Robot in 14 heading for 6 straight through 10, which a rival holds.
+    s = _situation(me=(12.8, -8.5, 0.0), ball=(40.0, 20.0), rivals=[(20.0, -8.0)])
+    assert s.robot_home == 14 and 10 in s.rival_homes
+    cmd, _ = act.command(Choice("move", robot_to=6), s)
+    straight = Act(RCSS, act.centres, avoids_occupied=False).command(Choice("move", robot_to=6),
+                                                                       s)[0]
+    assert straight == "(dash 100)" and cmd.startswith("(turn ")  # turns aside first
+
+
+def test_a_miss_falls_back_at_once_and_follows_the_rule_learned_in_the_background(tmp_path):
+    kb = KnowledgeBase(tmp_path / "kb.sqlite")
+    kb.import_file(paper_rules_path())
+    learner = BackgroundLearner(kb, RCSS)
+    try:
+        # Robot 1, ball 16 has no rule in the paper's tables (one of the ten).
+        s = _situation(me=(47.0, -26.0), ball=(5.0, 26.0))
+        assert (s.view.robot, s.view.ball) == (1, 16)
+        first = learner.choose(s.view)  # answers at once, while the worker learns
+        assert first.kb == "miss" and first.rule == "fallback: straight"
+        assert learner._job is not None and learner._job[0] == (1, 16, frozenset())
+        deadline = time.monotonic() + 60
+        while learner._job is not None and time.monotonic() < deadline:
+            time.sleep(0.01)
+            learner._collect()
+        later = learner.choose(s.view)
+        assert later.kb == "miss" and later.note.startswith("learned in the background")
+        assert learner.learned == 1 and learner.choose(s.view).kb == "hit"
+    finally:
+        learner.close()
+        kb.close()
+
+
+def test_the_kb_decider_is_warm_before_kick_off(tmp_path):
+    decider, warm = build_decider("kb", RCSS, kb_path=tmp_path / "kb.sqlite")
+    try:
+        assert warm.learned == 10
+        s = _situation(me=(47.0, -26.0), ball=(5.0, 26.0))
+        assert decider.choose(s.view).kb == "hit"  # learned before kick-off
+    finally:
+        decider.close()
+    with pytest.raises(ValueError, match="decider must be one of"):
+        build_decider("random", RCSS)
+
+
+def test_the_out_folder_is_written_atomically_and_never_over_a_foreign_file(tmp_path):
+    out = OutDir(tmp_path)
+    out.write("results.json", "{}\n")
+    out.write("results.json", "[]\n")  # etkb's own: replaced
+    assert (tmp_path / "results.json").read_text() == "[]\n"
+    assert json.loads((tmp_path / MANIFEST).read_text())["files"] == ["results.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [MANIFEST, "results.json"]
+    (tmp_path / "results.md").write_text("mine")
+    with pytest.raises(FileExistsError, match="not written by etkb"):
+        OutDir(tmp_path).write("results.md", "x")
+    assert (tmp_path / "results.md").read_text() == "mine"
+
+
+def test_an_episode_log_opens_in_the_replay_page():
+    s = _situation(me=(20.0, 0.0), ball=(30.0, 0.0), rivals=[(40.0, 5.0)])
+    rec = {"t": 7, "me": [20.0, 0.0, 0.0], "ball": [30.0, 0.0, 0.0, 0.0],
+           "rivals": [[40.0, 5.0]],
+           "homes": {"robot": s.robot_home, "read": s.view.robot, "ball": s.view.ball,
+                     "rivals": list(s.rival_homes), "occupied": list(s.view.occupied)},
+           "has_ball": False,
+           "choice": {"kind": "move", "robot_to": 7, "ball_to": None, "rule": "row 1",
+                      "kb": "hit", "explanation": "why"},
+           "decided": True, "why": "none", "command": "(dash 100)",
+           "action": "walks toward the centre of home 7"}
+    result = EpisodeResult(0, "goal", 1, {"ball": [30, 0], "player": [20, 0]}, 1, 1, 0, 0, 0,
+                           0.1)
+    log = episode_replay_log(result, [rec], scenario={"seed": 0, "decider": "kb",
+                                                      "rivals": "static", "cycles": 300})
+    assert len(log["header"]["roster"]) == 2 and len(log["ticks"][0]["positions"]) == 3
+    assert log["ticks"][0]["decisions"][0]["action"].startswith("runs toward")
+    page = replay_html(log, title="episode 1")
+    assert "<canvas" in page and '"source":"rcssserver"' in page
+
+
+def test_scenario_bad_values_name_the_argument():
+    for kw, name in (({"episodes": 0}, "episodes"), ({"rivals": "many"}, "rivals"),
+                     ({"decider": "random"}, "decider"), ({"episode_seconds": 0}, "episode")):
+        with pytest.raises(ValueError, match=name):
+            Scenario(**kw)
+
+
+def test_wilson_interval():
+    assert wilson(0, 0) == (0.0, 1.0)
+    lo, hi = wilson(30, 30)
+    assert hi == 1.0 and 0.88 < lo < 0.89
+
+
+def test_cli_errors_are_messages_not_tracebacks(runner, tmp_path):
+    (tmp_path / "results.json").write_text("not etkb's")
+    out = runner.invoke(cli, ["rcss", "play", "--episodes", "1", "--out", str(tmp_path),
+                              "--port", "6100"])
+    assert out.exit_code != 0 and "refusing to overwrite" in out.output
+    assert "Traceback" not in out.output
+    out = runner.invoke(cli, ["rcss", "play", "--episodes", "0"])
+    assert out.exit_code == 2 and "Traceback" not in out.output
+    out = runner.invoke(cli, ["rcss", "server", "--server", str(tmp_path / "none")])
+    assert out.exit_code == 1 and "no executable rcssserver" in out.output
+    assert "etkb rcss play" in runner.invoke(cli, ["rcss", "--help"]).output
+
+
+def test_a_transcript_datagram_with_a_bad_player_count_is_a_protocol_error():
+    text = next(r["msg"] for r in records("episode_v15_nonoise.trainer.jsonl")
+                if r.get("msg", "").startswith("(see_global 10 "))
+    assert isinstance(P.parse(datagram({"msg": text})), P.SeeGlobal)
+    with pytest.raises(P.ProtocolError):
+        P.parse(text.replace("((b)", "((b) 1", 1).encode())
+
+
+def test_a_loop_of_the_tables_traces_is_broken_with_the_straight_line(tmp_path):
+    kb = KnowledgeBase(tmp_path / "kb.sqlite")
+    kb.import_file(paper_rules_path())
+    learner = BackgroundLearner(kb, RCSS)
+    try:
+        at5 = _situation(me=(39.0, -17.5), ball=(19.0, 16.0))
+        at2 = _situation(me=(40.0, -16.0), ball=(19.0, 16.0))
+        assert (at5.view.robot, at2.view.robot, at5.view.ball) == (5, 2, 11)
+        assert learner.choose(at5.view).robot_to == 2  # row 72
+        assert learner.choose(at2.view).robot_to == 5  # row 27
+        broken = learner.choose(at5.view)
+        assert broken.kb == "loop" and broken.kind == "chase" and learner.loops == 1
+        assert learner.choose(at2.view).kb == "hit"  # only the situation that closed it
+        assert learner.choose(at5.view).kb == "loop"
+        learner.reset()
+        assert learner.choose(at5.view).kb == "hit"
+    finally:
+        learner.close()
+        kb.close()

@@ -1,0 +1,118 @@
+"""Live tests: the kb player against the real rcssserver 19.0.0, in a private network.
+
+Each test runs ``etkb rcss play --start-server`` inside ``unshare -n`` (loopback
+only, brought up first): the server, the trainer, the player and the rival
+processes all talk over that namespace's loopback, noise off, synch mode, every
+episode bounded by cycles and by a wall-clock limit, the whole run by a timeout.
+
+They skip only where the server's tarball or ``unshare`` is missing, and fail
+instead where CI says they must run (``ETKB_LIVE_REQUIRED=1``). Where the tarball
+is there but the server is not built yet, the first test builds it
+(``make rcssserver``, a few minutes).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+from transcripts import ROOT, TARBALL
+
+from etkb.rcss.server import ServerNotFound, find_server, private_network
+
+REQUIRED = os.environ.get("ETKB_LIVE_REQUIRED") == "1"
+
+
+def _unavailable() -> str | None:
+    if not TARBALL.is_file():
+        return f"the rcssserver tarball is not at {TARBALL}"
+    for tool in ("unshare", "ip"):
+        if shutil.which(tool) is None:
+            return f"{tool} is not installed"
+    return None
+
+
+@pytest.fixture(scope="module")
+def server_binary():
+    why = _unavailable()
+    if why is not None:
+        if REQUIRED:
+            pytest.fail(f"the live tests must run here (ETKB_LIVE_REQUIRED=1), but {why}")
+        pytest.skip(why)
+    try:
+        return find_server()
+    except ServerNotFound:
+        subprocess.run(["make", "rcssserver", f"RCSS_TARBALL={TARBALL}"], cwd=ROOT, check=True,
+                       stdin=subprocess.DEVNULL, timeout=1800)
+        return find_server()
+
+
+def _play(tmp_path, binary, *args: str, timeout: float = 600) -> dict:
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    out = tmp_path / "out"
+    argv = [sys.executable, "-m", "etkb", "rcss", "play", "--start-server", "--server",
+            str(binary), "--json", "--quiet", "--out", str(out), "--no-replay",
+            "--episode-seconds", "30", *args]
+    proc = subprocess.run(private_network(argv), capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, timeout=timeout, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:] + proc.stdout[-2000:]
+    summary = json.loads(proc.stdout)
+    assert json.loads((out / "results.json").read_text()) == summary
+    return summary
+
+
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def _all_ended(summary: dict) -> None:
+    procs = summary["processes"]
+    assert procs["server"]["ended"] and procs["server"]["exit"] is not None
+    assert procs["rivals_ended"]
+    for pid in [procs["server"]["pid"], *(r["pid"] for r in procs["rivals"])]:
+        assert _gone(pid), f"process {pid} is still running"
+
+
+def test_the_kb_player_scores_in_at_least_28_of_30_episodes(tmp_path, server_binary):
+    s = _play(tmp_path, server_binary, "--episodes", "30", "--rivals", "none",
+              "--decider", "kb", "--seed", "0")
+    assert s["episodes"] == 30
+    assert s["goals"] >= 28, s["endings"]
+    assert s["server_errors"] == 0 and s["errors"] == []
+    assert s["malformed_datagrams"] == 0
+    assert s["endings"]["stalled"] == 0
+    assert s["learned_before_kickoff"] == 10  # the ten conditions the tables lack
+    assert s["first_decision_ms"] < 10
+    _all_ended(s)
+
+
+def test_rival_processes_play_and_end(tmp_path, server_binary):
+    static = _play(tmp_path / "static", server_binary, "--episodes", "4", "--rivals",
+                   "static", "--decider", "engine", "--seed", "1")
+    assert len(static["processes"]["rivals"]) == 3
+    assert static["server_errors"] == 0
+    _all_ended(static)
+    chasers = _play(tmp_path / "chasers", server_binary, "--episodes", "4", "--rivals",
+                    "chasers", "--decider", "straight", "--seed", "1")
+    assert len(chasers["processes"]["rivals"]) == 2
+    assert chasers["server_errors"] == 0
+    assert chasers["episodes"] == 4 and chasers["endings"]["stalled"] == 0
+    _all_ended(chasers)
+
+
+def test_no_server_is_a_clear_error_not_a_traceback(tmp_path, server_binary):
+    argv = [sys.executable, "-m", "etkb", "rcss", "play", "--episodes", "1", "--decider",
+            "straight", "--out", str(tmp_path / "out")]
+    proc = subprocess.run(private_network(argv), capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, timeout=120, cwd=tmp_path)
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr
+    assert "Error:" in proc.stderr and "rcss server" in proc.stderr
