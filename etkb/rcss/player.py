@@ -71,14 +71,19 @@ class PlayerState:
 
 
 class Player:
-    """One player connection (see the module doc)."""
+    """One player connection (see the module doc).
+
+    ``skip``: message kinds not to read (``{"see", "sense_body"}`` for a player that
+    takes its world from the trainer); they are only checked for their shape.
+    """
 
     def __init__(self, team: str, *, host: str = "127.0.0.1", port: int = 6000,
-                 version: int = 15, goalie: bool = False, record: bool = False) -> None:
+                 version: int = 15, goalie: bool = False, record: bool = False,
+                 skip: frozenset[str] = frozenset()) -> None:
         self.team = check_team(team)
         self.version = check_version(version)
         self.goalie = bool(goalie)
-        self.conn = Connection(host, port, name=f"player {team}", record=record)
+        self.conn = Connection(host, port, name=f"player {team}", record=record, skip=skip)
         self.state = PlayerState()
         self._queue: list[str] = []
         self.think_pending = False

@@ -36,7 +36,8 @@ __all__ = [
     "ProtocolError", "Sexp", "tokenize", "parse_sexp", "parse", "decode", "Message",
     "Init", "Reconnect", "ServerParam", "PlayerParam", "PlayerType", "See", "Seen",
     "SeeGlobal", "GlobalObject", "GlobalPlayer", "SenseBody", "Hear", "Ok", "WarningReply",
-    "ErrorReply", "Think", "Score", "ChangePlayerType", "Unknown", "PLAY_MODES",
+    "ErrorReply", "Think", "Score", "ChangePlayerType", "Unknown", "Skipped",
+    "PLAY_MODES",
 ]
 
 Sexp: TypeAlias = "str | list[Sexp]"
@@ -398,14 +399,40 @@ class Unknown:
     body: tuple[Sexp, ...]
 
 
+@dataclass(frozen=True, slots=True)
+class Skipped:
+    """A message of a kind the caller asked not to read (see :func:`parse`), kept as text."""
+
+    head: str
+    text: str
+
+
 Message = (Init | Reconnect | ServerParam | PlayerParam | PlayerType | See | SeeGlobal
            | SenseBody | Hear | Ok | WarningReply | ErrorReply | Think | Score | ChangePlayerType
-           | Unknown)
+           | Unknown | Skipped)
 
 
-def parse(datagram: bytes | str) -> Message:
-    """One server datagram as a typed message; :class:`ProtocolError` if malformed."""
+def parse(datagram: bytes | str, skip: frozenset[str] = frozenset()) -> Message:
+    """One server datagram as a typed message; :class:`ProtocolError` if malformed.
+
+    ``skip`` names message kinds the caller does not read (a player that takes its
+    world from the trainer skips its own ``see`` and ``sense_body``): those come back
+    as :class:`Skipped`, checked only for their shape (one balanced expression).
+    """
     text = decode(datagram)
+    if skip:
+        end = len(text)
+        for stop in (" ", ")"):
+            k = text.find(stop, 1)
+            if 0 < k < end:
+                end = k
+        head = text[1:end]
+        if head in skip:
+            if not (text.startswith("(") and text.endswith(")")
+                    and text.count("(") == text.count(")")):
+                raise ProtocolError(f"malformed datagram: unbalanced parentheses: "
+                                    f"{_show(text)}")
+            return Skipped(head, text)
     sexp = parse_sexp(text)
     if not sexp or not isinstance(sexp[0], str):
         raise ProtocolError(f"malformed datagram: the message has no name: {_show(text)}")
@@ -453,18 +480,20 @@ def _int(x: Sexp, what: str) -> int:
                             f"got {s!r}") from None
 
 
+_INT = re.compile(r"-?\d+\Z")
+
+
 def _param(x: Sexp) -> Param:
     if not isinstance(x, str):
         raise ProtocolError("malformed message: a parameter value must be a word")
-    if x.startswith('"'):
+    if x[0] == '"':
         return x[1:-1]
-    try:
+    if _INT.match(x):
         return int(x)
+    try:
+        return float(x)
     except ValueError:
-        try:
-            return float(x)
-        except ValueError:
-            return x
+        return x
 
 
 def _params(items: list[Sexp], what: str) -> dict[str, Param]:

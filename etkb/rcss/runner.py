@@ -214,7 +214,10 @@ def play_episodes(scenario: Scenario, *, host: str = "127.0.0.1", port: int = 60
             run.rival_pids.append(r.pid)
         trainer = Trainer(host=host, port=port + 1, version=version)
         trainer.connect()
-        player = Player(TEAM, host=host, port=port, version=version)
+        # The world comes from the trainer's see_global: the player's own see and
+        # sense_body are checked for their shape only, not read.
+        player = Player(TEAM, host=host, port=port, version=version,
+                        skip=frozenset({"see", "sense_body"}))
         player.connect()
         game = _Game(scenario, trainer, player, [r.unum or 0 for r in rivals], decider,
                      mapper or GridMapper(pitch, outside="clip"), pitch, run, record)

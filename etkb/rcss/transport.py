@@ -52,7 +52,7 @@ class Connection:
     """
 
     def __init__(self, host: str, port: int, *, name: str = "client",
-                 record: bool = False,
+                 record: bool = False, skip: frozenset[str] = frozenset(),
                  on_reply: Callable[[str, ErrorReply | WarningReply], None] | None = None
                  ) -> None:
         if not isinstance(host, str) or not host:
@@ -74,6 +74,8 @@ class Connection:
         self.sock.setblocking(False)
         self.transcript = Transcript(name) if record else None
         self.on_reply = on_reply
+        self.skip = frozenset(skip)
+        """message kinds returned unread (:class:`~etkb.rcss.protocol.Skipped`)"""
         self.last_sent = ""
         self._since: list[str] = []
         self.sent = 0
@@ -140,7 +142,7 @@ class Connection:
             text = data.rstrip(b"\0").decode("utf-8", "replace")
             self.transcript.entries.append(("recv", self.transcript.cycle, text))
         try:
-            msg = parse(data)
+            msg = parse(data, self.skip)
         except ProtocolError as exc:
             self.malformed += 1
             exc.datagram = data  # type: ignore[attr-defined]

@@ -180,3 +180,16 @@ def test_arbitrary_datagrams_parse_or_raise_a_protocol_error(raw):
         P.parse(raw)
     except P.ProtocolError:
         pass
+
+
+def test_skipped_kinds_are_checked_for_their_shape_only():
+    skip = frozenset({"see", "sense_body"})
+    m = P.parse(b"(see 3 ((b) 1 2) ((f c) 3 4))\0", skip)
+    assert m == P.Skipped("see", "(see 3 ((b) 1 2) ((f c) 3 4))")
+    assert isinstance(P.parse(b"(see_global 3 ((b) 1 2 0 0))\0", skip), P.SeeGlobal)
+    assert isinstance(P.parse(b"(sense_body 3 (stamina 1 2))\0", skip), P.Skipped)
+    with pytest.raises(P.ProtocolError, match="unbalanced"):
+        P.parse(b"(see 3 ((b) 1 2)\0", skip)
+    for r in records("episode_v15_nonoise.player.jsonl"):
+        if r["dir"] == "recv" and "msg" in r and r["msg"].startswith(("(see ", "(sense_body ")):
+            assert isinstance(P.parse(datagram(r), skip), P.Skipped)

@@ -1,0 +1,128 @@
+"""The simulator client's work per cycle, over a recorded rcssserver 19.0.0 episode.
+
+Replays ``../shared/rcss/episode_v15_nonoise.{player,trainer}.jsonl`` (beside the
+repository) step by step, without a server: each cycle's datagrams are parsed
+(the player's sense_body, see, hears and think; the trainer's see_global and
+think), the world is mapped to place homes, the kb decider decides (or its kept
+plan goes on) and the command is built, as ``etkb rcss play`` does every cycle.
+
+Prints the median and 99th percentile per cycle, the first decision after
+connect (the decider built and warmed before kick-off, as the client does), and
+the ratio of each to parsing every datagram in full, measured in this run. The
+client reads its world from the trainer, so it parses its player's ``see`` and
+``sense_body`` for their shape only (``skip``); the baseline parses them in full.
+Targets (issue 10): median <= 200 us, p99 <= 2 ms, first decision <= 10 ms.
+
+    python benchmarks/bench_rcss.py [--repeat 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from etkb.mapping.geometry import RCSS
+from etkb.rcss.act import Act
+from etkb.rcss.adapter import Adapter, Plan
+from etkb.rcss.deciders import build_decider
+from etkb.rcss.protocol import SeeGlobal, Think, parse
+
+SKIP = frozenset({"see", "sense_body"})
+SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "rcss"
+
+
+def steps() -> list[list[bytes]]:
+    """The server's datagrams of each play_on step: both connections, in order."""
+    recs = []
+    for name in ("episode_v15_nonoise.player.jsonl", "episode_v15_nonoise.trainer.jsonl"):
+        path = SHARED / name
+        if not path.is_file():
+            raise SystemExit(f"recorded transcript not found: {path}")
+        recs += [json.loads(line) for line in path.open(encoding="utf-8")]
+    recs = sorted((r for r in recs if r["dir"] == "recv" and "msg" in r), key=lambda r: r["seq"])
+    out: dict[int, list[bytes]] = {}
+    for r in recs:
+        if 1 <= r["cycle"] <= 69:  # play_on, before the goal
+            out.setdefault(r["cycle"], []).append(r["msg"].encode() + b"\0")
+    return [out[c] for c in sorted(out)]
+
+
+def parse_only(cycle: list[bytes]) -> None:
+    for d in cycle:
+        parse(d)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=20, help="replays of the episode")
+    a = ap.parse_args()
+    cycles = steps()
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        decider, warm = build_decider("kb", RCSS, kb_path=Path(tmp) / "kb.sqlite")
+        warm_s = time.perf_counter() - t
+        adapter = Adapter("PyKB", 1)
+        act = Act(RCSS, adapter.centres)
+        first_ms: float | None = None
+        full: list[float] = []
+        base: list[float] = []
+        decisions = 0
+        for rep in range(a.repeat + 1):  # the first replay warms the caches; not counted
+            adapter.reset()
+            decider.reset()
+            plan: Plan | None = None
+            for cycle in cycles:
+                t0 = time.perf_counter_ns()
+                world = None
+                for d in cycle:
+                    m = parse(d, SKIP)
+                    if isinstance(m, SeeGlobal):
+                        world = m
+                    elif isinstance(m, Think):
+                        pass
+                assert world is not None
+                s = adapter.read(world)
+                why = plan.finished(s, 60) if plan is not None else "none"
+                if why is not None:
+                    t_dec = time.perf_counter_ns()
+                    choice = decider.choose(s.view)
+                    if first_ms is None:
+                        first_ms = (time.perf_counter_ns() - t_dec) / 1e6
+                    plan = Plan(choice, s.time, s.view.robot, s.view.ball, s.view.occupied)
+                    decisions += 1
+                assert plan is not None
+                act.command(plan.choice, s)
+                dt = (time.perf_counter_ns() - t0) / 1000
+                t1 = time.perf_counter_ns()
+                parse_only(cycle)
+                db = (time.perf_counter_ns() - t1) / 1000
+                if rep:
+                    full.append(dt)
+                    base.append(db)
+        decider.close()
+    full.sort()
+    base.sort()
+    med, p99 = statistics.median(full), full[int(0.99 * len(full))]
+    bmed, bp99 = statistics.median(base), base[int(0.99 * len(base))]
+    print(f"bench_rcss: {len(full)} cycles ({len(cycles)} per replay x {a.repeat}), "
+          f"{decisions} decisions, {os.cpu_count()} cores, Python {sys.version.split()[0]}")
+    print(f"  warm-up before kick-off: {warm_s * 1000:.0f} ms ({warm.learned} conditions "
+          f"learned, {warm.kb_rules} rules)")
+    print(f"  first decision after connect: {first_ms:.3f} ms (target <= 10 ms)")
+    print(f"  {'':34} {'median':>10} {'p99':>10} {'x parse':>8}")
+    print(f"  {'parse all in full (baseline)':34} {bmed:8.1f}us {bp99:8.1f}us {1.0:8.2f}")
+    print(f"  {'client: parse, map, decide, command':34} {med:8.1f}us {p99:8.1f}us "
+          f"{med / bmed:8.2f}")
+    ok = med <= 200 and p99 <= 2000 and first_ms is not None and first_ms <= 10
+    print(f"  targets (median <= 200 us, p99 <= 2 ms, first <= 10 ms): "
+          f"{'met' if ok else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()
