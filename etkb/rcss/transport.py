@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 from .protocol import ErrorReply, Message, ProtocolError, WarningReply, parse
 
-__all__ = ["Connection", "Transcript", "ServerGone", "MAX_DATAGRAM"]
+__all__ = ["Connection", "Transcript", "ServerGone", "MAX_DATAGRAM", "drain"]
 
 MAX_DATAGRAM = 16384
 """Large enough for the biggest server datagram (``server_param`` is about 4 kB)."""
@@ -52,7 +52,7 @@ class Connection:
     """
 
     def __init__(self, host: str, port: int, *, name: str = "client",
-                 record: bool = False,
+                 record: bool = False, skip: frozenset[str] = frozenset(),
                  on_reply: Callable[[str, ErrorReply | WarningReply], None] | None = None
                  ) -> None:
         if not isinstance(host, str) or not host:
@@ -74,6 +74,8 @@ class Connection:
         self.sock.setblocking(False)
         self.transcript = Transcript(name) if record else None
         self.on_reply = on_reply
+        self.skip = frozenset(skip)
+        """message kinds returned unread (:class:`~etkb.rcss.protocol.Skipped`)"""
         self.last_sent = ""
         self._since: list[str] = []
         self.sent = 0
@@ -140,7 +142,7 @@ class Connection:
             text = data.rstrip(b"\0").decode("utf-8", "replace")
             self.transcript.entries.append(("recv", self.transcript.cycle, text))
         try:
-            msg = parse(data)
+            msg = parse(data, self.skip)
         except ProtocolError as exc:
             self.malformed += 1
             exc.datagram = data  # type: ignore[attr-defined]
@@ -188,3 +190,25 @@ class Connection:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def drain(conn: Connection, handle: Callable[[Message], None]) -> int:
+    """Hand every datagram already waiting on ``conn`` to ``handle``; how many there were.
+
+    In synch mode a client must act on the latest step. Thinks the server sent while
+    the client was busy elsewhere (connecting another client, say) belong to steps the
+    server has already given up waiting for; answering each of them would put every
+    later command one step late. So after a ``think`` the clients read what else is
+    already there, keep the newest state, and answer once.
+    """
+    n = 0
+    while True:
+        try:
+            msg = conn.receive(0)
+        except ProtocolError:
+            n += 1
+            continue
+        if msg is None:
+            return n
+        handle(msg)
+        n += 1
