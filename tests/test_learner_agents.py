@@ -20,7 +20,9 @@ def run_tiny(alg, trace, n_steps, next_state, reward, q, alpha=0.5, lam=0.5, com
     steps, rets = np.zeros(1, np.int64), np.zeros(1)
     with np.errstate(over="ignore"):
         fn(q, next_state, reward, mask, terminal, np.array([0], np.int64), alg, trace, n_steps,
-           lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, 0, 1, np.array([7], np.uint64), steps, rets)
+           lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, 0, 1, np.array([7], np.uint64), steps, rets,
+           -1.0, -1.0, np.zeros(q.shape[0], np.int64), np.zeros(q.shape, np.int64),
+           np.zeros(q.shape, np.int64))
     return q, int(steps[0]), float(rets[0])
 
 

@@ -30,7 +30,8 @@ from ..errors import EtkbError
 from . import core
 from .mdp import HalfFieldMDP, Rewards
 
-__all__ = ["AgentConfig", "Agent", "RunStats", "CheckpointError", "ALGORITHMS", "TRACES"]
+__all__ = ["AgentConfig", "Agent", "RunStats", "CheckpointError", "ALGORITHMS", "TRACES",
+           "SCHEDULES"]
 
 
 class CheckpointError(EtkbError, ValueError):
@@ -38,6 +39,8 @@ class CheckpointError(EtkbError, ValueError):
 
 Algorithm = Literal["sarsa_lambda", "nstep_sarsa", "q_lambda"]
 TraceKind = Literal["accumulating", "replacing"]
+Schedule = Literal["episode", "visits"]
+SCHEDULES = ("episode", "visits")
 ALGORITHMS: dict[str, int] = {"sarsa_lambda": core.SARSA_LAMBDA, "nstep_sarsa": core.NSTEP_SARSA,
                               "q_lambda": core.Q_LAMBDA}
 TRACES: dict[str, int] = {"accumulating": core.ACCUMULATING, "replacing": core.REPLACING}
@@ -81,6 +84,19 @@ class AgentConfig:
     epsilon_decay: float = 0.0
     """episode ``k`` uses ``epsilon / (1 + epsilon_decay * k)``; 0 keeps it constant,
     > 0 is a GLIE schedule (greedy in the limit, every action tried infinitely often)"""
+    epsilon_schedule: Schedule = "episode"
+    """``episode``: the rate above, the same in every state; ``visits``: a state
+    visited ``N`` times (this visit included) explores with
+    ``epsilon * N^-epsilon_power``, so rarely seen states keep exploring however
+    long the run (a per-episode decay starves them on big fields)"""
+    epsilon_power: float = 0.5
+    """the exponent of the ``visits`` schedule, in [0, 1]; 0 keeps epsilon constant"""
+    alpha_schedule: Schedule = "episode"
+    """``episode``: the step size above for every pair; ``visits``: a pair taken
+    ``N`` times is updated with ``alpha * N^-alpha_power`` (``1/N`` by default, the
+    sample mean), so an action taken rarely still learns at full rate"""
+    alpha_power: float = 1.0
+    """the exponent of the ``visits`` step size, in [0, 1]"""
     max_steps: int = 1000
     """an episode longer than this is truncated (bootstrapped, not terminal)"""
     init_q: float = 0.0
@@ -109,6 +125,36 @@ class AgentConfig:
         _number("alpha_decay", self.alpha_decay, 0.0, float("inf"))
         _number("epsilon_decay", self.epsilon_decay, 0.0, float("inf"))
         _number("init_q", self.init_q, -float("inf"), float("inf"))
+        for name in ("epsilon_schedule", "alpha_schedule"):
+            if getattr(self, name) not in SCHEDULES:
+                raise ValueError(f"{name} must be 'episode' or 'visits', "
+                                 f"actual value: {getattr(self, name)!r}")
+        _number("epsilon_power", self.epsilon_power, 0.0, 1.0)
+        _number("alpha_power", self.alpha_power, 0.0, 1.0)
+        if self.epsilon_schedule == "visits" and self.epsilon_decay:
+            raise ValueError("epsilon_decay must be 0 with epsilon_schedule 'visits' (the "
+                             f"rate decays per visit), actual value: {self.epsilon_decay!r}")
+        if self.alpha_schedule == "visits" and self.alpha_decay:
+            raise ValueError("alpha_decay must be 0 with alpha_schedule 'visits' (the step "
+                             f"size decays per visit), actual value: {self.alpha_decay!r}")
+
+    def describe(self) -> str:
+        """A one-line summary: algorithm, steps, and the two schedules."""
+        alg = {"sarsa_lambda": "SARSA(λ)", "nstep_sarsa": "n-step SARSA",
+               "q_lambda": "Q(λ)" if self.n_steps != 1 else "Q-learning"}[self.algorithm]
+        if self.epsilon_schedule == "visits":
+            eps = f"eps {self.epsilon:g}·N(s)^-{self.epsilon_power:g}"
+        elif self.epsilon_decay:
+            eps = f"eps {self.epsilon:g}/(1+{self.epsilon_decay:g}k)"
+        else:
+            eps = f"eps {self.epsilon:g}"
+        if self.alpha_schedule == "visits":
+            alpha = f"alpha {self.alpha:g}·N(s,a)^-{self.alpha_power:g}"
+        elif self.alpha_decay:
+            alpha = f"alpha {self.alpha:g}/(1+{self.alpha_decay:g}k)"
+        else:
+            alpha = f"alpha {self.alpha:g}"
+        return f"{alg}, {self.n_steps} steps, {eps}, {alpha}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +195,12 @@ class Agent:
         self._rs = np.array([rng.integers(0, 2**63, dtype=np.int64)], dtype=np.uint64)
         self.episodes_done = 0
         self.steps_done = 0
+        self.state_visits = np.zeros(self.tables.n_states, dtype=np.int64)
+        """visits of each state in which an action was chosen"""
+        self.pair_visits = np.zeros(self.q.shape, dtype=np.int64)
+        """times each (state, action) pair was taken"""
+        self.last_tried = np.zeros(self.q.shape, dtype=np.int64)
+        """the episode (1-based) in which each pair was last taken; 0: never"""
 
     # -- learning ----------------------------------------------------------------
 
@@ -198,7 +250,10 @@ class Agent:
                        ALGORITHMS[c.algorithm], TRACES[c.trace], c.n_steps, float(c.lam),
                        float(c.gamma), float(c.epsilon), float(c.epsilon_decay), float(c.alpha),
                        float(c.alpha_decay), c.max_steps, self.episodes_done, n, self._rs,
-                       out_steps, out_returns)
+                       out_steps, out_returns,
+                       float(c.epsilon_power) if c.epsilon_schedule == "visits" else -1.0,
+                       float(c.alpha_power) if c.alpha_schedule == "visits" else -1.0,
+                       self.state_visits, self.pair_visits, self.last_tried)
         self.episodes_done += n
         self.steps_done += int(total)
 
@@ -212,7 +267,9 @@ class Agent:
                 "field": [self.mdp.field.width, self.mdp.field.height, list(self.mdp.field.goals)],
                 "occupied": sorted(self.mdp.occupied), "rewards": self.mdp.rewards.as_dict()}
         with p.open("wb") as fh:
-            np.savez(fh, q=self.q, rs=self._rs, meta=np.array(json.dumps(meta)))
+            np.savez(fh, q=self.q, rs=self._rs, state_visits=self.state_visits,
+                     pair_visits=self.pair_visits, last_tried=self.last_tried,
+                     meta=np.array(json.dumps(meta)))
         return p
 
     @classmethod
@@ -225,6 +282,8 @@ class Agent:
                 meta = json.loads(str(data["meta"]))
                 q = np.array(data["q"], dtype=np.float64)
                 rs = np.array(data["rs"], dtype=np.uint64)
+                counts = {k: np.array(data[k], dtype=np.int64)
+                          for k in ("state_visits", "pair_visits", "last_tried") if k in data}
             width, height, goals = meta["field"]
             mdp = HalfFieldMDP(Field(width, height, tuple(goals)), frozenset(meta["occupied"]),
                                Rewards(**meta["rewards"]))
@@ -235,6 +294,11 @@ class Agent:
         if q.shape != agent.q.shape or rs.shape != (1,):
             raise CheckpointError(f"{path}: holds a table of shape {q.shape}, the model needs "
                                   f"{agent.q.shape}")
+        for k, v in counts.items():
+            if v.shape != getattr(agent, k).shape:
+                raise CheckpointError(f"{path}: {k} has shape {v.shape}, the model needs "
+                                      f"{getattr(agent, k).shape}")
+            setattr(agent, k, v)
         agent.q = q
         agent._rs = rs
         agent.episodes_done = int(meta["episodes_done"])

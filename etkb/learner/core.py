@@ -102,24 +102,47 @@ def _choose(q: np.ndarray, mask: np.ndarray, s: int, eps: float, rs: np.ndarray)
 
 
 @register_jitable
-def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, alpha, alg, trace_kind,
-                          n_steps, lam, gamma, max_steps, rs, buf_s, buf_a):
-    """One episode of SARSA(lambda) or Watkins Q(lambda); returns (steps, return)."""
+def _eps_at(s: int, eps: float, eps_power: float, n_state: np.ndarray) -> float:
+    """Count a visit to ``s``; its exploration rate: the episode's, or ``eps * N(s)^-eps_power``.
+
+    ``eps_power <= 0`` selects the episode's rate; otherwise the visit is counted
+    first, so the first visit explores with ``eps``.
+    """
+    n_state[s] += 1
+    if eps_power <= 0.0:
+        return eps
+    return eps * float(n_state[s]) ** (-eps_power)
+
+
+@register_jitable
+def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, eps_power, alpha,
+                          alpha_power, alg, trace_kind, n_steps, lam, gamma, max_steps, rs,
+                          buf_s, buf_a, n_state, n_pair, last_pair, episode):
+    """One episode of SARSA(lambda) or Watkins Q(lambda); returns (steps, return).
+
+    ``alpha_power < 0`` uses the episode's step size ``alpha`` for every pair;
+    otherwise a pair taken ``N`` times is updated with ``alpha * N^-alpha_power``.
+    """
     cap = buf_s.shape[0]
     decay = gamma * lam
-    head = 0
+    per_pair = alpha_power >= 0.0
+    head = 0  # the slot the next pair goes to; the ring holds the last ``length`` pairs
     length = 0
     total = 0.0
-    a = _choose(q, mask, s, eps, rs)
+    a = _choose(q, mask, s, _eps_at(s, eps, eps_power, n_state), rs)
     t = 0
     while True:
         s2 = next_state[s, a]
         r = reward[s, a]
         total += r
         t += 1
+        n_pair[s, a] += 1
+        last_pair[s, a] = episode
         buf_s[head] = s
         buf_a[head] = a
-        head = (head + 1) % cap
+        head += 1
+        if head == cap:
+            head = 0
         if length < cap:
             length += 1
         done = terminal[s2]
@@ -128,29 +151,34 @@ def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, alpha, 
         if done:
             target = r
         else:
-            a2 = _choose(q, mask, s2, eps, rs)
-            best = _max_q(q, mask, s2)
-            greedy = q[s2, a2] == best
+            a2 = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state), rs)
             if alg == 2:  # Watkins Q(lambda): bootstrap on the greedy value
+                best = _max_q(q, mask, s2)
+                greedy = q[s2, a2] == best
                 target = r + gamma * best
             else:
                 target = r + gamma * q[s2, a2]
         delta = target - q[s, a]
         # Newest pair first: its eligibility is 1, then (γλ)^k for k steps back.
         w = 1.0
+        i = head
         for k in range(length):
-            i = (head - 1 - k) % cap
+            i = i - 1 if i > 0 else cap - 1
             ps = buf_s[i]
             pa = buf_a[i]
             use = True
-            if trace_kind == 1:  # replacing: only the latest visit of a pair counts
-                for kk in range(k):
-                    j = (head - 1 - kk) % cap
+            if trace_kind == 1 and k > 0:  # replacing: only the latest visit of a pair counts
+                j = head
+                for _ in range(k):
+                    j = j - 1 if j > 0 else cap - 1
                     if buf_s[j] == ps and buf_a[j] == pa:
                         use = False
                         break
             if use:
-                q[ps, pa] += alpha * delta * w
+                step = alpha
+                if per_pair:
+                    step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
+                q[ps, pa] += step * delta * w
             w *= decay
         if done or t >= max_steps:
             return t, total
@@ -161,12 +189,13 @@ def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, alpha, 
 
 
 @register_jitable
-def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, alpha, n, gamma,
-                         max_steps, rs, buf_s, buf_a, buf_r):
+def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_power, alpha,
+                         alpha_power, n, gamma, max_steps, rs, buf_s, buf_a, buf_r, n_state,
+                         n_pair, last_pair, episode):
     """One episode of n-step SARSA (Sutton & Barto, Section 7.2); returns (steps, return)."""
     m = n + 1
     buf_s[0] = s
-    buf_a[0] = _choose(q, mask, s, eps, rs)
+    buf_a[0] = _choose(q, mask, s, _eps_at(s, eps, eps_power, n_state), rs)
     big = max_steps + n + 2
     end = big  # T of the book; stays big until the episode ends
     truncated = False
@@ -179,12 +208,15 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, alpha, n
             s2 = next_state[st, at]
             r = reward[st, at]
             total += r
+            n_pair[st, at] += 1
+            last_pair[st, at] = episode
             buf_s[(t + 1) % m] = s2
             buf_r[(t + 1) % m] = r
             if terminal[s2]:
                 end = t + 1
             else:
-                buf_a[(t + 1) % m] = _choose(q, mask, s2, eps, rs)
+                buf_a[(t + 1) % m] = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state),
+                                             rs)
                 if t + 1 >= max_steps:
                     end = t + 1
                     truncated = True
@@ -200,7 +232,10 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, alpha, n
                 g += disc * q[buf_s[last % m], buf_a[last % m]]
             ps = buf_s[tau % m]
             pa = buf_a[tau % m]
-            q[ps, pa] += alpha * (g - q[ps, pa])
+            step = alpha
+            if alpha_power >= 0.0:
+                step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
+            q[ps, pa] += step * (g - q[ps, pa])
         if tau == end - 1:
             return end, total
         t += 1
@@ -210,11 +245,18 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
               terminal: np.ndarray, starts: np.ndarray, alg: int, trace_kind: int, n_steps: int,
               lam: float, gamma: float, eps0: float, eps_decay: float, alpha0: float,
               alpha_decay: float, max_steps: int, episode0: int, n_episodes: int,
-              rs: np.ndarray, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
+              rs: np.ndarray, out_steps: np.ndarray, out_returns: np.ndarray,
+              eps_power: float, alpha_power: float, n_state: np.ndarray, n_pair: np.ndarray,
+              last_pair: np.ndarray) -> int:
     """Play ``n_episodes`` episodes (global numbers ``episode0 ...``); returns the steps taken.
 
-    Episode ``k`` uses ``eps0 / (1 + eps_decay * k)`` and ``alpha0 / (1 + alpha_decay * k)``;
-    its length and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
+    Episode ``k`` uses ``eps0 / (1 + eps_decay * k)`` and ``alpha0 / (1 + alpha_decay * k)``.
+    With ``eps_power >= 0`` the rate in a state visited ``N`` times (this visit
+    included) is that times ``N^-eps_power``; with ``alpha_power >= 0`` a pair taken
+    ``N`` times is updated with the step size times ``N^-alpha_power``. The visit
+    counts ``n_state`` [S], ``n_pair`` [S, A] and the episode in which each pair was
+    last taken ``last_pair`` [S, A] (1-based, 0: never) are updated in place. Each
+    episode's length and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
     """
     cap = n_steps if n_steps > 0 else max_steps + 1
     buf_s = np.zeros(cap + 1, dtype=np.int64)
@@ -231,12 +273,15 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
         alpha = alpha0 / (1.0 + alpha_decay * k)
         s = starts[int(next_u01(rs) * n_starts)]
         if alg == 1:
-            t, ret = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, alpha,
-                                          n_steps, gamma, max_steps, rs, buf_s, buf_a, buf_r)
+            t, ret = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps,
+                                          eps_power, alpha, alpha_power, n_steps, gamma,
+                                          max_steps, rs, buf_s, buf_a, buf_r, n_state, n_pair,
+                                          last_pair, k + 1)
         else:
-            t, ret = _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, alpha,
-                                           alg, trace_kind, n_steps, lam, gamma, max_steps, rs,
-                                           buf_s, buf_a)
+            t, ret = _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps,
+                                           eps_power, alpha, alpha_power, alg, trace_kind,
+                                           n_steps, lam, gamma, max_steps, rs, buf_s, buf_a,
+                                           n_state, n_pair, last_pair, k + 1)
         out_steps[i] = t
         out_returns[i] = ret
         steps_total += t

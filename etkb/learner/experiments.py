@@ -5,6 +5,8 @@
   episodes, one curve per number of steps 1..5, several seeds with a band.
 * :func:`optimal_study` — per configuration and number of steps, the episode at
   which the greedy policy first becomes all-optimal and whether it stays so.
+* :func:`run_to_optimal` — one run on any field, played until its greedy policy is
+  all-optimal and has stayed so for as long again: episodes and seconds.
 
 The pipeline's stage 1-2 (:mod:`etkb.stages.learning`) runs them with the learned
 rules and the comparison with Tables 2-17.
@@ -14,8 +16,13 @@ Every function writes CSV and PNG files under ``out`` and returns plain numbers.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
+import os
+import tempfile
+import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -28,22 +35,48 @@ from .agents import Agent, AgentConfig
 from .mdp import HalfFieldMDP
 from .values import value_iteration
 
-__all__ = ["PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "CONFIGS", "figure3", "figure4",
-           "optimal_study", "first_all_optimal", "write_csv"]
+__all__ = ["PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "DEFAULT", "GLIE_SARSA_VISITS", "CONFIGS",
+           "figure3", "figure4", "optimal_study", "first_all_optimal", "write_csv",
+           "run_to_optimal", "OptimalRun"]
 
 PAPER = AgentConfig()
 """The paper's set-up: SARSA(lambda), epsilon 0.1 and alpha 0.1 constant, 4 steps."""
 
 GLIE_Q_LAMBDA = AgentConfig(algorithm="q_lambda", alpha=1.0, epsilon=1.0, epsilon_decay=0.001)
-"""Watkins Q(lambda) with a GLIE schedule: epsilon = 1 / (1 + episode / 1000).
+"""Watkins Q(lambda), 4 steps, with a GLIE schedule: epsilon = 1 / (1 + episode / 1000).
 
-alpha = 1 is exact on this deterministic model (a backup copies its target)."""
+Tuned on the 4 x 4 field, where it is all-optimal in every run; the per-episode
+decay does not scale to bigger fields (docs/learning.md). alpha = 1 copies the
+target, which is exact only for one-step updates: with a longer trace a later
+optimistic correction is passed back along it and can leave an action below Q*."""
 
 GLIE_SARSA = AgentConfig(epsilon=0.3, epsilon_decay=0.001, alpha=0.3)
-"""SARSA(lambda) with epsilon = 0.3 / (1 + episode / 1000): GLIE, constant alpha."""
+"""SARSA(lambda) with epsilon = 0.3 / (1 + episode / 1000): GLIE, constant alpha.
 
-CONFIGS: dict[str, AgentConfig] = {"paper": PAPER, "glie-q-lambda": GLIE_Q_LAMBDA,
-                                   "glie-sarsa": GLIE_SARSA}
+It freezes below all-optimal: alpha and epsilon both decay per episode, so an
+action damaged by a noisy update and rarely taken is never repaired."""
+
+DEFAULT = AgentConfig(algorithm="q_lambda", n_steps=1, alpha=1.0, epsilon=1.0,
+                      epsilon_schedule="visits", epsilon_power=0.5)
+"""The default learner, chosen by measurement on 4x4, 6x5, 8x6 and 10x7 (docs/learning.md).
+
+One-step Q-learning (Watkins Q(lambda) with a one-pair trace), alpha = 1 (exact
+for one-step updates on this deterministic model: every value stays an upper
+bound of Q* and reaches it) and a per-state exploration rate
+``N(s)^-0.5``, which keeps rarely visited states exploring on any field size."""
+
+GLIE_SARSA_VISITS = AgentConfig(algorithm="sarsa_lambda", n_steps=4, alpha=1.0,
+                                alpha_schedule="visits", epsilon=1.0,
+                                epsilon_schedule="visits", epsilon_power=0.1)
+"""SARSA(lambda), 4 steps, with the schedule that makes it converge.
+
+epsilon(s) = N(s)^-0.1 and a per-pair alpha = 1/N(s, a): an action damaged by a
+noisy update is repaired at full rate the next time it is tried."""
+
+CONFIGS: dict[str, AgentConfig] = {"default": DEFAULT, "paper": PAPER,
+                                   "glie-q-lambda": GLIE_Q_LAMBDA, "glie-sarsa": GLIE_SARSA,
+                                   "glie-sarsa-visits": GLIE_SARSA_VISITS}
+"""The named configurations the command line offers (``--config``)."""
 
 
 @dataclass(frozen=True)
@@ -77,11 +110,40 @@ def _plt() -> Any:
 
 
 def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
+    """Write a CSV file atomically (a temporary file beside it, then a rename)."""
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    w.writerow(header)
+    w.writerows(rows)
+    write_atomic(path, buf.getvalue())
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename: never half a file."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def save_figure(fig: Any, path: Path) -> None:
+    """Save a matplotlib figure atomically, as PNG."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=120)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 # -- Figure 3 ------------------------------------------------------------------
@@ -107,7 +169,7 @@ def figure3(out: Path, *, seed: int = 0, episodes: int = 80_000, config: AgentCo
     ax.set_title(f"Figure 3: timeline ({config.algorithm}, {config.n_steps} steps, seed {seed})")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "figure3.png", dpi=120)
+    save_figure(fig, out / "figure3.png")
     plt.close(fig)
     early = float(np.mean(stats.steps[: max(1, episodes // 100)]))
     late = float(np.mean(stats.steps[-max(1, episodes // 100):]))
@@ -170,7 +232,7 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()
-    fig.savefig(out / f"{name}.png", dpi=120)
+    save_figure(fig, out / f"{name}.png")
     plt.close(fig)
     return {"name": name, "config": asdict(config), "episodes": episodes, "seeds": list(seeds),
             "per_n_steps": {str(n): _summary(marks[n], curves[n]) for n in n_steps},
@@ -202,5 +264,81 @@ def optimal_study(out: Path, *, seeds: Sequence[int] = tuple(range(20)),
         n_ep = episodes if key == "paper" else glie_episodes
         result[key] = figure4(out, seeds=seeds, episodes=n_ep, config=cfg,
                               eval_every=eval_every, name=f"figure4_{key}", progress=progress)
-    (out / "optimal_study.json").write_text(json.dumps(result, indent=2) + "\n")
+    write_atomic(out / "optimal_study.json", json.dumps(result, indent=2) + "\n")
     return result
+
+
+# -- all-optimal on any field --------------------------------------------------
+
+
+@dataclass(frozen=True)
+class OptimalRun:
+    """One run played until all-optimal (or its budget): what :func:`run_to_optimal` saw."""
+
+    episode: int | None
+    """the scored episode from which the greedy policy was all-optimal and stayed so
+    until the end of the run (None: not reached within the budget)"""
+    seconds: float | None
+    """learning time to ``episode`` (scoring excluded; None when not reached)"""
+    episodes_played: int
+    steps: int
+    """steps played to ``episode`` (all steps when not reached)"""
+    final_percent: float
+    """% optimal at the end of the run"""
+    stays: bool
+    """all-optimal from ``episode`` to the end, a run at least twice ``episode`` long"""
+
+
+def _warm_jit() -> None:
+    """Load (or compile) the cached learning loop before anything is timed."""
+    Agent(HalfFieldMDP(), DEFAULT, np.random.default_rng(0)).run(1)
+
+
+def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
+                   max_episodes: int = 2_000_000, eval_every: int = 0,
+                   q_star: np.ndarray | None = None) -> OptimalRun:
+    """Play until the greedy policy is all-optimal, then as long again to check it stays.
+
+    The policy is scored every ``eval_every`` episodes (0: about a tenth of the
+    number of states, at least 100), against ``q_star`` (value iteration when not
+    given). A run that reaches all-optimal at episode ``E`` goes on to episode
+    ``2E``; if it drops meanwhile the search starts again. ``seed`` seeds the run
+    (``numpy.random.default_rng(seed)``), so a run is the same wherever it runs.
+    """
+    from .values import Scorer
+
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+    if not isinstance(max_episodes, int) or max_episodes < 1:
+        raise ValueError(f"max_episodes must be a whole number >= 1, actual value: "
+                         f"{max_episodes!r}")
+    if not isinstance(eval_every, int) or eval_every < 0:
+        raise ValueError(f"eval_every must be a whole number >= 0, actual value: {eval_every!r}")
+    if mdp.tables.starts.size == 0:
+        raise ValueError("mdp has no state to start from (every home is blocked)")
+    every = eval_every or max(100, int(mdp.tables.starts.size // 10))
+    q_star = value_iteration(mdp, config.gamma) if q_star is None else q_star
+    score = Scorer(q_star, mdp.tables, compiled=True)
+    _warm_jit()
+    agent = Agent(mdp, config, np.random.default_rng(seed))
+    learning = 0.0
+    first: int | None = None
+    at_first = (0.0, 0)
+    percent = 0.0
+    while agent.episodes_done < max_episodes:
+        n = min(every, max_episodes - agent.episodes_done)
+        t0 = time.perf_counter()
+        agent.run(n)
+        learning += time.perf_counter() - t0
+        percent = score(agent.q)
+        if percent >= 100.0:
+            if first is None:
+                first, at_first = agent.episodes_done, (learning, agent.steps_done)
+            elif agent.episodes_done >= 2 * first:
+                break
+        else:
+            first = None
+    stays = first is not None and agent.episodes_done >= 2 * first
+    if first is None:
+        return OptimalRun(None, None, agent.episodes_done, agent.steps_done, percent, False)
+    return OptimalRun(first, at_first[0], agent.episodes_done, at_first[1], percent, stays)

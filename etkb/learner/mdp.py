@@ -51,8 +51,24 @@ from ..field import DEFAULT_FIELD, Field
 
 __all__ = [
     "DIRECTIONS", "Rewards", "HalfFieldMDP", "Tables", "Transition",
-    "DribbleAway", "Metric",
+    "DribbleAway", "Metric", "MAX_HOMES", "check_learnable",
 ]
+
+MAX_HOMES = 150
+"""The largest field the learner takes, in homes: its tables hold homes² states
+(22,350 at 150 homes, built in a few seconds); a bigger field is refused up front
+rather than exhausting time and memory."""
+
+
+def check_learnable(field: Field) -> Field:
+    """Return ``field`` if the learner can use it, else raise ``ValueError`` saying why."""
+    if not isinstance(field, Field):
+        raise ValueError(f"field must be an etkb Field, actual value: {field!r}")
+    if field.size > MAX_HOMES:
+        raise ValueError(f"field must have at most {MAX_HOMES} homes for the learner (its "
+                         f"tables hold homes² states), actual value: {field.width}x"
+                         f"{field.height} = {field.size} homes")
+    return field
 
 DIRECTIONS: tuple[tuple[int, int], ...] = (
     (-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1),
@@ -291,6 +307,7 @@ class Tables:
 
     @classmethod
     def build(cls, mdp: HalfFieldMDP) -> Tables:
+        check_learnable(mdp.field)
         S, A = mdp.n_states, mdp.n_actions
         nxt = np.full((S, A), -1, dtype=np.int64)
         rew = np.zeros((S, A), dtype=np.float64)
