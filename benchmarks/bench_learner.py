@@ -1,6 +1,7 @@
-"""Steps per second of the learning loop: compiled vs pure Python vs MushroomRL.
+"""Steps per second of the learning loop: compiled vs a minimal loop, pure Python, MushroomRL;
+and the throughput of a sweep on 2 Dask workers against 1.
 
-Run: ``.venv/bin/python benchmarks/bench_learner.py [--episodes N]``
+Run: ``.venv/bin/python benchmarks/bench_learner.py [--episodes N] [--sweep-tasks N]``
 
 Every contender plays SARSA(lambda) with replacing traces truncated to the last 4
 pairs, epsilon 0.1 and alpha 0.1 constant, on the same half-field MDP (the 4 x 4
@@ -8,6 +9,9 @@ field, the paper's rewards), and the ratios are against the measurements of this
 same run:
 
 * ``compiled``      etkb.learner.core.run_block_jit (numba; compile time excluded, measured apart)
+* ``minimal``       the least numba code that plays the same algorithm (below): no
+                    options, no visit counters; it draws the same random numbers and
+                    must end with the same table bit for bit, which the benchmark checks
 * ``plain``         the same source run as plain Python (the agreement test's path)
 * ``careful-py``    a pure-Python loop written for speed: lists, random.Random, a
                     4-entry trace window
@@ -28,12 +32,15 @@ The comparison is skipped, with a message, when it cannot be imported.
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import time
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 
+from etkb.learner import core
 from etkb.learner.agents import Agent, AgentConfig
 from etkb.learner.mdp import HalfFieldMDP
 
@@ -45,6 +52,97 @@ def bench_compiled(mdp: HalfFieldMDP, episodes: int, compiled: bool = True) -> t
     t0 = time.perf_counter()
     agent.run(episodes)
     return agent.steps_done, time.perf_counter() - t0
+
+
+@njit(cache=True)
+def _minimal_choose(q, mask, s, eps, rs):  # type: ignore[no-untyped-def]
+    if core.next_u01(rs) < eps:
+        k = 0
+        for a in range(8):
+            k += mask[s, a]
+        j = int(core.next_u01(rs) * k)
+        for a in range(8):
+            if mask[s, a]:
+                if j == 0:
+                    return a
+                j -= 1
+    best = -np.inf
+    nb = 0
+    first = -1
+    for a in range(8):
+        if mask[s, a]:
+            if q[s, a] > best:
+                best, nb, first = q[s, a], 1, a
+            elif q[s, a] == best:
+                nb += 1
+    if nb == 1:
+        return first
+    j = int(core.next_u01(rs) * nb)
+    for a in range(8):
+        if mask[s, a] and q[s, a] == best:
+            if j == 0:
+                return a
+            j -= 1
+    return first
+
+
+@njit(cache=True)
+def _minimal_sarsa(q, nxt, rew, mask, term, starts, episodes, rs):  # type: ignore[no-untyped-def]
+    """SARSA(lambda), replacing traces over the last 4 pairs, constant eps and alpha."""
+    ws = np.zeros(N_STEPS, np.int64)
+    wa = np.zeros(N_STEPS, np.int64)
+    decay = GAMMA * LAM
+    steps = 0
+    for _ in range(episodes):
+        s = starts[int(core.next_u01(rs) * starts.shape[0])]
+        a = _minimal_choose(q, mask, s, EPS, rs)
+        head = 0
+        length = 0
+        t = 0
+        while True:
+            s2 = nxt[s, a]
+            t += 1
+            ws[head] = s
+            wa[head] = a
+            head = head + 1 if head + 1 < N_STEPS else 0
+            length = min(length + 1, N_STEPS)
+            done = term[s2]
+            if done:
+                delta = rew[s, a] - q[s, a]
+            else:
+                a2 = _minimal_choose(q, mask, s2, EPS, rs)
+                delta = rew[s, a] + GAMMA * q[s2, a2] - q[s, a]
+            w = 1.0
+            i = head
+            for k in range(length):
+                i = i - 1 if i > 0 else N_STEPS - 1
+                dup = False
+                j = head
+                for _ in range(k):
+                    j = j - 1 if j > 0 else N_STEPS - 1
+                    if ws[j] == ws[i] and wa[j] == wa[i]:
+                        dup = True
+                        break
+                if not dup:
+                    q[ws[i], wa[i]] += ALPHA * delta * w
+                w *= decay
+            if done or t >= 1000:
+                break
+            s, a = s2, a2
+        steps += t
+    return steps
+
+
+def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent) -> tuple[int, float,
+                                                                                np.ndarray]:
+    t = mdp.tables
+    q = np.zeros((t.n_states, t.n_actions))
+    rs = seed_from._rs.copy()
+    with np.errstate(over="ignore"):
+        t0 = time.perf_counter()
+        steps = _minimal_sarsa(q, t.next_state, t.reward, t.mask, t.terminal, t.starts,
+                               episodes, rs)
+        return int(steps), time.perf_counter() - t0, q
 
 
 def bench_careful(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
@@ -168,16 +266,75 @@ def bench_mushroom(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float] | str:
     return counter["steps"], time.perf_counter() - t0
 
 
+def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
+    """The real loop against the minimal one: same table checked, best of ``repeats`` each."""
+    bench_minimal(mdp, 10, Agent(mdp, AgentConfig(), np.random.default_rng(0)))  # compile
+    real, mini = [], []
+    for r in range(repeats):  # interleaved, so both see the same load on a shared machine
+        agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r))
+        steps, secs, q = bench_minimal(mdp, episodes, agent)
+        mini.append(steps / secs)
+        t0 = time.perf_counter()
+        agent.run(episodes)
+        real.append(agent.steps_done / (time.perf_counter() - t0))
+        if not (np.array_equal(agent.q, q) and agent.steps_done == steps):
+            raise SystemExit("the minimal loop is not the same algorithm: tables differ")
+    print(f"compiled vs minimal loop, {episodes:,} episodes, best of {repeats} (tables equal bit "
+          f"for bit): compiled {max(real):,.0f} steps/s, minimal {max(mini):,.0f} steps/s")
+    print(f"compiled / minimal time per step = {max(mini) / max(real):.2f}x  (target <= 1.2x)")
+    print()
+
+
+def _sweep_task(seed: int) -> int:
+    from etkb.field import Field
+    from etkb.learner.experiments import DEFAULT, run_to_optimal
+
+    return run_to_optimal(HalfFieldMDP(Field(8, 6)), DEFAULT, seed).episodes_played
+
+
+def sweep_throughput(n_tasks: int) -> None:
+    """Tasks per second of the Dask backend with 1 and with 2 workers (cluster start excluded)."""
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        print("sweep throughput: distributed not installed (pip install 'etkb[distributed]')")
+        return
+    from etkb.learner.backend import map_tasks
+
+    rates = {}
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          dashboard_address=None, silence_logs=40) as cluster:
+            map_tasks(_sweep_task, list(range(workers)), scheduler=cluster.scheduler_address)
+            t0 = time.perf_counter()
+            map_tasks(_sweep_task, list(range(100, 100 + n_tasks)),
+                      scheduler=cluster.scheduler_address)
+            secs = time.perf_counter() - t0
+        rates[workers] = n_tasks / secs
+        print(f"sweep, {workers} worker(s): {n_tasks} runs (default learner, 8x6, to "
+              f"all-optimal) in {secs:.2f} s = {rates[workers]:.2f} runs/s")
+    print(f"sweep throughput 2 workers / 1 worker = {rates[2] / rates[1]:.2f}x  (target >= 1.8x "
+          f"on {os.cpu_count()} cores)")
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=80_000,
                     help="episodes for the compiled loop (the others play fewer, see below)")
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="rounds of compiled vs minimal (the best of each is kept)")
+    ap.add_argument("--sweep-tasks", type=int, default=12,
+                    help="runs per sweep-throughput measurement (0 skips it)")
     args = ap.parse_args()
     mdp = HalfFieldMDP()
     t0 = time.perf_counter()
     bench_compiled(mdp, 10)  # load (or compile) the cached JIT
     warm = time.perf_counter() - t0
     n = args.episodes
+    compiled_vs_minimal(mdp, n, args.repeats)
+    if args.sweep_tasks:
+        sweep_throughput(args.sweep_tasks)
     runs: list[tuple[str, int, Callable[[], tuple[int, float] | str]]] = [
         ("compiled", n, lambda: bench_compiled(mdp, n)),
         ("plain", max(1, n // 80), lambda: bench_compiled(mdp, max(1, n // 80), False)),

@@ -82,3 +82,34 @@ def test_cli_reports_an_unwritable_folder_without_a_traceback():
     r = CliRunner().invoke(cli, ["learn", "figure3", "--episodes", "5", "--no-progress",
                                  "--out", "/proc/no-such-folder"])
     assert r.exit_code == 1 and "Error:" in r.output and "Traceback" not in r.output
+
+
+def test_cli_rules_on_a_bigger_field_lints_clean_and_its_first_tiers_are_optimal(tmp_path):
+    import numpy as np
+
+    from etkb.field import Field
+    from etkb.lang.parser import parse_rule_file
+    from etkb.lang.syntax import Home
+    from etkb.learner.compress import expand
+    from etkb.learner.mdp import HalfFieldMDP
+    from etkb.learner.values import optimal_actions, value_iteration
+
+    out = tmp_path / "6x5.etr"
+    r = CliRunner().invoke(cli, ["learn", "rules", "--field", "6x5", "--out", str(out),
+                                 "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["lint"] == []
+    mdp = HalfFieldMDP(Field(6, 5))
+    q = value_iteration(mdp)
+    best = optimal_actions(q, mdp.tables)
+    traces = expand(parse_rule_file(out.read_text(), path=str(out)))
+    checked = 0
+    for (robot, ball), trace in traces.items():
+        if mdp.terminal(robot, ball):
+            continue
+        s = mdp.index(robot, ball)
+        want = {t.target for t in mdp.transitions(robot, ball) if best[s, t.action]}
+        first = {x.number if isinstance(x, Home) else robot for x in trace.ranked()[0]}
+        assert first == want, (robot, ball)
+        checked += 1
+    assert checked == sum(1 for s in mdp.tables.starts if np.isfinite(q[s].max()))

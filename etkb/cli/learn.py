@@ -16,9 +16,10 @@ import click
 
 from ..errors import EtkbError
 from . import cli
-from .options import reporter
+from .options import FieldType, field_option, reporter
 
-_CONFIGS = ("paper", "glie-q-lambda", "glie-sarsa")
+_CONFIGS = ("default", "paper", "glie-q-lambda", "glie-sarsa", "glie-sarsa-visits")
+_SCHEDULES = ("own", "episode", "visits", "visits-alpha")
 
 
 def _emit(summary: dict[str, Any], as_json: bool, text: str) -> None:
@@ -60,13 +61,37 @@ def _out_option(default: str) -> Any:
                         help="Folder for the CSV and PNG files.")
 
 
-def _config(name: str, n_steps: int | None = None) -> Any:
+def _config(name: str, n_steps: int | None = None, schedule: str = "own") -> Any:
     from dataclasses import replace
 
     from ..learner.experiments import CONFIGS
+    from ..learner.sweep import SCHEDULES
 
-    cfg = CONFIGS[name]
+    cfg = replace(CONFIGS[name], **SCHEDULES[schedule])
     return cfg if n_steps is None else replace(cfg, n_steps=n_steps)
+
+
+def _mdp(field: Any) -> Any:
+    from ..learner.mdp import HalfFieldMDP, check_learnable
+
+    return HalfFieldMDP(check_learnable(field))
+
+
+def _config_option(default: str) -> Any:
+    return click.option("--config", "config_name", type=click.Choice(_CONFIGS), default=default,
+                        show_default=True,
+                        help="Agent configuration (etkb.learner.experiments.CONFIGS): default "
+                             "is one-step Q-learning with a per-state epsilon N(s)^-0.5, "
+                             "paper the paper's SARSA(lambda).")
+
+
+def _schedule_option(f: Any) -> Any:
+    return click.option("--schedule", type=click.Choice(_SCHEDULES), default="own",
+                        show_default=True,
+                        help="Replace the configuration's schedule: episode = epsilon "
+                             "1/(1+k/1000) per episode; visits = epsilon N(s)^-0.5 per "
+                             "state visit; visits-alpha = epsilon N(s)^-0.1 and alpha "
+                             "1/N(s,a) per pair.")(f)
 
 
 @cli.group()
@@ -74,8 +99,10 @@ def learn() -> None:
     """Learn navigation values and traces on the half field (the paper's stages 1-2).
 
     Figures 3 and 4 of the paper, the episode at which the greedy policy becomes
-    all-optimal, the learned rule file, the comparison with Tables 2-17 and the
-    obstacle study. Every command takes --seed and writes plain files.
+    all-optimal on any field, the learned rule file, the comparison with Tables
+    2-17, the obstacle study, what is wrong at the end of a run (diagnose), the
+    exact values of an epsilon-greedy policy (policy-value) and sweeps on a Dask
+    cluster. Every learning command takes --field WxH and --seed.
     """
 
 
@@ -83,21 +110,22 @@ def learn() -> None:
 @_out_option("out/learn")
 @click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
               help="Episodes to play (the paper: 80,000).")
-@click.option("--config", "config_name", type=click.Choice(_CONFIGS), default="paper",
-              show_default=True, help="Agent configuration (etkb.learner.experiments.CONFIGS).")
+@_config_option("paper")
+@_schedule_option
 @click.option("--n-steps", type=click.IntRange(min=0), default=None,
-              help="Number of steps (trace truncation); default: the configuration's (4).")
+              help="Number of steps (trace truncation); default: the configuration's.")
+@field_option()
 @_seed_option
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @_json_option
 @_friendly
-def figure3(out: Path, episodes: int, config_name: str, n_steps: int | None, seed: int,
-            progress: bool, as_json: bool) -> None:
+def figure3(out: Path, episodes: int, config_name: str, schedule: str, n_steps: int | None,
+            field: Any, seed: int, progress: bool, as_json: bool) -> None:
     """Figure 3: cumulative episodes against cumulative steps (CSV + PNG)."""
     from ..learner.experiments import figure3 as run
 
-    s = run(out, seed=seed, episodes=episodes, config=_config(config_name, n_steps),
-            progress=reporter(progress, as_json=as_json))
+    s = run(out, seed=seed, episodes=episodes, config=_config(config_name, n_steps, schedule),
+            mdp=_mdp(field), progress=reporter(progress, as_json=as_json))
     _emit(s, as_json, f"{s['episodes']} episodes, {s['steps']} steps; mean steps per episode "
                       f"{s['mean_steps_first_1pct']:.1f} (first 1%) -> "
                       f"{s['mean_steps_last_1pct']:.2f} (last 1%)\nwrote {out / s['png']}")
@@ -122,56 +150,240 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
               help="Episodes per run.")
 @click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
               help="Runs per number of steps (seeds SEED .. SEED+N-1).")
-@click.option("--config", "config_name", type=click.Choice(_CONFIGS), default="paper",
-              show_default=True, help="Agent configuration (etkb.learner.experiments.CONFIGS).")
+@_config_option("paper")
+@_schedule_option
 @click.option("--eval-every", type=click.IntRange(min=1), default=100, show_default=True,
               help="Score the greedy policy every this many episodes.")
+@field_option()
 @_seed_option
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @_json_option
 @_friendly
-def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, eval_every: int, seed: int,
-            progress: bool, as_json: bool) -> None:
+def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, schedule: str,
+            eval_every: int, field: Any, seed: int, progress: bool, as_json: bool) -> None:
     """Figure 4: % optimal against episodes, one curve per number of steps 1..5."""
     from ..learner.experiments import figure4 as run
 
     s = run(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
-            config=_config(config_name), eval_every=eval_every,
-            name=f"figure4_{config_name}", progress=reporter(progress, as_json=as_json))
+            config=_config(config_name, None, schedule), eval_every=eval_every,
+            mdp=_mdp(field), name=f"figure4_{config_name}",
+            progress=reporter(progress, as_json=as_json))
     _emit(s, as_json, _figure4_text(s, out))
+
+
+def _sweep_text(s: dict[str, Any], out: Path) -> str:
+    lines = ["field  config             schedule      steps  all-optimal  median episodes  "
+             "max episodes  median s  max s"]
+    for c in s["cells"]:
+        med = "-" if c["median_episodes"] is None else f"{c['median_episodes']:,.0f}"
+        mx = "-" if c["max_episodes"] is None else f"{c['max_episodes']:,}"
+        ms = "-" if c["median_seconds"] is None else f"{c['median_seconds']:.2f}"
+        xs = "-" if c["max_seconds"] is None else f"{c['max_seconds']:.2f}"
+        lines.append(f"{c['field']:<6} {c['config']:<18} {c['schedule']:<13} {c['n_steps']:>5}  "
+                     f"{c['all_optimal']:>5}/{c['runs']:<5}  {med:>15}  {mx:>12}  {ms:>8}  "
+                     f"{xs:>5}")
+    lines.append(f"wrote {out / s['csv']}, {out / s['summary_csv']}, {out / s['png']}")
+    return "\n".join(lines)
+
+
+def _grid_options(f: Any) -> Any:
+    for opt in reversed([
+        click.option("--config", "configs", type=click.Choice(_CONFIGS), multiple=True,
+                     help="Agent configuration, repeatable (default: default)."),
+        click.option("--schedule", "schedules", type=click.Choice(_SCHEDULES), multiple=True,
+                     help="Schedule put on each configuration, repeatable (default: own): "
+                          "episode = epsilon 1/(1+k/1000); visits = epsilon N(s)^-0.5; "
+                          "visits-alpha = epsilon N(s)^-0.1, alpha 1/N(s,a)."),
+        click.option("--n-steps", "n_steps", type=click.IntRange(min=0), multiple=True,
+                     help="Number of steps, repeatable (default: each configuration's)."),
+        click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20,
+                     show_default=True, help="Runs per cell (seeds SEED .. SEED+N-1)."),
+        click.option("--max-episodes", type=click.IntRange(min=1), default=2_000_000,
+                     show_default=True, help="A run that is not all-optimal by then stops."),
+        click.option("--eval-every", type=click.IntRange(min=0), default=0, show_default=True,
+                     help="Score the greedy policy every this many episodes (0: a tenth of "
+                          "the states, at least 100)."),
+    ]):
+        f = opt(f)
+    return f
+
+
+def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules: tuple[str, ...],
+              n_steps: tuple[int, ...], n_seeds: int, seed: int, max_episodes: int,
+              eval_every: int, workers: int, scheduler: str | None, progress: bool,
+              as_json: bool, name: str) -> None:
+    from ..learner.sweep import grid, run_sweep, write_sweep
+
+    tasks = grid(fields=fields, configs=configs or ("default",), seeds=range(seed, seed + n_seeds),
+                 n_steps=n_steps, schedules=schedules or ("own",), max_episodes=max_episodes,
+                 eval_every=eval_every)
+    rows = run_sweep(tasks, workers=workers, scheduler=scheduler,
+                     progress=reporter(progress, as_json=as_json))
+    s = write_sweep(out, rows, name=name)
+    _emit(s, as_json, _sweep_text(s, out))
 
 
 @learn.command()
 @_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes for the paper's constant-epsilon runs.")
-@click.option("--glie-episodes", type=click.IntRange(min=1), default=20_000, show_default=True,
-              help="Episodes for the GLIE runs.")
-@click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Runs per configuration and number of steps.")
-@click.option("--eval-every", type=click.IntRange(min=1), default=50, show_default=True,
-              help="Score the greedy policy every this many episodes.")
+@field_option()
+@_grid_options
 @_seed_option
+@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Run on a local Dask cluster of this many processes (0: here, serially).")
 @click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
 @_json_option
 @_friendly
-def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_every: int,
-            seed: int, progress: bool, as_json: bool) -> None:
-    """When the greedy policy becomes all-optimal: constant epsilon vs GLIE, per steps 1..5."""
-    from ..learner.experiments import optimal_study
+def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[str, ...],
+            n_steps: tuple[int, ...], n_seeds: int, max_episodes: int, eval_every: int,
+            seed: int, workers: int, progress: bool, as_json: bool) -> None:
+    """Episodes and seconds until the greedy policy is all-optimal, and whether it stays.
 
-    s = optimal_study(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
-                      glie_episodes=glie_episodes, eval_every=eval_every,
-                      progress=reporter(progress, as_json=as_json))
-    _emit(s, as_json, "\n\n".join(_figure4_text(v, out) for v in s.values()))
+    Each run plays until its greedy policy is all-optimal under Q* (value
+    iteration), then as long again to check it stays so. Writes optimal.csv (one
+    row per run), optimal_summary.csv, optimal.json and optimal.png under --out.
+
+    \b
+    etkb learn optimal --field 8x6 --seeds 20
+    etkb learn optimal --config paper --config glie-q-lambda --n-steps 1 --n-steps 4
+    """
+    _run_grid(out, [field], configs, schedules, n_steps, n_seeds, seed, max_episodes,
+              eval_every, workers, None, progress, as_json, "optimal")
 
 
 @learn.command()
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
-              default=Path("rules/learned/4x4.etr"), show_default=True,
-              help="The rule file to write.")
-@click.option("--width", type=click.IntRange(min=2), default=4, show_default=True)
-@click.option("--height", type=click.IntRange(min=2), default=4, show_default=True)
+@_out_option("out/sweep")
+@click.option("--field", "fields", type=FieldType(), multiple=True, default=("4x4",),
+              show_default=True, help="A field of the grid, repeatable (goals: the middle of the "
+                                  "goal row).")
+@_grid_options
+@_seed_option
+@click.option("--workers", type=click.IntRange(min=0), default=None,
+              help="Start a local Dask cluster of this many worker processes (default: the "
+                   "machine's cores; 0 runs serially here).")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Use a running Dask scheduler instead of a local cluster.")
+@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
+@_json_option
+@_friendly
+def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
+          schedules: tuple[str, ...], n_steps: tuple[int, ...], n_seeds: int,
+          max_episodes: int, eval_every: int, seed: int, workers: int | None,
+          scheduler: str | None, progress: bool, as_json: bool) -> None:
+    """Run a grid (field x config x steps x schedule x seeds) as tasks on Dask.
+
+    Every run is seeded by its own seed, so the numbers equal a serial run's
+    (--workers 0) whatever the cluster; only the seconds differ. Writes sweep.csv,
+    sweep_summary.csv, sweep.json and sweep.png under --out. Needs the
+    distributed extra (pip install 'etkb[distributed]') unless --workers 0.
+
+    \b
+    etkb learn sweep --field 4x4 --field 6x5 --config default --config glie-q-lambda
+    etkb learn sweep --scheduler tcp://10.0.0.5:8786 --field 10x7 --seeds 20
+    """
+    from ..learner.backend import default_workers
+
+    sizes = list(fields)
+    n_workers = default_workers() if workers is None else workers
+    _run_grid(out, sizes, configs, schedules, n_steps, n_seeds, seed, max_episodes, eval_every,
+              0 if scheduler else n_workers, scheduler, progress, as_json, "sweep")
+
+
+@learn.command()
+@field_option()
+@_config_option("default")
+@_schedule_option
+@click.option("--n-steps", type=click.IntRange(min=0), default=None,
+              help="Number of steps; default: the configuration's.")
+@click.option("--episodes", type=click.IntRange(min=1), default=20_000, show_default=True,
+              help="Episodes to play before looking.")
+@click.option("--limit", type=click.IntRange(min=0), default=20, show_default=True,
+              help="List at most this many wrong states (0: all).")
+@_seed_option
+@_json_option
+@_friendly
+def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, episodes: int,
+             limit: int, seed: int, as_json: bool) -> None:
+    """After a run: the states whose greedy action is not optimal, and why.
+
+    For each such state every allowed action with its learned Q, the exact Q*,
+    how often it was taken and the episode it was last tried in (0: never).
+    An optimal action far below Q* and not tried for long is a value damaged by
+    a noisy update and never repaired.
+
+    \b
+    etkb learn diagnose --config paper --episodes 80000
+    """
+    import numpy as np
+
+    from ..learner.agents import Agent
+    from ..learner.diagnose import wrong_states
+    from ..learner.values import percent_optimal, value_iteration
+
+    mdp = _mdp(field)
+    cfg = _config(config_name, n_steps, schedule)
+    agent = Agent(mdp, cfg, np.random.default_rng(seed))
+    agent.run(episodes)
+    q_star = value_iteration(mdp, cfg.gamma)
+    wrong = wrong_states(mdp, agent.q, q_star, agent.state_visits, agent.pair_visits,
+                         agent.last_tried)
+    pc = percent_optimal(agent.q, q_star, mdp.tables)
+    shown = wrong if limit == 0 else wrong[:limit]
+    summary = {"config": cfg.describe(), "episodes": episodes, "seed": seed,
+               "percent_optimal": pc, "wrong_states": len(wrong),
+               "states": [{"robot": w.robot, "ball": w.ball, "visits": w.visits,
+                           "actions": [vars(a) for a in w.actions]} for w in shown]}
+    lines = [f"{cfg.describe()}; {episodes} episodes, seed {seed}: {pc:.2f} % optimal, "
+             f"{len(wrong)} states with a non-optimal greedy action"]
+    for w in shown:
+        lines.append(f"robot {w.robot} ball {w.ball} (visited {w.visits} times)")
+        lines.append("   to      Q       Q*   taken  last tried")
+        for a in w.actions:
+            mark = ("*" if a.optimal else " ") + ("<" if a.greedy else " ")
+            lines.append(f"  {a.target:>3}{mark} {a.q:8.2f} {a.q_star:7.0f} {a.taken:>7} "
+                         f"{a.last_tried:>11}")
+    if len(shown) < len(wrong):
+        lines.append(f"... {len(wrong) - len(shown)} more (--limit 0 lists all)")
+    lines.append("* optimal under Q*   < greedy under the learned Q")
+    _emit(summary, as_json, "\n".join(lines))
+
+
+@learn.command("policy-value")
+@field_option()
+@click.option("--epsilon", "epsilons", type=click.FloatRange(0.0, 1.0), multiple=True,
+              help="Exploration rate, repeatable (default: 0.1 0.3 0.5 0.9).")
+@_json_option
+@_friendly
+def policy_value(field: Any, epsilons: tuple[float, ...], as_json: bool) -> None:
+    """Exact values of the best epsilon-greedy policy, and its greedy margin.
+
+    Constant-epsilon SARSA converges (with a decaying step size) to the values of
+    the best epsilon-greedy policy. This computes them exactly (policy iteration,
+    sparse linear solves) and counts the states whose greedy action under them is
+    optimal under Q*, with the smallest margin between the best optimal and the
+    best non-optimal action: a positive margin means on-policy bias alone cannot
+    make SARSA's greedy policy wrong.
+    """
+    from ..learner.diagnose import greedy_margin, soft_policy_values
+    from ..learner.values import value_iteration
+
+    mdp = _mdp(field)
+    q_star = value_iteration(mdp)
+    rows = []
+    for eps in epsilons or (0.1, 0.3, 0.5, 0.9):
+        m = greedy_margin(soft_policy_values(mdp, eps), q_star, mdp.tables)
+        rows.append({"epsilon": eps, "states": m.states, "optimal_states": m.optimal_states,
+                     "min_margin": m.min_margin, "worst_state": m.worst_state})
+    text = [f"field {field.width}x{field.height}: epsilon  greedy optimal  min margin  at "
+            "(robot, ball)"]
+    text += [f"  {r['epsilon']:>5}  {r['optimal_states']:>6}/{r['states']:<6}  "
+             f"{r['min_margin']:>10.3f}  {r['worst_state']}" for r in rows]
+    _emit({"field": f"{field.width}x{field.height}", "rows": rows}, as_json, "\n".join(text))
+
+
+@learn.command()
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="The rule file to write  [default: rules/learned/WxH.etr]")
+@field_option()
 @click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
               show_default=True, help="Tie notation: <u>a-b</u> (paper) or [a-b] (plain).")
 @click.option("--paper-notation", is_flag=True,
@@ -179,18 +391,20 @@ def optimal(out: Path, episodes: int, glie_episodes: int, n_seeds: int, eval_eve
                    "engine then reads their ties as left-to-right order).")
 @_json_option
 @_friendly
-def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
+def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
           as_json: bool) -> None:
     """Extract every condition's trace from exact values and write the compressed rule file."""
     from ..field import Field
     from ..lang.lint import lint_text
     from ..lang.printer import format_rule_file
     from ..learner.compress import compress, learned_traces, rule_file, totals
-    from ..learner.mdp import HalfFieldMDP
+    from ..learner.experiments import write_atomic
     from ..learner.solve import solve
 
-    f = Field(width, height)
-    mdp = HalfFieldMDP(f)
+    f = field
+    width, height = f.width, f.height
+    out = out or Path(f"rules/learned/{width}x{height}.etr")
+    mdp = _mdp(f)
     traces = learned_traces(mdp, solve(mdp))
     if paper_notation:
         from ..learner.extract import paper_notation as notation
@@ -199,7 +413,9 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
     rows = compress(traces)
     t = totals(rows, f)
     header: tuple[str, ...] = (
-              f"Rules learned on the {width}x{height} half field (paper stages 1-2).",
+              f"Rules learned on the {width}x{height} half field (paper stages 1-2)"
+              + ("." if f.goals == Field(width, height).goals
+                 else f", goal homes {', '.join(map(str, f.goals))}."),
               "Exact values: value iteration on the half-field MDP, undiscounted; goal 0,",
               "step -1, moving away from the ball -100 (Euclidean, strict increase).",
               "Ties are equal whole-number returns. Regenerate: etkb learn rules",
@@ -210,8 +426,7 @@ def rules(out: Path, width: int, height: int, style: str, paper_notation: bool,
     if paper_notation:
         header += ("Dribbling rows printed as in Tables 2-17: without tie groups.",)
     text = format_rule_file(rule_file(rows, f, header), style)  # type: ignore[arg-type]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    write_atomic(out, text)
     problems = [d for d in lint_text(text, str(out), coverage=True)]
     summary = {**t, "path": str(out), "lint": [str(d) for d in problems]}
     _emit(summary, as_json, f"wrote {out}: {t['rows']} rows, {t['conditions']} conditions, "
@@ -265,19 +480,17 @@ def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> Non
 @click.argument("robot", type=int)
 @click.argument("ball", type=int)
 @click.option("--occupied", "-o", type=int, multiple=True, help="An occupied home (repeatable).")
-@click.option("--width", type=click.IntRange(min=2), default=4, show_default=True)
-@click.option("--height", type=click.IntRange(min=2), default=4, show_default=True)
+@field_option()
 @_json_option
 @_friendly
-def solve(robot: int, ball: int, occupied: tuple[int, ...], width: int, height: int,
-          as_json: bool) -> None:
+def solve(robot: int, ball: int, occupied: tuple[int, ...], field: Any, as_json: bool) -> None:
     """The trace for one situation, learned exactly under the given obstacles."""
-    from ..field import Field
     from ..lang.printer import format_trace
+    from ..learner.mdp import check_learnable
     from ..learner.solve import learn_rule
 
     try:
-        rule = learn_rule(Field(width, height), robot, ball, frozenset(occupied))
+        rule = learn_rule(check_learnable(field), robot, ball, frozenset(occupied))
     except ValueError as err:
         raise click.ClickException(str(err)) from None
     s = {"trace": format_trace(rule.trace), "tier_values": list(rule.tier_values),

@@ -128,3 +128,63 @@ def reporter(progress: bool = True, *, as_json: bool = False, quiet: bool = Fals
     """The reporter for a command's ``--progress``, ``--json`` and ``--quiet``."""
     return ClickReporter(bars=progress and not as_json and not quiet,
                          notes=not as_json and not quiet)
+
+
+class FieldType(click.ParamType):
+    """``WxH``: a half field of W homes along the goal line and H rows (``8x6``)."""
+
+    name = "WxH"
+
+    def convert(self, value: Any, param: click.Parameter | None,
+                ctx: click.Context | None) -> tuple[int, int]:
+        if isinstance(value, tuple):
+            return value
+        text = str(value).strip().lower()
+        parts = text.split("x")
+        if len(parts) == 2 and all(p.isdigit() for p in parts):
+            w, h = int(parts[0]), int(parts[1])
+            if w >= 2 and h >= 2:
+                return w, h
+        self.fail(f"{value!r} is not a field WxH with W and H whole numbers >= 2 (e.g. 8x6)",
+                  param, ctx)
+
+
+def _goals(value: str | None) -> tuple[int, ...] | None:
+    if value is None:
+        return None
+    try:
+        return tuple(int(g) for g in value.replace(" ", "").split(",") if g)
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not a comma-separated list of homes (e.g. 3,4)",
+                                 param_hint="'--goals'") from None
+
+
+def field_option(default: str = "4x4") -> Callable[[F], F]:
+    """``--field WxH`` and ``--goals H1,H2``: the half field, passed on as ``field``.
+
+    The command receives an :class:`etkb.field.Field`; a bad size or goal home is a
+    usage error naming the option, never a traceback.
+    """
+
+    def decorate(f: F) -> F:
+        @functools.wraps(f)
+        def run(*args: Any, **kwargs: Any) -> Any:
+            from ..field import Field
+
+            size = kwargs.pop("field_size")
+            goals = _goals(kwargs.pop("goal_homes"))
+            try:
+                kwargs["field"] = Field(size[0], size[1], goals)
+            except ValueError as err:
+                raise click.BadParameter(str(err), param_hint="'--goals'") from None
+            return f(*args, **kwargs)
+
+        run = click.option("--goals", "goal_homes", default=None, metavar="H1,H2",
+                           help="The goal homes (numbers of the goal row 1..W); default: the "
+                                "middle two of the goal row (one when W is odd).")(run)
+        run = click.option("--field", "field_size", type=FieldType(), default=default,
+                           show_default=True,
+                           help="The half field: W homes along the goal line, H rows.")(run)
+        return run  # type: ignore[return-value]
+
+    return decorate

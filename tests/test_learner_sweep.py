@@ -1,0 +1,78 @@
+"""Sweeps: the grid, the serial run, and a 2-process Dask cluster giving the same numbers."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from etkb.cli import cli
+from etkb.learner.backend import map_tasks
+from etkb.learner.sweep import grid, run_sweep, same_numbers, summarise, write_sweep
+
+SMALL = dict(fields=[(4, 4), (5, 4)], configs=["default", "glie-q-lambda"], seeds=[0, 1],
+             max_episodes=30_000)
+
+
+def test_the_grid_is_every_combination_in_order():
+    tasks = grid(**SMALL)
+    assert len(tasks) == 8
+    assert [t.seed for t in tasks[:2]] == [0, 1] and tasks[0].field == "4x4"
+    assert {t.n_steps for t in tasks if t.config == "glie-q-lambda"} == {4}
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"configs": ["nope"]}, "configs must be among"),
+    ({"schedules": ["weekly"]}, "schedules must be among"),
+    ({"seeds": []}, "seeds must name at least one value"),
+    ({"fields": [(20, 20)]}, "at most 150 homes"),
+    ({"seeds": [-1]}, "seeds must be whole numbers"),
+])
+def test_bad_grids_are_refused_before_anything_runs(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        grid(**{**SMALL, **kwargs})
+
+
+def test_a_two_process_cluster_gives_the_serial_numbers(tmp_path):
+    pytest.importorskip("distributed")
+    tasks = grid(**SMALL)
+    serial = run_sweep(tasks)
+    cluster = run_sweep(tasks, workers=2)
+    assert same_numbers(serial, cluster)
+    assert all(r["episode"] is not None for r in serial)
+    s = write_sweep(tmp_path, cluster)
+    assert (tmp_path / "sweep.png").is_file() and len(s["cells"]) == 4
+    assert (tmp_path / "sweep.csv").read_text().count("\n") == 9
+
+
+def test_summary_counts_runs_that_stay():
+    rows = [{"field": "4x4", "goals": "2,3", "config": "c", "schedule": "own", "n_steps": 1,
+             "seed": s, "max_episodes": 10, "eval_every": 0, "episode": e, "seconds": 0.1,
+             "episodes_played": 10, "steps": 5, "final_percent": p, "stays": st}
+            for s, (e, p, st) in enumerate([(4, 100.0, True), (None, 90.0, False),
+                                            (6, 100.0, True)])]
+    (cell,) = summarise(rows)
+    assert (cell["runs"], cell["all_optimal"], cell["median_episodes"]) == (3, 2, 5.0)
+    assert cell["final_percent_min"] == 90.0
+
+
+def test_map_tasks_refuses_bad_arguments():
+    with pytest.raises(ValueError, match="workers must be a whole number"):
+        map_tasks(abs, [1], workers=-1)
+    with pytest.raises(ValueError, match="scheduler must be an address"):
+        map_tasks(abs, [1], scheduler="localhost")
+    assert map_tasks(abs, [-1, 2]) == [1, 2]
+
+
+def test_cli_sweep_serially_and_optimal_on_another_field(tmp_path):
+    r = CliRunner().invoke(cli, ["learn", "sweep", "--workers", "0", "--field", "4x4",
+                                 "--field", "5x4", "--seeds", "2", "--no-progress", "--json",
+                                 "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert [c["all_optimal"] for c in json.loads(r.output)["cells"]] == [2, 2]
+    r = CliRunner().invoke(cli, ["learn", "optimal", "--field", "6x5", "--seeds", "1",
+                                 "--no-progress", "--out", str(tmp_path)])
+    assert r.exit_code == 0 and "6x5" in r.output and "1/1" in r.output, r.output
+    r = CliRunner().invoke(cli, ["learn", "sweep", "--field", "9", "--out", str(tmp_path)])
+    assert r.exit_code == 2 and "is not a field WxH" in r.output
