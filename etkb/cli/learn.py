@@ -6,53 +6,25 @@ other areas' commands never pay for numpy-heavy imports or the JIT.
 
 from __future__ import annotations
 
-import functools
-import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
-from ..errors import EtkbError
 from . import cli
-from .options import FieldType, field_option, reporter
+from .options import (
+    FieldType,
+    emit,
+    field_option,
+    friendly,
+    json_option,
+    progress_option,
+    reporter,
+    seed_option,
+)
 
 _CONFIGS = ("default", "paper", "glie-q-lambda", "glie-sarsa", "glie-sarsa-visits")
 _SCHEDULES = ("own", "episode", "visits", "visits-alpha")
-
-
-def _emit(summary: dict[str, Any], as_json: bool, text: str) -> None:
-    if as_json:
-        click.echo(json.dumps(summary, indent=2, default=str))
-    else:
-        click.echo(text)
-
-
-def _friendly(f: Callable[..., None]) -> Callable[..., None]:
-    """Library and file errors become a message and exit status 1, never a traceback."""
-
-    @functools.wraps(f)
-    def run(*args: Any, **kwargs: Any) -> None:
-        try:
-            f(*args, **kwargs)
-        except (EtkbError, ValueError) as err:
-            raise click.ClickException(str(err)) from None
-        except OSError as err:
-            where = f": {err.filename}" if err.filename else ""
-            raise click.ClickException(f"{err.strerror or err}{where}") from None
-
-    return run
-
-
-def _seed_option(f: Any) -> Any:
-    return click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-                        help="Seed of every random choice; the same seed, the same result.")(f)
-
-
-def _json_option(f: Any) -> Any:
-    return click.option("--json", "as_json", is_flag=True,
-                        help="Print a JSON summary on stdout.")(f)
 
 
 def _out_option(default: str) -> Any:
@@ -115,10 +87,10 @@ def learn() -> None:
 @click.option("--n-steps", type=click.IntRange(min=0), default=None,
               help="Number of steps (trace truncation); default: the configuration's.")
 @field_option()
-@_seed_option
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
+@seed_option
+@progress_option
+@json_option
+@friendly
 def figure3(out: Path, episodes: int, config_name: str, schedule: str, n_steps: int | None,
             field: Any, seed: int, progress: bool, as_json: bool) -> None:
     """Figure 3: cumulative episodes against cumulative steps (CSV + PNG)."""
@@ -126,7 +98,7 @@ def figure3(out: Path, episodes: int, config_name: str, schedule: str, n_steps: 
 
     s = run(out, seed=seed, episodes=episodes, config=_config(config_name, n_steps, schedule),
             mdp=_mdp(field), progress=reporter(progress, as_json=as_json))
-    _emit(s, as_json, f"{s['episodes']} episodes, {s['steps']} steps; mean steps per episode "
+    emit(s, as_json, f"{s['episodes']} episodes, {s['steps']} steps; mean steps per episode "
                       f"{s['mean_steps_first_1pct']:.1f} (first 1%) -> "
                       f"{s['mean_steps_last_1pct']:.2f} (last 1%)\nwrote {out / s['png']}")
 
@@ -155,10 +127,10 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 @click.option("--eval-every", type=click.IntRange(min=1), default=100, show_default=True,
               help="Score the greedy policy every this many episodes.")
 @field_option()
-@_seed_option
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
+@seed_option
+@progress_option
+@json_option
+@friendly
 def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, schedule: str,
             eval_every: int, field: Any, seed: int, progress: bool, as_json: bool) -> None:
     """Figure 4: % optimal against episodes, one curve per number of steps 1..5."""
@@ -168,7 +140,7 @@ def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, schedule: 
             config=_config(config_name, None, schedule), eval_every=eval_every,
             mdp=_mdp(field), name=f"figure4_{config_name}",
             progress=reporter(progress, as_json=as_json))
-    _emit(s, as_json, _figure4_text(s, out))
+    emit(s, as_json, _figure4_text(s, out))
 
 
 def _sweep_text(s: dict[str, Any], out: Path) -> str:
@@ -220,19 +192,19 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
     rows = run_sweep(tasks, workers=workers, scheduler=scheduler,
                      progress=reporter(progress, as_json=as_json))
     s = write_sweep(out, rows, name=name)
-    _emit(s, as_json, _sweep_text(s, out))
+    emit(s, as_json, _sweep_text(s, out))
 
 
 @learn.command()
 @_out_option("out/learn")
 @field_option()
 @_grid_options
-@_seed_option
+@seed_option
 @click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
               help="Run on a local Dask cluster of this many processes (0: here, serially).")
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
+@progress_option
+@json_option
+@friendly
 def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[str, ...],
             n_steps: tuple[int, ...], n_seeds: int, max_episodes: int, eval_every: int,
             seed: int, workers: int, progress: bool, as_json: bool) -> None:
@@ -256,15 +228,15 @@ def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[st
               show_default=True, help="A field of the grid, repeatable (goals: the middle of the "
                                   "goal row).")
 @_grid_options
-@_seed_option
+@seed_option
 @click.option("--workers", type=click.IntRange(min=0), default=None,
               help="Start a local Dask cluster of this many worker processes (default: the "
                    "machine's cores; 0 runs serially here).")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="Use a running Dask scheduler instead of a local cluster.")
-@click.option("--progress/--no-progress", default=True, help="Show a progress bar.")
-@_json_option
-@_friendly
+@progress_option
+@json_option
+@friendly
 def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
           schedules: tuple[str, ...], n_steps: tuple[int, ...], n_seeds: int,
           max_episodes: int, eval_every: int, seed: int, workers: int | None,
@@ -298,9 +270,9 @@ def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
               help="Episodes to play before looking.")
 @click.option("--limit", type=click.IntRange(min=0), default=20, show_default=True,
               help="List at most this many wrong states (0: all).")
-@_seed_option
-@_json_option
-@_friendly
+@seed_option
+@json_option
+@friendly
 def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, episodes: int,
              limit: int, seed: int, as_json: bool) -> None:
     """After a run: the states whose greedy action is not optimal, and why.
@@ -344,15 +316,15 @@ def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, e
     if len(shown) < len(wrong):
         lines.append(f"... {len(wrong) - len(shown)} more (--limit 0 lists all)")
     lines.append("* optimal under Q*   < greedy under the learned Q")
-    _emit(summary, as_json, "\n".join(lines))
+    emit(summary, as_json, "\n".join(lines))
 
 
 @learn.command("policy-value")
 @field_option()
 @click.option("--epsilon", "epsilons", type=click.FloatRange(0.0, 1.0), multiple=True,
               help="Exploration rate, repeatable (default: 0.1 0.3 0.5 0.9).")
-@_json_option
-@_friendly
+@json_option
+@friendly
 def policy_value(field: Any, epsilons: tuple[float, ...], as_json: bool) -> None:
     """Exact values of the best epsilon-greedy policy, and its greedy margin.
 
@@ -377,7 +349,7 @@ def policy_value(field: Any, epsilons: tuple[float, ...], as_json: bool) -> None
             "(robot, ball)"]
     text += [f"  {r['epsilon']:>5}  {r['optimal_states']:>6}/{r['states']:<6}  "
              f"{r['min_margin']:>10.3f}  {r['worst_state']}" for r in rows]
-    _emit({"field": f"{field.width}x{field.height}", "rows": rows}, as_json, "\n".join(text))
+    emit({"field": f"{field.width}x{field.height}", "rows": rows}, as_json, "\n".join(text))
 
 
 @learn.command()
@@ -389,8 +361,8 @@ def policy_value(field: Any, epsilons: tuple[float, ...], as_json: bool) -> None
 @click.option("--paper-notation", is_flag=True,
               help="Print dribbling rows as Tables 2-17 do, without tie groups (the "
                    "engine then reads their ties as left-to-right order).")
-@_json_option
-@_friendly
+@json_option
+@friendly
 def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
           as_json: bool) -> None:
     """Extract every condition's trace from exact values and write the compressed rule file."""
@@ -429,7 +401,7 @@ def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
     write_atomic(out, text)
     problems = [d for d in lint_text(text, str(out), coverage=True)]
     summary = {**t, "path": str(out), "lint": [str(d) for d in problems]}
-    _emit(summary, as_json, f"wrote {out}: {t['rows']} rows, {t['conditions']} conditions, "
+    emit(summary, as_json, f"wrote {out}: {t['rows']} rows, {t['conditions']} conditions, "
                             f"{t['traces']} traces; lint: {len(problems)} diagnostics")
     if problems:
         raise SystemExit(1)
@@ -441,8 +413,8 @@ def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
               help="The Markdown report to write.")
 @click.option("--scan/--no-scan", default=True, show_default=True,
               help="Add the table over discounts, away-metrics and dribbling rules.")
-@_json_option
-@_friendly
+@json_option
+@friendly
 def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     """Compare our traces with Tables 2-17 row by row and write the report."""
     from ..learner.reproduction import compare, model_scan, write_report
@@ -451,7 +423,7 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     write_report(c, out, scan=model_scan() if scan else None,
                  command="etkb learn reproduction" + ("" if scan else " --no-scan"))
     h = c.headline()
-    _emit({**h, "path": str(out)}, as_json,
+    emit({**h, "path": str(out)}, as_json,
           f"apart: top-1 {h['apart_top1']}, ties {h['apart_ties_exact']} (ceiling "
           f"{h['apart_ceiling']}), pairwise {h['apart_pairwise']}; dribbling: top-1 "
           f"{h['dribble_top1']}, best tier {h['dribble_best_tier_exact']}\nwrote {out}")
@@ -462,16 +434,16 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
               help="Random obstacle layouts to compare.")
 @click.option("--max-obstacles", type=click.IntRange(min=1, max=8), default=3, show_default=True,
               help="Each layout has 1 .. this many obstacles.")
-@_seed_option
-@_json_option
-@_friendly
+@seed_option
+@json_option
+@friendly
 def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> None:
     """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known."""
     from ..learner.obstacles import compare_layouts, summarise
 
     s = summarise(compare_layouts(layouts, obstacles=tuple(range(1, max_obstacles + 1)),
                                   seed=seed))
-    _emit(s, as_json, f"{s['layouts']} layouts: optimal {s['optimal']} "
+    emit(s, as_json, f"{s['layouts']} layouts: optimal {s['optimal']} "
                       f"({100 * s['optimal_share']:.1f}%), longer {s['longer']} (extra steps "
                       f"{s['extra_steps_histogram']}), looping {s['loop']}, stuck {s['stuck']}")
 
@@ -481,8 +453,8 @@ def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> Non
 @click.argument("ball", type=int)
 @click.option("--occupied", "-o", type=int, multiple=True, help="An occupied home (repeatable).")
 @field_option()
-@_json_option
-@_friendly
+@json_option
+@friendly
 def solve(robot: int, ball: int, occupied: tuple[int, ...], field: Any, as_json: bool) -> None:
     """The trace for one situation, learned exactly under the given obstacles."""
     from ..lang.printer import format_trace
@@ -496,6 +468,6 @@ def solve(robot: int, ball: int, occupied: tuple[int, ...], field: Any, as_json:
     s = {"trace": format_trace(rule.trace), "tier_values": list(rule.tier_values),
          "reaches_goal": rule.reaches_goal, "rollout": [list(x) for x in rule.rollout],
          "params": rule.params}
-    _emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   values {list(rule.tier_values)}; "
+    emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   values {list(rule.tier_values)}; "
                       f"rollout {' '.join(f'{r}/{b}' for r, b in rule.rollout)}"
                       f"{'' if rule.reaches_goal else '  (does not reach the goal)'}")

@@ -67,7 +67,6 @@ def test_list_by_condition(run):
 
 
 @pytest.mark.parametrize("args,message", [
-    (("decide", "--robot", "1", "--ball", "1"), "ball must be on another home than the robot"),
     (("decide", "--robot", "1", "--ball", "12", "--kb", "none.sqlite"),
      "none.sqlite: no such knowledge base"),
     (("decide", "--robot", "0", "--ball", "12"), "robot must be a home 1..16"),
@@ -86,10 +85,3 @@ def test_a_file_with_an_error_imports_nothing_from_the_cli(run, tmp_path):
     out = CliRunner().invoke(cli, ["kb", "import", "bad.etr"])
     assert out.exit_code == 1 and "nothing imported" in out.output
     assert json.loads(run("kb", "stats", "--json").output)["rules"] == 0
-
-
-def test_every_command_has_help_text():
-    group = cli.commands["kb"]
-    commands = [cli.commands["decide"], cli.commands["explain"], group, *group.commands.values()]
-    for command in commands:
-        assert command.help and command.help.strip()

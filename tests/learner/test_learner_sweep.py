@@ -76,3 +76,8 @@ def test_cli_sweep_serially_and_optimal_on_another_field(tmp_path):
     assert r.exit_code == 0 and "6x5" in r.output and "1/1" in r.output, r.output
     r = CliRunner().invoke(cli, ["learn", "sweep", "--field", "9", "--out", str(tmp_path)])
     assert r.exit_code == 2 and "is not a field WxH" in r.output
+def test_the_cli_names_the_sweep_schedules():
+    from etkb.cli import learn
+    from etkb.learner.sweep import SCHEDULES
+
+    assert set(learn._SCHEDULES) == set(SCHEDULES)
