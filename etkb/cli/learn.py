@@ -288,7 +288,7 @@ def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, e
     import numpy as np
 
     from ..learner.agents import Agent
-    from ..learner.diagnose import wrong_states
+    from ..learner.diagnose import below_q_star, wrong_states
     from ..learner.values import percent_optimal, value_iteration
 
     mdp = _mdp(field)
@@ -299,13 +299,16 @@ def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, e
     wrong = wrong_states(mdp, agent.q, q_star, agent.state_visits, agent.pair_visits,
                          agent.last_tried)
     pc = percent_optimal(agent.q, q_star, mdp.tables)
+    below = below_q_star(agent.q, q_star, mdp.tables)
     shown = wrong if limit == 0 else wrong[:limit]
     summary = {"config": cfg.describe(), "episodes": episodes, "seed": seed,
-               "percent_optimal": pc, "wrong_states": len(wrong),
+               "percent_optimal": pc, "wrong_states": len(wrong), **below,
                "states": [{"robot": w.robot, "ball": w.ball, "visits": w.visits,
                            "actions": [vars(a) for a in w.actions]} for w in shown]}
     lines = [f"{cfg.describe()}; {episodes} episodes, seed {seed}: {pc:.2f} % optimal, "
-             f"{len(wrong)} states with a non-optimal greedy action"]
+             f"{len(wrong)} states with a non-optimal greedy action",
+             f"actions valued below Q*: {below['below_q_star']} of {below['actions']}"
+             + (f" (at most {below['max_below']:.2f} below)" if below["below_q_star"] else "")]
     for w in shown:
         lines.append(f"robot {w.robot} ball {w.ball} (visited {w.visits} times)")
         lines.append("   to      Q       Q*   taken  last tried")
@@ -315,7 +318,8 @@ def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, e
                          f"{a.last_tried:>11}")
     if len(shown) < len(wrong):
         lines.append(f"... {len(wrong) - len(shown)} more (--limit 0 lists all)")
-    lines.append("* optimal under Q*   < greedy under the learned Q")
+    if shown:
+        lines.append("* optimal under Q*   < greedy under the learned Q")
     emit(summary, as_json, "\n".join(lines))
 
 

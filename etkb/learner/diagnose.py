@@ -30,8 +30,8 @@ import numpy as np
 from .mdp import HalfFieldMDP, Tables
 from .values import optimal_actions, reachable
 
-__all__ = ["policy_value", "soft_policy_values", "greedy_margin", "Margin", "wrong_states",
-           "WrongState", "ActionReport"]
+__all__ = ["below_q_star", "policy_value", "soft_policy_values", "greedy_margin", "Margin",
+           "wrong_states", "WrongState", "ActionReport"]
 
 _TIE = 1e-9
 
@@ -224,3 +224,19 @@ def wrong_states(mdp: HalfFieldMDP, q: np.ndarray, q_star: np.ndarray,
                                      int(last_tried[s, a])))
         out.append(WrongState(r, b, int(state_visits[s]), tuple(acts)))
     return out
+
+
+def below_q_star(q: np.ndarray, q_star: np.ndarray, tables: Tables, *, tol: float = 1e-6
+                 ) -> dict[str, float | int]:
+    """How many allowed actions of non-terminal states ``q`` values below Q*, and by how much.
+
+    From an optimistic start (every value 0 here, above Q*), one-step updates with
+    alpha = 1 on this deterministic model keep every value at or above Q*; an
+    action below Q* is one a longer trace passed a later correction back to.
+    """
+    states = tables.starts[np.isfinite(q_star[tables.starts].max(axis=1))]
+    use = tables.mask[states] & np.isfinite(q_star[states])
+    gap = np.where(use, q_star[states] - q[states], 0.0)
+    below = gap > tol
+    return {"actions": int(use.sum()), "below_q_star": int(below.sum()),
+            "max_below": float(gap.max()) if below.any() else 0.0}

@@ -64,3 +64,32 @@ def test_wrong_states_lists_the_damaged_states_with_their_counts():
             assert (a.taken == 0) == (a.last_tried == 0) and a.last_tried <= 3000
     assert wrong_states(MDP, Q_STAR, Q_STAR, agent.state_visits, agent.pair_visits,
                         agent.last_tried) == []
+
+
+def test_one_step_alpha_one_stays_above_q_star_and_a_longer_trace_need_not():
+    from etkb.learner.diagnose import below_q_star
+    from etkb.learner.experiments import DEFAULT, GLIE_Q_LAMBDA
+
+    one = Agent(MDP, DEFAULT, np.random.default_rng(0))
+    one.run(5000)
+    assert below_q_star(one.q, Q_STAR, MDP.tables)["below_q_star"] == 0
+    four = Agent(MDP, GLIE_Q_LAMBDA, np.random.default_rng(0))
+    four.run(20_000)
+    b = below_q_star(four.q, Q_STAR, MDP.tables)
+    assert b["actions"] == 1210 and b["below_q_star"] > 0 and b["max_below"] > 1
+
+
+def test_cli_diagnose_and_policy_value(runner):
+    import json
+
+    from etkb.cli import cli
+
+    r = runner.invoke(cli, ["learn", "diagnose", "--config", "paper", "--episodes", "2000",
+                            "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["wrong_states"] >= len(d["states"]) > 0 and "last_tried" in d["states"][0]["actions"][0]
+    r = runner.invoke(cli, ["learn", "policy-value", "--epsilon", "0.1", "--json"])
+    assert r.exit_code == 0 and json.loads(r.output)["rows"][0]["optimal_states"] == 230
+    r = runner.invoke(cli, ["learn", "diagnose", "--field", "20x20"])
+    assert r.exit_code == 1 and "at most 150 homes" in r.output and "Traceback" not in r.output
