@@ -88,7 +88,8 @@ def test_cli_diagnose_and_policy_value(runner):
                             "--json"])
     assert r.exit_code == 0, r.output
     d = json.loads(r.output)
-    assert d["wrong_states"] >= len(d["states"]) > 0 and "last_tried" in d["states"][0]["actions"][0]
+    assert d["wrong_states"] >= len(d["states"]) > 0
+    assert "last_tried" in d["states"][0]["actions"][0]
     r = runner.invoke(cli, ["learn", "policy-value", "--epsilon", "0.1", "--json"])
     assert r.exit_code == 0 and json.loads(r.output)["rows"][0]["optimal_states"] == 230
     r = runner.invoke(cli, ["learn", "diagnose", "--field", "20x20"])
