@@ -6,11 +6,12 @@ repository) step by step, without a server: each cycle's datagrams are parsed
 think), the world is mapped to place homes, the kb decider decides (or its kept
 plan goes on) and the command is built, as ``etkb rcss play`` does every cycle.
 
-Prints the median and 99th percentile per cycle, the first decision after
-connect (the decider built and warmed before kick-off, as the client does), and
-the ratio of each to parsing every datagram in full, measured in this run. The
-client reads its world from the trainer, so it parses its player's ``see`` and
-``sense_body`` for their shape only (``skip``); the baseline parses them in full.
+Prints the median and 99th percentile per cycle (wall clock, and the CPU time
+of the client's thread, which leaves out the time other processes hold the
+cores), the first decision after connect (the decider built and warmed before
+kick-off, as the client does), and the ratio to parsing every datagram in full,
+measured in this run. The client reads its world from the trainer, so it parses
+its player's ``see`` and ``sense_body`` for their shape only (``skip``).
 Targets (issue 10): median <= 200 us, p99 <= 2 ms, first decision <= 10 ms.
 
     python benchmarks/bench_rcss.py [--repeat 20]
@@ -71,6 +72,7 @@ def main() -> None:
         act = Act(RCSS, adapter.centres)
         first_ms: float | None = None
         full: list[float] = []
+        cpu: list[float] = []
         base: list[float] = []
         decisions = 0
         for rep in range(a.repeat + 1):  # the first replay warms the caches; not counted
@@ -78,6 +80,7 @@ def main() -> None:
             decider.reset()
             plan: Plan | None = None
             for cycle in cycles:
+                c0 = time.thread_time_ns()
                 t0 = time.perf_counter_ns()
                 world = None
                 for d in cycle:
@@ -88,7 +91,7 @@ def main() -> None:
                         pass
                 assert world is not None
                 s = adapter.read(world)
-                why = plan.finished(s, 60) if plan is not None else "none"
+                why = plan.finished(s, 60) if plan is not None else "start"
                 if why is not None:
                     t_dec = time.perf_counter_ns()
                     choice = decider.choose(s.view)
@@ -99,15 +102,19 @@ def main() -> None:
                 assert plan is not None
                 act.command(plan.choice, s)
                 dt = (time.perf_counter_ns() - t0) / 1000
+                dc = (time.thread_time_ns() - c0) / 1000
                 t1 = time.perf_counter_ns()
                 parse_only(cycle)
                 db = (time.perf_counter_ns() - t1) / 1000
                 if rep:
+                    cpu.append(dc)
                     full.append(dt)
                     base.append(db)
         decider.close()
     full.sort()
     base.sort()
+    cpu.sort()
+    cmed, cp99 = statistics.median(cpu), cpu[int(0.99 * len(cpu))]
     med, p99 = statistics.median(full), full[int(0.99 * len(full))]
     bmed, bp99 = statistics.median(base), base[int(0.99 * len(base))]
     print(f"bench_rcss: {len(full)} cycles ({len(cycles)} per replay x {a.repeat}), "
@@ -119,9 +126,13 @@ def main() -> None:
     print(f"  {'parse all in full (baseline)':34} {bmed:8.1f}us {bp99:8.1f}us {1.0:8.2f}")
     print(f"  {'client: parse, map, decide, command':34} {med:8.1f}us {p99:8.1f}us "
           f"{med / bmed:8.2f}")
-    ok = med <= 200 and p99 <= 2000 and first_ms is not None and first_ms <= 10
-    print(f"  targets (median <= 200 us, p99 <= 2 ms, first <= 10 ms): "
-          f"{'met' if ok else 'NOT met'}")
+    print(f"  {'client, CPU time of its thread':34} {cmed:8.1f}us {cp99:8.1f}us")
+    print(f"  load average {os.getloadavg()[0]:.1f} (wall times include waiting for a core)")
+    first_ok = first_ms is not None and first_ms <= 10
+    for what, m, p in (("wall clock", med, p99), ("CPU time", cmed, cp99)):
+        ok = m <= 200 and p <= 2000 and first_ok
+        print(f"  targets (median <= 200 us, p99 <= 2 ms, first <= 10 ms), {what}: "
+              f"{'met' if ok else 'NOT met'}")
 
 
 if __name__ == "__main__":

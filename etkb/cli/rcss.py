@@ -71,12 +71,14 @@ def rcss() -> None:
               default=None,
               help="With --start-server: the rcssserver binary (default: $ETKB_RCSSSERVER, "
                    "then the make rcssserver cache, then PATH).")
+@click.option("--protocol", type=click.IntRange(15, 19), default=15, show_default=True,
+              help="The protocol version the player, the trainer and the rivals speak.")
 @json_option
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
               out: Path, replay: bool, start_server: bool, noise: bool,
-              server_binary: Path | None, as_json: bool, quiet: bool) -> None:
+              server_binary: Path | None, protocol: int, as_json: bool, quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -87,13 +89,14 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     """
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
-              kb_path, out, replay, start_server, noise, server_binary, as_json, quiet)
+              kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
+              quiet)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
           cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
           out: Path, replay: bool, start_server: bool, noise: bool,
-          server_binary: Path | None, as_json: bool, quiet: bool) -> None:
+          server_binary: Path | None, protocol: int, as_json: bool, quiet: bool) -> None:
     from ..match.play import make_mapper
     from ..match.sim import MatchConfig
     from ..rcss.results import OutDir, planned_names, results_markdown, write_episode
@@ -134,7 +137,8 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
                 f"{'on' if noise else 'off'})")
         try:
             run = play_episodes(scenario, host=host, port=port, kb_path=kb_path,
-                                mapper=mapper, record=True, on_episode=on_episode)
+                                mapper=mapper, record=True, on_episode=on_episode,
+                                version=protocol)
         except ServerGone as exc:
             raise click.ClickException(f"{exc} (is an rcssserver running in synch mode with "
                                        f"server::coach=true at {host}:{port}? `etkb rcss "
@@ -152,6 +156,8 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     summary["warnings"] = [list(w) for w in run.warnings]
     summary["processes"] = processes
     summary["scenario"] = sc
+    summary["protocol"] = protocol
+    summary["mapper"] = mapper_name
     summary["out"] = str(out)
     summary["episodes_detail"] = [
         {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,

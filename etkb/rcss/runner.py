@@ -343,7 +343,7 @@ class _Game:
                 self._done()
                 break
             s = self.adapter.read(world)
-            why = plan.finished(s, self.s.max_plan_cycles) if plan is not None else "none"
+            why = plan.finished(s, self.s.max_plan_cycles) if plan is not None else "start"
             if why is not None:
                 first = self.run.first_decision_ms is None
                 t_dec = time.perf_counter_ns()

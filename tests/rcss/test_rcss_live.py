@@ -116,3 +116,23 @@ def test_no_server_is_a_clear_error_not_a_traceback(tmp_path, server_binary):
     assert proc.returncode != 0
     assert "Traceback" not in proc.stderr
     assert "Error:" in proc.stderr and "rcss server" in proc.stderr
+
+
+def test_protocol_19_and_a_clustering_mapper_play_too(tmp_path, server_binary):
+    s = _play(tmp_path, server_binary, "--episodes", "3", "--protocol", "19", "--mapper",
+              "kmeans", "--decider", "kb", "--seed", "2")
+    assert (s["protocol"], s["mapper"], s["episodes"]) == (19, "kmeans", 3)
+    assert s["server_errors"] == 0 and s["endings"]["stalled"] == 0
+    _all_ended(s)
+
+
+def test_the_server_command_starts_and_stops_a_server(tmp_path, server_binary):
+    argv = [sys.executable, "-m", "etkb", "rcss", "server", "--server", str(server_binary),
+            "--seconds", "1", "--json"]
+    proc = subprocess.run(private_network(argv), capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, timeout=60, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    info = json.loads(proc.stdout)
+    assert info["trainer_port"] == 6001 and "server::synch_mode=true" in info["options"]
+    assert _gone(info["pid"])
+    assert not (tmp_path / "~").exists()  # its configuration went to a temporary folder
