@@ -92,5 +92,5 @@ def test_cli_diagnose_and_policy_value(runner):
     assert "last_tried" in d["states"][0]["actions"][0]
     r = runner.invoke(cli, ["learn", "policy-value", "--epsilon", "0.1", "--json"])
     assert r.exit_code == 0 and json.loads(r.output)["rows"][0]["optimal_states"] == 230
-    r = runner.invoke(cli, ["learn", "diagnose", "--field", "20x20"])
+    r = runner.invoke(cli, ["learn", "diagnose", "--field", "13x12"])
     assert r.exit_code == 1 and "at most 150 homes" in r.output and "Traceback" not in r.output

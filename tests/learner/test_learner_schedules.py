@@ -106,6 +106,6 @@ def test_a_field_too_big_for_the_learner_is_refused():
     from etkb.learner.mdp import MAX_HOMES, check_learnable
 
     with pytest.raises(ValueError, match=f"at most {MAX_HOMES} homes"):
-        check_learnable(Field(20, 20))
+        check_learnable(Field(13, 12))
     with pytest.raises(ValueError, match="at most"):
         HalfFieldMDP(Field(13, 13)).tables  # noqa: B018

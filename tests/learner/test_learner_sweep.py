@@ -26,7 +26,7 @@ def test_the_grid_is_every_combination_in_order():
     ({"configs": ["nope"]}, "configs must be among"),
     ({"schedules": ["weekly"]}, "schedules must be among"),
     ({"seeds": []}, "seeds must name at least one value"),
-    ({"fields": [(20, 20)]}, "at most 150 homes"),
+    ({"fields": [(13, 12)]}, "at most 150 homes"),
     ({"seeds": [-1]}, "seeds must be whole numbers"),
 ])
 def test_bad_grids_are_refused_before_anything_runs(kwargs, message):
