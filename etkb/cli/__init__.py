@@ -25,7 +25,7 @@ def cli() -> None:
 
 def _register() -> None:
     # Importing a command module registers its commands on ``cli``.
-    from . import kb, lang, learn, match, pipeline  # noqa: F401
+    from . import kb, lang, learn, lsp, match, pipeline  # noqa: F401
 
 
 _register()

@@ -32,8 +32,10 @@ from .parser import parse_rule_file
 from .printer import format_count, format_trace
 from .syntax import Blank, FieldHeader, Home, Joint, Rule, RuleFile, Span
 
-__all__ = ["Severity", "Code", "CODES", "Diagnostic", "lint_text", "lint_file", "lint_rule_file",
-           "field_of", "parse_leniently", "read_rule_bytes", "MAX_FIELD_HOMES", "MAX_FILE_BYTES"]
+__all__ = ["Severity", "Code", "CODES", "Diagnostic", "lint_text", "lint_file", "lint_bytes",
+           "lint_rule_file",
+           "field_of", "parse_leniently", "line_syntax_diagnostic", "read_rule_bytes",
+           "MAX_FIELD_HOMES", "MAX_FILE_BYTES"]
 
 Severity = Literal["error", "warning"]
 
@@ -97,6 +99,10 @@ class Diagnostic:
     fix: str | None = None
     context: str | None = None
     """For syntax errors: the offending line with a caret under the column."""
+    end_line: int | None = None
+    """Where the finding ends (exclusive, like :class:`Span`); ``None`` when it has no
+    extent of its own (a file that cannot be read, a condition with no rule)."""
+    end_column: int | None = None
 
     @property
     def severity(self) -> Severity:
@@ -126,14 +132,21 @@ def lint_file(path: str | Path, *, coverage: bool = False) -> list[Diagnostic]:
         data = read_rule_bytes(p)
     except OSError as err:
         return [Diagnostic(str(p), 1, 1, "E002", f"cannot read the file: {err.strerror or err}")]
+    return lint_bytes(data, str(p), coverage=coverage)
+
+
+def lint_bytes(data: bytes, path: str = "<string>", *, coverage: bool = False
+               ) -> list[Diagnostic]:
+    """Lint the bytes of a rule file (standard input, say); non-UTF-8 bytes give E002."""
+    p = path
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
         line = data.count(b"\n", 0, err.start) + 1
         column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
-        return [Diagnostic(str(p), line, column, "E002",
+        return [Diagnostic(p, line, column, "E002",
                            f"not UTF-8 text ({err.reason} at byte {err.start})")]
-    return lint_text(text, str(p), coverage=coverage)
+    return lint_text(text, p, coverage=coverage)
 
 
 def lint_text(text: str, path: str = "<string>", *, coverage: bool = False) -> list[Diagnostic]:
@@ -160,17 +173,32 @@ def parse_leniently(text: str, path: str = "<string>") -> tuple[RuleFile, list[D
         try:
             parse_rule_file(line)
         except RuleSyntaxError as err:
-            # Parsed alone, the line's end is the input's end; say what the reader sees.
-            message = err.message.replace("end of input", "end of line")
-            message = message.replace("end of line, end of line", "end of line")
-            diagnostics.append(Diagnostic(path, number, err.column, "E001", message,
-                                          context=err.context() if err.source_line else None))
+            diagnostics.append(line_syntax_diagnostic(err, path, number, line))
             lines[number - 1] = ""
     try:
         return parse_rule_file("\n".join(lines), path=path), diagnostics
     except RuleSyntaxError as err:  # cannot happen for a line-oriented grammar; stay safe
         diagnostics.append(Diagnostic(path, err.line, err.column, "E001", err.message))
         return RuleFile((Blank(),), path), diagnostics
+
+
+def line_syntax_diagnostic(err: RuleSyntaxError, path: str, number: int, line: str
+                           ) -> Diagnostic:
+    """The E001 of one line parsed alone (``err``), placed on line ``number`` of ``path``."""
+    # Parsed alone, the line's end is the input's end; say what the reader sees.
+    message = err.message.replace("end of input", "end of line")
+    message = message.replace("end of line, end of line", "end of line")
+    return Diagnostic(path, number, err.column, "E001", message,
+                      context=err.context() if err.source_line else None,
+                      end_line=number, end_column=_word_end(line, err.column))
+
+
+def _word_end(line: str, column: int) -> int:
+    """The column just past the word that starts at ``column`` (at least one past it)."""
+    end = column
+    while end <= len(line) and not line[end - 1].isspace():
+        end += 1
+    return max(end, column + 1)
 
 
 def field_of(rule_file: RuleFile) -> Field:
@@ -201,6 +229,15 @@ def _at(span: Span | None) -> tuple[int, int]:
     return (span.line, span.column) if span is not None else (1, 1)
 
 
+def _diag(path: str, span: Span | None, code: str, message: str, *,
+          fix: str | None = None) -> Diagnostic:
+    """A finding over ``span``: its start, and its end for editors and JSON."""
+    line, column = _at(span)
+    return Diagnostic(path, line, column, code, message, fix,
+                      end_line=span.end_line if span is not None else None,
+                      end_column=span.end_column if span is not None else None)
+
+
 def _name(rule: Rule) -> str:
     return f"row {rule.id}" if rule.id is not None else f"the rule on line {_at(rule.span)[0]}"
 
@@ -213,33 +250,33 @@ def _header_field(rule_file: RuleFile, path: str, out: list[Diagnostic]) -> Fiel
     headers = [e for e in rule_file.entries if isinstance(e, FieldHeader)]
     first_rule = next((r for r in rule_file.rules), None)
     for extra in headers[1:]:
-        out.append(Diagnostic(path, *_at(extra.span), "E103",
+        out.append(_diag(path, extra.span, "E103",
                               "a second field header; a file is written for one field",
                               fix="remove it"))
     if headers and first_rule is not None and first_rule.span and headers[0].span and \
             headers[0].span.line > first_rule.span.line:
-        out.append(Diagnostic(path, *_at(headers[0].span), "E103",
+        out.append(_diag(path, headers[0].span, "E103",
                               "the field header comes after the first rule",
                               fix="move it to the top of the file"))
     if not headers:
         return DEFAULT_FIELD
     h = headers[0]
     if h.width * h.height > MAX_FIELD_HOMES:
-        out.append(Diagnostic(path, *_at(h.span), "E103",
+        out.append(_diag(path, h.span, "E103",
                               f"a {h.width}x{h.height} field has more than {MAX_FIELD_HOMES} "
                               "homes; checked against the 4x4 field instead"))
         return DEFAULT_FIELD
     try:
         return field_of(rule_file)
     except ValueError as err:
-        out.append(Diagnostic(path, *_at(h.span), "E103",
+        out.append(_diag(path, h.span, "E103",
                               f"{err}; checked against the 4x4 field instead"))
         return DEFAULT_FIELD
 
 
 def _check_rule(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
     c = rule.condition
-    where = _at(c.span)
+    where = c.span
     size = field.size
     on_field = True
     for role, homes in (("robot", (c.robot,)), ("ball", c.balls), ("occupied", c.occupied),
@@ -247,24 +284,24 @@ def _check_rule(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
         for h in homes:
             if not field.contains(h):
                 on_field = False
-                yield Diagnostic(path, *where, "E101",
+                yield _diag(path, where, "E101",
                                  f"{role} home {h} is not on the field (homes 1..{size})")
     for step in rule.trace.steps():
         for h in ((step.number,) if isinstance(step, Home) else (step.first, step.second)):
             if not field.contains(h):
                 on_field = False
-                yield Diagnostic(path, *_at(step.span), "E101",
+                yield _diag(path, step.span, "E101",
                                  f"trace home {h} is not on the field (homes 1..{size})")
     for h in sorted(set(c.occupied) & set(c.free)):
-        yield Diagnostic(path, *where, "E502", f"home {h} is both occupied and free",
+        yield _diag(path, where, "E502", f"home {h} is both occupied and free",
                          fix="keep it in one list")
     for h in sorted((set(c.occupied) | set(c.free)) & ({c.robot} | set(c.balls))):
         whose = "robot's" if h == c.robot else "ball's"
-        yield Diagnostic(path, *where, "E501",
+        yield _diag(path, where, "E501",
                          f"occupancy home {h} is the {whose} own home; an obstacle cannot "
                          "stand there", fix=f"remove {h} from the occupancy lists")
     if c.robot in c.balls:
-        yield Diagnostic(path, *where, "E102",
+        yield _diag(path, where, "E102",
                          f"robot and ball are both on home {c.robot}",
                          fix=f"remove {c.robot} from the ball homes")
     if on_field:
@@ -292,14 +329,14 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
         adjacent = field.adjacent(c.robot, ball)
         if rule.trace.is_goal:
             if not (adjacent and ball in field.goals):
-                yield from once(Diagnostic(
-                    path, *_at(rule.trace.span), "E205",
+                yield from once(_diag(
+                    path, rule.trace.span, "E205",
                     f"Goal, but ball {ball} is not in a goal home "
                     f"({_homes(field.goals)}) next to robot {c.robot}"))
             continue
         if adjacent and ball in field.goals:
-            yield from once(Diagnostic(
-                path, *_at(rule.trace.span), "W206",
+            yield from once(_diag(
+                path, rule.trace.span, "W206",
                 f"ball {ball} lies in a goal home next to robot {c.robot}, but the trace "
                 "is not Goal", fix="Goal"))
         anchor = ball if adjacent else c.robot
@@ -312,15 +349,15 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
         for step in rule.trace.steps():
             if isinstance(step, Joint):
                 if step.homes != frozenset((c.robot, ball)):
-                    yield from once(Diagnostic(
-                        path, *_at(step.span), "E204",
+                    yield from once(_diag(
+                        path, step.span, "E204",
                         f"joint move {step.first}<>{step.second} does not swap robot "
                         f"{c.robot} and ball {ball}{for_ball}",
                         fix=f"{c.robot}<>{ball}" if adjacent else None))
                     continue
                 if not adjacent:
-                    yield from once(Diagnostic(
-                        path, *_at(step.span), "E204",
+                    yield from once(_diag(
+                        path, step.span, "E204",
                         f"joint move {step.first}<>{step.second}, but ball {ball} is not "
                         f"next to robot {c.robot}"))
                     continue
@@ -329,15 +366,15 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
             if step.number not in expected and adjacent and \
                     step.number in field.neighbours(c.robot):
                 # A legal move, but of the robot alone: it leaves the ball behind.
-                yield from once(Diagnostic(
-                    path, *_at(step.span), "W207",
+                yield from once(_diag(
+                    path, step.span, "W207",
                     f"home {step.number} is not a neighbour of the ball's home {ball} but "
                     f"of the robot's home {c.robot}: in a trace of where the ball goes, "
                     f"it reads as the robot leaving the ball{for_ball}"))
                 continue
             if step.number not in expected:
-                yield from once(Diagnostic(
-                    path, *_at(step.span), "E201",
+                yield from once(_diag(
+                    path, step.span, "E201",
                     f"home {step.number} is not a neighbour of the {whose}{for_ball}"))
                 continue
             if adjacent and step.number == c.robot:
@@ -346,14 +383,14 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
             destinations[step.number] += 1
         for home, n in sorted(destinations.items()):
             if n > 1:
-                yield from once(Diagnostic(
-                    path, *_at(rule.trace.span), "E203",
+                yield from once(_diag(
+                    path, rule.trace.span, "E203",
                     f"home {home} is listed {n} times{for_ball}", fix="keep its first place"))
         # An occupied home is left out on purpose: the condition says it is blocked.
         missing = sorted(expected - set(destinations) - set(c.occupied))
         if missing:
-            yield from once(Diagnostic(
-                path, *_at(rule.trace.span), "W202",
+            yield from once(_diag(
+                path, rule.trace.span, "W202",
                 f"the trace leaves out neighbour{'s' if len(missing) > 1 else ''} "
                 f"{', '.join(map(str, missing))} of the {whose}{for_ball}",
                 fix="rank every neighbour"))
@@ -362,9 +399,9 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
 def _check_count(rule: Rule, path: str) -> Iterator[Diagnostic]:
     count = rule.count
     assert count is not None
-    where = _at(count.span)
+    where = count.span
     if count.value != count.total:
-        yield Diagnostic(path, *where, "E301",
+        yield _diag(path, where, "E301",
                          f"the count expression evaluates to {count.value}, not {count.total}",
                          fix=f"={count.value}")
     balls = len(rule.condition.balls)
@@ -392,7 +429,7 @@ def _check_count(rule: Rule, path: str) -> Iterator[Diagnostic]:
     elif split is not None and split.balls != balls:
         message += (f"; the count expression counts {split.balls} ball "
                     f"home{'s' if split.balls > 1 else ''}, the row lists {balls}")
-    yield Diagnostic(path, *where, "W302", message, fix=fix)
+    yield _diag(path, where, "W302", message, fix=fix)
 
 
 def _compatible(a: Rule, b: Rule) -> bool:
@@ -406,7 +443,7 @@ def _check_conditions(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic
     for rule in rules:
         if rule.id is not None:
             if rule.id in ids:
-                yield Diagnostic(path, *_at(rule.span), "W404",
+                yield _diag(path, rule.span, "W404",
                                  f"row number {rule.id} is already used on line "
                                  f"{_at(ids[rule.id].span)[0]}")
             else:
@@ -428,11 +465,11 @@ def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:
     if not shared or a.specificity != b.specificity or not _compatible(first, second):
         return None
     same_occupancy = (set(a.occupied), set(a.free)) == (set(b.occupied), set(b.free))
-    where = _at(second.span)
+    where = second.span
     balls = _homes(shared)
     if first.trace == second.trace:
         if set(a.balls) == set(b.balls) and same_occupancy:
-            return Diagnostic(path, *where, "W401",
+            return _diag(path, where, "W401",
                               f"{_name(second)} repeats {_name(first)} (same condition, "
                               "same trace)", fix="remove it")
         return None  # overlapping conditions that agree are harmless
@@ -440,15 +477,15 @@ def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:
     if general and len(a.balls) < len(b.balls):
         # A row for fewer ball homes, first in the file, decides (the engine takes the
         # first of equally specific rules): the merged row's trace is never used there.
-        return Diagnostic(
-            path, *where, "W403",
+        return _diag(
+            path, where, "W403",
             f"{_name(second)} (balls {_homes(b.balls)}) and {_name(first)} (ball "
             f"{_homes(a.balls)}) both match robot {a.robot} ball {balls} with different "
             f"traces; {_name(first)} comes first and decides, so {_name(second)} does "
             f"not hold for ball {balls}",
             fix=f"remove {balls} from the ball homes of {_name(second)}")
-    return Diagnostic(
-        path, *where, "E402",
+    return _diag(
+        path, where, "E402",
         f"{_name(second)} and {_name(first)} both match robot {a.robot} ball {balls}"
         + ("" if general else " (some occupancy satisfies both)")
         + " with equal specificity and different traces",

@@ -40,7 +40,7 @@ from .syntax import (
 )
 
 __all__ = ["Style", "STYLES", "format_trace", "format_count", "format_condition", "format_rule",
-           "format_entry", "format_rule_file"]
+           "format_entry", "format_rule_file", "collapse_blank_lines", "canonical_text"]
 
 Style = Literal["paper", "plain"]
 STYLES: tuple[Style, ...] = ("paper", "plain")
@@ -136,3 +136,20 @@ def format_rule_file(rule_file: RuleFile, style: Style = "paper") -> str:
     """The whole file, one entry a line, ending in a newline."""
     _check(style)
     return "".join(format_entry(e, style) + "\n" for e in rule_file.entries)
+
+
+def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
+    """Runs of blank lines become one; blank lines at the start and end go."""
+    entries: list[Entry] = []
+    for entry in rule_file.entries:
+        if isinstance(entry, Blank) and (not entries or isinstance(entries[-1], Blank)):
+            continue
+        entries.append(entry)
+    while entries and isinstance(entries[-1], Blank):
+        entries.pop()
+    return RuleFile(tuple(entries) or (Blank(),), rule_file.path)
+
+
+def canonical_text(rule_file: RuleFile, style: Style = "paper") -> str:
+    """What ``etkb fmt`` writes: one space between parts, one blank line at most."""
+    return format_rule_file(collapse_blank_lines(rule_file), style)

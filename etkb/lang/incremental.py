@@ -1,0 +1,118 @@
+"""Parse a rule file line by line, reusing the parse of every line seen before.
+
+The trace language is line-oriented: a line's syntax never depends on another's.
+An editor re-parses a file on every keystroke, so :class:`LineParser` keeps each
+distinct line's parse (at line 1) and only moves its positions to where the line
+stands now; a change to one line of the paper's 211-row file re-parses one line.
+The result equals :func:`etkb.lang.lint.parse_leniently`'s, positions included.
+
+>>> parser = LineParser()
+>>> rule_file, errors = parser.parse("row 1: robot 1 ball 2 -> Goal\\nrow 2: robot\\n")
+>>> [type(e).__name__ for e in rule_file.entries], [(d.line, d.code) for d in errors]
+(['Rule', 'Blank'], [(2, 'E001')])
+>>> moved, _ = parser.parse("\\nrow 1: robot 1 ball 2 -> Goal")
+>>> rule_file.rules[0].span.line, moved.rules[0].span.line
+(1, 2)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from ..errors import RuleSyntaxError
+from .lint import Diagnostic, line_syntax_diagnostic, lint_rule_file
+from .parser import parse_rule_file
+from .syntax import Blank, Entry, RuleFile, Span
+
+__all__ = ["LineParser", "MAX_CACHED_LINES"]
+
+MAX_CACHED_LINES = 50_000
+"""Distinct lines remembered; past this the cache starts afresh (bounded memory)."""
+
+
+_NODE_FIELDS: dict[type, tuple[str, ...]] = {}
+
+
+def _node_fields(cls: type) -> tuple[str, ...]:
+    names = _NODE_FIELDS.get(cls)
+    if names is None:
+        names = _NODE_FIELDS[cls] = tuple(f.name for f in dataclasses.fields(cls))
+    return names
+
+
+def _shift(node: Any, lines: int) -> Any:
+    """``node`` with every span moved down by ``lines`` lines (frozen trees are rebuilt)."""
+    if isinstance(node, Span):
+        return Span(node.line + lines, node.column, node.end_line + lines, node.end_column)
+    if isinstance(node, tuple):
+        return tuple(_shift(n, lines) for n in node)
+    if not dataclasses.is_dataclass(node) or isinstance(node, type):
+        return node  # numbers and text carry no position
+    changes = {}
+    for name in _node_fields(type(node)):
+        value = getattr(node, name)
+        if value is not None and not isinstance(value, (int, str)):
+            changes[name] = _shift(value, lines)
+    return dataclasses.replace(node, **changes) if changes else node
+
+
+class LineParser:
+    """A rule-file parser with a memory of lines: :meth:`parse` and :meth:`lint`."""
+
+    def __init__(self, max_lines: int = MAX_CACHED_LINES) -> None:
+        if not isinstance(max_lines, int) or max_lines < 1:
+            raise ValueError(f"max_lines must be a whole number >= 1, actual value: {max_lines!r}")
+        self.max_lines = max_lines
+        self._cache: dict[str, Entry | RuleSyntaxError] = {}
+        self._placed: dict[tuple[str, int], Entry] = {}
+        """Entries moved to their line: most edits leave the other lines where they were."""
+
+    def _line(self, line: str) -> Entry | RuleSyntaxError:
+        cached = self._cache.get(line)
+        if cached is None:
+            try:
+                entries = parse_rule_file(line).entries
+                cached = entries[0] if len(entries) == 1 else RuleSyntaxError(
+                    "a line parsed as more than one entry")  # a line-oriented grammar cannot
+            except RuleSyntaxError as err:
+                cached = err
+            if len(self._cache) >= self.max_lines:
+                self._cache.clear()
+            self._cache[line] = cached
+        return cached
+
+    def parse(self, text: str, path: str = "<string>") -> tuple[RuleFile, list[Diagnostic]]:
+        """The rule file and its syntax errors, as :func:`parse_leniently` gives them."""
+        if not isinstance(text, str):
+            raise TypeError(f"text must be a str, actual value: {type(text).__name__}")
+        lines = text.split("\n")
+        if text.endswith("\n"):
+            lines.pop()  # a final newline ends the last line; it starts no new one
+        entries: list[Entry] = []
+        errors: list[Diagnostic] = []
+        for number, line in enumerate(lines, start=1):
+            parsed = self._line(line)
+            if isinstance(parsed, RuleSyntaxError):
+                errors.append(line_syntax_diagnostic(parsed, path, number, line))
+                entries.append(Blank())
+            elif number == 1:
+                entries.append(parsed)
+            else:
+                placed = self._placed.get((line, number))
+                if placed is None:
+                    if len(self._placed) >= self.max_lines:
+                        self._placed.clear()
+                    placed = self._placed[line, number] = _shift(parsed, number - 1)
+                entries.append(placed)
+        if len(entries) > 1 and errors and errors[-1].line == len(lines) \
+                and not text.endswith("\n"):
+            entries.pop()  # as parse_leniently: a bad last line, blanked, ends the file
+        return RuleFile(tuple(entries) or (Blank(),), path), errors
+
+    def lint(self, text: str, path: str = "<string>", *, coverage: bool = False
+             ) -> list[Diagnostic]:
+        """What :func:`etkb.lang.lint.lint_text` finds, re-parsing only new lines."""
+        rule_file, diagnostics = self.parse(text, path)
+        diagnostics += lint_rule_file(rule_file, coverage=coverage)
+        return sorted(diagnostics, key=lambda d: (d.line, d.column, d.code))
