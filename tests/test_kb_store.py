@@ -76,7 +76,7 @@ def test_a_syntax_error_anywhere_in_a_file_imports_nothing(kb, tmp_path):
 
 def test_a_home_off_the_field_imports_nothing(kb, tmp_path):
     bad = write(tmp_path, "b.etr", "rule: robot 4 ball 9 -> 7-3\nrule: robot 4 ball 13 -> 7-33\n")
-    with pytest.raises(KnowledgeBaseError, match=r"b.etr:2: homes \[33\] are not on the 4x4"):
+    with pytest.raises(KnowledgeBaseError, match=r"b.etr:2:7: E101 homes 33 are not on the 4x4"):
         kb.import_file(bad)
     assert len(kb) == 0
 

@@ -2,20 +2,33 @@
 
 from __future__ import annotations
 
+import difflib
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import click
 
 from ..errors import RuleSyntaxError
-from ..lang.lint import Diagnostic, lint_file, read_rule_bytes
+from ..files import rule_files, write_text_atomic
+from ..lang.lint import MAX_FILE_BYTES, Diagnostic, read_rule_bytes
 from ..lang.parser import parse_rule_file
-from ..lang.printer import STYLES, format_count, format_rule_file, format_trace
-from ..lang.syntax import Blank, Comment, Entry, RuleFile
+from ..lang.printer import (
+    STYLES,
+    canonical_text,
+    collapse_blank_lines,
+    format_count,
+    format_rule_file,
+    format_trace,
+)
+from ..lang.sarif import sarif_log
+from ..lang.selection import Settings, find_settings, lint_selected, parse_codes
+from ..lang.syntax import Comment, RuleFile
 from ..lang.tiers import rule_tiers
 from ..lang.transform import mirror_rule_file, symmetry
 from . import cli
+from .options import F
 
 __all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines", "mirror",
            "symmetry_command"]
@@ -41,71 +54,147 @@ def _parse(path: str) -> RuleFile:
         raise click.ClickException(f"{err}\n(run `etkb lint {path}` for every error)") from None
 
 
+def _read_stdin() -> bytes:
+    data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise click.ClickException(f"standard input: larger than "
+                                   f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
+    return data
+
+
+def _codes_option(name: str, text: str) -> Callable[[F], F]:
+    return click.option(name, "codes_" + name.strip("-").replace("-", "_"), multiple=True,
+                        metavar="CODES", help=text)
+
+
 @cli.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--format", "output", type=click.Choice(["text", "json"]), default="text",
-              show_default=True, help="Diagnostics as text lines or one JSON list.")
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
+@click.option("--format", "output", type=click.Choice(["text", "json", "sarif"]),
+              default="text", show_default=True,
+              help="Findings as text lines, one JSON list, or a SARIF 2.1.0 log.")
+@_codes_option("--select", "Report only these codes or prefixes (W202, W2, E, ALL); "
+                           "replaces the settings' select. Comma-separated or repeated.")
+@_codes_option("--extend-select", "Report these codes or prefixes as well.")
+@_codes_option("--ignore", "Do not report these codes or prefixes.")
 @click.option("--coverage", is_flag=True,
               help="Also list every robot/ball condition that no general rule covers (W601).")
-def lint(files: tuple[str, ...], output: str, coverage: bool) -> None:
+@click.option("--stdin-filename", metavar="PATH",
+              help="The name to report for `-` (standard input).")
+@click.option("--isolated", is_flag=True,
+              help="Ignore [tool.etkb.lint] in pyproject.toml.")
+def lint(paths: tuple[str, ...], output: str, codes_select: tuple[str, ...],
+         codes_extend_select: tuple[str, ...], codes_ignore: tuple[str, ...], coverage: bool,
+         stdin_filename: str | None, isolated: bool) -> None:
     """Check rule files; print `path:line:col: CODE message` for each finding.
 
-    Exit status 0 when there are no errors (warnings only or clean), 1 when any
-    file has an error. Codes: E (errors) and W (warnings), documented in
-    docs/language.md.
+    PATHS are rule files, folders (every *.etr under them, recursively, hidden
+    folders skipped) or `-` for standard input. Codes: E (errors) and W
+    (warnings), documented in docs/language.md. `# noqa` at the end of a line
+    hides that line's findings, `# noqa: W202` only that code; settings are read
+    from [tool.etkb.lint] in the nearest pyproject.toml (docs/language.md).
+
+    Exit status: 0 when no error is reported (warnings only, or clean), 1 when
+    any reported finding is an error, 2 for a bad option or setting.
     """
+    try:
+        settings = Settings() if isolated else find_settings()
+        selection = settings.selection(
+            select=parse_codes(codes_select, "--select"),
+            extend_select=parse_codes(codes_extend_select, "--extend-select"),
+            ignore=parse_codes(codes_ignore, "--ignore"))
+    except ValueError as err:
+        raise click.UsageError(str(err)) from None
+    coverage = coverage or settings.coverage
+    files = rule_files(paths)
     diagnostics: list[Diagnostic] = []
     for path in files:
-        diagnostics.extend(lint_file(path, coverage=coverage))
+        if path == "-":
+            data = _read_stdin()
+            diagnostics += lint_selected(data, stdin_filename or "-", selection,
+                                         coverage=coverage)
+            continue
+        try:
+            data = read_rule_bytes(path)
+        except OSError as err:
+            reason = "is a folder" if Path(path).is_dir() else err.strerror or str(err)
+            diagnostics.append(Diagnostic(path, 1, 1, "E002", f"cannot read the file: {reason}"))
+            continue
+        diagnostics += lint_selected(data, path, selection, coverage=coverage)
     errors = sum(d.severity == "error" for d in diagnostics)
     warnings = len(diagnostics) - errors
     if output == "json":
         click.echo(json.dumps([d.as_dict() for d in diagnostics], ensure_ascii=False, indent=2))
+    elif output == "sarif":
+        click.echo(json.dumps(sarif_log(diagnostics), ensure_ascii=False, indent=2))
     else:
         for d in diagnostics:
             click.echo(d.format())
         click.echo(f"{len(files)} file{'s' * (len(files) != 1)}: {errors} error"
                    f"{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}", err=True)
+    if not files:
+        click.echo("no rule files (*.etr) found under the given folders", err=True)
     sys.exit(1 if errors else 0)
 
 
-def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
-    """Runs of blank lines become one; blank lines at the start and end go."""
-    entries: list[Entry] = []
-    for entry in rule_file.entries:
-        if isinstance(entry, Blank) and (not entries or isinstance(entries[-1], Blank)):
-            continue
-        entries.append(entry)
-    while entries and isinstance(entries[-1], Blank):
-        entries.pop()
-    return RuleFile(tuple(entries) or (Blank(),), rule_file.path)
-
-
 @cli.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("paths", nargs=-1, required=True, type=click.Path())
 @click.option("--check", is_flag=True,
               help="Change nothing; exit 1 and name the files that would change.")
+@click.option("--diff", is_flag=True,
+              help="Change nothing; print a unified diff of what would change and exit 1 "
+                   "if anything would.")
 @click.option("--style", type=click.Choice(STYLES), default="paper", show_default=True,
               help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
-def fmt(files: tuple[str, ...], check: bool, style: str) -> None:
-    """Rewrite rule files in canonical form (one space between parts, one blank line at most)."""
+@click.option("--stdin-filename", metavar="PATH",
+              help="The name to report for `-` (standard input; the result goes to stdout).")
+def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
+        stdin_filename: str | None) -> None:
+    """Rewrite rule files in canonical form (one space between parts, one blank line at most).
+
+    PATHS are rule files, folders (every *.etr under them) or `-`, which reads
+    standard input and prints the canonical text. A file is replaced whole
+    (written beside it, then renamed), so it is never left half written.
+
+    Exit status: 0 when done (or, with --check/--diff, when nothing would
+    change), 1 when --check or --diff finds a file to change or a file does not
+    parse.
+    """
     changed = []
-    for path in files:
-        text = _read(path)
+    for path in rule_files(paths):
+        shown = stdin_filename or "-" if path == "-" else path
+        if path == "-":
+            try:
+                text = _read_stdin().decode("utf-8")
+            except UnicodeDecodeError as err:
+                raise click.ClickException(
+                    f"{shown}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+        else:
+            text = _read(path)
         try:
-            rule_file = parse_rule_file(text, path=path)
+            rule_file = parse_rule_file(text, path=shown)
         except RuleSyntaxError as err:
-            raise click.ClickException(f"{err}\n(not formatted; run `etkb lint {path}`)") from None
-        canonical = format_rule_file(collapse_blank_lines(rule_file), style)  # type: ignore[arg-type]
+            raise click.ClickException(f"{err}\n(not formatted; run `etkb lint {shown}`)") from None
+        canonical = canonical_text(rule_file, style)  # type: ignore[arg-type]
+        if path == "-" and not (check or diff):
+            click.echo(canonical, nl=False)
+            continue
         if canonical == text:
             continue
-        changed.append(path)
-        if check:
-            click.echo(f"would reformat {path}")
+        changed.append(shown)
+        if diff:
+            click.echo("".join(difflib.unified_diff(
+                text.splitlines(keepends=True), canonical.splitlines(keepends=True),
+                fromfile=f"a/{shown}", tofile=f"b/{shown}")), nl=False)
+        elif check:
+            click.echo(f"would reformat {shown}")
         else:
-            Path(path).write_text(canonical, encoding="utf-8")
+            try:
+                write_text_atomic(path, canonical)
+            except OSError as err:
+                raise click.ClickException(
+                    f"{path}: cannot write the file: {err.strerror or err}") from None
             click.echo(f"reformatted {path}")
-    if check and changed:
+    if (check or diff) and changed:
         sys.exit(1)
 
 

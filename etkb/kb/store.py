@@ -40,7 +40,7 @@ from typing import Any
 
 import sqlite_utils
 
-from ..errors import KnowledgeBaseError, SchemaVersionError
+from ..errors import KnowledgeBaseError, RuleSyntaxError, SchemaVersionError
 from ..field import DEFAULT_FIELD, Field
 from ..files import display_path
 from ..lang.parser import load_rule_file, parse_rule_file
@@ -410,10 +410,35 @@ class KnowledgeBase:
             bad = sorted({h for h in homes if not f.contains(h)})
             if bad:
                 line = r.span.line if r.span else "?"
-                problems.append(f"{path or '<rules>'}:{line}: homes {bad} are not on the "
+                column = r.condition.span.column if r.condition.span else 1
+                problems.append(f"{path or '<rules>'}:{line}:{column}: E101 homes "
+                                f"{', '.join(map(str, bad))} are not on the "
                                 f"{f.width}x{f.height} field")
         if problems:
             raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
+
+    def _read_rules(self, path: str | Path) -> RuleFile:
+        """Parse a rule file; what does not parse raises :class:`RuleSyntaxError` in the
+        linter's words, with its code (E001, E002), as ``etkb lint`` prints it."""
+        from ..lang import lint
+
+        data = lint.read_rule_bytes(path)
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            found, text = lint.lint_bytes(data, str(path)), ""
+        else:
+            rf, found = lint.parse_leniently(text, str(path))
+            if not found:
+                return rf
+        first = found[0]
+        more = (f" (and {len(found) - 1} more; `etkb lint {path}` lists every one)"
+                if len(found) > 1 else "")
+        lines = text.split("\n")
+        raise RuleSyntaxError(f"{first.code} {first.message}{more}", path=str(path),
+                              line=first.line, column=first.column,
+                              source_line=lines[first.line - 1] if first.line <= len(lines)
+                              else "")
 
     def _lint(self, rf: RuleFile) -> None:
         from ..lang import lint
@@ -433,7 +458,7 @@ class KnowledgeBase:
         is a conflict and aborts the import. ``progress(i, rule)`` is called inside
         the transaction after each rule is written.
         """
-        rf = source if isinstance(source, RuleFile) else load_rule_file(source)
+        rf = source if isinstance(source, RuleFile) else self._read_rules(source)
         header = rf.header
         if header is not None:
             theirs = Field(header.width, header.height, header.goals or None)
