@@ -2,40 +2,41 @@
 
 from __future__ import annotations
 
-import difflib
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from ..errors import RuleSyntaxError
-from ..files import rule_files, write_text_atomic
-from ..lang.lint import MAX_FILE_BYTES, Diagnostic, read_rule_bytes
-from ..lang.parser import parse_rule_file
-from ..lang.printer import (
-    STYLES,
-    canonical_text,
-    collapse_blank_lines,
-    format_count,
-    format_rule_file,
-    format_trace,
-)
-from ..lang.sarif import sarif_log
-from ..lang.selection import Settings, find_settings, lint_selected, parse_codes
-from ..lang.syntax import Comment, RuleFile
-from ..lang.tiers import rule_tiers
-from ..lang.transform import mirror_rule_file, symmetry
 from . import cli
-from .options import F
+from .options import F, print_json
 
-__all__ = ["lint", "fmt", "show", "show_records", "collapse_blank_lines", "mirror",
-           "symmetry_command"]
+if TYPE_CHECKING:
+    from ..lang.syntax import RuleFile
+
+__all__ = ["lint", "fmt", "show", "mirror", "symmetry_command"]
+
+STYLES = ("paper", "plain")
+"""The printer's styles (:data:`etkb.lang.printer.STYLES`), named here so that
+``etkb --help`` need not import the printer."""
+
+
+def _format_option(what: str) -> Callable[[F], F]:
+    """``--json``, and ``--format text|json`` as its older spelling."""
+    def decorate(f: F) -> F:
+        f = click.option("--json", "as_json", is_flag=True,
+                         help=f"Print {what} as JSON (the same as --format json).")(f)
+        return click.option("--format", "output", type=click.Choice(["text", "json"]),
+                            default="text", show_default=True,
+                            help=f"{what[0].upper()}{what[1:]} as text, or JSON.")(f)
+    return decorate
 
 
 def _read(path: str) -> str:
     """The text of a rule file; unreadable or non-UTF-8 files are a CLI error."""
+    from ..lang.lint import read_rule_bytes
+
     try:
         data = read_rule_bytes(path)
     except OSError as err:
@@ -48,6 +49,9 @@ def _read(path: str) -> str:
 
 
 def _parse(path: str) -> RuleFile:
+    from ..errors import RuleSyntaxError
+    from ..lang.parser import parse_rule_file
+
     try:
         return parse_rule_file(_read(path), path=path)
     except RuleSyntaxError as err:
@@ -55,6 +59,8 @@ def _parse(path: str) -> RuleFile:
 
 
 def _read_stdin() -> bytes:
+    from ..lang.lint import MAX_FILE_BYTES
+
     data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
     if len(data) > MAX_FILE_BYTES:
         raise click.ClickException(f"standard input: larger than "
@@ -72,6 +78,8 @@ def _codes_option(name: str, text: str) -> Callable[[F], F]:
 @click.option("--format", "output", type=click.Choice(["text", "json", "sarif"]),
               default="text", show_default=True,
               help="Findings as text lines, one JSON list, or a SARIF 2.1.0 log.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the findings as JSON (the same as --format json).")
 @_codes_option("--select", "Report only these codes or prefixes (W202, W2, E, ALL); "
                            "replaces the settings' select. Comma-separated or repeated.")
 @_codes_option("--extend-select", "Report these codes or prefixes as well.")
@@ -82,7 +90,7 @@ def _codes_option(name: str, text: str) -> Callable[[F], F]:
               help="The name to report for `-` (standard input).")
 @click.option("--isolated", is_flag=True,
               help="Ignore [tool.etkb.lint] in pyproject.toml.")
-def lint(paths: tuple[str, ...], output: str, codes_select: tuple[str, ...],
+def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple[str, ...],
          codes_extend_select: tuple[str, ...], codes_ignore: tuple[str, ...], coverage: bool,
          stdin_filename: str | None, isolated: bool) -> None:
     """Check rule files; print `path:line:col: CODE message` for each finding.
@@ -96,6 +104,10 @@ def lint(paths: tuple[str, ...], output: str, codes_select: tuple[str, ...],
     Exit status: 0 when no error is reported (warnings only, or clean), 1 when
     any reported finding is an error, 2 for a bad option or setting.
     """
+    from ..files import rule_files
+    from ..lang.lint import Diagnostic, read_rule_bytes
+    from ..lang.selection import Settings, find_settings, lint_selected, parse_codes
+
     try:
         settings = Settings() if isolated else find_settings()
         selection = settings.selection(
@@ -109,8 +121,7 @@ def lint(paths: tuple[str, ...], output: str, codes_select: tuple[str, ...],
     diagnostics: list[Diagnostic] = []
     for path in files:
         if path == "-":
-            data = _read_stdin()
-            diagnostics += lint_selected(data, stdin_filename or "-", selection,
+            diagnostics += lint_selected(_read_stdin(), stdin_filename or "-", selection,
                                          coverage=coverage)
             continue
         try:
@@ -122,10 +133,13 @@ def lint(paths: tuple[str, ...], output: str, codes_select: tuple[str, ...],
         diagnostics += lint_selected(data, path, selection, coverage=coverage)
     errors = sum(d.severity == "error" for d in diagnostics)
     warnings = len(diagnostics) - errors
-    if output == "json":
-        click.echo(json.dumps([d.as_dict() for d in diagnostics], ensure_ascii=False, indent=2))
+    if as_json or output == "json":
+        print_json([d.as_dict() for d in diagnostics])
     elif output == "sarif":
-        click.echo(json.dumps(sarif_log(diagnostics), ensure_ascii=False, indent=2))
+        from .. import __version__
+        from ..lang.sarif import sarif_log
+
+        print_json(sarif_log(diagnostics, __version__))
     else:
         for d in diagnostics:
             click.echo(d.format())
@@ -159,9 +173,16 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
     change), 1 when --check or --diff finds a file to change or a file does not
     parse.
     """
+    import difflib
+
+    from ..errors import RuleSyntaxError
+    from ..files import rule_files, write_text_atomic
+    from ..lang.parser import parse_rule_file
+    from ..lang.printer import canonical_text
+
     changed = []
     for path in rule_files(paths):
-        shown = stdin_filename or "-" if path == "-" else path
+        shown = (stdin_filename or "-") if path == "-" else path
         if path == "-":
             try:
                 text = _read_stdin().decode("utf-8")
@@ -198,41 +219,22 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
         sys.exit(1)
 
 
-def show_records(rule_file: RuleFile) -> list[dict[str, object]]:
-    """One JSON-ready record per rule: what ``etkb show --format json`` prints."""
-    records: list[dict[str, object]] = []
-    for rule in rule_file.rules:
-        c = rule.condition
-        record: dict[str, object] = {
-            "id": rule.id,
-            "line": rule.span.line if rule.span else None,
-            "robot": c.robot,
-            "balls": list(c.balls),
-            "occupied": list(c.occupied),
-            "free": list(c.free),
-            "trace": format_trace(rule.trace, "plain"),
-            "tiers": [list(t) for t in rule_tiers(rule)],
-            "goal": rule.trace.is_goal,
-            "count": rule.count.total if rule.count else None,
-        }
-        records.append(record)
-    return records
-
-
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--format", "output", type=click.Choice(["json", "text"]), default="text",
-              show_default=True, help="One JSON list of rules, or one line per rule.")
-def show(file: str, output: str) -> None:
+@_format_option("the rules (one line each)")
+def show(file: str, output: str, as_json: bool) -> None:
     """Print each rule's condition, trace, ranked tiers of destination homes and count.
 
     A joint move a<>b is shown in the tiers as the home the ball goes to (the
     robot's home); Goal has no tiers and `"goal": true`.
     """
+    from ..lang.printer import format_count
+    from ..lang.tiers import rule_records
+
     rule_file = _parse(file)
-    records = show_records(rule_file)
-    if output == "json":
-        click.echo(json.dumps(records, ensure_ascii=False, indent=2))
+    records = rule_records(rule_file)
+    if as_json or output == "json":
+        print_json(records)
         return
     for rule, record in zip(rule_file.rules, records, strict=True):
         head = "rule" if rule.id is None else f"row {rule.id}"
@@ -263,6 +265,10 @@ def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
     Mirroring the output again gives FILE's rules back (without their row
     numbers after --drop-ids).
     """
+    from ..lang.printer import collapse_blank_lines, format_rule_file
+    from ..lang.syntax import Comment, RuleFile
+    from ..lang.transform import mirror_rule_file
+
     rule_file = _parse(file)
     try:
         mirrored = mirror_rule_file(rule_file, keep_ids=not drop_ids)
@@ -283,11 +289,10 @@ def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
 
 @cli.command("symmetry")
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--format", "output", type=click.Choice(["text", "json"]), default="text",
-              show_default=True, help="A summary and each disagreeing pair, or one JSON object.")
+@_format_option("a summary and each disagreeing pair")
 @click.option("--all", "show_all", is_flag=True,
               help="In text, list every mirror pair, the exact ones too.")
-def symmetry_command(file: str, output: str, show_all: bool) -> None:
+def symmetry_command(file: str, output: str, as_json: bool, show_all: bool) -> None:
     """How left-right symmetric a rule file is.
 
     Each condition (robot, ball, occupancy) whose mirror condition also has a rule
@@ -296,13 +301,15 @@ def symmetry_command(file: str, output: str, show_all: bool) -> None:
     blocks aside), or `differ`s. `same tiers` counts the pairs whose ranked tiers
     agree as sets (the order inside a tie aside).
     """
+    from ..lang.transform import symmetry
+
     rule_file = _parse(file)
     try:
         report = symmetry(rule_file)
     except ValueError as err:
         raise click.ClickException(f"{file}: {err} (run `etkb lint {file}`)") from None
-    if output == "json":
-        click.echo(json.dumps(report.as_dict(), ensure_ascii=False, indent=2))
+    if as_json or output == "json":
+        print_json(report.as_dict())
         return
     for p in report.pairs:
         if p.agreement == "exact" and not show_all:

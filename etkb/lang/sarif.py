@@ -17,7 +17,6 @@ from collections.abc import Iterable
 from pathlib import PurePath
 from urllib.parse import quote
 
-from .. import __version__
 from .lint import CODES, Diagnostic
 
 __all__ = ["sarif_log", "SARIF_SCHEMA"]
@@ -38,8 +37,9 @@ def _region(d: Diagnostic) -> dict[str, int]:
     return region
 
 
-def sarif_log(diagnostics: Iterable[Diagnostic]) -> dict[str, object]:
-    """A SARIF 2.1.0 log of ``diagnostics`` (JSON-ready)."""
+def sarif_log(diagnostics: Iterable[Diagnostic], version: str | None = None
+              ) -> dict[str, object]:
+    """A SARIF 2.1.0 log of ``diagnostics`` (JSON-ready); ``version`` is etkb's."""
     index = {code: i for i, code in enumerate(CODES)}
     rules = [{"id": c.code, "name": c.code, "shortDescription": {"text": c.summary},
               "defaultConfiguration": {"level": _LEVEL[c.severity]}} for c in CODES.values()]
@@ -55,7 +55,7 @@ def sarif_log(diagnostics: Iterable[Diagnostic]) -> dict[str, object]:
         results.append(result)
     return {
         "$schema": SARIF_SCHEMA, "version": "2.1.0",
-        "runs": [{"tool": {"driver": {"name": "etkb", "version": __version__,
+        "runs": [{"tool": {"driver": {"name": "etkb", **({"version": version} if version else {}),
                                       "rules": rules}},
                   "columnKind": "unicodeCodePoints", "results": results}],
     }

@@ -9,12 +9,12 @@ import stat
 from pathlib import Path
 
 import pytest
-from support import write
 
 from etkb.cli import cli
 from etkb.lang.lint import lint_text
 from etkb.lang.paper import paper_rules_path
 from etkb.lang.selection import Selection, filter_findings, parse_codes
+from tests.support import write
 
 RULES = Path(paper_rules_path()).parent.parent  # the shipped rules/ folder
 # W202 (neighbour 9 of ball home 5 left out) and W302 (count 2 for a trace with no tie).

@@ -10,7 +10,6 @@ import json
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -22,8 +21,8 @@ from pygments.lexers import get_lexer_by_name, get_lexer_for_filename  # noqa: E
 from pygments.token import Error  # noqa: E402
 
 from etkb.lang.highlight import EtrLexer  # noqa: E402
+from tests.support import ROOT  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
 GRAMMAR = ROOT / "editors" / "vscode" / "syntaxes" / "etr.tmLanguage.json"
 
 

@@ -14,10 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from tests.support import DATA
+
 pytest.importorskip("pygls")
 
 NVIM = shutil.which("nvim")
-SCRIPT = Path(__file__).parent / "data" / "nvim_lsp.lua"
+SCRIPT = DATA / "nvim_lsp.lua"
 
 
 @pytest.mark.skipif(NVIM is None, reason="neovim is not installed")

@@ -16,10 +16,12 @@ from pathlib import Path
 
 import pytest
 
+from tests.support import ROOT
+
 yaml = pytest.importorskip("yaml")
 pytest.importorskip("pre_commit")
 
-HOOKS = Path(__file__).resolve().parent.parent / ".pre-commit-hooks.yaml"
+HOOKS = ROOT / ".pre-commit-hooks.yaml"
 CANONICAL = "row 1: robot 1 ball 2 -> Goal\n"
 
 
