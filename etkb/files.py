@@ -11,7 +11,7 @@ Three promises live here, so that every command keeps them the same way:
   new one, never a partial one. The target's permissions are kept.
 * **etkb never overwrites or deletes what it did not create.** Inside an
   :class:`OutputFolder` (every ``--out``), etkb keeps a list of the files it wrote,
-  ``.etkb-files.json``. It writes beside any other file without touching it, and
+  ``etkb-files.json``. It writes beside any other file without touching it, and
   refuses, with a message naming the file, to write over or delete a file that is
   not on that list.
 """
@@ -24,7 +24,7 @@ import json
 import os
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -32,12 +32,15 @@ from typing import IO, Any
 from .errors import OutputConflictError, UnreadableFileError
 from .rules import RULES_DIR
 
-__all__ = ["display_path", "read_bounded", "atomic_write", "atomic_open", "atomic_figure",
-           "OutputFolder",
-           "output_folder", "claim", "discard", "MANIFEST"]
+__all__ = ["display_path", "rule_files", "read_bounded", "atomic_write", "atomic_open",
+           "atomic_figure", "write_text_atomic", "OutputFolder", "output_folder", "claim",
+           "discard", "MANIFEST", "RULE_SUFFIX"]
 
-MANIFEST = ".etkb-files.json"
-"""The list of files etkb wrote in an output folder (relative paths, JSON)."""
+RULE_SUFFIX = ".etr"
+
+MANIFEST = "etkb-files.json"
+"""The list of files etkb wrote in an output folder (relative paths, JSON): the same
+file, in the same shape, as :class:`etkb.rcss.results.OutDir` keeps."""
 
 
 def display_path(path: str | Path) -> str:
@@ -56,6 +59,26 @@ def display_path(path: str | Path) -> str:
         if resolved.is_relative_to(root):
             return prefix + resolved.relative_to(root).as_posix()
     return str(path)
+
+
+def rule_files(paths: Iterable[str | Path]) -> list[str]:
+    """``paths`` with each folder replaced by the ``*.etr`` files under it, sorted.
+
+    Folders are searched recursively, skipping hidden ones (``.git``, ``.venv``);
+    files and ``-`` (standard input) are kept as given, in the order given.
+    """
+    out: list[str] = []
+    for path in paths:
+        p = Path(path)
+        if str(path) != "-" and p.is_dir():
+            found = []
+            for root, dirs, files in os.walk(p):
+                dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+                found += [os.path.join(root, f) for f in files if f.endswith(RULE_SUFFIX)]
+            out += sorted(found)
+        else:
+            out.append(str(path))
+    return out
 
 
 # -- reading ------------------------------------------------------------------------
@@ -193,6 +216,12 @@ def atomic_figure(figure: Any, path: str | Path, **options: Any) -> Path:
     return atomic_write(path, buffer.getvalue())
 
 
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` (UTF-8) so that ``path`` holds the old text or the new, never half
+    (:func:`atomic_write`)."""
+    atomic_write(path, text)
+
+
 def atomic_write(path: str | Path, data: str | bytes, *, encoding: str = "utf-8") -> Path:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_open`); returns ``path``."""
     if isinstance(data, bytes):
@@ -216,7 +245,7 @@ class OutputFolder:
     Used as a context manager around the run: while it is active, every
     :func:`atomic_write` under the folder, and every :func:`claim` (before a
     knowledge base is created, a figure saved), checks the target against the
-    folder's list of files etkb wrote there (``.etkb-files.json``): a file that
+    folder's list of files etkb wrote there (``etkb-files.json``): a file that
     exists and is not on the list is refused with :class:`OutputConflictError`,
     before a byte of it changes; one that is on the list, or new, is added to the
     list and written. :func:`discard` deletes only files on the list. Files etkb
@@ -326,7 +355,7 @@ class OutputFolder:
                 pass
 
     def _save(self) -> None:
-        text = json.dumps({"written_by": "etkb", "files": sorted(self._files or ())},
+        text = json.dumps({"format": "etkb-files", "files": sorted(self._files or ())},
                           indent=1) + "\n"
         with atomic_open(self.manifest, "w") as handle:
             handle.write(text)

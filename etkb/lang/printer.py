@@ -40,7 +40,7 @@ from .syntax import (
 )
 
 __all__ = ["Style", "STYLES", "format_trace", "format_count", "format_condition", "format_rule",
-           "format_entry", "format_rule_file", "collapse_blank_lines"]
+           "format_entry", "format_rule_file", "collapse_blank_lines", "canonical_text"]
 
 Style = Literal["paper", "plain"]
 STYLES: tuple[Style, ...] = ("paper", "plain")
@@ -148,3 +148,8 @@ def collapse_blank_lines(rule_file: RuleFile) -> RuleFile:
     while entries and isinstance(entries[-1], Blank):
         entries.pop()
     return RuleFile(tuple(entries) or (Blank(),), rule_file.path)
+
+
+def canonical_text(rule_file: RuleFile, style: Style = "paper") -> str:
+    """What ``etkb fmt`` writes: one space between parts, one blank line at most."""
+    return format_rule_file(collapse_blank_lines(rule_file), style)
