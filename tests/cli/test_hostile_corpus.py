@@ -243,7 +243,9 @@ def build_cases(root: Path) -> list[Case]:
                      ["decide", "--rules", path, "--robot", "1", "--ball", "12"],
                      ["kb", "diff", path, "--kb", good_kb],
                      ["match", "--rules", path, "--ticks", "3", "--out", special / "m"]):
-            add(f"special-{path.name}-{argv[0]}", argv, True)
+            # lint and fmt take folders (every *.etr under them): an empty one is no error
+            bad = not (path == folder and argv[0] in ("lint", "fmt"))
+            add(f"special-{path.name}-{argv[0]}", argv, bad)
     add("special-kb-is-a-fifo", ["kb", "stats", "--kb", fifo], True)
     add("special-kb-is-dev-zero", ["kb", "stats", "--kb", link], True)
 
