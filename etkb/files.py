@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .rules import RULES_DIR
 
-__all__ = ["display_path", "rule_files", "write_text_atomic", "RULE_SUFFIX"]
+__all__ = ["display_path", "openable_path", "rule_files", "write_text_atomic", "RULE_SUFFIX"]
 
 RULE_SUFFIX = ".etr"
 
@@ -30,6 +30,26 @@ def display_path(path: str | Path) -> str:
         if resolved.is_relative_to(root):
             return prefix + resolved.relative_to(root).as_posix()
     return str(path)
+
+
+def openable_path(shown: str | Path) -> str:
+    """A rule file's shown or stored path (:func:`display_path`) as one that opens here.
+
+    A path that exists from the working folder is kept; a shipped file (``rules/...``)
+    that does not is given as its installed file, relative to the working folder
+    when it lies under it; anything else as given.
+    """
+    text = str(shown)
+    if Path(text).exists() or not text.startswith("rules/"):
+        return text
+    installed = RULES_DIR / text[len("rules/"):]
+    if not installed.exists():
+        return text
+    resolved = installed.resolve()
+    try:
+        return resolved.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(resolved)
 
 
 def rule_files(paths: Iterable[str | Path]) -> list[str]:

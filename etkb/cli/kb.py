@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import click
 
 from . import cli
-from .options import F, errors, json_option, print_json
+from .options import F, errors, json_option, parse_homes, print_json, situation_options
 
 if TYPE_CHECKING:
     from ..engine.core import Decision
@@ -43,15 +43,7 @@ def _open(path: str, *, create: bool = False) -> KnowledgeBase:
 
 
 def _homes(values: tuple[str, ...]) -> tuple[int, ...]:
-    out = []
-    for v in values:
-        for part in v.replace(",", " ").split():
-            try:
-                out.append(int(part))
-            except ValueError:
-                raise click.BadParameter(f"must be home numbers, actual value: {part!r}",
-                                         param_hint="--occupied") from None
-    return tuple(out)
+    return parse_homes(values, "--occupied")
 
 
 @cli.group()
@@ -199,11 +191,7 @@ def _decide_options(f: F) -> F:
     f = click.option("--rules", "rules_path", type=click.Path(exists=True, dir_okay=False),
                      help="Decide from this rule file instead of a knowledge base.")(f)
     f = _kb_option(f)
-    f = click.option("--occupied", multiple=True,
-                     help="Occupied homes (repeat, or '6,7').")(f)
-    f = click.option("--ball", type=int, required=True, help="The ball's home.")(f)
-    f = click.option("--robot", type=int, required=True, help="The robot's home.")(f)
-    return f
+    return situation_options(f)
 
 
 def _show(d: Decision) -> str:
@@ -218,16 +206,43 @@ def _show(d: Decision) -> str:
     return f"{head}\n{d.explanation}"
 
 
+NO_MOVE = 3
+"""``etkb decide``'s exit status when there is no legal move (documented in its help)."""
+
+
+def _hint(robot: int, ball: int, occ: tuple[int, ...], kb_path: str, from_rules: bool) -> str:
+    situation = f"--robot {robot} --ball {ball}" + (
+        f" --occupied {','.join(map(str, occ))}" if occ else "")
+    if from_rules:
+        return ("to learn a rule for this situation, import the file into a knowledge base "
+                f"(`etkb kb import FILE`) and run `etkb decide {situation} --learn`")
+    kb = "" if kb_path == DEFAULT_KB else f" --kb {kb_path}"
+    return (f"`etkb decide {situation}{kb} --learn` learns a rule for this situation and "
+            "stores it in the knowledge base")
+
+
 @cli.command()
 @_decide_options
 @click.option("--learn", is_flag=True,
-              help="On a miss, learn a rule and store it in the knowledge base.")
+              help="On a miss, learn a rule, store it in the knowledge base and use it.")
 def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
            rules_path: str | None, as_json: bool, learn: bool) -> None:
-    """Where the robot goes now: the move, the rule that fired, and why."""
+    """Where the robot goes now: the move, the rule that fired, and why.
+
+    With --learn, a miss (no rule for the situation, or every listed home taken)
+    is learned there and then: the new rule is stored in the knowledge base and
+    announced with its id. In JSON, `tier` counts from 1 as the text does, `row` is
+    the rule's row number in its file, `kb_rule` its knowledge-base id, `learned`
+    the rule learned by this call (or null) and `hint` what to do about a miss.
+
+    Exit status: 0 when there is a move, 3 when there is no legal move (the text
+    and `hint` say how to learn one), 1 on an error, 2 on a usage error.
+    """
     from ..engine.core import Engine
 
     occ = _homes(occupied)
+    learned: dict[str, object] | None = None
+    not_learned: str | None = None
     with errors():
         if rules_path is not None:
             if learn:
@@ -237,14 +252,36 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
             with _open(kb_path) as base:
                 if learn:
                     from ..decide.learning import LearningDecider
+                    from ..lang.printer import format_rule
 
-                    d = LearningDecider(base).decide(robot, ball, occ)
+                    decider = LearningDecider(base)
+                    d = decider.decide(robot, ball, occ)
+                    event = decider.events[-1] if decider.events else None
+                    if event is not None and event.rule_id is not None:
+                        learned = {"kb_rule": event.rule_id, "kb": kb_path,
+                                   "rule": format_rule(base.get(event.rule_id).rule, "plain"),
+                                   "reason": event.reason, "detail": event.detail}
+                    elif event is not None:
+                        not_learned = event.detail
                 else:
                     d = Engine.from_kb(base).decide(robot, ball, occ)
+    hint = None
+    if not d.legal and not_learned is None:
+        hint = _hint(robot, ball, occ, kb_path, rules_path is not None)
     if as_json:
-        print_json(d.as_dict())
+        print_json({**d.as_dict(), "learned": learned, "not_learned": not_learned,
+                    "hint": hint})
     else:
+        if learned is not None:
+            click.echo(f"learned knowledge-base rule {learned['kb_rule']} and stored it in "
+                       f"{kb_path}: {learned['rule']} ({learned['detail']})")
+        elif not_learned is not None:
+            click.echo(f"nothing learned: {not_learned}")
         click.echo(_show(d))
+        if hint is not None:
+            click.echo(f"hint: {hint}")
+    if not d.legal:
+        raise SystemExit(NO_MOVE)
 
 
 @cli.command()

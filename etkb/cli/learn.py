@@ -18,9 +18,11 @@ from .options import (
     field_option,
     friendly,
     json_option,
+    parse_homes,
     progress_option,
     reporter,
     seed_option,
+    situation_options,
 )
 
 _CONFIGS = ("default", "paper", "glie-q-lambda", "glie-sarsa", "glie-sarsa-visits")
@@ -448,30 +450,40 @@ def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> Non
     s = summarise(compare_layouts(layouts, obstacles=tuple(range(1, max_obstacles + 1)),
                                   seed=seed))
     emit(s, as_json, f"{s['layouts']} layouts: optimal {s['optimal']} "
-                      f"({100 * s['optimal_share']:.1f}%), longer {s['longer']} (extra steps "
-                      f"{s['extra_steps_histogram']}), looping {s['loop']}, stuck {s['stuck']}")
+                      f"({100 * s['optimal_share']:.1f}%), longer {s['longer']} (extra steps: "
+                      f"{_histogram(s['extra_steps_histogram'])}), looping {s['loop']}, "
+                      f"stuck {s['stuck']}")
+
+
+def _histogram(counts: dict[Any, int]) -> str:
+    """``{1: 20, 2: 5}`` as ``1: 20 layouts, 2: 5 layouts``."""
+    return ", ".join(f"{k}: {v} layout{'s' * (v != 1)}" for k, v in counts.items()) or "none"
 
 
 @learn.command()
-@click.argument("robot", type=int)
-@click.argument("ball", type=int)
-@click.option("--occupied", "-o", type=int, multiple=True, help="An occupied home (repeatable).")
+@situation_options
 @field_option()
 @json_option
 @friendly
-def solve(robot: int, ball: int, occupied: tuple[int, ...], field: Any, as_json: bool) -> None:
-    """The trace for one situation, learned exactly under the given obstacles."""
+def solve(robot: int, ball: int, occupied: tuple[str, ...], field: Any, as_json: bool) -> None:
+    """The trace for one situation, learned exactly under the given obstacles.
+
+    For example `etkb learn solve --robot 1 --ball 12 --occupied 6,7`: the same
+    options as `etkb decide`.
+    """
     from ..lang.printer import format_trace
     from ..learner.mdp import check_learnable
     from ..learner.solve import learn_rule
 
     try:
-        rule = learn_rule(check_learnable(field), robot, ball, frozenset(occupied))
+        rule = learn_rule(check_learnable(field), robot, ball,
+                          frozenset(parse_homes(occupied, "--occupied")))
     except ValueError as err:
         raise click.ClickException(str(err)) from None
     s = {"trace": format_trace(rule.trace), "tier_values": list(rule.tier_values),
          "reaches_goal": rule.reaches_goal, "rollout": [list(x) for x in rule.rollout],
          "params": rule.params}
-    emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   values {list(rule.tier_values)}; "
+    values = ", ".join(f"{v:g}" for v in rule.tier_values)
+    emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   tier values {values}; "
                       f"rollout {' '.join(f'{r}/{b}' for r, b in rule.rollout)}"
                       f"{'' if rule.reaches_goal else '  (does not reach the goal)'}")

@@ -115,8 +115,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
             why = e["reason"]
             if e.get("loop"):
                 why += " of robot/ball " + " ".join(f"{r}/{b}" for r, b in e["loop"])
+            occupied = " ".join(map(str, e["occupied"])) or "none"
             click.echo(f"  miss ({why}) robot {e['robot']} ball {e['ball']} occupied "
-                       f"{e['occupied'] or 'none'}: {e['outcome']}: {what}")
+                       f"{occupied}: {e['outcome']}: {what}")
     click.echo(f"replay: {paths['replay']}")
     click.echo(f"log:    {paths['log']}")
     click.echo(f"still:  {paths['picture']} (tick {telling_tick(run.log)})")

@@ -21,10 +21,32 @@ from typing import Any, TypeVar
 
 import click
 
-__all__ = ["F", "json_option", "seed_option", "quiet_option", "progress_option", "out_option",
+__all__ = ["F", "situation_options", "parse_homes", "json_option", "seed_option", "quiet_option",
+           "progress_option", "out_option",
            "friendly", "errors", "print_json", "emit", "ClickReporter", "reporter"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def parse_homes(values: tuple[str, ...], option: str = "--occupied") -> tuple[int, ...]:
+    """Home numbers from a repeated option, each value one home or several (``6,7``)."""
+    out = []
+    for value in values:
+        for part in str(value).replace(",", " ").split():
+            try:
+                out.append(int(part))
+            except ValueError:
+                raise click.BadParameter(f"must be home numbers, actual value: {part!r}",
+                                         param_hint=option) from None
+    return tuple(out)
+
+
+def situation_options(f: F) -> F:
+    """``--robot``, ``--ball`` and ``--occupied``: one situation, the same on every command."""
+    f = click.option("--occupied", multiple=True, metavar="HOMES",
+                     help="Occupied homes: repeat the option, or give '6,7'.")(f)
+    f = click.option("--ball", type=int, required=True, help="The ball's home.")(f)
+    return click.option("--robot", type=int, required=True, help="The robot's home.")(f)
 
 
 def json_option(f: F) -> F:

@@ -35,7 +35,7 @@ class Why:
             lines.append(f"from: knowledge-base rule {s.id}, {where}"
                          f" (added {s.source.created_at})")
             if s.source.kind == "learned" and s.source.params:
-                params = ", ".join(f"{k} {v}" for k, v in sorted(s.source.params.items()))
+                params = _plain(s.source.params)
                 lines.append(f"learning run: {params}")
             if s.q_values is not None:
                 tiers = s.rule.trace.ranked()
@@ -64,6 +64,20 @@ class Why:
         out["others"] = [{"kb_id": o.id, "text": format_rule(o.rule, "plain")}
                          for o in self.others]
         return out
+
+
+def _plain(value: Any, top: bool = True) -> str:
+    """A learning run's parameters as words (``gamma 1; occupied none; rewards: away
+    -100, goal 0``), never a Python repr."""
+    if isinstance(value, dict):
+        parts = [f"{k}: {_plain(v, False)}" if isinstance(v, dict) else f"{k} {_plain(v, False)}"
+                 for k, v in sorted(value.items())]
+        return ("; " if top else ", ").join(parts)
+    if isinstance(value, (list, tuple)):
+        return " ".join(_plain(v, False) for v in value) or "none"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
 
 
 def explain(kb: KnowledgeBase, robot: int, ball: int, occupied: Iterable[int] = ()) -> Why:

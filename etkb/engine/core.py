@@ -53,7 +53,7 @@ from typing import Literal
 import numpy as np
 
 from ..field import DEFAULT_FIELD, Field
-from ..files import display_path
+from ..files import display_path, openable_path
 from ..kb.store import KnowledgeBase
 from ..lang.parser import load_rule_file
 from ..lang.printer import format_condition, format_trace
@@ -132,16 +132,23 @@ class Decision:
         return _explain(self)
 
     def as_dict(self) -> dict[str, object]:
-        """A JSON-ready summary (the CLI's ``--json``)."""
+        """A JSON-ready summary (the CLI's ``--json``).
+
+        ``tier`` counts from 1, as the explanation does (the attribute counts from 0);
+        ``row`` is the rule's row number in its file (null for a rule written
+        ``rule:``, as learned rules are), ``kb_rule`` its knowledge-base id (null
+        outside a knowledge base); ``file`` is a path that opens from here.
+        """
         file, line = self.source if self.source else (None, None)
         return {
             "robot": self.robot, "ball": self.ball, "legal": self.legal,
             "robot_to": self.robot_to, "ball_to": self.ball_to, "goal": self.goal,
             "scores": self.scores,
-            "move": self.move, "rule_id": self.rule_id, "kb_rule": self.ref,
+            "move": self.move, "row": self.rule_id, "kb_rule": self.ref,
             "condition": None if self.rule is None else format_condition(self.rule.condition),
             "trace": None if self.rule is None else format_trace(self.rule.trace, "plain"),
-            "file": file, "line": line, "tier": self.tier, "skipped": list(self.skipped),
+            "file": None if file is None else openable_path(display_path(file)), "line": line,
+            "tier": None if self.tier is None else self.tier + 1, "skipped": list(self.skipped),
             "explanation": self.explanation,
         }
 
@@ -161,7 +168,7 @@ def _explain(d: Decision) -> str:
     where = ""
     if d.source and d.source[0] is not None:
 
-        shown = display_path(d.source[0])
+        shown = openable_path(display_path(d.source[0]))
         where = f" ({shown}:{d.source[1]})" if d.source[1] else f" ({shown})"
     elif d.ref is not None:
         where = f" (knowledge-base rule {d.ref})"

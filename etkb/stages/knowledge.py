@@ -130,7 +130,9 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
             diff = kb.diff(rf)
             learned_cmp = {"agree": len(kb.exploded()) - len(diff.changed) - len(diff.removed),
                            "differ": len(diff.changed), "new": len(diff.added)}
-            progress.say(f"{learned_file.name}: {learned_cmp}")
+            progress.say(f"{learned_file.name} against the tables: {learned_cmp['agree']} "
+                         f"conditions agree, {learned_cmp['differ']} differ, "
+                         f"{learned_cmp['new']} are new")
 
         # 3. Learning on a miss: the conditions the tables lack.
         decider = LearningDecider(kb)

@@ -29,7 +29,9 @@ def test_init_with_the_paper_then_decide_row_3(run):
 def test_decide_json_gives_the_move_and_the_rule(run):
     run("kb", "init", "--paper")
     data = json.loads(run("decide", "--robot", "2", "--ball", "6", "--json").output)
-    assert (data["ball_to"], data["robot_to"], data["rule_id"], data["move"]) == (2, 6, 19, "joint")
+    assert (data["ball_to"], data["robot_to"], data["row"], data["move"]) == (2, 6, 19, "joint")
+    assert data["tier"] == 1 and "tier 1:" in data["explanation"]  # one numbering
+    assert data["learned"] is None and data["hint"] is None
 
 
 def test_decide_from_a_rule_file_without_a_kb(run):
@@ -40,8 +42,14 @@ def test_decide_from_a_rule_file_without_a_kb(run):
 
 def test_decide_with_learn_stores_the_rule_and_explain_shows_its_values(run):
     run("kb", "init", "--paper")
-    assert run("decide", "--robot", "1", "--ball", "16").output.startswith("no legal move")
-    assert run("decide", "--robot", "1", "--ball", "16", "--learn").output.startswith("move")
+    miss = run("decide", "--robot", "1", "--ball", "16")
+    assert miss.exit_code == 3 and miss.output.startswith("no legal move")
+    assert "hint: `etkb decide --robot 1 --ball 16 --learn` learns a rule" in miss.output
+    learned = run("decide", "--robot", "1", "--ball", "16", "--learn")
+    assert learned.exit_code == 0
+    assert learned.output.startswith("learned knowledge-base rule 212 and stored it in "
+                                     "etkb.sqlite: rule: robot 1 ball 16 -> ")
+    assert "\nmove the robot to " in learned.output
     why = run("explain", "--robot", "1", "--ball", "16").output
     assert "learned by value-iteration" in why and "values behind each tier" in why
     stats = json.loads(run("kb", "stats", "--json").output)

@@ -58,9 +58,9 @@ def test_cli_figure3_and_figure4_write_csv_and_png(tmp_path):
 
 def test_cli_solve_prints_the_trace_and_refuses_bad_homes():
     runner = CliRunner()
-    r = runner.invoke(cli, ["learn", "solve", "1", "12", "--json"])
+    r = runner.invoke(cli, ["learn", "solve", "--robot", "1", "--ball", "12", "--json"])
     assert r.exit_code == 0 and json.loads(r.output)["trace"] == "<u>6-2</u>-5"
-    r = runner.invoke(cli, ["learn", "solve", "1", "1"])
+    r = runner.invoke(cli, ["learn", "solve", "--robot", "1", "--ball", "1"])
     assert r.exit_code != 0 and "robot and ball must be on different homes" in r.output
     assert "Traceback" not in r.output
 
