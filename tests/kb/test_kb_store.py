@@ -193,7 +193,7 @@ def test_explain_shows_rule_source_and_values(kb):
     kb.add_rule(parse_rule("rule: robot 1 ball 12 occupied 6 -> 2-5"), algorithm="value-iteration",
                 params={"gamma": 1.0}, q_values=[-3.0, -4.0])
     why = explain(kb, 1, 12, occupied=[6]).text()
-    assert "learned by value-iteration" in why and "gamma 1.0" in why
+    assert "learned by value-iteration" in why and "learning run: gamma 1\n" in why
     assert "tier 1 (2): -3; tier 2 (5): -4" in why
     assert "also for this robot and ball" in why and "row 3" in why
     assert "not recorded" in explain(kb, 1, 12).text()
