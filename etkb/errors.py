@@ -12,8 +12,9 @@ class EtkbError(Exception):
 class RuleSyntaxError(EtkbError, ValueError):
     """A rule file or trace that does not parse.
 
-    ``str()`` gives ``path:line:col: message`` followed by the source line and a
-    caret under the offending column.
+    ``str()`` gives ``path:line:col: CODE message`` followed by the source line and
+    a caret under the offending column; ``code`` is the linter's for the problem
+    (``E001`` syntax, ``E002`` not UTF-8 text), so every command names it alike.
     """
 
     def __init__(
@@ -25,8 +26,10 @@ class RuleSyntaxError(EtkbError, ValueError):
         column: int = 1,
         source_line: str = "",
         expected: tuple[str, ...] = (),
+        code: str = "E001",
     ) -> None:
         self.message = message
+        self.code = code
         self.path = path
         self.line = line
         self.column = column
@@ -48,7 +51,7 @@ class RuleSyntaxError(EtkbError, ValueError):
         return f"    {prefix}{window}{suffix}\n    {' ' * (len(prefix) + col - start)}^"
 
     def __str__(self) -> str:
-        head = f"{self.location()}: {self.message}"
+        head = f"{self.location()}: {self.code} {self.message}"
         return f"{head}\n{self.context()}" if self.source_line else head
 
 

@@ -43,9 +43,10 @@ def _read(path: str) -> str:
         raise click.ClickException(f"{path}: cannot read the file: {err.strerror or err}") from None
     try:
         return data.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise click.ClickException(
-            f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+    except UnicodeDecodeError:
+        from ..lang.lint import lint_bytes
+
+        raise click.ClickException(lint_bytes(data, path)[0].format()) from None  # E002
 
 
 def _parse(path: str) -> RuleFile:
@@ -184,11 +185,13 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
     for path in rule_files(paths):
         shown = (stdin_filename or "-") if path == "-" else path
         if path == "-":
+            data = _read_stdin()
             try:
-                text = _read_stdin().decode("utf-8")
-            except UnicodeDecodeError as err:
-                raise click.ClickException(
-                    f"{shown}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+                text = data.decode("utf-8")
+            except UnicodeDecodeError:
+                from ..lang.lint import lint_bytes
+
+                raise click.ClickException(lint_bytes(data, shown)[0].format()) from None
         else:
             text = _read(path)
         try:

@@ -435,7 +435,7 @@ class KnowledgeBase:
         more = (f" (and {len(found) - 1} more; `etkb lint {path}` lists every one)"
                 if len(found) > 1 else "")
         lines = text.split("\n")
-        raise RuleSyntaxError(f"{first.code} {first.message}{more}", path=str(path),
+        raise RuleSyntaxError(f"{first.message}{more}", path=str(path), code=first.code,
                               line=first.line, column=first.column,
                               source_line=lines[first.line - 1] if first.line <= len(lines)
                               else "")

@@ -326,7 +326,15 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
     if text.endswith("\n"):
         text = text[:-1]
     _check_line_lengths(text, path)
-    entries = _run("start", text, path)
+    try:
+        entries = _run("start", text, path)
+    except RuleSyntaxError as err:
+        # A file's last line ends where the input does: say what the reader sees, in
+        # the words `etkb lint` uses for the same line.
+        message = err.message.replace("end of input", "end of line")
+        message = message.replace("end of line, end of line", "end of line")
+        raise RuleSyntaxError(message, path=err.path, line=err.line, column=err.column,
+                              source_line=err.source_line, expected=err.expected) from None
     return RuleFile(tuple(entries), path)
 
 
@@ -337,5 +345,5 @@ def load_rule_file(path: str | Path) -> RuleFile:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
         raise RuleSyntaxError(f"not UTF-8 text ({err.reason} at byte {err.start})",
-                              path=str(p)) from None
+                              path=str(p), code="E002") from None
     return parse_rule_file(text, path=str(p))

@@ -173,6 +173,13 @@ def test_kb_import_reports_the_linters_code_and_words(runner, tmp_path):
     line = f"{path}:1:16: E001 unexpected end of line; expected a number"
     assert line in linted.output and line in imported.output
     assert "Traceback" not in imported.output
+    for command in (["fmt", path], ["show", path],
+                    ["decide", "--robot", "1", "--ball", "2", "--rules", path]):
+        result = runner.invoke(cli, command)
+        assert result.exit_code == 1 and line in result.output, command
+    binary = write(tmp_path, b"row 1: robot \xff\n", "binary.etr")
+    assert f"{binary}:1:14: E002 not UTF-8 text" in runner.invoke(cli, ["lint", binary]).output
+    assert f"{binary}:1:14: E002 not UTF-8 text" in runner.invoke(cli, ["show", binary]).output
 
 
 def test_the_language_server_filters_as_lint_does(tmp_path):
