@@ -3,7 +3,8 @@
 rcssserver is on no package registry: ``make rcssserver RCSS_TARBALL=...`` builds
 it from the upstream release tarball into ``.cache/rcssserver/build/`` (see
 ``docs/rcss.md``). :func:`find_server` looks, in order, at an explicit path, the
-``ETKB_RCSSSERVER`` environment variable, that cache, and ``PATH``.
+``ETKB_RCSSSERVER`` environment variable, that cache, the user's shared build cache
+(:func:`user_cache`) and ``PATH``.
 
 :class:`LocalServer` runs it in synch mode with the trainer on, half time off,
 logging off and noise on or off, in a private temporary folder that it also gives
@@ -23,11 +24,23 @@ import time
 from pathlib import Path
 
 __all__ = ["find_server", "server_options", "LocalServer", "ServerNotFound", "NOISE_OFF",
-           "private_network"]
+           "private_network", "user_cache"]
 
 _REPO = Path(__file__).resolve().parents[2]
 CACHED = _REPO / ".cache" / "rcssserver" / "build" / "rcssserver"
 """Where ``make rcssserver`` puts the binary (in a source checkout)."""
+
+
+def user_cache() -> Path:
+    """A build folder shared by every checkout of one user (``$XDG_CACHE_HOME/etkb``).
+
+    The live tests build the server there, once per machine and user, when no
+    checkout has one: ``make rcssserver RCSS_CACHE=...`` with a lock held, so that
+    test runs in several checkouts at once wait for one build instead of each
+    compiling their own.
+    """
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "etkb" / "rcssserver-19.0.0"
 
 NOISE_OFF = {
     "server::ball_rand": "0", "server::player_rand": "0", "server::kick_rand": "0",
@@ -46,13 +59,14 @@ def find_server(explicit: str | Path | None = None) -> Path:
     tried = []
     for candidate, where in ((explicit, "--server"),
                              (os.environ.get("ETKB_RCSSSERVER"), "ETKB_RCSSSERVER"),
-                             (CACHED, "the build cache")):
+                             (CACHED, "the build cache"),
+                             (user_cache() / "build" / "rcssserver", "the user's build cache")):
         if candidate:
             p = Path(candidate)
             if p.is_file() and os.access(p, os.X_OK):
                 return p
             tried.append(f"{p} ({where})")
-            if where != "the build cache":
+            if where in ("--server", "ETKB_RCSSSERVER"):
                 raise ServerNotFound(f"no executable rcssserver at {p} (from {where})")
     found = shutil.which("rcssserver")
     if found:

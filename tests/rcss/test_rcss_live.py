@@ -7,12 +7,14 @@ episode bounded by cycles and by a wall-clock limit, the whole run by a timeout.
 
 They skip only where the server's tarball or ``unshare`` is missing, and fail
 instead where CI says they must run (``ETKB_LIVE_REQUIRED=1``). Where the tarball
-is there but the server is not built yet, the first test builds it
-(``make rcssserver``, a few minutes).
+is there but no server is built, the first test builds one into the user's shared
+cache (``make rcssserver RCSS_CACHE=...``, a few minutes, once per machine and user,
+under a lock so that checkouts testing at the same time share the one build).
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import shutil
@@ -22,7 +24,7 @@ import sys
 import pytest
 from transcripts import ROOT, TARBALL
 
-from etkb.rcss.server import ServerNotFound, find_server, private_network
+from etkb.rcss.server import ServerNotFound, find_server, private_network, user_cache
 
 REQUIRED = os.environ.get("ETKB_LIVE_REQUIRED") == "1"
 
@@ -46,9 +48,20 @@ def server_binary():
     try:
         return find_server()
     except ServerNotFound:
-        subprocess.run(["make", "rcssserver", f"RCSS_TARBALL={TARBALL}"], cwd=ROOT, check=True,
-                       stdin=subprocess.DEVNULL, timeout=1800)
-        return find_server()
+        pass
+    # One build per machine and user, however many checkouts run their tests at once:
+    # the first takes the lock and builds into the shared cache, the others wait.
+    cache = user_cache()
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    with open(cache.parent / "rcssserver-build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            return find_server()
+        except ServerNotFound:
+            subprocess.run(["make", "rcssserver", f"RCSS_TARBALL={TARBALL}",
+                            f"RCSS_CACHE={cache}"], cwd=ROOT, check=True,
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, timeout=1800)
+            return find_server()
 
 
 def _play(tmp_path, binary, *args: str, timeout: float = 600) -> dict:
