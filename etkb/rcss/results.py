@@ -183,8 +183,9 @@ def results_markdown(run: RunResult) -> str:
         f"{s['loops']} loops, "
         f"{s['fallback_cycles']} cycles of the safe move while learning); rules learned "
         f"before kick-off {s['learned_before_kickoff']}, during play {s['learned']}. "
-        f"Server error replies: {s['server_errors']}. Client work per cycle: median "
-        f"{s['cycle_us_median']} us, 99th percentile {s['cycle_us_p99']} us.", "",
+        f"Server error replies: {s['server_errors']}. Client work per cycle (after "
+        f"parsing): median {_us(s['cycle_us_median'])}, 99th percentile "
+        f"{_us(s['cycle_us_p99'])}.", "",
         "| episode | ending | cycles | decisions | hits | misses | start ball | start player |",
         "| ---: | --- | ---: | ---: | ---: | ---: | --- | --- |",
     ]
@@ -192,6 +193,10 @@ def results_markdown(run: RunResult) -> str:
         lines.append(f"| {e.episode + 1} | {e.ending} | {e.cycles} | {e.decisions} | {e.hits} "
                      f"| {e.misses} | {e.start['ball']} | {e.start['player']} |")
     return "\n".join(lines) + "\n"
+
+
+def _us(value: float | None) -> str:
+    return "-" if value is None else f"{value:.0f} us"
 
 
 def write_episode(out: OutDir, result: EpisodeResult, records: list[dict[str, Any]], *,

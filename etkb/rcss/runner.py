@@ -153,7 +153,7 @@ class RunResult:
             "warmup_s": round(self.warmup_seconds, 3),
             "first_decision_ms": (None if self.first_decision_ms is None
                                   else round(self.first_decision_ms, 3)),
-            "cycle_us_median": _median(cyc), "cycle_us_p99": _pct(cyc, 0.99),
+            "cycle_us_median": _round(_median(cyc)), "cycle_us_p99": _pct(cyc, 0.99),
             "rivals_ended": self.rivals_ended,
         }
 
@@ -178,6 +178,10 @@ def _median(xs: list[float] | list[int]) -> float | None:
         return None
     m = len(xs) // 2
     return float(xs[m]) if len(xs) % 2 else (xs[m - 1] + xs[m]) / 2
+
+
+def _round(x: float | None) -> float | None:
+    return None if x is None else round(x, 1)
 
 
 def _pct(xs: list[float], q: float) -> float | None:
