@@ -111,7 +111,8 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
         click.echo(f"knowledge base: {r.hits} hits, {r.misses} misses ({r.loops} of them "
                    f"loops); grew from {run.kb_rules_before} to {run.kb_rules_after} rules")
         for e in run.learned:
-            what = e["rule"] or e["detail"]
+            what = (f"knowledge-base rule {e['rule_id']}: {e['rule']}" if e["rule"]
+                    else e["detail"])
             why = e["reason"]
             if e.get("loop"):
                 why += " of robot/ball " + " ".join(f"{r}/{b}" for r, b in e["loop"])
