@@ -330,7 +330,15 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
     if text.endswith("\n"):
         text = text[:-1]
     _check_line_lengths(text, path)
-    entries = _run("start", text, path)
+    try:
+        entries = _run("start", text, path)
+    except RuleSyntaxError as err:
+        # A file's last line ends where the input does: say what the reader sees, in
+        # the words `etkb lint` uses for the same line.
+        message = err.message.replace("end of input", "end of line")
+        message = message.replace("end of line, end of line", "end of line")
+        raise RuleSyntaxError(message, path=err.path, line=err.line, column=err.column,
+                              source_line=err.source_line, expected=err.expected) from None
     return RuleFile(tuple(entries), path)
 
 
@@ -352,7 +360,7 @@ def decode_rule_bytes(data: bytes, path: str | None = None) -> str:
         line = data.count(b"\n", 0, err.start) + 1
         column = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
         raise RuleSyntaxError(f"not UTF-8 text ({err.reason} at byte {err.start})",
-                              path=path, line=line, column=column) from None
+                              path=path, line=line, column=column, code="E002") from None
     return text[1:] if text.startswith("\ufeff") else text
 
 
