@@ -160,7 +160,7 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for n, c in curves.items():
-        line, = ax.plot(x, c.mean(axis=0), lw=1.3, label=f"{n} steps")
+        line, = ax.plot(x, c.mean(axis=0), lw=1.3, label=f"{n} step{'s' * (n != 1)}")
         ax.fill_between(x, c.min(axis=0), c.max(axis=0), color=line.get_color(), alpha=0.15)
     ax.set_xlabel("episodes")
     ax.set_ylabel("% optimal (greedy policy vs Q*)")
@@ -168,7 +168,8 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
                  f"{' decaying' if config.epsilon_decay else ''}, {len(seeds)} seeds")
     ax.set_ylim(0, 101)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(loc="lower right", title="line: mean; band: min-max over seeds",
+              title_fontsize="small")
     fig.tight_layout()
     fig.savefig(out / f"{name}.png", dpi=120)
     plt.close(fig)

@@ -105,6 +105,20 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
         "learned_table_traces_equal_exact": f"{same}/{len(exact)}",
         "agreement": comparison.headline(),
         "obstacles": layouts,
+        "figures": [
+            {"file": "figure3.png",
+             "caption": f"Figure 3: cumulative episodes against cumulative steps, the paper's "
+                        f"set-up (SARSA(λ), ε = α = 0.1, 4 steps), {episodes:,} episodes, "
+                        f"seed {seed}"},
+            {"file": "figure4_paper.png",
+             "caption": f"Figure 4, the paper's set-up: % of states whose greedy action is "
+                        f"optimal against episodes, for 1-5 steps; mean of {len(seeds)} seeds, "
+                        "band min-max"},
+            {"file": "figure4_glie-q-lambda.png",
+             "caption": f"Figure 4 with GLIE Watkins Q(λ) (ε = 1/(1 + episode/1000), α = 1): "
+                        f"% optimal against episodes, for 1-5 steps; mean of {len(seeds)} "
+                        "seeds, band min-max"},
+        ],
         "artefacts": {"figure3_png": "figure3.png", "figure3_csv": "figure3.csv",
                       "figure4_paper_png": "figure4_paper.png",
                       "figure4_glie_png": "figure4_glie-q-lambda.png",

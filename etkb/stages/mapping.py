@@ -77,7 +77,15 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     ]
     return {
         "headline": headline,
-        "figures": ["figure6.png", "camera_frame.png"],
+        "figures": [
+            {"file": "figure6.png",
+             "caption": f"Figure 6: adjusted Rand index of each clustering method against the "
+                        f"number of must-link/cannot-link queries ({where}; mean ± one standard "
+                        "deviation over seeds)"},
+            {"file": "camera_frame.png",
+             "caption": "An uncalibrated camera frame: share of positions each method maps to "
+                        "their true place home"},
+        ],
         "artefacts": ["figure6.png", "figure6.csv", "figure6_scores.csv",
                       "camera_frame.png", "camera_frame.csv"],
         "ari": {m: round(by_q[top][0], 4) for m, by_q in ari.items()},

@@ -101,7 +101,10 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
             "paper": ""})
     return {
         "headline": headline,
-        "figures": ["figure5.png"],
+        "figures": [{"file": "figure5.png",
+                     "caption": f"Figure 5: one tick of the demonstration match (seed {seed}, "
+                                f"{DEMO_SCENARIO} line-up): place homes, occupancy and each "
+                                "robot's decision"}],
         "artefacts": ["replay.html", "match.json", "comparison.md", "comparison.json", "kb.sqlite"],
         "goal_rates": rates,
         "demo": {"goals": r.goals, "attacks": r.attacks, "hits": r.hits, "misses": r.misses,

@@ -10,7 +10,6 @@ results of this run; none is typed in.
 
 from __future__ import annotations
 
-import html
 import json
 import shutil
 import time
@@ -21,6 +20,7 @@ from typing import Any
 
 from ..progress import SILENT, Reporter
 from . import knowledge, language, learning, mapping, match
+from .report import report_html, report_markdown, report_model
 
 __all__ = ["Stage", "STAGES", "run_pipeline", "write_report", "write_results_doc"]
 
@@ -89,134 +89,12 @@ def run_pipeline(
 # -- the report ---------------------------------------------------------------
 
 
-def _headline(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """``result["headline"]`` rows, or else one row per scalar the stage returned."""
-    if "headline" in result:
-        return [r for r in result["headline"] if isinstance(r, dict)]
-    return [{"what": k.replace("_", " "), "ours": v, "paper": ""}
-            for k, v in result.items()
-            if isinstance(v, (int, float, str, bool)) and not _is_file(v)]
-
-
-def _is_file(value: object) -> bool:
-    return (isinstance(value, str) and "." in value[-6:] and " " not in value
-            and not value.startswith("/"))
-
-
-def _all_paths(value: object) -> list[str]:
-    if isinstance(value, dict):
-        return [p for v in value.values() for p in _all_paths(v)]
-    if isinstance(value, (list, tuple)):
-        return [p for v in value for p in _all_paths(v)]
-    return [str(value)] if isinstance(value, (str, Path)) and _is_file(str(value)) else []
-
-
-def _files(result: dict[str, Any], key: str) -> list[str]:
-    """The stage's figures (``key="figures"``) or other artefacts, as paths under its folder."""
-    if key in result:
-        value = result[key]
-        return [str(p) for p in (value.values() if isinstance(value, dict) else value)]
-    found = list(dict.fromkeys(_all_paths(result)))
-    pngs = [p for p in found if p.endswith(".png")]
-    return pngs if key == "figures" else [p for p in found if p not in pngs]
-
-
-def _title(summary: dict[str, Any]) -> str:
-    return (f"etkb: the paper, reproduced (seed {summary['seed']}"
-            f"{', quick run' if summary['quick'] else ''})")
-
-
-def _rows(result: dict[str, Any]) -> list[tuple[str, str, str]]:
-    return [tuple(str(r.get(k, "")) for k in ("what", "ours", "paper"))  # type: ignore[misc]
-            for r in _headline(result)]
-
-
-def _glance(summary: dict[str, Any], stages: Sequence[Stage]) -> list[tuple[str, str, str]]:
-    """The headline rows each stage marks for the summary at the top of the report."""
-    rows: list[tuple[str, str, str]] = []
-    for stage in stages:
-        result = summary["stages"].get(stage.key)
-        if result is not None and stage.glance:
-            rows += [r for r in _rows(result) if any(g in r[0] for g in stage.glance)]
-    return rows
-
-
-def _markdown(summary: dict[str, Any], stages: Sequence[Stage], prefix: str,
-              artefacts: bool) -> str:
-    md: list[str] = [f"# {_title(summary)}", ""]
-    glance = _glance(summary, stages)
-    if glance:
-        md += ["## At a glance", "", "| what | etkb (this run) | the paper |",
-               "| --- | --- | --- |"]
-        md += [f"| {what} | {ours} | {paper} |" for what, ours, paper in glance]
-        md.append("")
-    for stage in stages:
-        result = summary["stages"].get(stage.key)
-        if result is None:
-            continue
-        md += [f"## {stage.title}", ""]
-        rows = _rows(result)
-        if rows:
-            md += ["| what | etkb (this run) | the paper |", "| --- | --- | --- |"]
-            md += [f"| {what} | {ours} | {paper} |" for what, ours, paper in rows]
-            md.append("")
-        for fig in _files(result, "figures"):
-            md += [f"![{fig}]({prefix}{stage.key}/{fig})", ""]
-        links = _files(result, "artefacts")
-        if artefacts and links:
-            md += ["Artefacts: " + ", ".join(f"[{a}]({prefix}{stage.key}/{a})" for a in links), ""]
-        md += [f"_{summary['seconds'].get(stage.key, 0):.1f} s_", ""]
-    return "\n".join(md)
-
-
-def _html(summary: dict[str, Any], stages: Sequence[Stage]) -> str:
-    e = html.escape
-    body: list[str] = []
-    glance = _glance(summary, stages)
-    if glance:
-        body.append("<section><h2>At a glance</h2><table><tr><th>what</th>"
-                    "<th>etkb (this run)</th><th>the paper</th></tr>")
-        body += ["<tr>" + "".join(f"<td>{e(x)}</td>" for x in row) + "</tr>" for row in glance]
-        body.append("</table></section>")
-    for stage in stages:
-        result = summary["stages"].get(stage.key)
-        if result is None:
-            continue
-        body.append(f"<section><h2>{e(stage.title)}</h2>")
-        rows = _rows(result)
-        if rows:
-            body.append("<table><tr><th>what</th><th>etkb (this run)</th><th>the paper</th></tr>")
-            body += ["<tr>" + "".join(f"<td>{e(x)}</td>" for x in row) + "</tr>" for row in rows]
-            body.append("</table>")
-        for fig in _files(result, "figures"):
-            path = e(f"{stage.key}/{fig}")
-            body.append(f'<figure><img src="{path}" alt="{e(fig)}"><figcaption>{e(fig)}'
-                        "</figcaption></figure>")
-        links = _files(result, "artefacts")
-        if links:
-            body.append("<p>Artefacts: " + ", ".join(
-                f'<a href="{e(stage.key + "/" + a)}">{e(a)}</a>' for a in links) + "</p>")
-        body.append(f"<p><small>{summary['seconds'].get(stage.key, 0):.1f} s</small></p>")
-        body.append("</section>")
-    return (
-        "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
-        f"<title>{e(_title(summary))}</title><style>"
-        "body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;"
-        "text-align:left}th{background:#eee}img{max-width:100%;border:1px solid #ddd}"
-        "figure{margin:1em 0}</style></head><body>"
-        f"<h1>{e(_title(summary))}</h1>"
-        "<p>Every number below was computed in this run. "
-        "<a href='results.json'>results.json</a> · <a href='report.md'>report.md</a></p>"
-        + "".join(body) + "</body></html>\n"
-    )
-
-
 def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] = STAGES) -> Path:
     """Write ``report.md`` and ``index.html`` from a pipeline summary; returns the HTML path."""
-    (out / "report.md").write_text(_markdown(summary, stages, "", artefacts=True))
+    report = report_model(summary, stages)
+    (out / "report.md").write_text(report_markdown(report), encoding="utf-8")
     page = out / "index.html"
-    page.write_text(_html(summary, stages))
+    page.write_text(report_html(report), encoding="utf-8")
     return page
 
 
@@ -228,18 +106,16 @@ def write_results_doc(out: Path, summary: dict[str, Any], doc: Path,
     docs/results.md``): the figures are copied next to the page, so it reads on a
     forge without the output folder.
     """
-    figures = doc.parent / doc.stem
-    for stage in stages:
-        result = summary["stages"].get(stage.key)
-        for fig in _files(result, "figures") if result else []:
-            target = figures / stage.key / fig
+    report = report_model(summary, stages, prefix=f"{doc.stem}/")
+    for section, stage in zip(report.sections, (s for s in stages if s.key in summary["stages"]),
+                              strict=True):
+        for figure in section.figures:
+            target = doc.parent / figure.path
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(out / stage.key / fig, target)
+            shutil.copyfile(out / stage.key / Path(figure.path).name, target)
     command = "etkb reproduce --out out --seed {seed}{quick} --results-doc {doc}".format(
         seed=summary["seed"], quick=" --quick" if summary["quick"] else "", doc=doc.as_posix())
-    text = _markdown(summary, stages, f"{doc.stem}/", artefacts=False)
-    head, _, rest = text.partition("\n")
-    doc.write_text(f"{head}\n\nGenerated by `{command}`; do not edit by hand. Every number "
-                   "was computed in that run; the artefacts are in its output folder.\n"
-                   f"{rest}\n")
+    note = (f"Generated by `{command}`; do not edit by hand. Every number was computed in "
+            "that run; the artefacts are in its output folder.")
+    doc.write_text(report_markdown(report, artefacts=False, note=note), encoding="utf-8")
     return doc

@@ -35,16 +35,21 @@ def test_the_page_loads_nothing_from_the_network(replay):
 def test_the_page_embeds_the_whole_log(replay):
     paths, run = replay
     page = paths["replay"].read_text()
-    data = re.search(r"<script id='match-log' type='application/json'>(.*?)</script>", page,
+    data = re.search(r'<script id="match-log" type="application/json">(.*?)</script>', page,
                      re.S).group(1)
-    assert json.loads(data.replace("<\\/", "</")) == json.loads(paths["log"].read_text())
+    assert json.loads(data) == json.loads(paths["log"].read_text())
     assert json.loads(paths["log"].read_text()) == json.loads(json.dumps(run.log))
 
 
-def test_text_that_would_close_the_script_is_escaped():
-    log = {"header": {"seed": 0, "deciders": []}, "ticks": [{"events": ["</script><b>"]}]}
-    page = replay_html(log)
-    assert "</script><b>" not in page
+@pytest.mark.parametrize("hostile", ["</script><b>", "<!--<script>", "a\u2028b\u2029c & <i>"])
+def test_every_value_is_escaped_for_where_it_lands(hostile):
+    """In the title (HTML text) and in the embedded log (JSON inside a script element)."""
+    log = {"header": {"seed": 0, "deciders": [hostile]}, "ticks": [{"events": [hostile]}]}
+    page = replay_html(log, title=hostile)
+    assert hostile not in page and "<!--" not in page
+    data = re.search(r'<script id="match-log" type="application/json">(.*?)</script>', page,
+                     re.S).group(1)
+    assert not set("<>&\u2028\u2029") & set(data) and json.loads(data) == log
 
 
 def test_a_log_without_ticks_is_refused():

@@ -8,7 +8,7 @@ from etkb.stages.match import reproduce_stage
 
 def test_the_quick_stage_writes_its_artefacts_and_returns_what_they_hold(tmp_path):
     result = reproduce_stage(tmp_path, seed=0, quick=True)
-    for name in result["artefacts"] + result["figures"]:
+    for name in result["artefacts"] + [f["file"] for f in result["figures"]]:
         assert (tmp_path / name).exists(), name
     saved = json.loads((tmp_path / "comparison.json").read_text())
     by_scenario = {c["scenario"]: c for c in saved["comparisons"]}

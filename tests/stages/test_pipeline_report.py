@@ -30,7 +30,7 @@ def test_report_shows_the_numbers_the_stages_returned(tmp_path, fake_stage):
 
 def test_stage_without_headline_reports_its_scalars(tmp_path):
     def bare(out, **kw):
-        return {"goal_rate": 0.5, "replay": "replay.html"}
+        return {"goal_rate": 0.5, "artefacts": ["replay.html"]}
 
     run_pipeline(tmp_path, stages=[Stage("bare", "Bare", bare)], echo=lambda _: None)
     page = (tmp_path / "index.html").read_text()
