@@ -10,7 +10,7 @@ RCSS_TARBALL ?= ../shared/vendor/rcssserver-19.0.0.tar.gz
 RCSS_CACHE ?= .cache/rcssserver
 RCSS_BIN := $(RCSS_CACHE)/build/rcssserver
 
-.PHONY: run test lint typecheck bench clean rcssserver
+.PHONY: run test lint typecheck bench clean rcssserver architecture
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,7 +24,7 @@ run: $(VENV)/.installed
 	$(BIN)/etkb reproduce --out $(OUT) --seed 0
 
 test: $(VENV)/.installed
-	$(BIN)/ruff check etkb tests benchmarks
+	$(BIN)/ruff check etkb tests benchmarks docs/tools
 	$(BIN)/mypy -p etkb
 	$(BIN)/lint-imports
 	$(BIN)/python -m pytest tests etkb docs README.md
@@ -32,6 +32,9 @@ test: $(VENV)/.installed
 bench: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
+
+architecture: $(VENV)/.installed
+	$(BIN)/python docs/tools/import_graph.py docs/architecture.png
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info

@@ -206,9 +206,12 @@ def _with_depth(node: Any, children: Any) -> Any:
 
 @cache
 def _parser() -> Lark:
+    # cache=True keeps the built LALR tables in the temporary folder, keyed by the grammar's
+    # hash and Lark's version: every later process loads them instead of building them
+    # (about a third of `etkb lint`'s start-up). Lark rebuilds on any unreadable cache file.
     return Lark(
         grammar_text(), start=["start", "trace", "rule"], parser="lalr", lexer="contextual",
-        propagate_positions=True, maybe_placeholders=False,
+        propagate_positions=True, maybe_placeholders=False, cache=True,
     )
 
 

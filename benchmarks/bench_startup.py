@@ -1,0 +1,81 @@
+"""How fast ``etkb`` starts, as whole processes, against ``python -c "import click"``.
+
+Run: ``python benchmarks/bench_startup.py``. Times each command as a fresh process
+(the way a user or an editor runs it), interleaved round by round with the baseline
+so that a change of load on the machine touches both alike, and prints the medians
+and their ratios. Goals: ``etkb --help`` within 2x of importing click, ``etkb lint
+rules/paper/tables.etr`` within 4x.
+
+``--before DIR`` also times an older etkb: DIR is a folder holding its ``etkb``
+package (and ``learner``, for 0.1), imported ahead of the installed one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import compileall
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ROUNDS = 15
+
+COMMANDS: dict[str, list[str]] = {
+    "python -c 'import click' (baseline)": [sys.executable, "-c", "import click"],
+    "etkb --help": [sys.executable, "-m", "etkb", "--help"],
+    "etkb lint rules/paper/tables.etr": [sys.executable, "-m", "etkb", "lint",
+                                         str(ROOT / "rules" / "paper" / "tables.etr")],
+}
+GOALS = {"etkb --help": 2.0, "etkb lint rules/paper/tables.etr": 4.0}
+
+
+Command = tuple[list[str], dict[str, str] | None]
+
+
+def run_once(argv: list[str], env: dict[str, str] | None) -> float:
+    start = time.perf_counter()
+    # From a neutral folder: `python -c` puts the working folder first on sys.path.
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False,
+                   env=env, cwd=tempfile.gettempdir())
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--before", type=Path, help="a folder holding an older etkb to time too")
+    args = parser.parse_args()
+    commands: dict[str, Command] = {name: (argv, None) for name, argv in COMMANDS.items()}
+    if args.before is not None:
+        env = {**os.environ, "PYTHONPATH": str(args.before.resolve())}
+        old = [sys.executable, "-c", "from etkb.cli import main; main()"]
+        commands["before: etkb --help"] = ([*old, "--help"], env)
+        commands["before: etkb lint rules/paper/tables.etr"] = (
+            [*old, "lint", COMMANDS["etkb lint rules/paper/tables.etr"][-1]], env)
+    # An installed wheel has its bytecode compiled at install time; so must the trees here.
+    for tree in (ROOT / "etkb", *([args.before] if args.before else [])):
+        compileall.compile_dir(str(tree), quiet=1)
+    times: dict[str, list[float]] = {name: [] for name in commands}
+    for argv, env in commands.values():
+        run_once(argv, env)  # warm the file cache
+    for _ in range(ROUNDS):
+        for name, (argv, env) in commands.items():
+            times[name].append(run_once(argv, env))
+    base_name = next(iter(commands))
+    base = statistics.median(times[base_name])
+    print(f"whole processes, median of {ROUNDS} interleaved rounds")
+    for name, samples in times.items():
+        median = statistics.median(samples)
+        line = f"{name:40} {median * 1000:7.1f} ms  {median / base:5.2f}x baseline"
+        if name in GOALS:
+            met = "met" if median / base <= GOALS[name] else "NOT met"
+            line += f"  (goal <= {GOALS[name]:.0f}x: {met})"
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
