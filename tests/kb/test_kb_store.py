@@ -76,7 +76,7 @@ def test_a_syntax_error_anywhere_in_a_file_imports_nothing(kb, tmp_path):
 
 def test_a_home_off_the_field_imports_nothing(kb, tmp_path):
     bad = write(tmp_path, "b.etr", "rule: robot 4 ball 9 -> 7-3\nrule: robot 4 ball 13 -> 7-33\n")
-    with pytest.raises(KnowledgeBaseError, match=r"b.etr:2: homes \[33\] are not on the 4x4"):
+    with pytest.raises(KnowledgeBaseError, match=r"b.etr:2:7: E101 homes 33 are not on the 4x4"):
         kb.import_file(bad)
     assert len(kb) == 0
 
@@ -193,7 +193,7 @@ def test_explain_shows_rule_source_and_values(kb):
     kb.add_rule(parse_rule("rule: robot 1 ball 12 occupied 6 -> 2-5"), algorithm="value-iteration",
                 params={"gamma": 1.0}, q_values=[-3.0, -4.0])
     why = explain(kb, 1, 12, occupied=[6]).text()
-    assert "learned by value-iteration" in why and "gamma 1.0" in why
+    assert "learned by value-iteration" in why and "learning run: gamma 1\n" in why
     assert "tier 1 (2): -3; tier 2 (5): -4" in why
     assert "also for this robot and ball" in why and "row 3" in why
     assert "not recorded" in explain(kb, 1, 12).text()
