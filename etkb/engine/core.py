@@ -25,7 +25,10 @@ homes a robot may move to next. The engine applies that reading:
 
 Every possible outcome is built once, when the engine is made, so a query is a
 table look-up and a short scan, and :attr:`Decision.explanation` is written only
-when asked for.
+when asked for. A robot and ball with many occupancy-conditioned rules get a table
+of the outcome of every occupancy pattern of the homes their rules name, so a query
+costs the same whatever the number of rules; adding rules rebuilds only their
+conditions (:meth:`Engine.extended`).
 
 >>> from etkb.lang.parser import parse_rule_file
 >>> engine = Engine.from_rule_file(parse_rule_file(
@@ -44,7 +47,7 @@ from __future__ import annotations
 
 import numbers
 import weakref
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -58,14 +61,14 @@ from ..kb.store import KnowledgeBase
 from ..lang.parser import load_rule_file
 from ..lang.printer import format_condition, format_trace
 from ..lang.syntax import Goal, Home, Joint, Rule, RuleFile, Step
+from . import kernels
 
-__all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask", "Move",
-           "Target", "destination_tiers"]
+__all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask",
+           "occupancy_words", "Move", "Target", "destination_tiers"]
 
 Move = Literal["walk", "dribble", "joint", "goal", "none"]
 
-_BY_KB: weakref.WeakKeyDictionary[KnowledgeBase, tuple[tuple[int, int], Engine]] = (
-    weakref.WeakKeyDictionary())
+_BY_KB: weakref.WeakKeyDictionary[KnowledgeBase, _Cached] = weakref.WeakKeyDictionary()
 """The engine last built over each open knowledge base, with the KB version it saw."""
 
 
@@ -222,13 +225,38 @@ class BatchDecisions:
 
 # -- compiling rules into outcomes --------------------------------------------
 
+TABLE_MIN_RULES = 9
+"""A condition with fewer rules than this is answered by scanning them (a bounded scan)."""
 
-@dataclass
-class _Compiled:
-    """Per (robot, ball): the matching rules, most specific first, and their scans."""
+TABLE_MAX_HOMES = 16
+"""A condition's outcome table covers at most this many relevant homes (2**16 patterns).
 
-    rules: list[tuple[int, int, tuple[tuple[int, Decision], ...], Decision]]
-    indices: list[int]
+Past it the condition's rules are scanned; see :class:`Engine`."""
+
+_Compiled = tuple[int, int, tuple[tuple[int, "Decision"], ...], "Decision"]
+"""One rule for one (robot, ball): occupied mask, free mask, its scan, its "blocked" outcome."""
+
+
+@dataclass(frozen=True)
+class _Pair:
+    """Everything the engine knows for one (robot, ball).
+
+    ``rules`` holds the matching rules, most specific first (equal specificity in rule
+    order), with their scans; ``indices`` their places in :attr:`Engine.rules`. When
+    the condition has many rules, ``table`` holds the outcome of every occupancy
+    pattern of its relevant ``homes`` (the homes its rules name or scan), indexed by
+    the pattern's bits (``bits[h]`` is home ``h``'s bit), so a query costs a few dict
+    look-ups whatever the number of rules.
+    """
+
+    indices: tuple[int, ...]
+    rules: tuple[_Compiled, ...]
+    no_rule: Decision
+    homes: tuple[int, ...] = ()
+    bits: dict[int, int] | None = None
+    table: list[Decision] | None = None
+    table_index: np.ndarray | None = None
+    """``table`` as outcome indices (-1: no rule), for the batch API."""
 
 
 def _as_home(value: object, name: str, size: int) -> int:
@@ -239,40 +267,88 @@ def _as_home(value: object, name: str, size: int) -> int:
     raise ValueError(f"{name} must be a home 1..{size} of the field, actual value: {value!r}")
 
 
+def _bits_of(mask: int) -> Iterator[int]:
+    """The homes of a mask (bit ``h - 1`` for home ``h``), lowest first."""
+    while mask:
+        low = mask & -mask
+        yield low.bit_length()
+        mask ^= low
+
+
 class Engine:
     """Decides moves from rules: ``decide(robot, ball, occupied)`` and ``decide_batch``.
 
     Build it with :meth:`from_rule_file` (a path or a parsed :class:`RuleFile`),
     :meth:`from_kb` (a :class:`etkb.kb.store.KnowledgeBase`) or directly from
-    :class:`EngineRule` objects. The engine is immutable; make a new one when the
-    rules change.
+    :class:`EngineRule` objects. The engine is immutable; :meth:`extended` makes the
+    engine with more rules by recompiling only the conditions they name.
+
+    Any field size works: occupancy is a Python int (scalar queries) or 64-bit words
+    per query (the batch API). A condition with many rules answers from a table
+    over its relevant homes, so :meth:`decide` costs the same at 200 rules or
+    200,000; a condition whose rules name more than :data:`TABLE_MAX_HOMES` homes
+    between them scans its rules instead.
     """
 
     def __init__(self, rules: Sequence[EngineRule], field: Field = DEFAULT_FIELD) -> None:
-        if field.size > 64:
-            # Occupancy is a 64-bit mask in the batch kernel.
-            raise ValueError(f"field must have at most 64 homes, actual value: {field.size}")
         self.field = field
         self.rules: tuple[EngineRule, ...] = tuple(rules)
         self.outcomes: list[Decision] = []
+        """Every outcome compiled, indexed by :attr:`Decision.index`. Engines made by
+        :meth:`extended` share it and append to it: an engine's own outcomes are the ones
+        its rules lead to."""
         n = field.size
         self._stride = n + 1
-        self._table: list[_Compiled | None] = [None] * (self._stride * self._stride)
-        by_pair: dict[tuple[int, int], list[int]] = {}
-        for index, er in enumerate(self.rules):
-            c = er.rule.condition
+        self._words = (n + 63) // 64
+        self._pairs: list[_Pair | None] = [None] * (self._stride * self._stride)
+        self._arrays: tuple[np.ndarray | int, ...] | None = None
+        self._no_rule: dict[int, Decision] = {}
+        self._add(range(len(self.rules)))
+
+    def extended(self, rules: Iterable[EngineRule]) -> Engine:
+        """This engine with ``rules`` added after its own; only their conditions are rebuilt.
+
+        The result decides exactly as ``Engine(self.rules + rules, self.field)`` would;
+        this engine is left as it was.
+        """
+        new = list(rules)
+        for er in new:
+            if not isinstance(er, EngineRule):
+                raise TypeError(f"rules must be EngineRule objects, actual value: {er!r}")
+        out = Engine.__new__(Engine)
+        out.field = self.field
+        out.rules = self.rules + tuple(new)
+        out.outcomes = self.outcomes
+        out._stride, out._words = self._stride, self._words
+        out._pairs = list(self._pairs)
+        out._arrays = None
+        out._no_rule = self._no_rule
+        out._add(range(len(self.rules), len(out.rules)))
+        return out
+
+    def _add(self, indices: Iterable[int]) -> None:
+        """Compile the rules at ``indices`` (new, after every rule already compiled)."""
+        field = self.field
+        by_pair: dict[int, list[int]] = {}
+        for index in indices:
+            c = self.rules[index].rule.condition
             if not all(field.contains(h) for h in (*c.occupied, *c.free)):
                 continue  # a condition on a home off the field can never hold
-            for ball in c.balls:
-                if field.contains(c.robot) and field.contains(ball) and c.robot != ball:
-                    by_pair.setdefault((c.robot, ball), []).append(index)
-        for (robot, ball), indices in by_pair.items():
+            if not field.contains(c.robot):
+                continue
+            for ball in dict.fromkeys(c.balls):
+                if field.contains(ball) and c.robot != ball:
+                    by_pair.setdefault(c.robot * self._stride + ball, []).append(index)
+        for p, fresh in by_pair.items():
+            robot, ball = divmod(p, self._stride)
+            old = self._pairs[p]
+            entries = list(zip(old.indices, old.rules, strict=True)) if old is not None else []
+            entries += [(i, self._compile(robot, ball, i)) for i in fresh]
             # Most specific first; equal specificity keeps rule order (lint reports it).
-            indices.sort(key=lambda i: -self.rules[i].rule.condition.specificity)
-            self._table[robot * self._stride + ball] = _Compiled(
-                [self._compile(robot, ball, i) for i in indices], indices)
-        self._no_rule: dict[int, Decision] = {}
-        self._arrays: tuple[np.ndarray, ...] | None = None
+            entries.sort(key=lambda e: (-self.rules[e[0]].rule.condition.specificity, e[0]))
+            no_rule = old.no_rule if old is not None else self._no_rule_decision(robot, ball)
+            self._pairs[p] = _tabulate(tuple(e[0] for e in entries),
+                                       tuple(e[1] for e in entries), no_rule)
 
     # -- construction ----------------------------------------------------------
 
@@ -289,34 +365,48 @@ class Engine:
 
     @classmethod
     def from_kb(cls, kb: KnowledgeBase, field: Field | None = None) -> Engine:
-        """An engine over every rule of a knowledge base, rebuilt only when the KB changed.
+        """An engine over every rule of a knowledge base, rebuilt only as far as the KB changed.
 
         File and line of each rule are kept, and its KB id becomes the decision's
-        ``ref``, so a decision can be traced back to where the rule came from.
+        ``ref``, so a decision can be traced back to where the rule came from. The
+        engine last built over ``kb`` is kept: when the KB has only gained rules since
+        (rules are only ever added), it is :meth:`extended` with the new ones.
         """
         if not isinstance(kb, KnowledgeBase):
             raise TypeError(f"kb must be a KnowledgeBase, actual value: {kb!r}")
         with kb.snapshot():
             version = kb.version()
-            cached = _BY_KB.get(kb)
-            if cached is not None and cached[0] == version and field is None:
-                return cached[1]
+            cached = _BY_KB.get(kb) if field is None else None
+            if cached is not None and cached.version == version:
+                return cached.engine
+            after = None
+            if cached is not None and kb.count_rules(up_to=cached.last_id) == cached.count:
+                after = cached.last_id
+            stored = kb.rules(after=after)
             rules = []
-            for s in kb.rules():
+            for s in stored:
                 file = s.source.file if s.source.kind == "file" else None
                 rules.append(EngineRule(s.rule, file, s.line if file else None, s.id))
-            engine = cls(rules, field or kb.field)
+            if cached is not None and after is not None:
+                engine = cached.engine.extended(rules)
+                count = cached.count + len(rules)
+            else:
+                engine = cls(rules, field or kb.field)
+                count = len(rules)
             if field is None:
-                _BY_KB[kb] = (version, engine)
+                last = max((s.id for s in stored), default=after or 0)
+                _BY_KB[kb] = _Cached(version, engine, last, count)
             return engine
 
     def _outcome(self, **kw: object) -> Decision:
-        d = Decision(index=len(self.outcomes), **kw)  # type: ignore[arg-type]
+        # Not through __init__: a frozen dataclass sets each field with object.__setattr__,
+        # which is most of an engine's build time at 200,000 rules.
+        d = object.__new__(Decision)
+        d.__dict__.update(_DECISION_DEFAULTS, index=len(self.outcomes), **kw)
         self.outcomes.append(d)
         return d
 
-    def _compile(self, robot: int, ball: int, index: int
-                 ) -> tuple[int, int, tuple[tuple[int, Decision], ...], Decision]:
+    def _compile(self, robot: int, ball: int, index: int) -> _Compiled:
         er = self.rules[index]
         rule, f = er.rule, self.field
         source = (er.file, er.line)
@@ -363,10 +453,7 @@ class Engine:
         key = robot * self._stride + ball
         d = self._no_rule.get(key)
         if d is None:
-            d = Decision(robot=robot, ball=ball, legal=False, robot_to=None, ball_to=None,
-                         goal=False, scores=False, move="none", rule=None, source=None,
-                         tier=None, skipped=())
-            self._no_rule[key] = d
+            d = self._no_rule[key] = _no_rule(robot, ball)
         return d
 
     def decide(self, robot: int, ball: int, occupied: Iterable[int] = ()) -> Decision:
@@ -385,7 +472,9 @@ class Engine:
         if robot == ball:
             raise ValueError(f"ball must be on another home than the robot, actual value: {ball!r}"
                              f" (robot {robot})")
-        mask = 0
+        pair = self._pairs[robot * self._stride + ball]
+        bits = pair.bits if pair is not None else None
+        mask = index = 0
         if occupied:
             for h in occupied:
                 if type(h) is not int or not 0 < h <= size:
@@ -395,57 +484,77 @@ class Engine:
                     raise ValueError(f"occupied must not contain the {who}'s own home, "
                                      f"actual value: {h!r}")
                 mask |= 1 << (h - 1)
-        compiled = self._table[robot * self._stride + ball]
-        if compiled is None:
+                if bits is not None:
+                    index |= bits.get(h, 0)
+        if pair is None:
             return self._no_rule_decision(robot, ball)
-        for occ, free, scan, none in compiled.rules:
+        if pair.table is not None:
+            return pair.table[index]
+        for occ, free, scan, none in pair.rules:
             if occ & mask == occ and not free & mask:
                 for bit, d in scan:
                     if not bit & mask:
                         return d
                 return none
-        return self._no_rule_decision(robot, ball)
+        return pair.no_rule
 
     def rules_for(self, robot: int, ball: int) -> tuple[EngineRule, ...]:
         """The rules whose condition names this robot and ball, most specific first."""
-        compiled = self._table[_as_home(robot, "robot", self.field.size) * self._stride
-                               + _as_home(ball, "ball", self.field.size)]
-        if compiled is None:
+        pair = self._pairs[_as_home(robot, "robot", self.field.size) * self._stride
+                           + _as_home(ball, "ball", self.field.size)]
+        if pair is None:
             return ()
-        return tuple(self.rules[i] for i in compiled.indices)
+        return tuple(self.rules[i] for i in pair.indices)
 
     def covers(self, robot: int, ball: int) -> bool:
         """True when some rule names this robot and ball (in any occupancy)."""
-        return self._table[robot * self._stride + ball] is not None
+        return self._pairs[robot * self._stride + ball] is not None
 
     # -- the batch API ------------------------------------------------------------
 
-    def _batch_arrays(self) -> tuple[np.ndarray, ...]:
+    def _batch_arrays(self) -> tuple[np.ndarray | int, ...]:
         if self._arrays is not None:
             return self._arrays
         pairs = self._stride * self._stride
-        pair_start = np.zeros(pairs + 1, dtype=np.int32)
+        words = self._words
+        p_kind = np.zeros(pairs, dtype=np.int8)
+        p_first = np.zeros(pairs, dtype=np.int64)
+        p_last = np.zeros(pairs, dtype=np.int64)
+        p_table = np.zeros(pairs, dtype=np.int64)
+        homes: list[int] = []
+        tables: list[np.ndarray] = []
+        n_table = 0
         r_occ: list[int] = []
         r_free: list[int] = []
         r_start: list[int] = []
         r_none: list[int] = []
-        c_bit: list[int] = []
+        c_home: list[int] = []
         c_out: list[int] = []
-        for p in range(pairs):
-            pair_start[p] = len(r_occ)
-            compiled = self._table[p]
-            if compiled is None:
+        for p, pair in enumerate(self._pairs):
+            if pair is None:
                 continue
-            for occ, free, scan, none in compiled.rules:
+            if pair.table_index is not None:
+                p_kind[p] = 1
+                p_first[p] = len(homes)
+                homes.extend(pair.homes)
+                p_last[p] = len(homes)
+                p_table[p] = n_table
+                tables.append(pair.table_index)
+                n_table += len(pair.table_index)
+                continue
+            p_kind[p] = 2
+            p_first[p] = len(r_occ)
+            for occ, free, scan, none in pair.rules:
                 r_occ.append(occ)
                 r_free.append(free)
-                r_start.append(len(c_bit))
+                r_start.append(len(c_home))
                 r_none.append(none.index)
                 for bit, d in scan:
-                    c_bit.append(bit)
+                    c_home.append(bit.bit_length())
                     c_out.append(d.index)
-        pair_start[pairs] = len(r_occ)
-        r_start.append(len(c_bit))
+            p_last[p] = len(r_occ)
+        r_start.append(len(c_home))
+        n_outcomes = len(self.outcomes)
         # One extra outcome past the engine's: "no rule" (expanded per query afterwards).
         rule_of = {id(er.rule): i for i, er in enumerate(self.rules)}
         outs = self.outcomes
@@ -458,10 +567,12 @@ class Engine:
         o_rule = np.array([rule_of.get(id(d.rule), -1) for d in outs] + [-1], dtype=np.int32)
         o_tier = np.array([-1 if d.tier is None else d.tier for d in outs] + [-1], dtype=np.int16)
         self._arrays = (
-            pair_start, np.array(r_occ, dtype=np.uint64), np.array(r_free, dtype=np.uint64),
-            np.array(r_start, dtype=np.int32), np.array(r_none, dtype=np.int32),
-            np.array(c_bit, dtype=np.uint64), np.array(c_out, dtype=np.int32),
-            o_robot, o_ball, o_legal, o_goal, o_rule, o_tier,
+            p_kind, p_first, p_last, np.array(homes, dtype=np.int64), p_table,
+            np.concatenate(tables) if tables else np.zeros(0, dtype=np.int32),
+            _words_of(r_occ, words), _words_of(r_free, words),
+            np.array(r_start, dtype=np.int64), np.array(r_none, dtype=np.int32),
+            np.array(c_home, dtype=np.int64), np.array(c_out, dtype=np.int32),
+            o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
         )
         return self._arrays
 
@@ -469,10 +580,13 @@ class Engine:
                      ) -> BatchDecisions:
         """Decide many situations at once: numpy arrays in, arrays out.
 
-        ``robots`` and ``balls`` are integer arrays of equal length; ``occupied_mask``
-        an integer array (or one integer for all) with bit ``h - 1`` set for each
-        occupied home ``h`` (:func:`occupied_mask` builds one). The same bad input as
-        :meth:`decide` raises ``ValueError`` naming the argument and the first bad index.
+        ``robots`` and ``balls`` are integer arrays of equal length. ``occupied_mask``
+        sets bit ``h - 1`` for each occupied home ``h`` (:func:`occupied_mask` builds
+        one): an integer array with one mask per query, one integer for all, or, for a
+        field of any size, a ``(n, words)`` array of 64-bit words per query, bit
+        ``(h - 1) % 64`` of word ``(h - 1) // 64`` (:func:`occupancy_words` builds
+        one). The same bad input as :meth:`decide` raises ``ValueError`` naming the
+        argument and the first bad index.
         """
         size = self.field.size
         r = np.ascontiguousarray(robots)
@@ -484,16 +598,7 @@ class Engine:
         if r.shape != b.shape:
             raise ValueError(f"balls must have the shape of robots {r.shape}, "
                              f"actual value: {b.shape}")
-        m = np.asarray(occupied_mask)
-        if not np.issubdtype(m.dtype, np.integer):
-            raise ValueError(f"occupied_mask must be an integer bit mask array, actual value: "
-                             f"array of dtype {m.dtype}")
-        if m.ndim == 0:
-            m = np.full(r.shape, m, dtype=np.uint64)
-        elif m.shape != r.shape:
-            raise ValueError(f"occupied_mask must have the shape of robots {r.shape}, "
-                             f"actual value: {m.shape}")
-        m = np.ascontiguousarray(m.astype(np.uint64, copy=False))
+        m = self._mask_words(occupied_mask, r.shape[0])
         r = np.ascontiguousarray(r.astype(np.int64, copy=False))
         b = np.ascontiguousarray(b.astype(np.int64, copy=False))
         arrays = self._batch_arrays()
@@ -503,10 +608,10 @@ class Engine:
                 np.empty(n, np.int16))
         # One compiled pass checks every entry and decides it; the first bad entry stops it.
         bad = np.zeros(2, dtype=np.int64)
-        _kernel(r, b, m, size, self._stride, *arrays, len(self.outcomes), *outs, bad)
+        kernels.decide_batch(r, b, m, size, self._stride, *arrays, *outs, bad)
         if bad[0]:
             kind, i = int(bad[0]), int(bad[1])
-            value = {1: r, 2: b, 3: b, 4: m, 5: m}[kind][i]
+            value: object = {1: r, 2: b, 3: b}[kind][i] if kind < 4 else _mask_value(m[i])
             what = {
                 1: f"robots must be homes 1..{size} of the field",
                 2: f"balls must be homes 1..{size} of the field",
@@ -514,14 +619,135 @@ class Engine:
                 4: f"occupied_mask must set only bits 0..{size - 1}",
                 5: "occupied_mask must not mark the robot's or the ball's own home",
             }[kind]
-            raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")
+            raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")  # type: ignore[call-overload]
         outcome, robot_to, ball_to, legal, goal, rule, tier = outs
         return BatchDecisions(legal=legal, robot_to=robot_to, ball_to=ball_to, goal=goal,
                               rule=rule, tier=tier, outcome=outcome)
 
+    def _mask_words(self, occupied_mask: object, n: int) -> np.ndarray:
+        """The batch API's occupancy as an ``(n, words)`` array of 64-bit words."""
+        words = self._words
+        if isinstance(occupied_mask, numbers.Integral) and not isinstance(occupied_mask, bool):
+            value = int(occupied_mask)
+            if value < 0:
+                raise ValueError(f"occupied_mask must be a non-negative bit mask, "
+                                 f"actual value: {value!r}")
+            if value >> (64 * words):
+                raise ValueError(f"occupied_mask must set only bits 0..{self.field.size - 1}, "
+                                 f"actual value: {value!r}")
+            return np.tile(_words_of([value], words), (n, 1))
+        m = np.asarray(occupied_mask)
+        if not np.issubdtype(m.dtype, np.integer):
+            raise ValueError(f"occupied_mask must be an integer bit mask array, actual value: "
+                             f"array of dtype {m.dtype}")
+        if m.ndim == 0:
+            return self._mask_words(int(m), n)
+        if m.ndim == 1 and m.shape == (n,):
+            m = m.astype(np.uint64, copy=False).reshape(n, 1)
+            if words > 1:
+                m = np.hstack([m, np.zeros((n, words - 1), dtype=np.uint64)])
+        elif m.ndim != 2 or m.shape != (n, words):
+            raise ValueError(f"occupied_mask must have the shape of robots ({n},) or be "
+                             f"({n}, {words}) words, actual value: {m.shape}")
+        return np.ascontiguousarray(m.astype(np.uint64, copy=False))
+
     def outcome(self, index: int, robot: int, ball: int) -> Decision:
         """The :class:`Decision` behind a batch entry (``outcome`` -1 means no rule)."""
         return self.outcomes[index] if index >= 0 else self._no_rule_decision(robot, ball)
+
+
+@dataclass(frozen=True)
+class _Cached:
+    """The engine last built over a knowledge base, and what it was built from."""
+
+    version: tuple[int, int]
+    engine: Engine
+    last_id: int
+    count: int
+
+
+_DECISION_DEFAULTS = {"ref": None, "_tiers": (), "_why_none": ""}
+
+
+def _no_rule(robot: int, ball: int) -> Decision:
+    return Decision(robot=robot, ball=ball, legal=False, robot_to=None, ball_to=None,
+                    goal=False, scores=False, move="none", rule=None, source=None,
+                    tier=None, skipped=())
+
+
+def _tabulate(indices: tuple[int, ...], rules: tuple[_Compiled, ...], no_rule: Decision) -> _Pair:
+    """One (robot, ball)'s rules, with the table of outcomes when they are many."""
+    if len(rules) < TABLE_MIN_RULES:
+        return _Pair(indices, rules, no_rule)
+    named = 0
+    for occ, free, scan, _ in rules:
+        named |= occ | free
+        for bit, _d in scan:
+            named |= bit
+    homes = tuple(_bits_of(named))
+    if len(homes) > TABLE_MAX_HOMES:
+        return _Pair(indices, rules, no_rule)
+    bits = {h: 1 << j for j, h in enumerate(homes)}
+
+    def packed(mask: int) -> int:
+        return sum(bits[h] for h in _bits_of(mask))
+
+    local: list[Decision] = []
+    r_occ: list[int] = []
+    r_free: list[int] = []
+    r_start: list[int] = []
+    r_none: list[int] = []
+    c_bit: list[int] = []
+    c_out: list[int] = []
+    for occ, free, scan, none in rules:
+        r_occ.append(packed(occ))
+        r_free.append(packed(free))
+        r_start.append(len(c_bit))
+        r_none.append(len(local))
+        local.append(none)
+        for bit, d in scan:
+            c_bit.append(packed(bit))
+            c_out.append(len(local))
+            local.append(d)
+    r_start.append(len(c_bit))
+    table = np.empty(1 << len(homes), dtype=np.int32)
+    kernels.fill_table(len(table), np.array(r_occ, np.int64), np.array(r_free, np.int64),
+                       np.array(r_start, np.int64), np.array(r_none, np.int32),
+                       np.array(c_bit, np.int64), np.array(c_out, np.int32), table)
+    global_index = np.array([d.index for d in local] + [-1], dtype=np.int32)
+    decisions = [*local, no_rule]
+    return _Pair(indices, rules, no_rule, homes, bits, [decisions[i] for i in table.tolist()],
+                 global_index[table])
+
+
+def _words_of(masks: Sequence[int], words: int) -> np.ndarray:
+    """Python-int masks as a ``(len(masks), words)`` array of 64-bit words."""
+    out = np.zeros((len(masks), words), dtype=np.uint64)
+    low = (1 << 64) - 1
+    for i, mask in enumerate(masks):
+        for w in range(words):
+            out[i, w] = (mask >> (64 * w)) & low
+    return out
+
+
+def _mask_value(row: np.ndarray) -> int:
+    return sum(int(v) << (64 * w) for w, v in enumerate(row.tolist()))
+
+
+def occupancy_words(masks: Iterable[int] | Iterable[Iterable[int]], size: int) -> np.ndarray:
+    """Occupancy for :meth:`Engine.decide_batch` on a field of ``size`` homes, any size.
+
+    Each entry is a Python-int mask (:func:`occupied_mask`) or the occupied homes
+    themselves; the result has one row of ``ceil(size / 64)`` 64-bit words per entry.
+
+    >>> occupancy_words([[1, 65], 0b101], 70).tolist()
+    [[1, 1], [5, 0]]
+    """
+    if isinstance(size, bool) or not isinstance(size, numbers.Integral) or size < 1:
+        raise ValueError(f"size must be a positive number of homes, actual value: {size!r}")
+    values = [m if isinstance(m, numbers.Integral) else occupied_mask(m)  # type: ignore[arg-type]
+              for m in masks]
+    return _words_of([int(v) for v in values], (int(size) + 63) // 64)
 
 
 @dataclass(frozen=True)
@@ -582,68 +808,3 @@ def _resolve(f: Field, robot: int, ball: int, adjacent: bool, step: Step
     if h == robot or not f.adjacent(robot, h):
         return None
     return ("walk", h, None, h)
-
-
-def _kernel_py(r, b, m, size, stride, pair_start, r_occ, r_free, r_start, r_none,  # type: ignore[no-untyped-def]  # noqa: E501
-               c_bit, c_out, o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
-               out, out_robot, out_ball, out_legal, out_goal, out_rule, out_tier, bad):
-    """The batch loop: check, look up, scan; compiled by numba (runs as Python without it).
-
-    ``bad`` receives ``(kind, index)`` of the first bad entry: 1 robot off the field,
-    2 ball off the field, 3 robot on the ball's home, 4 mask bits past the field,
-    5 mask marking the robot's or the ball's home.
-    """
-    one = np.uint64(1)
-    high = np.uint64(0) if size >= 64 else ~((one << np.uint64(size)) - one)
-    for i in range(r.shape[0]):
-        robot = r[i]
-        ball = b[i]
-        mask = m[i]
-        if robot < 1 or robot > size:
-            bad[0], bad[1] = 1, i
-            return
-        if ball < 1 or ball > size:
-            bad[0], bad[1] = 2, i
-            return
-        if robot == ball:
-            bad[0], bad[1] = 3, i
-            return
-        if mask & high:
-            bad[0], bad[1] = 4, i
-            return
-        if (mask >> np.uint64(robot - 1)) & one or (mask >> np.uint64(ball - 1)) & one:
-            bad[0], bad[1] = 5, i
-            return
-        p = robot * stride + ball
-        res = n_outcomes
-        for k in range(pair_start[p], pair_start[p + 1]):
-            occ = r_occ[k]
-            if (occ & mask) == occ and (r_free[k] & mask) == 0:
-                res = r_none[k]
-                for c in range(r_start[k], r_start[k + 1]):
-                    if (c_bit[c] & mask) == 0:
-                        res = c_out[c]
-                        break
-                break
-        out[i] = res if res < n_outcomes else -1
-        out_robot[i] = o_robot[res]
-        out_ball[i] = o_ball[res]
-        out_legal[i] = o_legal[res]
-        out_goal[i] = o_goal[res]
-        out_rule[i] = o_rule[res]
-        out_tier[i] = o_tier[res]
-
-
-_compiled: list[Callable[..., None]] = []
-
-
-def _kernel(*args: object) -> None:
-    """Run the batch loop, compiling it with numba on first use (import stays quick)."""
-    if not _compiled:
-        try:
-            import numba
-        except ImportError:  # pragma: no cover - numba is a dependency; stay usable
-            _compiled.append(_kernel_py)
-        else:
-            _compiled.append(numba.njit(cache=True, nogil=True)(_kernel_py))
-    _compiled[0](*args)

@@ -339,10 +339,17 @@ class KnowledgeBase:
             for r in rows
         ]
 
-    def rules(self, *, robot: int | None = None, source_id: int | None = None
-              ) -> list[StoredRule]:
-        """Stored rules in the order they were added, optionally of one robot home or source."""
+    def rules(self, *, robot: int | None = None, source_id: int | None = None,
+              after: int | None = None) -> list[StoredRule]:
+        """Stored rules in the order they were added, optionally of one robot home or source.
+
+        ``after`` keeps only the rules stored after the rule with that id (what an
+        engine kept up to date reads).
+        """
         where, args = [], []
+        if after is not None:
+            where.append("id > ?")
+            args.append(int(after))
         if robot is not None:
             where.append("robot = ?")
             args.append(self.field.check(robot, "robot"))
@@ -364,6 +371,13 @@ class KnowledgeBase:
 
     def __len__(self) -> int:
         return self.db.table("rules").count
+
+    def count_rules(self, *, up_to: int | None = None) -> int:
+        """How many rules are stored (with ``up_to``: with an id up to that one)."""
+        if up_to is None:
+            return len(self)
+        row = self.db.execute("select count(*) from rules where id <= ?", [int(up_to)]).fetchone()
+        return int(row[0])
 
     def query(self, robot: int, ball: int, occupied: Iterable[int] | None = None
               ) -> list[StoredRule]:
