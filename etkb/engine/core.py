@@ -120,6 +120,11 @@ class Decision:
     _why_none: str = field(default="", repr=False)
 
     @property
+    def on_ball(self) -> bool:
+        """The robot stands on the ball's home (a fact of the continuous world, no move)."""
+        return self.robot == self.ball
+
+    @property
     def rule_id(self) -> int | None:
         """The row number of the rule that fired (``None`` for anonymous or no rule)."""
         return None if self.rule is None else self.rule.id
@@ -149,6 +154,10 @@ def _name(rule: Rule) -> str:
 
 
 def _explain(d: Decision) -> str:
+    if d.robot == d.ball:
+        return (f"the robot stands on the ball's home {d.ball}: the discrete model has no such "
+                f"situation and no rule names it; read the robot as beside the ball (its "
+                f"previous or nearest neighbour home) and decide again")
     if d.rule is None:
         return (f"no rule for robot {d.robot} ball {d.ball}: no legal move "
                 f"(the knowledge base has no condition for this situation)")
@@ -461,8 +470,14 @@ class Engine:
 
         ``occupied`` lists the homes holding an obstacle (team mates, opponents,
         anything else). Raises ``ValueError`` naming the argument for a home off the
-        field, the robot on the ball's home, or an occupied home that is the robot's
-        or the ball's own.
+        field.
+
+        The continuous world has situations the discrete model does not, and they are
+        facts, not errors: a robot standing on the ball's home gets a decision with no
+        legal move and no rule (:attr:`Decision.on_ball`; a caller reads the robot as
+        beside the ball first, :func:`etkb.control.read_robot_home`), and an obstacle on
+        the robot's or the ball's own home is left out (no move of the discrete model
+        enters the robot's home, and going into the ball's is going for the ball).
         """
         size = self.field.size
         if type(robot) is not int or not 0 < robot <= size:
@@ -470,8 +485,7 @@ class Engine:
         if type(ball) is not int or not 0 < ball <= size:
             ball = _as_home(ball, "ball", size)
         if robot == ball:
-            raise ValueError(f"ball must be on another home than the robot, actual value: {ball!r}"
-                             f" (robot {robot})")
+            return self._no_rule_decision(robot, ball)
         pair = self._pairs[robot * self._stride + ball]
         bits = pair.bits if pair is not None else None
         mask = index = 0
@@ -479,13 +493,10 @@ class Engine:
             for h in occupied:
                 if type(h) is not int or not 0 < h <= size:
                     h = _as_home(h, "occupied", size)
-                if h == robot or h == ball:
-                    who = "robot" if h == robot else "ball"
-                    raise ValueError(f"occupied must not contain the {who}'s own home, "
-                                     f"actual value: {h!r}")
-                mask |= 1 << (h - 1)
-                if bits is not None:
-                    index |= bits.get(h, 0)
+                if h != robot and h != ball:
+                    mask |= 1 << (h - 1)
+                    if bits is not None:
+                        index |= bits.get(h, 0)
         if pair is None:
             return self._no_rule_decision(robot, ball)
         if pair.table is not None:
@@ -611,13 +622,11 @@ class Engine:
         kernels.decide_batch(r, b, m, size, self._stride, *arrays, *outs, bad)
         if bad[0]:
             kind, i = int(bad[0]), int(bad[1])
-            value: object = {1: r, 2: b, 3: b}[kind][i] if kind < 4 else _mask_value(m[i])
+            value: object = {1: r, 2: b}[kind][i] if kind < 4 else _mask_value(m[i])
             what = {
                 1: f"robots must be homes 1..{size} of the field",
                 2: f"balls must be homes 1..{size} of the field",
-                3: "balls must be on another home than the robot",
                 4: f"occupied_mask must set only bits 0..{size - 1}",
-                5: "occupied_mask must not mark the robot's or the ball's own home",
             }[kind]
             raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")  # type: ignore[call-overload]
         outcome, robot_to, ball_to, legal, goal, rule, tier = outs
