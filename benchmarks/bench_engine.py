@@ -13,12 +13,17 @@ For the paper's 211 rules (Tables 2-17), the same random queries (a robot, a bal
 
 Run ``python benchmarks/bench_engine.py`` (``--quick`` for a short run). It prints the
 median time per query and each one's ratio to ``etkb decide``, measured in this run.
+The deciders take turns chunk by chunk (1,000 queries each, in a rotating order), so
+a change of the machine's load hits them all alike, and each is timed for at least
+``--seconds`` (default 1 s) in all; CLIPS step by step runs last, on its own, since
+its facts pile up.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sqlite3
 import statistics
 import sys
@@ -46,6 +51,38 @@ def make_queries(engine: Engine, n: int, seed: int) -> list[Query]:
         k = int(rng.integers(0, 5))
         out.append((r, b, tuple(int(h) for h in rng.choice(others, size=k, replace=False))))
     return out
+
+
+def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
+                queries: Sequence[Query], seconds: float, chunk: int = 1000
+                ) -> dict[str, list[float]]:
+    """Seconds per query of each decider, one sample per chunk, the deciders taking turns.
+
+    Round ``i`` gives every decider chunk ``i`` of the queries (cycling through them),
+    starting with a different decider each round; a decider drops out once it has
+    been timed for ``seconds`` and has seen every query once.
+    """
+    samples: dict[str, list[float]] = {name: [] for name in fns}
+    spent = dict.fromkeys(fns, 0.0)
+    names = list(fns)
+    n_chunks = -(-len(queries) // chunk)
+    i = 0
+    while True:
+        active = [n for n in names if spent[n] < seconds or len(samples[n]) < n_chunks]
+        if not active:
+            return samples
+        start = (i % n_chunks) * chunk
+        part = queries[start:start + chunk]
+        shift = i % len(active)
+        for name in active[shift:] + active[:shift]:
+            fn = fns[name]
+            t = time.perf_counter()
+            for r, b, occ in part:
+                fn(r, b, occ)
+            dt = time.perf_counter() - t
+            spent[name] += dt
+            samples[name].append(dt / len(part))
+        i += 1
 
 
 def per_query(fn: Callable[[int, int, tuple[int, ...]], object], queries: Sequence[Query],
@@ -182,9 +219,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer queries")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seconds", type=float, default=1.0,
+                        help="time each decider for at least this long")
     args = parser.parse_args(argv)
     n_fast = 100_000 if args.quick else 1_000_000
     n_slow = 2_000 if args.quick else 20_000
+    seconds = 0.2 if args.quick else args.seconds
 
     engine = Engine.from_rule_file(load_rule_file(paper_rules_path()))
     queries = make_queries(engine, n_fast, args.seed)
@@ -200,10 +240,30 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     results: dict[str, float] = {}
     notes: dict[str, str] = {}
-    samples = per_query(engine.decide, queries)
-    results["etkb decide"] = statistics.median(samples)
+    fns: dict[str, Callable[..., object]] = {
+        "etkb decide": engine.decide, "dict + ties": dict_decide,
+        "sqlite select only": select_only, "sqlite select + scan": sql_decide,
+    }
+    try:
+        import clips  # noqa: F401
+    except ImportError:
+        clips_ok = False
+        notes["clips"] = "clipspy is not installed (pip install -e '.[bench]')"
+    else:
+        clips_ok = True
+        best = clips_deffunction(table)
+        for r, b, occ in queries[:2000]:
+            got = best(r, b, occ)
+            d = engine.decide(r, b, occ)
+            want = -1 if not d.legal else d.robot_to * 100 + (d.ball_to or 0)
+            assert got == want, (r, b, occ, got, want)
+        fns["clips deffunction"] = best
+    all_samples = interleaved(fns, queries, seconds)
+    for name, samples in all_samples.items():
+        results[name] = statistics.median(samples)
+    samples = all_samples["etkb decide"]
     tenth = max(1, len(samples) // 10)
-    notes["etkb decide"] = (f"first/last {len(queries) // 10:,} queries: "
+    notes["etkb decide"] = (f"first/last tenth of {len(samples):,} chunks: "
                             f"{statistics.median(samples[:tenth]) * 1e6:.2f} / "
                             f"{statistics.median(samples[-tenth:]) * 1e6:.2f} µs")
 
@@ -212,29 +272,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     masks = np.array([occupied_mask(q[2]) for q in queries], dtype=np.uint64)
     engine.decide_batch(robots[:10], balls[:10], masks[:10])
     runs = []
-    for _ in range(5):
+    spent = 0.0
+    while spent < seconds or len(runs) < 5:
         t = time.perf_counter()
         engine.decide_batch(robots, balls, masks)
-        runs.append((time.perf_counter() - t) / len(queries))
+        dt = time.perf_counter() - t
+        spent += dt
+        runs.append(dt / len(queries))
     results["etkb batch"] = statistics.median(runs)
-    notes["etkb batch"] = f"{1 / results['etkb batch'] / 1e6:.1f} M decisions/s"
+    notes["etkb batch"] = (f"{1 / results['etkb batch'] / 1e6:.1f} M decisions/s, "
+                           f"median of {len(runs)} runs")
 
-    results["dict + ties"] = statistics.median(per_query(dict_decide, queries))
-    results["sqlite select only"] = statistics.median(per_query(select_only, queries))
-    results["sqlite select + scan"] = statistics.median(per_query(sql_decide, queries))
-
-    try:
-        import clips  # noqa: F401
-    except ImportError:
-        notes["clips"] = "clipspy is not installed (pip install -e '.[bench]')"
-    else:
-        best = clips_deffunction(table)
-        for r, b, occ in queries[:2000]:
-            got = best(r, b, occ)
-            d = engine.decide(r, b, occ)
-            want = -1 if not d.legal else d.robot_to * 100 + (d.ball_to or 0)
-            assert got == want, (r, b, occ, got, want)
-        results["clips deffunction"] = statistics.median(per_query(best, queries[:n_slow * 5]))
+    if clips_ok:
         step = clips_step(table)
         step_samples = per_query(step, queries[:n_slow], chunk=100)
         results["clips step"] = statistics.median(step_samples)
@@ -245,8 +294,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                f"(facts pile up)")
 
     base = results["etkb decide"]
-    print(f"{len(engine.rules)} rules, {len(queries):,} queries "
-          f"(CLIPS step: {n_slow:,}); median time per query; ratio = time / etkb decide")
+    print(f"{len(engine.rules)} rules, {len(queries):,} queries, deciders interleaved chunk "
+          f"by chunk, each timed >= {seconds:g} s (CLIPS step: {n_slow:,}, alone); "
+          f"{os.cpu_count()} cores; median time per query; ratio = time / etkb decide")
     print(f"{'':24}{'median':>12}{'ratio':>10}")
     for name, seconds in results.items():
         print(f"{name:24}{seconds * 1e6:>10.3f} µs{seconds / base:>9.2f}x   {notes.get(name, '')}")

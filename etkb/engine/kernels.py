@@ -50,8 +50,9 @@ def _decide_batch_py(r, b, m, size, stride, p_kind, p_first, p_last, homes, p_ta
     ``p_kind`` per (robot, ball): 0 no rule, 1 a table over the homes
     ``homes[p_first:p_last]`` starting at ``tables[p_table]``, 2 a scan of the rules
     ``p_first:p_last``. ``bad`` receives ``(kind, index)`` of the first bad entry:
-    1 robot off the field, 2 ball off the field, 3 robot on the ball's home, 4 mask
-    bits past the field, 5 mask marking the robot's or the ball's home.
+    1 robot off the field, 2 ball off the field, 4 mask bits past the field. (A robot
+    on the ball's home finds no rule, and an obstacle on the robot's or the ball's own
+    home is left out: they are facts of the continuous world, see ``Engine.decide``.)
     """
     one = np.uint64(1)
     words = m.shape[1]
@@ -66,17 +67,10 @@ def _decide_batch_py(r, b, m, size, stride, p_kind, p_first, p_last, homes, p_ta
         if ball < 1 or ball > size:
             bad[0], bad[1] = 2, i
             return
-        if robot == ball:
-            bad[0], bad[1] = 3, i
-            return
         if m[i, words - 1] & high:
             bad[0], bad[1] = 4, i
             return
         rb, bb = robot - 1, ball - 1
-        if ((m[i, rb >> 6] >> np.uint64(rb & 63)) & one
-                or (m[i, bb >> 6] >> np.uint64(bb & 63)) & one):
-            bad[0], bad[1] = 5, i
-            return
         p = robot * stride + ball
         kind = p_kind[p]
         res = -1
@@ -85,7 +79,7 @@ def _decide_batch_py(r, b, m, size, stride, p_kind, p_first, p_last, homes, p_ta
             first = p_first[p]
             for j in range(first, p_last[p]):
                 h = homes[j] - 1
-                if (m[i, h >> 6] >> np.uint64(h & 63)) & one:
+                if h != rb and h != bb and (m[i, h >> 6] >> np.uint64(h & 63)) & one:
                     index |= 1 << (j - first)
             res = tables[p_table[p] + index]
         elif kind == 2:
@@ -93,14 +87,20 @@ def _decide_batch_py(r, b, m, size, stride, p_kind, p_first, p_last, homes, p_ta
                 holds = True
                 for w in range(words):
                     occ = r_occ[k, w]
-                    if (occ & m[i, w]) != occ or (r_free[k, w] & m[i, w]) != 0:
+                    mw = m[i, w]
+                    if w == rb >> 6:
+                        mw &= ~(one << np.uint64(rb & 63))
+                    if w == bb >> 6:
+                        mw &= ~(one << np.uint64(bb & 63))
+                    if (occ & mw) != occ or (r_free[k, w] & mw) != 0:
                         holds = False
                         break
                 if holds:
                     res = r_none[k]
                     for c in range(r_start[k], r_start[k + 1]):
                         h = c_home[c] - 1
-                        if h < 0 or not (m[i, h >> 6] >> np.uint64(h & 63)) & one:
+                        if h < 0 or h == rb or h == bb \
+                                or not (m[i, h >> 6] >> np.uint64(h & 63)) & one:
                             res = c_out[c]
                             break
                     break

@@ -162,3 +162,17 @@ def test_fields_past_64_homes_decide_with_scalar_and_batch_queries(width, height
         engine.decide_batch(np.array([1]), np.array([2]), occupancy_words([1 << top], 128))
     with pytest.raises(ValueError, match="occupied_mask must have the shape"):
         engine.decide_batch(np.array([1]), np.array([2]), np.zeros((1, 3), dtype=np.uint64))
+
+
+def test_obstacles_on_the_robots_or_the_balls_home_are_left_out_by_the_tables(engine_20k):
+    qs = queries(FIELD, 300, 10)
+    for robot, ball, occ in qs:
+        assert engine_20k.decide(robot, ball, (*occ, robot, ball)) is \
+            engine_20k.decide(robot, ball, occ)
+    robots, balls = np.array([q[0] for q in qs]), np.array([q[1] for q in qs])
+    plain = engine_20k.decide_batch(robots, balls, occupancy_words([q[2] for q in qs], 16))
+    marked = engine_20k.decide_batch(robots, balls, occupancy_words(
+        [(*o, r, b) for r, b, o in qs], 16))
+    assert np.array_equal(plain.outcome, marked.outcome)
+    on_ball = engine_20k.decide(5, 5, [6])
+    assert on_ball.on_ball and not on_ball.legal and on_ball.rule is None

@@ -1,0 +1,219 @@
+"""The engine at scale: 211 to 200,000 occupancy-conditioned rules on the 4 x 4 field.
+
+For each size, :func:`etkb.engine.synthetic.occupancy_rules` makes the rules (a
+general rule per robot and ball, then rules of growing specificity over the
+layouts of the other homes), and the benchmark times
+
+* **parse**: the rules' text through ``parse_rule_file`` (one run), and the memory
+  the parse took (peak RSS growth of a forked child doing only that);
+* **build**: ``Engine(rules)``;
+* **decide**: ``Engine.decide`` on random situations (a robot, a ball and 0-4
+  occupied homes), median per query over chunks of 1,000;
+* **batch**: ``Engine.decide_batch`` over 1,000,000 of them, median of 5 runs.
+
+With ``--baseline REV`` (default ``9a04cea``, the engine before the outcome tables),
+the engine of that commit is loaded from git and timed on the same rules in the
+same run, interleaved chunk by chunk with today's, so the ratios hold under load.
+
+Run ``python benchmarks/bench_scale.py`` (``--quick``: up to 20,000 rules).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import importlib.util
+import multiprocessing as mp
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from etkb.engine.core import Engine, EngineRule, occupied_mask
+from etkb.engine.synthetic import occupancy_rules
+from etkb.field import Field
+from etkb.lang.parser import parse_rule_file
+from etkb.lang.printer import format_rule_file
+from etkb.lang.syntax import RuleFile
+
+FIELD = Field()
+Query = tuple[int, int, tuple[int, ...]]
+
+
+def baseline_engine(rev: str) -> ModuleType | None:
+    """``etkb/engine/core.py`` of commit ``rev``, loaded beside today's (None: no git)."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        text = subprocess.run(["git", "-C", str(root), "show", f"{rev}:etkb/engine/core.py"],
+                              check=True, capture_output=True, text=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    folder = Path(tempfile.mkdtemp(prefix="etkb-baseline-"))
+    path = folder / "core.py"
+    path.write_text(text, encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("etkb.engine._baseline_core", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def make_queries(n: int, seed: int) -> list[Query]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        robot, ball = (int(h) for h in rng.choice(FIELD.size, 2, replace=False) + 1)
+        others = [h for h in FIELD.homes if h not in (robot, ball)]
+        k = int(rng.integers(0, 5))
+        out.append((robot, ball, tuple(int(h) for h in rng.choice(others, k, replace=False))))
+    return out
+
+
+def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
+                queries: Sequence[Query], chunk: int = 1000) -> dict[str, list[float]]:
+    """Seconds per query of each function, chunk by chunk in turn (load hits all alike)."""
+    samples: dict[str, list[float]] = {name: [] for name in fns}
+    for start in range(0, len(queries), chunk):
+        part = queries[start:start + chunk]
+        for name, fn in fns.items():
+            t = time.perf_counter()
+            for r, b, occ in part:
+                fn(r, b, occ)
+            samples[name].append((time.perf_counter() - t) / len(part))
+    return samples
+
+
+def _hwm_kib() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    return 0
+
+
+def _parse_child(text: str, conn: Any) -> None:
+    before = _hwm_kib()
+    t = time.perf_counter()
+    parse_rule_file(text)
+    conn.send((time.perf_counter() - t, (_hwm_kib() - before) / 1024))
+
+
+def parse_cost(text: str) -> tuple[float, float | None]:
+    """Seconds to parse ``text`` and the MiB its parse added to the peak (forked child)."""
+    if "fork" not in mp.get_all_start_methods() or not os.path.exists("/proc/self/status"):
+        t = time.perf_counter()
+        parse_rule_file(text)
+        return time.perf_counter() - t, None
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe()
+    p = ctx.Process(target=_parse_child, args=(text, child))
+    p.start()
+    seconds, mib = parent.recv()
+    p.join()
+    return seconds, mib
+
+
+def timed(fn: Callable[[], object], runs: int) -> tuple[float, object]:
+    best: list[float] = []
+    out: object = None
+    for _ in range(runs):
+        gc.collect()
+        t = time.perf_counter()
+        out = fn()
+        best.append(time.perf_counter() - t)
+    return statistics.median(best), out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="up to 20,000 rules")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--baseline", default="9a04cea",
+                        help="the commit whose engine to time beside today's ('' for none)")
+    parser.add_argument("--no-parse", action="store_true", help="skip the parse column")
+    args = parser.parse_args(argv)
+    sizes = (211, 2_000, 20_000) if args.quick else (211, 2_000, 20_000, 200_000)
+    old = baseline_engine(args.baseline) if args.baseline else None
+    queries = make_queries(100_000 if args.quick else 300_000, args.seed)
+    robots = np.array([q[0] for q in queries * 10])
+    balls = np.array([q[1] for q in queries * 10])
+    masks = np.array([occupied_mask(q[2]) for q in queries * 10], dtype=np.uint64)
+    rows = []
+    for n in sizes:
+        rules = occupancy_rules(FIELD, n, seed=args.seed)
+        ers = [EngineRule(r) for r in rules]
+        per_pair = n / (FIELD.size * (FIELD.size - 1))
+        parse_s, parse_mib = (None, None)
+        if not args.no_parse:
+            parse_s, parse_mib = parse_cost(format_rule_file(RuleFile(tuple(rules)), "paper"))
+        runs = 3 if n <= 20_000 else 1
+        build_s, engine = timed(lambda ers=ers: Engine(ers, FIELD), runs)
+        assert isinstance(engine, Engine)
+        fns: dict[str, Callable[..., object]] = {"new": engine.decide}
+        old_engine: Any = None
+        old_build = None
+        if old is not None:
+            old_build, old_engine = timed(lambda ers=ers: old.Engine(ers, FIELD), runs)
+            fns["old"] = old_engine.decide
+            for r, b, occ in queries[:3000]:
+                a, o = engine.decide(r, b, occ), old_engine.decide(r, b, occ)
+                assert (a.rule, a.robot_to, a.ball_to) == (o.rule, o.robot_to, o.ball_to)
+        samples = interleaved(fns, queries)
+        engine.decide_batch(robots[:10], balls[:10], masks[:10])
+        batch = []
+        for _ in range(5):
+            t = time.perf_counter()
+            engine.decide_batch(robots, balls, masks)
+            batch.append((time.perf_counter() - t) / len(robots))
+        old_batch = None
+        if old_engine is not None:
+            old_engine.decide_batch(robots[:10], balls[:10], masks[:10])
+            ob = []
+            for _ in range(3):
+                t = time.perf_counter()
+                old_engine.decide_batch(robots, balls, masks)
+                ob.append((time.perf_counter() - t) / len(robots))
+            old_batch = statistics.median(ob)
+        rows.append({
+            "rules": n, "per_pair": per_pair, "parse": parse_s, "parse_mib": parse_mib,
+            "build": build_s, "decide": statistics.median(samples["new"]),
+            "batch": statistics.median(batch), "old_build": old_build,
+            "old_decide": statistics.median(samples["old"]) if "old" in samples else None,
+            "old_batch": old_batch,
+        })
+        del engine, old_engine
+        print(f"  {n:,} rules done", file=sys.stderr)
+
+    def fmt(v: float | None, unit: str, scale: float, digits: int = 2) -> str:
+        return "—" if v is None else f"{v * scale:,.{digits}f} {unit}"
+
+    base = rows[0]
+    print(f"{len(queries):,} queries, {len(robots):,} in each batch run; {os.cpu_count()} cores; "
+          f"ratios against 211 rules in this run" +
+          (f", old = engine of {args.baseline} in this run" if old else ""))
+    print("| rules | per (robot, ball) | parse | memory while parsing | build | build (old) "
+          "| `decide` | ×211 | `decide` (old) | `decide_batch` | ×211 | `decide_batch` (old) |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for r in rows:
+        print(f"| {r['rules']:,} | {r['per_pair']:.0f} | {fmt(r['parse'], 's', 1)} "
+              f"| {fmt(r['parse_mib'], 'MiB', 1, 0)} | {fmt(r['build'], 's', 1)} "
+              f"| {fmt(r['old_build'], 's', 1)} | {fmt(r['decide'], 'µs', 1e6)} "
+              f"| {r['decide'] / base['decide']:.2f} | {fmt(r['old_decide'], 'µs', 1e6)} "
+              f"| {fmt(r['batch'], 'ns', 1e9, 0)} | {r['batch'] / base['batch']:.2f} "
+              f"| {fmt(r['old_batch'], 'ns', 1e9, 0)} |")
+    top = rows[-1]
+    print(f"at {top['rules']:,} rules: {1 / top['batch'] / 1e6:.1f} M decisions/s in batch")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
