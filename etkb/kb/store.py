@@ -13,11 +13,15 @@ without new calculations". One SQLite file, written through :mod:`sqlite_utils`:
 ``rules``
     one row per rule: its condition (robot, ball homes, occupied, free, specificity),
     the trace (paper text and tiers as JSON), the count column, the rule's full text
-    (what it is rebuilt from, so export gives back the same rule), its source and
-    line, and for learned rules the values behind each tier (``q_values``).
+    (the source of truth, so export gives back the same rule), its syntax tree as
+    JSON with the digest of the text it was made from (read back instead of parsing
+    the text again, while the digest matches), its source and line, and for learned
+    rules the values behind each tier (``q_values``). Indexed on the text, so an
+    import's duplicate check is a look-up.
 ``conditions``
-    one row per (rule, ball home), indexed on (robot, ball): what "query by
-    condition" and the engine's look-ups read.
+    one row per (rule, ball home), indexed on (robot, ball) and on the whole
+    condition: what "query by condition", the engine's look-ups and an import's
+    conflict check read.
 
 Writes are single ``BEGIN IMMEDIATE`` transactions on a WAL-mode file with a busy
 timeout, so two processes writing at once both succeed, and a process killed in the
@@ -46,14 +50,18 @@ from ..files import display_path
 from ..lang.parser import load_rule_file, parse_rule_file
 from ..lang.printer import format_condition, format_count, format_rule, format_trace
 from ..lang.syntax import Comment, Condition, FieldHeader, Home, Joint, Rule, RuleFile, Step
+from .tree import rule_from_json, rule_json, text_digest
 
 __all__ = [
     "SCHEMA_VERSION", "DEFAULT_KB", "KnowledgeBase", "Source", "StoredRule", "ImportReport",
     "KBDiff", "open_kb", "same_field", "field_text", "parse_field_text", "condition_key",
 ]
 
-SCHEMA_VERSION = 1
-"""The schema this etkb writes; files with a higher version are refused."""
+SCHEMA_VERSION = 2
+"""The schema this etkb writes; files with a higher version are refused, older ones upgraded.
+
+Version 2 added each rule's syntax tree (``parsed``, with the digest of the text it was
+made from, ``parsed_from``) and indexes on the rule text and on whole conditions."""
 
 DEFAULT_KB = "etkb.sqlite"
 """The knowledge base the CLI uses without ``--kb``: ``etkb.sqlite`` in the current folder."""
@@ -176,7 +184,8 @@ _SCHEMA: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
                 {"pk": "id", "not_null": {"kind"}}),
     "rules": ({"id": int, "row": int, "robot": int, "balls": str, "occupied": str, "free": str,
                "specificity": int, "trace": str, "tiers": str, "count": int, "count_text": str,
-               "comment": str, "text": str, "source_id": int, "line": int, "q_values": str},
+               "comment": str, "text": str, "source_id": int, "line": int, "q_values": str,
+               "parsed": str, "parsed_from": str},
               {"pk": "id", "not_null": {"robot", "balls", "trace", "text", "source_id"},
                "foreign_keys": [("source_id", "sources", "id")]}),
     "conditions": ({"rule_id": int, "robot": int, "ball": int, "occupied": str, "free": str},
@@ -228,6 +237,7 @@ class KnowledgeBase:
             if "conditions" not in tables:
                 self.db.table("conditions").create_index(["robot", "ball"], if_not_exists=True)
                 self.db.table("rules").create_index(["robot"], if_not_exists=True)
+                _create_indexes(self.db.conn)
             meta = self._meta()
             if "schema_version" not in meta:
                 f = requested or DEFAULT_FIELD
@@ -240,6 +250,8 @@ class KnowledgeBase:
 
     def _opened(self, requested: Field | None) -> None:
         self._check_version()
+        if int(self._meta()["schema_version"]) < SCHEMA_VERSION:
+            self._upgrade()
         self.field = parse_field_text(self._meta()["field"])
         if requested is not None and not same_field(requested, self.field):
             raise KnowledgeBaseError(f"{self.path}: written for the field {field_text(self.field)},"
@@ -261,6 +273,31 @@ class KnowledgeBase:
                 f"{self.path}: written by a newer etkb (knowledge-base schema version {version}; "
                 f"this etkb reads versions up to {SCHEMA_VERSION}). Upgrade etkb to open it; "
                 f"the file was not changed.")
+
+    def _upgrade(self) -> None:
+        """Bring a file of an older schema to :data:`SCHEMA_VERSION`, in one transaction.
+
+        Version 1 to 2: the ``parsed`` and ``parsed_from`` columns, filled by parsing
+        every stored text once, and the indexes on the text and the whole condition.
+        """
+        with self.transaction():
+            version = int(self._meta()["schema_version"])
+            if version >= SCHEMA_VERSION:
+                return  # another process upgraded the file while this one waited
+            conn = self.db.conn
+            columns = {r[1] for r in conn.execute("PRAGMA table_info(rules)")}
+            for name in ("parsed", "parsed_from"):
+                if name not in columns:
+                    conn.execute(f"ALTER TABLE rules ADD COLUMN {name} TEXT")
+            _create_indexes(conn)
+            rows = conn.execute("select id, text from rules").fetchall()
+            texts = list(dict.fromkeys(t for _, t in rows))
+            if texts:
+                parsed = dict(zip(texts, parse_rule_file("\n".join(texts)).rules, strict=True))
+                conn.executemany("update rules set parsed = ?, parsed_from = ? where id = ?",
+                                 [(rule_json(parsed[t]), text_digest(t), i) for i, t in rows])
+            conn.execute("update meta set value = ? where key = 'schema_version'",
+                         [str(SCHEMA_VERSION)])
 
     @property
     def schema_version(self) -> int:
@@ -326,10 +363,24 @@ class KnowledgeBase:
         if not rows:
             return []
         sources = {s.id: s for s in self.sources()}
-        # Rule texts never change once stored, so each is parsed once per open KB (the
-        # engine is rebuilt after every learned rule); the new ones in a single parse,
-        # which is much faster than one per rule.
-        new = [t for t in dict.fromkeys(r["text"] for r in rows) if t not in self._parsed]
+        # The text is the source of truth. Its stored tree is used while the digest of
+        # the text it was made from still matches; any other text (edited by hand,
+        # or with no tree) is parsed, the lot in a single parse, which is much faster
+        # than one per rule. Each text is read once per open KB.
+        new = []
+        for r in rows:
+            text = r["text"]
+            if text in self._parsed:
+                continue
+            tree = r.get("parsed")
+            if tree is not None and r.get("parsed_from") == text_digest(text):
+                try:
+                    self._parsed[text] = rule_from_json(tree)
+                    continue
+                except ValueError:
+                    pass  # a damaged tree: the text decides
+            new.append(text)
+        new = list(dict.fromkeys(new))
         if new:
             parsed = parse_rule_file("\n".join(new)).rules
             self._parsed.update(zip(new, parsed, strict=True))
@@ -470,7 +521,8 @@ class KnowledgeBase:
         before anything is written. Rules already in the KB with the same text are
         left alone; a rule whose condition the KB already answers with another trace
         is a conflict and aborts the import. ``progress(i, rule)`` is called inside
-        the transaction after each rule is written.
+        the transaction after each rule is checked; the rules are written together
+        at the end of it.
         """
         rf = source if isinstance(source, RuleFile) else self._read_rules(source)
         header = rf.header
@@ -512,16 +564,21 @@ class KnowledgeBase:
                q_values: Sequence[list[float] | None],
                progress: Callable[[int, Rule], None] | None, path: str | None) -> ImportReport:
         added = unchanged = 0
+        conn = self.db.conn
+        rule_rows: list[tuple[Any, ...]] = []
+        condition_rows: list[tuple[Any, ...]] = []
         with self.transaction():
             last = self.db.table("sources").insert({**src, "created_at": _now()}).last_pk
             source_id = int(last)  # type: ignore[arg-type]
+            # The write lock is held: ids after the largest one are this import's.
+            next_id = int(conn.execute("select coalesce(max(id), 0) from rules").fetchone()[0])
             for i, (rule, line, q) in enumerate(zip(rules, lines, q_values, strict=True)):
                 text = format_rule(rule, "paper")
                 trace = format_trace(rule.trace, "paper")
                 keys = list(dict.fromkeys(condition_key(rule.condition, b)
                                           for b in rule.condition.balls))
-                if self.db.execute("select 1 from rules where text = ? and source_id != ? "
-                                   "limit 1", [text, source_id]).fetchone():
+                if conn.execute("select 1 from rules where text = ? and source_id != ? "
+                                "limit 1", [text, source_id]).fetchone():
                     unchanged += 1
                     continue
                 # Rules of this same file may disagree (the paper's rows 206 and 208 both
@@ -536,21 +593,27 @@ class KnowledgeBase:
                         f"{' occupied ' + k[2] if k[2] else ''}{' free ' + k[3] if k[3] else ''}"
                         f" is already answered by another trace: {t}")
                 c = rule.condition
-                rid = self.db.table("rules").insert({
-                    "row": rule.id, "robot": c.robot, "balls": "-".join(map(str, c.balls)),
-                    "occupied": _homes(c.occupied), "free": _homes(c.free),
-                    "specificity": c.specificity, "trace": trace, "tiers": tiers_json(rule),
-                    "count": None if rule.count is None else rule.count.total,
-                    "count_text": None if rule.count is None else format_count(rule.count),
-                    "comment": rule.comment, "text": text, "source_id": source_id,
-                    "line": line, "q_values": None if q is None else json.dumps(q),
-                }).last_pk
-                self.db.table("conditions").insert_all(
-                    [{"rule_id": rid, "robot": k[0], "ball": k[1], "occupied": k[2],
-                      "free": k[3]} for k in keys])
+                next_id += 1
+                rule_rows.append((
+                    next_id, rule.id, c.robot, "-".join(map(str, c.balls)), _homes(c.occupied),
+                    _homes(c.free), c.specificity, trace, tiers_json(rule),
+                    None if rule.count is None else rule.count.total,
+                    None if rule.count is None else format_count(rule.count),
+                    rule.comment, text, source_id, line, None if q is None else json.dumps(q),
+                    rule_json(rule), text_digest(text)))
+                condition_rows.extend((next_id, *k) for k in keys)
                 added += 1
                 if progress is not None:
                     progress(i, rule)
+            # Written together at the end: one statement each for the whole import. The
+            # checks above read only other sources' rows, so they need none of these.
+            conn.executemany(
+                "insert into rules (id, row, robot, balls, occupied, free, specificity, trace, "
+                "tiers, count, count_text, comment, text, source_id, line, q_values, parsed, "
+                "parsed_from) values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                rule_rows)
+            conn.executemany("insert into conditions (rule_id, robot, ball, occupied, free) "
+                             "values (?, ?, ?, ?, ?)", condition_rows)
             if not added:
                 self.db.table("sources").delete(source_id)
         return ImportReport(added, unchanged, source_id if added else None, path)
@@ -665,6 +728,13 @@ class KnowledgeBase:
             "covered_any_occupancy": len(any_pairs),
             "uncovered": [f"robot {r} ball {b}" for r, b in all_pairs if (r, b) not in pairs],
         }
+
+
+def _create_indexes(conn: sqlite3.Connection) -> None:
+    """The indexes of schema version 2: an import's duplicate and conflict checks."""
+    conn.execute("create index if not exists idx_rules_text on rules (text)")
+    conn.execute("create index if not exists idx_conditions_whole on conditions "
+                 "(robot, ball, occupied, free)")
 
 
 def _exploded(source: KnowledgeBase | RuleFile | str | Path

@@ -1,0 +1,132 @@
+"""A rule's syntax tree as JSON: what the knowledge base reads back instead of re-parsing.
+
+The rule's text stays the source of truth. Beside it the KB stores the tree the text
+parses to, and a digest of the text it was made from: a reader rebuilds the rule
+from the tree (microseconds) when the digest still matches the text, and parses the
+text otherwise (a hand-edited row, a tree from an older etkb). Source positions
+(``span``) are not kept; they take no part in a rule's equality.
+
+>>> from etkb.lang.parser import parse_rule
+>>> rule = parse_rule("row 3: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2")
+>>> data = rule_json(rule)
+>>> data
+'{"c":[1,[12],[],[]],"t":[{"tie":[6,2]},5],"id":3,"n":[2,{"*":[2,1]}]}'
+>>> rule_from_json(data) == rule
+True
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any
+
+from ..lang.syntax import (
+    Block,
+    Condition,
+    Count,
+    Expr,
+    Goal,
+    Group,
+    Home,
+    Item,
+    Joint,
+    Num,
+    Product,
+    Rule,
+    Step,
+    Sum,
+    Tie,
+    Trace,
+)
+
+__all__ = ["rule_json", "rule_from_json", "text_digest"]
+
+
+def text_digest(text: str) -> str:
+    """The digest of a rule's text that its stored tree was made from."""
+    return hashlib.blake2b(text.encode("utf-8"), digest_size=16).hexdigest()
+
+
+def _step(step: Step) -> Any:
+    return step.number if isinstance(step, Home) else [step.first, step.second]
+
+
+def _item(item: Item) -> Any:
+    if isinstance(item, (Home, Joint)):
+        return _step(item)
+    if isinstance(item, Tie):
+        return {"tie": [_step(s) for s in item.members]}
+    if isinstance(item, Block):
+        return {"block": [_item(s) for s in item.items]}
+    return "Goal"
+
+
+def _expr(expr: Expr) -> Any:
+    if isinstance(expr, Num):
+        return expr.value
+    if isinstance(expr, Group):
+        return {"()": _expr(expr.inner)}
+    if isinstance(expr, Sum):
+        return {"+": [_expr(t) for t in expr.terms]}
+    return {"*": [_expr(f) for f in expr.factors]}
+
+
+def rule_json(rule: Rule) -> str:
+    """The rule's tree as compact JSON (see the module doc)."""
+    c = rule.condition
+    data: dict[str, Any] = {"c": [c.robot, list(c.balls), list(c.occupied), list(c.free)],
+                            "t": [_item(i) for i in rule.trace.items]}
+    if rule.id is not None:
+        data["id"] = rule.id
+    if rule.count is not None:
+        data["n"] = [rule.count.total, None if rule.count.expr is None
+                     else _expr(rule.count.expr)]
+    if rule.comment is not None:
+        data["#"] = rule.comment
+    return json.dumps(data, ensure_ascii=False, separators=(",", ":"))
+
+
+def _from_step(data: Any) -> Step:
+    if isinstance(data, int):
+        return Home(data)
+    first, second = data
+    return Joint(int(first), int(second))
+
+
+def _from_item(data: Any) -> Item:
+    if data == "Goal":
+        return Goal()
+    if isinstance(data, dict):
+        if "tie" in data:
+            return Tie(tuple(_from_step(s) for s in data["tie"]))
+        return Block(tuple(_from_item(s) for s in data["block"]))  # type: ignore[misc]
+    return _from_step(data)
+
+
+def _from_expr(data: Any) -> Expr:
+    if isinstance(data, int):
+        return Num(data)
+    (kind, inner), = data.items()
+    if kind == "()":
+        return Group(_from_expr(inner))
+    parts = tuple(_from_expr(e) for e in inner)
+    return Sum(parts) if kind == "+" else Product(parts)
+
+
+def rule_from_json(text: str) -> Rule:
+    """The rule :func:`rule_json` wrote. Raises ``ValueError`` on anything else."""
+    try:
+        data = json.loads(text)
+        robot, balls, occupied, free = data["c"]
+        condition = Condition(int(robot), tuple(map(int, balls)), tuple(map(int, occupied)),
+                              tuple(map(int, free)))
+        trace = Trace(tuple(_from_item(i) for i in data["t"]))
+        count = None
+        if "n" in data:
+            total, expr = data["n"]
+            count = Count(int(total), None if expr is None else _from_expr(expr))
+        return Rule(condition, trace, data.get("id"), count, data.get("#"))
+    except (ValueError, TypeError, KeyError, AttributeError) as err:
+        raise ValueError(f"text must be a rule tree written by rule_json, actual value: "
+                         f"{text[:80]!r} ({err})") from None

@@ -1,0 +1,126 @@
+"""Schema version 2: stored syntax trees read back without parsing, indexes, the upgrade."""
+
+from __future__ import annotations
+
+import shutil
+import sqlite3
+from pathlib import Path
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from etkb.engine.core import Engine
+from etkb.kb.store import SCHEMA_VERSION, KnowledgeBase
+from etkb.kb.tree import rule_from_json, rule_json, text_digest
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.parser import load_rule_file, parse_rule
+from etkb.lang.printer import format_rule
+from etkb.lang.strategies import rules
+
+SCHEMA_1 = Path(__file__).parent.parent / "data" / "kb_schema1.sqlite"
+"""The paper's 211 rules and one learned rule, written by etkb's schema-1 store."""
+
+
+@settings(max_examples=300, deadline=None)
+@given(rules())
+def test_a_rule_tree_reads_back_as_the_same_rule(rule):
+    assert rule_from_json(rule_json(rule)) == rule
+
+
+def test_the_paper_rules_read_back_from_their_trees():
+    for rule in load_rule_file(paper_rules_path()).rules:
+        assert rule_from_json(rule_json(rule)) == rule
+
+
+def test_reading_uses_the_stored_tree_and_not_the_parser(tmp_path, monkeypatch):
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        kb.import_file(paper_rules_path())
+    import etkb.kb.store as store
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the stored trees should be read, not the texts parsed")
+
+    monkeypatch.setattr(store, "parse_rule_file", refuse)
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        stored = kb.rules()
+        assert [s.rule for s in stored] == list(load_rule_file(paper_rules_path()).rules)
+        assert Engine.from_kb(kb).decide(1, 12, [2]).robot_to == 6
+
+
+def test_a_hand_edited_text_is_the_truth_its_stale_tree_is_not_used(tmp_path):
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        kb.import_file(paper_rules_path())
+        rid = kb.rules(robot=1)[0].id
+    edited = "row 3: robot 1 ball 12 -> 5-<u>6-2</u> count 2×1=2"
+    with sqlite3.connect(tmp_path / "kb.sqlite") as db:
+        db.execute("update rules set text = ? where id = ?", [edited, rid])
+        # A damaged tree whose digest matches its text: the text decides too.
+        other = db.execute("select id, text from rules where id = ?", [rid + 1]).fetchone()
+        db.execute("update rules set parsed = '{\"c\": 1}', parsed_from = ? where id = ?",
+                   [text_digest(other[1]), other[0]])
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        assert kb.get(rid).rule == parse_rule(edited)
+        assert format_rule(kb.get(other[0]).rule, "paper") == other[1]
+
+
+def test_a_schema_1_file_is_upgraded_in_place_and_reads_the_same(tmp_path):
+    path = tmp_path / "old.sqlite"
+    shutil.copy(SCHEMA_1, path)
+    with sqlite3.connect(path) as db:
+        assert db.execute("select value from meta where key = 'schema_version'").fetchone() \
+            == ("1",)
+        before = db.execute("select id, text, source_id, line, q_values from rules "
+                            "order by id").fetchall()
+    with KnowledgeBase(path) as kb:
+        assert kb.schema_version == SCHEMA_VERSION == 2
+        stored = kb.rules()
+        assert [(s.id, format_rule(s.rule, "paper"), s.source.id, s.line) for s in stored] \
+            == [(i, t, src, line) for i, t, src, line, _ in before]
+        assert stored[-1].source.kind == "learned" and stored[-1].q_values == (-3.0,)
+        assert Engine.from_kb(kb).decide(1, 12, [2, 6]).robot_to == 5  # the learned rule
+        report = kb.import_file(paper_rules_path())
+        assert (report.added, report.unchanged) == (0, 211)
+    with sqlite3.connect(path) as db:
+        indexes = {r[1] for r in db.execute("select * from sqlite_master where type = 'index'")}
+        assert {"idx_rules_text", "idx_conditions_whole"} <= indexes
+        assert db.execute("select count(*) from rules where parsed is null or parsed_from "
+                          "is null").fetchone() == (0,)
+    with KnowledgeBase(path) as kb:  # opening again changes nothing
+        assert kb.schema_version == 2 and len(kb) == len(before)
+
+
+def test_an_import_writes_every_rule_in_one_go_and_refuses_a_clash_whole(tmp_path):
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        kb.import_file(paper_rules_path())
+        n = len(kb)
+        clash = tmp_path / "clash.etr"
+        clash.write_text("rule: robot 1 ball 12 -> 5 count 1\n"
+                         "rule: robot 3 ball 9 occupied 2 -> 4 count 1\n", encoding="utf-8")
+        try:
+            kb.import_file(clash, lint=False)
+        except Exception as err:  # noqa: BLE001 - the message is what is checked
+            assert "already answered by another trace" in str(err)
+        assert len(kb) == n
+        fine = tmp_path / "fine.etr"
+        fine.write_text("rule: robot 1 ball 12 occupied 2 6 -> 5 count 1\n"
+                        "rule: robot 3 ball 9 occupied 2 -> 4 count 1\n", encoding="utf-8")
+        assert kb.import_file(fine, lint=False).added == 2
+        assert [s.id for s in kb.rules()][-2:] == [n + 1, n + 2]
+        assert kb.query(1, 12, [2, 6])[0].rule.trace == parse_rule(
+            "rule: robot 1 ball 12 occupied 2 6 -> 5 count 1").trace
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.sampled_from(range(200)), min_size=1, max_size=30, unique=True))
+def test_importing_any_part_of_the_paper_then_the_rest_gives_the_paper(tmp_path_factory, picks):
+    # (Rows 206 and 208, near the end, disagree: the second import would refuse one.)
+    from etkb.lang.syntax import RuleFile
+
+    paper = load_rule_file(paper_rules_path())
+    first = RuleFile(tuple(paper.rules[i] for i in sorted(picks)))
+    with KnowledgeBase(tmp_path_factory.mktemp("kb") / "kb.sqlite") as kb:
+        assert kb.import_file(first, lint=False).added == len(picks)
+        report = kb.import_file(paper, lint=False)
+        assert (report.added, report.unchanged) == (211 - len(picks), len(picks))
+        assert sorted(format_rule(s.rule, "paper") for s in kb.rules()) == \
+            sorted(format_rule(r, "paper") for r in paper.rules)
