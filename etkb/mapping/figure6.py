@@ -20,10 +20,12 @@ numbers computed in the run.
 from __future__ import annotations
 
 import csv
-import time
-from collections.abc import Sequence
+import multiprocessing as mp
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -82,42 +84,80 @@ def _fixed(name: str, X: NDArray[np.float64], seed: int,
 def ari_vs_queries(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                    queries: Sequence[int] = (0, 25, 50, 100, 150, 200, 300),
                    geometry: HalfField = RCSS, methods: Sequence[str] = FIXED_METHODS
-                   + QUERY_METHODS, progress: Reporter = SILENT) -> list[Score]:
-    """Score ``methods`` on ``field_sample(n, seed=s)`` for each seed and query budget."""
+                   + QUERY_METHODS, progress: Reporter = SILENT,
+                   workers: int = 1) -> list[Score]:
+    """Score ``methods`` on ``field_sample(n, seed=s)`` for each seed and query budget.
+
+    The work splits into one task per seed and method that asks no queries, and one
+    per seed and query budget; ``workers`` > 1 runs them in that many processes. The
+    scores are the same, in the same order, for any number of workers.
+    """
     unknown = set(methods) - set(FIXED_METHODS) - set(QUERY_METHODS)
     if unknown:
         raise ValueError(f"methods must be among {FIXED_METHODS + QUERY_METHODS}, "
                          f"actual value: {sorted(unknown)}")
     if any(not isinstance(q, int) or q < 0 for q in queries):
         raise ValueError(f"queries must be whole numbers >= 0, actual value: {list(queries)}")
-    scores: list[Score] = []
+    fixed = [m for m in methods if m in FIXED_METHODS]
+    asking = [m for m in methods if m in QUERY_METHODS]
+    tasks: list[tuple[Any, ...]] = []
     for seed in seeds:
-        t0 = time.perf_counter()
-        data = field_sample(n, seed=seed, geometry=geometry)
-        X, truth = data.points, data.truth
-        for name in methods:
-            if name in FIXED_METHODS:
-                labels, homes = _fixed(name, X, seed, geometry)
-                scores += [_score(name, q, seed, truth, labels, homes) for q in queries]
-        oracle = truth_oracle(truth)
-        for q in queries:
-            ec = explore_consolidate(X, geometry.n_homes, q, oracle, seed=seed)
-            for name in methods:
-                if name == "mpck_ec" or name == "mpck_random":
-                    cons = ec if name == "mpck_ec" else random_queries(len(X), q, oracle, seed=seed)
-                    mapper = ClusterMapper(MPCK(cons, geometry.n_homes, seed=seed), geometry)
-                    mapper.fit(X)
-                    scores.append(_score(name, q, seed, truth, mapper.clusterer.labels_,
-                                         mapper.fitted_homes()))
-                elif name == "mkfc_ec":
-                    seeds_xy = np.array([X[list(h)].mean(0) for h in ec.neighbourhoods]) \
-                        if ec.neighbourhoods else None
-                    mk = MultipleKernelFCM(geometry.n_homes, seed=seed, init_centres=seeds_xy)
-                    mapper = ClusterMapper(mk, geometry).fit(X)
-                    scores.append(_score(name, q, seed, truth, mk.labels_,
-                                         mapper.fitted_homes()))
-        progress.say(f"figure 6: seed {seed} done in {time.perf_counter() - t0:.1f} s")
+        tasks += [(_fixed_scores, seed, n, name, tuple(queries), geometry) for name in fixed]
+        if asking:
+            tasks += [(_query_scores, seed, n, q, tuple(asking), geometry) for q in queries]
+    scores: list[Score] = []
+    for done, part in enumerate(run_tasks(tasks, workers), 1):
+        scores += part
+        progress.say(f"figure 6: {done}/{len(tasks)} parts done")
     return scores
+
+
+def _fixed_scores(seed: int, n: int, name: str, queries: tuple[int, ...],
+                  geometry: HalfField) -> list[Score]:
+    """One method that asks no queries, on one seed's sample (the same at every budget)."""
+    data = field_sample(n, seed=seed, geometry=geometry)
+    labels, homes = _fixed(name, data.points, seed, geometry)
+    return [_score(name, q, seed, data.truth, labels, homes) for q in queries]
+
+
+def _query_scores(seed: int, n: int, q: int, methods: tuple[str, ...],
+                  geometry: HalfField) -> list[Score]:
+    """The methods that ask queries, on one seed's sample with a budget of ``q`` queries."""
+    data = field_sample(n, seed=seed, geometry=geometry)
+    X, truth = data.points, data.truth
+    oracle = truth_oracle(truth)
+    ec = explore_consolidate(X, geometry.n_homes, q, oracle, seed=seed)
+    out: list[Score] = []
+    for name in methods:
+        if name == "mpck_ec" or name == "mpck_random":
+            cons = ec if name == "mpck_ec" else random_queries(len(X), q, oracle, seed=seed)
+            mapper = ClusterMapper(MPCK(cons, geometry.n_homes, seed=seed), geometry)
+            mapper.fit(X)
+            out.append(_score(name, q, seed, truth, mapper.clusterer.labels_,
+                              mapper.fitted_homes()))
+        elif name == "mkfc_ec":
+            seeds_xy = np.array([X[list(h)].mean(0) for h in ec.neighbourhoods]) \
+                if ec.neighbourhoods else None
+            mk = MultipleKernelFCM(geometry.n_homes, seed=seed, init_centres=seeds_xy)
+            mapper = ClusterMapper(mk, geometry).fit(X)
+            out.append(_score(name, q, seed, truth, mk.labels_, mapper.fitted_homes()))
+    return out
+
+
+def run_tasks(tasks: Sequence[tuple[Any, ...]], workers: int) -> Iterator[list[Score]]:
+    """Each task's result, in task order: ``(function, *args)`` run here or in ``workers``
+    processes (forked where the platform allows, so nothing is imported again)."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be a whole number >= 1, actual value: {workers!r}")
+    if workers == 1 or len(tasks) <= 1:
+        for fn, *args in tasks:
+            yield fn(*args)
+        return
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx) as pool:
+        futures = [pool.submit(fn, *args) for fn, *args in tasks]
+        for f in futures:
+            yield f.result()
 
 
 def summarise(scores: Sequence[Score],
@@ -133,37 +173,47 @@ def summarise(scores: Sequence[Score],
 def camera_frame(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                  geometry: HalfField = RCSS,
                  methods: Sequence[str] = ("kmeans", "ward", "fcm", "mkfc"),
-                 progress: Reporter = SILENT) -> list[Score]:
+                 progress: Reporter = SILENT, workers: int = 1) -> list[Score]:
     """Score the grid and clustering methods on positions seen through a random camera.
 
     ``grid_calibrated`` is the grid given the true calibration (not available in
     practice: the reference), ``grid_bbox`` the grid after stretching the image's
     bounding box of the points onto the field (a naive calibration), and each
     clustering method clusters the pixels and matches clusters to homes with a
-    projective fit (:func:`etkb.mapping.clustering.match_homes`).
+    projective fit (:func:`etkb.mapping.clustering.match_homes`). One task per seed;
+    ``workers`` > 1 runs them in that many processes, with the same scores.
     """
     out: list[Score] = []
-    rot = np.array([[0.0, -1.0], [1.0, 0.0]])
-    for seed in seeds:
-        data = field_sample(n, seed=seed, geometry=geometry)
-        cam = random_camera(seed, geometry)
-        px = cam.to_image(data.points)
-        grid = GridMapper(geometry, outside="clip")
-        h = grid.map(cam.to_field(px))[0]
-        out.append(_score("grid_calibrated", 0, seed, data.truth, h, h))
-        turned = px @ rot.T
-        lo, hi = turned.min(0), turned.max(0)
-        box = (turned - lo) / (hi - lo) * [geometry.length, geometry.width] \
-            + [0.0, -geometry.width / 2]
-        h = grid.map(box)[0]
-        out.append(_score("grid_bbox", 0, seed, data.truth, h, h))
-        for name in methods:
-            mapper = ClusterMapper(method(name, seed=seed), geometry,
-                                   transform="projective").fit(px)
-            homes = mapper.fitted_homes()
-            # ARI of the homes, not the raw clusters: the matching is part of the method.
-            out.append(_score(name, 0, seed, data.truth, homes, homes))
+    tasks = [(_camera_scores, seed, n, tuple(methods), geometry) for seed in seeds]
+    for seed, part in zip(seeds, run_tasks(tasks, workers), strict=True):
+        out += part
         progress.say(f"camera frame: seed {seed} done")
+    return out
+
+
+def _camera_scores(seed: int, n: int, methods: tuple[str, ...],
+                   geometry: HalfField) -> list[Score]:
+    """:func:`camera_frame` for one seed."""
+    out: list[Score] = []
+    rot = np.array([[0.0, -1.0], [1.0, 0.0]])
+    data = field_sample(n, seed=seed, geometry=geometry)
+    cam = random_camera(seed, geometry)
+    px = cam.to_image(data.points)
+    grid = GridMapper(geometry, outside="clip")
+    h = grid.map(cam.to_field(px))[0]
+    out.append(_score("grid_calibrated", 0, seed, data.truth, h, h))
+    turned = px @ rot.T
+    lo, hi = turned.min(0), turned.max(0)
+    box = (turned - lo) / (hi - lo) * [geometry.length, geometry.width] \
+        + [0.0, -geometry.width / 2]
+    h = grid.map(box)[0]
+    out.append(_score("grid_bbox", 0, seed, data.truth, h, h))
+    for name in methods:
+        mapper = ClusterMapper(method(name, seed=seed), geometry,
+                               transform="projective").fit(px)
+        homes = mapper.fitted_homes()
+        # ARI of the homes, not the raw clusters: the matching is part of the method.
+        out.append(_score(name, 0, seed, data.truth, homes, homes))
     return out
 
 

@@ -16,8 +16,10 @@ so ``etkb match --seed <seed + k>`` replays it), and each row of the result give
 
 The ``kb`` decider keeps one knowledge base through the whole series, as a robot
 that learns while it plays would: the misses of match 1 are hits in match 2. The
-comparison reports how the knowledge base grew. Each decider kind runs in its own
-worker process when ``workers`` > 1 (the matches of one kind run in order).
+comparison reports how the knowledge base grew. With ``workers`` > 1 the matches
+run in worker processes: the ``kb`` decider's in order in one task (each match
+learns from the ones before it), every other kind's in chunks of matches, which
+share nothing, so the results are those of a serial run.
 """
 
 from __future__ import annotations
@@ -132,9 +134,22 @@ def _init_worker(counter: Any) -> None:
     _COUNTER = counter
 
 
-def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
-              rules: str | None, loops: bool = True) -> tuple[DeciderSummary, tuple[str, ...]]:
-    """Play ``matches`` seeded matches with one decider kind (in a worker or in-process)."""
+@dataclass(frozen=True)
+class _Part:
+    """What one task played: some consecutive matches of one decider kind."""
+
+    results: tuple[MatchResult, ...]
+    learned: tuple[str, ...]
+    kb_before: int | None
+    kb_after: int | None
+    n_learned: int
+    n_loops: int
+    seconds: float
+
+
+def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig,
+               rules: str | None, loops: bool = True) -> _Part:
+    """Play matches ``first .. first + count - 1`` of a comparison with one decider kind."""
     from ..decide.learning import LearningDecider
     from ..engine.core import Engine
     from .play import default_rules, open_match_kb
@@ -151,7 +166,7 @@ def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
         elif kind == "engine":
             source = Engine.from_rule_file(rules if rules is not None else default_rules())
         before = len(kb) if kb is not None else None
-        for k in range(matches):
+        for k in range(first, first + count):
             run = play_match(seed + k, decider=kind, config=config, source=source, record=False,
                              loops=loops)
             results.append(run.result)
@@ -164,8 +179,26 @@ def _run_kind(kind: str, seed: int, matches: int, config: MatchConfig,
         n_loops = source.loops_learned if isinstance(source, LearningDecider) else 0
         if kb is not None:
             kb.close()
-    return summarise(kind, results, kb_before=before, kb_after=after, learned=n_learned,
-                     seconds=time.perf_counter() - start, loops_learned=n_loops), learned
+    return _Part(tuple(results), learned, before, after, n_learned, n_loops,
+                 time.perf_counter() - start)
+
+
+def _pooled(kind: str, parts: Sequence[_Part]) -> tuple[DeciderSummary, tuple[str, ...]]:
+    """One kind's summary from its parts, in match order."""
+    results = [r for p in parts for r in p.results]
+    learned = tuple(t for p in parts for t in p.learned)
+    return summarise(kind, results, kb_before=parts[0].kb_before, kb_after=parts[-1].kb_after,
+                     learned=sum(p.n_learned for p in parts),
+                     seconds=sum(p.seconds for p in parts),
+                     loops_learned=sum(p.n_loops for p in parts)), learned
+
+
+def _chunks(kind: str, matches: int, workers: int) -> list[tuple[int, int]]:
+    """``(first, count)`` of each task of one kind: the whole series for ``kb``."""
+    if kind == "kb" or workers <= 1:
+        return [(0, matches)]
+    size = max(1, -(-matches // (4 * workers)))  # a few chunks per worker: they even out
+    return [(first, min(size, matches - first)) for first in range(0, matches, size)]
 
 
 def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = None,
@@ -175,9 +208,10 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
     """Play ``matches`` seeded matches with every decider kind and pool the results.
 
     ``progress(n)`` is told of finished matches (all kinds together, ``matches *
-    len(deciders)`` in all). ``workers`` defaults to one process per decider kind,
-    at most the machine's CPUs; 1 plays everything in this process. ``loops=False``
-    plays the ``kb`` decider without counting a loop of its traces as a miss.
+    len(deciders)`` in all). ``workers`` defaults to the machine's CPUs; 1 plays
+    everything in this process. The results do not depend on it (see the module
+    doc). ``loops=False`` plays the ``kb`` decider without counting a loop of its
+    traces as a miss.
     """
     if not isinstance(matches, int) or isinstance(matches, bool) or matches < 1:
         raise ValueError(f"matches must be a whole number >= 1, actual value: {matches!r}")
@@ -189,25 +223,33 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
     config = config or MatchConfig(ticks=200)
     rules_s = None if rules is None else str(rules)
     if workers is None:
-        workers = min(len(deciders), os.cpu_count() or 1)
+        workers = os.cpu_count() or 1
     start = time.perf_counter()
     out: dict[str, tuple[DeciderSummary, tuple[str, ...]]] = {}
-    if workers <= 1 or len(deciders) == 1:
+    tasks = [(kind, first, count) for kind in deciders
+             for first, count in _chunks(kind, matches, workers)]
+    tasks.sort(key=lambda t: t[0] != "kb")  # the kb series first: it is the longest task
+    if workers <= 1 or len(tasks) == 1:
         for kind in deciders:
-            out[kind] = _in_process(kind, seed, matches, config, rules_s, progress, loops)
+            out[kind] = _pooled(kind, [_in_process(kind, seed, matches, config, rules_s,
+                                                   progress, loops)])
     else:
         ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
         counter = ctx.Value("i", 0)
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                  initializer=_init_worker, initargs=(counter,)) as pool:
-            futures = {kind: pool.submit(_run_kind, kind, seed, matches, config, rules_s, loops)
-                       for kind in deciders}
+            # The chunks fill the other workers while the kb series plays.
+            futures = [(kind, pool.submit(_run_chunk, kind, seed, first, count, config,
+                                          rules_s, loops)) for kind, first, count in tasks]
             told = 0
-            while not all(f.done() for f in futures.values()):
+            while not all(f.done() for _, f in futures):
                 time.sleep(0.05)
                 told = _tell(progress, counter.value, told)
             _tell(progress, counter.value, told)
-            out = {kind: f.result() for kind, f in futures.items()}
+            parts: dict[str, list[_Part]] = {}
+            for kind, f in futures:
+                parts.setdefault(kind, []).append(f.result())
+            out = {kind: _pooled(kind, parts[kind]) for kind in deciders}
     rows = tuple(out[k][0] for k in deciders)
     learned = out["kb"][1] if "kb" in out else ()
     return Comparison(seed, matches, config, rows, time.perf_counter() - start, scenario,
@@ -221,13 +263,12 @@ def _tell(progress: Callable[[int], None] | None, done: int, told: int) -> int:
 
 
 def _in_process(kind: str, seed: int, matches: int, config: MatchConfig, rules: str | None,
-                progress: Callable[[int], None] | None, loops: bool = True
-                ) -> tuple[DeciderSummary, tuple[str, ...]]:
-    """:func:`_run_kind` in this process, counting matches straight into ``progress``."""
+                progress: Callable[[int], None] | None, loops: bool = True) -> _Part:
+    """:func:`_run_chunk` of every match in this process, counting matches into ``progress``."""
     global _COUNTER
     _COUNTER = None if progress is None else _Tally(progress)
     try:
-        return _run_kind(kind, seed, matches, config, rules, loops)
+        return _run_chunk(kind, seed, 0, matches, config, rules, loops)
     finally:
         _COUNTER = None
 

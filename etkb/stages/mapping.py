@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -20,27 +21,31 @@ from ..progress import SILENT, Reporter
 __all__ = ["reproduce_stage"]
 
 
-def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT
-                    ) -> dict[str, Any]:
+def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT,
+                    workers: int | None = None) -> dict[str, Any]:
     """Write Figure 6 (PNG + CSV) and the camera-frame comparison under ``out``.
 
     ``quick`` uses 300 points, 2 seeds and 3 query budgets (seconds); the default
-    1,000 points, 5 seeds and 7 budgets (about a minute on two cores). Seeds are
-    ``seed, seed + 1, ...``.
+    1,000 points, 5 seeds and 7 budgets (about half a minute on two cores). Seeds are
+    ``seed, seed + 1, ...``. The seeds, methods and budgets run in ``workers``
+    processes (default: one per CPU), with the same results as one process.
     """
+    if workers is None:
+        workers = os.cpu_count() or 1
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n = 300 if quick else 1000
     seeds = tuple(range(seed, seed + (2 if quick else 5)))
     queries = (0, 100, 200) if quick else (0, 25, 50, 100, 150, 200, 300)
     t0 = time.perf_counter()
-    scores = ari_vs_queries(n=n, seeds=seeds, queries=queries, progress=progress)
+    scores = ari_vs_queries(n=n, seeds=seeds, queries=queries, progress=progress,
+                            workers=workers)
     write_scores(out / "figure6_scores.csv", scores)
     write_summary(out / "figure6.csv", scores)
     plot_figure6(scores, out / "figure6.png",
                  title=f"Figure 6 on synthetic field data: {n} points, seeds {seeds[0]}.."
                        f"{seeds[-1]}")
-    cam = camera_frame(n=n, seeds=seeds, progress=progress)
+    cam = camera_frame(n=n, seeds=seeds, progress=progress, workers=workers)
     write_summary(out / "camera_frame.csv", cam)
     plot_camera(cam, out / "camera_frame.png")
     ari = summarise(scores)
