@@ -11,6 +11,10 @@ layouts of the other homes), and the benchmark times
   occupied homes), median per query over chunks of 1,000;
 * **batch**: ``Engine.decide_batch`` over 1,000,000 of them, median of 5 runs.
 
+Then a match on a 10 x 7 field (70 homes): the rules learned exactly for it, in a
+knowledge base, played by the learning decider for 2,000 ticks; it prints the cost
+of a tick beside the same match on the 4 x 4 field with the paper's rules.
+
 With ``--baseline REV`` (default ``9a04cea``, the engine before the outcome tables),
 the engine of that commit is loaded from git and timed on the same rules in the
 same run, interleaved chunk by chunk with today's, so the ratios hold under load.
@@ -212,7 +216,51 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"| {fmt(r['old_batch'], 'ns', 1e9, 0)} |")
     top = rows[-1]
     print(f"at {top['rules']:,} rules: {1 / top['batch'] / 1e6:.1f} M decisions/s in batch")
+    print()
+    for label, tick in field_matches():
+        print(f"match, {label}: {tick * 1e6:.0f} µs per tick (median of 3 matches of 2,000 ticks)")
     return 0
+
+
+def field_matches() -> list[tuple[str, float]]:
+    """Seconds per tick of a 2,000-tick match on the 4 x 4 and on a 10 x 7 field."""
+    from etkb.decide.learning import LearningDecider
+    from etkb.kb.store import KnowledgeBase
+    from etkb.lang.paper import paper_rules_path
+    from etkb.learner.compress import compress, learned_traces, rule_file
+    from etkb.learner.mdp import HalfFieldMDP
+    from etkb.learner.solve import solve
+    from etkb.mapping.geometry import HalfField
+    from etkb.match.play import play_match
+    from etkb.match.sim import MatchConfig
+
+    out = []
+    wide = Field(10, 7)
+    mdp = HalfFieldMDP(wide)
+    learned = rule_file(compress(learned_traces(mdp, solve(mdp))), wide, ("10 x 7",))
+    cases = [("4 x 4, Tables 2-17", FIELD, paper_rules_path(), HalfField()),
+             ("10 x 7, learned rules", wide, learned, HalfField(grid=wide, goal_width=12.0))]
+    for label, field, rules, pitch in cases:
+        with tempfile.TemporaryDirectory() as tmp:
+            kb = KnowledgeBase(Path(tmp) / "kb.sqlite", field=field)
+            kb.import_file(rules)
+            decider = LearningDecider(kb)
+            config = MatchConfig(pitch=pitch, ticks=2000)
+            play_match(0, decider="kb", config=config, source=decider, record=False)
+            times = []
+            for seed in (1, 2, 3):
+                t = time.perf_counter()
+                play_match(seed, decider="kb", config=config, source=decider, record=False)
+                times.append((time.perf_counter() - t) / 2000)
+            kb.close()
+        out.append((f"{label} ({len(kb_rules(rules))} rules)", statistics.median(times)))
+    return out
+
+
+def kb_rules(rules: object) -> tuple[object, ...]:
+    from etkb.lang.parser import load_rule_file
+
+    return (rules if isinstance(rules, RuleFile) else load_rule_file(rules)).rules  # type: ignore[arg-type]
 
 
 if __name__ == "__main__":

@@ -1,0 +1,212 @@
+"""The knowledge base at scale: import and list throughput, and the tick that learns a rule.
+
+* **import**: ``KnowledgeBase.import_file`` of N generated occupancy-conditioned rules
+  (:func:`etkb.engine.synthetic.occupancy_rules`, parsed beforehand) into a fresh
+  file, without the linter and (up to ``--lint-up-to`` rules) with it: rules/s;
+* **list**: what ``etkb kb list`` does, every stored rule read back and printed;
+* **peak memory** of each step (the process's peak RSS growth, each step in a forked
+  child);
+* **learn**: :class:`etkb.decide.learning.LearningDecider` on a miss over the paper's
+  211 rules: the tick's cost split into the learner, the write to the KB and the
+  engine's update, against rebuilding the engine from the KB as before.
+
+With ``--baseline REV`` (default ``9a04cea``) the store of that commit is loaded from
+git and timed the same way in the same run (up to ``--baseline-up-to`` rules: its
+import slows with the square of the size).
+
+Run ``python benchmarks/bench_kb.py`` (``--quick``: up to 20,000 rules).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import multiprocessing as mp
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from etkb.decide.learning import LearningDecider
+from etkb.engine.core import Engine
+from etkb.engine.synthetic import occupancy_rules
+from etkb.field import Field
+from etkb.kb.store import KnowledgeBase
+from etkb.lang.paper import paper_rules_path
+from etkb.lang.printer import format_rule
+from etkb.lang.syntax import RuleFile
+
+FIELD = Field()
+
+
+def baseline_store(rev: str) -> ModuleType | None:
+    """``etkb/kb/store.py`` of commit ``rev``, loaded beside today's (None: no git)."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        text = subprocess.run(["git", "-C", str(root), "show", f"{rev}:etkb/kb/store.py"],
+                              check=True, capture_output=True, text=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    path = Path(tempfile.mkdtemp(prefix="etkb-baseline-")) / "store.py"
+    path.write_text(text, encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("etkb.kb._baseline_store", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _hwm_kib() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    return 0
+
+
+def _child(fn: Callable[[], object], conn: Any) -> None:
+    before = _hwm_kib()
+    t = time.perf_counter()
+    fn()
+    conn.send((time.perf_counter() - t, (_hwm_kib() - before) / 1024))
+
+
+def in_child(fn: Callable[[], object]) -> tuple[float, float]:
+    """Seconds ``fn`` took and the MiB it added to the peak RSS, in a forked child."""
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe()
+    p = ctx.Process(target=_child, args=(fn, child))
+    p.start()
+    out = parent.recv()
+    p.join()
+    return out  # type: ignore[no-any-return]
+
+
+def list_all(kb_class: Any, path: Path) -> None:
+    with kb_class(path, create=False) as kb:
+        for s in kb.rules():
+            where = f"{s.source.file}:{s.line}" if s.source.kind == "file" else ""
+            f"{s.id:>5}  {format_rule(s.rule)}    [{where}]"  # noqa: B018 - what list prints
+
+
+def import_all(kb_class: Any, path: Path, rf: RuleFile, lint: bool) -> None:
+    with kb_class(path) as kb:
+        kb.import_file(rf, lint=lint)
+
+
+def learn_tick(runs: int) -> dict[str, float]:
+    """Median ms of each part of a tick that learns a rule, over ``runs`` misses."""
+    parts: dict[str, list[float]] = {"learn": [], "store": [], "engine update": [],
+                                     "engine rebuild (before)": [], "whole tick": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        kb = KnowledgeBase(Path(tmp) / "kb.sqlite")
+        kb.import_file(paper_rules_path())
+        decider = LearningDecider(kb)
+        decider.decide(1, 12)  # the engine built once, as in a match
+        rb = [(r, b) for r in FIELD.homes for b in FIELD.homes
+              if r != b and not FIELD.adjacent(r, b)]
+        done = 0
+        for r, b in rb:
+            if done == runs:
+                break
+            # Block the trace's first choice: a condition the KB does not know yet.
+            d = decider.engine.decide(r, b)
+            if not d.legal or d.robot_to is None:
+                continue
+            others = [h for h in FIELD.neighbours(r) if h not in (b, d.robot_to)]
+            occ = (d.robot_to, *others[:-1])
+            if not others:
+                continue
+            from etkb.decide.learning import _learn_exact
+
+            t = time.perf_counter()
+            result = _learn_exact(FIELD, r, b, frozenset(occ))
+            parts["learn"].append(time.perf_counter() - t)
+            _learn_exact.cache_clear()
+            n = len(kb)
+            t = time.perf_counter()
+            got = decider.decide(r, b, occ)
+            whole = time.perf_counter() - t
+            if len(kb) == n or not result.reaches_goal:
+                continue
+            parts["whole tick"].append(whole)
+            # The same tick's parts, measured on their own.
+            t = time.perf_counter()
+            Engine.from_kb(kb)  # cached: only the version check
+            check = time.perf_counter() - t
+            t = time.perf_counter()
+            Engine(Engine.from_kb(kb).rules, FIELD)
+            parts["engine rebuild (before)"].append(time.perf_counter() - t + check)
+            assert got.legal
+            done += 1
+        # The store and the update alone, on rules like the learned ones.
+        for ev in decider.events[-done:]:
+            rule = kb.get(ev.rule_id).rule
+            other = KnowledgeBase(Path(tmp) / f"copy{ev.rule_id}.sqlite")
+            other.import_file(paper_rules_path())
+            engine = Engine.from_kb(other)
+            t = time.perf_counter()
+            other.add_rule(rule, algorithm="exact")
+            parts["store"].append(time.perf_counter() - t)
+            t = time.perf_counter()
+            assert Engine.from_kb(other) is not engine
+            parts["engine update"].append(time.perf_counter() - t)
+            other.close()
+        kb.close()
+    return {k: statistics.median(v) * 1e3 for k, v in parts.items() if v}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="up to 20,000 rules")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--lint-up-to", type=int, default=20_000)
+    parser.add_argument("--baseline", default="9a04cea")
+    parser.add_argument("--baseline-up-to", type=int, default=20_000)
+    args = parser.parse_args(argv)
+    sizes = (2_000, 20_000) if args.quick else (2_000, 20_000, 100_000)
+    old = baseline_store(args.baseline) if args.baseline else None
+    print(f"{os.cpu_count()} cores; one run each, every step in a forked child")
+    print("| rules | store | import | rules/s | import + lint | rules/s | list | peak memory "
+          "(import / list) |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for n in sizes:
+        rf = RuleFile(tuple(occupancy_rules(FIELD, n, seed=args.seed)))
+        stores: list[tuple[str, Any]] = [("new", KnowledgeBase)]
+        if old is not None and n <= args.baseline_up_to:
+            stores.append((f"{args.baseline}", old.KnowledgeBase))
+        for name, cls in stores:
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "kb.sqlite"
+                imp, imp_mib = in_child(lambda cls=cls, path=path, rf=rf: import_all(
+                    cls, path, rf, False))
+                lint = "—"
+                if n <= args.lint_up_to:
+                    lint_s, _ = in_child(lambda cls=cls, tmp=tmp, rf=rf: import_all(
+                        cls, Path(tmp) / "lint.sqlite", rf, True))
+                    lint = f"{lint_s:.2f} s | {n / lint_s:,.0f}"
+                else:
+                    lint = "— | —"
+                # Fork after the import: the child opens the file afresh.
+                if not path.exists():
+                    import_all(cls, path, rf, False)
+                lst, lst_mib = in_child(lambda cls=cls, path=path: list_all(cls, path))
+                print(f"| {n:,} | {name} | {imp:.2f} s | {n / imp:,.0f} | {lint} | {lst:.2f} s "
+                      f"| {imp_mib:.0f} / {lst_mib:.0f} MiB |")
+    tick = learn_tick(5 if args.quick else 20)
+    print()
+    print("a tick that learns a rule, 211 paper rules (median ms):")
+    for k, v in tick.items():
+        print(f"  {k:28} {v:8.2f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
