@@ -102,63 +102,60 @@ def import_all(kb_class: Any, path: Path, rf: RuleFile, lint: bool) -> None:
 
 
 def learn_tick(runs: int) -> dict[str, float]:
-    """Median ms of each part of a tick that learns a rule, over ``runs`` misses."""
-    parts: dict[str, list[float]] = {"learn": [], "store": [], "engine update": [],
-                                     "engine rebuild (before)": [], "whole tick": []}
+    """Median ms of each part of a tick that learns a rule, over up to ``runs`` misses.
+
+    The misses are the conditions Tables 2-17 leave out (no rule), each under one
+    occupied candidate home after another: every one is a new condition, learned and
+    stored. The learner's exact solve is timed on its own first (then forgotten, so
+    the tick solves again).
+    """
+    from etkb.decide.learning import _learn_exact
+
+    parts: dict[str, list[float]] = {"learner (exact solve)": [], "whole tick": [],
+                                     "store": [], "engine update": [],
+                                     "engine rebuild (before)": []}
     with tempfile.TemporaryDirectory() as tmp:
         kb = KnowledgeBase(Path(tmp) / "kb.sqlite")
         kb.import_file(paper_rules_path())
         decider = LearningDecider(kb)
-        decider.decide(1, 12)  # the engine built once, as in a match
-        rb = [(r, b) for r in FIELD.homes for b in FIELD.homes
-              if r != b and not FIELD.adjacent(r, b)]
-        done = 0
-        for r, b in rb:
-            if done == runs:
+        engine = decider.engine  # built once, as in a match
+        misses = []
+        for r in FIELD.homes:
+            for b in FIELD.homes:
+                if r == b or engine.covers(r, b):
+                    continue
+                around = FIELD.neighbours(b) if FIELD.adjacent(r, b) else FIELD.neighbours(r)
+                misses += [(r, b, (c,)) for c in sorted(around - {r, b})]
+        for r, b, occ in misses:
+            if len(parts["whole tick"]) == runs:
                 break
-            # Block the trace's first choice: a condition the KB does not know yet.
-            d = decider.engine.decide(r, b)
-            if not d.legal or d.robot_to is None:
-                continue
-            others = [h for h in FIELD.neighbours(r) if h not in (b, d.robot_to)]
-            occ = (d.robot_to, *others[:-1])
-            if not others:
-                continue
-            from etkb.decide.learning import _learn_exact
-
             t = time.perf_counter()
             result = _learn_exact(FIELD, r, b, frozenset(occ))
-            parts["learn"].append(time.perf_counter() - t)
+            solve = time.perf_counter() - t
             _learn_exact.cache_clear()
             n = len(kb)
             t = time.perf_counter()
-            got = decider.decide(r, b, occ)
+            decider.decide(r, b, occ)
             whole = time.perf_counter() - t
-            if len(kb) == n or not result.reaches_goal:
+            if len(kb) != n + 1 or not result.reaches_goal:
                 continue
+            parts["learner (exact solve)"].append(solve)
             parts["whole tick"].append(whole)
-            # The same tick's parts, measured on their own.
-            t = time.perf_counter()
-            Engine.from_kb(kb)  # cached: only the version check
-            check = time.perf_counter() - t
-            t = time.perf_counter()
-            Engine(Engine.from_kb(kb).rules, FIELD)
-            parts["engine rebuild (before)"].append(time.perf_counter() - t + check)
-            assert got.legal
-            done += 1
-        # The store and the update alone, on rules like the learned ones.
-        for ev in decider.events[-done:]:
-            rule = kb.get(ev.rule_id).rule
-            other = KnowledgeBase(Path(tmp) / f"copy{ev.rule_id}.sqlite")
-            other.import_file(paper_rules_path())
-            engine = Engine.from_kb(other)
-            t = time.perf_counter()
-            other.add_rule(rule, algorithm="exact")
-            parts["store"].append(time.perf_counter() - t)
-            t = time.perf_counter()
-            assert Engine.from_kb(other) is not engine
-            parts["engine update"].append(time.perf_counter() - t)
-            other.close()
+            rule = kb.get(decider.events[-1].rule_id).rule  # type: ignore[arg-type]
+            # The tick's own work past the learner, on a copy of the KB as it was.
+            with KnowledgeBase(Path(tmp) / f"copy{n}.sqlite") as other:
+                other.import_file(paper_rules_path())
+                before = Engine.from_kb(other)
+                t = time.perf_counter()
+                other.add_rule(rule, algorithm="exact")
+                parts["store"].append(time.perf_counter() - t)
+                t = time.perf_counter()
+                after = Engine.from_kb(other)
+                parts["engine update"].append(time.perf_counter() - t)
+                assert after is not before and len(after.rules) == len(before.rules) + 1
+                t = time.perf_counter()
+                Engine(after.rules, FIELD)
+                parts["engine rebuild (before)"].append(time.perf_counter() - t)
         kb.close()
     return {k: statistics.median(v) * 1e3 for k, v in parts.items() if v}
 
@@ -202,7 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                       f"| {imp_mib:.0f} / {lst_mib:.0f} MiB |")
     tick = learn_tick(5 if args.quick else 20)
     print()
-    print("a tick that learns a rule, 211 paper rules (median ms):")
+    print(f"a tick that learns a rule, 211 paper rules (median ms of "
+          f"{5 if args.quick else 20} misses):")
     for k, v in tick.items():
         print(f"  {k:28} {v:8.2f} ms")
     return 0

@@ -143,11 +143,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--baseline", default="9a04cea",
                         help="the commit whose engine to time beside today's ('' for none)")
-    parser.add_argument("--no-parse", action="store_true", help="skip the parse column")
+    parser.add_argument("--parse-up-to", type=int, default=20_000,
+                        help="parse only rule sets up to this size (the parser is not the "
+                             "engine's; 200,000 rules take minutes)")
     args = parser.parse_args(argv)
     sizes = (211, 2_000, 20_000) if args.quick else (211, 2_000, 20_000, 200_000)
     old = baseline_engine(args.baseline) if args.baseline else None
-    queries = make_queries(100_000 if args.quick else 300_000, args.seed)
+    queries = make_queries(100_000, args.seed)
     robots = np.array([q[0] for q in queries * 10])
     balls = np.array([q[1] for q in queries * 10])
     masks = np.array([occupied_mask(q[2]) for q in queries * 10], dtype=np.uint64)
@@ -157,7 +159,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ers = [EngineRule(r) for r in rules]
         per_pair = n / (FIELD.size * (FIELD.size - 1))
         parse_s, parse_mib = (None, None)
-        if not args.no_parse:
+        if n <= args.parse_up_to:
             parse_s, parse_mib = parse_cost(format_rule_file(RuleFile(tuple(rules)), "paper"))
         runs = 3 if n <= 20_000 else 1
         build_s, engine = timed(lambda ers=ers: Engine(ers, FIELD), runs)
