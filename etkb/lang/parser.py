@@ -99,7 +99,21 @@ def _int(token: Token) -> int:
 
 @v_args(meta=True)
 class _Build(Transformer_NonRecursive):  # type: ignore[misc]
-    """Grammar rule -> AST node, without recursion (no input can exhaust the stack)."""
+    """Grammar rule -> AST node, without recursion (no input can exhaust the stack).
+
+    One instance per parse: it keeps the parenthesis depth of the count
+    sub-expressions built so far, so parses in several threads never share it.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._depths: dict[int, int] = {}
+
+    def _with_depth(self, node: Any, children: Any) -> Any:
+        depth = max((self._depths.get(id(x), 0) for x in children), default=0)
+        if depth:
+            self._depths[id(node)] = depth
+        return node
 
     # traces
     def home(self, meta: Meta, c: list[Token]) -> Home:
@@ -129,19 +143,19 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
     def group(self, meta: Meta, c: list[Any]) -> Group:
         # Depth is tracked beside the tree (nodes are slotted) so that a printer or
         # evaluator walking the tree recursively can never exhaust the stack.
-        depth = _DEPTHS.get(id(c[0]), 0) + 1
+        depth = self._depths.get(id(c[0]), 0) + 1
         if depth > MAX_NESTING:
             raise _Failure(f"count expression nested deeper than {MAX_NESTING}", meta)
         node = Group(c[0], _span(meta))
-        _DEPTHS[id(node)] = depth
+        self._depths[id(node)] = depth
         return node
 
     def sum(self, meta: Meta, c: list[Any]) -> Sum:
-        return _with_depth(Sum(tuple(c), _span(meta)), c)
+        return self._with_depth(Sum(tuple(c), _span(meta)), c)
 
     def product(self, meta: Meta, c: list[Any]) -> Product:
         factors = tuple(x for x in c if not isinstance(x, LexToken))
-        return _with_depth(Product(factors, _span(meta)), factors)
+        return self._with_depth(Product(factors, _span(meta)), factors)
 
     def count_expr(self, meta: Meta, c: list[Any]) -> Count:
         return Count(_int(c[1]), c[0], _span(meta))
@@ -191,17 +205,6 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
 
     def start(self, meta: Meta, c: list[Any]) -> tuple[Any, ...]:
         return tuple(c)
-
-
-_DEPTHS: dict[int, int] = {}
-"""Parenthesis depth of the count sub-expressions built so far in this parse."""
-
-
-def _with_depth(node: Any, children: Any) -> Any:
-    depth = max((_DEPTHS.get(id(x), 0) for x in children), default=0)
-    if depth:
-        _DEPTHS[id(node)] = depth
-    return node
 
 
 @cache
@@ -291,8 +294,6 @@ def _run(start: str, text: str, path: str | None) -> Any:
         if isinstance(err.orig_exc, _Failure):
             raise _syntax_error(err.orig_exc, text, path) from None
         raise
-    finally:
-        _DEPTHS.clear()
 
 
 def parse_trace(text: str, *, path: str | None = None) -> Trace:

@@ -152,7 +152,7 @@ def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, eps_pow
             target = r
         else:
             a2 = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state), rs)
-            if alg == 2:  # Watkins Q(lambda): bootstrap on the greedy value
+            if alg == Q_LAMBDA:  # Watkins Q(lambda): bootstrap on the greedy value
                 best = _max_q(q, mask, s2)
                 greedy = q[s2, a2] == best
                 target = r + gamma * best
@@ -167,7 +167,7 @@ def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, eps_pow
             ps = buf_s[i]
             pa = buf_a[i]
             use = True
-            if trace_kind == 1 and k > 0:  # replacing: only the latest visit of a pair counts
+            if trace_kind == REPLACING and k > 0:  # only the latest visit of a pair counts
                 j = head
                 for _ in range(k):
                     j = j - 1 if j > 0 else cap - 1
@@ -182,7 +182,7 @@ def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, eps_pow
             w *= decay
         if done or t >= max_steps:
             return t, total
-        if alg == 2 and not greedy:
+        if alg == Q_LAMBDA and not greedy:
             length = 0  # Watkins: an exploratory action cuts the traces
         s = s2
         a = a2
@@ -272,7 +272,7 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
         eps = eps0 / (1.0 + eps_decay * k)
         alpha = alpha0 / (1.0 + alpha_decay * k)
         s = starts[int(next_u01(rs) * n_starts)]
-        if alg == 1:
+        if alg == NSTEP_SARSA:
             t, ret = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps,
                                           eps_power, alpha, alpha_power, n_steps, gamma,
                                           max_steps, rs, buf_s, buf_a, buf_r, n_state, n_pair,

@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 
 from etkb.errors import RuleSyntaxError
 from etkb.lang import strategies as s
-from etkb.lang.lint import lint_text
+from etkb.lang.lint import CODES, lint_text
 from etkb.lang.parser import parse_rule, parse_rule_file, parse_trace
 from etkb.lang.printer import format_rule_file
 
@@ -49,9 +49,32 @@ def test_linting_any_text_gives_diagnostics_never_an_exception(text):
 
 @settings(max_examples=100, deadline=None)
 @given(rule_file=s.rule_files(), cut=st.integers(0, 400))
-def test_truncating_a_valid_file_anywhere_never_raises_in_lint(rule_file, cut):
-    text = format_rule_file(rule_file)[:cut]
-    lint_text(text)
+def test_truncating_a_valid_file_anywhere_gives_well_placed_diagnostics(rule_file, cut):
+    whole = format_rule_file(rule_file)
+    text = whole[:cut]
+    lines = text.split("\n")
+    for d in lint_text(text):
+        assert d.code in CODES and 1 <= d.line <= len(lines) and d.column >= 1
+    if cut >= len(whole):  # nothing cut: the printer's text always parses
+        assert not [d for d in lint_text(text) if d.code.startswith("E0")]
+
+
+def test_parses_in_several_threads_at_once_never_mix_their_state():
+    """The parser keeps no state between parses: threads each get their own answer."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def nested(depth):
+        text = f"rule: robot 1 ball 2 -> 1 count {'(' * depth}1{')' * depth} = 1"
+        try:
+            parse_rule(text)
+            return "ok"
+        except RuleSyntaxError:
+            return "too deep"
+
+    depths = [5, 40] * 50  # MAX_NESTING lies between them
+    with ThreadPoolExecutor(8) as pool:
+        answers = list(pool.map(nested, depths))
+    assert answers == ["ok", "too deep"] * 50
 
 
 def test_a_thousand_open_parentheses_are_a_syntax_error_not_a_crash():
