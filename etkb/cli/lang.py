@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -91,9 +91,13 @@ def _codes_option(name: str, text: str) -> Callable[[F], F]:
               help="The name to report for `-` (standard input).")
 @click.option("--isolated", is_flag=True,
               help="Ignore [tool.etkb.lint] in pyproject.toml.")
+@click.option("--fix", is_flag=True,
+              help="Apply the fixes that are edits (W206, W302, E204, E301, W401, E103, E501, "
+                   "E102) to the files, then report what is left; with `-`, print the "
+                   "fixed text.")
 def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple[str, ...],
          codes_extend_select: tuple[str, ...], codes_ignore: tuple[str, ...], coverage: bool,
-         stdin_filename: str | None, isolated: bool) -> None:
+         stdin_filename: str | None, isolated: bool, fix: bool) -> None:
     """Check rule files; print `path:line:col: CODE message` for each finding.
 
     PATHS are rule files, folders (every *.etr under them, recursively, hidden
@@ -118,20 +122,28 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     except ValueError as err:
         raise click.UsageError(str(err)) from None
     coverage = coverage or settings.coverage
+    to_stdout = fix and "-" in paths  # the fixed text goes there; the findings to stderr
+    if to_stdout and (as_json or output != "text"):
+        raise click.UsageError("--fix with `-` prints the fixed text; use --format text")
     files = rule_files(paths)
     diagnostics: list[Diagnostic] = []
+    fixed = 0
     for path in files:
+        shown = (stdin_filename or "-") if path == "-" else path
         if path == "-":
-            diagnostics += lint_selected(_read_stdin(), stdin_filename or "-", selection,
-                                         coverage=coverage)
-            continue
-        try:
-            data = read_rule_bytes(path)
-        except OSError as err:
-            reason = "is a folder" if Path(path).is_dir() else err.strerror or str(err)
-            diagnostics.append(Diagnostic(path, 1, 1, "E002", f"cannot read the file: {reason}"))
-            continue
-        diagnostics += lint_selected(data, path, selection, coverage=coverage)
+            data = _read_stdin()
+        else:
+            try:
+                data = read_rule_bytes(path)
+            except OSError as err:
+                reason = "is a folder" if Path(path).is_dir() else err.strerror or str(err)
+                diagnostics.append(Diagnostic(path, 1, 1, "E002",
+                                              f"cannot read the file: {reason}"))
+                continue
+        if fix:
+            data, count = _fix(data, shown, path, selection, coverage)
+            fixed += count
+        diagnostics += lint_selected(data, shown, selection, coverage=coverage)
     errors = sum(d.severity == "error" for d in diagnostics)
     warnings = len(diagnostics) - errors
     if as_json or output == "json":
@@ -143,12 +155,37 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
         print_json(sarif_log(diagnostics, __version__))
     else:
         for d in diagnostics:
-            click.echo(d.format())
+            click.echo(d.format(), err=to_stdout)
         click.echo(f"{len(files)} file{'s' * (len(files) != 1)}: {errors} error"
-                   f"{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}", err=True)
+                   f"{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}"
+                   + (f"; fixed {fixed}" if fix else ""), err=True)
     if not files:
         click.echo("no rule files (*.etr) found under the given folders", err=True)
     sys.exit(1 if errors else 0)
+
+
+def _fix(data: bytes, shown: str, path: str, selection: Any, coverage: bool
+         ) -> tuple[bytes, int]:
+    """Apply the fixes to one file's bytes; a file is replaced whole, `-` is printed."""
+    from ..files import write_text_atomic
+    from ..lang.fixes import fix_text
+    from ..lang.selection import lint_selected
+
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data, 0  # E002: nothing to fix
+    new, count = fix_text(text, lambda t: lint_selected(t.encode("utf-8"), shown, selection,
+                                                         coverage=coverage))
+    if path == "-":
+        click.echo(new, nl=False)
+    elif count:
+        try:
+            write_text_atomic(path, new)
+        except OSError as err:
+            raise click.ClickException(
+                f"{path}: cannot write the file: {err.strerror or err}") from None
+    return new.encode("utf-8"), count
 
 
 @cli.command()

@@ -4,7 +4,8 @@ Some fixes say what to type (``Goal``, ``1<>5``, a corrected trace, ``=4``); som
 say what to remove (a repeated rule, a second field header, a home in the wrong
 list). :func:`fix_edit` turns those into one :class:`Edit` of the file's text;
 fixes that need a person's choice ("make one condition more specific") give
-``None``. The language server offers each edit as a quick fix.
+``None``. The language server offers each edit as a quick fix; ``etkb lint --fix``
+applies them all (:func:`fix_text`).
 
 >>> from etkb.lang.lint import lint_text
 >>> text = "row 5: robot 1 ball 2 -> 6-5 count 1\\n"
@@ -17,6 +18,7 @@ fixes that need a person's choice ("make one condition more specific") give
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from .incremental import LineParser
@@ -24,7 +26,7 @@ from .lint import Diagnostic
 from .printer import format_condition
 from .syntax import Condition, FieldHeader, Rule, Span
 
-__all__ = ["Edit", "fix_edit", "apply_edit", "FIXABLE"]
+__all__ = ["Edit", "fix_edit", "apply_edit", "fix_text", "FIXABLE", "MAX_FIX_PASSES"]
 
 FIXABLE = ("W206", "E204", "W302", "E301", "W401", "E103", "E501", "E102")
 """The codes whose fix :func:`fix_edit` can apply (when the finding has one)."""
@@ -125,3 +127,30 @@ def apply_edit(text: str, edit: Edit) -> str:
 
     start, end = offset(edit.line, edit.column), offset(edit.end_line, edit.end_column)
     return text[:start] + edit.text + text[end:]
+
+
+MAX_FIX_PASSES = 10
+"""Rounds of fixing at most: a fix can reveal another (or, in theory, undo one)."""
+
+
+def fix_text(text: str, findings: Callable[[str], list[Diagnostic]]) -> tuple[str, int]:
+    """``text`` with every finding's edit applied, and how many were applied.
+
+    ``findings(text)`` lints a text (with the caller's selection and ``# noqa``);
+    each round applies at most one edit per line, bottom up so that positions hold,
+    and lints again, until nothing is left to fix or :data:`MAX_FIX_PASSES` rounds.
+    """
+    fixed = 0
+    parser = LineParser()
+    for _ in range(MAX_FIX_PASSES):
+        edits: dict[int, Edit] = {}
+        for d in findings(text):
+            edit = fix_edit(d, text, parser)
+            if edit is not None and d.line not in edits:
+                edits[d.line] = edit
+        if not edits:
+            break
+        for line in sorted(edits, reverse=True):
+            text = apply_edit(text, edits[line])
+        fixed += len(edits)
+    return text, fixed

@@ -193,3 +193,25 @@ def test_the_language_server_filters_as_lint_does(tmp_path):
     assert [d.code for d in diagnostics(doc)] == ["W202"]
     noqa = Document(TWO.rstrip("\n") + "  # noqa: W202\n")
     assert [d.code for d in diagnostics(noqa)] == ["W302"]
+
+
+def test_fix_applies_the_edits_and_reports_what_is_left(runner, tmp_path):
+    text = ("row 1: robot 1 ball 2 -> 6-5 count 1\n"          # W206: Goal
+            "row 2: robot 1 ball 5 -> 2-6-1<>9-9-10 count 1\n"  # E204 (and E203 after)
+            "row 3: robot 1 ball 12 -> 6-2-5 count 2\n"         # W302 without a fix
+            "row 3: robot 1 ball 12 -> 6-2-5 count 2\n")        # W401 and W404
+    path = write(tmp_path, text)
+    result = runner.invoke(cli, ["lint", "--fix", path])
+    fixed = Path(path).read_text(encoding="utf-8")
+    assert fixed.startswith("row 1: robot 1 ball 2 -> Goal count 1\n")
+    assert "1<>5" in fixed.splitlines()[1] and fixed.count("row 3:") == 1
+    left = codes(result.output)
+    assert "W206" not in left and "E204" not in left and "W401" not in left
+    assert "W302" in left and "; fixed 3" in result.output
+    again = runner.invoke(cli, ["lint", "--fix", path])
+    assert "; fixed 0" in again.output and Path(path).read_text(encoding="utf-8") == fixed
+    piped = runner.invoke(cli, ["lint", "--fix", "-"], input="row 1: robot 1 ball 2 -> 6-5\n")
+    assert piped.stdout == "row 1: robot 1 ball 2 -> Goal\n"
+    noqa = write(tmp_path, "row 1: robot 1 ball 2 -> 6-5  # noqa: W206\n", "kept.etr")
+    runner.invoke(cli, ["lint", "--fix", noqa])
+    assert Path(noqa).read_text(encoding="utf-8").startswith("row 1: robot 1 ball 2 -> 6-5")
