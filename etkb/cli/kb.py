@@ -12,10 +12,11 @@ from typing import TYPE_CHECKING
 import click
 
 from . import cli
-from .options import F, errors, json_option, print_json
+from .options import F, errors, field_option, json_option, print_json
 
 if TYPE_CHECKING:
     from ..engine.core import Decision
+    from ..field import Field
     from ..kb.store import KnowledgeBase
 
 __all__ = ["kb", "decide", "explain"]
@@ -64,23 +65,20 @@ def kb() -> None:
 
 @kb.command("init")
 @_kb_option
-@click.option("--field", "field_spec", default="4x4", show_default=True,
-              help="Field size WxH (goal homes: the middle of the goal row).")
+@field_option()
 @click.option("--paper", is_flag=True, help="Import the paper's Tables 2-17 as well.")
-def kb_init(kb_path: str, field_spec: str, paper: bool) -> None:
-    """Create a knowledge base (an existing one is opened and left as it is)."""
-    from ..field import Field
+def kb_init(kb_path: str, field: Field, paper: bool) -> None:
+    """Create a knowledge base (an existing one is opened and left as it is).
+
+    The field (--field WxH, --goals) is recorded in the new file; rules for
+    another field are refused on import.
+    """
     from ..kb.store import KnowledgeBase
     from ..lang.paper import paper_rules_path
 
-    try:
-        w, h = (int(x) for x in field_spec.lower().split("x"))
-    except ValueError:
-        raise click.BadParameter(f"must be WxH, actual value: {field_spec!r}",
-                                 param_hint="--field") from None
     with errors():
         existed = Path(kb_path).exists()
-        with KnowledgeBase(kb_path, field=Field(w, h)) as base:
+        with KnowledgeBase(kb_path, field=field) as base:
             if paper:
                 report = base.import_file(paper_rules_path())
                 click.echo(f"imported {report.added} rules from the paper's tables "

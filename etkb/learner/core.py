@@ -259,12 +259,12 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
     episode's length and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
     """
     cap = n_steps if n_steps > 0 else max_steps + 1
-    buf_s = np.zeros(cap + 1, dtype=np.int64)
-    buf_a = np.zeros(cap + 1, dtype=np.int64)
+    # The lambda methods keep the last ``cap`` pairs, n-step SARSA ``n + 1``; exact-size
+    # buffers (not slices) keep them contiguous for the compiled loop.
+    size = cap if alg != 1 else cap + 1
+    buf_s = np.zeros(size, dtype=np.int64)
+    buf_a = np.zeros(size, dtype=np.int64)
     buf_r = np.zeros(cap + 1, dtype=np.float64)
-    if alg != 1:
-        buf_s = buf_s[:cap]
-        buf_a = buf_a[:cap]
     n_starts = starts.shape[0]
     steps_total = 0
     for i in range(n_episodes):

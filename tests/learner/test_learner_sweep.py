@@ -81,3 +81,18 @@ def test_the_cli_names_the_sweep_schedules():
     from etkb.learner.sweep import SCHEDULES
 
     assert set(learn._SCHEDULES) == set(SCHEDULES)
+
+
+def test_a_6x5_field_end_to_end_rules_kb_decide(tmp_path, monkeypatch):
+    """--field reaches the knowledge base: learn the 6x5 rules, init a 6x5 KB, decide."""
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    assert runner.invoke(cli, ["learn", "rules", "--field", "6x5", "--out", "r.etr"]
+                         ).exit_code == 0
+    r = runner.invoke(cli, ["kb", "init", "--field", "6x5", "--goals", "3,4"])
+    assert r.exit_code == 0, r.output
+    assert "492 rules added" in runner.invoke(cli, ["kb", "import", "r.etr"]).output
+    r = runner.invoke(cli, ["decide", "--robot", "1", "--ball", "20", "--occupied", "8"])
+    assert r.exit_code == 0 and r.output.startswith("move the robot to 7"), r.output
+    r = runner.invoke(cli, ["kb", "init", "--kb", "x.sqlite", "--field", "6x5", "--goals", "9"])
+    assert r.exit_code == 2 and "goal row 1..6" in r.output
