@@ -133,15 +133,98 @@ def _minimal_sarsa(q, nxt, rew, mask, term, starts, episodes, rs):  # type: igno
     return steps
 
 
-def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent) -> tuple[int, float,
-                                                                                np.ndarray]:
+@njit(cache=True)
+def _minimal_choose_p(q, mask, s, eps, rs):  # type: ignore[no-untyped-def]
+    if core.next_u01(rs) < eps:
+        k = 0
+        for a in range(q.shape[1]):
+            k += mask[s, a]
+        j = int(core.next_u01(rs) * k)
+        for a in range(q.shape[1]):
+            if mask[s, a]:
+                if j == 0:
+                    return a
+                j -= 1
+    best = -np.inf
+    nb = 0
+    first = -1
+    for a in range(q.shape[1]):
+        if mask[s, a]:
+            if q[s, a] > best:
+                best, nb, first = q[s, a], 1, a
+            elif q[s, a] == best:
+                nb += 1
+    if nb == 1:
+        return first
+    j = int(core.next_u01(rs) * nb)
+    for a in range(q.shape[1]):
+        if mask[s, a] and q[s, a] == best:
+            if j == 0:
+                return a
+            j -= 1
+    return first
+
+
+@njit(cache=True)
+def _minimal_sarsa_p(q, nxt, rew, mask, term, starts, episodes, rs, n_steps, eps, alpha, lam,  # type: ignore[no-untyped-def]
+                     gamma):
+    """The same, with the parameters and the number of actions known only at run time."""
+    ws = np.zeros(n_steps, np.int64)
+    wa = np.zeros(n_steps, np.int64)
+    decay = gamma * lam
+    steps = 0
+    for _ in range(episodes):
+        s = starts[int(core.next_u01(rs) * starts.shape[0])]
+        a = _minimal_choose_p(q, mask, s, eps, rs)
+        head = 0
+        length = 0
+        t = 0
+        while True:
+            s2 = nxt[s, a]
+            t += 1
+            ws[head] = s
+            wa[head] = a
+            head = head + 1 if head + 1 < n_steps else 0
+            length = min(length + 1, n_steps)
+            done = term[s2]
+            if done:
+                delta = rew[s, a] - q[s, a]
+            else:
+                a2 = _minimal_choose_p(q, mask, s2, eps, rs)
+                delta = rew[s, a] + gamma * q[s2, a2] - q[s, a]
+            w = 1.0
+            i = head
+            for k in range(length):
+                i = i - 1 if i > 0 else n_steps - 1
+                dup = False
+                j = head
+                for _ in range(k):
+                    j = j - 1 if j > 0 else n_steps - 1
+                    if ws[j] == ws[i] and wa[j] == wa[i]:
+                        dup = True
+                        break
+                if not dup:
+                    q[ws[i], wa[i]] += alpha * delta * w
+                w *= decay
+            if done or t >= 1000:
+                break
+            s, a = s2, a2
+        steps += t
+    return steps
+
+
+def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: bool = False
+                  ) -> tuple[int, float, np.ndarray]:
     t = mdp.tables
     q = np.zeros((t.n_states, t.n_actions))
     rs = seed_from._rs.copy()
+    args = (q, t.next_state, t.reward, t.mask, t.terminal, t.starts, episodes, rs)
     with np.errstate(over="ignore"):
         t0 = time.perf_counter()
-        steps = _minimal_sarsa(q, t.next_state, t.reward, t.mask, t.terminal, t.starts,
-                               episodes, rs)
+        if runtime:
+            steps = _minimal_sarsa_p(*args, N_STEPS, EPS, ALPHA, LAM, GAMMA)
+        else:
+            steps = _minimal_sarsa(*args)
         return int(steps), time.perf_counter() - t0, q
 
 
@@ -267,21 +350,32 @@ def bench_mushroom(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float] | str:
 
 
 def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
-    """The real loop against the minimal one: same table checked, best of ``repeats`` each."""
-    bench_minimal(mdp, 10, Agent(mdp, AgentConfig(), np.random.default_rng(0)))  # compile
-    real, mini = [], []
-    for r in range(repeats):  # interleaved, so both see the same load on a shared machine
+    """The real loop against the minimal ones: same table checked, best of ``repeats`` each.
+
+    Two minimal loops: one with every parameter a compile-time constant (4 steps,
+    8 actions, eps, alpha, lambda, gamma), one taking them at run time as the real
+    loop does.
+    """
+    probe = Agent(mdp, AgentConfig(), np.random.default_rng(0))
+    bench_minimal(mdp, 10, probe)  # compile both
+    bench_minimal(mdp, 10, probe, runtime=True)
+    rates: dict[str, list[float]] = {"compiled": [], "minimal": [], "minimal-runtime": []}
+    for r in range(repeats):  # interleaved, so all see the same load on a shared machine
         agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r))
-        steps, secs, q = bench_minimal(mdp, episodes, agent)
-        mini.append(steps / secs)
+        for name, runtime in (("minimal", False), ("minimal-runtime", True)):
+            steps, secs, q = bench_minimal(mdp, episodes, agent, runtime)
+            rates[name].append(steps / secs)
         t0 = time.perf_counter()
         agent.run(episodes)
-        real.append(agent.steps_done / (time.perf_counter() - t0))
+        rates["compiled"].append(agent.steps_done / (time.perf_counter() - t0))
         if not (np.array_equal(agent.q, q) and agent.steps_done == steps):
             raise SystemExit("the minimal loop is not the same algorithm: tables differ")
-    print(f"compiled vs minimal loop, {episodes:,} episodes, best of {repeats} (tables equal bit "
-          f"for bit): compiled {max(real):,.0f} steps/s, minimal {max(mini):,.0f} steps/s")
-    print(f"compiled / minimal time per step = {max(mini) / max(real):.2f}x  (target <= 1.2x)")
+    best = {k: max(v) for k, v in rates.items()}
+    print(f"compiled vs minimal loops, {episodes:,} episodes, best of {repeats} (tables equal "
+          f"bit for bit): " + ", ".join(f"{k} {v:,.0f} steps/s" for k, v in best.items()))
+    for name in ("minimal", "minimal-runtime"):
+        print(f"compiled / {name:15s} time per step = {best[name] / best['compiled']:.2f}x  "
+              "(target <= 1.2x)")
     print()
 
 
@@ -304,7 +398,7 @@ def sweep_throughput(n_tasks: int) -> None:
     rates = {}
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None, silence_logs=40) as cluster:
+                          dashboard_address=":0", silence_logs=40) as cluster:
             map_tasks(_sweep_task, list(range(workers)), scheduler=cluster.scheduler_address)
             t0 = time.perf_counter()
             map_tasks(_sweep_task, list(range(100, 100 + n_tasks)),

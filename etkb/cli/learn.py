@@ -250,7 +250,7 @@ def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
 
     \b
     etkb learn sweep --field 4x4 --field 6x5 --config default --config glie-q-lambda
-    etkb learn sweep --scheduler tcp://10.0.0.5:8786 --field 10x7 --seeds 20
+    etkb learn sweep --scheduler tcp://scheduler-host:8786 --field 10x7 --seeds 20
     """
     from ..learner.backend import default_workers
 

@@ -55,7 +55,7 @@ def _client(workers: int, scheduler: str | None) -> tuple[Any, Any]:
         except OSError as err:
             raise BackendError(f"scheduler {scheduler}: cannot connect ({err})") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+                           dashboard_address=":0", silence_logs=40)
     return Client(cluster), cluster
 
 

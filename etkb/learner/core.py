@@ -115,80 +115,6 @@ def _eps_at(s: int, eps: float, eps_power: float, n_state: np.ndarray) -> float:
 
 
 @register_jitable
-def _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps, eps_power, alpha,
-                          alpha_power, alg, trace_kind, n_steps, lam, gamma, max_steps, rs,
-                          buf_s, buf_a, n_state, n_pair, last_pair, episode):
-    """One episode of SARSA(lambda) or Watkins Q(lambda); returns (steps, return).
-
-    ``alpha_power < 0`` uses the episode's step size ``alpha`` for every pair;
-    otherwise a pair taken ``N`` times is updated with ``alpha * N^-alpha_power``.
-    """
-    cap = buf_s.shape[0]
-    decay = gamma * lam
-    per_pair = alpha_power >= 0.0
-    head = 0  # the slot the next pair goes to; the ring holds the last ``length`` pairs
-    length = 0
-    total = 0.0
-    a = _choose(q, mask, s, _eps_at(s, eps, eps_power, n_state), rs)
-    t = 0
-    while True:
-        s2 = next_state[s, a]
-        r = reward[s, a]
-        total += r
-        t += 1
-        n_pair[s, a] += 1
-        last_pair[s, a] = episode
-        buf_s[head] = s
-        buf_a[head] = a
-        head += 1
-        if head == cap:
-            head = 0
-        if length < cap:
-            length += 1
-        done = terminal[s2]
-        a2 = -1
-        greedy = True
-        if done:
-            target = r
-        else:
-            a2 = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state), rs)
-            if alg == 2:  # Watkins Q(lambda): bootstrap on the greedy value
-                best = _max_q(q, mask, s2)
-                greedy = q[s2, a2] == best
-                target = r + gamma * best
-            else:
-                target = r + gamma * q[s2, a2]
-        delta = target - q[s, a]
-        # Newest pair first: its eligibility is 1, then (γλ)^k for k steps back.
-        w = 1.0
-        i = head
-        for k in range(length):
-            i = i - 1 if i > 0 else cap - 1
-            ps = buf_s[i]
-            pa = buf_a[i]
-            use = True
-            if trace_kind == 1 and k > 0:  # replacing: only the latest visit of a pair counts
-                j = head
-                for _ in range(k):
-                    j = j - 1 if j > 0 else cap - 1
-                    if buf_s[j] == ps and buf_a[j] == pa:
-                        use = False
-                        break
-            if use:
-                step = alpha
-                if per_pair:
-                    step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
-                q[ps, pa] += step * delta * w
-            w *= decay
-        if done or t >= max_steps:
-            return t, total
-        if alg == 2 and not greedy:
-            length = 0  # Watkins: an exploratory action cuts the traces
-        s = s2
-        a = a2
-
-
-@register_jitable
 def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_power, alpha,
                          alpha_power, n, gamma, max_steps, rs, buf_s, buf_a, buf_r, n_state,
                          n_pair, last_pair, episode):
@@ -266,6 +192,8 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
     buf_a = np.zeros(size, dtype=np.int64)
     buf_r = np.zeros(cap + 1, dtype=np.float64)
     n_starts = starts.shape[0]
+    decay = gamma * lam
+    per_pair = alpha_power >= 0.0
     steps_total = 0
     for i in range(n_episodes):
         k = episode0 + i
@@ -273,17 +201,75 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
         alpha = alpha0 / (1.0 + alpha_decay * k)
         s = starts[int(next_u01(rs) * n_starts)]
         if alg == 1:
-            t, ret = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps,
-                                          eps_power, alpha, alpha_power, n_steps, gamma,
-                                          max_steps, rs, buf_s, buf_a, buf_r, n_state, n_pair,
-                                          last_pair, k + 1)
+            t, total = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps,
+                                            eps_power, alpha, alpha_power, n_steps, gamma,
+                                            max_steps, rs, buf_s, buf_a, buf_r, n_state, n_pair,
+                                            last_pair, k + 1)
         else:
-            t, ret = _sarsa_lambda_episode(q, next_state, reward, mask, terminal, s, eps,
-                                           eps_power, alpha, alpha_power, alg, trace_kind,
-                                           n_steps, lam, gamma, max_steps, rs, buf_s, buf_a,
-                                           n_state, n_pair, last_pair, k + 1)
+            # One episode of SARSA(lambda) or Watkins Q(lambda), written inline: a call
+            # per episode passing this many arrays cost as much as the episode's steps.
+            head = 0  # the slot the next pair goes to; the ring holds the last ``length``
+            length = 0
+            total = 0.0
+            a = _choose(q, mask, s, _eps_at(s, eps, eps_power, n_state), rs)
+            t = 0
+            while True:
+                s2 = next_state[s, a]
+                r = reward[s, a]
+                total += r
+                t += 1
+                n_pair[s, a] += 1
+                last_pair[s, a] = k + 1
+                buf_s[head] = s
+                buf_a[head] = a
+                head += 1
+                if head == cap:
+                    head = 0
+                if length < cap:
+                    length += 1
+                done = terminal[s2]
+                a2 = -1
+                greedy = True
+                if done:
+                    target = r
+                else:
+                    a2 = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state), rs)
+                    if alg == 2:  # Watkins Q(lambda): bootstrap on the greedy value
+                        best = _max_q(q, mask, s2)
+                        greedy = q[s2, a2] == best
+                        target = r + gamma * best
+                    else:
+                        target = r + gamma * q[s2, a2]
+                delta = target - q[s, a]
+                # Newest pair first: its eligibility is 1, then (γλ)^j for j steps back.
+                w = 1.0
+                p = head
+                for j in range(length):
+                    p = p - 1 if p > 0 else cap - 1
+                    ps = buf_s[p]
+                    pa = buf_a[p]
+                    use = True
+                    if trace_kind == 1 and j > 0:  # replacing: only the latest visit counts
+                        m = head
+                        for _ in range(j):
+                            m = m - 1 if m > 0 else cap - 1
+                            if buf_s[m] == ps and buf_a[m] == pa:
+                                use = False
+                                break
+                    if use:
+                        step = alpha
+                        if per_pair:
+                            step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
+                        q[ps, pa] += step * delta * w
+                    w *= decay
+                if done or t >= max_steps:
+                    break
+                if alg == 2 and not greedy:
+                    length = 0  # Watkins: an exploratory action cuts the traces
+                s = s2
+                a = a2
         out_steps[i] = t
-        out_returns[i] = ret
+        out_returns[i] = total
         steps_total += t
     return steps_total
 
