@@ -111,12 +111,14 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
         click.echo(f"knowledge base: {r.hits} hits, {r.misses} misses ({r.loops} of them "
                    f"loops); grew from {run.kb_rules_before} to {run.kb_rules_after} rules")
         for e in run.learned:
-            what = e["rule"] or e["detail"]
+            what = (f"knowledge-base rule {e['rule_id']}: {e['rule']}" if e["rule"]
+                    else e["detail"])
             why = e["reason"]
             if e.get("loop"):
                 why += " of robot/ball " + " ".join(f"{r}/{b}" for r, b in e["loop"])
+            occupied = " ".join(map(str, e["occupied"])) or "none"
             click.echo(f"  miss ({why}) robot {e['robot']} ball {e['ball']} occupied "
-                       f"{e['occupied'] or 'none'}: {e['outcome']}: {what}")
+                       f"{occupied}: {e['outcome']}: {what}")
     click.echo(f"replay: {paths['replay']}")
     click.echo(f"log:    {paths['log']}")
     click.echo(f"still:  {paths['picture']} (tick {telling_tick(run.log)})")
