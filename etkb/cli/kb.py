@@ -12,8 +12,15 @@ from typing import TYPE_CHECKING
 import click
 
 from . import cli
-from .options import (F, errors, field_option, json_option, parse_homes, print_json,
-                      situation_options)
+from .options import (
+    F,
+    errors,
+    field_option,
+    json_option,
+    parse_homes,
+    print_json,
+    situation_options,
+)
 
 if TYPE_CHECKING:
     from ..engine.core import Decision
