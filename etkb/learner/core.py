@@ -187,7 +187,7 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
     cap = n_steps if n_steps > 0 else max_steps + 1
     # The lambda methods keep the last ``cap`` pairs, n-step SARSA ``n + 1``; exact-size
     # buffers (not slices) keep them contiguous for the compiled loop.
-    size = cap if alg != 1 else cap + 1
+    size = cap if alg != NSTEP_SARSA else cap + 1
     buf_s = np.zeros(size, dtype=np.int64)
     buf_a = np.zeros(size, dtype=np.int64)
     buf_r = np.zeros(cap + 1, dtype=np.float64)
@@ -200,7 +200,7 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
         eps = eps0 / (1.0 + eps_decay * k)
         alpha = alpha0 / (1.0 + alpha_decay * k)
         s = starts[int(next_u01(rs) * n_starts)]
-        if alg == 1:
+        if alg == NSTEP_SARSA:
             t, total = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps,
                                             eps_power, alpha, alpha_power, n_steps, gamma,
                                             max_steps, rs, buf_s, buf_a, buf_r, n_state, n_pair,
@@ -234,7 +234,7 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
                     target = r
                 else:
                     a2 = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state), rs)
-                    if alg == 2:  # Watkins Q(lambda): bootstrap on the greedy value
+                    if alg == Q_LAMBDA:  # Watkins Q(lambda): bootstrap on the greedy value
                         best = _max_q(q, mask, s2)
                         greedy = q[s2, a2] == best
                         target = r + gamma * best
@@ -249,7 +249,7 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
                     ps = buf_s[p]
                     pa = buf_a[p]
                     use = True
-                    if trace_kind == 1 and j > 0:  # replacing: only the latest visit counts
+                    if trace_kind == REPLACING and j > 0:  # only the latest visit counts
                         m = head
                         for _ in range(j):
                             m = m - 1 if m > 0 else cap - 1
@@ -264,7 +264,7 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
                     w *= decay
                 if done or t >= max_steps:
                     break
-                if alg == 2 and not greedy:
+                if alg == Q_LAMBDA and not greedy:
                     length = 0  # Watkins: an exploratory action cuts the traces
                 s = s2
                 a = a2
