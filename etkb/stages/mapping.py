@@ -26,7 +26,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     """Write Figure 6 (PNG + CSV) and the camera-frame comparison under ``out``.
 
     ``quick`` uses 300 points, 2 seeds and 3 query budgets (seconds); the default
-    1,000 points, 5 seeds and 7 budgets (about half a minute on two cores). Seeds are
+    1,000 points, 5 seeds and 7 budgets (about a minute in one process). Seeds are
     ``seed, seed + 1, ...``. The seeds, methods and budgets run in ``workers``
     processes (default: one per CPU), with the same results as one process.
     """
