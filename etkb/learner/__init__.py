@@ -9,7 +9,10 @@ Modules, one job each: :mod:`~etkb.learner.mdp` (the model), :mod:`~etkb.learner
 :mod:`~etkb.learner.agents` (the learning loop and its agents), :mod:`~etkb.learner.extract`
 and :mod:`~etkb.learner.compress` (traces and rule files), :mod:`~etkb.learner.solve` (one
 rule on demand), :mod:`~etkb.learner.experiments` (Figures 3 and 4),
-:mod:`~etkb.learner.obstacles` and :mod:`~etkb.learner.reproduction` (the studies).
+:mod:`~etkb.learner.obstacles` and :mod:`~etkb.learner.reproduction` (the studies),
+:mod:`~etkb.learner.diagnose` (exact epsilon-greedy values, a run's wrong states),
+:mod:`~etkb.learner.sweep` and :mod:`~etkb.learner.backend` (grids of seeded runs,
+serially or on Dask's distributed scheduler).
 
 The public names below load on first use, so ``import etkb.learner`` stays cheap (the
 agents pull in numba only when touched).
