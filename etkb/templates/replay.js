@@ -46,6 +46,25 @@ function arrow(x0, y0, x1, y1, col, dash){
 }
 const ESC = {'&': '&amp;', '<': '&lt;', '>': '&gt;'};
 function esc(s){ return String(s).replace(/[&<>]/g, c => ESC[c]); }
+function kbNote(d){
+  if (!d.kb) return '';
+  if (d.kb === 'hit') return ' · <span class="kb-hit">KB hit</span>';
+  const why = d.kb === 'loop' ? 'KB miss (a loop)' : 'KB miss';
+  const learned = d.rule.startsWith('kb rule') ? ': learned ' + esc(d.rule) + ', stored'
+                                                : ': nothing learned';
+  return ' · <span class="kb-miss">' + why + learned + '</span>';
+}
+function label(text, x, y){
+  // On a dark plate, so that a name never sits unreadable on a line of the field.
+  cx.font = 'bold 11px sans-serif'; const w = cx.measureText(text).width;
+  cx.fillStyle = 'rgba(0,0,0,.55)'; cx.fillRect(x - 2, y - 11, w + 4, 14);
+  cx.fillStyle = '#fff'; cx.fillText(text, x, y);
+}
+function banner(text){
+  cx.font = 'bold 64px sans-serif'; const w = cx.measureText(text).width;
+  cx.fillStyle = 'rgba(0,0,0,.45)'; cx.fillRect((cv.width - w)/2 - 16, cv.height/2 - 60, w + 32, 80);
+  cx.fillStyle = '#ffe14d'; cx.fillText(text, (cv.width - w)/2, cv.height/2);
+}
 function draw(i){
   const k = T[i]; lines();
   const who = +shadeSel.value, u = k.memberships[who];
@@ -72,8 +91,7 @@ function draw(i){
   H.roster.forEach((a, j) => { const p = k.positions[j];
     cx.fillStyle = colour(a); cx.strokeStyle = '#fff'; cx.lineWidth = 2;
     cx.beginPath(); cx.arc(X(p[1]), Y(p[0]), 8, 0, 2*Math.PI); cx.fill(); cx.stroke();
-    cx.fillStyle = '#fff'; cx.font = 'bold 11px sans-serif';
-    cx.fillText(a.name, X(p[1]) + 10, Y(p[0]) - 8); });
+    label(a.name, X(p[1]) + 10, Y(p[0]) - 8); });
   const b = k.positions[N];
   cx.fillStyle = '#fff'; cx.strokeStyle = '#000'; cx.lineWidth = 1.5;
   cx.beginPath(); cx.arc(X(b[1]), Y(b[0]), 5, 0, 2*Math.PI); cx.fill(); cx.stroke();
@@ -81,16 +99,21 @@ function draw(i){
     ' · attack ' + (k.attack + 1) + ' · goals ' + k.score;
   document.getElementById('events').textContent = k.events.join(' · ');
   document.getElementById('decisions').innerHTML = k.decisions.map(d => {
+    // The heading says what the robot does this tick; the decision behind it follows,
+    // so a card never reads as if the robot did what it only decided.
     const a = H.roster[d.robot], v = d.view;
-    const kb = d.kb ? ' <span class="kb-' + d.kb + '">KB ' + d.kb + '</span>' : '';
-    return '<div class="card"><h2>' + esc(a.name) + ': ' + esc(d.kind) +
-      (d.robot_to ? ' → home ' + d.robot_to : '') +
-      (d.ball_to ? ', ball → ' + d.ball_to : '') + kb +
-      '</h2><table><tr><td>robot home</td><td>' + v.robot + '</td><td>ball home</td><td>' + v.ball +
+    const decided = esc(d.kind) + (d.robot_to ? ' → home ' + d.robot_to : '') +
+      (d.ball_to ? ', ball → ' + d.ball_to : '');
+    return '<div class="card"><h2>' + esc(a.name) + ': ' + esc(d.action || d.kind) + '</h2>' +
+      '<div>decided: ' + decided + kbNote(d) + '</div>' +
+      '<table><tr><td>robot home</td><td>' + v.robot + '</td><td>ball home</td><td>' + v.ball +
       '</td><td>occupied</td><td>' + (v.occupied.join(', ') || 'none') + '</td></tr></table>' +
-      '<div>rule: ' + esc(d.rule || '—') + ' · does: ' + esc(d.action || '') + '</div>' +
+      '<div>rule: ' + esc(d.rule || '—') + '</div>' +
       '<pre>' + esc(d.explanation) + '</pre></div>';
   }).join('');
+  const goal = k.events.includes('goal');
+  document.getElementById('events').className = 'events' + (goal ? ' goal' : '');
+  if (goal) banner('GOAL');
   slider.value = i;
 }
 let timer = null;

@@ -111,3 +111,33 @@ def test_one_tick_is_drawn_as_a_picture(replay, tmp_path):
     assert Image.open(png).size[0] > 400
     with pytest.raises(ValueError, match="index must be a tick 0..79 of the log"):
         draw_tick(run.log, 80, tmp_path / "x.png")
+
+
+@needs_chromium
+def test_a_goal_is_seen_and_each_card_heads_with_what_the_robot_does(tmp_path):
+    """A goal tick shows a banner across the field; cards head with the action taken."""
+    import numpy as np
+    from PIL import Image
+
+    log = {"header": {"seed": 3, "deciders": ["kb"], "config": {"pitch": {
+               "width": 68.0, "length": 52.5, "grid": [4, 4], "goal_width": 14.02}},
+               "roster": [{"name": "striker", "team": "us", "role": "striker"}],
+               "centres": [[0.0, 0.0]] * 16},
+           "ticks": [{"t": 0, "attack": 0, "score": 1, "positions": [[50.0, 0.0], [52.0, 0.0]],
+                      "homes": [3, 3], "memberships": [[0.0] * 16, [0.0] * 16], "owner": 0,
+                      "events": ["goal"],
+                      "decisions": [{"robot": 0, "view": {"robot": 3, "ball": 2, "occupied": []},
+                                     "kind": "shoot", "robot_to": None, "ball_to": None,
+                                     "rule": "kb rule 212", "explanation": "", "kb": "miss",
+                                     "action": "runs at the ball"}]}]}
+    page = tmp_path / "replay.html"
+    page.write_text(replay_html(log), encoding="utf-8")
+    dom = _chromium("--dump-dom", page.as_uri(), tmp_path=tmp_path).stdout
+    assert "striker: runs at the ball" in dom and "decided: shoot" in dom
+    assert "KB miss: learned kb rule 212, stored" in dom
+    shot = tmp_path / "goal.png"
+    _chromium(f"--screenshot={shot}", "--window-size=1300,800", page.as_uri(),
+              tmp_path=tmp_path)
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=np.int16).reshape(-1, 3)
+    banner = (np.abs(pixels - np.array((0xff, 0xe1, 0x4d))) <= 12).all(axis=1).mean()
+    assert banner > 0.001  # the yellow GOAL letters (none are drawn without a goal)
