@@ -20,11 +20,9 @@ Run ``python benchmarks/bench_kb.py`` (``--quick``: up to 20,000 rules).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import multiprocessing as mp
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -32,6 +30,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
 from typing import Any
+
+from baseline import module_from_git, peak_rss_kib
 
 from etkb.decide.learning import LearningDecider
 from etkb.engine.core import Engine
@@ -47,35 +47,14 @@ FIELD = Field()
 
 def baseline_store(rev: str) -> ModuleType | None:
     """``etkb/kb/store.py`` of commit ``rev``, loaded beside today's (None: no git)."""
-    root = Path(__file__).resolve().parent.parent
-    try:
-        text = subprocess.run(["git", "-C", str(root), "show", f"{rev}:etkb/kb/store.py"],
-                              check=True, capture_output=True, text=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    path = Path(tempfile.mkdtemp(prefix="etkb-baseline-")) / "store.py"
-    path.write_text(text, encoding="utf-8")
-    spec = importlib.util.spec_from_file_location("etkb.kb._baseline_store", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def _hwm_kib() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1])
-    return 0
+    return module_from_git(rev, "etkb/kb/store.py", "etkb.kb._baseline_store")
 
 
 def _child(fn: Callable[[], object], conn: Any) -> None:
-    before = _hwm_kib()
+    before = peak_rss_kib()
     t = time.perf_counter()
     fn()
-    conn.send((time.perf_counter() - t, (_hwm_kib() - before) / 1024))
+    conn.send((time.perf_counter() - t, (peak_rss_kib() - before) / 1024))
 
 
 def in_child(fn: Callable[[], object]) -> tuple[float, float]:

@@ -26,11 +26,9 @@ from __future__ import annotations
 
 import argparse
 import gc
-import importlib.util
 import multiprocessing as mp
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -40,6 +38,7 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
+from baseline import module_from_git, peak_rss_kib
 
 from etkb.engine.core import Engine, EngineRule, occupied_mask
 from etkb.engine.synthetic import occupancy_rules
@@ -54,21 +53,7 @@ Query = tuple[int, int, tuple[int, ...]]
 
 def baseline_engine(rev: str) -> ModuleType | None:
     """``etkb/engine/core.py`` of commit ``rev``, loaded beside today's (None: no git)."""
-    root = Path(__file__).resolve().parent.parent
-    try:
-        text = subprocess.run(["git", "-C", str(root), "show", f"{rev}:etkb/engine/core.py"],
-                              check=True, capture_output=True, text=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    folder = Path(tempfile.mkdtemp(prefix="etkb-baseline-"))
-    path = folder / "core.py"
-    path.write_text(text, encoding="utf-8")
-    spec = importlib.util.spec_from_file_location("etkb.engine._baseline_core", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return module_from_git(rev, "etkb/engine/core.py", "etkb.engine._baseline_core")
 
 
 def make_queries(n: int, seed: int) -> list[Query]:
@@ -96,19 +81,11 @@ def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
     return samples
 
 
-def _hwm_kib() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1])
-    return 0
-
-
 def _parse_child(text: str, conn: Any) -> None:
-    before = _hwm_kib()
+    before = peak_rss_kib()
     t = time.perf_counter()
     parse_rule_file(text)
-    conn.send((time.perf_counter() - t, (_hwm_kib() - before) / 1024))
+    conn.send((time.perf_counter() - t, (peak_rss_kib() - before) / 1024))
 
 
 def parse_cost(text: str) -> tuple[float, float | None]:

@@ -28,7 +28,7 @@ from .protocol import (
     ServerParam,
     Think,
 )
-from .transport import Connection, ServerGone, drain
+from .transport import Connection, ServerGone, await_think
 
 __all__ = ["Player", "PlayerState", "VERSIONS", "check_version", "check_team"]
 
@@ -136,13 +136,10 @@ class Player:
         """Read messages until a ``think`` is pending or ``timeout`` s pass; True if pending."""
         if self.think_pending:
             return True
-        try:
-            self.conn.wait_for(lambda m: isinstance(m, Think), timeout, also=self.handle)
-        except ServerGone:
+        if not await_think(self.conn, self.handle, timeout):
             return False
         self.think_pending = True
         self.state.thinks += 1
-        drain(self.conn, self.handle)
         return True
 
     def command(self, text: str) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 from .protocol import ErrorReply, Hear, Init, Message, Ok, SeeGlobal, Think
-from .transport import Connection, ServerGone, drain
+from .transport import Connection, await_think
 
 __all__ = ["Trainer"]
 
@@ -71,12 +71,9 @@ class Trainer:
         """Read until a ``think`` is pending or ``timeout`` s pass; True if pending."""
         if self.think_pending:
             return True
-        try:
-            self.conn.wait_for(lambda m: isinstance(m, Think), timeout, also=self.handle)
-        except ServerGone:
+        if not await_think(self.conn, self.handle, timeout):
             return False
         self.think_pending = True
-        drain(self.conn, self.handle)
         return True
 
     # -- commands (queued, sent by done) -------------------------------------------

@@ -18,9 +18,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .protocol import ErrorReply, Message, ProtocolError, WarningReply, parse
+from .protocol import ErrorReply, Message, ProtocolError, Think, WarningReply, parse
 
-__all__ = ["Connection", "Transcript", "ServerGone", "MAX_DATAGRAM", "drain"]
+__all__ = ["Connection", "Transcript", "ServerGone", "MAX_DATAGRAM", "drain", "await_think"]
 
 MAX_DATAGRAM = 16384
 """Large enough for the biggest server datagram (``server_param`` is about 4 kB)."""
@@ -212,3 +212,14 @@ def drain(conn: Connection, handle: Callable[[Message], None]) -> int:
             return n
         handle(msg)
         n += 1
+
+
+def await_think(conn: Connection, handle: Callable[[Message], None], timeout: float) -> bool:
+    """Hand messages to ``handle`` until a ``think`` comes or ``timeout`` s pass, then
+    :func:`drain` what else is waiting; False when the server has gone."""
+    try:
+        conn.wait_for(lambda m: isinstance(m, Think), timeout, also=handle)
+    except ServerGone:
+        return False
+    drain(conn, handle)
+    return True
