@@ -457,20 +457,165 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
 @click.option("--layouts", type=click.IntRange(min=1), default=2000, show_default=True,
               help="Random obstacle layouts to compare.")
 @click.option("--max-obstacles", type=click.IntRange(min=1, max=8), default=3, show_default=True,
-              help="Each layout has 1 .. this many obstacles.")
+              help="Each layout has --min-obstacles .. this many obstacles.")
+@click.option("--min-obstacles", type=click.IntRange(min=1, max=8), default=1, show_default=True,
+              help="The fewest obstacles of a layout.")
+@field_option()
+@click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="The rule file to follow  [default: the rules learned on the empty field].")
+@click.option("--rules", "extra", type=click.Path(exists=True, dir_okay=False), multiple=True,
+              help="More rules to follow on top of the base, repeatable (for example the "
+                   "exact obstacle-aware rules of `etkb learn exact`).")
 @seed_option
 @json_option
 @friendly
-def obstacles(layouts: int, max_obstacles: int, seed: int, as_json: bool) -> None:
-    """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known."""
+def obstacles(layouts: int, max_obstacles: int, min_obstacles: int, field: Any,
+              base: str | None, extra: tuple[str, ...], seed: int, as_json: bool) -> None:
+    """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known.
+
+    \b
+    etkb learn obstacles
+    etkb learn obstacles --min-obstacles 3 --max-obstacles 3 \\
+        --base rules/learned/4x4.etr --rules rules/learned/4x4-exact-k3.etr
+    """
     from ..learner.obstacles import compare_layouts, summarise
 
-    s = summarise(compare_layouts(layouts, obstacles=tuple(range(1, max_obstacles + 1)),
-                                  seed=seed))
+    if min_obstacles > max_obstacles:
+        raise click.BadParameter(f"must be at most --max-obstacles {max_obstacles}, actual "
+                                 f"value: {min_obstacles}", param_hint="--min-obstacles")
+    engine = _engine(field, base, extra) if base or extra else None
+    s = summarise(compare_layouts(layouts, obstacles=tuple(range(min_obstacles,
+                                                                 max_obstacles + 1)),
+                                  seed=seed, field=_learnable(field), engine=engine))
     emit(s, as_json, f"{s['layouts']} layouts: optimal {s['optimal']} "
                       f"({100 * s['optimal_share']:.1f}%), longer {s['longer']} (extra steps: "
                       f"{_histogram(s['extra_steps_histogram'])}), looping {s['loop']}, "
                       f"stuck {s['stuck']}")
+
+
+def _learnable(field: Any) -> Any:
+    from ..learner.mdp import check_learnable
+
+    return check_learnable(field)
+
+
+def _engine(field: Any, base: str | None, extra: tuple[str, ...]) -> Any:
+    """The engine over ``base`` (default: learned on the empty field) and ``extra`` files."""
+    from ..lang.parser import load_rule_file
+    from ..learner.exact import exact_engine, obstacle_free_rules
+
+    rf = load_rule_file(base) if base else obstacle_free_rules(_learnable(field))
+    _same_field(rf, field, "--base")
+    engine = exact_engine(rf, (), field)
+    for path in extra:
+        more = load_rule_file(path)
+        _same_field(more, field, "--rules")
+        engine = engine.extended(_engine_rules(more))
+    return engine
+
+
+def _engine_rules(rf: Any) -> Any:
+    from ..engine.core import EngineRule
+
+    return [EngineRule(r, rf.path, r.span.line if r.span else None) for r in rf.rules]
+
+
+def _same_field(rf: Any, field: Any, option: str) -> None:
+    h = rf.header
+    if h is not None and (h.width, h.height, tuple(h.goals or field.goals)) != (
+            field.width, field.height, tuple(field.goals)):
+        raise click.BadParameter(
+            f"{rf.path}: written for the field {h.width}x{h.height}, not the --field "
+            f"{field.width}x{field.height} (goals {','.join(map(str, field.goals))})",
+            param_hint=option)
+
+
+_EXACT_MARK = "# Exact obstacle-aware rules"
+"""The first line of every file `etkb learn exact` writes: only such a file is replaced."""
+
+
+@learn.command()
+@field_option()
+@click.option("--max-rivals", type=click.IntRange(min=1, max=8), default=3, show_default=True,
+              help="Solve every layout of 0 .. this many blocked homes (rivals).")
+@click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="The rules whose right-to-left reading is checked, for example "
+                   "rules/learned/4x4.etr or rules/paper/tables.etr  [default: the rules "
+                   "learned on the empty field].")
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False, path_type=Path),
+              default=None,
+              help="The rule file to write  [default: rules/learned/WxH-exact-kK.etr].")
+@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Run the tasks on a local Dask cluster of this many processes (0: here, "
+                   "serially).")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Run the tasks on a running Dask scheduler instead.")
+@click.option("--chunk", type=click.IntRange(min=1), default=64, show_default=True,
+              help="Layouts solved per task.")
+@progress_option
+@json_option
+@friendly
+def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, workers: int,
+          scheduler: str | None, chunk: int, progress: bool, as_json: bool) -> None:
+    """Exact obstacle-aware rules: where reading the obstacle-free traces is not optimal.
+
+    Solves the MDP for every layout of up to --max-rivals blocked homes, compares
+    each decision of the base rules (read right to left) with the optimum, and
+    writes occupancy-conditioned rules for exactly the decisions that are not
+    optimal; then checks, on every layout, that the base and the new rules together
+    decide optimally. The same rules come out however the tasks run.
+
+    \b
+    etkb learn exact --field 4x4 --max-rivals 3 --base rules/learned/4x4.etr \\
+        -o rules/learned/4x4-exact-k3.etr
+    etkb learn exact --max-rivals 2 --base rules/paper/tables.etr -o paper-exact.etr --workers 2
+    """
+    from ..files import atomic_write
+    from ..lang.lint import lint_text
+    from ..lang.parser import load_rule_file
+    from ..learner.exact import build_exact
+
+    f = _learnable(field)
+    if max_rivals > f.size - 2:
+        raise click.BadParameter(f"must be at most {f.size - 2} on a {f.width}x{f.height} field, "
+                                 f"actual value: {max_rivals}", param_hint="--max-rivals")
+    out = out or Path(f"rules/learned/{f.width}x{f.height}-exact-k{max_rivals}.etr")
+    if out.exists() and not (out.is_file() and _written_by_exact(out)):
+        raise click.ClickException(f"{out}: exists and was not written by `etkb learn exact`; "
+                                   "choose another --output or move it away")
+    rf = None
+    if base is not None:
+        rf = load_rule_file(base)
+        _same_field(rf, f, "--base")
+    result = build_exact(f, max_rivals, rf, workers=0 if scheduler else workers,
+                         scheduler=scheduler, chunk=chunk,
+                         progress=reporter(progress, as_json=as_json), base_name=base)
+    if out.parent != Path(""):
+        out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(out, result.text)
+    problems = [str(d) for d in lint_text(result.text, str(out))]
+    summary = {**result.summary(), "path": str(out), "lint": problems}
+    lines = [f"wrote {out}: {len(result.rules)} rules, {summary['bytes']:,} bytes, "
+             f"{summary['layouts']:,} layouts of up to {max_rivals} rivals"]
+    for st in result.stats:
+        n = max(st["decisions"], 1)
+        lines.append(f"  {st['rivals']} rivals: {st['decisions']:,} decisions, the reading "
+                     f"optimal in {100 * st['reading_optimal'] / n:.2f}%, with the rules "
+                     f"{100 * st['exact_optimal'] / n:.2f}%")
+    secs = result.seconds
+    lines.append(f"solve {secs['solve']:.1f} s, cover {secs['cover']:.1f} s, check "
+                 f"{secs['check']:.1f} s; lint: {len(problems)} diagnostics")
+    emit(summary, as_json, "\n".join(lines))
+    if problems:
+        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
+
+
+def _written_by_exact(path: Path) -> bool:
+    try:
+        with path.open("rb") as fh:
+            return fh.read(len(_EXACT_MARK)).decode("utf-8", "replace") == _EXACT_MARK
+    except OSError:
+        return False
 
 
 def _histogram(counts: dict[Any, int]) -> str:

@@ -80,14 +80,25 @@ def follow_rules(engine: Engine, mdp: HalfFieldMDP, robot: int, ball: int,
 
 def compare_layouts(n_layouts: int = 2000, *, obstacles: Sequence[int] = (1, 2, 3),
                     seed: int = 0, field: Field = DEFAULT_FIELD,
-                    rewards: Rewards | None = None) -> list[LayoutResult]:
-    """Random layouts (``k`` obstacles drawn uniformly from ``obstacles``), each compared."""
+                    rewards: Rewards | None = None,
+                    engine: Engine | None = None) -> list[LayoutResult]:
+    """Random layouts (``k`` obstacles drawn uniformly from ``obstacles``), each compared.
+
+    ``engine`` is the rules to follow (default: the rules learned on the empty field,
+    as ``etkb learn rules`` writes them); the layouts drawn do not depend on it, so
+    two engines are compared on the same layouts.
+    """
     if not isinstance(n_layouts, int) or n_layouts < 1:
         raise ValueError(f"n_layouts must be a whole number >= 1, actual value: {n_layouts!r}")
     rewards = rewards or Rewards()
     free = HalfFieldMDP(field, frozenset(), rewards)
     q_free = value_iteration(free)
-    engine = Engine.from_rule_file(rule_file(compress(learned_traces(free, q_free)), field), field)
+    if engine is None:
+        engine = Engine.from_rule_file(rule_file(compress(learned_traces(free, q_free)), field),
+                                       field)
+    elif not isinstance(engine, Engine) or engine.field != field:
+        raise ValueError(f"engine must be an Engine for the field {field.width}x{field.height}, "
+                         f"actual value: {engine!r}")
     rng = np.random.default_rng(seed)
     starts = [free.state(s) for s in free.tables.starts]
     out: list[LayoutResult] = []
