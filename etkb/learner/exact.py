@@ -62,11 +62,11 @@ from ..progress import SILENT, Reporter
 from .backend import map_tasks
 from .compress import compress, learned_traces, rule_file
 from .extract import Tier, _order_key, candidate_values, rank, trace_from_tiers
-from .mdp import HalfFieldMDP, Rewards, Tables, check_learnable
+from .mdp import HalfFieldMDP, Rewards, check_learnable
 from .values import optimal_actions, value_iteration
 
 __all__ = ["ExactResult", "build_exact", "layouts", "count_layouts",
-           "obstacle_free_rules", "exact_engine", "blocked_tables", "ANY", "DEFAULT_CHUNK"]
+           "obstacle_free_rules", "exact_engine", "ANY", "DEFAULT_CHUNK"]
 
 ANY = 0xFF
 """The optimal-action mask of a state from which no goal can be reached: any move."""
@@ -132,29 +132,6 @@ def _action_table(f: Field) -> np.ndarray:
     return out
 
 
-def blocked_tables(free: Tables, size: int, occupied: Sequence[int]) -> Tables:
-    """The tables of the model with ``occupied`` homes blocked, from the free model's.
-
-    Equal to ``HalfFieldMDP(field, occupied).tables`` (a test checks it) and about
-    a hundred times faster: blocking a home only removes states and moves, since a
-    move's reward depends on where robot and ball stand before and after it.
-    """
-    homes_ok = np.ones(size + 1, dtype=bool)
-    homes_ok[list(occupied)] = False
-    robot_ok = np.repeat(homes_ok[1:], size)
-    ball_ok = np.tile(homes_ok[1:], size)
-    valid = free.valid & robot_ok & ball_ok
-    terminal = free.terminal & valid
-    safe = np.where(free.next_state >= 0, free.next_state, 0)
-    mask = free.mask & valid[:, None] & valid[safe]
-    nxt = np.where(mask, free.next_state, -1)
-    reward = np.where(mask, free.reward, 0.0)
-    starts = np.flatnonzero(valid & ~terminal).astype(np.int64)
-    for arr in (nxt, reward, mask, terminal, valid, starts):
-        arr.setflags(write=False)
-    return Tables(free.n_states, free.n_actions, nxt, reward, mask, terminal, valid, starts)
-
-
 @dataclass(frozen=True)
 class _SolveTask:
     field: Field
@@ -193,7 +170,7 @@ def _solve_chunk(task: _SolveTask) -> tuple[np.ndarray, ...]:
     weights = (1 << np.arange(8, dtype=np.uint16)).astype(np.uint16)
     free = HalfFieldMDP(f, frozenset(), task.rewards).tables
     for i, occ in enumerate(task.layouts):
-        t = blocked_tables(free, f.size, occ)
+        t = free.blocked(occ)
         q = value_iteration(t)
         states = t.starts
         best = np.max(np.where(t.mask[states], q[states], -np.inf), axis=1)
@@ -379,7 +356,7 @@ def _trace_for(mdp_free: HalfFieldMDP, f: Field, rewards: Rewards, robot: int, b
     mdp = HalfFieldMDP(f, frozenset(occupied), rewards)
     q = cache.get(occupied)
     if q is None:
-        q = cache[occupied] = value_iteration(blocked_tables(mdp_free.tables, f.size, occupied))
+        q = cache[occupied] = value_iteration(mdp_free.tables.blocked(occupied))
     values = candidate_values(mdp, q, robot, ball)
     dribble = f.adjacent(robot, ball)
     mover = ball if dribble else robot

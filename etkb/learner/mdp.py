@@ -39,10 +39,11 @@ iteration and the compiled agents.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Literal
 
 import numpy as np
@@ -279,7 +280,16 @@ class HalfFieldMDP:
 
     @cached_property
     def tables(self) -> Tables:
+        """The compiled model; with obstacles, derived from the obstacle-free model's
+        tables (:meth:`Tables.blocked`, equal to building them, and far faster)."""
+        if self.occupied:
+            return _free_tables(self.field, self.rewards).blocked(self.occupied)
         return Tables.build(self)
+
+
+@lru_cache(maxsize=16)
+def _free_tables(field: Field, rewards: Rewards) -> Tables:
+    return HalfFieldMDP(field, frozenset(), rewards).tables
 
 
 @dataclass(frozen=True, eq=False)
@@ -325,3 +335,31 @@ class Tables:
         for arr in (nxt, rew, mask, term, valid, starts):
             arr.setflags(write=False)
         return cls(S, A, nxt, rew, mask, term, valid, starts)
+
+    def blocked(self, occupied: Iterable[int]) -> Tables:
+        """These tables with the ``occupied`` homes blocked as well.
+
+        Blocking a home only removes states (robot or ball on it) and moves (into
+        it): a move's reward depends only on where robot and ball stand before and
+        after it. So ``HalfFieldMDP(f).tables.blocked(occ)`` equals
+        ``Tables.build(HalfFieldMDP(f, occ))`` (a test checks it), without the
+        per-state Python loop.
+        """
+        size = math.isqrt(self.n_states)
+        free = np.ones(size + 1, dtype=np.bool_)
+        for h in occupied:
+            if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or not 1 <= h <= size:
+                raise ValueError(f"occupied must be homes 1..{size}, actual value: {h!r}")
+            free[int(h)] = False
+        robot_ok = np.repeat(free[1:], size)
+        ball_ok = np.tile(free[1:], size)
+        valid = self.valid & robot_ok & ball_ok
+        term = self.terminal & valid
+        safe = np.where(self.next_state >= 0, self.next_state, 0)
+        mask = self.mask & valid[:, None] & valid[safe]
+        nxt = np.where(mask, self.next_state, -1)
+        rew = np.where(mask, self.reward, 0.0)
+        starts = np.flatnonzero(valid & ~term).astype(np.int64)
+        for arr in (nxt, rew, mask, term, valid, starts):
+            arr.setflags(write=False)
+        return Tables(self.n_states, self.n_actions, nxt, rew, mask, term, valid, starts)

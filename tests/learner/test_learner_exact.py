@@ -20,14 +20,13 @@ from etkb.kb.store import KnowledgeBase
 from etkb.lang.lint import lint_text
 from etkb.lang.parser import load_rule_file, parse_rule_file
 from etkb.learner.exact import (
-    blocked_tables,
     build_exact,
     count_layouts,
     exact_engine,
     layouts,
     obstacle_free_rules,
 )
-from etkb.learner.mdp import HalfFieldMDP
+from etkb.learner.mdp import HalfFieldMDP, Tables
 from etkb.learner.obstacles import compare_layouts, summarise
 from etkb.learner.values import value_iteration
 
@@ -79,8 +78,9 @@ def test_blocked_tables_equal_the_model_built_with_the_obstacles():
         free = HalfFieldMDP(f).tables
         for _ in range(15):
             occ = tuple(rnd.sample(list(f.homes), rnd.randint(0, 4)))
-            want = HalfFieldMDP(f, frozenset(occ)).tables
-            got = blocked_tables(free, f.size, occ)
+            want = Tables.build(HalfFieldMDP(f, frozenset(occ)))
+            got = free.blocked(occ)
+            assert np.array_equal(HalfFieldMDP(f, frozenset(occ)).tables.mask, want.mask)
             for name in ("next_state", "reward", "mask", "terminal", "valid", "starts"):
                 assert np.array_equal(getattr(want, name), getattr(got, name)), (f, occ, name)
 
