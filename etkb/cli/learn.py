@@ -599,7 +599,8 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
              f"{summary['layouts']:,} layouts of up to {max_rivals} rivals"]
     for st in result.stats:
         n = max(st["decisions"], 1)
-        lines.append(f"  {st['rivals']} rivals: {st['decisions']:,} decisions, the reading "
+        rivals = f"{st['rivals']} rival" + ("" if st["rivals"] == 1 else "s")
+        lines.append(f"  {rivals}: {st['decisions']:,} decisions, the reading "
                      f"optimal in {100 * st['reading_optimal'] / n:.2f}%, with the rules "
                      f"{100 * st['exact_optimal'] / n:.2f}%")
     secs = result.seconds

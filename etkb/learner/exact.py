@@ -607,7 +607,8 @@ def _exact_file(f: Field, k: int, rules: tuple[Rule, ...], base_name: str, base_
     ]
     for s in stats:
         n = s["decisions"]
-        header.append(f" {s['rivals']} rivals: {n} decisions, reading optimal "
+        rivals = f"{s['rivals']} rival" + ("" if s["rivals"] == 1 else "s")
+        header.append(f" {rivals}: {n} decisions, reading optimal "
                       f"{s['reading_optimal']} ({100 * s['reading_optimal'] / max(n, 1):.2f}%), "
                       f"with these rules {s['exact_optimal']}")
     header.append(f" {len(rules)} rules")
