@@ -10,6 +10,7 @@ Modules, one job each: :mod:`~etkb.learner.mdp` (the model), :mod:`~etkb.learner
 and :mod:`~etkb.learner.compress` (traces and rule files), :mod:`~etkb.learner.solve` (one
 rule on demand), :mod:`~etkb.learner.experiments` (Figures 3 and 4),
 :mod:`~etkb.learner.obstacles` and :mod:`~etkb.learner.reproduction` (the studies),
+:mod:`~etkb.learner.exact` (exact obstacle-aware rules for every layout of up to k rivals),
 :mod:`~etkb.learner.diagnose` (exact epsilon-greedy values, a run's wrong states),
 :mod:`~etkb.learner.sweep` and :mod:`~etkb.learner.backend` (grids of seeded runs,
 serially or on Dask's distributed scheduler).
