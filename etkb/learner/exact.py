@@ -25,8 +25,8 @@ rule (the most specific matching rule decides, :mod:`etkb.engine.core`):
    wins" reading and without an equally specific rule that could match alongside
    (the linter's E402), every layout still gets an optimal move.
 3. **Check**: the engine over the base rules and the new rules decides every layout
-   of every condition, and each decision is compared with the exact optimum
-   (:func:`check_exact`); :func:`build_exact` refuses to return rules that fail it.
+   of every condition, and each decision is compared with the exact optimum;
+   :func:`build_exact` refuses to return rules that fail it.
 
 The trace of a stored rule ranks every neighbour: the candidates by their exact
 value with the leaf's occupied homes blocked (the chosen move scanned first inside
@@ -34,7 +34,7 @@ its tier), then the homes the condition names occupied, so that with more rivals
 than ``k`` the rule still reads sensibly.
 
 >>> from etkb.field import Field
->>> result = build_exact(Field(3, 3, (2,)), max_rivals=1)
+>>> result = build_exact(Field(3, 3, (2,)), max_rivals=2)
 >>> result.check["optimal"] == result.check["decisions"], len(result.rules) > 0
 (True, True)
 """

@@ -31,7 +31,8 @@ def test_select_a_code_over_a_folder(runner):
     assert result.exit_code == 0
     found = codes(result.output)
     assert found and set(found) == {"W202"}
-    assert "2 files:" in result.output  # tables.etr and the learned 4x4.etr
+    # tables.etr, the learned 4x4.etr and its exact obstacle-aware rules 4x4-exact-k3.etr
+    assert "3 files:" in result.output
 
 
 def test_prefixes_ignore_and_extend_select(runner, tmp_path):
