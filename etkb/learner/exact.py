@@ -66,13 +66,17 @@ from .mdp import HalfFieldMDP, Rewards, check_learnable
 from .values import optimal_actions, value_iteration
 
 __all__ = ["ExactResult", "build_exact", "layouts", "count_layouts",
-           "obstacle_free_rules", "exact_engine", "ANY", "DEFAULT_CHUNK"]
+           "obstacle_free_rules", "exact_engine", "ANY", "DEFAULT_CHUNK", "MAX_ENTRIES"]
 
 ANY = 0xFF
 """The optimal-action mask of a state from which no goal can be reached: any move."""
 
 DEFAULT_CHUNK = 64
 """Layouts solved per task."""
+
+MAX_ENTRIES = 100_000_000
+"""The most (layout, state) pairs a precompute holds: about 1 GB of its tables (18
+bytes each). Past it the job is refused up front rather than exhausting memory."""
 
 
 def count_layouts(n_homes: int, max_rivals: int) -> int:
@@ -526,6 +530,12 @@ def build_exact(field: Field, max_rivals: int, base: RuleFile | None = None, *,
             1 <= max_rivals <= field.size - 2:
         raise ValueError(f"max_rivals must be a whole number 1..{field.size - 2}, actual value: "
                          f"{max_rivals!r}")
+    entries = count_layouts(field.size, max_rivals) * field.size ** 2
+    if entries > MAX_ENTRIES:
+        raise ValueError(f"max_rivals must be smaller on a {field.width}x{field.height} field: "
+                         f"{count_layouts(field.size, max_rivals):,} layouts of "
+                         f"{field.size ** 2:,} states exceed {MAX_ENTRIES:,} entries, actual "
+                         f"value: {max_rivals}")
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk must be a whole number >= 1, actual value: {chunk!r}")
     rewards = rewards or Rewards()

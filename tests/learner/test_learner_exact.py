@@ -200,6 +200,8 @@ def test_compare_layouts_follows_the_engine_it_is_given(k2):
 def test_bad_arguments_are_refused_by_name():
     with pytest.raises(ValueError, match="max_rivals must be a whole number 1..14"):
         build_exact(DEFAULT_FIELD, 0)
+    with pytest.raises(ValueError, match="max_rivals must be smaller on a 10x7 field"):
+        build_exact(Field(10, 7), 3)
     with pytest.raises(ValueError, match="chunk must be a whole number"):
         build_exact(DEFAULT_FIELD, 1, chunk=0)
     specific = parse_rule_file("rule: robot 1 ball 12 occupied 6 -> 2-5\n")
