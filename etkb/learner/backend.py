@@ -19,13 +19,14 @@ without it raises a :class:`BackendError` that says how to install it.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
 from ..errors import EtkbError
 from ..progress import SILENT, Reporter
 
-__all__ = ["map_tasks", "BackendError", "default_workers"]
+__all__ = ["map_tasks", "session", "BackendError", "default_workers"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -59,40 +60,73 @@ def _client(workers: int, scheduler: str | None) -> tuple[Any, Any]:
     return Client(cluster), cluster
 
 
-def map_tasks(fn: Callable[[T], R], items: Sequence[T], *, workers: int = 0,
-              scheduler: str | None = None, progress: Reporter = SILENT,
-              label: str = "tasks") -> list[R]:
-    """``[fn(item) for item in items]``, serially or as Dask tasks; the same order either way.
-
-    ``workers`` 0 with no ``scheduler`` runs serially here. A task that raises
-    makes the whole call raise that error.
-    """
+def _check(workers: int, scheduler: str | None) -> None:
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise ValueError(f"workers must be a whole number >= 0, actual value: {workers!r}")
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, actual value: "
                          f"{scheduler!r}")
-    items = list(items)
+
+
+@contextmanager
+def session(*, workers: int = 0, scheduler: str | None = None) -> Iterator[Any]:
+    """One Dask client for several :func:`map_tasks` calls (``None``: run serially).
+
+    A job of several stages pays for starting the local cluster (and each worker's
+    imports and compiles) once: pass the yielded value as ``map_tasks(client=...)``.
+    """
+    _check(workers, scheduler)
     if scheduler is None and workers == 0:
+        yield None
+        return
+    client, cluster = _client(workers, scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def map_tasks(fn: Callable[[T], R], items: Sequence[T], *, workers: int = 0,
+              scheduler: str | None = None, progress: Reporter = SILENT,
+              label: str = "tasks", client: Any = None) -> list[R]:
+    """``[fn(item) for item in items]``, serially or as Dask tasks; the same order either way.
+
+    ``workers`` 0 with no ``scheduler`` (and no ``client``) runs serially here;
+    ``client`` is a client of :func:`session` to run on. A task that raises makes
+    the whole call raise that error.
+    """
+    _check(workers, scheduler)
+    items = list(items)
+    if client is None and scheduler is None and workers == 0:
         out = []
         with progress.bar(len(items), label) as update:
             for item in items:
                 out.append(fn(item))
                 update(1)
         return out
+    if client is not None:
+        return _run(client, fn, items, progress, label)
     client, cluster = _client(workers, scheduler)
     try:
-        from distributed import as_completed
-
-        futures = client.map(fn, items, pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
-        results: list[Any] = [None] * len(items)
-        with progress.bar(len(items), label) as update:
-            for future in as_completed(futures):
-                results[index[future.key]] = future.result()
-                update(1)
-        return results
+        return _run(client, fn, items, progress, label)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _run(client: Any, fn: Callable[[T], R], items: list[T], progress: Reporter,
+         label: str) -> list[R]:
+    from distributed import as_completed
+
+    futures = client.map(fn, items, pure=False)
+    index = {f.key: i for i, f in enumerate(futures)}
+    results: list[Any] = [None] * len(items)
+    with progress.bar(len(items), label) as update:
+        for future in as_completed(futures):
+            results[index[future.key]] = future.result()
+            update(1)
+    return results
+

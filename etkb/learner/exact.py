@@ -59,10 +59,10 @@ from ..lang.parser import parse_rule_file
 from ..lang.printer import format_rule_file
 from ..lang.syntax import Blank, Comment, Condition, Entry, FieldHeader, Rule, RuleFile, Trace
 from ..progress import SILENT, Reporter
-from .backend import map_tasks
+from .backend import map_tasks, session
 from .compress import compress, learned_traces, rule_file
 from .extract import Tier, _order_key, candidate_values, rank, trace_from_tiers
-from .mdp import HalfFieldMDP, Rewards, check_learnable
+from .mdp import HalfFieldMDP, Rewards, check_learnable, free_tables
 from .values import optimal_actions, value_iteration
 
 __all__ = ["ExactResult", "build_exact", "layouts", "count_layouts",
@@ -172,7 +172,7 @@ def _solve_chunk(task: _SolveTask) -> tuple[np.ndarray, ...]:
     vstar = np.full((c, n_states), np.nan, dtype=np.float32)
     qbase = np.full((c, n_states), np.nan, dtype=np.float32)
     weights = (1 << np.arange(8, dtype=np.uint16)).astype(np.uint16)
-    free = HalfFieldMDP(f, frozenset(), task.rewards).tables
+    free = free_tables(f, task.rewards)
     for i, occ in enumerate(task.layouts):
         t = free.blocked(occ)
         q = value_iteration(t)
@@ -209,12 +209,12 @@ class _Solved:
 
 
 def _solve_all(f: Field, rewards: Rewards, base_text: str, max_rivals: int, *, chunk: int,
-               workers: int, scheduler: str | None, progress: Reporter) -> _Solved:
+               client: Any, progress: Reporter) -> _Solved:
     every = layouts(f, max_rivals)
     tasks = [_SolveTask(f, rewards, base_text, tuple(every[i:i + chunk]))
              for i in range(0, len(every), chunk)]
-    parts = map_tasks(_solve_chunk, tasks, workers=workers, scheduler=scheduler,
-                      progress=progress, label=f"solving {len(every):,} layouts")
+    parts = map_tasks(_solve_chunk, tasks, client=client, progress=progress,
+                      label=f"solving {len(every):,} layouts")
     return _Solved(every, *(np.concatenate([p[j] for p in parts]) for j in range(4)))
 
 
@@ -360,7 +360,7 @@ def _trace_for(mdp_free: HalfFieldMDP, f: Field, rewards: Rewards, robot: int, b
     mdp = HalfFieldMDP(f, frozenset(occupied), rewards)
     q = cache.get(occupied)
     if q is None:
-        q = cache[occupied] = value_iteration(mdp_free.tables.blocked(occupied))
+        q = cache[occupied] = value_iteration(free_tables(f, rewards).blocked(occupied))
     values = candidate_values(mdp, q, robot, ball)
     dribble = f.adjacent(robot, ball)
     mover = ball if dribble else robot
@@ -554,9 +554,18 @@ def build_exact(field: Field, max_rivals: int, base: RuleFile | None = None, *,
                          f"actual value: {len(specific)} occupancy-conditioned rules")
     base_text = format_rule_file(base, "plain")
     seconds: dict[str, float] = {}
+    with session(workers=workers, scheduler=scheduler) as client:
+        rules = _solve_and_cover(field, rewards, base, base_text, max_rivals, chunk, client,
+                                 progress, seconds)
+    return _finish(field, rewards, base, base_text, base_name, max_rivals, rules, seconds)
+
+
+def _solve_and_cover(field: Field, rewards: Rewards, base: RuleFile, base_text: str,
+                     max_rivals: int, chunk: int, client: Any, progress: Reporter,
+                     seconds: dict[str, float]) -> tuple[_Solved, tuple[Rule, ...]]:
     t0 = time.perf_counter()
-    solved = _solve_all(field, rewards, base_text, max_rivals, chunk=chunk, workers=workers,
-                        scheduler=scheduler, progress=progress)
+    solved = _solve_all(field, rewards, base_text, max_rivals, chunk=chunk, client=client,
+                        progress=progress)
     seconds["solve"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     good = solved.good()
@@ -578,13 +587,20 @@ def build_exact(field: Field, max_rivals: int, base: RuleFile | None = None, *,
         tasks.append(_CoverTask(field, rewards, robot, max_rivals, tuple(has), tuple(ids),
                                 tuple(opts), tuple(goods), tuple(bases), tuple(vs), tuple(qs),
                                 tuple(solved.layouts)))
-    made = map_tasks(_cover_robot, tasks, workers=workers, scheduler=scheduler,
-                     progress=progress, label="covering conditions")
+    made = map_tasks(_cover_robot, tasks, client=client, progress=progress,
+                     label="covering conditions")
     seconds["cover"] = time.perf_counter() - t0
     rules = tuple(Rule(Condition(d["robot"], (d["ball"],), tuple(d["occupied"]),
                                  tuple(d["free"])), d["trace"], None,
                        canonical_count(d["trace"], 1), d["reason"])
                   for part in made for d in part)
+    return solved, rules
+
+
+def _finish(field: Field, rewards: Rewards, base: RuleFile, base_text: str,
+            base_name: str | None, max_rivals: int,
+            made: tuple[_Solved, tuple[Rule, ...]], seconds: dict[str, float]) -> ExactResult:
+    solved, rules = made
     t0 = time.perf_counter()
     engine = exact_engine(base, rules, field)
     ok = _check(engine, solved, field)

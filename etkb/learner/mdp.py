@@ -52,7 +52,7 @@ from ..field import DEFAULT_FIELD, Field
 
 __all__ = [
     "DIRECTIONS", "Rewards", "HalfFieldMDP", "Tables", "Transition",
-    "DribbleAway", "Metric", "MAX_HOMES", "check_learnable",
+    "DribbleAway", "Metric", "MAX_HOMES", "check_learnable", "free_tables",
 ]
 
 MAX_HOMES = 150
@@ -283,12 +283,13 @@ class HalfFieldMDP:
         """The compiled model; with obstacles, derived from the obstacle-free model's
         tables (:meth:`Tables.blocked`, equal to building them, and far faster)."""
         if self.occupied:
-            return _free_tables(self.field, self.rewards).blocked(self.occupied)
+            return free_tables(self.field, self.rewards).blocked(self.occupied)
         return Tables.build(self)
 
 
 @lru_cache(maxsize=16)
-def _free_tables(field: Field, rewards: Rewards) -> Tables:
+def free_tables(field: Field, rewards: Rewards) -> Tables:
+    """The obstacle-free model's tables, built once per field and rewards in a process."""
     return HalfFieldMDP(field, frozenset(), rewards).tables
 
 
