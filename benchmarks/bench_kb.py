@@ -46,8 +46,20 @@ FIELD = Field()
 
 
 def baseline_store(rev: str) -> ModuleType | None:
-    """``etkb/kb/store.py`` of commit ``rev``, loaded beside today's (None: no git)."""
-    return module_from_git(rev, "etkb/kb/store.py", "etkb.kb._baseline_store")
+    """``etkb/kb/store.py`` of commit ``rev``, loaded beside today's (None: no git), its
+    imports linting with the linter of the same commit."""
+    store = module_from_git(rev, "etkb/kb/store.py", "etkb.kb._baseline_store")
+    lint = module_from_git(rev, "etkb/lang/lint.py", "etkb.lang._baseline_lint")
+    if store is None or lint is None:
+        return store
+
+    def old_lint(self: Any, rf: RuleFile) -> None:
+        errors = store._lint_errors(lint, rf)
+        if errors:
+            raise ValueError("the linter reports errors:\n" + "\n".join(errors))
+
+    store.KnowledgeBase._lint = old_lint
+    return store
 
 
 def _child(fn: Callable[[], object], conn: Any) -> None:
@@ -72,7 +84,9 @@ def list_all(kb_class: Any, path: Path) -> None:
     with kb_class(path, create=False) as kb:
         for s in kb.rules():
             where = f"{s.source.file}:{s.line}" if s.source.kind == "file" else ""
-            f"{s.id:>5}  {format_rule(s.rule)}    [{where}]"  # noqa: B018 - what list prints
+            # What `etkb kb list` prints (an older store's rules have no text: printed).
+            text = s.text if hasattr(s, "text") else format_rule(s.rule)
+            f"{s.id:>5}  {text}    [{where}]"  # noqa: B018 - what list prints
 
 
 def import_all(kb_class: Any, path: Path, rf: RuleFile, lint: bool) -> None:

@@ -151,7 +151,7 @@ def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[s
         return
     for s in stored:
         where = f"{s.source.file}:{s.line}" if s.source.kind == "file" else s.source.describe()
-        click.echo(f"{s.id:>5}  {format_rule(s.rule)}    [{where}]")
+        click.echo(f"{s.id:>5}  {s.text}    [{where}]")
 
 
 @kb.command("stats")

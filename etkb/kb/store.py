@@ -99,15 +99,18 @@ def condition_key(condition: Condition, ball: int) -> tuple[int, int, str, str]:
     return (condition.robot, ball, _homes(condition.occupied), _homes(condition.free))
 
 
-def _step_json(step: Step) -> int | str:
-    return step.number if isinstance(step, Home) else f"{step.first}<>{step.second}"
+def _step_json(step: Step) -> str:
+    return str(step.number) if isinstance(step, Home) else f'"{step.first}<>{step.second}"'
 
 
 def tiers_json(rule: Rule) -> str:
-    """The trace's ranked tiers as JSON: ``[[6, 2], [5]]``; joints as ``"2<>6"``."""
+    """The trace's ranked tiers as JSON: ``[[6, 2], [5]]``; joints as ``"2<>6"``.
+
+    Written directly (what :func:`json.dumps` writes, a test checks)."""
     if rule.trace.is_goal:
-        return json.dumps(["Goal"])
-    return json.dumps([[_step_json(s) for s in tier] for tier in rule.trace.ranked()])
+        return '["Goal"]'
+    return "[" + ", ".join("[" + ", ".join(_step_json(s) for s in tier) + "]"
+                           for tier in rule.trace.ranked()) + "]"
 
 
 @dataclass(frozen=True)
@@ -136,19 +139,100 @@ class Source:
         return ", ".join(bits)
 
 
-@dataclass(frozen=True)
 class StoredRule:
-    """A rule as stored: the rule itself, its KB id, source, line and tier values."""
+    """A rule as stored: the rule itself, its KB id, source, line and tier values.
+
+    Read from a knowledge base, the :class:`~etkb.lang.syntax.Rule` is built from its
+    stored tree the first time :attr:`rule` is asked for, so listing many rules
+    (:attr:`text`) costs no tree at all. Immutable; equal when id, rule, source, line
+    and tier values are.
+    """
+
+    __slots__ = ("id", "source", "line", "q_values", "_rule", "_text", "_tree", "_kb")
 
     id: int
-    rule: Rule
     source: Source
     line: int | None
-    q_values: tuple[float, ...] | None = None
+    q_values: tuple[float, ...] | None
+    _rule: Rule | None
+    _text: str | None
+    _tree: str | None
+    _kb: KnowledgeBase | None
+
+    def __init__(self, id: int, rule: Rule | None, source: Source, line: int | None,
+                 q_values: tuple[float, ...] | None = None, *, text: str | None = None) -> None:
+        if not isinstance(rule, Rule):
+            raise ValueError(f"rule must be a Rule, actual value: {rule!r}")
+        put = object.__setattr__
+        put(self, "id", id)
+        put(self, "source", source)
+        put(self, "line", line)
+        put(self, "q_values", q_values)
+        put(self, "_rule", rule)
+        put(self, "_text", text)
+        put(self, "_tree", None)
+        put(self, "_kb", None)
+
+    @classmethod
+    def _stored(cls, kb: KnowledgeBase, id: int, source: Source, line: int | None,
+                q_values: tuple[float, ...] | None, text: str, tree: str) -> StoredRule:
+        """A stored rule whose :attr:`rule` ``kb`` builds from ``tree`` when first asked."""
+        self = cls.__new__(cls)
+        put = object.__setattr__
+        put(self, "id", id)
+        put(self, "source", source)
+        put(self, "line", line)
+        put(self, "q_values", q_values)
+        put(self, "_rule", None)
+        put(self, "_text", text)
+        put(self, "_tree", tree)
+        put(self, "_kb", kb)
+        return self
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"a StoredRule is immutable: cannot set {name!r}")
+
+    @property
+    def rule(self) -> Rule:
+        """The rule (built from its stored tree on first use)."""
+        rule = self._rule
+        if rule is None:
+            assert self._kb is not None and self._text is not None and self._tree is not None
+            rule = self._kb._from_tree({"id": self.id, "line": self.line, "text": self._text},
+                                       self._tree)
+            object.__setattr__(self, "_rule", rule)
+            object.__setattr__(self, "_tree", None)
+            object.__setattr__(self, "_kb", None)
+        return rule
+
+    @property
+    def text(self) -> str:
+        """The rule's line in the paper's markup, as ``etkb kb list`` prints it: the
+        stored text when etkb wrote it (its tree's digest matches), else the parsed
+        rule printed."""
+        if self._text is None:
+            object.__setattr__(self, "_text", format_rule(self.rule, "paper"))
+        assert self._text is not None
+        return self._text
 
     @property
     def condition(self) -> Condition:
         return self.rule.condition
+
+    def _key(self) -> tuple[object, ...]:
+        return (self.id, self.rule, self.source, self.line, self.q_values)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, StoredRule):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        return (f"StoredRule(id={self.id!r}, rule={self.rule!r}, source={self.source!r}, "
+                f"line={self.line!r}, q_values={self.q_values!r})")
 
 
 @dataclass(frozen=True)
@@ -421,35 +505,48 @@ class KnowledgeBase:
         if not rows:
             return []
         sources = {s.id: s for s in self.sources()}
-        # The text is the source of truth. Its stored tree is used while the digest of
-        # the text it was made from still matches; any other text (edited by hand,
-        # or with no tree) is parsed, the lot in a single parse, which is much faster
-        # than one per rule. Each text is read once per open KB.
-        new = []
-        for r in rows:
-            text = r["text"]
-            if text in self._parsed:
-                continue
-            tree = r.get("parsed")
-            if tree is not None and r.get("parsed_from") == text_digest(text):
-                try:
-                    self._parsed[text] = rule_from_json(tree)
-                    continue
-                except ValueError:
-                    pass  # a damaged tree: the text decides
-            new.append(text)
-        new = list(dict.fromkeys(new))
-        if new:
-            self._parsed.update(self._parse_stored(rows, new))
         for r in rows:
             if r["source_id"] not in sources:
                 raise self._damaged(r, f"names source {r['source_id']!r}, which the sources "
                                        "table does not hold")
-        return [
-            StoredRule(r["id"], self._parsed[r["text"]], sources[r["source_id"]], r["line"],
-                       self._q_values(r))
-            for r in rows
-        ]
+        # The text is the source of truth. Its stored tree is used while the digest of
+        # the text it was made from still matches (the rule is then built from the tree
+        # when first asked for); any other text (edited by hand, or with no tree) is
+        # parsed now, the lot in a single parse, which is much faster than one per
+        # rule. Each text is parsed once per open KB.
+        out: list[StoredRule | None] = []
+        new: list[str] = []
+        for r in rows:
+            text = r["text"]
+            rule = self._parsed.get(text)
+            tree = r.get("parsed")
+            if rule is None and tree is not None and isinstance(text, str) \
+                    and r.get("parsed_from") == text_digest(text):
+                out.append(StoredRule._stored(self, r["id"], sources[r["source_id"]], r["line"],
+                                              self._q_values(r), text, tree))
+                continue
+            if rule is None:
+                new.append(text)
+            out.append(None)
+        if new:
+            self._parsed.update(self._parse_stored(rows, list(dict.fromkeys(new))))
+        return [s if s is not None else
+                StoredRule(r["id"], self._parsed[r["text"]], sources[r["source_id"]], r["line"],
+                           self._q_values(r))
+                for s, r in zip(out, rows, strict=True)]
+
+    def _from_tree(self, row: dict[str, Any], tree: str) -> Rule:
+        """The rule of a stored row from its tree; a damaged tree: the text, parsed."""
+        text = row["text"]
+        rule = self._parsed.get(text)
+        if rule is not None:
+            return rule
+        try:
+            rule = rule_from_json(tree)
+        except ValueError:
+            rule = self._parse_stored([row], [text])[text]
+        self._parsed[text] = rule
+        return rule
 
     def _damaged(self, row: dict[str, Any], what: str) -> KnowledgeBaseError:
         line = f" (from line {row.get('line')})" if row.get("line") else ""
@@ -512,13 +609,21 @@ class KnowledgeBase:
             args.append(source_id)
         with self.snapshot():
             rows = list(self.db.table("rules").rows_where(" and ".join(where) or None, args,
-                                                          order_by="id"))
+                                                          order_by="id",
+                                                          select=self._read_columns()))
             return self._stored(rows)
+
+    def _read_columns(self) -> str:
+        """The columns a stored rule is read from (an older schema has no tree)."""
+        have = {r[1] for r in self.db.execute("PRAGMA table_info(rules)")}
+        return ", ".join(c for c in ("id", "text", "source_id", "line", "q_values", "parsed",
+                                     "parsed_from") if c in have or c in ("id", "text"))
 
     def get(self, rule_id: int) -> StoredRule:
         """One stored rule by its KB id."""
         with self.snapshot():
-            rows = list(self.db.table("rules").rows_where("id = ?", [rule_id]))
+            rows = list(self.db.table("rules").rows_where("id = ?", [rule_id],
+                                                          select=self._read_columns()))
             if not rows:
                 raise KnowledgeBaseError(f"{self.path}: no rule with id {rule_id}")
             return self._stored(rows)[0]
@@ -550,7 +655,8 @@ class KnowledgeBase:
             if not ids:
                 return []
             rows = list(self.db.table("rules").rows_where(
-                f"id in ({','.join('?' * len(ids))})", ids, order_by="id"))
+                f"id in ({','.join('?' * len(ids))})", ids, order_by="id",
+                select=self._read_columns()))
             found = self._stored(rows)
         if occupied is not None:
             if isinstance(occupied, str | bytes) or not hasattr(occupied, "__iter__"):
@@ -569,24 +675,30 @@ class KnowledgeBase:
 
     # -- writing ------------------------------------------------------------------
 
-    def _check_rules(self, rules: Sequence[Rule], path: str | None) -> None:
-        """Refuse rules that name homes off the field, before anything is written."""
+    def _check_rules(self, rules: Sequence[Rule], path: str | None) -> list[str]:
+        """Refuse rules that name homes off the field, before anything is written.
+
+        Returns each rule's canonical text (what is stored)."""
         problems = []
+        texts = []
         f = self.field
         for r in rules:
             bad = _off_field(r, f)
             line = r.span.line if r.span else "?"
+            text = format_rule(r, "paper")
+            texts.append(text)
             if bad:
                 column = r.condition.span.column if r.condition.span else 1
                 problems.append(f"{path or '<rules>'}:{line}:{column}: E101 homes "
                                 f"{', '.join(map(str, bad))} are not on the "
                                 f"{f.width}x{f.height} field")
-            elif len(format_rule(r, "paper")) > MAX_LINE_LENGTH:
+            elif len(text) > MAX_LINE_LENGTH:
                 # Stored as its canonical line, the rule could never be read back.
                 problems.append(f"{path or '<rules>'}:{line}: the rule's canonical text is "
                                 f"longer than {MAX_LINE_LENGTH} characters")
         if problems:
             raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
+        return texts
 
     def _read_rules(self, path: str | Path) -> RuleFile:
         """Parse a rule file; what does not parse raises :class:`RuleSyntaxError` in the
@@ -631,6 +743,7 @@ class KnowledgeBase:
         at the end of it.
         """
         rf = source if isinstance(source, RuleFile) else self._read_rules(source)
+        rules = rf.rules  # a new tuple each time it is asked for
         header = rf.header
         if header is not None:
             theirs = Field(header.width, header.height, header.goals or None)
@@ -638,7 +751,7 @@ class KnowledgeBase:
                 raise KnowledgeBaseError(
                     f"nothing imported: {rf.path or 'the rule file'} is written for the field "
                     f"{field_text(theirs)}, the knowledge base for {field_text(self.field)}")
-        self._check_rules(rf.rules, rf.path)
+        texts = self._check_rules(rules, rf.path)
         if lint:
             self._lint(rf)
         digest = None
@@ -646,19 +759,20 @@ class KnowledgeBase:
             digest = hashlib.sha256(Path(rf.path).read_bytes()).hexdigest()
         src = {"kind": "file", "file": display_path(rf.path) if rf.path else None,
                "sha256": digest}
-        lines = [r.span.line if r.span else None for r in rf.rules]
-        return self._write(rf.rules, src, lines, [None] * len(rf.rules), progress, rf.path)
+        lines = [r.span.line if r.span else None for r in rules]
+        return self._write(rules, texts, src, lines, [None] * len(rules), progress,
+                           rf.path)
 
     def add_rule(self, rule: Rule, *, algorithm: str, params: dict[str, Any] | None = None,
                  seed: int | None = None, episodes: int | None = None,
                  q_values: Sequence[float] | None = None) -> int:
         """Store a learned rule with its learning run; returns its KB id."""
-        self._check_rules([rule], None)
+        texts = self._check_rules([rule], None)
         src = {"kind": "learned", "algorithm": algorithm,
                "params": json.dumps(params or {}, sort_keys=True, default=str),
                "seed": seed, "episodes": episodes}
         q = None if q_values is None else [float(v) for v in q_values]
-        report = self._write([rule], src, [None], [q], None, None)
+        report = self._write([rule], texts, src, [None], [q], None, None)
         if report.added != 1:
             raise KnowledgeBaseError(f"{self.path}: the rule is already stored: "
                                      f"{format_rule(rule, 'plain')}")
@@ -666,8 +780,8 @@ class KnowledgeBase:
                               [report.source_id]).fetchone()[0]
         return int(rid)
 
-    def _write(self, rules: Sequence[Rule], src: dict[str, Any], lines: Sequence[int | None],
-               q_values: Sequence[list[float] | None],
+    def _write(self, rules: Sequence[Rule], texts: Sequence[str], src: dict[str, Any],
+               lines: Sequence[int | None], q_values: Sequence[list[float] | None],
                progress: Callable[[int, Rule], None] | None, path: str | None) -> ImportReport:
         added = unchanged = 0
         conn = self.db.conn
@@ -678,31 +792,23 @@ class KnowledgeBase:
             source_id = int(last)  # type: ignore[arg-type]
             # The write lock is held: ids after the largest one are this import's.
             next_id = int(conn.execute("select coalesce(max(id), 0) from rules").fetchone()[0])
-            for i, (rule, line, q) in enumerate(zip(rules, lines, q_values, strict=True)):
-                text = format_rule(rule, "paper")
-                trace = format_trace(rule.trace, "paper")
-                keys = list(dict.fromkeys(condition_key(rule.condition, b)
-                                          for b in rule.condition.balls))
-                if conn.execute("select 1 from rules where text = ? and source_id != ? "
-                                "limit 1", [text, source_id]).fetchone():
+            # Rules already stored (same text) are left alone: one indexed look-up of
+            # every text of the import, not one query per rule.
+            stored = _stored_texts(conn, texts) if next_id else set()
+            keys_of: list[list[tuple[int, int, str, str]]] = []
+            for i, (rule, text, line, q) in enumerate(zip(rules, texts, lines, q_values,
+                                                          strict=True)):
+                if text in stored:
                     unchanged += 1
                     continue
-                # Rules of this same file may disagree (the paper's rows 206 and 208 both
-                # answer robot 16 ball 5): that is the linter's to report, and the engine
-                # follows the first. A clash with rules already stored is refused.
-                clash = self._clash(keys, trace, source_id)
-                if clash is not None:
-                    k, t = clash
-                    where = f"{path}:{line}: " if path else ""
-                    raise KnowledgeBaseError(
-                        f"nothing imported: {where}robot {k[0]} ball {k[1]}"
-                        f"{' occupied ' + k[2] if k[2] else ''}{' free ' + k[3] if k[3] else ''}"
-                        f" is already answered by another trace: {t}")
                 c = rule.condition
+                occupied, free = _homes(c.occupied), _homes(c.free)
+                keys = list(dict.fromkeys((c.robot, b, occupied, free) for b in c.balls))
+                keys_of.append(keys)
                 next_id += 1
                 rule_rows.append((
-                    next_id, rule.id, c.robot, "-".join(map(str, c.balls)), _homes(c.occupied),
-                    _homes(c.free), c.specificity, trace, tiers_json(rule),
+                    next_id, rule.id, c.robot, "-".join(map(str, c.balls)), occupied, free,
+                    c.specificity, _trace_of(text), tiers_json(rule),
                     None if rule.count is None else rule.count.total,
                     None if rule.count is None else format_count(rule.count),
                     rule.comment, text, source_id, line, None if q is None else json.dumps(q),
@@ -711,8 +817,20 @@ class KnowledgeBase:
                 added += 1
                 if progress is not None:
                     progress(i, rule)
-            # Written together at the end: one statement each for the whole import. The
-            # checks above read only other sources' rows, so they need none of these.
+            # Rules of this same file may disagree (the paper's rows 206 and 208 both
+            # answer robot 16 ball 5): that is the linter's to report, and the engine
+            # follows the first. A clash with rules already stored is refused: the
+            # first clashing rule of the import, on its first clashing condition.
+            clash = _first_clash(conn, rule_rows, keys_of) if next_id > len(rule_rows) \
+                else None
+            if clash is not None:
+                k, t, line = clash
+                where = f"{path}:{line}: " if path else ""
+                raise KnowledgeBaseError(
+                    f"nothing imported: {where}robot {k[0]} ball {k[1]}"
+                    f"{' occupied ' + k[2] if k[2] else ''}{' free ' + k[3] if k[3] else ''}"
+                    f" is already answered by another trace: {t}")
+            # Written together at the end: one statement each for the whole import.
             conn.executemany(
                 "insert into rules (id, row, robot, balls, occupied, free, specificity, trace, "
                 "tiers, count, count_text, comment, text, source_id, line, q_values, parsed, "
@@ -723,19 +841,6 @@ class KnowledgeBase:
             if not added:
                 self.db.table("sources").delete(source_id)
         return ImportReport(added, unchanged, source_id if added else None, path)
-
-    def _clash(self, keys: Sequence[tuple[int, int, str, str]], trace: str, source_id: int
-               ) -> tuple[tuple[int, int, str, str], str] | None:
-        """The first stored rule of another source with one of ``keys`` and another trace."""
-        for k in keys:
-            row = self.db.execute(
-                "select r.text from conditions c join rules r on r.id = c.rule_id "
-                "where c.robot = ? and c.ball = ? and c.occupied = ? and c.free = ? "
-                "and r.source_id != ? and r.trace != ? order by r.id limit 1",
-                [*k, source_id, trace]).fetchone()
-            if row is not None:
-                return k, row[0]
-        return None
 
     def has_condition(self, condition: Condition) -> bool:
         """True when some stored rule has exactly this condition for one of its balls."""
@@ -842,6 +947,57 @@ class KnowledgeBase:
         }
 
 
+def _trace_of(text: str) -> str:
+    """The trace of a canonical rule line, as :func:`format_trace` prints it: the word
+    after the first ``->`` (a printed condition has no arrow, a trace no space)."""
+    return text.split(" -> ", 1)[1].split(" ", 1)[0]
+
+
+_CHUNK = 500
+"""Parameters per ``in (...)`` look-up: under SQLite's limit on bound parameters."""
+
+
+def _stored_texts(conn: sqlite3.Connection, texts: Sequence[str]) -> set[str]:
+    """Those of ``texts`` that some stored rule has (the index on the text answers)."""
+    found: set[str] = set()
+    unique = list(dict.fromkeys(texts))
+    for i in range(0, len(unique), _CHUNK):
+        chunk = unique[i:i + _CHUNK]
+        found.update(t for (t,) in conn.execute(
+            f"select text from rules where text in ({','.join('?' * len(chunk))})", chunk))
+    return found
+
+
+def _first_clash(conn: sqlite3.Connection, rule_rows: Sequence[tuple[Any, ...]],
+                 keys_of: Sequence[Sequence[tuple[int, int, str, str]]]
+                 ) -> tuple[tuple[int, int, str, str], str, int | None] | None:
+    """The first of the new rules (``rule_rows``, not written yet) whose condition, for
+    one of its ball homes (``keys_of``), a stored rule answers with another trace:
+    that condition, the stored rule's text and the new rule's line.
+
+    One query over a temporary table of every (condition, trace) of the import, each
+    row an indexed look-up of the whole condition."""
+    conn.execute("create temp table if not exists import_keys (pos integer primary key, "
+                 "robot integer, ball integer, occupied text, free text, trace text, "
+                 "line integer)")
+    conn.execute("delete from temp.import_keys")
+    rows: list[tuple[Any, ...]] = []
+    for row, keys in zip(rule_rows, keys_of, strict=True):
+        for k in keys:
+            rows.append((len(rows), *k, row[7], row[14]))
+    conn.executemany("insert into temp.import_keys values (?, ?, ?, ?, ?, ?, ?)", rows)
+    found = conn.execute(
+        "select k.robot, k.ball, k.occupied, k.free, k.line, (select r.text from conditions c "
+        "join rules r on r.id = c.rule_id where c.robot = k.robot and c.ball = k.ball and "
+        "c.occupied = k.occupied and c.free = k.free and r.trace != k.trace order by r.id "
+        "limit 1) as other from temp.import_keys k where other is not null order by k.pos "
+        "limit 1").fetchone()
+    conn.execute("delete from temp.import_keys")
+    if found is None:
+        return None
+    return (found[0], found[1], found[2], found[3]), found[5], found[4]
+
+
 def _create_indexes(conn: sqlite3.Connection) -> None:
     """The indexes of schema version 2: an import's duplicate and conflict checks."""
     conn.execute("create index if not exists idx_rules_text on rules (text)")
@@ -870,7 +1026,10 @@ def _off_field(rule: Rule, f: Field) -> list[int]:
     homes = [c.robot, *c.balls, *c.occupied, *c.free]
     for s in rule.trace.steps():
         homes.extend((s.first, s.second) if isinstance(s, Joint) else (s.number,))
-    return sorted({h for h in homes if not f.contains(h)})
+    size = f.size
+    # Plain ints in range are on the field; anything else is asked of the field.
+    odd = [h for h in homes if type(h) is not int or not 1 <= h <= size]
+    return sorted({h for h in odd if not f.contains(h)}) if odd else []
 
 
 def _connect(path: Path, timeout: float, readonly: bool) -> sqlite3.Connection:

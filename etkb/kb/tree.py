@@ -48,43 +48,58 @@ def text_digest(text: str) -> str:
     return hashlib.blake2b(text.encode("utf-8"), digest_size=16).hexdigest()
 
 
-def _step(step: Step) -> Any:
-    return step.number if isinstance(step, Home) else [step.first, step.second]
+def _step(step: Step) -> str:
+    return str(step.number) if isinstance(step, Home) else f"[{step.first},{step.second}]"
 
 
-def _item(item: Item) -> Any:
-    if isinstance(item, (Home, Joint)):
-        return _step(item)
-    if isinstance(item, Tie):
-        return {"tie": [_step(s) for s in item.members]}
-    if isinstance(item, Block):
-        return {"block": [_item(s) for s in item.items]}
-    return "Goal"
+def _item(item: Item) -> str:
+    kind = type(item)
+    if kind is Home or kind is Joint:
+        return _step(item)  # type: ignore[arg-type]
+    if kind is Tie:
+        return '{"tie":[' + ",".join(_step(s) for s in item.members) + "]}"  # type: ignore[union-attr]
+    if kind is Block:
+        return '{"block":[' + ",".join(_item(s) for s in item.items) + "]}"  # type: ignore[union-attr]
+    if kind is Goal:
+        return '"Goal"'
+    raise TypeError(f"not a trace item: {item!r}")
 
 
-def _expr(expr: Expr) -> Any:
-    if isinstance(expr, Num):
-        return expr.value
-    if isinstance(expr, Group):
-        return {"()": _expr(expr.inner)}
-    if isinstance(expr, Sum):
-        return {"+": [_expr(t) for t in expr.terms]}
-    return {"*": [_expr(f) for f in expr.factors]}
+def _expr(expr: Expr) -> str:
+    kind = type(expr)
+    if kind is Num:
+        return str(expr.value)  # type: ignore[union-attr]
+    if kind is Group:
+        return '{"()":' + _expr(expr.inner) + "}"  # type: ignore[union-attr]
+    if kind is Sum:
+        return '{"+":[' + ",".join(_expr(t) for t in expr.terms) + "]}"  # type: ignore[union-attr]
+    if kind is Product:
+        return '{"*":[' + ",".join(_expr(f) for f in expr.factors) + "]}"  # type: ignore[union-attr]
+    raise TypeError(f"not a count expression: {expr!r}")
+
+
+def _ints(values: tuple[int, ...]) -> str:
+    return "[" + ",".join(map(str, values)) + "]"
 
 
 def rule_json(rule: Rule) -> str:
-    """The rule's tree as compact JSON (see the module doc)."""
+    """The rule's tree as compact JSON (see the module doc).
+
+    Written directly, not through :func:`json.dumps` (whose output it equals, a
+    test checks): an import writes one per rule.
+    """
     c = rule.condition
-    data: dict[str, Any] = {"c": [c.robot, list(c.balls), list(c.occupied), list(c.free)],
-                            "t": [_item(i) for i in rule.trace.items]}
+    out = [f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}],"t":[',
+           ",".join(_item(i) for i in rule.trace.items), "]"]
     if rule.id is not None:
-        data["id"] = rule.id
+        out.append(f',"id":{rule.id}')
     if rule.count is not None:
-        data["n"] = [rule.count.total, None if rule.count.expr is None
-                     else _expr(rule.count.expr)]
+        expr = rule.count.expr
+        out.append(f',"n":[{rule.count.total},{"null" if expr is None else _expr(expr)}]')
     if rule.comment is not None:
-        data["#"] = rule.comment
-    return json.dumps(data, ensure_ascii=False, separators=(",", ":"))
+        out.append(',"#":' + json.dumps(rule.comment, ensure_ascii=False))
+    out.append("}")
+    return "".join(out)
 
 
 def _from_step(data: Any) -> Step:

@@ -32,7 +32,7 @@ from ..files import read_bounded
 from .counting import implied_split, paper_count, split_ties, tie_sizes
 from .parser import MAX_FILE_BYTES, decode_rule_bytes, parse_rule_file
 from .printer import format_count, format_trace
-from .syntax import Blank, FieldHeader, Home, Joint, Rule, RuleFile, Span
+from .syntax import Blank, FieldHeader, Home, Joint, Rule, RuleFile, Span, Trace
 
 __all__ = ["Severity", "Code", "CODES", "Diagnostic", "lint_text", "lint_file", "lint_bytes",
            "lint_rule_file",
@@ -270,19 +270,25 @@ def _check_rule(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
     where = c.span
     size = field.size
     on_field = True
-    for role, homes in (("robot", (c.robot,)), ("ball", c.balls), ("occupied", c.occupied),
-                        ("free", c.free)):
-        for h in homes:
-            if not field.contains(h):
-                on_field = False
-                yield _diag(path, where, "E101",
-                                 f"{role} home {h} is not on the field (homes 1..{size})")
-    for step in rule.trace.steps():
-        for h in ((step.number,) if isinstance(step, Home) else (step.first, step.second)):
-            if not field.contains(h):
-                on_field = False
-                yield _diag(path, step.span, "E101",
-                                 f"trace home {h} is not on the field (homes 1..{size})")
+    steps = rule.trace.steps()
+    homes = [c.robot, *c.balls, *c.occupied, *c.free]
+    for step in steps:
+        homes.extend((step.number,) if isinstance(step, Home) else (step.first, step.second))
+    # Plain ints in range are on the field: only a rule with another home looks closer.
+    if any(type(h) is not int or not 1 <= h <= size for h in homes):
+        for role, named in (("robot", (c.robot,)), ("ball", c.balls),
+                            ("occupied", c.occupied), ("free", c.free)):
+            for h in named:
+                if not field.contains(h):
+                    on_field = False
+                    yield _diag(path, where, "E101",
+                                f"{role} home {h} is not on the field (homes 1..{size})")
+        for step in steps:
+            for h in ((step.number,) if isinstance(step, Home) else (step.first, step.second)):
+                if not field.contains(h):
+                    on_field = False
+                    yield _diag(path, step.span, "E101",
+                                f"trace home {h} is not on the field (homes 1..{size})")
     for h in sorted(set(c.occupied) & set(c.free)):
         yield _diag(path, where, "E502", f"home {h} is both occupied and free",
                          fix="keep it in one list")
@@ -477,41 +483,113 @@ def _conflicts(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
     """E402 and W403: each rule against the earlier rules it may clash with.
 
     Rules are bucketed by robot, ball home and specificity (only those can clash);
-    inside a bucket, rules with one condition and one trace form a group and only
-    each group's first rule is compared, so repeated rules cost nothing and a rule
-    is reported once per bucket, against the first earlier rule it clashes with.
+    exact copies are skipped (W401's), and a rule is reported once per bucket, against
+    the earlier rule it clashes with whose trace came first into the bucket (the
+    first such rule of that trace). :class:`_Bucket` finds it without comparing the
+    rule with every earlier one, so a file of many occupancy-conditioned rules is
+    checked in about linear time.
     """
     seen: set[tuple[object, ...]] = set()
-    buckets: dict[tuple[int, int, int], dict[object, list[Rule]]] = {}
+    buckets: dict[tuple[int, int, int], _Bucket] = {}
+    traces: dict[Trace, int] = {}  # each trace hashed once per rule, then a number
     for rule in rules:
-        key = _identity(rule)
+        trace = traces.setdefault(rule.trace, len(traces))
+        c = rule.condition
+        key = (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free), trace)
         if key in seen:
             continue  # an exact copy: W401's, and it clashes as its original does
         seen.add(key)
-        c = rule.condition
         said: set[Diagnostic] = set()  # a merged row meets one earlier row on each ball
+        probe = _Probe(rule, trace)
         for ball in dict.fromkeys(c.balls):
-            bucket = buckets.setdefault((c.robot, ball, c.specificity), {})
-            for d in _first_clash(bucket, rule, path):
-                if d not in said:
-                    said.add(d)
-                    yield d
-            bucket.setdefault(rule.trace, []).append(rule)
+            bucket = buckets.get((c.robot, ball, c.specificity))
+            if bucket is None:
+                bucket = buckets[(c.robot, ball, c.specificity)] = _Bucket()
+            for earlier in bucket.clashing(probe):
+                d = _pair(earlier, rule, path)
+                if d is not None:
+                    if d not in said:
+                        said.add(d)
+                        yield d
+                    break
+            bucket.add(probe)
 
 
-def _first_clash(bucket: dict[object, list[Rule]], rule: Rule, path: str
-                 ) -> Iterator[Diagnostic]:
-    # Rules with the same trace never clash; of the others, a general rule clashes
-    # with the first of each trace (every occupancy satisfies both), so the search
-    # ends at once; rules with occupancy conditions look on until a compatible one.
-    for trace, earlier_rules in bucket.items():
-        if trace == rule.trace:
-            continue
-        for earlier in earlier_rules:
-            d = _pair(earlier, rule, path)
-            if d is not None:
-                yield d
-                return
+def _bits(homes: Iterable[int]) -> int:
+    out = 0
+    for h in homes:
+        out |= 1 << h
+    return out
+
+
+class _Probe:
+    """A rule's occupancy as bit masks (any field size: Python ints)."""
+
+    __slots__ = ("rule", "trace", "occupied", "free", "named", "consistent")
+
+    def __init__(self, rule: Rule, trace: int) -> None:
+        c = rule.condition
+        self.rule = rule
+        self.trace = trace
+        """the trace's number: equal numbers, equal traces"""
+        self.occupied = _bits(c.occupied)
+        self.free = _bits(c.free)
+        self.named = self.occupied | self.free
+        self.consistent = not self.occupied & self.free
+
+
+class _Bucket:
+    """The earlier rules of one robot, ball home and specificity, indexed for clashes.
+
+    Two conditions clash when no home is occupied in one and free in the other.
+    Consistent rules that name the same homes clash exactly when they have the same
+    occupancy, a dictionary look-up; rules naming other homes are compared by bit
+    masks.
+    """
+
+    __slots__ = ("order", "count", "exact", "named", "odd")
+
+    def __init__(self) -> None:
+        self.order: dict[int, int] = {}
+        """each trace's rank of arrival in the bucket"""
+        self.count = 0
+        self.exact: dict[tuple[int, int], dict[int, tuple[int, Rule]]] = {}
+        """consistent rules by occupancy: the first rule of each trace"""
+        self.named: dict[int, list[tuple[int, _Probe]]] = {}
+        """consistent rules by the homes they name"""
+        self.odd: list[tuple[int, _Probe]] = []
+        """rules with a home both occupied and free (E502)"""
+
+    def add(self, probe: _Probe) -> None:
+        self.order.setdefault(probe.trace, len(self.order))
+        self.count += 1
+        entry = (self.count, probe)
+        if not probe.consistent:
+            self.odd.append(entry)
+            return
+        self.exact.setdefault((probe.occupied, probe.free), {}).setdefault(
+            probe.trace, (self.count, probe.rule))
+        self.named.setdefault(probe.named, []).append(entry)
+
+    def clashing(self, probe: _Probe) -> list[Rule]:
+        """The earlier rules with another trace whose condition some occupancy satisfies
+        together with ``probe``'s: by their trace's arrival, then their own."""
+        found: list[tuple[int, int, Rule]] = []
+        order = self.order
+        trace = probe.trace
+        scan = list(self.named.items())
+        if probe.consistent:
+            for t, (i, rule) in self.exact.get((probe.occupied, probe.free), {}).items():
+                if t != trace:
+                    found.append((order[t], i, rule))
+            scan = [(named, entries) for named, entries in scan if named != probe.named]
+        occupied, free = probe.occupied, probe.free
+        for _, entries in [*scan, (0, self.odd)]:
+            for i, e in entries:
+                if not (occupied & e.free or e.occupied & free) and e.trace != trace:
+                    found.append((order[e.trace], i, e.rule))
+        found.sort(key=lambda f: (f[0], f[1]))
+        return [rule for _, _, rule in found]
 
 
 def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:

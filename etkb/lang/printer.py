@@ -59,6 +59,11 @@ def _step(s: Step) -> str:
 
 
 def _item(item: Item | Step, style: Style) -> str:
+    kind = type(item)
+    if kind is Home:
+        return str(item.number)  # type: ignore[union-attr]
+    if kind is Joint:
+        return f"{item.first}<>{item.second}"  # type: ignore[union-attr]
     if isinstance(item, (Home, Joint)):
         return _step(item)
     if isinstance(item, Tie):

@@ -16,6 +16,7 @@ from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import load_rule_file, parse_rule
 from etkb.lang.printer import format_rule
 from etkb.lang.strategies import rules
+from etkb.lang.syntax import Block, Group, Home, Joint, Num, Sum, Tie
 
 SCHEMA_1 = Path(__file__).parent.parent / "data" / "kb_schema1.sqlite"
 """The paper's 211 rules and one learned rule, written by etkb's schema-1 store."""
@@ -25,6 +26,63 @@ SCHEMA_1 = Path(__file__).parent.parent / "data" / "kb_schema1.sqlite"
 @given(rules())
 def test_a_rule_tree_reads_back_as_the_same_rule(rule):
     assert rule_from_json(rule_json(rule)) == rule
+
+
+def _json_tree(rule):
+    """The tree as :func:`json.dumps` writes it: what ``rule_json`` writes directly."""
+    import json
+
+    def step(s):
+        return s.number if isinstance(s, Home) else [s.first, s.second]
+
+    def item(i):
+        if isinstance(i, (Home, Joint)):
+            return step(i)
+        if isinstance(i, Tie):
+            return {"tie": [step(s) for s in i.members]}
+        if isinstance(i, Block):
+            return {"block": [item(s) for s in i.items]}
+        return "Goal"
+
+    def expr(e):
+        if isinstance(e, Num):
+            return e.value
+        if isinstance(e, Group):
+            return {"()": expr(e.inner)}
+        return {"+": [expr(t) for t in e.terms]} if isinstance(e, Sum) else \
+            {"*": [expr(f) for f in e.factors]}
+
+    c = rule.condition
+    data = {"c": [c.robot, list(c.balls), list(c.occupied), list(c.free)],
+            "t": [item(i) for i in rule.trace.items]}
+    if rule.id is not None:
+        data["id"] = rule.id
+    if rule.count is not None:
+        data["n"] = [rule.count.total, None if rule.count.expr is None else expr(rule.count.expr)]
+    if rule.comment is not None:
+        data["#"] = rule.comment
+    return json.dumps(data, ensure_ascii=False, separators=(",", ":"))
+
+
+def _json_tiers(rule):
+    import json
+
+    if rule.trace.is_goal:
+        return json.dumps(["Goal"])
+    return json.dumps([[s.number if isinstance(s, Home) else f"{s.first}<>{s.second}"
+                        for s in tier] for tier in rule.trace.ranked()])
+
+
+@settings(max_examples=300, deadline=None)
+@given(rules())
+def test_the_trees_and_tiers_written_directly_are_what_json_dumps_writes(rule):
+    from etkb.kb.store import _trace_of, tiers_json
+    from etkb.lang.printer import format_trace
+
+    assert rule_json(rule) == _json_tree(rule)
+    assert tiers_json(rule) == _json_tiers(rule)
+    # The trace column is cut from the rule's line: the trace as printed.
+    assert _trace_of(format_rule(rule, "paper")) == format_trace(rule.trace, "paper")
 
 
 def test_the_paper_rules_read_back_from_their_trees():
