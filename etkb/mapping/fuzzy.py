@@ -41,6 +41,7 @@ from threadpoolctl import threadpool_limits
 
 from .grid import check_fuzzifier, fcm_memberships
 from .kernels import Gaussian, Kernel, default_kernels
+from .kernels import _sq_dists as _gram_sq_dists
 
 __all__ = ["FuzzyCMeans", "MultipleKernelFCM", "kmeanspp"]
 
@@ -212,16 +213,26 @@ class MultipleKernelFCM:
         kernels = tuple(self.kernels) if self.kernels is not None else default_kernels(train)
         if not kernels:
             raise ValueError("kernels must name at least one kernel, actual value: ()")
-        grams, diags, scales = [], [], []
-        for kern in kernels:
-            K = kern.matrix(train, train)
+        # The scaled Gram matrices are written straight into one (L, n, n) array: no
+        # list of copies stacked afterwards (the same numbers, half the memory traffic).
+        G = np.empty((len(kernels), len(train), len(train)))
+        Gd = np.empty((len(kernels), len(train)))
+        scales = []
+        d2: Array | None = None  # the Gaussians share one matrix of squared distances
+        for l_, kern in enumerate(kernels):
+            if type(kern) is Gaussian:
+                if d2 is None:
+                    d2 = _gram_sq_dists(train, train)
+                K = np.exp(d2 * (-0.5 / kern.sigma**2))  # what Gaussian.matrix computes
+            else:
+                K = kern.matrix(train, train)
             # Feature-space scatter: trace of the centred Gram matrix over n.
             scatter = float(np.trace(K) / len(K) - K.mean())
             s = 1.0 / scatter if scatter > 1e-12 else 1.0
-            grams.append(K * s)
-            diags.append(np.diag(K) * s)
+            np.multiply(K, s, out=G[l_])
+            np.multiply(np.diag(K), s, out=Gd[l_])
             scales.append(s)
-        G, Gd = np.stack(grams), np.stack(diags)
+            del K
         best: tuple[float, Array, Array, list[float]] | None = None
         for _ in range(self.n_init):
             v0 = _initial_centres(train, self.n_clusters, rng, self.init_centres)

@@ -191,6 +191,9 @@ class MPCKMeans:
     metrics_: Array = field(init=False, repr=False)
     labels_: NDArray[np.int64] = field(init=False, repr=False)
     objective_: list[float] = field(init=False, repr=False)
+    _extremes: dict[tuple[int, bytes], tuple[float, tuple[int, int]]] = field(
+        init=False, repr=False, compare=False, default_factory=dict)
+    """per metric of this fit, the farthest pair of points: each metric's hull once"""
 
     def fit(self, X: ArrayLike, constraints: Constraints | None = None) -> MPCKMeans:
         data = np.asarray(X, dtype=np.float64)
@@ -221,12 +224,13 @@ class MPCKMeans:
         free[constrained] = False
         labels = np.full(n, -1, dtype=np.int64)  # nothing assigned yet
         self.objective_ = []
+        self._extremes = {}
         for _ in range(self.max_iter):
             # Assignment: the unconstrained points depend only on centres and metrics
             # (one vectorised step); the constrained ones greedily, one at a time.
             new = labels.copy()
             new[free] = self._assign_free(data[free], centres, metrics)
-            far = self._farthest(data, metrics)
+            far = self._far(data, metrics)
             base = self._point_costs(data[constrained], centres, metrics)
             for row in rng.permutation(len(constrained)):
                 i = int(constrained[row])
@@ -269,6 +273,37 @@ class MPCKMeans:
         c = self._point_costs(np.asarray(X, dtype=np.float64), self.centres_, self.metrics_)
         return c - c.min(1, keepdims=True) + 1e-12  # type: ignore[no-any-return]
 
+    def _far(self, X: Array, metrics: Array) -> Array:
+        """:meth:`_farthest`, each metric's hull computed once per fit."""
+        return np.array([self._extreme(X, A)[0] for A in metrics])
+
+    def _extreme(self, X: Array, A: Array) -> tuple[float, tuple[int, int]]:
+        """Under metric ``A``: the squared distance of the most distant pair of points
+        and the pair, as :meth:`_farthest` and :meth:`_farthest_pairs` compute them.
+
+        An iteration asks for the same metrics three times (assignment, update and
+        objective); the hull and the pairwise distances are computed once.
+        """
+        key = (id(X), A.tobytes())
+        hit = self._extremes.get(key)
+        if hit is not None:
+            return hit
+        L = np.linalg.cholesky(A + 1e-12 * np.eye(len(A)))
+        Y = X @ L
+        try:
+            idx = ConvexHull(Y).vertices
+        except (QhullError, ValueError):
+            idx = np.arange(min(len(Y), 2000))
+        if len(idx) > 2000:  # the two cut the hull differently: each its own way
+            hit = (float(self._farthest(X, A[None])[0]), self._farthest_pairs(X, A[None])[0])
+        else:
+            Z = Y[idx]
+            d2 = ((Z[:, None, :] - Z[None]) ** 2).sum(-1)
+            a, b = np.unravel_index(int(np.argmax(d2)), d2.shape)
+            hit = (float(d2.max()), (int(idx[a]), int(idx[b])))
+        self._extremes[key] = hit
+        return hit
+
     @staticmethod
     def _farthest(X: Array, metrics: Array) -> Array:
         """Per metric, the squared distance of the most distant pair of points."""
@@ -305,7 +340,7 @@ class MPCKMeans:
                 outer = 0.5 * self.w * np.outer(e, e)
                 S[labels[i]] += outer
                 S[labels[j]] += outer
-        pairs = self._farthest_pairs(X, metrics)
+        pairs = [self._extreme(X, A)[1] for A in metrics]
         for i, j in cl:
             h = labels[i]
             if h == labels[j]:
@@ -342,7 +377,7 @@ class MPCKMeans:
                    ml: NDArray[np.int64], cl: NDArray[np.int64]) -> float:
         costs = self._point_costs(X, centres, metrics)
         total = float(costs[np.arange(len(X)), labels].sum())
-        far = self._farthest(X, metrics)
+        far = self._far(X, metrics)
         for i, j in ml:
             if labels[i] != labels[j]:
                 e = X[i] - X[j]

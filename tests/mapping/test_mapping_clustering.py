@@ -213,3 +213,37 @@ def test_nearest_pairing_lets_a_split_home_keep_both_clusters():
     assert sorted(hungarian.tolist()) == list(range(1, 17))
     with pytest.raises(ValueError, match="pairing must be 'nearest' or 'hungarian'"):
         match_homes(centres, pairing="greedy")
+
+
+def test_the_farthest_pairs_remembered_per_fit_are_those_computed_afresh():
+    from etkb.mapping.mpck import MPCKMeans
+
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=(400, 2))
+    B = rng.normal(size=(6, 2, 2))
+    metrics = B @ B.transpose(0, 2, 1) + 0.1 * np.eye(2)
+    m = MPCKMeans(6)
+    for _ in range(2):  # asked again: from the memo
+        assert np.array_equal(m._far(X, metrics), MPCKMeans._farthest(X, metrics))
+        assert [m._extreme(X, A)[1] for A in metrics] == MPCKMeans._farthest_pairs(X, metrics)
+    line = np.column_stack([np.arange(10.0), np.zeros(10)])  # no hull: the first points
+    assert m._extreme(line, np.eye(2))[0] == MPCKMeans._farthest(line, np.eye(2)[None])[0]
+
+
+def test_mkfc_fits_with_shared_distances_as_with_each_kernel_on_its_own():
+    from dataclasses import dataclass
+
+    from etkb.mapping.fuzzy import MultipleKernelFCM
+    from etkb.mapping.kernels import Gaussian, default_kernels
+    from etkb.mapping.synthetic import field_sample
+
+    @dataclass(frozen=True)
+    class OwnGaussian(Gaussian):  # not a Gaussian by type: builds its own matrix
+        pass
+
+    X = field_sample(400, seed=5).points
+    kernels = default_kernels(X)
+    own = tuple(OwnGaussian(k.sigma) if isinstance(k, Gaussian) else k for k in kernels)
+    a = MultipleKernelFCM(16, kernels=kernels, seed=5).fit(X)
+    b = MultipleKernelFCM(16, kernels=own, seed=5).fit(X)
+    assert np.array_equal(a.memberships_, b.memberships_) and a.objective_ == b.objective_
