@@ -230,9 +230,19 @@ class StoredRule:
     def __hash__(self) -> int:
         return hash(self._key())
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # Pickled and copied with its rule built: the knowledge base stays behind.
+        return _stored_rule, (self.id, self.rule, self.source, self.line, self.q_values,
+                              self._text)
+
     def __repr__(self) -> str:
         return (f"StoredRule(id={self.id!r}, rule={self.rule!r}, source={self.source!r}, "
                 f"line={self.line!r}, q_values={self.q_values!r})")
+
+
+def _stored_rule(id: int, rule: Rule, source: Source, line: int | None,
+                 q_values: tuple[float, ...] | None, text: str | None) -> StoredRule:
+    return StoredRule(id, rule, source, line, q_values, text=text)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ from etkb.field import Field
 from etkb.kb.store import SCHEMA_VERSION, KnowledgeBase
 from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import load_rule_file, parse_rule, parse_rule_file
+from etkb.lang.printer import format_rule
 
 
 @pytest.fixture
@@ -206,3 +207,20 @@ def test_a_file_the_linter_finds_an_error_in_imports_nothing(kb, tmp_path):
         kb.import_file(bad)
     assert len(kb) == 0
     assert kb.import_file(bad, lint=False).added == 2
+
+
+def test_a_stored_rule_builds_its_rule_when_asked_and_pickles_without_its_kb(tmp_path):
+    import copy
+    import pickle
+
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        kb.import_file(paper_rules_path())
+        stored = kb.rules()
+        first = stored[0]
+        assert first._rule is None  # read from the tree: no rule built yet
+        assert first.text == format_rule(first.rule, "paper") and first._rule is not None
+        again = pickle.loads(pickle.dumps(stored[1]))
+        assert again == stored[1] and again.text == stored[1].text
+        assert copy.copy(stored[2]) == stored[2]
+        with pytest.raises(AttributeError):
+            first.id = 5
