@@ -14,6 +14,9 @@ With ``--baseline REV`` (default ``9a04cea``) the store of that commit is loaded
 git and timed the same way in the same run (up to ``--baseline-up-to`` rules: its
 import slows with the square of the size).
 
+The stores take turns step by step (so a change of the machine's load falls on
+both), and up to 20,000 rules each figure is the median of ``--rounds`` rounds.
+
 Run ``python benchmarks/bench_kb.py`` (``--quick``: up to 20,000 rules).
 """
 
@@ -160,10 +163,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--lint-up-to", type=int, default=20_000)
     parser.add_argument("--baseline", default="9a04cea")
     parser.add_argument("--baseline-up-to", type=int, default=20_000)
+    parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args(argv)
     sizes = (2_000, 20_000) if args.quick else (2_000, 20_000, 100_000)
     old = baseline_store(args.baseline) if args.baseline else None
-    print(f"{os.cpu_count()} cores; one run each, every step in a forked child")
+    print(f"{os.cpu_count()} cores; every step in a forked child, the stores taking turns "
+          f"step by step; medians of {args.rounds} rounds up to 20,000 rules, one round above")
     print("| rules | store | import | rules/s | import + lint | rules/s | list | peak memory "
           "(import / list) |")
     print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
@@ -172,24 +177,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         stores: list[tuple[str, Any]] = [("new", KnowledgeBase)]
         if old is not None and n <= args.baseline_up_to:
             stores.append((f"{args.baseline}", old.KnowledgeBase))
-        for name, cls in stores:
+        times: dict[str, dict[str, list[float]]] = {name: {} for name, _ in stores}
+        for _ in range(args.rounds if n <= 20_000 else 1):
             with tempfile.TemporaryDirectory() as tmp:
-                path = Path(tmp) / "kb.sqlite"
-                imp, imp_mib = in_child(lambda cls=cls, path=path, rf=rf: import_all(
-                    cls, path, rf, False))
-                lint = "—"
+                steps: list[tuple[str, Callable[..., None]]] = [
+                    ("import", lambda cls, d, rf=rf: import_all(cls, d / "kb.sqlite", rf,
+                                                                False))]
                 if n <= args.lint_up_to:
-                    lint_s, _ = in_child(lambda cls=cls, tmp=tmp, rf=rf: import_all(
-                        cls, Path(tmp) / "lint.sqlite", rf, True))
-                    lint = f"{lint_s:.2f} s | {n / lint_s:,.0f}"
-                else:
-                    lint = "— | —"
+                    steps.append(("lint", lambda cls, d, rf=rf: import_all(
+                        cls, d / "lint.sqlite", rf, True)))
                 # Fork after the import: the child opens the file afresh.
-                if not path.exists():
-                    import_all(cls, path, rf, False)
-                lst, lst_mib = in_child(lambda cls=cls, path=path: list_all(cls, path))
-                print(f"| {n:,} | {name} | {imp:.2f} s | {n / imp:,.0f} | {lint} | {lst:.2f} s "
-                      f"| {imp_mib:.0f} / {lst_mib:.0f} MiB |")
+                steps.append(("list", lambda cls, d: list_all(cls, d / "kb.sqlite")))
+                for step, fn in steps:
+                    for name, cls in stores:
+                        folder = Path(tmp) / name
+                        folder.mkdir(exist_ok=True)
+                        secs, mib = in_child(lambda fn=fn, cls=cls, folder=folder: fn(cls, folder))
+                        times[name].setdefault(step, []).append(secs)
+                        times[name].setdefault(step + " MiB", []).append(mib)
+        for name, _ in stores:
+            t = {k: statistics.median(v) for k, v in times[name].items()}
+            lint = (f"{t['lint']:.2f} s | {n / t['lint']:,.0f}" if "lint" in t else "— | —")
+            print(f"| {n:,} | {name} | {t['import']:.2f} s | {n / t['import']:,.0f} | {lint} | "
+                  f"{t['list']:.2f} s | {t['import MiB']:.0f} / {t['list MiB']:.0f} MiB |")
     tick = learn_tick(5 if args.quick else 20)
     print()
     print(f"a tick that learns a rule, 211 paper rules (median ms of "
