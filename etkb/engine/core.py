@@ -23,12 +23,14 @@ homes a robot may move to next. The engine applies that reading:
 * Steps a trace cannot mean on this field (a home that is not a neighbour of the
   mover, a joint that is not {robot, ball}) are never chosen; the linter reports them.
 
-Every possible outcome is built once, when the engine is made, so a query is a
-table look-up and a short scan, and :attr:`Decision.explanation` is written only
-when asked for. A robot and ball with many occupancy-conditioned rules get a table
-of the outcome of every occupancy pattern of the homes their rules name, so a query
-costs the same whatever the number of rules; adding rules rebuilds only their
-conditions (:meth:`Engine.extended`).
+Every possible outcome is numbered once, when the engine is made, so a query is a
+table look-up and a short scan; the :class:`Decision` behind an outcome is made the
+first time a query reaches it and kept (one object per outcome), and
+:attr:`Decision.explanation` is written only when asked for. A robot and ball with
+many occupancy-conditioned rules get a table of the outcome of every occupancy
+pattern of the homes their rules name, so a query costs the same whatever the number
+of rules; rules with the same trace for the same robot and ball share one reading of
+it; adding rules rebuilds only their conditions (:meth:`Engine.extended`).
 
 >>> from etkb.lang.parser import parse_rule_file
 >>> engine = Engine.from_rule_file(parse_rule_file(
@@ -45,13 +47,17 @@ conditions (:meth:`Engine.extended`).
 
 from __future__ import annotations
 
+import array
+import gc
 import numbers
+import operator
+import threading
 import weakref
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Literal
+from typing import Literal, overload
 
 import numpy as np
 
@@ -60,7 +66,7 @@ from ..files import display_path, openable_path
 from ..kb.store import KnowledgeBase
 from ..lang.parser import load_rule_file
 from ..lang.printer import format_condition, format_trace
-from ..lang.syntax import Goal, Home, Joint, Rule, RuleFile, Step
+from ..lang.syntax import Goal, Home, Joint, Rule, RuleFile, Step, Trace
 from . import kernels
 
 __all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask",
@@ -249,8 +255,83 @@ TABLE_MAX_HOMES = 16
 
 Past it the condition's rules are scanned; see :class:`Engine`."""
 
-_Compiled = tuple[int, int, tuple[tuple[int, "Decision"], ...], "Decision"]
-"""One rule for one (robot, ball): occupied mask, free mask, its scan, its "blocked" outcome."""
+
+class _Plan:
+    """A trace read for one (robot, ball), whatever rule it belongs to: its scan.
+
+    ``needs[k]`` is the bit of the home step ``k`` needs free (0: always legal), and
+    ``steps[k]`` where it leads: ``(move, robot_to, ball_to, goal, scores, tier,
+    number of homes skipped before it, tiers shown or None for the trace's)``, the
+    homes skipped being the first ones of ``skipped``. Outcome ``len(steps)`` is
+    "every home occupied" (or "no usable step": ``why``). Rules with equal traces for
+    the same robot and ball share one plan.
+    """
+
+    __slots__ = ("needs", "steps", "skipped", "trace", "why", "_columns", "_fields")
+
+    def __init__(self, needs: tuple[int, ...], steps: tuple[_Step, ...],
+                 skipped: tuple[int, ...], trace: Trace, why: str) -> None:
+        self.needs = needs
+        self.steps = steps
+        self.skipped = skipped
+        self.trace = trace
+        self.why = why
+        self._columns: tuple[tuple[int, ...], ...] | None = None
+        self._fields: list[dict[str, object] | None] | None = None
+
+    def __len__(self) -> int:
+        """The number of outcomes: one per step, and "blocked"."""
+        return len(self.steps) + 1
+
+    def fields(self, k: int) -> dict[str, object]:
+        """The fields of outcome ``k``'s :class:`Decision` that the rule does not give."""
+        made = self._fields
+        if made is None:
+            made = self._fields = [None] * len(self)
+        f = made[k]
+        if f is None:
+            f = made[k] = self._make_fields(k)
+        return f
+
+    def _make_fields(self, k: int) -> dict[str, object]:
+        if k < len(self.steps):
+            move, robot_to, ball_to, goal, scores, tier, n, tiers = self.steps[k]
+            return {"legal": True, "robot_to": robot_to, "ball_to": ball_to, "goal": goal,
+                    "scores": scores, "move": move, "tier": tier, "skipped": self.skipped[:n],
+                    "_tiers": self.shown() if tiers is None else tiers, "_why_none": ""}
+        return {"legal": False, "robot_to": None, "ball_to": None, "goal": False,
+                "scores": False, "move": "none", "tier": None, "skipped": self.skipped,
+                "_tiers": self.shown(), "_why_none": self.why}
+
+    def shown(self) -> tuple[tuple[int, ...], ...]:
+        """The trace's tiers as printed (a joint by its first home), for the explanation."""
+        return tuple(tuple(_step_home(s) for s in tier) for tier in self.trace.ranked())
+
+    def columns(self) -> tuple[tuple[int, ...], ...]:
+        """The batch API's columns, one entry per outcome: robot_to, ball_to (-1: None),
+        legal, goal, tier (-1: None)."""
+        if self._columns is None:
+            steps = self.steps
+            self._columns = (
+                (*(s[1] for s in steps), -1),
+                (*(-1 if s[2] is None else s[2] for s in steps), -1),
+                (*(1 for _ in steps), 0),
+                (*(int(s[3]) for s in steps), 0),
+                (*(s[5] for s in steps), -1),
+            )
+        return self._columns
+
+
+_Step = tuple[Move, int, "int | None", bool, bool, int, int,
+              "tuple[tuple[int, ...], ...] | None"]
+
+_Compiled = tuple[int, int, _Plan, int]
+"""One rule for one (robot, ball): occupied mask, free mask, its plan, its first outcome.
+
+Outcome ``base + k`` is step ``k`` of the plan; ``base + len(plan.needs)`` is "blocked"."""
+
+_Group = tuple[EngineRule, int, int, int, _Plan]
+"""What a run of outcomes is made from: the rule, its index, the robot, the ball, the plan."""
 
 
 @dataclass(frozen=True)
@@ -259,20 +340,100 @@ class _Pair:
 
     ``rules`` holds the matching rules, most specific first (equal specificity in rule
     order), with their scans; ``indices`` their places in :attr:`Engine.rules`. When
-    the condition has many rules, ``table`` holds the outcome of every occupancy
-    pattern of its relevant ``homes`` (the homes its rules name or scan), indexed by
-    the pattern's bits (``bits[h]`` is home ``h``'s bit), so a query costs a few dict
-    look-ups whatever the number of rules.
+    the condition has many rules, ``table`` holds the outcome number of every
+    occupancy pattern of its relevant ``homes`` (the homes its rules name or scan),
+    indexed by the pattern's bits (``bits[h]`` is home ``h``'s bit), so a query costs
+    a few dict look-ups whatever the number of rules; otherwise ``scan`` holds the
+    rules with their decisions, scanned in order.
     """
 
     indices: tuple[int, ...]
     rules: tuple[_Compiled, ...]
     no_rule: Decision
+    scan: tuple[tuple[int, int, tuple[tuple[int, Decision], ...], Decision], ...] = ()
+    """A condition of few rules: each rule's masks, its scan and its "blocked" decision."""
     homes: tuple[int, ...] = ()
     bits: dict[int, int] | None = None
-    table: list[Decision] | None = None
+    table: array.array[int] | None = None
+    """The outcome number of every pattern (-1: no rule holds)."""
     table_index: np.ndarray | None = None
-    """``table`` as outcome indices (-1: no rule), for the batch API."""
+    """``table`` as a numpy array, for the batch API."""
+
+
+class _Outcomes(Sequence[Decision]):
+    """Every outcome of an engine (and of the engines :meth:`Engine.extended` makes from it).
+
+    A compiled rule reserves a run of outcome numbers; the :class:`Decision` behind a
+    number is made the first time it is asked for and kept, so each outcome is still
+    one object, and an engine of 200,000 rules does not build the million decisions
+    most queries never reach.
+    """
+
+    __slots__ = ("made", "bases", "groups", "owner", "size", "_lock")
+
+    def __init__(self) -> None:
+        self.made: dict[int, Decision] = {}
+        self.bases: list[int] = []
+        self.groups: list[_Group] = []
+        self.owner = array.array("i")
+        """The group of each outcome, filled in when an outcome past it is made."""
+        self.size = 0
+        self._lock = threading.Lock()
+
+    def reserve(self, group: _Group) -> int:
+        base = self.size
+        self.groups.append(group)  # before its base: a group with a base is complete
+        self.bases.append(base)
+        self.size = base + len(group[4])
+        return base
+
+    def _own(self) -> None:
+        """Extend :attr:`owner` over the outcomes reserved since it was last extended."""
+        with self._lock:
+            owner = self.owner
+            first = owner[-1] + 1 if owner else 0
+            bases = self.bases[first:]
+            if not bases:
+                return
+            last = first + len(bases) - 1
+            ends = np.array([*bases[1:], bases[-1] + len(self.groups[last][4])], dtype=np.int64)
+            lengths = ends - np.array(bases, dtype=np.int64)
+            owner.frombytes(np.repeat(np.arange(first, last + 1, dtype=np.intc),
+                                      lengths).tobytes())
+
+    def __len__(self) -> int:
+        return self.size
+
+    @overload
+    def __getitem__(self, index: int) -> Decision: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[Decision]: ...
+
+    def __getitem__(self, index: int | slice) -> Decision | list[Decision]:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(self.size))]
+        i = operator.index(index)
+        if i < 0:
+            i += self.size
+        if not 0 <= i < self.size:
+            raise IndexError(f"outcome index out of range: {index!r}")
+        d = self.made.get(i)
+        return d if d is not None else self.make(i)
+
+    def make(self, i: int) -> Decision:
+        """The decision of outcome ``i`` (0 <= i < size), made on first use."""
+        if i >= len(self.owner):
+            self._own()
+        g = self.owner[i]
+        er, _, robot, ball, plan = self.groups[g]
+        d = object.__new__(Decision)
+        # Not through __init__: a frozen dataclass sets each field with object.__setattr__.
+        fields = d.__dict__
+        fields.update(plan.fields(i - self.bases[g]))
+        fields.update(robot=robot, ball=ball, rule=er.rule, source=(er.file, er.line),
+                      ref=er.ref, index=i)
+        return self.made.setdefault(i, d)  # one object per outcome, even across threads
 
 
 def _as_home(value: object, name: str, size: int) -> int:
@@ -309,10 +470,14 @@ class Engine:
     def __init__(self, rules: Sequence[EngineRule], field: Field = DEFAULT_FIELD) -> None:
         self.field = field
         self.rules: tuple[EngineRule, ...] = tuple(rules)
-        self.outcomes: list[Decision] = []
-        """Every outcome compiled, indexed by :attr:`Decision.index`. Engines made by
-        :meth:`extended` share it and append to it: an engine's own outcomes are the ones
-        its rules lead to."""
+        self._outcomes = _Outcomes()
+        self.outcomes: Sequence[Decision] = self._outcomes
+        """Every outcome compiled, indexed by :attr:`Decision.index` (each made on first
+        use). Engines made by :meth:`extended` share it and append to it: an engine's own
+        outcomes are the ones its rules lead to."""
+        self._plans: dict[int, tuple[dict[Trace, _Plan], dict[Step, _Resolved]]] = {}
+        """Per (robot, ball): the plan of each trace read, and each step resolved."""
+        self._made = self._outcomes.made
         n = field.size
         self._stride = n + 1
         self._words = (n + 63) // 64
@@ -334,7 +499,9 @@ class Engine:
         out = Engine.__new__(Engine)
         out.field = self.field
         out.rules = self.rules + tuple(new)
-        out.outcomes = self.outcomes
+        out.outcomes = out._outcomes = self._outcomes
+        out._made = self._made
+        out._plans = self._plans
         out._stride, out._words = self._stride, self._words
         out._pairs = list(self._pairs)
         out._arrays = None
@@ -344,27 +511,61 @@ class Engine:
 
     def _add(self, indices: Iterable[int]) -> None:
         """Compile the rules at ``indices`` (new, after every rule already compiled)."""
+        # Everything built here lives as long as the engine and holds no cycle, so the
+        # collector's passes over a growing heap are paused (a third of a large build).
+        collecting = gc.isenabled()
+        gc.disable()
+        try:
+            self._compile_pairs(self._by_pair(indices))
+        finally:
+            if collecting:
+                gc.enable()
+
+    def _by_pair(self, indices: Iterable[int]) -> dict[int, list[int]]:
+        """The rules at ``indices`` by the (robot, ball) they name, off-field ones left out."""
         field = self.field
+        size = field.size
+        rules = self.rules
+        stride = self._stride
         by_pair: dict[int, list[int]] = {}
         for index in indices:
-            c = self.rules[index].rule.condition
-            if not all(field.contains(h) for h in (*c.occupied, *c.free)):
-                continue  # a condition on a home off the field can never hold
-            if not field.contains(c.robot):
+            c = rules[index].rule.condition
+            robot = c.robot
+            if type(robot) is not int or not 0 < robot <= size:
+                if not field.contains(robot):
+                    continue
+            ok = True
+            for h in c.occupied + c.free:
+                if type(h) is not int or not 0 < h <= size:
+                    if not field.contains(h):
+                        ok = False  # a condition on a home off the field can never hold
+                        break
+            if not ok:
                 continue
-            for ball in dict.fromkeys(c.balls):
-                if field.contains(ball) and c.robot != ball:
-                    by_pair.setdefault(c.robot * self._stride + ball, []).append(index)
+            balls = c.balls
+            for ball in (balls if len(balls) == 1 else dict.fromkeys(balls)):
+                if type(ball) is int and 0 < ball <= size or field.contains(ball):
+                    if robot != ball:
+                        by_pair.setdefault(robot * stride + ball, []).append(index)
+        return by_pair
+
+    def _compile_pairs(self, by_pair: dict[int, list[int]]) -> None:
+        """Recompile each (robot, ball) of ``by_pair`` with its new rules added."""
+        rules = self.rules
         for p, fresh in by_pair.items():
             robot, ball = divmod(p, self._stride)
             old = self._pairs[p]
             entries = list(zip(old.indices, old.rules, strict=True)) if old is not None else []
-            entries += [(i, self._compile(robot, ball, i)) for i in fresh]
+            cache = self._plans.get(p)
+            if cache is None:
+                cache = self._plans[p] = ({}, {})
+            plans, resolved = cache
+            entries += [(i, self._compile(robot, ball, i, plans, resolved)) for i in fresh]
             # Most specific first; equal specificity keeps rule order (lint reports it).
-            entries.sort(key=lambda e: (-self.rules[e[0]].rule.condition.specificity, e[0]))
+            entries.sort(key=lambda e: (-rules[e[0]].rule.condition.specificity, e[0]))
             no_rule = old.no_rule if old is not None else self._no_rule_decision(robot, ball)
-            self._pairs[p] = _tabulate(tuple(e[0] for e in entries),
-                                       tuple(e[1] for e in entries), no_rule)
+            self._pairs[p] = self._tabulate(tuple(e[0] for e in entries),
+                                            tuple(e[1] for e in entries), no_rule)
 
     # -- construction ----------------------------------------------------------
 
@@ -414,54 +615,34 @@ class Engine:
                 _BY_KB[kb] = _Cached(version, engine, last, count)
             return engine
 
-    def _outcome(self, **kw: object) -> Decision:
-        # Not through __init__: a frozen dataclass sets each field with object.__setattr__,
-        # which is most of an engine's build time at 200,000 rules.
-        d = object.__new__(Decision)
-        d.__dict__.update(_DECISION_DEFAULTS, index=len(self.outcomes), **kw)
-        self.outcomes.append(d)
-        return d
-
-    def _compile(self, robot: int, ball: int, index: int) -> _Compiled:
+    def _compile(self, robot: int, ball: int, index: int, plans: dict[Trace, _Plan],
+                 resolved: dict[Step, _Resolved]) -> _Compiled:
+        """Rule ``index`` for this robot and ball; ``plans`` and ``resolved`` are the pair's."""
         er = self.rules[index]
-        rule, f = er.rule, self.field
-        source = (er.file, er.line)
-        occ = sum(1 << (h - 1) for h in set(rule.condition.occupied))
-        free = sum(1 << (h - 1) for h in set(rule.condition.free))
-        adjacent = f.adjacent(robot, ball)
-        common = dict(robot=robot, ball=ball, rule=rule, source=source, ref=er.ref)
-        scan: list[tuple[int, Decision]] = []
-        skipped: list[int] = []
-        if any(isinstance(i, Goal) for i in rule.trace.items) and adjacent and ball in f.goals:
-            d = self._outcome(legal=True, robot_to=robot, ball_to=ball, goal=True, scores=True,
-                              move="goal", tier=0, skipped=(), _tiers=((ball,),), **common)
-            scan.append((0, d))
-        tiers = rule.trace.ranked()
-        shown = tuple(tuple(_step_home(s) for s in tier) for tier in tiers)
-        for t, tier in enumerate(tiers):
-            for step in reversed(tier):  # right to left inside a tie
-                move = _resolve(f, robot, ball, adjacent, step)
-                if move is None:
-                    continue
-                kind, robot_to, ball_to, needs = move
-                d = self._outcome(legal=True, robot_to=robot_to, ball_to=ball_to, goal=False,
-                                  scores=ball_to in f.goals, move=kind, tier=t,
-                                  skipped=tuple(skipped), _tiers=shown, **common)
-                bit = 0 if needs is None else 1 << (needs - 1)
-                scan.append((bit, d))
-                if needs is not None:
-                    skipped.append(needs)
-                if bit == 0:
-                    break  # an always-legal step ends the scan: nothing after it is reachable
-            if scan and scan[-1][0] == 0:
-                break
-        why = ("every home of the trace is occupied" if scan
-               else "the trace names no move this field allows here")
-        none = self._outcome(legal=False, robot_to=None, ball_to=None, goal=False, scores=False,
-                             move="none",
-                             tier=None, skipped=tuple(skipped), _tiers=shown, _why_none=why,
-                             **common)
-        return occ, free, tuple(scan), none
+        rule = er.rule
+        plan = plans.get(rule.trace)
+        if plan is None:
+            plan = plans[rule.trace] = _plan(self.field, rule, robot, ball, resolved)
+        occ = free = 0
+        for h in set(rule.condition.occupied):
+            occ |= 1 << (h - 1)
+        for h in set(rule.condition.free):
+            free |= 1 << (h - 1)
+        return occ, free, plan, self._outcomes.reserve((er, index, robot, ball, plan))
+
+    def _tabulate(self, indices: tuple[int, ...], rules: tuple[_Compiled, ...],
+                  no_rule: Decision) -> _Pair:
+        """One (robot, ball)'s rules, with the table of outcomes when they are many."""
+        outcomes = self.outcomes
+        if len(rules) >= TABLE_MIN_RULES:
+            pair = _table_pair(indices, rules, no_rule, self._words)
+            if pair is not None:
+                return pair
+        scan = tuple((occ, free, tuple((bit, outcomes[base + k])
+                                       for k, bit in enumerate(plan.needs)),
+                      outcomes[base + len(plan.needs)])
+                     for occ, free, plan, base in rules)
+        return _Pair(indices, rules, no_rule, scan)
 
     # -- queries ----------------------------------------------------------------
 
@@ -500,18 +681,28 @@ class Engine:
             if isinstance(occupied, str | bytes) or not hasattr(occupied, "__iter__"):
                 raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
                                 f"{occupied!r}")
-            for h in occupied:
-                if type(h) is not int or not 0 < h <= size:
-                    h = _as_home(h, "occupied", size)
-                if h != robot and h != ball:
-                    mask |= 1 << (h - 1)
-                    if bits is not None:
+            if bits is not None:
+                for h in occupied:
+                    if type(h) is not int or not 0 < h <= size:
+                        h = _as_home(h, "occupied", size)
+                    if h != robot and h != ball:
                         index |= bits.get(h, 0)
+            else:
+                for h in occupied:
+                    if type(h) is not int or not 0 < h <= size:
+                        h = _as_home(h, "occupied", size)
+                    if h != robot and h != ball:
+                        mask |= 1 << (h - 1)
         if pair is None:
             return self._no_rule_decision(robot, ball)
-        if pair.table is not None:
-            return pair.table[index]
-        for occ, free, scan, none in pair.rules:
+        table = pair.table
+        if table is not None:
+            i = table[index]
+            if i < 0:
+                return pair.no_rule
+            d = self._made.get(i)
+            return d if d is not None else self._outcomes.make(i)
+        for occ, free, scan, none in pair.scan:
             if occ & mask == occ and not free & mask:
                 for bit, d in scan:
                     if not bit & mask:
@@ -565,28 +756,17 @@ class Engine:
                 continue
             p_kind[p] = 2
             p_first[p] = len(r_occ)
-            for occ, free, scan, none in pair.rules:
+            for occ, free, plan, base in pair.rules:
                 r_occ.append(occ)
                 r_free.append(free)
                 r_start.append(len(c_home))
-                r_none.append(none.index)
-                for bit, d in scan:
+                r_none.append(base + len(plan.needs))
+                for k, bit in enumerate(plan.needs):
                     c_home.append(bit.bit_length())
-                    c_out.append(d.index)
+                    c_out.append(base + k)
             p_last[p] = len(r_occ)
         r_start.append(len(c_home))
-        n_outcomes = len(self.outcomes)
-        # One extra outcome past the engine's: "no rule" (expanded per query afterwards).
-        rule_of = {id(er.rule): i for i, er in enumerate(self.rules)}
-        outs = self.outcomes
-        o_robot = np.array([-1 if d.robot_to is None else d.robot_to for d in outs] + [-1],
-                           dtype=np.int16)
-        o_ball = np.array([-1 if d.ball_to is None else d.ball_to for d in outs] + [-1],
-                          dtype=np.int16)
-        o_legal = np.array([d.legal for d in outs] + [False], dtype=np.bool_)
-        o_goal = np.array([d.goal for d in outs] + [False], dtype=np.bool_)
-        o_rule = np.array([rule_of.get(id(d.rule), -1) for d in outs] + [-1], dtype=np.int32)
-        o_tier = np.array([-1 if d.tier is None else d.tier for d in outs] + [-1], dtype=np.int16)
+        o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes = self._outcome_columns()
         self._arrays = (
             p_kind, p_first, p_last, np.array(homes, dtype=np.int64), p_table,
             np.concatenate(tables) if tables else np.zeros(0, dtype=np.int32),
@@ -596,6 +776,33 @@ class Engine:
             o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
         )
         return self._arrays
+
+    def _outcome_columns(self) -> tuple[np.ndarray | int, ...]:
+        """Every outcome's robot_to, ball_to, legal, goal, rule and tier, and their count.
+
+        One extra entry past the outcomes stands for "no rule" (expanded per query)."""
+        outcomes = self._outcomes
+        n = outcomes.size
+        robot_to: list[int] = []
+        ball_to: list[int] = []
+        legal: list[int] = []
+        goal: list[int] = []
+        tier: list[int] = []
+        lengths: list[int] = []
+        rule: list[int] = []
+        for _er, index, _robot, _ball, plan in outcomes.groups:
+            c_robot, c_ball, c_legal, c_goal, c_tier = plan.columns()
+            robot_to.extend(c_robot)
+            ball_to.extend(c_ball)
+            legal.extend(c_legal)
+            goal.extend(c_goal)
+            tier.extend(c_tier)
+            lengths.append(len(c_robot))
+            rule.append(index)
+        rules = np.repeat(np.array(rule, dtype=np.int32), np.array(lengths, dtype=np.int64))
+        return (np.array([*robot_to, -1], dtype=np.int16), np.array([*ball_to, -1], dtype=np.int16),
+                np.array([*legal, False], dtype=np.bool_), np.array([*goal, False], dtype=np.bool_),
+                np.append(rules, np.int32(-1)), np.array([*tier, -1], dtype=np.int16), n)
 
     def decide_batch(self, robots: object, balls: object, occupied_mask: object = 0
                      ) -> BatchDecisions:
@@ -685,58 +892,93 @@ class _Cached:
     count: int
 
 
-_DECISION_DEFAULTS = {"ref": None, "_tiers": (), "_why_none": ""}
-
-
 def _no_rule(robot: int, ball: int) -> Decision:
     return Decision(robot=robot, ball=ball, legal=False, robot_to=None, ball_to=None,
                     goal=False, scores=False, move="none", rule=None, source=None,
                     tier=None, skipped=())
 
 
-def _tabulate(indices: tuple[int, ...], rules: tuple[_Compiled, ...], no_rule: Decision) -> _Pair:
-    """One (robot, ball)'s rules, with the table of outcomes when they are many."""
-    if len(rules) < TABLE_MIN_RULES:
-        return _Pair(indices, rules, no_rule)
+def _plan(f: Field, rule: Rule, robot: int, ball: int, resolved: dict[Step, _Resolved]
+          ) -> _Plan:
+    """How ``rule``'s trace reads for this robot and ball: the scan, step by step.
+
+    ``resolved`` caches :func:`_resolve` for this robot and ball."""
+    adjacent = f.adjacent(robot, ball)
+    needs: list[int] = []
+    steps: list[_Step] = []
+    skipped: list[int] = []
+    trace = rule.trace
+    for item in trace.items:
+        if isinstance(item, Goal):
+            if adjacent and ball in f.goals:
+                steps.append(("goal", robot, ball, True, True, 0, 0, ((ball,),)))
+                needs.append(0)
+            break
+    goals = f.goals
+    for t, tier in enumerate(trace.ranked()):
+        for step in reversed(tier):  # right to left inside a tie
+            try:
+                move = resolved[step]
+            except KeyError:
+                move = resolved[step] = _resolve(f, robot, ball, adjacent, step)
+            if move is None:
+                continue
+            kind, robot_to, ball_to, free = move
+            steps.append((kind, robot_to, ball_to, False, ball_to in goals, t, len(skipped),
+                          None))
+            if free is None:
+                needs.append(0)
+                break  # an always-legal step ends the scan: nothing after it is reachable
+            needs.append(1 << (free - 1))
+            skipped.append(free)
+        if needs and needs[-1] == 0:
+            break
+    why = ("every home of the trace is occupied" if needs
+           else "the trace names no move this field allows here")
+    return _Plan(tuple(needs), tuple(steps), tuple(skipped), trace, why)
+
+
+def _column(masks: list[int], words: int) -> np.ndarray:
+    """Python-int masks as an ``(n, words)`` uint64 array (fast when one word holds them)."""
+    if words == 1:
+        return np.array(masks, dtype=np.uint64).reshape(-1, 1)
+    return _words_of(masks, words)
+
+
+def _table_pair(indices: tuple[int, ...], rules: tuple[_Compiled, ...], no_rule: Decision,
+                words: int) -> _Pair | None:
+    """The pair with its table of outcomes, or None when its rules name too many homes."""
+    n = len(rules)
+    occ_masks = [r[0] for r in rules]
+    free_masks = [r[1] for r in rules]
+    plans = [r[2] for r in rules]
+    needs = [bit for plan in plans for bit in plan.needs]
     named = 0
-    for occ, free, scan, _ in rules:
-        named |= occ | free
-        for bit, _d in scan:
-            named |= bit
+    for m in (*occ_masks, *free_masks, *dict.fromkeys(needs)):
+        named |= m
     homes = tuple(_bits_of(named))
     if len(homes) > TABLE_MAX_HOMES:
-        return _Pair(indices, rules, no_rule)
-    bits = {h: 1 << j for j, h in enumerate(homes)}
-
-    def packed(mask: int) -> int:
-        return sum(bits[h] for h in _bits_of(mask))
-
-    local: list[Decision] = []
-    r_occ: list[int] = []
-    r_free: list[int] = []
-    r_start: list[int] = []
-    r_none: list[int] = []
-    c_bit: list[int] = []
-    c_out: list[int] = []
-    for occ, free, scan, none in rules:
-        r_occ.append(packed(occ))
-        r_free.append(packed(free))
-        r_start.append(len(c_bit))
-        r_none.append(len(local))
-        local.append(none)
-        for bit, d in scan:
-            c_bit.append(packed(bit))
-            c_out.append(len(local))
-            local.append(d)
-    r_start.append(len(c_bit))
+        return None
+    # Every mask rewritten in the pattern's bits (home homes[j] is bit j), all at once.
+    occ, free, need = (_column(m, words) for m in (occ_masks, free_masks, needs))
+    packed = [np.zeros(len(a), dtype=np.int64) for a in (occ, free, need)]
+    for j, h in enumerate(homes):
+        w, b = divmod(h - 1, 64)
+        for a, out in zip((occ, free, need), packed, strict=True):
+            out |= ((a[:, w] >> np.uint64(b)) & np.uint64(1)).astype(np.int64) << j
+    lengths = np.array([len(plan.needs) for plan in plans], dtype=np.int64)
+    bases = np.array([r[3] for r in rules], dtype=np.int64)
+    r_start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(lengths, out=r_start[1:])
+    c_out = (np.arange(len(needs), dtype=np.int64) - np.repeat(r_start[:-1], lengths)
+             + np.repeat(bases, lengths)).astype(np.int32)
     table = np.empty(1 << len(homes), dtype=np.int32)
-    kernels.fill_table(len(table), np.array(r_occ, np.int64), np.array(r_free, np.int64),
-                       np.array(r_start, np.int64), np.array(r_none, np.int32),
-                       np.array(c_bit, np.int64), np.array(c_out, np.int32), table)
-    global_index = np.array([d.index for d in local] + [-1], dtype=np.int32)
-    decisions = [*local, no_rule]
-    return _Pair(indices, rules, no_rule, homes, bits, [decisions[i] for i in table.tolist()],
-                 global_index[table])
+    kernels.fill_table(len(table), packed[0], packed[1], r_start,
+                       (bases + lengths).astype(np.int32), packed[2], c_out, table)
+    looked_up = array.array("i")
+    looked_up.frombytes(table.astype(np.intc).tobytes())
+    bits = {h: 1 << j for j, h in enumerate(homes)}
+    return _Pair(indices, rules, no_rule, (), homes, bits, looked_up, table)
 
 
 def _words_of(masks: Sequence[int], words: int) -> np.ndarray:
@@ -804,12 +1046,14 @@ def destination_tiers(field: Field, rule: Rule, robot: int, ball: int
     return tuple(out)
 
 
+_Resolved = tuple[Move, int, "int | None", "int | None"] | None
+
+
 def _step_home(step: Step) -> int:
     return step.number if isinstance(step, Home) else step.first
 
 
-def _resolve(f: Field, robot: int, ball: int, adjacent: bool, step: Step
-             ) -> tuple[Move, int, int | None, int | None] | None:
+def _resolve(f: Field, robot: int, ball: int, adjacent: bool, step: Step) -> _Resolved:
     """``(move, robot_to, ball_to, home that must be free)`` for a step, or None if unusable."""
     if isinstance(step, Joint):
         if step.homes == frozenset((robot, ball)) and adjacent:
