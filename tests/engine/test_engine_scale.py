@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -17,6 +19,7 @@ from etkb.engine.core import (
 )
 from etkb.engine.synthetic import occupancy_rules
 from etkb.field import Field
+from etkb.lang.parser import parse_rule
 from etkb.lang.syntax import Rule
 
 FIELD = Field()
@@ -176,3 +179,35 @@ def test_obstacles_on_the_robots_or_the_balls_home_are_left_out_by_the_tables(en
     assert np.array_equal(plain.outcome, marked.outcome)
     on_ball = engine_20k.decide(5, 5, [6])
     assert on_ball.on_ball and not on_ball.legal and on_ball.rule is None
+
+
+def test_outcomes_are_made_on_first_use_and_kept(engine_20k):
+    outcomes = engine_20k.outcomes
+    n = len(outcomes)
+    assert n > 5 * 20_000 // 2  # every rule numbers its steps and its "blocked" outcome
+    for i in (0, 1, n // 3, n - 1):
+        d = outcomes[i]
+        assert d.index == i and outcomes[i] is d
+    assert outcomes[-1] is outcomes[n - 1]
+    assert [d.index for d in outcomes[5:8]] == [5, 6, 7]
+    with pytest.raises(IndexError):
+        outcomes[n]
+
+
+def test_rules_sharing_a_trace_keep_their_own_rule_and_ref():
+    general = parse_rule("rule: robot 6 ball 16 -> [5-7-9]-10")
+    crowded_ = parse_rule("rule: robot 6 ball 16 occupied 11 -> [5-7-9]-10")
+    engine = Engine([EngineRule(general, ref=1), EngineRule(crowded_, ref=2)])
+    a, b = engine.decide(6, 16), engine.decide(6, 16, [11])
+    assert (a.robot_to, a.ref, a.rule) == (b.robot_to, 1, general)
+    assert (b.ref, b.rule) == (2, crowded_) and a is not b
+
+
+def test_threads_deciding_at_once_get_one_decision_per_outcome(rules_20k):
+    engine = Engine([EngineRule(r) for r in rules_20k[:6000]], FIELD)
+    qs = queries(FIELD, 2000, 11)
+    with ThreadPoolExecutor(4) as pool:
+        runs = list(pool.map(lambda _: [engine.decide(r, b, o) for r, b, o in qs], range(4)))
+    for decisions in runs[1:]:
+        assert all(a is b for a, b in zip(runs[0], decisions, strict=True))
+    assert all(d is engine.outcomes[d.index] for d in runs[0] if d.rule is not None)
