@@ -267,7 +267,7 @@ class _Plan:
     the same robot and ball share one plan.
     """
 
-    __slots__ = ("needs", "steps", "skipped", "trace", "why", "_columns", "_fields")
+    __slots__ = ("needs", "steps", "skipped", "trace", "why", "_columns", "_fields", "_shown")
 
     def __init__(self, needs: tuple[int, ...], steps: tuple[_Step, ...],
                  skipped: tuple[int, ...], trace: Trace, why: str) -> None:
@@ -278,6 +278,7 @@ class _Plan:
         self.why = why
         self._columns: tuple[tuple[int, ...], ...] | None = None
         self._fields: list[dict[str, object] | None] | None = None
+        self._shown: tuple[tuple[int, ...], ...] | None = None
 
     def __len__(self) -> int:
         """The number of outcomes: one per step, and "blocked"."""
@@ -305,7 +306,9 @@ class _Plan:
 
     def shown(self) -> tuple[tuple[int, ...], ...]:
         """The trace's tiers as printed (a joint by its first home), for the explanation."""
-        return tuple(tuple(_step_home(s) for s in tier) for tier in self.trace.ranked())
+        if self._shown is None:
+            self._shown = tuple(tuple(_step_home(s) for s in tier) for tier in self.trace.ranked())
+        return self._shown
 
     def columns(self) -> tuple[tuple[int, ...], ...]:
         """The batch API's columns, one entry per outcome: robot_to, ball_to (-1: None),
@@ -633,14 +636,22 @@ class Engine:
     def _tabulate(self, indices: tuple[int, ...], rules: tuple[_Compiled, ...],
                   no_rule: Decision) -> _Pair:
         """One (robot, ball)'s rules, with the table of outcomes when they are many."""
-        outcomes = self.outcomes
+        outcomes = self._outcomes
         if len(rules) >= TABLE_MIN_RULES:
             pair = _table_pair(indices, rules, no_rule, self._words)
             if pair is not None:
                 return pair
-        scan = tuple((occ, free, tuple((bit, outcomes[base + k])
+        outcomes._own()
+        made = outcomes.made
+        make = outcomes.make
+
+        def decision(i: int) -> Decision:
+            d = made.get(i)
+            return d if d is not None else make(i)
+
+        scan = tuple((occ, free, tuple((bit, decision(base + k))
                                        for k, bit in enumerate(plan.needs)),
-                      outcomes[base + len(plan.needs)])
+                      decision(base + len(plan.needs)))
                      for occ, free, plan, base in rules)
         return _Pair(indices, rules, no_rule, scan)
 
