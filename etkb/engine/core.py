@@ -660,8 +660,8 @@ class Engine:
     def _no_rule_decision(self, robot: int, ball: int) -> Decision:
         key = robot * self._stride + ball
         d = self._no_rule.get(key)
-        if d is None:
-            d = self._no_rule[key] = _no_rule(robot, ball)
+        if d is None:  # one object however many threads ask at once
+            d = self._no_rule.setdefault(key, _no_rule(robot, ball))
         return d
 
     def decide(self, robot: int, ball: int, occupied: Iterable[int] = ()) -> Decision:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -204,10 +205,17 @@ def test_rules_sharing_a_trace_keep_their_own_rule_and_ref():
 
 
 def test_threads_deciding_at_once_get_one_decision_per_outcome(rules_20k):
+    # The first 6,000 rules cover a third of the conditions: tables and "no rule" alike.
     engine = Engine([EngineRule(r) for r in rules_20k[:6000]], FIELD)
     qs = queries(FIELD, 2000, 11)
-    with ThreadPoolExecutor(4) as pool:
-        runs = list(pool.map(lambda _: [engine.decide(r, b, o) for r, b, o in qs], range(4)))
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # threads take turns as often as they can
+    try:
+        with ThreadPoolExecutor(4) as pool:
+            runs = list(pool.map(lambda _: [engine.decide(r, b, o) for r, b, o in qs],
+                                 range(4)))
+    finally:
+        sys.setswitchinterval(interval)
     for decisions in runs[1:]:
         assert all(a is b for a, b in zip(runs[0], decisions, strict=True))
     assert all(d is engine.outcomes[d.index] for d in runs[0] if d.rule is not None)
