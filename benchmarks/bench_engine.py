@@ -38,6 +38,10 @@ from etkb.lang.parser import load_rule_file
 
 Query = tuple[int, int, tuple[int, ...]]
 
+clock = time.perf_counter
+"""What the samples are timed with: wall clock, or this process's CPU time (``--clock cpu``,
+which leaves out the time other processes on a shared machine held the core)."""
+
 
 def make_queries(engine: Engine, n: int, seed: int) -> list[Query]:
     """Random situations over the conditions the paper's tables answer."""
@@ -76,10 +80,10 @@ def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
         shift = i % len(active)
         for name in active[shift:] + active[:shift]:
             fn = fns[name]
-            t = time.perf_counter()
+            t = clock()
             for r, b, occ in part:
                 fn(r, b, occ)
-            dt = time.perf_counter() - t
+            dt = clock() - t
             spent[name] += dt
             samples[name].append(dt / len(part))
         i += 1
@@ -91,10 +95,10 @@ def per_query(fn: Callable[[int, int, tuple[int, ...]], object], queries: Sequen
     samples = []
     for start in range(0, len(queries), chunk):
         part = queries[start:start + chunk]
-        t = time.perf_counter()
+        t = clock()
         for r, b, occ in part:
             fn(r, b, occ)
-        samples.append((time.perf_counter() - t) / len(part))
+        samples.append((clock() - t) / len(part))
     return samples
 
 
@@ -219,9 +223,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer queries")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="time with the wall clock, or with this process's CPU time "
+                             "(steadier on a machine shared with other work)")
     parser.add_argument("--seconds", type=float, default=1.0,
                         help="time each decider for at least this long")
     args = parser.parse_args(argv)
+    global clock
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     n_fast = 100_000 if args.quick else 1_000_000
     n_slow = 2_000 if args.quick else 20_000
     seconds = 0.2 if args.quick else args.seconds
@@ -274,9 +283,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs = []
     spent = 0.0
     while spent < seconds or len(runs) < 5:
-        t = time.perf_counter()
+        t = clock()
         engine.decide_batch(robots, balls, masks)
-        dt = time.perf_counter() - t
+        dt = clock() - t
         spent += dt
         runs.append(dt / len(queries))
     results["etkb batch"] = statistics.median(runs)
@@ -296,7 +305,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     base = results["etkb decide"]
     print(f"{len(engine.rules)} rules, {len(queries):,} queries, deciders interleaved chunk "
           f"by chunk, each timed >= {seconds:g} s (CLIPS step: {n_slow:,}, alone); "
-          f"{os.cpu_count()} cores; median time per query; ratio = time / etkb decide")
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {args.clock} clock; "
+          f"median time per query; ratio = time / etkb decide")
     print(f"{'':24}{'median':>12}{'ratio':>10}")
     for name, seconds in results.items():
         print(f"{name:24}{seconds * 1e6:>10.3f} µs{seconds / base:>9.2f}x   {notes.get(name, '')}")

@@ -8,14 +8,18 @@ layouts of the other homes), and the benchmark times
   the parse took (peak RSS growth of a forked child doing only that);
 * **build**: ``Engine(rules)``;
 * **decide**: ``Engine.decide`` on random situations (a robot, a ball and 0-4
-  occupied homes), median per query over chunks of 1,000;
-* **batch**: ``Engine.decide_batch`` over 1,000,000 of them, median of 5 runs.
+  occupied homes), median per query over chunks of 1,000, in two passes over the
+  same 100,000 situations: the first makes the decisions the queries reach (an
+  engine makes each one on first use), the second finds them made;
+* **batch**: ``Engine.decide_batch`` over 1,000,000 of them, median of 5 runs; its
+  first call lays out the engine's arrays for the compiled loop ("arrays", timed
+  once on 10 queries).
 
 Then a match on a 10 x 7 field (70 homes): the rules learned exactly for it, in a
 knowledge base, played by the learning decider for 2,000 ticks; it prints the cost
 of a tick beside the same match on the 4 x 4 field with the paper's rules.
 
-With ``--baseline REV`` (default ``9a04cea``, the engine before the outcome tables),
+With ``--baseline REV`` (default ``0fc6915``, the engine that made every decision at build),
 the engine of that commit is loaded from git and timed on the same rules in the
 same run, interleaved chunk by chunk with today's, so the ratios hold under load.
 
@@ -50,6 +54,10 @@ from etkb.lang.syntax import RuleFile
 FIELD = Field()
 Query = tuple[int, int, tuple[int, ...]]
 
+clock = time.perf_counter
+"""What the samples are timed with: wall clock, or this process's CPU time (``--clock cpu``,
+which leaves out the time other processes on a shared machine held the core)."""
+
 
 def baseline_engine(rev: str) -> ModuleType | None:
     """``etkb/engine/core.py`` of commit ``rev``, loaded beside today's (None: no git)."""
@@ -74,26 +82,26 @@ def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
     for start in range(0, len(queries), chunk):
         part = queries[start:start + chunk]
         for name, fn in fns.items():
-            t = time.perf_counter()
+            t = clock()
             for r, b, occ in part:
                 fn(r, b, occ)
-            samples[name].append((time.perf_counter() - t) / len(part))
+            samples[name].append((clock() - t) / len(part))
     return samples
 
 
 def _parse_child(text: str, conn: Any) -> None:
     before = peak_rss_kib()
-    t = time.perf_counter()
+    t = clock()
     parse_rule_file(text)
-    conn.send((time.perf_counter() - t, (peak_rss_kib() - before) / 1024))
+    conn.send((clock() - t, (peak_rss_kib() - before) / 1024))
 
 
 def parse_cost(text: str) -> tuple[float, float | None]:
     """Seconds to parse ``text`` and the MiB its parse added to the peak (forked child)."""
     if "fork" not in mp.get_all_start_methods() or not os.path.exists("/proc/self/status"):
-        t = time.perf_counter()
+        t = clock()
         parse_rule_file(text)
-        return time.perf_counter() - t, None
+        return clock() - t, None
     ctx = mp.get_context("fork")
     parent, child = ctx.Pipe()
     p = ctx.Process(target=_parse_child, args=(text, child))
@@ -108,9 +116,9 @@ def timed(fn: Callable[[], object], runs: int) -> tuple[float, object]:
     out: object = None
     for _ in range(runs):
         gc.collect()
-        t = time.perf_counter()
+        t = clock()
         out = fn()
-        best.append(time.perf_counter() - t)
+        best.append(clock() - t)
     return statistics.median(best), out
 
 
@@ -118,18 +126,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="up to 20,000 rules")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--baseline", default="9a04cea",
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="time with the wall clock, or with this process's CPU time "
+                             "(steadier on a machine shared with other work)")
+    parser.add_argument("--baseline", default="0fc6915",
                         help="the commit whose engine to time beside today's ('' for none)")
     parser.add_argument("--parse-up-to", type=int, default=20_000,
                         help="parse only rule sets up to this size (the parser is not the "
                              "engine's; 200,000 rules take minutes)")
     args = parser.parse_args(argv)
+    global clock
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     sizes = (211, 2_000, 20_000) if args.quick else (211, 2_000, 20_000, 200_000)
     old = baseline_engine(args.baseline) if args.baseline else None
     queries = make_queries(100_000, args.seed)
     robots = np.array([q[0] for q in queries * 10])
     balls = np.array([q[1] for q in queries * 10])
     masks = np.array([occupied_mask(q[2]) for q in queries * 10], dtype=np.uint64)
+    # Load the compiled kernels once, so that no row pays for it.
+    warm = Engine([EngineRule(r) for r in occupancy_rules(FIELD, 2000, seed=args.seed)], FIELD)
+    warm.decide_batch(robots[:10], balls[:10], masks[:10])
+    del warm
     rows = []
     for n in sizes:
         rules = occupancy_rules(FIELD, n, seed=args.seed)
@@ -150,25 +167,29 @@ def main(argv: Sequence[str] | None = None) -> int:
             for r, b, occ in queries[:3000]:
                 a, o = engine.decide(r, b, occ), old_engine.decide(r, b, occ)
                 assert (a.rule, a.robot_to, a.ball_to) == (o.rule, o.robot_to, o.ball_to)
+        first = interleaved(fns, queries)
         samples = interleaved(fns, queries)
+        t = clock()
         engine.decide_batch(robots[:10], balls[:10], masks[:10])
+        arrays_s = clock() - t
         batch = []
         for _ in range(5):
-            t = time.perf_counter()
+            t = clock()
             engine.decide_batch(robots, balls, masks)
-            batch.append((time.perf_counter() - t) / len(robots))
+            batch.append((clock() - t) / len(robots))
         old_batch = None
         if old_engine is not None:
             old_engine.decide_batch(robots[:10], balls[:10], masks[:10])
             ob = []
             for _ in range(3):
-                t = time.perf_counter()
+                t = clock()
                 old_engine.decide_batch(robots, balls, masks)
-                ob.append((time.perf_counter() - t) / len(robots))
+                ob.append((clock() - t) / len(robots))
             old_batch = statistics.median(ob)
         rows.append({
             "rules": n, "per_pair": per_pair, "parse": parse_s, "parse_mib": parse_mib,
             "build": build_s, "decide": statistics.median(samples["new"]),
+            "first": statistics.median(first["new"]), "arrays": arrays_s,
             "batch": statistics.median(batch), "old_build": old_build,
             "old_decide": statistics.median(samples["old"]) if "old" in samples else None,
             "old_batch": old_batch,
@@ -181,20 +202,26 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     base = rows[0]
     print(f"{len(queries):,} queries, {len(robots):,} in each batch run; {os.cpu_count()} cores; "
+          f"{args.clock} clock; "
           f"ratios against 211 rules in this run" +
           (f", old = engine of {args.baseline} in this run" if old else ""))
     print("| rules | per (robot, ball) | parse | memory while parsing | build | build (old) "
-          "| `decide` | ×211 | `decide` (old) | `decide_batch` | ×211 | `decide_batch` (old) |")
-    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+          "| `decide`, first pass | `decide` | ×211 | `decide` (old) | arrays "
+          "| `decide_batch` | ×211 | `decide_batch` (old) |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
+          "| ---: | ---: |")
     for r in rows:
         print(f"| {r['rules']:,} | {r['per_pair']:.0f} | {fmt(r['parse'], 's', 1)} "
               f"| {fmt(r['parse_mib'], 'MiB', 1, 0)} | {fmt(r['build'], 's', 1)} "
-              f"| {fmt(r['old_build'], 's', 1)} | {fmt(r['decide'], 'µs', 1e6)} "
+              f"| {fmt(r['old_build'], 's', 1)} | {fmt(r['first'], 'µs', 1e6)} "
+              f"| {fmt(r['decide'], 'µs', 1e6)} "
               f"| {r['decide'] / base['decide']:.2f} | {fmt(r['old_decide'], 'µs', 1e6)} "
+              f"| {fmt(r['arrays'], 's', 1)} "
               f"| {fmt(r['batch'], 'ns', 1e9, 0)} | {r['batch'] / base['batch']:.2f} "
               f"| {fmt(r['old_batch'], 'ns', 1e9, 0)} |")
     top = rows[-1]
     print(f"at {top['rules']:,} rules: {1 / top['batch'] / 1e6:.1f} M decisions/s in batch")
+    print(f"load average {' / '.join(f'{v:.1f}' for v in os.getloadavg())} at the end")
     print()
     for label, tick in field_matches():
         print(f"match, {label}: {tick * 1e6:.0f} µs per tick (median of 3 matches of 2,000 ticks)")
@@ -228,9 +255,9 @@ def field_matches() -> list[tuple[str, float]]:
             play_match(0, decider="kb", config=config, source=decider, record=False)
             times = []
             for seed in (1, 2, 3):
-                t = time.perf_counter()
+                t = clock()
                 play_match(seed, decider="kb", config=config, source=decider, record=False)
-                times.append((time.perf_counter() - t) / 2000)
+                times.append((clock() - t) / 2000)
             kb.close()
         out.append((f"{label} ({len(kb_rules(rules))} rules)", statistics.median(times)))
     return out

@@ -356,11 +356,15 @@ class _Pair:
     scan: tuple[tuple[int, int, tuple[tuple[int, Decision], ...], Decision], ...] = ()
     """A condition of few rules: each rule's masks, its scan and its "blocked" decision."""
     homes: tuple[int, ...] = ()
-    bits: dict[int, int] | None = None
+    bits: tuple[int, ...] | None = None
+    """Per home (indexed by its number): its bit in the table's patterns, 0 for the
+    homes the table does not read and for the robot's and the ball's own homes."""
     table: array.array[int] | None = None
     """The outcome number of every pattern (-1: no rule holds)."""
     table_index: np.ndarray | None = None
     """``table`` as a numpy array, for the batch API."""
+    seen: list[Decision | None] | None = None
+    """Per pattern, its decision once a query has met it (None until then)."""
 
 
 class _Outcomes(Sequence[Decision]):
@@ -638,7 +642,8 @@ class Engine:
         """One (robot, ball)'s rules, with the table of outcomes when they are many."""
         outcomes = self._outcomes
         if len(rules) >= TABLE_MIN_RULES:
-            pair = _table_pair(indices, rules, no_rule, self._words)
+            pair = _table_pair(indices, rules, no_rule, self._words, self.field.size,
+                               no_rule.robot, no_rule.ball)
             if pair is not None:
                 return pair
         outcomes._own()
@@ -696,8 +701,7 @@ class Engine:
                 for h in occupied:
                     if type(h) is not int or not 0 < h <= size:
                         h = _as_home(h, "occupied", size)
-                    if h != robot and h != ball:
-                        index |= bits.get(h, 0)
+                    index |= bits[h]
             else:
                 for h in occupied:
                     if type(h) is not int or not 0 < h <= size:
@@ -706,13 +710,10 @@ class Engine:
                         mask |= 1 << (h - 1)
         if pair is None:
             return self._no_rule_decision(robot, ball)
-        table = pair.table
-        if table is not None:
-            i = table[index]
-            if i < 0:
-                return pair.no_rule
-            d = self._made.get(i)
-            return d if d is not None else self._outcomes.make(i)
+        seen = pair.seen
+        if seen is not None:
+            d = seen[index]
+            return d if d is not None else self._pattern(pair, index)
         for occ, free, scan, none in pair.scan:
             if occ & mask == occ and not free & mask:
                 for bit, d in scan:
@@ -720,6 +721,17 @@ class Engine:
                         return d
                 return none
         return pair.no_rule
+
+    def _pattern(self, pair: _Pair, index: int) -> Decision:
+        """The decision of a table's pattern met for the first time (kept in ``seen``)."""
+        assert pair.table is not None and pair.seen is not None
+        i = pair.table[index]
+        if i < 0:
+            d = pair.no_rule
+        else:
+            d = self._made.get(i) or self._outcomes.make(i)
+        pair.seen[index] = d  # the one object for outcome i, whichever thread stores it
+        return d
 
     def rules_for(self, robot: int, ball: int) -> tuple[EngineRule, ...]:
         """The rules whose condition names this robot and ball, most specific first."""
@@ -957,7 +969,7 @@ def _column(masks: list[int], words: int) -> np.ndarray:
 
 
 def _table_pair(indices: tuple[int, ...], rules: tuple[_Compiled, ...], no_rule: Decision,
-                words: int) -> _Pair | None:
+                words: int, size: int, robot: int, ball: int) -> _Pair | None:
     """The pair with its table of outcomes, or None when its rules name too many homes."""
     n = len(rules)
     occ_masks = [r[0] for r in rules]
@@ -988,8 +1000,12 @@ def _table_pair(indices: tuple[int, ...], rules: tuple[_Compiled, ...], no_rule:
                        (bases + lengths).astype(np.int32), packed[2], c_out, table)
     looked_up = array.array("i")
     looked_up.frombytes(table.astype(np.intc).tobytes())
-    bits = {h: 1 << j for j, h in enumerate(homes)}
-    return _Pair(indices, rules, no_rule, (), homes, bits, looked_up, table)
+    bits = [0] * (size + 1)
+    for j, h in enumerate(homes):
+        if h != robot and h != ball:  # an obstacle there is left out (see Engine.decide)
+            bits[h] = 1 << j
+    return _Pair(indices, rules, no_rule, (), homes, tuple(bits), looked_up, table,
+                 [None] * len(table))
 
 
 def _words_of(masks: Sequence[int], words: int) -> np.ndarray:
