@@ -9,9 +9,10 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from . import cli
-from .options import errors, json_option, print_json
+from .options import errors, field_option, json_option, print_json
 
 if TYPE_CHECKING:
+    from ..field import Field
     from ..match.sim import MatchConfig
 
 __all__ = ["match", "match_compare"]
@@ -25,14 +26,40 @@ MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 
 
-def _config(ticks: int, scenario: str, teammates: int) -> MatchConfig:
+def _config(ticks: int, scenario: str, teammates: int, field: Field) -> MatchConfig:
     from ..match.play import SCENARIOS as LINE_UPS
+    from ..match.play import match_pitch
     from ..match.sim import MatchConfig
 
     try:
-        return MatchConfig(ticks=ticks, rivals=LINE_UPS[scenario], teammates=teammates)
+        return MatchConfig(ticks=ticks, rivals=LINE_UPS[scenario], teammates=teammates,
+                           pitch=match_pitch(field))
     except ValueError as err:
         raise click.ClickException(str(err)) from None
+
+
+def _field_words(config: MatchConfig) -> str:
+    """``, field 10x7 (goal homes 5 6, goal mouth 13.6 m)``; nothing on the paper's field."""
+    from ..field import DEFAULT_FIELD
+
+    pitch = config.pitch
+    if pitch.grid == DEFAULT_FIELD:
+        return ""
+    g = pitch.grid
+    return (f", field {g.width}x{g.height} (goal homes {' '.join(map(str, g.goals))}, "
+            f"goal mouth {pitch.goal_width:g} m)")
+
+
+def _field_option_words(field: Field) -> str:
+    """`` --field 10x7`` (and ``--goals``) as the command was given; nothing for the default."""
+    from ..field import DEFAULT_FIELD, Field
+
+    if field == DEFAULT_FIELD:
+        return ""
+    words = f" --field {field.width}x{field.height}"
+    if field.goals != Field(field.width, field.height).goals:
+        words += f" --goals {','.join(map(str, field.goals))}"
+    return words
 
 
 def _bar(length: int, label: str, show: bool) -> Any:
@@ -65,16 +92,20 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @click.option("--mapper", type=click.Choice(MAPPERS), default="grid", show_default=True,
               help="Positions to place homes: the fixed grid, or a clustering method fitted "
                    "on 1,000 synthetic field positions (mkfc is the paper's).")
+@field_option()
 @json_option
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
-          teammates: int, rules: str | None, kb_path: Path | None, mapper: str,
+          teammates: int, rules: str | None, kb_path: Path | None, mapper: str, field: Field,
           as_json: bool) -> None:
     """Play a seeded match on the half field and write its replay page and log.
 
     Our robots map their positions to place homes every tick and decide with the
     knowledge base (learning a rule on a miss); the rivals follow the behaviours of
-    the chosen line-up. Open OUT/replay.html in a browser to watch it.
+    the chosen line-up. Open OUT/replay.html in a browser to watch it. On a field
+    other than the paper's 4x4 (--field) the rules default to those learned for it
+    (etkb learn rules --field); a rule file or knowledge base of another field is
+    refused.
     """
     if ctx.invoked_subcommand is not None:
         return
@@ -84,7 +115,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     from ..match.play import make_mapper, play_match, write_match
     from ..match.sim import ENDINGS
 
-    config = _config(ticks, scenario, teammates)
+    config = _config(ticks, scenario, teammates, field)
     with errors(), OutputFolder(out):
         if decider == "kb" and kb_path is None:
             kb_path = out / "kb.sqlite"
@@ -108,11 +139,13 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     summary = run.summary()
     if as_json:
         print_json({"summary": summary, "scenario": scenario,
+                    "field": f"{field.width}x{field.height}", "goals": list(field.goals),
                     "files": {k: str(p) for k, p in paths.items()}})
         return
     r = run.result
     click.echo(f"seed {seed}, {ticks} ticks, decider {decider}, rivals {scenario} "
-               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}")
+               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}"
+               f"{_field_words(config)}")
     click.echo(f"goals: {r.goals} in {r.attacks} attacks (goal rate {r.goal_rate:.3f})")
     click.echo("attacks ended by: " + ", ".join(f"{e} {r.endings[e]}" for e in ENDINGS
                                                 if r.endings[e]))
@@ -157,10 +190,12 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "
                    "learns on it (--no-loops: only where no rule applies).")
+@field_option()
 @json_option
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
                   deciders: tuple[str, ...], teammates: int, rules: str | None,
-                  workers: int | None, out: Path | None, loops: bool, as_json: bool) -> None:
+                  workers: int | None, out: Path | None, loops: bool, field: Field,
+                  as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.
 
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
@@ -174,7 +209,8 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
     with errors():
         with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
             for name in names:
-                results.append(compare(matches, seed=seed, config=_config(ticks, name, teammates),
+                results.append(compare(matches, seed=seed,
+                                       config=_config(ticks, name, teammates, field),
                                        deciders=kinds, rules=rules, workers=workers,
                                        scenario=name, progress=bar.update, loops=loops))
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
@@ -182,7 +218,8 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
                + "".join(f" --decider {k}" for k in deciders)
                + (f" --teammates {teammates}" if teammates else "")
                + (f" --rules {rules}" if rules else "")
-               + ("" if loops else " --no-loops"))
+               + ("" if loops else " --no-loops")
+               + _field_option_words(field))
     md = comparison_markdown(results, command)
     if out is not None:
         with errors():

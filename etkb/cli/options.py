@@ -229,6 +229,10 @@ def field_option(default: str = "4x4") -> Callable[[F], F]:
             size = kwargs.pop("field_size")
             goals = _goals(kwargs.pop("goal_homes"))
             try:
+                Field(size[0], size[1])
+            except ValueError as err:
+                raise click.BadParameter(str(err), param_hint="'--field'") from None
+            try:
                 kwargs["field"] = Field(size[0], size[1], goals)
             except ValueError as err:
                 raise click.BadParameter(str(err), param_hint="'--goals'") from None

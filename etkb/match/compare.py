@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from ..files import OutputFolder, atomic_write
-from .play import KINDS, play_match
+from .play import KINDS, RuleSource, play_match, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table",
@@ -149,11 +149,13 @@ class _Part:
 
 
 def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig,
-               rules: str | None, loops: bool = True) -> _Part:
+               rules: RuleSource | None, loops: bool = True) -> _Part:
     """Play matches ``first .. first + count - 1`` of a comparison with one decider kind."""
     from ..decide.learning import LearningDecider
     from ..engine.core import Engine
-    from .play import default_rules, open_match_kb
+    from .play import open_match_kb, rules_for
+
+    grid = config.pitch.grid
 
     start = time.perf_counter()
     results: list[MatchResult] = []
@@ -162,10 +164,10 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
         source: Any = None
         kb = None
         if kind == "kb":
-            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules)
+            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules, grid)
             source = LearningDecider(kb)
         elif kind == "engine":
-            source = Engine.from_rule_file(rules if rules is not None else default_rules())
+            source = Engine.from_rule_file(rules_for(grid, rules), grid)
         before = len(kb) if kb is not None else None
         for k in range(first, first + count):
             run = play_match(seed + k, decider=kind, config=config, source=source, record=False,
@@ -203,7 +205,7 @@ def _chunks(kind: str, matches: int, workers: int) -> list[tuple[int, int]]:
 
 
 def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = None,
-            deciders: Sequence[str] = KINDS, rules: str | Path | None = None,
+            deciders: Sequence[str] = KINDS, rules: RuleSource | None = None,
             workers: int | None = None, scenario: str = "",
             progress: Callable[[int], None] | None = None, loops: bool = True) -> Comparison:
     """Play ``matches`` seeded matches with every decider kind and pool the results.
@@ -222,7 +224,18 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
         if kind not in KINDS:
             raise ValueError(f"deciders must be among {', '.join(KINDS)}, actual value: {kind!r}")
     config = config or MatchConfig(ticks=200)
-    rules_s = None if rules is None else str(rules)
+    grid = config.pitch.grid
+    if "kb" in deciders:
+        from ..learner.mdp import check_learnable
+
+        check_learnable(grid)  # the kb decider learns on the field: refuse one it cannot
+    # Checked against the field once, here; the rules learned for a field are made once
+    # and handed to the workers with their tasks.
+    resolved: RuleSource | None = None
+    if "kb" in deciders or "engine" in deciders:
+        resolved = rules_for(grid, rules)
+    rules_s: RuleSource | None = (str(resolved) if isinstance(resolved, (str, Path))
+                                  else resolved)
     if workers is None:
         workers = os.cpu_count() or 1
     start = time.perf_counter()
@@ -263,7 +276,8 @@ def _tell(progress: Callable[[int], None] | None, done: int, told: int) -> int:
     return max(done, told)
 
 
-def _in_process(kind: str, seed: int, matches: int, config: MatchConfig, rules: str | None,
+def _in_process(kind: str, seed: int, matches: int, config: MatchConfig,
+                rules: RuleSource | None,
                 progress: Callable[[int], None] | None, loops: bool = True) -> _Part:
     """:func:`_run_chunk` of every match in this process, counting matches into ``progress``."""
     global _COUNTER

@@ -25,6 +25,7 @@ The decider kinds:
 
 from __future__ import annotations
 
+import functools
 import json
 import tempfile
 from collections.abc import Callable
@@ -36,8 +37,11 @@ from typing import Any, Literal
 import numpy as np
 
 from ..engine.core import Engine
+from ..field import DEFAULT_FIELD, Field
 from ..files import atomic_open
 from ..lang.printer import format_rule
+from ..lang.syntax import RuleFile
+from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from .deciders import Decider, EngineDecider, RandomDecider, StraightDecider
 from .replay import write_replay
@@ -45,7 +49,8 @@ from .rivals import Role
 from .sim import Match, MatchConfig, MatchResult
 
 __all__ = ["KINDS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource", "play_match",
-           "write_match", "default_rules", "build_deciders", "open_match_kb", "make_mapper"]
+           "write_match", "default_rules", "build_deciders", "open_match_kb", "make_mapper",
+           "match_pitch", "learned_rules", "rules_for", "rule_file_field"]
 
 Kind = Literal["kb", "engine", "straight", "random"]
 KINDS: tuple[Kind, ...] = ("kb", "engine", "straight", "random")
@@ -59,7 +64,7 @@ SCENARIOS: dict[str, tuple[Role, ...]] = {
 """Named rival line-ups: static zone defenders (the obstacles of the paper's second
 stage), a pressing chaser with a marker, and a mix of both."""
 
-RuleSource = str | Path
+RuleSource = str | Path | RuleFile
 
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 """How positions become place homes: the fixed grid (the run-time default) or a
@@ -92,14 +97,104 @@ def default_rules() -> Path:
     return paper_rules_path()
 
 
-def open_match_kb(path: Path, rules: RuleSource | None = None) -> Any:
-    """The knowledge base at ``path``; a new file is filled from ``rules`` (the paper's)."""
+def match_pitch(field: Field = DEFAULT_FIELD) -> HalfField:
+    """The simulator's half field (:data:`~etkb.mapping.geometry.RCSS`) with ``field``'s homes.
+
+    The paper's 4 x 4 field is :data:`RCSS` itself. On another grid the goal homes
+    may cover less of the goal line than the simulator's 14.02 m mouth (two of ten
+    columns of 6.8 m on 10 x 7); the goal mouth is then narrowed to the span of the
+    goal homes, so that a ball that scores always enters a goal home, as the rules
+    assume. Raises ``ValueError`` for goal homes that are not adjacent cells.
+    """
+    if not isinstance(field, Field):
+        raise ValueError(f"field must be an etkb Field, actual value: {field!r}")
+    if field == DEFAULT_FIELD:
+        return RCSS
+    cols = sorted(field.cell(g)[1] for g in field.goals)
+    span = (cols[-1] - cols[0] + 1) * RCSS.width / field.width
+    goal_width = min(RCSS.goal_width, span)
+    try:
+        return HalfField(grid=field, goal_width=goal_width)
+    except ValueError as err:
+        raise ValueError(f"field {field.width}x{field.height} cannot be played: {err}") from None
+
+
+@functools.lru_cache(maxsize=4)
+def learned_rules(field: Field) -> RuleFile:
+    """The rules learned exactly for ``field`` (what ``etkb learn rules --field`` writes).
+
+    Value iteration on the field's MDP, every condition's ranked trace, compressed
+    into rows; remembered per field in this process (10 x 7: a few seconds). Raises
+    ``ValueError`` for a field the learner cannot use (more than
+    :data:`etkb.learner.mdp.MAX_HOMES` homes).
+    """
+    from ..learner.compress import compress, learned_traces, rule_file
+    from ..learner.mdp import HalfFieldMDP, check_learnable
+    from ..learner.solve import solve
+
+    check_learnable(field)
+    mdp = HalfFieldMDP(field)
+    return rule_file(compress(learned_traces(mdp, solve(mdp))), field, (
+        f"Rules learned on the {field.width}x{field.height} half field: exact values "
+        "(value iteration, undiscounted).",))
+
+
+def rule_file_field(rf: RuleFile) -> Field:
+    """The field a rule file is written for: its ``field`` header, else the paper's 4 x 4."""
+    header = rf.header
+    if header is None:
+        return DEFAULT_FIELD
+    return Field(header.width, header.height, header.goals or None)
+
+
+def rules_for(field: Field, rules: RuleSource | None = None) -> RuleSource:
+    """The rules a match on ``field`` decides with: ``rules``, checked to be for ``field``.
+
+    Without ``rules``: the paper's Tables 2-17 on the paper's field, the rules learned
+    for the field (:func:`learned_rules`) on any other. Rules of one field never
+    play on another: a rule file written for a different field is a ``ValueError``
+    naming both.
+    """
+    from ..kb.store import field_text, same_field
+    from ..lang.parser import load_rule_file
+
+    if rules is None:
+        if field == DEFAULT_FIELD:
+            return default_rules()
+        try:
+            return learned_rules(field)
+        except ValueError as err:
+            raise ValueError(f"rules: none given, and the learner cannot learn them for this "
+                             f"field ({err}); give a rule file written for "
+                             f"{field.width}x{field.height}") from None
+    rf = rules if isinstance(rules, RuleFile) else load_rule_file(rules)
+    theirs = rule_file_field(rf)
+    if not same_field(theirs, field):
+        name = rf.path or (str(rules) if not isinstance(rules, RuleFile) else "the rule file")
+        raise ValueError(f"rules: {name} is written for the field {field_text(theirs)}, the "
+                         f"match is played on {field_text(field)} (give --field "
+                         f"{theirs.width}x{theirs.height}, or rules for this field)")
+    return rules
+
+
+def open_match_kb(path: Path, rules: RuleSource | None = None,
+                  field: Field = DEFAULT_FIELD) -> Any:
+    """The knowledge base at ``path`` for ``field``; a new file is filled from ``rules``.
+
+    ``rules`` defaults to :func:`rules_for` the field (the paper's on the paper's
+    field). An existing knowledge base written for another field is refused
+    (:class:`~etkb.errors.KnowledgeBaseError` naming both fields).
+    """
     from ..kb.store import KnowledgeBase
 
     fresh = not path.exists()
-    kb = KnowledgeBase(path)
+    kb = KnowledgeBase(path, field=field)
     if fresh:
-        kb.import_file(rules if rules is not None else default_rules())
+        try:
+            kb.import_file(rules_for(field, rules))
+        except BaseException:
+            kb.close()
+            raise
     return kb
 
 
@@ -167,17 +262,25 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     config = config or MatchConfig()
     if decider not in KINDS:
         raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {decider!r}")
+    grid = config.pitch.grid
+    if decider == "kb" and source is None:
+        from ..learner.mdp import check_learnable
+
+        check_learnable(grid)  # a miss learns on the field: refuse one it cannot, up front
     with ExitStack() as stack:
         if source is None and decider == "kb":
             if kb is None:
                 if kb_path is None:
                     tmp = Path(stack.enter_context(tempfile.TemporaryDirectory()))
                     kb_path = tmp / "kb.sqlite"
-                kb = open_match_kb(kb_path, rules)
+                kb = open_match_kb(kb_path, rules, grid)
                 stack.callback(kb.close)
+            _same_field(kb.field, grid, "kb")
             source = LearningDecider(kb)
         elif source is None and decider == "engine":
-            source = Engine.from_rule_file(rules if rules is not None else default_rules())
+            source = Engine.from_rule_file(rules_for(grid, rules), grid)
+        if getattr(source, "field", None) is not None:
+            _same_field(source.field, grid, "source")
         learning = source if isinstance(source, LearningDecider) else None
         before = _kb_size(learning)
         events_before = len(learning.events) if learning is not None else 0
@@ -194,6 +297,14 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
                                     "ticks": match.log},
                            run.kb_rules_before, run.kb_rules_after, learned)
         return run
+
+
+def _same_field(theirs: Field, grid: Field, name: str) -> None:
+    from ..kb.store import field_text, same_field
+
+    if not same_field(theirs, grid):
+        raise ValueError(f"{name} is for the field {field_text(theirs)}, the match is played on "
+                         f"{field_text(grid)}")
 
 
 def _kb_size(learning: Any) -> int | None:
