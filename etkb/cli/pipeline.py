@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import click
 
 from . import cli
-from .options import ClickReporter, errors
+from .options import ClickReporter, errors, field_option
 
 
 @cli.command()
@@ -23,8 +24,9 @@ from .options import ClickReporter, errors
 @click.option("--results-doc", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Also write the report as this Markdown page, figures beside it "
                    "(how docs/results.md is made).")
+@field_option()
 def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool,
-              results_doc: Path | None) -> None:
+              results_doc: Path | None, field: Any) -> None:
     """Run the whole paper: learn, compress, build the knowledge base, map, play.
 
     Stage 1-2 learns the half-field navigation values with eligibility traces
@@ -32,13 +34,18 @@ def reproduce(out: Path, seed: int, quick: bool, progress: bool, as_json: bool,
     compares them with Tables 2-17; stage 3 builds the SQLite knowledge base and
     decides under obstacles, learning on a miss; stage 4 compares the clustering
     methods (Figure 6) and plays a small match. Open OUT/index.html first.
+
+    On another field (--field WxH) it runs what carries over from the paper's
+    4x4: the default learner and the rules learned for the field, a knowledge
+    base of them, and the match on that field (docs/reproduction.md).
     """
     from ..stages.pipeline import run_pipeline, write_results_doc
 
     echo = (lambda msg: click.echo(msg, err=True)) if as_json else click.echo
     report = ClickReporter(bars=progress and not as_json, note=echo)
     with errors():
-        summary = run_pipeline(out, seed=seed, quick=quick, progress=report, echo=echo)
+        summary = run_pipeline(out, seed=seed, quick=quick, progress=report, echo=echo,
+                               field=field)
         if results_doc is not None:
             write_results_doc(out, summary, results_doc)
     if results_doc is not None:

@@ -15,6 +15,7 @@ spread (only the seconds differ). :func:`write_sweep` writes one row per run
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
@@ -112,13 +113,31 @@ def grid(*, fields: Sequence[tuple[int, int] | Field], configs: Sequence[str],
     return tasks
 
 
+@functools.lru_cache(maxsize=4)
+def _model(field: Field, gamma: float) -> tuple[Any, np.ndarray]:
+    """The MDP of ``field`` and its Q*, built once per process and field.
+
+    Building the tables and solving them takes longer than many a run (8 x 6: about
+    0.2 s, a run of the default learner 0.05-0.15 s), so a worker that plays many
+    runs on one field builds them once. Neither is changed by a run.
+    """
+    from .mdp import HalfFieldMDP
+    from .values import value_iteration
+
+    mdp = HalfFieldMDP(field)
+    q_star = value_iteration(mdp, gamma)
+    q_star.flags.writeable = False
+    return mdp, q_star
+
+
 def run_task(task: SweepTask) -> dict[str, Any]:
     """One run of the grid: the task's fields and what :func:`run_to_optimal` measured."""
     from .experiments import run_to_optimal
-    from .mdp import HalfFieldMDP
 
-    r = run_to_optimal(HalfFieldMDP(task.field_value()), task.agent_config(), task.seed,
-                       max_episodes=task.max_episodes, eval_every=task.eval_every)
+    config = task.agent_config()
+    mdp, q_star = _model(task.field_value(), config.gamma)
+    r = run_to_optimal(mdp, config, task.seed, max_episodes=task.max_episodes,
+                       eval_every=task.eval_every, q_star=q_star)
     row = asdict(task)
     row["goals"] = ",".join(map(str, task.goals))
     row.update(asdict(r))

@@ -13,9 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from ..files import atomic_write, claim, discard, output_folder
+from ..mapping.geometry import RCSS, HalfField
 from ..match.compare import Comparison, compare, comparison_table
 from ..match.figure5 import draw_tick, telling_tick
-from ..match.play import KINDS, SCENARIOS, play_match, write_match
+from ..match.play import KINDS, SCENARIOS, RuleSource, play_match, write_match
 from ..match.sim import MatchConfig
 from ..progress import SILENT, Reporter
 
@@ -32,14 +33,21 @@ PAPER_CLAIM = ("no figures; \"online experience and high decision-making power i
                "new situations\" (Section 5)")
 
 
-def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT
-                    ) -> dict[str, Any]:
-    """Play the demonstration match and the comparison under ``out``; return what they measured."""
+def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT,
+                    pitch: HalfField = RCSS, rules: RuleSource | None = None) -> dict[str, Any]:
+    """Play the demonstration match and the comparison under ``out``; return what they measured.
+
+    ``pitch`` is the half field with its grid of homes (the simulator's with the
+    paper's 4 x 4 by default); ``rules`` the rules the knowledge base starts from
+    and the engine decides with (default: :func:`etkb.match.play.rules_for` the grid).
+    """
     with output_folder(out):  # etkb's files of an earlier run are replaced, no others
-        return _reproduce(Path(out), seed=seed, quick=quick, progress=progress)
+        return _reproduce(Path(out), seed=seed, quick=quick, progress=progress, pitch=pitch,
+                          rules=rules)
 
 
-def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter) -> dict[str, Any]:
+def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter,
+               pitch: HalfField = RCSS, rules: RuleSource | None = None) -> dict[str, Any]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     demo_ticks = QUICK_DEMO_TICKS if quick else DEMO_TICKS
@@ -47,12 +55,13 @@ def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter) -> dict
     ticks = QUICK_TICKS if quick else FULL_TICKS
 
     config = MatchConfig(ticks=demo_ticks, rivals=SCENARIOS[DEMO_SCENARIO],
-                         teammates=DEMO_TEAMMATES)
+                         teammates=DEMO_TEAMMATES, pitch=pitch)
     kb_path = out / "kb.sqlite"
     discard(kb_path)  # a fresh knowledge base (only etkb's own): the same seed, the same match
     claim(kb_path)
     with progress.bar(demo_ticks, "match") as update:
-        run = play_match(seed, decider="kb", config=config, kb_path=kb_path, progress=update)
+        run = play_match(seed, decider="kb", config=config, kb_path=kb_path, progress=update,
+                         rules=rules)
     paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO}, seed {seed})")
     assert run.log is not None
     draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
@@ -61,10 +70,13 @@ def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter) -> dict
     names = sorted(SCENARIOS)
     with progress.bar(matches * len(KINDS) * len(names), "comparison") as update:
         for name in names:
-            comparisons.append(compare(matches, seed=seed, scenario=name,
-                                       config=MatchConfig(ticks=ticks, rivals=SCENARIOS[name]),
+            comparisons.append(compare(matches, seed=seed, scenario=name, rules=rules,
+                                       config=MatchConfig(ticks=ticks, rivals=SCENARIOS[name],
+                                                          pitch=pitch),
                                        progress=update))
     command = f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
+    if pitch.grid != RCSS.grid:
+        command += f" --field {pitch.grid.width}x{pitch.grid.height}"
     md = [f"`{command}`", ""]
     for c in comparisons:
         md += [f"**{c.scenario}** ({', '.join(c.config.rivals)}; {c.matches} matches of "

@@ -10,6 +10,7 @@ results of this run; none is typed in.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -17,12 +18,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..field import DEFAULT_FIELD, Field
 from ..files import OutputFolder, atomic_write
 from ..progress import SILENT, Reporter
+from . import field as on_field
 from . import knowledge, language, learning, mapping, match
 from .report import report_html, report_markdown, report_model
 
-__all__ = ["Stage", "STAGES", "run_pipeline", "write_report", "write_results_doc"]
+__all__ = ["Stage", "STAGES", "field_stages", "run_pipeline", "write_report",
+           "write_results_doc"]
 
 REPORT_FILES = ("results.json", "report.md", "index.html")
 """The files of the report, at the top of the output folder."""
@@ -62,19 +66,34 @@ def run_pipeline(
     seed: int = 0,
     quick: bool = False,
     progress: Reporter = SILENT,
-    stages: Sequence[Stage] = STAGES,
+    stages: Sequence[Stage] | None = None,
     echo: Callable[[str], None] = print,
+    field: Field = DEFAULT_FIELD,
 ) -> dict[str, Any]:
     """Run every stage into ``out/<stage.key>/`` and write ``out/index.html``.
 
     ``out`` is an :class:`~etkb.files.OutputFolder`: files etkb did not write there
     are left as they are, and a run that would overwrite one is refused.
+    ``stages`` defaults to :data:`STAGES` on the paper's field and to
+    :func:`etkb.stages.field.field_stages` on any other ``field``.
 
-    Returns ``{"seed", "quick", "stages": {key: result}, "seconds": {key: s}}``;
-    the same is written to ``out/results.json``.
+    Returns ``{"seed", "quick", "stages": {key: result}, "seconds": {key: s}}``
+    (and ``"field"`` off the paper's field); the same is written to
+    ``out/results.json``.
     """
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+    if not isinstance(field, Field):
+        raise ValueError(f"field must be an etkb Field, actual value: {field!r}")
+    paper_field = field == DEFAULT_FIELD
+    if stages is None:
+        if paper_field:
+            stages = STAGES
+        else:
+            from ..learner.mdp import check_learnable
+
+            check_learnable(field)  # before any stage runs
+            stages = field_stages(field)
     with OutputFolder(out) as folder:
         # The report's own files first: a run that would have to stop at the end, on a
         # page of the user's, stops before it starts (and before it writes anything).
@@ -91,18 +110,46 @@ def run_pipeline(
                                                 progress=progress)
             seconds[stage.key] = round(time.perf_counter() - start, 2)
             echo(f"      done in {seconds[stage.key]:.1f} s")
-        summary = {"seed": seed, "quick": quick, "stages": results, "seconds": seconds}
+        summary: dict[str, Any] = {"seed": seed, "quick": quick}
+        if not paper_field:
+            summary["field"] = f"{field.width}x{field.height}"
+            summary["goals"] = list(field.goals)
+        summary.update({"stages": results, "seconds": seconds})
         atomic_write(out / "results.json", json.dumps(summary, indent=2, default=str) + "\n")
         write_report(out, summary, stages)
     return summary
 
 
+def field_stages(on: Field) -> tuple[Stage, ...]:
+    """The pipeline's stages on a field other than the paper's (:mod:`etkb.stages.field`)."""
+    size = f"{on.width}x{on.height}"
+    return (
+        Stage("learn", f"Stages 1-2 on the {size} field: the default learner and the rules",
+              functools.partial(on_field.learn_stage, field=on),
+              ("runs all-optimal", "rows / conditions")),
+        Stage("kb", f"Stage 3 on the {size} field: the knowledge base and the engine",
+              functools.partial(on_field.kb_stage, field=on),
+              ("answered before", "learned on a miss")),
+        Stage("match", f"Stage 4 on the {size} field: the match",
+              functools.partial(on_field.match_stage_on, field=on), ("goal rate",)),
+    )
+
+
 # -- the report ---------------------------------------------------------------
 
 
-def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] = STAGES) -> Path:
+def _stages_of(summary: dict[str, Any]) -> Sequence[Stage]:
+    """The stages a summary was made by: :data:`STAGES`, or those of its ``field``."""
+    if "field" not in summary:
+        return STAGES
+    w, h = (int(x) for x in str(summary["field"]).split("x"))
+    return field_stages(Field(w, h, tuple(summary.get("goals") or ()) or None))
+
+
+def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] | None = None
+                 ) -> Path:
     """Write ``report.md`` and ``index.html`` from a pipeline summary; returns the HTML path."""
-    report = report_model(summary, stages)
+    report = report_model(summary, stages if stages is not None else _stages_of(summary))
     atomic_write(out / "report.md", report_markdown(report))
     page = out / "index.html"
     atomic_write(page, report_html(report))
@@ -110,13 +157,14 @@ def write_report(out: Path, summary: dict[str, Any], stages: Sequence[Stage] = S
 
 
 def write_results_doc(out: Path, summary: dict[str, Any], doc: Path,
-                      stages: Sequence[Stage] = STAGES) -> Path:
+                      stages: Sequence[Stage] | None = None) -> Path:
     """Write the report as a Markdown page ``doc`` with its figures in a folder beside it.
 
     This is how ``docs/results.md`` is made (``etkb reproduce --results-doc
     docs/results.md``): the figures are copied next to the page, so it reads on a
     forge without the output folder.
     """
+    stages = stages if stages is not None else _stages_of(summary)
     report = report_model(summary, stages, prefix=f"{doc.stem}/")
     for section, stage in zip(report.sections, (s for s in stages if s.key in summary["stages"]),
                               strict=True):
@@ -124,8 +172,9 @@ def write_results_doc(out: Path, summary: dict[str, Any], doc: Path,
             target = doc.parent / figure.path
             target.parent.mkdir(parents=True, exist_ok=True)
             atomic_write(target, (out / stage.key / Path(figure.path).name).read_bytes())
-    command = "etkb reproduce --out out --seed {seed}{quick} --results-doc {doc}".format(
-        seed=summary["seed"], quick=" --quick" if summary["quick"] else "", doc=doc.as_posix())
+    command = "etkb reproduce --out out --seed {seed}{quick}{field} --results-doc {doc}".format(
+        seed=summary["seed"], quick=" --quick" if summary["quick"] else "",
+        field=f" --field {summary['field']}" if "field" in summary else "", doc=doc.as_posix())
     note = (f"Generated by `{command}`; do not edit by hand. Every number was computed in "
             "that run; the artefacts are in its output folder.")
     atomic_write(doc, report_markdown(report, artefacts=False, note=note))

@@ -86,6 +86,9 @@ def report_model(summary: dict[str, Any], stages: Sequence[StageLike], prefix: s
     """The report of a pipeline ``summary``; file paths start with ``prefix``."""
     title = (f"etkb: the paper, reproduced (seed {summary['seed']}"
              f"{', quick run' if summary['quick'] else ''})")
+    if "field" in summary:
+        title = (f"etkb: the paper's stages on the {summary['field']} field (seed "
+                 f"{summary['seed']}{', quick run' if summary['quick'] else ''})")
     glance: list[tuple[str, str, str]] = []
     sections = []
     for stage in stages:
