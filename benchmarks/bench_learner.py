@@ -220,12 +220,12 @@ def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: b
     rs = seed_from._rs.copy()
     args = (q, t.next_state, t.reward, t.mask, t.terminal, t.starts, episodes, rs)
     with np.errstate(over="ignore"):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         if runtime:
             steps = _minimal_sarsa_p(*args, N_STEPS, EPS, ALPHA, LAM, GAMMA)
         else:
             steps = _minimal_sarsa(*args)
-        return int(steps), time.perf_counter() - t0, q
+        return int(steps), time.process_time() - t0, q
 
 
 def bench_careful(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
@@ -354,7 +354,9 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
 
     Two minimal loops: one with every parameter a compile-time constant (4 steps,
     8 actions, eps, alpha, lambda, gamma), one taking them at run time as the real
-    loop does.
+    loop does. Times are the process's CPU time (``time.process_time``): on a
+    shared machine a loop's wall time also counts the moments another process held
+    its core, which moved this ratio by a factor of two between runs.
     """
     probe = Agent(mdp, AgentConfig(), np.random.default_rng(0))
     bench_minimal(mdp, 10, probe)  # compile both
@@ -365,50 +367,83 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
         for name, runtime in (("minimal", False), ("minimal-runtime", True)):
             steps, secs, q = bench_minimal(mdp, episodes, agent, runtime)
             rates[name].append(steps / secs)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         agent.run(episodes)
-        rates["compiled"].append(agent.steps_done / (time.perf_counter() - t0))
+        rates["compiled"].append(agent.steps_done / (time.process_time() - t0))
         if not (np.array_equal(agent.q, q) and agent.steps_done == steps):
             raise SystemExit("the minimal loop is not the same algorithm: tables differ")
     best = {k: max(v) for k, v in rates.items()}
-    print(f"compiled vs minimal loops, {episodes:,} episodes, best of {repeats} (tables equal "
-          f"bit for bit): " + ", ".join(f"{k} {v:,.0f} steps/s" for k, v in best.items()))
+    print(f"compiled vs minimal loops, {episodes:,} episodes, best of {repeats}, CPU time "
+          "(tables equal bit for bit): "
+          + ", ".join(f"{k} {v:,.0f} steps/s" for k, v in best.items()))
     for name in ("minimal", "minimal-runtime"):
         print(f"compiled / {name:15s} time per step = {best[name] / best['compiled']:.2f}x  "
               "(target <= 1.2x)")
     print()
 
 
-def _sweep_task(seed: int) -> int:
-    from etkb.field import Field
-    from etkb.learner.experiments import DEFAULT, run_to_optimal
+def _warm_worker() -> None:
+    """Import the learner and load its compiled loop, as every worker's first task does."""
+    from etkb.learner.experiments import _warm_jit
 
-    return run_to_optimal(HalfFieldMDP(Field(8, 6)), DEFAULT, seed).episodes_played
+    _warm_jit()
+
+
+def _timed_task(task: object) -> tuple[dict[str, object], float]:
+    """:func:`etkb.learner.sweep.run_task` and the CPU seconds its process spent on it."""
+    from etkb.learner.sweep import run_task
+
+    t0 = time.process_time()
+    row = run_task(task)  # type: ignore[arg-type]
+    return row, time.process_time() - t0
 
 
 def sweep_throughput(n_tasks: int) -> None:
-    """Tasks per second of the Dask backend with 1 and with 2 workers (cluster start excluded)."""
+    """Runs per second of a real sweep with 1 and with 2 Dask workers.
+
+    The tasks are those of ``etkb learn sweep --field 8x6 --config default`` (one
+    seeded run each, to all-optimal and as long again), mapped by the sweep's own
+    backend (:func:`etkb.learner.backend.map_tasks`); each worker builds the field's
+    model once, on the clock. Excluded: the cluster's start and each worker's
+    import of the learner and load of its compiled loop (``client.run`` on every
+    worker first), which a sweep pays once per worker, not per run. Each task also
+    reports the CPU time its worker spent on it, so the benchmark can say how many
+    cores the workers got: on a machine shared with other work, two workers may
+    get much less than two cores, and the ratio then measures the sharing.
+    """
     try:
-        from distributed import LocalCluster
+        from distributed import Client, LocalCluster
     except ImportError:
         print("sweep throughput: distributed not installed (pip install 'etkb[distributed]')")
         return
     from etkb.learner.backend import map_tasks
+    from etkb.learner.sweep import grid, same_numbers
 
+    tasks = grid(fields=[(8, 6)], configs=["default"], seeds=list(range(100, 100 + n_tasks)))
     rates = {}
+    rows = {}
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=":0", silence_logs=40) as cluster:
-            map_tasks(_sweep_task, list(range(workers)), scheduler=cluster.scheduler_address)
+                          dashboard_address=":0", silence_logs=40) as cluster, \
+                Client(cluster) as client:
+            client.wait_for_workers(workers)
+            client.run(_warm_worker)
+            load0 = os.getloadavg()[0]
             t0 = time.perf_counter()
-            map_tasks(_sweep_task, list(range(100, 100 + n_tasks)),
-                      scheduler=cluster.scheduler_address)
+            out = map_tasks(_timed_task, tasks, scheduler=cluster.scheduler_address)
             secs = time.perf_counter() - t0
+        rows[workers] = [r for r, _ in out]
+        cpu = sum(c for _, c in out)
         rates[workers] = n_tasks / secs
         print(f"sweep, {workers} worker(s): {n_tasks} runs (default learner, 8x6, to "
-              f"all-optimal) in {secs:.2f} s = {rates[workers]:.2f} runs/s")
+              f"all-optimal) in {secs:.2f} s = {rates[workers]:.2f} runs/s; the tasks' CPU "
+              f"time {cpu:.2f} s = {cpu / secs:.2f} cores busy (load average before "
+              f"{load0:.2f})")
+    if not same_numbers(rows[1], rows[2]):
+        raise SystemExit("the sweep on 2 workers did not give the numbers of 1 worker")
+    load = os.getloadavg()
     print(f"sweep throughput 2 workers / 1 worker = {rates[2] / rates[1]:.2f}x  (target >= 1.8x "
-          f"on {os.cpu_count()} cores)")
+          f"on {os.cpu_count()} cores; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f})")
     print()
 
 
@@ -416,9 +451,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=80_000,
                     help="episodes for the compiled loop (the others play fewer, see below)")
-    ap.add_argument("--repeats", type=int, default=5,
+    ap.add_argument("--repeats", type=int, default=15,
                     help="rounds of compiled vs minimal (the best of each is kept)")
-    ap.add_argument("--sweep-tasks", type=int, default=12,
+    ap.add_argument("--sweep-tasks", type=int, default=40,
                     help="runs per sweep-throughput measurement (0 skips it)")
     args = ap.parse_args()
     mdp = HalfFieldMDP()

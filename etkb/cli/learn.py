@@ -82,7 +82,7 @@ def _schedule_option(f: Any) -> Any:
                         show_default=True,
                         help="Replace the configuration's schedule: episode = epsilon "
                              "1/(1+k/1000) per episode; visits = epsilon N(s)^-0.5 per "
-                             "state visit; visits-alpha = epsilon N(s)^-0.1 and alpha "
+                             "state visit; visits-alpha = epsilon N(s)^-0.05 and alpha "
                              "1/N(s,a) per pair.")(f)
 
 
@@ -185,7 +185,7 @@ def _grid_options(f: Any) -> Any:
         click.option("--schedule", "schedules", type=click.Choice(_SCHEDULES), multiple=True,
                      help="Schedule put on each configuration, repeatable (default: own): "
                           "episode = epsilon 1/(1+k/1000); visits = epsilon N(s)^-0.5; "
-                          "visits-alpha = epsilon N(s)^-0.1, alpha 1/N(s,a)."),
+                          "visits-alpha = epsilon N(s)^-0.05, alpha 1/N(s,a)."),
         click.option("--n-steps", "n_steps", type=click.IntRange(min=0), multiple=True,
                      help="Number of steps, repeatable (default: each configuration's)."),
         click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20,

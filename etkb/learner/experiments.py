@@ -65,11 +65,15 @@ bound of Q* and reaches it) and a per-state exploration rate
 
 GLIE_SARSA_VISITS = AgentConfig(algorithm="sarsa_lambda", n_steps=4, alpha=1.0,
                                 alpha_schedule="visits", epsilon=1.0,
-                                epsilon_schedule="visits", epsilon_power=0.1)
+                                epsilon_schedule="visits", epsilon_power=0.05)
 """SARSA(lambda), 4 steps, with the schedule that makes it converge.
 
-epsilon(s) = N(s)^-0.1 and a per-pair alpha = 1/N(s, a): an action damaged by a
-noisy update is repaired at full rate the next time it is tried."""
+epsilon(s) = N(s)^-0.05 and a per-pair alpha = 1/N(s, a): an action damaged by a
+noisy update is repaired at full rate the next time it is tried, and every state
+keeps exploring long enough for it to be tried. Chosen by measurement on 4 x 4
+(docs/learning.md): all-optimal and staying in 20 of 20 runs, where N(s)^-0.1
+reached 14 of 20 in the same budget and a per-pair alpha = N(s, a)^-0.8 or lower
+fewer still."""
 
 CONFIGS: dict[str, AgentConfig] = {"default": DEFAULT, "paper": PAPER,
                                    "glie-q-lambda": GLIE_Q_LAMBDA, "glie-sarsa": GLIE_SARSA,

@@ -39,12 +39,13 @@ SCHEDULES: dict[str, dict[str, Any]] = {
     "visits": {"epsilon": 1.0, "epsilon_decay": 0.0, "epsilon_schedule": "visits",
                "epsilon_power": 0.5},
     "visits-alpha": {"epsilon": 1.0, "epsilon_decay": 0.0, "epsilon_schedule": "visits",
-                     "epsilon_power": 0.1, "alpha": 1.0, "alpha_decay": 0.0,
+                     "epsilon_power": 0.05, "alpha": 1.0, "alpha_decay": 0.0,
                      "alpha_schedule": "visits"},
 }
 """Schedules a sweep can put on any configuration: ``own`` keeps the configuration's;
 ``episode`` is epsilon = 1/(1 + k/1000) per episode (tuned on 4 x 4); ``visits`` is
-epsilon(s) = N(s)^-0.5; ``visits-alpha`` is epsilon(s) = N(s)^-0.1 with alpha = 1/N(s, a)."""
+epsilon(s) = N(s)^-0.5; ``visits-alpha`` is epsilon(s) = N(s)^-0.05 with
+alpha = 1/N(s, a) (the schedule of ``glie-sarsa-visits``)."""
 
 
 @dataclass(frozen=True)
