@@ -23,16 +23,35 @@ SCENARIOS = ("mixed", "press", "zones")
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
+MODES = ("paper", "navigation")
+LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade")
+"""The modes and levers of :mod:`etkb.match.navigation`."""
 
 
-def _config(ticks: int, scenario: str, teammates: int) -> MatchConfig:
+def _config(ticks: int, scenario: str, teammates: int, mode: str = "paper",
+            levers: tuple[str, ...] = ()) -> MatchConfig:
+    from ..match.navigation import navigation_mode
     from ..match.play import SCENARIOS as LINE_UPS
     from ..match.sim import MatchConfig
 
     try:
-        return MatchConfig(ticks=ticks, rivals=LINE_UPS[scenario], teammates=teammates)
+        nav = navigation_mode(mode, levers or None)
+        return MatchConfig(ticks=ticks, rivals=LINE_UPS[scenario], teammates=teammates,
+                           navigation=nav)
     except ValueError as err:
         raise click.ClickException(str(err)) from None
+
+
+def mode_options(f: Any) -> Any:
+    """``--mode`` and ``--lever``, shared by ``etkb match`` and ``etkb match compare``."""
+    f = click.option("--lever", "levers", type=click.Choice(LEVERS), multiple=True,
+                     help="Play exactly these levers of the navigation mode (repeatable; "
+                          "overrides --mode; for ablations, see docs/navigation.md).")(f)
+    return click.option("--mode", type=click.Choice(MODES), default="paper", show_default=True,
+                        help="paper: the paper-faithful reading and carrying out of "
+                             "decisions; navigation: with the levers kept in "
+                             "docs/navigation.md (kb and engine deciders; the baselines "
+                             "play the same in both).")(f)
 
 
 def _bar(length: int, label: str, show: bool) -> Any:
@@ -65,11 +84,12 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @click.option("--mapper", type=click.Choice(MAPPERS), default="grid", show_default=True,
               help="Positions to place homes: the fixed grid, or a clustering method fitted "
                    "on 1,000 synthetic field positions (mkfc is the paper's).")
+@mode_options
 @json_option
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
           teammates: int, rules: str | None, kb_path: Path | None, mapper: str,
-          as_json: bool) -> None:
+          mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Play a seeded match on the half field and write its replay page and log.
 
     Our robots map their positions to place homes every tick and decide with the
@@ -84,7 +104,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     from ..match.play import make_mapper, play_match, write_match
     from ..match.sim import ENDINGS
 
-    config = _config(ticks, scenario, teammates)
+    config = _config(ticks, scenario, teammates, mode, levers)
     with errors(), OutputFolder(out):
         if decider == "kb" and kb_path is None:
             kb_path = out / "kb.sqlite"
@@ -112,7 +132,10 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
         return
     r = run.result
     click.echo(f"seed {seed}, {ticks} ticks, decider {decider}, rivals {scenario} "
-               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}")
+               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}, "
+               f"mode {config.navigation.mode}"
+               + (f" ({', '.join(sorted(config.navigation.levers))})"
+                  if config.navigation.mode == "custom" else ""))
     click.echo(f"goals: {r.goals} in {r.attacks} attacks (goal rate {r.goal_rate:.3f})")
     click.echo("attacks ended by: " + ", ".join(f"{e} {r.endings[e]}" for e in ENDINGS
                                                 if r.endings[e]))
@@ -157,10 +180,12 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "
                    "learns on it (--no-loops: only where no rule applies).")
+@mode_options
 @json_option
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
                   deciders: tuple[str, ...], teammates: int, rules: str | None,
-                  workers: int | None, out: Path | None, loops: bool, as_json: bool) -> None:
+                  workers: int | None, out: Path | None, loops: bool, mode: str,
+                  levers: tuple[str, ...], as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.
 
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
@@ -174,7 +199,8 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
     with errors():
         with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
             for name in names:
-                results.append(compare(matches, seed=seed, config=_config(ticks, name, teammates),
+                config = _config(ticks, name, teammates, mode, levers)
+                results.append(compare(matches, seed=seed, config=config,
                                        deciders=kinds, rules=rules, workers=workers,
                                        scenario=name, progress=bar.update, loops=loops))
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
@@ -182,7 +208,9 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
                + "".join(f" --decider {k}" for k in deciders)
                + (f" --teammates {teammates}" if teammates else "")
                + (f" --rules {rules}" if rules else "")
-               + ("" if loops else " --no-loops"))
+               + ("" if loops else " --no-loops")
+               + (f" --mode {mode}" if mode != "paper" and not levers else "")
+               + "".join(f" --lever {lv}" for lv in levers))
     md = comparison_markdown(results, command)
     if out is not None:
         with errors():

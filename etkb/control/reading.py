@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 from ..field import Field
 
-__all__ = ["read_robot_home", "BallTrack"]
+__all__ = ["read_robot_home", "BallTrack", "StickyReading"]
 
 
 def read_robot_home(field: Field, centres: Sequence[tuple[float, float]], ball_home: int, *,
@@ -61,3 +61,47 @@ class BallTrack:
     def reset(self) -> None:
         """A new attack or episode: nothing is known of the ball's way."""
         self.home = self.came_from = None
+
+
+class StickyReading:
+    """The reading of a robot on the ball's home, kept while nothing it rests on changes.
+
+    :func:`read_robot_home` alone reads a robot afresh every tick, and in the
+    continuous world the reading can flip while the robot stands still in the ball's
+    home: the carrier creeping along the line where two neighbours' centres are
+    equally near (seed 174 of the own match: read in 14, then in 11, then in 14 ...),
+    each reading bringing a rule that sends the ball the other way. A sticky reading
+    keeps the first reading while the robot stays on the ball's home, the ball stays
+    in its home and the robot keeps (or keeps not having) the ball; then it reads
+    afresh. One per robot; :meth:`reset` at a kick-off.
+
+    >>> from etkb.mapping.geometry import RCSS
+    >>> centres = [RCSS.centre(h) for h in RCSS.grid.homes]
+    >>> s = StickyReading()
+    >>> s.read(RCSS.grid, centres, 10, x=19.0, y=-5.2, carrier=True, ball_from=None)
+    14
+    >>> s.read(RCSS.grid, centres, 10, x=19.5, y=-4.8, carrier=True, ball_from=None)
+    14
+    >>> read_robot_home(RCSS.grid, centres, 10, x=19.5, y=-4.8, carrier=True, ball_from=None)
+    11
+    """
+
+    __slots__ = ("_key", "_home")
+
+    def __init__(self) -> None:
+        self._key: tuple[int, bool] | None = None
+        self._home = 0
+
+    def reset(self) -> None:
+        """Forget the reading (a new attack, or the robot left the ball's home)."""
+        self._key = None
+
+    def read(self, field: Field, centres: Sequence[tuple[float, float]], ball_home: int, *,
+             x: float, y: float, carrier: bool, ball_from: int | None) -> int:
+        """:func:`read_robot_home`, or the reading kept from the ticks before."""
+        key = (ball_home, carrier)
+        if key != self._key:
+            self._key = key
+            self._home = read_robot_home(field, centres, ball_home, x=x, y=y, carrier=carrier,
+                                         ball_from=ball_from)
+        return self._home

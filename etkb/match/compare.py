@@ -25,6 +25,7 @@ share nothing, so the results are those of a serial run.
 from __future__ import annotations
 
 import json
+import math
 import multiprocessing as mp
 import os
 import statistics
@@ -41,7 +42,7 @@ from .play import KINDS, play_match
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table",
-           "comparison_markdown", "write_comparison"]
+           "comparison_markdown", "write_comparison", "rate_interval", "versus_line"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,31 @@ class DeciderSummary:
     """the misses that were loops"""
     loops_learned: int = 0
     """the rules learned on a loop (part of ``learned``)"""
+    goal_rate_interval: tuple[float, float] = (0.0, 0.0)
+    """95% interval of the goal rate (:func:`rate_interval`, over the matches)"""
+
+
+def rate_interval(goals: Sequence[int], attacks: Sequence[int], z: float = 1.96
+                  ) -> tuple[float, float]:
+    """The 95% interval of a goal rate pooled over matches (``sum goals / sum attacks``).
+
+    The attacks of one match are not independent draws (they share a knowledge base
+    state and a match's layouts), so the interval treats the match as the unit: the
+    ratio estimator's standard error over matches, by the delta method,
+    ``sqrt(sum (g_i - r a_i)^2 / (n (n - 1))) / mean(a)``, and ``r -+ z`` of it.
+
+    >>> rate_interval([1, 0, 1, 1], [2, 2, 2, 2])
+    (0.13, 0.62)
+    """
+    n = len(goals)
+    total = sum(attacks)
+    if n < 2 or total == 0:
+        return (0.0, 0.0) if total == 0 else (sum(goals) / total,) * 2
+    r = sum(goals) / total
+    mean_a = total / n
+    s2 = sum((g - r * a) ** 2 for g, a in zip(goals, attacks, strict=True)) / (n * (n - 1))
+    half = z * math.sqrt(s2) / mean_a
+    return (round(max(0.0, r - half), 6), round(min(1.0, r + half), 6))
 
 
 def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | None = None,
@@ -97,6 +123,8 @@ def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | 
         holds=sum(r.holds for r in results), endings=endings,
         kb_rules_before=kb_before, kb_rules_after=kb_after, seconds=seconds,
         loops=sum(r.loops for r in results), loops_learned=loops_learned,
+        goal_rate_interval=rate_interval([r.goals for r in results],
+                                         [r.attacks for r in results]),
     )
 
 
@@ -324,13 +352,37 @@ def comparison_table(cmp: Comparison) -> str:
     return "\n".join(lines)
 
 
+def versus_line(cmp: Comparison, decider: str = "kb", baseline: str = "straight") -> str:
+    """``kb`` against ``straight`` in one line: goal rates with their 95% intervals, ratio.
+
+    Empty when the comparison lacks either.
+    """
+    names = {r.decider for r in cmp.rows}
+    if decider not in names or baseline not in names:
+        return ""
+    a, b = cmp.row(decider), cmp.row(baseline)
+    ratio = f"{a.goal_rate / b.goal_rate:.2f}" if b.goal_rate else "—"
+    (al, ah), (bl, bh) = a.goal_rate_interval, b.goal_rate_interval
+    apart = "do not overlap" if al > bh or bl > ah else "overlap"
+    return (f"{decider} {a.goal_rate:.3f} [{al:.3f}, {ah:.3f}] against {baseline} "
+            f"{b.goal_rate:.3f} [{bl:.3f}, {bh:.3f}] goals per attack (95% intervals, "
+            f"which {apart}): {decider} / {baseline} = {ratio}")
+
+
 def comparison_markdown(results: list[Comparison], command: str) -> str:
     """Every line-up's table, with the command that makes them."""
     parts = [f"`{command}`", ""]
     for c in results:
         rivals = ", ".join(c.config.rivals)
-        parts += [f"**{c.scenario}** ({rivals}; {c.matches} matches of {c.config.ticks} ticks, "
-                  f"{c.seconds:.1f} s)", "", comparison_table(c), ""]
+        mode = c.config.navigation.mode
+        where = "" if mode == "paper" else (
+            f", mode {mode}" if mode != "custom"
+            else f", levers {', '.join(sorted(c.config.navigation.levers))}")
+        parts += [f"**{c.scenario}** ({rivals}; {c.matches} matches of {c.config.ticks} ticks"
+                  f"{where}, {c.seconds:.1f} s)", "", comparison_table(c), ""]
+        vs = versus_line(c)
+        if vs and mode != "paper":
+            parts += [vs, ""]
     return "\n".join(parts).rstrip()
 
 

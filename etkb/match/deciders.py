@@ -62,6 +62,13 @@ class View:
     """the ball's position, metres"""
     has_ball: bool
     """whether this robot carries the ball"""
+    obstacles: tuple[tuple[float, float], ...] = ()
+    """positions of the agents counted as obstacles (every other agent but, by default,
+    the keeper), metres; read by the navigation mode only"""
+    rivals: tuple[tuple[float, float], ...] = ()
+    """positions of the rivals other than the keeper, metres"""
+    keeper: tuple[float, float] | None = None
+    """the rival keeper's position, if there is one"""
 
 
 @dataclass(frozen=True, slots=True)

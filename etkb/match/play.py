@@ -115,7 +115,15 @@ def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = N
         if source is None:
             raise ValueError(f"source must be given for the {kind!r} decider")
         learns = loops and hasattr(source, "loop_misses")
-        return [EngineDecider(source, kind, loops=learns) for _ in range(robots)]
+        engines: list[Decider] = [EngineDecider(source, kind, loops=learns)
+                                  for _ in range(robots)]
+        nav = config.navigation
+        if not nav.decides:
+            return engines
+        from .navigation import NavigationDecider
+
+        shots = _shot_model(pitch, config.physics)
+        return [NavigationDecider(e, pitch, nav, shots, config.physics) for e in engines]
     if kind == "straight":
         return [StraightDecider(pitch.grid, pitch.goal_centre) for _ in range(robots)]
     if kind == "random":
@@ -123,6 +131,19 @@ def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = N
         ss = np.random.SeedSequence(seed).spawn(3)[2]
         return [RandomDecider(pitch.grid, np.random.default_rng(s)) for s in ss.spawn(robots)]
     raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {kind!r}")
+
+
+_SHOT_MODELS: dict[tuple[Any, Any], Any] = {}
+
+
+def _shot_model(pitch: Any, physics: Any) -> Any:
+    """One shot model per pitch and physics in a process: its estimates are kept."""
+    from .navigation import ShotModel
+
+    key = (pitch, physics)
+    if key not in _SHOT_MODELS:
+        _SHOT_MODELS[key] = ShotModel(pitch, physics)
+    return _SHOT_MODELS[key]
 
 
 @dataclass(frozen=True)

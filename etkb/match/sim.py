@@ -38,11 +38,20 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..control import BallTrack, carry_position, cell_of, read_robot_home, shot_aim, steer
+from ..control import (
+    BallTrack,
+    StickyReading,
+    carry_position,
+    cell_of,
+    read_robot_home,
+    shot_aim,
+    steer,
+)
 from ..control import target_point as _target
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from .deciders import Choice, Decider, View, reset_for_attack
+from .navigation import Navigation
 from .physics import Ball, BallOutcome, Physics, crossing, roll, segment_distance, step_toward
 from .rivals import BEHAVIOURS, Role
 
@@ -80,6 +89,9 @@ class MatchConfig:
     """speeds, radii and probabilities of play"""
     pitch: HalfField = field(default=RCSS)
     """the half field and its place-home grid"""
+    navigation: Navigation = field(default_factory=Navigation)
+    """the levers of the navigation mode (:mod:`etkb.match.navigation`); none, the
+    paper-faithful reading, by default"""
 
     def __post_init__(self) -> None:
         for name in ("ticks", "attack_ticks"):
@@ -93,6 +105,9 @@ class MatchConfig:
                 or not 0 <= self.teammates <= 4:
             raise ValueError(f"teammates must be a whole number 0..4, actual value: "
                              f"{self.teammates!r}")
+        if not isinstance(self.navigation, Navigation):
+            raise ValueError(f"navigation must be a Navigation, actual value: "
+                             f"{self.navigation!r}")
         object.__setattr__(self, "rivals", tuple(self.rivals))
         for role in self.rivals:
             if role not in BEHAVIOURS:
@@ -110,7 +125,7 @@ class MatchConfig:
             "physics": asdict(self.physics),
             "pitch": {"length": p.length, "width": p.width, "goal_width": p.goal_width,
                       "grid": [p.grid.width, p.grid.height], "goals": list(p.grid.goals)},
-        }
+        } | ({"navigation": self.navigation.as_dict()} if self.navigation.on else {})
 
 
 @dataclass(slots=True)
@@ -208,6 +223,12 @@ class Match:
         self.ball = Ball(0.0, 0.0)
         self.centres = [pitch.centre(h) for h in self.field.homes]
         self._track = BallTrack()
+        nav = config.navigation
+        # The navigation mode's levers (etkb.match.navigation): a sticky reading of a
+        # robot on the ball's home, and the positions behind the view for the deciders.
+        self._sticky = ([StickyReading() for _ in self.ours] if "reading" in nav.levers
+                        else None)
+        self._positions = nav.decides
 
         self.tick = 0
         self.attack = 0
@@ -294,15 +315,34 @@ class Match:
         robot = homes[i]
         if robot == ball_home:
             robot = self._beside(i, ball_home)
+        elif self._sticky is not None:
+            self._sticky[i].reset()  # off the ball's home: the next reading is a fresh one
         occupied = tuple(sorted({homes[j] for j in self._obstacles
                                  if j != i and homes[j] != robot and homes[j] != ball_home}))
+        if not self._positions:
+            return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
+                        self.ball.owner == i)
+        agents = self.agents
         return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
-                    self.ball.owner == i)
+                    self.ball.owner == i,
+                    tuple((agents[j].x, agents[j].y) for j in self._obstacles if j != i),
+                    tuple((a.x, a.y) for a in self.rivals if a.role != "keeper"),
+                    self._keeper_xy())
+
+    def _keeper_xy(self) -> tuple[float, float] | None:
+        for a in self.rivals:
+            if a.role == "keeper":
+                return (a.x, a.y)
+        return None
 
     def _beside(self, i: int, ball_home: int) -> int:
         """The home a robot standing in the ball's home is read as standing in
         (:func:`etkb.control.read_robot_home`)."""
         me = self.ours[i]
+        if self._sticky is not None:
+            return self._sticky[i].read(self.field, self.centres, ball_home, x=me.x, y=me.y,
+                                        carrier=self.ball.owner == i,
+                                        ball_from=self._track.came_from)
         return read_robot_home(self.field, self.centres, ball_home, x=me.x, y=me.y,
                                carrier=self.ball.owner == i, ball_from=self._track.came_from)
 
@@ -332,7 +372,9 @@ class Match:
             return "shoots"
         # dribble with the ball
         tx, ty = _target(self.centres, choice.ball_to, choice.point)
-        where = ("the goal centre" if choice.point is not None
+        where = (f"home {choice.ball_to}, around a rival"
+                 if choice.point is not None and choice.ball_to is not None
+                 else "the goal centre" if choice.point is not None
                  else f"the centre of home {choice.ball_to}")
         self._run(me, tx, ty, sp.dribble_speed, blocked)
         self._carry(me, tx, ty)
@@ -441,6 +483,9 @@ class Match:
         self._restart = False
         self._prev_homes = None
         self._track.reset()
+        if self._sticky is not None:
+            for reading in self._sticky:
+                reading.reset()
         self.attack_start = self.tick
         for decider in self.deciders:
             reset_for_attack(decider)  # a loop is a return within one attack

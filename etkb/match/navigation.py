@@ -1,0 +1,364 @@
+"""Navigation that beats the straight line: the levers of the ``navigation`` mode.
+
+The paper's fourth stage reads the continuous world as its 16 place homes and
+carries out the knowledge base's decisions one home at a time (the ``paper``
+mode, which ``etkb reproduce`` and every table of ``docs/match.md`` play). The
+``navigation`` mode keeps the knowledge base and its rules, and changes how the
+continuous world is read and how decisions are carried out. Each change is a
+*lever* (:data:`LEVERS`), measured alone and together in ``docs/navigation.md``:
+
+``reading``
+    the reading of a robot on the ball's home is kept while the robot stays on it,
+    the ball stays in its home and possession does not change
+    (:class:`etkb.control.StickyReading`); it no longer flips between two
+    neighbours from one tick to the next (seed 174 of ``docs/match.md``);
+``commit``
+    a decision is kept until it is carried out or no longer valid (a walk until
+    the robot is in its home, a dribble until the ball is in its home; it ends
+    when its target fills, the ball moves away from the home it was in (a walk),
+    possession changes, or after ``commit_ticks``); the knowledge base is asked
+    again only then (match 42 of ``docs/match.md``: a diagonal dribble that clips
+    a third home is carried on instead of being undone);
+``shoot``
+    the carrier shoots when the line from the ball to the shot's aim is clear
+    (no agent counted as an obstacle within ``clearance`` of it) and the chance
+    of a goal from the ball's place (:class:`ShotModel`) is at least
+    ``shot_chance``; the knowledge base's ``Goal`` from a goal home is taken as
+    it stands;
+``geometry``
+    occupancy from positions (:func:`etkb.control.geometric_blocked`): a candidate
+    home of the move is blocked when an obstacle stands within ``centre_radius``
+    of its centre or within ``path_radius`` of the line to it, as well as when an
+    obstacle stands in it;
+``contested``
+    a rival within ``contest_radius`` of the ball makes the ball *contested*: the
+    carrier then shoots from ``contest_chance`` on (a tackle is near, so a lower
+    chance beats keeping the ball);
+``evade``
+    a carrier with a rival within ``evade_radius`` of the ball carries it around
+    the rival: the dribble keeps its target home, and its heading is the one
+    nearest the target's on which a rival running at the ball stays out of
+    tackling reach over the next ``evade_horizon`` ticks
+    (:func:`etkb.control.evasive_point`).
+
+The straight baseline is played as it is in every mode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..control import cell_of, contested, evasive_point, geometric_blocked, line_clear, shot_aim
+from ..mapping.geometry import HalfField
+from .deciders import Choice, View, reset_for_attack
+from .physics import Physics
+
+__all__ = ["LEVERS", "MODES", "Navigation", "ShotModel", "NavigationDecider", "navigation_mode"]
+
+LEVERS: tuple[str, ...] = ("reading", "commit", "shoot", "geometry", "contested", "evade")
+"""Every lever of the navigation mode, in the order ``docs/navigation.md`` measures them."""
+
+MODES: dict[str, frozenset[str]] = {
+    "paper": frozenset(),
+    "navigation": frozenset({"reading", "commit", "shoot", "evade"}),
+}
+"""The named modes: the paper-faithful reading (no lever) and the levers kept."""
+
+_DECIDER_LEVERS = frozenset({"commit", "shoot", "geometry", "contested", "evade"})
+
+
+@dataclass(frozen=True)
+class Navigation:
+    """Which levers are on, and their parameters (see the module doc)."""
+
+    levers: frozenset[str] = frozenset()
+    shot_chance: float = 0.7
+    """the carrier shoots from range when a goal is at least this likely"""
+    contest_chance: float = 0.3
+    """... and from this chance on when the ball is contested"""
+    clearance: float = 1.5
+    """no obstacle within this distance of the shot's path, metres (the tackle radius
+    of the match is 1.2 m)"""
+    contest_radius: float = 3.0
+    """a rival this close to the ball contests it, metres"""
+    centre_radius: float = 4.0
+    """an obstacle this close to a home's centre blocks it, metres"""
+    path_radius: float = 2.0
+    """an obstacle this close to the line to a home's centre blocks it, metres"""
+    commit_ticks: int = 40
+    """a kept decision older than this is taken again"""
+    evade_radius: float = 8.0
+    """a carrier evades the rivals this close to the ball, metres"""
+    evade_safe: float = 2.0
+    """... keeping them this far from the ball, metres (the tackle radius is 1.2 m)"""
+    evade_horizon: int = 10
+    """... over this many ticks ahead"""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "levers", frozenset(self.levers))
+        unknown = sorted(self.levers - set(LEVERS))
+        if unknown:
+            raise ValueError(f"levers must be among {', '.join(LEVERS)}, actual value: "
+                             f"{', '.join(unknown)}")
+        for name in ("shot_chance", "contest_chance"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
+                raise ValueError(f"{name} must be a probability 0..1, actual value: {v!r}")
+        for name in ("clearance", "contest_radius", "centre_radius", "path_radius",
+                     "evade_radius", "evade_safe"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or v < 0:
+                raise ValueError(f"{name} must be a number >= 0, actual value: {v!r}")
+        for name in ("commit_ticks", "evade_horizon"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be a whole number >= 1, actual value: {v!r}")
+
+    @property
+    def mode(self) -> str:
+        """The named mode these levers are, or ``custom``."""
+        for name, levers in MODES.items():
+            if levers == self.levers:
+                return name
+        return "custom"
+
+    @property
+    def on(self) -> bool:
+        """Whether any lever is on."""
+        return bool(self.levers)
+
+    @property
+    def decides(self) -> bool:
+        """Whether a lever changes how a decider's choice is made (not only the reading)."""
+        return bool(self.levers & _DECIDER_LEVERS)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"mode": self.mode, "levers": sorted(self.levers),
+                "shot_chance": self.shot_chance, "contest_chance": self.contest_chance,
+                "clearance": self.clearance, "contest_radius": self.contest_radius,
+                "centre_radius": self.centre_radius, "path_radius": self.path_radius,
+                "commit_ticks": self.commit_ticks, "evade_radius": self.evade_radius,
+                "evade_safe": self.evade_safe, "evade_horizon": self.evade_horizon}
+
+
+def navigation_mode(mode: str, levers: tuple[str, ...] | None = None) -> Navigation:
+    """The :class:`Navigation` of a named mode, or of exactly ``levers`` when given."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, actual value: {mode!r}")
+    return Navigation(frozenset(levers) if levers is not None else MODES[mode])
+
+
+class ShotModel:
+    """The chance that a shot from a place scores, on the match's own physics.
+
+    Estimated by simulation, ``samples`` shots from the centre of each 2 m cell of
+    the ball's place
+    (seeded by the cell, so the estimate does not depend on the order of the
+    questions), each exactly as the match plays a shot: the keeper on its line
+    following the ball, the aim inside the far post from it
+    (:func:`etkb.control.shot_aim`), the direction error, the ball's decay, the
+    keeper's catch on every tick the ball passes within its reach, and the goal
+    line checked on the ball's path. Obstacles other than the keeper are not in
+    the model: the shot is taken only when its line is clear of them.
+    """
+
+    CELL = 2.0
+    """metres: the ball's place is rounded to a lattice this fine"""
+
+    def __init__(self, pitch: HalfField, physics: Physics, *, samples: int = 300) -> None:
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise ValueError(f"samples must be a whole number >= 1, actual value: {samples!r}")
+        self.pitch = pitch
+        self.physics = physics
+        self.samples = samples
+        self._chance = lru_cache(maxsize=8192)(self._estimate)
+
+    def chance(self, x: float, y: float) -> float:
+        """The chance of a goal from the ball at ``(x, y)``."""
+        return float(self._chance(round(x / self.CELL), round(y / self.CELL)))
+
+    def _estimate(self, ix: int, iy: int) -> float:
+        p, sp = self.pitch, self.physics
+        x0, y0 = ix * self.CELL, iy * self.CELL
+        if math.hypot(p.length - x0, y0) > sp.shot_speed / (1.0 - sp.ball_decay):
+            return 0.0  # farther than a shot rolls
+        n = self.samples
+        rng = np.random.default_rng([ix + 1000, iy + 1000])
+        reach = max(p.goal_width / 2 - 0.5, 0.0)
+        half, gw = p.width / 2, p.goal_width / 2
+        ky0 = min(max(y0, -reach), reach)
+        gx, gy = shot_aim(p, ky0)
+        angle = math.atan2(gy - y0, gx - x0) + rng.normal(0.0, sp.shot_error, n)
+        bx, by = np.full(n, x0), np.full(n, y0)
+        vx, vy = sp.shot_speed * np.cos(angle), sp.shot_speed * np.sin(angle)
+        kx, ky = np.full(n, p.length - 1.0), np.full(n, ky0)
+        live = np.ones(n, dtype=bool)
+        goals = np.zeros(n, dtype=bool)
+        for _ in range(80):
+            # The keeper steps toward the ball's y, then the ball rolls, then the goal
+            # line, then the catch (the order of Match.step).
+            ty = np.clip(by, -reach, reach)
+            dx, dy = (p.length - 1.0) - kx, ty - ky
+            d = np.hypot(dx, dy)
+            k = np.where(d <= sp.keeper_speed, 1.0, sp.keeper_speed / np.maximum(d, 1e-12))
+            kx, ky = kx + dx * k, ky + dy * k
+            ax, ay = bx, by
+            bx, by = bx + vx, by + vy
+            vx, vy = vx * sp.ball_decay, vy * sp.ball_decay
+            slow = vx * vx + vy * vy < sp.ball_stop * sp.ball_stop
+            vx, vy = np.where(slow, 0.0, vx), np.where(slow, 0.0, vy)
+            over = (bx >= p.length) & (bx > ax)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                yc = ay + (p.length - ax) / (bx - ax) * (by - ay)
+            goals |= live & over & (np.abs(yc) < gw) & (np.abs(yc) <= half)
+            live &= ~over & (np.abs(by) <= half) & ~((vx == 0) & (vy == 0))
+            # the keeper's reach of this tick's path
+            sx, sy = bx - ax, by - ay
+            ss = sx * sx + sy * sy
+            t = np.clip(np.where(ss > 0, ((kx - ax) * sx + (ky - ay) * sy)
+                                 / np.maximum(ss, 1e-12), 0.0), 0.0, 1.0)
+            near = np.hypot(kx - (ax + t * sx), ky - (ay + t * sy)) <= sp.catch_radius
+            caught = live & near & (rng.random(n) < sp.catch_probability)
+            live &= ~caught
+            if not live.any():
+                break
+        return float(goals.mean())
+
+
+@dataclass
+class _Plan:
+    choice: Choice
+    robot: int
+    ball: int
+    has_ball: bool
+    age: int = 0
+
+
+@dataclass
+class NavigationDecider:
+    """A home-reasoning decider (``inner``) carried out with the levers of ``navigation``.
+
+    One per robot (it keeps the robot's plan). ``reset`` starts a new attack.
+    """
+
+    inner: Any
+    pitch: HalfField
+    navigation: Navigation
+    shots: ShotModel
+    physics: Physics = field(default_factory=Physics)
+    centres: list[tuple[float, float]] = field(default_factory=list)
+    _plan: _Plan | None = field(default=None, repr=False)
+    shots_taken: int = 0
+    kept: int = 0
+
+    def __post_init__(self) -> None:
+        self.name = str(getattr(self.inner, "name", "kb"))
+        self.avoids_occupied = bool(getattr(self.inner, "avoids_occupied", True))
+        if not self.centres:
+            self.centres = [self.pitch.centre(h) for h in self.pitch.grid.homes]
+        self._levers = self.navigation.levers
+
+    def reset(self) -> None:
+        """A new attack: no plan, and the inner decider's history forgotten."""
+        self._plan = None
+        reset_for_attack(self.inner)
+
+    def choose(self, view: View) -> Choice:
+        nav, lv = self.navigation, self._levers
+        if view.has_ball and "shoot" in lv:
+            shot = self._shot(view)
+            if shot is not None:
+                self._plan = None
+                self.shots_taken += 1
+                return shot
+        if "geometry" in lv:
+            view = self._geometric(view)
+        if "commit" in lv and self._plan is not None:
+            plan = self._plan
+            plan.age += 1
+            if plan.age < nav.commit_ticks and self._holds(plan, view):
+                self.kept += 1
+                c = plan.choice
+                kept = Choice(c.kind, c.robot_to, c.ball_to, c.point, c.rule, c.note, "",
+                              c.decision)
+                return self._evade(view, kept) if "evade" in lv else kept
+            self._plan = None
+        choice = self.inner.choose(view)
+        if "commit" in lv and choice.kind in ("move", "dribble"):
+            self._plan = _Plan(choice, view.robot, view.ball, view.has_ball)
+        return self._evade(view, choice) if "evade" in lv else choice
+
+    def _evade(self, view: View, choice: Choice) -> Choice:
+        if not view.has_ball or choice.kind != "dribble":
+            return choice
+        nav, sp = self.navigation, self.physics
+        bx, by = view.ball_position
+        near = [r for r in view.rivals
+                if math.hypot(r[0] - bx, r[1] - by) <= nav.evade_radius]
+        if not near:
+            return choice
+        target = choice.point if choice.point is not None else self.centres[choice.ball_to - 1] \
+            if choice.ball_to is not None else self.pitch.goal_centre
+        point = evasive_point(view.ball_position, target, near, speed=sp.dribble_speed,
+                              rival_speed=sp.defender_speed, safe=nav.evade_safe,
+                              horizon=nav.evade_horizon, length=self.pitch.length,
+                              half_width=self.pitch.width / 2)
+        return replace(choice, point=point,
+                       note=f"carries the ball around a rival toward home {choice.ball_to}")
+
+    # -- the levers ----------------------------------------------------------------
+
+    def _shot(self, view: View) -> Choice | None:
+        nav = self.navigation
+        bx, by = view.ball_position
+        chance = self.shots.chance(bx, by)
+        need = nav.shot_chance
+        if "contested" in self._levers and contested(view.ball_position, view.rivals,
+                                                     nav.contest_radius):
+            need = min(need, nav.contest_chance)
+        if chance < need:
+            return None
+        aim = shot_aim(self.pitch, view.keeper[1] if view.keeper is not None else None)
+        if not line_clear(view.ball_position, aim, view.obstacles, nav.clearance):
+            return None
+        return Choice("shoot", rule="navigation: shoot",
+                      note=f"the line to the goal is clear and a shot from here scores "
+                           f"{chance:.0%} of the time: shoot")
+
+    def _geometric(self, view: View) -> View:
+        nav, field_ = self.navigation, self.pitch.grid
+        if view.robot == view.ball or not view.obstacles:
+            return view
+        if field_.adjacent(view.robot, view.ball):
+            candidates = set(field_.neighbours(view.ball)) - {view.robot}
+            start = view.ball_position
+        else:
+            candidates = set(field_.neighbours(view.robot)) - {view.ball}
+            start = view.position
+        extra = geometric_blocked(self.centres, sorted(candidates - set(view.occupied)), start,
+                                  view.obstacles, centre_radius=nav.centre_radius,
+                                  path_radius=nav.path_radius)
+        if not extra:
+            return view
+        return replace(view, occupied=tuple(sorted(set(view.occupied) | extra)))
+
+    def _holds(self, plan: _Plan, view: View) -> bool:
+        """Whether the kept decision is still to be carried out (not done, still valid)."""
+        c = plan.choice
+        if view.has_ball != plan.has_ball:
+            return False
+        if c.kind == "move":
+            if c.robot_to is None or view.robot == c.robot_to \
+                    or cell_of(self.pitch, *view.position) == c.robot_to:
+                return False
+            return view.ball == plan.ball and c.robot_to not in view.occupied
+        if c.kind == "dribble":
+            if not view.has_ball or c.ball_to is None or view.ball == c.ball_to:
+                return False
+            return c.ball_to not in view.occupied
+        return False
