@@ -73,12 +73,18 @@ def rcss() -> None:
                    "then the make rcssserver cache, then PATH).")
 @click.option("--protocol", type=click.IntRange(15, 19), default=15, show_default=True,
               help="The protocol version the player, the trainer and the rivals speak.")
+@click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
+              show_default=True,
+              help="paper: decisions carried out as the homes say; navigation: also a sticky "
+                   "reading, a shot from range on a clear line and an evasive carry "
+                   "(docs/navigation.md; kb and engine only, straight plays the same).")
 @json_option
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
               out: Path, replay: bool, start_server: bool, noise: bool,
-              server_binary: Path | None, protocol: int, as_json: bool, quiet: bool) -> None:
+              server_binary: Path | None, protocol: int, mode: str, as_json: bool,
+              quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -90,13 +96,14 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
               kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet)
+              quiet, mode)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
           cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
           out: Path, replay: bool, start_server: bool, noise: bool,
-          server_binary: Path | None, protocol: int, as_json: bool, quiet: bool) -> None:
+          server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
+          mode: str = "paper") -> None:
     from ..match.play import make_mapper
     from ..match.sim import MatchConfig
     from ..rcss.results import OutDir, planned_names, results_markdown, write_episode
@@ -105,7 +112,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     from ..rcss.transport import ServerGone
 
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
-                        seed=seed, cycles=cycles, episode_seconds=episode_seconds)
+                        seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode)
     outdir = OutDir(out)
     outdir.check(planned_names(episodes))
     if decider == "kb" and kb_path is None:

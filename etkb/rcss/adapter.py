@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control import BallTrack, read_robot_home
+from ..control import BallTrack, StickyReading, read_robot_home
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from ..match.deciders import Choice, View
@@ -59,7 +59,8 @@ class Adapter:
     """Maps the trainer's ``see_global`` for our player (``team``, ``unum``)."""
 
     def __init__(self, team: str, unum: int = 1, *, mapper: Mapper | None = None,
-                 pitch: HalfField = RCSS, kickable: float = KICKABLE) -> None:
+                 pitch: HalfField = RCSS, kickable: float = KICKABLE,
+                 sticky: bool = False) -> None:
         self.team = team
         self.unum = unum
         self.pitch = pitch
@@ -68,10 +69,15 @@ class Adapter:
         self.centres = [pitch.centre(h) for h in self.field.homes]
         self.kickable = kickable
         self.track = BallTrack()
+        self.sticky = StickyReading() if sticky else None
+        """the navigation mode's reading of the robot on the ball's home, kept while it
+        stays there (:class:`etkb.control.StickyReading`); ``None`` in the paper mode"""
 
     def reset(self) -> None:
         """A new episode: forget the ball's way."""
         self.track.reset()
+        if self.sticky is not None:
+            self.sticky.reset()
 
     def read(self, world: SeeGlobal) -> Situation:
         """The cycle's situation; ``ValueError`` if our player or the ball is missing."""
@@ -94,9 +100,14 @@ class Adapter:
         dist = math.hypot(me.x - b.x, me.y - b.y)
         has_ball = dist <= self.kickable
         robot = robot_home
-        if robot == ball_home:
+        if robot == ball_home and self.sticky is not None:
+            robot = self.sticky.read(self.field, self.centres, ball_home, x=me.x, y=me.y,
+                                     carrier=has_ball, ball_from=self.track.came_from)
+        elif robot == ball_home:
             robot = read_robot_home(self.field, self.centres, ball_home, x=me.x, y=me.y,
                                     carrier=has_ball, ball_from=self.track.came_from)
+        elif self.sticky is not None:
+            self.sticky.reset()
         occupied = tuple(sorted({h for h in rival_homes if h != robot and h != ball_home}))
         view = View(robot, ball_home, occupied, (me.x, me.y), (b.x, b.y), has_ball)
         return Situation(world.time, me, (b.x, b.y, b.vx, b.vy), rivals, view, robot_home,

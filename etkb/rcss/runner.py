@@ -36,6 +36,7 @@ from ..match.deciders import Choice
 from .act import Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
+from .navigation import MODES, navigate
 from .player import Player
 from .protocol import SeeGlobal
 from .rivals import RivalProcess
@@ -67,6 +68,8 @@ class Scenario:
     """wall-clock bound of one episode (a stalled server or client ends it)"""
     max_plan_cycles: int = 60
     """a kept decision older than this is decided again"""
+    mode: str = "paper"
+    """``paper`` or ``navigation`` (:mod:`etkb.rcss.navigation`; kb and engine only)"""
 
     def __post_init__(self) -> None:
         for name in ("episodes", "cycles", "seed", "max_plan_cycles"):
@@ -77,6 +80,9 @@ class Scenario:
         if self.rivals not in RIVALS:
             raise ValueError(f"rivals must be one of {', '.join(RIVALS)}, "
                              f"actual value: {self.rivals!r}")
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, "
+                             f"actual value: {self.mode!r}")
         if self.decider not in DECIDERS:
             raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, "
                              f"actual value: {self.decider!r}")
@@ -262,7 +268,11 @@ class _Game:
         self.rival_unums = rival_unums
         self.decider = decider
         self.pitch = pitch
-        self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch)
+        # The navigation mode's levers play for the deciders that reason in homes; the
+        # straight baseline is the same in every mode.
+        self.navigation = scenario.mode == "navigation" and scenario.decider != "straight"
+        self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch,
+                               sticky=self.navigation)
         self.act = Act(pitch, self.adapter.centres,
                        avoids_occupied=bool(getattr(decider, "avoids_occupied", True)))
         self.run = run
@@ -365,6 +375,12 @@ class _Game:
                     fallbacks += 1
                     plan = None  # the safe move is re-aimed every cycle until learned
             choice = plan.choice if plan is not None else choice
+            if self.navigation:
+                steered = navigate(choice, s, self.pitch)
+                if steered.kind == "shoot" and choice.kind != "shoot":
+                    plan = Plan(steered, s.time, s.view.robot, s.view.ball, s.view.occupied)
+                    decisions += 1
+                choice = steered
             command, action = self.act.command(choice, s)
             if plan is not None and self.act.shoots(choice, s):
                 plan.kicked = True

@@ -228,3 +228,34 @@ def test_a_loop_of_the_tables_traces_is_broken_with_the_straight_line(tmp_path):
     finally:
         learner.close()
         kb.close()
+
+
+def test_the_navigation_mode_shoots_on_a_clear_line_within_range_and_evades_a_rival():
+    from etkb.rcss.navigation import SHOT_RANGE, navigate
+
+    dribble = Choice("dribble", robot_to=6, ball_to=2, rule="r")
+    s = _situation(me=(39.5, 5.0), ball=(40.0, 5.0))
+    assert s.view.has_ball and navigate(dribble, s, RCSS).kind == "shoot"
+    blocked = _situation(me=(39.5, 5.0), ball=(40.0, 5.0), rivals=[(46.0, 2.6)])
+    assert navigate(dribble, blocked, RCSS).kind == "dribble"
+    far = _situation(me=(52.5 - SHOT_RANGE - 3.5, 0.0), ball=(52.5 - SHOT_RANGE - 3.0, 0.0))
+    assert navigate(dribble, far, RCSS) is dribble
+    # a rival ahead of the ball: the dribble keeps its home and turns around it
+    ahead = _situation(me=(20.0, -8.5), ball=(20.5, -8.5), rivals=[(24.0, -8.5)])
+    c = navigate(Choice("dribble", robot_to=10, ball_to=6, rule="r"), ahead, RCSS)
+    assert c.kind == "dribble" and c.ball_to == 6 and c.point is not None
+    off = _situation(me=(20.0, 0.0), ball=(40.0, 5.0))
+    assert navigate(dribble, off, RCSS) is dribble  # off the ball: as decided
+
+
+def test_the_navigation_modes_sticky_reading_in_the_adapter():
+    a = Adapter("A", 1, sticky=True)
+    first = a.read(world('(see_global 7 ((b) 19.7 -5.2 0 0) ((p "A" 1) 19.0 -5.2 0 0 0 0))'))
+    then = a.read(world('(see_global 8 ((b) 20.2 -4.8 0 0) ((p "A" 1) 19.5 -4.8 0 0 0 0))'))
+    assert first.view.ball == then.view.ball == 10
+    assert first.view.robot == then.view.robot == 14
+    fresh = Adapter("A", 1).read(
+        world('(see_global 8 ((b) 20.2 -4.8 0 0) ((p "A" 1) 19.5 -4.8 0 0 0 0))'))
+    assert fresh.view.robot == 11
+    with pytest.raises(ValueError, match="mode must be one of"):
+        Scenario(mode="fast")

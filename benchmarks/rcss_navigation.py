@@ -1,0 +1,85 @@
+"""The simulator cells of docs/navigation.md: the kb decider's navigation mode against straight.
+
+    python benchmarks/rcss_navigation.py --episodes 100 --runs 3 --out out/rcss-navigation
+
+plays ``etkb rcss play --start-server`` (each run inside its own private network
+namespace, noise off, synch mode) for the rivals ``static`` (3 standing) and
+``chasers`` (2), with the straight baseline, the kb decider in the ``navigation``
+mode and, once per cell, the kb decider in the ``paper`` mode. The server has no seed
+(its random numbers come from the clock), so each cell is played ``--runs`` times
+with the same seeded starts and the spread of the runs is printed with the pooled
+goals per episode and its Wilson 95% interval.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from etkb.rcss.runner import wilson  # noqa: E402
+from etkb.rcss.server import find_server, private_network  # noqa: E402
+
+CELLS = ("static", "chasers")
+PLAYERS = (("straight", "paper"), ("kb", "navigation"), ("kb", "paper"))
+
+
+def play(out: Path, rivals: str, decider: str, mode: str, episodes: int, seed: int) -> dict:
+    argv = [sys.executable, "-m", "etkb", "rcss", "play", "--start-server", "--json",
+            "--quiet", "--no-replay", "--episodes", str(episodes), "--rivals", rivals,
+            "--decider", decider, "--mode", mode, "--seed", str(seed), "--out", str(out),
+            "--server", str(find_server())]
+    proc = subprocess.run(private_network(argv), capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, timeout=7200)
+    if proc.returncode != 0:
+        raise SystemExit(f"{rivals}/{decider}/{mode} failed: {proc.stderr[-1500:]}")
+    return json.loads(proc.stdout)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--episodes", type=int, default=100, help="episodes per run")
+    ap.add_argument("--runs", type=int, default=3, help="runs of each cell (the spread)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the episodes' starts")
+    ap.add_argument("--paper-runs", type=int, default=1,
+                    help="runs of the kb decider in the paper mode, for reference")
+    ap.add_argument("--out", type=Path, default=Path("out/rcss-navigation"))
+    a = ap.parse_args()
+    t0 = time.monotonic()
+    print(f"{os.cpu_count()} cores; {a.episodes} episodes per run, seed {a.seed}, noise off, "
+          f"synch mode", flush=True)
+    print("| rivals | decider (mode) | runs | goals per run | goals/episode pooled (95% CI) "
+          "| tackles | timeouts | out/back |", flush=True)
+    print("| --- | --- | ---: | --- | --- | ---: | ---: | ---: |", flush=True)
+    results: dict[str, list[dict]] = {}
+    for rivals in CELLS:
+        for decider, mode in PLAYERS:
+            runs = a.paper_runs if (decider, mode) == ("kb", "paper") else a.runs
+            got = []
+            for k in range(runs):
+                where = a.out / f"{rivals}-{decider}-{mode}-{k + 1}"
+                got.append(play(where, rivals, decider, mode, a.episodes, a.seed))
+            results[f"{rivals}/{decider}/{mode}"] = got
+            if not got:
+                continue
+            goals = sum(s["goals"] for s in got)
+            n = sum(s["episodes"] for s in got)
+            lo, hi = wilson(goals, n)
+            end = {k: sum(s["endings"][k] for s in got) for k in got[0]["endings"]}
+            print(f"| {rivals} | {decider} ({mode}) | {runs} | "
+                  f"{', '.join(str(s['goals']) for s in got)} of {a.episodes} | "
+                  f"{goals / n:.3f} ({lo:.3f}-{hi:.3f}) | {end['tackle']} | {end['timeout']} | "
+                  f"{end['out'] + end['back']} |", flush=True)
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "summary.json").write_text(json.dumps(results, indent=1) + "\n")
+    print(f"\nwall time {time.monotonic() - t0:.0f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,79 @@
+"""The navigation mode in the simulator: a sticky reading, a shot from range, an evasive carry.
+
+The own match's levers (:mod:`etkb.match.navigation`) carried over to rcssserver,
+each cycle, on top of the kept plan (:class:`etkb.rcss.adapter.Plan`, which the
+client has in every mode):
+
+- **reading**: the adapter keeps the reading of the robot on the ball's home
+  (:class:`etkb.control.StickyReading`);
+- **shoot**: on the ball, the robot shoots when the ball is within
+  :data:`SHOT_RANGE` of the goal centre and no other player stands within
+  :data:`CLEARANCE` of the line from the ball to it. The success model is a range,
+  not a simulation: with noise off a kick at 2.7 m/cycle (``ball_accel_max``)
+  slows by ``ball_decay`` 0.94 a cycle and rolls 45 m, so from 25 m it reaches the
+  line at about 1.2 m/cycle even from a weak kick, and the rivals of
+  ``etkb rcss play`` keep no goal;
+- **evade**: a dribble with a rival within :data:`EVADE_RADIUS` of the ball is
+  carried around it (:func:`etkb.control.evasive_point`), each rival assumed to run
+  at the ball at the speed it has now (a standing rival is an obstacle to pass
+  :data:`EVADE_SAFE` from; a chaser is one to outrun).
+
+The straight baseline plays the same in every mode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from ..control import evasive_point, line_clear
+from ..mapping.geometry import HalfField
+from ..match.deciders import Choice
+from .act import DRIBBLE_SPEED
+from .adapter import Situation
+
+__all__ = ["SHOT_RANGE", "CLEARANCE", "EVADE_RADIUS", "EVADE_SAFE", "EVADE_HORIZON",
+           "navigate", "MODES"]
+
+MODES = ("paper", "navigation")
+"""``paper``: the decisions carried out as the paper's homes say; ``navigation``: with
+the levers above."""
+
+SHOT_RANGE = 25.0
+"""metres from the goal centre within which the robot on the ball shoots on a clear line"""
+CLEARANCE = 2.0
+"""no other player within this distance of the shot's line, metres (kickable 1.085 m
+plus a metre for a rival that steps in)"""
+EVADE_RADIUS = 8.0
+"""a dribble evades the rivals this close to the ball, metres"""
+EVADE_SAFE = 2.5
+"""... keeping them this far from the ball, metres"""
+EVADE_HORIZON = 10
+"""... over this many cycles ahead"""
+
+
+def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
+    """The choice to carry out this cycle: a shot, ``choice`` around a rival, or ``choice``."""
+    v = s.view
+    if not v.has_ball or choice.kind == "shoot":
+        return choice
+    bx, by = s.ball[0], s.ball[1]
+    goal = pitch.goal_centre
+    others = [(r.x, r.y) for r in s.rivals]
+    if math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE \
+            and line_clear((bx, by), goal, others, CLEARANCE):
+        return Choice("shoot", rule="navigation: shoot",
+                      note=f"the line to the goal is clear within {SHOT_RANGE:g} m: shoot")
+    if choice.kind != "dribble":
+        return choice
+    near = [r for r in s.rivals if math.hypot(r.x - bx, r.y - by) <= EVADE_RADIUS]
+    if not near:
+        return choice
+    target = choice.point if choice.point is not None else (
+        pitch.centre(choice.ball_to) if choice.ball_to is not None else goal)
+    speed = max(math.hypot(r.vx, r.vy) for r in near)
+    point = evasive_point((bx, by), target, [(r.x, r.y) for r in near], speed=DRIBBLE_SPEED,
+                          rival_speed=speed, safe=EVADE_SAFE, horizon=EVADE_HORIZON,
+                          length=pitch.length, half_width=pitch.width / 2)
+    return replace(choice, point=point,
+                   note=f"carries the ball around a rival toward home {choice.ball_to}")

@@ -1,0 +1,277 @@
+"""The navigation mode's levers: each mechanism on a named situation, and the paper mode kept."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from etkb.control import (
+    StickyReading,
+    contested,
+    evasive_point,
+    geometric_blocked,
+    line_clear,
+    read_robot_home,
+)
+from etkb.mapping.geometry import RCSS
+from etkb.match.deciders import Choice, View
+from etkb.match.navigation import (
+    LEVERS,
+    MODES,
+    Navigation,
+    NavigationDecider,
+    ShotModel,
+    navigation_mode,
+)
+from etkb.match.physics import Physics
+from etkb.match.play import SCENARIOS, play_match
+from etkb.match.sim import MatchConfig
+
+CENTRES = [RCSS.centre(h) for h in RCSS.grid.homes]
+
+
+class _Fixed:
+    """An inner decider that answers the same choice and counts its calls."""
+
+    name = "kb"
+    avoids_occupied = True
+
+    def __init__(self, choice: Choice) -> None:
+        self.choice = choice
+        self.calls = 0
+
+    def choose(self, view: View) -> Choice:
+        self.calls += 1
+        return self.choice
+
+
+def _view(robot: int, ball: int, *, me=(20.0, -5.0), at=(21.0, -5.0), has_ball=True,
+          occupied=(), obstacles=(), keeper=(51.5, -6.51)) -> View:
+    rivals = tuple(obstacles)
+    return View(robot, ball, tuple(occupied), me, at, has_ball, rivals, rivals, keeper)
+
+
+def _decider(levers, choice, **kw) -> tuple[NavigationDecider, _Fixed]:
+    inner = _Fixed(choice)
+    nav = Navigation(frozenset(levers), **kw)
+    return NavigationDecider(inner, RCSS, nav, ShotModel(RCSS, Physics(), samples=200)), inner
+
+
+# -- the continuous world carries out what was chosen: the sticky reading ------------
+
+
+def test_the_reading_of_a_carrier_in_the_balls_home_no_longer_flips_seed_174():
+    # Seed 174 of docs/match.md: the carrier in home 10 with no previous ball home is
+    # read in 14, one step east in 11, and each reading's rule sends the ball back.
+    first = read_robot_home(RCSS.grid, CENTRES, 10, x=19.0, y=-5.2, carrier=True,
+                            ball_from=None)
+    later = read_robot_home(RCSS.grid, CENTRES, 10, x=19.5, y=-4.8, carrier=True,
+                            ball_from=None)
+    assert (first, later) == (14, 11)
+    s = StickyReading()
+    assert s.read(RCSS.grid, CENTRES, 10, x=19.0, y=-5.2, carrier=True, ball_from=None) == 14
+    assert s.read(RCSS.grid, CENTRES, 10, x=19.5, y=-4.8, carrier=True, ball_from=None) == 14
+    # A new ball home or a change of possession reads afresh.
+    assert s.read(RCSS.grid, CENTRES, 10, x=19.5, y=-4.8, carrier=False, ball_from=None) == 11
+    s.reset()
+    assert s.read(RCSS.grid, CENTRES, 10, x=19.5, y=-4.8, carrier=True, ball_from=None) == 11
+
+
+def test_the_sticky_reading_is_the_reading_lever_of_the_match():
+    config = MatchConfig(ticks=200, rivals=SCENARIOS["zones"],
+                         navigation=Navigation(frozenset({"reading"})))
+    a = play_match(174, decider="kb", config=config, record=False).result
+    b = play_match(174, decider="kb", config=MatchConfig(ticks=200, rivals=SCENARIOS["zones"]),
+                   record=False).result
+    # Played alone, seed 174's attack timed out creeping between two readings; with the
+    # reading kept it ends.
+    assert b.endings["timeout"] >= 1
+    assert a.endings["timeout"] < b.endings["timeout"]
+
+
+# -- geometric occupancy ----------------------------------------------------------------
+
+
+def test_a_rival_near_a_homes_centre_or_the_line_to_it_blocks_it():
+    start = (19.6875, -8.5)  # the centre of home 10
+    # A rival in home 7, a metre from the centre of 6: by cells 6 is free, by position not.
+    near_six = (CENTRES[5][0], CENTRES[5][1] + 1.0)
+    assert RCSS.home_of(*near_six) == 6
+    beside = (CENTRES[5][0], 0.5)  # in 7, 0.5 m across the border with 6
+    assert RCSS.home_of(*beside) == 7
+    got = geometric_blocked(CENTRES, [6, 9, 11, 14], start, [beside], centre_radius=9.0,
+                            path_radius=2.0)
+    assert got == {6}
+    # On the line from 10 to 11 (x = 19.7), halfway, well away from either centre.
+    got = geometric_blocked(CENTRES, [6, 9, 11, 14], start, [(19.7, 0.0)], centre_radius=4.0,
+                            path_radius=2.0)
+    assert got == {11}
+    # A rival right next to the start blocks nothing: that is the contested ball.
+    assert geometric_blocked(CENTRES, [6, 9, 11, 14], start, [(20.5, -8.0)],
+                             centre_radius=4.0, path_radius=2.0) == frozenset()
+
+
+def test_the_geometry_lever_hands_the_engine_the_homes_blocked_by_position():
+    choice = Choice("dribble", robot_to=10, ball_to=6, rule="r")
+    d, inner = _decider({"geometry"}, choice, centre_radius=4.0, path_radius=2.0)
+    seen: list[View] = []
+    inner.choose = lambda v: (seen.append(v), choice)[1]  # type: ignore[method-assign]
+    v = _view(14, 10, me=(6.0, -8.5), at=(19.0, -8.5), obstacles=[(19.7, 0.0)])
+    d.choose(v)
+    assert 11 in seen[0].occupied and 11 not in v.occupied
+
+
+# -- the contested ball -----------------------------------------------------------------
+
+
+def test_a_rival_beside_the_ball_makes_it_contested_and_a_lower_chance_worth_a_shot():
+    assert contested((30.0, 0.0), [(31.0, 1.0)], 3.0)
+    assert not contested((30.0, 0.0), [(35.0, 0.0)], 3.0)
+    dribble = Choice("dribble", robot_to=6, ball_to=2, rule="r")
+    model = ShotModel(RCSS, Physics(), samples=200)
+    # A place whose chance lies between the two thresholds.
+    place = next((x, y) for x in range(26, 40) for y in range(-16, 17, 2)
+                 if 0.35 <= model.chance(x, y) < 0.65)
+    common = dict(shot_chance=0.65, contest_chance=0.35, contest_radius=3.0)
+    away = [(place[0] - 2.0, place[1] + 2.0)]  # beside the ball, not on the shot's line
+    d, _ = _decider({"shoot", "contested"}, dribble, **common)
+    assert d.choose(_view(10, 6, at=place, obstacles=away)).kind == "shoot"
+    d, _ = _decider({"shoot"}, dribble, **common)
+    assert d.choose(_view(10, 6, at=place, obstacles=away)).kind == "dribble"
+
+
+# -- shooting -------------------------------------------------------------------------------
+
+
+def test_the_shot_model_is_the_matchs_physics_close_and_open_beats_far_and_straight_on():
+    m = ShotModel(RCSS, Physics(), samples=300)
+    assert m.chance(42.0, 8.0) > 0.5          # 12 m out, off the keeper's line
+    assert m.chance(22.0, 8.0) < 0.2          # 30 m out: the shot rolls out of pace
+    assert m.chance(0.0, 0.0) == 0.0          # beyond a shot's roll
+    assert m.chance(42.0, 8.0) == m.chance(42.3, 7.8)  # one 2 m cell, one estimate
+
+
+def test_the_carrier_shoots_on_a_clear_line_within_range_and_not_through_a_rival():
+    dribble = Choice("dribble", robot_to=6, ball_to=2, rule="r")
+    d, inner = _decider({"shoot"}, dribble)
+    shot = d.choose(_view(6, 3, at=(42.0, 8.0)))
+    assert shot.kind == "shoot" and shot.rule == "navigation: shoot" and inner.calls == 0
+    # The aim is inside the far post from the keeper (y = -6.01 with the keeper at +6.51):
+    aim = (52.5, -6.01)
+    assert line_clear((42.0, 8.0), aim, [(47.0, 1.0)], 1.5) is False
+    d, inner = _decider({"shoot"}, dribble)
+    v = _view(6, 3, at=(42.0, 8.0), obstacles=[(47.0, 1.0)], keeper=(51.5, 6.51))
+    assert d.choose(v).kind == "dribble" and inner.calls == 1
+    # Far out there is no shot, clear or not.
+    d, _ = _decider({"shoot"}, dribble)
+    assert d.choose(_view(10, 6, at=(20.0, 0.0))).kind == "dribble"
+    # Off the ball there is none either.
+    assert d.choose(_view(6, 3, at=(42.0, 8.0), has_ball=False)).kind == "dribble"
+
+
+# -- commitment ----------------------------------------------------------------------------
+
+
+def test_a_dribble_is_kept_until_the_ball_is_in_its_home_or_the_home_fills():
+    # Match 42 of docs/match.md: robot 8 ball 7 dribbles to 12 across the corner of 8;
+    # the ball clipping 8 reads robot 7 ball 8, whose rule sends the ball back.
+    to12 = Choice("dribble", robot_to=7, ball_to=12, rule="r", kb="hit")
+    d, inner = _decider({"commit"}, to12)
+    assert d.choose(_view(8, 7, me=(27.2, 16.0), at=(26.8, 16.5))) is to12
+    kept = d.choose(_view(7, 8, me=(26.6, 16.9), at=(26.3, 17.1)))
+    assert (kept.kind, kept.ball_to, kept.kb) == ("dribble", 12, "") and inner.calls == 1
+    # carried out: the ball is in 12, the next tick asks again
+    d.choose(_view(8, 12, me=(26.0, 17.5), at=(25.9, 18.0)))
+    assert inner.calls == 2
+    # no longer valid: its target home fills
+    d, inner = _decider({"commit"}, to12)
+    d.choose(_view(8, 7))
+    d.choose(_view(8, 7, occupied=(12,)))
+    assert inner.calls == 2
+    # or possession changes
+    d, inner = _decider({"commit"}, to12)
+    d.choose(_view(8, 7))
+    d.choose(_view(8, 7, has_ball=False))
+    assert inner.calls == 2
+
+
+def test_a_kept_decision_is_taken_again_after_commit_ticks():
+    walk = Choice("move", robot_to=6, rule="r")
+    d, inner = _decider({"commit"}, walk, commit_ticks=3)
+    for _ in range(7):
+        d.choose(_view(11, 1, me=(20.0, 5.0), at=(45.0, -25.0), has_ball=False))
+    assert inner.calls == 3  # asked at ticks 1, 4 and 7
+
+
+# -- the evasive carry ----------------------------------------------------------------------
+
+
+def test_the_evasive_carry_keeps_a_chaser_out_of_reach_where_the_straight_carry_does_not():
+    ball, goal, chaser = (20.0, 0.0), (52.5, 0.0), (27.0, 0.5)
+    point = evasive_point(ball, goal, [chaser], speed=0.75, rival_speed=0.6, safe=2.0,
+                          horizon=10, length=52.5, half_width=34.0)
+
+    def closest(target):
+        a = math.atan2(target[1] - ball[1], target[0] - ball[0])
+        bx, by = ball
+        rx, ry = chaser
+        best = math.inf
+        for _ in range(10):
+            d = math.hypot(bx - rx, by - ry)
+            rx, ry = rx + 0.6 * (bx - rx) / d, ry + 0.6 * (by - ry) / d
+            bx, by = bx + 0.75 * math.cos(a), by + 0.75 * math.sin(a)
+            best = min(best, math.hypot(bx - rx, by - ry))
+        return best
+
+    assert closest(goal) < 1.2 < 2.0 <= closest(point)
+
+
+def test_the_evade_lever_turns_a_dribble_and_keeps_its_target_home():
+    to2 = Choice("dribble", robot_to=10, ball_to=6, rule="r")
+    d, _ = _decider({"evade"}, to2)
+    c = d.choose(_view(10, 6, at=(30.0, -8.0), obstacles=[(34.0, -8.0)]))
+    assert c.kind == "dribble" and c.ball_to == 6 and c.point is not None
+    assert d.choose(_view(10, 6, at=(30.0, -8.0))).point is None  # no rival near
+
+
+# -- modes ------------------------------------------------------------------------------------
+
+
+def test_the_named_modes_and_bad_levers():
+    assert MODES["paper"] == frozenset() and MODES["navigation"] <= set(LEVERS)
+    assert navigation_mode("paper") == Navigation()
+    assert navigation_mode("paper", ("shoot",)).levers == {"shoot"}
+    assert navigation_mode("navigation").mode == "navigation"
+    with pytest.raises(ValueError, match="levers must be among"):
+        Navigation(frozenset({"teleport"}))
+    with pytest.raises(ValueError, match="mode must be one of"):
+        navigation_mode("fast")
+    with pytest.raises(ValueError, match="shot_chance must be a probability"):
+        Navigation(shot_chance=1.5)
+    with pytest.raises(ValueError, match="commit_ticks must be a whole number"):
+        Navigation(commit_ticks=0)
+    with pytest.raises(ValueError, match="navigation must be a Navigation"):
+        MatchConfig(navigation="navigation")  # type: ignore[arg-type]
+
+
+def test_the_paper_mode_plays_the_match_of_docs_match_md_number_for_number():
+    config = MatchConfig(ticks=300, rivals=SCENARIOS["zones"])
+    run = play_match(0, decider="kb", config=config)
+    r = run.result
+    assert (r.goals, r.attacks, r.hits, r.misses, run.kb_rules_before, run.kb_rules_after) \
+        == (2, 5, 299, 1, 211, 212)
+    assert "navigation" not in run.log["header"]["config"]
+
+
+def test_the_navigation_mode_beats_the_straight_line_against_the_press_on_named_seeds():
+    nav = MatchConfig(ticks=200, rivals=SCENARIOS["press"], navigation=navigation_mode(
+        "navigation"))
+    goals = attacks = s_goals = s_attacks = 0
+    for seed in range(20):
+        k = play_match(seed, decider="kb", config=nav, record=False).result
+        s = play_match(seed, decider="straight", config=nav, record=False).result
+        goals, attacks = goals + k.goals, attacks + k.attacks
+        s_goals, s_attacks = s_goals + s.goals, s_attacks + s.attacks
+        assert k.collisions == 0
+    assert goals / attacks > 1.1 * s_goals / s_attacks
