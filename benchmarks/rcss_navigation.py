@@ -50,6 +50,11 @@ def main() -> None:
     ap.add_argument("--paper-runs", type=int, default=1,
                     help="runs of the kb decider in the paper mode, for reference")
     ap.add_argument("--out", type=Path, default=Path("out/rcss-navigation"))
+    ap.add_argument("--rivals", action="append", choices=CELLS, default=None,
+                    help="the cells to play (repeatable; default: both)")
+    ap.add_argument("--player", action="append", default=None,
+                    choices=[f"{d}-{m}" for d, m in PLAYERS],
+                    help="the deciders to play (repeatable; default: all three)")
     a = ap.parse_args()
     t0 = time.monotonic()
     print(f"{os.cpu_count()} cores; {a.episodes} episodes per run, seed {a.seed}, noise off, "
@@ -58,8 +63,10 @@ def main() -> None:
           "| tackles | timeouts | out/back |", flush=True)
     print("| --- | --- | ---: | --- | --- | ---: | ---: | ---: |", flush=True)
     results: dict[str, list[dict]] = {}
-    for rivals in CELLS:
+    for rivals in a.rivals or CELLS:
         for decider, mode in PLAYERS:
+            if a.player and f"{decider}-{mode}" not in a.player:
+                continue
             runs = a.paper_runs if (decider, mode) == ("kb", "paper") else a.runs
             got = []
             for k in range(runs):

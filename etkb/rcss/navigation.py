@@ -13,6 +13,9 @@ client has in every mode):
   slows by ``ball_decay`` 0.94 a cycle and rolls 45 m, so from 25 m it reaches the
   line at about 1.2 m/cycle even from a weak kick, and the rivals of
   ``etkb rcss play`` keep no goal;
+- **contested**: off the ball, with a rival within :data:`CONTEST_RADIUS` of it, the
+  ball is contested, and a walk toward a home beside the ball becomes a run straight
+  at the ball (around occupied homes): the race for it is lost walking home by home;
 - **evade**: a dribble with a rival within :data:`EVADE_RADIUS` of the ball is
   carried around it (:func:`etkb.control.evasive_point`), each rival assumed to run
   at the ball at the speed it has now (a standing rival is an obstacle to pass
@@ -32,8 +35,8 @@ from ..match.deciders import Choice
 from .act import DRIBBLE_SPEED
 from .adapter import Situation
 
-__all__ = ["SHOT_RANGE", "CLEARANCE", "EVADE_RADIUS", "EVADE_SAFE", "EVADE_HORIZON",
-           "navigate", "MODES"]
+__all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "EVADE_RADIUS", "EVADE_SAFE",
+           "EVADE_HORIZON", "navigate", "MODES"]
 
 MODES = ("paper", "navigation")
 """``paper``: the decisions carried out as the paper's homes say; ``navigation``: with
@@ -44,6 +47,8 @@ SHOT_RANGE = 25.0
 CLEARANCE = 2.0
 """no other player within this distance of the shot's line, metres (kickable 1.085 m
 plus a metre for a rival that steps in)"""
+CONTEST_RADIUS = 10.0
+"""a rival this close to a ball no one of ours has makes it a race, metres"""
 EVADE_RADIUS = 8.0
 """a dribble evades the rivals this close to the ball, metres"""
 EVADE_SAFE = 2.5
@@ -55,9 +60,15 @@ EVADE_HORIZON = 10
 def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
     """The choice to carry out this cycle: a shot, ``choice`` around a rival, or ``choice``."""
     v = s.view
-    if not v.has_ball or choice.kind == "shoot":
-        return choice
     bx, by = s.ball[0], s.ball[1]
+    if not v.has_ball:
+        if choice.kind == "move" and any(math.hypot(r.x - bx, r.y - by) <= CONTEST_RADIUS
+                                         for r in s.rivals):
+            return Choice("chase", point=(bx, by), rule="navigation: contested ball",
+                          note="a rival is near the ball: run straight at it")
+        return choice
+    if choice.kind == "shoot":
+        return choice
     goal = pitch.goal_centre
     others = [(r.x, r.y) for r in s.rivals]
     if math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE \

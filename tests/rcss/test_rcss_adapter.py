@@ -259,3 +259,14 @@ def test_the_navigation_modes_sticky_reading_in_the_adapter():
     assert fresh.view.robot == 11
     with pytest.raises(ValueError, match="mode must be one of"):
         Scenario(mode="fast")
+
+
+def test_the_navigation_mode_races_for_a_contested_ball_instead_of_walking_home_by_home():
+    from etkb.rcss.navigation import CONTEST_RADIUS, navigate
+
+    walk = Choice("move", robot_to=11, rule="r")
+    race = _situation(me=(10.0, 0.0), ball=(30.0, 5.0), rivals=[(30.0 + CONTEST_RADIUS - 1, 5.0)])
+    c = navigate(walk, race, RCSS)
+    assert c.kind == "chase" and c.rule == "navigation: contested ball"
+    calm = _situation(me=(10.0, 0.0), ball=(30.0, 5.0), rivals=[(30.0 + CONTEST_RADIUS + 5, 5.0)])
+    assert navigate(walk, calm, RCSS) is walk
