@@ -63,11 +63,17 @@ def main(argv: list[str] | None = None) -> int:
                     help="worker processes")
     ap.add_argument("--final-only", action="store_true",
                     help="play the final table only (no ablations)")
+    ap.add_argument("--straight-with-levers", action="store_true",
+                    help="only play the straight runner carried out with the navigation "
+                         "mode's levers (what the knowledge base adds to them)")
     ap.add_argument("--out", type=Path, default=None, help="write navigation.md/.json here")
     args = ap.parse_args(argv)
     if args.matches < 2:
         ap.error("--matches must be at least 2 (an interval needs two matches)")
     t0 = time.perf_counter()
+    if args.straight_with_levers:
+        print(_straight_with_levers(args.matches, args.seed))
+        return 0
     final: dict[str, Comparison] = {}
     for line_up in LINE_UPS:
         final[line_up] = _play(args.matches, args.seed, line_up, MODES["navigation"],
@@ -137,6 +143,39 @@ def _markdown(args: argparse.Namespace, final: dict[str, Comparison],
             levers = ", ".join(sorted(_levers_of(row))) or "none"
             lines.append(f"| {name} ({levers}) | " + " | ".join(cells)
                          + f" | {coll} | {size} | {tick} |")
+    return "\n".join(lines)
+
+
+def _straight_with_levers(matches: int, seed: int) -> str:
+    """The straight runner's choices carried out with the navigation levers, per line-up."""
+    from etkb.match import play as P
+    from etkb.match.compare import summarise
+    from etkb.match.navigation import NavigationDecider
+
+    plain = P.build_deciders
+
+    def build(kind: str, **kw: object) -> list[object]:
+        deciders = plain(kind, **kw)  # type: ignore[arg-type]
+        config = kw["config"]
+        shots = P._shot_model(config.pitch, config.physics)  # type: ignore[attr-defined]
+        return [NavigationDecider(d, config.pitch, config.navigation, shots,  # type: ignore[attr-defined]
+                                  config.physics) for d in deciders]  # type: ignore[attr-defined]
+
+    P.build_deciders = build  # type: ignore[assignment]
+    lines = [f"`python benchmarks/navigation_table.py --matches {matches} --seed {seed} "
+             f"--straight-with-levers`", "",
+             "| line-up | straight with the levers, goals/attack [95%] | goals/match "
+             "| collisions/match |", "|" + " --- |" * 4]
+    for lu in LINE_UPS:
+        config = MatchConfig(ticks=200, rivals=SCENARIOS[lu], navigation=Navigation(MODES[
+            "navigation"]))
+        results = [P.play_match(seed + k, decider="straight", config=config,
+                                record=False).result for k in range(matches)]
+        r = summarise("straight", results)
+        lo, hi = r.goal_rate_interval
+        lines.append(f"| {lu} | {r.goal_rate:.3f} [{lo:.3f}, {hi:.3f}] | "
+                     f"{r.goals_per_match:.2f} | {r.collisions_per_match:.2f} |")
+    P.build_deciders = plain
     return "\n".join(lines)
 
 
