@@ -9,9 +9,10 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from . import cli
-from .options import errors, json_option, print_json
+from .options import errors, field_option, json_option, print_json
 
 if TYPE_CHECKING:
+    from ..field import Field
     from ..match.sim import MatchConfig
 
 __all__ = ["match", "match_compare"]
@@ -28,16 +29,17 @@ LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade")
 """The modes and levers of :mod:`etkb.match.navigation`."""
 
 
-def _config(ticks: int, scenario: str, teammates: int, mode: str = "paper",
+def _config(ticks: int, scenario: str, teammates: int, field: Field, mode: str = "paper",
             levers: tuple[str, ...] = ()) -> MatchConfig:
     from ..match.navigation import navigation_mode
     from ..match.play import SCENARIOS as LINE_UPS
+    from ..match.play import match_pitch
     from ..match.sim import MatchConfig
 
     try:
         nav = navigation_mode(mode, levers or None)
         return MatchConfig(ticks=ticks, rivals=LINE_UPS[scenario], teammates=teammates,
-                           navigation=nav)
+                           pitch=match_pitch(field), navigation=nav)
     except ValueError as err:
         raise click.ClickException(str(err)) from None
 
@@ -52,6 +54,30 @@ def mode_options(f: Any) -> Any:
                              "decisions; navigation: with the levers kept in "
                              "docs/navigation.md (kb and engine deciders; the baselines "
                              "play the same in both).")(f)
+
+
+def _field_words(config: MatchConfig) -> str:
+    """``, field 10x7 (goal homes 5 6, goal mouth 13.6 m)``; nothing on the paper's field."""
+    from ..field import DEFAULT_FIELD
+
+    pitch = config.pitch
+    if pitch.grid == DEFAULT_FIELD:
+        return ""
+    g = pitch.grid
+    return (f", field {g.width}x{g.height} (goal homes {' '.join(map(str, g.goals))}, "
+            f"goal mouth {pitch.goal_width:g} m)")
+
+
+def _field_option_words(field: Field) -> str:
+    """`` --field 10x7`` (and ``--goals``) as the command was given; nothing for the default."""
+    from ..field import DEFAULT_FIELD, Field
+
+    if field == DEFAULT_FIELD:
+        return ""
+    words = f" --field {field.width}x{field.height}"
+    if field.goals != Field(field.width, field.height).goals:
+        words += f" --goals {','.join(map(str, field.goals))}"
+    return words
 
 
 def _bar(length: int, label: str, show: bool) -> Any:
@@ -84,17 +110,21 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @click.option("--mapper", type=click.Choice(MAPPERS), default="grid", show_default=True,
               help="Positions to place homes: the fixed grid, or a clustering method fitted "
                    "on 1,000 synthetic field positions (mkfc is the paper's).")
+@field_option()
 @mode_options
 @json_option
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
-          teammates: int, rules: str | None, kb_path: Path | None, mapper: str,
+          teammates: int, rules: str | None, kb_path: Path | None, mapper: str, field: Field,
           mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Play a seeded match on the half field and write its replay page and log.
 
     Our robots map their positions to place homes every tick and decide with the
     knowledge base (learning a rule on a miss); the rivals follow the behaviours of
-    the chosen line-up. Open OUT/replay.html in a browser to watch it.
+    the chosen line-up. Open OUT/replay.html in a browser to watch it. On a field
+    other than the paper's 4x4 (--field) the rules default to those learned for it
+    (etkb learn rules --field); a rule file or knowledge base of another field is
+    refused.
     """
     if ctx.invoked_subcommand is not None:
         return
@@ -104,7 +134,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     from ..match.play import make_mapper, play_match, write_match
     from ..match.sim import ENDINGS
 
-    config = _config(ticks, scenario, teammates, mode, levers)
+    config = _config(ticks, scenario, teammates, field, mode, levers)
     with errors(), OutputFolder(out):
         if decider == "kb" and kb_path is None:
             kb_path = out / "kb.sqlite"
@@ -128,12 +158,13 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     summary = run.summary()
     if as_json:
         print_json({"summary": summary, "scenario": scenario,
+                    "field": f"{field.width}x{field.height}", "goals": list(field.goals),
                     "files": {k: str(p) for k, p in paths.items()}})
         return
     r = run.result
     click.echo(f"seed {seed}, {ticks} ticks, decider {decider}, rivals {scenario} "
-               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}, "
-               f"mode {config.navigation.mode}"
+               f"({', '.join(config.rivals)}), teammates {teammates}, mapper {mapper}"
+               f"{_field_words(config)}, mode {config.navigation.mode}"
                + (f" ({', '.join(sorted(config.navigation.levers))})"
                   if config.navigation.mode == "custom" else ""))
     click.echo(f"goals: {r.goals} in {r.attacks} attacks (goal rate {r.goal_rate:.3f})")
@@ -180,12 +211,13 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "
                    "learns on it (--no-loops: only where no rule applies).")
+@field_option()
 @mode_options
 @json_option
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
                   deciders: tuple[str, ...], teammates: int, rules: str | None,
-                  workers: int | None, out: Path | None, loops: bool, mode: str,
-                  levers: tuple[str, ...], as_json: bool) -> None:
+                  workers: int | None, out: Path | None, loops: bool, field: Field,
+                  mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.
 
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
@@ -199,7 +231,7 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
     with errors():
         with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
             for name in names:
-                config = _config(ticks, name, teammates, mode, levers)
+                config = _config(ticks, name, teammates, field, mode, levers)
                 results.append(compare(matches, seed=seed, config=config,
                                        deciders=kinds, rules=rules, workers=workers,
                                        scenario=name, progress=bar.update, loops=loops))
@@ -209,6 +241,7 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
                + (f" --teammates {teammates}" if teammates else "")
                + (f" --rules {rules}" if rules else "")
                + ("" if loops else " --no-loops")
+               + _field_option_words(field)
                + (f" --mode {mode}" if mode != "paper" and not levers else "")
                + "".join(f" --lever {lv}" for lv in levers))
     md = comparison_markdown(results, command)
