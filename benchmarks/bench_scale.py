@@ -125,6 +125,8 @@ def timed(fn: Callable[[], object], runs: int) -> tuple[float, object]:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="up to 20,000 rules")
+    parser.add_argument("--ticks", action="store_true",
+                        help="only time the tick that learns a rule (default and durable)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                         help="time with the wall clock, or with this process's CPU time "
@@ -137,6 +139,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     global clock
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    if args.ticks:
+        print(f"a tick that learns a rule, 211 paper rules, {os.cpu_count()} cores, "
+              f"load average {os.getloadavg()[0]:.1f} (median of 3 x 20 misses each)")
+        for name, (wall, cpu) in learned_ticks().items():
+            print(f"  {name:8} wall {wall * 1e3:6.2f} ms   CPU {cpu * 1e3:6.2f} ms")
+        return 0
     sizes = (211, 2_000, 20_000) if args.quick else (211, 2_000, 20_000, 200_000)
     old = baseline_engine(args.baseline) if args.baseline else None
     queries = make_queries(100_000, args.seed)
@@ -169,27 +177,28 @@ def main(argv: Sequence[str] | None = None) -> int:
                 assert (a.rule, a.robot_to, a.ball_to) == (o.rule, o.robot_to, o.ball_to)
         first = interleaved(fns, queries)
         samples = interleaved(fns, queries)
+        # Alone: no other engine's chunk in between to take the cache.
+        alone = interleaved({"new": engine.decide}, queries)
         t = clock()
         engine.decide_batch(robots[:10], balls[:10], masks[:10])
         arrays_s = clock() - t
-        batch = []
-        for _ in range(5):
-            t = clock()
-            engine.decide_batch(robots, balls, masks)
-            batch.append((clock() - t) / len(robots))
-        old_batch = None
         if old_engine is not None:
             old_engine.decide_batch(robots[:10], balls[:10], masks[:10])
-            ob = []
-            for _ in range(3):
+        batch: list[float] = []
+        ob: list[float] = []
+        for i in range(5):  # the two engines' runs in turn
+            pair = [(engine, batch), (old_engine, ob)] if old_engine is not None else \
+                [(engine, batch)]
+            for e, out in pair[::1 if i % 2 == 0 else -1]:
                 t = clock()
-                old_engine.decide_batch(robots, balls, masks)
-                ob.append((clock() - t) / len(robots))
-            old_batch = statistics.median(ob)
+                e.decide_batch(robots, balls, masks)
+                out.append((clock() - t) / len(robots))
+        old_batch = statistics.median(ob) if ob else None
         rows.append({
             "rules": n, "per_pair": per_pair, "parse": parse_s, "parse_mib": parse_mib,
             "build": build_s, "decide": statistics.median(samples["new"]),
             "first": statistics.median(first["new"]), "arrays": arrays_s,
+            "alone": statistics.median(alone["new"]),
             "batch": statistics.median(batch), "old_build": old_build,
             "old_decide": statistics.median(samples["old"]) if "old" in samples else None,
             "old_batch": old_batch,
@@ -206,16 +215,18 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"ratios against 211 rules in this run" +
           (f", old = engine of {args.baseline} in this run" if old else ""))
     print("| rules | per (robot, ball) | parse | memory while parsing | build | build (old) "
-          "| `decide`, first pass | `decide` | ×211 | `decide` (old) | arrays "
+          "| `decide`, first pass | `decide` | ×211 | `decide` (old) | `decide` alone | ×211 "
+          "| arrays "
           "| `decide_batch` | ×211 | `decide_batch` (old) |")
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-          "| ---: | ---: |")
+          "| ---: | ---: | ---: | ---: |")
     for r in rows:
         print(f"| {r['rules']:,} | {r['per_pair']:.0f} | {fmt(r['parse'], 's', 1)} "
               f"| {fmt(r['parse_mib'], 'MiB', 1, 0)} | {fmt(r['build'], 's', 1)} "
               f"| {fmt(r['old_build'], 's', 1)} | {fmt(r['first'], 'µs', 1e6)} "
               f"| {fmt(r['decide'], 'µs', 1e6)} "
               f"| {r['decide'] / base['decide']:.2f} | {fmt(r['old_decide'], 'µs', 1e6)} "
+              f"| {fmt(r['alone'], 'µs', 1e6)} | {r['alone'] / base['alone']:.2f} "
               f"| {fmt(r['arrays'], 's', 1)} "
               f"| {fmt(r['batch'], 'ns', 1e9, 0)} | {r['batch'] / base['batch']:.2f} "
               f"| {fmt(r['old_batch'], 'ns', 1e9, 0)} |")
@@ -261,6 +272,46 @@ def field_matches() -> list[tuple[str, float]]:
             kb.close()
         out.append((f"{label} ({len(kb_rules(rules))} rules)", statistics.median(times)))
     return out
+
+
+def learned_ticks(rounds: int = 3, misses: int = 20) -> dict[str, tuple[float, float]]:
+    """Median (wall, CPU) seconds of a tick that learns a rule, by default and ``durable``.
+
+    The learning decider over the paper's 211 rules in a fresh knowledge base, on the
+    conditions Tables 2-17 leave out, each under one occupied candidate home after
+    another (each a new rule: solved, stored, the engine extended, decided); the two
+    settings take turns, ``rounds`` times each, the learner's memory cleared before each.
+    """
+    from etkb.decide.learning import LearningDecider, _learn_exact
+    from etkb.kb.store import KnowledgeBase
+    from etkb.lang.paper import paper_rules_path
+
+    found: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
+    for durable in (False, True) * rounds:
+        _learn_exact.cache_clear()
+        with tempfile.TemporaryDirectory() as tmp:
+            kb = KnowledgeBase(Path(tmp) / "kb.sqlite")
+            kb.import_file(paper_rules_path())
+            decider = LearningDecider(kb, durable=durable)
+            engine = decider.engine
+            todo = []
+            for r in FIELD.homes:
+                for b in FIELD.homes:
+                    if r != b and not engine.covers(r, b):
+                        around = FIELD.neighbours(b) if FIELD.adjacent(r, b) \
+                            else FIELD.neighbours(r)
+                        todo += [(r, b, (c,)) for c in sorted(around - {r, b})]
+            for r, b, occ in todo[:misses]:
+                n = len(kb)
+                wall, cpu = time.perf_counter(), time.process_time()
+                decider.decide(r, b, occ)
+                wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+                if len(kb) == n + 1:
+                    found[durable].append((wall, cpu))
+            kb.close()
+    return {("durable" if d else "default"): (statistics.median(w for w, _ in v),
+                                               statistics.median(c for _, c in v))
+            for d, v in found.items()}
 
 
 def kb_rules(rules: object) -> tuple[object, ...]:

@@ -38,7 +38,8 @@ Which occupied homes become the condition
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any, Literal
@@ -203,6 +204,14 @@ class LearningDecider:
     loop_misses: int = 0
     loops_learned: int = 0
     events: list[LearnEvent] = field(default_factory=list)
+    durable: bool = False
+    """Wait for the disk on every learned rule. By default a rule learned on a
+    knowledge base in WAL mode (every file etkb creates) is committed without waiting
+    for the disk (SQLite's ``synchronous = NORMAL``): it survives the process ending at
+    any moment, and only the operating system failing or the power going can lose the
+    last rules learned, never the file's consistency; the wait is most of the cost of a
+    tick that learns (about 10 ms against 0.3 ms, docs/benchmarks.md). Rollback-journal
+    files always wait."""
     _engine: Engine | None = field(default=None, repr=False)
 
     @property
@@ -291,10 +300,11 @@ class LearningDecider:
             params["miss"] = "loop"
             params["loop"] = [list(s) for s in loop]
         try:
-            rule_id = self.kb.add_rule(
-                rule, algorithm=result.algorithm, params=params,
-                seed=_int_or_none(params.get("seed")),
-                episodes=_int_or_none(params.get("episodes")), q_values=result.tier_values)
+            with _commit_speed(self.kb, self.durable):
+                rule_id = self.kb.add_rule(
+                    rule, algorithm=result.algorithm, params=params,
+                    seed=_int_or_none(params.get("seed")),
+                    episodes=_int_or_none(params.get("episodes")), q_values=result.tier_values)
         except KnowledgeBaseError:
             # Another process sharing the KB stored a rule for this condition first:
             # the KB's rule stands (the engine reread below follows it).
@@ -317,6 +327,25 @@ def _learn_exact(field: Any, robot: int, ball: int, occupied: frozenset[int], *,
     from ..learner.solve import learn_rule  # the one place etkb needs the learner
 
     return learn_rule(field, robot, ball, occupied, rewards=rewards)
+
+
+@contextmanager
+def _commit_speed(kb: KnowledgeBase, durable: bool) -> Iterator[None]:
+    """Commits without waiting for the disk inside (see :attr:`LearningDecider.durable`)."""
+    conn = kb.db.conn
+    if durable or conn.in_transaction:
+        yield
+        return
+    mode = conn.execute("PRAGMA journal_mode").fetchone()[0]
+    level = conn.execute("PRAGMA synchronous").fetchone()[0]
+    if str(mode).lower() != "wal" or level < 2:  # not WAL, or already not waiting
+        yield
+        return
+    conn.execute("PRAGMA synchronous = NORMAL")
+    try:
+        yield
+    finally:
+        conn.execute(f"PRAGMA synchronous = {int(level)}")
 
 
 def _followed(d: Decision, history: AttackHistory | None) -> Decision:

@@ -106,3 +106,22 @@ def test_the_robot_on_the_balls_home_is_no_miss_and_learns_nothing(kb):
     assert d.on_ball and not d.legal
     assert (decider.hits, decider.misses, calls) == (0, 0, [])
     assert decider.decide(1, 12, [1, 12]).legal and calls == []
+
+
+@pytest.mark.parametrize("durable,during", [(False, 1), (True, 2)])
+def test_a_learned_rule_is_committed_without_waiting_for_the_disk_unless_durable(
+        kb, monkeypatch, durable, during):
+    seen = []
+    add_rule = kb.add_rule
+
+    def spy(*args, **kwargs):
+        seen.append(kb.db.execute("PRAGMA synchronous").fetchone()[0])
+        return add_rule(*args, **kwargs)
+
+    monkeypatch.setattr(kb, "add_rule", spy)
+    before = kb.db.execute("PRAGMA synchronous").fetchone()[0]
+    d = LearningDecider(kb, durable=durable).decide(1, 16)
+    assert d.legal and len(kb) == 212 and seen == [during]
+    assert before == 2 and kb.db.execute("PRAGMA synchronous").fetchone()[0] == 2
+    with KnowledgeBase(kb.path) as again:  # committed: another connection reads it
+        assert len(again) == 212
