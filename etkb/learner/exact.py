@@ -57,7 +57,7 @@ from ..field import Field
 from ..lang.counting import canonical_count
 from ..lang.parser import parse_rule_file
 from ..lang.printer import format_rule_file
-from ..lang.syntax import Blank, Comment, Condition, Entry, FieldHeader, Rule, RuleFile, Trace
+from ..lang.syntax import Condition, Rule, RuleFile, Trace
 from ..progress import SILENT, Reporter
 from .backend import map_tasks, session
 from .compress import compress, learned_traces, rule_file
@@ -621,30 +621,21 @@ def _exact_file(f: Field, k: int, rules: tuple[Rule, ...], base_name: str, base_
                 stats: list[dict[str, Any]]) -> RuleFile:
     digest = hashlib.sha256(base_text.encode()).hexdigest()[:16]
     header = [
-        f" Exact obstacle-aware rules on the {f.width}x{f.height} half field, for every "
+        f"Exact obstacle-aware rules on the {f.width}x{f.height} half field, for every "
         f"layout of up to {k} rivals.",
-        f" Base: {base_name} (plain text sha256 {digest}...), read right to left.",
-        " Each rule holds where that reading is not optimal; its condition is a leaf",
-        " of a tree of occupied/free tests, made irredundant, and the most specific",
-        " matching rule decides. Exact values: value iteration with the homes blocked,",
-        " undiscounted; goal 0, step -1, away -100. The comment is the rule's reason.",
-        f" Regenerate: etkb learn exact --field {f.width}x{f.height} --max-rivals {k} "
+        f"Base: {base_name} (plain text sha256 {digest}...), read right to left.",
+        "Each rule holds where that reading is not optimal; its condition is a leaf",
+        "of a tree of occupied/free tests, made irredundant, and the most specific",
+        "matching rule decides. Exact values: value iteration with the homes blocked,",
+        "undiscounted; goal 0, step -1, away -100. The comment is the rule's reason.",
+        f"Regenerate: etkb learn exact --field {f.width}x{f.height} --max-rivals {k} "
         "--base BASE -o FILE",
     ]
     for s in stats:
         n = s["decisions"]
         rivals = f"{s['rivals']} rival" + ("" if s["rivals"] == 1 else "s")
-        header.append(f" {rivals}: {n} decisions, reading optimal "
+        header.append(f"{rivals}: {n} decisions, reading optimal "
                       f"{s['reading_optimal']} ({100 * s['reading_optimal'] / max(n, 1):.2f}%), "
                       f"with these rules {s['exact_optimal']}")
-    header.append(f" {len(rules)} rules")
-    entries: list[Entry] = [Comment(h) for h in header]
-    entries.append(FieldHeader(f.width, f.height, tuple(f.goals)))
-    robot = None
-    for r in rules:
-        if r.condition.robot != robot:
-            robot = r.condition.robot
-            entries.append(Blank())
-            entries.append(Comment(f" the robot in place home {robot}"))
-        entries.append(r)
-    return RuleFile(tuple(entries))
+    header.append(f"{len(rules)} rules")
+    return rule_file(rules, f, tuple(header))
