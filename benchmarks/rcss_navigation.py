@@ -16,30 +16,18 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from rcss_table import play  # noqa: E402  (one run of the server, as the other table plays it)
+
 from etkb.rcss.runner import wilson  # noqa: E402
-from etkb.rcss.server import find_server, private_network  # noqa: E402
 
 CELLS = ("static", "chasers")
 PLAYERS = (("straight", "paper"), ("kb", "navigation"), ("kb", "paper"))
-
-
-def play(out: Path, rivals: str, decider: str, mode: str, episodes: int, seed: int) -> dict:
-    argv = [sys.executable, "-m", "etkb", "rcss", "play", "--start-server", "--json",
-            "--quiet", "--no-replay", "--episodes", str(episodes), "--rivals", rivals,
-            "--decider", decider, "--mode", mode, "--seed", str(seed), "--out", str(out),
-            "--server", str(find_server())]
-    proc = subprocess.run(private_network(argv), capture_output=True, text=True,
-                          stdin=subprocess.DEVNULL, timeout=7200)
-    if proc.returncode != 0:
-        raise SystemExit(f"{rivals}/{decider}/{mode} failed: {proc.stderr[-1500:]}")
-    return json.loads(proc.stdout)
 
 
 def main() -> None:

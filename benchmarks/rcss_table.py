@@ -25,15 +25,19 @@ DECIDERS = ("kb", "engine", "straight")
 
 
 def cell(out: Path, rivals: str, decider: str, episodes: int, seed: int) -> dict:
-    where = out / f"{rivals}-{decider}"
+    return play(out / f"{rivals}-{decider}", rivals, decider, "paper", episodes, seed)
+
+
+def play(where: Path, rivals: str, decider: str, mode: str, episodes: int, seed: int) -> dict:
+    """One ``etkb rcss play --start-server`` run in a private network, its JSON summary."""
     argv = [sys.executable, "-m", "etkb", "rcss", "play", "--start-server", "--json",
             "--quiet", "--no-replay", "--episodes", str(episodes), "--rivals", rivals,
-            "--decider", decider, "--seed", str(seed), "--out", str(where),
+            "--decider", decider, "--mode", mode, "--seed", str(seed), "--out", str(where),
             "--server", str(find_server())]
     proc = subprocess.run(private_network(argv), capture_output=True, text=True,
                           stdin=subprocess.DEVNULL, timeout=7200)
     if proc.returncode != 0:
-        raise SystemExit(f"{rivals}/{decider} failed: {proc.stderr[-1500:]}")
+        raise SystemExit(f"{rivals}/{decider}/{mode} failed: {proc.stderr[-1500:]}")
     return json.loads(proc.stdout)
 
 
