@@ -1,8 +1,10 @@
 """The knowledge base at scale: import and list throughput, and the tick that learns a rule.
 
-* **import**: ``KnowledgeBase.import_file`` of N generated occupancy-conditioned rules
-  (:func:`etkb.engine.synthetic.occupancy_rules`, parsed beforehand) into a fresh
-  file, without the linter and (up to ``--lint-up-to`` rules) with it: rules/s;
+* **import**: what ``etkb kb import FILE`` does, ``KnowledgeBase.import_file`` of a rule
+  file of N generated occupancy-conditioned rules
+  (:func:`etkb.engine.synthetic.occupancy_rules`, printed as etkb prints them) into a
+  fresh knowledge base, the file's parse included, without the linter and (up to
+  ``--lint-up-to`` rules) with it: rules/s;
 * **list**: what ``etkb kb list`` does, every stored rule read back and printed;
 * **peak memory** of each step (the process's peak RSS growth, each step in a forked
   child);
@@ -12,7 +14,12 @@
 
 With ``--baseline REV`` (default ``9a04cea``) the store of that commit is loaded from
 git and timed the same way in the same run (up to ``--baseline-up-to`` rules: its
-import slows with the square of the size).
+import slows with the square of the size), its files parsed as every file was before
+canonical lines were read without the grammar (:mod:`etkb.lang.canonical`): by the
+grammar alone.
+
+``--clock cpu`` times each step with the child's CPU time instead of the wall clock
+(on a machine other work loads).
 
 The stores take turns step by step (so a change of the machine's load falls on
 both), and up to 20,000 rules each figure is the median of ``--rounds`` rounds.
@@ -42,8 +49,8 @@ from etkb.engine.synthetic import occupancy_rules
 from etkb.field import Field
 from etkb.kb.store import KnowledgeBase
 from etkb.lang.paper import paper_rules_path
-from etkb.lang.printer import format_rule
-from etkb.lang.syntax import RuleFile
+from etkb.lang.printer import format_rule, format_rule_file
+from etkb.lang.syntax import FieldHeader, RuleFile
 
 FIELD = Field()
 
@@ -65,11 +72,15 @@ def baseline_store(rev: str) -> ModuleType | None:
     return store
 
 
+clock = time.perf_counter
+"""What the steps are timed with: wall clock, or the child's CPU time (``--clock cpu``)."""
+
+
 def _child(fn: Callable[[], object], conn: Any) -> None:
     before = peak_rss_kib()
-    t = time.perf_counter()
+    t = clock()
     fn()
-    conn.send((time.perf_counter() - t, (peak_rss_kib() - before) / 1024))
+    conn.send((clock() - t, (peak_rss_kib() - before) / 1024))
 
 
 def in_child(fn: Callable[[], object]) -> tuple[float, float]:
@@ -92,9 +103,21 @@ def list_all(kb_class: Any, path: Path) -> None:
             f"{s.id:>5}  {text}    [{where}]"  # noqa: B018 - what list prints
 
 
-def import_all(kb_class: Any, path: Path, rf: RuleFile, lint: bool) -> None:
+def import_all(kb_class: Any, path: Path, rules: Path, lint: bool, *, grammar_only: bool
+               ) -> None:
+    """Import the rule file ``rules`` into a new knowledge base at ``path``;
+    ``grammar_only``: parse it as before :mod:`etkb.lang.canonical` (a forked child's
+    patch)."""
+    if grammar_only:
+        import contextlib
+
+        from etkb.lang import parser
+
+        parser._entries = lambda text, path: tuple(  # type: ignore[assignment]
+            parser._run("start", text, path))
+        parser.paused_gc = contextlib.nullcontext  # type: ignore[assignment]
     with kb_class(path) as kb:
-        kb.import_file(rf, lint=lint)
+        kb.import_file(rules, lint=lint)
 
 
 def learn_tick(runs: int) -> dict[str, float]:
@@ -164,28 +187,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--baseline", default="9a04cea")
     parser.add_argument("--baseline-up-to", type=int, default=20_000)
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="time with the wall clock, or with each child's CPU time")
     args = parser.parse_args(argv)
+    global clock
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     sizes = (2_000, 20_000) if args.quick else (2_000, 20_000, 100_000)
     old = baseline_store(args.baseline) if args.baseline else None
-    print(f"{os.cpu_count()} cores; every step in a forked child, the stores taking turns "
-          f"step by step; medians of {args.rounds} rounds up to 20,000 rules, one round above")
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {args.clock} clock; "
+          f"every step in a forked child, the stores taking turns step by step; medians of "
+          f"{args.rounds} rounds up to 20,000 rules, one round above")
     print("| rules | store | import | rules/s | import + lint | rules/s | list | peak memory "
           "(import / list) |")
     print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for n in sizes:
-        rf = RuleFile(tuple(occupancy_rules(FIELD, n, seed=args.seed)))
+        rf = RuleFile((FieldHeader(FIELD.width, FIELD.height, FIELD.goals),
+                       *occupancy_rules(FIELD, n, seed=args.seed)))
         stores: list[tuple[str, Any]] = [("new", KnowledgeBase)]
         if old is not None and n <= args.baseline_up_to:
             stores.append((f"{args.baseline}", old.KnowledgeBase))
         times: dict[str, dict[str, list[float]]] = {name: {} for name, _ in stores}
         for _ in range(args.rounds if n <= 20_000 else 1):
             with tempfile.TemporaryDirectory() as tmp:
+                rules = Path(tmp) / f"rules-{n}.etr"
+                rules.write_text(format_rule_file(rf), encoding="utf-8")
                 steps: list[tuple[str, Callable[..., None]]] = [
-                    ("import", lambda cls, d, rf=rf: import_all(cls, d / "kb.sqlite", rf,
-                                                                False))]
+                    ("import", lambda cls, d, r=rules: import_all(
+                        cls, d / "kb.sqlite", r, False, grammar_only=cls is not KnowledgeBase))]
                 if n <= args.lint_up_to:
-                    steps.append(("lint", lambda cls, d, rf=rf: import_all(
-                        cls, d / "lint.sqlite", rf, True)))
+                    steps.append(("lint", lambda cls, d, r=rules: import_all(
+                        cls, d / "lint.sqlite", r, True, grammar_only=cls is not KnowledgeBase)))
                 # Fork after the import: the child opens the file afresh.
                 steps.append(("list", lambda cls, d: list_all(cls, d / "kb.sqlite")))
                 for step, fn in steps:

@@ -50,10 +50,21 @@ import sqlite_utils
 from ..errors import KnowledgeBaseError, RuleSyntaxError, SchemaVersionError
 from ..field import DEFAULT_FIELD, Field
 from ..files import atomic_write, display_path
-from ..lang.parser import MAX_LINE_LENGTH, load_rule_file, parse_rule_file
+from ..lang.canonical import is_canonical_rule
+from ..lang.parser import MAX_LINE_LENGTH, load_rule_file, parse_rule_file, paused_gc
 from ..lang.printer import format_condition, format_count, format_rule, format_trace
-from ..lang.syntax import Comment, Condition, FieldHeader, Home, Joint, Rule, RuleFile, Step
-from .tree import rule_from_json, rule_json, text_digest
+from ..lang.syntax import (
+    Comment,
+    Condition,
+    FieldHeader,
+    Home,
+    Joint,
+    Rule,
+    RuleFile,
+    Step,
+    Trace,
+)
+from .tree import count_json, rule_from_json, rule_json, text_digest, trace_json
 
 __all__ = [
     "SCHEMA_VERSION", "DEFAULT_KB", "KnowledgeBase", "Source", "StoredRule", "ImportReport",
@@ -91,7 +102,7 @@ def same_field(a: Field, b: Field) -> bool:
 
 
 def _homes(values: Iterable[int]) -> str:
-    return " ".join(str(v) for v in sorted(set(values)))
+    return " ".join(map(str, sorted(set(values))))
 
 
 def condition_key(condition: Condition, ball: int) -> tuple[int, int, str, str]:
@@ -312,7 +323,10 @@ class KnowledgeBase:
         try:
             conn = _connect(self.path, timeout, readonly)
             conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
-            self.db = sqlite_utils.Database(conn)
+            # sqlite-utils plugins are not loaded: finding them scans every installed
+            # package's entry points (a fifth of a second, in every process that opens
+            # a knowledge base), and none may change how etkb's connection behaves.
+            self.db = sqlite_utils.Database(conn, execute_plugins=False)
             if readonly:
                 self._check_schema()
                 self._opened(field)
@@ -685,18 +699,30 @@ class KnowledgeBase:
 
     # -- writing ------------------------------------------------------------------
 
-    def _check_rules(self, rules: Sequence[Rule], path: str | None) -> list[str]:
+    def _check_rules(self, rules: Sequence[Rule], path: str | None,
+                     source_lines: Sequence[str] | None = None) -> list[str]:
         """Refuse rules that name homes off the field, before anything is written.
 
-        Returns each rule's canonical text (what is stored)."""
+        Returns each rule's canonical text (what is stored). ``source_lines`` are the
+        lines of the text the rules were just parsed from: a rule whose line is
+        canonical already (:func:`etkb.lang.canonical.is_canonical_rule`) is stored
+        as that line, which is what printing it would give."""
         problems = []
         texts = []
         f = self.field
+        traces: dict[str, list[int]] | None = None if source_lines is None else {}
         for r in rules:
-            bad = _off_field(r, f)
             line = r.span.line if r.span else "?"
-            text = format_rule(r, "paper")
+            text = None
+            if source_lines is not None and r.span is not None:
+                text = source_lines[r.span.line - 1]
+                if not is_canonical_rule(text):
+                    text = None
+            if text is None:
+                text = format_rule(r, "paper")
             texts.append(text)
+            # Parsed rules hold plain ints: their trace's homes follow from its text.
+            bad = _off_field(r, f, traces, text)
             if bad:
                 column = r.condition.span.column if r.condition.span else 1
                 problems.append(f"{path or '<rules>'}:{line}:{column}: E101 homes "
@@ -710,8 +736,9 @@ class KnowledgeBase:
             raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
         return texts
 
-    def _read_rules(self, path: str | Path) -> RuleFile:
-        """Parse a rule file; what does not parse raises :class:`RuleSyntaxError` in the
+    def _read_rules(self, path: str | Path) -> tuple[RuleFile, list[str], str]:
+        """Parse a rule file: the rules, the lines they were parsed from and the SHA-256
+        of the bytes read. What does not parse raises :class:`RuleSyntaxError` in the
         linter's words, with its code (E001, E002), as ``etkb lint`` prints it."""
         from ..lang import lint
 
@@ -723,7 +750,7 @@ class KnowledgeBase:
         else:
             rf, found = lint.parse_leniently(text, str(path))
             if not found:
-                return rf
+                return rf, text.split("\n"), hashlib.sha256(data).hexdigest()
         first = found[0]
         more = (f" (and {len(found) - 1} more; `etkb lint {path}` lists every one)"
                 if len(found) > 1 else "")
@@ -752,7 +779,20 @@ class KnowledgeBase:
         the transaction after each rule is checked; the rules are written together
         at the end of it.
         """
-        rf = source if isinstance(source, RuleFile) else self._read_rules(source)
+        # The cyclic garbage collector waits: the trees of a large file are millions of
+        # objects, freed (by their counts) when the import returns.
+        with paused_gc():
+            return self._import(source, lint, progress)
+
+    def _import(self, source: str | Path | RuleFile, lint: bool,
+                progress: Callable[[int, Rule], None] | None) -> ImportReport:
+        source_lines = digest = None
+        if isinstance(source, RuleFile):
+            rf = source
+            if rf.path is not None and Path(rf.path).exists():
+                digest = hashlib.sha256(Path(rf.path).read_bytes()).hexdigest()
+        else:
+            rf, source_lines, digest = self._read_rules(source)
         rules = rf.rules  # a new tuple each time it is asked for
         header = rf.header
         if header is not None:
@@ -761,17 +801,14 @@ class KnowledgeBase:
                 raise KnowledgeBaseError(
                     f"nothing imported: {rf.path or 'the rule file'} is written for the field "
                     f"{field_text(theirs)}, the knowledge base for {field_text(self.field)}")
-        texts = self._check_rules(rules, rf.path)
+        texts = self._check_rules(rules, rf.path, source_lines)
         if lint:
             self._lint(rf)
-        digest = None
-        if rf.path is not None and Path(rf.path).exists():
-            digest = hashlib.sha256(Path(rf.path).read_bytes()).hexdigest()
         src = {"kind": "file", "file": display_path(rf.path) if rf.path else None,
                "sha256": digest}
         lines = [r.span.line if r.span else None for r in rules]
         return self._write(rules, texts, src, lines, [None] * len(rules), progress,
-                           rf.path)
+                           rf.path, parsed=source_lines is not None)
 
     def add_rule(self, rule: Rule, *, algorithm: str, params: dict[str, Any] | None = None,
                  seed: int | None = None, episodes: int | None = None,
@@ -792,8 +829,18 @@ class KnowledgeBase:
 
     def _write(self, rules: Sequence[Rule], texts: Sequence[str], src: dict[str, Any],
                lines: Sequence[int | None], q_values: Sequence[list[float] | None],
-               progress: Callable[[int, Rule], None] | None, path: str | None) -> ImportReport:
+               progress: Callable[[int, Rule], None] | None, path: str | None, *,
+               parsed: bool = False) -> ImportReport:
+        """Store ``rules`` (with their canonical ``texts``) in one transaction.
+
+        ``parsed``: the rules were parsed from their texts just now, so a rule's count
+        column and the JSON of its count follow from its text (a count tree built by
+        hand may print like another)."""
         added = unchanged = 0
+        # The JSON of a trace follows from its printed text (both print each number
+        # with str): worked out once per distinct trace of the import.
+        traces: dict[str, tuple[str, str]] = {}
+        counts: dict[str, str] = {}
         conn = self.db.conn
         rule_rows: list[tuple[Any, ...]] = []
         condition_rows: list[tuple[Any, ...]] = []
@@ -812,17 +859,34 @@ class KnowledgeBase:
                     unchanged += 1
                     continue
                 c = rule.condition
-                occupied, free = _homes(c.occupied), _homes(c.free)
-                keys = list(dict.fromkeys((c.robot, b, occupied, free) for b in c.balls))
+                occupied = _homes(c.occupied) if c.occupied else ""
+                free = _homes(c.free) if c.free else ""
+                balls = c.balls
+                keys = [(c.robot, balls[0], occupied, free)] if len(balls) == 1 else \
+                    list(dict.fromkeys((c.robot, b, occupied, free) for b in balls))
                 keys_of.append(keys)
                 next_id += 1
+                # "<head> robot ... -> <trace>[ count <count>][  #<comment>]"
+                trace_text, _, rest = text.split(" -> ", 1)[1].partition(" ")
+                known = traces.get(trace_text)
+                if known is None:
+                    known = traces[trace_text] = (tiers_json(rule), trace_json(rule.trace))
+                count = rule.count
+                count_text = count_tree = None
+                if count is not None:
+                    if parsed:
+                        count_text = rest[6:].split(" ", 1)[0]
+                        count_tree = counts.get(count_text)
+                        if count_tree is None:
+                            count_tree = counts[count_text] = count_json(count)
+                    else:
+                        count_text = format_count(count)
                 rule_rows.append((
-                    next_id, rule.id, c.robot, "-".join(map(str, c.balls)), occupied, free,
-                    c.specificity, _trace_of(text), tiers_json(rule),
-                    None if rule.count is None else rule.count.total,
-                    None if rule.count is None else format_count(rule.count),
+                    next_id, rule.id, c.robot, "-".join(map(str, balls)), occupied, free,
+                    c.specificity, trace_text, known[0],
+                    None if count is None else count.total, count_text,
                     rule.comment, text, source_id, line, None if q is None else json.dumps(q),
-                    rule_json(rule), text_digest(text)))
+                    rule_json(rule, trace=known[1], count=count_tree), text_digest(text)))
                 condition_rows.extend((next_id, *k) for k in keys)
                 added += 1
                 if progress is not None:
@@ -1030,16 +1094,35 @@ def _exploded(source: KnowledgeBase | RuleFile | str | Path
     return out
 
 
-def _off_field(rule: Rule, f: Field) -> list[int]:
-    """The homes of ``rule`` (condition and trace) that are not on the field ``f``."""
+def _off_field(rule: Rule, f: Field, traces: dict[str, list[int]] | None = None,
+               text: str | None = None) -> list[int]:
+    """The homes of ``rule`` (condition and trace) that are not on the field ``f``.
+
+    With ``traces`` (for rules just parsed, whose homes are plain ints) and the rule's
+    canonical ``text``, the trace's part is looked up by the trace's text, each
+    distinct trace walked once."""
     c = rule.condition
-    homes = [c.robot, *c.balls, *c.occupied, *c.free]
-    for s in rule.trace.steps():
-        homes.extend((s.first, s.second) if isinstance(s, Joint) else (s.number,))
     size = f.size
     # Plain ints in range are on the field; anything else is asked of the field.
-    odd = [h for h in homes if type(h) is not int or not 1 <= h <= size]
+    odd = [h for h in (c.robot, *c.balls, *c.occupied, *c.free)
+           if type(h) is not int or not 1 <= h <= size]
+    if traces is None or text is None:
+        odd += _odd_steps(rule.trace, size)
+    else:
+        key = _trace_of(text)
+        found = traces.get(key)
+        if found is None:
+            found = traces[key] = _odd_steps(rule.trace, size)
+        odd += found
     return sorted({h for h in odd if not f.contains(h)}) if odd else []
+
+
+def _odd_steps(trace: Trace, size: int) -> list[int]:
+    """The homes of ``trace`` that are not plain ints from 1 to ``size``."""
+    homes: list[int] = []
+    for s in trace.steps():
+        homes.extend((s.first, s.second) if isinstance(s, Joint) else (s.number,))
+    return [h for h in homes if type(h) is not int or not 1 <= h <= size]
 
 
 def _connect(path: Path, timeout: float, readonly: bool) -> sqlite3.Connection:

@@ -40,7 +40,7 @@ from ..lang.syntax import (
     Trace,
 )
 
-__all__ = ["rule_json", "rule_from_json", "text_digest"]
+__all__ = ["rule_json", "trace_json", "count_json", "rule_from_json", "text_digest"]
 
 
 def text_digest(text: str) -> str:
@@ -82,20 +82,32 @@ def _ints(values: tuple[int, ...]) -> str:
     return "[" + ",".join(map(str, values)) + "]"
 
 
-def rule_json(rule: Rule) -> str:
+def trace_json(trace: Trace) -> str:
+    """The ``"t"`` member of :func:`rule_json`: the trace's items, ``[{"tie":[6,2]},5]``."""
+    return "[" + ",".join(_item(i) for i in trace.items) + "]"
+
+
+def count_json(count: Count) -> str:
+    """The ``"n"`` member of :func:`rule_json`: ``[2,{"*":[2,1]}]``."""
+    expr = count.expr
+    return f'[{count.total},{"null" if expr is None else _expr(expr)}]'
+
+
+def rule_json(rule: Rule, *, trace: str | None = None, count: str | None = None) -> str:
     """The rule's tree as compact JSON (see the module doc).
 
     Written directly, not through :func:`json.dumps` (whose output it equals, a
-    test checks): an import writes one per rule.
+    test checks): an import writes one per rule. ``trace`` and ``count``, when
+    given, are :func:`trace_json` and :func:`count_json` of the rule's trace and
+    count, worked out before (an import has many rules with the same trace).
     """
     c = rule.condition
-    out = [f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}],"t":[',
-           ",".join(_item(i) for i in rule.trace.items), "]"]
+    out = [f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}],"t":',
+           trace_json(rule.trace) if trace is None else trace]
     if rule.id is not None:
         out.append(f',"id":{rule.id}')
     if rule.count is not None:
-        expr = rule.count.expr
-        out.append(f',"n":[{rule.count.total},{"null" if expr is None else _expr(expr)}]')
+        out.append(',"n":' + (count_json(rule.count) if count is None else count))
     if rule.comment is not None:
         out.append(',"#":' + json.dumps(rule.comment, ensure_ascii=False))
     out.append("}")

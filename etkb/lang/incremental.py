@@ -17,44 +17,15 @@ The result equals :func:`etkb.lang.lint.parse_leniently`'s, positions included.
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any
-
 from ..errors import RuleSyntaxError
 from .lint import Diagnostic, line_syntax_diagnostic, lint_rule_file
-from .parser import parse_rule_file
-from .syntax import Blank, Entry, RuleFile, Span
+from .parser import parse_rule_file, shift_lines
+from .syntax import Blank, Entry, RuleFile
 
 __all__ = ["LineParser", "MAX_CACHED_LINES"]
 
 MAX_CACHED_LINES = 50_000
 """Distinct lines remembered; past this the cache starts afresh (bounded memory)."""
-
-
-_NODE_FIELDS: dict[type, tuple[str, ...]] = {}
-
-
-def _node_fields(cls: type) -> tuple[str, ...]:
-    names = _NODE_FIELDS.get(cls)
-    if names is None:
-        names = _NODE_FIELDS[cls] = tuple(f.name for f in dataclasses.fields(cls))
-    return names
-
-
-def _shift(node: Any, lines: int) -> Any:
-    """``node`` with every span moved down by ``lines`` lines (frozen trees are rebuilt)."""
-    if isinstance(node, Span):
-        return Span(node.line + lines, node.column, node.end_line + lines, node.end_column)
-    if isinstance(node, tuple):
-        return tuple(_shift(n, lines) for n in node)
-    if not dataclasses.is_dataclass(node) or isinstance(node, type):
-        return node  # numbers and text carry no position
-    changes = {}
-    for name in _node_fields(type(node)):
-        value = getattr(node, name)
-        if value is not None and not isinstance(value, (int, str)):
-            changes[name] = _shift(value, lines)
-    return dataclasses.replace(node, **changes) if changes else node
 
 
 class LineParser:
@@ -103,7 +74,7 @@ class LineParser:
                 if placed is None:
                     if len(self._placed) >= self.max_lines:
                         self._placed.clear()
-                    placed = self._placed[line, number] = _shift(parsed, number - 1)
+                    placed = self._placed[line, number] = shift_lines(parsed, number - 1)
                 entries.append(placed)
         if len(entries) > 1 and errors and errors[-1].line == len(lines) \
                 and not text.endswith("\n"):

@@ -12,6 +12,10 @@ Trace(items=(Tie(members=(Home(number=6), Home(number=2))), Home(number=5)))
 
 from __future__ import annotations
 
+import dataclasses
+import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -31,12 +35,14 @@ from lark.visitors import Transformer_NonRecursive
 
 from ..errors import RuleSyntaxError
 from ..files import read_bounded
+from .canonical import scan_line, scan_rule, scan_trace
 from .syntax import (
     Blank,
     Block,
     Comment,
     Condition,
     Count,
+    Entry,
     FieldHeader,
     Goal,
     Group,
@@ -53,7 +59,8 @@ from .syntax import (
 )
 
 __all__ = ["parse_trace", "parse_rule", "parse_rule_file", "load_rule_file", "read_rule_text",
-           "decode_rule_bytes", "grammar_text", "MAX_FILE_BYTES", "MAX_LINE_LENGTH"]
+           "decode_rule_bytes", "grammar_text", "shift_lines", "paused_gc", "MAX_FILE_BYTES",
+           "MAX_LINE_LENGTH"]
 
 MAX_NUMBER_DIGITS = 9
 """Home numbers and counts longer than this are syntax errors, not huge ints."""
@@ -300,14 +307,83 @@ def _run(start: str, text: str, path: str | None) -> Any:
 
 def parse_trace(text: str, *, path: str | None = None) -> Trace:
     """Parse one trace in either notation (``<u>6-2</u>-5`` or ``[6-2]-5``)."""
-    result: Trace = _run("trace", text.strip(), path)
+    text = text.strip()
+    result = scan_trace(text)
+    if result is None:
+        result = _run("trace", text, path)
     return result
 
 
 def parse_rule(text: str, *, path: str | None = None) -> Rule:
     """Parse one rule line, e.g. ``rule: robot 1 ball 12 -> [6-2]-5``."""
-    result: Rule = _run("rule", text.strip(), path)
+    text = text.strip()
+    result = scan_rule(text)
+    if result is None:
+        result = _run("rule", text, path)
     return result
+
+
+_NODE_FIELDS: dict[type, tuple[str, ...]] = {}
+
+
+def shift_lines(node: Any, lines: int) -> Any:
+    """``node`` with every span moved down by ``lines`` lines (frozen trees are rebuilt)."""
+    if isinstance(node, Span):
+        return Span(node.line + lines, node.column, node.end_line + lines, node.end_column)
+    if isinstance(node, tuple):
+        return tuple(shift_lines(n, lines) for n in node)
+    if not dataclasses.is_dataclass(node) or isinstance(node, type):
+        return node  # numbers and text carry no position
+    names = _NODE_FIELDS.get(type(node))
+    if names is None:
+        names = _NODE_FIELDS[type(node)] = tuple(f.name for f in dataclasses.fields(node))
+    changes = {}
+    for name in names:
+        value = getattr(node, name)
+        if value is not None and not isinstance(value, (int, str)):
+            changes[name] = shift_lines(value, lines)
+    return dataclasses.replace(node, **changes) if changes else node
+
+
+@contextmanager
+def paused_gc() -> Iterator[None]:
+    """The cyclic garbage collector paused while a block runs (and resumed after it, if
+    it ran before).
+
+    Syntax trees hold no cycles, so pausing it frees nothing late; but a file of
+    100,000 rules is millions of tree nodes, and each of the full collections their
+    making would trigger walks them all again.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _entries(text: str, path: str | None) -> tuple[Entry, ...]:
+    """The entries of a whole rule file's text, one a line.
+
+    Canonical lines are read by :mod:`etkb.lang.canonical`; any other line is parsed
+    by the grammar on its own (the language is line-oriented: a line's syntax never
+    depends on another's) and its spans moved to its line. Should a line not parse,
+    the whole text goes to the grammar, which raises the error as it always has.
+    """
+    entries: list[Entry] = []
+    for number, line in enumerate(text.split("\n"), start=1):
+        entry = scan_line(line, number)
+        if entry is None:
+            try:
+                parsed = _run("start", line, path)
+            except RuleSyntaxError:
+                return tuple(_run("start", text, path))
+            if len(parsed) != 1:  # a line-oriented grammar cannot; stay exact
+                return tuple(_run("start", text, path))
+            entry = parsed[0] if number == 1 else shift_lines(parsed[0], number - 1)
+        entries.append(entry)
+    return tuple(entries)
 
 
 def _check_line_lengths(text: str, path: str | None) -> None:
@@ -335,7 +411,8 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
         text = text[:-1]
     _check_line_lengths(text, path)
     try:
-        entries = _run("start", text, path)
+        with paused_gc():
+            entries = _entries(text, path)
     except RuleSyntaxError as err:
         # A file's last line ends where the input does: say what the reader sees, in
         # the words `etkb lint` uses for the same line.

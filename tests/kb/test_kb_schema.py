@@ -182,3 +182,45 @@ def test_importing_any_part_of_the_paper_then_the_rest_gives_the_paper(tmp_path_
         assert (report.added, report.unchanged) == (211 - len(picks), len(picks))
         assert sorted(format_rule(s.rule, "paper") for s in kb.rules()) == \
             sorted(format_rule(r, "paper") for r in paper.rules)
+
+
+_ROW = ("select row, robot, balls, occupied, free, specificity, trace, tiers, count, count_text, "
+        "comment, text, line, q_values, parsed, parsed_from from rules order by id")
+
+
+def _loose(line: str, k: int) -> str:
+    """A rule line written otherwise than etkb prints it (every third line): plain style
+    or extra blanks, which the grammar reads and the canonical scanner leaves to it."""
+    if k % 3 == 1:
+        return line.replace("<u>", "[").replace("</u>", "]").replace("×", "x")
+    if k % 3 == 2:
+        return line.replace(" -> ", "  ->  ", 1) + "   "
+    return line
+
+
+def test_a_file_import_stores_what_the_same_rules_given_as_a_tree_store(tmp_path):
+    """Importing a file (canonical lines stored as they are, each trace's JSON worked out
+    once) writes the same rows as importing its parsed rules (every rule printed and
+    serialised on its own)."""
+    from etkb.engine.synthetic import occupancy_rules
+    from etkb.field import Field
+
+    f = Field()
+    rules_ = occupancy_rules(f, 3000, seed=3)
+    lines = ["field 4x4 goal 2 3", "# generated", ""]
+    lines += [_loose(format_rule(r), k) for k, r in enumerate(rules_)]
+    paper = paper_rules_path().read_text(encoding="utf-8").splitlines()
+    for name, text in (("synthetic", "\n".join(lines) + "\n"),
+                       ("paper", "\n".join(paper) + "\n"),
+                       ("crlf", "\r\n".join(paper[:40]) + "\r\n")):
+        path = tmp_path / f"{name}.etr"
+        path.write_bytes(text.encode("utf-8"))
+        with KnowledgeBase(tmp_path / f"{name}-file.sqlite") as a, \
+                KnowledgeBase(tmp_path / f"{name}-tree.sqlite") as b:
+            a.import_file(path, lint=False)
+            b.import_file(load_rule_file(path), lint=False)
+            rows_a = a.db.execute(_ROW).fetchall()
+            assert rows_a == b.db.execute(_ROW).fetchall()
+            assert len(rows_a) == len(load_rule_file(path).rules)
+            for row in rows_a:
+                assert row[11] == format_rule(parse_rule(row[11]))  # stored canonical
