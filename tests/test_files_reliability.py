@@ -1,7 +1,12 @@
 """The file promises: bounded reads, atomic writes, one line rule, fmt that cannot break a file."""
 
 import os
+import shutil
 import stat
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -71,15 +76,42 @@ def test_atomic_write_keeps_permissions_and_leaves_no_temporary_file(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["r.etr"]
 
 
-def test_atomic_write_refuses_a_read_only_file_and_leaves_it(tmp_path):
-    if os.geteuid() == 0:
-        pytest.skip("root may write any file; the corpus checks this as an unprivileged user")
-    path = tmp_path / "r.etr"
-    path.write_text("old")
-    path.chmod(0o444)
-    with pytest.raises(PermissionError):
-        atomic_write(path, "new")
-    assert path.read_text() == "old"
+def test_atomic_write_refuses_a_read_only_file_and_leaves_it():
+    # Root may write any file, so as root the write is tried by an unprivileged child
+    # (``setpriv``), in a folder it may write, on a read-only file it does not own.
+    prefix = _unprivileged()
+    if prefix is None:
+        pytest.skip("needs setpriv to drop root")
+    folder = Path(tempfile.mkdtemp(prefix="etkb-read-only-"))
+    try:
+        folder.chmod(0o777)
+        path = folder / "r.etr"
+        path.write_text("old")
+        path.chmod(0o444)
+        child = subprocess.run(
+            [*prefix, sys.executable, "-c",
+             "import sys\n"
+             "from etkb.files import atomic_write\n"
+             "try:\n"
+             "    atomic_write(sys.argv[1], 'new')\n"
+             "except PermissionError:\n"
+             "    print('refused')\n",
+             str(path)],
+            capture_output=True, text=True, timeout=60, check=False)
+        assert (child.returncode, child.stdout.strip()) == (0, "refused"), child.stderr
+        assert path.read_text() == "old"
+        assert [p.name for p in folder.iterdir()] == ["r.etr"]
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _unprivileged() -> list[str] | None:
+    """The prefix that runs a command as an unprivileged user, or None where none can."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    return None if setpriv is None else [
+        setpriv, "--reuid=65534", "--regid=65534", "--clear-groups", "--"]
 
 
 def test_atomic_write_through_a_link_replaces_the_target_not_the_link(tmp_path):
