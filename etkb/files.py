@@ -375,10 +375,35 @@ class OutputFolder:
                 pass
 
     def _save(self) -> None:
-        text = json.dumps({"format": "etkb-files", "files": sorted(self._files or ())},
-                          indent=1) + "\n"
-        with atomic_open(self.manifest, "w") as handle:
-            handle.write(text)
+        # Another process of the same run (a stage run beside the others) may have
+        # added names since this one read the list: the list only grows, so the names
+        # on disk are kept, under a lock on the folder, and the union written.
+        with _locked(self.root):
+            files = set(self._files or ())
+            if self.manifest.exists():
+                files |= self._load()
+            self._files = files
+            text = json.dumps({"format": "etkb-files", "files": sorted(files)},
+                              indent=1) + "\n"
+            with atomic_open(self.manifest, "w") as handle:
+                handle.write(text)
+
+
+@contextmanager
+def _locked(folder: Path) -> Iterator[None]:
+    """An exclusive lock on ``folder`` (``flock`` on the folder itself: no file is made)
+    while the block runs; where the platform has no ``flock``, no lock."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # closing the descriptor releases the lock
 
 
 def _folder_of(path: Path) -> OutputFolder | None:

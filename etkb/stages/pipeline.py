@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import functools
 import json
+import multiprocessing as mp
+import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,15 +47,21 @@ class Stage:
     """the stage's ``reproduce_stage``"""
     glance: tuple[str, ...] = ()
     """headline rows whose ``what`` contains one of these go into the report's summary"""
+    beside: bool = False
+    """the stage runs in one process and reads nothing another stage writes: on two
+    CPUs or more, :func:`run_pipeline` runs it in a second process, beside the stages
+    that keep every CPU busy themselves"""
 
 
 STAGES: tuple[Stage, ...] = (
     Stage("language", "The trace language: what the linter finds in Tables 2-17",
-          language.reproduce_stage, ("rows transcribed", "traces in the count column")),
+          language.reproduce_stage, ("rows transcribed", "traces in the count column"),
+          beside=True),
     Stage("learn", "Stages 1-2: learning, traces and compression (Figures 3-4, Tables 2-17)",
-          learning.reproduce_stage, ("all-optimal", "rows / conditions", "count rule", "top-1")),
+          learning.reproduce_stage, ("all-optimal", "rows / conditions", "count rule", "top-1"),
+          beside=True),
     Stage("kb", "Stage 3: the knowledge base and the inference engine", knowledge.reproduce_stage,
-          ("conditions of Tables 2-17 answered", "learned on a miss")),
+          ("conditions of Tables 2-17 answered", "learned on a miss"), beside=True),
     Stage("mapping", "Stage 4: mapping positions to place homes (Figure 6)",
           mapping.reproduce_stage,
           ("ARI, fixed grid", "ARI, MKFC (the paper", "ARI, k-means", "E&C queries")),
@@ -69,8 +78,15 @@ def run_pipeline(
     stages: Sequence[Stage] | None = None,
     echo: Callable[[str], None] = print,
     field: Field = DEFAULT_FIELD,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Run every stage into ``out/<stage.key>/`` and write ``out/index.html``.
+
+    With ``workers`` >= 2 (default: one per CPU) the stages marked ``beside`` run one
+    after another in a second process while this one runs the others, which use
+    every CPU on their own (the mapping and the match); each stage's results are the
+    same as in a run of one stage after another (``workers=1``), its time is its own
+    wall time in that run.
 
     ``out`` is an :class:`~etkb.files.OutputFolder`: files etkb did not write there
     are left as they are, and a run that would overwrite one is refused.
@@ -85,6 +101,10 @@ def run_pipeline(
         raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
     if not isinstance(field, Field):
         raise ValueError(f"field must be an etkb Field, actual value: {field!r}")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be a whole number >= 1, actual value: {workers!r}")
     paper_field = field == DEFAULT_FIELD
     if stages is None:
         if paper_field:
@@ -101,15 +121,27 @@ def run_pipeline(
             folder.check(out / name)
         results: dict[str, Any] = {}
         seconds: dict[str, float] = {}
-        for i, stage in enumerate(stages, 1):
-            echo(f"[{i}/{len(stages)}] {stage.title}")
-            start = time.perf_counter()
-            stage_out = out / stage.key
-            stage_out.mkdir(parents=True, exist_ok=True)
-            results[stage.key] = stage.function(stage_out, seed=seed, quick=quick,
-                                                progress=progress)
-            seconds[stage.key] = round(time.perf_counter() - start, 2)
-            echo(f"      done in {seconds[stage.key]:.1f} s")
+        numbered = list(enumerate(stages, 1))
+        beside = [(i, s) for i, s in numbered if s.beside]
+        if workers < 2 or len(beside) == len(numbered):
+            beside = []
+        with _beside(beside, out, seed, quick, echo, progress, len(stages)) as collect:
+            for i, stage in numbered:
+                if any(stage is s for _, s in beside):
+                    continue
+                echo(f"[{i}/{len(stages)}] {stage.title}")
+                start = time.perf_counter()
+                stage_out = out / stage.key
+                stage_out.mkdir(parents=True, exist_ok=True)
+                results[stage.key] = stage.function(stage_out, seed=seed, quick=quick,
+                                                    progress=progress)
+                seconds[stage.key] = round(time.perf_counter() - start, 2)
+                echo(f"      done in {seconds[stage.key]:.1f} s")
+            for key, result, took in collect():
+                results[key], seconds[key] = result, took
+        # In the stages' order, whichever process ran them.
+        results = {s.key: results[s.key] for s in stages}
+        seconds = {s.key: seconds[s.key] for s in stages}
         summary: dict[str, Any] = {"seed": seed, "quick": quick}
         if not paper_field:
             summary["field"] = f"{field.width}x{field.height}"
@@ -118,6 +150,96 @@ def run_pipeline(
         atomic_write(out / "results.json", json.dumps(summary, indent=2, default=str) + "\n")
         write_report(out, summary, stages)
     return summary
+
+
+class _Notes:
+    """The reporter of stages run beside the others: their notes are kept to be shown
+    when they are done (two processes drawing bars at once would garble both)."""
+
+    def __init__(self) -> None:
+        self.notes: list[str] = []
+
+    @contextmanager
+    def bar(self, total: int, label: str) -> Iterator[Callable[[int], None]]:
+        yield lambda n: None
+
+    def say(self, text: str) -> None:
+        self.notes.append(text)
+
+
+def _run_beside(conn: Any, functions: Sequence[tuple[str, Callable[..., dict[str, Any]]]],
+                out: Path, seed: int, quick: bool) -> None:
+    """The child's side of :func:`_beside`: each stage in turn, then what they gave."""
+    done: list[tuple[str, dict[str, Any], float, list[str]]] = []
+    try:
+        for key, function in functions:
+            notes = _Notes()
+            start = time.perf_counter()
+            stage_out = out / key
+            stage_out.mkdir(parents=True, exist_ok=True)
+            result = function(stage_out, seed=seed, quick=quick, progress=notes)
+            done.append((key, result, round(time.perf_counter() - start, 2), notes.notes))
+        conn.send(("done", done))
+    except BaseException as err:  # noqa: BLE001 - handed to the parent, which raises it
+        try:
+            conn.send(("failed", err))
+        except Exception:  # noqa: BLE001 - an exception that does not pickle
+            conn.send(("failed", RuntimeError(f"{type(err).__name__}: {err}")))
+    finally:
+        conn.close()
+
+
+@contextmanager
+def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bool,
+            echo: Callable[[str], None], progress: Reporter, total: int
+            ) -> Iterator[Callable[[], list[tuple[str, dict[str, Any], float]]]]:
+    """Run ``stages`` in a second process while the block runs; the block's function
+    waits for them, tells ``progress`` their notes and gives ``(key, result, seconds)``
+    of each.
+
+    The child is forked where the platform allows (nothing is imported again); the
+    output folder's list of files etkb wrote is shared through the folder
+    (:class:`etkb.files.OutputFolder` merges the names on disk when it saves). If the
+    block fails, the child is stopped.
+    """
+    if not stages:
+        yield lambda: []
+        return
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    parent, child = ctx.Pipe(duplex=False)
+    for i, stage in stages:
+        echo(f"[{i}/{total}] {stage.title} (in a second process)")
+    process = ctx.Process(target=_run_beside, args=(child, [(s.key, s.function)
+                                                            for _, s in stages],
+                                                    out, seed, quick), daemon=True)
+    process.start()
+    child.close()
+
+    def collect() -> list[tuple[str, dict[str, Any], float]]:
+        try:
+            kind, payload = parent.recv()
+        except EOFError:
+            raise RuntimeError("the stages run in a second process stopped without a "
+                               f"result (exit code {process.exitcode})") from None
+        if kind == "failed":
+            raise payload
+        out_: list[tuple[str, dict[str, Any], float]] = []
+        for (i, stage), (key, result, took, notes) in zip(stages, payload, strict=True):
+            echo(f"[{i}/{total}] {stage.title}")
+            for note in notes:
+                progress.say(note)
+            echo(f"      done in {took:.1f} s")
+            out_.append((key, result, took))
+        return out_
+
+    try:
+        yield collect
+    except BaseException:
+        process.terminate()
+        raise
+    finally:
+        process.join()
+        parent.close()
 
 
 def field_stages(on: Field) -> tuple[Stage, ...]:
