@@ -223,18 +223,18 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
     Every decider plays the same matches; the table gives goal rate, ticks to goal,
     collisions with occupied homes and knowledge-base hits and misses.
     """
-    from ..match.compare import Comparison, compare, comparison_markdown, write_comparison
+    from ..match.compare import Comparison, compare_all, comparison_markdown, write_comparison
 
     names = scenarios or tuple(sorted(SCENARIOS))
     kinds = deciders or KINDS
     results: list[Comparison] = []
     with errors():
         with _bar(matches * len(kinds) * len(names), "matches", not as_json) as bar:
-            for name in names:
-                config = _config(ticks, name, teammates, field, mode, levers)
-                results.append(compare(matches, seed=seed, config=config,
-                                       deciders=kinds, rules=rules, workers=workers,
-                                       scenario=name, progress=bar.update, loops=loops))
+            # Every line-up's matches in one pool of workers.
+            results = compare_all(matches, [(name, _config(ticks, name, teammates, field,
+                                                           mode, levers)) for name in names],
+                                  seed=seed, deciders=kinds, rules=rules, workers=workers,
+                                  progress=bar.update, loops=loops)
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
                + "".join(f" --rivals {n}" for n in scenarios)
                + "".join(f" --decider {k}" for k in deciders)

@@ -41,8 +41,9 @@ from ..files import OutputFolder, atomic_write
 from .play import KINDS, RuleSource, play_match, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
-__all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table",
-           "comparison_markdown", "write_comparison", "rate_interval", "versus_line"]
+__all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise",
+           "comparison_table", "comparison_markdown", "write_comparison", "rate_interval",
+           "versus_line"]
 
 
 @dataclass(frozen=True)
@@ -244,6 +245,23 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
     doc). ``loops=False`` plays the ``kb`` decider without counting a loop of its
     traces as a miss.
     """
+    return compare_all(matches, [(scenario, config or MatchConfig(ticks=200))], seed=seed,
+                       deciders=deciders, rules=rules, workers=workers, progress=progress,
+                       loops=loops)[0]
+
+
+def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, seed: int = 0,
+                deciders: Sequence[str] = KINDS, rules: RuleSource | None = None,
+                workers: int | None = None, progress: Callable[[int], None] | None = None,
+                loops: bool = True) -> list[Comparison]:
+    """:func:`compare` for each ``(scenario, config)``, every comparison's matches in one
+    pool of ``workers`` processes.
+
+    Each comparison is the one :func:`compare` gives alone; sharing the pool keeps
+    the workers busy to the end (the ``kb`` series of one comparison plays while the
+    other kinds of every comparison fill the other workers). A comparison's
+    ``seconds`` is the time from the start until its last match was played.
+    """
     if not isinstance(matches, int) or isinstance(matches, bool) or matches < 1:
         raise ValueError(f"matches must be a whole number >= 1, actual value: {matches!r}")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
@@ -251,51 +269,63 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
     for kind in deciders:
         if kind not in KINDS:
             raise ValueError(f"deciders must be among {', '.join(KINDS)}, actual value: {kind!r}")
-    config = config or MatchConfig(ticks=200)
-    grid = config.pitch.grid
-    if "kb" in deciders:
-        from ..learner.mdp import check_learnable
-
-        check_learnable(grid)  # the kb decider learns on the field: refuse one it cannot
     # Checked against the field once, here; the rules learned for a field are made once
     # and handed to the workers with their tasks.
-    resolved: RuleSource | None = None
-    if "kb" in deciders or "engine" in deciders:
-        resolved = rules_for(grid, rules)
-    rules_s: RuleSource | None = (str(resolved) if isinstance(resolved, (str, Path))
-                                  else resolved)
+    resolved: list[RuleSource | None] = []
+    for _, config in configs:
+        grid = config.pitch.grid
+        if "kb" in deciders:
+            from ..learner.mdp import check_learnable
+
+            check_learnable(grid)  # the kb decider learns on the field: refuse one it cannot
+        found: RuleSource | None = None
+        if "kb" in deciders or "engine" in deciders:
+            found = rules_for(grid, rules)
+        resolved.append(str(found) if isinstance(found, (str, Path)) else found)
     if workers is None:
         workers = os.cpu_count() or 1
     start = time.perf_counter()
-    out: dict[str, tuple[DeciderSummary, tuple[str, ...]]] = {}
-    tasks = [(kind, first, count) for kind in deciders
+    # (comparison, kind, first, count): the kb series first, the longest tasks.
+    tasks = [(c, kind, first, count) for c in range(len(configs)) for kind in deciders
              for first, count in _chunks(kind, matches, workers)]
-    tasks.sort(key=lambda t: t[0] != "kb")  # the kb series first: it is the longest task
+    tasks.sort(key=lambda t: t[1] != "kb")
+    parts: dict[tuple[int, str], list[_Part]] = {}
+    finished: dict[int, float] = {}
     if workers <= 1 or len(tasks) == 1:
-        for kind in deciders:
-            out[kind] = _pooled(kind, [_in_process(kind, seed, matches, config, rules_s,
-                                                   progress, loops)])
+        for c, (_, config) in enumerate(configs):
+            for kind in deciders:
+                parts[c, kind] = [_in_process(kind, seed, matches, config, resolved[c],
+                                              progress, loops)]
+            finished[c] = time.perf_counter() - start
     else:
         ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
         counter = ctx.Value("i", 0)
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                  initializer=_init_worker, initargs=(counter,)) as pool:
-            # The chunks fill the other workers while the kb series plays.
-            futures = [(kind, pool.submit(_run_chunk, kind, seed, first, count, config,
-                                          rules_s, loops)) for kind, first, count in tasks]
+            # The chunks fill the other workers while the kb series play.
+            futures = [(c, kind, pool.submit(_run_chunk, kind, seed, first, count,
+                                             configs[c][1], resolved[c], loops))
+                       for c, kind, first, count in tasks]
             told = 0
-            while not all(f.done() for _, f in futures):
+            while not all(f.done() for _, _, f in futures):
                 time.sleep(0.05)
                 told = _tell(progress, counter.value, told)
+                for c in range(len(configs)):
+                    if c not in finished and all(f.done() for d, _, f in futures if d == c):
+                        finished[c] = time.perf_counter() - start
             _tell(progress, counter.value, told)
-            parts: dict[str, list[_Part]] = {}
-            for kind, f in futures:
-                parts.setdefault(kind, []).append(f.result())
-            out = {kind: _pooled(kind, parts[kind]) for kind in deciders}
-    rows = tuple(out[k][0] for k in deciders)
-    learned = out["kb"][1] if "kb" in out else ()
-    return Comparison(seed, matches, config, rows, time.perf_counter() - start, scenario,
-                      learned)
+            # Each kind's chunks in match order: tasks were made in that order.
+            for c, kind, f in sorted(futures, key=lambda t: (t[0], t[1] != "kb")):
+                parts.setdefault((c, kind), []).append(f.result())
+        for c in range(len(configs)):
+            finished.setdefault(c, time.perf_counter() - start)
+    out: list[Comparison] = []
+    for c, (scenario, config) in enumerate(configs):
+        pooled = {kind: _pooled(kind, parts[c, kind]) for kind in deciders}
+        rows = tuple(pooled[k][0] for k in deciders)
+        learned = pooled["kb"][1] if "kb" in pooled else ()
+        out.append(Comparison(seed, matches, config, rows, finished[c], scenario, learned))
+    return out
 
 
 def _tell(progress: Callable[[int], None] | None, done: int, told: int) -> int:

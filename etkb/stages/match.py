@@ -14,7 +14,7 @@ from typing import Any
 
 from ..files import atomic_write, claim, discard, output_folder
 from ..mapping.geometry import RCSS, HalfField
-from ..match.compare import Comparison, compare, comparison_table
+from ..match.compare import Comparison, compare_all, comparison_table
 from ..match.figure5 import draw_tick, telling_tick
 from ..match.play import KINDS, SCENARIOS, RuleSource, play_match, write_match
 from ..match.sim import MatchConfig
@@ -66,14 +66,12 @@ def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter,
     assert run.log is not None
     draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
 
-    comparisons: list[Comparison] = []
     names = sorted(SCENARIOS)
     with progress.bar(matches * len(KINDS) * len(names), "comparison") as update:
-        for name in names:
-            comparisons.append(compare(matches, seed=seed, scenario=name, rules=rules,
-                                       config=MatchConfig(ticks=ticks, rivals=SCENARIOS[name],
-                                                          pitch=pitch),
-                                       progress=update))
+        # Every line-up's matches in one pool: the workers stay busy to the end.
+        comparisons: list[Comparison] = compare_all(
+            matches, [(name, MatchConfig(ticks=ticks, rivals=SCENARIOS[name], pitch=pitch))
+                      for name in names], seed=seed, rules=rules, progress=update)
     command = f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
     if pitch.grid != RCSS.grid:
         command += f" --field {pitch.grid.width}x{pitch.grid.height}"

@@ -209,9 +209,9 @@ def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bo
     parent, child = ctx.Pipe(duplex=False)
     for i, stage in stages:
         echo(f"[{i}/{total}] {stage.title} (in a second process)")
-    process = ctx.Process(target=_run_beside, args=(child, [(s.key, s.function)
-                                                            for _, s in stages],
-                                                    out, seed, quick), daemon=True)
+    functions = [(s.key, s.function) for _, s in stages]
+    process = ctx.Process(target=_run_beside,  # type: ignore[attr-defined]
+                          args=(child, functions, out, seed, quick), daemon=True)
     process.start()
     child.close()
 

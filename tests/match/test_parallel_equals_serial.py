@@ -26,3 +26,18 @@ def test_match_compare_in_chunks_equals_a_serial_run():
     assert [replace(r, seconds=0.0) for r in split.rows] == \
         [replace(r, seconds=0.0) for r in serial.rows]
     assert split.learned_rules == serial.learned_rules
+
+
+def test_comparisons_sharing_one_pool_equal_each_played_alone():
+    from etkb.match.compare import compare_all
+    from etkb.match.play import SCENARIOS
+
+    configs = [(name, MatchConfig(ticks=100, rivals=SCENARIOS[name]))
+               for name in ("press", "zones")]
+    together = compare_all(5, configs, seed=2, workers=2)
+    for (name, config), shared in zip(configs, together, strict=True):
+        alone = compare(5, seed=2, config=config, workers=1, scenario=name)
+        assert shared.scenario == name and shared.config == config
+        assert [replace(r, seconds=0.0) for r in shared.rows] == \
+            [replace(r, seconds=0.0) for r in alone.rows]
+        assert shared.learned_rules == alone.learned_rules
