@@ -171,3 +171,21 @@ def test_fmt_goes_on_past_a_bad_file_and_exits_1(runner, tmp_path):
     assert "b.etr:1:" in result.output and "Traceback" not in result.output
     assert open(first).read() == "rule: robot 1 ball 12 -> 6-2-5\n"
     assert open(last).read() == "rule: robot 1 ball 11 -> 6-7-2-5\n"
+
+
+def test_two_writers_of_one_output_folder_keep_both_their_files(tmp_path):
+    """A stage run in a second process claims files while the first process claims
+    others: the list of etkb's files keeps every name (each save merges the disk's)."""
+    import json
+
+    from etkb.files import OutputFolder
+
+    first, second = OutputFolder(tmp_path), OutputFolder(tmp_path)
+    with first:
+        with second:
+            second.claim(tmp_path / "learn" / "figure3.png")
+        first.claim(tmp_path / "mapping" / "figure6.png")  # knew nothing of figure3
+    names = json.loads((tmp_path / "etkb-files.json").read_text())["files"]
+    assert names == ["learn/figure3.png", "mapping/figure6.png"]
+    with OutputFolder(tmp_path) as again:
+        assert again.owns(tmp_path / "learn" / "figure3.png")

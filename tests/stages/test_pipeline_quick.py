@@ -53,3 +53,14 @@ def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):
 def test_reproduce_refuses_a_negative_seed():
     result = CliRunner().invoke(cli, ["reproduce", "--seed", "-1"])
     assert result.exit_code == 2 and "seed" in result.output.lower()
+
+
+def test_run_pipeline_refuses_a_bad_worker_count(tmp_path):
+    import pytest
+
+    from etkb.stages.pipeline import run_pipeline
+
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="workers"):
+            run_pipeline(tmp_path / "out", quick=True, workers=bad)
+    assert not (tmp_path / "out").exists()
