@@ -35,9 +35,10 @@ def rcss() -> None:
               help="The server's player port.")
 @click.option("--episodes", type=click.IntRange(min=1), default=30, show_default=True,
               help="Episodes to play; each starts from a seeded random placement.")
-@click.option("--rivals", type=click.Choice(["none", "static", "chasers"]), default="none",
-              show_default=True,
-              help="none; static: 3 rivals standing in random homes; chasers: 2 rivals "
+@click.option("--rivals", type=click.Choice(["none", "static", "wall", "chasers"]),
+              default="none", show_default=True,
+              help="none; static: 3 rivals standing in random homes; wall: 3 rivals "
+                   "standing on the line from the ball to the goal; chasers: 2 rivals "
                    "running at the ball. Each rival is its own process, ended by the run.")
 @click.option("--decider", type=click.Choice(["kb", "engine", "straight"]), default="kb",
               show_default=True,
@@ -169,6 +170,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     summary["episodes_detail"] = [
         {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
          "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
+         "collisions": e.collisions,
          "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
     outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
     table = results_markdown(run)

@@ -18,12 +18,13 @@ from __future__ import annotations
 import math
 from collections.abc import Set
 
-from ..control import cell_of, steer, target_point
+from ..control import TURNS, cell_of, onto, steer, target_point
 from ..mapping.geometry import HalfField
 from ..match.deciders import Choice
 from .adapter import KICKABLE, Situation
 
-__all__ = ["Act", "command_for", "go_to", "kick_to"]
+__all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "BALL_DECAY",
+           "PLAYER_SPEED"]
 
 INERTIA_MOMENT = 5.0
 KICK_POWER_RATE = 0.027
@@ -35,6 +36,12 @@ DRIBBLE_SPEED = 0.75
 """m/cycle the ball is given on a dribble kick (it runs about 4 m in 6 cycles)"""
 SHOT_SPEED = 2.7
 """m/cycle for a shot (ball_accel_max; ball_speed_max is 3)"""
+BALL_DECAY = 0.94
+"""the ball's speed is multiplied by this every cycle (``ball_decay``)"""
+PLAYER_DECAY = 0.4
+"""a player's speed is multiplied by this every cycle (``player_decay``)"""
+PLAYER_SPEED = 1.0
+"""m/cycle a player runs at full dash, about (``player_speed_max`` 1.05 less the turns)"""
 
 
 def _norm(angle: float) -> float:
@@ -73,19 +80,56 @@ def kick_to(s: Situation, tx: float, ty: float, speed: float) -> str:
     return f"(kick {power:.1f} {direction:.1f})"
 
 
+def intercept_point(s: Situation, *, speed: float = PLAYER_SPEED, decay: float = BALL_DECAY,
+                    horizon: int = 60) -> tuple[float, float]:
+    """Where the robot running at ``speed`` meets the rolling ball first.
+
+    The ball's way with no noise: ``t`` cycles on it is ``v (1 - decay^t) / (1 - decay)``
+    from where it is. The first ``t`` at which the robot, running straight, is within
+    kicking distance of that point is the meeting; a ball it cannot catch within
+    ``horizon`` cycles is met where it stops.
+
+    >>> from etkb.rcss.protocol import GlobalPlayer
+    >>> me = GlobalPlayer("ETKB", 1, False, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    >>> def at(vx): return Situation(0, me, (20.0, 0.0, vx, 0.0), (), None, 0, (), 10.0)
+    >>> intercept_point(at(0.0))
+    (20.0, 0.0)
+    >>> x, y = intercept_point(at(1.0))
+    >>> 30.0 < x < 36.7 and y == 0.0
+    True
+    """
+    bx, by, vx, vy = s.ball
+    x, y = s.me.x, s.me.y
+    px, py = bx, by
+    for t in range(1, horizon + 1):
+        roll = (1.0 - decay ** t) / (1.0 - decay)
+        px, py = bx + vx * roll, by + vy * roll
+        if math.hypot(px - x, py - y) - KICKABLE <= speed * t:
+            return (px, py)
+    return (px, py)
+
+
 class Act:
-    """Turns a choice into one command per cycle, for one player on one pitch."""
+    """Turns a choice into one command per cycle, for one player on one pitch.
+
+    ``race`` (the navigation mode): the run at a ball the robot does not have goes
+    to where it meets the ball (:func:`intercept_point`) instead of one cycle ahead
+    of it, and the ball's own home is not an obstacle on the way (it is where the
+    robot is going; entering it is no collision).
+    """
 
     def __init__(self, pitch: HalfField, centres: list[tuple[float, float]], *,
-                 avoids_occupied: bool = True) -> None:
+                 avoids_occupied: bool = True, race: bool = False) -> None:
         self.pitch = pitch
         self.centres = centres
         self.avoids = avoids_occupied
+        self.race = race
 
     def command(self, choice: Choice, s: Situation) -> tuple[str, str]:
         """``(command, what it does in words)`` for ``choice`` in ``s``."""
         return command_for(choice, s, self.pitch, self.centres,
-                           frozenset(s.rival_homes) if self.avoids else frozenset())
+                           frozenset(s.rival_homes) if self.avoids else frozenset(),
+                           race=self.race)
 
     def shoots(self, choice: Choice, s: Situation) -> bool:
         """True when this cycle's command for ``choice`` is the shot's kick."""
@@ -93,8 +137,9 @@ class Act:
 
 
 def command_for(choice: Choice, s: Situation, pitch: HalfField,
-                centres: list[tuple[float, float]], blocked: Set[int]) -> tuple[str, str]:
-    """The command carrying out ``choice`` now (see the module doc)."""
+                centres: list[tuple[float, float]], blocked: Set[int], *,
+                race: bool = False) -> tuple[str, str]:
+    """The command carrying out ``choice`` now (see the module doc; ``race``: :class:`Act`)."""
     bx, by, bvx, bvy = s.ball
     kind = choice.kind
     if kind == "hold":
@@ -102,10 +147,14 @@ def command_for(choice: Choice, s: Situation, pitch: HalfField,
     if kind == "move" and choice.robot_to is not None:
         tx, ty = target_point(centres, choice.robot_to)
         what = f"walks toward the centre of home {choice.robot_to}"
-        return _walk(s, tx, ty, pitch, blocked), what
+        return _walk(s, tx, ty, pitch, blocked, coast=race), what
     if s.ball_dist > KICKABLE:
         # Not on the ball (chase, or a dribble or shot before the touch): run at where
         # the ball will be, around occupied homes when the decider reasons in homes.
+        if race:
+            ix, iy = intercept_point(s)
+            return (_walk(s, ix, iy, pitch, frozenset(blocked) - {s.view.ball}, coast=True),
+                    "runs to meet the ball")
         return _walk(s, bx + bvx, by + bvy, pitch, blocked), "runs at the ball"
     if kind == "shoot":
         gx, gy = pitch.goal_centre
@@ -115,12 +164,15 @@ def command_for(choice: Choice, s: Situation, pitch: HalfField,
     return kick_to(s, tx, ty, DRIBBLE_SPEED), f"dribbles the ball toward {where}"
 
 
-def _walk(s: Situation, tx: float, ty: float, pitch: HalfField, blocked: Set[int]) -> str:
+def _walk(s: Situation, tx: float, ty: float, pitch: HalfField, blocked: Set[int], *,
+          coast: bool = False) -> str:
     me = s.me
     if blocked:
         x, y = min(max(me.x, 0.0), pitch.length), min(max(me.y, -pitch.width / 2),
                                                        pitch.width / 2)
         here = cell_of(pitch, x, y)
+        if coast:
+            return _coast_walk(s, x, y, here, tx, ty, pitch, blocked)
         d = math.hypot(tx - x, ty - y)
         if d > 1e-9:
             step = min(1.0, d)
@@ -133,3 +185,44 @@ def _walk(s: Situation, tx: float, ty: float, pitch: HalfField, blocked: Set[int
                     return "(turn 0)"  # boxed in: wait
                 tx, ty = wx, wy
     return go_to(s, tx, ty)
+
+
+def _coast_walk(s: Situation, x: float, y: float, here: int, tx: float, ty: float,
+                pitch: HalfField, blocked: Set[int]) -> str:
+    # The navigation mode's walk: the way ahead is checked as far as the robot's own
+    # speed carries it while it turns (decaying by player_decay a cycle), point by
+    # point along it, not at one point a metre on: a turn at the border of an
+    # occupied home would otherwise coast into it, and a step past the corner of one
+    # would cut through it. The heading nearest the target's whose way stays clear
+    # is taken (the straight one first, then 20, 40 ... 100 degrees either way).
+    d = math.hypot(tx - x, ty - y)
+    if d < 1e-9:
+        return go_to(s, tx, ty)
+    ahead = 1.0 + math.hypot(s.me.vx, s.me.vy) / (1.0 - PLAYER_DECAY)
+    heading = math.atan2(ty - y, tx - x)
+    for turn in (0.0, *TURNS):
+        a = heading + turn
+        reach = min(ahead, d) if turn == 0.0 else ahead
+        if _clear(pitch, x, y, a, reach, here, blocked):
+            wx, wy = (tx, ty) if turn == 0.0 else (x + max(2.0, ahead) * math.cos(a),
+                                                   y + max(2.0, ahead) * math.sin(a))
+            command = go_to(s, wx, wy)
+            if command.startswith("(dash") and not _clear(pitch, x, y, math.radians(s.me.body),
+                                                          min(ahead, d), here, blocked):
+                # The dash goes the way the body faces, up to go_to's tolerance off the
+                # heading checked: face the heading exactly first.
+                return go_to(s, wx, wy, tolerance=0.5)
+            return command
+    return "(turn 0)"  # boxed in: wait
+
+
+def _clear(pitch: HalfField, x: float, y: float, a: float, reach: float, here: int,
+           blocked: Set[int]) -> bool:
+    """True when the way ``reach`` metres along heading ``a`` enters no blocked home."""
+    n = max(1, math.ceil(reach / 0.25))
+    for k in range(1, n + 1):
+        px, py = onto(pitch, x + reach * k / n * math.cos(a), y + reach * k / n * math.sin(a))
+        cell = cell_of(pitch, px, py)
+        if cell != here and cell in blocked:
+            return False
+    return True

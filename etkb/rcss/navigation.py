@@ -35,8 +35,8 @@ from ..match.deciders import Choice
 from .act import DRIBBLE_SPEED
 from .adapter import Situation
 
-__all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "EVADE_RADIUS", "EVADE_SAFE",
-           "EVADE_HORIZON", "navigate", "MODES"]
+__all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "CONTEST_MARGIN", "EVADE_RADIUS",
+           "EVADE_SAFE", "EVADE_HORIZON", "navigate", "MODES"]
 
 MODES = ("paper", "navigation")
 """``paper``: the decisions carried out as the paper's homes say; ``navigation``: with
@@ -49,6 +49,9 @@ CLEARANCE = 2.0
 plus a metre for a rival that steps in)"""
 CONTEST_RADIUS = 10.0
 """a rival this close to a ball no one of ours has makes it a race, metres"""
+CONTEST_MARGIN = 10.0
+"""... and so does a rival no farther from the ball than the robot is plus this, metres
+(a chaser runs as fast as the robot: one about as near as the robot wins a walk)"""
 EVADE_RADIUS = 8.0
 """a dribble evades the rivals this close to the ball, metres"""
 EVADE_SAFE = 2.5
@@ -62,7 +65,8 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
     v = s.view
     bx, by = s.ball[0], s.ball[1]
     if not v.has_ball:
-        if choice.kind == "move" and any(math.hypot(r.x - bx, r.y - by) <= CONTEST_RADIUS
+        reach = max(CONTEST_RADIUS, s.ball_dist + CONTEST_MARGIN)
+        if choice.kind == "move" and any(math.hypot(r.x - bx, r.y - by) <= reach
                                          for r in s.rivals):
             return Choice("chase", point=(bx, by), rule="navigation: contested ball",
                           note="a rival is near the ball: run straight at it")

@@ -31,20 +31,33 @@ Behaviour = Literal["static", "chaser"]
 BEHAVIOURS: tuple[Behaviour, ...] = ("static", "chaser")
 
 
-def chaser_command(see: See | None, kickable: float = 1.085) -> str | None:
+def chaser_command(see: See | None, kickable: float = 1.085, *, fresh: bool = True,
+                   last: str | None = None) -> str | None:
     """The chaser's command for what it sees: look for the ball, turn to it, run, kick.
+
+    The server sends a player in the normal view a ``see`` every second cycle, so
+    half the cycles the chaser still holds the one it acted on (``fresh`` False).
+    A turn is made from a fresh sight only: turning again by the angle of a sight
+    already turned by faces the chaser as far off the other way, and it would swing
+    from side to side for ever. On a stale sight after a turn to the ball (or a
+    dash) it runs; after a look-round turn it looks on.
 
     >>> chaser_command(None)
     '(turn 60)'
     >>> from etkb.rcss.protocol import parse
     >>> chaser_command(parse(b"(see 3 ((b) 10 30))"))
     '(turn 30)'
+    >>> chaser_command(parse(b"(see 3 ((b) 10 30))"), fresh=False, last="(turn 30)")
+    '(dash 100)'
     >>> chaser_command(parse(b"(see 3 ((b) 10 4))"))
     '(dash 100)'
     >>> chaser_command(parse(b"(see 3 ((b) 0.8 4) ((g l) 40 -20))"))
     '(kick 100 -20)'
     """
     ball = see.ball if see is not None else None
+    if not fresh and last is not None and (last.startswith("(dash")
+                                           or (last.startswith("(turn") and ball is not None)):
+        return "(dash 100)"
     if ball is None or ball.dist is None:
         return "(turn 60)"
     if ball.dist <= kickable:
@@ -72,15 +85,21 @@ def run_rival(behaviour: Behaviour, *, team: str, host: str, port: int, version:
         player.connect(timeout=idle)
         print(f"rival {behaviour} {team} {player.state.unum} ready", flush=True)
         n = 0
+        acted: int | None = None  # the time of the sight last acted on
+        last: str | None = None  # the command sent last cycle
         while not stop["now"] and (cycles is None or n < cycles):
             if not player.pump(idle):
                 return 0  # the server went quiet: the scenario is over
             if os.getppid() != parent:
                 return 0
             if behaviour == "chaser" and player.state.play_mode == "play_on":
-                cmd = chaser_command(player.state.see)
+                see = player.state.see
+                fresh = see is not None and see.time != acted
+                cmd = chaser_command(see, fresh=fresh, last=last)
+                acted = see.time if see is not None else acted
                 if cmd is not None:
                     player.command(cmd)
+                last = cmd
             player.done()
             n += 1
         return 0

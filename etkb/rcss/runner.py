@@ -8,7 +8,8 @@ episodes in synch mode. Each episode:
    attacked half (ball ``x`` in [10, 45] m, player ``x`` in [5, 45] m, both ``y``
    within 25 m of the centre line; the player faces a random way), the rivals in
    their places (static rivals on the centres of distinct random homes that hold
-   neither the ball nor the player; chasers in front of the goal), restores
+   neither the ball nor the player; a wall of three standing rivals on the line from
+   the ball to the goal, :func:`wall_places`; chasers in front of the goal), restores
    stamina and sets ``play_on``;
 2. every cycle the adapter reads the trainer's ``see_global``, the decider chooses
    (a choice is kept as a :class:`~etkb.rcss.adapter.Plan` until carried out or no
@@ -44,14 +45,22 @@ from .trainer import Trainer
 from .transport import ServerGone
 
 __all__ = ["Scenario", "EpisodeResult", "RunResult", "play_episodes", "RIVALS", "ENDINGS",
-           "TEAM", "RIVAL_TEAM"]
+           "TEAM", "RIVAL_TEAM", "wall_places"]
 
-RivalsKind = Literal["none", "static", "chasers"]
-RIVALS: tuple[RivalsKind, ...] = ("none", "static", "chasers")
+RivalsKind = Literal["none", "static", "wall", "chasers"]
+RIVALS: tuple[RivalsKind, ...] = ("none", "static", "wall", "chasers")
 ENDINGS = ("goal", "out", "back", "tackle", "timeout", "stalled")
 TEAM = "ETKB"
 RIVAL_TEAM = "Rivals"
-_RIVAL_COUNT = {"none": 0, "static": 3, "chasers": 2}
+_RIVAL_COUNT = {"none": 0, "static": 3, "wall": 3, "chasers": 2}
+WALL_FRACTIONS = (0.3, 0.55, 0.8)
+"""where the wall's rivals stand on the line from the ball to the goal centre, as
+fractions of its length (each moved by up to :data:`WALL_JITTER` along it)"""
+WALL_JITTER = 0.08
+WALL_SIDE = 2.0
+"""... and by up to this many metres across it, either way"""
+WALL_GAP = 3.0
+"""no wall rival stands nearer the ball than this, metres"""
 
 
 @dataclass(frozen=True)
@@ -109,6 +118,9 @@ class EpisodeResult:
     wall_seconds: float
     loops: int = 0
     """decisions where the KB's traces had come round a loop (broken with the safe move)"""
+    collisions: int = 0
+    """cycles our robot entered a home that held a rival the cycle before and not the ball
+    (the own match's count, :mod:`etkb.match.sim`)"""
 
     @property
     def goal(self) -> bool:
@@ -152,6 +164,7 @@ class RunResult:
             "timeouts": endings["timeout"], "tackles": endings["tackle"],
             "decisions": sum(e.decisions for e in eps), "hits": sum(e.hits for e in eps),
             "misses": sum(e.misses for e in eps), "loops": sum(e.loops for e in eps),
+            "collisions": sum(e.collisions for e in eps),
             "fallback_cycles": sum(e.fallbacks for e in eps),
             "learned_before_kickoff": self.learned_before_kickoff, "learned": self.learned,
             "learn_ms_median": _median(sorted(self.learn_ms)),
@@ -162,6 +175,38 @@ class RunResult:
             "cycle_us_median": _round(_median(cyc)), "cycle_us_p99": _pct(cyc, 0.99),
             "rivals_ended": self.rivals_ended,
         }
+
+
+def wall_places(rng: np.random.Generator, ball: tuple[float, float], pitch: HalfField,
+                n: int = 3) -> list[tuple[float, float]]:
+    """Where the ``wall`` line-up's ``n`` standing rivals stand: in the straight line's way.
+
+    On the line from the ball to the goal centre at the fractions
+    :data:`WALL_FRACTIONS` of its length, each moved by up to :data:`WALL_JITTER` of
+    the length along it and :data:`WALL_SIDE` metres across it (uniform, from
+    ``rng``), never nearer the ball than :data:`WALL_GAP`, and kept on the field (a
+    metre inside its lines). The starts are not picked: every seeded ball gets its
+    wall, whether the knowledge base finds a way round it or not.
+
+    >>> places = wall_places(np.random.default_rng(0), (20.0, 0.0), RCSS)
+    >>> [20.0 < x < 52.5 and abs(y) < 4.0 for x, y in places]
+    [True, True, True]
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= len(WALL_FRACTIONS):
+        raise ValueError(f"n must be a whole number 1..{len(WALL_FRACTIONS)}, actual value: {n!r}")
+    bx, by = ball
+    gx, gy = pitch.goal_centre
+    length = math.hypot(gx - bx, gy - by)
+    ux, uy = ((gx - bx) / length, (gy - by) / length) if length > 1e-9 else (1.0, 0.0)
+    out = []
+    for f in WALL_FRACTIONS[:n]:
+        along = max((f + float(rng.uniform(-WALL_JITTER, WALL_JITTER))) * length, WALL_GAP)
+        side = float(rng.uniform(-WALL_SIDE, WALL_SIDE))
+        x = bx + along * ux - side * uy
+        y = by + along * uy + side * ux
+        out.append((min(max(x, 1.0), pitch.length - 1.0),
+                    min(max(y, -pitch.width / 2 + 1.0), pitch.width / 2 - 1.0)))
+    return out
 
 
 def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -212,7 +257,7 @@ def play_episodes(scenario: Scenario, *, host: str = "127.0.0.1", port: int = 60
     """
     decider, warm = build_decider(scenario.decider, pitch, kb_path=kb_path)
     run = RunResult(scenario, warmup_seconds=warm.seconds, learned_before_kickoff=warm.learned)
-    rivals = [RivalProcess("static" if scenario.rivals == "static" else "chaser", team=RIVAL_TEAM,
+    rivals = [RivalProcess("chaser" if scenario.rivals == "chasers" else "static", team=RIVAL_TEAM,
                            host=host, port=port, version=version)
               for _ in range(_RIVAL_COUNT[scenario.rivals])]
     trainer: Trainer | None = None
@@ -274,7 +319,8 @@ class _Game:
         self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch,
                                sticky=self.navigation)
         self.act = Act(pitch, self.adapter.centres,
-                       avoids_occupied=bool(getattr(decider, "avoids_occupied", True)))
+                       avoids_occupied=bool(getattr(decider, "avoids_occupied", True)),
+                       race=self.navigation)
         self.run = run
         self.record = record
         self.mapper = mapper
@@ -309,6 +355,11 @@ class _Game:
                 x, y = self.pitch.centre(h)
                 t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
                 rivals.append({"unum": unum, "home": h, "x": round(x, 3), "y": round(y, 3)})
+        elif self.s.rivals == "wall":
+            places = wall_places(rng, (bx, by), self.pitch, len(self.rival_unums))
+            for unum, (x, y) in zip(self.rival_unums, places, strict=True):
+                t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
+                rivals.append({"unum": unum, "x": round(x, 3), "y": round(y, 3)})
         elif self.s.rivals == "chasers":
             for unum in self.rival_unums:
                 x, y = float(rng.uniform(38, 50)), float(rng.uniform(-15, 15))
@@ -330,7 +381,8 @@ class _Game:
         log: list[dict[str, Any]] | None = [] if self.record else None
         plan: Plan | None = None
         t0: int | None = None
-        decisions = hits = misses = fallbacks = loops = 0
+        decisions = hits = misses = fallbacks = loops = collisions = 0
+        before: tuple[int, frozenset[int]] | None = None  # last cycle: robot, obstacle homes
         ending = "stalled"
         cycles = 0
         while True:
@@ -357,6 +409,9 @@ class _Game:
                 self._done()
                 break
             s = self.adapter.read(world)
+            if before is not None and s.robot_home != before[0] and s.robot_home in before[1]:
+                collisions += 1
+            before = (s.robot_home, frozenset(h for h in s.rival_homes if h != s.view.ball))
             why = plan.finished(s, self.s.max_plan_cycles) if plan is not None else "start"
             if why is not None:
                 first = self.run.first_decision_ms is None
@@ -391,7 +446,7 @@ class _Game:
             self._done()
         result = EpisodeResult(episode, ending, cycles, start, decisions, hits, misses,
                                fallbacks, int(ending == "tackle"), time.monotonic() - wall0,
-                               loops)
+                               loops, collisions)
         return result, log
 
     def _ending(self, world: SeeGlobal, cycles: int) -> str | None:

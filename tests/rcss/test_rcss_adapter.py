@@ -51,10 +51,11 @@ def test_a_missing_player_is_a_value_error():
         Adapter("A", 1).read(world("(see_global 3 ((b) 1 2 0 0))"))
 
 
-def _situation(me=(20.0, 0.0, 0.0), ball=(30.0, 0.0), rivals=()):
+def _situation(me=(20.0, 0.0, 0.0), ball=(30.0, 0.0), rivals=(), *, me_v=(0.0, 0.0),
+               ball_v=(0.0, 0.0)):
     me = (*me, 0.0)[:3]
-    text = (f'(see_global 7 ((b) {ball[0]} {ball[1]} 0 0) ((p "A" 1) {me[0]} {me[1]} 0 0 '
-            f'{me[2]} 0)' + "".join(f' ((p "R" {i + 1}) {x} {y} 0 0 0 0)'
+    text = (f'(see_global 7 ((b) {ball[0]} {ball[1]} {ball_v[0]} {ball_v[1]}) ((p "A" 1) '
+            f'{me[0]} {me[1]} {me_v[0]} {me_v[1]} {me[2]} 0)' + "".join(f' ((p "R" {i + 1}) {x} {y} 0 0 0 0)'
                                     for i, (x, y) in enumerate(rivals)) + ")")
     return Adapter("A", 1).read(world(text))
 
@@ -262,11 +263,83 @@ def test_the_navigation_modes_sticky_reading_in_the_adapter():
 
 
 def test_the_navigation_mode_races_for_a_contested_ball_instead_of_walking_home_by_home():
-    from etkb.rcss.navigation import CONTEST_RADIUS, navigate
+    from etkb.rcss.navigation import CONTEST_MARGIN, CONTEST_RADIUS, navigate
 
     walk = Choice("move", robot_to=11, rule="r")
     race = _situation(me=(10.0, 0.0), ball=(30.0, 5.0), rivals=[(30.0 + CONTEST_RADIUS - 1, 5.0)])
     c = navigate(walk, race, RCSS)
     assert c.kind == "chase" and c.rule == "navigation: contested ball"
-    calm = _situation(me=(10.0, 0.0), ball=(30.0, 5.0), rivals=[(30.0 + CONTEST_RADIUS + 5, 5.0)])
+    # a rival as far from the ball as the robot is, plus the margin, races it too
+    near = _situation(me=(10.0, 0.0), ball=(30.0, 5.0), rivals=[(30.0 + CONTEST_RADIUS + 5, 5.0)])
+    assert navigate(walk, near, RCSS).kind == "chase"
+    calm = _situation(me=(27.0, 5.0), ball=(30.0, 5.0),
+                      rivals=[(30.0 + 3.0 + CONTEST_MARGIN + 1.0, 5.0)])
     assert navigate(walk, calm, RCSS) is walk
+
+
+def test_the_chaser_turns_on_a_fresh_sight_only():
+    from etkb.rcss.rivals import chaser_command
+
+    off = P.parse(b"(see 3 ((b) 13.5 56))")
+    assert chaser_command(off) == "(turn 56)"
+    # the same sight a cycle later (the server sends one every second cycle): turning
+    # by 56 again would face the chaser 56 degrees off the other way; it runs instead
+    assert chaser_command(off, fresh=False, last="(turn 56)") == "(dash 100)"
+    assert chaser_command(off, fresh=False, last="(dash 100)") == "(dash 100)"
+    assert chaser_command(P.parse(b"(see 3)"), fresh=False, last="(turn 60)") == "(turn 60)"
+    assert chaser_command(off, fresh=True, last="(turn 56)") == "(turn 56)"
+
+
+def test_the_navigation_race_meets_a_rolling_ball_and_enters_the_balls_home():
+    from etkb.rcss.act import intercept_point
+
+    centres = [RCSS.centre(h) for h in RCSS.grid.homes]
+    # Robot in 10 at the border of 6, which holds the ball and a rival.
+    s = _situation(me=(25.8, -8.5, 0.0), ball=(30.0, -8.5), rivals=[(31.0, -10.0)])
+    assert s.robot_home == 10 and s.view.ball == 6 and 6 in s.rival_homes
+    chase = Choice("chase", point=(30.0, -8.5), rule="r")
+    paper, _ = Act(RCSS, centres).command(chase, s)
+    race, what = Act(RCSS, centres, race=True).command(chase, s)
+    assert paper.startswith("(turn ") and race == "(dash 100)" and what == "runs to meet the ball"
+    # a rolling ball is met ahead of where it is, no farther than where it stops
+    rolling = _situation(me=(20.0, 5.0), ball=(30.0, 0.0), ball_v=(1.0, 0.0))
+    x, y = intercept_point(rolling)
+    assert 31.0 < x < 30.0 + 1.0 / (1 - 0.94) and y == pytest.approx(0.0)
+
+
+def test_the_navigation_walk_looks_as_far_ahead_as_the_robot_coasts():
+    centres = [RCSS.centre(h) for h in RCSS.grid.homes]
+    # Robot in 10 running at 1 m/cycle toward 6, which a rival holds: a metre ahead is
+    # still 10, but the robot's own way carries it over the border while it turns.
+    s = _situation(me=(24.5, -8.5, 0.0), ball=(45.0, 20.0), rivals=[(33.0, -8.5)],
+                   me_v=(1.0, 0.0))
+    assert s.robot_home == 10 and 6 in s.rival_homes
+    walk = Choice("move", robot_to=2)
+    assert Act(RCSS, centres).command(walk, s)[0] == "(dash 100)"
+    assert Act(RCSS, centres, race=True).command(walk, s)[0].startswith("(turn ")
+    # the corner of an occupied home on the way counts, not only the point at the end
+    corner = _situation(me=(25.3, -0.6, 49.0), ball=(41.3, 18.0), rivals=[(19.7, 8.5)],
+                        me_v=(0.5, 0.55))
+    assert 11 in corner.rival_homes
+    cmd, _ = Act(RCSS, centres, race=True).command(Choice("chase", point=(41.3, 18.0)), corner)
+    assert cmd.startswith("(turn ")
+
+
+def test_the_wall_line_up_stands_in_the_straight_lines_way():
+    import numpy as np
+
+    from etkb.control import point_segment_distance
+    from etkb.rcss.runner import WALL_GAP, WALL_SIDE, wall_places
+
+    for seed in range(50):
+        rng = np.random.default_rng([seed, 1])
+        ball = (float(rng.uniform(10, 45)), float(rng.uniform(-25, 25)))
+        places = wall_places(rng, ball, RCSS)
+        assert len(places) == 3
+        for p in places:
+            assert point_segment_distance(p, ball, RCSS.goal_centre) <= WALL_SIDE + 1e-9
+            assert ((p[0] - ball[0]) ** 2 + (p[1] - ball[1]) ** 2) ** 0.5 >= WALL_GAP - 1.0
+            assert 0.0 < p[0] < RCSS.length
+    with pytest.raises(ValueError, match="n must be"):
+        wall_places(np.random.default_rng(0), (20.0, 0.0), RCSS, 4)
+    assert Scenario(rivals="wall").rivals == "wall"

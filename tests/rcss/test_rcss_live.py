@@ -71,11 +71,19 @@ def _play(tmp_path, binary, *args: str, timeout: float = 600) -> dict:
             str(binary), "--json", "--quiet", "--out", str(out), "--no-replay",
             "--episode-seconds", "30", *args]
     proc = subprocess.run(private_network(argv), capture_output=True, text=True,
-                          stdin=subprocess.DEVNULL, timeout=timeout, cwd=tmp_path)
+                          stdin=subprocess.DEVNULL, timeout=timeout, cwd=tmp_path, env=_env())
     assert proc.returncode == 0, proc.stderr[-2000:] + proc.stdout[-2000:]
     summary = json.loads(proc.stdout)
     assert json.loads((out / "results.json").read_text()) == summary
     return summary
+
+
+def _env() -> dict[str, str]:
+    # The checkout under test, not whichever etkb the interpreter would find from the
+    # temporary folder (the player and the rival processes inherit it).
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    return env
 
 
 def _gone(pid: int) -> bool:
@@ -121,6 +129,24 @@ def test_rival_processes_play_and_end(tmp_path, server_binary):
     assert chasers["server_errors"] == 0
     assert chasers["episodes"] == 4 and chasers["endings"]["stalled"] == 0
     _all_ended(chasers)
+
+
+def test_the_wall_stands_in_the_straight_lines_way_and_the_kb_goes_round_it(tmp_path,
+                                                                            server_binary):
+    kw = ("--episodes", "10", "--rivals", "wall", "--seed", "0")
+    straight = _play(tmp_path / "straight", server_binary, *kw, "--decider", "straight")
+    kb = _play(tmp_path / "kb", server_binary, *kw, "--decider", "kb", "--mode", "navigation")
+    for s in (straight, kb):
+        assert len(s["processes"]["rivals"]) == 3 and s["server_errors"] == 0
+        assert s["episodes"] == 10 and s["endings"]["stalled"] == 0
+        _all_ended(s)
+    starts = [e["start"] for e in straight["episodes_detail"]]
+    assert starts == [e["start"] for e in kb["episodes_detail"]]  # the same seeded walls
+    assert all(len(st["rivals"]) == 3 for st in starts)
+    # the straight line dribbles into the wall; the knowledge base goes round it
+    assert straight["endings"]["tackle"] >= 5, straight["endings"]
+    assert kb["goals"] >= straight["goals"] + 3, (kb["endings"], straight["endings"])
+    assert kb["collisions"] <= 2
 
 
 def test_no_server_is_a_clear_error_not_a_traceback(tmp_path, server_binary):
