@@ -23,8 +23,8 @@ from ..mapping.geometry import HalfField
 from ..match.deciders import Choice
 from .adapter import KICKABLE, Situation
 
-__all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "BALL_DECAY",
-           "PLAYER_SPEED"]
+__all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "clear_way",
+           "BALL_DECAY", "PLAYER_SPEED"]
 
 INERTIA_MOMENT = 5.0
 KICK_POWER_RATE = 0.027
@@ -157,7 +157,8 @@ def command_for(choice: Choice, s: Situation, pitch: HalfField,
                     "runs to meet the ball")
         return _walk(s, bx + bvx, by + bvy, pitch, blocked), "runs at the ball"
     if kind == "shoot":
-        gx, gy = pitch.goal_centre
+        # At the goal centre, or at the point of the goal mouth the choice names.
+        gx, gy = choice.point if choice.point is not None else pitch.goal_centre
         return kick_to(s, gx, gy, SHOT_SPEED), "shoots at the goal"
     tx, ty = target_point(centres, choice.ball_to, choice.point)
     where = "the goal" if choice.point is not None else f"the centre of home {choice.ball_to}"
@@ -213,7 +214,27 @@ def _coast_walk(s: Situation, x: float, y: float, here: int, tx: float, ty: floa
                 # heading checked: face the heading exactly first.
                 return go_to(s, wx, wy, tolerance=0.5)
             return command
-    return "(turn 0)"  # boxed in: wait
+    # Boxed in (every way checked clips an occupied home, as a diagonal between two
+    # occupied homes does): the paper mode's walk, which looks a metre ahead only.
+    return _walk(s, tx, ty, pitch, blocked)
+
+
+def clear_way(pitch: HalfField, start: tuple[float, float], end: tuple[float, float],
+              blocked: Set[int]) -> bool:
+    """True when the straight way from ``start`` to ``end`` enters no ``blocked`` home
+    (the home it starts in aside), looked at every quarter metre.
+
+    >>> from etkb.mapping.geometry import RCSS
+    >>> a, b = (5.0, -25.0), (30.0, -25.0)  # from home 13 through 9 into 5
+    >>> clear_way(RCSS, a, b, {1}), clear_way(RCSS, a, b, {9})
+    (True, False)
+    """
+    x, y = onto(pitch, *start)
+    d = math.hypot(end[0] - x, end[1] - y)
+    if d < 1e-9:
+        return True
+    return _clear(pitch, x, y, math.atan2(end[1] - y, end[0] - x), d, cell_of(pitch, x, y),
+                  blocked)
 
 
 def _clear(pitch: HalfField, x: float, y: float, a: float, reach: float, here: int,

@@ -7,15 +7,22 @@ client has in every mode):
 - **reading**: the adapter keeps the reading of the robot on the ball's home
   (:class:`etkb.control.StickyReading`);
 - **shoot**: on the ball, the robot shoots when the ball is within
-  :data:`SHOT_RANGE` of the goal centre and no other player stands within
-  :data:`CLEARANCE` of the line from the ball to it. The success model is a range,
+  :data:`SHOT_RANGE` of a point of the goal mouth and no other player stands within
+  :data:`CLEARANCE` of the line from the ball to it (the point is the most open of
+  :data:`AIMS` from post to post, :func:`open_aim`). The success model is a range,
   not a simulation: with noise off a kick at 2.7 m/cycle (``ball_accel_max``)
   slows by ``ball_decay`` 0.94 a cycle and rolls 45 m, so from 25 m it reaches the
   line at about 1.2 m/cycle even from a weak kick, and the rivals of
   ``etkb rcss play`` keep no goal;
-- **contested**: off the ball, with a rival within :data:`CONTEST_RADIUS` of it, the
-  ball is contested, and a walk toward a home beside the ball becomes a run straight
-  at the ball (around occupied homes): the race for it is lost walking home by home;
+- **contested**: off the ball, with a rival within :data:`CONTEST_RADIUS` of it, or
+  no farther from it than the robot is plus :data:`CONTEST_MARGIN`, the ball is
+  contested, and a walk toward a home beside the ball becomes a run straight at the
+  ball when that way crosses no occupied home but the ball's (else the rules' walk
+  home by home goes round them): the race for it is lost walking home by home. The
+  run goes to where it meets the ball (:func:`etkb.rcss.act.intercept_point`);
+- **blocked shot**: the rules' own shot (the ``Shoot`` of a goal home) on a line a
+  rival stands within :data:`CLEARANCE` of becomes a carry at the goal's most open
+  point (evading as below) until a line is clear; on a clear line it is aimed there;
 - **evade**: a dribble with a rival within :data:`EVADE_RADIUS` of the ball is
   carried around it (:func:`etkb.control.evasive_point`), each rival assumed to run
   at the ball at the speed it has now (a standing rival is an obstacle to pass
@@ -29,14 +36,14 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from ..control import evasive_point, line_clear
+from ..control import evasive_point, point_segment_distance
 from ..mapping.geometry import HalfField
 from ..match.deciders import Choice
-from .act import DRIBBLE_SPEED
+from .act import DRIBBLE_SPEED, clear_way
 from .adapter import Situation
 
 __all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "CONTEST_MARGIN", "EVADE_RADIUS",
-           "EVADE_SAFE", "EVADE_HORIZON", "navigate", "MODES"]
+           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate", "MODES"]
 
 MODES = ("paper", "navigation")
 """``paper``: the decisions carried out as the paper's homes say; ``navigation``: with
@@ -58,6 +65,35 @@ EVADE_SAFE = 2.5
 """... keeping them this far from the ball, metres"""
 EVADE_HORIZON = 10
 """... over this many cycles ahead"""
+AIMS = 13
+"""points of the goal mouth a shot may aim at, from post to post (:func:`open_aim`)"""
+AIM_INSIDE = 1.0
+"""... each at least this far inside the posts, metres"""
+
+
+def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
+             pitch: HalfField) -> tuple[tuple[float, float], float]:
+    """The point of the goal mouth whose line from ``ball`` passes farthest from every
+    player of ``others`` (:data:`AIMS` of them, the centre first on a tie), and that
+    distance in metres (infinite with no one on the field).
+
+    >>> from etkb.mapping.geometry import RCSS
+    >>> open_aim((40.0, 0.0), [], RCSS)
+    ((52.5, 0.0), inf)
+    >>> (x, y), room = open_aim((40.0, 0.0), [(50.0, 0.0)], RCSS)
+    >>> abs(y) > 4.0 and room > 2.0
+    True
+    """
+    half = pitch.goal_width / 2 - AIM_INSIDE
+    best: tuple[tuple[float, float], float] | None = None
+    for k in sorted(range(AIMS), key=lambda k: abs(2 * k - (AIMS - 1))):
+        mid = (AIMS - 1) / 2
+        aim = (pitch.length, half * (k - mid) / mid)
+        room = min((point_segment_distance(p, ball, aim) for p in others), default=math.inf)
+        if best is None or room > best[1]:
+            best = (aim, room)
+    assert best is not None
+    return best
 
 
 def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
@@ -67,18 +103,25 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
     if not v.has_ball:
         reach = max(CONTEST_RADIUS, s.ball_dist + CONTEST_MARGIN)
         if choice.kind == "move" and any(math.hypot(r.x - bx, r.y - by) <= reach
-                                         for r in s.rivals):
+                                         for r in s.rivals) \
+                and clear_way(pitch, (s.me.x, s.me.y), (bx, by),
+                              frozenset(s.rival_homes) - {v.ball}):
             return Choice("chase", point=(bx, by), rule="navigation: contested ball",
                           note="a rival is near the ball: run straight at it")
         return choice
-    if choice.kind == "shoot":
-        return choice
-    goal = pitch.goal_centre
     others = [(r.x, r.y) for r in s.rivals]
-    if math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE \
-            and line_clear((bx, by), goal, others, CLEARANCE):
-        return Choice("shoot", rule="navigation: shoot",
-                      note=f"the line to the goal is clear within {SHOT_RANGE:g} m: shoot")
+    goal, room = open_aim((bx, by), others, pitch)
+    clear = room > CLEARANCE
+    if choice.kind == "shoot":
+        if clear:
+            return replace(choice, point=goal)
+        # The rules' shot (from a goal home) through a rival is the rival's ball: carry
+        # it at the goal around the rival instead, and shoot once a line is clear.
+        choice = Choice("dribble", point=goal, rule=choice.rule, kb=choice.kb,
+                        note="the shot's line is blocked: carry the ball round the rival")
+    elif math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE and clear:
+        return Choice("shoot", point=goal, rule="navigation: shoot",
+                      note=f"a line to the goal is clear within {SHOT_RANGE:g} m: shoot")
     if choice.kind != "dribble":
         return choice
     near = [r for r in s.rivals if math.hypot(r.x - bx, r.y - by) <= EVADE_RADIUS]

@@ -237,8 +237,18 @@ def test_the_navigation_mode_shoots_on_a_clear_line_within_range_and_evades_a_ri
     dribble = Choice("dribble", robot_to=6, ball_to=2, rule="r")
     s = _situation(me=(39.5, 5.0), ball=(40.0, 5.0))
     assert s.view.has_ball and navigate(dribble, s, RCSS).kind == "shoot"
-    blocked = _situation(me=(39.5, 5.0), ball=(40.0, 5.0), rivals=[(46.0, 2.6)])
+    # a rival on the line to the goal centre: the shot goes at the open part of the mouth
+    centre = _situation(me=(39.5, 5.0), ball=(40.0, 5.0), rivals=[(46.0, 2.6)])
+    shot = navigate(dribble, centre, RCSS)
+    assert shot.kind == "shoot" and shot.point is not None and shot.point[1] > 2.0
+    assert Act(RCSS, [RCSS.centre(h) for h in RCSS.grid.homes]).command(shot, centre)[1] \
+        == "shoots at the goal"
+    # a rival just ahead of the ball blocks every line: no shot
+    blocked = _situation(me=(39.5, 5.0), ball=(40.0, 5.0), rivals=[(42.0, 5.0)])
     assert navigate(dribble, blocked, RCSS).kind == "dribble"
+    # nor the rules' own shot: it becomes a carry at the goal, round the rival
+    own = navigate(Choice("shoot", rule="tables.etr:94"), blocked, RCSS)
+    assert own.kind == "dribble" and own.rule == "tables.etr:94" and own.point is not None
     far = _situation(me=(52.5 - SHOT_RANGE - 3.5, 0.0), ball=(52.5 - SHOT_RANGE - 3.0, 0.0))
     assert navigate(dribble, far, RCSS) is dribble
     # a rival ahead of the ball: the dribble keeps its home and turns around it
