@@ -55,8 +55,9 @@ def _situation(me=(20.0, 0.0, 0.0), ball=(30.0, 0.0), rivals=(), *, me_v=(0.0, 0
                ball_v=(0.0, 0.0)):
     me = (*me, 0.0)[:3]
     text = (f'(see_global 7 ((b) {ball[0]} {ball[1]} {ball_v[0]} {ball_v[1]}) ((p "A" 1) '
-            f'{me[0]} {me[1]} {me_v[0]} {me_v[1]} {me[2]} 0)' + "".join(f' ((p "R" {i + 1}) {x} {y} 0 0 0 0)'
-                                    for i, (x, y) in enumerate(rivals)) + ")")
+            f'{me[0]} {me[1]} {me_v[0]} {me_v[1]} {me[2]} 0)'
+            + "".join(f' ((p "R" {i + 1}) {x} {y} 0 0 0 0)' for i, (x, y) in enumerate(rivals))
+            + ")")
     return Adapter("A", 1).read(world(text))
 
 
