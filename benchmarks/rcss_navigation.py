@@ -3,12 +3,15 @@
     python benchmarks/rcss_navigation.py --episodes 100 --runs 3 --out out/rcss-navigation
 
 plays ``etkb rcss play --start-server`` (each run inside its own private network
-namespace, noise off, synch mode) for the rivals ``static`` (3 standing) and
-``chasers`` (2), with the straight baseline, the kb decider in the ``navigation``
-mode and, once per cell, the kb decider in the ``paper`` mode. The server has no seed
-(its random numbers come from the clock), so each cell is played ``--runs`` times
-with the same seeded starts and the spread of the runs is printed with the pooled
-goals per episode and its Wilson 95% interval.
+namespace, noise off, synch mode) for the rivals ``static`` (3 standing in random
+homes), ``wall`` (3 standing on the line from the ball to the goal) and ``chasers``
+(2), with the straight baseline, the kb decider in the ``navigation`` mode and
+(``--paper-runs`` times per cell) the kb decider in the ``paper`` mode. The server
+has no seed (its random numbers come from the clock), so each cell is played
+``--runs`` times with the same seeded starts and the spread of the runs is printed
+with the pooled goals per episode, its Wilson 95% interval, the ratio to the
+straight line's pooled rate, whether the two intervals overlap, and the collisions
+(entries of our robot into a home a rival held, not the ball's).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from rcss_table import play  # noqa: E402  (one run of the server, as the other 
 
 from etkb.rcss.runner import wilson  # noqa: E402
 
-CELLS = ("static", "chasers")
+CELLS = ("static", "wall", "chasers")
 PLAYERS = (("straight", "paper"), ("kb", "navigation"), ("kb", "paper"))
 
 
@@ -39,7 +42,7 @@ def main() -> None:
                     help="runs of the kb decider in the paper mode, for reference")
     ap.add_argument("--out", type=Path, default=Path("out/rcss-navigation"))
     ap.add_argument("--rivals", action="append", choices=CELLS, default=None,
-                    help="the cells to play (repeatable; default: both)")
+                    help="the cells to play (repeatable; default: all three)")
     ap.add_argument("--player", action="append", default=None,
                     choices=[f"{d}-{m}" for d, m in PLAYERS],
                     help="the deciders to play (repeatable; default: all three)")
@@ -48,10 +51,11 @@ def main() -> None:
     print(f"{os.cpu_count()} cores; {a.episodes} episodes per run, seed {a.seed}, noise off, "
           f"synch mode", flush=True)
     print("| rivals | decider (mode) | runs | goals per run | goals/episode pooled (95% CI) "
-          "| tackles | timeouts | out/back |", flush=True)
-    print("| --- | --- | ---: | --- | --- | ---: | ---: | ---: |", flush=True)
+          "| kb / straight | intervals | tackles | timeouts | out/back | collisions |", flush=True)
+    print("| --- | --- | ---: | --- | --- | ---: | --- | ---: | ---: | ---: | ---: |", flush=True)
     results: dict[str, list[dict]] = {}
     for rivals in a.rivals or CELLS:
+        base: tuple[float, float, float] | None = None  # the straight line's rate and CI
         for decider, mode in PLAYERS:
             if a.player and f"{decider}-{mode}" not in a.player:
                 continue
@@ -67,10 +71,19 @@ def main() -> None:
             n = sum(s["episodes"] for s in got)
             lo, hi = wilson(goals, n)
             end = {k: sum(s["endings"][k] for s in got) for k in got[0]["endings"]}
+            if decider == "straight":
+                base = (goals / n, lo, hi)
+                ratio, apart = "—", "—"
+            elif base is not None and base[0] > 0:
+                ratio = f"{goals / n / base[0]:.2f}"
+                apart = "apart" if lo > base[2] or hi < base[1] else "overlap"
+            else:
+                ratio, apart = "-", "-"
             print(f"| {rivals} | {decider} ({mode}) | {runs} | "
                   f"{', '.join(str(s['goals']) for s in got)} of {a.episodes} | "
-                  f"{goals / n:.3f} ({lo:.3f}-{hi:.3f}) | {end['tackle']} | {end['timeout']} | "
-                  f"{end['out'] + end['back']} |", flush=True)
+                  f"{goals / n:.3f} ({lo:.3f}-{hi:.3f}) | {ratio} | {apart} | {end['tackle']} | "
+                  f"{end['timeout']} | {end['out'] + end['back']} | "
+                  f"{sum(s.get('collisions', 0) for s in got)} |", flush=True)
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "summary.json").write_text(json.dumps(results, indent=1) + "\n")
     print(f"\nwall time {time.monotonic() - t0:.0f} s", flush=True)
