@@ -389,56 +389,81 @@ def _warm_worker() -> None:
     _warm_jit()
 
 
-def _timed_task(task: object) -> tuple[dict[str, object], float]:
-    """:func:`etkb.learner.sweep.run_task` and the CPU seconds its process spent on it."""
+def _timed_task(task: object) -> tuple[dict[str, object], float, float]:
+    """:func:`etkb.learner.sweep.run_task`, the CPU seconds its process spent on it and
+    those of the thread that ran it (the rest: the worker's own threads meanwhile)."""
     from etkb.learner.sweep import run_task
 
-    t0 = time.process_time()
+    t0, c0 = time.process_time(), time.thread_time()
     row = run_task(task)  # type: ignore[arg-type]
-    return row, time.process_time() - t0
+    return row, time.process_time() - t0, time.thread_time() - c0
+
+
+def _cpu_seconds(pids: list[int]) -> dict[int, float]:
+    import psutil
+
+    out = {}
+    for pid in pids:
+        t = psutil.Process(pid).cpu_times()
+        out[pid] = t.user + t.system
+    return out
 
 
 def sweep_throughput(n_tasks: int) -> None:
-    """Runs per second of a real sweep with 1 and with 2 Dask workers.
+    """Runs per second of a real sweep with 1 and with 2 Dask workers, and where the CPU went.
 
     The tasks are those of ``etkb learn sweep --field 8x6 --config default`` (one
-    seeded run each, to all-optimal and as long again), mapped by the sweep's own
-    backend (:func:`etkb.learner.backend.map_tasks`); each worker builds the field's
-    model once, on the clock. Excluded: the cluster's start and each worker's
-    import of the learner and load of its compiled loop (``client.run`` on every
-    worker first), which a sweep pays once per worker, not per run. Each task also
-    reports the CPU time its worker spent on it, so the benchmark can say how many
-    cores the workers got: on a machine shared with other work, two workers may
-    get much less than two cores, and the ratio then measures the sharing.
+    seeded run each, to all-optimal and as long again), on the sweep's own local
+    cluster (:func:`etkb.learner.backend.session`) and sent as the sweep sends
+    them (:func:`etkb.learner.backend.map_tasks`, guided batches). Each worker
+    builds the field's model once, on the clock. Excluded: the cluster's start
+    and each worker's import of the learner and load of its compiled loop
+    (``client.run`` on every worker first), which a sweep pays once per worker.
+
+    The CPU accounting separates our overhead from the machine's: per run, the
+    CPU of the thread that ran it, the rest of its worker process meanwhile, and
+    this process (the scheduler, the nannies and the client live here); and the
+    cores all of them kept busy. On a machine shared with other work two workers
+    may get much less than two cores, and the ratio then measures the sharing;
+    if the runs' own CPU grows from 1 to 2 workers, the two cores slow each other.
     """
     try:
-        from distributed import Client, LocalCluster
+        import distributed  # noqa: F401
+        import psutil
     except ImportError:
         print("sweep throughput: distributed not installed (pip install 'etkb[distributed]')")
         return
-    from etkb.learner.backend import map_tasks
+    from etkb.learner.backend import map_tasks, session
     from etkb.learner.sweep import grid, same_numbers
 
     tasks = grid(fields=[(8, 6)], configs=["default"], seeds=list(range(100, 100 + n_tasks)))
+    me = psutil.Process()
     rates = {}
     rows = {}
     for workers in (1, 2):
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=":0", silence_logs=40) as cluster, \
-                Client(cluster) as client:
+        with session(workers=workers) as client:
             client.wait_for_workers(workers)
             client.run(_warm_worker)
+            pids = [me.pid, *(int(p) for p in client.run(os.getpid).values())]
             load0 = os.getloadavg()[0]
+            cpu0 = _cpu_seconds(pids)
             t0 = time.perf_counter()
-            out = map_tasks(_timed_task, tasks, scheduler=cluster.scheduler_address)
+            out = map_tasks(_timed_task, tasks, client=client, batch=0)
             secs = time.perf_counter() - t0
-        rows[workers] = [r for r, _ in out]
-        cpu = sum(c for _, c in out)
+            cpu1 = _cpu_seconds(pids)
+        used = {p: cpu1[p] - cpu0[p] for p in pids}
+        rows[workers] = [r for r, _, _ in out]
+        task_cpu = sum(c for _, c, _ in out)
+        thread_cpu = sum(c for _, _, c in out)
+        worker_cpu = sum(used[p] for p in pids[1:])
         rates[workers] = n_tasks / secs
-        print(f"sweep, {workers} worker(s): {n_tasks} runs (default learner, 8x6, to "
-              f"all-optimal) in {secs:.2f} s = {rates[workers]:.2f} runs/s; the tasks' CPU "
-              f"time {cpu:.2f} s = {cpu / secs:.2f} cores busy (load average before "
-              f"{load0:.2f})")
+        ms = 1000.0 / n_tasks
+        print(f"sweep, {workers} worker(s): {n_tasks} runs (default learner, 8x6, to all-optimal) "
+              f"in {secs:.2f} s = {rates[workers]:.2f} runs/s (load average before {load0:.2f})")
+        print(f"  CPU per run: the run's thread {thread_cpu * ms:.1f} ms, the rest of its worker "
+              f"{(worker_cpu - thread_cpu) * ms:.1f} ms, scheduler+nannies+client "
+              f"{used[me.pid] * ms:.1f} ms; cores busy: runs {task_cpu / secs:.2f}, all "
+              f"{(worker_cpu + used[me.pid]) / secs:.2f} of {os.cpu_count()}")
     if not same_numbers(rows[1], rows[2]):
         raise SystemExit("the sweep on 2 workers did not give the numbers of 1 worker")
     load = os.getloadavg()

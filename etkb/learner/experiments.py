@@ -276,9 +276,18 @@ class OptimalRun:
     """all-optimal from ``episode`` to the end, a run at least twice ``episode`` long"""
 
 
+_WARM: list[bool] = []
+
+
 def _warm_jit() -> None:
-    """Load (or compile) the cached learning loop before anything is timed."""
-    Agent(HalfFieldMDP(), DEFAULT, np.random.default_rng(0)).run(1)
+    """Load (or compile) the cached learning loop before anything is timed, once per process.
+
+    Loading it again cost a run 16 ms of building a 4 x 4 model, about a sixth of
+    a sweep run's CPU time on 8 x 6.
+    """
+    if not _WARM:
+        Agent(HalfFieldMDP(), DEFAULT, np.random.default_rng(0)).run(1)
+        _WARM.append(True)
 
 
 def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,

@@ -147,9 +147,14 @@ def run_task(task: SweepTask) -> dict[str, Any]:
 
 def run_sweep(tasks: Sequence[SweepTask], *, workers: int = 0, scheduler: str | None = None,
               progress: Reporter = SILENT) -> list[dict[str, Any]]:
-    """Every task, serially (``workers`` 0) or on Dask (see :func:`map_tasks`), in order."""
+    """Every task, serially (``workers`` 0) or on Dask (see :func:`map_tasks`), in order.
+
+    On Dask the runs go in guided batches (``map_tasks(batch=0)``): a run of the
+    default learner takes about 0.1 s, and one Dask task per run spent a few
+    percent of the cores on the scheduler's and the client's side.
+    """
     return map_tasks(run_task, list(tasks), workers=workers, scheduler=scheduler,
-                     progress=progress, label="sweep")
+                     progress=progress, label="sweep", batch=0)
 
 
 def same_numbers(a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]]) -> bool:

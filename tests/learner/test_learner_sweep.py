@@ -96,3 +96,23 @@ def test_a_6x5_field_end_to_end_rules_kb_decide(tmp_path, monkeypatch):
     assert r.exit_code == 0 and r.output.startswith("move the robot to 7"), r.output
     r = runner.invoke(cli, ["kb", "init", "--kb", "x.sqlite", "--field", "6x5", "--goals", "9"])
     assert r.exit_code == 2 and "goal row 1..6" in r.output
+
+
+@pytest.mark.parametrize("n, threads", [(0, 1), (1, 4), (40, 2), (200, 2), (1000, 16), (7, 1)])
+def test_guided_batches_cover_every_item_and_shrink_to_single_items(n, threads):
+    from etkb.learner.backend import batch_sizes
+
+    sizes = batch_sizes(n, threads)
+    assert sum(sizes) == n and all(k >= 1 for k in sizes)
+    assert sizes == sorted(sizes, reverse=True)
+    assert not sizes or sizes[-1] == 1
+    assert len(sizes) < max(2, n) or n <= 2 * threads
+
+
+def test_batches_are_checked():
+    from etkb.learner.backend import batch_sizes
+
+    with pytest.raises(ValueError, match="batch must be a whole number"):
+        map_tasks(abs, [1], batch=-1)
+    with pytest.raises(ValueError, match="threads must be a whole number"):
+        batch_sizes(3, 0)
