@@ -213,11 +213,11 @@ def _minimal_sarsa_p(q, nxt, rew, mask, term, starts, episodes, rs, n_steps, eps
     return steps
 
 
-def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: bool = False
-                  ) -> tuple[int, float, np.ndarray]:
+def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: bool = False,
+                  rs: np.ndarray | None = None) -> tuple[int, float, np.ndarray]:
     t = mdp.tables
     q = np.zeros((t.n_states, t.n_actions))
-    rs = seed_from._rs.copy()
+    rs = seed_from._rs.copy() if rs is None else rs
     args = (q, t.next_state, t.reward, t.mask, t.terminal, t.starts, episodes, rs)
     with np.errstate(over="ignore"):
         t0 = time.process_time()
@@ -354,31 +354,42 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
 
     Two minimal loops: one with every parameter a compile-time constant (4 steps,
     8 actions, eps, alpha, lambda, gamma), one taking them at run time as the real
-    loop does. Times are the process's CPU time (``time.process_time``): on a
-    shared machine a loop's wall time also counts the moments another process held
-    its core, which moved this ratio by a factor of two between runs.
+    loop does. The real loop twice: without the visit counters (``Agent(...,
+    counts=False)``, as the experiments and sweeps run it) and with them (the
+    default, which ``etkb learn diagnose`` reads). Times are the process's CPU time
+    (``time.process_time``): on a shared machine a loop's wall time also counts the
+    moments another process held its core, which moved this ratio by a factor of
+    two between runs.
     """
     probe = Agent(mdp, AgentConfig(), np.random.default_rng(0))
     bench_minimal(mdp, 10, probe)  # compile both
     bench_minimal(mdp, 10, probe, runtime=True)
-    rates: dict[str, list[float]] = {"compiled": [], "minimal": [], "minimal-runtime": []}
+    Agent(mdp, AgentConfig(), np.random.default_rng(0), counts=False).run(10)
+    rates: dict[str, list[float]] = {"compiled": [], "compiled+counts": [], "minimal": [],
+                                     "minimal-runtime": []}
     for r in range(repeats):  # interleaved, so all see the same load on a shared machine
-        agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r))
+        agents = []
+        for name, counts in (("compiled", False), ("compiled+counts", True)):
+            agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r),
+                          counts=counts)
+            rs = agent._rs.copy()
+            t0 = time.process_time()
+            agent.run(episodes)
+            rates[name].append(agent.steps_done / (time.process_time() - t0))
+            agents.append(agent)
         for name, runtime in (("minimal", False), ("minimal-runtime", True)):
-            steps, secs, q = bench_minimal(mdp, episodes, agent, runtime)
+            steps, secs, q = bench_minimal(mdp, episodes, agent, runtime, rs=rs.copy())
             rates[name].append(steps / secs)
-        t0 = time.process_time()
-        agent.run(episodes)
-        rates["compiled"].append(agent.steps_done / (time.process_time() - t0))
-        if not (np.array_equal(agent.q, q) and agent.steps_done == steps):
-            raise SystemExit("the minimal loop is not the same algorithm: tables differ")
+            if not all(np.array_equal(a.q, q) and a.steps_done == steps for a in agents):
+                raise SystemExit("the minimal loop is not the same algorithm: tables differ")
     best = {k: max(v) for k, v in rates.items()}
     print(f"compiled vs minimal loops, {episodes:,} episodes, best of {repeats}, CPU time "
           "(tables equal bit for bit): "
           + ", ".join(f"{k} {v:,.0f} steps/s" for k, v in best.items()))
-    for name in ("minimal", "minimal-runtime"):
-        print(f"compiled / {name:15s} time per step = {best[name] / best['compiled']:.2f}x  "
-              "(target <= 1.2x)")
+    for loop in ("compiled", "compiled+counts"):
+        for name in ("minimal", "minimal-runtime"):
+            print(f"{loop:15s} / {name:15s} time per step = {best[name] / best[loop]:.2f}x  "
+                  "(target <= 1.2x)")
     print()
 
 

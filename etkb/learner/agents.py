@@ -178,7 +178,12 @@ class Agent:
     """A tabular agent on one model, with its table, its config and its random stream."""
 
     def __init__(self, mdp: HalfFieldMDP, config: AgentConfig = AgentConfig(),
-                 rng: np.random.Generator | None = None, *, compiled: bool = True) -> None:
+                 rng: np.random.Generator | None = None, *, compiled: bool = True,
+                 counts: bool = True) -> None:
+        """``counts`` False keeps only the visit counts the schedules read (none with
+        per-episode schedules): the loop runs about 5 % faster, and
+        :attr:`state_visits`, :attr:`pair_visits` and :attr:`last_tried` stay zero
+        where nothing reads them (``etkb learn diagnose`` needs them all)."""
         if not isinstance(mdp, HalfFieldMDP):
             raise ValueError(f"mdp must be a HalfFieldMDP, actual value: {mdp!r}")
         if not isinstance(config, AgentConfig):
@@ -190,6 +195,7 @@ class Agent:
         self.mdp = mdp
         self.config = config
         self.compiled = compiled
+        self.counts = bool(counts)
         self.tables = mdp.tables
         self.q = np.full((self.tables.n_states, self.tables.n_actions), float(config.init_q))
         # The loop's own stream, seeded once from the caller's Generator.
@@ -246,6 +252,11 @@ class Agent:
     def _block(self, n: int, out_steps: np.ndarray, out_returns: np.ndarray) -> None:
         c, t = self.config, self.tables
         fn = core.run_block_jit if self.compiled else core.run_block
+        # Counters nothing reads go as None: numba compiles the loop without them.
+        n_state = (self.state_visits if self.counts or c.epsilon_schedule == "visits"
+                   else None)
+        n_pair = self.pair_visits if self.counts or c.alpha_schedule == "visits" else None
+        last = self.last_tried if self.counts else None
         with np.errstate(over="ignore"):  # SplitMix64 relies on wrapping uint64 arithmetic
             total = fn(self.q, t.next_state, t.reward, t.mask, t.terminal, t.starts,
                        ALGORITHMS[c.algorithm], TRACES[c.trace], c.n_steps, float(c.lam),
@@ -254,7 +265,7 @@ class Agent:
                        out_steps, out_returns,
                        float(c.epsilon_power) if c.epsilon_schedule == "visits" else -1.0,
                        float(c.alpha_power) if c.alpha_schedule == "visits" else -1.0,
-                       self.state_visits, self.pair_visits, self.last_tried)
+                       n_state, n_pair, last)
         self.episodes_done += n
         self.steps_done += int(total)
 
@@ -264,7 +275,7 @@ class Agent:
         """Write a checkpoint (``.npz``): table, random-stream state, counters, config, model."""
         p = Path(path)
         meta = {"config": asdict(self.config), "episodes_done": self.episodes_done,
-                "steps_done": self.steps_done,
+                "steps_done": self.steps_done, "counts": self.counts,
                 "field": [self.mdp.field.width, self.mdp.field.height, list(self.mdp.field.goals)],
                 "occupied": sorted(self.mdp.occupied), "rewards": self.mdp.rewards.as_dict()}
         with atomic_open(p, "wb") as fh:
@@ -291,7 +302,8 @@ class Agent:
             config = AgentConfig(**meta["config"])
         except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
             raise CheckpointError(f"{path}: not an agent checkpoint ({err})") from None
-        agent = cls(mdp, config, np.random.default_rng(0), compiled=compiled)
+        agent = cls(mdp, config, np.random.default_rng(0), compiled=compiled,
+                    counts=bool(meta.get("counts", True)))
         if q.shape != agent.q.shape or rs.shape != (1,):
             raise CheckpointError(f"{path}: holds a table of shape {q.shape}, the model needs "
                                   f"{agent.q.shape}")

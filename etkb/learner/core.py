@@ -102,12 +102,15 @@ def _choose(q: np.ndarray, mask: np.ndarray, s: int, eps: float, rs: np.ndarray)
 
 
 @register_jitable
-def _eps_at(s: int, eps: float, eps_power: float, n_state: np.ndarray) -> float:
+def _eps_at(s: int, eps: float, eps_power: float, n_state: np.ndarray | None) -> float:
     """Count a visit to ``s``; its exploration rate: the episode's, or ``eps * N(s)^-eps_power``.
 
     ``eps_power <= 0`` selects the episode's rate; otherwise the visit is counted
-    first, so the first visit explores with ``eps``.
+    first, so the first visit explores with ``eps``. ``n_state`` None (only with
+    ``eps_power <= 0``) counts nothing.
     """
+    if n_state is None:  # pruned by numba when compiling for None
+        return eps
     n_state[s] += 1
     if eps_power <= 0.0:
         return eps
@@ -134,8 +137,10 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_powe
             s2 = next_state[st, at]
             r = reward[st, at]
             total += r
-            n_pair[st, at] += 1
-            last_pair[st, at] = episode
+            if n_pair is not None:
+                n_pair[st, at] += 1
+            if last_pair is not None:
+                last_pair[st, at] = episode
             buf_s[(t + 1) % m] = s2
             buf_r[(t + 1) % m] = r
             if terminal[s2]:
@@ -159,8 +164,9 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_powe
             ps = buf_s[tau % m]
             pa = buf_a[tau % m]
             step = alpha
-            if alpha_power >= 0.0:
-                step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
+            if n_pair is not None:
+                if alpha_power >= 0.0:
+                    step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
             q[ps, pa] += step * (g - q[ps, pa])
         if tau == end - 1:
             return end, total
@@ -172,8 +178,8 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
               lam: float, gamma: float, eps0: float, eps_decay: float, alpha0: float,
               alpha_decay: float, max_steps: int, episode0: int, n_episodes: int,
               rs: np.ndarray, out_steps: np.ndarray, out_returns: np.ndarray,
-              eps_power: float, alpha_power: float, n_state: np.ndarray, n_pair: np.ndarray,
-              last_pair: np.ndarray) -> int:
+              eps_power: float, alpha_power: float, n_state: np.ndarray | None,
+              n_pair: np.ndarray | None, last_pair: np.ndarray | None) -> int:
     """Play ``n_episodes`` episodes (global numbers ``episode0 ...``); returns the steps taken.
 
     Episode ``k`` uses ``eps0 / (1 + eps_decay * k)`` and ``alpha0 / (1 + alpha_decay * k)``.
@@ -181,8 +187,11 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
     included) is that times ``N^-eps_power``; with ``alpha_power >= 0`` a pair taken
     ``N`` times is updated with the step size times ``N^-alpha_power``. The visit
     counts ``n_state`` [S], ``n_pair`` [S, A] and the episode in which each pair was
-    last taken ``last_pair`` [S, A] (1-based, 0: never) are updated in place. Each
-    episode's length and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
+    last taken ``last_pair`` [S, A] (1-based, 0: never) are updated in place; each
+    may be None when nothing reads it (``n_state`` needs ``eps_power < 0``,
+    ``n_pair`` ``alpha_power < 0``), and numba then compiles a loop without it, as
+    it compiles one loop per combination of argument types. Each episode's length
+    and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
     """
     cap = n_steps if n_steps > 0 else max_steps + 1
     # The lambda methods keep the last ``cap`` pairs, n-step SARSA ``n + 1``; exact-size
@@ -218,8 +227,10 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
                 r = reward[s, a]
                 total += r
                 t += 1
-                n_pair[s, a] += 1
-                last_pair[s, a] = k + 1
+                if n_pair is not None:
+                    n_pair[s, a] += 1
+                if last_pair is not None:
+                    last_pair[s, a] = k + 1
                 buf_s[head] = s
                 buf_a[head] = a
                 head += 1
@@ -258,8 +269,9 @@ def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: n
                                 break
                     if use:
                         step = alpha
-                        if per_pair:
-                            step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
+                        if n_pair is not None:
+                            if per_pair:
+                                step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
                         q[ps, pa] += step * delta * w
                     w *= decay
                 if done or t >= max_steps:

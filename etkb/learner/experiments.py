@@ -139,7 +139,7 @@ def figure3(out: Path, *, seed: int = 0, episodes: int = 80_000, config: AgentCo
             mdp: HalfFieldMDP | None = None, progress: Reporter = SILENT) -> dict[str, Any]:
     """The timeline of Figure 3: ``figure3.csv`` (episode, steps, cumulative steps) and PNG."""
     mdp = mdp or HalfFieldMDP()
-    agent = Agent(mdp, config, np.random.default_rng(seed))
+    agent = Agent(mdp, config, np.random.default_rng(seed), counts=False)
     with progress.bar(episodes, "Figure 3") as update:
         stats = agent.run(episodes, on_block=update)
     cum = np.cumsum(stats.steps)
@@ -188,7 +188,7 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
             runs = []
             marks[n] = []
             for seed in seeds:
-                agent = Agent(mdp, cfg, np.random.default_rng([seed, n]))
+                agent = Agent(mdp, cfg, np.random.default_rng([seed, n]), counts=False)
                 st = agent.run(episodes, eval_every=eval_every, q_star=q_star, on_block=update)
                 runs.append(st.eval_percent)
                 marks[n].append(first_all_optimal(st.eval_episodes, st.eval_percent))
@@ -276,18 +276,24 @@ class OptimalRun:
     """all-optimal from ``episode`` to the end, a run at least twice ``episode`` long"""
 
 
-_WARM: list[bool] = []
+_WARM: set[tuple[bool, bool]] = set()
 
 
-def _warm_jit() -> None:
-    """Load (or compile) the cached learning loop before anything is timed, once per process.
+def _warm_jit(config: AgentConfig = DEFAULT) -> None:
+    """Load (or compile) the cached learning loop ``config`` runs, once per process.
 
-    Loading it again cost a run 16 ms of building a 4 x 4 model, about a sixth of
-    a sweep run's CPU time on 8 x 6.
+    numba compiles one loop per set of visit counters (see
+    :func:`etkb.learner.core.run_block`): the one ``config`` needs without
+    ``etkb learn diagnose``'s counters is loaded here, before anything is timed.
+    Loading it for every run cost a run 16 ms of building a 4 x 4 model, about a
+    sixth of a sweep run's CPU time on 8 x 6.
     """
-    if not _WARM:
-        Agent(HalfFieldMDP(), DEFAULT, np.random.default_rng(0)).run(1)
-        _WARM.append(True)
+    key = (config.epsilon_schedule == "visits", config.alpha_schedule == "visits")
+    if key not in _WARM:
+        warm = replace(DEFAULT, epsilon_schedule="visits" if key[0] else "episode",
+                       alpha_schedule="visits" if key[1] else "episode")
+        Agent(HalfFieldMDP(), warm, np.random.default_rng(0), counts=False).run(1)
+        _WARM.add(key)
 
 
 def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
@@ -315,8 +321,8 @@ def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
     every = eval_every or max(100, int(mdp.tables.starts.size // 10))
     q_star = value_iteration(mdp, config.gamma) if q_star is None else q_star
     score = Scorer(q_star, mdp.tables, compiled=True)
-    _warm_jit()
-    agent = Agent(mdp, config, np.random.default_rng(seed))
+    _warm_jit(config)
+    agent = Agent(mdp, config, np.random.default_rng(seed), counts=False)
     learning = 0.0
     first: int | None = None
     at_first = (0.0, 0)

@@ -90,7 +90,7 @@ def learn_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILEN
     progress.say(f"{path.name}: {t['rows']} rows, {t['conditions']} conditions; "
                  f"lint {len(problems)} diagnostics")
 
-    agent = Agent(mdp, DEFAULT, np.random.default_rng(seed))
+    agent = Agent(mdp, DEFAULT, np.random.default_rng(seed), counts=False)
     agent.run(episodes)
     from_table = learned_traces(mdp, agent.q, exact=False)
     exact = learned_traces(mdp, q_star)

@@ -50,7 +50,7 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     atomic_write(out / "learned_4x4.etr", format_rule_file(rule_file(rules, mdp.field, (
         "Rules learned on the 4x4 half field: exact values (value iteration, undiscounted).",))))
     # The traces a learned table gives (greedy-rollout returns) against the exact ones.
-    agent = Agent(mdp, GLIE_Q_LAMBDA, np.random.default_rng(seed))
+    agent = Agent(mdp, GLIE_Q_LAMBDA, np.random.default_rng(seed), counts=False)
     agent.run(glie_episodes)
     from_table = learned_traces(mdp, agent.q, exact=False)
     exact = learned_traces(mdp, q_star)

@@ -109,3 +109,30 @@ def test_a_field_too_big_for_the_learner_is_refused():
         check_learnable(Field(13, 12))
     with pytest.raises(ValueError, match="at most"):
         HalfFieldMDP(Field(13, 13)).tables  # noqa: B018
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("cfg", [*VISITS, AgentConfig(), AgentConfig(algorithm="nstep_sarsa"),
+                                 AgentConfig(algorithm="q_lambda", epsilon_decay=0.01)])
+def test_without_the_counters_the_run_is_the_same_and_keeps_what_the_schedules_read(cfg,
+                                                                                   compiled):
+    mdp = HalfFieldMDP()
+    full = Agent(mdp, cfg, np.random.default_rng(8), compiled=compiled)
+    lean = Agent(mdp, cfg, np.random.default_rng(8), compiled=compiled, counts=False)
+    a, b = full.run(120), lean.run(120)
+    assert np.array_equal(full.q, lean.q) and np.array_equal(a.steps, b.steps)
+    assert np.array_equal(a.returns, b.returns) and full.steps_done == lean.steps_done
+    read = {"state_visits": cfg.epsilon_schedule == "visits",
+            "pair_visits": cfg.alpha_schedule == "visits", "last_tried": False}
+    for name, kept in read.items():
+        if kept:
+            assert np.array_equal(getattr(full, name), getattr(lean, name)), name
+        else:
+            assert not getattr(lean, name).any(), name
+    assert full.last_tried.max() == 120
+
+
+def test_a_checkpoint_keeps_whether_the_counters_are_kept(tmp_path):
+    lean = Agent(HalfFieldMDP(), DEFAULT, np.random.default_rng(1), counts=False)
+    lean.run(20)
+    assert not Agent.load(lean.save(tmp_path / "c.npz")).counts
