@@ -354,27 +354,35 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
 
     Two minimal loops: one with every parameter a compile-time constant (4 steps,
     8 actions, eps, alpha, lambda, gamma), one taking them at run time as the real
-    loop does. The real loop twice: without the visit counters (``Agent(...,
-    counts=False)``, as the experiments and sweeps run it) and with them (the
-    default, which ``etkb learn diagnose`` reads). Times are the process's CPU time
-    (``time.process_time``): on a shared machine a loop's wall time also counts the
-    moments another process held its core, which moved this ratio by a factor of
-    two between runs.
+    loop does. The real loop (:func:`etkb.learner.core.run_block_jit`, called as
+    ``Agent`` calls it, one block of all the episodes into preallocated per-episode
+    outputs) twice: without the visit counters (``Agent(..., counts=False)``, as
+    the experiments and sweeps run it) and with them (the default, which ``etkb
+    learn diagnose`` reads); and ``Agent.run`` itself, which also allocates and
+    returns the per-episode statistics (10,000 episodes a block). Times are the
+    process's CPU time (``time.process_time``): on a shared machine a loop's wall
+    time also counts the moments another process held its core, which moved this
+    ratio by a factor of two between runs.
     """
     probe = Agent(mdp, AgentConfig(), np.random.default_rng(0))
     bench_minimal(mdp, 10, probe)  # compile both
     bench_minimal(mdp, 10, probe, runtime=True)
     Agent(mdp, AgentConfig(), np.random.default_rng(0), counts=False).run(10)
-    rates: dict[str, list[float]] = {"compiled": [], "compiled+counts": [], "minimal": [],
-                                     "minimal-runtime": []}
+    names = ("compiled", "compiled+counts", "Agent.run", "minimal", "minimal-runtime")
+    rates: dict[str, list[float]] = {k: [] for k in names}
+    out_steps = np.zeros(episodes, dtype=np.int64)
+    out_returns = np.zeros(episodes, dtype=np.float64)
     for r in range(repeats):  # interleaved, so all see the same load on a shared machine
         agents = []
-        for name, counts in (("compiled", False), ("compiled+counts", True)):
+        for name, counts in (("compiled", False), ("compiled+counts", True), ("Agent.run", False)):
             agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r),
                           counts=counts)
             rs = agent._rs.copy()
             t0 = time.process_time()
-            agent.run(episodes)
+            if name == "Agent.run":
+                agent.run(episodes)
+            else:
+                agent._block(episodes, out_steps, out_returns)
             rates[name].append(agent.steps_done / (time.process_time() - t0))
             agents.append(agent)
         for name, runtime in (("minimal", False), ("minimal-runtime", True)):
@@ -386,7 +394,7 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
     print(f"compiled vs minimal loops, {episodes:,} episodes, best of {repeats}, CPU time "
           "(tables equal bit for bit): "
           + ", ".join(f"{k} {v:,.0f} steps/s" for k, v in best.items()))
-    for loop in ("compiled", "compiled+counts"):
+    for loop in ("compiled", "compiled+counts", "Agent.run"):
         for name in ("minimal", "minimal-runtime"):
             print(f"{loop:15s} / {name:15s} time per step = {best[name] / best[loop]:.2f}x  "
                   "(target <= 1.2x)")

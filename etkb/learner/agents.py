@@ -228,7 +228,12 @@ class Agent:
         if not isinstance(eval_every, int) or eval_every < 0:
             raise ValueError("eval_every must be a whole number >= 0, "
                              f"actual value: {eval_every!r}")
-        block = eval_every if (eval_every and q_star is not None) else max(1, min(episodes, 10_000))
+        if eval_every and q_star is not None:
+            block = eval_every
+        elif on_block is not None:  # a progress bar moves every 10,000 episodes
+            block = max(1, min(episodes, 10_000))
+        else:  # one call of the compiled loop: each call costs its arguments' checks
+            block = max(1, episodes)
         steps = np.zeros(episodes, dtype=np.int64)
         returns = np.zeros(episodes, dtype=np.float64)
         ev_ep: list[int] = []
