@@ -62,7 +62,7 @@ _QUIET = {"distributed.worker.profile.enabled": False,
 With Dask's defaults an idle 2-worker local cluster used 100 ms of CPU a second
 (the workers' profiler sampling the running task every 10 ms, each process's
 event-loop tick every 20 ms, the resource monitors every 0.1-0.5 s, work stealing
-every 0.1 s), 5 % of a 2-core machine taken from the runs; with these 18 ms. None
+every 0.1 s), 5 % of a 2-core machine taken from the runs; with these about 20 ms. None
 of them changes what runs where; a cluster given by ``scheduler`` keeps its own."""
 
 
