@@ -302,8 +302,9 @@ def show(file: str, output: str, as_json: bool) -> None:
         head = "rule" if rule.id is None else f"row {rule.id}"
         tiers = " > ".join("{" + ",".join(map(str, t)) + "}" for t in record["tiers"])  # type: ignore[attr-defined]
         count = f"  count {format_count(rule.count, 'plain')}" if rule.count else ""
-        occupancy = "".join(f" {k} {' '.join(map(str, record[k]))}"  # type: ignore[call-overload]
-                            for k in ("occupied", "free") if record[k])
+        occupancy = " contested" if record["contested"] else ""
+        occupancy += "".join(f" {k} {' '.join(map(str, record[k]))}"  # type: ignore[call-overload]
+                             for k in ("occupied", "free") if record[k])
         click.echo(f"{head} (line {record['line']}): robot {record['robot']} ball "
                    f"{'-'.join(map(str, record['balls']))}{occupancy}: "  # type: ignore[call-overload]
                    f"{record['trace']}  tiers {tiers or 'Goal'}{count}")

@@ -611,12 +611,80 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
         raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
 
 
-def _written_by_exact(path: Path) -> bool:
+def _written_by_exact(path: Path, mark: str = _EXACT_MARK) -> bool:
     try:
         with path.open("rb") as fh:
-            return fh.read(len(_EXACT_MARK)).decode("utf-8", "replace") == _EXACT_MARK
+            return fh.read(len(mark)).decode("utf-8", "replace") == mark
     except OSError:
         return False
+
+
+@learn.command()
+@field_option()
+@click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="The uncontested rules the contested ones are learned against (a contested "
+                   "rule is written only where their reading loses the race), for example "
+                   "rules/paper/tables.etr  [default: the rules learned on the empty field].")
+@click.option("--lost", type=float, default=-100.0, show_default=True,
+              help="Reward of the race model when the rival carries the ball out of the "
+                   "half field (the plain model's moving-away reward by default).")
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False, path_type=Path),
+              default=None,
+              help="The rule file to write  [default: rules/learned/WxH-situations.etr].")
+@json_option
+@friendly
+def situations(field: Any, base: str | None, lost: float, out: Path | None,
+               as_json: bool) -> None:
+    """Rules for the contested ball (the race model) and the robot on the ball's home.
+
+    A contested rule (``robot R ball B contested -> ...``) ranks the robot's
+    neighbours by the race model: a rival at the ball carries it a row toward the
+    halfway line each step our robot is not beside it. The robot on the ball's home
+    (``robot B ball B -> ...``) dribbles the ball to a neighbour and stays. See
+    docs/navigation.md, "The contested ball".
+
+    \b
+    etkb learn situations --field 4x4 --base rules/paper/tables.etr -o paper-situations.etr
+    """
+    import math
+
+    from ..engine.core import Engine
+    from ..files import atomic_write
+    from ..lang.lint import lint_text
+    from ..lang.parser import load_rule_file
+    from ..lang.printer import format_rule_file
+    from ..learner.situations import SITUATIONS_MARK, situation_rules
+
+    f = _learnable(field)
+    if not math.isfinite(lost):
+        raise click.BadParameter(f"must be a finite number, actual value: {lost}",
+                                 param_hint="--lost")
+    out = out or Path(f"rules/learned/{f.width}x{f.height}-situations.etr")
+    if out.exists() and not (out.is_file() and _written_by_exact(out, SITUATIONS_MARK)):
+        raise click.ClickException(f"{out}: exists and was not written by `etkb learn "
+                                   "situations`; choose another --output or move it away")
+    engine = None
+    if base is not None:
+        rf = load_rule_file(base)
+        _same_field(rf, f, "--base")
+        engine = Engine.from_rule_file(rf, f)
+    result = situation_rules(f, engine, lost=lost, base_name=base)
+    text = format_rule_file(result)
+    if out.parent != Path(""):
+        out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(out, text)
+    # The uncontested rules are the base's: W405 is expected in this file alone.
+    problems = [str(d) for d in lint_text(text, str(out)) if d.code != "W405"]
+    n_contested = sum(r.condition.contested for r in result.rules)
+    summary = {"path": str(out), "field": f"{f.width}x{f.height}", "base": base,
+               "contested_rules": n_contested,
+               "on_ball_rules": sum(r.condition.on_ball for r in result.rules),
+               "lint": problems}
+    emit(summary, as_json, f"wrote {out}: {n_contested} contested rules, "
+                           f"{summary['on_ball_rules']} rules of the robot on the ball's home; "
+                           f"lint: {len(problems)} diagnostics")
+    if problems:
+        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
 
 
 def _histogram(counts: dict[Any, int]) -> str:

@@ -25,7 +25,7 @@ MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 MODES = ("paper", "navigation")
-LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade")
+LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules")
 """The modes and levers of :mod:`etkb.match.navigation`."""
 
 
@@ -42,6 +42,11 @@ def _config(ticks: int, scenario: str, teammates: int, field: Field, mode: str =
                            pitch=match_pitch(field), navigation=nav)
     except ValueError as err:
         raise click.ClickException(str(err)) from None
+
+
+def _rules(rules: tuple[str, ...]) -> str | tuple[str, ...] | None:
+    """``--rules`` as :mod:`etkb.match.play` takes it: none, one file, or several."""
+    return None if not rules else rules[0] if len(rules) == 1 else rules
 
 
 def mode_options(f: Any) -> Any:
@@ -102,8 +107,9 @@ def _bar(length: int, label: str, show: bool) -> Any:
               show_default=True, help="The rivals' line-up (see docs/match.md).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
               help="Robots of ours besides the striker.")
-@click.option("--rules", type=click.Path(exists=True, dir_okay=False), default=None,
-              help="Rule file to decide with (default: the paper's Tables 2-17).")
+@click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,
+              help="Rule file to decide with (repeatable: the files of one field, read in "
+                   "order; default: the paper's Tables 2-17).")
 @click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Knowledge base file to decide from and grow (created from --rules if "
                    "missing; default: a fresh one in the output folder).")
@@ -115,7 +121,8 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @json_option
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
-          teammates: int, rules: str | None, kb_path: Path | None, mapper: str, field: Field,
+          teammates: int, rules: tuple[str, ...], kb_path: Path | None, mapper: str,
+          field: Field,
           mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Play a seeded match on the half field and write its replay page and log.
 
@@ -150,7 +157,8 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
             claim(kb_path)
         mapping = make_mapper(mapper, config=config, seed=seed)
         with _bar(ticks, "playing", not as_json) as bar:
-            run = play_match(seed, decider=decider, config=config, rules=rules, kb_path=kb_path,
+            run = play_match(seed, decider=decider, config=config, rules=_rules(rules),
+                             kb_path=kb_path,
                              mapper=mapping, progress=bar.update)
         paths = write_match(out, run, title=f"etkb match ({scenario})")
         assert run.log is not None
@@ -202,8 +210,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Decider kind(s) to compare (repeatable; default: all).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=0, show_default=True,
               help="Robots of ours besides the striker.")
-@click.option("--rules", type=click.Path(exists=True, dir_okay=False), default=None,
-              help="Rule file for kb and engine (default: the paper's Tables 2-17).")
+@click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,
+              help="Rule file for kb and engine (repeatable: the files of one field, read "
+                   "in order; default: the paper's Tables 2-17).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per decider, at most the CPUs).")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -215,7 +224,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @mode_options
 @json_option
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
-                  deciders: tuple[str, ...], teammates: int, rules: str | None,
+                  deciders: tuple[str, ...], teammates: int, rules: tuple[str, ...],
                   workers: int | None, out: Path | None, loops: bool, field: Field,
                   mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.
@@ -233,13 +242,13 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
             for name in names:
                 config = _config(ticks, name, teammates, field, mode, levers)
                 results.append(compare(matches, seed=seed, config=config,
-                                       deciders=kinds, rules=rules, workers=workers,
+                                       deciders=kinds, rules=_rules(rules), workers=workers,
                                        scenario=name, progress=bar.update, loops=loops))
     command = (f"etkb match compare --matches {matches} --seed {seed} --ticks {ticks}"
                + "".join(f" --rivals {n}" for n in scenarios)
                + "".join(f" --decider {k}" for k in deciders)
                + (f" --teammates {teammates}" if teammates else "")
-               + (f" --rules {rules}" if rules else "")
+               + "".join(f" --rules {r}" for r in rules)
                + ("" if loops else " --no-loops")
                + _field_option_words(field)
                + (f" --mode {mode}" if mode != "paper" and not levers else "")

@@ -233,24 +233,30 @@ class LearningDecider:
                 "unlearnable": self.unlearnable}
 
     def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
-               history: AttackHistory | None = None) -> Decision:
+               history: AttackHistory | None = None, contested: bool = False) -> Decision:
         """The engine's decision, learning a rule first when the KB has none that applies.
 
         With ``history`` (the robot's :class:`AttackHistory` for this attack, which
         this call updates): back in a situation it reached earlier in the attack by
         following its decisions, under the same occupancy, the KB's answer would go
         round the loop again, and is a miss as well (reason ``loop``).
+
+        ``contested``: the ball is contested, so the KB's contested rules decide where
+        they hold (:meth:`etkb.engine.core.Engine.decide`); a miss learns the plain
+        rule of the situation, as without it.
         """
         if history is not None and not isinstance(history, AttackHistory):
             raise ValueError(f"history must be an AttackHistory, actual value: {history!r}")
-        d = self.engine.decide(robot, ball, occupied)  # validates the input
+        d = self.engine.decide(robot, ball, occupied, contested=contested)  # validates input
         if d.on_ball:
-            return d  # a fact of the continuous world, not a gap in the KB: nothing to learn
+            # The KB's rule for the robot on the ball's home, or a fact of the continuous
+            # world, not a gap in the KB: nothing to learn.
+            return d
         occ = tuple(h for h in occupied if h != robot and h != ball)
         if not d.legal:
             # Another process may have added rules since: reread (cheap if unchanged).
             self._engine = Engine.from_kb(self.kb)
-            d = self._engine.decide(robot, ball, occ)
+            d = self._engine.decide(robot, ball, occ, contested=contested)
         loop: tuple[Situation, ...] | None = None
         if history is not None:
             occ_sorted = tuple(sorted(set(occ)))
@@ -278,7 +284,7 @@ class LearningDecider:
         if reason == "loop":
             self.loops_learned += 1
         self._engine = Engine.from_kb(self.kb)
-        return _followed(self._engine.decide(d.robot, d.ball, occ), history)
+        return _followed(self._engine.decide(d.robot, d.ball, occ, contested=contested), history)
 
     def _learn(self, robot: int, ball: int, occupied: tuple[int, ...],
                loop: tuple[Situation, ...] | None = None) -> tuple[int | None, str]:

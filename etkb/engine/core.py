@@ -15,6 +15,16 @@ homes a robot may move to next. The engine applies that reading:
   robot takes the ball's old home. A joint ``a<>b`` swaps them: the ball goes to the
   robot's home and the robot to the ball's (always legal, both homes are theirs).
   ``Goal`` scores.
+* A rule whose condition says ``contested`` holds only when the caller says the
+  ball is contested (``decide(..., contested=True)``: a rival in the ball's home or
+  next to it), and then it beats every rule without the word, whatever their
+  occupancy; among contested rules (and among the others) occupancy decides as
+  follows.
+* The robot on the ball's home (``robot 7 ball 7``) reads its trace as the robot
+  next to the ball does: a home is where it dribbles the ball, and the robot stays
+  in its home, now beside the ball; ``Goal`` scores from a goal home; a joint has
+  nothing to swap. Without such a rule it is a fact with no move
+  (:attr:`Decision.on_ball`).
 * A rule whose condition names occupied or free homes beats a general rule for the
   same robot and ball: among the rules whose condition holds, the most specific
   decides, and only it (a blocked specific rule does not fall back to a general one;
@@ -127,8 +137,14 @@ class Decision:
 
     @property
     def on_ball(self) -> bool:
-        """The robot stands on the ball's home (a fact of the continuous world, no move)."""
+        """The robot stands on the ball's home: a rule ``robot B ball B`` answers it,
+        else it is a fact of the continuous world with no move."""
         return self.robot == self.ball
+
+    @property
+    def contested(self) -> bool:
+        """The rule that fired is a contested rule (the caller said the ball is contested)."""
+        return self.rule is not None and self.rule.condition.contested
 
     @property
     def rule_id(self) -> int | None:
@@ -167,7 +183,7 @@ def _name(rule: Rule) -> str:
 
 
 def _explain(d: Decision) -> str:
-    if d.robot == d.ball:
+    if d.robot == d.ball and d.rule is None:
         return (f"the robot stands on the ball's home {d.ball}: the discrete model has no such "
                 f"situation and no rule names it; read the robot as beside the ball (its "
                 f"previous or nearest neighbour home) and decide again")
@@ -183,6 +199,9 @@ def _explain(d: Decision) -> str:
         where = f" (knowledge-base rule {d.ref})"
     cond = format_condition(d.rule.condition)
     lines = [f"condition: {cond} matched {_name(d.rule)}{where}"]
+    if d.rule.condition.contested:
+        lines.append("  the ball is contested, so this contested rule beats every rule "
+                     "without the word")
     spec = d.rule.condition.specificity
     if spec:
         lines.append(f"  the rule names {spec} occupancy fact(s), so it beats a general rule")
@@ -200,6 +219,9 @@ def _explain(d: Decision) -> str:
     if d.move == "joint":
         lines.append(f"tier {d.tier + 1}: joint move {d.robot}<>{d.ball}: the ball goes to "
                      f"{d.ball_to}, the robot to {d.robot_to}")
+    elif d.move == "dribble" and d.robot == d.ball:
+        lines.append(f"tier {d.tier + 1}: the robot stands on the ball's home, so it dribbles "
+                     f"the ball to {d.ball_to} and stays in home {d.robot_to}, beside it")
     elif d.move == "dribble":
         lines.append(f"tier {d.tier + 1}: the robot is next to the ball, so it dribbles the ball "
                      f"to {d.ball_to} and takes the ball's home {d.robot_to}")
@@ -489,7 +511,11 @@ class Engine:
         self._stride = n + 1
         self._words = (n + 63) // 64
         self._pairs: list[_Pair | None] = [None] * (self._stride * self._stride)
+        self._cpairs: list[_Pair | None] = [None] * (self._stride * self._stride)
+        """Per (robot, ball) with a contested rule: its rules when the ball is contested
+        (the contested ones first, then the others); None where it has none."""
         self._arrays: tuple[np.ndarray | int, ...] | None = None
+        self._carrays: tuple[np.ndarray | int, ...] | None = None
         self._no_rule: dict[int, Decision] = {}
         self._add(range(len(self.rules)))
 
@@ -511,7 +537,8 @@ class Engine:
         out._plans = self._plans
         out._stride, out._words = self._stride, self._words
         out._pairs = list(self._pairs)
-        out._arrays = None
+        out._cpairs = list(self._cpairs)
+        out._arrays = out._carrays = None
         out._no_rule = self._no_rule
         out._add(range(len(self.rules), len(out.rules)))
         return out
@@ -552,27 +579,46 @@ class Engine:
             balls = c.balls
             for ball in (balls if len(balls) == 1 else dict.fromkeys(balls)):
                 if type(ball) is int and 0 < ball <= size or field.contains(ball):
-                    if robot != ball:
+                    # The robot's home in a merged row's ball list is the linter's E102;
+                    # alone it is the robot on the ball's home, a condition of its own.
+                    if robot != ball or len(set(balls)) == 1:
                         by_pair.setdefault(robot * stride + ball, []).append(index)
         return by_pair
 
     def _compile_pairs(self, by_pair: dict[int, list[int]]) -> None:
-        """Recompile each (robot, ball) of ``by_pair`` with its new rules added."""
+        """Recompile each (robot, ball) of ``by_pair`` with its new rules added.
+
+        The uncontested pair holds the rules without ``contested``; a pair with a
+        contested rule also gets the contested pair: every rule, contested first."""
         rules = self.rules
+
+        def order(e: tuple[int, _Compiled]) -> tuple[int, int, int]:
+            # Contested first, then most specific; equal keeps rule order (lint: E402).
+            c = rules[e[0]].rule.condition
+            return (-c.contested, -c.specificity, e[0])
+
         for p, fresh in by_pair.items():
             robot, ball = divmod(p, self._stride)
             old = self._pairs[p]
+            old_c = self._cpairs[p]
             entries = list(zip(old.indices, old.rules, strict=True)) if old is not None else []
             cache = self._plans.get(p)
             if cache is None:
                 cache = self._plans[p] = ({}, {})
             plans, resolved = cache
-            entries += [(i, self._compile(robot, ball, i, plans, resolved)) for i in fresh]
-            # Most specific first; equal specificity keeps rule order (lint reports it).
-            entries.sort(key=lambda e: (-rules[e[0]].rule.condition.specificity, e[0]))
+            made = [(i, self._compile(robot, ball, i, plans, resolved)) for i in fresh]
             no_rule = old.no_rule if old is not None else self._no_rule_decision(robot, ball)
-            self._pairs[p] = self._tabulate(tuple(e[0] for e in entries),
-                                            tuple(e[1] for e in entries), no_rule)
+            plain = [e for e in made if not rules[e[0]].rule.condition.contested]
+            if plain:
+                entries_p = sorted(entries + plain, key=order)
+                self._pairs[p] = self._tabulate(tuple(e[0] for e in entries_p),
+                                                tuple(e[1] for e in entries_p), no_rule)
+            if old_c is not None or len(plain) < len(made):
+                base = (list(zip(old_c.indices, old_c.rules, strict=True)) if old_c is not None
+                        else entries)
+                entries_c = sorted(base + made, key=order)
+                self._cpairs[p] = self._tabulate(tuple(e[0] for e in entries_c),
+                                                 tuple(e[1] for e in entries_c), no_rule)
 
     # -- construction ----------------------------------------------------------
 
@@ -669,18 +715,22 @@ class Engine:
             d = self._no_rule.setdefault(key, _no_rule(robot, ball))
         return d
 
-    def decide(self, robot: int, ball: int, occupied: Iterable[int] = ()) -> Decision:
+    def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
+               contested: bool = False) -> Decision:
         """Where the robot goes now, and why.
 
         ``occupied`` lists the homes holding an obstacle (team mates, opponents,
-        anything else). Raises ``ValueError`` naming the argument for a home off the
-        field.
+        anything else); ``contested`` says that a rival stands in the ball's home or
+        next to it (the caller reads it from the world): then a contested rule that
+        holds decides before any other. Raises ``ValueError`` naming the argument for
+        a home off the field or a ``contested`` that is not a bool.
 
         The continuous world has situations the discrete model does not, and they are
-        facts, not errors: a robot standing on the ball's home gets a decision with no
-        legal move and no rule (:attr:`Decision.on_ball`; a caller reads the robot as
-        beside the ball first, :func:`etkb.control.read_robot_home`), and an obstacle on
-        the robot's or the ball's own home is left out (no move of the discrete model
+        facts, not errors: a robot standing on the ball's home is answered by a rule
+        ``robot B ball B`` when there is one, else with a decision with no legal move
+        and no rule (:attr:`Decision.on_ball`; a caller reads the robot as beside the
+        ball first, :func:`etkb.control.read_robot_home`), and an obstacle on the
+        robot's or the ball's own home is left out (no move of the discrete model
         enters the robot's home, and going into the ball's is going for the ball).
         """
         size = self.field.size
@@ -688,9 +738,15 @@ class Engine:
             robot = _as_home(robot, "robot", size)
         if type(ball) is not int or not 0 < ball <= size:
             ball = _as_home(ball, "ball", size)
-        if robot == ball:
-            return self._no_rule_decision(robot, ball)
-        pair = self._pairs[robot * self._stride + ball]
+        key = robot * self._stride + ball
+        pair = None
+        if contested is not False:
+            if not isinstance(contested, bool | np.bool_):
+                raise ValueError(f"contested must be a bool, actual value: {contested!r}")
+            if contested:
+                pair = self._cpairs[key]
+        if pair is None:
+            pair = self._pairs[key]
         bits = pair.bits if pair is not None else None
         mask = index = 0
         if occupied:
@@ -733,23 +789,36 @@ class Engine:
         pair.seen[index] = d  # the one object for outcome i, whichever thread stores it
         return d
 
-    def rules_for(self, robot: int, ball: int) -> tuple[EngineRule, ...]:
-        """The rules whose condition names this robot and ball, most specific first."""
-        pair = self._pairs[_as_home(robot, "robot", self.field.size) * self._stride
-                           + _as_home(ball, "ball", self.field.size)]
+    def rules_for(self, robot: int, ball: int, *, contested: bool = False
+                  ) -> tuple[EngineRule, ...]:
+        """The rules whose condition names this robot and ball, most specific first
+        (with ``contested``: the contested rules too, first)."""
+        key = (_as_home(robot, "robot", self.field.size) * self._stride
+               + _as_home(ball, "ball", self.field.size))
+        pair = (self._cpairs[key] if contested else None) or self._pairs[key]
         if pair is None:
             return ()
         return tuple(self.rules[i] for i in pair.indices)
 
     def covers(self, robot: int, ball: int) -> bool:
-        """True when some rule names this robot and ball (in any occupancy)."""
+        """True when some rule without ``contested`` names this robot and ball (in any
+        occupancy)."""
         return self._pairs[robot * self._stride + ball] is not None
 
     # -- the batch API ------------------------------------------------------------
 
-    def _batch_arrays(self) -> tuple[np.ndarray | int, ...]:
-        if self._arrays is not None:
-            return self._arrays
+    def _batch_arrays(self, contested: bool = False) -> tuple[np.ndarray | int, ...]:
+        if contested:
+            if self._carrays is None:
+                self._carrays = self._build_arrays(
+                    [c if c is not None else p for c, p in zip(self._cpairs, self._pairs,
+                                                               strict=True)])
+            return self._carrays
+        if self._arrays is None:
+            self._arrays = self._build_arrays(self._pairs)
+        return self._arrays
+
+    def _build_arrays(self, all_pairs: list[_Pair | None]) -> tuple[np.ndarray | int, ...]:
         pairs = self._stride * self._stride
         words = self._words
         p_kind = np.zeros(pairs, dtype=np.int8)
@@ -765,7 +834,7 @@ class Engine:
         r_none: list[int] = []
         c_home: list[int] = []
         c_out: list[int] = []
-        for p, pair in enumerate(self._pairs):
+        for p, pair in enumerate(all_pairs):
             if pair is None:
                 continue
             if pair.table_index is not None:
@@ -790,7 +859,7 @@ class Engine:
             p_last[p] = len(r_occ)
         r_start.append(len(c_home))
         o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes = self._outcome_columns()
-        self._arrays = (
+        return (
             p_kind, p_first, p_last, np.array(homes, dtype=np.int64), p_table,
             np.concatenate(tables) if tables else np.zeros(0, dtype=np.int32),
             _words_of(r_occ, words), _words_of(r_free, words),
@@ -798,7 +867,6 @@ class Engine:
             np.array(c_home, dtype=np.int64), np.array(c_out, dtype=np.int32),
             o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
         )
-        return self._arrays
 
     def _outcome_columns(self) -> tuple[np.ndarray | int, ...]:
         """Every outcome's robot_to, ball_to, legal, goal, rule and tier, and their count.
@@ -827,8 +895,8 @@ class Engine:
                 np.array([*legal, False], dtype=np.bool_), np.array([*goal, False], dtype=np.bool_),
                 np.append(rules, np.int32(-1)), np.array([*tier, -1], dtype=np.int16), n)
 
-    def decide_batch(self, robots: object, balls: object, occupied_mask: object = 0
-                     ) -> BatchDecisions:
+    def decide_batch(self, robots: object, balls: object, occupied_mask: object = 0,
+                     contested: object = False) -> BatchDecisions:
         """Decide many situations at once: numpy arrays in, arrays out.
 
         ``robots`` and ``balls`` are integer arrays of equal length. ``occupied_mask``
@@ -836,8 +904,9 @@ class Engine:
         one): an integer array with one mask per query, one integer for all, or, for a
         field of any size, a ``(n, words)`` array of 64-bit words per query, bit
         ``(h - 1) % 64`` of word ``(h - 1) // 64`` (:func:`occupancy_words` builds
-        one). The same bad input as :meth:`decide` raises ``ValueError`` naming the
-        argument and the first bad index.
+        one). ``contested`` is one bool for all or a bool array of the robots' shape:
+        where true, the ball is contested (see :meth:`decide`). The same bad input as
+        :meth:`decide` raises ``ValueError`` naming the argument and the first bad index.
         """
         size = self.field.size
         r = np.ascontiguousarray(robots)
@@ -850,6 +919,11 @@ class Engine:
             raise ValueError(f"balls must have the shape of robots {r.shape}, "
                              f"actual value: {b.shape}")
         m = self._mask_words(occupied_mask, r.shape[0])
+        c = np.asarray(contested)
+        if c.dtype != np.bool_ or c.ndim not in (0, 1) or (c.ndim == 1 and c.shape != r.shape):
+            raise ValueError(f"contested must be a bool or a bool array of the shape of robots "
+                             f"{r.shape}, actual value: array of dtype {c.dtype} and shape "
+                             f"{c.shape}")
         r = np.ascontiguousarray(r.astype(np.int64, copy=False))
         b = np.ascontiguousarray(b.astype(np.int64, copy=False))
         arrays = self._batch_arrays()
@@ -869,6 +943,15 @@ class Engine:
                 4: f"occupied_mask must set only bits 0..{size - 1}",
             }[kind]
             raise ValueError(f"{what}, actual value at index {i}: {int(value)!r}")  # type: ignore[call-overload]
+        which = np.flatnonzero(np.broadcast_to(c, r.shape)) if c.any() else None
+        if which is not None and len(which):
+            # The contested entries again, over the pairs with their contested rules.
+            sub = tuple(np.empty(len(which), o.dtype) for o in outs)
+            kernels.decide_batch(np.ascontiguousarray(r[which]), np.ascontiguousarray(b[which]),
+                                 np.ascontiguousarray(m[which]), size, self._stride,
+                                 *self._batch_arrays(contested=True), *sub, bad)
+            for o, part in zip(outs, sub, strict=True):
+                o[which] = part
         outcome, robot_to, ball_to, legal, goal, rule, tier = outs
         return BatchDecisions(legal=legal, robot_to=robot_to, ball_to=ball_to, goal=goal,
                               rule=rule, tier=tier, outcome=outcome)
@@ -926,7 +1009,7 @@ def _plan(f: Field, rule: Rule, robot: int, ball: int, resolved: dict[Step, _Res
     """How ``rule``'s trace reads for this robot and ball: the scan, step by step.
 
     ``resolved`` caches :func:`_resolve` for this robot and ball."""
-    adjacent = f.adjacent(robot, ball)
+    adjacent = robot == ball or f.adjacent(robot, ball)  # on the ball: dribbles as beside it
     needs: list[int] = []
     steps: list[_Step] = []
     skipped: list[int] = []
@@ -1057,7 +1140,7 @@ def destination_tiers(field: Field, rule: Rule, robot: int, ball: int
     trace gives one tier with the scoring move. Row 19 for robot 2, ball 6:
     the joint (ball to 2), then ball to 3, 7, 11, 10, 5, 9.
     """
-    adjacent = field.adjacent(robot, ball)
+    adjacent = robot == ball or field.adjacent(robot, ball)
     if rule.trace.is_goal:
         ok = adjacent and ball in field.goals
         return ((Target("goal", robot, ball, None),),) if ok else ()
@@ -1081,9 +1164,12 @@ def _step_home(step: Step) -> int:
 
 
 def _resolve(f: Field, robot: int, ball: int, adjacent: bool, step: Step) -> _Resolved:
-    """``(move, robot_to, ball_to, home that must be free)`` for a step, or None if unusable."""
+    """``(move, robot_to, ball_to, home that must be free)`` for a step, or None if unusable.
+
+    The robot on the ball's home (``robot == ball``) dribbles the ball to a neighbour
+    of its home and stays where it is; a joint has nothing to swap there."""
     if isinstance(step, Joint):
-        if step.homes == frozenset((robot, ball)) and adjacent:
+        if robot != ball and step.homes == frozenset((robot, ball)) and adjacent:
             return ("joint", ball, robot, None)
         return None
     h = step.number

@@ -58,6 +58,7 @@ from .tree import rule_from_json, rule_json, text_digest
 __all__ = [
     "SCHEMA_VERSION", "DEFAULT_KB", "KnowledgeBase", "Source", "StoredRule", "ImportReport",
     "KBDiff", "open_kb", "same_field", "field_text", "parse_field_text", "condition_key",
+    "key_condition", "CONTESTED",
 ]
 
 SCHEMA_VERSION = 2
@@ -94,9 +95,39 @@ def _homes(values: Iterable[int]) -> str:
     return " ".join(str(v) for v in sorted(set(values)))
 
 
+CONTESTED = "contested"
+"""The word that opens the ``occupied`` column of a contested condition (``contested 3``)."""
+
+
+def _occupied_text(condition: Condition) -> str:
+    """The ``occupied`` column: the homes, after the word ``contested`` when the ball is.
+
+    A contested condition differs from the uncontested one of the same homes in the
+    column every index and look-up already reads, so files written before the word
+    existed (which hold none) open and compare unchanged."""
+    homes = _homes(condition.occupied)
+    if not condition.contested:
+        return homes
+    return f"{CONTESTED} {homes}" if homes else CONTESTED
+
+
 def condition_key(condition: Condition, ball: int) -> tuple[int, int, str, str]:
-    """``(robot, ball, occupied, free)``: one exploded condition, as the KB indexes it."""
-    return (condition.robot, ball, _homes(condition.occupied), _homes(condition.free))
+    """``(robot, ball, occupied, free)``: one exploded condition, as the KB indexes it.
+
+    ``occupied`` opens with the word ``contested`` for a contested condition."""
+    return (condition.robot, ball, _occupied_text(condition), _homes(condition.free))
+
+
+def key_condition(key: tuple[int, int, str, str]) -> Condition:
+    """The one-ball condition of a :func:`condition_key` (``ValueError`` for anything else)."""
+    robot, ball, occupied, free = key
+    words = occupied.split()
+    contested = bool(words) and words[0] == CONTESTED
+    homes = words[1:] if contested else words
+    if not all(w.isdigit() and w.isascii() for w in (*homes, *free.split())):
+        raise ValueError(f"not a condition: {key!r}")
+    return Condition(robot, (ball,), tuple(map(int, homes)), tuple(map(int, free.split())),
+                     contested=contested)
 
 
 def _step_json(step: Step) -> str:
@@ -648,13 +679,14 @@ class KnowledgeBase:
         row = self.db.execute("select count(*) from rules where id <= ?", [int(up_to)]).fetchone()
         return int(row[0])
 
-    def query(self, robot: int, ball: int, occupied: Iterable[int] | None = None
-              ) -> list[StoredRule]:
+    def query(self, robot: int, ball: int, occupied: Iterable[int] | None = None, *,
+              contested: bool = False) -> list[StoredRule]:
         """Rules whose condition names this robot and ball, most specific first.
 
         With ``occupied``, only the rules whose condition holds for that occupancy
-        (their occupied homes all occupied, their free homes all free); the first of
-        the list is the one the engine follows.
+        (their occupied homes all occupied, their free homes all free) and for
+        ``contested`` (a contested rule holds only when the ball is); the first of the
+        list is the one the engine follows. Contested rules come before the others.
         """
         robot = self.field.check(robot, "robot")
         ball = self.field.check(ball, "ball")
@@ -674,8 +706,10 @@ class KnowledgeBase:
                                 f"{occupied!r}")
             occ = {self.field.check(h, "occupied") for h in occupied}
             found = [s for s in found if set(s.condition.occupied) <= occ
-                     and not set(s.condition.free) & occ]
-        found.sort(key=lambda s: -s.condition.specificity)  # stable: equal keeps KB order
+                     and not set(s.condition.free) & occ
+                     and (contested or not s.condition.contested)]
+        # Stable: equal precedence keeps KB order.
+        found.sort(key=lambda s: tuple(-p for p in s.condition.precedence))
         return found
 
     def version(self) -> tuple[int, int]:
@@ -812,7 +846,7 @@ class KnowledgeBase:
                     unchanged += 1
                     continue
                 c = rule.condition
-                occupied, free = _homes(c.occupied), _homes(c.free)
+                occupied, free = _occupied_text(c), _homes(c.free)
                 keys = list(dict.fromkeys((c.robot, b, occupied, free) for b in c.balls))
                 keys_of.append(keys)
                 next_id += 1
@@ -837,8 +871,7 @@ class KnowledgeBase:
                 k, t, line = clash
                 where = f"{path}:{line}: " if path else ""
                 raise KnowledgeBaseError(
-                    f"nothing imported: {where}robot {k[0]} ball {k[1]}"
-                    f"{' occupied ' + k[2] if k[2] else ''}{' free ' + k[3] if k[3] else ''}"
+                    f"nothing imported: {where}{format_condition(key_condition(k))}"
                     f" is already answered by another trace: {t}")
             # Written together at the end: one statement each for the whole import.
             conn.executemany(
@@ -892,8 +925,7 @@ class KnowledgeBase:
                 "conditions c join rules r on r.id = c.rule_id order by r.id"):
             key = (row["robot"], row["ball"], row["occupied"], row["free"])
             if not (self.field.contains(key[0]) and self.field.contains(key[1])
-                    and all(isinstance(k, str) and all(p.isdigit() and p.isascii()
-                                                       for p in k.split()) for k in key[2:])
+                    and all(isinstance(k, str) for k in key[2:]) and _is_key(key)
                     and isinstance(row["trace"], str)):
                 raise self._damaged({"id": row["rule_id"]},
                                     f"has a condition row that is not a condition: {key!r}")
@@ -905,8 +937,7 @@ class KnowledgeBase:
         mine = self.exploded()
         theirs = _exploded(other)
         def show(k: tuple[int, int, str, str]) -> str:
-            return format_condition(Condition(k[0], (k[1],), tuple(map(int, k[2].split())),
-                                              tuple(map(int, k[3].split()))))
+            return format_condition(key_condition(k))
         added = tuple((show(k), theirs[k]) for k in sorted(theirs) if k not in mine)
         removed = tuple((show(k), mine[k]) for k in sorted(mine) if k not in theirs)
         changed = tuple((show(k), mine[k], theirs[k]) for k in sorted(mine)
@@ -920,8 +951,10 @@ class KnowledgeBase:
 
     def _stats(self) -> dict[str, Any]:
         f = self.field
-        rows = list(self.db.query("select robot, balls, specificity, trace, tiers, count, "
-                                  "source_id from rules"))
+        rows = list(self.db.query("select robot, balls, occupied, specificity, trace, tiers, "
+                                  "count, source_id from rules"))
+        for r in rows:
+            r["contested"] = str(r["occupied"] or "").split()[:1] == [CONTESTED]
         pairs = {(r["robot"], r["ball"]) for r in self.db.query(
             "select distinct robot, ball from conditions where occupied = '' and free = ''")}
         any_pairs = {(r["robot"], r["ball"]) for r in self.db.query(
@@ -943,8 +976,9 @@ class KnowledgeBase:
             "schema_version": self.schema_version,
             "field": field_text(f),
             "rules": len(rows),
-            "general_rules": sum(1 for r in rows if not r["specificity"]),
-            "specific_rules": sum(1 for r in rows if r["specificity"]),
+            "general_rules": sum(1 for r in rows if not r["specificity"] and not r["contested"]),
+            "specific_rules": sum(1 for r in rows if r["specificity"] or r["contested"]),
+            "contested_rules": sum(1 for r in rows if r["contested"]),
             "rules_from_files": sources.get("file", 0),
             "learned_rules": sources.get("learned", 0),
             "traces_summarised": sum(r["count"] or 0 for r in rows),
@@ -955,6 +989,14 @@ class KnowledgeBase:
             "covered_any_occupancy": len(any_pairs),
             "uncovered": [f"robot {r} ball {b}" for r, b in all_pairs if (r, b) not in pairs],
         }
+
+
+def _is_key(key: tuple[int, int, str, str]) -> bool:
+    try:
+        key_condition(key)
+    except ValueError:
+        return False
+    return True
 
 
 def _trace_of(text: str) -> str:

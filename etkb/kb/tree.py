@@ -89,7 +89,8 @@ def rule_json(rule: Rule) -> str:
     test checks): an import writes one per rule.
     """
     c = rule.condition
-    out = [f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}],"t":[',
+    flag = ",1" if c.contested else ""
+    out = [f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}{flag}],"t":[',
            ",".join(_item(i) for i in rule.trace.items), "]"]
     if rule.id is not None:
         out.append(f',"id":{rule.id}')
@@ -133,9 +134,11 @@ def rule_from_json(text: str) -> Rule:
     """The rule :func:`rule_json` wrote. Raises ``ValueError`` on anything else."""
     try:
         data = json.loads(text)
-        robot, balls, occupied, free = data["c"]
+        robot, balls, occupied, free, *flag = data["c"]
+        if flag not in ([], [1]):
+            raise ValueError(f"not a condition: {data['c']!r}")
         condition = Condition(int(robot), tuple(map(int, balls)), tuple(map(int, occupied)),
-                              tuple(map(int, free)))
+                              tuple(map(int, free)), contested=bool(flag))
         trace = Trace(tuple(_from_item(i) for i in data["t"]))
         count = None
         if "n" in data:

@@ -72,7 +72,7 @@ def _condition_without(rule: Rule, homes: set[int], *, balls: bool) -> Edit | No
         new = dataclasses.replace(c, occupied=tuple(h for h in c.occupied if h not in homes),
                                   free=tuple(h for h in c.free if h not in homes))
     return _replace(c.span, format_condition(Condition(new.robot, new.balls, new.occupied,
-                                                       new.free)),
+                                                       new.free, contested=new.contested)),
                     f"remove {', '.join(map(str, sorted(homes)))} from the condition")
 
 

@@ -45,7 +45,7 @@ class EtrLexer(RegexLexer):
             (r"(row)([ \t]+)(\d+)([ \t]*)(:)",
              bygroups(Keyword.Declaration, Whitespace, Name.Label, Whitespace, Punctuation)),
             (r"(rule)([ \t]*)(:)", bygroups(Keyword.Declaration, Whitespace, Punctuation)),
-            (r"\b(goal|robot|ball|occupied|free|count)\b", Keyword),
+            (r"\b(goal|robot|ball|contested|occupied|free|count)\b", Keyword),
             (r"\bGoal\b", Keyword.Constant),
             (r"->", Operator),
             (r"</?u>|[\[\]]", Name.Tag),  # a tie group: the paper's underline

@@ -61,7 +61,7 @@ CODES: dict[str, Code] = {c.code: c for c in (
     Code("E001", "error", "syntax error"),
     Code("E002", "error", "file cannot be read as UTF-8 text"),
     Code("E101", "error", "home outside the field"),
-    Code("E102", "error", "robot and ball on one home"),
+    Code("E102", "error", "the robot's home among the ball homes of a merged row"),
     Code("E103", "error", "field header that does not describe a field"),
     Code("E201", "error", "trace home that is not a neighbour of the right home"),
     Code("W202", "warning", "neighbour omitted from the trace"),
@@ -76,6 +76,8 @@ CODES: dict[str, Code] = {c.code: c for c in (
     Code("E402", "error", "conflicting rules for one condition"),
     Code("W403", "warning", "a merged row overlaps a row for one of its ball homes"),
     Code("W404", "warning", "row number used twice"),
+    Code("W405", "warning", "contested rule with no rule for the uncontested ball"),
+    Code("W406", "warning", "contested where the contest decides nothing (Goal)"),
     Code("E501", "error", "occupancy home on the robot's or the ball's home"),
     Code("E502", "error", "home both occupied and free"),
     Code("W601", "warning", "condition with no rule (--coverage)"),
@@ -297,10 +299,21 @@ def _check_rule(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
         yield _diag(path, where, "E501",
                          f"occupancy home {h} is the {whose} own home; an obstacle cannot "
                          "stand there", fix=f"remove {h} from the occupancy lists")
-    if c.robot in c.balls:
+    if c.robot in c.balls and len(set(c.balls)) > 1:
         yield _diag(path, where, "E102",
-                         f"robot and ball are both on home {c.robot}",
+                         f"the robot's home {c.robot} is among the ball homes "
+                         f"{_homes(c.balls)}: the robot on the ball's home is a condition "
+                         f"of its own (robot {c.robot} ball {c.robot})",
                          fix=f"remove {c.robot} from the ball homes")
+    if c.contested and on_field:
+        for ball in dict.fromkeys(c.balls):
+            if ball in field.goals and (ball == c.robot or field.adjacent(c.robot, ball)):
+                yield _diag(path, where, "W406",
+                            f"contested, but ball {ball} lies in a goal home "
+                            f"{'under' if ball == c.robot else 'next to'} robot {c.robot}: "
+                            "it scores whether or not the ball is contested",
+                            fix="drop the rule; the uncontested rule's Goal decides")
+                break
     if on_field:
         yield from _check_trace(rule, field, path)
     if rule.count is not None:
@@ -320,10 +333,12 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
             yield d
 
     for ball in c.balls:
-        if ball == c.robot:
-            continue
+        if ball == c.robot and many:
+            continue  # E102's
+        on_ball = ball == c.robot
         for_ball = f" (ball {ball})" if many else ""
-        adjacent = field.adjacent(c.robot, ball)
+        # The robot on the ball's home dribbles as the robot next to it does.
+        adjacent = on_ball or field.adjacent(c.robot, ball)
         if rule.trace.is_goal:
             if not (adjacent and ball in field.goals):
                 yield from once(_diag(
@@ -337,7 +352,9 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
                 f"ball {ball} lies in a goal home next to robot {c.robot}, but the trace "
                 "is not Goal", fix="Goal"))
         anchor = ball if adjacent else c.robot
-        whose = (f"ball's home {ball} (robot next to the ball: the trace lists where the "
+        whose = (f"ball's home {ball} (robot on the ball's home: the trace lists where the "
+                 f"ball goes)" if on_ball else
+                 f"ball's home {ball} (robot next to the ball: the trace lists where the "
                  f"ball goes)" if adjacent else
                  f"robot's home {c.robot} (ball not next to the robot: the trace lists "
                  "where the robot goes)")
@@ -345,6 +362,12 @@ def _check_trace(rule: Rule, field: Field, path: str) -> Iterator[Diagnostic]:
         destinations: Counter[int] = Counter()
         for step in rule.trace.steps():
             if isinstance(step, Joint):
+                if on_ball:
+                    yield from once(_diag(
+                        path, step.span, "E204",
+                        f"joint move {step.first}<>{step.second}, but robot and ball are both "
+                        f"on home {ball}: there is nothing to swap"))
+                    continue
                 if step.homes != frozenset((c.robot, ball)):
                     yield from once(_diag(
                         path, step.span, "E204",
@@ -447,6 +470,24 @@ def _check_conditions(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic
                 ids[rule.id] = rule
     yield from _duplicates(rules, path)
     yield from _conflicts(rules, path)
+    yield from _uncontested(rules, path)
+
+
+def _uncontested(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
+    """W405: a contested rule whose robot and ball no rule without ``contested`` names."""
+    plain = {(r.condition.robot, b) for r in rules if not r.condition.contested
+             for b in r.condition.balls}
+    for rule in rules:
+        c = rule.condition
+        if not c.contested:
+            continue
+        missing = [b for b in dict.fromkeys(c.balls) if (c.robot, b) not in plain]
+        if missing:
+            yield _diag(path, c.span, "W405",
+                        f"{_name(rule)} is contested, but no rule without 'contested' names "
+                        f"robot {c.robot} ball {_homes(missing)}: when the ball is not "
+                        "contested the engine has no answer there",
+                        fix="add the uncontested rule for the condition")
 
 
 def _duplicates(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
@@ -470,7 +511,8 @@ def _duplicates(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
 
 def _identity(rule: Rule) -> tuple[object, ...]:
     c = rule.condition
-    return (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free), rule.trace)
+    return (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free), c.contested,
+            rule.trace)
 
 
 def _lines(rules: list[Rule], shown: int = 5) -> str:
@@ -490,21 +532,24 @@ def _conflicts(rules: tuple[Rule, ...], path: str) -> Iterator[Diagnostic]:
     checked in about linear time.
     """
     seen: set[tuple[object, ...]] = set()
-    buckets: dict[tuple[int, int, int], _Bucket] = {}
+    buckets: dict[tuple[int, int, tuple[int, int]], _Bucket] = {}
     traces: dict[Trace, int] = {}  # each trace hashed once per rule, then a number
     for rule in rules:
         trace = traces.setdefault(rule.trace, len(traces))
         c = rule.condition
-        key = (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free), trace)
+        key = (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free),
+               c.contested, trace)
         if key in seen:
             continue  # an exact copy: W401's, and it clashes as its original does
         seen.add(key)
         said: set[Diagnostic] = set()  # a merged row meets one earlier row on each ball
         probe = _Probe(rule, trace)
         for ball in dict.fromkeys(c.balls):
-            bucket = buckets.get((c.robot, ball, c.specificity))
+            # Only rules of equal precedence can clash: a contested rule beats every
+            # uncontested one where both hold.
+            bucket = buckets.get((c.robot, ball, c.precedence))
             if bucket is None:
-                bucket = buckets[(c.robot, ball, c.specificity)] = _Bucket()
+                bucket = buckets[(c.robot, ball, c.precedence)] = _Bucket()
             for earlier in bucket.clashing(probe):
                 d = _pair(earlier, rule, path)
                 if d is not None:
@@ -595,7 +640,7 @@ class _Bucket:
 def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:
     a, b = first.condition, second.condition
     shared = sorted(set(a.balls) & set(b.balls))
-    if not shared or a.specificity != b.specificity or not _compatible(first, second):
+    if not shared or a.precedence != b.precedence or not _compatible(first, second):
         return None
     same_occupancy = (set(a.occupied), set(a.free)) == (set(b.occupied), set(b.free))
     where = second.span
@@ -626,7 +671,8 @@ def _pair(first: Rule, second: Rule, path: str) -> Diagnostic | None:
 
 
 def _coverage(rules: tuple[Rule, ...], field: Field, path: str) -> Iterator[Diagnostic]:
-    covered = {(r.condition.robot, b) for r in rules if not r.condition.specificity
+    covered = {(r.condition.robot, b) for r in rules
+               if not r.condition.specificity and not r.condition.contested
                for b in r.condition.balls}
     for robot in field.homes:
         for ball in field.homes:

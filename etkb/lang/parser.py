@@ -181,10 +181,13 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
     def free(self, meta: Meta, c: list[Token]) -> tuple[str, tuple[int, ...]]:
         return ("free", tuple(_int(t) for t in c))
 
+    def contested(self, meta: Meta, c: list[Any]) -> tuple[str, bool]:
+        return ("contested", True)
+
     def condition(self, meta: Meta, c: list[Any]) -> Condition:
         extra = dict(c[2:])
         return Condition(_int(c[0]), c[1], extra.get("occupied", ()), extra.get("free", ()),
-                         _span(meta))
+                         _span(meta), bool(extra.get("contested", False)))
 
     def rule(self, meta: Meta, c: list[Any]) -> Rule:
         rule_id, condition, trace, *rest = c

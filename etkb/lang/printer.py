@@ -103,8 +103,10 @@ def format_count(count: Count, style: Style = "paper") -> str:
 
 
 def format_condition(condition: Condition) -> str:
-    """``robot 6 ball 7 occupied 2 3``."""
+    """``robot 6 ball 7 occupied 2 3``; ``robot 14 ball 7 contested occupied 10``."""
     text = f"robot {condition.robot} ball {'-'.join(map(str, condition.balls))}"
+    if condition.contested:
+        text += " contested"
     if condition.occupied:
         text += " occupied " + " ".join(map(str, condition.occupied))
     if condition.free:

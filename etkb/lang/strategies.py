@@ -109,6 +109,7 @@ def conditions(max_value: int = BIG) -> st.SearchStrategy[Condition]:
         Condition, numbers(max_value), _home_lists(max_value, 1),
         st.one_of(st.just(()), _home_lists(max_value, 1)),
         st.one_of(st.just(()), _home_lists(max_value, 1)),
+        contested=st.booleans(),
     )
 
 

@@ -208,10 +208,13 @@ class Count:
 
 @dataclass(frozen=True, slots=True)
 class Condition:
-    """When a rule applies: robot home, ball home(s), and occupancy.
+    """When a rule applies: robot home, ball home(s), the contested ball, and occupancy.
 
     ``occupied`` homes must hold an obstacle and ``free`` homes must not, for the
-    rule to match; a rule with neither is general.
+    rule to match; a rule with neither is general. ``contested``: the rule applies
+    only when the ball is contested (a rival in the ball's home or next to it), and
+    then it beats every rule without the word. A robot home that is the one ball
+    home (``robot 7 ball 7``) is the robot on the ball's home.
     """
 
     robot: int
@@ -219,11 +222,25 @@ class Condition:
     occupied: tuple[int, ...] = ()
     free: tuple[int, ...] = ()
     span: Span | None = _span()
+    contested: bool = False
 
     @property
     def specificity(self) -> int:
-        """How many occupancy facts the condition asks for; more specific wins."""
+        """How many occupancy facts the condition asks for; more specific wins.
+
+        The contested ball is not counted here: it ranks above any number of
+        occupancy facts (:attr:`precedence`)."""
         return len(self.occupied) + len(self.free)
+
+    @property
+    def precedence(self) -> tuple[int, int]:
+        """``(contested, specificity)``: of the rules that hold, the highest decides."""
+        return (int(self.contested), len(self.occupied) + len(self.free))
+
+    @property
+    def on_ball(self) -> bool:
+        """The robot on the ball's home: ``robot 7 ball 7``."""
+        return self.balls == (self.robot,)
 
 
 @dataclass(frozen=True, slots=True)

@@ -53,6 +53,7 @@ def rule_records(rule_file: RuleFile) -> list[dict[str, object]]:
             "balls": list(c.balls),
             "occupied": list(c.occupied),
             "free": list(c.free),
+            "contested": c.contested,
             "trace": format_trace(rule.trace, "plain"),
             "tiers": [list(t) for t in rule_tiers(rule)],
             "goal": rule.trace.is_goal,

@@ -112,7 +112,8 @@ def _map_trace(trace: Trace, m: HomeMap) -> Trace:
 
 def _map_condition(condition: Condition, m: HomeMap) -> Condition:
     return Condition(m(condition.robot), tuple(map(m, condition.balls)),
-                     tuple(map(m, condition.occupied)), tuple(map(m, condition.free)))
+                     tuple(map(m, condition.occupied)), tuple(map(m, condition.free)),
+                     contested=condition.contested)
 
 
 def _map_rule(rule: Rule, m: HomeMap, keep_ids: bool) -> Rule:

@@ -133,13 +133,15 @@ def _empty_field_move(rule: Rule, rule_file: RuleFile, path: str) -> str:
     try:
         engine = Engine([EngineRule(rule, path, rule.span.line if rule.span else None)],
                         field_of(rule_file))
-        decision = engine.decide(c.robot, ball, c.occupied)
+        decision = engine.decide(c.robot, ball, c.occupied, contested=c.contested)
     except ValueError as err:
         return f"The engine cannot follow this rule: {err}."
     where = "an empty field"
     if c.occupied:
         verb = "is" if len(c.occupied) == 1 else "are"
         where = f"a field where only {', '.join(map(str, c.occupied))} {verb} occupied"
+    if c.contested:
+        where += ", the ball contested,"
     head = f"On {where}, robot {c.robot} ball {ball}"
     if len(c.balls) > 1:
         head += f" (the first of ball homes {'-'.join(map(str, c.balls))})"

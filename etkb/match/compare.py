@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ..files import OutputFolder, atomic_write
-from .play import KINDS, RuleSource, play_match, rules_for
+from .play import KINDS, RuleSource, play_match, rule_sources, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "summarise", "comparison_table",
@@ -180,8 +180,7 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
                rules: RuleSource | None, loops: bool = True) -> _Part:
     """Play matches ``first .. first + count - 1`` of a comparison with one decider kind."""
     from ..decide.learning import LearningDecider
-    from ..engine.core import Engine
-    from .play import open_match_kb, rules_for
+    from .play import match_engine, open_match_kb
 
     grid = config.pitch.grid
 
@@ -192,10 +191,11 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
         source: Any = None
         kb = None
         if kind == "kb":
-            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules, grid)
+            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules, grid,
+                               situations=config.situations)
             source = LearningDecider(kb)
         elif kind == "engine":
-            source = Engine.from_rule_file(rules_for(grid, rules), grid)
+            source = match_engine(grid, rules, situations=config.situations)
         before = len(kb) if kb is not None else None
         for k in range(first, first + count):
             run = play_match(seed + k, decider=kind, config=config, source=source, record=False,
@@ -262,8 +262,12 @@ def compare(matches: int = 1000, *, seed: int = 0, config: MatchConfig | None = 
     resolved: RuleSource | None = None
     if "kb" in deciders or "engine" in deciders:
         resolved = rules_for(grid, rules)
-    rules_s: RuleSource | None = (str(resolved) if isinstance(resolved, (str, Path))
-                                  else resolved)
+    rules_s: RuleSource | None = None
+    if resolved is not None:
+        # Paths as text for the workers; several files stay several, in order.
+        given = tuple(str(r) if isinstance(r, (str, Path)) else r
+                      for r in rule_sources(resolved))
+        rules_s = given if isinstance(resolved, tuple) else given[0]
     if workers is None:
         workers = os.cpu_count() or 1
     start = time.perf_counter()

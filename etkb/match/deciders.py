@@ -69,6 +69,10 @@ class View:
     """positions of the rivals other than the keeper, metres"""
     keeper: tuple[float, float] | None = None
     """the rival keeper's position, if there is one"""
+    contested: bool = False
+    """the ball is contested (a rival at it): set by the navigation mode's
+    ``contested-rules`` lever, and passed to the knowledge base, whose contested
+    rules then decide"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -180,16 +184,19 @@ class EngineDecider:
     def choose(self, view: View) -> Choice:
         misses = self.source.misses if self._counts else 0
         loops = self.source.loop_misses if self._loops else 0
+        # Only a contested view says so: a source without the word is asked as before.
+        kw: dict[str, Any] = {"contested": True} if view.contested else {}
         if self._history is not None and not view.has_ball:
             # Off the ball the robot's trace cannot make the attack go on or stall: a
             # teammate carries the ball (this robot waits or walks where the carrier's
             # moves take it), or a shot is on its way. Its coming and going is no loop.
             self._history.interrupt()
-            d = self.source.decide(view.robot, view.ball, view.occupied)
+            d = self.source.decide(view.robot, view.ball, view.occupied, **kw)
         elif self._history is not None:
-            d = self.source.decide(view.robot, view.ball, view.occupied, history=self._history)
+            d = self.source.decide(view.robot, view.ball, view.occupied, history=self._history,
+                                   **kw)
         else:
-            d = self.source.decide(view.robot, view.ball, view.occupied)
+            d = self.source.decide(view.robot, view.ball, view.occupied, **kw)
         kb: Literal["hit", "miss", "loop", ""] = ""
         if self._counts:
             kb = "miss" if self.source.misses != misses else "hit"

@@ -34,6 +34,11 @@ continuous world is read and how decisions are carried out. Each change is a
     a rival within ``contest_radius`` of the ball makes the ball *contested*: the
     carrier then shoots from ``contest_chance`` on (a tackle is near, so a lower
     chance beats keeping the ball);
+``contested-rules``
+    a rival within ``contest_radius`` of the ball makes the ball *contested* as a
+    fact the knowledge base reads (``View.contested``, passed to the engine): its
+    contested rules, learned by the race model (:mod:`etkb.learner.situations`) and
+    added to the knowledge base when the match starts, then decide;
 ``evade``
     a carrier with a rival within ``evade_radius`` of the ball carries it around
     the rival: the dribble keeps its target home, and its heading is the one
@@ -60,7 +65,8 @@ from .physics import Physics
 
 __all__ = ["LEVERS", "MODES", "Navigation", "ShotModel", "NavigationDecider", "navigation_mode"]
 
-LEVERS: tuple[str, ...] = ("reading", "commit", "shoot", "geometry", "contested", "evade")
+LEVERS: tuple[str, ...] = ("reading", "commit", "shoot", "geometry", "contested", "evade",
+                           "contested-rules")
 """Every lever of the navigation mode, in the order ``docs/navigation.md`` measures them."""
 
 MODES: dict[str, frozenset[str]] = {
@@ -69,7 +75,8 @@ MODES: dict[str, frozenset[str]] = {
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept."""
 
-_DECIDER_LEVERS = frozenset({"commit", "shoot", "geometry", "contested", "evade"})
+_DECIDER_LEVERS = frozenset({"commit", "shoot", "geometry", "contested", "evade",
+                             "contested-rules"})
 
 
 @dataclass(frozen=True)
@@ -278,6 +285,9 @@ class NavigationDecider:
                 return shot
         if "geometry" in lv:
             view = self._geometric(view)
+        if "contested-rules" in lv and contested(view.ball_position, view.rivals,
+                                                 nav.contest_radius):
+            view = replace(view, contested=True)
         if "commit" in lv and self._plan is not None:
             plan = self._plan
             plan.age += 1

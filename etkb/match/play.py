@@ -50,7 +50,8 @@ from .sim import Match, MatchConfig, MatchResult
 
 __all__ = ["KINDS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource", "play_match",
            "write_match", "default_rules", "build_deciders", "open_match_kb", "make_mapper",
-           "match_pitch", "learned_rules", "rules_for", "rule_file_field"]
+           "match_pitch", "learned_rules", "rules_for", "rule_file_field", "rule_sources",
+           "match_engine", "situation_rules_for"]
 
 Kind = Literal["kb", "engine", "straight", "random"]
 KINDS: tuple[Kind, ...] = ("kb", "engine", "straight", "random")
@@ -64,7 +65,8 @@ SCENARIOS: dict[str, tuple[Role, ...]] = {
 """Named rival line-ups: static zone defenders (the obstacles of the paper's second
 stage), a pressing chaser with a marker, and a mix of both."""
 
-RuleSource = str | Path | RuleFile
+RuleSource = str | Path | RuleFile | tuple[str | Path | RuleFile, ...]
+"""One rule file (a path or a parsed file), or several of one field, in order."""
 
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 """How positions become place homes: the fixed grid (the run-time default) or a
@@ -147,17 +149,38 @@ def rule_file_field(rf: RuleFile) -> Field:
     return Field(header.width, header.height, header.goals or None)
 
 
+def rule_sources(rules: RuleSource) -> tuple[str | Path | RuleFile, ...]:
+    """The rule files of a :data:`RuleSource`, one or several, in order."""
+    return rules if isinstance(rules, tuple) else (rules,)
+
+
 def rules_for(field: Field, rules: RuleSource | None = None) -> RuleSource:
     """The rules a match on ``field`` decides with: ``rules``, checked to be for ``field``.
 
     Without ``rules``: the paper's Tables 2-17 on the paper's field, the rules learned
     for the field (:func:`learned_rules`) on any other. Rules of one field never
     play on another: a rule file written for a different field is a ``ValueError``
-    naming both.
+    naming both. Several rule files (a tuple) must all be written for one field
+    (a ``ValueError`` names the first two that are not), and are read in order.
     """
     from ..kb.store import field_text, same_field
     from ..lang.parser import load_rule_file
 
+    if isinstance(rules, tuple):
+        if not rules:
+            raise ValueError("rules: an empty list of rule files; give at least one")
+        files = [r if isinstance(r, RuleFile) else load_rule_file(r) for r in rules]
+        first = rule_file_field(files[0])
+        for rf, given in zip(files[1:], rules[1:], strict=True):
+            theirs = rule_file_field(rf)
+            if not same_field(theirs, first):
+                raise ValueError(
+                    f"rules: {rf.path or given} is written for the field {field_text(theirs)}"
+                    f", {files[0].path or rules[0]} for {field_text(first)}: rule files of "
+                    "different fields never mix")
+        for rf in files:
+            rules_for(field, rf)  # each checked against the match's field
+        return rules
     if rules is None:
         if field == DEFAULT_FIELD:
             return default_rules()
@@ -177,13 +200,33 @@ def rules_for(field: Field, rules: RuleSource | None = None) -> RuleSource:
     return rules
 
 
+def situation_rules_for(field: Field, rules: RuleSource | None = None) -> RuleFile:
+    """The contested rules and the rules of the robot on the ball's home for a match on
+    ``field`` deciding with ``rules`` (:func:`rules_for`): learned against them by
+    :func:`etkb.learner.situations.situation_rules`, remembered per field and rules."""
+    from ..lang.parser import load_rule_file
+
+    files = tuple(r if isinstance(r, RuleFile) else load_rule_file(r)
+                  for r in rule_sources(rules_for(field, rules)))
+    return _situations(field, files)
+
+
+@functools.lru_cache(maxsize=8)
+def _situations(field: Field, files: tuple[RuleFile, ...]) -> RuleFile:
+    from ..learner.situations import situation_rules
+
+    name = " and ".join(Path(rf.path).name if rf.path else "the rules given" for rf in files)
+    return situation_rules(field, match_engine(field, files), base_name=name)
+
+
 def open_match_kb(path: Path, rules: RuleSource | None = None,
-                  field: Field = DEFAULT_FIELD) -> Any:
+                  field: Field = DEFAULT_FIELD, *, situations: bool = False) -> Any:
     """The knowledge base at ``path`` for ``field``; a new file is filled from ``rules``.
 
     ``rules`` defaults to :func:`rules_for` the field (the paper's on the paper's
-    field). An existing knowledge base written for another field is refused
-    (:class:`~etkb.errors.KnowledgeBaseError` naming both fields).
+    field); with ``situations`` a new file also gets :func:`situation_rules_for` them
+    (the ``contested-rules`` lever). An existing knowledge base written for another
+    field is refused (:class:`~etkb.errors.KnowledgeBaseError` naming both fields).
     """
     from ..kb.store import KnowledgeBase
 
@@ -191,11 +234,32 @@ def open_match_kb(path: Path, rules: RuleSource | None = None,
     kb = KnowledgeBase(path, field=field)
     if fresh:
         try:
-            kb.import_file(rules_for(field, rules))
+            for source in rule_sources(rules_for(field, rules)):
+                kb.import_file(source)
+            if situations:
+                kb.import_file(situation_rules_for(field, rules))
         except BaseException:
             kb.close()
             raise
     return kb
+
+
+def match_engine(field: Field, rules: RuleSource | None = None, *,
+                 situations: bool = False) -> Any:
+    """The engine of the ``engine`` decider: :func:`rules_for` the field, and with
+    ``situations`` the :func:`situation_rules_for` them after."""
+    from ..engine.core import EngineRule
+    from ..lang.parser import load_rule_file
+
+    first, *rest = rule_sources(rules_for(field, rules))
+    engine = Engine.from_rule_file(first, field)
+    for source in rest:
+        rf = source if isinstance(source, RuleFile) else load_rule_file(source)
+        engine = engine.extended(EngineRule(r, rf.path, r.span.line if r.span else None)
+                                 for r in rf.rules)
+    if situations:
+        engine = engine.extended(EngineRule(r) for r in situation_rules_for(field, rules).rules)
+    return engine
 
 
 def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = None,
@@ -294,12 +358,12 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
                 if kb_path is None:
                     tmp = Path(stack.enter_context(tempfile.TemporaryDirectory()))
                     kb_path = tmp / "kb.sqlite"
-                kb = open_match_kb(kb_path, rules, grid)
+                kb = open_match_kb(kb_path, rules, grid, situations=config.situations)
                 stack.callback(kb.close)
             _same_field(kb.field, grid, "kb")
             source = LearningDecider(kb)
         elif source is None and decider == "engine":
-            source = Engine.from_rule_file(rules_for(grid, rules), grid)
+            source = match_engine(grid, rules, situations=config.situations)
         if getattr(source, "field", None) is not None:
             _same_field(source.field, grid, "source")
         learning = source if isinstance(source, LearningDecider) else None

@@ -116,6 +116,11 @@ class MatchConfig:
         if len(self.rivals) > 6:
             raise ValueError(f"rivals must name at most 6 rivals, actual value: {self.rivals!r}")
 
+    @property
+    def situations(self) -> bool:
+        """The knowledge base gets the contested rules (the ``contested-rules`` lever)."""
+        return "contested-rules" in self.navigation.levers
+
     def as_dict(self) -> dict[str, Any]:
         """A JSON-ready description (for the log's header)."""
         p = self.pitch

@@ -26,10 +26,10 @@ def test_lint_exits_0_on_the_papers_tables_which_have_only_warnings(runner):
 
 
 def test_lint_exits_1_on_an_error_and_prints_path_line_col_code(runner, tmp_path):
-    path = write(tmp_path, "row 1: robot 6 ball 6 -> 2\n")
+    path = write(tmp_path, "row 1: robot 6 ball 6-7 -> 2\n")
     result = runner.invoke(cli, ["lint", path])
     assert result.exit_code == 1
-    assert f"{path}:1:8: E102 robot and ball are both on home 6" in result.output
+    assert f"{path}:1:8: E102 the robot's home 6 is among the ball homes 6-7" in result.output
 
 
 def test_lint_json_lists_every_diagnostic_with_its_fields(runner, tmp_path):
@@ -106,8 +106,8 @@ def test_show_json_gives_the_documented_fields(runner):
     result = runner.invoke(cli, ["show", str(paper_rules_path()), "--format", "json"])
     records = json.loads(result.output)
     assert len(records) == 211
-    assert set(records[0]) == {"id", "line", "robot", "balls", "occupied", "free", "trace",
-                               "tiers", "goal", "count"}
+    assert set(records[0]) == {"id", "line", "robot", "balls", "occupied", "free", "contested",
+                               "trace", "tiers", "goal", "count"}
     by_id = {r["id"]: r for r in records}
     assert by_id[3]["trace"] == "[6-2]-5" and by_id[3]["tiers"] == [[6, 2], [5]]
     assert by_id[19]["tiers"][0] == [2]  # 2<>6: the ball goes to the robot's home

@@ -96,9 +96,10 @@ def test_folders_recursively_and_hidden_folders_skipped(runner, tmp_path):
 
 def test_stdin_with_a_filename(runner):
     result = runner.invoke(cli, ["lint", "-", "--stdin-filename", "rules/mine.etr"],
-                           input="row 1: robot 6 ball 6 -> 2\n")
+                           input="row 1: robot 6 ball 6-7 -> 2\n")
     assert result.exit_code == 1
-    assert "rules/mine.etr:1:8: E102 robot and ball are both on home 6" in result.output
+    assert ("rules/mine.etr:1:8: E102 the robot's home 6 is among the ball homes 6-7"
+            in result.output)
     plain = runner.invoke(cli, ["lint", "-"], input=TWO)
     assert plain.exit_code == 0 and "-:1:26: W202" in plain.output
     binary = runner.invoke(cli, ["lint", "-"], input=b"\xff\xfe")
@@ -116,7 +117,7 @@ def test_json_has_end_positions(runner, tmp_path):
 
 
 def test_sarif_2_1_0(runner, tmp_path):
-    path = write(tmp_path, "row 1: robot 6 ball 6 -> 2\n" + TWO)
+    path = write(tmp_path, "row 1: robot 6 ball 6-7 -> 2\n" + TWO)
     result = runner.invoke(cli, ["lint", "--format", "sarif", path])
     assert result.exit_code == 1
     log = json.loads(result.stdout)
@@ -131,7 +132,7 @@ def test_sarif_2_1_0(runner, tmp_path):
         assert loc["artifactLocation"]["uri"] == Path(path).as_posix()
         region = loc["region"]
         assert region["startLine"] >= 1 and region["endColumn"] > region["startColumn"]
-    assert [r["ruleId"] for r in run["results"]] == ["E102", "W202", "W302"]
+    assert [r["ruleId"] for r in run["results"]] == ["E102", "W202", "W202", "W302"]
     assert run["results"][0]["level"] == "error"
 
 

@@ -57,3 +57,40 @@ def test_bad_input_is_a_message_and_a_non_zero_exit(tmp_path):
                                    "--ticks", "5", "--out", str(tmp_path / "o")])
     assert bad.exit_code == 1 and "Error:" in bad.output and bad.exception is not None
     assert isinstance(bad.exception, SystemExit)
+
+
+def test_several_rule_files_of_one_field_are_read_in_order(tmp_path):
+    from etkb.lang.paper import paper_rules_path
+
+    extra = tmp_path / "extra.etr"
+    # Robot 1 ball 12 with 2 occupied: the paper's row 3 walks to 6; the extra rule to 5.
+    extra.write_text("field 4x4 goal 2 3\nrule: robot 1 ball 12 occupied 2 -> 5-6\n",
+                     encoding="utf-8")
+    result = CliRunner().invoke(cli, ["match", "compare", "--matches", "2", "--ticks", "30",
+                                      "--rivals", "zones", "--decider", "engine", "--workers",
+                                      "1", "--rules", str(paper_rules_path()), "--rules",
+                                      str(extra), "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert f"--rules {paper_rules_path()} --rules {extra}" in data["command"]
+    from etkb.field import DEFAULT_FIELD as field
+    from etkb.match.play import match_engine, rules_for
+
+    engine = match_engine(field, rules_for(field, (str(paper_rules_path()), str(extra))))
+    d = engine.decide(1, 12, [2])
+    assert d.robot_to == 5 and d.source[0] == str(extra)
+    assert engine.decide(1, 12).rule_id == 3
+
+
+def test_rule_files_of_different_fields_are_refused_with_both_named(tmp_path):
+    from etkb.lang.paper import paper_rules_path
+
+    other = tmp_path / "8x6.etr"
+    other.write_text("field 8x6\nrule: robot 1 ball 12 -> 2\n", encoding="utf-8")
+    for command in (["match", "compare", "--matches", "1", "--ticks", "5", "--workers", "1"],
+                    ["match", "--ticks", "5", "--out", str(tmp_path / "m")]):
+        result = CliRunner().invoke(cli, [*command, "--rules", str(paper_rules_path()),
+                                          "--rules", str(other)])
+        assert result.exit_code != 0 and "Traceback" not in result.output
+        assert "rule files of different fields never mix" in result.output
+        assert str(other) in result.output and "4x4" in result.output and "8x6" in result.output

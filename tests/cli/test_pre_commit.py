@@ -46,9 +46,9 @@ def test_pre_commit_runs_the_lint_and_fmt_hooks(tmp_path: Path) -> None:
     (repo / ".pre-commit-config.yaml").write_text(
         yaml.safe_dump({"repos": [{"repo": "local", "hooks": local}]}), encoding="utf-8")
     (repo / "good.etr").write_text(CANONICAL, encoding="utf-8")
-    (repo / "bad.etr").write_text("row 1: robot 6 ball 6 -> 2\n", encoding="utf-8")
+    (repo / "bad.etr").write_text("row 1: robot 6 ball 6-7 -> 2\n", encoding="utf-8")
     (repo / "ugly.etr").write_text("row 1:  robot 1 ball 2 ->   Goal\n", encoding="utf-8")
-    (repo / "notes.txt").write_text("row 1: robot 6 ball 6 -> 2\n", encoding="utf-8")
+    (repo / "notes.txt").write_text("row 1: robot 6 ball 6-7 -> 2\n", encoding="utf-8")
     git(repo, "add", ".")
     env = {**os.environ, "PRE_COMMIT_HOME": str(tmp_path / "cache"), "NO_COLOR": "1"}
 
@@ -59,7 +59,7 @@ def test_pre_commit_runs_the_lint_and_fmt_hooks(tmp_path: Path) -> None:
 
     first = run()
     assert first.returncode == 1, first.stdout + first.stderr
-    assert "bad.etr:1:8: E102 robot and ball are both on home 6" in first.stdout
+    assert "bad.etr:1:8: E102 the robot's home 6 is among the ball homes 6-7" in first.stdout
     assert "notes.txt" not in first.stdout  # only *.etr files are passed to the hooks
     assert "reformatted ugly.etr" in first.stdout
     assert (repo / "ugly.etr").read_text(encoding="utf-8") == CANONICAL

@@ -53,7 +53,8 @@ def _json_tree(rule):
             {"*": [expr(f) for f in e.factors]}
 
     c = rule.condition
-    data = {"c": [c.robot, list(c.balls), list(c.occupied), list(c.free)],
+    data = {"c": [c.robot, list(c.balls), list(c.occupied), list(c.free)]
+            + ([1] if c.contested else []),
             "t": [item(i) for i in rule.trace.items]}
     if rule.id is not None:
         data["id"] = rule.id

@@ -30,7 +30,7 @@ def test_a_rule_that_follows_every_check_lints_clean():
     ("row 1: robot 17 ball 12 -> 6\n", "E101"),
     ("rule: robot 1 ball 2 occupied 99 -> Goal\n", "E101"),
     ("row 1: robot 1 ball 12 -> 6-2-5-17\n", "E101"),
-    ("row 1: robot 6 ball 6 -> 2\n", "E102"),
+    ("row 1: robot 6 ball 6-7 -> 2\n", "E102"),
     ("field 4x4 goal 9\nrow 1: robot 1 ball 12 -> 6-2-5\n", "E103"),
     ("row 1: robot 1 ball 12 -> 6-2-5\nfield 4x4\n", "E103"),
     ("row 1: robot 1 ball 12 -> 6-2-5-11\n", "E201"),

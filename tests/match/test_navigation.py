@@ -275,3 +275,49 @@ def test_the_navigation_mode_beats_the_straight_line_against_the_press_on_named_
         s_goals, s_attacks = s_goals + s.goals, s_attacks + s.attacks
         assert k.collisions == 0
     assert goals / attacks > 1.1 * s_goals / s_attacks
+
+
+# -- the contested ball as a fact of the rules (the contested-rules lever) ------------------
+
+
+class _Source:
+    """A decide() source that records whether it was told the ball is contested."""
+
+    def __init__(self) -> None:
+        from etkb.engine.core import Engine
+        from etkb.lang.parser import parse_rule_file
+
+        self.engine = Engine.from_rule_file(parse_rule_file(
+            "rule: robot 6 ball 7 -> 3-2-4-8-12-11-10-6\n"
+            "rule: robot 6 ball 7 contested occupied 3 -> 11-10-12-8-4-2-6\n"))
+        self.told: list[bool] = []
+
+    def decide(self, robot, ball, occupied=(), *, contested=False):
+        self.told.append(contested)
+        return self.engine.decide(robot, ball, occupied, contested=contested)
+
+
+def test_the_contested_rules_lever_tells_the_engine_and_its_contested_rule_decides():
+    from etkb.match.deciders import EngineDecider
+
+    source = _Source()
+    nav = Navigation(frozenset({"contested-rules"}))
+    decider = NavigationDecider(EngineDecider(source), RCSS, nav, ShotModel(RCSS, Physics()))
+    rival_near = _view(6, 7, occupied=(3,), obstacles=[(22.0, -5.0)])
+    assert decider.choose(rival_near).ball_to == 11 and source.told[-1] is True
+    rival_far = _view(6, 7, occupied=(3,), obstacles=[(35.0, 10.0)])
+    assert decider.choose(rival_far).ball_to == 2 and source.told[-1] is False
+    # Without the lever the ball is never contested for the rules.
+    plain = NavigationDecider(EngineDecider(source), RCSS, Navigation(frozenset({"shoot"})),
+                              ShotModel(RCSS, Physics()))
+    plain.choose(rival_near)
+    assert source.told[-1] is False
+
+
+def test_the_lever_adds_the_situation_rules_to_the_knowledge_base():
+    levers = frozenset({"contested-rules"})
+    with_rules = play_match(3, config=MatchConfig(ticks=40, navigation=Navigation(levers)),
+                            record=False)
+    without = play_match(3, config=MatchConfig(ticks=40), record=False)
+    assert without.kb_rules_before == 211
+    assert with_rules.kb_rules_before > 211
