@@ -125,22 +125,22 @@ def kb_export(kb_path: str, output: str | None, style: str) -> None:
 @click.option("--ball", type=HOME, help="With --robot: only rules for this ball home.")
 @click.option("--occupied", multiple=True,
               help="With --robot and --ball: only rules whose condition holds.")
+@click.option("--contested", is_flag=True,
+              help="With --robot, --ball and --occupied: the ball is contested, so the "
+                   "contested rules hold too (first).")
 @json_option
 def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[str, ...],
-            as_json: bool) -> None:
+            contested: bool, as_json: bool) -> None:
     """List stored rules (all, one robot's, or those matching a condition)."""
     from ..lang.printer import format_rule
 
-    if robot is not None and robot == ball:
-        raise click.BadParameter("must be another home than --robot, as in `etkb decide`, "
-                                 f"actual value: {ball}", param_hint="--ball")
     base = _open(kb_path, readonly=True)
     with errors(), base:
         if ball is not None:
             if robot is None:
                 raise click.UsageError("--ball needs --robot")
-            occ = _homes(occupied) if occupied else None
-            stored = base.query(robot, ball, occ)
+            occ = _homes(occupied) if occupied or contested else None
+            stored = base.query(robot, ball, occ, contested=contested)
         else:
             stored = base.rules(robot=robot)
     if as_json:
@@ -203,6 +203,9 @@ def _decide_options(f: F) -> F:
     f = click.option("--rules", "rules_path", type=click.Path(exists=True, dir_okay=False),
                      help="Decide from this rule file instead of a knowledge base.")(f)
     f = _kb_option(f)
+    f = click.option("--contested", is_flag=True,
+                     help="The ball is contested (a rival in the ball's home or next to it): "
+                          "the contested rules decide where they hold.")(f)
     return situation_options(f)
 
 
@@ -237,7 +240,7 @@ def _hint(robot: int, ball: int, occ: tuple[int, ...], kb_path: str, from_rules:
 @_decide_options
 @click.option("--learn", is_flag=True,
               help="On a miss, learn a rule, store it in the knowledge base and use it.")
-def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
+def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb_path: str,
            rules_path: str | None, as_json: bool, learn: bool) -> None:
     """Where the robot goes now: the move, the rule that fired, and why.
 
@@ -259,7 +262,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
         if rules_path is not None:
             if learn:
                 raise click.UsageError("--learn stores rules in a knowledge base, not --rules")
-            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ)
+            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested)
         else:
             with _open(kb_path, readonly=not learn) as base:
                 if learn:
@@ -267,7 +270,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
                     from ..lang.printer import format_rule
 
                     decider = LearningDecider(base)
-                    d = decider.decide(robot, ball, occ)
+                    d = decider.decide(robot, ball, occ, contested=contested)
                     event = decider.events[-1] if decider.events else None
                     if event is not None and event.rule_id is not None:
                         learned = {"kb_rule": event.rule_id, "kb": kb_path,
@@ -276,7 +279,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
                     elif event is not None:
                         not_learned = event.detail
                 else:
-                    d = Engine.from_kb(base).decide(robot, ball, occ)
+                    d = Engine.from_kb(base).decide(robot, ball, occ, contested=contested)
     hint = None
     if not d.legal and not_learned is None:
         hint = _hint(robot, ball, occ, kb_path, rules_path is not None)
@@ -298,7 +301,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
 
 @cli.command()
 @_decide_options
-def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
+def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb_path: str,
             rules_path: str | None, as_json: bool) -> None:
     """Why: the decision, the rule behind it, where it came from and its values."""
     from ..engine.core import Engine
@@ -306,7 +309,7 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
     occ = _homes(occupied)
     with errors():
         if rules_path is not None:
-            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ)
+            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested)
             if as_json:
                 print_json({"decision": d.as_dict()})
             else:
@@ -315,7 +318,7 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], kb_path: str,
         from ..decide.why import explain as explain_decision
 
         with _open(kb_path, readonly=True) as base:
-            why = explain_decision(base, robot, ball, occ)
+            why = explain_decision(base, robot, ball, occ, contested=contested)
     if as_json:
         print_json(why.as_dict())
     else:

@@ -99,3 +99,31 @@ def test_an_old_knowledge_base_opens_and_takes_contested_rules(tmp_path):
         assert len(kb) == n + 1
         assert e.decide(1, 12).robot_to == before.robot_to
         assert e.decide(1, 12, contested=True).robot_to == 5
+
+
+def test_the_cli_decides_lists_and_explains_for_a_contested_ball(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from etkb.cli import cli
+
+    rules = tmp_path / "r.etr"
+    rules.write_text(RULES, encoding="utf-8")
+    kb_path = str(tmp_path / "kb.sqlite")
+    run = CliRunner().invoke
+    assert run(cli, ["kb", "import", str(rules), "--kb", kb_path]).exit_code == 0
+    plain = json.loads(run(cli, ["decide", "--robot", "14", "--ball", "7", "--kb", kb_path,
+                                 "--json"]).output)
+    contested = json.loads(run(cli, ["decide", "--robot", "14", "--ball", "7", "--kb", kb_path,
+                                     "--contested", "--json"]).output)
+    assert (plain["robot_to"], contested["robot_to"]) == (10, 9)
+    assert contested["condition"] == "robot 14 ball 7 contested"
+    on_ball = json.loads(run(cli, ["decide", "--robot", "7", "--ball", "7", "--rules",
+                                   str(rules), "--json"]).output)
+    assert (on_ball["robot_to"], on_ball["ball_to"]) == (7, 3)
+    listed = run(cli, ["kb", "list", "--kb", kb_path, "--robot", "14", "--ball", "7",
+                       "--occupied", "10", "--contested"]).output
+    assert listed.index("contested occupied 10") < listed.index("robot 14 ball 7 ->")
+    why = run(cli, ["explain", "--robot", "14", "--ball", "7", "--kb", kb_path, "--contested"])
+    assert why.exit_code == 0 and "contested" in why.output
