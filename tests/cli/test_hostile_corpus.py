@@ -289,7 +289,7 @@ def build_cases(root: Path) -> list[Case]:
                   good_kb],
                  ["decide", "--robot", "99", "--ball", "12", "--kb", good_kb],
                  ["decide", "--robot", "9" * 40, "--ball", "12", "--kb", good_kb],
-                 ["kb", "list", "--robot", "1", "--ball", "1", "--kb", good_kb],
+                 ["kb", "list", "--ball", "1", "--kb", good_kb],
                  ["kb", "list", "--robot", "banana", "--kb", good_kb],
                  ["kb", "stats", "--kb", root / "nope.sqlite"],
                  ["match", "--ticks", "10000000", "--out", root / "m1"],
