@@ -32,10 +32,12 @@ The comparison is skipped, with a message, when it cannot be imported.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import random
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -431,6 +433,10 @@ def _cpu_seconds(pids: list[int]) -> dict[int, float]:
 def sweep_throughput(n_tasks: int) -> None:
     """Runs per second of a real sweep with 1 and with 2 Dask workers, and where the CPU went.
 
+    A third set-up, one worker process with 2 threads, is the alternative the
+    sweep does not take (the loop releases the GIL, the Python between its blocks
+    does not): its ratio to 1 worker is printed beside.
+
     The tasks are those of ``etkb learn sweep --field 8x6 --config default`` (one
     seeded run each, to all-optimal and as long again), on the sweep's own local
     cluster (:func:`etkb.learner.backend.session`) and sent as the sweep sends
@@ -452,15 +458,16 @@ def sweep_throughput(n_tasks: int) -> None:
     except ImportError:
         print("sweep throughput: distributed not installed (pip install 'etkb[distributed]')")
         return
-    from etkb.learner.backend import map_tasks, session
+    from etkb.learner.backend import map_tasks
     from etkb.learner.sweep import grid, same_numbers
 
     tasks = grid(fields=[(8, 6)], configs=["default"], seeds=list(range(100, 100 + n_tasks)))
     me = psutil.Process()
-    rates = {}
-    rows = {}
-    for workers in (1, 2):
-        with session(workers=workers) as client:
+    rates: dict[str, float] = {}
+    rows: dict[str, list[dict[str, object]]] = {}
+    setups = {"1 worker": (1, 1), "2 workers": (2, 1), "1 worker x 2 threads": (1, 2)}
+    for name, (workers, threads) in setups.items():
+        with _cluster(workers, threads) as client:
             client.wait_for_workers(workers)
             client.run(_warm_worker)
             pids = [me.pid, *(int(p) for p in client.run(os.getpid).values())]
@@ -471,24 +478,47 @@ def sweep_throughput(n_tasks: int) -> None:
             secs = time.perf_counter() - t0
             cpu1 = _cpu_seconds(pids)
         used = {p: cpu1[p] - cpu0[p] for p in pids}
-        rows[workers] = [r for r, _, _ in out]
-        task_cpu = sum(c for _, c, _ in out)
+        rows[name] = [r for r, _, _ in out]
         thread_cpu = sum(c for _, _, c in out)
         worker_cpu = sum(used[p] for p in pids[1:])
-        rates[workers] = n_tasks / secs
+        rates[name] = n_tasks / secs
         ms = 1000.0 / n_tasks
-        print(f"sweep, {workers} worker(s): {n_tasks} runs (default learner, 8x6, to all-optimal) "
-              f"in {secs:.2f} s = {rates[workers]:.2f} runs/s (load average before {load0:.2f})")
+        print(f"sweep, {name}: {n_tasks} runs (default learner, 8x6, to all-optimal) in "
+              f"{secs:.2f} s = {rates[name]:.2f} runs/s (load average before {load0:.2f})")
         print(f"  CPU per run: the run's thread {thread_cpu * ms:.1f} ms, the rest of its worker "
               f"{(worker_cpu - thread_cpu) * ms:.1f} ms, scheduler+nannies+client "
-              f"{used[me.pid] * ms:.1f} ms; cores busy: runs {task_cpu / secs:.2f}, all "
+              f"{used[me.pid] * ms:.1f} ms; cores busy: runs {thread_cpu / secs:.2f}, all "
               f"{(worker_cpu + used[me.pid]) / secs:.2f} of {os.cpu_count()}")
-    if not same_numbers(rows[1], rows[2]):
-        raise SystemExit("the sweep on 2 workers did not give the numbers of 1 worker")
+    for name in setups:
+        if not same_numbers(rows["1 worker"], rows[name]):
+            raise SystemExit(f"the sweep on {name} did not give the numbers of 1 worker")
     load = os.getloadavg()
-    print(f"sweep throughput 2 workers / 1 worker = {rates[2] / rates[1]:.2f}x  (target >= 1.8x "
-          f"on {os.cpu_count()} cores; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f})")
+    print(f"sweep throughput 2 workers / 1 worker = {rates['2 workers'] / rates['1 worker']:.2f}x"
+          f"  (target >= 1.8x on {os.cpu_count()} cores; load average {load[0]:.2f} "
+          f"{load[1]:.2f} {load[2]:.2f})")
+    print(f"sweep throughput 1 worker x 2 threads / 1 worker = "
+          f"{rates['1 worker x 2 threads'] / rates['1 worker']:.2f}x  (the alternative: one "
+          "process, the GIL shared)")
     print()
+
+
+@contextlib.contextmanager
+def _cluster(workers: int, threads: int) -> Iterator[Any]:
+    """The sweep's own local cluster (:func:`etkb.learner.backend.session`) for one thread
+    per worker; else the same settings with ``threads`` threads in each worker."""
+    from etkb.learner.backend import _QUIET, session
+
+    if threads == 1:
+        with session(workers=workers) as client:
+            yield client
+        return
+    import dask
+    from distributed import Client, LocalCluster
+
+    with dask.config.set(_QUIET), LocalCluster(
+            n_workers=workers, threads_per_worker=threads, processes=True,
+            dashboard_address=":0", silence_logs=40) as cluster, Client(cluster) as client:
+        yield client
 
 
 def main() -> None:
