@@ -151,9 +151,9 @@ def map_tasks(fn: Callable[[T], R], items: Sequence[T], *, workers: int = 0,
 
     ``workers`` 0 with no ``scheduler`` (and no ``client``) runs serially here;
     ``client`` is a client of :func:`session` to run on. ``batch`` items go to
-    one Dask task (0: :func:`batch_sizes` for the cluster's threads), which
-    changes how the work is sent, never the results. A task that raises makes
-    the whole call raise that error.
+    one Dask task (0: :func:`batch_sizes` for the threads of the workers connected
+    when the call starts), which changes how the work is sent, never the results.
+    A task that raises makes the whole call raise that error.
     """
     _check(workers, scheduler, batch)
     items = list(items)
