@@ -58,7 +58,7 @@ _ITEM = rf"(?:{_STEP}|{_TIE}|\({_BLOCK_ITEM}(?:-{_BLOCK_ITEM})*\))"
 _TRACE = rf"(?:Goal|{_ITEM}(?:-{_ITEM})*)"
 
 _RULE = re.compile(
-    rf"(?:row ({_N}):|rule:) (robot ({_N}) ball ({_N}(?:-{_N})*)"
+    rf"(?:row ({_N}):|rule:) (robot ({_N}) ball ({_N}(?:-{_N})*)( contested)?"
     rf"(?: occupied ({_N}(?: {_N})*))?(?: free ({_N}(?: {_N})*))?) -> ({_TRACE})"
     r"(?: count ([0-9()+×]+=[0-9]+|[0-9]+))?(?:  #(.*))?")
 """A rule line as :func:`etkb.lang.printer.format_rule` prints it in the paper's style
@@ -268,19 +268,20 @@ def scan_rule(text: str, line: int = 1) -> Rule | None:
     m = _RULE.fullmatch(text)
     if m is None:
         return None
-    row, _, robot, balls, occupied, free, trace_text, count_text, comment = m.groups()
+    row, _, robot, balls, contested, occupied, free, trace_text, count_text, comment = \
+        m.groups()
     if comment is not None and comment != comment.rstrip():
         return None  # the grammar drops a comment's trailing blanks: not what is printed
     count = None
     if count_text is not None:
-        count = _count(count_text, line, m.start(8) + 1)
+        count = _count(count_text, line, m.start(9) + 1)
         if count is None:
             return None
     condition = Condition(int(robot), _ints(balls, "-"),
                           () if occupied is None else _ints(occupied, " "),
                           () if free is None else _ints(free, " "),
-                          _span(line, m.start(2) + 1, m.end(2) + 1))
-    trace = _trace(trace_text, line, m.start(7) + 1)
+                          _span(line, m.start(2) + 1, m.end(2) + 1), contested is not None)
+    trace = _trace(trace_text, line, m.start(8) + 1)
     return Rule(condition, trace, None if row is None else int(row), count, comment,
                 _span(line, 1, len(text) + 1))
 
@@ -321,9 +322,9 @@ def is_canonical_rule(text: str) -> bool:
     m = _RULE.fullmatch(text)
     if m is None:
         return False
-    comment, count_text = m.group(9), m.group(8)
+    comment, count_text = m.group(10), m.group(9)
     if comment is not None and comment != comment.rstrip():
         return False
     if count_text is None or _FLAT_COUNT.fullmatch(count_text):
         return True
-    return "(" in count_text and _count(count_text, 1, m.start(8) + 1) is not None
+    return "(" in count_text and _count(count_text, 1, m.start(9) + 1) is not None
