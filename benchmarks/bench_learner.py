@@ -32,10 +32,12 @@ The comparison is skipped, with a message, when it cannot be imported.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import random
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -213,11 +215,11 @@ def _minimal_sarsa_p(q, nxt, rew, mask, term, starts, episodes, rs, n_steps, eps
     return steps
 
 
-def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: bool = False
-                  ) -> tuple[int, float, np.ndarray]:
+def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: bool = False,
+                  rs: np.ndarray | None = None) -> tuple[int, float, np.ndarray]:
     t = mdp.tables
     q = np.zeros((t.n_states, t.n_actions))
-    rs = seed_from._rs.copy()
+    rs = seed_from._rs.copy() if rs is None else rs
     args = (q, t.next_state, t.reward, t.mask, t.terminal, t.starts, episodes, rs)
     with np.errstate(over="ignore"):
         t0 = time.process_time()
@@ -354,31 +356,50 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
 
     Two minimal loops: one with every parameter a compile-time constant (4 steps,
     8 actions, eps, alpha, lambda, gamma), one taking them at run time as the real
-    loop does. Times are the process's CPU time (``time.process_time``): on a
-    shared machine a loop's wall time also counts the moments another process held
-    its core, which moved this ratio by a factor of two between runs.
+    loop does. The real loop (:func:`etkb.learner.core.run_block_jit`, called as
+    ``Agent`` calls it, one block of all the episodes into preallocated per-episode
+    outputs) twice: without the visit counters (``Agent(..., counts=False)``, as
+    the experiments and sweeps run it) and with them (the default, which ``etkb
+    learn diagnose`` reads); and ``Agent.run`` itself, which also allocates and
+    returns the per-episode statistics (10,000 episodes a block). Times are the
+    process's CPU time (``time.process_time``): on a shared machine a loop's wall
+    time also counts the moments another process held its core, which moved this
+    ratio by a factor of two between runs.
     """
     probe = Agent(mdp, AgentConfig(), np.random.default_rng(0))
     bench_minimal(mdp, 10, probe)  # compile both
     bench_minimal(mdp, 10, probe, runtime=True)
-    rates: dict[str, list[float]] = {"compiled": [], "minimal": [], "minimal-runtime": []}
+    Agent(mdp, AgentConfig(), np.random.default_rng(0), counts=False).run(10)
+    names = ("compiled", "compiled+counts", "Agent.run", "minimal", "minimal-runtime")
+    rates: dict[str, list[float]] = {k: [] for k in names}
+    out_steps = np.zeros(episodes, dtype=np.int64)
+    out_returns = np.zeros(episodes, dtype=np.float64)
     for r in range(repeats):  # interleaved, so all see the same load on a shared machine
-        agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r))
+        agents = []
+        for name, counts in (("compiled", False), ("compiled+counts", True), ("Agent.run", False)):
+            agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r),
+                          counts=counts)
+            rs = agent._rs.copy()
+            t0 = time.process_time()
+            if name == "Agent.run":
+                agent.run(episodes)
+            else:
+                agent._block(episodes, out_steps, out_returns)
+            rates[name].append(agent.steps_done / (time.process_time() - t0))
+            agents.append(agent)
         for name, runtime in (("minimal", False), ("minimal-runtime", True)):
-            steps, secs, q = bench_minimal(mdp, episodes, agent, runtime)
+            steps, secs, q = bench_minimal(mdp, episodes, agent, runtime, rs=rs.copy())
             rates[name].append(steps / secs)
-        t0 = time.process_time()
-        agent.run(episodes)
-        rates["compiled"].append(agent.steps_done / (time.process_time() - t0))
-        if not (np.array_equal(agent.q, q) and agent.steps_done == steps):
-            raise SystemExit("the minimal loop is not the same algorithm: tables differ")
+            if not all(np.array_equal(a.q, q) and a.steps_done == steps for a in agents):
+                raise SystemExit("the minimal loop is not the same algorithm: tables differ")
     best = {k: max(v) for k, v in rates.items()}
     print(f"compiled vs minimal loops, {episodes:,} episodes, best of {repeats}, CPU time "
           "(tables equal bit for bit): "
           + ", ".join(f"{k} {v:,.0f} steps/s" for k, v in best.items()))
-    for name in ("minimal", "minimal-runtime"):
-        print(f"compiled / {name:15s} time per step = {best[name] / best['compiled']:.2f}x  "
-              "(target <= 1.2x)")
+    for loop in ("compiled", "compiled+counts", "Agent.run"):
+        for name in ("minimal", "minimal-runtime"):
+            print(f"{loop:15s} / {name:15s} time per step = {best[name] / best[loop]:.2f}x  "
+                  "(target <= 1.2x)")
     print()
 
 
@@ -389,30 +410,51 @@ def _warm_worker() -> None:
     _warm_jit()
 
 
-def _timed_task(task: object) -> tuple[dict[str, object], float]:
-    """:func:`etkb.learner.sweep.run_task` and the CPU seconds its process spent on it."""
+def _timed_task(task: object) -> tuple[dict[str, object], float, float]:
+    """:func:`etkb.learner.sweep.run_task`, the CPU seconds its process spent on it and
+    those of the thread that ran it (the rest: the worker's own threads meanwhile)."""
     from etkb.learner.sweep import run_task
 
-    t0 = time.process_time()
+    t0, c0 = time.process_time(), time.thread_time()
     row = run_task(task)  # type: ignore[arg-type]
-    return row, time.process_time() - t0
+    return row, time.process_time() - t0, time.thread_time() - c0
+
+
+def _cpu_seconds(pids: list[int]) -> dict[int, float]:
+    import psutil
+
+    out = {}
+    for pid in pids:
+        t = psutil.Process(pid).cpu_times()
+        out[pid] = t.user + t.system
+    return out
 
 
 def sweep_throughput(n_tasks: int) -> None:
-    """Runs per second of a real sweep with 1 and with 2 Dask workers.
+    """Runs per second of a real sweep with 1 and with 2 Dask workers, and where the CPU went.
+
+    A third set-up, one worker process with 2 threads, is the alternative the
+    sweep does not take (the loop releases the GIL, the Python between its blocks
+    does not): its ratio to 1 worker is printed beside.
 
     The tasks are those of ``etkb learn sweep --field 8x6 --config default`` (one
-    seeded run each, to all-optimal and as long again), mapped by the sweep's own
-    backend (:func:`etkb.learner.backend.map_tasks`); each worker builds the field's
-    model once, on the clock. Excluded: the cluster's start and each worker's
-    import of the learner and load of its compiled loop (``client.run`` on every
-    worker first), which a sweep pays once per worker, not per run. Each task also
-    reports the CPU time its worker spent on it, so the benchmark can say how many
-    cores the workers got: on a machine shared with other work, two workers may
-    get much less than two cores, and the ratio then measures the sharing.
+    seeded run each, to all-optimal and as long again), on the sweep's own local
+    cluster (:func:`etkb.learner.backend.session`) and sent as the sweep sends
+    them (:func:`etkb.learner.backend.map_tasks`, guided batches). Each worker
+    builds the field's model once, on the clock. Excluded: the cluster's start
+    and each worker's import of the learner and load of its compiled loop
+    (``client.run`` on every worker first), which a sweep pays once per worker.
+
+    The CPU accounting separates our overhead from the machine's: per run, the
+    CPU of the thread that ran it, the rest of its worker process meanwhile, and
+    this process (the scheduler, the nannies and the client live here); and the
+    cores all of them kept busy. On a machine shared with other work two workers
+    may get much less than two cores, and the ratio then measures the sharing;
+    if the runs' own CPU grows from 1 to 2 workers, the two cores slow each other.
     """
     try:
-        from distributed import Client, LocalCluster
+        import distributed  # noqa: F401
+        import psutil
     except ImportError:
         print("sweep throughput: distributed not installed (pip install 'etkb[distributed]')")
         return
@@ -420,31 +462,63 @@ def sweep_throughput(n_tasks: int) -> None:
     from etkb.learner.sweep import grid, same_numbers
 
     tasks = grid(fields=[(8, 6)], configs=["default"], seeds=list(range(100, 100 + n_tasks)))
-    rates = {}
-    rows = {}
-    for workers in (1, 2):
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                          dashboard_address=":0", silence_logs=40) as cluster, \
-                Client(cluster) as client:
+    me = psutil.Process()
+    rates: dict[str, float] = {}
+    rows: dict[str, list[dict[str, object]]] = {}
+    setups = {"1 worker": (1, 1), "2 workers": (2, 1), "1 worker x 2 threads": (1, 2)}
+    for name, (workers, threads) in setups.items():
+        with _cluster(workers, threads) as client:
             client.wait_for_workers(workers)
             client.run(_warm_worker)
+            pids = [me.pid, *(int(p) for p in client.run(os.getpid).values())]
             load0 = os.getloadavg()[0]
+            cpu0 = _cpu_seconds(pids)
             t0 = time.perf_counter()
-            out = map_tasks(_timed_task, tasks, scheduler=cluster.scheduler_address)
+            out = map_tasks(_timed_task, tasks, client=client, batch=0)
             secs = time.perf_counter() - t0
-        rows[workers] = [r for r, _ in out]
-        cpu = sum(c for _, c in out)
-        rates[workers] = n_tasks / secs
-        print(f"sweep, {workers} worker(s): {n_tasks} runs (default learner, 8x6, to "
-              f"all-optimal) in {secs:.2f} s = {rates[workers]:.2f} runs/s; the tasks' CPU "
-              f"time {cpu:.2f} s = {cpu / secs:.2f} cores busy (load average before "
-              f"{load0:.2f})")
-    if not same_numbers(rows[1], rows[2]):
-        raise SystemExit("the sweep on 2 workers did not give the numbers of 1 worker")
+            cpu1 = _cpu_seconds(pids)
+        used = {p: cpu1[p] - cpu0[p] for p in pids}
+        rows[name] = [r for r, _, _ in out]
+        thread_cpu = sum(c for _, _, c in out)
+        worker_cpu = sum(used[p] for p in pids[1:])
+        rates[name] = n_tasks / secs
+        ms = 1000.0 / n_tasks
+        print(f"sweep, {name}: {n_tasks} runs (default learner, 8x6, to all-optimal) in "
+              f"{secs:.2f} s = {rates[name]:.2f} runs/s (load average before {load0:.2f})")
+        print(f"  CPU per run: the run's thread {thread_cpu * ms:.1f} ms, the rest of its worker "
+              f"{(worker_cpu - thread_cpu) * ms:.1f} ms, scheduler+nannies+client "
+              f"{used[me.pid] * ms:.1f} ms; cores busy: runs {thread_cpu / secs:.2f}, all "
+              f"{(worker_cpu + used[me.pid]) / secs:.2f} of {os.cpu_count()}")
+    for name in setups:
+        if not same_numbers(rows["1 worker"], rows[name]):
+            raise SystemExit(f"the sweep on {name} did not give the numbers of 1 worker")
     load = os.getloadavg()
-    print(f"sweep throughput 2 workers / 1 worker = {rates[2] / rates[1]:.2f}x  (target >= 1.8x "
-          f"on {os.cpu_count()} cores; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f})")
+    print(f"sweep throughput 2 workers / 1 worker = {rates['2 workers'] / rates['1 worker']:.2f}x"
+          f"  (target >= 1.8x on {os.cpu_count()} cores; load average {load[0]:.2f} "
+          f"{load[1]:.2f} {load[2]:.2f})")
+    print(f"sweep throughput 1 worker x 2 threads / 1 worker = "
+          f"{rates['1 worker x 2 threads'] / rates['1 worker']:.2f}x  (the alternative: one "
+          "process, the GIL shared)")
     print()
+
+
+@contextlib.contextmanager
+def _cluster(workers: int, threads: int) -> Iterator[Any]:
+    """The sweep's own local cluster (:func:`etkb.learner.backend.session`) for one thread
+    per worker; else the same settings with ``threads`` threads in each worker."""
+    from etkb.learner.backend import _QUIET, session
+
+    if threads == 1:
+        with session(workers=workers) as client:
+            yield client
+        return
+    import dask
+    from distributed import Client, LocalCluster
+
+    with dask.config.set(_QUIET), LocalCluster(
+            n_workers=workers, threads_per_worker=threads, processes=True,
+            dashboard_address=":0", silence_logs=40) as cluster, Client(cluster) as client:
+        yield client
 
 
 def main() -> None:

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ..files import OutputFolder, atomic_write
-from .play import KINDS, RuleSource, play_match, rules_for
+from .play import KINDS, RuleSource, play_match, rule_sources, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise",
@@ -181,8 +181,7 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
                rules: RuleSource | None, loops: bool = True) -> _Part:
     """Play matches ``first .. first + count - 1`` of a comparison with one decider kind."""
     from ..decide.learning import LearningDecider
-    from ..engine.core import Engine
-    from .play import open_match_kb, rules_for
+    from .play import match_engine, open_match_kb
 
     grid = config.pitch.grid
 
@@ -193,10 +192,11 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
         source: Any = None
         kb = None
         if kind == "kb":
-            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules, grid)
+            kb = open_match_kb(Path(tmp) / "kb.sqlite", rules, grid,
+                               situations=config.situations)
             source = LearningDecider(kb)
         elif kind == "engine":
-            source = Engine.from_rule_file(rules_for(grid, rules), grid)
+            source = match_engine(grid, rules, situations=config.situations)
         before = len(kb) if kb is not None else None
         for k in range(first, first + count):
             run = play_match(seed + k, decider=kind, config=config, source=source, record=False,
@@ -281,7 +281,13 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
         found: RuleSource | None = None
         if "kb" in deciders or "engine" in deciders:
             found = rules_for(grid, rules)
-        resolved.append(str(found) if isinstance(found, (str, Path)) else found)
+        given: RuleSource | None = None
+        if found is not None:
+            # Paths as text for the workers; several files stay several, in order.
+            texts = tuple(str(r) if isinstance(r, (str, Path)) else r
+                          for r in rule_sources(found))
+            given = texts if isinstance(found, tuple) else texts[0]
+        resolved.append(given)
     if workers is None:
         workers = os.cpu_count() or 1
     start = time.perf_counter()
