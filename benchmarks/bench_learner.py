@@ -430,12 +430,17 @@ def _cpu_seconds(pids: list[int]) -> dict[int, float]:
     return out
 
 
-def sweep_throughput(n_tasks: int) -> None:
+def sweep_throughput(n_tasks: int, rounds: int = 1) -> None:
     """Runs per second of a real sweep with 1 and with 2 Dask workers, and where the CPU went.
 
     A third set-up, one worker process with 2 threads, is the alternative the
     sweep does not take (the loop releases the GIL, the Python between its blocks
     does not): its ratio to 1 worker is printed beside.
+
+    With ``rounds`` > 1 the set-ups take turns that many times and each keeps its
+    best runs/s, as the loop's comparison does: on the project's virtual machine
+    the same runs took from 1.9 to 3.6 s of CPU in consecutive measurements with
+    nothing else running in it, so one round's ratio can be off by half.
 
     The tasks are those of ``etkb learn sweep --field 8x6 --config default`` (one
     seeded run each, to all-optimal and as long again), on the sweep's own local
@@ -466,7 +471,8 @@ def sweep_throughput(n_tasks: int) -> None:
     rates: dict[str, float] = {}
     rows: dict[str, list[dict[str, object]]] = {}
     setups = {"1 worker": (1, 1), "2 workers": (2, 1), "1 worker x 2 threads": (1, 2)}
-    for name, (workers, threads) in setups.items():
+    best: dict[str, float] = {}
+    for name, (workers, threads) in [item for _ in range(rounds) for item in setups.items()]:
         with _cluster(workers, threads) as client:
             client.wait_for_workers(workers)
             client.run(_warm_worker)
@@ -482,6 +488,7 @@ def sweep_throughput(n_tasks: int) -> None:
         thread_cpu = sum(c for _, _, c in out)
         worker_cpu = sum(used[p] for p in pids[1:])
         rates[name] = n_tasks / secs
+        best[name] = max(best.get(name, 0.0), rates[name])
         ms = 1000.0 / n_tasks
         print(f"sweep, {name}: {n_tasks} runs (default learner, 8x6, to all-optimal) in "
               f"{secs:.2f} s = {rates[name]:.2f} runs/s (load average before {load0:.2f})")
@@ -489,15 +496,19 @@ def sweep_throughput(n_tasks: int) -> None:
               f"{(worker_cpu - thread_cpu) * ms:.1f} ms, scheduler+nannies+client "
               f"{used[me.pid] * ms:.1f} ms; cores busy: runs {thread_cpu / secs:.2f}, all "
               f"{(worker_cpu + used[me.pid]) / secs:.2f} of {os.cpu_count()}")
+        if name == "1 worker x 2 threads" and rounds > 1:
+            print(f"  this round: 2 workers / 1 worker = "
+                  f"{rates['2 workers'] / rates['1 worker']:.2f}x")
     for name in setups:
         if not same_numbers(rows["1 worker"], rows[name]):
             raise SystemExit(f"the sweep on {name} did not give the numbers of 1 worker")
     load = os.getloadavg()
-    print(f"sweep throughput 2 workers / 1 worker = {rates['2 workers'] / rates['1 worker']:.2f}x"
-          f"  (target >= 1.8x on {os.cpu_count()} cores; load average {load[0]:.2f} "
+    of = f"best of {rounds} rounds, " if rounds > 1 else ""
+    print(f"sweep throughput 2 workers / 1 worker = {best['2 workers'] / best['1 worker']:.2f}x"
+          f"  ({of}target >= 1.8x on {os.cpu_count()} cores; load average {load[0]:.2f} "
           f"{load[1]:.2f} {load[2]:.2f})")
     print(f"sweep throughput 1 worker x 2 threads / 1 worker = "
-          f"{rates['1 worker x 2 threads'] / rates['1 worker']:.2f}x  (the alternative: one "
+          f"{best['1 worker x 2 threads'] / best['1 worker']:.2f}x  (the alternative: one "
           "process, the GIL shared)")
     print()
 
@@ -529,6 +540,8 @@ def main() -> None:
                     help="rounds of compiled vs minimal (the best of each is kept)")
     ap.add_argument("--sweep-tasks", type=int, default=40,
                     help="runs per sweep-throughput measurement (0 skips it)")
+    ap.add_argument("--sweep-rounds", type=int, default=1,
+                    help="rounds of the sweep set-ups taking turns (the best of each is kept)")
     args = ap.parse_args()
     mdp = HalfFieldMDP()
     t0 = time.perf_counter()
@@ -537,7 +550,7 @@ def main() -> None:
     n = args.episodes
     compiled_vs_minimal(mdp, n, args.repeats)
     if args.sweep_tasks:
-        sweep_throughput(args.sweep_tasks)
+        sweep_throughput(args.sweep_tasks, args.sweep_rounds)
     runs: list[tuple[str, int, Callable[[], tuple[int, float] | str]]] = [
         ("compiled", n, lambda: bench_compiled(mdp, n)),
         ("plain", max(1, n // 80), lambda: bench_compiled(mdp, max(1, n // 80), False)),
