@@ -67,7 +67,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Literal, overload
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -928,9 +928,10 @@ class Engine:
         b = np.ascontiguousarray(b.astype(np.int64, copy=False))
         arrays = self._batch_arrays()
         n = r.shape[0]
-        outs = (np.empty(n, np.int32), np.empty(n, np.int16), np.empty(n, np.int16),
-                np.empty(n, np.bool_), np.empty(n, np.bool_), np.empty(n, np.int32),
-                np.empty(n, np.int16))
+        outs: tuple[np.ndarray[Any, Any], ...] = (
+            np.empty(n, np.int32), np.empty(n, np.int16), np.empty(n, np.int16),
+            np.empty(n, np.bool_), np.empty(n, np.bool_), np.empty(n, np.int32),
+            np.empty(n, np.int16))
         # One compiled pass checks every entry and decides it; the first bad entry stops it.
         bad = np.zeros(2, dtype=np.int64)
         kernels.decide_batch(r, b, m, size, self._stride, *arrays, *outs, bad)
