@@ -210,8 +210,9 @@ def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bo
     for i, stage in stages:
         echo(f"[{i}/{total}] {stage.title} (in a second process)")
     functions = [(s.key, s.function) for _, s in stages]
+    # Not a daemon: a stage may start worker processes of its own.
     process = ctx.Process(target=_run_beside,  # type: ignore[attr-defined]
-                          args=(child, functions, out, seed, quick), daemon=True)
+                          args=(child, functions, out, seed, quick))
     process.start()
     child.close()
 
