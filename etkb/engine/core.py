@@ -58,7 +58,6 @@ it; adding rules rebuilds only their conditions (:meth:`Engine.extended`).
 from __future__ import annotations
 
 import array
-import gc
 import numbers
 import operator
 import threading
@@ -74,7 +73,7 @@ import numpy as np
 from ..field import DEFAULT_FIELD, Field
 from ..files import display_path, openable_path
 from ..kb.store import KnowledgeBase
-from ..lang.parser import load_rule_file
+from ..lang.parser import load_rule_file, paused_gc
 from ..lang.printer import format_condition, format_trace
 from ..lang.syntax import Goal, Home, Joint, Rule, RuleFile, Step, Trace
 from . import kernels
@@ -547,13 +546,8 @@ class Engine:
         """Compile the rules at ``indices`` (new, after every rule already compiled)."""
         # Everything built here lives as long as the engine and holds no cycle, so the
         # collector's passes over a growing heap are paused (a third of a large build).
-        collecting = gc.isenabled()
-        gc.disable()
-        try:
+        with paused_gc():
             self._compile_pairs(self._by_pair(indices))
-        finally:
-            if collecting:
-                gc.enable()
 
     def _by_pair(self, indices: Iterable[int]) -> dict[int, list[int]]:
         """The rules at ``indices`` by the (robot, ball) they name, off-field ones left out."""

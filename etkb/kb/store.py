@@ -129,11 +129,16 @@ def condition_key(condition: Condition, ball: int) -> tuple[int, int, str, str]:
     return (condition.robot, ball, _occupied_text(condition), _homes(condition.free))
 
 
+def _is_contested(occupied: str) -> bool:
+    """The stored ``occupied`` column ``occupied`` is a contested condition's."""
+    return occupied.split()[:1] == [CONTESTED]
+
+
 def key_condition(key: tuple[int, int, str, str]) -> Condition:
     """The one-ball condition of a :func:`condition_key` (``ValueError`` for anything else)."""
     robot, ball, occupied, free = key
     words = occupied.split()
-    contested = bool(words) and words[0] == CONTESTED
+    contested = _is_contested(occupied)
     homes = words[1:] if contested else words
     if not all(w.isdigit() and w.isascii() for w in (*homes, *free.split())):
         raise ValueError(f"not a condition: {key!r}")
@@ -205,6 +210,12 @@ class StoredRule:
                  q_values: tuple[float, ...] | None = None, *, text: str | None = None) -> None:
         if not isinstance(rule, Rule):
             raise ValueError(f"rule must be a Rule, actual value: {rule!r}")
+        self._fill(id, source, line, q_values, rule, text, None, None)
+
+    def _fill(self, id: int, source: Source, line: int | None,
+              q_values: tuple[float, ...] | None, rule: Rule | None, text: str | None,
+              tree: str | None, kb: KnowledgeBase | None) -> None:
+        """Set every slot (past the immutability of :meth:`__setattr__`)."""
         put = object.__setattr__
         put(self, "id", id)
         put(self, "source", source)
@@ -212,23 +223,15 @@ class StoredRule:
         put(self, "q_values", q_values)
         put(self, "_rule", rule)
         put(self, "_text", text)
-        put(self, "_tree", None)
-        put(self, "_kb", None)
+        put(self, "_tree", tree)
+        put(self, "_kb", kb)
 
     @classmethod
     def _stored(cls, kb: KnowledgeBase, id: int, source: Source, line: int | None,
                 q_values: tuple[float, ...] | None, text: str, tree: str) -> StoredRule:
         """A stored rule whose :attr:`rule` ``kb`` builds from ``tree`` when first asked."""
         self = cls.__new__(cls)
-        put = object.__setattr__
-        put(self, "id", id)
-        put(self, "source", source)
-        put(self, "line", line)
-        put(self, "q_values", q_values)
-        put(self, "_rule", None)
-        put(self, "_text", text)
-        put(self, "_tree", tree)
-        put(self, "_kb", kb)
+        self._fill(id, source, line, q_values, None, text, tree, kb)
         return self
 
     def __setattr__(self, name: str, value: object) -> None:
@@ -1018,7 +1021,7 @@ class KnowledgeBase:
         rows = list(self.db.query("select robot, balls, occupied, specificity, trace, tiers, "
                                   "count, source_id from rules"))
         for r in rows:
-            r["contested"] = str(r["occupied"] or "").split()[:1] == [CONTESTED]
+            r["contested"] = _is_contested(str(r["occupied"] or ""))
         pairs = {(r["robot"], r["ball"]) for r in self.db.query(
             "select distinct robot, ball from conditions where occupied = '' and free = ''")}
         any_pairs = {(r["robot"], r["ball"]) for r in self.db.query(

@@ -23,7 +23,7 @@ from typing import Any
 
 from ..field import DEFAULT_FIELD, Field
 from ..files import OutputFolder, atomic_write
-from ..progress import SILENT, Reporter
+from ..progress import SILENT, Reporter, Silent
 from . import field as on_field
 from . import knowledge, language, learning, mapping, match
 from .report import report_html, report_markdown, report_model
@@ -130,12 +130,8 @@ def run_pipeline(
                 if any(stage is s for _, s in beside):
                     continue
                 echo(f"[{i}/{len(stages)}] {stage.title}")
-                start = time.perf_counter()
-                stage_out = out / stage.key
-                stage_out.mkdir(parents=True, exist_ok=True)
-                results[stage.key] = stage.function(stage_out, seed=seed, quick=quick,
-                                                    progress=progress)
-                seconds[stage.key] = round(time.perf_counter() - start, 2)
+                results[stage.key], seconds[stage.key] = _run_stage(
+                    stage.key, stage.function, out, seed, quick, progress)
                 echo(f"      done in {seconds[stage.key]:.1f} s")
             for key, result, took in collect():
                 results[key], seconds[key] = result, took
@@ -152,16 +148,22 @@ def run_pipeline(
     return summary
 
 
-class _Notes:
-    """The reporter of stages run beside the others: their notes are kept to be shown
-    when they are done (two processes drawing bars at once would garble both)."""
+def _run_stage(key: str, function: Callable[..., dict[str, Any]], out: Path, seed: int,
+               quick: bool, progress: Reporter) -> tuple[dict[str, Any], float]:
+    """Run one stage into ``out/<key>/``: its results and its wall time in seconds."""
+    start = time.perf_counter()
+    stage_out = out / key
+    stage_out.mkdir(parents=True, exist_ok=True)
+    result = function(stage_out, seed=seed, quick=quick, progress=progress)
+    return result, round(time.perf_counter() - start, 2)
+
+
+class _Notes(Silent):
+    """The reporter of stages run beside the others: no bars, and their notes kept to be
+    shown when they are done (two processes drawing bars at once would garble both)."""
 
     def __init__(self) -> None:
         self.notes: list[str] = []
-
-    @contextmanager
-    def bar(self, total: int, label: str) -> Iterator[Callable[[int], None]]:
-        yield lambda n: None
 
     def say(self, text: str) -> None:
         self.notes.append(text)
@@ -174,11 +176,8 @@ def _run_beside(conn: Any, functions: Sequence[tuple[str, Callable[..., dict[str
     try:
         for key, function in functions:
             notes = _Notes()
-            start = time.perf_counter()
-            stage_out = out / key
-            stage_out.mkdir(parents=True, exist_ok=True)
-            result = function(stage_out, seed=seed, quick=quick, progress=notes)
-            done.append((key, result, round(time.perf_counter() - start, 2), notes.notes))
+            result, took = _run_stage(key, function, out, seed, quick, notes)
+            done.append((key, result, took, notes.notes))
         conn.send(("done", done))
     except BaseException as err:  # noqa: BLE001 - handed to the parent, which raises it
         try:
