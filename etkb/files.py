@@ -39,8 +39,7 @@ __all__ = ["display_path", "openable_path", "rule_files", "read_bounded", "atomi
 RULE_SUFFIX = ".etr"
 
 MANIFEST = "etkb-files.json"
-"""The list of files etkb wrote in an output folder (relative paths, JSON): the same
-file, in the same shape, as :class:`etkb.rcss.results.OutDir` keeps."""
+"""The list of files etkb wrote in an output folder (relative paths, JSON)."""
 
 
 def display_path(path: str | Path) -> str:
@@ -327,10 +326,16 @@ class OutputFolder:
         except ValueError:
             return None
 
+    def _names(self) -> set[str]:
+        # The list, read on first use when the folder is used without being entered.
+        if self._files is None:
+            self._files = self._load()
+        return self._files
+
     def owns(self, path: str | Path) -> bool:
         """True when etkb wrote ``path`` in this folder (it is on the list)."""
         rel = self._relative(Path(path))
-        return rel is not None and rel in (self._files or set())
+        return rel is not None and rel in self._names()
 
     def check(self, path: str | Path) -> str | None:
         """Refuse ``path`` if it exists and etkb did not write it; its name in the list."""
@@ -338,7 +343,7 @@ class OutputFolder:
         rel = self._relative(p)
         if rel == MANIFEST:
             raise OutputConflictError(f"{p}: etkb's own list of files; not written over")
-        if rel is None or rel in (self._files or set()):
+        if rel is None or rel in self._names():
             return rel
         if os.path.lexists(p):
             raise OutputConflictError(
@@ -346,18 +351,39 @@ class OutputFolder:
                 "or deletes a file it did not create (move it away, or choose another --out)")
         return rel
 
+    def check_all(self, paths: Iterable[str | Path]) -> None:
+        """Refuse the first of ``paths`` that exists and etkb did not write (:meth:`check`),
+        before a byte is written: a run that would stop at its end stops before it starts."""
+        for path in paths:
+            self.check(path)
+
     def claim(self, path: str | Path) -> Path:
-        """Take ``path`` (under the folder) for etkb: refuse a file etkb did not write."""
+        """Take ``path`` (under the folder) for etkb: refuse a file etkb did not write.
+
+        The folder it lies in (a sub-folder such as ``episodes/``) is made if missing,
+        also when a file on the list was deleted together with its sub-folder.
+        """
         p = Path(path)
         rel = self.check(p)
-        files = self._files if self._files is not None else self._load()
-        if rel is None or rel in files:
+        if rel is None:
             return p
         p.parent.mkdir(parents=True, exist_ok=True)
+        files = self._names()
+        if rel in files:
+            return p
         files.add(rel)
-        self._files = files
         self._save()
         return p
+
+    def write(self, name: str, data: str | bytes) -> Path:
+        """Write ``data`` atomically (:func:`atomic_write`) to ``name``, a path relative
+        to the folder (``"episodes/episode-0001.jsonl"``), claimed first (:meth:`claim`)
+        whether or not the folder is entered; returns the file's path."""
+        parts = Path(name).parts
+        if not parts or Path(name).is_absolute() or ".." in parts:
+            raise ValueError(f"name must be a path inside the output folder, actual value: "
+                             f"{name!r}")
+        return atomic_write(self.claim(self.root / name), data)
 
     def discard(self, path: str | Path) -> None:
         """Delete ``path`` (and an SQLite file's ``-wal``/``-shm``) if etkb wrote it."""

@@ -139,6 +139,56 @@ def test_an_output_folder_writes_beside_unknown_files_and_never_over_them(tmp_pa
         atomic_write(tmp_path / "a.json", "3")
 
 
+def test_an_output_folder_writes_a_named_file_atomically_in_a_sub_folder(tmp_path):
+    """``OutputFolder.write``: relative names, a sub-folder made as needed, etkb's own
+    file replaced, the list kept, no temporary file left, a foreign file refused."""
+    import json
+
+    folder = OutputFolder(tmp_path)  # used without entering it: the list is read on use
+    folder.write("results.json", "{}\n")
+    folder.write("results.json", "[]\n")  # etkb's own: replaced
+    assert folder.write("episodes/episode-0001.jsonl", b"{}\n") == \
+        tmp_path / "episodes" / "episode-0001.jsonl"
+    assert (tmp_path / "results.json").read_text() == "[]\n"
+    names = json.loads((tmp_path / "etkb-files.json").read_text())["files"]
+    assert names == ["episodes/episode-0001.jsonl", "results.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["episodes", "etkb-files.json",
+                                                          "results.json"]
+    (tmp_path / "results.md").write_text("mine")
+    with pytest.raises(OutputConflictError, match="results.md: exists and was not written"):
+        OutputFolder(tmp_path).write("results.md", "x")
+    assert (tmp_path / "results.md").read_text() == "mine"
+    for bad in ("", "/tmp/x", "../x", "episodes/../../x"):
+        with pytest.raises(ValueError, match="name must be a path inside"):
+            folder.write(bad, "x")
+    shutil.rmtree(tmp_path / "episodes")  # a later run makes the sub-folder again
+    with OutputFolder(tmp_path) as again:
+        again.write("episodes/episode-0001.jsonl", "{}\n")
+        atomic_write(tmp_path / "episodes" / "episode-0001.jsonl", "[]\n")
+    assert (tmp_path / "episodes" / "episode-0001.jsonl").read_text() == "[]\n"
+
+
+def test_an_output_folder_checks_every_planned_file_before_writing_one(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.txt").write_text("mine")
+    with OutputFolder(tmp_path) as folder:
+        folder.write("a.txt", "etkb's")
+        folder.check_all([tmp_path / "a.txt", tmp_path / "new.txt"])  # its own, and free
+        with pytest.raises(OutputConflictError, match="b.txt: exists and was not written"):
+            folder.check_all([tmp_path / "c.txt", tmp_path / "sub" / "b.txt"])
+        with pytest.raises(OutputConflictError, match="etkb's own list"):
+            folder.check_all([tmp_path / "etkb-files.json"])
+    assert not (tmp_path / "c.txt").exists() and (tmp_path / "sub" / "b.txt").read_text() == \
+        "mine"
+    (tmp_path / "file").write_text("mine")
+    with pytest.raises(OutputConflictError, match="exists and is not a folder"):
+        OutputFolder(tmp_path / "file").__enter__()
+    (tmp_path / "etkb-files.json").write_text("not a list")
+    with pytest.raises(OutputConflictError, match="not etkb's list"):
+        OutputFolder(tmp_path).write("a.txt", "x")
+    assert (tmp_path / "a.txt").read_text() == "etkb's"
+
+
 def test_lint_reports_a_duplicate_once_with_its_count():
     found = lint_text(RULE.replace("row 3", "rule") * 1000)
     assert [d.code for d in found] == ["W401"]

@@ -105,85 +105,88 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
           out: Path, replay: bool, start_server: bool, noise: bool,
           server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
           mode: str = "paper") -> None:
+    from ..files import OutputFolder
     from ..match.play import make_mapper
     from ..match.sim import MatchConfig
-    from ..rcss.results import OutDir, planned_names, results_markdown, write_episode
+    from ..rcss.results import planned_names, results_markdown, write_episode
     from ..rcss.runner import Scenario, play_episodes, scenario_dict
     from ..rcss.server import LocalServer
     from ..rcss.transport import ServerGone
 
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
                         seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode)
-    outdir = OutDir(out)
-    outdir.check(planned_names(episodes))
-    if decider == "kb" and kb_path is None:
-        kb_path = outdir.claim("kb.sqlite")
-    mapper = None if mapper_name == "grid" else make_mapper(mapper_name, config=MatchConfig(),
-                                                            seed=seed)
-    say = (lambda text: None) if quiet or as_json else (
-        lambda text: click.echo(text, err=True))
-    sc = scenario_dict(scenario)
+    with OutputFolder(out) as outdir:
+        # Every file of the run is checked before the first episode: a run that would
+        # stop at its end on a file of the user's stops before it starts.
+        outdir.check_all(out / name for name in planned_names(episodes))
+        if decider == "kb" and kb_path is None:
+            kb_path = outdir.claim(out / "kb.sqlite")
+        mapper = None if mapper_name == "grid" else make_mapper(mapper_name, config=MatchConfig(),
+                                                                seed=seed)
+        say = (lambda text: None) if quiet or as_json else (
+            lambda text: click.echo(text, err=True))
+        sc = scenario_dict(scenario)
 
-    def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
-        if log is not None:
-            write_episode(outdir, result, log, scenario=sc, replay=replay)
-        say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
-            f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
+        def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
+            if log is not None:
+                write_episode(outdir, result, log, scenario=sc, replay=replay)
+            say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
+                f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
 
-    def on_term(signum: int, frame: object) -> None:
-        raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended
+        def on_term(signum: int, frame: object) -> None:
+            raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended
 
-    signal.signal(signal.SIGTERM, on_term)
-    server = None
-    processes: dict[str, Any] = {}
-    t0 = time.monotonic()
-    try:
-        if start_server:
-            server = LocalServer(server_binary, port=port, noise=noise).start()
-            host = "127.0.0.1"
-            say(f"rcssserver started (pid {server.pid}, ports {port}-{port + 2}, noise "
-                f"{'on' if noise else 'off'})")
+        signal.signal(signal.SIGTERM, on_term)
+        server = None
+        processes: dict[str, Any] = {}
+        t0 = time.monotonic()
         try:
-            run = play_episodes(scenario, host=host, port=port, kb_path=kb_path,
-                                mapper=mapper, record=True, on_episode=on_episode,
-                                version=protocol)
-        except ServerGone as exc:
-            raise click.ClickException(f"{exc} (is an rcssserver running in synch mode with "
-                                       f"server::coach=true at {host}:{port}? `etkb rcss "
-                                       f"server` starts one)") from None
-    finally:
-        if server is not None:
-            code = server.stop()
-            processes["server"] = {"pid": server.pid, "exit": code, "ended": server.ended,
-                                   "missed_cycles": server.console.count("missed a cycle")}
-    processes["rivals"] = [{"pid": pid} for pid in run.rival_pids]
-    processes["rivals_ended"] = run.rivals_ended
-    summary = run.summary()
-    summary["wall_s"] = round(time.monotonic() - t0, 2)
-    summary["errors"] = [list(e) for e in run.server_errors]
-    summary["warnings"] = [list(w) for w in run.warnings]
-    summary["processes"] = processes
-    summary["scenario"] = sc
-    summary["protocol"] = protocol
-    summary["mapper"] = mapper_name
-    summary["out"] = str(out)
-    summary["episodes_detail"] = [
-        {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
-         "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
-         "collisions": e.collisions,
-         "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
-    outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
-    table = results_markdown(run)
-    outdir.write("results.md", table)
-    if as_json:
-        print_json(summary)
-    else:
-        click.echo(table.split("\n\n| episode |")[0].rstrip())
-        click.echo(f"\nwritten: {out}/results.json, results.md, episodes/")
-    if run.server_errors:
-        click.echo(f"the server refused {len(run.server_errors)} command(s): "
-                   f"{run.server_errors[:3]}", err=True)
-        sys.exit(1)
+            if start_server:
+                server = LocalServer(server_binary, port=port, noise=noise).start()
+                host = "127.0.0.1"
+                say(f"rcssserver started (pid {server.pid}, ports {port}-{port + 2}, noise "
+                    f"{'on' if noise else 'off'})")
+            try:
+                run = play_episodes(scenario, host=host, port=port, kb_path=kb_path,
+                                    mapper=mapper, record=True, on_episode=on_episode,
+                                    version=protocol)
+            except ServerGone as exc:
+                raise click.ClickException(f"{exc} (is an rcssserver running in synch mode with "
+                                           f"server::coach=true at {host}:{port}? `etkb rcss "
+                                           f"server` starts one)") from None
+        finally:
+            if server is not None:
+                code = server.stop()
+                processes["server"] = {"pid": server.pid, "exit": code, "ended": server.ended,
+                                       "missed_cycles": server.console.count("missed a cycle")}
+        processes["rivals"] = [{"pid": pid} for pid in run.rival_pids]
+        processes["rivals_ended"] = run.rivals_ended
+        summary = run.summary()
+        summary["wall_s"] = round(time.monotonic() - t0, 2)
+        summary["errors"] = [list(e) for e in run.server_errors]
+        summary["warnings"] = [list(w) for w in run.warnings]
+        summary["processes"] = processes
+        summary["scenario"] = sc
+        summary["protocol"] = protocol
+        summary["mapper"] = mapper_name
+        summary["out"] = str(out)
+        summary["episodes_detail"] = [
+            {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
+             "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
+             "collisions": e.collisions,
+             "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
+        outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
+        table = results_markdown(run)
+        outdir.write("results.md", table)
+        if as_json:
+            print_json(summary)
+        else:
+            click.echo(table.split("\n\n| episode |")[0].rstrip())
+            click.echo(f"\nwritten: {out}/results.json, results.md, episodes/")
+        if run.server_errors:
+            click.echo(f"the server refused {len(run.server_errors)} command(s): "
+                       f"{run.server_errors[:3]}", err=True)
+            sys.exit(1)
 
 
 @rcss.command("server")

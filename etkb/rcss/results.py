@@ -1,10 +1,9 @@
 """What a run leaves behind: the results table, per-episode logs and replay pages.
 
-Files are written atomically (a temporary file in the same folder, flushed, synced
-to disk, then renamed over the target), and only files etkb wrote itself are ever
-replaced: the output folder keeps a list of them (``etkb-files.json``), and a file
-that would be written but exists without being on that list stops the run with an
-error before anything is written.
+The folder is an :class:`etkb.files.OutputFolder`: files are written atomically, and
+only files etkb wrote itself are ever replaced (the folder keeps their list,
+``etkb-files.json``). :func:`planned_names` are the files a run writes, for the
+command to check them all before the first episode is played.
 
 An episode's log is one JSON object per cycle (``episode-0001.jsonl``); its replay
 page (``episode-0001.html``) is the project's match replay
@@ -14,87 +13,18 @@ page (``episode-0001.html``) is the project's match replay
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..files import OutputFolder
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from ..match.replay import replay_html
 from .runner import EpisodeResult, RunResult
 
-__all__ = ["OutDir", "episode_replay_log", "results_markdown", "MANIFEST"]
-
-MANIFEST = "etkb-files.json"
-
-
-class OutDir:
-    """An output folder that etkb writes atomically and never clobbers (see the module doc)."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
-        if self.path.exists() and not self.path.is_dir():
-            raise ValueError(f"out must be a folder, actual value: {str(self.path)!r} is a file")
-        self._mine: set[str] = set()
-        manifest = self.path / MANIFEST
-        if manifest.is_file():
-            try:
-                data = json.loads(manifest.read_text(encoding="utf-8"))
-                self._mine = set(data.get("files", []))
-            except (OSError, ValueError, AttributeError):
-                raise ValueError(f"out has an unreadable {MANIFEST}; refusing to write in "
-                                 f"{str(self.path)!r}") from None
-        elif manifest.exists():
-            raise ValueError(f"out has a {MANIFEST} that is not a file; refusing to write")
-
-    def check(self, names: list[str]) -> None:
-        """Raise ``FileExistsError`` if any of ``names`` exists and etkb did not write it."""
-        for name in [*names, MANIFEST]:
-            p = self.path / name
-            if p.exists() and name != MANIFEST and name not in self._mine:
-                raise FileExistsError(f"refusing to overwrite {p}: it exists and was not "
-                                      f"written by etkb (choose another --out)")
-
-    def claim(self, name: str) -> Path:
-        """Note ``name`` as etkb's (a file another part of etkb creates, such as a KB)."""
-        self.check([name])
-        if name not in self._mine:
-            self.path.mkdir(parents=True, exist_ok=True)
-            self._mine.add(name)
-            _atomic(self.path / MANIFEST, json.dumps(
-                {"format": "etkb-files", "files": sorted(self._mine)}, indent=1) + "\n")
-        return self.path / name
-
-    def write(self, name: str, data: str) -> Path:
-        """Write ``data`` to ``name`` atomically and note it as etkb's."""
-        self.check([name])
-        target = self.path / name
-        target.parent.mkdir(parents=True, exist_ok=True)
-        _atomic(target, data)
-        if name not in self._mine:
-            self._mine.add(name)
-            _atomic(self.path / MANIFEST, json.dumps(
-                {"format": "etkb-files", "files": sorted(self._mine)}, indent=1) + "\n")
-        return target
-
-
-def _atomic(target: Path, data: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+__all__ = ["episode_replay_log", "results_markdown", "write_episode", "planned_names"]
 
 
 def episode_names(i: int) -> tuple[str, str]:
@@ -199,9 +129,11 @@ def _us(value: float | None) -> str:
     return "-" if value is None else f"{value:.0f} us"
 
 
-def write_episode(out: OutDir, result: EpisodeResult, records: list[dict[str, Any]], *,
+def write_episode(out: OutputFolder, result: EpisodeResult, records: list[dict[str, Any]], *,
                   scenario: dict[str, Any], replay: bool = True) -> list[Path]:
-    """Write an episode's log (and its replay page); the paths written."""
+    """Write an episode's log (and its replay page) into ``out``'s ``episodes/``; the
+    paths written. A file there that etkb did not write is refused
+    (:class:`~etkb.errors.OutputConflictError`) and left as it was."""
     log_name, page_name = episode_names(result.episode)
     paths = [out.write(log_name, "".join(json.dumps(r, separators=(",", ":")) + "\n"
                                          for r in records))]

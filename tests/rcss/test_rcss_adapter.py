@@ -9,6 +9,8 @@ import pytest
 from transcripts import datagram, records
 
 from etkb.cli import cli
+from etkb.errors import OutputConflictError
+from etkb.files import MANIFEST, OutputFolder
 from etkb.kb.store import KnowledgeBase
 from etkb.lang.paper import paper_rules_path
 from etkb.mapping.geometry import RCSS
@@ -18,7 +20,7 @@ from etkb.rcss import protocol as P
 from etkb.rcss.act import Act, go_to, kick_to
 from etkb.rcss.adapter import Adapter, Plan
 from etkb.rcss.deciders import BackgroundLearner, build_decider
-from etkb.rcss.results import MANIFEST, OutDir, episode_replay_log
+from etkb.rcss.results import episode_replay_log, planned_names, write_episode
 from etkb.rcss.runner import EpisodeResult, Scenario, wilson
 
 
@@ -143,30 +145,51 @@ def test_the_kb_decider_is_warm_before_kick_off(tmp_path):
         build_decider("random", RCSS)
 
 
-def test_the_out_folder_is_written_atomically_and_never_over_a_foreign_file(tmp_path):
-    out = OutDir(tmp_path)
-    out.write("results.json", "{}\n")
-    out.write("results.json", "[]\n")  # etkb's own: replaced
-    assert (tmp_path / "results.json").read_text() == "[]\n"
-    assert json.loads((tmp_path / MANIFEST).read_text())["files"] == ["results.json"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == [MANIFEST, "results.json"]
-    (tmp_path / "results.md").write_text("mine")
-    with pytest.raises(FileExistsError, match="not written by etkb"):
-        OutDir(tmp_path).write("results.md", "x")
-    assert (tmp_path / "results.md").read_text() == "mine"
+def test_an_episode_is_written_into_the_out_folders_episodes_and_never_over_a_foreign_file(
+        tmp_path):
+    # The folder's own rules are tested with OutputFolder; here, what a run writes.
+    assert planned_names(2) == ["results.json", "results.md",
+                                "episodes/episode-0001.jsonl", "episodes/episode-0001.html",
+                                "episodes/episode-0002.jsonl", "episodes/episode-0002.html"]
+    rec = _record()
+    result = EpisodeResult(0, "goal", 1, {"ball": [30, 0], "player": [20, 0]}, 1, 1, 0, 0, 0,
+                           0.1)
+    scenario = {"seed": 0, "decider": "kb", "rivals": "static", "cycles": 300}
+    with OutputFolder(tmp_path) as out:
+        paths = write_episode(out, result, [rec], scenario=scenario)
+        assert paths == [tmp_path / "episodes" / "episode-0001.jsonl",
+                         tmp_path / "episodes" / "episode-0001.html"]
+        assert json.loads(paths[0].read_text()) == rec
+        assert "<html" in paths[1].read_text().lower()
+        # A second run replaces its own episode; without a replay page, only the log.
+        assert write_episode(out, result, [rec], scenario=scenario, replay=False) == paths[:1]
+    assert json.loads((tmp_path / MANIFEST).read_text())["files"] == [
+        "episodes/episode-0001.html", "episodes/episode-0001.jsonl"]
+    foreign = tmp_path / "episodes" / "episode-0002.jsonl"
+    foreign.write_text("mine")
+    with OutputFolder(tmp_path) as out, pytest.raises(OutputConflictError,
+                                                      match="episode-0002.jsonl: exists"):
+        write_episode(out, EpisodeResult(1, "out", 1, result.start, 1, 1, 0, 0, 0, 0.1),
+                      [rec], scenario=scenario)
+    assert foreign.read_text() == "mine"
+    assert not (tmp_path / "episodes" / "episode-0002.html").exists()
+
+
+def _record() -> dict:
+    s = _situation(me=(20.0, 0.0), ball=(30.0, 0.0), rivals=[(40.0, 5.0)])
+    return {"t": 7, "me": [20.0, 0.0, 0.0], "ball": [30.0, 0.0, 0.0, 0.0],
+            "rivals": [[40.0, 5.0]],
+            "homes": {"robot": s.robot_home, "read": s.view.robot, "ball": s.view.ball,
+                      "rivals": list(s.rival_homes), "occupied": list(s.view.occupied)},
+            "has_ball": False,
+            "choice": {"kind": "move", "robot_to": 7, "ball_to": None, "rule": "row 1",
+                       "kb": "hit", "explanation": "why"},
+            "decided": True, "why": "none", "command": "(dash 100)",
+            "action": "walks toward the centre of home 7"}
 
 
 def test_an_episode_log_opens_in_the_replay_page():
-    s = _situation(me=(20.0, 0.0), ball=(30.0, 0.0), rivals=[(40.0, 5.0)])
-    rec = {"t": 7, "me": [20.0, 0.0, 0.0], "ball": [30.0, 0.0, 0.0, 0.0],
-           "rivals": [[40.0, 5.0]],
-           "homes": {"robot": s.robot_home, "read": s.view.robot, "ball": s.view.ball,
-                     "rivals": list(s.rival_homes), "occupied": list(s.view.occupied)},
-           "has_ball": False,
-           "choice": {"kind": "move", "robot_to": 7, "ball_to": None, "rule": "row 1",
-                      "kb": "hit", "explanation": "why"},
-           "decided": True, "why": "none", "command": "(dash 100)",
-           "action": "walks toward the centre of home 7"}
+    rec = _record()
     result = EpisodeResult(0, "goal", 1, {"ball": [30, 0], "player": [20, 0]}, 1, 1, 0, 0, 0,
                            0.1)
     log = episode_replay_log(result, [rec], scenario={"seed": 0, "decider": "kb",
@@ -191,11 +214,23 @@ def test_wilson_interval():
 
 
 def test_cli_errors_are_messages_not_tracebacks(runner, tmp_path):
-    (tmp_path / "results.json").write_text("not etkb's")
-    out = runner.invoke(cli, ["rcss", "play", "--episodes", "1", "--out", str(tmp_path),
-                              "--port", "6100"])
-    assert out.exit_code != 0 and "refusing to overwrite" in out.output
-    assert "Traceback" not in out.output
+    # A file of the user's that the run would write: refused before the server is
+    # asked (none runs on this port), and nothing in the folder changes.
+    for name in ("results.json", "episodes/episode-0002.html"):
+        folder = tmp_path / name.replace("/", "-")
+        (folder / name).parent.mkdir(parents=True)
+        (folder / name).write_text("not etkb's")
+        out = runner.invoke(cli, ["rcss", "play", "--episodes", "2", "--out", str(folder),
+                                  "--port", "6100"])
+        assert out.exit_code == 1 and "Traceback" not in out.output
+        assert f"{name.split('/')[-1]}: exists and was not written by etkb" in out.output
+        assert "choose another --out" in out.output and "rcssserver" not in out.output
+        assert (folder / name).read_text() == "not etkb's"
+        assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*")
+                      if p.is_file()) == [name]
+    (tmp_path / "a-file").write_text("mine")
+    out = runner.invoke(cli, ["rcss", "play", "--out", str(tmp_path / "a-file")])
+    assert out.exit_code == 2 and "is a file" in out.output and "Traceback" not in out.output
     out = runner.invoke(cli, ["rcss", "play", "--episodes", "0"])
     assert out.exit_code == 2 and "Traceback" not in out.output
     out = runner.invoke(cli, ["rcss", "server", "--server", str(tmp_path / "none")])
