@@ -38,13 +38,17 @@ from etkb.match.sim import MatchConfig  # noqa: E402
 LINE_UPS = ("zones", "mixed", "press")
 
 
-def _configs() -> list[tuple[str, frozenset[str]]]:
+def _configs(only: list[str] | None = None) -> list[tuple[str, frozenset[str]]]:
+    """The rows of the ablation, by name and levers (only those named, when given, and
+    the navigation mode's row)."""
     kept = MODES["navigation"]
     out = [("paper (no lever)", frozenset()), ("navigation (all kept)", kept)]
     out += [(f"{lever} alone", frozenset({lever})) for lever in LEVERS]
     out += [(f"navigation less {lever}", kept - {lever}) for lever in sorted(kept)]
     out += [(f"navigation and {lever}", kept | {lever}) for lever in LEVERS
             if lever not in kept]
+    if only:
+        out = [(name, levers) for name, levers in out if name in only or levers == kept]
     return out
 
 
@@ -66,10 +70,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--straight-with-levers", action="store_true",
                     help="only play the straight runner carried out with the navigation "
                          "mode's levers (what the knowledge base adds to them)")
+    ap.add_argument("--only", action="append", default=None, metavar="CONFIG",
+                    help="play only this row of the ablation (repeatable; its name as in "
+                         "the table, e.g. 'on-ball alone'); the final table is still played, "
+                         "it is the navigation mode's row")
     ap.add_argument("--out", type=Path, default=None, help="write navigation.md/.json here")
     args = ap.parse_args(argv)
     if args.matches < 2:
         ap.error("--matches must be at least 2 (an interval needs two matches)")
+    names = [name for name, _ in _configs()]
+    for name in args.only or ():
+        if name not in names:
+            ap.error(f"--only must name a row of the ablation ({'; '.join(names)}), "
+                     f"actual value: {name!r}")
     t0 = time.perf_counter()
     if args.straight_with_levers:
         print(_straight_with_levers(args.matches, args.seed))
@@ -82,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     ablation: list[tuple[str, dict[str, Comparison]]] = []
     if not args.final_only:
         # One knowledge-base series per configuration and line-up, a worker process each.
-        tasks = [(name, levers, lu) for name, levers in _configs()
+        tasks = [(name, levers, lu) for name, levers in _configs(args.only)
                  if levers != MODES["navigation"] for lu in LINE_UPS]
         done: dict[tuple[str, str], Comparison] = {}
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -92,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
                 done[key] = fut.result()
                 print(f"{key[0]}, {key[1]}: {time.perf_counter() - t0:.0f} s", file=sys.stderr,
                       flush=True)
-        for name, levers in _configs():
+        for name, levers in _configs(args.only):
             if levers == MODES["navigation"]:
                 ablation.append((name, final))
             else:
@@ -113,8 +126,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _markdown(args: argparse.Namespace, final: dict[str, Comparison],
               ablation: list[tuple[str, dict[str, Comparison]]], seconds: float) -> str:
+    only = "".join(f" --only '{name}'" for name in args.only or ())
     lines = [f"`python benchmarks/navigation_table.py --matches {args.matches} --seed {args.seed}"
-             f"{' --final-only' if args.final_only else ''}` ({seconds:.0f} s)", "",
+             f"{' --final-only' if args.final_only else ''}{only}` ({seconds:.0f} s)", "",
              "| line-up | kb (navigation) goals/attack [95%] | straight goals/attack [95%] "
              "| kb / straight | intervals | kb goals/match | straight goals/match "
              "| kb collisions/match | straight collisions/match |",

@@ -10,7 +10,11 @@ by the own match and the simulator client:
 - any other robot (or the carrier before the ball has moved) stands in the
   neighbour of the ball's home whose centre is nearest to it.
 
-Either way it is next to the ball, as a robot about to dribble is.
+Either way it is next to the ball, as a robot about to dribble is. The own match's
+``on-ball`` lever (:mod:`etkb.match.navigation`) first reads such a robot as on the
+ball (``robot B ball B``, a condition of the trace language with its own rules) and
+falls back to this reading where no rule of the robot on the ball's home gives a
+move.
 
 >>> from etkb.mapping.geometry import RCSS
 >>> centres = [RCSS.centre(h) for h in RCSS.grid.homes]

@@ -51,7 +51,8 @@ class View:
     """What one of our robots sees at the start of a tick."""
 
     robot: int
-    """the robot's place home, as the engine reads it (never the ball's home)"""
+    """the robot's place home, as the engine reads it (never the ball's home: a robot on
+    it is read beside it, :func:`etkb.control.read_robot_home`)"""
     ball: int
     """the ball's place home"""
     occupied: tuple[int, ...]
@@ -73,6 +74,10 @@ class View:
     """the ball is contested (a rival at it): set by the navigation mode's
     ``contested-rules`` lever, and passed to the knowledge base, whose contested
     rules then decide"""
+    on_ball: tuple[int, ...] | None = None
+    """set by the navigation mode's ``on-ball`` lever when the robot stands on the ball's
+    home: the occupied homes of the reading on the ball (``robot`` = ``ball``; every
+    other agent's home but the ball's), for the rules of the robot on the ball's home"""
 
 
 @dataclass(frozen=True, slots=True)

@@ -45,6 +45,15 @@ continuous world is read and how decisions are carried out. Each change is a
     nearest the target's on which a rival running at the ball stays out of
     tackling reach over the next ``evade_horizon`` ticks
     (:func:`etkb.control.evasive_point`).
+``on-ball``
+    a robot standing on the ball's home is read as on it (``robot B ball B``),
+    every other agent's home but the ball's occupied, and the knowledge base
+    starts with the rules of the robot on the ball's home learned against its
+    rules (:func:`etkb.learner.situations.on_ball_traces`): such a rule then
+    decides (the robot dribbles the ball to a neighbour home and stays, or shoots
+    from a goal home). Where no rule of the robot on the ball's home gives a legal
+    move, the robot is read beside the ball as without the lever
+    (:func:`etkb.control.read_robot_home`, sticky with ``reading``).
 
 The straight baseline is played as it is in every mode.
 """
@@ -66,7 +75,7 @@ from .physics import Physics
 __all__ = ["LEVERS", "MODES", "Navigation", "ShotModel", "NavigationDecider", "navigation_mode"]
 
 LEVERS: tuple[str, ...] = ("reading", "commit", "shoot", "geometry", "contested", "evade",
-                           "contested-rules")
+                           "contested-rules", "on-ball")
 """Every lever of the navigation mode, in the order ``docs/navigation.md`` measures them."""
 
 MODES: dict[str, frozenset[str]] = {
@@ -76,7 +85,7 @@ MODES: dict[str, frozenset[str]] = {
 """The named modes: the paper-faithful reading (no lever) and the levers kept."""
 
 _DECIDER_LEVERS = frozenset({"commit", "shoot", "geometry", "contested", "evade",
-                             "contested-rules"})
+                             "contested-rules", "on-ball"})
 
 
 @dataclass(frozen=True)
@@ -262,6 +271,8 @@ class NavigationDecider:
     _plan: _Plan | None = field(default=None, repr=False)
     shots_taken: int = 0
     kept: int = 0
+    on_ball: int = 0
+    """decisions made by a rule of the robot on the ball's home (the ``on-ball`` lever)"""
 
     def __post_init__(self) -> None:
         self.name = str(getattr(self.inner, "name", "kb"))
@@ -298,7 +309,11 @@ class NavigationDecider:
                               c.decision)
                 return self._evade(view, kept) if "evade" in lv else kept
             self._plan = None
-        choice = self.inner.choose(view)
+        choice = None
+        if view.on_ball is not None and "on-ball" in lv:
+            choice, view = self._on_ball(view)
+        if choice is None:
+            choice = self.inner.choose(view)
         if "commit" in lv and choice.kind in ("move", "dribble"):
             self._plan = _Plan(choice, view.robot, view.ball, view.has_ball)
         return self._evade(view, choice) if "evade" in lv else choice
@@ -322,6 +337,17 @@ class NavigationDecider:
                        note=f"carries the ball around a rival toward home {choice.ball_to}")
 
     # -- the levers ----------------------------------------------------------------
+
+    def _on_ball(self, view: View) -> tuple[Choice | None, View]:
+        """The choice of the reading on the ball and its view, or ``None`` and the view of
+        the reading beside it where no rule of the robot on the ball's home gives a move."""
+        assert view.on_ball is not None
+        on = replace(view, robot=view.ball, occupied=view.on_ball, on_ball=None)
+        choice = self.inner.choose(on)
+        if choice.kind == "hold":
+            return None, replace(view, on_ball=None)
+        self.on_ball += 1
+        return choice, on
 
     def _shot(self, view: View) -> Choice | None:
         nav = self.navigation

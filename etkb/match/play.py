@@ -25,6 +25,7 @@ The decider kinds:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import tempfile
@@ -40,7 +41,7 @@ from ..engine.core import Engine
 from ..field import DEFAULT_FIELD, Field
 from ..files import atomic_open
 from ..lang.printer import format_rule
-from ..lang.syntax import RuleFile
+from ..lang.syntax import Rule, RuleFile
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from .deciders import Decider, EngineDecider, RandomDecider, StraightDecider
@@ -51,7 +52,7 @@ from .sim import Match, MatchConfig, MatchResult
 __all__ = ["KINDS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource", "play_match",
            "write_match", "default_rules", "build_deciders", "open_match_kb", "make_mapper",
            "match_pitch", "learned_rules", "rules_for", "rule_file_field", "rule_sources",
-           "match_engine", "situation_rules_for"]
+           "match_engine", "situation_rules_for", "SITUATION_KINDS", "Situations"]
 
 Kind = Literal["kb", "engine", "straight", "random"]
 KINDS: tuple[Kind, ...] = ("kb", "engine", "straight", "random")
@@ -200,15 +201,49 @@ def rules_for(field: Field, rules: RuleSource | None = None) -> RuleSource:
     return rules
 
 
-def situation_rules_for(field: Field, rules: RuleSource | None = None) -> RuleFile:
+SITUATION_KINDS: tuple[str, ...] = ("contested", "on-ball")
+"""The kinds of :func:`situation_rules_for`: the contested rules (the ``contested-rules``
+lever) and the rules of the robot on the ball's home (the ``on-ball`` lever)."""
+
+Situations = bool | frozenset[str]
+"""Which situation rules a match's knowledge base starts with: ``True`` every kind of
+:data:`SITUATION_KINDS`, ``False`` none, or a set of kinds."""
+
+
+def _situation_kinds(situations: Situations) -> frozenset[str]:
+    if situations is True:
+        return frozenset(SITUATION_KINDS)
+    if situations is False:
+        return frozenset()
+    kinds = frozenset(situations)
+    unknown = sorted(kinds - set(SITUATION_KINDS))
+    if unknown:
+        raise ValueError(f"situations must be kinds among {', '.join(SITUATION_KINDS)}, "
+                         f"actual value: {', '.join(unknown)}")
+    return kinds
+
+
+def situation_rules_for(field: Field, rules: RuleSource | None = None, *,
+                        kinds: Situations = True) -> RuleFile:
     """The contested rules and the rules of the robot on the ball's home for a match on
     ``field`` deciding with ``rules`` (:func:`rules_for`): learned against them by
-    :func:`etkb.learner.situations.situation_rules`, remembered per field and rules."""
+    :func:`etkb.learner.situations.situation_rules`, remembered per field and rules.
+    ``kinds`` keeps only some of them (:data:`SITUATION_KINDS`; all by default)."""
     from ..lang.parser import load_rule_file
 
+    wanted = _situation_kinds(kinds)
     files = tuple(r if isinstance(r, RuleFile) else load_rule_file(r)
                   for r in rule_sources(rules_for(field, rules)))
-    return _situations(field, files)
+    rf = _situations(field, files)
+    if wanted == frozenset(SITUATION_KINDS):
+        return rf
+    return dataclasses.replace(rf, entries=tuple(
+        e for e in rf.entries if not isinstance(e, Rule) or _situation_kind(e) in wanted))
+
+
+def _situation_kind(rule: Rule) -> str:
+    return "on-ball" if rule.condition.on_ball else "contested" if rule.condition.contested \
+        else ""
 
 
 @functools.lru_cache(maxsize=8)
@@ -220,13 +255,14 @@ def _situations(field: Field, files: tuple[RuleFile, ...]) -> RuleFile:
 
 
 def open_match_kb(path: Path, rules: RuleSource | None = None,
-                  field: Field = DEFAULT_FIELD, *, situations: bool = False) -> Any:
+                  field: Field = DEFAULT_FIELD, *, situations: Situations = False) -> Any:
     """The knowledge base at ``path`` for ``field``; a new file is filled from ``rules``.
 
     ``rules`` defaults to :func:`rules_for` the field (the paper's on the paper's
-    field); with ``situations`` a new file also gets :func:`situation_rules_for` them
-    (the ``contested-rules`` lever). An existing knowledge base written for another
-    field is refused (:class:`~etkb.errors.KnowledgeBaseError` naming both fields).
+    field); with ``situations`` a new file also gets :func:`situation_rules_for` them, of
+    those kinds (the ``contested-rules`` and ``on-ball`` levers). An existing knowledge
+    base written for another field is refused (:class:`~etkb.errors.KnowledgeBaseError`
+    naming both fields).
     """
     from ..kb.store import KnowledgeBase
 
@@ -237,7 +273,7 @@ def open_match_kb(path: Path, rules: RuleSource | None = None,
             for source in rule_sources(rules_for(field, rules)):
                 kb.import_file(source)
             if situations:
-                kb.import_file(situation_rules_for(field, rules))
+                kb.import_file(situation_rules_for(field, rules, kinds=situations))
         except BaseException:
             kb.close()
             raise
@@ -245,9 +281,9 @@ def open_match_kb(path: Path, rules: RuleSource | None = None,
 
 
 def match_engine(field: Field, rules: RuleSource | None = None, *,
-                 situations: bool = False) -> Any:
+                 situations: Situations = False) -> Any:
     """The engine of the ``engine`` decider: :func:`rules_for` the field, and with
-    ``situations`` the :func:`situation_rules_for` them after."""
+    ``situations`` the :func:`situation_rules_for` them (of those kinds) after."""
     from ..engine.core import EngineRule
     from ..lang.parser import load_rule_file
 
@@ -258,7 +294,8 @@ def match_engine(field: Field, rules: RuleSource | None = None, *,
         engine = engine.extended(EngineRule(r, rf.path, r.span.line if r.span else None)
                                  for r in rf.rules)
     if situations:
-        engine = engine.extended(EngineRule(r) for r in situation_rules_for(field, rules).rules)
+        engine = engine.extended(EngineRule(r) for r in situation_rules_for(
+            field, rules, kinds=situations).rules)
     return engine
 
 

@@ -117,9 +117,15 @@ class MatchConfig:
             raise ValueError(f"rivals must name at most 6 rivals, actual value: {self.rivals!r}")
 
     @property
-    def situations(self) -> bool:
-        """The knowledge base gets the contested rules (the ``contested-rules`` lever)."""
-        return "contested-rules" in self.navigation.levers
+    def situations(self) -> frozenset[str]:
+        """The kinds of situation rules the knowledge base starts with
+        (:data:`etkb.match.play.SITUATION_KINDS`): the contested rules and those of the
+        robot on the ball's home with the ``contested-rules`` lever, those of the robot
+        on the ball's home with the ``on-ball`` lever; none without either."""
+        levers = self.navigation.levers
+        if "contested-rules" in levers:
+            return frozenset({"contested", "on-ball"})
+        return frozenset({"on-ball"}) if "on-ball" in levers else frozenset()
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-ready description (for the log's header)."""
@@ -234,6 +240,7 @@ class Match:
         self._sticky = ([StickyReading() for _ in self.ours] if "reading" in nav.levers
                         else None)
         self._positions = nav.decides
+        self._on_ball = "on-ball" in nav.levers
 
         self.tick = 0
         self.attack = 0
@@ -318,7 +325,13 @@ class Match:
     def _view(self, i: int, homes: list[int], ball_home: int) -> View:
         me = self.ours[i]
         robot = homes[i]
+        on_ball: tuple[int, ...] | None = None
         if robot == ball_home:
+            if self._on_ball:
+                # The reading on the ball (the on-ball lever): every other agent's home
+                # but the ball's is occupied, the one beside the ball read below too.
+                on_ball = tuple(sorted({homes[j] for j in self._obstacles
+                                        if j != i and homes[j] != ball_home}))
             robot = self._beside(i, ball_home)
         elif self._sticky is not None:
             self._sticky[i].reset()  # off the ball's home: the next reading is a fresh one
@@ -332,7 +345,7 @@ class Match:
                     self.ball.owner == i,
                     tuple((agents[j].x, agents[j].y) for j in self._obstacles if j != i),
                     tuple((a.x, a.y) for a in self.rivals if a.role != "keeper"),
-                    self._keeper_xy())
+                    self._keeper_xy(), on_ball=on_ball)
 
     def _keeper_xy(self) -> tuple[float, float] | None:
         for a in self.rivals:

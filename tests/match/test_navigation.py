@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -321,3 +322,98 @@ def test_the_lever_adds_the_situation_rules_to_the_knowledge_base():
     without = play_match(3, config=MatchConfig(ticks=40), record=False)
     assert without.kb_rules_before == 211
     assert with_rules.kb_rules_before > 211
+
+
+# -- the robot on the ball's home (the on-ball lever) ---------------------------------------
+
+
+def _on_ball_decider(levers, *, on_ball_rules=True) -> NavigationDecider:
+    from etkb.match.deciders import EngineDecider
+    from etkb.match.play import match_engine
+
+    engine = match_engine(RCSS.grid, situations=frozenset({"on-ball"}) if on_ball_rules
+                          else False)
+    return NavigationDecider(EngineDecider(engine), RCSS, Navigation(frozenset(levers)),
+                             ShotModel(RCSS, Physics(), samples=50))
+
+
+def _carrier_on_6_from_7() -> View:
+    # The carrier stands on the ball's home 6, having dribbled it there from 7 (so it
+    # is read beside the ball in 7); a rival stands in 2.
+    x, y = CENTRES[5]
+    return View(7, 6, (2,), (x, y), (x + 0.5, y), True, ((CENTRES[1]),), ((CENTRES[1]),),
+                (51.5, -6.51), on_ball=(2,))
+
+
+def test_on_the_balls_home_the_rule_of_the_robot_on_it_decides():
+    view = _carrier_on_6_from_7()
+    d = _on_ball_decider({"on-ball"})
+    on = d.choose(view)
+    # robot 6 ball 6 -> [2-3]-...: 2 is occupied, the ball goes into goal home 3.
+    assert (on.kind, on.ball_to, on.robot_to) == ("dribble", 3, 6)
+    assert on.decision.on_ball and on.decision.rule.condition.on_ball
+    assert d.on_ball == 1
+    # Read beside the ball (no lever), robot 7 ball 6 with 2 occupied dribbles to 5.
+    beside = _on_ball_decider({"commit"}).choose(view)
+    assert (beside.kind, beside.ball_to, beside.robot_to) == ("dribble", 5, 6)
+    assert not beside.decision.on_ball
+
+
+def test_without_a_rule_of_the_robot_on_the_balls_home_the_reading_falls_back_beside_it():
+    view = _carrier_on_6_from_7()
+    d = _on_ball_decider({"on-ball"}, on_ball_rules=False)
+    choice = d.choose(view)
+    assert (choice.kind, choice.ball_to) == ("dribble", 5) and d.on_ball == 0
+    # Every move of the rule blocked: the reading beside the ball decides too.
+    boxed = replace(view, on_ball=tuple(sorted(RCSS.grid.neighbours(6))))
+    d = _on_ball_decider({"on-ball"})
+    assert d.choose(boxed).ball_to == 5 and d.on_ball == 0
+    # Not on the ball's home (the match sets no on_ball): the plain reading.
+    assert d.choose(replace(view, on_ball=None)).ball_to == 5 and d.on_ball == 0
+
+
+def test_the_match_reads_a_robot_on_the_balls_home_as_on_it_with_every_other_home_occupied():
+    from etkb.control import cell_of
+    from etkb.match.deciders import EngineDecider
+    from etkb.match.play import match_engine
+    from etkb.match.sim import Match
+
+    class Recording:
+        name, avoids_occupied = "kb", True
+
+        def __init__(self) -> None:
+            self.inner = EngineDecider(match_engine(RCSS.grid, situations=frozenset(
+                {"on-ball"})))
+            self.views: list[View] = []
+
+        def choose(self, view: View) -> Choice:
+            self.views.append(view)
+            return self.inner.choose(view)
+
+    config = MatchConfig(ticks=200, rivals=SCENARIOS["press"],
+                         navigation=Navigation(frozenset({"on-ball"})))
+    rec = Recording()
+    nav = NavigationDecider(rec, RCSS, config.navigation, ShotModel(RCSS, Physics(), samples=50))
+    Match([nav], seed=3, config=config, record=False).play()
+    on = [v for v in rec.views if v.robot == v.ball]
+    assert 0 < nav.on_ball <= len(on)
+    for v in on:
+        assert cell_of(RCSS, *v.position) == v.ball and v.ball not in v.occupied
+    # The beside readings of those ticks were asked of no one: every other view is plain.
+    assert all(v.on_ball is None for v in rec.views)
+
+
+def test_the_on_ball_lever_adds_the_rules_of_the_robot_on_the_balls_home_only():
+    from etkb.field import Field
+    from etkb.match.play import situation_rules_for
+
+    rf = situation_rules_for(Field(4, 4), kinds=frozenset({"on-ball"}))
+    assert len(rf.rules) == 16 and all(r.condition.on_ball for r in rf.rules)
+    assert len(situation_rules_for(Field(4, 4)).rules) > 16
+    with pytest.raises(ValueError, match="situations must be kinds among"):
+        situation_rules_for(Field(4, 4), kinds=frozenset({"offside"}))
+    run = play_match(3, config=MatchConfig(ticks=40, navigation=Navigation(
+        frozenset({"on-ball"}))), record=False)
+    assert run.kb_rules_before == 211 + 16
+    assert MatchConfig(navigation=Navigation(frozenset({"contested-rules"}))).situations \
+        == {"contested", "on-ball"}
