@@ -164,8 +164,11 @@ class RivalProcess:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(grace)
-        err = self.proc.stderr.read() if self.proc.stderr is not None else ""
-        for stream in (self.proc.stdout, self.proc.stderr):
+        # A second stop (start's own on a failed join, then the run's) finds the
+        # streams closed and has nothing more to say.
+        stderr = self.proc.stderr
+        err = stderr.read() if stderr is not None and not stderr.closed else ""
+        for stream in (self.proc.stdout, stderr):
             if stream is not None:
                 stream.close()
         return err.strip()[-500:]
