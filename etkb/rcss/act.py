@@ -22,6 +22,7 @@ from ..control import TURNS, cell_of, onto, steer, target_point
 from ..mapping.geometry import HalfField
 from ..match.deciders import Choice
 from .adapter import KICKABLE, Situation
+from .guard import guard
 
 __all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "clear_way",
            "BALL_DECAY", "PLAYER_SPEED"]
@@ -116,24 +117,52 @@ class Act:
     to where it meets the ball (:func:`intercept_point`) instead of one cycle ahead
     of it, and the ball's own home is not an obstacle on the way (it is where the
     robot is going; entering it is no collision).
+
+    ``guarded`` (the navigation mode): every command passes :func:`etkb.rcss.guard.guard`
+    last, so the robot never coasts into a home a rival holds (the ball's aside).
     """
 
     def __init__(self, pitch: HalfField, centres: list[tuple[float, float]], *,
-                 avoids_occupied: bool = True, race: bool = False) -> None:
+                 avoids_occupied: bool = True, race: bool = False,
+                 guarded: bool = False) -> None:
         self.pitch = pitch
         self.centres = centres
         self.avoids = avoids_occupied
         self.race = race
+        self.guarded = guarded
+        self.guards = 0
+        """commands the guard has replaced"""
 
     def command(self, choice: Choice, s: Situation) -> tuple[str, str]:
         """``(command, what it does in words)`` for ``choice`` in ``s``."""
-        return command_for(choice, s, self.pitch, self.centres,
-                           frozenset(s.rival_homes) if self.avoids else frozenset(),
-                           race=self.race)
+        command, what = command_for(choice, s, self.pitch, self.centres,
+                                    frozenset(s.rival_homes) if self.avoids else frozenset(),
+                                    race=self.race)
+        if self.guarded:
+            blocked = frozenset(s.rival_homes) - _ball_stays(s, self.pitch)
+            command, replaced = guard(command, s, self.pitch, blocked)
+            if replaced:
+                self.guards += 1
+                what = f"holds off an occupied home ({what} would coast into it)"
+        return command, what
 
-    def shoots(self, choice: Choice, s: Situation) -> bool:
-        """True when this cycle's command for ``choice`` is the shot's kick."""
-        return choice.kind == "shoot" and s.ball_dist <= KICKABLE
+    def shoots(self, choice: Choice, s: Situation, command: str) -> bool:
+        """True when ``command``, this cycle's for ``choice``, is the shot's kick."""
+        return choice.kind == "shoot" and s.ball_dist <= KICKABLE \
+            and command.startswith("(kick")
+
+
+def _ball_stays(s: Situation, pitch: HalfField, cycles: int = 3) -> frozenset[int]:
+    """The ball's home, when the ball's noise-free roll keeps it there ``cycles`` more
+    cycles (a robot entering it is going for the ball); else nothing: a rival's home the
+    ball is leaving is the rival's again before the robot could stop in it."""
+    bx, by, vx, vy = s.ball
+    home = cell_of(pitch, *onto(pitch, bx, by))
+    for t in range(1, cycles + 1):
+        roll = (1.0 - BALL_DECAY ** t) / (1.0 - BALL_DECAY)
+        if cell_of(pitch, *onto(pitch, bx + vx * roll, by + vy * roll)) != home:
+            return frozenset()
+    return frozenset({home})
 
 
 def command_for(choice: Choice, s: Situation, pitch: HalfField,

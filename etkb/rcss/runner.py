@@ -320,7 +320,7 @@ class _Game:
                                sticky=self.navigation)
         self.act = Act(pitch, self.adapter.centres,
                        avoids_occupied=bool(getattr(decider, "avoids_occupied", True)),
-                       race=self.navigation)
+                       race=self.navigation, guarded=self.navigation)
         self.run = run
         self.record = record
         self.mapper = mapper
@@ -437,7 +437,7 @@ class _Game:
                     decisions += 1
                 choice = steered
             command, action = self.act.command(choice, s)
-            if plan is not None and self.act.shoots(choice, s):
+            if plan is not None and self.act.shoots(choice, s, command):
                 plan.kicked = True
             self.player.command(command)
             self.run.cycle_us.append((time.perf_counter_ns() - tick0) / 1000)
