@@ -173,7 +173,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         summary["episodes_detail"] = [
             {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
              "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
-             "collisions": e.collisions,
+             "collisions": e.collisions, "guarded": e.guarded,
              "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
         outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
         table = results_markdown(run)

@@ -111,7 +111,9 @@ def results_markdown(run: RunResult) -> str:
         f"{s['endings']['out']} | {s['endings']['back']} | {s['endings']['stalled']} |", "",
         f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses of which "
         f"{s['loops']} loops, "
-        f"{s['fallback_cycles']} cycles of the safe move while learning); rules learned "
+        f"{s['fallback_cycles']} cycles of the safe move while learning). Collisions (entries "
+        f"into a home a rival held): {s['collisions']}; commands the guard replaced: "
+        f"{s['guarded_cycles']}. Rules learned "
         f"before kick-off {s['learned_before_kickoff']}, during play {s['learned']}. "
         f"Server error replies: {s['server_errors']}. Client work per cycle (after "
         f"parsing): median {_us(s['cycle_us_median'])}, 99th percentile "

@@ -121,6 +121,9 @@ class EpisodeResult:
     collisions: int = 0
     """cycles our robot entered a home that held a rival the cycle before and not the ball
     (the own match's count, :mod:`etkb.match.sim`)"""
+    guarded: int = 0
+    """cycles the navigation mode's guard replaced a command that would have coasted the
+    robot into an occupied home (:mod:`etkb.rcss.guard`)"""
 
     @property
     def goal(self) -> bool:
@@ -165,6 +168,7 @@ class RunResult:
             "decisions": sum(e.decisions for e in eps), "hits": sum(e.hits for e in eps),
             "misses": sum(e.misses for e in eps), "loops": sum(e.loops for e in eps),
             "collisions": sum(e.collisions for e in eps),
+            "guarded_cycles": sum(e.guarded for e in eps),
             "fallback_cycles": sum(e.fallbacks for e in eps),
             "learned_before_kickoff": self.learned_before_kickoff, "learned": self.learned,
             "learn_ms_median": _median(sorted(self.learn_ms)),
@@ -378,6 +382,7 @@ class _Game:
         self._done()
         self.adapter.reset()
         self.decider.reset()
+        guards = self.act.guards
         log: list[dict[str, Any]] | None = [] if self.record else None
         plan: Plan | None = None
         t0: int | None = None
@@ -446,7 +451,7 @@ class _Game:
             self._done()
         result = EpisodeResult(episode, ending, cycles, start, decisions, hits, misses,
                                fallbacks, int(ending == "tackle"), time.monotonic() - wall0,
-                               loops, collisions)
+                               loops, collisions, self.act.guards - guards)
         return result, log
 
     def _ending(self, world: SeeGlobal, cycles: int) -> str | None:

@@ -146,7 +146,9 @@ def test_the_wall_stands_in_the_straight_lines_way_and_the_kb_goes_round_it(tmp_
     # the straight line dribbles into the wall; the knowledge base goes round it
     assert straight["endings"]["tackle"] >= 5, straight["endings"]
     assert kb["goals"] >= straight["goals"] + 3, (kb["endings"], straight["endings"])
-    assert kb["collisions"] <= 2
+    # ... and, with the guard on its commands, enters no home a standing rival holds
+    assert kb["collisions"] == 0, [e["collisions"] for e in kb["episodes_detail"]]
+    assert straight["collisions"] > 0
 
 
 def test_no_server_is_a_clear_error_not_a_traceback(tmp_path, server_binary):
