@@ -102,6 +102,26 @@ def test_the_committed_learned_rules_are_current_and_lint_clean(exact):
     assert lint_text(text, str(path), coverage=True) == []
 
 
+@pytest.mark.parametrize("size", ["8x6", "8x8", "10x7"])
+def test_the_committed_rules_of_finer_fields_are_current_and_lint_clean(size, tmp_path, runner):
+    """rules/learned/WxH.etr is what `etkb learn rules --field WxH` writes, lint-clean."""
+    import json
+
+    from etkb.cli import cli
+    from etkb.field import Field
+    from etkb.lang.parser import load_rule_file
+    from etkb.match.play import rule_file_field
+
+    path = ROOT / "rules" / "learned" / f"{size}.etr"
+    out = tmp_path / f"{size}.etr"
+    got = runner.invoke(cli, ["learn", "rules", "--field", size, "--out", str(out), "--json"])
+    assert got.exit_code == 0, got.output
+    assert json.loads(got.output)["lint"] == []
+    assert out.read_bytes() == path.read_bytes()
+    w, h = map(int, size.split("x"))
+    assert rule_file_field(load_rule_file(path)) == Field(w, h)
+
+
 def _conditions():
     from hypothesis import strategies as st
 
