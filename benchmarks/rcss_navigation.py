@@ -1,6 +1,7 @@
 """The simulator cells of docs/navigation.md: the kb decider's navigation mode against straight.
 
     python benchmarks/rcss_navigation.py --episodes 100 --runs 3 --out out/rcss-navigation
+    python benchmarks/rcss_navigation.py --rules rules/learned/8x6.etr --paper-runs 0 ...
 
 plays ``etkb rcss play --start-server`` (each run inside its own private network
 namespace, noise off, synch mode) for the rivals ``static`` (3 standing in random
@@ -12,6 +13,10 @@ has no seed (its random numbers come from the clock), so each cell is played
 with the pooled goals per episode, its Wilson 95% interval, the ratio to the
 straight line's pooled rate, whether the two intervals overlap, and the collisions
 (entries of our robot into a home a rival held, not the ball's).
+
+``--rules FILE`` (repeatable) gives every run those rule files: the player reads the
+pitch as the homes of their field (``rules/learned/8x6.etr``: 8 x 6), the knowledge
+base is filled from them, and collisions are counted on those homes.
 """
 
 from __future__ import annotations
@@ -43,13 +48,17 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("out/rcss-navigation"))
     ap.add_argument("--rivals", action="append", choices=CELLS, default=None,
                     help="the cells to play (repeatable; default: all three)")
+    ap.add_argument("--rules", action="append", default=[],
+                    help="a rule file for every run (repeatable; its field is the pitch's homes)")
     ap.add_argument("--player", action="append", default=None,
                     choices=[f"{d}-{m}" for d, m in PLAYERS],
                     help="the deciders to play (repeatable; default: all three)")
     a = ap.parse_args()
     t0 = time.monotonic()
-    print(f"{os.cpu_count()} cores; {a.episodes} episodes per run, seed {a.seed}, noise off, "
-          f"synch mode", flush=True)
+    load = os.getloadavg()
+    print(f"{os.cpu_count()} cores, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}; "
+          f"{a.episodes} episodes per run, seed {a.seed}, noise off, synch mode"
+          + (f", rules {' '.join(a.rules)}" if a.rules else ""), flush=True)
     print("| rivals | decider (mode) | runs | goals per run | goals/episode pooled (95% CI) "
           "| kb / straight | intervals | tackles | timeouts | out/back | collisions |", flush=True)
     print("| --- | --- | ---: | --- | --- | ---: | --- | ---: | ---: | ---: | ---: |", flush=True)
@@ -63,7 +72,8 @@ def main() -> None:
             got = []
             for k in range(runs):
                 where = a.out / f"{rivals}-{decider}-{mode}-{k + 1}"
-                got.append(play(where, rivals, decider, mode, a.episodes, a.seed))
+                got.append(play(where, rivals, decider, mode, a.episodes, a.seed,
+                                tuple(a.rules)))
             results[f"{rivals}/{decider}/{mode}"] = got
             if not got:
                 continue
@@ -86,7 +96,9 @@ def main() -> None:
                   f"{sum(s.get('collisions', 0) for s in got)} |", flush=True)
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "summary.json").write_text(json.dumps(results, indent=1) + "\n")
-    print(f"\nwall time {time.monotonic() - t0:.0f} s", flush=True)
+    load = os.getloadavg()
+    print(f"\nwall time {time.monotonic() - t0:.0f} s; load average {load[0]:.1f} / {load[1]:.1f}"
+          f" / {load[2]:.1f} at the end", flush=True)
 
 
 if __name__ == "__main__":

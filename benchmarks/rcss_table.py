@@ -28,12 +28,17 @@ def cell(out: Path, rivals: str, decider: str, episodes: int, seed: int) -> dict
     return play(out / f"{rivals}-{decider}", rivals, decider, "paper", episodes, seed)
 
 
-def play(where: Path, rivals: str, decider: str, mode: str, episodes: int, seed: int) -> dict:
-    """One ``etkb rcss play --start-server`` run in a private network, its JSON summary."""
+def play(where: Path, rivals: str, decider: str, mode: str, episodes: int, seed: int,
+         rules: tuple[str, ...] = ()) -> dict:
+    """One ``etkb rcss play --start-server`` run in a private network, its JSON summary.
+
+    ``rules``: rule files given as ``--rules`` (their field is the pitch's homes)."""
     argv = [sys.executable, "-m", "etkb", "rcss", "play", "--start-server", "--json",
             "--quiet", "--no-replay", "--episodes", str(episodes), "--rivals", rivals,
             "--decider", decider, "--mode", mode, "--seed", str(seed), "--out", str(where),
             "--server", str(find_server())]
+    for r in rules:
+        argv += ["--rules", r]
     proc = subprocess.run(private_network(argv), capture_output=True, text=True,
                           stdin=subprocess.DEVNULL, timeout=7200)
     if proc.returncode != 0:

@@ -55,7 +55,14 @@ def rcss() -> None:
 @click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None,
               help="Knowledge base the kb decider uses and grows (default: kb.sqlite in "
-                   "--out, filled with the paper's rules when new).")
+                   "--out, filled with --rules when new). An existing one plays on the "
+                   "field it records.")
+@click.option("--rules", type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              multiple=True,
+              help="Rule file for kb (a new knowledge base) and engine (repeatable: the "
+                   "files of one field, read in order; default: the paper's Tables 2-17). "
+                   "Its field header decides the pitch's place homes (rules/learned/8x6.etr "
+                   "plays on 8x6); rules of different fields are refused.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path),
               default=Path("out/rcss"), show_default=True,
               help="Folder for results.json, results.md and episodes/ (a log and a replay "
@@ -83,9 +90,9 @@ def rcss() -> None:
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
-              out: Path, replay: bool, start_server: bool, noise: bool,
-              server_binary: Path | None, protocol: int, mode: str, as_json: bool,
-              quiet: bool) -> None:
+              rules: tuple[Path, ...], out: Path, replay: bool, start_server: bool,
+              noise: bool, server_binary: Path | None, protocol: int, mode: str,
+              as_json: bool, quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -93,20 +100,25 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     attacked half; it ends with a goal, the ball out or back over the halfway line, a
     rival winning the ball (a tackle), or a timeout. Prints the results table (or
     JSON with --json); progress goes to standard error, one line per episode.
+
+    The player reads the pitch as the place homes of the knowledge base's field: the
+    field of --rules (e.g. rules/learned/8x6.etr) or of an existing --kb, else the
+    paper's 4x4. Rules and a knowledge base of different fields are refused.
     """
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
               kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet, mode)
+              quiet, mode, rules)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
           cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
           out: Path, replay: bool, start_server: bool, noise: bool,
           server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
-          mode: str = "paper") -> None:
-    from ..match.play import make_mapper
+          mode: str = "paper", rules: tuple[Path, ...] = ()) -> None:
+    from ..match.play import make_mapper, match_pitch
     from ..match.sim import MatchConfig
+    from ..rcss.deciders import play_field
     from ..rcss.results import OutDir, planned_names, results_markdown, write_episode
     from ..rcss.runner import Scenario, play_episodes, scenario_dict
     from ..rcss.server import LocalServer
@@ -114,19 +126,25 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
 
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
                         seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode)
+    # The field comes first: rules of different fields are refused before anything
+    # is written or started.
+    field = play_field(rules, kb_path if decider == "kb" else None)
+    pitch = match_pitch(field)
     outdir = OutDir(out)
     outdir.check(planned_names(episodes))
     if decider == "kb" and kb_path is None:
         kb_path = outdir.claim("kb.sqlite")
-    mapper = None if mapper_name == "grid" else make_mapper(mapper_name, config=MatchConfig(),
-                                                            seed=seed)
+        field = play_field(rules, kb_path)  # a kb.sqlite left in --out by an earlier run
+        pitch = match_pitch(field)
+    mapper = None if mapper_name == "grid" else make_mapper(
+        mapper_name, config=MatchConfig(pitch=pitch), seed=seed)
     say = (lambda text: None) if quiet or as_json else (
         lambda text: click.echo(text, err=True))
     sc = scenario_dict(scenario)
 
     def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
         if log is not None:
-            write_episode(outdir, result, log, scenario=sc, replay=replay)
+            write_episode(outdir, result, log, scenario=sc, replay=replay, pitch=pitch)
         say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
             f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
 
@@ -145,8 +163,8 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
                 f"{'on' if noise else 'off'})")
         try:
             run = play_episodes(scenario, host=host, port=port, kb_path=kb_path,
-                                mapper=mapper, record=True, on_episode=on_episode,
-                                version=protocol)
+                                mapper=mapper, pitch=pitch, record=True, on_episode=on_episode,
+                                version=protocol, rules=rules)
         except ServerGone as exc:
             raise click.ClickException(f"{exc} (is an rcssserver running in synch mode with "
                                        f"server::coach=true at {host}:{port}? `etkb rcss "
@@ -166,6 +184,8 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     summary["scenario"] = sc
     summary["protocol"] = protocol
     summary["mapper"] = mapper_name
+    summary["goal_homes"] = list(field.goals)
+    summary["rules"] = [str(r) for r in rules]
     summary["out"] = str(out)
     summary["episodes_detail"] = [
         {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,

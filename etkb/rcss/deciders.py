@@ -1,6 +1,7 @@
 """The deciders a simulator episode can use, built and warm before kick-off.
 
-- ``kb``: the knowledge base (the paper's Tables 2-17, plus whatever it learns) with
+- ``kb``: the knowledge base (the paper's Tables 2-17 on the paper's field, the rules
+  given or learned for the field on another; plus whatever it learns) with
   a :class:`BackgroundLearner`: a hit is answered at once; on a miss the learning
   runs in a worker thread while the robot makes a safe move (the straight line:
   at the ball, then at the goal), and the learned rule is stored and followed as
@@ -8,18 +9,23 @@
   episode under the same obstacles is a loop (the paper's rows 72 and 27 send a
   robot from 5 to 2 and back for the ball in 11); the safe move breaks it. Each
   choice says which happened (``kb``: ``hit``, ``miss`` or ``loop``; ``note``).
-- ``engine``: the paper's rules only, through :class:`~etkb.engine.core.Engine`
-  (a miss is no legal move: the robot stays).
+- ``engine``: the rules only (the paper's, or those given), through
+  :class:`~etkb.engine.core.Engine` (a miss is no legal move: the robot stays).
 - ``straight``: :class:`~etkb.match.deciders.StraightDecider`, the baseline.
 
 :func:`build_decider` also warms the chosen decider: the engine's tables are built,
 the ten conditions the paper's tables lack are learned and stored before the first
 kick-off (with no obstacles), and one decision of every situation is taken once.
+
+A knowledge base knows its field: :func:`play_field` finds the field a run plays on
+from the rule files and the knowledge base given (the paper's 4 x 4 when neither
+names one), and rules of different fields never mix (a ``ValueError`` naming both).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,12 +33,14 @@ from typing import Any, Literal
 
 from ..decide.learning import AttackHistory, LearningDecider
 from ..engine.core import Engine
-from ..kb.store import KnowledgeBase
-from ..lang.paper import paper_rules_path
+from ..field import DEFAULT_FIELD, Field
+from ..kb.store import KnowledgeBase, field_text, same_field
 from ..mapping.geometry import HalfField
 from ..match.deciders import Choice, EngineDecider, StraightDecider, View
+from ..match.play import match_engine, open_match_kb, rule_file_field, rules_for
 
-__all__ = ["DeciderKind", "DECIDERS", "BackgroundLearner", "build_decider", "Warmup"]
+__all__ = ["DeciderKind", "DECIDERS", "BackgroundLearner", "build_decider", "Warmup",
+           "play_field"]
 
 DeciderKind = Literal["kb", "engine", "straight"]
 DECIDERS: tuple[DeciderKind, ...] = ("kb", "engine", "straight")
@@ -198,29 +206,72 @@ class Warmup:
     kb_rules: int | None
 
 
-def build_decider(kind: str, pitch: HalfField, *, kb_path: Path | None = None
+def play_field(rules: Sequence[str | Path] = (), kb_path: Path | None = None) -> Field:
+    """The field a run plays on: the rule files', else the knowledge base's, else 4 x 4.
+
+    ``rules``: rule files, all written for one field (their ``field`` header; a file
+    without one is the paper's 4 x 4). ``kb_path``: a knowledge base; an existing one
+    has its field recorded. Rule files of different fields, or rule files of one field
+    and an existing knowledge base of another, are a ``ValueError`` naming both:
+    rules of different fields never mix.
+
+    >>> from etkb.rules import RULES_DIR
+    >>> f = play_field([RULES_DIR / "learned" / "8x6.etr"])
+    >>> f.width, f.height, f.goals, play_field() == DEFAULT_FIELD
+    (8, 6, (4, 5), True)
+    """
+    from ..lang.parser import load_rule_file
+
+    field: Field | None = None
+    if rules:
+        first = load_rule_file(Path(rules[0]))
+        field = rule_file_field(first)
+        # Every file checked against the first one's field (a ValueError naming both).
+        rules_for(field, (first, *(Path(r) for r in rules[1:])) if len(rules) > 1 else first)
+    if kb_path is not None and Path(kb_path).exists():
+        kb = KnowledgeBase(kb_path, readonly=True)
+        try:
+            theirs = kb.field
+        finally:
+            kb.close()
+        if field is not None and not same_field(theirs, field):
+            raise ValueError(f"kb: {kb_path} is written for the field {field_text(theirs)}, the "
+                             f"rules {rules[0]} for {field_text(field)}: rules of different "
+                             "fields never mix")
+        field = theirs
+    return field if field is not None else DEFAULT_FIELD
+
+
+def build_decider(kind: str, pitch: HalfField, *, kb_path: Path | None = None,
+                  rules: Sequence[str | Path] = ()
                   ) -> tuple[BackgroundLearner | RulesOnly | Straight, Warmup]:
     """The decider ``kind`` (:data:`DECIDERS`), built and warm (see the module doc).
 
     ``kb_path``: the knowledge base ``kb`` decides from and grows (a new file is
-    filled with the paper's rules); required for ``kb``.
+    filled with ``rules``); required for ``kb``. ``rules``: the rule files of
+    ``kb`` (a new knowledge base) and ``engine``, in order, all written for the
+    pitch's field; by default the paper's Tables 2-17 on the paper's field and the
+    rules learned for the field on any other
+    (:func:`etkb.match.play.rules_for`). An existing knowledge base keeps its
+    rules and must be of the pitch's field. Raises ``ValueError`` (or
+    :class:`~etkb.errors.KnowledgeBaseError`) naming both fields otherwise.
     """
     if kind not in DECIDERS:
         raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, actual value: {kind!r}")
     t0 = time.perf_counter()
     field = pitch.grid
+    source = _rules_source(rules)
     if kind == "straight":
         return Straight(pitch), Warmup(time.perf_counter() - t0, 0, None)
     if kind == "engine":
-        engine = Engine.from_rule_file(paper_rules_path(), field)
+        engine = match_engine(field, source)
         _touch(engine, field)
         return RulesOnly(engine), Warmup(time.perf_counter() - t0, 0, len(engine.rules))
     if kb_path is None:
         raise ValueError("kb_path must be given for the kb decider, actual value: None")
-    fresh = not kb_path.exists()
-    kb = KnowledgeBase(kb_path)
-    if fresh:
-        kb.import_file(paper_rules_path())
+    if source is not None:
+        rules_for(field, source)  # rules of another field are refused, new kb or not
+    kb = open_match_kb(kb_path, source, field)
     learner = BackgroundLearner(kb, pitch)
     engine = learner.learning.engine
     learned = 0
@@ -232,6 +283,14 @@ def build_decider(kind: str, pitch: HalfField, *, kb_path: Path | None = None
     learner._engine_decider = EngineDecider(learner.learning.engine, "kb")
     _touch(learner.learning.engine, field)
     return learner, Warmup(time.perf_counter() - t0, learned, len(learner.learning.engine.rules))
+
+
+def _rules_source(rules: Sequence[str | Path]) -> Any:
+    """``rules`` as :mod:`etkb.match.play` takes them: none, one file, or several."""
+    if isinstance(rules, str | Path):
+        raise ValueError(f"rules must be a sequence of rule files, actual value: {rules!r}")
+    paths = tuple(Path(r) for r in rules)
+    return None if not paths else paths[0] if len(paths) == 1 else paths
 
 
 def _touch(engine: Engine, field: Any) -> None:

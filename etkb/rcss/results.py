@@ -172,7 +172,8 @@ def results_markdown(run: RunResult) -> str:
     lo, hi = s["goals_95ci"]
     med = s["median_cycles_to_goal"]
     lines = [
-        f"# rcssserver episodes: decider {s['decider']}, rivals {s['rivals']}", "",
+        f"# rcssserver episodes: decider {s['decider']}, rivals {s['rivals']}, "
+        f"field {s['field']}", "",
         "| episodes | goals/episode (95% CI) | median cycles to goal | timeouts | tackles "
         "| out | back | stalled |",
         "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
@@ -200,13 +201,14 @@ def _us(value: float | None) -> str:
 
 
 def write_episode(out: OutDir, result: EpisodeResult, records: list[dict[str, Any]], *,
-                  scenario: dict[str, Any], replay: bool = True) -> list[Path]:
-    """Write an episode's log (and its replay page); the paths written."""
+                  scenario: dict[str, Any], replay: bool = True,
+                  pitch: HalfField = RCSS) -> list[Path]:
+    """Write an episode's log (and its replay page, on ``pitch``'s homes); the paths written."""
     log_name, page_name = episode_names(result.episode)
     paths = [out.write(log_name, "".join(json.dumps(r, separators=(",", ":")) + "\n"
                                          for r in records))]
     if replay and records:
-        log = episode_replay_log(result, records, scenario=scenario)
+        log = episode_replay_log(result, records, scenario=scenario, pitch=pitch)
         title = f"etkb on rcssserver: episode {result.episode + 1}, {result.ending}"
         paths.append(out.write(page_name, replay_html(log, title=title)))
     return paths

@@ -7,8 +7,9 @@ episodes in synch mode. Each episode:
 1. the trainer puts the ball and our player at seeded random places on the
    attacked half (ball ``x`` in [10, 45] m, player ``x`` in [5, 45] m, both ``y``
    within 25 m of the centre line; the player faces a random way), the rivals in
-   their places (static rivals on the centres of distinct random homes that hold
-   neither the ball nor the player; a wall of three standing rivals on the line from
+   their places (static rivals on the centres of distinct random homes of the
+   paper's 4 x 4 grid, :data:`PLACES`, that hold neither the ball nor the player,
+   whatever the field the knowledge base plays on; a wall of three standing rivals on the line from
    the ball to the goal, :func:`wall_places`; chasers in front of the goal), restores
    stamina and sets ``play_on``;
 2. every cycle the adapter reads the trainer's ``see_global``, the decider chooses
@@ -45,7 +46,7 @@ from .trainer import Trainer
 from .transport import ServerGone
 
 __all__ = ["Scenario", "EpisodeResult", "RunResult", "play_episodes", "RIVALS", "ENDINGS",
-           "TEAM", "RIVAL_TEAM", "wall_places"]
+           "TEAM", "RIVAL_TEAM", "wall_places", "PLACES"]
 
 RivalsKind = Literal["none", "static", "wall", "chasers"]
 RIVALS: tuple[RivalsKind, ...] = ("none", "static", "wall", "chasers")
@@ -61,6 +62,10 @@ WALL_SIDE = 2.0
 """... and by up to this many metres across it, either way"""
 WALL_GAP = 3.0
 """no wall rival stands nearer the ball than this, metres"""
+PLACES = RCSS
+"""The grid the ``static`` line-up's rivals are placed on: the paper's 4 x 4 homes on
+every field, so that a run on a finer field meets the same starts as one on 4 x 4
+(and the straight line's goals do not depend on the field)"""
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,8 @@ class RunResult:
     learn_ms: list[float] = field(default_factory=list)
     rival_pids: list[int] = field(default_factory=list)
     rivals_ended: bool = True
+    grid: str = "4x4"
+    """the place homes the player read the pitch as, ``WxH`` (the knowledge base's field)"""
 
     def summary(self) -> dict[str, Any]:
         """The run's table row: goals per episode, cycles to goal, endings, timings."""
@@ -158,7 +165,8 @@ class RunResult:
         lo, hi = wilson(goals, n)
         return {
             "rivals": self.scenario.rivals, "decider": self.scenario.decider,
-            "episodes": n, "goals": goals, "goals_per_episode": round(goals / n, 4) if n else 0,
+            "field": self.grid, "episodes": n, "goals": goals,
+            "goals_per_episode": round(goals / n, 4) if n else 0,
             "goals_95ci": [round(lo, 4), round(hi, 4)],
             "median_cycles_to_goal": _median(to_goal), "endings": endings,
             "timeouts": endings["timeout"], "tackles": endings["tackle"],
@@ -248,15 +256,23 @@ def play_episodes(scenario: Scenario, *, host: str = "127.0.0.1", port: int = 60
                   kb_path: Path | None = None, mapper: Mapper | None = None,
                   pitch: HalfField = RCSS, record: bool = False,
                   on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None]
-                  | None = None, version: int = 15) -> RunResult:
+                  | None = None, version: int = 15,
+                  rules: tuple[str | Path, ...] = ()) -> RunResult:
     """Play the scenario against the server at ``host:port`` (trainer at ``port + 1``).
+
+    ``pitch`` carries the place homes the knowledge base reads (its grid is the
+    field of ``rules`` and of the knowledge base at ``kb_path``, which must agree:
+    :func:`etkb.rcss.deciders.play_field` finds it, :func:`etkb.match.play.match_pitch`
+    makes the pitch); ``rules``: the rule files of the kb and engine deciders
+    (:func:`etkb.rcss.deciders.build_decider`).
 
     ``on_episode(result, log)`` is told of each episode as it ends (``log``, the
     episode's per-cycle records, only with ``record``). Every rival process is ended
     before this returns, whatever happens.
     """
-    decider, warm = build_decider(scenario.decider, pitch, kb_path=kb_path)
-    run = RunResult(scenario, warmup_seconds=warm.seconds, learned_before_kickoff=warm.learned)
+    decider, warm = build_decider(scenario.decider, pitch, kb_path=kb_path, rules=rules)
+    run = RunResult(scenario, warmup_seconds=warm.seconds, learned_before_kickoff=warm.learned,
+                    grid=f"{pitch.grid.width}x{pitch.grid.height}")
     rivals = [RivalProcess("chaser" if scenario.rivals == "chasers" else "static", team=RIVAL_TEAM,
                            host=host, port=port, version=version)
               for _ in range(_RIVAL_COUNT[scenario.rivals])]
@@ -348,11 +364,11 @@ class _Game:
         t.move_player(TEAM, self.player.state.unum or 1, px, py, body)
         rivals = []
         if self.s.rivals == "static":
-            taken = {self.pitch.home_of(bx, by), self.pitch.home_of(px, py)}
-            free = [h for h in self.pitch.grid.homes if h not in taken]
+            taken = {PLACES.home_of(bx, by), PLACES.home_of(px, py)}
+            free = [h for h in PLACES.grid.homes if h not in taken]
             homes = rng.choice(free, size=len(self.rival_unums), replace=False).tolist()
             for unum, h in zip(self.rival_unums, homes, strict=True):
-                x, y = self.pitch.centre(h)
+                x, y = PLACES.centre(h)
                 t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
                 rivals.append({"unum": unum, "home": h, "x": round(x, 3), "y": round(y, 3)})
         elif self.s.rivals == "wall":

@@ -149,6 +149,24 @@ def test_the_wall_stands_in_the_straight_lines_way_and_the_kb_goes_round_it(tmp_
     assert kb["collisions"] <= 2
 
 
+def test_the_kb_player_plays_on_the_8x6_homes_of_its_rules(tmp_path, server_binary):
+    rules = ROOT / "rules" / "learned" / "8x6.etr"
+    s = _play(tmp_path, server_binary, "--episodes", "5", "--rivals", "wall", "--decider", "kb",
+              "--mode", "navigation", "--seed", "0", "--rules", str(rules))
+    assert (s["field"], s["goal_homes"], s["rules"]) == ("8x6", [4, 5], [str(rules)])
+    assert s["learned_before_kickoff"] == 0  # the learned rules cover every condition
+    assert s["server_errors"] == 0 and s["endings"]["stalled"] == 0
+    assert s["goals"] >= 3 and s["collisions"] <= 2, (s["endings"], s["collisions"])
+    _all_ended(s)
+    homes = set()
+    for line in (tmp_path / "out" / "episodes" / "episode-0001.jsonl").read_text().splitlines():
+        rec = json.loads(line)
+        homes |= {rec["homes"]["robot"], rec["homes"]["ball"], *rec["homes"]["rivals"]}
+        assert rec["choice"]["rule"] is None or not rec["choice"]["kb"] == "hit" \
+            or rec["choice"]["rule"].startswith("8x6.etr:")
+    assert max(homes) > 16 and homes <= set(range(1, 49))  # 8 x 6 homes, not 4 x 4
+
+
 def test_no_server_is_a_clear_error_not_a_traceback(tmp_path, server_binary):
     argv = [sys.executable, "-m", "etkb", "rcss", "play", "--episodes", "1", "--decider",
             "straight", "--out", str(tmp_path / "out")]
