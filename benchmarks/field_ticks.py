@@ -11,8 +11,9 @@ timed by the CPU time of this process (``time.process_time``: other work on the
 machine does not count), from the first tick to the last; the knowledge base is
 built before the first round and kept (as a comparison's series keeps it), and the
 round's matches are played once untimed first, so neither the rules' import, the
-engine's tables nor the shot model's first estimates count as ticks. Prints, per line-up and field, the median of the rounds'
-microseconds per tick and their range, with the knowledge base's size.
+engine's tables nor the shot model's first estimates count as ticks. Prints, per
+line-up and field, the median of the rounds' microseconds per tick and their range,
+with the knowledge base's size.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                     play_match(a.seed + k, decider="kb", config=config, source=source,
                                record=False)
             for _ in range(a.rounds):
-                for name, (config, _kb, source, rounds) in series.items():
+                for config, _kb, source, rounds in series.values():
                     cpu = 0.0
                     for k in range(a.matches):
                         t = time.process_time()
