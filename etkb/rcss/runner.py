@@ -126,6 +126,9 @@ class EpisodeResult:
     collisions: int = 0
     """cycles our robot entered a home that held a rival the cycle before and not the ball
     (the own match's count, :mod:`etkb.match.sim`)"""
+    guarded: int = 0
+    """cycles the navigation mode's guard replaced a command that would have coasted the
+    robot into an occupied home (:mod:`etkb.rcss.guard`)"""
 
     @property
     def goal(self) -> bool:
@@ -173,6 +176,7 @@ class RunResult:
             "decisions": sum(e.decisions for e in eps), "hits": sum(e.hits for e in eps),
             "misses": sum(e.misses for e in eps), "loops": sum(e.loops for e in eps),
             "collisions": sum(e.collisions for e in eps),
+            "guarded_cycles": sum(e.guarded for e in eps),
             "fallback_cycles": sum(e.fallbacks for e in eps),
             "learned_before_kickoff": self.learned_before_kickoff, "learned": self.learned,
             "learn_ms_median": _median(sorted(self.learn_ms)),
@@ -336,7 +340,7 @@ class _Game:
                                sticky=self.navigation)
         self.act = Act(pitch, self.adapter.centres,
                        avoids_occupied=bool(getattr(decider, "avoids_occupied", True)),
-                       race=self.navigation)
+                       race=self.navigation, guarded=self.navigation)
         self.run = run
         self.record = record
         self.mapper = mapper
@@ -394,6 +398,7 @@ class _Game:
         self._done()
         self.adapter.reset()
         self.decider.reset()
+        guards = self.act.guards
         log: list[dict[str, Any]] | None = [] if self.record else None
         plan: Plan | None = None
         t0: int | None = None
@@ -453,7 +458,7 @@ class _Game:
                     decisions += 1
                 choice = steered
             command, action = self.act.command(choice, s)
-            if plan is not None and self.act.shoots(choice, s):
+            if plan is not None and self.act.shoots(choice, s, command):
                 plan.kicked = True
             self.player.command(command)
             self.run.cycle_us.append((time.perf_counter_ns() - tick0) / 1000)
@@ -462,7 +467,7 @@ class _Game:
             self._done()
         result = EpisodeResult(episode, ending, cycles, start, decisions, hits, misses,
                                fallbacks, int(ending == "tackle"), time.monotonic() - wall0,
-                               loops, collisions)
+                               loops, collisions, self.act.guards - guards)
         return result, log
 
     def _ending(self, world: SeeGlobal, cycles: int) -> str | None:
