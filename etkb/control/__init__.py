@@ -15,9 +15,9 @@ from .geometry import (
                        line_clear,
                        point_segment_distance,
 )
-from .reading import BallTrack, StickyReading, read_robot_home
+from .reading import BallTrack, StickyReading, carried_in, read_robot_home
 from .steering import TURNS, cell_of, onto, steer
 
-__all__ = ["BallTrack", "StickyReading", "read_robot_home", "TURNS", "cell_of", "onto", "steer",
-           "carry_position", "shot_aim", "target_point", "contested", "geometric_blocked",
-           "line_clear", "point_segment_distance", "evasive_point"]
+__all__ = ["BallTrack", "StickyReading", "carried_in", "read_robot_home", "TURNS", "cell_of",
+           "onto", "steer", "carry_position", "shot_aim", "target_point", "contested",
+           "geometric_blocked", "line_clear", "point_segment_distance", "evasive_point"]

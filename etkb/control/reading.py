@@ -11,10 +11,13 @@ by the own match and the simulator client:
   neighbour of the ball's home whose centre is nearest to it.
 
 Either way it is next to the ball, as a robot about to dribble is. The own match's
-``on-ball`` lever (:mod:`etkb.match.navigation`) first reads such a robot as on the
-ball (``robot B ball B``, a condition of the trace language with its own rules) and
-falls back to this reading where no rule of the robot on the ball's home gives a
-move.
+``on-ball`` lever (:mod:`etkb.match.navigation`) reads a robot of the second kind
+(:func:`carried_in` false: no home it came from) as on the ball first (``robot B
+ball B``, a condition of the trace language with its own rules) and falls back to
+this reading where no rule of the robot on the ball's home gives a move. The
+carrier that brought the ball from a neighbour keeps the first reading: it is
+where the discrete model's dribble (or joint) left it, and reading it on the ball
+would undo the trace it follows.
 
 >>> from etkb.mapping.geometry import RCSS
 >>> centres = [RCSS.centre(h) for h in RCSS.grid.homes]
@@ -30,7 +33,19 @@ from collections.abc import Sequence
 
 from ..field import Field
 
-__all__ = ["read_robot_home", "BallTrack", "StickyReading"]
+__all__ = ["read_robot_home", "carried_in", "BallTrack", "StickyReading"]
+
+
+def carried_in(field: Field, ball_home: int, *, carrier: bool, ball_from: int | None) -> bool:
+    """Whether a robot on the ball's home ``ball_home`` is the carrier that brought the
+    ball from a neighbour home ``ball_from`` (read there by :func:`read_robot_home`).
+
+    >>> from etkb.field import Field
+    >>> carried_in(Field(4, 4), 6, carrier=True, ball_from=7), carried_in(
+    ...     Field(4, 4), 6, carrier=True, ball_from=None)
+    (True, False)
+    """
+    return carrier and ball_from is not None and ball_from in field.neighbours(ball_home)
 
 
 def read_robot_home(field: Field, centres: Sequence[tuple[float, float]], ball_home: int, *,
@@ -41,10 +56,10 @@ def read_robot_home(field: Field, centres: Sequence[tuple[float, float]], ball_h
     home (``None`` when unknown). Ties between equally near neighbours go to the
     lowest home number.
     """
-    neighbours = field.neighbours(ball_home)
-    if carrier and ball_from is not None and ball_from in neighbours:
+    if carried_in(field, ball_home, carrier=carrier, ball_from=ball_from):
+        assert ball_from is not None
         return ball_from
-    return min(sorted(neighbours), key=lambda h: (centres[h - 1][0] - x) ** 2
+    return min(sorted(field.neighbours(ball_home)), key=lambda h: (centres[h - 1][0] - x) ** 2
                + (centres[h - 1][1] - y) ** 2)
 
 

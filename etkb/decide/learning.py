@@ -239,7 +239,10 @@ class LearningDecider:
         With ``history`` (the robot's :class:`AttackHistory` for this attack, which
         this call updates): back in a situation it reached earlier in the attack by
         following its decisions, under the same occupancy, the KB's answer would go
-        round the loop again, and is a miss as well (reason ``loop``).
+        round the loop again, and is a miss as well (reason ``loop``). The robot on the
+        ball's home (``robot == ball``) is never a miss: its rule's move is followed (the
+        situation it leads to, the robot beside the ball, goes on the chain), and
+        without one nothing is learned.
 
         ``contested``: the ball is contested, so the KB's contested rules decide where
         they hold (:meth:`etkb.engine.core.Engine.decide`); a miss learns the plain
@@ -250,8 +253,9 @@ class LearningDecider:
         d = self.engine.decide(robot, ball, occupied, contested=contested)  # validates input
         if d.on_ball:
             # The KB's rule for the robot on the ball's home, or a fact of the continuous
-            # world, not a gap in the KB: nothing to learn.
-            return d
+            # world, not a gap in the KB: nothing to learn. A rule's move is followed:
+            # the situation it leads to, the robot beside the ball, goes on the chain.
+            return _followed(d, history) if d.legal else d
         occ = tuple(h for h in occupied if h != robot and h != ball)
         if not d.legal:
             # Another process may have added rules since: reread (cheap if unchanged).

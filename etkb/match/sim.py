@@ -41,6 +41,7 @@ import numpy as np
 from ..control import (
     BallTrack,
     StickyReading,
+    carried_in,
     carry_position,
     cell_of,
     read_robot_home,
@@ -327,9 +328,12 @@ class Match:
         robot = homes[i]
         on_ball: tuple[int, ...] | None = None
         if robot == ball_home:
-            if self._on_ball:
-                # The reading on the ball (the on-ball lever): every other agent's home
-                # but the ball's is occupied, the one beside the ball read below too.
+            if self._on_ball and not carried_in(self.field, ball_home,
+                                                carrier=self.ball.owner == i,
+                                                ball_from=self._track.came_from):
+                # The reading on the ball (the on-ball lever), for a robot that did not
+                # bring the ball from a neighbour: every other agent's home but the
+                # ball's is occupied, the one beside the ball read below too.
                 on_ball = tuple(sorted({homes[j] for j in self._obstacles
                                         if j != i and homes[j] != ball_home}))
             robot = self._beside(i, ball_home)

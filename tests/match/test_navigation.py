@@ -9,6 +9,8 @@ import pytest
 
 from etkb.control import (
     StickyReading,
+    carried_in,
+    cell_of,
     contested,
     evasive_point,
     geometric_blocked,
@@ -337,16 +339,28 @@ def _on_ball_decider(levers, *, on_ball_rules=True) -> NavigationDecider:
                              ShotModel(RCSS, Physics(), samples=50))
 
 
-def _carrier_on_6_from_7() -> View:
-    # The carrier stands on the ball's home 6, having dribbled it there from 7 (so it
-    # is read beside the ball in 7); a rival stands in 2.
-    x, y = CENTRES[5]
-    return View(7, 6, (2,), (x, y), (x + 0.5, y), True, ((CENTRES[1]),), ((CENTRES[1]),),
+def _takes_the_ball_on_6() -> View:
+    # The robot has just taken the ball on its home 6 (no home it brought it from),
+    # nearer 7's centre than any other neighbour's: read beside the ball, it is in 7.
+    # A rival stands in 2.
+    (x6, y6), (x7, y7) = CENTRES[5], CENTRES[6]
+    x, y = x6 + 0.4 * (x7 - x6), y6 + 0.4 * (y7 - y6)
+    assert cell_of(RCSS, x, y) == 6 and not carried_in(RCSS.grid, 6, carrier=True,
+                                                         ball_from=None)
+    assert read_robot_home(RCSS.grid, CENTRES, 6, x=x, y=y, carrier=True, ball_from=None) == 7
+    return View(7, 6, (2,), (x, y), (x + 0.7, y), True, ((CENTRES[1]),), ((CENTRES[1]),),
                 (51.5, -6.51), on_ball=(2,))
 
 
+def test_the_carrier_that_brought_the_ball_from_a_neighbour_is_not_read_on_it():
+    # Carried from 7 into 6, the carrier is where the dribble left it, in 7.
+    assert carried_in(RCSS.grid, 6, carrier=True, ball_from=7)
+    assert not carried_in(RCSS.grid, 6, carrier=False, ball_from=7)  # not the carrier
+    assert not carried_in(RCSS.grid, 6, carrier=True, ball_from=16)  # not a neighbour
+
+
 def test_on_the_balls_home_the_rule_of_the_robot_on_it_decides():
-    view = _carrier_on_6_from_7()
+    view = _takes_the_ball_on_6()
     d = _on_ball_decider({"on-ball"})
     on = d.choose(view)
     # robot 6 ball 6 -> [2-3]-...: 2 is occupied, the ball goes into goal home 3.
@@ -360,7 +374,7 @@ def test_on_the_balls_home_the_rule_of_the_robot_on_it_decides():
 
 
 def test_without_a_rule_of_the_robot_on_the_balls_home_the_reading_falls_back_beside_it():
-    view = _carrier_on_6_from_7()
+    view = _takes_the_ball_on_6()
     d = _on_ball_decider({"on-ball"}, on_ball_rules=False)
     choice = d.choose(view)
     assert (choice.kind, choice.ball_to) == ("dribble", 5) and d.on_ball == 0
@@ -373,7 +387,6 @@ def test_without_a_rule_of_the_robot_on_the_balls_home_the_reading_falls_back_be
 
 
 def test_the_match_reads_a_robot_on_the_balls_home_as_on_it_with_every_other_home_occupied():
-    from etkb.control import cell_of
     from etkb.match.deciders import EngineDecider
     from etkb.match.play import match_engine
     from etkb.match.sim import Match
@@ -417,3 +430,22 @@ def test_the_on_ball_lever_adds_the_rules_of_the_robot_on_the_balls_home_only():
     assert run.kb_rules_before == 211 + 16
     assert MatchConfig(navigation=Navigation(frozenset({"contested-rules"}))).situations \
         == {"contested", "on-ball"}
+
+
+def test_the_move_of_a_rule_of_the_robot_on_the_balls_home_goes_on_the_attacks_history(tmp_path):
+    from etkb.decide.learning import AttackHistory, LearningDecider
+    from etkb.match.play import open_match_kb
+
+    kb = open_match_kb(tmp_path / "kb.sqlite", situations=frozenset({"on-ball"}))
+    try:
+        decider, history = LearningDecider(kb), AttackHistory()
+        beside = decider.decide(7, 6, (2,), history=history)  # dribbles to 5
+        assert (beside.robot_to, beside.ball_to) == (6, 5)
+        on = decider.decide(6, 6, (2,), history=history)  # on the ball: into goal home 3
+        assert on.on_ball and (on.robot_to, on.ball_to) == (6, 3)
+        decider.decide(6, 3, (2,), history=history)
+        # Where the rule of the robot on the ball's home led: the chain goes on.
+        assert history.chain == ((7, 6), (6, 3))
+        assert (decider.hits, decider.misses, decider.learned) == (2, 0, 0)
+    finally:
+        kb.close()
