@@ -470,6 +470,17 @@ class _Game:
                                loops, collisions, self.act.guards - guards)
         return result, log
 
+    def _mouth(self) -> float:
+        """The server's goal mouth, metres: its ``goal_width`` parameter, else the pitch's.
+
+        The pitch's may be narrower (on 10 x 7 the goal homes span 13.6 m of the
+        14.02 m mouth, :func:`etkb.match.play.match_pitch`); a ball the server lets
+        into its goal is a goal whatever the homes say."""
+        width = self.player.state.server_param.get("goal_width")
+        if isinstance(width, int | float) and not isinstance(width, bool) and width > 0:
+            return float(width)
+        return self.pitch.goal_width
+
     def _ending(self, world: SeeGlobal, cycles: int) -> str | None:
         for h in self.trainer.hears:
             if h.mode is not None and h.mode.startswith("goal_l"):
@@ -478,7 +489,7 @@ class _Game:
         if b is None:
             return None
         if b.x > self.pitch.length + 0.085:
-            return "goal" if abs(b.y) < self.pitch.goal_width / 2 else "out"
+            return "goal" if abs(b.y) < self._mouth() / 2 else "out"
         if abs(b.y) > self.pitch.width / 2 + 0.085:
             return "out"
         if b.x < -0.085:

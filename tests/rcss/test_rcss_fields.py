@@ -163,3 +163,24 @@ def test_the_results_say_the_field():
     assert run.summary()["field"] == "8x6"
     assert "field 8x6" in results_markdown(run).splitlines()[0]
     assert json.dumps(run.summary())
+
+
+def test_a_ball_in_the_servers_goal_is_a_goal_where_the_pitchs_mouth_is_narrowed():
+    from types import SimpleNamespace
+
+    from etkb.rcss.runner import Scenario, _Game
+
+    pitch = match_pitch(Field(10, 7))
+    assert pitch.goal_width == pytest.approx(13.6)
+    game = object.__new__(_Game)
+    game.s = Scenario()
+    game.pitch = pitch
+    game.trainer = SimpleNamespace(hears=[])
+    game.player = SimpleNamespace(state=SimpleNamespace(server_param={"goal_width": 14.02}))
+    world = P.parse(b'(see_global 9 ((b) 52.7 6.9 0 0) ((p "A" 1) 40 0 0 0 0 0))\0')
+    assert game._ending(world, 5) == "goal"  # inside the server's posts (+-7.01 m)
+    game.player.state.server_param = {}  # no parameters heard: the pitch's mouth
+    assert game._ending(world, 5) == "out"
+    wide = P.parse(b'(see_global 9 ((b) 52.7 7.2 0 0) ((p "A" 1) 40 0 0 0 0 0))\0')
+    game.player.state.server_param = {"goal_width": 14.02}
+    assert game._ending(wide, 5) == "out"
