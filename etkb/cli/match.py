@@ -25,7 +25,8 @@ MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 MODES = ("paper", "navigation")
-LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules")
+LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules",
+          "offball", "background")
 """The modes and levers of :mod:`etkb.match.navigation`."""
 
 

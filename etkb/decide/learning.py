@@ -34,11 +34,28 @@ Which occupied homes become the condition
     almost never recurs. If a rule with exactly that condition already exists (it
     was blocked by a larger layout), the condition names every occupied home of the
     layout instead, which is then strictly more specific.
+
+A situation found **unlearnable** (no free candidate home, no trace that reaches the
+goal, or its condition's rule already stored and blocked) is remembered by the
+decider: met again, it is answered as before (a miss, unlearnable, the KB's own
+answer followed) without asking the learner or the KB again (``remembered`` counts
+those). Whether a situation can be learned does not depend on the rules stored, and
+rules are only ever added, so the memory never goes stale.
+
+**Learning off the tick** (``defer`` >= 1): a miss hands the solve to a background
+thread and the robot plays the *safe move* meanwhile, the answer the decider gives
+an unlearnable situation (no legal tier: hold; a loop: the KB's own answer, legal);
+:meth:`LearningDecider.advance` (once a tick, by the match) stores the result at the
+``defer``-th tick after the miss, waiting for it only if it is not ready by then
+(``waits``). The tick a rule is stored at never depends on the machine's speed, so
+a seeded series is reproducible; :meth:`LearningDecider.settle` stores what is still
+pending (the end of a match).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -56,6 +73,9 @@ Reason = Literal["no rule", "blocked", "loop"]
 
 Situation = tuple[int, int]
 """``(robot, ball)``: where the robot and the ball are, in homes."""
+
+_Key = tuple[int, int, tuple[int, ...]]
+"""``(robot, ball, occupied)``: a situation under its obstacles (``occupied`` sorted)."""
 
 
 class AttackHistory:
@@ -191,7 +211,13 @@ class LearningDecider:
 
     ``misses`` and ``learned`` count every miss and every rule stored;
     ``loop_misses`` and ``loops_learned`` count the part of them that were loops
-    (only a caller that passes ``history`` to :meth:`decide` has any).
+    (only a caller that passes ``history`` to :meth:`decide` has any);
+    ``remembered`` the misses answered from the memory of unlearnable situations.
+
+    ``defer`` (ticks, 0 by default: learning inside the decision) moves the learning
+    off the tick (see the module doc): ``waits`` counts the results not ready at
+    their tick, ``deferred`` the misses answered with the safe move while their
+    situation's learning ran. :meth:`close` ends the background thread.
     """
 
     kb: KnowledgeBase
@@ -204,6 +230,12 @@ class LearningDecider:
     loop_misses: int = 0
     loops_learned: int = 0
     events: list[LearnEvent] = field(default_factory=list)
+    remembered: int = 0
+    defer: int = 0
+    waits: int = 0
+    deferred: int = 0
+    clock: int = 0
+    """ticks told by :meth:`advance` (learning off the tick only)"""
     durable: bool = False
     """Wait for the disk on every learned rule. By default a rule learned on a
     knowledge base in WAL mode (every file etkb creates) is committed without waiting
@@ -213,6 +245,14 @@ class LearningDecider:
     tick that learns (about 10 ms against 0.3 ms, docs/benchmarks.md). Rollback-journal
     files always wait."""
     _engine: Engine | None = field(default=None, repr=False)
+    _unlearnable: dict[_Key, str] = field(default_factory=dict, repr=False)
+    _pending: dict[_Key, _Job] = field(default_factory=dict, repr=False)
+    _pool: ThreadPoolExecutor | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        d = self.defer
+        if isinstance(d, bool) or not isinstance(d, int) or d < 0:
+            raise ValueError(f"defer must be a whole number of ticks >= 0, actual value: {d!r}")
 
     @property
     def field(self) -> Any:
@@ -231,6 +271,36 @@ class LearningDecider:
     def counters(self) -> dict[str, int]:
         return {"hits": self.hits, "misses": self.misses, "learned": self.learned,
                 "unlearnable": self.unlearnable}
+
+    @property
+    def pending(self) -> int:
+        """Situations whose learning runs off the tick and is not stored yet."""
+        return len(self._pending)
+
+    def advance(self) -> None:
+        """A tick begins: store the results due now (learning off the tick).
+
+        A result not ready at its tick is waited for (counted in ``waits``), so the
+        rules stored before each tick's decisions are the same on any machine.
+        """
+        self.clock += 1
+        if not self._pending:
+            return
+        due = [job for job in self._pending.values() if job.due <= self.clock]
+        for job in due:
+            self._apply(job)
+
+    def settle(self) -> None:
+        """Store every pending result now (a match ends: its misses are learned before the next)."""
+        for job in list(self._pending.values()):
+            self._apply(job, count_wait=False)
+
+    def close(self) -> None:
+        """Store what is pending and end the background thread (learning off the tick)."""
+        self.settle()
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
 
     def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
                history: AttackHistory | None = None, contested: bool = False) -> Decision:
@@ -270,26 +340,76 @@ class LearningDecider:
             reason = "loop"
             self.loop_misses += 1
         cycle = loop if d.legal and loop is not None else ()
-        rule_id, detail = self._learn(d.robot, d.ball, occ, cycle or None)
+        key: _Key = (d.robot, d.ball, tuple(sorted(set(occ))))
+        known = self._unlearnable.get(key)
+        if known is None and self.defer:
+            # Off the tick: the robot plays the safe move (what it plays where nothing
+            # can be learned) until the result is stored, self.defer ticks on.
+            if key in self._pending:
+                self.deferred += 1
+            else:
+                self._submit(key, reason, cycle)
+            return _followed(d, history)
+        if known is not None:
+            self.remembered += 1
+            rule_id, detail = None, known
+        else:
+            rule_id, detail = self._learn(d.robot, d.ball, occ, cycle or None)
+            if rule_id is None:
+                self._unlearnable[key] = detail
+        self._record(key, reason, cycle, rule_id, detail)
+        if rule_id is None:
+            return _followed(d, history)  # a loop that cannot be learned is still followed
+        self._engine = Engine.from_kb(self.kb)
+        return _followed(self._engine.decide(d.robot, d.ball, occ, contested=contested), history)
+
+    def _record(self, key: _Key, reason: Reason, cycle: tuple[Situation, ...],
+                rule_id: int | None, detail: str) -> None:
         if cycle:
             detail = f"the KB's traces go round a loop ({_loop_text(cycle)}); {detail}"
-        event = LearnEvent(d.robot, d.ball, tuple(sorted(occ)), reason,
-                           "unlearnable" if rule_id is None else "learned", rule_id, detail,
-                           cycle)
-        self.events.append(event)
+        robot, ball, occ = key
+        self.events.append(LearnEvent(robot, ball, occ, reason,
+                                      "unlearnable" if rule_id is None else "learned", rule_id,
+                                      detail, cycle))
         if rule_id is None:
             self.unlearnable += 1
-            return _followed(d, history)  # a loop that cannot be learned is still followed
+            return
         self.learned += 1
         if reason == "loop":
             self.loops_learned += 1
-        self._engine = Engine.from_kb(self.kb)
-        return _followed(self._engine.decide(d.robot, d.ball, occ, contested=contested), history)
+
+    def _submit(self, key: _Key, reason: Reason, cycle: tuple[Situation, ...]) -> None:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="etkb-learn")
+        learn = self.learn if self.learn is not None else _learn_exact
+        robot, ball, occ = key
+        future = self._pool.submit(learn, self.field, robot, ball, frozenset(occ),
+                                   rewards=self.rewards)
+        self._pending[key] = _Job(key, reason, cycle, self.clock + self.defer, future)
+
+    def _apply(self, job: _Job, *, count_wait: bool = True) -> None:
+        """Store one result of learning off the tick, in the main thread."""
+        del self._pending[job.key]
+        if count_wait and not job.future.done():
+            self.waits += 1
+        result = job.future.result()  # a learner's error surfaces here, in the match
+        robot, ball, occ = job.key
+        rule_id, detail = self._store(robot, ball, occ, result, job.cycle or None)
+        if rule_id is None:
+            self._unlearnable[job.key] = detail
+        self._record(job.key, job.reason, job.cycle, rule_id, detail)
+        if rule_id is not None:
+            self._engine = Engine.from_kb(self.kb)
 
     def _learn(self, robot: int, ball: int, occupied: tuple[int, ...],
                loop: tuple[Situation, ...] | None = None) -> tuple[int | None, str]:
         learn = self.learn if self.learn is not None else _learn_exact
         result = learn(self.field, robot, ball, frozenset(occupied), rewards=self.rewards)
+        return self._store(robot, ball, occupied, result, loop)
+
+    def _store(self, robot: int, ball: int, occupied: tuple[int, ...], result: Any,
+               loop: tuple[Situation, ...] | None) -> tuple[int | None, str]:
+        """Store a learned trace as a rule if it reaches the goal; its id (None: nothing)."""
         if not result.trace.items:
             return None, "no move is possible: every candidate home is occupied"
         if not result.reaches_goal:
@@ -319,6 +439,17 @@ class LearningDecider:
                 raise
             return stored[0].id, "another writer stored a rule for this condition first"
         return rule_id, f"rollout reaches the goal in {len(result.rollout) - 1} moves"
+
+
+@dataclass(frozen=True)
+class _Job:
+    """One situation's learning off the tick: stored at tick ``due``."""
+
+    key: _Key
+    reason: Reason
+    cycle: tuple[Situation, ...]
+    due: int
+    future: Future[Any]
 
 
 @lru_cache(maxsize=1024)

@@ -12,7 +12,9 @@ so ``etkb match --seed <seed + k>`` replays it), and each row of the result give
 - knowledge-base hits and misses, the misses that were loops (the knowledge
   base's traces brought a robot back to a situation of the same attack, under
   the same occupancy) and the rules learned on them, every rule learned, and
-  the decisions with no legal move (``holds``).
+  the decisions with no legal move (``holds``);
+- the loops closed off the ball (a robot without it walking round the same homes
+  while the ball stays; no miss).
 
 The ``kb`` decider keeps one knowledge base through the whole series, as a robot
 that learns while it plays would: the misses of match 1 are hits in match 2. The
@@ -77,6 +79,13 @@ class DeciderSummary:
     """the rules learned on a loop (part of ``learned``)"""
     goal_rate_interval: tuple[float, float] = (0.0, 0.0)
     """95% interval of the goal rate (:func:`rate_interval`, over the matches)"""
+    offball_loops: int = 0
+    """loops closed off the ball (no misses; :attr:`MatchResult.offball_loops`)"""
+    offball_waits: int = 0
+    """decisions that waited to break a loop off the ball (the ``offball`` lever)"""
+    learn_waits: int = 0
+    """learning off the tick (the ``background`` lever): results not ready at their tick,
+    waited for (the only number of a row that depends on the machine's speed)"""
 
 
 def rate_interval(goals: Sequence[int], attacks: Sequence[int], z: float = 1.96
@@ -104,7 +113,7 @@ def rate_interval(goals: Sequence[int], attacks: Sequence[int], z: float = 1.96
 
 def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | None = None,
               kb_after: int | None = None, learned: int = 0, seconds: float = 0.0,
-              loops_learned: int = 0) -> DeciderSummary:
+              loops_learned: int = 0, learn_waits: int = 0) -> DeciderSummary:
     """Pool the results of one decider's matches."""
     n = len(results)
     attacks = sum(r.attacks for r in results)
@@ -126,6 +135,8 @@ def summarise(decider: str, results: Sequence[MatchResult], *, kb_before: int | 
         loops=sum(r.loops for r in results), loops_learned=loops_learned,
         goal_rate_interval=rate_interval([r.goals for r in results],
                                          [r.attacks for r in results]),
+        offball_loops=sum(r.offball_loops for r in results),
+        offball_waits=sum(r.offball_waits for r in results), learn_waits=learn_waits,
     )
 
 
@@ -175,6 +186,7 @@ class _Part:
     n_learned: int
     n_loops: int
     seconds: float
+    n_waits: int = 0
 
 
 def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig,
@@ -194,7 +206,7 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
         if kind == "kb":
             kb = open_match_kb(Path(tmp) / "kb.sqlite", rules, grid,
                                situations=config.situations)
-            source = LearningDecider(kb)
+            source = LearningDecider(kb, defer=config.navigation.learn_defer)
         elif kind == "engine":
             source = match_engine(grid, rules, situations=config.situations)
         before = len(kb) if kb is not None else None
@@ -207,12 +219,14 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
                 with _COUNTER.get_lock():
                     _COUNTER.value += 1
         after = len(kb) if kb is not None else None
-        n_learned = source.learned if isinstance(source, LearningDecider) else 0
-        n_loops = source.loops_learned if isinstance(source, LearningDecider) else 0
+        n_learned = n_loops = n_waits = 0
+        if isinstance(source, LearningDecider):
+            source.close()
+            n_learned, n_loops, n_waits = source.learned, source.loops_learned, source.waits
         if kb is not None:
             kb.close()
     return _Part(tuple(results), learned, before, after, n_learned, n_loops,
-                 time.perf_counter() - start)
+                 time.perf_counter() - start, n_waits)
 
 
 def _pooled(kind: str, parts: Sequence[_Part]) -> tuple[DeciderSummary, tuple[str, ...]]:
@@ -222,7 +236,8 @@ def _pooled(kind: str, parts: Sequence[_Part]) -> tuple[DeciderSummary, tuple[st
     return summarise(kind, results, kb_before=parts[0].kb_before, kb_after=parts[-1].kb_after,
                      learned=sum(p.n_learned for p in parts),
                      seconds=sum(p.seconds for p in parts),
-                     loops_learned=sum(p.n_loops for p in parts)), learned
+                     loops_learned=sum(p.n_loops for p in parts),
+                     learn_waits=sum(p.n_waits for p in parts)), learned
 
 
 def _chunks(kind: str, matches: int, workers: int) -> list[tuple[int, int]]:
@@ -385,8 +400,9 @@ def comparison_table(cmp: Comparison) -> str:
     """The comparison as a Markdown table, one row per decider."""
     head = ("| decider | goal rate (goals/attack) | goals/match | ticks to goal (mean, median) "
             "| collisions/match | KB hits | KB misses | of them loops (rules learned) "
-            "| rules learned | holds | attacks ended by tackle / save / wide / timeout |")
-    lines = [head, "|" + " --- |" * 11]
+            "| rules learned | holds | attacks ended by tackle / save / wide / timeout "
+            "| loops off the ball |")
+    lines = [head, "|" + " --- |" * 12]
     for r in cmp.rows:
         e = r.endings
         growth = "—"
@@ -398,7 +414,8 @@ def comparison_table(cmp: Comparison) -> str:
             f"{r.collisions_per_match:.2f} | {r.hits if r.decider == 'kb' else '—'} | "
             f"{r.misses if r.decider == 'kb' else '—'} | "
             f"{f'{r.loops} ({r.loops_learned})' if r.decider == 'kb' else '—'} | {growth} | "
-            f"{r.holds} | {e['tackle']} / {e['save']} / {e['wide']} / {e['timeout']} |")
+            f"{r.holds} | {e['tackle']} / {e['save']} / {e['wide']} / {e['timeout']} | "
+            f"{r.offball_loops if r.decider == 'kb' else '—'} |")
     return "\n".join(lines)
 
 

@@ -157,9 +157,19 @@ class EngineDecider:
     :meth:`reset` starts a new attack. One decider per robot, then. The history
     covers the robot's play on the ball only: off it (``view.has_ball`` false) the
     chain is interrupted and the source decides without it.
+
+    Off the ball a second history, of the robot's play off the ball, finds the loops
+    there (the robot's walks go round the same homes while the ball stays in its
+    home: robot 2 ball 11 walks to 5, robot 5 ball 11 back to 2). They are counted
+    (``offball_loops``), and are no miss: the robot's walk does not make the attack
+    go on or stall, and a rule learned on it stores nothing that scores (docs/match.md,
+    "Loops"). With ``offball`` the loop is broken: the robot waits where it is
+    (``hold``) while its situation (its home, the ball's, the occupancy, possession)
+    stays the one that closed the loop.
     """
 
-    def __init__(self, source: Any, name: str = "engine", *, loops: bool = False) -> None:
+    def __init__(self, source: Any, name: str = "engine", *, loops: bool = False,
+                 offball: bool = False) -> None:
         if not callable(getattr(source, "decide", None)):
             raise ValueError(f"source must have a decide(robot, ball, occupied) method, "
                              f"actual value: {source!r}")
@@ -174,12 +184,22 @@ class EngineDecider:
                 raise ValueError(f"source must learn on a loop (a LearningDecider) for "
                                  f"loops=True, actual value: {source!r}")
             self._history = AttackHistory()
+        self._offball_history = AttackHistory() if self._history is not None else None
+        self._break_offball = bool(offball)
+        self._waiting: tuple[int, int, tuple[int, ...]] | None = None
+        self.offball_found: list[tuple[tuple[int, int], ...]] = []
+        """each loop closed off the ball, its ``(robot, ball)`` situations (first = last)"""
+        self.offball_waits = 0
+        """ticks this robot waited, off the ball, to break such a loop (``offball``)"""
         self._cache: dict[tuple[Any, str], Choice] = {}
 
     def reset(self) -> None:
         """A new attack: forget where the robot has been."""
         if self._history is not None:
             self._history.clear()
+        if self._offball_history is not None:
+            self._offball_history.clear()
+        self._waiting = None
 
     def choose(self, view: View) -> Choice:
         misses = self.source.misses if self._counts else 0
@@ -189,10 +209,19 @@ class EngineDecider:
         if self._history is not None and not view.has_ball:
             # Off the ball the robot's trace cannot make the attack go on or stall: a
             # teammate carries the ball (this robot waits or walks where the carrier's
-            # moves take it), or a shot is on its way. Its coming and going is no loop.
+            # moves take it), or a shot is on its way. Its coming and going is no miss;
+            # its own history off the ball finds where it goes round in circles.
             self._history.interrupt()
+            waiting = self._offball(view)
+            if waiting is not None:
+                return waiting
             d = self.source.decide(view.robot, view.ball, view.occupied, **kw)
+            assert self._offball_history is not None
+            self._offball_history.follow(d.robot_to, d.ball_to, d.ball)
         elif self._history is not None:
+            self._waiting = None
+            if self._offball_history is not None:
+                self._offball_history.interrupt()
             d = self.source.decide(view.robot, view.ball, view.occupied, history=self._history,
                                    **kw)
         else:
@@ -210,6 +239,31 @@ class EngineDecider:
             choice = self._cache[key] = self._carry_out(d, kb)
         return choice
 
+    @property
+    def offball_loops(self) -> int:
+        """Loops closed off the ball (each situation once an attack)."""
+        return len(self.offball_found)
+
+    def _offball(self, view: View) -> Choice | None:
+        """Off the ball: note the situation; the wait that breaks a loop, if one is on."""
+        here = (view.robot, view.ball, view.occupied)
+        if self._waiting is not None:
+            if here == self._waiting:
+                self.offball_waits += 1
+                return _WAIT
+            self._waiting = None
+        assert self._offball_history is not None
+        loop = self._offball_history.observe(view.robot, view.ball, view.occupied)
+        if loop is None:
+            return None
+        self.offball_found.append(loop)
+        if not self._break_offball:
+            return None
+        self._waiting = here
+        self._offball_history.follow(None, None, view.ball)  # it stays: no new situation
+        self.offball_waits += 1
+        return _WAIT
+
     @staticmethod
     def _carry_out(d: Any, kb: Literal["hit", "miss", "loop", ""]) -> Choice:
         rule = _rule_name(d)
@@ -221,6 +275,11 @@ class EngineDecider:
             return Choice("dribble", robot_to=d.robot_to, ball_to=d.ball_to, rule=rule, kb=kb,
                           decision=d)
         return Choice("move", robot_to=d.robot_to, rule=rule, kb=kb, decision=d)
+
+
+_WAIT = Choice("hold", rule="off-ball loop",
+               note="off the ball its walks go round a loop while the ball stays: it waits "
+                    "for the ball to move")
 
 
 class StraightDecider:

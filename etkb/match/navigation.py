@@ -46,6 +46,16 @@ continuous world is read and how decisions are carried out. Each change is a
     tackling reach over the next ``evade_horizon`` ticks
     (:func:`etkb.control.evasive_point`).
 
+``offball``
+    a robot off the ball whose walks go round a loop while the ball stays in its
+    home (robot 2 ball 11 to 5, robot 5 ball 11 back to 2) waits where it is until
+    its situation changes (:class:`etkb.match.deciders.EngineDecider`); the loop is
+    counted in every mode;
+``background``
+    learning on a miss runs off the tick (:class:`etkb.decide.learning.LearningDecider`
+    ``defer``): the robot plays the safe move and the rule is stored ``learn_ticks``
+    ticks after the miss, whatever the machine's speed.
+
 The straight baseline is played as it is in every mode.
 """
 
@@ -66,12 +76,12 @@ from .physics import Physics
 __all__ = ["LEVERS", "MODES", "Navigation", "ShotModel", "NavigationDecider", "navigation_mode"]
 
 LEVERS: tuple[str, ...] = ("reading", "commit", "shoot", "geometry", "contested", "evade",
-                           "contested-rules")
+                           "contested-rules", "offball", "background")
 """Every lever of the navigation mode, in the order ``docs/navigation.md`` measures them."""
 
 MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
-    "navigation": frozenset({"reading", "commit", "shoot", "evade"}),
+    "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept."""
 
@@ -105,6 +115,8 @@ class Navigation:
     """... keeping them this far from the ball, metres (the tackle radius is 1.2 m)"""
     evade_horizon: int = 10
     """... over this many ticks ahead"""
+    learn_ticks: int = 2
+    """``background``: a rule learned on a miss is stored this many ticks after it"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "levers", frozenset(self.levers))
@@ -121,7 +133,7 @@ class Navigation:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or v < 0:
                 raise ValueError(f"{name} must be a number >= 0, actual value: {v!r}")
-        for name in ("commit_ticks", "evade_horizon"):
+        for name in ("commit_ticks", "evade_horizon", "learn_ticks"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} must be a whole number >= 1, actual value: {v!r}")
@@ -150,7 +162,13 @@ class Navigation:
                 "clearance": self.clearance, "contest_radius": self.contest_radius,
                 "centre_radius": self.centre_radius, "path_radius": self.path_radius,
                 "commit_ticks": self.commit_ticks, "evade_radius": self.evade_radius,
-                "evade_safe": self.evade_safe, "evade_horizon": self.evade_horizon}
+                "evade_safe": self.evade_safe, "evade_horizon": self.evade_horizon,
+                "learn_ticks": self.learn_ticks}
+
+    @property
+    def learn_defer(self) -> int:
+        """Ticks from a miss to its rule stored (``background``), 0: learned in the tick."""
+        return self.learn_ticks if "background" in self.levers else 0
 
 
 def navigation_mode(mode: str, levers: tuple[str, ...] | None = None) -> Navigation:
@@ -269,6 +287,16 @@ class NavigationDecider:
         if not self.centres:
             self.centres = [self.pitch.centre(h) for h in self.pitch.grid.homes]
         self._levers = self.navigation.levers
+
+    @property
+    def offball_loops(self) -> int:
+        """The inner decider's loops off the ball (:class:`~etkb.match.deciders.EngineDecider`)."""
+        return int(getattr(self.inner, "offball_loops", 0))
+
+    @property
+    def offball_waits(self) -> int:
+        """The inner decider's ticks waited to break a loop off the ball."""
+        return int(getattr(self.inner, "offball_waits", 0))
 
     def reset(self) -> None:
         """A new attack: no plan, and the inner decider's history forgotten."""

@@ -274,9 +274,10 @@ def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = N
         if source is None:
             raise ValueError(f"source must be given for the {kind!r} decider")
         learns = loops and hasattr(source, "loop_misses")
-        engines: list[Decider] = [EngineDecider(source, kind, loops=learns)
-                                  for _ in range(robots)]
         nav = config.navigation
+        offball = learns and "offball" in nav.levers
+        engines: list[Decider] = [EngineDecider(source, kind, loops=learns, offball=offball)
+                                  for _ in range(robots)]
         if not nav.decides:
             return engines
         from .navigation import NavigationDecider
@@ -316,6 +317,10 @@ class MatchRun:
     kb_rules_after: int | None = None
     learned: tuple[dict[str, Any], ...] = field(default=())
     """each miss: the situation, why it missed, and the rule stored (plain text)"""
+    tick_seconds: tuple[float, ...] = field(default=())
+    """with ``timing``: each tick's wall time, seconds (:attr:`Match.tick_seconds`)"""
+    tick_cpu: tuple[float, ...] = field(default=())
+    """with ``timing``: each tick's CPU time of the playing thread, seconds"""
 
     def summary(self) -> dict[str, Any]:
         """The result and the knowledge base's growth, JSON-ready."""
@@ -330,7 +335,8 @@ class MatchRun:
 def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None = None,
                rules: RuleSource | None = None, kb: Any = None, kb_path: Path | None = None,
                record: bool = True, source: Any = None, mapper: Mapper | None = None,
-               progress: Callable[[int], None] | None = None, loops: bool = True) -> MatchRun:
+               progress: Callable[[int], None] | None = None, loops: bool = True,
+               timing: bool = False) -> MatchRun:
     """Play one seeded match with our robots all deciding with ``decider``.
 
     For ``kb``: ``kb`` is an open knowledge base to decide from and grow, or else
@@ -340,7 +346,12 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     ready engine or learning decider (what a series of matches passes on).
     ``mapper`` maps positions to homes (default: the grid; see :func:`make_mapper`).
     ``loops=False`` turns off learning on a loop (the knowledge base then misses only
-    where it has no rule or every tier is occupied).
+    where it has no rule or every tier is occupied). ``timing`` keeps each tick's wall
+    and CPU time (:attr:`MatchRun.tick_seconds`).
+
+    A learning decider that learns off the tick (``defer``; the ``background`` lever
+    makes one) is told of every tick, and stores what is still pending when the
+    match ends, so the next match starts from every rule this one learned.
     """
     from ..decide.learning import LearningDecider
 
@@ -361,7 +372,8 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
                 kb = open_match_kb(kb_path, rules, grid, situations=config.situations)
                 stack.callback(kb.close)
             _same_field(kb.field, grid, "kb")
-            source = LearningDecider(kb)
+            source = LearningDecider(kb, defer=config.navigation.learn_defer)
+            stack.callback(source.close)
         elif source is None and decider == "engine":
             source = match_engine(grid, rules, situations=config.situations)
         if getattr(source, "field", None) is not None:
@@ -371,16 +383,22 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
         events_before = len(learning.events) if learning is not None else 0
         deciders = build_deciders(decider, config=config, seed=seed, source=source,
                                   loops=loops)
-        match = Match(deciders, seed=seed, config=config, record=record, mapper=mapper)
+        deferred = learning is not None and learning.defer > 0
+        match = Match(deciders, seed=seed, config=config, record=record, mapper=mapper,
+                      on_tick=learning.advance if learning is not None and deferred else None,
+                      timing=timing)
         result = match.play(progress)
+        if learning is not None and deferred:
+            learning.settle()
         learned: tuple[dict[str, Any], ...] = ()
         if learning is not None:
             learned = tuple(_learn_event(learning, e) for e in learning.events[events_before:])
-        run = MatchRun(result, None, before, _kb_size(learning), learned)
+        times = (tuple(match.tick_seconds), tuple(match.tick_cpu))
+        run = MatchRun(result, None, before, _kb_size(learning), learned, *times)
         if record:
             run = MatchRun(result, {"header": match.header(), "summary": run.summary(),
                                     "ticks": match.log},
-                           run.kb_rules_before, run.kb_rules_after, learned)
+                           run.kb_rules_before, run.kb_rules_after, learned, *times)
         return run
 
 

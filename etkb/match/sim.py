@@ -32,6 +32,7 @@ saves, shot errors) and the deciders' own (the random baseline).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
@@ -171,6 +172,12 @@ class MatchResult:
     loops: int = 0
     """the misses that were loops: the KB's traces had brought the robot back to a
     situation of the same attack, under the same occupancy"""
+    offball_loops: int = 0
+    """loops closed off the ball: a robot without it back, by its own walks, in a
+    situation of the same attack under the same occupancy (no miss; see
+    :class:`~etkb.match.deciders.EngineDecider`)"""
+    offball_waits: int = 0
+    """decisions that waited to break such a loop (the ``offball`` lever)"""
 
     @property
     def goal_rate(self) -> float:
@@ -198,7 +205,8 @@ class Match:
 
     def __init__(self, deciders: Sequence[Decider], *, seed: int,
                  config: MatchConfig | None = None, mapper: Mapper | None = None,
-                 record: bool = True) -> None:
+                 record: bool = True, on_tick: Callable[[], None] | None = None,
+                 timing: bool = False) -> None:
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
         self.config = config = config or MatchConfig()
@@ -210,6 +218,14 @@ class Match:
         self.pitch = pitch = config.pitch
         self.mapper: Mapper = mapper if mapper is not None else GridMapper(pitch)
         self.record = record
+        self.on_tick = on_tick
+        """called at the start of every tick, before anything is read (a knowledge base
+        that learns off the tick stores the rules due then: ``LearningDecider.advance``)"""
+        self.timing = timing
+        self.tick_seconds: list[float] = []
+        """with ``timing``: each tick's wall time (``on_tick`` included), seconds"""
+        self.tick_cpu: list[float] = []
+        """with ``timing``: each tick's CPU time of the thread playing it, seconds"""
         self.field = pitch.grid
         layout_ss, play_ss = np.random.SeedSequence(seed).spawn(2)
         self.layout_rng = np.random.default_rng(layout_ss)
@@ -254,6 +270,17 @@ class Match:
 
     def step(self) -> Record | None:
         """Play one tick; return its record (``None`` when not recording)."""
+        if not self.timing:
+            return self._step()
+        wall, cpu = time.perf_counter(), time.thread_time()
+        record = self._step()
+        self.tick_cpu.append(time.thread_time() - cpu)
+        self.tick_seconds.append(time.perf_counter() - wall)
+        return record
+
+    def _step(self) -> Record | None:
+        if self.on_tick is not None:
+            self.on_tick()
         events: list[str] = []
         if self._restart:
             self._kickoff()
@@ -522,6 +549,8 @@ class Match:
             goals=self.goals, endings=dict(self.endings), ticks_to_goal=tuple(self.ticks_to_goal),
             collisions=self.collisions, decisions=self.decisions, hits=self.hits,
             misses=self.misses, holds=self.holds, loops=self.loops,
+            offball_loops=sum(int(getattr(d, "offball_loops", 0)) for d in self.deciders),
+            offball_waits=sum(int(getattr(d, "offball_waits", 0)) for d in self.deciders),
         )
 
     # -- the log -----------------------------------------------------------------
