@@ -26,7 +26,7 @@ MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 MODES = ("paper", "navigation")
 LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules",
-          "offball", "background")
+          "on-ball", "offball", "background")
 """The modes and levers of :mod:`etkb.match.navigation`."""
 
 
