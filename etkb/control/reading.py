@@ -11,8 +11,8 @@ by the own match and the simulator client:
   neighbour of the ball's home whose centre is nearest to it.
 
 Either way it is next to the ball, as a robot about to dribble is. The own match's
-``on-ball`` lever (:mod:`etkb.match.navigation`) reads a robot of the second kind
-(:func:`carried_in` false: no home it came from) as on the ball first (``robot B
+``on-ball`` lever (:mod:`etkb.match.navigation`) reads a carrier of the second kind
+(:func:`carried_in` false: it has just taken the ball) as on the ball first (``robot B
 ball B``, a condition of the trace language with its own rules) and falls back to
 this reading where no rule of the robot on the ball's home gives a move. The
 carrier that brought the ball from a neighbour keeps the first reading: it is

@@ -75,9 +75,11 @@ class View:
     ``contested-rules`` lever, and passed to the knowledge base, whose contested
     rules then decide"""
     on_ball: tuple[int, ...] | None = None
-    """set by the navigation mode's ``on-ball`` lever when the robot stands on the ball's
-    home: the occupied homes of the reading on the ball (``robot`` = ``ball``; every
-    other agent's home but the ball's), for the rules of the robot on the ball's home"""
+    """set by the navigation mode's ``on-ball`` lever when the robot carries the ball on
+    the ball's home and did not bring it from a neighbour home
+    (:func:`etkb.control.carried_in`): the occupied homes of the reading on the ball
+    (``robot`` = ``ball``; every other agent's home but the ball's), for the rules of the
+    robot on the ball's home"""
 
 
 @dataclass(frozen=True, slots=True)

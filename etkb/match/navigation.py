@@ -46,7 +46,8 @@ continuous world is read and how decisions are carried out. Each change is a
     tackling reach over the next ``evade_horizon`` ticks
     (:func:`etkb.control.evasive_point`).
 ``on-ball``
-    a robot standing on the ball's home is read as on it (``robot B ball B``),
+    the carrier standing on the ball's home, unless it brought the ball there from a
+    neighbour home (:func:`etkb.control.carried_in`), is read as on it (``robot B ball B``),
     every other agent's home but the ball's occupied, and the knowledge base
     starts with the rules of the robot on the ball's home learned against its
     rules (:func:`etkb.learner.situations.on_ball_traces`): such a rule then

@@ -355,12 +355,12 @@ class Match:
         robot = homes[i]
         on_ball: tuple[int, ...] | None = None
         if robot == ball_home:
-            if self._on_ball and not carried_in(self.field, ball_home,
-                                                carrier=self.ball.owner == i,
-                                                ball_from=self._track.came_from):
-                # The reading on the ball (the on-ball lever), for a robot that did not
-                # bring the ball from a neighbour: every other agent's home but the
-                # ball's is occupied, the one beside the ball read below too.
+            if self._on_ball and self.ball.owner == i and not carried_in(
+                    self.field, ball_home, carrier=True, ball_from=self._track.came_from):
+                # The reading on the ball (the on-ball lever), for the carrier that did
+                # not bring the ball from a neighbour (it has just taken it): every other
+                # agent's home but the ball's is occupied, the one beside the ball read
+                # below too. A robot off the ball runs at it whatever its reading.
                 on_ball = tuple(sorted({homes[j] for j in self._obstacles
                                         if j != i and homes[j] != ball_home}))
             robot = self._beside(i, ball_home)

@@ -410,8 +410,8 @@ def test_the_match_reads_a_robot_on_the_balls_home_as_on_it_with_every_other_hom
     Match([nav], seed=3, config=config, record=False).play()
     on = [v for v in rec.views if v.robot == v.ball]
     assert 0 < nav.on_ball <= len(on)
-    for v in on:
-        assert cell_of(RCSS, *v.position) == v.ball and v.ball not in v.occupied
+    for v in on:  # the carrier that has just taken the ball, on its home
+        assert v.has_ball and cell_of(RCSS, *v.position) == v.ball and v.ball not in v.occupied
     # The beside readings of those ticks were asked of no one: every other view is plain.
     assert all(v.on_ball is None for v in rec.views)
 
