@@ -184,6 +184,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
     if run.kb_rules_before is not None:
         click.echo(f"knowledge base: {r.hits} hits, {r.misses} misses ({r.loops} of them "
                    f"loops); grew from {run.kb_rules_before} to {run.kb_rules_after} rules")
+        if r.offball_loops or r.offball_waits:
+            click.echo(f"loops off the ball: {r.offball_loops} (no misses); decisions that "
+                       f"waited to break one: {r.offball_waits}")
         for e in run.learned:
             what = (f"knowledge-base rule {e['rule_id']}: {e['rule']}" if e["rule"]
                     else e["detail"])

@@ -101,3 +101,16 @@ def test_the_offball_lever_breaks_them_and_the_comparison_counts_both():
     table = comparison_table(cmp)
     assert "| loops off the ball |" in table.splitlines()[0]
     assert table.splitlines()[2].endswith(f"| {row['offball_loops']} |")
+
+
+def test_etkb_match_says_how_many_loops_closed_off_the_ball(tmp_path):
+    from click.testing import CliRunner
+
+    from etkb.cli import cli
+
+    result = CliRunner().invoke(cli, ["match", "--seed", "6", "--teammates", "1", "--rivals",
+                                      "zones", "--ticks", "200", "--mode", "navigation",
+                                      "--out", str(tmp_path / "m")])
+    assert result.exit_code == 0, result.output
+    line = next(x for x in result.output.splitlines() if x.startswith("loops off the ball"))
+    assert line == "loops off the ball: 2 (no misses); decisions that waited to break one: 12"
