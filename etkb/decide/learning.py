@@ -216,8 +216,8 @@ class LearningDecider:
 
     ``defer`` (ticks, 0 by default: learning inside the decision) moves the learning
     off the tick (see the module doc): ``waits`` counts the results not ready at
-    their tick, ``deferred`` the misses answered with the safe move while their
-    situation's learning ran. :meth:`close` ends the background thread.
+    their tick, ``deferred`` the misses met again (and answered with the safe move)
+    while their situation's learning ran. :meth:`close` ends the background thread.
     """
 
     kb: KnowledgeBase
