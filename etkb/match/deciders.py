@@ -170,7 +170,8 @@ class EngineDecider:
     go on or stall, and a rule learned on it stores nothing that scores (docs/match.md,
     "Loops"). With ``offball`` the loop is broken: the robot waits where it is
     (``hold``) while its situation (its home, the ball's, the occupancy, possession)
-    stays the one that closed the loop.
+    stays the one that closed the loop; a wait asks the source nothing (neither a hit
+    nor a miss).
     """
 
     def __init__(self, source: Any, name: str = "engine", *, loops: bool = False,
