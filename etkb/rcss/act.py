@@ -124,12 +124,14 @@ class Act:
 
     def __init__(self, pitch: HalfField, centres: list[tuple[float, float]], *,
                  avoids_occupied: bool = True, race: bool = False,
-                 guarded: bool = False) -> None:
+                 guarded: bool = False, noise: float = 0.0) -> None:
         self.pitch = pitch
         self.centres = centres
         self.avoids = avoids_occupied
         self.race = race
         self.guarded = guarded
+        self.noise = noise
+        """the server's ``player_rand``, which the guard allows for"""
         self.guards = 0
         """commands the guard has replaced"""
 
@@ -140,7 +142,7 @@ class Act:
                                     race=self.race)
         if self.guarded:
             blocked = frozenset(s.rival_homes) - _ball_stays(s, self.pitch)
-            command, replaced = guard(command, s, self.pitch, blocked)
+            command, replaced = guard(command, s, self.pitch, blocked, noise=self.noise)
             if replaced:
                 self.guards += 1
                 what = f"holds off an occupied home ({what} would coast into it)"

@@ -22,9 +22,12 @@ power at ``back_dash_rate``), and a robot keeps at most 0.42 of its top speed of
 1.05 after decay. (The server clamps a dash's power to 0-100, ``min_dash_power``
 0: a brake is a dash at 180 degrees, not one of negative power.)
 
-The model is rcssserver 19's with noise off, for the default player type at full
-effort (a tired robot pushes less, which the guard checks at half the push too).
-Positions are read in grid homes (:func:`etkb.control.cell_of`).
+The model is rcssserver 19's, for the default player type at full effort (a tired
+robot pushes less, which the guard checks at half the push too). With the server's
+movement noise on (``player_rand`` r > 0: each cycle the velocity is moved by up to r
+times the speed on each axis) the robot stops anywhere within r times the way's
+length of its end on each axis, so the guard checks the ways to the four corners of
+that square too. Positions are read in grid homes (:func:`etkb.control.cell_of`).
 """
 
 from __future__ import annotations
@@ -153,17 +156,28 @@ def _push_of(s: Situation, kind: str, args: list[float]) -> tuple[float, float]:
 
 
 def _worst(s: Situation, push: tuple[float, float], pitch: HalfField, here: int,
-           blocked: Set[int]) -> float:
-    return max(intrusion(pitch, *coasting_way(s, (push[0] * e, push[1] * e)), here, blocked)
-               for e in EFFORTS)
+           blocked: Set[int], noise: float) -> float:
+    worst = 0.0
+    for e in EFFORTS:
+        start, end = coasting_way(s, (push[0] * e, push[1] * e))
+        ends = [end]
+        if noise > 0.0:
+            r = noise * math.hypot(end[0] - start[0], end[1] - start[1])
+            ends += [(end[0] + dx, end[1] + dy) for dx in (-r, r) for dy in (-r, r)]
+        worst = max(worst, *(intrusion(pitch, start, e_, here, blocked) for e_ in ends))
+    return worst
 
 
-def guard(command: str, s: Situation, pitch: HalfField, blocked: Set[int]) -> tuple[str, bool]:
+def guard(command: str, s: Situation, pitch: HalfField, blocked: Set[int], *,
+          noise: float = 0.0) -> tuple[str, bool]:
     """``command``, or the dash that replaces it (see the module doc); True when replaced.
 
     ``blocked``: the homes the robot must not enter (the rivals' homes but the ball's).
-    A command that is not a dash, a turn or a kick is left alone.
+    ``noise``: the server's ``player_rand`` (0 with noise off). A command that is not a
+    dash, a turn or a kick is left alone.
     """
+    if isinstance(noise, bool) or not isinstance(noise, int | float) or not 0.0 <= noise < 1.0:
+        raise ValueError(f"noise must be a number in [0, 1), actual value: {noise!r}")
     parsed = _parse(command)
     if parsed is None:
         return command, False
@@ -171,7 +185,7 @@ def guard(command: str, s: Situation, pitch: HalfField, blocked: Set[int]) -> tu
     x, y = onto(pitch, s.me.x, s.me.y)
     here = cell_of(pitch, x, y)
     push = _push_of(s, kind, args)
-    if _worst(s, push, pitch, here, blocked) == 0.0:
+    if _worst(s, push, pitch, here, blocked, noise) == 0.0:
         return command, False
     meant = _meant(s, kind, args)
     mx, my = math.cos(meant), math.sin(meant)
@@ -186,7 +200,7 @@ def guard(command: str, s: Situation, pitch: HalfField, blocked: Set[int]) -> tu
     chosen = command
     for candidate, p in candidates:
         ux, uy = _velocity(s, p)
-        key = (_worst(s, p, pitch, here, blocked), -(ux * mx + uy * my))
+        key = (_worst(s, p, pitch, here, blocked, noise), -(ux * mx + uy * my))
         if best is None or key < best:
             best, chosen = key, candidate
     return chosen, True

@@ -394,6 +394,8 @@ class _Game:
         wall0 = time.monotonic()
         deadline = wall0 + self.s.episode_seconds
         world = self._step(10.0)
+        # The server's parameters have come by the first cycle (right after init).
+        self.act.noise = _player_rand(self.player.state.server_param)
         start = self._place(episode)
         self._done()
         self.adapter.reset()
@@ -515,6 +517,16 @@ class _Game:
                        "explanation": choice.explanation},
             "decided": why is not None, "why": why, "command": command, "action": action,
         }
+
+
+def _player_rand(params: dict[str, int | float | str]) -> float:
+    """The server's movement noise (``player_rand``; rcssserver's default 0.1 when the
+    server did not say), in the guard's range."""
+    try:
+        rand = float(params.get("player_rand", 0.1))
+    except ValueError:
+        rand = 0.1
+    return min(max(rand, 0.0), 0.5) if math.isfinite(rand) else 0.1
 
 
 def scenario_dict(s: Scenario) -> dict[str, Any]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -111,3 +112,28 @@ def test_a_robot_whose_coast_is_clear_never_enters_an_occupied_home(
         s = situation(nx, ny, turned(s, guarded), vx, vy)
         here = there
         blocked = blocked - {here}
+
+
+def test_with_the_servers_noise_the_guard_keeps_a_margin_of_its_reach():
+    # Coasting 0.67 m toward home 11's border and stopping 0.05 m short of it: clear
+    # with noise off, not with player_rand 0.1 (the stop may land 0.067 m farther).
+    s = situation(26.25 + 0.05 + 0.4 / (1 - PLAYER_DECAY), 8.0, 180.0, -0.4, 0.0)
+    assert guard("(turn 0)", s, RCSS, {11}) == ("(turn 0)", False)
+    command, replaced = guard("(turn 0)", s, RCSS, {11}, noise=0.1)
+    assert replaced and command.startswith("(dash")
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.0, True, "0.1", float("nan")])
+def test_a_bad_noise_is_a_value_error(bad):
+    with pytest.raises(ValueError, match="noise must be a number in"):
+        guard("(dash 100)", situation(30.0, 8.0, 0.0, 0.0, 0.0), RCSS, {11}, noise=bad)
+
+
+def test_the_client_reads_the_servers_movement_noise_for_the_guard():
+    from etkb.rcss.runner import _player_rand
+
+    assert _player_rand({"player_rand": 0}) == 0.0  # etkb's server with noise off
+    assert _player_rand({"player_rand": 0.1}) == 0.1
+    assert _player_rand({}) == 0.1  # not said: rcssserver's default
+    assert _player_rand({"player_rand": "lots"}) == 0.1
+    assert _player_rand({"player_rand": 7.0}) == 0.5
