@@ -32,6 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rcss_table import play  # noqa: E402  (one run of the server, as the other table plays it)
 
+from etkb.errors import OutputConflictError  # noqa: E402
+from etkb.files import OutputFolder, atomic_write  # noqa: E402
 from etkb.rcss.runner import wilson  # noqa: E402
 
 CELLS = ("static", "wall", "chasers")
@@ -54,6 +56,10 @@ def main() -> None:
                     choices=[f"{d}-{m}" for d, m in PLAYERS],
                     help="the deciders to play (repeatable; default: all three)")
     a = ap.parse_args()
+    try:  # a summary.json of the user's stops the run before its first episode
+        OutputFolder(a.out).check(a.out / "summary.json")
+    except OutputConflictError as err:
+        raise SystemExit(f"error: {err}") from None
     t0 = time.monotonic()
     load = os.getloadavg()
     print(f"{os.cpu_count()} cores, load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}; "
@@ -94,8 +100,8 @@ def main() -> None:
                   f"{goals / n:.3f} ({lo:.3f}-{hi:.3f}) | {ratio} | {apart} | {end['tackle']} | "
                   f"{end['timeout']} | {end['out'] + end['back']} | "
                   f"{sum(s.get('collisions', 0) for s in got)} |", flush=True)
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "summary.json").write_text(json.dumps(results, indent=1) + "\n")
+    with OutputFolder(a.out):
+        atomic_write(a.out / "summary.json", json.dumps(results, indent=1) + "\n")
     load = os.getloadavg()
     print(f"\nwall time {time.monotonic() - t0:.0f} s; load average {load[0]:.1f} / {load[1]:.1f}"
           f" / {load[2]:.1f} at the end", flush=True)
