@@ -22,12 +22,11 @@ from ..control import TURNS, cell_of, onto, steer, target_point
 from ..mapping.geometry import HalfField
 from ..match.deciders import Choice
 from .adapter import KICKABLE, Situation
-from .guard import guard
+from .guard import INERTIA_MOMENT, PLAYER_DECAY, guard
 
 __all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "clear_way",
            "BALL_DECAY", "PLAYER_SPEED"]
 
-INERTIA_MOMENT = 5.0
 KICK_POWER_RATE = 0.027
 KICKABLE_MARGIN = 0.7
 PLAYER_SIZE = 0.3
@@ -39,8 +38,6 @@ SHOT_SPEED = 2.7
 """m/cycle for a shot (ball_accel_max; ball_speed_max is 3)"""
 BALL_DECAY = 0.94
 """the ball's speed is multiplied by this every cycle (``ball_decay``)"""
-PLAYER_DECAY = 0.4
-"""a player's speed is multiplied by this every cycle (``player_decay``)"""
 PLAYER_SPEED = 1.0
 """m/cycle a player runs at full dash, about (``player_speed_max`` 1.05 less the turns)"""
 
