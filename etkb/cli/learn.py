@@ -570,7 +570,6 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
         -o rules/learned/4x4-exact-k3.etr
     etkb learn exact --max-rivals 2 --base rules/paper/tables.etr -o paper-exact.etr --workers 2
     """
-    from ..files import atomic_write
     from ..lang.lint import lint_text
     from ..lang.parser import load_rule_file
     from ..learner.exact import build_exact
@@ -579,10 +578,8 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
     if max_rivals > f.size - 2:
         raise click.BadParameter(f"must be at most {f.size - 2} on a {f.width}x{f.height} field, "
                                  f"actual value: {max_rivals}", param_hint="--max-rivals")
-    out = out or Path(f"rules/learned/{f.width}x{f.height}-exact-k{max_rivals}.etr")
-    if out.exists() and not (out.is_file() and _written_by_exact(out)):
-        raise click.ClickException(f"{out}: exists and was not written by `etkb learn exact`; "
-                                   "choose another --output or move it away")
+    out = _own_output(out or Path(f"rules/learned/{f.width}x{f.height}-exact-k{max_rivals}.etr"),
+                      _EXACT_MARK, "exact")
     rf = None
     if base is not None:
         rf = load_rule_file(base)
@@ -590,9 +587,7 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
     result = build_exact(f, max_rivals, rf, workers=0 if scheduler else workers,
                          scheduler=scheduler, chunk=chunk,
                          progress=reporter(progress, as_json=as_json), base_name=base)
-    if out.parent != Path(""):
-        out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(out, result.text)
+    _write_output(out, result.text)
     problems = [str(d) for d in lint_text(result.text, str(out))]
     summary = {**result.summary(), "path": str(out), "lint": problems}
     lines = [f"wrote {out}: {len(result.rules)} rules, {summary['bytes']:,} bytes, "
@@ -611,12 +606,30 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
         raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
 
 
-def _written_by_exact(path: Path, mark: str = _EXACT_MARK) -> bool:
+def _written_by(path: Path, mark: str) -> bool:
     try:
         with path.open("rb") as fh:
             return fh.read(len(mark)).decode("utf-8", "replace") == mark
     except OSError:
         return False
+
+
+def _own_output(out: Path, mark: str, command: str) -> Path:
+    """``out``, unless it is a file ``etkb learn COMMAND`` did not write (its first line
+    ``mark``): that is refused, never replaced."""
+    if out.exists() and not (out.is_file() and _written_by(out, mark)):
+        raise click.ClickException(f"{out}: exists and was not written by `etkb learn "
+                                   f"{command}`; choose another --output or move it away")
+    return out
+
+
+def _write_output(out: Path, text: str) -> None:
+    """Write ``text`` to ``out`` atomically, its folder made first."""
+    from ..files import atomic_write
+
+    if out.parent != Path(""):
+        out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(out, text)
 
 
 @learn.command()
@@ -649,7 +662,6 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
     import math
 
     from ..engine.core import Engine
-    from ..files import atomic_write
     from ..lang.lint import lint_text
     from ..lang.parser import load_rule_file
     from ..lang.printer import format_rule_file
@@ -659,10 +671,8 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
     if not math.isfinite(lost):
         raise click.BadParameter(f"must be a finite number, actual value: {lost}",
                                  param_hint="--lost")
-    out = out or Path(f"rules/learned/{f.width}x{f.height}-situations.etr")
-    if out.exists() and not (out.is_file() and _written_by_exact(out, SITUATIONS_MARK)):
-        raise click.ClickException(f"{out}: exists and was not written by `etkb learn "
-                                   "situations`; choose another --output or move it away")
+    out = _own_output(out or Path(f"rules/learned/{f.width}x{f.height}-situations.etr"),
+                      SITUATIONS_MARK, "situations")
     engine = None
     if base is not None:
         rf = load_rule_file(base)
@@ -670,9 +680,7 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
         engine = Engine.from_rule_file(rf, f)
     result = situation_rules(f, engine, lost=lost, base_name=base)
     text = format_rule_file(result)
-    if out.parent != Path(""):
-        out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(out, text)
+    _write_output(out, text)
     # The uncontested rules are the base's: W405 is expected in this file alone.
     problems = [str(d) for d in lint_text(text, str(out)) if d.code != "W405"]
     n_contested = sum(r.condition.contested for r in result.rules)

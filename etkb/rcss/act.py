@@ -22,9 +22,9 @@ from ..control import TURNS, cell_of, onto, steer, target_point
 from ..mapping.geometry import HalfField
 from ..match.deciders import Choice
 from .adapter import KICKABLE, Situation
-from .guard import INERTIA_MOMENT, PLAYER_DECAY, guard
+from .guard import INERTIA_MOMENT, PLAYER_DECAY, guard, intrusion
 
-__all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "clear_way",
+__all__ = ["Act", "command_for", "go_to", "kick_to", "intercept_point", "rolled", "clear_way",
            "BALL_DECAY", "PLAYER_SPEED"]
 
 KICK_POWER_RATE = 0.027
@@ -96,15 +96,22 @@ def intercept_point(s: Situation, *, speed: float = PLAYER_SPEED, decay: float =
     >>> 30.0 < x < 36.7 and y == 0.0
     True
     """
-    bx, by, vx, vy = s.ball
     x, y = s.me.x, s.me.y
-    px, py = bx, by
+    px, py = s.ball[0], s.ball[1]
     for t in range(1, horizon + 1):
-        roll = (1.0 - decay ** t) / (1.0 - decay)
-        px, py = bx + vx * roll, by + vy * roll
+        px, py = rolled(s.ball, t, decay)
         if math.hypot(px - x, py - y) - KICKABLE <= speed * t:
             return (px, py)
     return (px, py)
+
+
+def rolled(ball: tuple[float, float, float, float], t: int, decay: float = BALL_DECAY
+           ) -> tuple[float, float]:
+    """Where the ball ``(x, y, vx, vy)`` is ``t`` cycles on, rolling with no noise:
+    ``v (1 - decay^t) / (1 - decay)`` from where it is."""
+    bx, by, vx, vy = ball
+    roll = (1.0 - decay ** t) / (1.0 - decay)
+    return (bx + vx * roll, by + vy * roll)
 
 
 class Act:
@@ -145,21 +152,19 @@ class Act:
                 what = f"holds off an occupied home ({what} would coast into it)"
         return command, what
 
-    def shoots(self, choice: Choice, s: Situation, command: str) -> bool:
-        """True when ``command``, this cycle's for ``choice``, is the shot's kick."""
-        return choice.kind == "shoot" and s.ball_dist <= KICKABLE \
-            and command.startswith("(kick")
+    def shoots(self, choice: Choice, command: str) -> bool:
+        """True when ``command``, this cycle's for ``choice``, is the shot's kick (a shot
+        is a kick only with the ball within reach, and not one the guard replaced)."""
+        return choice.kind == "shoot" and command.startswith("(kick")
 
 
 def _ball_stays(s: Situation, pitch: HalfField, cycles: int = 3) -> frozenset[int]:
     """The ball's home, when the ball's noise-free roll keeps it there ``cycles`` more
     cycles (a robot entering it is going for the ball); else nothing: a rival's home the
     ball is leaving is the rival's again before the robot could stop in it."""
-    bx, by, vx, vy = s.ball
-    home = cell_of(pitch, *onto(pitch, bx, by))
+    home = cell_of(pitch, *onto(pitch, s.ball[0], s.ball[1]))
     for t in range(1, cycles + 1):
-        roll = (1.0 - BALL_DECAY ** t) / (1.0 - BALL_DECAY)
-        if cell_of(pitch, *onto(pitch, bx + vx * roll, by + vy * roll)) != home:
+        if cell_of(pitch, *onto(pitch, *rolled(s.ball, t))) != home:
             return frozenset()
     return frozenset({home})
 
@@ -268,10 +273,5 @@ def clear_way(pitch: HalfField, start: tuple[float, float], end: tuple[float, fl
 def _clear(pitch: HalfField, x: float, y: float, a: float, reach: float, here: int,
            blocked: Set[int]) -> bool:
     """True when the way ``reach`` metres along heading ``a`` enters no blocked home."""
-    n = max(1, math.ceil(reach / 0.25))
-    for k in range(1, n + 1):
-        px, py = onto(pitch, x + reach * k / n * math.cos(a), y + reach * k / n * math.sin(a))
-        cell = cell_of(pitch, px, py)
-        if cell != here and cell in blocked:
-            return False
-    return True
+    end = (x + reach * math.cos(a), y + reach * math.sin(a))
+    return intrusion(pitch, (x, y), end, here, blocked, step=0.25) == 0.0

@@ -106,9 +106,9 @@ def coasting_way(s: Situation, push: tuple[float, float] = (0.0, 0.0)
 
 
 def intrusion(pitch: HalfField, start: tuple[float, float], end: tuple[float, float],
-              here: int, blocked: Set[int]) -> float:
+              here: int, blocked: Set[int], *, step: float = STEP) -> float:
     """Metres of the straight way from ``start`` to ``end`` inside ``blocked`` homes other
-    than ``here``, looked at every :data:`STEP` metres.
+    than ``here``, looked at every ``step`` metres (the end included).
 
     >>> from etkb.mapping.geometry import RCSS
     >>> intrusion(RCSS, (5.0, -25.0), (30.0, -25.0), 13, {9}) > 12.0
@@ -120,7 +120,7 @@ def intrusion(pitch: HalfField, start: tuple[float, float], end: tuple[float, fl
     if first == cell_of(pitch, *onto(pitch, *end)) and (first == here or first not in blocked):
         return 0.0  # a home is a rectangle: a way that ends in the home it starts in stays there
     d = math.hypot(end[0] - start[0], end[1] - start[1])
-    n = max(1, math.ceil(d / STEP))
+    n = max(1, math.ceil(d / step))
     inside = 0
     for k in range(1, n + 1):
         x, y = onto(pitch, start[0] + (end[0] - start[0]) * k / n,

@@ -460,7 +460,7 @@ class _Game:
                     decisions += 1
                 choice = steered
             command, action = self.act.command(choice, s)
-            if plan is not None and self.act.shoots(choice, s, command):
+            if plan is not None and self.act.shoots(choice, command):
                 plan.kicked = True
             self.player.command(command)
             self.run.cycle_us.append((time.perf_counter_ns() - tick0) / 1000)
