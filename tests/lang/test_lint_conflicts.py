@@ -1,6 +1,6 @@
 """The linter's clash check (E402, W403) against the plain pairwise search it replaced.
 
-``_conflicts`` indexes each bucket of earlier rules instead of comparing a rule with
+``_clashes`` indexes each bucket of earlier rules instead of comparing a rule with
 every earlier one; on any rule set it must report the same findings, in the same
 order, against the same earlier rules as the quadratic reference below.
 """
@@ -12,10 +12,16 @@ from hypothesis import strategies as st
 
 from etkb.engine.synthetic import occupancy_rules
 from etkb.field import Field
-from etkb.lang import lint
+from etkb.lang import checks
 from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import load_rule_file
+from etkb.lang.registry import CHECKS
 from etkb.lang.syntax import Condition, Home, Rule, Span, Tie, Trace
+
+
+def indexed(rules, path):
+    """What the indexed check reports, as diagnostics."""
+    return [CHECKS[code].diagnostic(path, f) for code, f in checks._clashes(rules)]
 
 
 def reference_conflicts(rules, path):
@@ -23,7 +29,7 @@ def reference_conflicts(rules, path):
     seen = set()
     buckets = {}
     for rule in rules:
-        key = lint._identity(rule)
+        key = checks._identity(rule)
         if key in seen:
             continue
         seen.add(key)
@@ -36,8 +42,9 @@ def reference_conflicts(rules, path):
                 if trace == rule.trace:
                     continue
                 for earlier in earlier_rules:
-                    found = lint._pair(earlier, rule, path)
-                    if found is not None:
+                    pair = checks._pair(earlier, rule)
+                    if pair is not None:
+                        found = CHECKS[pair[0]].diagnostic(path, pair[1])
                         break
                 if found is not None:
                     break
@@ -78,16 +85,16 @@ def clashing_rules(draw):
 @settings(max_examples=400, deadline=None)
 @given(clashing_rules())
 def test_the_indexed_clash_check_finds_what_the_pairwise_search_finds(rules):
-    assert list(lint._conflicts(rules, "x.etr")) == list(reference_conflicts(rules, "x.etr"))
+    assert indexed(rules, "x.etr") == list(reference_conflicts(rules, "x.etr"))
 
 
 def test_the_paper_and_generated_rule_sets_give_the_same_findings():
     paper = load_rule_file(paper_rules_path()).rules
-    assert list(lint._conflicts(paper, "p")) == list(reference_conflicts(paper, "p"))
+    assert indexed(paper, "p") == list(reference_conflicts(paper, "p"))
     generated = tuple(occupancy_rules(Field(), 3000, seed=1))
     mixed = generated + tuple(r for r in occupancy_rules(Field(), 600, seed=2))
-    assert list(lint._conflicts(mixed, "g")) == list(reference_conflicts(mixed, "g"))
-    assert list(lint._conflicts(mixed, "g"))  # the two seeds disagree somewhere
+    assert indexed(mixed, "g") == list(reference_conflicts(mixed, "g"))
+    assert indexed(mixed, "g")  # the two seeds disagree somewhere
 
 
 def test_a_clash_is_reported_against_the_trace_that_came_first():
@@ -99,7 +106,7 @@ def test_a_clash_is_reported_against_the_trace_that_came_first():
     rules = tuple(Rule(Condition(1, (5,), occ, free), trace, i)
                   for i, (occ, free, trace) in enumerate(
                       [((9,), (), a), ((), (9,), b), ((), (9,), a), ((), (9,), c)], 1))
-    found = list(lint._conflicts(rules, "x.etr"))
-    assert found == list(reference_conflicts(rules, "x.etr"))
-    assert [d.message.split(" and ")[1].split(" both")[0] for d in found] == \
+    reported = indexed(rules, "x.etr")
+    assert reported == list(reference_conflicts(rules, "x.etr"))
+    assert [d.message.split(" and ")[1].split(" both")[0] for d in reported] == \
         ["row 2", "row 3"]
