@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
 
+from .validate import whole
+
 if TYPE_CHECKING:
     import networkx as nx
 
@@ -62,8 +64,7 @@ class Field:
     def __post_init__(self) -> None:
         for name in ("width", "height"):
             value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 2:
-                raise ValueError(f"{name} must be a whole number >= 2, actual value: {value!r}")
+            whole(value, name, low=2)
         if self.width * self.height > MAX_FIELD_HOMES:
             raise ValueError(f"a {self.width}x{self.height} field has more than {MAX_FIELD_HOMES}"
                              f" place homes, the most etkb handles")

@@ -65,6 +65,7 @@ from ..engine.core import Decision, Engine
 from ..errors import KnowledgeBaseError
 from ..kb.store import KnowledgeBase
 from ..lang.syntax import Condition, Count, Rule, Trace
+from ..validate import whole
 
 __all__ = ["LearningDecider", "LearnEvent", "AttackHistory", "Situation", "learning_condition",
            "learned_count"]
@@ -250,9 +251,7 @@ class LearningDecider:
     _pool: ThreadPoolExecutor | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        d = self.defer
-        if isinstance(d, bool) or not isinstance(d, int) or d < 0:
-            raise ValueError(f"defer must be a whole number of ticks >= 0, actual value: {d!r}")
+        whole(self.defer, "defer", low=0, unit="of ticks")
 
     @property
     def field(self) -> Any:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..validate import whole
 from .syntax import Block, Count, Expr, Group, Num, Product, Sum, Tie, Trace, evaluate
 
 __all__ = [
@@ -46,8 +47,7 @@ class Split:
 
 
 def _check_balls(balls: int) -> None:
-    if not isinstance(balls, int) or isinstance(balls, bool) or balls < 1:
-        raise ValueError(f"balls must be a whole number >= 1, actual value: {balls!r}")
+    whole(balls, "balls", low=1)
 
 
 def tie_sizes(trace: Trace) -> tuple[int, ...]:

@@ -18,6 +18,7 @@ The result equals :func:`etkb.lang.lint.parse_leniently`'s, positions included.
 from __future__ import annotations
 
 from ..errors import RuleSyntaxError
+from ..validate import whole
 from .lint import Diagnostic, line_syntax_diagnostic, lint_rule_file
 from .parser import parse_rule_file, shift_lines
 from .syntax import Blank, Entry, RuleFile
@@ -32,8 +33,7 @@ class LineParser:
     """A rule-file parser with a memory of lines: :meth:`parse` and :meth:`lint`."""
 
     def __init__(self, max_lines: int = MAX_CACHED_LINES) -> None:
-        if not isinstance(max_lines, int) or max_lines < 1:
-            raise ValueError(f"max_lines must be a whole number >= 1, actual value: {max_lines!r}")
+        whole(max_lines, "max_lines", low=1)
         self.max_lines = max_lines
         self._cache: dict[str, Entry | RuleSyntaxError] = {}
         self._placed: dict[tuple[str, int], Entry] = {}

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import EtkbError
 from ..files import atomic_open
+from ..validate import whole
 from . import core
 from .mdp import HalfFieldMDP, Rewards
 
@@ -112,9 +113,7 @@ class AgentConfig:
             raise ValueError(f"trace must be 'accumulating' or 'replacing', "
                              f"actual value: {self.trace!r}")
         for name in ("n_steps", "max_steps"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise ValueError(f"{name} must be a whole number >= 0, actual value: {v!r}")
+            whole(getattr(self, name), name, low=0)
         if self.algorithm == "nstep_sarsa" and self.n_steps < 1:
             raise ValueError(f"n_steps must be >= 1 for nstep_sarsa, actual value: {self.n_steps}")
         if self.max_steps < 1:
@@ -223,11 +222,8 @@ class Agent:
         """
         from .values import Scorer
 
-        if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 0:
-            raise ValueError(f"episodes must be a whole number >= 0, actual value: {episodes!r}")
-        if not isinstance(eval_every, int) or eval_every < 0:
-            raise ValueError("eval_every must be a whole number >= 0, "
-                             f"actual value: {eval_every!r}")
+        whole(episodes, "episodes", low=0)
+        whole(eval_every, "eval_every", low=0)
         if eval_every and q_star is not None:
             block = eval_every
         elif on_block is not None:  # a progress bar moves every 10,000 episodes

@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 
 from ..errors import EtkbError
 from ..progress import SILENT, Reporter
+from ..validate import whole
 
 __all__ = ["map_tasks", "session", "BackendError", "default_workers", "batch_sizes"]
 
@@ -86,10 +87,8 @@ def _client(workers: int, scheduler: str | None) -> tuple[Any, Any]:
 
 
 def _check(workers: int, scheduler: str | None, batch: int = 1) -> None:
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-        raise ValueError(f"workers must be a whole number >= 0, actual value: {workers!r}")
-    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 0:
-        raise ValueError(f"batch must be a whole number >= 0, actual value: {batch!r}")
+    whole(workers, "workers", low=0)
+    whole(batch, "batch", low=0)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, actual value: "
                          f"{scheduler!r}")
@@ -126,10 +125,8 @@ def batch_sizes(n: int, threads: int) -> list[int]:
     >>> batch_sizes(40, 2)
     [10, 7, 5, 4, 3, 2, 2, 1, 1, 1, 1, 1, 1, 1]
     """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-        raise ValueError(f"n must be a whole number >= 0, actual value: {n!r}")
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads must be a whole number >= 1, actual value: {threads!r}")
+    whole(n, "n", low=0)
+    whole(threads, "threads", low=1)
     sizes = []
     left = n
     while left:

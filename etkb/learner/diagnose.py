@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validate import number
 from .mdp import HalfFieldMDP, Tables
 from .values import optimal_actions, reachable
 
@@ -77,8 +78,7 @@ def policy_value(mdp: HalfFieldMDP, q: np.ndarray, epsilon: float, *,
     from scipy.sparse.linalg import spsolve
 
     eps = _epsilon(epsilon)
-    if isinstance(gamma, bool) or not isinstance(gamma, (int, float)) or not 0 < gamma <= 1:
-        raise ValueError(f"gamma must be a number in (0, 1], actual value: {gamma!r}")
+    number(gamma, "gamma", low=0, high=1, low_open=True)
     t = mdp.tables
     q = np.asarray(q, dtype=np.float64)
     if q.shape != (t.n_states, t.n_actions):

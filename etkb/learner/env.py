@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import EtkbError
+from ..validate import whole
 from .mdp import HalfFieldMDP
 
 __all__ = ["HalfFieldEnv", "EpisodeOverError"]
@@ -36,9 +37,7 @@ class HalfFieldEnv:
     """The half-field MDP as an episodic environment with action masks."""
 
     def __init__(self, mdp: HalfFieldMDP | None = None, *, max_episode_steps: int = 1000) -> None:
-        if not isinstance(max_episode_steps, int) or max_episode_steps < 1:
-            raise ValueError("max_episode_steps must be a whole number >= 1, "
-                             f"actual value: {max_episode_steps!r}")
+        whole(max_episode_steps, "max_episode_steps", low=1)
         self.mdp = mdp or HalfFieldMDP()
         self.max_episode_steps = max_episode_steps
         self.n_actions = self.mdp.n_actions

@@ -59,6 +59,7 @@ from ..lang.parser import parse_rule_file
 from ..lang.printer import format_rule_file
 from ..lang.syntax import Condition, Rule, RuleFile, Trace
 from ..progress import SILENT, Reporter
+from ..validate import whole
 from .backend import map_tasks, session
 from .compress import compress, learned_traces, rule_file
 from .extract import Tier, _order_key, candidate_values, rank, trace_from_tiers
@@ -526,18 +527,14 @@ def build_exact(field: Field, max_rivals: int, base: RuleFile | None = None, *,
     however they run. Raises ``ValueError`` naming the bad argument.
     """
     check_learnable(field)
-    if isinstance(max_rivals, bool) or not isinstance(max_rivals, int) or not \
-            1 <= max_rivals <= field.size - 2:
-        raise ValueError(f"max_rivals must be a whole number 1..{field.size - 2}, actual value: "
-                         f"{max_rivals!r}")
+    whole(max_rivals, "max_rivals", low=1, high=field.size - 2)
     entries = count_layouts(field.size, max_rivals) * field.size ** 2
     if entries > MAX_ENTRIES:
         raise ValueError(f"max_rivals must be smaller on a {field.width}x{field.height} field: "
                          f"{count_layouts(field.size, max_rivals):,} layouts of "
                          f"{field.size ** 2:,} states exceed {MAX_ENTRIES:,} entries, actual "
                          f"value: {max_rivals}")
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise ValueError(f"chunk must be a whole number >= 1, actual value: {chunk!r}")
+    whole(chunk, "chunk", low=1)
     rewards = rewards or Rewards()
     if base is None:
         base = obstacle_free_rules(field, rewards)

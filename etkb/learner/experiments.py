@@ -29,6 +29,7 @@ import numpy as np
 
 from ..files import atomic_figure, atomic_write
 from ..progress import SILENT, Reporter
+from ..validate import whole
 from .agents import Agent, AgentConfig
 from .mdp import HalfFieldMDP
 from .values import value_iteration
@@ -309,13 +310,9 @@ def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
     """
     from .values import Scorer
 
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
-    if not isinstance(max_episodes, int) or max_episodes < 1:
-        raise ValueError(f"max_episodes must be a whole number >= 1, actual value: "
-                         f"{max_episodes!r}")
-    if not isinstance(eval_every, int) or eval_every < 0:
-        raise ValueError(f"eval_every must be a whole number >= 0, actual value: {eval_every!r}")
+    whole(seed, "seed", low=0)
+    whole(max_episodes, "max_episodes", low=1)
+    whole(eval_every, "eval_every", low=0)
     if mdp.tables.starts.size == 0:
         raise ValueError("mdp has no state to start from (every home is blocked)")
     every = eval_every or max(100, int(mdp.tables.starts.size // 10))

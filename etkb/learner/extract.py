@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..lang.syntax import Block, Goal, Home, Item, Joint, Step, Tie, Trace
+from ..validate import number
 from .mdp import HalfFieldMDP
 
 __all__ = ["Tier", "candidate_values", "rollout_values", "rank", "trace_from_tiers",
@@ -106,8 +107,7 @@ def _order_key(mdp: HalfFieldMDP, robot: int, ball: int, target: int) -> tuple[f
 def rank(mdp: HalfFieldMDP, values: dict[int, float], robot: int, ball: int,
          tol: float = EXACT_TOL) -> tuple[Tier, ...]:
     """Group ``values`` into tiers of equal value, best first."""
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or tol < 0:
-        raise ValueError(f"tol must be a number >= 0, actual value: {tol!r}")
+    number(tol, "tol", low=0)
     ordered = sorted(values.items(), key=lambda kv: -kv[1] if math.isfinite(kv[1]) else math.inf)
     tiers: list[list[tuple[int, float]]] = []
     for target, v in ordered:

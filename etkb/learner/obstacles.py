@@ -23,6 +23,7 @@ import numpy as np
 
 from ..engine.core import Engine
 from ..field import DEFAULT_FIELD, Field
+from ..validate import whole
 from .compress import compress, learned_traces, rule_file
 from .extract import greedy_rollout
 from .mdp import HalfFieldMDP, Rewards
@@ -88,8 +89,7 @@ def compare_layouts(n_layouts: int = 2000, *, obstacles: Sequence[int] = (1, 2, 
     as ``etkb learn rules`` writes them); the layouts drawn do not depend on it, so
     two engines are compared on the same layouts.
     """
-    if not isinstance(n_layouts, int) or n_layouts < 1:
-        raise ValueError(f"n_layouts must be a whole number >= 1, actual value: {n_layouts!r}")
+    whole(n_layouts, "n_layouts", low=1)
     rewards = rewards or Rewards()
     free = HalfFieldMDP(field, frozenset(), rewards)
     q_free = value_iteration(free)

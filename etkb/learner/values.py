@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..validate import number
 from .mdp import HalfFieldMDP, Tables
 
 __all__ = ["DEFAULT_GAMMA", "value_iteration", "greedy_values", "optimal_actions",
@@ -50,8 +51,7 @@ def value_iteration(mdp: HalfFieldMDP | Tables, gamma: float = DEFAULT_GAMMA, *,
 
     Terminal states have no actions (their row is all ``-inf``); their value is 0.
     """
-    if isinstance(gamma, bool) or not isinstance(gamma, (int, float)) or not 0 < gamma <= 1:
-        raise ValueError(f"gamma must be a number in (0, 1], actual value: {gamma!r}")
+    number(gamma, "gamma", low=0, high=1, low_open=True)
     t = mdp.tables if isinstance(mdp, HalfFieldMDP) else mdp
     live = reachable(t)
     nxt = np.where(t.next_state >= 0, t.next_state, 0)

@@ -33,6 +33,7 @@ from sklearn.metrics import adjusted_rand_score
 
 from ..files import atomic_figure, atomic_open
 from ..progress import SILENT, Reporter
+from ..validate import whole
 from .clustering import MPCK, ClusterMapper, method
 from .fuzzy import MultipleKernelFCM
 from .geometry import RCSS, HalfField
@@ -148,8 +149,7 @@ def _query_scores(seed: int, n: int, q: int, methods: tuple[str, ...],
 def run_tasks(tasks: Sequence[tuple[Any, ...]], workers: int) -> Iterator[list[Score]]:
     """Each task's result, in task order: ``(function, *args)`` run here or in ``workers``
     processes (forked where the platform allows, so nothing is imported again)."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be a whole number >= 1, actual value: {workers!r}")
+    whole(workers, "workers", low=1)
     if workers == 1 or len(tasks) <= 1:
         for fn, *args in tasks:
             yield fn(*args)

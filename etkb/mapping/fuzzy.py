@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from threadpoolctl import threadpool_limits
 
+from ..validate import number, whole
 from .grid import check_fuzzifier, fcm_memberships
 from .kernels import Gaussian, Kernel, default_kernels
 from .kernels import _sq_dists as _gram_sq_dists
@@ -59,14 +60,10 @@ def _as_data(X: ArrayLike, n_clusters: int) -> Array:
 
 
 def _check_common(n_clusters: int, m: float, max_iter: int, tol: float, n_init: int) -> float:
-    if not isinstance(n_clusters, int) or isinstance(n_clusters, bool) or n_clusters < 1:
-        raise ValueError(f"n_clusters must be a whole number >= 1, actual value: {n_clusters!r}")
-    if not isinstance(max_iter, int) or max_iter < 1:
-        raise ValueError(f"max_iter must be a whole number >= 1, actual value: {max_iter!r}")
-    if not (isinstance(tol, int | float) and tol >= 0):
-        raise ValueError(f"tol must be a number >= 0, actual value: {tol!r}")
-    if not isinstance(n_init, int) or n_init < 1:
-        raise ValueError(f"n_init must be a whole number >= 1, actual value: {n_init!r}")
+    whole(n_clusters, "n_clusters", low=1)
+    whole(max_iter, "max_iter", low=1)
+    number(tol, "tol", low=0)
+    whole(n_init, "n_init", low=1)
     return check_fuzzifier(m)
 
 

@@ -18,6 +18,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ..validate import whole
+
 __all__ = ["Kernel", "Gaussian", "Linear", "Polynomial", "default_kernels", "rms_radius"]
 
 Array = NDArray[np.float64]
@@ -82,8 +84,7 @@ class Polynomial:
     """the constant added before the power, >= 0 (keeps the kernel PSD)"""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 1:
-            raise ValueError(f"degree must be a whole number >= 1, actual value: {self.degree!r}")
+        whole(self.degree, "degree", low=1)
         if not (isinstance(self.scale, int | float) and 0 < self.scale < np.inf):
             raise ValueError(f"scale must be a positive number, actual value: {self.scale!r}")
         if not (isinstance(self.offset, int | float) and 0 <= self.offset < np.inf):

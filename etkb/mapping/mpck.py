@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from ..validate import whole
 from .fuzzy import _initial_centres
 
 __all__ = ["Constraints", "MPCKMeans", "Oracle", "explore_consolidate", "random_queries",
@@ -75,10 +76,8 @@ def explore_consolidate(X: ArrayLike, k: int, budget: int, oracle: Oracle, *,
     """Choose at most ``budget`` queries by Explore & Consolidate (see the module text)."""
     data = np.asarray(X, dtype=np.float64)
     n = len(data)
-    if not isinstance(budget, int) or isinstance(budget, bool) or budget < 0:
-        raise ValueError(f"budget must be a whole number >= 0, actual value: {budget!r}")
-    if not isinstance(k, int) or k < 1:
-        raise ValueError(f"k must be a whole number >= 1, actual value: {k!r}")
+    whole(budget, "budget", low=0)
+    whole(k, "k", low=1)
     rng = np.random.default_rng(seed)
     ml: list[tuple[int, int]] = []
     cl: list[tuple[int, int]] = []
@@ -136,8 +135,7 @@ def explore_consolidate(X: ArrayLike, k: int, budget: int, oracle: Oracle, *,
 
 def random_queries(n: int, budget: int, oracle: Oracle, *, seed: int = 0) -> Constraints:
     """``budget`` queries on uniformly random pairs of distinct points."""
-    if not isinstance(budget, int) or budget < 0:
-        raise ValueError(f"budget must be a whole number >= 0, actual value: {budget!r}")
+    whole(budget, "budget", low=0)
     rng = np.random.default_rng(seed)
     ml: list[tuple[int, int]] = []
     cl: list[tuple[int, int]] = []

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..validate import whole
 from .geometry import RCSS, HalfField
 
 __all__ = ["FieldSample", "field_sample", "Camera", "random_camera", "homography"]
@@ -58,8 +59,7 @@ def field_sample(
     ``outliers`` the fraction drawn uniformly over the field; ``density_spread`` the
     log-normal spread of the homes' weights (0 = equally crowded homes).
     """
-    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
-        raise ValueError(f"n must be a whole number >= 1, actual value: {n!r}")
+    whole(n, "n", low=1)
     for name, value, hi in (("noise", noise, 10.0), ("border", border, 1.0),
                             ("outliers", outliers, 1.0), ("density_spread", density_spread, 10.0)):
         if not (isinstance(value, int | float) and 0 <= value <= hi):

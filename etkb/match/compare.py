@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from ..files import OutputFolder, atomic_write
+from ..validate import whole
 from .play import KINDS, RuleSource, play_match, rule_sources, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
@@ -277,10 +278,8 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
     other kinds of every comparison fill the other workers). A comparison's
     ``seconds`` is the time from the start until its last match was played.
     """
-    if not isinstance(matches, int) or isinstance(matches, bool) or matches < 1:
-        raise ValueError(f"matches must be a whole number >= 1, actual value: {matches!r}")
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+    whole(matches, "matches", low=1)
+    whole(seed, "seed", low=0)
     for kind in deciders:
         if kind not in KINDS:
             raise ValueError(f"deciders must be among {', '.join(KINDS)}, actual value: {kind!r}")

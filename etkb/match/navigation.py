@@ -79,6 +79,7 @@ import numpy as np
 
 from ..control import cell_of, contested, evasive_point, geometric_blocked, line_clear, shot_aim
 from ..mapping.geometry import HalfField
+from ..validate import number, probability, whole
 from .deciders import Choice, View, reset_for_attack
 from .physics import Physics
 
@@ -134,18 +135,12 @@ class Navigation:
             raise ValueError(f"levers must be among {', '.join(LEVERS)}, actual value: "
                              f"{', '.join(unknown)}")
         for name in ("shot_chance", "contest_chance"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
-                raise ValueError(f"{name} must be a probability 0..1, actual value: {v!r}")
+            probability(getattr(self, name), name)
         for name in ("clearance", "contest_radius", "centre_radius", "path_radius",
                      "evade_radius", "evade_safe"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or v < 0:
-                raise ValueError(f"{name} must be a number >= 0, actual value: {v!r}")
+            number(getattr(self, name), name, low=0)
         for name in ("commit_ticks", "evade_horizon", "learn_ticks"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be a whole number >= 1, actual value: {v!r}")
+            whole(getattr(self, name), name, low=1)
 
     @property
     def mode(self) -> str:
@@ -205,8 +200,7 @@ class ShotModel:
     """metres: the ball's place is rounded to a lattice this fine"""
 
     def __init__(self, pitch: HalfField, physics: Physics, *, samples: int = 300) -> None:
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise ValueError(f"samples must be a whole number >= 1, actual value: {samples!r}")
+        whole(samples, "samples", low=1)
         self.pitch = pitch
         self.physics = physics
         self.samples = samples

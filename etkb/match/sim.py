@@ -52,6 +52,7 @@ from ..control import (
 from ..control import target_point as _target
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
+from ..validate import whole
 from .deciders import Choice, Decider, View, reset_for_attack
 from .navigation import Navigation
 from .physics import Ball, BallOutcome, Physics, crossing, roll, segment_distance, step_toward
@@ -97,16 +98,11 @@ class MatchConfig:
 
     def __post_init__(self) -> None:
         for name in ("ticks", "attack_ticks"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"{name} must be a whole number >= 1, actual value: {value!r}")
+            whole(getattr(self, name), name, low=1)
         if self.ticks > MAX_TICKS:
             raise ValueError(f"ticks must be at most {MAX_TICKS:,} (an hour of play), "
                              f"actual value: {self.ticks!r}")
-        if not isinstance(self.teammates, int) or isinstance(self.teammates, bool) \
-                or not 0 <= self.teammates <= 4:
-            raise ValueError(f"teammates must be a whole number 0..4, actual value: "
-                             f"{self.teammates!r}")
+        whole(self.teammates, "teammates", low=0, high=4)
         if not isinstance(self.navigation, Navigation):
             raise ValueError(f"navigation must be a Navigation, actual value: "
                              f"{self.navigation!r}")
@@ -214,8 +210,7 @@ class Match:
                  config: MatchConfig | None = None, mapper: Mapper | None = None,
                  record: bool = True, on_tick: Callable[[], None] | None = None,
                  timing: bool = False) -> None:
-        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-            raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+        whole(seed, "seed", low=0)
         self.config = config = config or MatchConfig()
         if len(deciders) != 1 + config.teammates:
             raise ValueError(f"deciders must hold one decider per robot of ours "

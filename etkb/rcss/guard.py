@@ -38,6 +38,7 @@ from collections.abc import Set
 
 from ..control import cell_of, onto
 from ..mapping.geometry import HalfField
+from ..validate import number
 from .adapter import Situation
 
 __all__ = ["guard", "coasting_way", "intrusion", "dash_push", "PLAYER_SPEED_MAX",
@@ -176,8 +177,7 @@ def guard(command: str, s: Situation, pitch: HalfField, blocked: Set[int], *,
     ``noise``: the server's ``player_rand`` (0 with noise off). A command that is not a
     dash, a turn or a kick is left alone.
     """
-    if isinstance(noise, bool) or not isinstance(noise, int | float) or not 0.0 <= noise < 1.0:
-        raise ValueError(f"noise must be a number in [0, 1), actual value: {noise!r}")
+    number(noise, "noise", low=0, high=1, high_open=True)
     parsed = _parse(command)
     if parsed is None:
         return command, False

@@ -35,6 +35,7 @@ import numpy as np
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from ..match.deciders import Choice
+from ..validate import choice, whole
 from .act import Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
@@ -87,19 +88,10 @@ class Scenario:
 
     def __post_init__(self) -> None:
         for name in ("episodes", "cycles", "seed", "max_plan_cycles"):
-            v = getattr(self, name)
-            low = 0 if name == "seed" else 1
-            if isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise ValueError(f"{name} must be a whole number >= {low}, actual value: {v!r}")
-        if self.rivals not in RIVALS:
-            raise ValueError(f"rivals must be one of {', '.join(RIVALS)}, "
-                             f"actual value: {self.rivals!r}")
-        if self.mode not in MODES:
-            raise ValueError(f"mode must be one of {', '.join(MODES)}, "
-                             f"actual value: {self.mode!r}")
-        if self.decider not in DECIDERS:
-            raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, "
-                             f"actual value: {self.decider!r}")
+            whole(getattr(self, name), name, low=0 if name == "seed" else 1)
+        choice(self.rivals, "rivals", RIVALS)
+        choice(self.mode, "mode", MODES)
+        choice(self.decider, "decider", DECIDERS)
         if not isinstance(self.episode_seconds, int | float) or not self.episode_seconds > 0:
             raise ValueError(f"episode_seconds must be a number > 0, "
                              f"actual value: {self.episode_seconds!r}")
@@ -204,8 +196,7 @@ def wall_places(rng: np.random.Generator, ball: tuple[float, float], pitch: Half
     >>> [20.0 < x < 52.5 and abs(y) < 4.0 for x, y in places]
     [True, True, True]
     """
-    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= len(WALL_FRACTIONS):
-        raise ValueError(f"n must be a whole number 1..{len(WALL_FRACTIONS)}, actual value: {n!r}")
+    whole(n, "n", low=1, high=len(WALL_FRACTIONS))
     bx, by = ball
     gx, gy = pitch.goal_centre
     length = math.hypot(gx - bx, gy - by)

@@ -24,6 +24,7 @@ from typing import Any
 from ..field import DEFAULT_FIELD, Field
 from ..files import OutputFolder, atomic_write
 from ..progress import SILENT, Reporter, Silent
+from ..validate import whole
 from . import field as on_field
 from . import knowledge, language, learning, mapping, match
 from .report import report_html, report_markdown, report_model
@@ -97,14 +98,12 @@ def run_pipeline(
     (and ``"field"`` off the paper's field); the same is written to
     ``out/results.json``.
     """
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")
+    whole(seed, "seed", low=0)
     if not isinstance(field, Field):
         raise ValueError(f"field must be an etkb Field, actual value: {field!r}")
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be a whole number >= 1, actual value: {workers!r}")
+    whole(workers, "workers", low=1)
     paper_field = field == DEFAULT_FIELD
     if stages is None:
         if paper_field:
