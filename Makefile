@@ -29,9 +29,13 @@ test: $(VENV)/.installed
 	$(BIN)/lint-imports
 	$(BIN)/python -m pytest tests etkb docs README.md
 
+# Every benchmark script, the ones that write the docs' tables included (harness.py is
+# what they share, not a benchmark); each prints its machine, cores and load.
+BENCHMARKS := $(filter-out benchmarks/harness.py benchmarks/baseline.py,$(sort $(wildcard benchmarks/*.py)))
+
 bench: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
-	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
+	for b in $(BENCHMARKS); do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 architecture: $(VENV)/.installed
 	$(BIN)/python docs/tools/import_graph.py docs/architecture.png

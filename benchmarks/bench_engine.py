@@ -13,23 +13,22 @@ For the paper's 211 rules (Tables 2-17), the same random queries (a robot, a bal
 
 Run ``python benchmarks/bench_engine.py`` (``--quick`` for a short run). It prints the
 median time per query and each one's ratio to ``etkb decide``, measured in this run.
-The deciders take turns chunk by chunk (1,000 queries each, in a rotating order), so
-a change of the machine's load hits them all alike, and each is timed for at least
-``--seconds`` (default 1 s) in all; CLIPS step by step runs last, on its own, since
-its facts pile up.
+The deciders take turns chunk by chunk (1,000 queries each, in a rotating order:
+``harness.alternate``), so a change of the machine's load hits them all alike, and each
+is timed for at least ``--seconds`` (default 1 s) in all; CLIPS step by step runs last,
+on its own, since its facts pile up.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import sqlite3
 import statistics
 import sys
-import time
 from collections.abc import Callable, Sequence
 
+import harness
 import numpy as np
 
 from etkb.engine.core import Engine, destination_tiers, occupied_mask
@@ -37,11 +36,6 @@ from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import load_rule_file
 
 Query = tuple[int, int, tuple[int, ...]]
-
-clock = time.perf_counter
-"""What the samples are timed with: wall clock, or this process's CPU time (``--clock cpu``,
-which leaves out the time other processes on a shared machine held the core)."""
-
 
 def make_queries(engine: Engine, n: int, seed: int) -> list[Query]:
     """Random situations over the conditions the paper's tables answer."""
@@ -55,51 +49,6 @@ def make_queries(engine: Engine, n: int, seed: int) -> list[Query]:
         k = int(rng.integers(0, 5))
         out.append((r, b, tuple(int(h) for h in rng.choice(others, size=k, replace=False))))
     return out
-
-
-def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
-                queries: Sequence[Query], seconds: float, chunk: int = 1000
-                ) -> dict[str, list[float]]:
-    """Seconds per query of each decider, one sample per chunk, the deciders taking turns.
-
-    Round ``i`` gives every decider chunk ``i`` of the queries (cycling through them),
-    starting with a different decider each round; a decider drops out once it has
-    been timed for ``seconds`` and has seen every query once.
-    """
-    samples: dict[str, list[float]] = {name: [] for name in fns}
-    spent = dict.fromkeys(fns, 0.0)
-    names = list(fns)
-    n_chunks = -(-len(queries) // chunk)
-    i = 0
-    while True:
-        active = [n for n in names if spent[n] < seconds or len(samples[n]) < n_chunks]
-        if not active:
-            return samples
-        start = (i % n_chunks) * chunk
-        part = queries[start:start + chunk]
-        shift = i % len(active)
-        for name in active[shift:] + active[:shift]:
-            fn = fns[name]
-            t = clock()
-            for r, b, occ in part:
-                fn(r, b, occ)
-            dt = clock() - t
-            spent[name] += dt
-            samples[name].append(dt / len(part))
-        i += 1
-
-
-def per_query(fn: Callable[[int, int, tuple[int, ...]], object], queries: Sequence[Query],
-              chunk: int = 1000) -> list[float]:
-    """Seconds per query, one sample per chunk of ``chunk`` queries."""
-    samples = []
-    for start in range(0, len(queries), chunk):
-        part = queries[start:start + chunk]
-        t = clock()
-        for r, b, occ in part:
-            fn(r, b, occ)
-        samples.append((clock() - t) / len(part))
-    return samples
 
 
 # -- the baselines -----------------------------------------------------------------------
@@ -229,8 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=1.0,
                         help="time each decider for at least this long")
     args = parser.parse_args(argv)
-    global clock
-    clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    harness.set_clock(args.clock)
     n_fast = 100_000 if args.quick else 1_000_000
     n_slow = 2_000 if args.quick else 20_000
     seconds = 0.2 if args.quick else args.seconds
@@ -267,10 +215,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             want = -1 if not d.legal else d.robot_to * 100 + (d.ball_to or 0)
             assert got == want, (r, b, occ, got, want)
         fns["clips deffunction"] = best
-    all_samples = interleaved(fns, queries, seconds)
-    for name, samples in all_samples.items():
-        results[name] = statistics.median(samples)
-    samples = all_samples["etkb decide"]
+    # Every decider sees each chunk of the queries in the same round, the first to go
+    # changing each round, for at least ``seconds`` each and every query once.
+    n_chunks = -(-len(queries) // 1000)
+    rounds = {name: harness.chunked(fn, queries) for name, fn in fns.items()}
+    all_samples = harness.alternate(rounds, n_chunks)
+    while min(sum(t.samples()) * 1000 for t in all_samples.values()) < seconds:
+        for name, more in harness.alternate(rounds, n_chunks).items():
+            all_samples[name].wall += more.wall
+            all_samples[name].cpu += more.cpu
+    for name, timing in all_samples.items():
+        results[name] = timing.median
+    samples = all_samples["etkb decide"].samples()
     tenth = max(1, len(samples) // 10)
     notes["etkb decide"] = (f"first/last tenth of {len(samples):,} chunks: "
                             f"{statistics.median(samples[:tenth]) * 1e6:.2f} / "
@@ -280,21 +236,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     balls = np.array([q[1] for q in queries])
     masks = np.array([occupied_mask(q[2]) for q in queries], dtype=np.uint64)
     engine.decide_batch(robots[:10], balls[:10], masks[:10])
-    runs = []
-    spent = 0.0
-    while spent < seconds or len(runs) < 5:
-        t = clock()
-        engine.decide_batch(robots, balls, masks)
-        dt = clock() - t
-        spent += dt
-        runs.append(dt / len(queries))
+    once = harness.measure(lambda: engine.decide_batch(robots, balls, masks), rounds=1)
+    rounds_needed = max(5, int(seconds / max(once.median, 1e-9)) + 1)
+    runs = [s / len(queries) for s in harness.measure(
+        lambda: engine.decide_batch(robots, balls, masks), rounds=rounds_needed).samples()]
     results["etkb batch"] = statistics.median(runs)
     notes["etkb batch"] = (f"{1 / results['etkb batch'] / 1e6:.1f} M decisions/s, "
                            f"median of {len(runs)} runs")
 
     if clips_ok:
         step = clips_step(table)
-        step_samples = per_query(step, queries[:n_slow], chunk=100)
+        part = queries[:n_slow]
+        step_samples = harness.alternate({"step": harness.chunked(step, part, chunk=100)},
+                                         -(-len(part) // 100))["step"].samples()
         results["clips step"] = statistics.median(step_samples)
         k = max(1, len(step_samples) // 10)
         notes["clips step"] = (f"first/last {n_slow // 10:,} queries: "
@@ -305,7 +259,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     base = results["etkb decide"]
     print(f"{len(engine.rules)} rules, {len(queries):,} queries, deciders interleaved chunk "
           f"by chunk, each timed >= {seconds:g} s (CLIPS step: {n_slow:,}, alone); "
-          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {args.clock} clock; "
+          f"{harness.machine()}; {args.clock} clock; "
           f"median time per query; ratio = time / etkb decide")
     print(f"{'':24}{'median':>12}{'ratio':>10}")
     for name, seconds in results.items():

@@ -17,10 +17,11 @@ import argparse
 import json
 import os
 import random
-import statistics
 import sys
 import time
 from pathlib import Path
+
+import harness
 
 from etkb.engine.core import Engine
 from etkb.field import Field
@@ -39,14 +40,6 @@ def queries(f: Field, rivals: int, n: int, seed: int) -> list[tuple[int, int, tu
         others = [h for h in homes if h not in (robot, ball)]
         out.append((robot, ball, tuple(sorted(rnd.sample(others, rivals)))))
     return out
-
-
-def timed(engine: Engine, qs: list[tuple[int, int, tuple[int, ...]]]) -> float:
-    decide = engine.decide
-    t = time.perf_counter()
-    for robot, ball, occ in qs:
-        decide(robot, ball, occ)
-    return (time.perf_counter() - t) / len(qs)
 
 
 def main() -> int:
@@ -76,12 +69,11 @@ def main() -> int:
     both = exact_engine(base, exact, f)
     t_both = time.perf_counter() - t
     qs = queries(f, a.rivals, a.chunk, 0)
-    times: dict[str, list[float]] = {"base": [], "base + exact": []}
-    for r in range(a.rounds):
-        order = [("base", plain), ("base + exact", both)]
-        for name, engine in (order if r % 2 == 0 else order[::-1]):
-            times[name].append(timed(engine, qs))
-    med = {k: statistics.median(v) for k, v in times.items()}
+    # One chunk of every query per round, the engines in turn (harness.alternate).
+    times = harness.alternate({"base": harness.chunked(plain.decide, qs, len(qs)),
+                               "base + exact": harness.chunked(both.decide, qs, len(qs))},
+                              a.rounds)
+    med = {k: v.median for k, v in times.items()}
     out = {
         "field": f"{f.width}x{f.height}", "rules_base": len(base.rules),
         "rules_exact": len(exact.rules), "exact_bytes": os.path.getsize(a.exact),

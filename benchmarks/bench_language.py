@@ -7,10 +7,9 @@ differs. Prints the median of repeated runs and the ratio, measured in this run.
 
 from __future__ import annotations
 
-import statistics
 import time
-from collections.abc import Callable
 
+import harness
 from lark import Lark
 
 from etkb.lang.lint import lint_text
@@ -18,16 +17,6 @@ from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import _Build, _parser, grammar_text, parse_rule_file
 
 REPEATS = 15
-
-
-def median_seconds(fn: Callable[[], object], repeats: int = REPEATS) -> float:
-    fn()  # warm up: grammar compiled, caches filled
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -43,14 +32,16 @@ def main() -> None:
          propagate_positions=True, maybe_placeholders=False)
     build_lalr = time.perf_counter() - build_lalr
 
-    results = {
-        "parse, LALR (tree only)": median_seconds(lambda: lalr.parse(text, "start")),
-        "parse, Earley (tree only)": median_seconds(lambda: earley.parse(text)),
-        "parse_rule_file (LALR + AST)": median_seconds(lambda: parse_rule_file(text)),
-        "parse + AST, Earley": median_seconds(lambda: _Build().transform(earley.parse(text))),
-        "lint (LALR parse + every check)": median_seconds(lambda: lint_text(text)),
-    }
-    print(f"{rows} rows, median of {REPEATS} runs")
+    # Warmed up once each (grammar compiled, caches filled), then in turn round by round.
+    timings = harness.interleaved({
+        "parse, LALR (tree only)": lambda: lalr.parse(text, "start"),
+        "parse, Earley (tree only)": lambda: earley.parse(text),
+        "parse_rule_file (LALR + AST)": lambda: parse_rule_file(text),
+        "parse + AST, Earley": lambda: _Build().transform(earley.parse(text)),
+        "lint (LALR parse + every check)": lambda: lint_text(text),
+    }, rounds=REPEATS)
+    results = {name: t.median for name, t in timings.items()}
+    print(f"{rows} rows, median of {REPEATS} interleaved rounds; {harness.machine()}")
     for name, seconds in results.items():
         print(f"  {name:34s} {seconds * 1000:8.2f} ms")
     ratio = results["parse, Earley (tree only)"] / results["parse, LALR (tree only)"]

@@ -12,8 +12,8 @@ Run ``python benchmarks/bench_lint_repeats.py`` (``--quick`` for a short run).
 from __future__ import annotations
 
 import argparse
-import os
-import time
+
+import harness
 
 from etkb.lang.lint import lint_rule_file
 from etkb.lang.parser import parse_rule_file
@@ -29,13 +29,10 @@ def texts(n: int) -> dict[str, str]:
 
 
 def seconds(text: str, repeat: int = 3) -> tuple[float, int]:
+    """The best of ``repeat`` lints of ``text`` (parsed once), and what they found."""
     rule_file = parse_rule_file(text)
-    best, found = float("inf"), 0
-    for _ in range(repeat):
-        start = time.perf_counter()
-        found = len(lint_rule_file(rule_file))
-        best = min(best, time.perf_counter() - start)
-    return best, found
+    found = len(lint_rule_file(rule_file))
+    return harness.measure(lambda: lint_rule_file(rule_file), rounds=repeat, warmup=0).best, found
 
 
 def main() -> None:
@@ -43,7 +40,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="Sizes up to 4,000 rules only.")
     args = parser.parse_args()
     sizes = (1_000, 4_000) if args.quick else (1_000, 4_000, 16_000)
-    print(f"lint on repeated rules ({os.cpu_count()} cores; best of 3)")
+    print(f"lint on repeated rules ({harness.machine()}; best of 3)")
     print(f"{'kind':16} {'rules':>7} {'findings':>9} {'seconds':>9} {'ratio':>7}")
     for kind in texts(1):
         base = None

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import argparse
 import time
-import timeit
 
+import harness
 import numpy as np
 from sklearn.metrics import adjusted_rand_score
 
@@ -26,18 +26,14 @@ from etkb.mapping.grid import GridMapper
 from etkb.mapping.synthetic import field_sample, random_camera
 
 
-def per_call(fn, number: int) -> float:
-    fn()
-    return min(timeit.repeat(fn, number=number, repeat=5)) / number
-
-
 def speed() -> None:
     rng = np.random.default_rng(0)
     tick = rng.uniform([0, -34], [52.5, 34], size=(23, 2))
     grid = GridMapper()
-    base = per_call(lambda: [RCSS.home_of(x, y) for x, y in tick], 2000)
-    full = per_call(lambda: grid.map(tick), 20000)
-    homes = per_call(lambda: grid.homes(tick), 20000)
+    t = harness.interleaved({"base": lambda: [RCSS.home_of(x, y) for x, y in tick],
+                             "full": lambda: grid.map(tick), "homes": lambda: grid.homes(tick)},
+                            rounds=5, number=2000)
+    base, full, homes = (t[k].best for k in ("base", "full", "homes"))
     print(f"baseline  scalar home_of x 23 (Python loop)  {base * 1e6:8.1f} us")
     print(f"grid      map(23) homes + memberships      {full * 1e6:8.1f} us"
           f"  ({base / full:5.1f}x faster than baseline)")
@@ -47,9 +43,10 @@ def speed() -> None:
     t0 = time.perf_counter()
     mk = MultipleKernelFCM(seed=0).fit(data.points)
     fit = time.perf_counter() - t0
-    mk_map = per_call(lambda: mk.memberships(tick), 200)
     km = ClusterMapper(method("kmeans", seed=0)).fit(data.points)
-    km_map = per_call(lambda: km.map(tick), 2000)
+    t = harness.interleaved({"mk": lambda: mk.memberships(tick), "km": lambda: km.map(tick)},
+                            rounds=5, number=200)
+    mk_map, km_map = t["mk"].best, t["km"].best
     print(f"MKFC      fit on 1,000 points ({len(mk.objective_)} iterations)  {fit * 1e3:8.1f} ms")
     print(f"MKFC      map(23) against 1,000 training points {mk_map * 1e6:8.1f} us"
           f"  ({mk_map / full:5.1f}x the grid)")

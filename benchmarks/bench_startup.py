@@ -15,12 +15,12 @@ from __future__ import annotations
 import argparse
 import compileall
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+import harness
 
 ROOT = Path(__file__).resolve().parents[1]
 ROUNDS = 15
@@ -37,12 +37,10 @@ GOALS = {"etkb --help": 2.0, "etkb lint rules/paper/tables.etr": 4.0}
 Command = tuple[list[str], dict[str, str] | None]
 
 
-def run_once(argv: list[str], env: dict[str, str] | None) -> float:
-    start = time.perf_counter()
+def run_once(argv: list[str], env: dict[str, str] | None) -> None:
     # From a neutral folder: `python -c` puts the working folder first on sys.path.
     subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False,
                    env=env, cwd=tempfile.gettempdir())
-    return time.perf_counter() - start
 
 
 def main() -> None:
@@ -59,17 +57,14 @@ def main() -> None:
     # An installed wheel has its bytecode compiled at install time; so must the trees here.
     for tree in (ROOT / "etkb", *([args.before] if args.before else [])):
         compileall.compile_dir(str(tree), quiet=1)
-    times: dict[str, list[float]] = {name: [] for name in commands}
-    for argv, env in commands.values():
-        run_once(argv, env)  # warm the file cache
-    for _ in range(ROUNDS):
-        for name, (argv, env) in commands.items():
-            times[name].append(run_once(argv, env))
+    # Warmed once each (the file cache), then in turn, by the wall clock a user waits.
+    times = harness.interleaved({name: lambda argv=argv, env=env: run_once(argv, env)
+                                 for name, (argv, env) in commands.items()}, rounds=ROUNDS)
     base_name = next(iter(commands))
-    base = statistics.median(times[base_name])
-    print(f"whole processes, median of {ROUNDS} interleaved rounds")
-    for name, samples in times.items():
-        median = statistics.median(samples)
+    base = times[base_name].median
+    print(f"whole processes, median of {ROUNDS} interleaved rounds; {harness.machine()}")
+    for name, timing in times.items():
+        median = timing.median
         line = f"{name:40} {median * 1000:7.1f} ms  {median / base:5.2f}x baseline"
         if name in GOALS:
             met = "met" if median / base <= GOALS[name] else "NOT met"
