@@ -6,11 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-RCSS_TARBALL ?= ../shared/vendor/rcssserver-19.0.0.tar.gz
-RCSS_CACHE ?= .cache/rcssserver
-RCSS_BIN := $(RCSS_CACHE)/build/rcssserver
-
-.PHONY: run test lint typecheck bench clean rcssserver architecture
+.PHONY: run test lint typecheck bench clean architecture
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -38,24 +34,3 @@ architecture: $(VENV)/.installed
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info
-
-# The RoboCup Soccer Simulator 2D server, built once from the upstream release tarball
-# into a git-ignored cache (see docs/rcss.md). Never copies the server's source into
-# the repository; the build folder lives outside the unpacked source. It replaces
-# only src/ and build/ folders it made itself (marked by .etkb-rcssserver).
-rcssserver: $(RCSS_BIN)
-
-$(RCSS_BIN):
-	@test -f '$(RCSS_TARBALL)' || { echo "rcssserver: no tarball at $(RCSS_TARBALL) (set RCSS_TARBALL=...)"; exit 2; }
-	@if [ '$(RCSS_CACHE)' != .cache/rcssserver ] && \
-	    { [ -e '$(RCSS_CACHE)/src' ] || [ -e '$(RCSS_CACHE)/build' ]; } && \
-	    [ ! -f '$(RCSS_CACHE)/.etkb-rcssserver' ]; then \
-	    echo "rcssserver: $(RCSS_CACHE) holds src/ or build/ that make rcssserver did not create; set another RCSS_CACHE"; \
-	    exit 2; fi
-	rm -rf '$(RCSS_CACHE)/src' '$(RCSS_CACHE)/build'
-	mkdir -p '$(RCSS_CACHE)/src' '$(RCSS_CACHE)/build'
-	touch '$(RCSS_CACHE)/.etkb-rcssserver'
-	tar -xzf '$(RCSS_TARBALL)' -C '$(RCSS_CACHE)/src' --strip-components=1
-	cd '$(RCSS_CACHE)/build' && cmake -DCMAKE_BUILD_TYPE=Release ../src >cmake.log
-	$(MAKE) -C '$(RCSS_CACHE)/build' -j2 RCSSServer >'$(RCSS_CACHE)/make.log'
-	@echo "rcssserver built: $(RCSS_BIN)"

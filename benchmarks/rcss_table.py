@@ -2,8 +2,8 @@
 
 Runs ``etkb rcss play --start-server`` once per cell, each inside its own private
 network namespace (``unshare -n``, loopback only), noise off, and prints the table
-in Markdown. Needs the server built (``make rcssserver``) and root or user
-namespaces for ``unshare``.
+in Markdown. Needs an installed server (``ETKB_RCSSSERVER`` or ``PATH``,
+docs/rcss.md) and root or user namespaces for ``unshare``.
 
     python benchmarks/rcss_table.py --episodes 100 --out out/rcss-table
 """

@@ -1,4 +1,4 @@
-"""``etkb rcss play`` and ``etkb rcss server``: the knowledge base in the real simulator."""
+"""``etkb rcss play``, ``server`` and ``doctor``: the knowledge base in the real simulator."""
 
 from __future__ import annotations
 
@@ -14,17 +14,17 @@ import click
 from . import cli
 from .options import errors, json_option, print_json, quiet_option, seed_option
 
-__all__ = ["rcss", "rcss_play", "rcss_server"]
+__all__ = ["rcss", "rcss_play", "rcss_server", "rcss_doctor"]
 
 
 @cli.group()
 def rcss() -> None:
     """Play in the RoboCup Soccer Simulator 2D (rcssserver 19, protocol 15-19).
 
-    rcssserver is on no package registry: build it with
-    `make rcssserver RCSS_TARBALL=rcssserver-19.0.0.tar.gz` (docs/rcss.md says where
-    upstream publishes it and which Debian packages the build needs), then start one
-    with `etkb rcss server` and play with `etkb rcss play`.
+    rcssserver is yours to install: upstream publishes it at
+    https://github.com/rcsoccersim/rcssserver with its own build instructions
+    (docs/rcss.md). etkb finds it through $ETKB_RCSSSERVER, then PATH. Start one with
+    `etkb rcss server` and play with `etkb rcss play`.
     """
 
 
@@ -78,7 +78,7 @@ def rcss() -> None:
 @click.option("--server", "server_binary", type=click.Path(dir_okay=False, path_type=Path),
               default=None,
               help="With --start-server: the rcssserver binary (default: $ETKB_RCSSSERVER, "
-                   "then the make rcssserver cache, then PATH).")
+                   "then PATH).")
 @click.option("--protocol", type=click.IntRange(15, 19), default=15, show_default=True,
               help="The protocol version the player, the trainer and the rivals speak.")
 @click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
@@ -216,7 +216,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
               help="The server's movement, kick and wind noise (off: a noise-free world).")
 @click.option("--server", "server_binary", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="The rcssserver binary (default: $ETKB_RCSSSERVER, then "
-                                 "the make rcssserver cache, then PATH).")
+                                 "PATH).")
 @click.option("--seconds", type=click.FloatRange(min=0.1), default=None,
               help="Stop after this many seconds (default: run until Ctrl-C).")
 @json_option
@@ -255,3 +255,33 @@ def rcss_server(port: int, noise: bool, server_binary: Path | None, seconds: flo
             code = server.stop()
         if not as_json:
             click.echo(f"rcssserver stopped (exit status {code})")
+
+
+@rcss.command("doctor")
+@click.option("--server", "server_binary", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="The rcssserver binary to check (default: "
+                                 "$ETKB_RCSSSERVER, then PATH).")
+@json_option
+def rcss_doctor(server_binary: Path | None, as_json: bool) -> None:
+    """Check the installed rcssserver: where it is, its version, the private network.
+
+    Prints the binary's path, the version from the server's banner, whether a private
+    network namespace (`unshare -n`) is usable here, and what to do about anything
+    missing. Exits 1 when no working server is found; a missing namespace is advice
+    only. etkb builds no server: install one from upstream (docs/rcss.md).
+    """
+    from ..rcss.server import check_server
+
+    with errors():
+        report = check_server(server_binary)
+    if as_json:
+        print_json(report)
+    else:
+        click.echo(f"server:  {report['server'] or 'not found'}")
+        click.echo(f"version: {report['version'] or 'unknown'}")
+        click.echo(f"unshare: {'usable' if report['unshare'] else 'not usable'} "
+                   f"({report['unshare_detail']})")
+        for line in report["advice"]:
+            click.echo(f"to do:   {line}")
+    if not report["ok"]:
+        sys.exit(1)

@@ -1,10 +1,9 @@
 """Finding and starting a local rcssserver with the options a scenario needs.
 
-rcssserver is on no package registry: ``make rcssserver RCSS_TARBALL=...`` builds
-it from the upstream release tarball into ``.cache/rcssserver/build/`` (see
+rcssserver is the user's to install: upstream publishes it at
+<https://github.com/rcsoccersim/rcssserver> with its own build instructions (see
 ``docs/rcss.md``). :func:`find_server` looks, in order, at an explicit path, the
-``ETKB_RCSSSERVER`` environment variable, that cache, the user's shared build cache
-(:func:`user_cache`) and ``PATH``.
+``ETKB_RCSSSERVER`` environment variable and ``PATH``.
 
 :class:`LocalServer` runs it in synch mode with the trainer on, half time off,
 logging off and noise on or off, in a private temporary folder that it also gives
@@ -16,31 +15,17 @@ namespace; the live tests run it inside a private one (``unshare -n``).
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 __all__ = ["find_server", "server_options", "LocalServer", "ServerNotFound", "NOISE_OFF",
-           "private_network", "user_cache"]
-
-_REPO = Path(__file__).resolve().parents[2]
-CACHED = _REPO / ".cache" / "rcssserver" / "build" / "rcssserver"
-"""Where ``make rcssserver`` puts the binary (in a source checkout)."""
-
-
-def user_cache() -> Path:
-    """A build folder shared by every checkout of one user (``$XDG_CACHE_HOME/etkb``).
-
-    The live tests build the server there, once per machine and user, when no
-    checkout has one: ``make rcssserver RCSS_CACHE=...`` with a lock held, so that
-    test runs in several checkouts at once wait for one build instead of each
-    compiling their own.
-    """
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "etkb" / "rcssserver-19.0.0"
+           "private_network", "check_server", "banner_version", "namespace_usable"]
 
 NOISE_OFF = {
     "server::ball_rand": "0", "server::player_rand": "0", "server::kick_rand": "0",
@@ -55,25 +40,104 @@ class ServerNotFound(FileNotFoundError):
 
 
 def find_server(explicit: str | Path | None = None) -> Path:
-    """The rcssserver binary: ``explicit``, ``$ETKB_RCSSSERVER``, the build cache or ``PATH``."""
-    tried = []
+    """The rcssserver binary: ``explicit``, else ``$ETKB_RCSSSERVER``, else ``PATH``.
+
+    An explicit path or ``ETKB_RCSSSERVER`` that names no executable file is an error
+    of its own (the user asked for that binary), never a silent fall-through to ``PATH``.
+    """
     for candidate, where in ((explicit, "--server"),
-                             (os.environ.get("ETKB_RCSSSERVER"), "ETKB_RCSSSERVER"),
-                             (CACHED, "the build cache"),
-                             (user_cache() / "build" / "rcssserver", "the user's build cache")):
+                             (os.environ.get("ETKB_RCSSSERVER"), "ETKB_RCSSSERVER")):
         if candidate:
             p = Path(candidate)
             if p.is_file() and os.access(p, os.X_OK):
                 return p
-            tried.append(f"{p} ({where})")
-            if where in ("--server", "ETKB_RCSSSERVER"):
-                raise ServerNotFound(f"no executable rcssserver at {p} (from {where})")
+            raise ServerNotFound(f"no executable rcssserver at {p} (from {where})")
     found = shutil.which("rcssserver")
     if found:
         return Path(found)
-    raise ServerNotFound("no rcssserver found (tried " + ", ".join(tried + ["PATH"]) +
-                         "); build it with `make rcssserver RCSS_TARBALL=...` "
-                         "(docs/rcss.md) or set ETKB_RCSSSERVER")
+    raise ServerNotFound("no rcssserver found (ETKB_RCSSSERVER is unset and none is on "
+                         "PATH); install one from https://github.com/rcsoccersim/rcssserver "
+                         "(docs/rcss.md) and put it on PATH or set ETKB_RCSSSERVER")
+
+
+def banner_version(console: str) -> str | None:
+    """The version in the server's banner (its first line, ``rcssserver-19.0.0``), or None."""
+    for line in console.splitlines()[:5]:
+        m = re.match(r"\s*rcssserver-(\d+(?:\.\d+)*\S*)\s*$", line)
+        if m:
+            return m.group(1)
+    return None
+
+
+def _banner(binary: Path, timeout: float) -> str:
+    """What the server prints for ``--help``: its banner first, then its options.
+
+    Run in a temporary folder given as ``RCSS_CONF_DIR`` and ``HOME`` (the server
+    writes its configuration files there) and ended after ``timeout`` seconds if it
+    does not exit by itself.
+    """
+    with tempfile.TemporaryDirectory(prefix="etkb-rcss-") as home:
+        env = dict(os.environ, RCSS_CONF_DIR=home, HOME=home)
+        try:
+            proc = subprocess.run([str(binary), "--help"], cwd=home, env=env,
+                                  stdin=subprocess.DEVNULL, capture_output=True,
+                                  timeout=timeout, start_new_session=True)
+        except subprocess.TimeoutExpired as e:
+            out = e.stdout or b""
+        else:
+            out = proc.stdout + proc.stderr
+        return out.decode("utf-8", "replace")
+
+
+def namespace_usable(timeout: float = 5.0) -> tuple[bool, str]:
+    """Whether a private network namespace can be made here, and how or why not."""
+    if shutil.which("unshare") is None:
+        return False, "unshare is not installed (util-linux)"
+    if shutil.which("ip") is None:
+        return False, "ip is not installed (iproute2)"
+    flags = "-n" if os.geteuid() == 0 else "-rn"
+    try:
+        proc = subprocess.run(["unshare", flags, "true"], capture_output=True, text=True,
+                              stdin=subprocess.DEVNULL, timeout=timeout)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return False, f"unshare {flags} failed: {e}"
+    if proc.returncode != 0:
+        why = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
+        return False, f"unshare {flags} is refused here: {why}"
+    return True, f"unshare {flags} works"
+
+
+def check_server(explicit: str | Path | None = None, *, timeout: float = 5.0) -> dict[str, Any]:
+    """What ``etkb rcss doctor`` reports: the binary, its version, the namespace, what to do.
+
+    ``ok`` is true when a server was found and printed its banner; ``advice`` lists one
+    line per missing thing. A private network namespace is advised, not required.
+    """
+    report: dict[str, Any] = {"ok": False, "server": None, "version": None,
+                              "unshare": False, "unshare_detail": "", "advice": []}
+    try:
+        binary = find_server(explicit)
+    except ServerNotFound as e:
+        report["advice"].append(str(e))
+    else:
+        report["server"] = str(binary)
+        version = banner_version(_banner(binary, timeout))
+        report["version"] = version
+        if version is None:
+            report["advice"].append(f"{binary} printed no rcssserver banner for --help; "
+                                    "is it rcssserver?")
+        else:
+            report["ok"] = True
+            if int(version.split(".")[0]) < 15:
+                report["ok"] = False
+                report["advice"].append(f"rcssserver {version} is older than etkb's oldest "
+                                        "protocol (15); install release 19 from upstream")
+    usable, detail = namespace_usable(timeout)
+    report["unshare"], report["unshare_detail"] = usable, detail
+    if not usable:
+        report["advice"].append(f"{detail}: the server listens on every interface, so run "
+                                "it only on a machine whose network you trust (docs/rcss.md)")
+    return report
 
 
 def server_options(*, port: int = 6000, noise: bool = False, synch: bool = True,

@@ -1,20 +1,17 @@
-"""Live tests: the kb player against the real rcssserver 19.0.0, in a private network.
+"""Live tests: the kb player against an installed rcssserver, in a private network.
 
 Each test runs ``etkb rcss play --start-server`` inside ``unshare -n`` (loopback
 only, brought up first): the server, the trainer, the player and the rival
 processes all talk over that namespace's loopback, noise off, synch mode, every
 episode bounded by cycles and by a wall-clock limit, the whole run by a timeout.
 
-They skip only where the server's tarball or ``unshare`` is missing, and fail
-instead where CI says they must run (``ETKB_LIVE_REQUIRED=1``). Where the tarball
-is there but no server is built, the first test builds one into the user's shared
-cache (``make rcssserver RCSS_CACHE=...``, a few minutes, once per machine and user,
-under a lock so that checkouts testing at the same time share the one build).
+The server is the user's to install (``ETKB_RCSSSERVER`` or ``PATH``, docs/rcss.md);
+the project builds none. The tests skip with a one-line reason where no server or no
+``unshare`` is there, and fail instead where ``ETKB_LIVE_REQUIRED=1`` says they must run.
 """
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import shutil
@@ -22,46 +19,32 @@ import subprocess
 import sys
 
 import pytest
-from transcripts import ROOT, TARBALL
+from transcripts import ROOT
 
-from etkb.rcss.server import ServerNotFound, find_server, private_network, user_cache
+from etkb.rcss.server import ServerNotFound, find_server, private_network
 
 REQUIRED = os.environ.get("ETKB_LIVE_REQUIRED") == "1"
 
 
-def _unavailable() -> str | None:
-    if not TARBALL.is_file():
-        return f"the rcssserver tarball is not at {TARBALL}"
+def _server_or_reason() -> tuple[object, str | None]:
+    try:
+        binary = find_server()
+    except ServerNotFound as e:
+        return None, str(e).split(";")[0]
     for tool in ("unshare", "ip"):
         if shutil.which(tool) is None:
-            return f"{tool} is not installed"
-    return None
+            return None, f"{tool} is not installed"
+    return binary, None
 
 
 @pytest.fixture(scope="module")
 def server_binary():
-    why = _unavailable()
+    binary, why = _server_or_reason()
     if why is not None:
         if REQUIRED:
             pytest.fail(f"the live tests must run here (ETKB_LIVE_REQUIRED=1), but {why}")
         pytest.skip(why)
-    try:
-        return find_server()
-    except ServerNotFound:
-        pass
-    # One build per machine and user, however many checkouts run their tests at once:
-    # the first takes the lock and builds into the shared cache, the others wait.
-    cache = user_cache()
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    with open(cache.parent / "rcssserver-build.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            return find_server()
-        except ServerNotFound:
-            subprocess.run(["make", "rcssserver", f"RCSS_TARBALL={TARBALL}",
-                            f"RCSS_CACHE={cache}"], cwd=ROOT, check=True,
-                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, timeout=1800)
-            return find_server()
+    return binary
 
 
 def _play(tmp_path, binary, *args: str, timeout: float = 600) -> dict:

@@ -10,7 +10,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared"
 TRANSCRIPTS = SHARED / "rcss"
-TARBALL = SHARED / "vendor" / "rcssserver-19.0.0.tar.gz"
 
 FILES = (
     "episode_v15_nonoise.player.jsonl", "episode_v15_nonoise.trainer.jsonl",

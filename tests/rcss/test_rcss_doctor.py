@@ -1,0 +1,113 @@
+"""Finding an installed rcssserver and ``etkb rcss doctor``, with stand-in binaries.
+
+The stand-ins are shell scripts that print what the real server prints first (its
+banner, ``rcssserver-19.0.0``, from upstream's ``main.cpp``) and exit; no server runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+
+import pytest
+from click.testing import CliRunner
+
+from etkb.cli import cli
+from etkb.rcss.server import ServerNotFound, banner_version, check_server, find_server
+
+
+def _script(path, text: str):
+    path.write_text("#!/bin/sh\n" + text)
+    path.chmod(path.stat().st_mode | stat.S_IXUSR)
+    return path
+
+
+@pytest.fixture
+def no_server(monkeypatch, tmp_path):
+    monkeypatch.delenv("ETKB_RCSSSERVER", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    return tmp_path
+
+
+def test_find_server_looks_at_the_variable_then_path(no_server, monkeypatch):
+    with pytest.raises(ServerNotFound, match="none is on PATH"):
+        find_server()
+    bindir = no_server / "bin"
+    bindir.mkdir()
+    on_path = _script(bindir / "rcssserver", "echo rcssserver-19.0.0\n")
+    monkeypatch.setenv("PATH", str(bindir))
+    assert find_server() == on_path
+    other = _script(no_server / "mine", "echo rcssserver-19.0.0\n")
+    monkeypatch.setenv("ETKB_RCSSSERVER", str(other))
+    assert find_server() == other
+
+
+def test_a_named_server_that_is_missing_is_an_error_not_a_fall_through(no_server, monkeypatch):
+    bindir = no_server / "bin"
+    bindir.mkdir()
+    _script(bindir / "rcssserver", "echo rcssserver-19.0.0\n")
+    monkeypatch.setenv("PATH", str(bindir))
+    monkeypatch.setenv("ETKB_RCSSSERVER", str(no_server / "nothing"))
+    with pytest.raises(ServerNotFound, match="from ETKB_RCSSSERVER"):
+        find_server()
+    with pytest.raises(ServerNotFound, match="from --server"):
+        find_server(no_server / "nothing")
+
+
+def test_no_build_cache_is_looked_at(no_server, monkeypatch):
+    # a binary where the old build recipe put one is not found: only the variable and PATH
+    cache = no_server / ".cache" / "rcssserver" / "build"
+    cache.mkdir(parents=True)
+    _script(cache / "rcssserver", "echo rcssserver-19.0.0\n")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(no_server / ".cache"))
+    monkeypatch.chdir(no_server)
+    with pytest.raises(ServerNotFound):
+        find_server()
+
+
+@pytest.mark.parametrize(("console", "version"), [
+    ("rcssserver-19.0.0\n\nCopyright (C) 1995, 1996, 1997, 1998, 1999 ...\n", "19.0.0"),
+    ("rcssserver-18.1.3\n", "18.1.3"),
+    ("usage: something else\n", None),
+    ("", None),
+])
+def test_banner_version(console, version):
+    assert banner_version(console) == version
+
+
+def test_doctor_reports_the_server_and_its_version(no_server):
+    binary = _script(no_server / "rcssserver",
+                     "echo rcssserver-19.0.0; echo; echo Copyright; exit 1\n")
+    report = check_server(binary)
+    assert report["ok"] and report["server"] == str(binary) and report["version"] == "19.0.0"
+    result = CliRunner().invoke(cli, ["rcss", "doctor", "--server", str(binary), "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.output)["version"] == "19.0.0"
+
+
+def test_doctor_without_a_server_says_what_to_do_and_fails(no_server):
+    result = CliRunner().invoke(cli, ["rcss", "doctor"])
+    assert result.exit_code == 1
+    assert "server:  not found" in result.output
+    assert "https://github.com/rcsoccersim/rcssserver" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_doctor_refuses_a_binary_that_is_not_rcssserver(no_server):
+    binary = _script(no_server / "fake", "echo hello\n")
+    result = CliRunner().invoke(cli, ["rcss", "doctor", "--server", str(binary)])
+    assert result.exit_code == 1 and "no rcssserver banner" in result.output
+
+
+@pytest.mark.parametrize("argv", [
+    ["rcss", "server", "--seconds", "0.1"],
+    ["rcss", "play", "--start-server", "--episodes", "1", "--no-replay"],
+])
+def test_commands_that_need_a_server_say_so_in_one_line(no_server, argv):
+    result = CliRunner().invoke(cli, [*argv] + (["--out", str(no_server / "out")]
+                                                if "play" in argv else []))
+    assert result.exit_code != 0
+    lines = [ln for ln in result.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "no rcssserver found" in lines[0], result.output
+    assert not os.path.exists(no_server / "out" / "results.json")
