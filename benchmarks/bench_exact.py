@@ -25,7 +25,7 @@ from pathlib import Path
 from etkb.engine.core import Engine
 from etkb.field import Field
 from etkb.lang.parser import load_rule_file
-from etkb.learner.exact import build_exact, exact_engine, obstacle_free_rules
+from etkb.learner.synthesis.exact import build_exact, exact_engine, obstacle_free_rules
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -8,7 +8,8 @@ pairs, epsilon 0.1 and alpha 0.1 constant, on the same half-field MDP (the 4 x 4
 field, the paper's rewards), and the ratios are against the measurements of this
 same run:
 
-* ``compiled``      etkb.learner.core.run_block_jit (numba; compile time excluded, measured apart)
+* ``compiled``      etkb.learner.algorithm.core.run_block_jit (numba; compile time excluded,
+                    measured apart)
 * ``minimal``       the least numba code that plays the same algorithm (below): no
                     options, no visit counters; it draws the same random numbers and
                     must end with the same table bit for bit, which the benchmark checks
@@ -42,9 +43,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from etkb.learner import core
-from etkb.learner.agents import Agent, AgentConfig
-from etkb.learner.mdp import HalfFieldMDP
+from etkb.learner.algorithm import core
+from etkb.learner.algorithm.agents import Agent, AgentConfig
+from etkb.learner.algorithm.mdp import HalfFieldMDP
 
 N_STEPS, LAM, GAMMA, EPS, ALPHA = 4, 0.9, 1.0, 0.1, 0.1
 
@@ -356,7 +357,7 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
 
     Two minimal loops: one with every parameter a compile-time constant (4 steps,
     8 actions, eps, alpha, lambda, gamma), one taking them at run time as the real
-    loop does. The real loop (:func:`etkb.learner.core.run_block_jit`, called as
+    loop does. The real loop (:func:`etkb.learner.algorithm.core.run_block_jit`, called as
     ``Agent`` calls it, one block of all the episodes into preallocated per-episode
     outputs) twice: without the visit counters (``Agent(..., counts=False)``, as
     the experiments and sweeps run it) and with them (the default, which ``etkb
@@ -405,15 +406,15 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
 
 def _warm_worker() -> None:
     """Import the learner and load its compiled loop, as every worker's first task does."""
-    from etkb.learner.experiments import _warm_jit
+    from etkb.learner.studies.experiments import _warm_jit
 
     _warm_jit()
 
 
 def _timed_task(task: object) -> tuple[dict[str, object], float, float]:
-    """:func:`etkb.learner.sweep.run_task`, the CPU seconds its process spent on it and
+    """:func:`etkb.learner.studies.sweep.run_task`, the CPU seconds its process spent on it and
     those of the thread that ran it (the rest: the worker's own threads meanwhile)."""
-    from etkb.learner.sweep import run_task
+    from etkb.learner.studies.sweep import run_task
 
     t0, c0 = time.process_time(), time.thread_time()
     row = run_task(task)  # type: ignore[arg-type]
@@ -444,8 +445,8 @@ def sweep_throughput(n_tasks: int, rounds: int = 1) -> None:
 
     The tasks are those of ``etkb learn sweep --field 8x6 --config default`` (one
     seeded run each, to all-optimal and as long again), on the sweep's own local
-    cluster (:func:`etkb.learner.backend.session`) and sent as the sweep sends
-    them (:func:`etkb.learner.backend.map_tasks`, guided batches). Each worker
+    cluster (:func:`etkb.learner.studies.backend.session`) and sent as the sweep sends
+    them (:func:`etkb.learner.studies.backend.map_tasks`, guided batches). Each worker
     builds the field's model once, on the clock. Excluded: the cluster's start
     and each worker's import of the learner and load of its compiled loop
     (``client.run`` on every worker first), which a sweep pays once per worker.
@@ -463,8 +464,8 @@ def sweep_throughput(n_tasks: int, rounds: int = 1) -> None:
     except ImportError:
         print("sweep throughput: distributed not installed (pip install 'etkb[distributed]')")
         return
-    from etkb.learner.backend import map_tasks
-    from etkb.learner.sweep import grid, same_numbers
+    from etkb.learner.studies.backend import map_tasks
+    from etkb.learner.studies.sweep import grid, same_numbers
 
     tasks = grid(fields=[(8, 6)], configs=["default"], seeds=list(range(100, 100 + n_tasks)))
     me = psutil.Process()
@@ -515,9 +516,9 @@ def sweep_throughput(n_tasks: int, rounds: int = 1) -> None:
 
 @contextlib.contextmanager
 def _cluster(workers: int, threads: int) -> Iterator[Any]:
-    """The sweep's own local cluster (:func:`etkb.learner.backend.session`) for one thread
+    """The sweep's own local cluster (:func:`etkb.learner.studies.backend.session`) for one thread
     per worker; else the same settings with ``threads`` threads in each worker."""
-    from etkb.learner.backend import _QUIET, session
+    from etkb.learner.studies.backend import _QUIET, session
 
     if threads == 1:
         with session(workers=workers) as client:

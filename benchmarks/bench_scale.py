@@ -244,9 +244,9 @@ def field_matches() -> list[tuple[str, float]]:
     from etkb.decide.learning import LearningDecider
     from etkb.kb.store import KnowledgeBase
     from etkb.lang.paper import paper_rules_path
-    from etkb.learner.compress import compress, learned_traces, rule_file
-    from etkb.learner.mdp import HalfFieldMDP
-    from etkb.learner.solve import solve
+    from etkb.learner.algorithm.compress import compress, learned_traces, rule_file
+    from etkb.learner.algorithm.mdp import HalfFieldMDP
+    from etkb.learner.synthesis.solve import solve
     from etkb.mapping.geometry import HalfField
     from etkb.match.play import play_match
     from etkb.match.sim import MatchConfig

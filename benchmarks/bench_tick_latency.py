@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from etkb.decide.learning import LearningDecider, _learn_exact  # noqa: E402
 from etkb.field import DEFAULT_FIELD  # noqa: E402
-from etkb.learner.solve import learn_rule, solve  # noqa: E402
+from etkb.learner.synthesis.solve import learn_rule, solve  # noqa: E402
 from etkb.match.navigation import navigation_mode  # noqa: E402
 from etkb.match.play import SCENARIOS, _shot_model, build_deciders, open_match_kb  # noqa: E402
 from etkb.match.sim import Match, MatchConfig  # noqa: E402

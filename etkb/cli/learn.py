@@ -56,15 +56,15 @@ def _out_option(default: str) -> Any:
 def _config(name: str, n_steps: int | None = None, schedule: str = "own") -> Any:
     from dataclasses import replace
 
-    from ..learner.experiments import CONFIGS
-    from ..learner.sweep import SCHEDULES
+    from ..learner.studies.experiments import CONFIGS
+    from ..learner.studies.sweep import SCHEDULES
 
     cfg = replace(CONFIGS[name], **SCHEDULES[schedule])
     return cfg if n_steps is None else replace(cfg, n_steps=n_steps)
 
 
 def _mdp(field: Any) -> Any:
-    from ..learner.mdp import HalfFieldMDP, check_learnable
+    from ..learner.algorithm.mdp import HalfFieldMDP, check_learnable
 
     return HalfFieldMDP(check_learnable(field))
 
@@ -72,7 +72,8 @@ def _mdp(field: Any) -> Any:
 def _config_option(default: str) -> Any:
     return click.option("--config", "config_name", type=click.Choice(_CONFIGS), default=default,
                         show_default=True,
-                        help="Agent configuration (etkb.learner.experiments.CONFIGS): default "
+                        help="Agent configuration (etkb.learner.studies.experiments.CONFIGS): "
+                             "default "
                              "is one-step Q-learning with a per-state epsilon N(s)^-0.5, "
                              "paper the paper's SARSA(lambda).")
 
@@ -114,7 +115,7 @@ def learn() -> None:
 def figure3(out: Path, episodes: int, config_name: str, schedule: str, n_steps: int | None,
             field: Any, seed: int, progress: bool, as_json: bool) -> None:
     """Figure 3: cumulative episodes against cumulative steps (CSV + PNG)."""
-    from ..learner.experiments import figure3 as run
+    from ..learner.studies.experiments import figure3 as run
 
     s = run(out, seed=seed, episodes=episodes, config=_config(config_name, n_steps, schedule),
             mdp=_mdp(field), progress=reporter(progress, as_json=as_json))
@@ -154,7 +155,7 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 def figure4(out: Path, episodes: int, n_seeds: int, config_name: str, schedule: str,
             eval_every: int, field: Any, seed: int, progress: bool, as_json: bool) -> None:
     """Figure 4: % optimal against episodes, one curve per number of steps 1..5."""
-    from ..learner.experiments import figure4 as run
+    from ..learner.studies.experiments import figure4 as run
 
     s = run(out, seeds=tuple(range(seed, seed + n_seeds)), episodes=episodes,
             config=_config(config_name, None, schedule), eval_every=eval_every,
@@ -204,7 +205,7 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
               n_steps: tuple[int, ...], n_seeds: int, seed: int, max_episodes: int,
               eval_every: int, workers: int, scheduler: str | None, progress: bool,
               as_json: bool, name: str) -> None:
-    from ..learner.sweep import grid, run_sweep, write_sweep
+    from ..learner.studies.sweep import grid, run_sweep, write_sweep
 
     tasks = grid(fields=fields, configs=configs or ("default",), seeds=range(seed, seed + n_seeds),
                  n_steps=n_steps, schedules=schedules or ("own",), max_episodes=max_episodes,
@@ -272,7 +273,7 @@ def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
     etkb learn sweep --field 4x4 --field 6x5 --config default --config glie-q-lambda
     etkb learn sweep --scheduler tcp://scheduler-host:8786 --field 10x7 --seeds 20
     """
-    from ..learner.backend import default_workers
+    from ..learner.studies.backend import default_workers
 
     sizes = list(fields)
     n_workers = default_workers() if workers is None else workers
@@ -307,9 +308,9 @@ def diagnose(field: Any, config_name: str, schedule: str, n_steps: int | None, e
     """
     import numpy as np
 
-    from ..learner.agents import Agent
-    from ..learner.diagnose import below_q_star, wrong_states
-    from ..learner.values import percent_optimal, value_iteration
+    from ..learner.algorithm.agents import Agent
+    from ..learner.algorithm.values import percent_optimal, value_iteration
+    from ..learner.studies.diagnose import below_q_star, wrong_states
 
     mdp = _mdp(field)
     cfg = _config(config_name, n_steps, schedule)
@@ -359,8 +360,8 @@ def policy_value(field: Any, epsilons: tuple[float, ...], as_json: bool) -> None
     best non-optimal action: a positive margin means on-policy bias alone cannot
     make SARSA's greedy policy wrong.
     """
-    from ..learner.diagnose import greedy_margin, soft_policy_values
-    from ..learner.values import value_iteration
+    from ..learner.algorithm.values import value_iteration
+    from ..learner.studies.diagnose import greedy_margin, soft_policy_values
 
     mdp = _mdp(field)
     q_star = value_iteration(mdp)
@@ -393,9 +394,9 @@ def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
     from ..field import Field
     from ..lang.lint import lint_text
     from ..lang.printer import format_rule_file
-    from ..learner.compress import compress, learned_traces, rule_file, totals
-    from ..learner.experiments import write_atomic
-    from ..learner.solve import solve
+    from ..learner.algorithm.compress import compress, learned_traces, rule_file, totals
+    from ..learner.studies.experiments import write_atomic
+    from ..learner.synthesis.solve import solve
 
     f = field
     width, height = f.width, f.height
@@ -403,7 +404,7 @@ def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
     mdp = _mdp(f)
     traces = learned_traces(mdp, solve(mdp))
     if paper_notation:
-        from ..learner.extract import paper_notation as notation
+        from ..learner.algorithm.extract import paper_notation as notation
 
         traces = {k: notation(t) for k, t in traces.items()}
     rows = compress(traces)
@@ -441,7 +442,7 @@ def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
 @friendly
 def reproduction(out: Path, scan: bool, as_json: bool) -> None:
     """Compare our traces with Tables 2-17 row by row and write the report."""
-    from ..learner.reproduction import compare, model_scan, write_report
+    from ..learner.studies.reproduction import compare, model_scan, write_report
 
     c = compare()
     write_report(c, out, scan=model_scan() if scan else None,
@@ -478,7 +479,7 @@ def obstacles(layouts: int, max_obstacles: int, min_obstacles: int, field: Any,
     etkb learn obstacles --min-obstacles 3 --max-obstacles 3 \\
         --base rules/learned/4x4.etr --rules rules/learned/4x4-exact-k3.etr
     """
-    from ..learner.obstacles import compare_layouts, summarise
+    from ..learner.studies.obstacles import compare_layouts, summarise
 
     if min_obstacles > max_obstacles:
         raise click.BadParameter(f"must be at most --max-obstacles {max_obstacles}, actual "
@@ -494,7 +495,7 @@ def obstacles(layouts: int, max_obstacles: int, min_obstacles: int, field: Any,
 
 
 def _learnable(field: Any) -> Any:
-    from ..learner.mdp import check_learnable
+    from ..learner.algorithm.mdp import check_learnable
 
     return check_learnable(field)
 
@@ -502,7 +503,7 @@ def _learnable(field: Any) -> Any:
 def _engine(field: Any, base: str | None, extra: tuple[str, ...]) -> Any:
     """The engine over ``base`` (default: learned on the empty field) and ``extra`` files."""
     from ..lang.parser import load_rule_file
-    from ..learner.exact import exact_engine, obstacle_free_rules
+    from ..learner.synthesis.exact import exact_engine, obstacle_free_rules
 
     rf = load_rule_file(base) if base else obstacle_free_rules(_learnable(field))
     _same_field(rf, field, "--base")
@@ -572,7 +573,7 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
     """
     from ..lang.lint import lint_text
     from ..lang.parser import load_rule_file
-    from ..learner.exact import build_exact
+    from ..learner.synthesis.exact import build_exact
 
     f = _learnable(field)
     if max_rivals > f.size - 2:
@@ -665,7 +666,7 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
     from ..lang.lint import lint_text
     from ..lang.parser import load_rule_file
     from ..lang.printer import format_rule_file
-    from ..learner.situations import SITUATIONS_MARK, situation_rules
+    from ..learner.synthesis.situations import SITUATIONS_MARK, situation_rules
 
     f = _learnable(field)
     if not math.isfinite(lost):
@@ -712,8 +713,8 @@ def solve(robot: int, ball: int, occupied: tuple[str, ...], field: Any, as_json:
     options as `etkb decide`.
     """
     from ..lang.printer import format_trace
-    from ..learner.mdp import check_learnable
-    from ..learner.solve import learn_rule
+    from ..learner.algorithm.mdp import check_learnable
+    from ..learner.synthesis.solve import learn_rule
 
     try:
         rule = learn_rule(check_learnable(field), robot, ball,

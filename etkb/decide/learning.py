@@ -12,7 +12,7 @@ other previous traces in the knowledge base along with the environmental conditi
   computed;
 * **miss** — there is no rule for the robot and ball (10 of the 240 conditions of
   the 4 x 4 field have no row in Tables 2-17), or the matching rule's every tier is
-  occupied. The learner (:func:`etkb.learner.solve.learn_rule`, imported here and only
+  occupied. The learner (:func:`etkb.learner.synthesis.solve.learn_rule`, imported here and only
   here) computes a trace for the current situation; if its rollout reaches the goal
   the trace is stored as a new rule with its condition and provenance, and the move
   is taken from it;
@@ -205,7 +205,7 @@ def learned_count(trace: Trace) -> Count:
 class LearningDecider:
     """Decide from a knowledge base; on a miss, learn, check, store, and decide again.
 
-    ``learn`` defaults to :func:`etkb.learner.solve.learn_rule` (exact values on the known
+    ``learn`` defaults to :func:`etkb.learner.synthesis.solve.learn_rule` (exact values on the known
     model); any callable with its signature and result type will do. ``rewards`` is
     passed through to it.
 
@@ -459,13 +459,13 @@ class _Job:
 @lru_cache(maxsize=1024)
 def _learn_exact(field: Any, robot: int, ball: int, occupied: frozenset[int], *,
                  rewards: Any = None) -> Any:
-    """:func:`etkb.learner.solve.learn_rule`, remembered.
+    """:func:`etkb.learner.synthesis.solve.learn_rule`, remembered.
 
     Its values are exact, so the same situation always learns the same trace: a
     situation met again (a loop that cannot reach the goal, a robot boxed in,
     attack after attack) is not solved again.
     """
-    from ..learner.solve import learn_rule  # the one place etkb needs the learner
+    from ..learner.synthesis.solve import learn_rule  # the one place etkb needs the learner
 
     return learn_rule(field, robot, ball, occupied, rewards=rewards)
 

@@ -290,7 +290,7 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
     for _, config in configs:
         grid = config.pitch.grid
         if "kb" in deciders:
-            from ..learner.mdp import check_learnable
+            from ..learner.algorithm.mdp import check_learnable
 
             check_learnable(grid)  # the kb decider learns on the field: refuse one it cannot
         found: RuleSource | None = None

@@ -37,7 +37,7 @@ continuous world is read and how decisions are carried out. Each change is a
 ``contested-rules``
     a rival within ``contest_radius`` of the ball makes the ball *contested* as a
     fact the knowledge base reads (``View.contested``, passed to the engine): its
-    contested rules, learned by the race model (:mod:`etkb.learner.situations`) and
+    contested rules, learned by the race model (:mod:`etkb.learner.synthesis.situations`) and
     added to the knowledge base when the match starts, then decide;
 ``evade``
     a carrier with a rival within ``evade_radius`` of the ball carries it around
@@ -50,7 +50,7 @@ continuous world is read and how decisions are carried out. Each change is a
     neighbour home (:func:`etkb.control.carried_in`), is read as on it (``robot B ball B``),
     every other agent's home but the ball's occupied, and the knowledge base
     starts with the rules of the robot on the ball's home learned against its
-    rules (:func:`etkb.learner.situations.on_ball_traces`): such a rule then
+    rules (:func:`etkb.learner.synthesis.situations.on_ball_traces`): such a rule then
     decides (the robot dribbles the ball to a neighbour home and stays, or shoots
     from a goal home). Where no rule of the robot on the ball's home gives a legal
     move, the robot is read beside the ball as without the lever

@@ -139,7 +139,7 @@ class BackgroundLearner:
 
 
 def _learn(field: Any, robot: int, ball: int, occupied: frozenset[int]) -> Any:
-    from ..learner.solve import learn_rule
+    from ..learner.synthesis.solve import learn_rule
 
     return learn_rule(field, robot, ball, occupied)
 

@@ -5,7 +5,7 @@ belong to the paper's 4 x 4 field, so on another field the pipeline runs what
 carries over, each number measured in the run:
 
 ``learn``
-    the default learner (:data:`etkb.learner.experiments.DEFAULT`) on the field:
+    the default learner (:data:`etkb.learner.studies.experiments.DEFAULT`) on the field:
     % optimal against episodes over the seeds (a Figure 4 of one curve), how many
     runs become all-optimal and stay; the rules learned exactly for the field
     (``learned_WxH.etr``, linted with coverage); whether a learned table's
@@ -58,11 +58,11 @@ def _episodes(n_states: int, quick: bool) -> int:
 def learn_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT,
                 field: Field) -> dict[str, Any]:
     """The default learner on ``field`` over the seeds, and the field's exact rules."""
-    from ..learner.agents import Agent
-    from ..learner.compress import compress, learned_traces, rule_file, totals
-    from ..learner.experiments import DEFAULT, figure4
-    from ..learner.mdp import HalfFieldMDP, check_learnable
-    from ..learner.solve import solve
+    from ..learner.algorithm.agents import Agent
+    from ..learner.algorithm.compress import compress, learned_traces, rule_file, totals
+    from ..learner.algorithm.mdp import HalfFieldMDP, check_learnable
+    from ..learner.studies.experiments import DEFAULT, figure4
+    from ..learner.synthesis.solve import solve
 
     check_learnable(field)
     out = Path(out)

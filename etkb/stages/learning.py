@@ -1,6 +1,6 @@
 """Stages 1-2 of the paper for the pipeline: Figures 3 and 4, the learned rules, Tables 2-17.
 
-:func:`reproduce_stage` runs the learning experiments of :mod:`etkb.learner.experiments`,
+:func:`reproduce_stage` runs the learning experiments of :mod:`etkb.learner.studies.experiments`,
 writes the rules learned on the 4x4 half field, compares them with the paper's
 tables and studies obstacle layouts.
 """
@@ -14,13 +14,13 @@ import numpy as np
 
 from ..files import atomic_write
 from ..lang.printer import format_rule_file
-from ..learner.agents import Agent
-from ..learner.compress import compress, learned_traces, rule_file, totals
-from ..learner.experiments import GLIE_Q_LAMBDA, PAPER, figure3, figure4, write_csv
-from ..learner.mdp import HalfFieldMDP
-from ..learner.obstacles import compare_layouts, summarise
-from ..learner.reproduction import compare, write_report
-from ..learner.solve import solve
+from ..learner.algorithm.agents import Agent
+from ..learner.algorithm.compress import compress, learned_traces, rule_file, totals
+from ..learner.algorithm.mdp import HalfFieldMDP
+from ..learner.studies.experiments import GLIE_Q_LAMBDA, PAPER, figure3, figure4, write_csv
+from ..learner.studies.obstacles import compare_layouts, summarise
+from ..learner.studies.reproduction import compare, write_report
+from ..learner.synthesis.solve import solve
 from ..progress import SILENT, Reporter
 
 __all__ = ["reproduce_stage"]

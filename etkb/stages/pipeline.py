@@ -110,7 +110,7 @@ def run_pipeline(
         if paper_field:
             stages = STAGES
         else:
-            from ..learner.mdp import check_learnable
+            from ..learner.algorithm.mdp import check_learnable
 
             check_learnable(field)  # before any stage runs
             stages = field_stages(field)

@@ -31,7 +31,7 @@ def test_the_cli_names_the_library_s_choices():
     from etkb.cli import kb, lang, learn, match
     from etkb.kb.store import DEFAULT_KB
     from etkb.lang.printer import STYLES
-    from etkb.learner.experiments import CONFIGS
+    from etkb.learner.studies.experiments import CONFIGS
     from etkb.match import play
 
     assert kb.DEFAULT_KB == DEFAULT_KB and lang.STYLES == STYLES

@@ -10,7 +10,7 @@ import pytest
 from etkb.decide.learning import LearningDecider
 from etkb.kb.store import KnowledgeBase
 from etkb.lang.paper import paper_rules_path
-from etkb.learner.solve import learn_rule
+from etkb.learner.synthesis.solve import learn_rule
 from etkb.match.navigation import navigation_mode
 from etkb.match.play import SCENARIOS, open_match_kb, play_match
 from etkb.match.sim import MatchConfig

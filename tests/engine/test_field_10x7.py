@@ -9,9 +9,9 @@ from etkb.engine.core import Engine
 from etkb.field import Field
 from etkb.kb.store import KnowledgeBase
 from etkb.lang.syntax import Rule, RuleFile
-from etkb.learner.compress import compress, learned_traces, rule_file
-from etkb.learner.mdp import HalfFieldMDP
-from etkb.learner.solve import solve
+from etkb.learner.algorithm.compress import compress, learned_traces, rule_file
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.synthesis.solve import solve
 from etkb.mapping.geometry import HalfField
 from etkb.match.play import play_match
 from etkb.match.sim import MatchConfig

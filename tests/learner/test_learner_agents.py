@@ -1,14 +1,14 @@
-"""etkb.learner.core and .agents: update rules, determinism, checkpoints, compiled = plain."""
+"""learner.algorithm.core and .agents: update rules, determinism, checkpoints, compiled = plain."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from etkb.learner import core
-from etkb.learner.agents import Agent, AgentConfig
-from etkb.learner.mdp import HalfFieldMDP
-from etkb.learner.values import percent_optimal, value_iteration
+from etkb.learner.algorithm import core
+from etkb.learner.algorithm.agents import Agent, AgentConfig
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.algorithm.values import percent_optimal, value_iteration
 
 
 def run_tiny(alg, trace, n_steps, next_state, reward, q, alpha=0.5, lam=0.5, compiled=False):
@@ -164,7 +164,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
 
 
 def test_glie_q_lambda_reaches_an_all_optimal_policy():
-    from etkb.learner.experiments import GLIE_Q_LAMBDA
+    from etkb.learner.studies.experiments import GLIE_Q_LAMBDA
 
     mdp = HalfFieldMDP()
     qs = value_iteration(mdp)
@@ -187,7 +187,7 @@ def test_config_rejects_bad_values_naming_the_field(kwargs, message):
 
 
 def test_loading_something_that_is_not_a_checkpoint_raises_checkpoint_error(tmp_path):
-    from etkb.learner.agents import CheckpointError
+    from etkb.learner.algorithm.agents import CheckpointError
 
     bad = tmp_path / "bad.npz"
     np.savez(bad, q=np.zeros(3))

@@ -5,11 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from etkb.learner.agents import Agent
-from etkb.learner.diagnose import greedy_margin, policy_value, soft_policy_values, wrong_states
-from etkb.learner.experiments import PAPER
-from etkb.learner.mdp import HalfFieldMDP
-from etkb.learner.values import value_iteration
+from etkb.learner.algorithm.agents import Agent
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.algorithm.values import value_iteration
+from etkb.learner.studies.diagnose import (
+    greedy_margin,
+    policy_value,
+    soft_policy_values,
+    wrong_states,
+)
+from etkb.learner.studies.experiments import PAPER
 
 MDP = HalfFieldMDP()
 Q_STAR = value_iteration(MDP)
@@ -67,8 +72,8 @@ def test_wrong_states_lists_the_damaged_states_with_their_counts():
 
 
 def test_one_step_alpha_one_stays_above_q_star_and_a_longer_trace_need_not():
-    from etkb.learner.diagnose import below_q_star
-    from etkb.learner.experiments import DEFAULT, GLIE_Q_LAMBDA
+    from etkb.learner.studies.diagnose import below_q_star
+    from etkb.learner.studies.experiments import DEFAULT, GLIE_Q_LAMBDA
 
     one = Agent(MDP, DEFAULT, np.random.default_rng(0))
     one.run(5000)

@@ -19,16 +19,16 @@ from etkb.field import DEFAULT_FIELD, Field
 from etkb.kb.store import KnowledgeBase
 from etkb.lang.lint import lint_text
 from etkb.lang.parser import load_rule_file, parse_rule_file
-from etkb.learner.exact import (
+from etkb.learner.algorithm.mdp import HalfFieldMDP, Tables
+from etkb.learner.algorithm.values import value_iteration
+from etkb.learner.studies.obstacles import compare_layouts, summarise
+from etkb.learner.synthesis.exact import (
     build_exact,
     count_layouts,
     exact_engine,
     layouts,
     obstacle_free_rules,
 )
-from etkb.learner.mdp import HalfFieldMDP, Tables
-from etkb.learner.obstacles import compare_layouts, summarise
-from etkb.learner.values import value_iteration
 
 ROOT = Path(__file__).resolve().parents[2]
 BASE = ROOT / "rules" / "learned" / "4x4.etr"

@@ -1,4 +1,4 @@
-"""etkb.learner.extract and etkb.learner.compress: ties, the paper's conventions, the round trip."""
+"""learner.algorithm.extract and .compress: ties, the paper's conventions, the round trip."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import pytest
 from etkb.lang.lint import lint_text
 from etkb.lang.parser import parse_rule_file
 from etkb.lang.printer import format_rule_file, format_trace
-from etkb.learner.compress import compress, expand, learned_traces, rule_file, totals
-from etkb.learner.extract import extract_trace, rank, trace_from_tiers
-from etkb.learner.mdp import HalfFieldMDP
-from etkb.learner.solve import solve
+from etkb.learner.algorithm.compress import compress, expand, learned_traces, rule_file, totals
+from etkb.learner.algorithm.extract import extract_trace, rank, trace_from_tiers
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.synthesis.solve import solve
 from tests.support import ROOT
 
 
@@ -149,7 +149,7 @@ def test_compress_round_trips_any_assignment_of_traces():
 
 
 def test_paper_notation_prints_dribbling_rows_without_ties_like_row_6(exact):
-    from etkb.learner.extract import paper_notation
+    from etkb.learner.algorithm.extract import paper_notation
 
     mdp, q, _ = exact
     trace, _ = extract_trace(mdp, q, 1, 6)

@@ -11,8 +11,8 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from etkb.learner.gym_env import ENV_ID, HalfFieldGymEnv  # noqa: E402
-from etkb.learner.mdp import HalfFieldMDP  # noqa: E402
+from etkb.learner.algorithm.gym_env import ENV_ID, HalfFieldGymEnv  # noqa: E402
+from etkb.learner.algorithm.mdp import HalfFieldMDP  # noqa: E402
 
 
 def test_check_env_passes_without_a_warning():

@@ -1,4 +1,4 @@
-"""etkb.learner.mdp and etkb.learner.env: transitions and rewards on hand-checked states."""
+"""learner.algorithm.mdp and .env: transitions and rewards on hand-checked states."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from etkb.field import Field
-from etkb.learner.env import EpisodeOverError, HalfFieldEnv
-from etkb.learner.mdp import HalfFieldMDP, Rewards
+from etkb.learner.algorithm.env import EpisodeOverError, HalfFieldEnv
+from etkb.learner.algorithm.mdp import HalfFieldMDP, Rewards
 
 
 @pytest.fixture

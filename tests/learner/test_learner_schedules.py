@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from etkb.field import Field
-from etkb.learner import core
-from etkb.learner.agents import Agent, AgentConfig
-from etkb.learner.experiments import DEFAULT, GLIE_SARSA_VISITS, run_to_optimal
-from etkb.learner.mdp import HalfFieldMDP
+from etkb.learner.algorithm import core
+from etkb.learner.algorithm.agents import Agent, AgentConfig
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.studies.experiments import DEFAULT, GLIE_SARSA_VISITS, run_to_optimal
 
 VISITS = [
     AgentConfig(algorithm="q_lambda", n_steps=1, alpha=1.0, epsilon=1.0,
@@ -103,7 +103,7 @@ def test_the_default_learner_is_all_optimal_and_stays(size):
 
 
 def test_a_field_too_big_for_the_learner_is_refused():
-    from etkb.learner.mdp import MAX_HOMES, check_learnable
+    from etkb.learner.algorithm.mdp import MAX_HOMES, check_learnable
 
     with pytest.raises(ValueError, match=f"at most {MAX_HOMES} homes"):
         check_learnable(Field(13, 12))

@@ -13,8 +13,8 @@ from etkb.lang.lint import lint_text
 from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import load_rule_file, parse_rule_file
 from etkb.lang.printer import format_rule_file, format_trace
-from etkb.learner.mdp import HalfFieldMDP
-from etkb.learner.situations import (
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.synthesis.situations import (
     contested_dribbles,
     contested_traces,
     on_ball_traces,

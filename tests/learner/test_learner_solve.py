@@ -1,4 +1,4 @@
-"""etkb.learner.solve.learn_rule: the trace learned on a knowledge-base miss."""
+"""etkb.learner.synthesis.solve.learn_rule: the trace learned on a knowledge-base miss."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from etkb.field import DEFAULT_FIELD, Field
 from etkb.lang.printer import format_trace
 from etkb.lang.syntax import Trace
-from etkb.learner.mdp import Rewards
-from etkb.learner.solve import LearnedRule, learn_rule
+from etkb.learner.algorithm.mdp import Rewards
+from etkb.learner.synthesis.solve import LearnedRule, learn_rule
 
 
 def test_learn_rule_ranks_the_papers_row_3_with_exact_tie_values():

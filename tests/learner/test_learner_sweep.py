@@ -8,8 +8,8 @@ import pytest
 from click.testing import CliRunner
 
 from etkb.cli import cli
-from etkb.learner.backend import map_tasks
-from etkb.learner.sweep import grid, run_sweep, same_numbers, summarise, write_sweep
+from etkb.learner.studies.backend import map_tasks
+from etkb.learner.studies.sweep import grid, run_sweep, same_numbers, summarise, write_sweep
 
 SMALL = dict(fields=[(4, 4), (5, 4)], configs=["default", "glie-q-lambda"], seeds=[0, 1],
              max_episodes=30_000)
@@ -78,7 +78,7 @@ def test_cli_sweep_serially_and_optimal_on_another_field(tmp_path):
     assert r.exit_code == 2 and "is not a field WxH" in r.output
 def test_the_cli_names_the_sweep_schedules():
     from etkb.cli import learn
-    from etkb.learner.sweep import SCHEDULES
+    from etkb.learner.studies.sweep import SCHEDULES
 
     assert set(learn._SCHEDULES) == set(SCHEDULES)
 
@@ -100,7 +100,7 @@ def test_a_6x5_field_end_to_end_rules_kb_decide(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("n, threads", [(0, 1), (1, 4), (40, 2), (200, 2), (1000, 16), (7, 1)])
 def test_guided_batches_cover_every_item_and_shrink_to_single_items(n, threads):
-    from etkb.learner.backend import batch_sizes
+    from etkb.learner.studies.backend import batch_sizes
 
     sizes = batch_sizes(n, threads)
     assert sum(sizes) == n and all(k >= 1 for k in sizes)
@@ -110,7 +110,7 @@ def test_guided_batches_cover_every_item_and_shrink_to_single_items(n, threads):
 
 
 def test_batches_are_checked():
-    from etkb.learner.backend import batch_sizes
+    from etkb.learner.studies.backend import batch_sizes
 
     with pytest.raises(ValueError, match="batch must be a whole number"):
         map_tasks(abs, [1], batch=-1)

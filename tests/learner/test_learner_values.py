@@ -1,12 +1,12 @@
-"""etkb.learner.values: exact Q* against hand-computed values, and percent_optimal."""
+"""etkb.learner.algorithm.values: exact Q* against hand-computed values, and percent_optimal."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from etkb.learner.mdp import HalfFieldMDP
-from etkb.learner.values import percent_optimal, value_iteration
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.algorithm.values import percent_optimal, value_iteration
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +80,7 @@ def test_gamma_must_be_in_range():
 
 
 def test_compiled_scorer_agrees_with_numpy(setup):
-    from etkb.learner.values import Scorer
+    from etkb.learner.algorithm.values import Scorer
 
     mdp, qs = setup
     rng = np.random.default_rng(0)

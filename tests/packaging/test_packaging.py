@@ -63,6 +63,7 @@ def test_the_wheel_holds_only_etkb_at_the_top_with_its_data(tmp_path):
     assert {n.split("/")[0] for n in names} == {"etkb", f"{wheel.name.split('-py')[0]}.dist-info"}
     for data in ("etkb/grammar/trace.lark", "etkb/rules/paper/tables.etr",
                  "etkb/rules/learned/4x4.etr", "etkb/templates/replay.html.j2",
-                 "etkb/templates/report.html.j2", "etkb/learner/core.py", "etkb/py.typed"):
+                 "etkb/templates/report.html.j2", "etkb/learner/algorithm/core.py",
+                 "etkb/py.typed"):
         assert data in names, data
     assert any(n.endswith("dist-info/licenses/LICENSE") for n in names)

@@ -7,8 +7,8 @@ import json
 from click.testing import CliRunner
 
 from etkb.cli import cli
-from etkb.learner.obstacles import compare_layouts, summarise
-from etkb.learner.reproduction import CLASSES, compare
+from etkb.learner.studies.obstacles import compare_layouts, summarise
+from etkb.learner.studies.reproduction import CLASSES, compare
 from etkb.stages.learning import reproduce_stage
 
 
@@ -85,9 +85,9 @@ def test_cli_rules_on_a_bigger_field_lints_clean_and_its_first_tiers_are_optimal
     from etkb.field import Field
     from etkb.lang.parser import parse_rule_file
     from etkb.lang.syntax import Home
-    from etkb.learner.compress import expand
-    from etkb.learner.mdp import HalfFieldMDP
-    from etkb.learner.values import optimal_actions, value_iteration
+    from etkb.learner.algorithm.compress import expand
+    from etkb.learner.algorithm.mdp import HalfFieldMDP
+    from etkb.learner.algorithm.values import optimal_actions, value_iteration
 
     out = tmp_path / "6x5.etr"
     r = CliRunner().invoke(cli, ["learn", "rules", "--field", "6x5", "--out", str(out),

@@ -3,7 +3,7 @@
 Importing this module registers the environment under :data:`ENV_ID`, so
 
 >>> import gymnasium
->>> env = gymnasium.make("etkb.learner.gym_env:etkb/HalfField-v0")  # imports, then makes
+>>> env = gymnasium.make("etkb.learner.algorithm.gym_env:etkb/HalfField-v0")  # imports, then makes
 >>> env.observation_space, env.action_space
 (Discrete(256), Discrete(8))
 >>> obs, info = env.reset(seed=0, options={"robot": 1, "ball": 12})
@@ -11,14 +11,14 @@ Importing this module registers the environment under :data:`ENV_ID`, so
 (True, 3)
 
 The spaces are ``Discrete``: an observation is the flat state index of
-:meth:`etkb.learner.mdp.HalfFieldMDP.index` (robot-major over every pair of homes,
+:meth:`etkb.learner.algorithm.mdp.HalfFieldMDP.index` (robot-major over every pair of homes,
 so some indices never occur), an action one of the eight directions of
-:data:`etkb.learner.mdp.DIRECTIONS`. Rewards and episodes are the MDP's (the
+:data:`etkb.learner.algorithm.mdp.DIRECTIONS`. Rewards and episodes are the MDP's (the
 paper's Section 4: -1 a step, -100 a move away from the ball, 0 the goal).
 
 Gymnasium's agents may pick any action of the space, so an action the field does
 not allow (off the field, into an occupied home) is not an error here, as it is
-in :class:`etkb.learner.env.HalfFieldEnv`: the robot stays where it is, the step
+in :class:`etkb.learner.algorithm.env.HalfFieldEnv`: the robot stays where it is, the step
 costs the step reward, and ``info["illegal_action"]`` is true. ``info`` also
 carries ``robot``, ``ball`` and ``action_mask`` for agents that mask actions.
 """

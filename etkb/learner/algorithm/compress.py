@@ -14,9 +14,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..field import Field
-from ..lang.counting import canonical_count, paper_count
-from ..lang.syntax import Blank, Comment, Condition, Entry, FieldHeader, Rule, RuleFile, Trace
+from ...field import Field
+from ...lang.counting import canonical_count, paper_count
+from ...lang.syntax import Blank, Comment, Condition, Entry, FieldHeader, Rule, RuleFile, Trace
 from .extract import extract_trace
 from .mdp import HalfFieldMDP
 

@@ -31,8 +31,8 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
-from ..errors import EtkbError
-from ..progress import SILENT, Reporter
+from ...errors import EtkbError
+from ...progress import SILENT, Reporter
 
 __all__ = ["map_tasks", "session", "BackendError", "default_workers", "batch_sizes"]
 

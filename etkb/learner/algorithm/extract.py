@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..lang.syntax import Block, Goal, Home, Item, Joint, Step, Tie, Trace
+from ...lang.syntax import Block, Goal, Home, Item, Joint, Step, Tie, Trace
 from .mdp import HalfFieldMDP
 
 __all__ = ["Tier", "candidate_values", "rollout_values", "rank", "trace_from_tiers",

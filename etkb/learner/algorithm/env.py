@@ -4,7 +4,7 @@ It follows Gymnasium's API without depending on it: ``reset(*, seed=None,
 options=None) -> (obs, info)`` and ``step(action) -> (obs, reward, terminated,
 truncated, info)``. The observation is the flat state index
 (:meth:`HalfFieldMDP.index`); ``info`` carries ``robot``, ``ball`` and
-``action_mask`` (bool, one entry per action of :data:`etkb.learner.mdp.DIRECTIONS`),
+``action_mask`` (bool, one entry per action of :data:`etkb.learner.algorithm.mdp.DIRECTIONS`),
 which :meth:`HalfFieldEnv.action_masks` also returns.
 
 >>> env = HalfFieldEnv()
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import EtkbError
+from ...errors import EtkbError
 from .mdp import HalfFieldMDP
 
 __all__ = ["HalfFieldEnv", "EpisodeOverError"]

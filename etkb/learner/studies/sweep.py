@@ -1,8 +1,8 @@
 """Sweeps: a grid of fields x configurations x steps x schedules x seeds, run as tasks.
 
 Each cell of the grid is one :class:`SweepTask`: one seeded run of
-:func:`etkb.learner.experiments.run_to_optimal`. Tasks go through
-:func:`etkb.learner.backend.map_tasks`, serially or on a Dask cluster; a task
+:func:`etkb.learner.studies.experiments.run_to_optimal`. Tasks go through
+:func:`etkb.learner.studies.backend.map_tasks`, serially or on a Dask cluster; a task
 seeds its run from its own seed, so the numbers are the same however the tasks are
 spread (only the seconds differ). :func:`write_sweep` writes one row per run
 (``sweep.csv``), one per grid cell (``sweep_summary.csv``) and a figure
@@ -24,11 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from ..field import Field
-from ..progress import SILENT, Reporter
-from .agents import AgentConfig
+from ...field import Field
+from ...progress import SILENT, Reporter
+from ..algorithm.agents import AgentConfig
+from ..algorithm.mdp import check_learnable
 from .backend import map_tasks
-from .mdp import check_learnable
 
 __all__ = ["SCHEDULES", "SweepTask", "grid", "run_task", "run_sweep", "summarise", "write_sweep",
            "same_numbers"]
@@ -56,7 +56,7 @@ class SweepTask:
     """``WxH``"""
     goals: tuple[int, ...]
     config: str
-    """the name in :data:`etkb.learner.experiments.CONFIGS`"""
+    """the name in :data:`etkb.learner.studies.experiments.CONFIGS`"""
     schedule: str
     """the name in :data:`SCHEDULES`"""
     n_steps: int
@@ -122,8 +122,8 @@ def _model(field: Field, gamma: float) -> tuple[Any, np.ndarray]:
     0.2 s, a run of the default learner 0.05-0.15 s), so a worker that plays many
     runs on one field builds them once. Neither is changed by a run.
     """
-    from .mdp import HalfFieldMDP
-    from .values import value_iteration
+    from ..algorithm.mdp import HalfFieldMDP
+    from ..algorithm.values import value_iteration
 
     mdp = HalfFieldMDP(field)
     q_star = value_iteration(mdp, gamma)

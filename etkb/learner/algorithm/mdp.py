@@ -48,7 +48,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..field import DEFAULT_FIELD, Field
+from ...field import DEFAULT_FIELD, Field
 
 __all__ = [
     "DIRECTIONS", "Rewards", "HalfFieldMDP", "Tables", "Transition",

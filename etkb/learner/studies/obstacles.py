@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from ..engine.core import Engine
-from ..field import DEFAULT_FIELD, Field
-from .compress import compress, learned_traces, rule_file
-from .extract import greedy_rollout
-from .mdp import HalfFieldMDP, Rewards
-from .values import value_iteration
+from ...engine.core import Engine
+from ...field import DEFAULT_FIELD, Field
+from ..algorithm.compress import compress, learned_traces, rule_file
+from ..algorithm.extract import greedy_rollout
+from ..algorithm.mdp import HalfFieldMDP, Rewards
+from ..algorithm.values import value_iteration
 
 __all__ = ["LayoutResult", "follow_rules", "compare_layouts", "summarise"]
 

@@ -3,12 +3,12 @@
 The paper reads traces learned on the empty field with the obstacles in view (the
 first tier with a free home; inside a tie the free homes right to left, Section 4)
 and claims this steers around obstacles without new learning. It is optimal in most
-situations, not all (:mod:`etkb.learner.obstacles`). This module finds every
+situations, not all (:mod:`etkb.learner.studies.obstacles`). This module finds every
 situation where it is not, for every layout of up to ``k`` rivals, and writes the
 exact answer as occupancy-conditioned rules that the engine prefers to the general
 rule (the most specific matching rule decides, :mod:`etkb.engine.core`):
 
-1. **Solve** (the heavy part, chunked into tasks for :func:`etkb.learner.backend.map_tasks`,
+1. **Solve** (the heavy part, chunked into tasks for :func:`etkb.learner.studies.backend.map_tasks`,
    serially or on Dask): for every layout ``L`` of at most ``k`` blocked homes, value
    iteration on the MDP with ``L`` blocked gives, for every state ``(robot, ball)`` not
    on ``L``, the set of optimal actions; the base rules' engine gives the decision
@@ -52,18 +52,18 @@ from typing import Any
 
 import numpy as np
 
-from ..engine.core import Engine, EngineRule, destination_tiers
-from ..field import Field
-from ..lang.counting import canonical_count
-from ..lang.parser import parse_rule_file
-from ..lang.printer import format_rule_file
-from ..lang.syntax import Condition, Rule, RuleFile, Trace
-from ..progress import SILENT, Reporter
-from .backend import map_tasks, session
-from .compress import compress, learned_traces, rule_file
-from .extract import Tier, _order_key, candidate_values, rank, trace_from_tiers
-from .mdp import HalfFieldMDP, Rewards, check_learnable, free_tables
-from .values import optimal_actions, value_iteration
+from ...engine.core import Engine, EngineRule, destination_tiers
+from ...field import Field
+from ...lang.counting import canonical_count
+from ...lang.parser import parse_rule_file
+from ...lang.printer import format_rule_file
+from ...lang.syntax import Condition, Rule, RuleFile, Trace
+from ...progress import SILENT, Reporter
+from ..algorithm.compress import compress, learned_traces, rule_file
+from ..algorithm.extract import Tier, _order_key, candidate_values, rank, trace_from_tiers
+from ..algorithm.mdp import HalfFieldMDP, Rewards, check_learnable, free_tables
+from ..algorithm.values import optimal_actions, value_iteration
+from ..studies.backend import map_tasks, session
 
 __all__ = ["ExactResult", "build_exact", "layouts", "count_layouts",
            "obstacle_free_rules", "exact_engine", "ANY", "DEFAULT_CHUNK", "MAX_ENTRIES"]
@@ -522,7 +522,7 @@ def build_exact(field: Field, max_rivals: int, base: RuleFile | None = None, *,
     ``base`` is the rule file whose right-to-left reading is checked (default: the
     rules learned on the empty field, :func:`obstacle_free_rules`); it must be written
     for ``field`` and hold general rules only. ``workers`` and ``scheduler`` run the
-    tasks on Dask (:func:`etkb.learner.backend.map_tasks`); the rules are the same
+    tasks on Dask (:func:`etkb.learner.studies.backend.map_tasks`); the rules are the same
     however they run. Raises ``ValueError`` naming the bad argument.
     """
     check_learnable(field)

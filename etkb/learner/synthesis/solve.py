@@ -19,16 +19,16 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..field import DEFAULT_FIELD, Field
-from ..lang.syntax import Goal, Trace
-from .extract import extract_trace, greedy_rollout
-from .mdp import HalfFieldMDP, Rewards
-from .values import value_iteration
+from ...field import DEFAULT_FIELD, Field
+from ...lang.syntax import Goal, Trace
+from ..algorithm.extract import extract_trace, greedy_rollout
+from ..algorithm.mdp import HalfFieldMDP, Rewards
+from ..algorithm.values import value_iteration
 
 __all__ = ["LearnedRule", "learn_rule", "solve", "DEFAULT_FIELD"]
 
 GAMMA = 1.0
-"""Undiscounted: ties are equal whole-number returns (see :mod:`etkb.learner.values`)."""
+"""Undiscounted: ties are equal whole-number returns (see :mod:`etkb.learner.algorithm.values`)."""
 
 
 @dataclass(frozen=True)

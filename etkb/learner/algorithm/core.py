@@ -1,7 +1,7 @@
 """The learning loop, written once and run two ways: compiled by numba, or as plain Python.
 
 :func:`run_block` plays ``n_episodes`` episodes on the flat tables of
-:class:`etkb.learner.mdp.Tables` and updates ``q`` in place. The same source is the
+:class:`etkb.learner.algorithm.mdp.Tables` and updates ``q`` in place. The same source is the
 plain-Python path (``register_jitable`` functions run as ordinary Python when
 called from Python) and, through :data:`run_block_jit`, the compiled one
 (``@njit(cache=True)``: compiled once, then loaded from the on-disk cache).
@@ -295,7 +295,8 @@ def score_greedy(q: np.ndarray, states: np.ndarray, mask: np.ndarray, bad: np.nd
     """% of ``states`` whose greedy actions of ``q`` (ties included) avoid every ``bad`` action.
 
     ``mask`` and ``bad`` are bool [len(states), A]: allowed actions, and allowed
-    actions that are not optimal. The compiled twin of :class:`etkb.learner.values.Scorer`.
+    actions that are not optimal. The compiled twin of
+    :class:`etkb.learner.algorithm.values.Scorer`.
     """
     n = states.shape[0]
     if n == 0:

@@ -1,6 +1,6 @@
 """Rules for two situations of the continuous world: the contested ball and the robot on it.
 
-The half-field MDP (:mod:`etkb.learner.mdp`) has the robot and the ball on
+The half-field MDP (:mod:`etkb.learner.algorithm.mdp`) has the robot and the ball on
 different homes and no rival at the ball. The continuous world has both: a rival
 in the ball's home or next to it (the ball is *contested*), and our robot on the
 ball's own home. The trace language names them (``robot 14 ball 7 contested ->
@@ -37,7 +37,7 @@ the ball. Each step goes:
 Every step moves the ball a row back or ends the race, so the values are exact
 after one sweep from the last row to the first (no iteration, no discount). A
 contested rule ranks the robot's neighbours by these values, in the plain rules'
-tiers and print order (:func:`etkb.learner.extract.rank`), and is written only
+tiers and print order (:func:`etkb.learner.algorithm.extract.rank`), and is written only
 where the base rules' reading (the engine's decision on the empty field) is not a
 best move of the race model: elsewhere the base decides as well, so the contested
 rule would add nothing. In words: the robot runs at where the ball will be, not at
@@ -65,14 +65,14 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..engine.core import Engine
-from ..field import Field
-from ..lang.counting import canonical_count
-from ..lang.syntax import Condition, Goal, Rule, RuleFile, Trace
-from .compress import compress, learned_traces, rule_file
-from .extract import EXACT_TOL, Tier, rank, trace_from_tiers
-from .mdp import HalfFieldMDP, Rewards, check_learnable
-from .values import value_iteration
+from ...engine.core import Engine
+from ...field import Field
+from ...lang.counting import canonical_count
+from ...lang.syntax import Condition, Goal, Rule, RuleFile, Trace
+from ..algorithm.compress import compress, learned_traces, rule_file
+from ..algorithm.extract import EXACT_TOL, Tier, rank, trace_from_tiers
+from ..algorithm.mdp import HalfFieldMDP, Rewards, check_learnable
+from ..algorithm.values import value_iteration
 
 __all__ = ["plain_values", "race_values", "contested_traces", "contested_dribbles",
            "rival_reach", "on_ball_traces", "situation_rules", "SITUATIONS_MARK"]
@@ -240,7 +240,7 @@ def situation_rules(field: Field, base: Engine | None = None, *,
     header = (
         SITUATIONS_MARK[2:],
         f"on the {field.width}x{field.height} half field, from the MDP's exact values "
-        "(docs/navigation.md, etkb.learner.situations).",
+        "(docs/navigation.md, etkb.learner.synthesis.situations).",
         "contested, robot apart: the race model (a rival at the ball carries it a row",
         "toward the halfway line each step our robot is not beside it); robot next to the",
         "ball, one rival next to it: the first dribble out of the rival's reach. A rule",

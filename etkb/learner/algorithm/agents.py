@@ -1,11 +1,11 @@
 """Tabular agents with eligibility traces: SARSA(lambda), n-step SARSA, Watkins Q(lambda).
 
 An :class:`Agent` owns its action-value table and its random stream; it plays
-episodes on a :class:`~etkb.learner.mdp.HalfFieldMDP` through the loop of
-:mod:`etkb.learner.core`, compiled (numba) or as plain Python, with identical results.
+episodes on a :class:`~etkb.learner.algorithm.mdp.HalfFieldMDP` through the loop of
+:mod:`etkb.learner.algorithm.core`, compiled (numba) or as plain Python, with identical results.
 
 >>> import numpy as np
->>> from etkb.learner.mdp import HalfFieldMDP
+>>> from etkb.learner.algorithm.mdp import HalfFieldMDP
 >>> agent = Agent(HalfFieldMDP(), AgentConfig(n_steps=4), np.random.default_rng(0), compiled=False)
 >>> stats = agent.run(50)
 >>> int(stats.episodes[-1]), agent.episodes_done
@@ -26,8 +26,8 @@ from typing import Literal
 
 import numpy as np
 
-from ..errors import EtkbError
-from ..files import atomic_open
+from ...errors import EtkbError
+from ...files import atomic_open
 from . import core
 from .mdp import HalfFieldMDP, Rewards
 
@@ -75,7 +75,7 @@ class AgentConfig:
     """trace decay lambda in [0, 1]"""
     gamma: float = 1.0
     """discount factor in (0, 1]; episodes are short and always end, so undiscounted
-    works (see :data:`etkb.learner.values.DEFAULT_GAMMA` on the paper's "0.1")"""
+    works (see :data:`etkb.learner.algorithm.values.DEFAULT_GAMMA` on the paper's "0.1")"""
     alpha: float = 0.1
     """step size at episode 0"""
     alpha_decay: float = 0.0
@@ -216,7 +216,7 @@ class Agent:
         """Play ``episodes`` more episodes.
 
         With ``q_star`` and ``eval_every > 0`` the greedy policy is scored
-        (:func:`etkb.learner.values.percent_optimal`) after every ``eval_every``
+        (:func:`etkb.learner.algorithm.values.percent_optimal`) after every ``eval_every``
         episodes; ``on_block(n)`` is called after each block of ``n`` episodes (a
         progress bar's ``update``). Splitting a run into several calls gives the
         same result as one call.
@@ -292,7 +292,7 @@ class Agent:
     @classmethod
     def load(cls, path: str | Path, *, compiled: bool = True) -> Agent:
         """Resume from a checkpoint written by :meth:`save`."""
-        from ..field import Field
+        from ...field import Field
 
         try:
             with np.load(Path(path), allow_pickle=False) as data:

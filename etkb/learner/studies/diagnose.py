@@ -12,8 +12,8 @@ Two questions the documentation answers with code:
   states whose greedy action is not optimal, each action with its learned value,
   Q*, how often it was taken and in which episode it was last tried.
 
->>> from etkb.learner.mdp import HalfFieldMDP
->>> from etkb.learner.values import value_iteration
+>>> from etkb.learner.algorithm.mdp import HalfFieldMDP
+>>> from etkb.learner.algorithm.values import value_iteration
 >>> mdp = HalfFieldMDP()
 >>> q_eps = soft_policy_values(mdp, 0.1)
 >>> m = greedy_margin(q_eps, value_iteration(mdp), mdp.tables)
@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mdp import HalfFieldMDP, Tables
-from .values import optimal_actions, reachable
+from ..algorithm.mdp import HalfFieldMDP, Tables
+from ..algorithm.values import optimal_actions, reachable
 
 __all__ = ["below_q_star", "policy_value", "soft_policy_values", "greedy_margin", "Margin",
            "wrong_states", "WrongState", "ActionReport"]
@@ -118,7 +118,7 @@ def soft_policy_values(mdp: HalfFieldMDP, epsilon: float, *, gamma: float = 1.0,
 
     Constant-epsilon SARSA with a step size that goes to zero converges to these values.
     """
-    from .values import value_iteration
+    from ..algorithm.values import value_iteration
 
     q = value_iteration(mdp, gamma)
     _, usable = _usable(mdp.tables)

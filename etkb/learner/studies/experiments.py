@@ -1,7 +1,7 @@
 """The paper's learning experiments (Section 4, Figures 3 and 4) and the all-optimal study.
 
 * :func:`figure3` — the timeline: cumulative episodes against cumulative steps.
-* :func:`figure4` — % optimal (:func:`etkb.learner.values.percent_optimal`) against
+* :func:`figure4` — % optimal (:func:`etkb.learner.algorithm.values.percent_optimal`) against
   episodes, one curve per number of steps 1..5, several seeds with a band.
 * :func:`optimal_study` — per configuration and number of steps, the episode at
   which the greedy policy first becomes all-optimal and whether it stays so.
@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from ..files import atomic_figure, atomic_write
-from ..progress import SILENT, Reporter
-from .agents import Agent, AgentConfig
-from .mdp import HalfFieldMDP
-from .values import value_iteration
+from ...files import atomic_figure, atomic_write
+from ...progress import SILENT, Reporter
+from ..algorithm.agents import Agent, AgentConfig
+from ..algorithm.mdp import HalfFieldMDP
+from ..algorithm.values import value_iteration
 
 __all__ = ["PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "DEFAULT", "GLIE_SARSA_VISITS", "CONFIGS",
            "figure3", "figure4", "optimal_study", "first_all_optimal", "write_csv",
@@ -283,7 +283,7 @@ def _warm_jit(config: AgentConfig = DEFAULT) -> None:
     """Load (or compile) the cached learning loop ``config`` runs, once per process.
 
     numba compiles one loop per set of visit counters (see
-    :func:`etkb.learner.core.run_block`): the one ``config`` needs without
+    :func:`etkb.learner.algorithm.core.run_block`): the one ``config`` needs without
     ``etkb learn diagnose``'s counters is loaded here, before anything is timed.
     Loading it for every run cost a run 16 ms of building a 4 x 4 model, about a
     sixth of a sweep run's CPU time on 8 x 6.
@@ -307,7 +307,7 @@ def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
     ``2E``; if it drops meanwhile the search starts again. ``seed`` seeds the run
     (``numpy.random.default_rng(seed)``), so a run is the same wherever it runs.
     """
-    from .values import Scorer
+    from ..algorithm.values import Scorer
 
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ValueError(f"seed must be a whole number >= 0, actual value: {seed!r}")

@@ -1,0 +1,35 @@
+"""Public names that load on first use, so importing a package of the learner stays cheap.
+
+A package lists where each of its names lives; :func:`lazy_exports` gives it the
+``__all__`` and the module ``__getattr__`` (PEP 562) that import the module only when a
+name is first read. The loop's module pulls in numba and the studies pull in numpy's
+heavier users, so ``import etkb.learner`` must not import them.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+
+def lazy_exports(package: str, where: Mapping[str, Sequence[str]]
+                 ) -> tuple[list[str], Callable[[str], Any]]:
+    """``(__all__, __getattr__)`` for ``package``, whose module ``where[m]`` holds ``names``.
+
+    ``where`` maps a module path relative to ``package`` (``"mdp"``, ``"algorithm.mdp"``)
+    to the public names it defines; a name listed twice is a mistake and raises.
+    """
+    home: dict[str, str] = {}
+    for module, names in where.items():
+        for name in names:
+            if name in home:
+                raise ValueError(f"{package}: {name!r} is exported by {home[name]} and {module}")
+            home[name] = module
+
+    def __getattr__(name: str) -> Any:
+        if name in home:
+            return getattr(importlib.import_module(f".{home[name]}", package), name)
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+
+    return list(home), __getattr__
