@@ -71,6 +71,7 @@ The straight baseline is played as it is in every mode.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any
@@ -79,7 +80,7 @@ import numpy as np
 
 from ..control import cell_of, contested, evasive_point, geometric_blocked, line_clear, shot_aim
 from ..mapping.geometry import HalfField
-from .deciders import Choice, View, reset_for_attack
+from ..policy import COMMITMENTS, Choice, Commitment, Decider, View
 from .physics import Physics
 
 __all__ = ["LEVERS", "MODES", "Navigation", "ShotModel", "NavigationDecider", "navigation_mode"]
@@ -116,7 +117,7 @@ class Navigation:
     """an obstacle this close to a home's centre blocks it, metres"""
     path_radius: float = 2.0
     """an obstacle this close to the line to a home's centre blocks it, metres"""
-    commit_ticks: int = 40
+    commit_ticks: int = COMMITMENTS["match"].max_age
     """a kept decision older than this is taken again"""
     evade_radius: float = 8.0
     """a carrier evades the rivals this close to the ball, metres"""
@@ -265,57 +266,65 @@ class ShotModel:
 
 
 @dataclass
-class _Plan:
-    choice: Choice
-    robot: int
-    ball: int
-    has_ball: bool
-    age: int = 0
-
-
-@dataclass
 class NavigationDecider:
     """A home-reasoning decider (``inner``) carried out with the levers of ``navigation``.
 
     One per robot (it keeps the robot's plan). ``reset`` starts a new attack.
     """
 
-    inner: Any
+    inner: Decider
     pitch: HalfField
     navigation: Navigation
     shots: ShotModel
     physics: Physics = field(default_factory=Physics)
     centres: list[tuple[float, float]] = field(default_factory=list)
-    _plan: _Plan | None = field(default=None, repr=False)
+    _plan: Commitment | None = field(default=None, repr=False)
+    _tick: int = field(default=0, repr=False)
     shots_taken: int = 0
     kept: int = 0
     on_ball: int = 0
     """decisions made by a rule of the robot on the ball's home (the ``on-ball`` lever)"""
 
     def __post_init__(self) -> None:
-        self.name = str(getattr(self.inner, "name", "kb"))
-        self.avoids_occupied = bool(getattr(self.inner, "avoids_occupied", True))
+        self.name = self.inner.name
+        self.avoids_occupied = self.inner.avoids_occupied
         if not self.centres:
             self.centres = [self.pitch.centre(h) for h in self.pitch.grid.homes]
         self._levers = self.navigation.levers
+        self._commit = replace(COMMITMENTS["match"], max_age=self.navigation.commit_ticks)
 
     @property
     def offball_loops(self) -> int:
         """The inner decider's loops off the ball (:class:`~etkb.match.deciders.EngineDecider`)."""
-        return int(getattr(self.inner, "offball_loops", 0))
+        return self.inner.offball_loops
 
     @property
     def offball_waits(self) -> int:
         """The inner decider's ticks waited to break a loop off the ball."""
-        return int(getattr(self.inner, "offball_waits", 0))
+        return self.inner.offball_waits
+
+    @property
+    def learned(self) -> int:
+        """The inner decider's rules learned in play."""
+        return self.inner.learned
+
+    @property
+    def learn_seconds(self) -> Sequence[float]:
+        """The inner decider's learning times, seconds."""
+        return self.inner.learn_seconds
+
+    def close(self) -> None:
+        """Close the inner decider."""
+        self.inner.close()
 
     def reset(self) -> None:
         """A new attack: no plan, and the inner decider's history forgotten."""
         self._plan = None
-        reset_for_attack(self.inner)
+        self.inner.reset()
 
     def choose(self, view: View) -> Choice:
         nav, lv = self.navigation, self._levers
+        self._tick += 1
         if view.has_ball and "shoot" in lv:
             shot = self._shot(view)
             if shot is not None:
@@ -329,12 +338,9 @@ class NavigationDecider:
             view = replace(view, contested=True)
         if "commit" in lv and self._plan is not None:
             plan = self._plan
-            plan.age += 1
-            if plan.age < nav.commit_ticks and self._holds(plan, view):
+            if self._holds(plan, view):
                 self.kept += 1
-                c = plan.choice
-                kept = Choice(c.kind, c.robot_to, c.ball_to, c.point, c.rule, c.note, "",
-                              c.decision)
+                kept = replace(plan.choice, kb="")
                 return self._evade(view, kept) if "evade" in lv else kept
             self._plan = None
         choice = None
@@ -343,7 +349,8 @@ class NavigationDecider:
         if choice is None:
             choice = self.inner.choose(view)
         if "commit" in lv and choice.kind in ("move", "dribble"):
-            self._plan = _Plan(choice, view.robot, view.ball, view.has_ball)
+            self._plan = Commitment(choice, self._tick, view.robot, view.ball,
+                                    has_ball=view.has_ball)
         return self._evade(view, choice) if "evade" in lv else choice
 
     def _evade(self, view: View, choice: Choice) -> Choice:
@@ -411,18 +418,8 @@ class NavigationDecider:
             return view
         return replace(view, occupied=tuple(sorted(set(view.occupied) | extra)))
 
-    def _holds(self, plan: _Plan, view: View) -> bool:
+    def _holds(self, plan: Commitment, view: View) -> bool:
         """Whether the kept decision is still to be carried out (not done, still valid)."""
-        c = plan.choice
-        if view.has_ball != plan.has_ball:
-            return False
-        if c.kind == "move":
-            if c.robot_to is None or view.robot == c.robot_to \
-                    or cell_of(self.pitch, *view.position) == c.robot_to:
-                return False
-            return view.ball == plan.ball and c.robot_to not in view.occupied
-        if c.kind == "dribble":
-            if not view.has_ball or c.ball_to is None or view.ball == c.ball_to:
-                return False
-            return c.ball_to not in view.occupied
-        return False
+        return plan.over(self._tick, self._commit, robot=view.robot,
+                         robot_home=cell_of(self.pitch, *view.position), ball=view.ball,
+                         has_ball=view.has_ball, taken=view.occupied, ball_dist=0.0) is None

@@ -52,7 +52,7 @@ from ..control import (
 from ..control import target_point as _target
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
-from .deciders import Choice, Decider, View, reset_for_attack
+from ..policy import Choice, Decider, View
 from .navigation import Navigation
 from .physics import Ball, BallOutcome, Physics, crossing, roll, segment_distance, step_toward
 from .rivals import BEHAVIOURS, Role
@@ -244,7 +244,7 @@ class Match:
                        for i, role in enumerate(config.rivals)]
         self.agents = self.ours + self.rivals
         self._behaviour = [BEHAVIOURS[a.role] for a in self.rivals]
-        self._avoids = [bool(getattr(d, "avoids_occupied", True)) for d in self.deciders]
+        self._avoids = [bool(d.avoids_occupied) for d in self.deciders]
         # Indices of the agents that occupy their homes (all but, by default, the keeper).
         self._obstacles = [j for j, a in enumerate(self.agents)
                            if config.keeper_occupies or a.role != "keeper"]
@@ -537,7 +537,7 @@ class Match:
                 reading.reset()
         self.attack_start = self.tick
         for decider in self.deciders:
-            reset_for_attack(decider)  # a loop is a return within one attack
+            decider.reset()  # a loop is a return within one attack
 
     def _end(self, ending: Ending) -> None:
         self.endings[ending] += 1
@@ -566,8 +566,8 @@ class Match:
             goals=self.goals, endings=dict(self.endings), ticks_to_goal=tuple(self.ticks_to_goal),
             collisions=self.collisions, decisions=self.decisions, hits=self.hits,
             misses=self.misses, holds=self.holds, loops=self.loops,
-            offball_loops=sum(int(getattr(d, "offball_loops", 0)) for d in self.deciders),
-            offball_waits=sum(int(getattr(d, "offball_waits", 0)) for d in self.deciders),
+            offball_loops=sum(d.offball_loops for d in self.deciders),
+            offball_waits=sum(d.offball_waits for d in self.deciders),
         )
 
     # -- the log -----------------------------------------------------------------

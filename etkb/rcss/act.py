@@ -20,7 +20,7 @@ from collections.abc import Set
 
 from ..control import TURNS, cell_of, onto, steer, target_point
 from ..mapping.geometry import HalfField
-from ..match.deciders import Choice
+from ..policy import Choice
 from .adapter import KICKABLE, Situation
 from .guard import INERTIA_MOMENT, PLAYER_DECAY, guard, intrusion
 

@@ -2,34 +2,28 @@
 
 Each cycle :meth:`Adapter.read` turns the trainer's ground truth (``see_global``, the
 left team's frame, which is the half field's frame: see :mod:`etkb.mapping.geometry`)
-into a :class:`~etkb.match.deciders.View`: the place homes of the robot, the ball
+into a :class:`~etkb.policy.View`: the place homes of the robot, the ball
 and the rivals through the project's mapper (the grid by default), possession
 (the ball within the robot's kickable distance), and the robot read as beside the
 ball when it stands on the ball's home (:func:`etkb.control.read_robot_home`).
 
-:class:`Plan` keeps a decision until it is carried out or no longer valid. Deciding
-afresh every cycle loops in the continuous world: a diagonal walk clips a third
-home, the walk from 9 toward 6 passes through 10, and each clipped home brings a
-new decision that sends the robot back. A plan ends when
-
-- a walk reaches its home (or the robot gets next to the ball, when it was walking
-  to reach it), a dribble brings the ball into its home, a shot is kicked;
-- its target home fills with a rival, the ball leaves the home it was in when the
-  plan was made (a walk), the robot loses the ball (a dribble), or it has run for
-  ``max_age`` cycles.
+:class:`Plan` keeps a decision until it is carried out or no longer valid: the
+policy's :class:`~etkb.policy.Commitment` under the simulator's rules
+(``COMMITMENTS["rcss"]``: a dribble ends with the ball more than 4 m away, a
+decision is taken again after ``max_age`` cycles).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..control import BallTrack, StickyReading, read_robot_home
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
-from ..match.deciders import Choice, View
+from ..policy import COMMITMENTS, Commitment, View
 from .protocol import GlobalPlayer, SeeGlobal
 
 __all__ = ["Adapter", "Plan", "Situation", "KICKABLE"]
@@ -130,44 +124,15 @@ def _homes(mapper: Mapper, xy: np.ndarray) -> list[int]:
     return [int(h) for h in mapper.map(xy)[0]]
 
 
-@dataclass
-class Plan:
-    """A decision being carried out (see the module doc)."""
+class Plan(Commitment):
+    """A decision being carried out: a :class:`~etkb.policy.Commitment` read off a
+    :class:`Situation` (see the module doc)."""
 
-    choice: Choice
-    made: int
-    """the cycle it was made"""
-    robot: int
-    ball: int
-    occupied: tuple[int, ...]
-    kicked: bool = False
-    """a shot: the kick has been sent"""
-
-    def finished(self, s: Situation, max_age: int) -> str | None:
+    def finished(self, s: Situation, max_age: int = COMMITMENTS["rcss"].max_age) -> str | None:
         """Why the plan is over in situation ``s`` (``None``: keep carrying it out)."""
-        c, v = self.choice, s.view
-        if s.time - self.made >= max_age:
-            return "too old"
-        if c.kind == "move":
-            if c.robot_to is None or v.robot == c.robot_to or s.robot_home == c.robot_to:
-                return "reached"
-            if v.ball != self.ball:
-                return "the ball moved"
-            if c.robot_to in s.rival_homes:
-                return "target taken"
-            if v.has_ball:
-                return "on the ball"
-            return None
-        if c.kind == "dribble":
-            if c.ball_to is not None and v.ball == c.ball_to:
-                return "reached"
-            if c.ball_to is not None and c.ball_to in s.rival_homes:
-                return "target taken"
-            if s.ball_dist > 4.0:
-                return "lost the ball"
-            return None
-        if c.kind == "shoot":
-            return "kicked" if self.kicked and s.ball_dist > 2.0 else None
-        if c.kind == "chase":
-            return "re-aim"  # the straight line re-aims every cycle
-        return "hold"  # no legal move: decide again next cycle
+        rules = COMMITMENTS["rcss"]
+        if max_age != rules.max_age:
+            rules = replace(rules, max_age=max_age)
+        v = s.view
+        return self.over(s.time, rules, robot=v.robot, robot_home=s.robot_home, ball=v.ball,
+                         has_ball=v.has_ball, taken=s.rival_homes, ball_dist=s.ball_dist)

@@ -11,7 +11,7 @@
   choice says which happened (``kb``: ``hit``, ``miss`` or ``loop``; ``note``).
 - ``engine``: the rules only (the paper's, or those given), through
   :class:`~etkb.engine.core.Engine` (a miss is no legal move: the robot stays).
-- ``straight``: :class:`~etkb.match.deciders.StraightDecider`, the baseline.
+- ``straight``: :class:`~etkb.policy.StraightDecider`, the baseline.
 
 :func:`build_decider` also warms the chosen decider: the engine's tables are built,
 the ten conditions the paper's tables lack are learned and stored before the first
@@ -27,7 +27,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -36,8 +36,8 @@ from ..engine.core import Engine
 from ..field import DEFAULT_FIELD, Field
 from ..kb.store import KnowledgeBase, field_text, same_field
 from ..mapping.geometry import HalfField
-from ..match.deciders import Choice, EngineDecider, StraightDecider, View
-from ..match.play import match_engine, open_match_kb, rule_file_field, rules_for
+from ..policy import Choice, DeciderBase, EngineDecider, StraightDecider, View
+from ..policy.rules import match_engine, open_match_kb, rule_file_field, rules_for
 
 __all__ = ["DeciderKind", "DECIDERS", "BackgroundLearner", "build_decider", "Warmup",
            "play_field"]
@@ -48,7 +48,7 @@ DECIDERS: tuple[DeciderKind, ...] = ("kb", "engine", "straight")
 Key = tuple[int, int, frozenset[int]]
 
 
-class BackgroundLearner:
+class BackgroundLearner(DeciderBase):
     """A knowledge-base decider whose misses never stall a cycle (see the module doc)."""
 
     name = "kb"
@@ -106,8 +106,7 @@ class BackgroundLearner:
                 self._engine_decider = EngineDecider(self.learning.engine, "kb")
             if d.legal:
                 c = EngineDecider._carry_out(d, "miss")
-                return Choice(c.kind, c.robot_to, c.ball_to, c.point, c.rule,
-                              "learned in the background, then followed", "miss", d)
+                return replace(c, note="learned in the background, then followed")
             self.unlearnable += 1
         elif self._job is None:
             self._job = (key, self._pool.submit(_timed, self.learning.field, *key))
@@ -118,7 +117,8 @@ class BackgroundLearner:
         self.fallbacks += 1
         self._history.interrupt()
         c = self.fallback.choose(view)
-        return Choice(c.kind, c.robot_to, c.ball_to, c.point, "fallback: straight", note, kb)
+        return Choice(c.kind, c.robot_to, c.ball_to, c.point, "fallback: straight", note, kb,
+                      safe=True)
 
     def _collect(self) -> None:
         if self._job is not None and self._job[1].done():
@@ -150,7 +150,7 @@ def _timed(field: Any, robot: int, ball: int, occupied: frozenset[int]) -> tuple
     return result, time.perf_counter() - t
 
 
-class RulesOnly:
+class RulesOnly(DeciderBase):
     """The engine over the paper's rules; a miss is no legal move (the robot stays)."""
 
     name = "engine"
@@ -169,14 +169,9 @@ class RulesOnly:
             self.hits += 1
         return c
 
-    def reset(self) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
 
 
-class Straight:
+class Straight(DeciderBase):
     """The straight-line baseline (no knowledge base)."""
 
     name = "straight"
@@ -189,11 +184,6 @@ class Straight:
     def choose(self, view: View) -> Choice:
         return self.inner.choose(view)
 
-    def reset(self) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
 
 
 @dataclass(frozen=True)
@@ -252,7 +242,7 @@ def build_decider(kind: str, pitch: HalfField, *, kb_path: Path | None = None,
     ``kb`` (a new knowledge base) and ``engine``, in order, all written for the
     pitch's field; by default the paper's Tables 2-17 on the paper's field and the
     rules learned for the field on any other
-    (:func:`etkb.match.play.rules_for`). An existing knowledge base keeps its
+    (:func:`etkb.policy.rules.rules_for`). An existing knowledge base keeps its
     rules and must be of the pitch's field. Raises ``ValueError`` (or
     :class:`~etkb.errors.KnowledgeBaseError`) naming both fields otherwise.
     """

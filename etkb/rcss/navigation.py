@@ -38,7 +38,7 @@ from dataclasses import replace
 
 from ..control import evasive_point, point_segment_distance
 from ..mapping.geometry import HalfField
-from ..match.deciders import Choice
+from ..policy import Choice
 from .act import DRIBBLE_SPEED, clear_way
 from .adapter import Situation
 

@@ -7,7 +7,7 @@ command to check them all before the first episode is played.
 
 An episode's log is one JSON object per cycle (``episode-0001.jsonl``); its replay
 page (``episode-0001.html``) is the project's match replay
-(:mod:`etkb.match.replay`), fed with the episode turned into the match log's shape.
+(:func:`etkb.pages.replay_html`), fed with the episode turned into the match log's shape.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from ..files import OutputFolder
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
-from ..match.replay import replay_html
+from ..pages import replay_html
 from .runner import EpisodeResult, RunResult
 
 __all__ = ["episode_replay_log", "results_markdown", "write_episode", "planned_names"]

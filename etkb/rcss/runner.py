@@ -34,7 +34,7 @@ import numpy as np
 
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
-from ..match.deciders import Choice
+from ..policy import COMMITMENTS, Choice
 from .act import Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
@@ -80,7 +80,7 @@ class Scenario:
     """an episode not over after this many cycles is a timeout"""
     episode_seconds: float = 60.0
     """wall-clock bound of one episode (a stalled server or client ends it)"""
-    max_plan_cycles: int = 60
+    max_plan_cycles: int = COMMITMENTS["rcss"].max_age
     """a kept decision older than this is decided again"""
     mode: str = "paper"
     """``paper`` or ``navigation`` (:mod:`etkb.rcss.navigation`; kb and engine only)"""
@@ -105,9 +105,10 @@ class Scenario:
                              f"actual value: {self.episode_seconds!r}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class EpisodeResult:
-    """One episode: how it ended, after how many cycles, and what the decider did."""
+    """One episode: how it ended, after how many cycles, and what the decider did (built
+    by keyword)."""
 
     episode: int
     ending: str
@@ -303,8 +304,8 @@ def play_episodes(scenario: Scenario, *, host: str = "127.0.0.1", port: int = 60
                 on_episode(result, log)
     finally:
         decider.close()
-        run.learned = int(getattr(decider, "learned", 0))
-        run.learn_ms = [s * 1000 for s in getattr(decider, "learn_seconds", [])]
+        run.learned = decider.learned
+        run.learn_ms = [s * 1000 for s in decider.learn_seconds]
         for name, conn in (("trainer", trainer.conn if trainer else None),
                            ("player", player.conn if player else None)):
             if conn is not None:
@@ -339,7 +340,7 @@ class _Game:
         self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch,
                                sticky=self.navigation)
         self.act = Act(pitch, self.adapter.centres,
-                       avoids_occupied=bool(getattr(decider, "avoids_occupied", True)),
+                       avoids_occupied=decider.avoids_occupied,
                        race=self.navigation, guarded=self.navigation)
         self.run = run
         self.record = record
@@ -449,7 +450,7 @@ class _Game:
                 elif choice.kb in ("miss", "loop"):
                     misses += 1
                     loops += choice.kb == "loop"
-                if choice.rule == "fallback: straight":
+                if choice.safe:
                     fallbacks += 1
                     plan = None  # the safe move is re-aimed every cycle until learned
             choice = plan.choice if plan is not None else choice
@@ -467,9 +468,11 @@ class _Game:
             if log is not None:
                 log.append(self._record(s, choice, command, action, why))
             self._done()
-        result = EpisodeResult(episode, ending, cycles, start, decisions, hits, misses,
-                               fallbacks, int(ending == "tackle"), time.monotonic() - wall0,
-                               loops, collisions, self.act.guards - guards)
+        result = EpisodeResult(episode=episode, ending=ending, cycles=cycles, start=start,
+                               decisions=decisions, hits=hits, misses=misses,
+                               fallbacks=fallbacks, tackles=int(ending == "tackle"),
+                               wall_seconds=time.monotonic() - wall0, loops=loops,
+                               collisions=collisions, guarded=self.act.guards - guards)
         return result, log
 
     def _mouth(self) -> float:

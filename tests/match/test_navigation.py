@@ -18,7 +18,7 @@ from etkb.control import (
     read_robot_home,
 )
 from etkb.mapping.geometry import RCSS
-from etkb.match.deciders import Choice, View
+from etkb.policy import Choice, DeciderBase, View
 from etkb.match.navigation import (
     LEVERS,
     MODES,
@@ -34,7 +34,7 @@ from etkb.match.sim import MatchConfig
 CENTRES = [RCSS.centre(h) for h in RCSS.grid.homes]
 
 
-class _Fixed:
+class _Fixed(DeciderBase):
     """An inner decider that answers the same choice and counts its calls."""
 
     name = "kb"
@@ -391,7 +391,7 @@ def test_the_match_reads_a_robot_on_the_balls_home_as_on_it_with_every_other_hom
     from etkb.match.play import match_engine
     from etkb.match.sim import Match
 
-    class Recording:
+    class Recording(DeciderBase):
         name, avoids_occupied = "kb", True
 
         def __init__(self) -> None:

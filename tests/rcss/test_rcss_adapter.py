@@ -152,8 +152,9 @@ def test_an_episode_is_written_into_the_out_folders_episodes_and_never_over_a_fo
                                 "episodes/episode-0001.jsonl", "episodes/episode-0001.html",
                                 "episodes/episode-0002.jsonl", "episodes/episode-0002.html"]
     rec = _record()
-    result = EpisodeResult(0, "goal", 1, {"ball": [30, 0], "player": [20, 0]}, 1, 1, 0, 0, 0,
-                           0.1)
+    result = EpisodeResult(
+        episode=0, ending="goal", cycles=1, start={"ball": [30, 0], "player": [20, 0]},
+        decisions=1, hits=1, misses=0, fallbacks=0, tackles=0, wall_seconds=0.1)
     scenario = {"seed": 0, "decider": "kb", "rivals": "static", "cycles": 300}
     with OutputFolder(tmp_path) as out:
         paths = write_episode(out, result, [rec], scenario=scenario)
@@ -169,8 +170,10 @@ def test_an_episode_is_written_into_the_out_folders_episodes_and_never_over_a_fo
     foreign.write_text("mine")
     with OutputFolder(tmp_path) as out, pytest.raises(OutputConflictError,
                                                       match="episode-0002.jsonl: exists"):
-        write_episode(out, EpisodeResult(1, "out", 1, result.start, 1, 1, 0, 0, 0, 0.1),
-                      [rec], scenario=scenario)
+        write_episode(out, EpisodeResult(
+            episode=1, ending="out", cycles=1, start=result.start,
+            decisions=1, hits=1, misses=0, fallbacks=0, tackles=0, wall_seconds=0.1),
+            [rec], scenario=scenario)
     assert foreign.read_text() == "mine"
     assert not (tmp_path / "episodes" / "episode-0002.html").exists()
 
@@ -190,8 +193,9 @@ def _record() -> dict:
 
 def test_an_episode_log_opens_in_the_replay_page():
     rec = _record()
-    result = EpisodeResult(0, "goal", 1, {"ball": [30, 0], "player": [20, 0]}, 1, 1, 0, 0, 0,
-                           0.1)
+    result = EpisodeResult(
+        episode=0, ending="goal", cycles=1, start={"ball": [30, 0], "player": [20, 0]},
+        decisions=1, hits=1, misses=0, fallbacks=0, tackles=0, wall_seconds=0.1)
     log = episode_replay_log(result, [rec], scenario={"seed": 0, "decider": "kb",
                                                       "rivals": "static", "cycles": 300})
     assert len(log["header"]["roster"]) == 2 and len(log["ticks"][0]["positions"]) == 3

@@ -131,8 +131,9 @@ def test_an_episode_on_8x6_opens_in_the_replay_page_with_its_homes():
            "choice": {"kind": "dribble", "robot_to": 21, "ball_to": 14, "rule": "8x6.etr:632",
                       "kb": "hit", "explanation": "why"},
            "decided": True, "why": "start", "command": "(dash 100)", "action": "dribbles"}
-    result = EpisodeResult(0, "goal", 1, {"ball": [30, 0], "player": [20, 5]}, 1, 1, 0, 0, 0,
-                           0.1)
+    result = EpisodeResult(
+        episode=0, ending="goal", cycles=1, start={"ball": [30, 0], "player": [20, 5]},
+        decisions=1, hits=1, misses=0, fallbacks=0, tackles=0, wall_seconds=0.1)
     log = episode_replay_log(result, [rec], pitch=pitch,
                              scenario={"seed": 0, "decider": "kb", "rivals": "none"})
     assert log["header"]["config"]["pitch"]["grid"] == [8, 6]
