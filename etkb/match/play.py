@@ -197,7 +197,7 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
         raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {decider!r}")
     grid = config.pitch.grid
     if decider == "kb" and source is None:
-        from ..learner.mdp import check_learnable
+        from ..learner.algorithm.mdp import check_learnable
 
         check_learnable(grid)  # a miss learns on the field: refuse one it cannot, up front
     with ExitStack() as stack:

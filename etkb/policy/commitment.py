@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Collection
 from dataclasses import dataclass
 
+from ..validate import number, whole
 from .choice import Choice
 
 __all__ = ["CommitmentRules", "Commitment", "COMMITMENTS"]
@@ -45,12 +46,9 @@ class CommitmentRules:
     """whether a dribble toward a point (no home to reach) is kept"""
 
     def __post_init__(self) -> None:
-        v = self.max_age
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise ValueError(f"max_age must be a whole number >= 1, actual value: {v!r}")
-        w = self.lost_at
-        if w is not None and (isinstance(w, bool) or not isinstance(w, int | float) or w < 0):
-            raise ValueError(f"lost_at must be a number >= 0 or None, actual value: {w!r}")
+        whole(self.max_age, "max_age", low=1)
+        if self.lost_at is not None:
+            number(self.lost_at, "lost_at", low=0)
 
 
 COMMITMENTS: dict[str, CommitmentRules] = {

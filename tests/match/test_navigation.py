@@ -18,7 +18,6 @@ from etkb.control import (
     read_robot_home,
 )
 from etkb.mapping.geometry import RCSS
-from etkb.policy import Choice, DeciderBase, View
 from etkb.match.navigation import (
     LEVERS,
     MODES,
@@ -30,6 +29,7 @@ from etkb.match.navigation import (
 from etkb.match.physics import Physics
 from etkb.match.play import SCENARIOS, play_match
 from etkb.match.sim import MatchConfig
+from etkb.policy import Choice, DeciderBase, View
 
 CENTRES = [RCSS.centre(h) for h in RCSS.grid.homes]
 
