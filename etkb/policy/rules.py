@@ -64,11 +64,11 @@ def learned_rules(field: Field) -> RuleFile:
     Value iteration on the field's MDP, every condition's ranked trace, compressed
     into rows; remembered per field in this process (10 x 7: a few seconds). Raises
     ``ValueError`` for a field the learner cannot use (more than
-    :data:`etkb.learner.mdp.MAX_HOMES` homes).
+    :data:`etkb.learner.algorithm.mdp.MAX_HOMES` homes).
     """
-    from ..learner.compress import compress, learned_traces, rule_file
-    from ..learner.mdp import HalfFieldMDP, check_learnable
-    from ..learner.solve import solve
+    from ..learner.algorithm.compress import compress, learned_traces, rule_file
+    from ..learner.algorithm.mdp import HalfFieldMDP, check_learnable
+    from ..learner.synthesis.solve import solve
 
     check_learnable(field)
     mdp = HalfFieldMDP(field)
@@ -162,7 +162,7 @@ def situation_rules_for(field: Field, rules: RuleSource | None = None, *,
                         kinds: Situations = True) -> RuleFile:
     """The contested rules and the rules of the robot on the ball's home for a match on
     ``field`` deciding with ``rules`` (:func:`rules_for`): learned against them by
-    :func:`etkb.learner.situations.situation_rules`, remembered per field and rules.
+    :func:`etkb.learner.synthesis.situations.situation_rules`, remembered per field and rules.
     ``kinds`` keeps only some of them (:data:`SITUATION_KINDS`; all by default)."""
     from ..lang.parser import load_rule_file
 
@@ -183,7 +183,7 @@ def _situation_kind(rule: Rule) -> str:
 
 @functools.lru_cache(maxsize=8)
 def _situations(field: Field, files: tuple[RuleFile, ...]) -> RuleFile:
-    from ..learner.situations import situation_rules
+    from ..learner.synthesis.situations import situation_rules
 
     name = " and ".join(Path(rf.path).name if rf.path else "the rules given" for rf in files)
     return situation_rules(field, match_engine(field, files), base_name=name)
