@@ -32,12 +32,13 @@ def kb(tmp_path):
 def test_the_condition_key_says_contested_and_reads_back():
     c = parse_rule("rule: robot 14 ball 7 contested occupied 10 free 9 -> 11").condition
     key = condition_key(c, 7)
-    assert key == (14, 7, "contested 10", "9")
+    assert key == (14, 7, 1, "10", "9")
     back = key_condition(key)
     assert (back.contested, back.occupied, back.free) == (True, (10,), (9,))
-    assert condition_key(parse_rule("rule: robot 14 ball 7 -> 9").condition, 7)[2] == ""
-    with pytest.raises(ValueError):
-        key_condition((1, 2, "contested x", ""))
+    assert condition_key(parse_rule("rule: robot 14 ball 7 -> 9").condition, 7)[2:] == (0, "", "")
+    for bad in ((1, 2, 1, "contested x", ""), (1, 2, 2, "", "")):
+        with pytest.raises(ValueError):
+            key_condition(bad)
 
 
 def test_stored_rules_keep_the_word_and_export_canonically(kb):
@@ -127,3 +128,55 @@ def test_the_cli_decides_lists_and_explains_for_a_contested_ball(tmp_path):
     assert listed.index("contested occupied 10") < listed.index("robot 14 ball 7 ->")
     why = run(cli, ["explain", "--robot", "14", "--ball", "7", "--kb", kb_path, "--contested"])
     assert why.exit_code == 0 and "contested" in why.output
+
+
+def _as_schema_2(path: Path) -> None:
+    """Rewrite a knowledge base as etkb wrote it at schema version 2: no ``contested``
+    column, the word opening ``occupied`` instead, the index on the text."""
+    import sqlite3
+
+    with sqlite3.connect(path) as db:
+        for table in ("rules", "conditions"):
+            db.execute(f"update {table} set occupied = trim('contested ' || occupied) "
+                       "where contested = 1")
+        db.execute("drop index idx_conditions_whole")
+        for table in ("rules", "conditions"):
+            db.execute(f"alter table {table} drop column contested")
+        db.execute("create index idx_rules_text on rules (text)")
+        db.execute("create index idx_conditions_whole on conditions (robot, ball, occupied, free)")
+        db.execute("update meta set value = '2' where key = 'schema_version'")
+
+
+def test_a_schema_2_file_keeps_its_contested_rules_read_only_and_upgraded(kb, tmp_path):
+    import sqlite3
+
+    before = ([s.text for s in kb.rules()], kb.exploded(), kb.stats(),
+              [Engine.from_kb(kb).decide(14, 7, [10], contested=c).robot_to for c in (False, True)])
+    old = tmp_path / "v2.sqlite"
+    with KnowledgeBase(old) as new:
+        new.import_file(parse_rule_file(RULES))
+    _as_schema_2(old)
+    with sqlite3.connect(old) as db:
+        assert db.execute("select occupied from conditions where robot = 14 order by rule_id"
+                          ).fetchall() == [("",), ("contested",), ("contested 10",)]
+    probe = parse_rule("rule: robot 14 ball 7 contested occupied 10 free 9 -> 1").condition
+    with KnowledgeBase(old, readonly=True) as ro:  # read as it is
+        assert ro.schema_version == 2
+        assert ([s.text for s in ro.rules()], ro.exploded()) == before[:2]
+        assert {k: v for k, v in ro.stats().items() if k not in ("path", "schema_version")} \
+            == {k: v for k, v in before[2].items() if k not in ("path", "schema_version")}
+        assert ro.has_condition(probe)
+    with KnowledgeBase(old) as up:  # upgraded in place
+        assert up.schema_version == 3
+        assert ([s.text for s in up.rules()], up.exploded()) == before[:2]
+        assert [Engine.from_kb(up).decide(14, 7, [10], contested=c).robot_to
+                for c in (False, True)] == before[3]
+        assert up.has_condition(probe)
+        # The paper's row of the same homes without the word is another condition.
+        assert up.import_file(parse_rule_file("rule: robot 14 ball 7 occupied 10 -> 13\n")
+                              ).added == 1
+    with sqlite3.connect(old) as db:
+        assert db.execute("select contested, occupied from conditions where robot = 14 "
+                          "order by rule_id").fetchall() == [(0, ""), (1, ""), (1, "10"), (0, "10")]
+        indexes = {r[0] for r in db.execute("select name from sqlite_master where type = 'index'")}
+        assert "idx_rules_text" not in indexes

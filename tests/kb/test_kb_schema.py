@@ -77,13 +77,10 @@ def _json_tiers(rule):
 @settings(max_examples=300, deadline=None)
 @given(rules())
 def test_the_trees_and_tiers_written_directly_are_what_json_dumps_writes(rule):
-    from etkb.kb.store import _trace_of, tiers_json
-    from etkb.lang.printer import format_trace
+    from etkb.kb.importer import tiers_json
 
     assert rule_json(rule) == _json_tree(rule)
-    assert tiers_json(rule) == _json_tiers(rule)
-    # The trace column is cut from the rule's line: the trace as printed.
-    assert _trace_of(format_rule(rule, "paper")) == format_trace(rule.trace, "paper")
+    assert tiers_json(rule.trace) == _json_tiers(rule)
 
 
 def test_the_paper_rules_read_back_from_their_trees():
@@ -94,7 +91,7 @@ def test_the_paper_rules_read_back_from_their_trees():
 def test_reading_uses_the_stored_tree_and_not_the_parser(tmp_path, monkeypatch):
     with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
         kb.import_file(paper_rules_path())
-    import etkb.kb.store as store
+    import etkb.kb.reads as store
 
     def refuse(*args, **kwargs):
         raise AssertionError("the stored trees should be read, not the texts parsed")
@@ -131,7 +128,7 @@ def test_a_schema_1_file_is_upgraded_in_place_and_reads_the_same(tmp_path):
         before = db.execute("select id, text, source_id, line, q_values from rules "
                             "order by id").fetchall()
     with KnowledgeBase(path) as kb:
-        assert kb.schema_version == SCHEMA_VERSION == 2
+        assert kb.schema_version == SCHEMA_VERSION == 3
         stored = kb.rules()
         assert [(s.id, format_rule(s.rule, "paper"), s.source.id, s.line) for s in stored] \
             == [(i, t, src, line) for i, t, src, line, _ in before]
@@ -141,11 +138,11 @@ def test_a_schema_1_file_is_upgraded_in_place_and_reads_the_same(tmp_path):
         assert (report.added, report.unchanged) == (0, 211)
     with sqlite3.connect(path) as db:
         indexes = {r[1] for r in db.execute("select * from sqlite_master where type = 'index'")}
-        assert {"idx_rules_text", "idx_conditions_whole"} <= indexes
+        assert "idx_conditions_whole" in indexes and "idx_rules_text" not in indexes
         assert db.execute("select count(*) from rules where parsed is null or parsed_from "
                           "is null").fetchone() == (0,)
     with KnowledgeBase(path) as kb:  # opening again changes nothing
-        assert kb.schema_version == 2 and len(kb) == len(before)
+        assert kb.schema_version == 3 and len(kb) == len(before)
 
 
 def test_an_import_writes_every_rule_in_one_go_and_refuses_a_clash_whole(tmp_path):

@@ -224,3 +224,35 @@ def test_a_stored_rule_builds_its_rule_when_asked_and_pickles_without_its_kb(tmp
         assert copy.copy(stored[2]) == stored[2]
         with pytest.raises(AttributeError):
             first.id = 5
+
+
+def test_a_rule_already_stored_under_another_head_is_present_not_stored_twice(tmp_path):
+    # Row 3 of Table 2 is robot 1 ball 12 -> <u>6-2</u>-5; the same condition and trace
+    # with another head (and no count) adds nothing.
+    with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
+        kb.import_file(paper_rules_path())
+        same = write(tmp_path, "same.etr", "rule: robot 1 ball 12 -> <u>6-2</u>-5\n"
+                                           "rule: robot 1 ball 12 occupied 2 6 -> 5\n")
+        report = kb.import_file(same)
+        assert (report.added, report.unchanged) == (1, 1)
+        assert [s.text for s in kb.query(1, 12)].count(
+            "rule: robot 1 ball 12 -> <u>6-2</u>-5") == 0
+        assert len(kb) == 212
+        # A learned rule of a stored condition and trace is refused as already stored.
+        with pytest.raises(KnowledgeBaseError, match="already stored"):
+            kb.add_rule(parse_rule("rule: robot 1 ball 12 -> <u>6-2</u>-5"), algorithm="exact")
+
+
+def test_the_cli_reports_a_rule_already_stored_as_present(tmp_path):
+    from click.testing import CliRunner
+
+    from etkb.cli import cli
+
+    kb_path = str(tmp_path / "kb.sqlite")
+    run = CliRunner().invoke
+    assert run(cli, ["kb", "init", "--paper", "--kb", kb_path]).exit_code == 0
+    rule = write(tmp_path, "r.etr", "rule: robot 1 ball 12 -> <u>6-2</u>-5\n")
+    out = run(cli, ["kb", "import", str(rule), "--kb", kb_path])
+    assert out.exit_code == 0 and "0 rules added, 1 already present" in out.output
+    with KnowledgeBase(kb_path) as kb:
+        assert len(kb) == 211

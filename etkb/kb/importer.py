@@ -1,0 +1,316 @@
+"""Writing a knowledge base: rule files and learned rules, each import in one transaction.
+
+Every column of a rule's row is built from its syntax tree (:mod:`etkb.lang.syntax`):
+the condition's columns by :func:`etkb.kb.keys.condition_keys`, the trace's text,
+tiers and tree once per distinct trace, the count's once per distinct count. The
+rule's text is its line when that line is canonical (what printing the tree gives),
+else the tree printed.
+
+A rule is already present when, for each of its ball homes, a stored rule has the
+same condition and the same trace; it is not stored again. A rule whose condition a
+stored rule answers with another trace (and none with its own) is a conflict: the
+import is refused whole.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import KnowledgeBaseError, RuleSyntaxError
+from ..field import Field
+from ..files import display_path
+from ..lang.canonical import is_canonical_rule
+from ..lang.parser import MAX_LINE_LENGTH, paused_gc
+from ..lang.printer import format_condition, format_count, format_rule, format_trace
+from ..lang.syntax import Count, Home, Rule, RuleFile, Step, Trace
+from .keys import ConditionKey, condition_keys, field_text, key_condition, same_field
+from .reads import off_field
+from .records import ImportReport
+from .schema import now
+from .tree import count_json, rule_json, text_digest, trace_json
+
+if TYPE_CHECKING:
+    from .handle import Handle
+
+__all__ = ["import_file", "add_rule", "tiers_json", "MAX_RULE_ID"]
+
+MAX_RULE_ID = 2**63 - 1
+"""SQLite's largest integer: no rule id can be larger."""
+
+
+def _step_json(step: Step) -> str:
+    return str(step.number) if isinstance(step, Home) else f'"{step.first}<>{step.second}"'
+
+
+def tiers_json(trace: Trace) -> str:
+    """The trace's ranked tiers as JSON: ``[[6, 2], [5]]``; joints as ``"2<>6"``.
+
+    Written directly (what :func:`json.dumps` writes, a test checks)."""
+    if trace.is_goal:
+        return '["Goal"]'
+    return "[" + ", ".join("[" + ", ".join(_step_json(s) for s in tier) + "]"
+                           for tier in trace.ranked()) + "]"
+
+
+def _lint_errors(lint: Any, rf: RuleFile) -> list[str]:
+    """Error-severity diagnostics of :mod:`etkb.lang.lint` for ``rf``, one line each."""
+    return [d.format() for d in lint.lint_rule_file(rf) if d.severity == "error"]
+
+
+def _check_rules(kb: Handle, rules: Sequence[Rule], path: str | None,
+                 source_lines: Sequence[str] | None = None) -> list[str]:
+    """Refuse rules that name homes off the field, before anything is written.
+
+    Returns each rule's canonical text (what is stored). ``source_lines`` are the
+    lines of the text the rules were just parsed from: a rule whose line is
+    canonical already (:func:`etkb.lang.canonical.is_canonical_rule`) is stored
+    as that line, which is what printing it would give."""
+    problems = []
+    texts = []
+    f = kb.field
+    traces: dict[str, list[int]] | None = None if source_lines is None else {}
+    for r in rules:
+        line = r.span.line if r.span else "?"
+        text = None
+        if source_lines is not None and r.span is not None:
+            text = source_lines[r.span.line - 1]
+            if not is_canonical_rule(text):
+                text = None
+        if text is None:
+            text = format_rule(r, "paper")
+        texts.append(text)
+        # Parsed rules hold plain ints: a trace's homes are checked once per trace,
+        # the trace known by its span in the line (the same text, the same trace).
+        span = r.trace.span
+        key = None if traces is None or span is None else \
+            source_lines[span.line - 1][span.column - 1:span.end_column - 1]  # type: ignore[index]
+        bad = off_field(r, f, traces, key)
+        if bad:
+            column = r.condition.span.column if r.condition.span else 1
+            problems.append(f"{path or '<rules>'}:{line}:{column}: E101 homes "
+                            f"{', '.join(map(str, bad))} are not on the "
+                            f"{f.width}x{f.height} field")
+        elif len(text) > MAX_LINE_LENGTH:
+            # Stored as its canonical line, the rule could never be read back.
+            problems.append(f"{path or '<rules>'}:{line}: the rule's canonical text is "
+                            f"longer than {MAX_LINE_LENGTH} characters")
+    if problems:
+        raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
+    return texts
+
+
+def _read_rules(path: str | Path) -> tuple[RuleFile, list[str], str]:
+    """Parse a rule file: the rules, the lines they were parsed from and the SHA-256
+    of the bytes read. What does not parse raises :class:`RuleSyntaxError` in the
+    linter's words, with its code (E001, E002), as ``etkb lint`` prints it."""
+    from ..lang import lint
+
+    data = lint.read_rule_bytes(path)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        found, text = lint.lint_bytes(data, str(path)), ""
+    else:
+        rf, found = lint.parse_leniently(text, str(path))
+        if not found:
+            return rf, text.split("\n"), hashlib.sha256(data).hexdigest()
+    first = found[0]
+    more = (f" (and {len(found) - 1} more; `etkb lint {path}` lists every one)"
+            if len(found) > 1 else "")
+    lines = text.split("\n")
+    raise RuleSyntaxError(f"{first.message}{more}", path=str(path), code=first.code,
+                          line=first.line, column=first.column,
+                          source_line=lines[first.line - 1] if first.line <= len(lines)
+                          else "")
+
+
+def lint_file(rf: RuleFile) -> None:
+    """Refuse a rule file the linter finds errors in."""
+    from ..lang import lint
+
+    errors = _lint_errors(lint, rf)
+    if errors:
+        raise KnowledgeBaseError("nothing imported, the linter reports errors:\n"
+                                 + "\n".join(errors))
+
+
+def import_file(kb: Handle, source: str | Path | RuleFile, *, lint: bool = True,
+                progress: Callable[[int, Rule], None] | None = None) -> ImportReport:
+    """Import a rule file in one transaction (see ``Handle.import_file``)."""
+    # The cyclic garbage collector waits: the trees of a large file are millions of
+    # objects, freed (by their counts) when the import returns.
+    with paused_gc():
+        source_lines = digest = None
+        if isinstance(source, RuleFile):
+            rf = source
+            if rf.path is not None and Path(rf.path).exists():
+                digest = hashlib.sha256(Path(rf.path).read_bytes()).hexdigest()
+        else:
+            rf, source_lines, digest = _read_rules(source)
+        rules = rf.rules  # a new tuple each time it is asked for
+        header = rf.header
+        if header is not None:
+            theirs = Field(header.width, header.height, header.goals or None)
+            if not same_field(theirs, kb.field):
+                raise KnowledgeBaseError(
+                    f"nothing imported: {rf.path or 'the rule file'} is written for the field "
+                    f"{field_text(theirs)}, the knowledge base for {field_text(kb.field)}")
+        texts = _check_rules(kb, rules, rf.path, source_lines)
+        if lint:
+            kb._lint(rf)
+        src = {"kind": "file", "file": display_path(rf.path) if rf.path else None,
+               "sha256": digest}
+        lines = [r.span.line if r.span else None for r in rules]
+        return _write(kb, rules, texts, src, lines, [None] * len(rules), progress, rf.path)
+
+
+def add_rule(kb: Handle, rule: Rule, *, algorithm: str,
+             params: dict[str, Any] | None = None, seed: int | None = None,
+             episodes: int | None = None, q_values: Sequence[float] | None = None) -> int:
+    """Store a learned rule with its learning run; returns its KB id."""
+    texts = _check_rules(kb, [rule], None)
+    src = {"kind": "learned", "algorithm": algorithm,
+           "params": json.dumps(params or {}, sort_keys=True, default=str),
+           "seed": seed, "episodes": episodes}
+    q = None if q_values is None else [float(v) for v in q_values]
+    report = _write(kb, [rule], texts, src, [None], [q], None, None)
+    if report.added != 1:
+        raise KnowledgeBaseError(f"{kb.path}: the rule is already stored: "
+                                 f"{format_rule(rule, 'plain')}")
+    rid = kb.db.execute("select max(id) from rules where source_id = ?",
+                        [report.source_id]).fetchone()[0]
+    return int(rid)
+
+
+_RULE_INSERT = (
+    "insert into rules (id, row, robot, balls, contested, occupied, free, specificity, trace, "
+    "tiers, count, count_text, comment, text, source_id, line, q_values, parsed, parsed_from) "
+    "values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
+_CONDITION_INSERT = ("insert into conditions (rule_id, robot, ball, contested, occupied, free) "
+                     "values (?, ?, ?, ?, ?, ?)")
+
+
+def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[str, Any],
+           lines: Sequence[int | None], q_values: Sequence[list[float] | None],
+           progress: Callable[[int, Rule], None] | None, path: str | None) -> ImportReport:
+    """Store ``rules`` (with their canonical ``texts``) in one transaction."""
+    traces: dict[Trace, tuple[str, str, str]] = {}
+    counts: dict[Count, tuple[str, str]] = {}
+    conn = kb.db.conn
+    with kb.transaction():
+        last = kb.db.table("sources").insert({**src, "created_at": now()}).last_pk
+        source_id = int(last)  # type: ignore[arg-type]
+        # The write lock is held: ids after the largest one are this import's.
+        first_id = int(conn.execute("select coalesce(max(id), 0) from rules").fetchone()[0])
+        if first_id > MAX_RULE_ID - len(rules):
+            raise KnowledgeBaseError(
+                f"{kb.path}: nothing imported: stored rule id {first_id} leaves no room for "
+                f"{len(rules)} more under SQLite's largest id ({MAX_RULE_ID})")
+        keys_of = [condition_keys(r.condition) for r in rules]
+        present: set[int] = set()
+        if first_id:
+            present = _present(kb, conn, rules, keys_of, lines, path)
+        rule_rows: list[tuple[Any, ...]] = []
+        condition_rows: list[tuple[Any, ...]] = []
+        next_id = first_id
+        for i, rule in enumerate(rules):
+            if i in present:
+                continue
+            keys = keys_of[i]
+            next_id += 1
+            trace = rule.trace
+            known = traces.get(trace)
+            if known is None:
+                known = traces[trace] = (format_trace(trace, "paper"), tiers_json(trace),
+                                         trace_json(trace))
+            count = rule.count
+            count_text = count_tree = None
+            if count is not None:
+                shown = counts.get(count)
+                if shown is None:
+                    shown = counts[count] = (format_count(count), count_json(count))
+                count_text, count_tree = shown
+            c = rule.condition
+            _, _, contested, occupied, free = keys[0]
+            text = texts[i]
+            q = q_values[i]
+            rule_rows.append((
+                next_id, rule.id, c.robot, "-".join(map(str, c.balls)), contested, occupied,
+                free, c.specificity, known[0], known[1],
+                None if count is None else count.total, count_text, rule.comment, text,
+                source_id, lines[i], None if q is None else json.dumps(q),
+                rule_json(rule, trace=known[2], count=count_tree), text_digest(text)))
+            condition_rows.extend((next_id, *k) for k in keys)
+            if progress is not None:
+                progress(i, rule)
+        # Written together at the end: one statement each for the whole import.
+        conn.executemany(_RULE_INSERT, rule_rows)
+        conn.executemany(_CONDITION_INSERT, condition_rows)
+        added = len(rule_rows)
+        _check_kept(kb, conn, first_id, added, len(condition_rows))
+        if not added:
+            kb.db.table("sources").delete(source_id)
+    return ImportReport(added, len(present), source_id if added else None, path)
+
+
+def _present(kb: Handle, conn: sqlite3.Connection, rules: Sequence[Rule],
+             keys_of: Sequence[Sequence[ConditionKey]], lines: Sequence[int | None],
+             path: str | None) -> set[int]:
+    """The positions of ``rules`` already present in the KB; a conflict raises.
+
+    One query over a temporary table of every (condition, trace) of the import, each
+    row an indexed look-up of the whole condition. Rules of one import may disagree
+    (the paper's rows 206 and 208 both answer robot 16 ball 5): that is the linter's
+    to report, and the engine follows the first."""
+    conn.execute("create temp table if not exists import_keys (pos integer primary key, "
+                 "rule integer, robot integer, ball integer, contested integer, "
+                 "occupied text, free text, trace text)")
+    conn.execute("delete from temp.import_keys")
+    shown: dict[Trace, str] = {}
+    rows: list[tuple[Any, ...]] = []
+    for i, (rule, keys) in enumerate(zip(rules, keys_of, strict=True)):
+        trace = shown.get(rule.trace)
+        if trace is None:
+            trace = shown[rule.trace] = format_trace(rule.trace, "paper")
+        for k in keys:
+            rows.append((len(rows), i, *k, trace))
+    conn.executemany("insert into temp.import_keys values (?, ?, ?, ?, ?, ?, ?, ?)", rows)
+    same_condition = ("from conditions c join rules r on r.id = c.rule_id where "
+                      "c.robot = k.robot and c.ball = k.ball and c.contested = k.contested and "
+                      "c.occupied = k.occupied and c.free = k.free")
+    found = conn.execute(
+        f"select k.rule, k.robot, k.ball, k.contested, k.occupied, k.free, "
+        f"exists(select 1 {same_condition} and r.trace = k.trace), "
+        f"(select r.text {same_condition} and r.trace != k.trace order by r.id limit 1) "
+        f"from temp.import_keys k order by k.pos").fetchall()
+    conn.execute("delete from temp.import_keys")
+    answered: dict[int, bool] = {}
+    for i, robot, ball, contested, occupied, free, same, other in found:
+        if other is not None and not same:
+            where = f"{path}:{lines[i]}: " if path else ""
+            key = key_condition((robot, ball, contested, occupied, free))
+            raise KnowledgeBaseError(f"nothing imported: {where}{format_condition(key)}"
+                                     f" is already answered by another trace: {other}")
+        answered[i] = answered.get(i, True) and bool(same)
+    return {i for i, yes in answered.items() if yes}
+
+
+def _check_kept(kb: Handle, conn: sqlite3.Connection, first_id: int, rules: int,
+                conditions: int) -> None:
+    """Refuse to commit an import whose rows are not all there (something in the file,
+    a trigger, took them away): it must keep what it reports."""
+    kept = conn.execute("select count(*), coalesce(min(id), 0), coalesce(max(id), 0) from "
+                        "rules where id > ?", [first_id]).fetchone()
+    held = conn.execute("select count(*) from conditions where rule_id > ?",
+                        [first_id]).fetchone()[0]
+    if tuple(kept) != ((rules, first_id + 1, first_id + rules) if rules else (0, 0, 0)) \
+            or held != conditions:
+        raise KnowledgeBaseError(
+            f"{kb.path}: nothing imported: of {rules} rules and {conditions} condition rows "
+            f"written, the file kept {kept[0]} and {held}; something in the file (a "
+            "trigger?) changes what is written")
