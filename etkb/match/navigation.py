@@ -37,7 +37,7 @@ continuous world is read and how decisions are carried out. Each change is a
 ``contested-rules``
     a rival within ``contest_radius`` of the ball makes the ball *contested* as a
     fact the knowledge base reads (``View.contested``, passed to the engine): its
-    contested rules, learned by the race model (:mod:`etkb.learner.situations`) and
+    contested rules, learned by the race model (:mod:`etkb.learner.synthesis.situations`) and
     added to the knowledge base when the match starts, then decide;
 ``evade``
     a carrier with a rival within ``evade_radius`` of the ball carries it around
@@ -50,7 +50,7 @@ continuous world is read and how decisions are carried out. Each change is a
     neighbour home (:func:`etkb.control.carried_in`), is read as on it (``robot B ball B``),
     every other agent's home but the ball's occupied, and the knowledge base
     starts with the rules of the robot on the ball's home learned against its
-    rules (:func:`etkb.learner.situations.on_ball_traces`): such a rule then
+    rules (:func:`etkb.learner.synthesis.situations.on_ball_traces`): such a rule then
     decides (the robot dribbles the ball to a neighbour home and stays, or shoots
     from a goal home). Where no rule of the robot on the ball's home gives a legal
     move, the robot is read beside the ball as without the lever
@@ -79,6 +79,7 @@ import numpy as np
 
 from ..control import cell_of, contested, evasive_point, geometric_blocked, line_clear, shot_aim
 from ..mapping.geometry import HalfField
+from ..validate import number, probability, whole
 from .deciders import Choice, View, reset_for_attack
 from .physics import Physics
 
@@ -134,18 +135,12 @@ class Navigation:
             raise ValueError(f"levers must be among {', '.join(LEVERS)}, actual value: "
                              f"{', '.join(unknown)}")
         for name in ("shot_chance", "contest_chance"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
-                raise ValueError(f"{name} must be a probability 0..1, actual value: {v!r}")
+            probability(getattr(self, name), name)
         for name in ("clearance", "contest_radius", "centre_radius", "path_radius",
                      "evade_radius", "evade_safe"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or v < 0:
-                raise ValueError(f"{name} must be a number >= 0, actual value: {v!r}")
+            number(getattr(self, name), name, low=0)
         for name in ("commit_ticks", "evade_horizon", "learn_ticks"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be a whole number >= 1, actual value: {v!r}")
+            whole(getattr(self, name), name, low=1)
 
     @property
     def mode(self) -> str:
@@ -205,8 +200,7 @@ class ShotModel:
     """metres: the ball's place is rounded to a lattice this fine"""
 
     def __init__(self, pitch: HalfField, physics: Physics, *, samples: int = 300) -> None:
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise ValueError(f"samples must be a whole number >= 1, actual value: {samples!r}")
+        whole(samples, "samples", low=1)
         self.pitch = pitch
         self.physics = physics
         self.samples = samples
