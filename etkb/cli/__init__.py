@@ -7,6 +7,7 @@ Commands live in one module per area and register themselves on :data:`cli`.
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 
@@ -42,17 +43,56 @@ def main() -> None:
     the traceback for a bug report.
     """
     try:
-        cli(prog_name="etkb")
+        try:
+            cli(prog_name="etkb")
+        finally:
+            _flush_stdout()  # a full disk shows here, not in the interpreter's last flush
     except BrokenPipeError:  # the reader of stdout went away (``etkb kb list | head``)
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
         sys.exit(1)
     except MemoryError:
-        sys.stderr.write("Error: out of memory; the input is too large for this machine\n")
+        _say("Error: out of memory; the input is too large for this machine\n")
         sys.exit(1)
     except Exception as err:
+        if isinstance(err, OSError) and err.filename is None and err.errno in _FULL:
+            # Writing standard output failed (``> /dev/full``, a full disk): commands
+            # name the files they write themselves, so this is standard output.
+            _silence_stdout()
+            _say(f"Error: cannot write to standard output: {err.strerror or err}\n")
+            sys.exit(1)
         if os.environ.get("ETKB_TRACEBACK"):
             raise
-        sys.stderr.write(f"Error: etkb failed unexpectedly ({type(err).__name__}: {err}). "
-                         "This is a bug: please report it with the command that caused it "
-                         "(ETKB_TRACEBACK=1 shows the traceback).\n")
+        _say(f"Error: etkb failed unexpectedly ({type(err).__name__}: {err}). "
+             "This is a bug: please report it with the command that caused it "
+             "(ETKB_TRACEBACK=1 shows the traceback).\n")
         sys.exit(2)
+
+
+_FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
+"""What writing standard output can fail with, short of a bug: no room left."""
+
+
+def _flush_stdout() -> None:
+    if sys.stdout is not None and not sys.stdout.closed:  # `etkb lsp` closes it on exit
+        sys.stdout.flush()
+
+
+def _silence_stdout() -> None:
+    """Point standard output at /dev/null, so that what is still buffered goes nowhere
+    instead of failing again when the interpreter exits."""
+    if sys.stdout is None:
+        return
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+def _say(text: str) -> None:
+    """Write to standard error, which may itself be closed or full: then say nothing."""
+    try:
+        if sys.stderr is not None:
+            sys.stderr.write(text)
+            sys.stderr.flush()
+    except (OSError, ValueError):
+        pass

@@ -59,13 +59,27 @@ def _parse(path: str) -> RuleFile:
 
 
 def _read_stdin() -> bytes:
+    """Standard input, bounded as a rule file is; closed or unreadable, a CLI error."""
     from ..lang.lint import MAX_FILE_BYTES
 
-    data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    if sys.stdin is None:  # started with standard input closed (`<&-`)
+        raise click.ClickException("standard input is closed; give a file, or pipe the "
+                                   "rules in")
+    try:
+        data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        raise click.ClickException(
+            f"standard input: cannot read it: {err.strerror or err}") from None
     if len(data) > MAX_FILE_BYTES:
         raise click.ClickException(f"standard input: larger than "
                                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
     return data
+
+
+class SettingsProblem(click.ClickException):
+    """A pyproject.toml whose settings cannot be used: one line, exit status 2."""
+
+    exit_code = 2
 
 
 def _codes_option(name: str, text: str) -> Callable[[F], F]:
@@ -110,10 +124,19 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     """
     from ..files import rule_files
     from ..lang.lint import Diagnostic, read_rule_bytes
-    from ..lang.selection import Settings, find_settings, lint_selected, parse_codes
+    from ..lang.selection import (
+        Settings,
+        SettingsError,
+        find_settings,
+        lint_selected,
+        parse_codes,
+    )
 
     try:
         settings = Settings() if isolated else find_settings()
+    except SettingsError as err:
+        raise SettingsProblem(str(err)) from None
+    try:
         selection = settings.selection(
             select=parse_codes(codes_select, "--select"),
             extend_select=parse_codes(codes_extend_select, "--extend-select"),

@@ -23,6 +23,7 @@ True
 
 from __future__ import annotations
 
+import os
 import re
 import tomllib
 from collections.abc import Iterable
@@ -32,7 +33,8 @@ from pathlib import Path
 from .lint import CODES, Diagnostic, lint_bytes
 
 __all__ = ["Selection", "Settings", "suppressed", "filter_findings", "load_settings",
-           "find_settings", "parse_codes", "lint_selected", "UNSUPPRESSIBLE"]
+           "find_settings", "parse_codes", "lint_selected", "UNSUPPRESSIBLE", "SettingsError",
+           "MAX_SETTINGS_BYTES"]
 
 UNSUPPRESSIBLE = frozenset({"E001", "E002"})
 """Codes no ``# noqa`` hides: the line (or the file) could not be read as rules."""
@@ -103,34 +105,91 @@ class Settings:
 
 
 _KEYS = {"select", "extend-select", "ignore", "coverage"}
+MAX_SETTINGS_BYTES = 1024 * 1024
+"""Largest pyproject.toml read for settings: more is refused unread (a real one is a few KB)."""
+
+
+class SettingsError(ValueError):
+    """A pyproject.toml whose ``[tool.etkb.lint]`` cannot be used; the message names the
+    file and, where there is one, the key."""
+
+
+def _table(value: object, path: Path, key: str) -> dict[str, object] | None:
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise SettingsError(f"{path}: [{key}] must be a table, actual value: "
+                            f"{_shown(value)}")
+    return value
+
+
+def _shown(value: object) -> str:
+    """A value as the message quotes it: its type for containers, a bounded repr else."""
+    if isinstance(value, dict | list):
+        return f"a {'table' if isinstance(value, dict) else 'list'}"
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _read_toml(path: Path) -> dict[str, object]:
+    from ..files import read_bounded
+
+    try:
+        data = read_bounded(path, MAX_SETTINGS_BYTES, what="pyproject.toml")
+    except OSError as err:
+        reason = err.strerror or str(err).removeprefix(f"{path}: ")
+        raise SettingsError(f"{path}: cannot read the settings: {reason}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SettingsError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})"
+                            ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SettingsError(f"{path}: not valid TOML ({err})") from None
+    except RecursionError:
+        raise SettingsError(f"{path}: not read as TOML: nested too deeply") from None
 
 
 def load_settings(pyproject: str | Path) -> Settings:
-    """The ``[tool.etkb.lint]`` table of one pyproject.toml (empty settings if it has none)."""
+    """The ``[tool.etkb.lint]`` table of one pyproject.toml (empty settings if it has none).
+
+    The file is read bounded (:data:`MAX_SETTINGS_BYTES`, regular files only) and every
+    value is checked; any problem is a :class:`SettingsError` naming the file and key.
+    """
     path = Path(pyproject)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: not valid TOML ({err})") from None
-    table = data.get("tool", {}).get("etkb", {}).get("lint")
+    data = _read_toml(path)
+    tool = _table(data.get("tool"), path, "tool")
+    etkb = _table(tool.get("etkb"), path, "tool.etkb") if tool else None
+    table = _table(etkb.get("lint"), path, "tool.etkb.lint") if etkb else None
     if table is None:
         return Settings(source=None)
-    if not isinstance(table, dict):
-        raise ValueError(f"{path}: [tool.etkb.lint] must be a table")
     unknown = sorted(set(table) - _KEYS)
     if unknown:
-        raise ValueError(f"{path}: [tool.etkb.lint] has no setting {', '.join(unknown)} "
-                         f"(settings: {', '.join(sorted(_KEYS))})")
+        raise SettingsError(f"{path}: [tool.etkb.lint] has no setting "
+                            f"{', '.join(_shown(u)[1:-1] for u in unknown)} "
+                            f"(settings: {', '.join(sorted(_KEYS))})")
 
     def codes(key: str) -> tuple[str, ...]:
         value = table.get(key, [])
+        where = f"{path}: [tool.etkb.lint] {key}"
         if not isinstance(value, list):
-            raise ValueError(f"{path}: [tool.etkb.lint] {key} must be a list of codes")
-        return parse_codes(value, f"{path}: [tool.etkb.lint] {key}")
+            raise SettingsError(f"{where} must be a list of codes, actual value: "
+                                f"{_shown(value)}")
+        for item in value:
+            if not isinstance(item, str):
+                raise SettingsError(f"{where} must list codes as strings, actual value: "
+                                    f"{_shown(item)}")
+        try:
+            return parse_codes(value, where)
+        except ValueError as err:
+            raise SettingsError(str(err)) from None
 
     coverage = table.get("coverage", False)
     if not isinstance(coverage, bool):
-        raise ValueError(f"{path}: [tool.etkb.lint] coverage must be true or false")
+        raise SettingsError(f"{path}: [tool.etkb.lint] coverage must be true or false, "
+                            f"actual value: {_shown(coverage)}")
     return Settings(select=codes("select") if "select" in table else None,
                     extend_select=codes("extend-select"), ignore=codes("ignore"),
                     coverage=coverage, source=path)
@@ -138,11 +197,22 @@ def load_settings(pyproject: str | Path) -> Settings:
 
 def find_settings(start: str | Path | None = None) -> Settings:
     """The settings of the nearest pyproject.toml with ``[tool.etkb.lint]``, from ``start``
-    (the working folder) up; none found, the defaults."""
-    here = Path(start or Path.cwd()).resolve()
+    (the working folder) up; none found, the defaults.
+
+    A pyproject.toml that cannot be read or checked is a :class:`SettingsError`, not
+    passed over: the settings it may hold would be silently lost.
+    """
+    try:
+        here = Path(start or Path.cwd()).resolve()
+    except OSError:  # the working folder is gone: there is nowhere to look
+        return Settings()
     for folder in (here, *here.parents):
         candidate = folder / "pyproject.toml"
-        if candidate.is_file():
+        try:
+            exists = os.path.lexists(candidate)
+        except (OSError, ValueError):
+            continue
+        if exists:
             settings = load_settings(candidate)
             if settings.source is not None:
                 return settings
