@@ -10,7 +10,10 @@ RCSS_TARBALL ?= ../shared/vendor/rcssserver-19.0.0.tar.gz
 RCSS_CACHE ?= .cache/rcssserver
 RCSS_BIN := $(RCSS_CACHE)/build/rcssserver
 
-.PHONY: run test lint typecheck bench clean rcssserver architecture
+GFOOTBALL ?= gfootball==2.10.2
+GFOOTBALL_WHEELS ?= .cache/gfootball
+
+.PHONY: run test lint typecheck bench clean rcssserver architecture football
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -59,3 +62,16 @@ $(RCSS_BIN):
 	cd '$(RCSS_CACHE)/build' && cmake -DCMAKE_BUILD_TYPE=Release ../src >cmake.log
 	$(MAKE) -C '$(RCSS_CACHE)/build' -j2 RCSSServer >'$(RCSS_CACHE)/make.log'
 	@echo "rcssserver built: $(RCSS_BIN)"
+
+# Google Research Football (the football extra, docs/football.md). Its engine compiles
+# from the sdist, and its build script imports psutil with the python3 on PATH, so the
+# wheel is built once without build isolation into a git-ignored cache and installed
+# from there; the Debian packages of docs/football.md must be installed first.
+football: $(VENV)/.installed
+	$(BIN)/python -m pip install --quiet psutil six wheel
+	@if ! ls '$(GFOOTBALL_WHEELS)'/gfootball-*.whl >/dev/null 2>&1; then \
+	    echo "building $(GFOOTBALL) into $(GFOOTBALL_WHEELS) (several minutes)"; \
+	    PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pip wheel --quiet --no-deps \
+	        --no-build-isolation '$(GFOOTBALL)' -w '$(GFOOTBALL_WHEELS)'; fi
+	$(BIN)/python -m pip install --quiet '$(GFOOTBALL_WHEELS)'/gfootball-*.whl
+	$(BIN)/python -m pip install --quiet -e '.[test,football]'

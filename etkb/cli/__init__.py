@@ -28,7 +28,7 @@ def cli() -> None:
 
 def _register() -> None:
     # Importing a command module registers its commands on ``cli``.
-    from . import kb, lang, learn, lsp, match, pipeline, rcss  # noqa: F401
+    from . import football, kb, lang, learn, lsp, match, pipeline, rcss  # noqa: F401
 
 
 _register()

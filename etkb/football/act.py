@@ -1,0 +1,85 @@
+"""A choice carried out with the game's actions: a direction, sprint, dribble, a kick.
+
+The continuous-world rules of the other worlds (:mod:`etkb.control`), in the game's
+terms (:mod:`etkb.football.actions`):
+
+- ``move``: run toward the chosen home's centre (or the choice's point), stepping
+  around occupied homes (:func:`etkb.control.steer`) for a decider that reasons in
+  homes; sprinting;
+- ``chase``: run at where the ball will be a few steps on, sprinting;
+- ``dribble``: with the ball, run toward the target home's centre (or point), around
+  occupied homes; sprinting when no rival is within :data:`CLOSE` of the ball, else
+  keeping it close (the game's ``dribble``); without it, run at the ball first;
+- ``shoot``: with the ball, face the shot's aim (the choice's point, else inside the
+  far post from the keeper, :func:`etkb.control.shot_aim`) and shoot; without it,
+  run at the ball first;
+- ``hold``: stand.
+
+:func:`command_for` returns the :class:`~etkb.football.actions.Command` and a few
+words of what the player does (the replay page's heading).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..control import shot_aim, steer, target_point
+from ..mapping.geometry import HalfField
+from ..policy import Choice
+from .actions import Command, direction_of
+from .adapter import Situation
+
+__all__ = ["command_for", "CLOSE", "LEAD", "STEP"]
+
+CLOSE = 4.0
+"""a rival this near the ball makes the carrier keep it close (no sprint), metres"""
+LEAD = 3
+"""steps of the ball's own motion a chase runs ahead of it"""
+STEP = 1.0
+"""the length of the step the steering checks against occupied homes, metres"""
+
+
+def _toward(s: Situation, tx: float, ty: float, pitch: HalfField, avoid: bool) -> str | None:
+    x, y = s.frame.me
+    if math.hypot(tx - x, ty - y) < 0.5:
+        return None
+    if avoid:
+        here = s.robot_home
+        blocked = s.taken - {here, s.view.ball}
+        nx, ny = steer(pitch, max(x, 0.0), y, tx, ty, STEP, here, blocked)
+        if (nx, ny) != (max(x, 0.0), y):
+            return direction_of(nx - x, ny - y)
+    return direction_of(tx - x, ty - y)
+
+
+def command_for(choice: Choice, s: Situation, pitch: HalfField, centres: list[tuple[float,
+                float]], *, avoids_occupied: bool = True) -> tuple[Command, str]:
+    """The command that carries ``choice`` out in situation ``s``, and what it does."""
+    f, v = s.frame, s.view
+    bx, by = f.ball_xy
+    if choice.kind in ("dribble", "shoot") and not v.has_ball or choice.kind == "chase":
+        lx, ly = bx + LEAD * f.ball_direction[0], by + LEAD * f.ball_direction[1]
+        if choice.point is not None and choice.kind == "chase":
+            lx, ly = choice.point
+        d = direction_of(lx - f.me[0], ly - f.me[1]) if (lx, ly) != f.me else None
+        return Command(d, sprint=True), "runs at the ball"
+    if choice.kind == "shoot":
+        gx, gy = choice.point if choice.point is not None else shot_aim(
+            pitch, v.keeper[1] if v.keeper is not None else None)
+        return Command(direction_of(gx - f.me[0], gy - f.me[1]), kick="shot"), "shoots"
+    if choice.kind == "hold":
+        return Command(None), "stands"
+    if choice.kind == "move":
+        tx, ty = target_point(centres, choice.robot_to, choice.point)
+        d = _toward(s, tx, ty, pitch, avoids_occupied)
+        return Command(d, sprint=d is not None), (f"runs toward home {choice.robot_to}"
+                                                  if choice.robot_to else "runs to a point")
+    # a dribble with the ball
+    tx, ty = target_point(centres, choice.ball_to, choice.point) \
+        if choice.ball_to is not None or choice.point is not None else pitch.goal_centre
+    d = _toward(s, tx, ty, pitch, avoids_occupied)
+    close = any(math.hypot(r[0] - bx, r[1] - by) <= CLOSE for r in v.rivals) or (
+        v.keeper is not None and math.hypot(v.keeper[0] - bx, v.keeper[1] - by) <= CLOSE)
+    return Command(d, sprint=not close and d is not None, dribble=close), (
+        f"carries the ball toward home {choice.ball_to}" if choice.ball_to
+        else "carries the ball")

@@ -1,0 +1,128 @@
+"""The game as the knowledge base reads it: a frame in metres turned into a view in homes.
+
+Each step :meth:`Adapter.read` maps the frame (:mod:`etkb.football.observation`)
+onto the place homes of the attacked half through the project's mapper (the grid by
+default, or a clustering mapper fitted on any field the rules name):
+
+- the robot is the player we control (the game switches it, off the ball, to the
+  player nearest the ball; a switch starts its reading afresh), read beside the
+  ball when it stands on the ball's home (:func:`etkb.control.read_robot_home`, or
+  the sticky reading of the navigation mode, :class:`etkb.control.StickyReading`);
+- the ball's home; a ball or a robot in our own half is read on the halfway line's
+  homes (the rules know only the attacked half);
+- every other player standing on the attacked half occupies its home (their players
+  and ours alike, as in the other worlds); players in our own half occupy nothing;
+- possession is the game's: our controlled player owns the ball.
+
+The view's ``rivals`` are their players but the keeper, ``keeper`` is theirs, and
+``obstacles`` every other player on the attacked half but the keeper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control import BallTrack, StickyReading, read_robot_home
+from ..mapping.geometry import HalfField
+from ..mapping.grid import GridMapper, Mapper
+from ..policy import View
+from .observation import FOOTBALL, KEEPER_ROLE, Frame
+
+__all__ = ["Adapter", "Situation"]
+
+
+@dataclass(frozen=True, slots=True)
+class Situation:
+    """One step of the game, in metres and in place homes."""
+
+    step: int
+    frame: Frame
+    view: View
+    robot_home: int
+    """the robot's own mapped home (the view's ``robot`` is the read one)"""
+    rival_homes: tuple[int, ...]
+    """the homes of their players on the attacked half (the keeper's too)"""
+    mate_homes: tuple[int, ...]
+    """the homes of our other players on the attacked half"""
+    ball_dist: float
+
+    @property
+    def taken(self) -> frozenset[int]:
+        """Every home another player stands in."""
+        return frozenset(self.rival_homes) | frozenset(self.mate_homes)
+
+
+class Adapter:
+    """Reads frames of the game for the knowledge base (see the module doc)."""
+
+    def __init__(self, pitch: HalfField = FOOTBALL, *, mapper: Mapper | None = None,
+                 sticky: bool = False) -> None:
+        self.pitch = pitch
+        self.field = pitch.grid
+        self.mapper: Mapper = mapper if mapper is not None else GridMapper(pitch, outside="clip")
+        self.centres = [pitch.centre(h) for h in self.field.homes]
+        self.track = BallTrack()
+        self.sticky = StickyReading() if sticky else None
+        self._active: int | None = None
+
+    def reset(self) -> None:
+        """A new episode: forget the ball's way and the robot's reading."""
+        self.track.reset()
+        if self.sticky is not None:
+            self.sticky.reset()
+        self._active = None
+
+    def read(self, frame: Frame, step: int = 0) -> Situation:
+        """The step's situation."""
+        if frame.active != self._active:
+            self._active = frame.active
+            if self.sticky is not None:
+                self.sticky.reset()
+        me, ball = frame.me, frame.ball_xy
+        # Players on the attacked half only: one in our own half stands on no home.
+        theirs = [(p, r) for p, r in zip(frame.theirs, frame.their_roles, strict=True)
+                  if p[0] >= 0.0]
+        mates = [p for i, p in enumerate(frame.ours) if i != frame.active and p[0] >= 0.0]
+        points = [me, ball, *(p for p, _ in theirs), *mates]
+        homes = _homes(self.mapper, self._onto(points))
+        robot_home, ball_home = homes[0], homes[1]
+        rival_homes = tuple(homes[2:2 + len(theirs)])
+        mate_homes = tuple(homes[2 + len(theirs):])
+        self.track.update(ball_home)
+        has_ball = frame.we_have_ball
+        robot = robot_home
+        if robot == ball_home and self.sticky is not None:
+            robot = self.sticky.read(self.field, self.centres, ball_home, x=me[0], y=me[1],
+                                     carrier=has_ball, ball_from=self.track.came_from)
+        elif robot == ball_home:
+            robot = read_robot_home(self.field, self.centres, ball_home, x=me[0], y=me[1],
+                                    carrier=has_ball, ball_from=self.track.came_from)
+        elif self.sticky is not None:
+            self.sticky.reset()
+        others = set(rival_homes) | set(mate_homes)
+        occupied = tuple(sorted(h for h in others if h != robot and h != ball_home))
+        keeper = next((p for p, r in theirs if r == KEEPER_ROLE), None)
+        rivals = tuple(p for p, r in theirs if r != KEEPER_ROLE)
+        view = View(robot, ball_home, occupied, me, ball, has_ball,
+                    obstacles=rivals + tuple(mates), rivals=rivals, keeper=keeper)
+        dist = math.hypot(me[0] - ball[0], me[1] - ball[1])
+        return Situation(step, frame, view, robot_home, rival_homes, mate_homes, dist)
+
+    def _onto(self, points: list[tuple[float, float]]) -> np.ndarray:
+        # Our own half and beyond the lines map onto the half field's border homes.
+        xy = np.asarray(points, dtype=np.float64)
+        half = self.pitch.width / 2
+        np.clip(xy[:, 0], 0.0, self.pitch.length, out=xy[:, 0])
+        np.clip(xy[:, 1], -half, half, out=xy[:, 1])
+        return xy
+
+
+def _homes(mapper: Mapper, xy: np.ndarray) -> list[int]:
+    fast = getattr(mapper, "homes", None)
+    if fast is not None:
+        out: list[int] = fast(xy).tolist()
+        return out
+    return [int(h) for h in mapper.map(xy)[0]]
