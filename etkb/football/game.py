@@ -25,6 +25,7 @@ from types import ModuleType
 from typing import Any
 
 from ..errors import EtkbError
+from ..validate import choice, whole
 from .actions import ACTIONS
 
 __all__ = ["FootballMissing", "Game", "load", "SCENARIOS", "ACADEMY", "episode_seed",
@@ -70,9 +71,8 @@ def episode_seed(seed: int, episode: int) -> int:
     >>> episode_seed(0, 0), episode_seed(0, 1), episode_seed(1, 0)
     (1, 2, 100001)
     """
-    for name, v in (("seed", seed), ("episode", episode)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise ValueError(f"{name} must be a whole number >= 0, actual value: {v!r}")
+    whole(seed, "seed", low=0)
+    whole(episode, "episode", low=0)
     return (seed * 100_000 + episode) % 2_000_000_000 + 1
 
 
@@ -80,9 +80,7 @@ class Game:
     """One scenario of the game, played an episode at a time (a context manager)."""
 
     def __init__(self, scenario: str, *, dump: str | None = None) -> None:
-        if scenario not in SCENARIOS:
-            raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}, "
-                             f"actual value: {scenario!r}")
+        choice(scenario, "scenario", SCENARIOS)
         self.scenario = scenario
         football_env = load()
         from gfootball.env import config as cfg

@@ -45,7 +45,7 @@ FEATURES: tuple[str, ...] = (
     "keeper_dx", "keeper_dy")
 
 
-class FootballGym(gymnasium.Env[np.ndarray, int]):
+class FootballGym(gymnasium.Env[np.ndarray, np.int64]):
     """A scenario of the game as a Gymnasium environment (see the module doc)."""
 
     metadata = {"render_modes": []}
@@ -72,7 +72,7 @@ class FootballGym(gymnasium.Env[np.ndarray, int]):
         self._duration = max(frame.steps_left, 1)
         return self._features(frame), {"seed": game_seed}
 
-    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: np.int64) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._frame is None or self._game is None:
             raise RuntimeError("reset() must be called before step()")
         if not self.action_space.contains(action):

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ..progress import SILENT, Reporter
+from ..validate import choice, whole
 from .endings import ENDINGS, ending
 from .game import SCENARIOS, Game, episode_seed
 from .observation import read_frame
@@ -55,20 +56,15 @@ class Run:
 
     def __post_init__(self) -> None:
         from .deciders import DECIDERS, MODES
+        from .navigation import LEVERS
 
-        if self.scenario not in SCENARIOS:
-            raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}, "
-                             f"actual value: {self.scenario!r}")
-        for name, low in (("episodes", 1), ("seed", 0)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise ValueError(f"{name} must be a whole number >= {low}, actual value: {v!r}")
-        if self.decider not in DECIDERS:
-            raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, "
-                             f"actual value: {self.decider!r}")
-        if self.mode not in MODES:
-            raise ValueError(f"mode must be one of {', '.join(MODES)}, "
-                             f"actual value: {self.mode!r}")
+        choice(self.scenario, "scenario", SCENARIOS)
+        whole(self.episodes, "episodes", low=1)
+        whole(self.seed, "seed", low=0)
+        choice(self.decider, "decider", DECIDERS)
+        choice(self.mode, "mode", MODES)
+        for lever in self.levers or ():
+            choice(lever, "levers", LEVERS)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,176 @@
+"""The game's world read from recorded observations (no game needed): the frame, the homes,
+the actions, the endings.
+
+``tests/data/football_episodes.json.gz`` holds five seeded episodes of three academy
+scenarios, recorded from gfootball 2.10.2 by ``tests/football/record.py``.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from dataclasses import replace
+from functools import cache
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from etkb.football.actions import ACTIONS, DIRECTIONS, STICKY, Command, action, direction_of
+from etkb.football.adapter import Adapter
+from etkb.football.endings import ENDINGS, ending
+from etkb.football.observation import FOOTBALL, X_METRES, Y_METRES, metres, read_frame
+from etkb.policy import Choice
+from tests.support import DATA
+
+
+@cache
+def episodes() -> list[dict]:
+    with gzip.open(DATA / "football_episodes.json.gz") as f:
+        doc = json.load(f)
+    assert doc["format"] == "etkb-football-episodes"
+    return doc["episodes"]
+
+
+def frames(ep):
+    return [read_frame(s["obs"]) for s in ep["steps"]]
+
+
+def test_every_recorded_observation_reads_into_a_frame_on_the_pitch():
+    n = 0
+    for ep in episodes():
+        for f in frames(ep):
+            n += 1
+            assert abs(f.ball[0]) <= 1.1 * X_METRES and abs(f.ball[1]) <= 0.5 * Y_METRES
+            assert 0 <= f.active < len(f.ours) and len(f.sticky) == len(STICKY)
+            assert f.mode in ("normal", "kickoff", "goal_kick", "free_kick", "corner",
+                              "throw_in", "penalty")
+    assert n > 100
+
+
+def test_the_recorded_endings_are_read_again_from_the_last_two_frames():
+    seen = set()
+    for ep in episodes():
+        fs = frames(ep)
+        assert ending(fs[-2], fs[-1], done=True) == ep["ending"]
+        assert ep["ending"] in ENDINGS
+        # no step before the last ends the episode
+        assert not any(s.get("done") for s in ep["steps"][:-1])
+        assert all(ending(a, b, done=False) is None for a, b in zip(fs, fs[1:], strict=False))
+        seen.add(ep["ending"])
+    assert "goal" in seen  # the empty goal is scored
+    # a goal is the score going up, and its reward is +1
+    for ep in episodes():
+        if ep["ending"] == "goal":
+            assert ep["steps"][-1]["reward"] == 1.0
+
+
+def test_the_homes_of_every_recorded_frame_follow_the_grid():
+    for ep in episodes():
+        adapter = Adapter()
+        for k, f in enumerate(frames(ep)):
+            s = adapter.read(f, k)
+            v = s.view
+            bx, by = f.ball_xy
+            assert v.ball == FOOTBALL.home_of(min(max(bx, 0.0), X_METRES), by, outside="clip")
+            assert s.robot_home == FOOTBALL.home_of(max(f.me[0], 0.0), f.me[1], outside="clip")
+            assert v.robot != v.ball and v.robot in FOOTBALL.grid.homes
+            if s.robot_home != v.ball:
+                assert v.robot == s.robot_home
+            else:  # read beside the ball, as every world reads it
+                assert FOOTBALL.grid.adjacent(v.robot, v.ball)
+            assert v.robot not in v.occupied and v.ball not in v.occupied
+            # the players of our own half occupy nothing
+            on_half = [p for p in f.theirs if p[0] >= 0.0]
+            assert len(s.rival_homes) == len(on_half)
+            assert v.has_ball == (f.owner_team == 0 and f.owner_player == f.active)
+
+
+def test_the_empty_goal_scenario_starts_where_its_script_says():
+    ep = next(e for e in episodes() if e["scenario"] == "academy_empty_goal_close")
+    f = frames(ep)[0]
+    # builder.SetBallPosition(0.77, 0.0), our player at 0.75: the goal row, beside the goal
+    assert f.ball_xy == pytest.approx(metres(0.77, 0.0), abs=0.5)
+    assert f.me == pytest.approx(metres(0.75, 0.0), abs=0.5)
+    assert f.keeper is not None and f.keeper[0] < 0  # their keeper is far away: empty goal
+    assert Adapter().read(f).view.occupied == ()
+
+
+def test_the_recorded_actions_follow_the_sticky_state():
+    """The scripted episodes: each step's action is the one :func:`action` picks from the
+    sticky state the observation reported, and the game then holds what was asked."""
+    for ep in episodes():
+        if ep["decider"] != "scripted":
+            continue
+        steps = ep["steps"]
+        for before, after in zip(steps, steps[1:], strict=False):
+            name = ACTIONS[before["action"]]
+            sticky = dict(zip(STICKY, after["obs"]["sticky_actions"], strict=True))
+            if name in DIRECTIONS:
+                assert sticky[name] == 1
+            elif name == "sprint":
+                assert sticky["sprint"] == 1
+            elif name == "release_sprint":
+                assert sticky["sprint"] == 0
+
+
+@given(st.floats(-1, 1), st.floats(-1, 1))
+def test_a_direction_is_the_nearest_of_eight(dx, dy):
+    if math.hypot(dx, dy) < 1e-6:
+        return
+    d = direction_of(dx, dy)
+    k = DIRECTIONS.index(d)
+    off = (math.atan2(dy, dx) - k * math.pi / 4 + math.pi) % (2 * math.pi) - math.pi
+    assert abs(off) <= math.pi / 8 + 1e-9
+
+
+def test_a_command_is_reached_one_action_a_step():
+    sticky = [0] * 10
+    want = Command("top_right", sprint=True, dribble=True)
+    taken = []
+    for _ in range(5):
+        a = ACTIONS[action(want, tuple(sticky))]
+        taken.append(a)
+        if a in DIRECTIONS:
+            sticky[:8] = [int(STICKY[i] == a) for i in range(8)]
+        elif a in ("sprint", "dribble"):
+            sticky[STICKY.index(a)] = 1
+    assert taken == ["top_right", "sprint", "dribble", "top_right", "top_right"]
+    assert ACTIONS[action(Command(None), tuple(sticky))] == "release_direction"
+    assert ACTIONS[action(Command(builtin=True), tuple(sticky))] == "builtin_ai"
+    with pytest.raises(ValueError, match="direction must be one of"):
+        Command("up")
+    with pytest.raises(ValueError, match="sticky must hold 10 flags"):
+        action(want, (0,))
+
+
+def test_a_choice_becomes_the_command_of_the_world():
+    from etkb.football.act import command_for
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_run_to_score_with_keeper")
+    f = frames(ep)[0]
+    adapter = Adapter()
+    s = adapter.read(f)
+    centres = adapter.centres
+    # off the ball a dribble or a shot first runs at the ball
+    off = replace(s, view=replace(s.view, has_ball=False))
+    assert command_for(Choice("shoot"), off, FOOTBALL, centres)[1] == "runs at the ball"
+    on = replace(s, view=replace(s.view, has_ball=True))
+    cmd, doing = command_for(Choice("shoot"), on, FOOTBALL, centres)
+    assert cmd.kick == "shot" and doing == "shoots"
+    cmd, _ = command_for(Choice("move", robot_to=2), s, FOOTBALL, centres)
+    assert cmd.direction is not None and cmd.sprint
+    assert command_for(Choice("hold"), s, FOOTBALL, centres)[0] == Command(None)
+
+
+def test_bad_observations_are_refused_naming_the_key():
+    obs = dict(episodes()[0]["steps"][0]["obs"])
+    with pytest.raises(ValueError, match="'ball'"):
+        read_frame({k: v for k, v in obs.items() if k != "ball"})
+    with pytest.raises(ValueError, match=r"observation\['active'\]"):
+        read_frame({**obs, "active": 99})
+    with pytest.raises(ValueError, match=r"observation\['left_team'\]"):
+        read_frame({**obs, "left_team": [[float("nan"), 0.0]]})
+    with pytest.raises(ValueError, match="must be a mapping"):
+        read_frame([1, 2])  # type: ignore[arg-type]
