@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..lang.syntax import Block, Goal, Home, Item, Joint, Step, Tie, Trace
-from ..validate import number
+from ...lang.syntax import Block, Goal, Home, Item, Joint, Step, Tie, Trace
+from ...validate import number
 from .mdp import HalfFieldMDP
 
 __all__ = ["Tier", "candidate_values", "rollout_values", "rank", "trace_from_tiers",
