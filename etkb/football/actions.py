@@ -11,11 +11,11 @@ direction, then sprint, then dribble, and a kick once the player faces its way.
 
 >>> direction_of(1.0, 0.0), direction_of(0.0, 1.0), direction_of(-1.0, -1.0)
 ('right', 'bottom', 'top_left')
->>> ACTIONS[action(Command("right", sprint=True), sticky=(0,) * 10)]
+>>> ACTIONS[action(Command("right", sprint=True), sticky=(0,) * 13)]
 'right'
->>> ACTIONS[action(Command("right", sprint=True), sticky=(0, 0, 0, 0, 1, 0, 0, 0, 0, 0))]
+>>> ACTIONS[action(Command("right", sprint=True), sticky=(0, 0, 0, 0, 1) + (0,) * 8)]
 'sprint'
->>> ACTIONS[action(Command("top_right", kick="shot"), sticky=(0, 0, 0, 1, 0, 0, 0, 0, 0, 0))]
+>>> ACTIONS[action(Command("top_right", kick="shot"), sticky=(0, 0, 0, 1) + (0,) * 9)]
 'shot'
 """
 
@@ -43,8 +43,9 @@ DIRECTIONS: tuple[str, ...] = ("right", "bottom_right", "bottom", "bottom_left",
 (down the screen) in steps of 45 degrees."""
 
 STICKY: tuple[str, ...] = ("left", "top_left", "top", "top_right", "right", "bottom_right",
-                           "bottom", "bottom_left", "sprint", "dribble")
-"""The observation's ``sticky_actions``, in order."""
+                           "bottom", "bottom_left", "sprint", "dribble", "keeper_rush",
+                           "pressure", "team_pressure")
+"""The observation's ``sticky_actions`` of the ``full`` set, in order."""
 
 Kick = Literal["shot", "short_pass", "long_pass", "high_pass"]
 KICKS: tuple[str, ...] = ("shot", "short_pass", "long_pass", "high_pass")

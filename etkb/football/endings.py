@@ -18,7 +18,7 @@ mode changes: a full game goes on after a goal or a throw-in.
 
 >>> from etkb.football.observation import Frame
 >>> f = Frame(((0.0, 0.0),), ((54.0, 0.0),), (0,), (50.0, 0.0, 0.1), (0.0, 0.0), -1, -1, 0,
-...           0, (0, 0), 100, (0,) * 10)
+...           0, (0, 0), 100, (0,) * 13)
 >>> from dataclasses import replace
 >>> ending(f, replace(f, score=(1, 0)), done=True)
 'goal'

@@ -17,6 +17,8 @@ episode ``k`` of a run with seed ``s`` is :func:`episode_seed` ``(s, k)``.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import shutil
 import tempfile
@@ -55,9 +57,11 @@ def load() -> ModuleType:
     """The game's environment module (``gfootball.env.football_env``), or
     :class:`FootballMissing`."""
     try:
-        import gfootball.env.config  # noqa: F401
-        import gfootball.env.football_env as football_env
-        import gfootball_engine  # noqa: F401
+        # The game imports the old gym, which prints a notice on standard error.
+        with contextlib.redirect_stderr(io.StringIO()):
+            import gfootball.env.config  # noqa: F401
+            import gfootball.env.football_env as football_env
+            import gfootball_engine  # noqa: F401
     except ImportError as e:
         raise FootballMissing(f"{INSTALL} ({e})") from None
     # The game logs a line per episode through absl at INFO.

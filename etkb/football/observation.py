@@ -89,7 +89,7 @@ class Frame:
     score: tuple[int, int]
     steps_left: int
     sticky: tuple[int, ...]
-    """the game's sticky actions of our player (eight directions, sprint, dribble)"""
+    """the game's sticky actions of our player (:data:`etkb.football.actions.STICKY`)"""
 
     @property
     def me(self) -> tuple[float, float]:

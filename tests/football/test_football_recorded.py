@@ -92,7 +92,9 @@ def test_the_empty_goal_scenario_starts_where_its_script_says():
     f = frames(ep)[0]
     # builder.SetBallPosition(0.77, 0.0), our player at 0.75: the goal row, beside the goal
     assert f.ball_xy == pytest.approx(metres(0.77, 0.0), abs=0.5)
-    assert f.me == pytest.approx(metres(0.75, 0.0), abs=0.5)
+    assert f.ours[1] == pytest.approx(metres(0.75, 0.0), abs=0.5)
+    assert f.active == 0  # the game hands our striker over from the first step on
+    assert frames(ep)[1].active == 1
     assert f.keeper is not None and f.keeper[0] < 0  # their keeper is far away: empty goal
     assert Adapter().read(f).view.occupied == ()
 
@@ -126,7 +128,7 @@ def test_a_direction_is_the_nearest_of_eight(dx, dy):
 
 
 def test_a_command_is_reached_one_action_a_step():
-    sticky = [0] * 10
+    sticky = [0] * 13
     want = Command("top_right", sprint=True, dribble=True)
     taken = []
     for _ in range(5):
@@ -141,7 +143,7 @@ def test_a_command_is_reached_one_action_a_step():
     assert ACTIONS[action(Command(builtin=True), tuple(sticky))] == "builtin_ai"
     with pytest.raises(ValueError, match="direction must be one of"):
         Command("up")
-    with pytest.raises(ValueError, match="sticky must hold 10 flags"):
+    with pytest.raises(ValueError, match="sticky must hold 13 flags"):
         action(want, (0,))
 
 
