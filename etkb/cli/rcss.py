@@ -33,8 +33,9 @@ def rcss() -> None:
               help="The server's host; the trainer's port is --port + 1.")
 @click.option("--port", type=click.IntRange(1024, 65533), default=6000, show_default=True,
               help="The server's player port.")
-@click.option("--episodes", type=click.IntRange(min=1), default=30, show_default=True,
-              help="Episodes to play; each starts from a seeded random placement.")
+@click.option("--episodes", type=click.IntRange(1, 10_000), default=30, show_default=True,
+              help="Episodes to play (at most 10000: each writes a log and a replay page); "
+                   "each starts from a seeded random placement.")
 @click.option("--rivals", type=click.Choice(["none", "static", "wall", "chasers"]),
               default="none", show_default=True,
               help="none; static: 3 rivals standing in random homes; wall: 3 rivals "
@@ -45,10 +46,12 @@ def rcss() -> None:
               help="kb: the knowledge base, learning on a miss in the background; engine: "
                    "the paper's rules only; straight: straight at the ball, then the goal.")
 @seed_option
-@click.option("--cycles", type=click.IntRange(min=1), default=300, show_default=True,
-              help="An episode not over after this many server cycles is a timeout.")
-@click.option("--episode-seconds", type=click.FloatRange(min=0.1), default=60.0,
-              show_default=True, help="Wall-clock bound of one episode (then: stalled).")
+@click.option("--cycles", type=click.IntRange(1, 6000), default=300, show_default=True,
+              help="An episode not over after this many server cycles (at most 6000) is a "
+                   "timeout.")
+@click.option("--episode-seconds", type=click.FloatRange(0.1, 3600.0), default=60.0,
+              show_default=True, help="Wall-clock bound of one episode, at most 3600 s (then: "
+                                      "stalled, and the run fails).")
 @click.option("--mapper", type=click.Choice(["grid", "mkfc", "fcm", "kmeans", "ward"]),
               default="grid", show_default=True,
               help="How positions become place homes: the grid, or a clustering mapper.")

@@ -37,7 +37,7 @@ __all__ = [
     "Init", "Reconnect", "ServerParam", "PlayerParam", "PlayerType", "See", "Seen",
     "SeeGlobal", "GlobalObject", "GlobalPlayer", "SenseBody", "Hear", "Ok", "WarningReply",
     "ErrorReply", "Think", "Score", "ChangePlayerType", "Unknown", "Skipped",
-    "PLAY_MODES",
+    "PLAY_MODES", "MAX_DEPTH", "ACTIONS", "CARDS",
 ]
 
 Sexp: TypeAlias = "str | list[Sexp]"
@@ -46,6 +46,10 @@ Sexp: TypeAlias = "str | list[Sexp]"
 class ProtocolError(EtkbError, ValueError):
     """A datagram that is not a well-formed server message."""
 
+
+MAX_DEPTH = 16
+"""The deepest nesting of parentheses read; the server's messages nest at most 4 deep,
+and anything deeper is a malformed datagram, not a reason to recurse."""
 
 _TOKEN = re.compile(r'\(|\)|"[^"]*"|[^\s()"]+|"')
 
@@ -109,6 +113,9 @@ def parse_sexp(text: str) -> list[Sexp]:
     top: list[Sexp] | None = None
     for i, tok in enumerate(tokens):
         if tok == "(":
+            if len(stack) >= MAX_DEPTH:
+                raise ProtocolError(f"malformed datagram: nested more than {MAX_DEPTH} deep "
+                                    f"(token {i + 1}): {_show(text)}")
             new: list[Sexp] = []
             if stack:
                 stack[-1].append(new)
@@ -131,6 +138,25 @@ def parse_sexp(text: str) -> list[Sexp]:
                             f"open at the end: {_show(text)}")
     assert top is not None
     return top
+
+
+_NOT_PARENS = re.compile(r"[^()]+")
+
+
+def _check_depth(text: str) -> None:
+    """:class:`ProtocolError` if balanced ``text`` nests deeper than :data:`MAX_DEPTH`.
+
+    Each pass takes away the innermost pairs; what is left after ``MAX_DEPTH`` passes
+    was nested deeper (string operations only, whatever the text's length).
+    """
+    parens = _NOT_PARENS.sub("", text)
+    for _ in range(MAX_DEPTH):
+        if not parens:
+            return
+        parens = parens.replace("()", "")
+    if parens:
+        raise ProtocolError(f"malformed datagram: nested more than {MAX_DEPTH} deep: "
+                            f"{_show(text)}")
 
 
 def _show(text: str, limit: int = 80) -> str:
@@ -202,8 +228,10 @@ class Seen:
     head: float | None = None
     point: float | None = None
     action: str | None = None
-    """``k`` (kicking) or ``t`` (tackling), when shown"""
+    """``k`` (kicking), ``t`` (tackling) or ``f`` (a foul charge), when shown"""
     behind: bool = False
+    card: str | None = None
+    """``y`` (a yellow card) or ``r`` (a red card): a booked player, in every later sight"""
 
     @property
     def team(self) -> str | None:
@@ -265,6 +293,9 @@ class GlobalPlayer:
     neck: float
     point: float | None = None
     action: str | None = None
+    """``t`` (tackling), ``k`` (kicked) or ``f`` (charged with a foul), when shown"""
+    card: str | None = None
+    """``y`` (yellow) or ``r`` (red), on every ``see_global`` after the booking"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -432,6 +463,7 @@ def parse(datagram: bytes | str, skip: frozenset[str] = frozenset()) -> Message:
                     and text.count("(") == text.count(")")):
                 raise ProtocolError(f"malformed datagram: unbalanced parentheses: "
                                     f"{_show(text)}")
+            _check_depth(text)
             return Skipped(head, text)
     sexp = parse_sexp(text)
     if not sexp or not isinstance(sexp[0], str):
@@ -535,6 +567,24 @@ _KINDS: dict[str, Literal["flag", "goal", "ball", "player", "line"]] = {
 }
 
 
+ACTIONS = frozenset({"k", "t", "f"})
+"""What a player is shown doing: kicking, tackling, charged with a foul (at most one)."""
+CARDS = frozenset({"y", "r"})
+"""A booked player's mark, after the action (upstream's coach serializer, v14 on)."""
+
+
+def _flags(vals: list[Sexp]) -> tuple[list[Sexp], str | None, str | None]:
+    """The values of an object less its trailing flags: ``[t|k|f] [y|r]``, in that order."""
+    card = action = None
+    if vals and vals[-1] in CARDS:
+        card = _atom(vals[-1], "card")
+        vals = vals[:-1]
+    if vals and vals[-1] in ACTIONS:
+        action = _atom(vals[-1], "action")
+        vals = vals[:-1]
+    return vals, action, card
+
+
 def _seen(item: Sexp) -> Seen:
     if not isinstance(item, list) or len(item) < 2 or not isinstance(item[0], list) \
             or not item[0] or not isinstance(item[0][0], str):
@@ -547,21 +597,17 @@ def _seen(item: Sexp) -> Seen:
         raise ProtocolError(f"malformed see: unknown object kind {letter!r}")
     parts = tuple(_atom(p, "object name") for p in name[1:])
     behind = letter.isupper()
-    vals = item[1:]
-    action = None
-    if vals and vals[-1] in ("k", "t"):
-        action = _atom(vals[-1], "action")
-        vals = vals[:-1]
+    vals, action, card = _flags(item[1:])
     nums = [_num(v, "see value") for v in vals]
     n = len(nums)
     if n == 1:  # a direction only (beyond the visible distance)
-        return Seen(kind, parts, None, nums[0], action=action, behind=behind)
+        return Seen(kind, parts, None, nums[0], action=action, behind=behind, card=card)
     if n not in (2, 4, 6, 7):
         raise ProtocolError(f"malformed see: {n} values for a {kind} (expected 1, 2, 4, 6 or 7)")
     return Seen(kind, parts, nums[0], nums[1],
                 nums[2] if n >= 4 else None, nums[3] if n >= 4 else None,
                 nums[4] if n >= 6 else None, nums[5] if n >= 6 else None,
-                nums[6] if n == 7 else None, action, behind)
+                nums[6] if n == 7 else None, action, behind, card)
 
 
 def _see(s: list[Sexp]) -> See:
@@ -579,16 +625,13 @@ def _global(time: int, items: list[Sexp]) -> SeeGlobal:
             # A player without a name: the server prints "( x y vx vy body neck)" for a
             # player slot taken by (reconnect Team N) that was never initialised.
             nums = [_num(v, "see_global value") for v in item]
-            players.append(_global_player("", 0, False, nums, None))
+            players.append(_global_player("", 0, False, nums, None, None))
             continue
         if not isinstance(item, list) or len(item) < 3 or not isinstance(item[0], list) \
                 or not item[0]:
             raise ProtocolError("malformed see_global: each object must be ((name...) x y...)")
-        name, vals = item[0], item[1:]
-        action = None
-        if vals and vals[-1] in ("k", "t"):
-            action = _atom(vals[-1], "action")
-            vals = vals[:-1]
+        name = item[0]
+        vals, action, card = _flags(item[1:])
         nums = [_num(v, "see_global value") for v in vals]
         kind = name[0]
         if kind == "b":
@@ -608,17 +651,17 @@ def _global(time: int, items: list[Sexp]) -> SeeGlobal:
                                     f"expected 6 or 7")
             players.append(_global_player(
                 _atom(name[1], "team").strip('"'), _int(name[2], "unum"),
-                len(name) > 3 and name[3] == "goalie", nums, action))
+                len(name) > 3 and name[3] == "goalie", nums, action, card))
         else:
             raise ProtocolError(f"malformed see_global: unknown object kind {kind!r}")
     return SeeGlobal(time, ball, tuple(players), goals)
 
 
 def _global_player(team: str, unum: int, goalie: bool, nums: list[float],
-                   action: str | None) -> GlobalPlayer:
+                   action: str | None, card: str | None) -> GlobalPlayer:
     x, y, vx, vy, body, neck = nums[:6]
     return GlobalPlayer(team, unum, goalie, x, y, vx, vy, body, neck,
-                        nums[6] if len(nums) == 7 else None, action)
+                        nums[6] if len(nums) == 7 else None, action, card)
 
 
 def _see_global(s: list[Sexp]) -> SeeGlobal:

@@ -47,7 +47,8 @@ from .trainer import Trainer
 from .transport import ServerGone
 
 __all__ = ["Scenario", "EpisodeResult", "RunResult", "play_episodes", "RIVALS", "ENDINGS",
-           "TEAM", "RIVAL_TEAM", "wall_places", "PLACES"]
+           "TEAM", "RIVAL_TEAM", "wall_places", "PLACES", "MAX_EPISODES", "MAX_CYCLES",
+           "MAX_EPISODE_SECONDS"]
 
 RivalsKind = Literal["none", "static", "wall", "chasers"]
 RIVALS: tuple[RivalsKind, ...] = ("none", "static", "wall", "chasers")
@@ -63,6 +64,13 @@ WALL_SIDE = 2.0
 """... and by up to this many metres across it, either way"""
 WALL_GAP = 3.0
 """no wall rival stands nearer the ball than this, metres"""
+MAX_EPISODES = 10_000
+"""The most episodes one run plays (each writes a log and a replay page; a longer study
+is several runs with their own seeds)"""
+MAX_CYCLES = 6000
+"""The longest episode, in server cycles (ten minutes of game time)"""
+MAX_EPISODE_SECONDS = 3600.0
+"""The longest wall-clock bound of one episode"""
 PLACES = RCSS
 """The grid the ``static`` line-up's rivals are placed on: the paper's 4 x 4 homes on
 every field, so that a run on a finer field meets the same starts as one on 4 x 4
@@ -87,13 +95,17 @@ class Scenario:
     """``paper`` or ``navigation`` (:mod:`etkb.rcss.navigation`; kb and engine only)"""
 
     def __post_init__(self) -> None:
-        for name in ("episodes", "cycles", "seed", "max_plan_cycles"):
+        whole(self.episodes, "episodes", low=1, high=MAX_EPISODES)
+        whole(self.cycles, "cycles", low=1, high=MAX_CYCLES)
+        for name in ("seed", "max_plan_cycles"):
             whole(getattr(self, name), name, low=0 if name == "seed" else 1)
         choice(self.rivals, "rivals", RIVALS)
         choice(self.mode, "mode", MODES)
         choice(self.decider, "decider", DECIDERS)
-        if not isinstance(self.episode_seconds, int | float) or not self.episode_seconds > 0:
-            raise ValueError(f"episode_seconds must be a number > 0, "
+        if isinstance(self.episode_seconds, bool) \
+                or not isinstance(self.episode_seconds, int | float) \
+                or not 0 < self.episode_seconds <= MAX_EPISODE_SECONDS:
+            raise ValueError(f"episode_seconds must be a number in (0, {MAX_EPISODE_SECONDS:g}], "
                              f"actual value: {self.episode_seconds!r}")
 
 

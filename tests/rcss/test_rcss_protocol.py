@@ -193,3 +193,55 @@ def test_skipped_kinds_are_checked_for_their_shape_only():
     for r in records("episode_v15_nonoise.player.jsonl"):
         if r["dir"] == "recv" and "msg" in r and r["msg"].startswith(("(see ", "(sense_body ")):
             assert isinstance(P.parse(datagram(r), skip), P.Skipped)
+
+
+# -- what upstream's coach serializer sends (serializercoachstdv14.cpp) ----------------
+
+def test_every_flag_of_a_booked_player_is_read():
+    # serializeVisualPlayer: the numbers, then t | k | f, then r | y
+    m = P.parse(b'(see_global 90 ((b) 10 2 0 0) ((p "ETKB" 1) 9 2 0 0 45 0 y)'
+                b' ((p "Opp" 1 goalie) 50 0 0 0 180 0 k r) ((p "Opp" 2) 30 1 0 0 0 0 f y)'
+                b' ((p "Opp" 3) 31 1 0 0 0 0 12 t r) ((p "Opp" 4) 32 1 0 0 0 0 f))\0')
+    assert isinstance(m, P.SeeGlobal) and len(m.players) == 5
+    assert [(p.action, p.card) for p in m.players] == [
+        (None, "y"), ("k", "r"), ("f", "y"), ("t", "r"), ("f", None)]
+    assert m.players[3].point == 12
+    # ... and in a player's own see
+    see = P.parse(b'(see 5 ((p "Opp" 2) 10 20 0 0 90 0 t y) ((b) 3 4))\0')
+    assert (see.objects[0].action, see.objects[0].card, see.objects[0].head) == ("t", "y", 0)
+
+
+@pytest.mark.parametrize("raw", [
+    b'(see_global 1 ((p "A" 1) 1 2 0 0 0 0 y k))\0',   # the card comes after the action
+    b'(see_global 1 ((p "A" 1) 1 2 0 0 0 0 y y))\0',
+    b'(see_global 1 ((p "A" 1) 1 2 0 0 0 0 q))\0',
+])
+def test_flags_out_of_order_or_unknown_are_protocol_errors(raw):
+    with pytest.raises(P.ProtocolError):
+        P.parse(raw)
+
+
+@pytest.mark.parametrize("depth", [P.MAX_DEPTH + 1, 5000, 100_000])
+def test_deep_nesting_is_a_protocol_error_not_a_recursion_error(depth):
+    for head in (b"sense_body 1 ", b"see 1 ", b"ok look 1 ", b"hear 1 self "):
+        raw = b"(" + head + b"(x " * depth + b")" * depth + b")\0"
+        with pytest.raises(P.ProtocolError, match="nested"):
+            P.parse(raw)
+        with pytest.raises(P.ProtocolError):
+            P.parse(raw, frozenset({"see", "sense_body"}))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.recursive(st.sampled_from(["1", "-0.5", "x", '"t"', "k", "y", "goalie"]),
+                    lambda kids: st.lists(kids, max_size=4), max_leaves=60),
+       st.sampled_from(["see", "see_global", "sense_body", "hear", "ok", "init", "score",
+                        "server_param", "player_type", "change_player_type", "think"]))
+def test_any_nesting_of_any_kind_parses_or_raises_a_protocol_error(body, head):
+    def show(x):
+        return x if isinstance(x, str) else "(" + " ".join(show(c) for c in x) + ")"
+    raw = f"({head} {show(body)})"
+    try:
+        P.parse(raw)
+        P.parse(raw, frozenset({"see", "sense_body"}))
+    except P.ProtocolError:
+        pass
