@@ -48,4 +48,4 @@ def mirrored(world: SeeGlobal) -> SeeGlobal:
 
 def to_server(x: float, y: float, body: float = 0.0) -> tuple[float, float, float]:
     """A place and facing in our frame, for the right team, in the server's frame."""
-    return (-x, -y, turned(body))
+    return (0.0 - x, 0.0 - y, turned(body))  # 0.0 - 0.0 is 0.0, where -0.0 would print "-0"

@@ -1,10 +1,11 @@
 """Rival players: simple opponents, each its own process, started and ended by the runner.
 
-Two behaviours, both on the right team (they defend the goal our player attacks):
+Two behaviours, both on the other team (they defend the goal our player attacks;
+the first team to connect is the left one, so these, started first, are on the left):
 
 - ``static``: stands where the trainer put it (answers every ``think`` with ``done``);
 - ``chaser``: runs at the ball by its own sight (turn toward the ball, dash), and
-  kicks it toward the far goal when it reaches it.
+  kicks it toward the goal its side attacks when it reaches it.
 
 Each rival is a process (``python -m etkb.rcss.rivals``) so that it has its own
 socket and its own pace, as a real opponent does. :class:`RivalProcess` starts one and
@@ -32,7 +33,7 @@ BEHAVIOURS: tuple[Behaviour, ...] = ("static", "chaser")
 
 
 def chaser_command(see: See | None, kickable: float = 1.085, *, fresh: bool = True,
-                   last: str | None = None) -> str | None:
+                   last: str | None = None, attacks: str = "l") -> str | None:
     """The chaser's command for what it sees: look for the ball, turn to it, run, kick.
 
     The server sends a player in the normal view a ``see`` every second cycle, so
@@ -40,7 +41,8 @@ def chaser_command(see: See | None, kickable: float = 1.085, *, fresh: bool = Tr
     A turn is made from a fresh sight only: turning again by the angle of a sight
     already turned by faces the chaser as far off the other way, and it would swing
     from side to side for ever. On a stale sight after a turn to the ball (or a
-    dash) it runs; after a look-round turn it looks on.
+    dash) it runs; after a look-round turn it looks on. ``attacks`` names the goal
+    it kicks toward (``l`` for a player on the right, ``r`` for one on the left).
 
     >>> chaser_command(None)
     '(turn 60)'
@@ -53,6 +55,9 @@ def chaser_command(see: See | None, kickable: float = 1.085, *, fresh: bool = Tr
     '(dash 100)'
     >>> chaser_command(parse(b"(see 3 ((b) 0.8 4) ((g l) 40 -20))"))
     '(kick 100 -20)'
+    >>> chaser_command(parse(b"(see 3 ((b) 0.8 4) ((g l) 40 -20) ((g r) 60 170))"),
+    ...                attacks="r")
+    '(kick 100 170)'
     """
     ball = see.ball if see is not None else None
     if not fresh and last is not None and (last.startswith("(dash")
@@ -61,7 +66,7 @@ def chaser_command(see: See | None, kickable: float = 1.085, *, fresh: bool = Tr
     if ball is None or ball.dist is None:
         return "(turn 60)"
     if ball.dist <= kickable:
-        goal = next((o for o in see.objects if o.kind == "goal" and o.name == ("l",)),
+        goal = next((o for o in see.objects if o.kind == "goal" and o.name == (attacks,)),
                     None) if see is not None else None
         return f"(kick 100 {goal.direction:g})" if goal is not None else "(kick 100 0)"
     if abs(ball.direction) > 8.0:
@@ -95,7 +100,8 @@ def run_rival(behaviour: Behaviour, *, team: str, host: str, port: int, version:
             if behaviour == "chaser" and player.state.play_mode == "play_on":
                 see = player.state.see
                 fresh = see is not None and see.time != acted
-                cmd = chaser_command(see, fresh=fresh, last=last)
+                cmd = chaser_command(see, fresh=fresh, last=last,
+                                     attacks="r" if player.state.side == "l" else "l")
                 acted = see.time if see is not None else acted
                 if cmd is not None:
                     player.command(cmd)

@@ -39,23 +39,37 @@ from ..validate import choice, whole
 from .act import Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
+from .frame import mirrored, to_server
 from .navigation import MODES, navigate
 from .player import Player
-from .protocol import SeeGlobal
+from .protocol import GlobalPlayer, SeeGlobal
+from .referee import REFEREE_ENDINGS
+from .referee import ending as referee_ending
 from .rivals import RivalProcess
 from .trainer import Trainer
 from .transport import ServerGone
 
 __all__ = ["Scenario", "EpisodeResult", "RunResult", "play_episodes", "RIVALS", "ENDINGS",
            "TEAM", "RIVAL_TEAM", "wall_places", "PLACES", "MAX_EPISODES", "MAX_CYCLES",
-           "MAX_EPISODE_SECONDS"]
+           "MAX_EPISODE_SECONDS", "FAIR_PLACES", "GOALIE_PLACE", "MAX_DROPPED", "REPORTED"]
 
-RivalsKind = Literal["none", "static", "wall", "chasers"]
-RIVALS: tuple[RivalsKind, ...] = ("none", "static", "wall", "chasers")
-ENDINGS = ("goal", "out", "back", "tackle", "timeout", "stalled")
+RivalsKind = Literal["none", "static", "wall", "chasers", "external"]
+RIVALS: tuple[RivalsKind, ...] = ("none", "static", "wall", "chasers", "external")
+ENDINGS = (*REFEREE_ENDINGS, "out", "back", "tackle", "timeout", "stalled")
+"""How an episode ends: a referee's call (:mod:`etkb.rcss.referee`), else the ball seen
+beyond a line with no call yet (``out``), back over the halfway line, a rival at the
+ball (``tackle``), the cycle bound (``timeout``) or no world (``stalled``)"""
 TEAM = "ETKB"
 RIVAL_TEAM = "Rivals"
-_RIVAL_COUNT = {"none": 0, "static": 3, "wall": 3, "chasers": 2}
+_RIVAL_COUNT = {"none": 0, "static": 3, "wall": 3, "chasers": 2, "external": 0}
+MAX_DROPPED = 5
+"""A run that drops more malformed datagrams than this stops: its world is not the
+server's any more (one booked player once made a parser drop every later world)"""
+STALE_STEPS = 20
+"""Steps in a row without a new world after which an episode is ``stalled``"""
+KICK_OFF_GAP = 2.0
+"""At kick-off no rival stands within this many metres of the ball (kickable 1.085 m
+of the default player type plus a step): the ball is the attacker's"""
 WALL_FRACTIONS = (0.3, 0.55, 0.8)
 """where the wall's rivals stand on the line from the ball to the goal centre, as
 fractions of its length (each moved by up to :data:`WALL_JITTER` along it)"""
@@ -93,6 +107,10 @@ class Scenario:
     """a kept decision older than this is decided again"""
     mode: str = "paper"
     """``paper`` or ``navigation`` (:mod:`etkb.rcss.navigation`; kb and engine only)"""
+    rival_places: tuple[tuple[int, float, float], ...] | None = None
+    """``external`` rivals: ``(unum, x, y)`` places in the attacked goal's frame (the
+    rivals defend ``x = 52.5``) the trainer puts them at each episode, a unum 0 for
+    every player without a place of its own; ``None`` leaves them where they stand"""
 
     def __post_init__(self) -> None:
         whole(self.episodes, "episodes", low=1, high=MAX_EPISODES)
@@ -102,6 +120,12 @@ class Scenario:
         choice(self.rivals, "rivals", RIVALS)
         choice(self.mode, "mode", MODES)
         choice(self.decider, "decider", DECIDERS)
+        if self.rival_places is not None:
+            for place in self.rival_places:
+                if len(place) != 3 or not all(isinstance(v, int | float) and math.isfinite(v)
+                                              for v in place):
+                    raise ValueError(f"rival_places must hold (unum, x, y) numbers, "
+                                     f"actual value: {place!r}")
         if isinstance(self.episode_seconds, bool) \
                 or not isinstance(self.episode_seconds, int | float) \
                 or not 0 < self.episode_seconds <= MAX_EPISODE_SECONDS:
@@ -160,6 +184,13 @@ class RunResult:
     rivals_ended: bool = True
     grid: str = "4x4"
     """the place homes the player read the pitch as, ``WxH`` (the knowledge base's field)"""
+    side: str = "l"
+    """the side the server gave our player (``init``); on ``r`` the world is mirrored"""
+    server: dict[str, Any] = field(default_factory=dict)
+    """what the server reported of the parameters that change the game (noise, offside,
+    halves, the goal, the ball, the keeper)"""
+    failure: str | None = None
+    """why the run stopped before its last episode, or failed (a stall, dropped datagrams)"""
 
     def summary(self) -> dict[str, Any]:
         """The run's table row: goals per episode, cycles to goal, endings, timings."""
@@ -189,7 +220,8 @@ class RunResult:
             "first_decision_ms": (None if self.first_decision_ms is None
                                   else round(self.first_decision_ms, 3)),
             "cycle_us_median": _round(_median(cyc)), "cycle_us_p99": _pct(cyc, 0.99),
-            "rivals_ended": self.rivals_ended,
+            "rivals_ended": self.rivals_ended, "side": self.side, "server": self.server,
+            "failure": self.failure,
         }
 
 
@@ -304,6 +336,9 @@ def play_episodes(scenario: Scenario, *, host: str = "127.0.0.1", port: int = 60
             run.episodes.append(result)
             if on_episode is not None:
                 on_episode(result, log)
+            run.failure = game.failure(result)
+            if run.failure is not None:
+                break
     finally:
         decider.close()
         run.learned = int(getattr(decider, "learned", 0))
@@ -336,6 +371,11 @@ class _Game:
         self.rival_unums = rival_unums
         self.decider = decider
         self.pitch = pitch
+        # The server gives the side (init): the first team to connect plays on the left.
+        # On the right the world is turned half a turn (etkb.rcss.frame), so that the
+        # player always attacks x = +52.5 and only its own side's goals count.
+        self.side = player.state.side or "l"
+        run.side = self.side
         # The navigation mode's levers play for the deciders that reason in homes; the
         # straight baseline is the same in every mode.
         self.navigation = scenario.mode == "navigation" and scenario.decider != "straight"
@@ -347,9 +387,11 @@ class _Game:
         self.run = run
         self.record = record
         self.mapper = mapper
+        self.kickable = KICKABLE
+        self.stall = ""
 
     def _step(self, timeout: float) -> SeeGlobal:
-        """Wait for both thinks of this step; the trainer's world of this step."""
+        """Wait for both thinks of this step; the trainer's world of this step, ours."""
         if not (self.player.pump(timeout) and self.trainer.pump(timeout)):
             raise ServerGone(f"the server sent no think within {timeout:g} s")
         world = self.trainer.world
@@ -357,49 +399,121 @@ class _Game:
             raise ServerGone("the trainer has no see_global (is (eye on) refused?)")
         return world
 
+    def _ours(self, world: SeeGlobal) -> SeeGlobal:
+        return mirrored(world) if self.side == "r" else world
+
     def _done(self) -> None:
         self.trainer.done()
         self.player.done()
 
-    def _place(self, episode: int) -> dict[str, Any]:
+    def _move(self, team: str, unum: int, x: float, y: float, body: float) -> None:
+        if self.side == "r":
+            x, y, body = to_server(x, y, body)
+        self.trainer.move_player(team, unum, x, y, body)
+
+    def _rivals(self, world: SeeGlobal) -> list[GlobalPlayer]:
+        """Every player of the other team, whatever its name (a nameless slot is no one)."""
+        return [p for p in world.players if p.team and p.team != TEAM]
+
+    def _place(self, episode: int, world: SeeGlobal) -> dict[str, Any]:
         rng = np.random.default_rng([self.s.seed, episode])
         bx, by = float(rng.uniform(10, 45)), float(rng.uniform(-25, 25))
         px, py = float(rng.uniform(5, 45)), float(rng.uniform(-25, 25))
         body = float(rng.uniform(-180, 180))
-        t = self.trainer
-        t.move_ball(bx, by)
-        t.move_player(TEAM, self.player.state.unum or 1, px, py, body)
-        rivals = []
+        moves: list[tuple[str, int, float, float]] = []  # the rivals' places, ours
+        rivals: list[dict[str, Any]] = []
         if self.s.rivals == "static":
             taken = {PLACES.home_of(bx, by), PLACES.home_of(px, py)}
             free = [h for h in PLACES.grid.homes if h not in taken]
             homes = rng.choice(free, size=len(self.rival_unums), replace=False).tolist()
             for unum, h in zip(self.rival_unums, homes, strict=True):
                 x, y = PLACES.centre(h)
-                t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
+                moves.append((RIVAL_TEAM, unum, x, y))
                 rivals.append({"unum": unum, "home": h, "x": round(x, 3), "y": round(y, 3)})
         elif self.s.rivals == "wall":
             places = wall_places(rng, (bx, by), self.pitch, len(self.rival_unums))
             for unum, (x, y) in zip(self.rival_unums, places, strict=True):
-                t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
+                moves.append((RIVAL_TEAM, unum, x, y))
                 rivals.append({"unum": unum, "x": round(x, 3), "y": round(y, 3)})
         elif self.s.rivals == "chasers":
             for unum in self.rival_unums:
                 x, y = float(rng.uniform(38, 50)), float(rng.uniform(-15, 15))
-                t.move_player(RIVAL_TEAM, unum, x, y, 180.0)
+                while math.hypot(x - bx, y - by) < KICK_OFF_GAP:  # never on the ball
+                    x, y = float(rng.uniform(38, 50)), float(rng.uniform(-15, 15))
+                moves.append((RIVAL_TEAM, unum, x, y))
                 rivals.append({"unum": unum, "x": round(x, 3), "y": round(y, 3)})
+        elif self.s.rivals == "external":
+            moves, rivals = self._external(world)
+            # The ball is the attacker's: redrawn until no rival stands within reach.
+            stands = [(r["x"], r["y"]) for r in rivals]
+            for _ in range(1000):
+                if all(math.hypot(x - bx, y - by) >= KICK_OFF_GAP for x, y in stands):
+                    break
+                bx, by = float(rng.uniform(10, 45)), float(rng.uniform(-25, 25))
+            else:
+                raise ValueError("rival_places leave no room for the ball: every draw fell "
+                                 f"within {KICK_OFF_GAP:g} m of a rival")
+        t = self.trainer
+        if self.side == "r":
+            sx, sy, _ = to_server(bx, by)
+            t.move_ball(sx, sy)
+        else:
+            t.move_ball(bx, by)
+        self._move(TEAM, self.player.state.unum or 1, px, py, body)
+        for team, unum, x, y in moves:
+            self._move(team, unum, x, y, 180.0)
         t.recover()
         t.change_mode("play_on")
         return {"ball": [round(bx, 3), round(by, 3)], "player": [round(px, 3), round(py, 3)],
                 "body": round(body, 1), "rivals": rivals}
 
+    def _external(self, world: SeeGlobal) -> tuple[list[tuple[str, int, float, float]],
+                                                   list[dict[str, Any]]]:
+        """An outside team's places this episode: its given place, the goalie's on its
+        goal line, or (with no place, or ``rival_places`` None) where it stands."""
+        given = {int(u): (float(x), float(y)) for u, x, y in self.s.rival_places or ()}
+        moves = []
+        out = []
+        for p in self._rivals(world):
+            place = given.get(p.unum)
+            if place is None and p.goalie and self.s.rival_places is not None:
+                place = GOALIE_PLACE
+            if place is None:
+                out.append({"team": p.team, "unum": p.unum, "x": round(p.x, 3),
+                            "y": round(p.y, 3), "placed": False})
+                continue
+            moves.append((p.team, p.unum, place[0], place[1]))
+            out.append({"team": p.team, "unum": p.unum, "x": round(place[0], 3),
+                        "y": round(place[1], 3), "placed": True})
+        return moves, out
+
+    def failure(self, result: EpisodeResult) -> str | None:
+        """Why the run must stop after ``result``: its world stalled, or too many datagrams
+        were dropped; None to go on."""
+        conns = (self.trainer.conn, self.player.conn)
+        dropped = sum(c.malformed for c in conns)
+        if dropped > MAX_DROPPED:
+            last = next((c.last_malformed for c in conns if c.last_malformed), "")
+            return (f"{dropped} malformed datagrams were dropped (more than {MAX_DROPPED}); "
+                    f"the last: {last}")
+        if result.ending == "stalled":
+            return f"episode {result.episode + 1} stalled: {self.stall}"
+        return None
+
+    def _server(self) -> None:
+        """Read what the server reports (its parameters came right after init)."""
+        params = self.player.state.server_param
+        self.act.noise = _player_rand(params)
+        self.kickable = _kickable(params, self.player.state.player_types.get(0, {}))
+        self.adapter.kickable = self.kickable
+        self.run.server = {k: params[k] for k in REPORTED if k in params}
+
     def episode(self, episode: int) -> tuple[EpisodeResult, list[dict[str, Any]] | None]:
         wall0 = time.monotonic()
         deadline = wall0 + self.s.episode_seconds
         world = self._step(10.0)
-        # The server's parameters have come by the first cycle (right after init).
-        self.act.noise = _player_rand(self.player.state.server_param)
-        start = self._place(episode)
+        self._server()
+        start = self._place(episode, self._ours(world))
         self._done()
         self.adapter.reset()
         self.decider.reset()
@@ -410,18 +524,32 @@ class _Game:
         decisions = hits = misses = fallbacks = loops = collisions = 0
         before: tuple[int, frozenset[int]] | None = None  # last cycle: robot, obstacle homes
         ending = "stalled"
+        self.stall = f"no world within {self.s.episode_seconds:g} s"
         cycles = 0
+        last: SeeGlobal | None = world
+        stale = 0
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
                 ending = "stalled"
                 break
             try:
-                world = self._step(min(left, 5.0))
+                raw = self._step(min(left, 5.0))
             except ServerGone:
                 if time.monotonic() >= deadline:
                     break
                 raise
+            # A world that does not change from step to step is a world the client
+            # no longer reads (a dropped see_global keeps the last one).
+            stale = stale + 1 if raw is last else 0
+            last = raw
+            if stale >= STALE_STEPS:
+                ending = "stalled"
+                self.stall = (f"no new world for {stale} steps ({self.trainer.conn.malformed} "
+                              f"of the trainer's datagrams dropped)")
+                self._done()
+                break
+            world = self._ours(raw)
             if t0 is None:
                 if self.trainer.play_mode != "play_on":
                     self._done()
@@ -487,20 +615,22 @@ class _Game:
         return self.pitch.goal_width
 
     def _ending(self, world: SeeGlobal, cycles: int) -> str | None:
-        for h in self.trainer.hears:
-            if h.mode is not None and h.mode.startswith("goal_l"):
-                return "goal"
+        calls = [h.mode for h in self.trainer.hears if h.mode is not None]
+        called = referee_ending(calls, self.side)
+        if called is not None:
+            return called
         b = world.ball
         if b is None:
             return None
-        if b.x > self.pitch.length + 0.085:
+        ball = _ball_size(self.player.state.server_param)
+        if b.x > self.pitch.length + ball:
             return "goal" if abs(b.y) < self._mouth() / 2 else "out"
-        if abs(b.y) > self.pitch.width / 2 + 0.085:
+        if abs(b.y) > self.pitch.width / 2 + ball:
             return "out"
-        if b.x < -0.085:
+        if b.x < -ball:
             return "back"
-        for p in world.players:
-            if p.team == RIVAL_TEAM and math.hypot(p.x - b.x, p.y - b.y) <= KICKABLE:
+        for p in self._rivals(world):
+            if math.hypot(p.x - b.x, p.y - b.y) <= self.kickable:
                 return "tackle"
         if cycles >= self.s.cycles:
             return "timeout"
@@ -520,6 +650,45 @@ class _Game:
                        "explanation": choice.explanation},
             "decided": why is not None, "why": why, "command": command, "action": action,
         }
+
+
+REPORTED = ("synch_mode", "use_offside", "half_time", "nr_normal_halfs", "player_rand",
+            "ball_rand", "kick_rand", "wind_none", "goal_width", "ball_size", "ball_decay",
+            "ball_speed_max", "kickable_margin", "catchable_area_l", "catchable_area_w",
+            "player_speed_max", "coach_w_referee", "free_kick_faults", "back_passes",
+            "foul_detect_probability")
+"""The server's parameters a run reports as the server gave them"""
+
+GOALIE_PLACE = (51.0, 0.0)
+"""An outside team's goalie, placed: a metre and a half off the centre of its goal line"""
+
+FAIR_PLACES: tuple[tuple[int, float, float], ...] = (
+    (1, 51.0, 0.0), (2, 42.0, -14.0), (3, 42.0, 14.0), (4, 44.0, -5.0), (5, 44.0, 5.0),
+    (6, 32.0, -22.0), (7, 32.0, 22.0), (8, 34.0, -8.0), (9, 34.0, 8.0), (10, 24.0, -12.0),
+    (11, 24.0, 12.0))
+"""Defensive places of a whole outside team (the goalie at its goal, a back four, a
+midfield four, two forwards), in the frame where it defends ``x = 52.5``"""
+
+
+def _number(params: dict[str, int | float | str], name: str, default: float) -> float:
+    v = params.get(name, default)
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+        return default
+    return float(v)
+
+
+def _ball_size(params: dict[str, int | float | str]) -> float:
+    """The ball's radius the server reports (0.085 m, its default, when it did not say)."""
+    return _number(params, "ball_size", 0.085)
+
+
+def _kickable(params: dict[str, int | float | str],
+              player_type: dict[str, int | float | str]) -> float:
+    """The kickable distance: ``player_size + ball_size + kickable_margin`` of the player's
+    type as the server reports them (its default type, 1.085 m, when it did not say)."""
+    size = _number(player_type, "player_size", _number(params, "player_size", 0.3))
+    margin = _number(player_type, "kickable_margin", _number(params, "kickable_margin", 0.7))
+    return size + _ball_size(params) + margin
 
 
 def _player_rand(params: dict[str, int | float | str]) -> float:

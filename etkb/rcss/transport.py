@@ -85,6 +85,8 @@ class Connection:
         the datagram before it (the server answers at once, so one of those was refused)"""
         self.warnings: list[tuple[str, str]] = []
         self.malformed = 0
+        self.last_malformed = ""
+        """the parser's word on the last malformed datagram (why it was dropped)"""
 
     # -- sending -----------------------------------------------------------------
 
@@ -145,6 +147,7 @@ class Connection:
             msg = parse(data, self.skip)
         except ProtocolError as exc:
             self.malformed += 1
+            self.last_malformed = str(exc)
             exc.datagram = data  # type: ignore[attr-defined]
             raise
         if isinstance(msg, ErrorReply | WarningReply):

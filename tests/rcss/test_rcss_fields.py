@@ -175,6 +175,8 @@ def test_a_ball_in_the_servers_goal_is_a_goal_where_the_pitchs_mouth_is_narrowed
     game = object.__new__(_Game)
     game.s = Scenario()
     game.pitch = pitch
+    game.side = "l"
+    game.kickable = 1.085
     game.trainer = SimpleNamespace(hears=[])
     game.player = SimpleNamespace(state=SimpleNamespace(server_param={"goal_width": 14.02}))
     world = P.parse(b'(see_global 9 ((b) 52.7 6.9 0 0) ((p "A" 1) 40 0 0 0 0 0))\0')
