@@ -36,11 +36,13 @@ def rcss() -> None:
 @click.option("--episodes", type=click.IntRange(1, 10_000), default=30, show_default=True,
               help="Episodes to play (at most 10000: each writes a log and a replay page); "
                    "each starts from a seeded random placement.")
-@click.option("--rivals", type=click.Choice(["none", "static", "wall", "chasers"]),
+@click.option("--rivals", type=click.Choice(["none", "static", "wall", "chasers", "external"]),
               default="none", show_default=True,
               help="none; static: 3 rivals standing in random homes; wall: 3 rivals "
                    "standing on the line from the ball to the goal; chasers: 2 rivals "
-                   "running at the ball. Each rival is its own process, ended by the run.")
+                   "running at the ball. Each rival is its own process, ended by the run. "
+                   "external: no process of ours; every player of whatever other team is "
+                   "connected (see --rival-places).")
 @click.option("--decider", type=click.Choice(["kb", "engine", "straight"]), default="kb",
               show_default=True,
               help="kb: the knowledge base, learning on a miss in the background; engine: "
@@ -84,6 +86,16 @@ def rcss() -> None:
                    "then PATH).")
 @click.option("--protocol", type=click.IntRange(15, 19), default=15, show_default=True,
               help="The protocol version the player, the trainer and the rivals speak.")
+@click.option("--rival-places", default="fair", show_default=True, metavar="fair|leave|FILE",
+              help="With --rivals external, where the trainer puts the other team at each "
+                   "kick-off: fair (its goalie on its goal line, the others at defensive "
+                   "places), leave (where they stand), or a formation FILE of 'unum x y' "
+                   "lines in that team's own frame (its goal at x = -52.5). The ball is "
+                   "never placed within 2 m of a rival.")
+@click.option("--server-param", "server_params", multiple=True, metavar="NAME=VALUE",
+              help="With --start-server: a server parameter (repeatable), e.g. "
+                   "use_offside=true, half_time=300, player_rand=0.05 (server:: is "
+                   "implied). The run reports what the server says it uses.")
 @click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
               show_default=True,
               help="paper: decisions carried out as the homes say; navigation: also a sticky "
@@ -94,15 +106,19 @@ def rcss() -> None:
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
               rules: tuple[Path, ...], out: Path, replay: bool, start_server: bool,
-              noise: bool, server_binary: Path | None, protocol: int, mode: str,
-              as_json: bool, quiet: bool) -> None:
+              noise: bool, server_binary: Path | None, protocol: int, rival_places: str,
+              server_params: tuple[str, ...], mode: str, as_json: bool, quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
     one so). Each episode the trainer places the ball and the player at random on the
-    attacked half; it ends with a goal, the ball out or back over the halfway line, a
-    rival winning the ball (a tackle), or a timeout. Prints the results table (or
-    JSON with --json); progress goes to standard error, one line per episode.
+    attacked half; it ends with a goal, a referee's call (the keeper's catch, a kick-in,
+    goal kick, corner, foul, free kick, offside...), the ball back over the halfway line,
+    a rival winning the ball (a tackle), or a timeout (docs/rcss.md lists every ending).
+    The side is the server's: on the right the player plays the mirrored pitch. Prints
+    the results table (or JSON with --json); progress goes to standard error, one line
+    per episode. A run whose world stalls, or that drops more than 5 malformed
+    datagrams, stops and exits 1 with the reason (its results are written).
 
     The player reads the pitch as the place homes of the knowledge base's field: the
     field of --rules (e.g. rules/learned/8x6.etr) or of an existing --kb, else the
@@ -111,25 +127,36 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
               kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet, mode, rules)
+              quiet, mode, rules, rival_places=rival_places, server_params=server_params)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
           cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
           out: Path, replay: bool, start_server: bool, noise: bool,
           server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
-          mode: str = "paper", rules: tuple[Path, ...] = ()) -> None:
+          mode: str = "paper", rules: tuple[Path, ...] = (), *, rival_places: str = "fair",
+          server_params: tuple[str, ...] = ()) -> None:
     from ..files import OutputFolder
     from ..match.play import make_mapper, match_pitch
     from ..match.sim import MatchConfig
     from ..rcss.deciders import play_field
+    from ..rcss.formation import read_places
     from ..rcss.results import planned_names, results_markdown, write_episode
-    from ..rcss.runner import Scenario, play_episodes, scenario_dict
-    from ..rcss.server import LocalServer
+    from ..rcss.runner import FAIR_PLACES, Scenario, play_episodes, scenario_dict
+    from ..rcss.server import LocalServer, user_options
     from ..rcss.transport import ServerGone
 
+    extra = user_options(server_params)
+    if server_params and not start_server:
+        raise ValueError("--server-param is for --start-server; a server you started "
+                         "yourself takes its parameters on its own command line")
+    places = (None if rival_places == "leave" else FAIR_PLACES if rival_places == "fair"
+              else read_places(rival_places))
+    if rivals != "external" and rival_places != "fair":
+        raise ValueError("--rival-places is for --rivals external")
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
-                        seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode)
+                        seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode,
+                        rival_places=places)
     # The field comes first: rules of different fields are refused before anything
     # is written or started.
     field = play_field(rules, kb_path if decider == "kb" else None)
@@ -161,9 +188,13 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         server = None
         processes: dict[str, Any] = {}
         t0 = time.monotonic()
+        if rivals == "external":
+            say("external rivals: " + ("left where they stand at each kick-off"
+                                       if places is None else
+                                       f"placed at each kick-off ({rival_places} places)"))
         try:
             if start_server:
-                server = LocalServer(server_binary, port=port, noise=noise).start()
+                server = LocalServer(server_binary, port=port, noise=noise, extra=extra).start()
                 host = "127.0.0.1"
                 say(f"rcssserver started (pid {server.pid}, ports {port}-{port + 2}, noise "
                     f"{'on' if noise else 'off'})")
@@ -193,6 +224,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         summary["goal_homes"] = list(field.goals)
         summary["rules"] = [str(r) for r in rules]
         summary["out"] = str(out)
+        summary["rival_places"] = rival_places if rivals == "external" else None
         summary["episodes_detail"] = [
             {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
              "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
@@ -206,6 +238,10 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         else:
             click.echo(table.split("\n\n| episode |")[0].rstrip())
             click.echo(f"\nwritten: {out}/results.json, results.md, episodes/")
+        if run.failure is not None:
+            click.echo(f"Error: the run failed after {len(run.episodes)} of {episodes} "
+                       f"episode(s): {run.failure}", err=True)
+            sys.exit(1)
         if run.server_errors:
             click.echo(f"the server refused {len(run.server_errors)} command(s): "
                        f"{run.server_errors[:3]}", err=True)
@@ -222,9 +258,12 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
                                  "PATH).")
 @click.option("--seconds", type=click.FloatRange(min=0.1), default=None,
               help="Stop after this many seconds (default: run until Ctrl-C).")
+@click.option("--server-param", "server_params", multiple=True, metavar="NAME=VALUE",
+              help="A server parameter (repeatable), e.g. use_offside=true (server:: is "
+                   "implied); etkb's own (ports, synch_mode, coach) are refused.")
 @json_option
 def rcss_server(port: int, noise: bool, server_binary: Path | None, seconds: float | None,
-                as_json: bool) -> None:
+                server_params: tuple[str, ...], as_json: bool) -> None:
     """Start a local rcssserver for `etkb rcss play`, in the foreground.
 
     Synch mode, trainer (offline coach) on, half time and game logs off, offside
@@ -233,10 +272,11 @@ def rcss_server(port: int, noise: bool, server_binary: Path | None, seconds: flo
     on a shared machine run it inside `unshare -n` (then `ip link set lo up`).
     Its configuration files go to a temporary folder, removed when it stops.
     """
-    from ..rcss.server import LocalServer
+    from ..rcss.server import LocalServer, user_options
 
     with errors():
-        server = LocalServer(server_binary, port=port, noise=noise).start()
+        server = LocalServer(server_binary, port=port, noise=noise,
+                             extra=user_options(server_params)).start()
         info = {"pid": server.pid, "binary": str(server.binary), "port": port,
                 "trainer_port": port + 1, "noise": noise, "options": server.options}
         if as_json:

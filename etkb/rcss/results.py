@@ -110,6 +110,9 @@ def results_markdown(run: RunResult) -> str:
         f"| {s['episodes']} | {s['goals_per_episode']:.2f} ({lo:.2f}-{hi:.2f}) | "
         f"{'-' if med is None else f'{med:g}'} | {s['timeouts']} | {s['tackles']} | "
         f"{s['endings']['out']} | {s['endings']['back']} | {s['endings']['stalled']} |", "",
+        "Endings: " + (", ".join(f"{k} {v}" for k, v in s["endings"].items() if v) or "none")
+        + f". Side: {'right (the pitch mirrored)' if s['side'] == 'r' else 'left'}."
+        + (f" The run failed: {s['failure']}." if s["failure"] else ""), "",
         f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses of which "
         f"{s['loops']} loops, "
         f"{s['fallback_cycles']} cycles of the safe move while learning). Collisions (entries "

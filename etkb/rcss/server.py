@@ -25,7 +25,8 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["find_server", "server_options", "LocalServer", "ServerNotFound", "NOISE_OFF",
-           "private_network", "check_server", "banner_version", "namespace_usable"]
+           "private_network", "check_server", "banner_version", "namespace_usable",
+           "user_options", "OWN_OPTIONS"]
 
 NOISE_OFF = {
     "server::ball_rand": "0", "server::player_rand": "0", "server::kick_rand": "0",
@@ -140,6 +141,36 @@ def check_server(explicit: str | Path | None = None, *, timeout: float = 5.0) ->
     return report
 
 
+OWN_OPTIONS = frozenset({"port", "coach_port", "olcoach_port", "synch_mode", "coach"})
+"""The server options etkb sets for itself and a user may not (its ports, synch mode and
+the trainer it plays through)"""
+
+_OPTION = re.compile(r"(?:(server|player)::)?([a-z][a-z0-9_]*)=([^\s()\"]+)\Z")
+
+
+def user_options(pairs: tuple[str, ...] | list[str]) -> dict[str, str]:
+    """``NAME=VALUE`` server parameters a user passes, as server options.
+
+    ``server::`` is implied (``player::`` may be given); ``ValueError`` names a pair
+    that is not one, or one of :data:`OWN_OPTIONS`.
+
+    >>> user_options(["use_offside=true", "player::random_seed=7"])
+    {'server::use_offside': 'true', 'player::random_seed': '7'}
+    """
+    out: dict[str, str] = {}
+    for pair in pairs:
+        m = _OPTION.match(pair) if isinstance(pair, str) else None
+        if m is None:
+            raise ValueError(f"server parameter must be NAME=VALUE (a lower-case name, a value "
+                             f"without spaces or parentheses), actual value: {pair!r}")
+        group, name, value = m.group(1) or "server", m.group(2), m.group(3)
+        if group == "server" and name in OWN_OPTIONS:
+            raise ValueError(f"server parameter {name} is etkb's own (it plays in synch mode "
+                             f"through the trainer on its ports), actual value: {pair!r}")
+        out[f"{group}::{name}"] = value
+    return out
+
+
 def server_options(*, port: int = 6000, noise: bool = False, synch: bool = True,
                    extra: dict[str, str] | None = None) -> list[str]:
     """The command-line options: synch mode, trainer on, half time and logs off, no offside.
@@ -175,10 +206,11 @@ class LocalServer:
     """
 
     def __init__(self, binary: str | Path | None = None, *, port: int = 6000,
-                 noise: bool = False, synch: bool = True) -> None:
+                 noise: bool = False, synch: bool = True,
+                 extra: dict[str, str] | None = None) -> None:
         self.binary = find_server(binary)
         self.port = port
-        self.options = server_options(port=port, noise=noise, synch=synch)
+        self.options = server_options(port=port, noise=noise, synch=synch, extra=extra)
         self.proc: subprocess.Popen[bytes] | None = None
         self._dir: tempfile.TemporaryDirectory[str] | None = None
         self.console = ""

@@ -91,8 +91,8 @@ def game(trainer_steps: list[list[bytes | str]], *, side: str = "l",
 
 
 def attack(*events: list[str], others: tuple[str, ...] = (),
-           ball: tuple[float, float] = (30.0, 0.0), me: tuple[float, float, float] = (20.0, 5.0, 0.0),
-           ) -> list[list[bytes | str]]:
+           ball: tuple[float, float] = (30.0, 0.0),
+           me: tuple[float, float, float] = (20.0, 5.0, 0.0)) -> list[list[bytes | str]]:
     """The trainer's steps of one episode: before the placement, play_on, then one step per
     entry of ``events`` (the referee's calls of that step), the world unchanged (in the
     left frame: for a right-side player give it as the server would)."""
