@@ -175,7 +175,8 @@ def _sweep_text(s: dict[str, Any], out: Path) -> str:
         lines.append(f"{c['field']:<6} {c['config']:<18} {c['schedule']:<13} {c['n_steps']:>5}  "
                      f"{c['all_optimal']:>5}/{c['runs']:<5}  {med:>15}  {mx:>12}  {ms:>8}  "
                      f"{xs:>5}")
-    lines.append(f"wrote {out / s['csv']}, {out / s['summary_csv']}, {out / s['png']}")
+    files = [s[k] for k in ("csv", "summary_csv", "json", "png") if k in s]
+    lines.append("wrote " + ", ".join(str(out / f) for f in files))
     return "\n".join(lines)
 
 
@@ -204,7 +205,7 @@ def _grid_options(f: Any) -> Any:
 def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules: tuple[str, ...],
               n_steps: tuple[int, ...], n_seeds: int, seed: int, max_episodes: int,
               eval_every: int, workers: int, scheduler: str | None, progress: bool,
-              as_json: bool, name: str) -> None:
+              as_json: bool, name: str, png: bool) -> None:
     from ..learner.studies.sweep import grid, run_sweep, write_sweep
 
     tasks = grid(fields=fields, configs=configs or ("default",), seeds=range(seed, seed + n_seeds),
@@ -212,7 +213,7 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
                  eval_every=eval_every)
     rows = run_sweep(tasks, workers=workers, scheduler=scheduler,
                      progress=reporter(progress, as_json=as_json))
-    s = write_sweep(out, rows, name=name)
+    s = write_sweep(out, rows, name=name, png=png)
     emit(s, as_json, _sweep_text(s, out))
 
 
@@ -223,24 +224,28 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
 @seed_option
 @click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
               help="Run on a local Dask cluster of this many processes (0: here, serially).")
+@click.option("--png/--no-png", default=False, show_default=True,
+              help="Also draw optimal.png (median episodes per configuration); drawing it "
+                   "costs more than a small run.")
 @progress_option
 @json_option
 @friendly
 def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[str, ...],
             n_steps: tuple[int, ...], n_seeds: int, max_episodes: int, eval_every: int,
-            seed: int, workers: int, progress: bool, as_json: bool) -> None:
+            seed: int, workers: int, png: bool, progress: bool, as_json: bool) -> None:
     """Episodes and seconds until the greedy policy is all-optimal, and whether it stays.
 
     Each run plays until its greedy policy is all-optimal under Q* (value
     iteration), then as long again to check it stays so. Writes optimal.csv (one
-    row per run), optimal_summary.csv, optimal.json and optimal.png under --out.
+    row per run), optimal_summary.csv and optimal.json under --out, and with --png
+    optimal.png.
 
     \b
     etkb learn optimal --field 8x6 --seeds 20
     etkb learn optimal --config paper --config glie-q-lambda --n-steps 1 --n-steps 4
     """
     _run_grid(out, [field], configs, schedules, n_steps, n_seeds, seed, max_episodes,
-              eval_every, workers, None, progress, as_json, "optimal")
+              eval_every, workers, None, progress, as_json, "optimal", png)
 
 
 @learn.command()
@@ -255,13 +260,15 @@ def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[st
                    "machine's cores; 0 runs serially here).")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="Use a running Dask scheduler instead of a local cluster.")
+@click.option("--png/--no-png", default=True, show_default=True,
+              help="Also draw sweep.png (median episodes to all-optimal per field).")
 @progress_option
 @json_option
 @friendly
 def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
           schedules: tuple[str, ...], n_steps: tuple[int, ...], n_seeds: int,
           max_episodes: int, eval_every: int, seed: int, workers: int | None,
-          scheduler: str | None, progress: bool, as_json: bool) -> None:
+          scheduler: str | None, png: bool, progress: bool, as_json: bool) -> None:
     """Run a grid (field x config x steps x schedule x seeds) as tasks on Dask.
 
     Every run is seeded by its own seed, so the numbers equal a serial run's
@@ -278,7 +285,7 @@ def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
     sizes = list(fields)
     n_workers = default_workers() if workers is None else workers
     _run_grid(out, sizes, configs, schedules, n_steps, n_seeds, seed, max_episodes, eval_every,
-              0 if scheduler else n_workers, scheduler, progress, as_json, "sweep")
+              0 if scheduler else n_workers, scheduler, progress, as_json, "sweep", png)
 
 
 @learn.command()

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 from click.testing import CliRunner
@@ -74,8 +76,26 @@ def test_cli_sweep_serially_and_optimal_on_another_field(tmp_path):
     r = CliRunner().invoke(cli, ["learn", "optimal", "--field", "6x5", "--seeds", "1",
                                  "--no-progress", "--out", str(tmp_path)])
     assert r.exit_code == 0 and "6x5" in r.output and "1/1" in r.output, r.output
+    assert not (tmp_path / "optimal.png").exists()  # figures drawn only when asked for
     r = CliRunner().invoke(cli, ["learn", "sweep", "--field", "9", "--out", str(tmp_path)])
     assert r.exit_code == 2 and "is not a field WxH" in r.output
+
+
+def test_learn_optimal_draws_its_figure_only_with_png_and_imports_matplotlib_only_then(
+        tmp_path):
+    code = ("import sys; from etkb.cli import cli; "
+            "cli(sys.argv[1:], standalone_mode=False); "
+            "print('matplotlib' in sys.modules)")
+    for flag, drawn in (("--no-png", False), ("--png", True)):
+        out = tmp_path / flag
+        r = subprocess.run([sys.executable, "-c", code, "learn", "optimal", "--seeds", "1",
+                            "--no-progress", flag, "--out", str(out)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip().endswith(str(drawn)), r.stdout
+        assert (out / "optimal.png").exists() is drawn and (out / "optimal.json").exists()
+
+
 def test_the_cli_names_the_sweep_schedules():
     from etkb.cli import learn
     from etkb.learner.studies.sweep import SCHEDULES

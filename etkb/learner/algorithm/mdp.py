@@ -57,7 +57,7 @@ __all__ = [
 
 MAX_HOMES = 150
 """The largest field the learner takes, in homes: its tables hold homes² states
-(22,350 at 150 homes, built in a few seconds); a bigger field is refused up front
+(22,350 at 150 homes, built in about 0.1 s); a bigger field is refused up front
 rather than exhausting time and memory."""
 
 
@@ -318,7 +318,68 @@ class Tables:
 
     @classmethod
     def build(cls, mdp: HalfFieldMDP) -> Tables:
+        """The tables of ``mdp``: :meth:`HalfFieldMDP.transition` for every state and action,
+        computed for all of them at once with numpy (a test checks it equals the
+        transition-by-transition reading)."""
         check_learnable(mdp.field)
+        return cls._build(mdp.field, mdp.occupied, mdp.rewards)
+
+    @classmethod
+    def _build(cls, field: Field, occupied: Iterable[int], rewards: Rewards) -> Tables:
+        width, n = field.width, field.size
+        S, A = n * n, len(DIRECTIONS)
+        home = np.arange(n)
+        row, col = home // width, home % width
+        free = np.ones(n, dtype=np.bool_)
+        free[[h - 1 for h in occupied]] = False
+        goal = np.zeros(n, dtype=np.bool_)
+        goal[[g - 1 for g in field.goals]] = True
+        robot, ball = np.repeat(home, n), np.tile(home, n)  # state = robot * n + ball
+
+        def adjacent(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+            return ((a != b) & (np.abs(row[a] - row[b]) <= 1)
+                    & (np.abs(col[a] - col[b]) <= 1))
+
+        def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+            dx = np.abs(col[a] - col[b]).astype(np.float64)
+            dy = np.abs(row[a] - row[b]).astype(np.float64)
+            if rewards.metric == "euclidean":
+                return np.hypot(dx, dy)
+            return np.maximum(dx, dy) if rewards.metric == "chebyshev" else dx + dy
+
+        valid = (robot != ball) & free[robot] & free[ball]
+        dribble = adjacent(robot, ball)
+        term = valid & goal[ball] & dribble
+        mover = np.where(dribble, ball, robot)
+        before = distance(robot, ball)
+        nxt = np.full((S, A), -1, dtype=np.int64)
+        rew = np.zeros((S, A), dtype=np.float64)
+        for a, (dr, dc) in enumerate(DIRECTIONS):
+            rr, cc = row[mover] + dr, col[mover] + dc
+            on = (rr >= 0) & (rr < field.height) & (cc >= 0) & (cc < width)
+            target = np.where(on, rr * width + cc, 0)
+            ok = valid & ~term & on & free[target]
+            new_robot = np.where(dribble, ball, target)
+            new_ball = np.where(dribble, target, ball)
+            # A strict increase: equal distances (sideways moves) are not "away".
+            away = distance(new_robot, new_ball) > before + 1e-12
+            if rewards.dribble_away == "never":
+                away &= ~dribble
+            ends = goal[new_ball] & adjacent(new_robot, new_ball)
+            reward = np.where(ends, float(rewards.goal),
+                              np.where(away, float(rewards.away), float(rewards.step)))
+            nxt[:, a] = np.where(ok, new_robot * n + new_ball, -1)
+            rew[:, a] = np.where(ok, reward, 0.0)
+        mask = nxt >= 0
+        starts = np.flatnonzero(valid & ~term).astype(np.int64)
+        for arr in (nxt, rew, mask, term, valid, starts):
+            arr.setflags(write=False)
+        return cls(S, A, nxt, rew, mask, term, valid, starts)
+
+    @classmethod
+    def by_transitions(cls, mdp: HalfFieldMDP) -> Tables:
+        """The same tables read one :meth:`HalfFieldMDP.transition` at a time: the slow,
+        plain definition :meth:`build` is checked against."""
         S, A = mdp.n_states, mdp.n_actions
         nxt = np.full((S, A), -1, dtype=np.int64)
         rew = np.zeros((S, A), dtype=np.float64)
@@ -333,8 +394,6 @@ class Tables:
                 rew[s, t.action] = t.reward
         mask = nxt >= 0
         starts = np.flatnonzero(valid & ~term).astype(np.int64)
-        for arr in (nxt, rew, mask, term, valid, starts):
-            arr.setflags(write=False)
         return cls(S, A, nxt, rew, mask, term, valid, starts)
 
     def blocked(self, occupied: Iterable[int]) -> Tables:

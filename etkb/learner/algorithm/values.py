@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validate import number
+from ...validate import number
 from .mdp import HalfFieldMDP, Tables
 
 __all__ = ["DEFAULT_GAMMA", "value_iteration", "greedy_values", "optimal_actions",

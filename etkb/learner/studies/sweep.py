@@ -189,10 +189,11 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def write_sweep(out: Path, rows: Sequence[dict[str, Any]], *, name: str = "sweep"
-                ) -> dict[str, Any]:
-    """``<name>.csv`` (runs), ``<name>_summary.csv`` (cells), ``<name>.json``, ``<name>.png``."""
-    from .experiments import _plt, save_figure, write_atomic, write_csv
+def write_sweep(out: Path, rows: Sequence[dict[str, Any]], *, name: str = "sweep",
+                png: bool = True) -> dict[str, Any]:
+    """``<name>.csv`` (runs), ``<name>_summary.csv`` (cells), ``<name>.json``, and with
+    ``png`` ``<name>.png``; matplotlib is imported only to draw that figure."""
+    from .experiments import write_atomic, write_csv
 
     if not rows:
         raise ValueError("rows must hold at least one run, actual value: []")
@@ -205,6 +206,18 @@ def write_sweep(out: Path, rows: Sequence[dict[str, Any]], *, name: str = "sweep
               [[r[c] if r[c] is not None else "" for c in scols] for r in summary])
     write_atomic(out / f"{name}.json", json.dumps({"runs": list(rows), "cells": summary},
                                                   indent=2) + "\n")
+    written = {"runs": len(rows), "cells": summary, "csv": f"{name}.csv",
+               "summary_csv": f"{name}_summary.csv", "json": f"{name}.json"}
+    if png:
+        _figure(summary, len(rows), out / f"{name}.png")
+        written["png"] = f"{name}.png"
+    return written
+
+
+def _figure(summary: Sequence[dict[str, Any]], n_runs: int, path: Path) -> None:
+    """Median episodes to all-optimal per field, one line per configuration and steps."""
+    from .experiments import _plt, save_figure
+
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     fields = list(dict.fromkeys(r["field"] for r in summary))
@@ -220,11 +233,9 @@ def write_sweep(out: Path, rows: Sequence[dict[str, Any]], *, name: str = "sweep
     ax.set_yscale("log")
     ax.set_xlabel("field")
     ax.set_ylabel("median episodes to all-optimal (runs that stay)")
-    ax.set_title(f"Sweep: {len(rows)} runs")
+    ax.set_title(f"Sweep: {n_runs} runs")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, out / f"{name}.png")
+    save_figure(fig, path)
     plt.close(fig)
-    return {"runs": len(rows), "cells": summary, "csv": f"{name}.csv",
-            "summary_csv": f"{name}_summary.csv", "png": f"{name}.png"}
