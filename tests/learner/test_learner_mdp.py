@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from etkb.field import Field
 from etkb.learner.algorithm.env import EpisodeOverError, HalfFieldEnv
-from etkb.learner.algorithm.mdp import HalfFieldMDP, Rewards
+from etkb.learner.algorithm.mdp import HalfFieldMDP, Rewards, Tables
 
 
 @pytest.fixture
@@ -92,6 +94,22 @@ def test_tables_agree_with_transitions():
                 assert m.state(t.next_state[s, a]) == tr.next_state
                 assert t.reward[s, a] == tr.reward
     assert not t.next_state.flags.writeable
+
+
+@settings(max_examples=60, deadline=None)
+@given(w=st.integers(2, 7), h=st.integers(2, 6), data=st.data(),
+       metric=st.sampled_from(["euclidean", "chebyshev", "manhattan"]),
+       dribble_away=st.sampled_from(["never", "separation"]),
+       goal=st.integers(-5, 5), step=st.integers(-5, 0), away=st.integers(-200, 0))
+def test_the_numpy_tables_equal_the_transition_by_transition_reading(
+        w, h, data, metric, dribble_away, goal, step, away):
+    field = Field(w, h, tuple(data.draw(st.sets(st.integers(1, w), min_size=1, max_size=w))))
+    occupied = frozenset(data.draw(st.sets(st.integers(1, w * h), max_size=3)))
+    m = HalfFieldMDP(field, occupied, Rewards(goal, step, away, metric, dribble_away))
+    fast, slow = Tables.build(m), Tables.by_transitions(m)
+    for name in ("next_state", "reward", "mask", "terminal", "valid", "starts"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b), name
 
 
 def test_rewards_reject_bad_values():
