@@ -30,6 +30,14 @@ from .options import (
 
 _CONFIGS = ("default", "paper", "glie-q-lambda", "glie-sarsa", "glie-sarsa-visits")
 _SCHEDULES = ("own", "episode", "visits", "visits-alpha")
+# The library's bounds on counts, spelled out so that `etkb --help` imports no library
+# module (tests/cli/test_cli_help.py checks they agree): over one, a command stops at once.
+MAX_EPISODES = 10_000_000  # learner.algorithm.agents.MAX_EPISODES: one run's records
+MAX_STEPS = 1_000_000  # learner.algorithm.agents.MAX_STEPS: the trace buffers
+MAX_SEEDS = 10_000  # learner.studies.experiments.MAX_SEEDS: runs of one Figure 4
+MAX_RUNS = 100_000  # learner.studies.sweep.MAX_RUNS: runs of one grid
+MAX_LAYOUTS = 1_000_000  # learner.studies.obstacles.MAX_LAYOUTS
+MAX_WORKERS = 256  # learner.studies.backend.MAX_WORKERS: a local cluster's processes
 
 
 def _out_option(default: str) -> Any:
@@ -101,11 +109,12 @@ def learn() -> None:
 
 @learn.command()
 @_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes to play (the paper: 80,000).")
+@click.option("--episodes", type=click.IntRange(1, MAX_EPISODES), default=80_000,
+              show_default=True, help="Episodes to play (the paper: 80,000; at most "
+                                      "10,000,000).")
 @_config_option("paper")
 @_schedule_option
-@click.option("--n-steps", type=click.IntRange(min=0), default=None,
+@click.option("--n-steps", type=click.IntRange(0, MAX_STEPS), default=None,
               help="Number of steps (trace truncation); default: the configuration's.")
 @field_option()
 @seed_option
@@ -139,10 +148,11 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 
 @learn.command()
 @_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes per run.")
-@click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Runs per number of steps (seeds SEED .. SEED+N-1).")
+@click.option("--episodes", type=click.IntRange(1, MAX_EPISODES), default=80_000,
+              show_default=True, help="Episodes per run (at most 10,000,000).")
+@click.option("--seeds", "n_seeds", type=click.IntRange(1, MAX_SEEDS), default=20,
+              show_default=True, help="Runs per number of steps (seeds SEED .. SEED+N-1; at "
+                                      "most 10,000).")
 @_config_option("paper")
 @_schedule_option
 @click.option("--eval-every", type=click.IntRange(min=1), default=100, show_default=True,
@@ -188,12 +198,14 @@ def _grid_options(f: Any) -> Any:
                      help="Schedule put on each configuration, repeatable (default: own): "
                           "episode = epsilon 1/(1+k/1000); visits = epsilon N(s)^-0.5; "
                           "visits-alpha = epsilon N(s)^-0.05, alpha 1/N(s,a)."),
-        click.option("--n-steps", "n_steps", type=click.IntRange(min=0), multiple=True,
+        click.option("--n-steps", "n_steps", type=click.IntRange(0, MAX_STEPS), multiple=True,
                      help="Number of steps, repeatable (default: each configuration's)."),
-        click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20,
-                     show_default=True, help="Runs per cell (seeds SEED .. SEED+N-1)."),
+        click.option("--seeds", "n_seeds", type=click.IntRange(1, MAX_RUNS), default=20,
+                     show_default=True, help="Runs per cell (seeds SEED .. SEED+N-1; the "
+                                             "grid holds at most 100,000 runs)."),
         click.option("--max-episodes", type=click.IntRange(min=1), default=2_000_000,
-                     show_default=True, help="A run that is not all-optimal by then stops."),
+                     show_default=True, help="A run that is not all-optimal by then stops "
+                                             "(played in blocks: memory stays constant)."),
         click.option("--eval-every", type=click.IntRange(min=0), default=0, show_default=True,
                      help="Score the greedy policy every this many episodes (0: a tenth of "
                           "the states, at least 100)."),
@@ -222,7 +234,7 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
 @field_option()
 @_grid_options
 @seed_option
-@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+@click.option("--workers", type=click.IntRange(0, MAX_WORKERS), default=0, show_default=True,
               help="Run on a local Dask cluster of this many processes (0: here, serially).")
 @click.option("--png/--no-png", default=False, show_default=True,
               help="Also draw optimal.png (median episodes per configuration); drawing it "
@@ -255,7 +267,7 @@ def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[st
                                   "goal row).")
 @_grid_options
 @seed_option
-@click.option("--workers", type=click.IntRange(min=0), default=None,
+@click.option("--workers", type=click.IntRange(0, MAX_WORKERS), default=None,
               help="Start a local Dask cluster of this many worker processes (default: the "
                    "machine's cores; 0 runs serially here).")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
@@ -292,10 +304,10 @@ def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
 @field_option()
 @_config_option("default")
 @_schedule_option
-@click.option("--n-steps", type=click.IntRange(min=0), default=None,
+@click.option("--n-steps", type=click.IntRange(0, MAX_STEPS), default=None,
               help="Number of steps; default: the configuration's.")
-@click.option("--episodes", type=click.IntRange(min=1), default=20_000, show_default=True,
-              help="Episodes to play before looking.")
+@click.option("--episodes", type=click.IntRange(1, MAX_EPISODES), default=20_000,
+              show_default=True, help="Episodes to play before looking (at most 10,000,000).")
 @click.option("--limit", type=click.IntRange(min=0), default=20, show_default=True,
               help="List at most this many wrong states (0: all).")
 @seed_option
@@ -462,8 +474,8 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
 
 
 @learn.command()
-@click.option("--layouts", type=click.IntRange(min=1), default=2000, show_default=True,
-              help="Random obstacle layouts to compare.")
+@click.option("--layouts", type=click.IntRange(1, MAX_LAYOUTS), default=2000,
+              show_default=True, help="Random obstacle layouts to compare (at most 1,000,000).")
 @click.option("--max-obstacles", type=click.IntRange(min=1, max=8), default=3, show_default=True,
               help="Each layout has --min-obstacles .. this many obstacles.")
 @click.option("--min-obstacles", type=click.IntRange(min=1, max=8), default=1, show_default=True,
@@ -553,7 +565,7 @@ _EXACT_MARK = "# Exact obstacle-aware rules"
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False, path_type=Path),
               default=None,
               help="The rule file to write  [default: rules/learned/WxH-exact-kK.etr].")
-@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+@click.option("--workers", type=click.IntRange(0, MAX_WORKERS), default=0, show_default=True,
               help="Run the tasks on a local Dask cluster of this many processes (0: here, "
                    "serially).")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",

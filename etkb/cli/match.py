@@ -24,6 +24,8 @@ SCENARIOS = ("mixed", "press", "zones")
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
+MAX_MATCHES = 100_000
+"""The most matches of a comparison (:data:`etkb.match.compare.MAX_MATCHES`)."""
 MODES = ("paper", "navigation")
 LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules",
           "on-ball", "offball", "background")
@@ -202,8 +204,8 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 
 
 @match.command("compare")
-@click.option("--matches", type=click.IntRange(min=1), default=1000, show_default=True,
-              help="Seeded matches per decider and line-up.")
+@click.option("--matches", type=click.IntRange(1, MAX_MATCHES), default=1000, show_default=True,
+              help="Seeded matches per decider and line-up (at most 100,000).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Match k plays seed SEED + k.")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=200, show_default=True,

@@ -46,7 +46,11 @@ from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise",
            "comparison_table", "comparison_markdown", "write_comparison", "rate_interval",
-           "versus_line"]
+           "versus_line", "MAX_MATCHES"]
+
+MAX_MATCHES = 100_000
+"""The most matches per decider and line-up of one comparison: every match's result is
+kept for the pooled interval, and a series of ``kb`` plays in one process."""
 
 
 @dataclass(frozen=True)
@@ -278,7 +282,7 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
     other kinds of every comparison fill the other workers). A comparison's
     ``seconds`` is the time from the start until its last match was played.
     """
-    whole(matches, "matches", low=1)
+    whole(matches, "matches", low=1, high=MAX_MATCHES)
     whole(seed, "seed", low=0)
     for kind in deciders:
         if kind not in KINDS:

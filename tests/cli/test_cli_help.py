@@ -36,7 +36,14 @@ def test_the_cli_names_the_library_s_choices():
 
     assert kb.DEFAULT_KB == DEFAULT_KB and lang.STYLES == STYLES
     assert set(learn._CONFIGS) == set(CONFIGS)
+    from etkb.learner.algorithm import agents
+    from etkb.learner.studies import backend, experiments, obstacles, sweep
+    assert (learn.MAX_EPISODES, learn.MAX_STEPS) == (agents.MAX_EPISODES, agents.MAX_STEPS)
+    assert (learn.MAX_SEEDS, learn.MAX_RUNS) == (experiments.MAX_SEEDS, sweep.MAX_RUNS)
+    assert (learn.MAX_LAYOUTS, learn.MAX_WORKERS) == (obstacles.MAX_LAYOUTS, backend.MAX_WORKERS)
     assert match.KINDS == play.KINDS and match.MAPPERS == play.MAPPERS
+    from etkb.match import compare
+    assert match.MAX_MATCHES == compare.MAX_MATCHES
     assert set(match.SCENARIOS) == set(play.SCENARIOS)
     from etkb.match import navigation
     assert match.MODES == tuple(navigation.MODES) and match.LEVERS == navigation.LEVERS

@@ -26,7 +26,7 @@ __all__, __getattr__ = lazy_exports(__name__, {
     "core": ("SARSA_LAMBDA", "NSTEP_SARSA", "Q_LAMBDA", "ACCUMULATING", "REPLACING",
              "run_block", "run_block_jit", "next_u01", "score_greedy", "score_greedy_jit"),
     "agents": ("AgentConfig", "Agent", "RunStats", "CheckpointError", "ALGORITHMS", "TRACES",
-               "SCHEDULES"),
+               "SCHEDULES", "MAX_EPISODES", "MAX_STEPS"),
     "extract": ("Tier", "candidate_values", "rollout_values", "rank", "trace_from_tiers",
                 "extract_trace", "greedy_rollout", "paper_notation", "EXACT_TOL"),
     "compress": ("learned_traces", "compress", "expand", "rule_file", "totals"),

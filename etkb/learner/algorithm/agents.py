@@ -33,7 +33,14 @@ from . import core
 from .mdp import HalfFieldMDP, Rewards
 
 __all__ = ["AgentConfig", "Agent", "RunStats", "CheckpointError", "ALGORITHMS", "TRACES",
-           "SCHEDULES"]
+           "SCHEDULES", "MAX_EPISODES", "MAX_STEPS"]
+
+MAX_EPISODES = 10_000_000
+"""The most episodes one :meth:`Agent.run` plays: it keeps each episode's length and
+return (16 bytes an episode, 160 MB at the bound); a longer run is several calls."""
+MAX_STEPS = 1_000_000
+"""The largest ``n_steps`` and ``max_steps`` of an :class:`AgentConfig`: the loop's
+trace buffers hold that many pairs (8 MB each at the bound)."""
 
 
 class CheckpointError(EtkbError, ValueError):
@@ -113,7 +120,7 @@ class AgentConfig:
             raise ValueError(f"trace must be 'accumulating' or 'replacing', "
                              f"actual value: {self.trace!r}")
         for name in ("n_steps", "max_steps"):
-            whole(getattr(self, name), name, low=0)
+            whole(getattr(self, name), name, low=0, high=MAX_STEPS)
         if self.algorithm == "nstep_sarsa" and self.n_steps < 1:
             raise ValueError(f"n_steps must be >= 1 for nstep_sarsa, actual value: {self.n_steps}")
         if self.max_steps < 1:
@@ -222,7 +229,7 @@ class Agent:
         """
         from .values import Scorer
 
-        whole(episodes, "episodes", low=0)
+        whole(episodes, "episodes", low=0, high=MAX_EPISODES)
         whole(eval_every, "eval_every", low=0)
         if eval_every and q_star is not None:
             block = eval_every

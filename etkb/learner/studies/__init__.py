@@ -19,12 +19,14 @@ from ..lazy import lazy_exports
 __all__, __getattr__ = lazy_exports(__name__, {
     "experiments": ("PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "DEFAULT", "GLIE_SARSA_VISITS",
                     "CONFIGS", "figure3", "figure4", "optimal_study", "first_all_optimal",
-                    "write_csv", "run_to_optimal", "OptimalRun"),
-    "obstacles": ("LayoutResult", "follow_rules", "compare_layouts"),
+                    "write_csv", "run_to_optimal", "OptimalRun", "MAX_SEEDS"),
+    "obstacles": ("LayoutResult", "follow_rules", "compare_layouts", "MAX_LAYOUTS"),
     "reproduction": ("ConditionResult", "Comparison", "compare", "write_report", "model_scan",
                      "CLASSES"),
     "diagnose": ("below_q_star", "policy_value", "soft_policy_values", "greedy_margin",
                  "Margin", "wrong_states", "WrongState", "ActionReport"),
-    "sweep": ("SweepTask", "grid", "run_task", "run_sweep", "write_sweep", "same_numbers"),
-    "backend": ("map_tasks", "session", "BackendError", "default_workers", "batch_sizes"),
+    "sweep": ("SweepTask", "grid", "run_task", "run_sweep", "write_sweep", "same_numbers",
+              "MAX_RUNS"),
+    "backend": ("map_tasks", "session", "BackendError", "default_workers", "batch_sizes",
+                "MAX_WORKERS"),
 })

@@ -35,7 +35,8 @@ from ...errors import EtkbError
 from ...progress import SILENT, Reporter
 from ...validate import whole
 
-__all__ = ["map_tasks", "session", "BackendError", "default_workers", "batch_sizes"]
+__all__ = ["map_tasks", "session", "BackendError", "default_workers", "batch_sizes",
+           "MAX_WORKERS"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -43,6 +44,11 @@ R = TypeVar("R")
 
 class BackendError(EtkbError, RuntimeError):
     """The distributed backend is missing or its scheduler cannot be reached."""
+
+
+MAX_WORKERS = 256
+"""The most worker processes of a local cluster (each a Python with numpy and numba, about
+150 MB); a larger cluster is one of its own, given by ``scheduler``."""
 
 
 def default_workers() -> int:
@@ -87,7 +93,7 @@ def _client(workers: int, scheduler: str | None) -> tuple[Any, Any]:
 
 
 def _check(workers: int, scheduler: str | None, batch: int = 1) -> None:
-    whole(workers, "workers", low=0)
+    whole(workers, "workers", low=0, high=MAX_WORKERS)
     whole(batch, "batch", low=0)
     if scheduler is not None and (not isinstance(scheduler, str) or "://" not in scheduler):
         raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, actual value: "

@@ -30,13 +30,16 @@ import numpy as np
 from ...files import atomic_figure, atomic_write
 from ...progress import SILENT, Reporter
 from ...validate import whole
-from ..algorithm.agents import Agent, AgentConfig
+from ..algorithm.agents import MAX_EPISODES, Agent, AgentConfig
 from ..algorithm.mdp import HalfFieldMDP
 from ..algorithm.values import value_iteration
 
 __all__ = ["PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "DEFAULT", "GLIE_SARSA_VISITS", "CONFIGS",
            "figure3", "figure4", "optimal_study", "first_all_optimal", "write_csv",
-           "run_to_optimal", "OptimalRun"]
+           "run_to_optimal", "OptimalRun", "MAX_SEEDS"]
+
+MAX_SEEDS = 10_000
+"""The most seeds of one Figure 4 (each a run of ``episodes``, its curve kept)."""
 
 PAPER = AgentConfig()
 """The paper's set-up: SARSA(lambda), epsilon 0.1 and alpha 0.1 constant, 4 steps."""
@@ -178,6 +181,7 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
     """
     if not seeds:
         raise ValueError("seeds must name at least one seed, actual value: ()")
+    whole(len(seeds), "the number of seeds", high=MAX_SEEDS)
     mdp = mdp or HalfFieldMDP()
     q_star = value_iteration(mdp, config.gamma)
     curves: dict[int, np.ndarray] = {}
@@ -311,8 +315,8 @@ def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
     from ..algorithm.values import Scorer
 
     whole(seed, "seed", low=0)
-    whole(max_episodes, "max_episodes", low=1)
-    whole(eval_every, "eval_every", low=0)
+    whole(max_episodes, "max_episodes", low=1)  # played in blocks: memory stays constant
+    whole(eval_every, "eval_every", low=0, high=MAX_EPISODES)
     if mdp.tables.starts.size == 0:
         raise ValueError("mdp has no state to start from (every home is blocked)")
     every = eval_every or max(100, int(mdp.tables.starts.size // 10))

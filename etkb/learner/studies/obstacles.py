@@ -29,7 +29,10 @@ from ..algorithm.extract import greedy_rollout
 from ..algorithm.mdp import HalfFieldMDP, Rewards
 from ..algorithm.values import value_iteration
 
-__all__ = ["LayoutResult", "follow_rules", "compare_layouts", "summarise"]
+__all__ = ["LayoutResult", "follow_rules", "compare_layouts", "summarise", "MAX_LAYOUTS"]
+
+MAX_LAYOUTS = 1_000_000
+"""The most layouts one comparison draws: every layout's result is kept."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +92,7 @@ def compare_layouts(n_layouts: int = 2000, *, obstacles: Sequence[int] = (1, 2, 
     as ``etkb learn rules`` writes them); the layouts drawn do not depend on it, so
     two engines are compared on the same layouts.
     """
-    whole(n_layouts, "n_layouts", low=1)
+    whole(n_layouts, "n_layouts", low=1, high=MAX_LAYOUTS)
     rewards = rewards or Rewards()
     free = HalfFieldMDP(field, frozenset(), rewards)
     q_free = value_iteration(free)

@@ -26,12 +26,16 @@ import numpy as np
 
 from ...field import Field
 from ...progress import SILENT, Reporter
+from ...validate import whole
 from ..algorithm.agents import AgentConfig
 from ..algorithm.mdp import check_learnable
 from .backend import map_tasks
 
 __all__ = ["SCHEDULES", "SweepTask", "grid", "run_task", "run_sweep", "summarise", "write_sweep",
-           "same_numbers"]
+           "same_numbers", "MAX_RUNS"]
+
+MAX_RUNS = 100_000
+"""The most runs (tasks) of one grid: each is a task sent to the backend and a row kept."""
 
 SCHEDULES: dict[str, dict[str, Any]] = {
     "own": {},
@@ -96,6 +100,9 @@ def grid(*, fields: Sequence[tuple[int, int] | Field], configs: Sequence[str],
         if sch not in SCHEDULES:
             raise ValueError(f"schedules must be among {sorted(SCHEDULES)}, actual value: "
                              f"{sch!r}")
+    # Counted before anything is built: a grid of a billion seeds is refused at once.
+    runs = len(fields) * len(configs) * max(1, len(n_steps)) * len(schedules) * len(seeds)
+    whole(runs, "the number of runs of the grid", high=MAX_RUNS)
     for seed in seeds:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seeds must be whole numbers >= 0, actual value: {seed!r}")
