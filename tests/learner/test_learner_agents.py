@@ -179,7 +179,7 @@ def test_glie_q_lambda_reaches_an_all_optimal_policy():
     ({"lam": 1.5}, r"lam must be a number in \[0.0, 1.0\], actual value: 1.5"),
     ({"gamma": 0.0}, r"gamma must be a number in \(0.0, 1.0\]"),
     ({"algorithm": "nstep_sarsa", "n_steps": 0}, "n_steps must be >= 1 for nstep_sarsa"),
-    ({"n_steps": -1}, "n_steps must be a whole number >= 0"),
+    ({"n_steps": -1}, "n_steps must be a whole number 0..1000000"),
 ])
 def test_config_rejects_bad_values_naming_the_field(kwargs, message):
     with pytest.raises(ValueError, match=message):
