@@ -30,6 +30,14 @@ from .options import (
 
 _CONFIGS = ("default", "paper", "glie-q-lambda", "glie-sarsa", "glie-sarsa-visits")
 _SCHEDULES = ("own", "episode", "visits", "visits-alpha")
+# The library's bounds on counts, spelled out so that `etkb --help` imports no library
+# module (tests/cli/test_cli_help.py checks they agree): over one, a command stops at once.
+MAX_EPISODES = 10_000_000  # learner.algorithm.agents.MAX_EPISODES: one run's records
+MAX_STEPS = 1_000_000  # learner.algorithm.agents.MAX_STEPS: the trace buffers
+MAX_SEEDS = 10_000  # learner.studies.experiments.MAX_SEEDS: runs of one Figure 4
+MAX_RUNS = 100_000  # learner.studies.sweep.MAX_RUNS: runs of one grid
+MAX_LAYOUTS = 1_000_000  # learner.studies.obstacles.MAX_LAYOUTS
+MAX_WORKERS = 256  # learner.studies.backend.MAX_WORKERS: a local cluster's processes
 
 
 def _out_option(default: str) -> Any:
@@ -101,11 +109,12 @@ def learn() -> None:
 
 @learn.command()
 @_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes to play (the paper: 80,000).")
+@click.option("--episodes", type=click.IntRange(1, MAX_EPISODES), default=80_000,
+              show_default=True, help="Episodes to play (the paper: 80,000; at most "
+                                      "10,000,000).")
 @_config_option("paper")
 @_schedule_option
-@click.option("--n-steps", type=click.IntRange(min=0), default=None,
+@click.option("--n-steps", type=click.IntRange(0, MAX_STEPS), default=None,
               help="Number of steps (trace truncation); default: the configuration's.")
 @field_option()
 @seed_option
@@ -139,10 +148,11 @@ def _figure4_text(s: dict[str, Any], out: Path) -> str:
 
 @learn.command()
 @_out_option("out/learn")
-@click.option("--episodes", type=click.IntRange(min=1), default=80_000, show_default=True,
-              help="Episodes per run.")
-@click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Runs per number of steps (seeds SEED .. SEED+N-1).")
+@click.option("--episodes", type=click.IntRange(1, MAX_EPISODES), default=80_000,
+              show_default=True, help="Episodes per run (at most 10,000,000).")
+@click.option("--seeds", "n_seeds", type=click.IntRange(1, MAX_SEEDS), default=20,
+              show_default=True, help="Runs per number of steps (seeds SEED .. SEED+N-1; at "
+                                      "most 10,000).")
 @_config_option("paper")
 @_schedule_option
 @click.option("--eval-every", type=click.IntRange(min=1), default=100, show_default=True,
@@ -175,7 +185,8 @@ def _sweep_text(s: dict[str, Any], out: Path) -> str:
         lines.append(f"{c['field']:<6} {c['config']:<18} {c['schedule']:<13} {c['n_steps']:>5}  "
                      f"{c['all_optimal']:>5}/{c['runs']:<5}  {med:>15}  {mx:>12}  {ms:>8}  "
                      f"{xs:>5}")
-    lines.append(f"wrote {out / s['csv']}, {out / s['summary_csv']}, {out / s['png']}")
+    files = [s[k] for k in ("csv", "summary_csv", "json", "png") if k in s]
+    lines.append("wrote " + ", ".join(str(out / f) for f in files))
     return "\n".join(lines)
 
 
@@ -187,12 +198,14 @@ def _grid_options(f: Any) -> Any:
                      help="Schedule put on each configuration, repeatable (default: own): "
                           "episode = epsilon 1/(1+k/1000); visits = epsilon N(s)^-0.5; "
                           "visits-alpha = epsilon N(s)^-0.05, alpha 1/N(s,a)."),
-        click.option("--n-steps", "n_steps", type=click.IntRange(min=0), multiple=True,
+        click.option("--n-steps", "n_steps", type=click.IntRange(0, MAX_STEPS), multiple=True,
                      help="Number of steps, repeatable (default: each configuration's)."),
-        click.option("--seeds", "n_seeds", type=click.IntRange(min=1), default=20,
-                     show_default=True, help="Runs per cell (seeds SEED .. SEED+N-1)."),
+        click.option("--seeds", "n_seeds", type=click.IntRange(1, MAX_RUNS), default=20,
+                     show_default=True, help="Runs per cell (seeds SEED .. SEED+N-1; the "
+                                             "grid holds at most 100,000 runs)."),
         click.option("--max-episodes", type=click.IntRange(min=1), default=2_000_000,
-                     show_default=True, help="A run that is not all-optimal by then stops."),
+                     show_default=True, help="A run that is not all-optimal by then stops "
+                                             "(played in blocks: memory stays constant)."),
         click.option("--eval-every", type=click.IntRange(min=0), default=0, show_default=True,
                      help="Score the greedy policy every this many episodes (0: a tenth of "
                           "the states, at least 100)."),
@@ -204,7 +217,7 @@ def _grid_options(f: Any) -> Any:
 def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules: tuple[str, ...],
               n_steps: tuple[int, ...], n_seeds: int, seed: int, max_episodes: int,
               eval_every: int, workers: int, scheduler: str | None, progress: bool,
-              as_json: bool, name: str) -> None:
+              as_json: bool, name: str, png: bool) -> None:
     from ..learner.studies.sweep import grid, run_sweep, write_sweep
 
     tasks = grid(fields=fields, configs=configs or ("default",), seeds=range(seed, seed + n_seeds),
@@ -212,7 +225,7 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
                  eval_every=eval_every)
     rows = run_sweep(tasks, workers=workers, scheduler=scheduler,
                      progress=reporter(progress, as_json=as_json))
-    s = write_sweep(out, rows, name=name)
+    s = write_sweep(out, rows, name=name, png=png)
     emit(s, as_json, _sweep_text(s, out))
 
 
@@ -221,26 +234,30 @@ def _run_grid(out: Path, fields: list[Any], configs: tuple[str, ...], schedules:
 @field_option()
 @_grid_options
 @seed_option
-@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+@click.option("--workers", type=click.IntRange(0, MAX_WORKERS), default=0, show_default=True,
               help="Run on a local Dask cluster of this many processes (0: here, serially).")
+@click.option("--png/--no-png", default=False, show_default=True,
+              help="Also draw optimal.png (median episodes per configuration); drawing it "
+                   "costs more than a small run.")
 @progress_option
 @json_option
 @friendly
 def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[str, ...],
             n_steps: tuple[int, ...], n_seeds: int, max_episodes: int, eval_every: int,
-            seed: int, workers: int, progress: bool, as_json: bool) -> None:
+            seed: int, workers: int, png: bool, progress: bool, as_json: bool) -> None:
     """Episodes and seconds until the greedy policy is all-optimal, and whether it stays.
 
     Each run plays until its greedy policy is all-optimal under Q* (value
     iteration), then as long again to check it stays so. Writes optimal.csv (one
-    row per run), optimal_summary.csv, optimal.json and optimal.png under --out.
+    row per run), optimal_summary.csv and optimal.json under --out, and with --png
+    optimal.png.
 
     \b
     etkb learn optimal --field 8x6 --seeds 20
     etkb learn optimal --config paper --config glie-q-lambda --n-steps 1 --n-steps 4
     """
     _run_grid(out, [field], configs, schedules, n_steps, n_seeds, seed, max_episodes,
-              eval_every, workers, None, progress, as_json, "optimal")
+              eval_every, workers, None, progress, as_json, "optimal", png)
 
 
 @learn.command()
@@ -250,18 +267,20 @@ def optimal(out: Path, field: Any, configs: tuple[str, ...], schedules: tuple[st
                                   "goal row).")
 @_grid_options
 @seed_option
-@click.option("--workers", type=click.IntRange(min=0), default=None,
+@click.option("--workers", type=click.IntRange(0, MAX_WORKERS), default=None,
               help="Start a local Dask cluster of this many worker processes (default: the "
                    "machine's cores; 0 runs serially here).")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="Use a running Dask scheduler instead of a local cluster.")
+@click.option("--png/--no-png", default=True, show_default=True,
+              help="Also draw sweep.png (median episodes to all-optimal per field).")
 @progress_option
 @json_option
 @friendly
 def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
           schedules: tuple[str, ...], n_steps: tuple[int, ...], n_seeds: int,
           max_episodes: int, eval_every: int, seed: int, workers: int | None,
-          scheduler: str | None, progress: bool, as_json: bool) -> None:
+          scheduler: str | None, png: bool, progress: bool, as_json: bool) -> None:
     """Run a grid (field x config x steps x schedule x seeds) as tasks on Dask.
 
     Every run is seeded by its own seed, so the numbers equal a serial run's
@@ -278,17 +297,17 @@ def sweep(out: Path, fields: tuple[str, ...], configs: tuple[str, ...],
     sizes = list(fields)
     n_workers = default_workers() if workers is None else workers
     _run_grid(out, sizes, configs, schedules, n_steps, n_seeds, seed, max_episodes, eval_every,
-              0 if scheduler else n_workers, scheduler, progress, as_json, "sweep")
+              0 if scheduler else n_workers, scheduler, progress, as_json, "sweep", png)
 
 
 @learn.command()
 @field_option()
 @_config_option("default")
 @_schedule_option
-@click.option("--n-steps", type=click.IntRange(min=0), default=None,
+@click.option("--n-steps", type=click.IntRange(0, MAX_STEPS), default=None,
               help="Number of steps; default: the configuration's.")
-@click.option("--episodes", type=click.IntRange(min=1), default=20_000, show_default=True,
-              help="Episodes to play before looking.")
+@click.option("--episodes", type=click.IntRange(1, MAX_EPISODES), default=20_000,
+              show_default=True, help="Episodes to play before looking (at most 10,000,000).")
 @click.option("--limit", type=click.IntRange(min=0), default=20, show_default=True,
               help="List at most this many wrong states (0: all).")
 @seed_option
@@ -455,8 +474,8 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
 
 
 @learn.command()
-@click.option("--layouts", type=click.IntRange(min=1), default=2000, show_default=True,
-              help="Random obstacle layouts to compare.")
+@click.option("--layouts", type=click.IntRange(1, MAX_LAYOUTS), default=2000,
+              show_default=True, help="Random obstacle layouts to compare (at most 1,000,000).")
 @click.option("--max-obstacles", type=click.IntRange(min=1, max=8), default=3, show_default=True,
               help="Each layout has --min-obstacles .. this many obstacles.")
 @click.option("--min-obstacles", type=click.IntRange(min=1, max=8), default=1, show_default=True,
@@ -546,7 +565,7 @@ _EXACT_MARK = "# Exact obstacle-aware rules"
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False, path_type=Path),
               default=None,
               help="The rule file to write  [default: rules/learned/WxH-exact-kK.etr].")
-@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+@click.option("--workers", type=click.IntRange(0, MAX_WORKERS), default=0, show_default=True,
               help="Run the tasks on a local Dask cluster of this many processes (0: here, "
                    "serially).")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
