@@ -216,13 +216,13 @@ def _episode(game: Game, player: Any, i: int, seed: int,
         obs, _, done = game.step(act)
         t2 = time.perf_counter()
         after = read_frame(obs)
-        if records is not None:
-            records.append(player.record(frame, act))
         if done:
             end = ending(frame, after, done=True) or "time"
-        frame = after
         etkb += t1 - t0 + (time.perf_counter() - t2)
         game_s += t2 - t1
+        if records is not None:  # a replay's records are not play: not timed
+            records.append(player.record(frame, act))
+        frame = after
     goals = frame.score[0] - first.score[0]
     return EpisodeResult(i, seed, end, game.steps, goals, frame.score[1] - first.score[1],
                          player.decisions, player.collisions, player.hits, player.misses,

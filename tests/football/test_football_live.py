@@ -63,7 +63,8 @@ def test_the_adapter_reads_every_observation_of_two_scenarios():
                 assert s.view.robot not in s.view.occupied
                 n += 1
                 obs, _, done = game.step(19)  # the game's own AI plays
-            assert n == game.steps + 0 and n > 5
+            read_frame(obs)  # the last one too
+            assert n == game.steps and n > 5
 
 
 def test_builtin_and_kb_score_on_the_empty_goal(tmp_path):
