@@ -194,7 +194,11 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
             raise PermissionError(13, "the file is read-only; not changed", str(target))
     permissions = stat.S_IMODE(info.st_mode) if info is not None else 0o666 & ~_umask()
     folder = target.parent
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
+    kept = "the file was left as it was" if info is not None else "no file was written"
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
+    except OSError as err:
+        raise _unwritten(err, target, kept) from None
     try:
         handle: IO[Any] = (os.fdopen(fd, "wb") if mode == "wb" else
                            os.fdopen(fd, "w", encoding=encoding, newline=newline))
@@ -204,13 +208,22 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
             os.fsync(handle.fileno())
         os.chmod(tmp, permissions)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as err:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(err, OSError) and err.filename in (None, tmp):
+            raise _unwritten(err, target, kept) from None
         raise
     _fsync_folder(folder)
+
+
+def _unwritten(err: OSError, target: Path, kept: str) -> OSError:
+    """``err`` (a full disk, a write that failed) naming the file that was not written
+    and what was kept, instead of the temporary file or nothing."""
+    return OSError(err.errno, f"could not be written ({err.strerror or err}); {kept}",
+                   str(target))
 
 
 def _fsync_folder(folder: Path) -> None:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from ..errors import KnowledgeBaseError, RuleSyntaxError
 from ..field import Field
 from ..lang.parser import MAX_LINE_LENGTH, parse_rule_file
+from ..lang.printer import format_rule
 from ..lang.syntax import Condition, Joint, Rule, Trace
 from .guard import damaged
 from .keys import condition_key, key_columns
@@ -76,17 +77,40 @@ def stored(kb: Handle, rows: list[dict[str, Any]]) -> list[StoredRule]:
             for s, r in zip(out, rows, strict=True)]
 
 
+MAX_TREE_LENGTH = 8 * MAX_LINE_LENGTH
+"""The longest stored tree read: a rule's tree is a few times its text's length, and
+its text is at most one line of a rule file."""
+
+
 def from_tree(kb: Handle, row: dict[str, Any], tree: str) -> Rule:
-    """The rule of a stored row from its tree; a damaged tree: the text, parsed."""
+    """The rule of a stored row from its tree, verified against its text.
+
+    The tree is trusted only as far as it agrees with the text (the digest covers the
+    text alone): the rule it gives must print as the text, or equal the text's parse
+    (a text an older etkb did not print canonically), and name only homes of the
+    field. A tree that does not parse is the text's, parsed; one that disagrees with
+    the text is refused, naming the rule."""
     text = row["text"]
     cache = kb._parsed
     rule = cache.get(text)
     if rule is not None:
         return rule
     try:
+        if len(tree) > MAX_TREE_LENGTH:
+            raise ValueError("too long")
         rule = rule_from_json(tree)
     except ValueError:
+        rule = None
+    if rule is None:
         rule = parse_stored(kb, [row], [text])[text]
+    elif format_rule(rule, "paper") != text:
+        if parse_stored(kb, [row], [text])[text] != rule:
+            raise damaged(kb.path, row, "has a stored tree that does not agree with its text")
+    else:
+        bad = off_field(rule, kb.field)
+        if bad:
+            raise damaged(kb.path, row, f"names homes {bad} that are not on the "
+                                        f"{kb.field.width}x{kb.field.height} field")
     cache[text] = rule
     return rule
 

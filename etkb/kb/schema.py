@@ -69,31 +69,37 @@ def now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
+def _uri(path: Path, **query: str) -> str:
+    """The SQLite URI of the file ``path``: its absolute path, every special character
+    quoted, so that no part of a file's name is read as SQLite's (``:memory:``, ``?``)."""
+    tail = "".join(f"&{k}={v}" for k, v in query.items())
+    return "file:" + urllib.parse.quote(str(path.absolute())) + ("?" + tail[1:] if tail else "")
+
+
 def connect(path: Path, timeout: float, readonly: bool) -> sqlite3.Connection:
-    """A connection to ``path``; read-only ones never create or change the file.
+    """A connection to the file ``path``; read-only ones never create or change it.
 
     A WAL-mode file in a folder we may not write cannot get its shared-memory
     file, so it is opened as immutable there (nobody can be writing to it then
     through this folder's permissions, and its last checkpointed state is read).
     """
     if not readonly:
-        return sqlite3.connect(str(path), timeout=timeout)
+        return sqlite3.connect(_uri(path), uri=True, timeout=timeout)
     if os.access(path, os.W_OK) and os.access(path.parent, os.W_OK):
         # Opened for writing but refusing every change (query_only), so that as the
         # last connection it removes the -wal and -shm files SQLite makes for readers
         # of a WAL-mode file: a read leaves the folder as it found it.
-        conn = sqlite3.connect(str(path), timeout=timeout)
+        conn = sqlite3.connect(_uri(path, mode="rw"), uri=True, timeout=timeout)
         conn.execute("PRAGMA query_only = 1")
         return conn
-    uri = "file:" + urllib.parse.quote(str(path.absolute())) + "?mode=ro"
-    conn = sqlite3.connect(uri, uri=True, timeout=timeout)
+    conn = sqlite3.connect(_uri(path, mode="ro"), uri=True, timeout=timeout)
     try:
         conn.execute("select count(*) from sqlite_master").fetchone()
     except sqlite3.OperationalError:
         conn.close()
         if os.access(path.parent, os.W_OK):
             raise
-        conn = sqlite3.connect(uri + "&immutable=1", uri=True, timeout=timeout)
+        conn = sqlite3.connect(_uri(path, mode="ro", immutable="1"), uri=True, timeout=timeout)
     return conn
 
 
@@ -124,6 +130,41 @@ def check_schema(kb: Handle) -> None:
         raise KnowledgeBaseError(f"{kb.path}: a damaged knowledge base, table"
                                  f"{'s' * (len(missing) > 1)} {', '.join(missing)} missing;"
                                  " not changed")
+    _check_objects(kb)
+    _check_pages(kb)
+
+
+_LEGACY_COLUMNS = {"rules": {"contested", "parsed", "parsed_from"}, "conditions": {"contested"}}
+"""Columns a file of an older schema may lack (its upgrade adds them)."""
+
+
+def _check_objects(kb: Handle) -> None:
+    """Refuse a file whose schema is not etkb's: a trigger or a view (which would change
+    what an import writes or a read sees), or a table short of a column."""
+    conn = kb.db.conn
+    odd = conn.execute("select type, name from sqlite_master where type in ('trigger', 'view') "
+                       "order by name limit 1").fetchone()
+    if odd is not None:
+        raise KnowledgeBaseError(
+            f"{kb.path}: holds a {odd[0]} {odd[1]!r} that etkb did not make (it could change "
+            f"what is written or read); not a knowledge base etkb can trust, not changed")
+    current = version_of(kb) >= SCHEMA_VERSION
+    for table, (columns, _) in TABLES.items():
+        missing = sorted(set(columns) - _columns(conn, table)
+                         - (set() if current else _LEGACY_COLUMNS.get(table, set())))
+        if missing:
+            raise KnowledgeBaseError(f"{kb.path}: a damaged knowledge base, the {table} table "
+                                     f"has no column {', '.join(missing)}; not changed")
+
+
+def _check_pages(kb: Handle) -> None:
+    """Refuse a file SQLite's own check finds damaged (``PRAGMA quick_check``: every
+    page well formed; a few hundredths of a second at 100,000 rules)."""
+    found = [r[0] for r in kb.db.conn.execute("PRAGMA quick_check(3)")]
+    if found != ["ok"]:
+        says = " ".join(" ".join(map(str, found)).split())[:300]
+        raise KnowledgeBaseError(f"{kb.path}: a damaged SQLite file (its integrity check "
+                                 f"says: {says}); not changed")
 
 
 def _check_rows(kb: Handle) -> None:
@@ -140,9 +181,13 @@ def _check_rows(kb: Handle) -> None:
          "limit 1", "is named by a condition row, but the rules table does not hold it"),
         ("select id, line, robot from rules where typeof(robot) != 'integer' or "
          "typeof(text) != 'text' limit 1", "has a robot or a text of the wrong type"),
+        ("select rule_id, null, robot, ball from conditions where robot not between 1 and ? "
+         "or ball not between 1 and ? limit 1",
+         "names robot {2!r} and ball {3!r}, not both homes of the field"),
     )
+    size = kb.field.size
     for sql, what in checks:
-        row = kb.db.execute(sql).fetchone()
+        row = kb.db.execute(sql, [size, size] if "?" in sql else []).fetchone()
         if row is not None:
             raise damaged(kb.path, {"id": row[0], "line": row[1]}, what.format(*row))
 

@@ -23,6 +23,8 @@ middle of an import leaves the previous contents as they were. See
 
 from __future__ import annotations
 
+import contextlib
+import os
 import sqlite3
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -70,14 +72,15 @@ class KnowledgeBase:
     def __init__(self, path: str | Path, *, field: Field | None = None,
                  create: bool = True, timeout: float = BUSY_TIMEOUT_S,
                  readonly: bool = False) -> None:
-        self.path = Path(path)
+        self.path = _on_disk(path)
         self.readonly = readonly
         """Opened read-only: nothing is created or changed, not even the journal mode."""
         self._parsed: dict[str, Rule] = {}
-        if (readonly or not create) and not self.path.exists():
+        existed = self.path.exists()
+        if (readonly or not create) and not existed:
             raise KnowledgeBaseError(f"{self.path}: no such knowledge base "
                                      f"(create one with 'etkb kb init')")
-        if self.path.exists() and not self.path.is_file():
+        if existed and not self.path.is_file():
             raise KnowledgeBaseError(f"{self.path}: not a regular file, not a knowledge base")
         try:
             conn = schema.connect(self.path, timeout, readonly)
@@ -93,10 +96,34 @@ class KnowledgeBase:
                 schema.setup(self, field)
             self._layout = schema.version_of(self)
             """The schema version the file's columns are read as."""
-        except sqlite3.DatabaseError as err:
-            raise KnowledgeBaseError(f"{self.path}: not a knowledge base ({err})") from None
-        except sqlite3.Error as err:
-            raise KnowledgeBaseError(sqlite_message(self.path, err)) from None
+        except BaseException as err:
+            if not existed:
+                self._forget()
+            if isinstance(err, sqlite3.Error):
+                raise KnowledgeBaseError(self._unopened(err, existed)) from None
+            raise
+
+    def _unopened(self, err: sqlite3.Error, existed: bool) -> str:
+        """Why the file could not be opened (or, new, created), in the user's words."""
+        text = str(err)
+        if not existed:
+            return (f"{self.path}: could not create the knowledge base ({text}; is the disk "
+                    "full?); no file was left behind")
+        if "disk I/O" in text or "full" in text:
+            return (f"{self.path}: could not be opened ({text}; SQLite needs room beside the "
+                    "file for its -wal and -shm files: is the disk full?); not changed")
+        if isinstance(err, sqlite3.DatabaseError) and not isinstance(err, sqlite3.OperationalError):
+            return f"{self.path}: not a knowledge base ({err})"
+        return sqlite_message(self.path, err)
+
+    def _forget(self) -> None:
+        """Close and remove a file this open was creating (and its journal files)."""
+        db = getattr(self, "db", None)
+        if db is not None:
+            db.close()
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            with contextlib.suppress(OSError):
+                os.unlink(f"{self.path}{suffix}")
 
     # -- the file and its transactions ---------------------------------------------
 
@@ -272,6 +299,24 @@ class KnowledgeBase:
         """Rules per robot home, traces summarised, coverage and where rules came from."""
         with self.snapshot():
             return summary.stats(self)
+
+
+_NOT_PATHS = ("", ":memory:")
+"""Names SQLite reads as a database that is not a file on disk."""
+
+
+def _on_disk(path: str | Path) -> Path:
+    """``path`` as the file on disk it names; SQLite's names of in-memory or temporary
+    databases raise ``ValueError`` (a knowledge base must keep what it is given).
+
+    Any other name is a path, ``file:y.sqlite`` included: :func:`etkb.kb.schema.connect`
+    opens it by its absolute path, so SQLite never reads it as a URI."""
+    if not isinstance(path, str | Path):
+        raise TypeError(f"path must be a str or a Path, actual value: {path!r}")
+    if str(path) in _NOT_PATHS:
+        raise ValueError(f"path must name a file on disk, actual value: {str(path)!r} (SQLite "
+                         "reads it as a database in memory, which keeps nothing)")
+    return Path(path)
 
 
 def open_kb(path: str | Path = DEFAULT_KB, *, create: bool = False,

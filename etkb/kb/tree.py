@@ -157,6 +157,6 @@ def rule_from_json(text: str) -> Rule:
             total, expr = data["n"]
             count = Count(int(total), None if expr is None else _from_expr(expr))
         return Rule(condition, trace, data.get("id"), count, data.get("#"))
-    except (ValueError, TypeError, KeyError, AttributeError) as err:
+    except (ValueError, TypeError, KeyError, AttributeError, RecursionError) as err:
         raise ValueError(f"text must be a rule tree written by rule_json, actual value: "
                          f"{text[:80]!r} ({err})") from None
