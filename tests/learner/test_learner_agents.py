@@ -19,10 +19,11 @@ def run_tiny(alg, trace, n_steps, next_state, reward, q, alpha=0.5, lam=0.5, com
     fn = core.run_block_jit if compiled else core.run_block
     steps, rets = np.zeros(1, np.int64), np.zeros(1)
     with np.errstate(over="ignore"):
-        fn(q, next_state, reward, mask, terminal, np.array([0], np.int64), alg, trace, n_steps,
-           lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, 0, 1, np.array([7], np.uint64), steps, rets,
-           -1.0, -1.0, np.zeros(q.shape[0], np.int64), np.zeros(q.shape, np.int64),
-           np.zeros(q.shape, np.int64))
+        fn(core.LoopTables(next_state, reward, mask, terminal, np.array([0], np.int64)),
+           core.LoopParams(alg, trace, n_steps, lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, -1.0, -1.0),
+           core.LoopState(q, np.array([7], np.uint64), np.zeros(q.shape[0], np.int64),
+                          np.zeros(q.shape, np.int64), np.zeros(q.shape, np.int64)),
+           0, 1, steps, rets)
     return q, int(steps[0]), float(rets[0])
 
 

@@ -53,10 +53,13 @@ def test_alpha_one_over_n_is_the_sample_mean():
     q = np.array([[5.0, 0.0], [0.0, 0.0]])
     n_pair = np.zeros((2, 2), np.int64)
     with np.errstate(over="ignore"):
-        core.run_block(q, nxt, rew, nxt >= 0, np.array([False, True]), np.array([0]),
-                       core.SARSA_LAMBDA, core.REPLACING, 1, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 10,
-                       0, 3, np.array([1], np.uint64), np.zeros(3, np.int64), np.zeros(3),
-                       -1.0, 1.0, np.zeros(2, np.int64), n_pair, np.zeros((2, 2), np.int64))
+        core.run_block(
+            core.LoopTables(nxt, rew, nxt >= 0, np.array([False, True]), np.array([0])),
+            core.LoopParams(core.SARSA_LAMBDA, core.REPLACING, 1, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0,
+                            10, -1.0, 1.0),
+            core.LoopState(q, np.array([1], np.uint64), np.zeros(2, np.int64), n_pair,
+                           np.zeros((2, 2), np.int64)),
+            0, 3, np.zeros(3, np.int64), np.zeros(3))
     # episode 1 takes action 0 (Q 5): Q = -1; then action 1 (Q 0 > -1): Q = -3; then action 0
     assert q[0].tolist() == [-1.0, -3.0] and n_pair[0].tolist() == [2, 1]
 

@@ -145,6 +145,15 @@ class AgentConfig:
             raise ValueError("alpha_decay must be 0 with alpha_schedule 'visits' (the step "
                              f"size decays per visit), actual value: {self.alpha_decay!r}")
 
+    def loop_params(self) -> core.LoopParams:
+        """This configuration as the numbers the learning loop reads."""
+        return core.LoopParams(
+            ALGORITHMS[self.algorithm], TRACES[self.trace], int(self.n_steps), float(self.lam),
+            float(self.gamma), float(self.epsilon), float(self.epsilon_decay),
+            float(self.alpha), float(self.alpha_decay), int(self.max_steps),
+            float(self.epsilon_power) if self.epsilon_schedule == "visits" else -1.0,
+            float(self.alpha_power) if self.alpha_schedule == "visits" else -1.0)
+
     def describe(self) -> str:
         """A one-line summary: algorithm, steps, and the two schedules."""
         alg = {"sarsa_lambda": "SARSA(λ)", "nstep_sarsa": "n-step SARSA",
@@ -265,15 +274,10 @@ class Agent:
                    else None)
         n_pair = self.pair_visits if self.counts or c.alpha_schedule == "visits" else None
         last = self.last_tried if self.counts else None
+        state = core.LoopState(self.q, self._rs, n_state, n_pair, last)
         with np.errstate(over="ignore"):  # SplitMix64 relies on wrapping uint64 arithmetic
-            total = fn(self.q, t.next_state, t.reward, t.mask, t.terminal, t.starts,
-                       ALGORITHMS[c.algorithm], TRACES[c.trace], c.n_steps, float(c.lam),
-                       float(c.gamma), float(c.epsilon), float(c.epsilon_decay), float(c.alpha),
-                       float(c.alpha_decay), c.max_steps, self.episodes_done, n, self._rs,
-                       out_steps, out_returns,
-                       float(c.epsilon_power) if c.epsilon_schedule == "visits" else -1.0,
-                       float(c.alpha_power) if c.alpha_schedule == "visits" else -1.0,
-                       n_state, n_pair, last)
+            total = fn(core.LoopTables.of(t), c.loop_params(), state, self.episodes_done, n,
+                       out_steps, out_returns)
         self.episodes_done += n
         self.steps_done += int(total)
 

@@ -26,15 +26,86 @@ The updates follow Sutton & Barto (2018):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, NamedTuple
+
 import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
+if TYPE_CHECKING:
+    from .mdp import Tables
+
 __all__ = ["SARSA_LAMBDA", "NSTEP_SARSA", "Q_LAMBDA", "ACCUMULATING", "REPLACING",
-           "run_block", "run_block_jit", "next_u01", "score_greedy", "score_greedy_jit"]
+           "LoopTables", "LoopParams", "LoopState", "run_block", "run_block_jit", "next_u01",
+           "score_greedy", "score_greedy_jit"]
 
 SARSA_LAMBDA, NSTEP_SARSA, Q_LAMBDA = 0, 1, 2
 ACCUMULATING, REPLACING = 0, 1
+
+
+class LoopTables(NamedTuple):
+    """What the loop reads of the model: the arrays of
+    :class:`etkb.learner.algorithm.mdp.Tables` (``LoopTables.of(mdp.tables)``)."""
+
+    next_state: np.ndarray
+    """int64 [S, A]: the next state, -1 where the action is not allowed"""
+    reward: np.ndarray
+    """float64 [S, A]"""
+    mask: np.ndarray
+    """bool [S, A]: the action is allowed"""
+    terminal: np.ndarray
+    """bool [S]"""
+    starts: np.ndarray
+    """int64 [K]: the states an episode starts in, drawn uniformly"""
+
+    @classmethod
+    def of(cls, tables: Tables) -> LoopTables:
+        """The loop's view of a :class:`~etkb.learner.algorithm.mdp.Tables`."""
+        t = tables
+        return cls(t.next_state, t.reward, t.mask, t.terminal, t.starts)
+
+
+class LoopParams(NamedTuple):
+    """The algorithm and its schedules, as numbers (an
+    :class:`~etkb.learner.algorithm.agents.AgentConfig` gives them: ``loop_params()``)."""
+
+    alg: int
+    """:data:`SARSA_LAMBDA`, :data:`NSTEP_SARSA` or :data:`Q_LAMBDA`"""
+    trace_kind: int
+    """:data:`ACCUMULATING` or :data:`REPLACING`"""
+    n_steps: int
+    """pairs a trace keeps (0: the whole episode); n-step SARSA's n"""
+    lam: float
+    gamma: float
+    eps0: float
+    """episode ``k`` explores with ``eps0 / (1 + eps_decay * k)``"""
+    eps_decay: float
+    alpha0: float
+    """episode ``k`` steps with ``alpha0 / (1 + alpha_decay * k)``"""
+    alpha_decay: float
+    max_steps: int
+    """an episode is cut after this many steps"""
+    eps_power: float
+    """>= 0: the rate in a state visited N times is the episode's times ``N^-eps_power``"""
+    alpha_power: float
+    """>= 0: a pair taken N times steps with the episode's size times ``N^-alpha_power``"""
+
+
+class LoopState(NamedTuple):
+    """What the loop changes in place: the action values, the random stream, the counters.
+
+    A counter nothing reads is None: numba then compiles a loop without it."""
+
+    q: np.ndarray
+    """float64 [S, A]"""
+    rs: np.ndarray
+    """uint64 [1]: the SplitMix64 state"""
+    n_state: np.ndarray | None
+    """int64 [S]: visits of each state in which an action was chosen"""
+    n_pair: np.ndarray | None
+    """int64 [S, A]: times each pair was taken"""
+    last_pair: np.ndarray | None
+    """int64 [S, A]: the episode (1-based) each pair was last taken in, 0: never"""
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -173,25 +244,32 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_powe
         t += 1
 
 
-def run_block(q: np.ndarray, next_state: np.ndarray, reward: np.ndarray, mask: np.ndarray,
-              terminal: np.ndarray, starts: np.ndarray, alg: int, trace_kind: int, n_steps: int,
-              lam: float, gamma: float, eps0: float, eps_decay: float, alpha0: float,
-              alpha_decay: float, max_steps: int, episode0: int, n_episodes: int,
-              rs: np.ndarray, out_steps: np.ndarray, out_returns: np.ndarray,
-              eps_power: float, alpha_power: float, n_state: np.ndarray | None,
-              n_pair: np.ndarray | None, last_pair: np.ndarray | None) -> int:
+def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0: int,
+              n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
     """Play ``n_episodes`` episodes (global numbers ``episode0 ...``); returns the steps taken.
 
-    Episode ``k`` uses ``eps0 / (1 + eps_decay * k)`` and ``alpha0 / (1 + alpha_decay * k)``.
-    With ``eps_power >= 0`` the rate in a state visited ``N`` times (this visit
-    included) is that times ``N^-eps_power``; with ``alpha_power >= 0`` a pair taken
-    ``N`` times is updated with the step size times ``N^-alpha_power``. The visit
-    counts ``n_state`` [S], ``n_pair`` [S, A] and the episode in which each pair was
-    last taken ``last_pair`` [S, A] (1-based, 0: never) are updated in place; each
-    may be None when nothing reads it (``n_state`` needs ``eps_power < 0``,
-    ``n_pair`` ``alpha_power < 0``), and numba then compiles a loop without it, as
-    it compiles one loop per combination of argument types. Each episode's length
-    and undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
+    ``state`` is updated in place: the action values, the random stream, and each
+    counter that is not None (``n_state`` is needed with ``params.eps_power >= 0``,
+    ``n_pair`` with ``params.alpha_power >= 0``). Each episode's length and
+    undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
+    """
+    p = params
+    return _play(state.q, tables.next_state, tables.reward, tables.mask, tables.terminal,
+                 tables.starts, p.alg, p.trace_kind, p.n_steps, p.lam, p.gamma, p.eps0,
+                 p.eps_decay, p.alpha0, p.alpha_decay, p.max_steps, episode0, n_episodes,
+                 state.rs, out_steps, out_returns, p.eps_power, p.alpha_power, state.n_state,
+                 state.n_pair, state.last_pair)
+
+
+@register_jitable
+def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_steps, lam, gamma,
+          eps0, eps_decay, alpha0, alpha_decay, max_steps, episode0, n_episodes, rs, out_steps,
+          out_returns, eps_power, alpha_power, n_state, n_pair, last_pair):
+    """:func:`run_block` on the records' fields, one argument each.
+
+    numba drops the code of a counter only where the counter is an argument typed None
+    (its branch pruning reads argument types, not a record's fields), so the loop
+    itself takes them one by one; :func:`run_block` is the interface.
     """
     cap = n_steps if n_steps > 0 else max_steps + 1
     # The lambda methods keep the last ``cap`` pairs, n-step SARSA ``n + 1``; exact-size
