@@ -33,7 +33,14 @@ from . import core
 from .mdp import HalfFieldMDP, Rewards
 
 __all__ = ["AgentConfig", "Agent", "RunStats", "CheckpointError", "ALGORITHMS", "TRACES",
-           "SCHEDULES"]
+           "SCHEDULES", "MAX_EPISODES", "MAX_STEPS"]
+
+MAX_EPISODES = 10_000_000
+"""The most episodes one :meth:`Agent.run` plays: it keeps each episode's length and
+return (16 bytes an episode, 160 MB at the bound); a longer run is several calls."""
+MAX_STEPS = 1_000_000
+"""The largest ``n_steps`` and ``max_steps`` of an :class:`AgentConfig`: the loop's
+trace buffers hold that many pairs (8 MB each at the bound)."""
 
 
 class CheckpointError(EtkbError, ValueError):
@@ -113,7 +120,7 @@ class AgentConfig:
             raise ValueError(f"trace must be 'accumulating' or 'replacing', "
                              f"actual value: {self.trace!r}")
         for name in ("n_steps", "max_steps"):
-            whole(getattr(self, name), name, low=0)
+            whole(getattr(self, name), name, low=0, high=MAX_STEPS)
         if self.algorithm == "nstep_sarsa" and self.n_steps < 1:
             raise ValueError(f"n_steps must be >= 1 for nstep_sarsa, actual value: {self.n_steps}")
         if self.max_steps < 1:
@@ -137,6 +144,15 @@ class AgentConfig:
         if self.alpha_schedule == "visits" and self.alpha_decay:
             raise ValueError("alpha_decay must be 0 with alpha_schedule 'visits' (the step "
                              f"size decays per visit), actual value: {self.alpha_decay!r}")
+
+    def loop_params(self) -> core.LoopParams:
+        """This configuration as the numbers the learning loop reads."""
+        return core.LoopParams(
+            ALGORITHMS[self.algorithm], TRACES[self.trace], int(self.n_steps), float(self.lam),
+            float(self.gamma), float(self.epsilon), float(self.epsilon_decay),
+            float(self.alpha), float(self.alpha_decay), int(self.max_steps),
+            float(self.epsilon_power) if self.epsilon_schedule == "visits" else -1.0,
+            float(self.alpha_power) if self.alpha_schedule == "visits" else -1.0)
 
     def describe(self) -> str:
         """A one-line summary: algorithm, steps, and the two schedules."""
@@ -222,7 +238,7 @@ class Agent:
         """
         from .values import Scorer
 
-        whole(episodes, "episodes", low=0)
+        whole(episodes, "episodes", low=0, high=MAX_EPISODES)
         whole(eval_every, "eval_every", low=0)
         if eval_every and q_star is not None:
             block = eval_every
@@ -258,15 +274,10 @@ class Agent:
                    else None)
         n_pair = self.pair_visits if self.counts or c.alpha_schedule == "visits" else None
         last = self.last_tried if self.counts else None
+        state = core.LoopState(self.q, self._rs, n_state, n_pair, last)
         with np.errstate(over="ignore"):  # SplitMix64 relies on wrapping uint64 arithmetic
-            total = fn(self.q, t.next_state, t.reward, t.mask, t.terminal, t.starts,
-                       ALGORITHMS[c.algorithm], TRACES[c.trace], c.n_steps, float(c.lam),
-                       float(c.gamma), float(c.epsilon), float(c.epsilon_decay), float(c.alpha),
-                       float(c.alpha_decay), c.max_steps, self.episodes_done, n, self._rs,
-                       out_steps, out_returns,
-                       float(c.epsilon_power) if c.epsilon_schedule == "visits" else -1.0,
-                       float(c.alpha_power) if c.alpha_schedule == "visits" else -1.0,
-                       n_state, n_pair, last)
+            total = fn(core.LoopTables.of(t), c.loop_params(), state, self.episodes_done, n,
+                       out_steps, out_returns)
         self.episodes_done += n
         self.steps_done += int(total)
 
