@@ -80,20 +80,30 @@ def openable_path(shown: str | Path) -> str:
         return str(resolved)
 
 
-def rule_files(paths: Iterable[str | Path]) -> list[str]:
+def rule_files(paths: Iterable[str | Path], skipped: list[str] | None = None) -> list[str]:
     """``paths`` with each folder replaced by the ``*.etr`` files under it, sorted.
 
     Folders are searched recursively, skipping hidden ones (``.git``, ``.venv``);
-    files and ``-`` (standard input) are kept as given, in the order given.
+    files and ``-`` (standard input) are kept as given, in the order given. Inside a
+    folder no link is followed, whether it points into the folder or out of it: a
+    linked folder is not entered and a linked file not read (its target, if it is in
+    the folder, is found under its own name); each such link is added to ``skipped``.
+    A path given by name is read, link or not: the user chose it.
     """
     out: list[str] = []
     for path in paths:
         p = Path(path)
         if str(path) != "-" and p.is_dir():
             found = []
-            for root, dirs, files in os.walk(p):
+            for root, dirs, files in os.walk(p):  # followlinks=False: linked folders stay
                 dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-                found += [os.path.join(root, f) for f in files if f.endswith(RULE_SUFFIX)]
+                for name in [*dirs, *sorted(files)]:
+                    full = os.path.join(root, name)
+                    if os.path.islink(full):
+                        if skipped is not None and (name in dirs or name.endswith(RULE_SUFFIX)):
+                            skipped.append(full)
+                    elif name.endswith(RULE_SUFFIX) and name not in dirs:
+                        found.append(full)
             out += sorted(found)
         else:
             out.append(str(path))
@@ -174,8 +184,10 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
     flushed, fsynced and renamed over ``path`` (the folder is fsynced too). If the
     block raises, or the process dies, ``path`` is untouched and the temporary file
     is removed (or, after a kill, left as a hidden ``.NAME.*.tmp`` beside it). An
-    existing file keeps its permissions; a new one gets the umask's. Refuses a
-    target that is read-only or not a regular file. Inside an
+    existing file keeps its identity: its permissions, its owner and group (or the
+    write is refused, if they cannot be given to the new file); a new one gets the
+    umask's. Refuses a target that is read-only, not a regular file, or has other
+    hard links (a new file would split them: the other names would keep the old data). Inside an
     :class:`OutputFolder`, the target is first claimed (:func:`claim`).
     """
     if mode not in ("w", "wb"):
@@ -192,6 +204,10 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
                                       "regular files")
         if not os.access(target, os.W_OK):
             raise PermissionError(13, "the file is read-only; not changed", str(target))
+        if info.st_nlink > 1:
+            raise OutputConflictError(
+                f"{target}: has {info.st_nlink} hard links, and replacing it would split "
+                "them (the other names would keep the old contents); not changed")
     permissions = stat.S_IMODE(info.st_mode) if info is not None else 0o666 & ~_umask()
     folder = target.parent
     kept = "the file was left as it was" if info is not None else "no file was written"
@@ -206,17 +222,34 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
-        os.chmod(tmp, permissions)
+        if info is not None:
+            _same_owner(tmp, info, target)
+        os.chmod(tmp, permissions)  # after chown, which clears set-id bits
         os.replace(tmp, target)
     except BaseException as err:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
-        if isinstance(err, OSError) and err.filename in (None, tmp):
+        if isinstance(err, OSError) and not isinstance(err, OutputConflictError) and \
+                err.filename in (None, tmp):
             raise _unwritten(err, target, kept) from None
         raise
     _fsync_folder(folder)
+
+
+def _same_owner(tmp: str, info: os.stat_result, target: Path) -> None:
+    """Give the new file ``tmp`` the owner and group of the file it replaces, or refuse."""
+    mine = os.stat(tmp)
+    if (mine.st_uid, mine.st_gid) == (info.st_uid, info.st_gid):
+        return
+    try:
+        os.chown(tmp, info.st_uid, info.st_gid)
+    except PermissionError:
+        raise OutputConflictError(
+            f"{target}: belongs to user {info.st_uid}, group {info.st_gid}, and a new file "
+            f"written now would belong to user {mine.st_uid}, group {mine.st_gid}; not "
+            "changed") from None
 
 
 def _unwritten(err: OSError, target: Path, kept: str) -> OSError:

@@ -147,7 +147,9 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     to_stdout = fix and "-" in paths  # the fixed text goes there; the findings to stderr
     if to_stdout and (as_json or output != "text"):
         raise click.UsageError("--fix with `-` prints the fixed text; use --format text")
-    files = rule_files(paths)
+    links: list[str] = []
+    files = rule_files(paths, links)
+    _say_skipped(links)
     diagnostics: list[Diagnostic] = []
     fixed = 0
     for path in files:
@@ -242,7 +244,10 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
     from ..files import rule_files, write_text_atomic
 
     changed, failed = [], 0
-    for path in rule_files(paths):
+    links: list[str] = []
+    found = rule_files(paths, links)
+    _say_skipped(links)
+    for path in found:
         shown = (stdin_filename or "-") if path == "-" else path
         try:
             if path == "-":
@@ -279,6 +284,12 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
             failed += 1
     if failed or ((check or diff) and changed):
         sys.exit(1)
+
+
+def _say_skipped(links: list[str]) -> None:
+    for link in links:
+        click.echo(f"skipped {link}: a link inside a folder is not followed (name it to "
+                   "read it)", err=True)
 
 
 def _canonical(path: str, text: str, style: str) -> str:

@@ -217,7 +217,7 @@ reader_check(
 reader_check(
     "E002", "file cannot be read as UTF-8 text", "{reason}", good=CLEAN.encode(),
     bad=b"\xff\xfe\x00random", doc="""
-    *What:* the file is missing, unreadable, larger than 64 MB (read no further, so that
+    *What:* the file is missing, unreadable, larger than 8 MB (read no further, so that
     an endless file such as `/dev/zero` cannot hang the linter), or not UTF-8 (binary
     data).
     *Why:* rule files are text a person edits.

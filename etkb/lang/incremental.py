@@ -21,7 +21,7 @@ from ..errors import RuleSyntaxError
 from ..validate import whole
 from .lint import Diagnostic, line_syntax_diagnostic, lint_rule_file
 from .parser import parse_rule_file, shift_lines
-from .syntax import Blank, Entry, RuleFile
+from .syntax import Blank, Entry, FieldHeader, Rule, RuleFile
 
 __all__ = ["LineParser", "MAX_CACHED_LINES"]
 
@@ -61,11 +61,11 @@ class LineParser:
         if text.endswith("\n"):
             lines.pop()  # a final newline ends the last line; it starts no new one
         entries: list[Entry] = []
-        errors: list[Diagnostic] = []
+        failures: list[tuple[RuleSyntaxError, int, str]] = []
         for number, line in enumerate(lines, start=1):
             parsed = self._line(line)
             if isinstance(parsed, RuleSyntaxError):
-                errors.append(line_syntax_diagnostic(parsed, path, number, line))
+                failures.append((parsed, number, line))
                 entries.append(Blank())
             elif number == 1:
                 entries.append(parsed)
@@ -76,9 +76,13 @@ class LineParser:
                         self._placed.clear()
                     placed = self._placed[line, number] = shift_lines(parsed, number - 1)
                 entries.append(placed)
-        if len(entries) > 1 and errors and errors[-1].line == len(lines) \
+        if len(entries) > 1 and failures and failures[-1][1] == len(lines) \
                 and not text.endswith("\n"):
             entries.pop()  # as parse_leniently: a bad last line, blanked, ends the file
+        # As parse_leniently: a file with no rule and no header is not quoted.
+        ours = any(isinstance(e, Rule | FieldHeader) for e in entries)
+        errors = [line_syntax_diagnostic(err, path, number, line, quote=ours)
+                  for err, number, line in failures]
         return RuleFile(tuple(entries) or (Blank(),), path), errors
 
     def lint(self, text: str, path: str = "<string>", *, coverage: bool = False

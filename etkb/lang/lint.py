@@ -21,6 +21,7 @@ lint with no errors; their inconsistencies are warnings (``docs/paper-findings.m
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -100,34 +101,53 @@ def parse_leniently(text: str, path: str = "<string>") -> tuple[RuleFile, list[D
     The language is line-oriented, so a line's syntax never depends on another's:
     after a first failure each line is parsed alone, the bad ones are reported and
     blanked, and the rest is parsed once more so that positions stay true.
+
+    A file in which no line is a rule or a field header is not a rule file (a link to
+    a key, a password file, a binary): its lines are not quoted. Each bad line is
+    still reported, by position and what the grammar expected there, without the
+    line's text or the token found there.
     """
     try:
         return parse_rule_file(text, path=path), []
     except RuleSyntaxError:
         pass
     lines = text.split("\n")
-    diagnostics = []
+    failures = []
     for number, line in enumerate(lines, start=1):
         try:
             parse_rule_file(line)
         except RuleSyntaxError as err:
-            diagnostics.append(line_syntax_diagnostic(err, path, number, line))
+            failures.append((err, number, line))
             lines[number - 1] = ""
     try:
-        return parse_rule_file("\n".join(lines), path=path), diagnostics
+        rule_file = parse_rule_file("\n".join(lines), path=path)
     except RuleSyntaxError as err:  # cannot happen for a line-oriented grammar; stay safe
-        diagnostics.append(Diagnostic(path, err.line, err.column, "E001", err.message))
-        return RuleFile((Blank(),), path), diagnostics
+        return RuleFile((Blank(),), path), [Diagnostic(path, err.line, err.column, "E001",
+                                                       _unquoted(err.message))]
+    ours = rule_file.header is not None or bool(rule_file.rules)
+    return rule_file, [line_syntax_diagnostic(err, path, number, line, quote=ours)
+                       for err, number, line in failures]
 
 
-def line_syntax_diagnostic(err: RuleSyntaxError, path: str, number: int, line: str
-                           ) -> Diagnostic:
-    """The E001 of one line parsed alone (``err``), placed on line ``number`` of ``path``."""
+_QUOTED = re.compile(r"""^unexpected (?:character )?(?:'(?:[^'\\]|\\.)*'|"(?:[^"\\]|\\.)*")""")
+
+
+def _unquoted(message: str) -> str:
+    """A syntax error's message without the token it quotes from the line."""
+    return _QUOTED.sub("unexpected text", message)
+
+
+def line_syntax_diagnostic(err: RuleSyntaxError, path: str, number: int, line: str, *,
+                           quote: bool = True) -> Diagnostic:
+    """The E001 of one line parsed alone (``err``), placed on line ``number`` of ``path``;
+    ``quote=False`` leaves out the line's text and the token found (not a rule file)."""
     # Parsed alone, the line's end is the input's end; say what the reader sees.
     message = err.message.replace("end of input", "end of line")
     message = message.replace("end of line, end of line", "end of line")
+    if not quote:
+        message = _unquoted(message)
     return Diagnostic(path, number, err.column, "E001", message,
-                      context=err.context() if err.source_line else None,
+                      context=err.context() if err.source_line and quote else None,
                       end_line=number, end_column=_word_end(line, err.column))
 
 
