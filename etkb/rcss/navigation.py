@@ -13,7 +13,13 @@ client has in every mode):
   not a simulation: with noise off a kick at 2.7 m/cycle (``ball_accel_max``)
   slows by ``ball_decay`` 0.94 a cycle and rolls 45 m, so from 25 m it reaches the
   line at about 1.2 m/cycle even from a weak kick, and the rivals of
-  ``etkb rcss play`` keep no goal;
+  ``etkb rcss play`` keep no goal. **Against a keeper** (a rival the server marks
+  ``goalie``) range and clearance do not decide: the robot shoots only where the
+  ball reaches the goal line before the keeper can reach its path
+  (:mod:`etkb.control.keeper`, with the ball's decay and the keeper's speed and
+  catchable area the server reports), at the aim of the mouth with the largest
+  such margin among those clear of the other rivals (:func:`keeper_aim`); with
+  none, a rules' shot is carried on toward the best of them;
 - **contested**: off the ball, with a rival within :data:`CONTEST_RADIUS` of it, or
   no farther from it than the robot is plus :data:`CONTEST_MARGIN`, the ball is
   contested, and a walk toward a home beside the ball becomes a run straight at the
@@ -37,13 +43,15 @@ import math
 from dataclasses import replace
 
 from ..control import evasive_point, point_segment_distance
+from ..control.keeper import ShotOutlook, ShotPhysics, best_shot
 from ..mapping.geometry import HalfField
 from ..policy import Choice
 from .act import DRIBBLE_SPEED, clear_way
 from .adapter import Situation
 
 __all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "CONTEST_MARGIN", "EVADE_RADIUS",
-           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate", "MODES"]
+           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate", "MODES",
+           "keeper_aim", "aim_points"]
 
 MODES = ("paper", "navigation")
 """``paper``: the decisions carried out as the paper's homes say; ``navigation``: with
@@ -71,6 +79,37 @@ AIM_INSIDE = 1.0
 """... each at least this far inside the posts, metres"""
 
 
+def aim_points(pitch: HalfField) -> list[tuple[float, float]]:
+    """The :data:`AIMS` points of the goal mouth a shot may aim at, the centre first."""
+    half = pitch.goal_width / 2 - AIM_INSIDE
+    mid = (AIMS - 1) / 2
+    return [(pitch.length, half * (k - mid) / mid)
+            for k in sorted(range(AIMS), key=lambda k: abs(2 * k - (AIMS - 1)))]
+
+
+def keeper_aim(ball: tuple[float, float], others: list[tuple[float, float]],
+               keepers: list[tuple[float, float]], pitch: HalfField, physics: ShotPhysics
+               ) -> tuple[tuple[float, float], ShotOutlook | None]:
+    """The aim whose shot beats the keepers by the most, among those whose line passes
+    :data:`CLEARANCE` from every player of ``others``; with none clear, the most open
+    aim (:func:`open_aim`) and ``None``.
+
+    >>> from etkb.mapping.geometry import RCSS
+    >>> aim, outlook = keeper_aim((45.0, -5.0), [], [(51.5, 3.0)], RCSS, ShotPhysics())
+    >>> aim[1] < 0 and outlook.beats_keeper
+    True
+    >>> keeper_aim((30.0, 0.0), [], [(51.5, 0.0)], RCSS, ShotPhysics())[1].beats_keeper
+    False
+    """
+    clear = [a for a in aim_points(pitch)
+             if min((point_segment_distance(p, ball, a) for p in others), default=math.inf)
+             > CLEARANCE]
+    found = best_shot(ball, clear, keepers, physics)
+    if found is None:
+        return open_aim(ball, others + keepers, pitch)[0], None
+    return found
+
+
 def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
              pitch: HalfField) -> tuple[tuple[float, float], float]:
     """The point of the goal mouth whose line from ``ball`` passes farthest from every
@@ -84,11 +123,8 @@ def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
     >>> abs(y) > 4.0 and room > 2.0
     True
     """
-    half = pitch.goal_width / 2 - AIM_INSIDE
     best: tuple[tuple[float, float], float] | None = None
-    for k in sorted(range(AIMS), key=lambda k: abs(2 * k - (AIMS - 1))):
-        mid = (AIMS - 1) / 2
-        aim = (pitch.length, half * (k - mid) / mid)
+    for aim in aim_points(pitch):
         room = min((point_segment_distance(p, ball, aim) for p in others), default=math.inf)
         if best is None or room > best[1]:
             best = (aim, room)
@@ -96,8 +132,13 @@ def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
     return best
 
 
-def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
-    """The choice to carry out this cycle: a shot, ``choice`` around a rival, or ``choice``."""
+def navigate(choice: Choice, s: Situation, pitch: HalfField,
+             physics: ShotPhysics | None = None) -> Choice:
+    """The choice to carry out this cycle: a shot, ``choice`` around a rival, or ``choice``.
+
+    ``physics``: the ball's and the keeper's numbers as the server reports them
+    (:meth:`ShotPhysics.from_server`; rcssserver's defaults when None).
+    """
     v = s.view
     bx, by = s.ball[0], s.ball[1]
     if not v.has_ball:
@@ -109,19 +150,29 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
             return Choice("chase", point=(bx, by), rule="navigation: contested ball",
                           note="a rival is near the ball: run straight at it")
         return choice
-    others = [(r.x, r.y) for r in s.rivals]
-    goal, room = open_aim((bx, by), others, pitch)
-    clear = room > CLEARANCE
+    keepers = [(r.x, r.y) for r in s.rivals if r.goalie]
+    if keepers:
+        # A keeper: the shot is decided by whether the ball beats it to the line.
+        outfield = [(r.x, r.y) for r in s.rivals if not r.goalie]
+        goal, outlook = keeper_aim((bx, by), outfield, keepers, pitch,
+                                   physics if physics is not None else ShotPhysics())
+        clear = in_range = outlook is not None and outlook.beats_keeper
+    else:
+        goal, room = open_aim((bx, by), [(r.x, r.y) for r in s.rivals], pitch)
+        clear = room > CLEARANCE
+        in_range = math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE
     if choice.kind == "shoot":
         if clear:
             return replace(choice, point=goal)
         # The rules' shot (from a goal home) through a rival is the rival's ball: carry
         # it at the goal around the rival instead, and shoot once a line is clear.
         choice = Choice("dribble", point=goal, rule=choice.rule, kb=choice.kb,
-                        note="the shot's line is blocked: carry the ball round the rival")
-    elif math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE and clear:
+                        note="the keeper would reach the shot: carry the ball on" if keepers
+                        else "the shot's line is blocked: carry the ball round the rival")
+    elif in_range and clear:
         return Choice("shoot", point=goal, rule="navigation: shoot",
-                      note=f"a line to the goal is clear within {SHOT_RANGE:g} m: shoot")
+                      note="the ball beats the keeper to the line: shoot" if keepers else
+                      f"a line to the goal is clear within {SHOT_RANGE:g} m: shoot")
     if choice.kind != "dribble":
         return choice
     near = [r for r in s.rivals if math.hypot(r.x - bx, r.y - by) <= EVADE_RADIUS]

@@ -32,11 +32,12 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..control.keeper import ShotPhysics
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from ..policy import COMMITMENTS, Choice
 from ..validate import choice, whole
-from .act import Act
+from .act import SHOT_SPEED, Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
 from .frame import mirrored, to_server
@@ -389,6 +390,8 @@ class _Game:
         self.record = record
         self.mapper = mapper
         self.kickable = KICKABLE
+        self.shot = ShotPhysics()
+        """the ball's roll and the keeper's reach a shot is judged by (the server's)"""
         self.stall = ""
 
     def _step(self, timeout: float) -> SeeGlobal:
@@ -507,6 +510,8 @@ class _Game:
         self.act.noise = _player_rand(params)
         self.kickable = _kickable(params, self.player.state.player_types.get(0, {}))
         self.adapter.kickable = self.kickable
+        self.shot = ShotPhysics.from_server(params, self.player.state.player_types.get(0),
+                                            ball_speed=SHOT_SPEED)
         self.run.server = {k: params[k] for k in REPORTED if k in params}
 
     def episode(self, episode: int) -> tuple[EpisodeResult, list[dict[str, Any]] | None]:
@@ -586,7 +591,7 @@ class _Game:
                     plan = None  # the safe move is re-aimed every cycle until learned
             choice = plan.choice if plan is not None else choice
             if self.navigation:
-                steered = navigate(choice, s, self.pitch)
+                steered = navigate(choice, s, self.pitch, self.shot)
                 if steered.kind == "shoot" and choice.kind != "shoot":
                     plan = Plan(steered, s.time, s.view.robot, s.view.ball, s.view.occupied)
                     decisions += 1
