@@ -18,6 +18,7 @@ from .options import (
     errors,
     field_option,
     json_option,
+    output_option,
     parse_homes,
     print_json,
     situation_options,
@@ -41,13 +42,16 @@ def _kb_option(f: F) -> F:
                         help="The knowledge-base file.")(f)
 
 
-def _open(path: str, *, create: bool = False, readonly: bool = False) -> KnowledgeBase:
+def _open(path: str, *, create: bool = False, readonly: bool = False,
+          rules_option: bool = False) -> KnowledgeBase:
     """The knowledge base at ``path``; ``readonly`` for commands that only read it (they
-    never create or change anything, not even the journal mode)."""
+    never create or change anything, not even the journal mode). ``rules_option``: the
+    command takes ``--rules FILE``, so the message may suggest it."""
     if not create and not Path(path).exists():
+        kb = "" if path == DEFAULT_KB else f" --kb {path}"
         raise click.ClickException(
-            f"{path}: no such knowledge base (create one with `etkb kb init --paper --kb {path}`,"
-            f" or give rules with --rules FILE)")
+            f"{path}: no such knowledge base (create one with `etkb kb init --paper{kb}`"
+            + (", or give rules with --rules FILE)" if rules_option else ")"))
     from ..kb.store import KnowledgeBase
 
     with errors():
@@ -105,11 +109,12 @@ def kb_import(files: tuple[str, ...], kb_path: str, no_lint: bool) -> None:
 
 @kb.command("export")
 @_kb_option
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write to this file.")
+@output_option("Write to this file instead of printing it.")
 @click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
               show_default=True, help="Ties as <u>a-b</u> (paper) or [a-b] (plain).")
-def kb_export(kb_path: str, output: str | None, style: str) -> None:
+def kb_export(kb_path: str, out: Path | None, style: str) -> None:
     """Write every rule as a rule file (to stdout, or --output)."""
+    output = None if out is None else str(out)
     base = _open(kb_path, readonly=True)
     with errors(), base:
         text = base.export(output, style=style)
@@ -210,24 +215,51 @@ def _decide_options(f: F) -> F:
 
 
 def _show(d: Decision) -> str:
+    # The first word is the decision's ``move``, as Python reads it (``d.move == "joint"``).
     if not d.legal:
         head = "no legal move"
     elif d.goal:
-        head = f"Goal: score from home {d.robot}"
-    elif d.ball_to is None:
-        head = f"move the robot to {d.robot_to}"
+        head = f"goal: score from home {d.robot}"
+    elif d.move == "walk":
+        head = f"walk: the robot to {d.robot_to}"
     else:
-        head = f"dribble: the ball to {d.ball_to}, the robot to {d.robot_to}"
+        head = f"{d.move}: the ball to {d.ball_to}, the robot to {d.robot_to}"
     return f"{head}\n{d.explanation}"
+
+
+PAPER_NOTE = ("note: no knowledge base {kb} here, so the paper's Tables 2-17 decide "
+              "(`etkb kb init --paper` creates {kb} from them, to add your own rules to)")
+"""What ``decide`` and ``explain`` say when they fall back on the paper's tables."""
+
+
+def _paper_fallback(kb_path: str, rules_path: str | None) -> str | None:
+    """The paper's tables when neither --rules nor --kb is given and the default knowledge
+    base does not exist: a first query needs no set-up. An explicit --kb that does not
+    exist stays an error (a typo must not answer from other rules)."""
+    ctx = click.get_current_context()
+    if (rules_path is None and not Path(kb_path).exists()
+            and ctx.get_parameter_source("kb_path") is click.core.ParameterSource.DEFAULT):
+        from ..lang.paper import paper_rules_path
+
+        return str(paper_rules_path())
+    return None
+
+
+def _say_note(note: str, as_json: bool) -> None:
+    click.echo(note, err=as_json)
 
 
 NO_MOVE = 3
 """``etkb decide``'s exit status when there is no legal move (documented in its help)."""
 
 
-def _hint(robot: int, ball: int, occ: tuple[int, ...], kb_path: str, from_rules: bool) -> str:
+def _hint(robot: int, ball: int, occ: tuple[int, ...], kb_path: str, from_rules: bool,
+          paper: bool = False) -> str:
     situation = f"--robot {robot} --ball {ball}" + (
         f" --occupied {','.join(map(str, occ))}" if occ else "")
+    if paper:
+        return ("to learn a rule for this situation, create a knowledge base "
+                f"(`etkb kb init --paper`) and run `etkb decide {situation} --learn`")
     if from_rules:
         return ("to learn a rule for this situation, import the file into a knowledge base "
                 f"(`etkb kb import FILE`) and run `etkb decide {situation} --learn`")
@@ -258,13 +290,17 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
     occ = _homes(occupied)
     learned: dict[str, object] | None = None
     not_learned: str | None = None
+    paper = None if learn else _paper_fallback(kb_path, rules_path)
+    if paper is not None:
+        _say_note(PAPER_NOTE.format(kb=kb_path), as_json)
+        rules_path = paper
     with errors():
         if rules_path is not None:
             if learn:
                 raise click.UsageError("--learn stores rules in a knowledge base, not --rules")
             d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested)
         else:
-            with _open(kb_path, readonly=not learn) as base:
+            with _open(kb_path, readonly=not learn, rules_option=not learn) as base:
                 if learn:
                     from ..decide.learning import LearningDecider
                     from ..lang.printer import format_rule
@@ -282,14 +318,18 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
                     d = Engine.from_kb(base).decide(robot, ball, occ, contested=contested)
     hint = None
     if not d.legal and not_learned is None:
-        hint = _hint(robot, ball, occ, kb_path, rules_path is not None)
+        hint = _hint(robot, ball, occ, kb_path, rules_path is not None, paper is not None)
     if as_json:
         print_json({**d.as_dict(), "learned": learned, "not_learned": not_learned,
                     "hint": hint})
     else:
         if learned is not None:
+            from ..lang.parser import parse_rule
+            from ..lang.printer import format_rule
+
+            text = format_rule(parse_rule(str(learned["rule"])), "paper")
             click.echo(f"learned knowledge-base rule {learned['kb_rule']} and stored it in "
-                       f"{kb_path}: {learned['rule']} ({learned['detail']})")
+                       f"{kb_path}: {text} ({learned['detail']})")
         elif not_learned is not None:
             click.echo(f"nothing learned: {not_learned}")
         click.echo(_show(d))
@@ -307,6 +347,10 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, k
     from ..engine.core import Engine
 
     occ = _homes(occupied)
+    paper = _paper_fallback(kb_path, rules_path)
+    if paper is not None:
+        _say_note(PAPER_NOTE.format(kb=kb_path), as_json)
+        rules_path = paper
     with errors():
         if rules_path is not None:
             d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested)
@@ -317,7 +361,7 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, k
             return
         from ..decide.why import explain as explain_decision
 
-        with _open(kb_path, readonly=True) as base:
+        with _open(kb_path, readonly=True, rules_option=True) as base:
             why = explain_decision(base, robot, ball, occ, contested=contested)
     if as_json:
         print_json(why.as_dict())

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from . import cli
-from .options import F, print_json
+from .options import F, output_option, print_json
 
 if TYPE_CHECKING:
     from ..lang.syntax import RuleFile
@@ -290,7 +290,7 @@ def show(file: str, output: str, as_json: bool) -> None:
     A joint move a<>b is shown in the tiers as the home the ball goes to (the
     robot's home); Goal has no tiers and `"goal": true`.
     """
-    from ..lang.printer import format_count
+    from ..lang.printer import format_count, format_trace
     from ..lang.tiers import rule_records
 
     rule_file = _parse(file)
@@ -307,19 +307,18 @@ def show(file: str, output: str, as_json: bool) -> None:
                              for k in ("occupied", "free") if record[k])
         click.echo(f"{head} (line {record['line']}): robot {record['robot']} ball "
                    f"{'-'.join(map(str, record['balls']))}{occupancy}: "  # type: ignore[call-overload]
-                   f"{record['trace']}  tiers {tiers or 'Goal'}{count}")
+                   f"{format_trace(rule.trace, 'paper')}  tiers {tiers or 'Goal'}{count}")
 
 
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
-              help="Write the mirrored file here instead of printing it.")
+@output_option("Write the mirrored file here instead of printing it.")
 @click.option("--style", type=click.Choice(STYLES), default="paper", show_default=True,
               help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
 @click.option("--drop-ids", is_flag=True,
               help="Write the mirrored rules as `rule:` without the source's row numbers.")
-def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
+def mirror(file: str, out: Path | None, style: str, drop_ids: bool) -> None:
     """Mirror a rule file left to right (1 <-> 4, 2 <-> 3, 5 <-> 8 on 4x4).
 
     Every home of every condition and trace is mirrored on the field of the file's

@@ -21,6 +21,8 @@ from .options import (
     field_option,
     friendly,
     json_option,
+    out_option,
+    output_option,
     parse_homes,
     progress_option,
     reporter,
@@ -35,10 +37,8 @@ _SCHEDULES = ("own", "episode", "visits", "visits-alpha")
 def _out_option(default: str) -> Any:
     """``--out DIR``, an output folder (docs/files.md): etkb's files are replaced, the
     user's are never touched."""
-    option = click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-                          default=Path(default), show_default=True,
-                          help="Folder for the CSV and PNG files (other files in it are "
-                               "left as they are).")
+    option = out_option(default, "Folder for the CSV, JSON and PNG files (other files in "
+                                 "it are left as they are).")
 
     def decorate(f: F) -> F:
         @functools.wraps(f)
@@ -174,7 +174,8 @@ def _sweep_text(s: dict[str, Any], out: Path) -> str:
         lines.append(f"{c['field']:<6} {c['config']:<18} {c['schedule']:<13} {c['n_steps']:>5}  "
                      f"{c['all_optimal']:>5}/{c['runs']:<5}  {med:>15}  {mx:>12}  {ms:>8}  "
                      f"{xs:>5}")
-    lines.append(f"wrote {out / s['csv']}, {out / s['summary_csv']}, {out / s['png']}")
+    lines.append("wrote " + ", ".join(str(out / s[k]) for k in ("csv", "summary_csv", "json",
+                                                                  "png")))
     return "\n".join(lines)
 
 
@@ -377,8 +378,7 @@ def policy_value(field: Any, epsilons: tuple[float, ...], as_json: bool) -> None
 
 
 @learn.command()
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="The rule file to write  [default: rules/learned/WxH.etr]")
+@output_option("The rule file to write  [default: rules/learned/WxH.etr].", old_out=True)
 @field_option()
 @click.option("--style", type=click.Choice(["paper", "plain"]), default="paper",
               show_default=True, help="Tie notation: <u>a-b</u> (paper) or [a-b] (plain).")
@@ -432,9 +432,7 @@ def rules(out: Path | None, field: Any, style: str, paper_notation: bool,
 
 
 @learn.command()
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path),
-              default=Path("docs/reproduction.md"), show_default=True,
-              help="The Markdown report to write.")
+@output_option("The Markdown report to write.", "docs/reproduction.md", old_out=True)
 @click.option("--scan/--no-scan", default=True, show_default=True,
               help="Add the table over discounts, away-metrics and dribbling rules.")
 @json_option
@@ -542,9 +540,7 @@ _EXACT_MARK = "# Exact obstacle-aware rules"
               help="The rules whose right-to-left reading is checked, for example "
                    "rules/learned/4x4.etr or rules/paper/tables.etr  [default: the rules "
                    "learned on the empty field].")
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False, path_type=Path),
-              default=None,
-              help="The rule file to write  [default: rules/learned/WxH-exact-kK.etr].")
+@output_option("The rule file to write  [default: rules/learned/WxH-exact-kK.etr].")
 @click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
               help="Run the tasks on a local Dask cluster of this many processes (0: here, "
                    "serially).")
@@ -641,9 +637,7 @@ def _write_output(out: Path, text: str) -> None:
 @click.option("--lost", type=float, default=-100.0, show_default=True,
               help="Reward of the race model when the rival carries the ball out of the "
                    "half field (the plain model's moving-away reward by default).")
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False, path_type=Path),
-              default=None,
-              help="The rule file to write  [default: rules/learned/WxH-situations.etr].")
+@output_option("The rule file to write  [default: rules/learned/WxH-situations.etr].")
 @json_option
 @friendly
 def situations(field: Any, base: str | None, lost: float, out: Path | None,
@@ -723,7 +717,22 @@ def solve(robot: int, ball: int, occupied: tuple[str, ...], field: Any, as_json:
     s = {"trace": format_trace(rule.trace), "tier_values": list(rule.tier_values),
          "reaches_goal": rule.reaches_goal, "rollout": [list(x) for x in rule.rollout],
          "params": rule.params}
-    values = ", ".join(f"{v:g}" for v in rule.tier_values)
-    emit(s, as_json, f"{format_trace(rule.trace, 'plain')}   tier values {values}; "
-                      f"rollout {' '.join(f'{r}/{b}' for r, b in rule.rollout)}"
-                      f"{'' if rule.reaches_goal else '  (does not reach the goal)'}")
+    emit(s, as_json, _solve_text(rule, robot, ball, occupied))
+
+
+def _solve_text(rule: Any, robot: int, ball: int, occupied: tuple[str, ...]) -> str:
+    """``etkb learn solve``'s answer, each part under its name."""
+    from ..lang.printer import format_trace
+
+    occ = ", ".join(map(str, parse_homes(occupied))) or "none"
+    tiers = rule.trace.ranked()
+    lines = [f"robot {robot} ball {ball}, occupied {occ}",
+             f"trace: {format_trace(rule.trace, 'paper')}",
+             "tier  homes  value (cumulative reward, the best first)"]
+    for i, (tier, value) in enumerate(zip(tiers, rule.tier_values, strict=False)):
+        homes = "-".join(str(getattr(h, "number", h)) for h in tier)
+        lines.append(f"{i + 1:>4}  {homes:<5}  {value:g}")
+    walk = " ".join(f"{r}/{b}" for r, b in rule.rollout)
+    lines.append(f"greedy rollout (robot/ball each step): {walk}"
+                 + ("" if rule.reaches_goal else "  (does not reach the goal)"))
+    return "\n".join(lines)

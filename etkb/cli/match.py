@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from . import cli
-from .options import errors, field_option, json_option, print_json
+from .options import errors, field_option, json_option, out_option, print_json
 
 if TYPE_CHECKING:
     from ..field import Field
@@ -95,10 +95,8 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @cli.group(invoke_without_command=True)
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed of the match: the same seed plays the same match.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              default=Path("out/match"), show_default=True,
-              help="Folder for match.json (every tick), replay.html (the page) and "
-                   "figure5.png (one tick).")
+@out_option("out/match", "Folder for match.json (every tick), replay.html (the page) and "
+                         "figure5.png (one tick).")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=600, show_default=True,
               help="Length of the match in ticks (100 ms each; at most 36,000, an hour).")
 @click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
@@ -219,8 +217,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
                    "in order; default: the paper's Tables 2-17).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per decider, at most the CPUs).")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Also write comparison.json and comparison.md here.")
+@out_option(None, "Also write comparison.json and comparison.md into this folder.")
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "
                    "learns on it (--no-loops: only where no rule applies).")

@@ -23,7 +23,7 @@ from typing import Any, TypeVar
 import click
 
 __all__ = ["F", "HOME", "situation_options", "parse_homes", "json_option", "seed_option",
-           "quiet_option", "progress_option", "out_option",
+           "quiet_option", "progress_option", "out_option", "output_option",
            "friendly", "errors", "print_json", "emit", "ClickReporter", "reporter"]
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -76,10 +76,44 @@ def progress_option(f: F) -> F:
                         help="Show progress bars on long runs (only on a terminal).")(f)
 
 
-def out_option(default: str, what: str) -> Callable[[F], F]:
-    """``--out DIR``: the folder a command writes into."""
+def out_option(default: str | None, what: str) -> Callable[[F], F]:
+    """``--out DIR``: the folder a command writes into (``--out`` always names a folder;
+    one file is ``-o/--output FILE``, :func:`output_option`)."""
     return click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-                        default=Path(default), show_default=True, help=what)
+                        default=None if default is None else Path(default),
+                        show_default=default is not None, help=what)
+
+
+def output_option(what: str, default: str | None = None, *, old_out: bool = False
+                  ) -> Callable[[F], F]:
+    """``-o/--output FILE``: the one file a command writes (a rule file, a report); the
+    command receives it as ``out`` (a :class:`~pathlib.Path`, or None without a default).
+
+    ``old_out``: the command once spelled it ``--out``, still read as a hidden alias so
+    that no script breaks (both at once is a usage error).
+    """
+
+    def decorate(f: F) -> F:
+        @functools.wraps(f)
+        def run(*args: Any, **kwargs: Any) -> Any:
+            alias = kwargs.pop("out_alias", None)
+            if alias is not None:
+                if kwargs["out"] is not None:
+                    raise click.UsageError("give -o/--output once (--out is its old name)")
+                kwargs["out"] = alias
+            if kwargs["out"] is None and default is not None:
+                kwargs["out"] = Path(default)
+            return f(*args, **kwargs)
+
+        shown = f"{what}  [default: {default}]" if default is not None else what
+        if old_out:
+            run = click.option("--out", "out_alias", hidden=True, default=None,
+                               type=click.Path(dir_okay=False, path_type=Path))(run)
+        return click.option("-o", "--output", "out", default=None, metavar="FILE",
+                            type=click.Path(dir_okay=False, path_type=Path),
+                            help=shown)(run)  # type: ignore[return-value]
+
+    return decorate
 
 
 def _message(err: BaseException) -> str:

@@ -9,12 +9,11 @@ from typing import Any
 import click
 
 from . import cli
-from .options import ClickReporter, errors, field_option
+from .options import ClickReporter, errors, field_option, out_option
 
 
 @cli.command()
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("out"),
-              show_default=True, help="Folder for the report, figures, rule files and the KB.")
+@out_option("out", "Folder for the report, figures, rule files and the KB.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed of every random choice; the same seed gives the same report.")
 @click.option("--quick", is_flag=True, help="Tiny budgets: the whole pipeline in seconds.")

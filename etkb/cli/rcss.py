@@ -12,7 +12,7 @@ from typing import Any
 import click
 
 from . import cli
-from .options import errors, json_option, print_json, quiet_option, seed_option
+from .options import errors, json_option, out_option, print_json, quiet_option, seed_option
 
 __all__ = ["rcss", "rcss_play", "rcss_server"]
 
@@ -63,10 +63,9 @@ def rcss() -> None:
                    "files of one field, read in order; default: the paper's Tables 2-17). "
                    "Its field header decides the pitch's place homes (rules/learned/8x6.etr "
                    "plays on 8x6); rules of different fields are refused.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              default=Path("out/rcss"), show_default=True,
-              help="Folder for results.json, results.md and episodes/ (a log and a replay "
-                   "page per episode). Only files etkb wrote there are ever replaced.")
+@out_option("out/rcss",
+            "Folder for results.json, results.md and episodes/ (a log and a replay "
+            "page per episode). Only files etkb wrote there are ever replaced.")
 @click.option("--replay/--no-replay", default=True, show_default=True,
               help="Write each episode's replay page (episodes/episode-NNNN.html).")
 @click.option("--start-server", is_flag=True,
@@ -145,11 +144,14 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
             lambda text: click.echo(text, err=True))
         sc = scenario_dict(scenario)
 
+        from ..rcss.results import decisions_text
+
         def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
             if log is not None:
                 write_episode(outdir, result, log, scenario=sc, replay=replay, pitch=pitch)
+            counts = decisions_text(result.decisions, result.hits, result.misses, result.loops)
             say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
-                f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
+                f"{result.cycles} cycles ({counts})")
 
         def on_term(signum: int, frame: object) -> None:
             raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended

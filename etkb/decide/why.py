@@ -47,7 +47,7 @@ class Why:
                 lines.append("values behind each tier: not recorded (imported from a rule file)")
         for o in self.others:
             lines.append(f"also for this robot and ball: knowledge-base rule {o.id}: "
-                         f"{format_rule(o.rule, 'plain')}")
+                         f"{format_rule(o.rule, 'paper')}")
         return "\n".join(lines)
 
     def as_dict(self) -> dict[str, Any]:
@@ -66,9 +66,16 @@ class Why:
         return out
 
 
+_NOTHING = object()
+
+
 def _plain(value: Any, top: bool = True) -> str:
     """A learning run's parameters as words (``gamma 1; occupied none; rewards: away
-    -100, goal 0``), never a Python repr."""
+    -100, goal 0``), never a Python repr; a nested setting equal to one said at the top
+    (the metric, kept both in the run and in its rewards) is said once."""
+    if isinstance(value, dict) and top:
+        value = {k: ({n: x for n, x in v.items() if value.get(n, _NOTHING) != x}
+                     if isinstance(v, dict) else v) for k, v in value.items()}
     if isinstance(value, dict):
         parts = [f"{k}: {_plain(v, False)}" if isinstance(v, dict) else f"{k} {_plain(v, False)}"
                  for k, v in sorted(value.items())]

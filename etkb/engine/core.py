@@ -204,7 +204,7 @@ def _explain(d: Decision) -> str:
     spec = d.rule.condition.specificity
     if spec:
         lines.append(f"  the rule names {spec} occupancy fact(s), so it beats a general rule")
-    lines.append(f"trace: {format_trace(d.rule.trace, 'plain')}")
+    lines.append(f"trace: {format_trace(d.rule.trace, 'paper')}")  # as the rule files write it
     if d.skipped:
         lines.append("skipped as occupied: " + ", ".join(map(str, d.skipped)))
     if not d.legal:

@@ -227,4 +227,4 @@ def write_sweep(out: Path, rows: Sequence[dict[str, Any]], *, name: str = "sweep
     save_figure(fig, out / f"{name}.png")
     plt.close(fig)
     return {"runs": len(rows), "cells": summary, "csv": f"{name}.csv",
-            "summary_csv": f"{name}_summary.csv", "png": f"{name}.png"}
+            "summary_csv": f"{name}_summary.csv", "json": f"{name}.json", "png": f"{name}.png"}

@@ -107,9 +107,10 @@ def ari_vs_queries(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
         if asking:
             tasks += [(_query_scores, seed, n, q, tuple(asking), geometry) for q in queries]
     scores: list[Score] = []
-    for done, part in enumerate(run_tasks(tasks, workers), 1):
-        scores += part
-        progress.say(f"figure 6: {done}/{len(tasks)} parts done")
+    with progress.bar(len(tasks), "figure 6") as advance:  # a bar, not a line per part
+        for part in run_tasks(tasks, workers):
+            scores += part
+            advance(1)
     return scores
 
 
@@ -186,9 +187,10 @@ def camera_frame(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
     """
     out: list[Score] = []
     tasks = [(_camera_scores, seed, n, tuple(methods), geometry) for seed in seeds]
-    for seed, part in zip(seeds, run_tasks(tasks, workers), strict=True):
-        out += part
-        progress.say(f"camera frame: seed {seed} done")
+    with progress.bar(len(tasks), "camera frames") as advance:
+        for part in run_tasks(tasks, workers):
+            out += part
+            advance(1)
     return out
 
 

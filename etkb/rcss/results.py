@@ -110,9 +110,8 @@ def results_markdown(run: RunResult) -> str:
         f"| {s['episodes']} | {s['goals_per_episode']:.2f} ({lo:.2f}-{hi:.2f}) | "
         f"{'-' if med is None else f'{med:g}'} | {s['timeouts']} | {s['tackles']} | "
         f"{s['endings']['out']} | {s['endings']['back']} | {s['endings']['stalled']} |", "",
-        f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses of which "
-        f"{s['loops']} loops, "
-        f"{s['fallback_cycles']} cycles of the safe move while learning). Collisions (entries "
+        f"{decisions_text(s['decisions'], s['hits'], s['misses'], s['loops']).capitalize()}; "
+        f"{s['fallback_cycles']} cycles of the safe move while learning. Collisions (entries "
         f"into a home a rival held): {s['collisions']}; commands the guard replaced: "
         f"{s['guarded_cycles']}. Rules learned "
         f"before kick-off {s['learned_before_kickoff']}, during play {s['learned']}. "
@@ -126,6 +125,21 @@ def results_markdown(run: RunResult) -> str:
         lines.append(f"| {e.episode + 1} | {e.ending} | {e.cycles} | {e.decisions} | {e.hits} "
                      f"| {e.misses} | {e.start['ball']} | {e.start['player']} |")
     return "\n".join(lines) + "\n"
+
+
+def decisions_text(decisions: int, hits: int, misses: int, loops: int) -> str:
+    """``116 decisions: 112 answered by the knowledge base, 0 missed, 4 not asked of it
+    (...)``: parts that add up to the whole, each noun in its number."""
+    def n(count: int, word: str) -> str:
+        return f"{count} {word}{'' if count == 1 else 's'}"
+
+    other = decisions - hits - misses
+    text = (f"{n(decisions, 'decision')}: {hits} answered by the knowledge base, "
+            f"{misses} missed" + (f" ({n(loops, 'loop')})" if loops else ""))
+    if other:
+        text += (f", {other} not asked of it (a shot the navigation took, a wait, or a "
+                 "decider that does not use it)")
+    return text
 
 
 def _us(value: float | None) -> str:

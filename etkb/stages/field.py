@@ -168,8 +168,8 @@ def kb_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT,
                            and d.rule is not None)
 
             before = answered()
-            progress.say(f"imported {imported.added} rules; answers {before}/{len(pairs)} "
-                         f"conditions, {len(missing)} left out")
+            progress.say(f"imported {imported.added} rules, {len(left_out)} rows left out on "
+                         f"purpose to learn on a miss; answers {before}/{len(pairs)} conditions")
             decider = LearningDecider(kb)
             same = 0
             for robot, ball, trace in missing:
@@ -192,9 +192,10 @@ def kb_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT,
         timing = _timing(engine, 5_000 if quick else 50_000, seed)
     size = f"{field.width}x{field.height}"
     headline = [
-        {"what": f"rules in the {size} KB from the learned file (rows left out)",
-         "ours": f"{imported.added} ({len(left_out)})", "paper": "211 (10 of 240 conditions "
-                                                                  "have no row)"},
+        {"what": f"rules imported into the {size} knowledge base from the learned file; rows "
+                 "left out on purpose, to be learned on a miss",
+         "ours": f"{imported.added} imported; {len(left_out)} left out",
+         "paper": "211 rows for 4x4 (10 of its 240 conditions have no row)"},
         {"what": f"conditions of {size} answered before / after learning on a miss",
          "ours": f"{before}/{len(pairs)} / {after}/{len(pairs)}", "paper": ""},
         {"what": "left-out conditions learned on a miss (the learned trace is the row's)",

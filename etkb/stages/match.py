@@ -88,10 +88,12 @@ def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter,
         {"what": f"demo match (seed {seed}, {demo_ticks} ticks, {DEMO_SCENARIO} line-up): "
                  "goals / attacks",
          "ours": f"{r.goals} / {r.attacks}", "paper": "a small match (Figure 5)"},
-        {"what": "demo match: knowledge base hits / misses (of them loops); rules before → "
-                 "after",
-         "ours": f"{r.hits} / {r.misses} ({r.loops}); {run.kb_rules_before} → "
-                 f"{run.kb_rules_after}",
+        {"what": "demo match: decisions the knowledge base answered / missed (loops among "
+                 "the misses); its rules at the start and the end (a miss learns a rule "
+                 "only when none is stored for the situation)",
+         "ours": f"{r.hits} answered / {r.misses} missed ({r.loops} loops); rules "
+                 f"{run.kb_rules_before} at the start, {run.kb_rules_after} at the end"
+                 + (" (none learned)" if run.kb_rules_after == run.kb_rules_before else ""),
          "paper": "new traces that reach the goal are added (Section 4, third stage)"},
     ]
     rates: dict[str, dict[str, float]] = {}

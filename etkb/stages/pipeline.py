@@ -16,14 +16,14 @@ import multiprocessing as mp
 import os
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..field import DEFAULT_FIELD, Field
 from ..files import OutputFolder, atomic_write
-from ..progress import SILENT, Reporter, Silent
+from ..progress import SILENT, Reporter
 from . import field as on_field
 from . import knowledge, language, learning, mapping, match
 from .report import report_html, report_markdown, report_model
@@ -62,10 +62,10 @@ STAGES: tuple[Stage, ...] = (
           beside=True),
     Stage("kb", "Stage 3: the knowledge base and the inference engine", knowledge.reproduce_stage,
           ("conditions of Tables 2-17 answered", "learned on a miss"), beside=True),
-    Stage("mapping", "Stage 4: mapping positions to place homes (Figure 6)",
+    Stage("mapping", "Stage 4a: mapping positions to place homes (Figure 6)",
           mapping.reproduce_stage,
           ("ARI, fixed grid", "ARI, MKFC (the paper", "ARI, k-means", "E&C queries")),
-    Stage("match", "Stage 4: the match (Figure 5)", match.reproduce_stage, ("goal rate",)),
+    Stage("match", "Stage 4b: the match (Figure 5)", match.reproduce_stage, ("goal rate",)),
 )
 
 
@@ -125,16 +125,26 @@ def run_pipeline(
         beside = [(i, s) for i, s in numbered if s.beside]
         if workers < 2 or len(beside) == len(numbered):
             beside = []
-        with _beside(beside, out, seed, quick, echo, progress, len(stages)) as collect:
+        log = _StageLog(numbered, echo, progress)
+        if beside:
+            here = [i for i, s in numbered if not any(s is b for _, b in beside)]
+            echo(f"stages {_span([i for i, _ in beside])} run in a second process beside "
+                 f"stage{'s' * (len(here) > 1)} {_span(here)}; each stage is listed, in "
+                 "order, once it and those before it are done")
+        with _beside(beside, out, seed, quick) as child:
             for i, stage in numbered:
                 if any(stage is s for _, s in beside):
                     continue
-                echo(f"[{i}/{len(stages)}] {stage.title}")
+                notes = _Notes(progress)
                 results[stage.key], seconds[stage.key] = _run_stage(
-                    stage.key, stage.function, out, seed, quick, progress)
-                echo(f"      done in {seconds[stage.key]:.1f} s")
-            for key, result, took in collect():
+                    stage.key, stage.function, out, seed, quick, notes)
+                log.done(i, seconds[stage.key], notes.notes)
+                for key, result, took, said in child.ready():
+                    results[key], seconds[key] = result, took
+                    log.done(_index(numbered, key), took, said)
+            for key, result, took, said in child.rest():
                 results[key], seconds[key] = result, took
+                log.done(_index(numbered, key), took, said)
         # In the stages' order, whichever process ran them.
         results = {s.key: results[s.key] for s in stages}
         seconds = {s.key: seconds[s.key] for s in stages}
@@ -158,27 +168,68 @@ def _run_stage(key: str, function: Callable[..., dict[str, Any]], out: Path, see
     return result, round(time.perf_counter() - start, 2)
 
 
-class _Notes(Silent):
-    """The reporter of stages run beside the others: no bars, and their notes kept to be
-    shown when they are done (two processes drawing bars at once would garble both)."""
+def _span(numbers: list[int]) -> str:
+    """``[1, 2, 3]`` as ``1-3``, ``[4, 5]`` as ``4 and 5``."""
+    if len(numbers) > 2 and numbers == list(range(numbers[0], numbers[-1] + 1)):
+        return f"{numbers[0]}-{numbers[-1]}"
+    return ", ".join(map(str, numbers[:-1])) + " and " * (len(numbers) > 1) + str(numbers[-1])
 
-    def __init__(self) -> None:
+
+def _index(numbered: list[tuple[int, Stage]], key: str) -> int:
+    return next(i for i, s in numbered if s.key == key)
+
+
+class _StageLog:
+    """The run's lines on the terminal: one block per stage (its title, its notes, its
+    time), always in the stages' order, whichever process finished first."""
+
+    def __init__(self, numbered: list[tuple[int, Stage]], echo: Callable[[str], None],
+                 progress: Reporter) -> None:
+        self._titles = {i: s.title for i, s in numbered}
+        self._echo, self._progress = echo, progress
+        self._waiting: dict[int, tuple[float, list[str]]] = {}
+        self._next = 1
+
+    def done(self, i: int, seconds: float, notes: list[str]) -> None:
+        self._waiting[i] = (seconds, notes)
+        while self._next in self._waiting:
+            took, said = self._waiting.pop(self._next)
+            self._echo(f"[{self._next}/{len(self._titles)}] {self._titles[self._next]}")
+            for note in said:
+                self._progress.say(note)
+            self._echo(f"      done in {took:.1f} s")
+            self._next += 1
+
+
+class _Notes:
+    """A stage's reporter whose notes are kept to be shown with the stage's block; its
+    bars go to ``bars`` (none for the stages run beside: two processes drawing bars at
+    once would garble both)."""
+
+    def __init__(self, bars: Reporter = SILENT) -> None:
         self.notes: list[str] = []
+        self._bars = bars
+
+    def bar(self, total: int, label: str) -> AbstractContextManager[Callable[[int], None]]:
+        return self._bars.bar(total, label)
 
     def say(self, text: str) -> None:
         self.notes.append(text)
 
 
+_Done = tuple[str, dict[str, Any], float, list[str]]
+"""A finished stage: its key, its results, its seconds and its notes."""
+
+
 def _run_beside(conn: Any, functions: Sequence[tuple[str, Callable[..., dict[str, Any]]]],
                 out: Path, seed: int, quick: bool) -> None:
-    """The child's side of :func:`_beside`: each stage in turn, then what they gave."""
-    done: list[tuple[str, dict[str, Any], float, list[str]]] = []
+    """The child's side of :func:`_beside`: each stage in turn, each sent when done."""
     try:
         for key, function in functions:
             notes = _Notes()
             result, took = _run_stage(key, function, out, seed, quick, notes)
-            done.append((key, result, took, notes.notes))
-        conn.send(("done", done))
+            conn.send(("stage", (key, result, took, notes.notes)))
+        conn.send(("done", None))
     except BaseException as err:  # noqa: BLE001 - handed to the parent, which raises it
         try:
             conn.send(("failed", err))
@@ -188,13 +239,55 @@ def _run_beside(conn: Any, functions: Sequence[tuple[str, Callable[..., dict[str
         conn.close()
 
 
+class _Child:
+    """The stages run in a second process, as the parent sees them."""
+
+    def __init__(self, conn: Any, process: Any, count: int) -> None:
+        self._conn, self._process, self._left = conn, process, count
+
+    def _receive(self) -> _Done | None:
+        try:
+            kind, payload = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the stages run in a second process stopped without a "
+                               f"result (exit code {self._process.exitcode})") from None
+        if kind == "failed":
+            raise payload
+        if kind == "done":
+            self._left = 0
+            return None
+        self._left -= 1
+        return payload  # type: ignore[no-any-return]
+
+    def ready(self) -> list[_Done]:
+        """The stages finished by now, without waiting."""
+        got: list[_Done] = []
+        while self._left and self._conn.poll():
+            done = self._receive()
+            if done is not None:
+                got.append(done)
+        return got
+
+    def rest(self) -> list[_Done]:
+        """Every stage not yet received, waiting for them."""
+        got: list[_Done] = []
+        while self._left:
+            done = self._receive()
+            if done is not None:
+                got.append(done)
+        return got
+
+
+class _NoChild(_Child):
+    def __init__(self) -> None:
+        self._left = 0
+
+
 @contextmanager
-def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bool,
-            echo: Callable[[str], None], progress: Reporter, total: int
-            ) -> Iterator[Callable[[], list[tuple[str, dict[str, Any], float]]]]:
-    """Run ``stages`` in a second process while the block runs; the block's function
-    waits for them, tells ``progress`` their notes and gives ``(key, result, seconds)``
-    of each.
+def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bool
+            ) -> Iterator[_Child]:
+    """Run ``stages`` in a second process while the block runs; the block reads each
+    finished stage's ``(key, result, seconds, notes)`` from the :class:`_Child`.
 
     The child is forked where the platform allows (nothing is imported again); the
     output folder's list of files etkb wrote is shared through the folder
@@ -202,38 +295,18 @@ def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bo
     block fails, the child is stopped.
     """
     if not stages:
-        yield lambda: []
+        yield _NoChild()
         return
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     parent, child = ctx.Pipe(duplex=False)
-    for i, stage in stages:
-        echo(f"[{i}/{total}] {stage.title} (in a second process)")
     functions = [(s.key, s.function) for _, s in stages]
     # Not a daemon: a stage may start worker processes of its own.
     process = ctx.Process(target=_run_beside,  # type: ignore[attr-defined]
                           args=(child, functions, out, seed, quick))
     process.start()
     child.close()
-
-    def collect() -> list[tuple[str, dict[str, Any], float]]:
-        try:
-            kind, payload = parent.recv()
-        except EOFError:
-            raise RuntimeError("the stages run in a second process stopped without a "
-                               f"result (exit code {process.exitcode})") from None
-        if kind == "failed":
-            raise payload
-        out_: list[tuple[str, dict[str, Any], float]] = []
-        for (i, stage), (key, result, took, notes) in zip(stages, payload, strict=True):
-            echo(f"[{i}/{total}] {stage.title}")
-            for note in notes:
-                progress.say(note)
-            echo(f"      done in {took:.1f} s")
-            out_.append((key, result, took))
-        return out_
-
     try:
-        yield collect
+        yield _Child(parent, process, len(stages))
     except BaseException:
         process.terminate()
         raise

@@ -22,7 +22,7 @@ def run(tmp_path, monkeypatch):
 def test_init_with_the_paper_then_decide_row_3(run):
     assert run("kb", "init", "--paper").exit_code == 0
     out = run("decide", "--robot", "1", "--ball", "12", "--occupied", "2")
-    assert out.exit_code == 0 and out.output.startswith("move the robot to 6")
+    assert out.exit_code == 0 and out.output.startswith("walk: the robot to 6")
     assert "row 3" in out.output
 
 
@@ -37,7 +37,7 @@ def test_decide_json_gives_the_move_and_the_rule(run):
 def test_decide_from_a_rule_file_without_a_kb(run):
     out = run("decide", "--robot", "1", "--ball", "12", "--occupied", "2,6",
               "--rules", str(paper_rules_path()))
-    assert out.exit_code == 0 and out.output.startswith("move the robot to 5")
+    assert out.exit_code == 0 and out.output.startswith("walk: the robot to 5")
 
 
 def test_decide_with_learn_stores_the_rule_and_explain_shows_its_values(run):
@@ -49,7 +49,7 @@ def test_decide_with_learn_stores_the_rule_and_explain_shows_its_values(run):
     assert learned.exit_code == 0
     assert learned.output.startswith("learned knowledge-base rule 212 and stored it in "
                                      "etkb.sqlite: rule: robot 1 ball 16 -> ")
-    assert "\nmove the robot to " in learned.output
+    assert "\nwalk: the robot to " in learned.output
     why = run("explain", "--robot", "1", "--ball", "16").output
     assert "learned by value-iteration" in why and "values behind each tier" in why
     stats = json.loads(run("kb", "stats", "--json").output)

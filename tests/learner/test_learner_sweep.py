@@ -93,7 +93,7 @@ def test_a_6x5_field_end_to_end_rules_kb_decide(tmp_path, monkeypatch):
     assert r.exit_code == 0, r.output
     assert "492 rules added" in runner.invoke(cli, ["kb", "import", "r.etr"]).output
     r = runner.invoke(cli, ["decide", "--robot", "1", "--ball", "20", "--occupied", "8"])
-    assert r.exit_code == 0 and r.output.startswith("move the robot to 7"), r.output
+    assert r.exit_code == 0 and r.output.startswith("walk: the robot to 7"), r.output
     r = runner.invoke(cli, ["kb", "init", "--kb", "x.sqlite", "--field", "6x5", "--goals", "9"])
     assert r.exit_code == 2 and "goal row 1..6" in r.output
 

@@ -33,6 +33,10 @@ def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):
     result = CliRunner().invoke(
         cli, ["reproduce", "--quick", "--out", str(out), "--seed", "0", "--no-progress"])
     assert result.exit_code == 0, result.output
+    # one block per stage, in the stages' order, whichever process ran it; few lines
+    heads = [line for line in result.output.splitlines() if line.startswith("[")]
+    assert heads == [f"[{i}/{len(STAGES)}] {s.title}" for i, s in enumerate(STAGES, 1)]
+    assert len(result.output.splitlines()) <= 25, result.output
     summary = json.loads((out / "results.json").read_text())
     assert set(summary["stages"]) == {s.key for s in STAGES}
     page = (out / "index.html").read_text()
