@@ -110,6 +110,9 @@ def results_markdown(run: RunResult) -> str:
         f"| {s['episodes']} | {s['goals_per_episode']:.2f} ({lo:.2f}-{hi:.2f}) | "
         f"{'-' if med is None else f'{med:g}'} | {s['timeouts']} | {s['tackles']} | "
         f"{s['endings']['out']} | {s['endings']['back']} | {s['endings']['stalled']} |", "",
+        "Endings: " + (", ".join(f"{k} {v}" for k, v in s["endings"].items() if v) or "none")
+        + f". Side: {'right (the pitch mirrored)' if s['side'] == 'r' else 'left'}."
+        + (f" The run failed: {s['failure']}." if s["failure"] else ""), "",
         f"{decisions_text(s['decisions'], s['hits'], s['misses'], s['loops']).capitalize()}; "
         f"{s['fallback_cycles']} cycles of the safe move while learning. Collisions (entries "
         f"into a home a rival held): {s['collisions']}; commands the guard replaced: "
