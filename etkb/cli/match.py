@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from . import cli
+from . import cli, options
 from .options import errors, field_option, json_option, print_json
 
 if TYPE_CHECKING:
@@ -24,10 +24,6 @@ SCENARIOS = ("mixed", "press", "zones")
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
-MODES = ("paper", "navigation")
-LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules",
-          "on-ball", "offball", "background")
-"""The modes and levers of :mod:`etkb.match.navigation`."""
 
 
 def _config(ticks: int, scenario: str, teammates: int, field: Field, mode: str = "paper",
@@ -50,16 +46,7 @@ def _rules(rules: tuple[str, ...]) -> str | tuple[str, ...] | None:
     return None if not rules else rules[0] if len(rules) == 1 else rules
 
 
-def mode_options(f: Any) -> Any:
-    """``--mode`` and ``--lever``, shared by ``etkb match`` and ``etkb match compare``."""
-    f = click.option("--lever", "levers", type=click.Choice(LEVERS), multiple=True,
-                     help="Play exactly these levers of the navigation mode (repeatable; "
-                          "overrides --mode; for ablations, see docs/navigation.md).")(f)
-    return click.option("--mode", type=click.Choice(MODES), default="paper", show_default=True,
-                        help="paper: the paper-faithful reading and carrying out of "
-                             "decisions; navigation: with the levers kept in "
-                             "docs/navigation.md (kb and engine deciders; the baselines "
-                             "play the same in both).")(f)
+mode_options = options.mode_options("match", "the kb, engine and heuristic deciders")
 
 
 def _field_words(config: MatchConfig) -> str:

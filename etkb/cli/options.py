@@ -247,3 +247,44 @@ def field_option(default: str = "4x4") -> Callable[[F], F]:
         return run  # type: ignore[return-value]
 
     return decorate
+
+
+MODES = ("paper", "navigation")
+"""The named modes of :data:`etkb.policy.levers.MODES`, spelled here so that ``etkb --help``
+imports no library module (a test checks that they agree)."""
+
+
+class LeverChoice(click.Choice):  # type: ignore[type-arg]
+    """The levers a world plays, read from the registry (:mod:`etkb.policy.levers`) the
+    first time they are needed (a command's help, a parse), so that a lever registered
+    anywhere is offered and ``etkb --help`` imports nothing."""
+
+    def __init__(self, world: str) -> None:
+        super().__init__(())
+        self.world = world
+
+    @property  # type: ignore[override]
+    def choices(self) -> tuple[str, ...]:
+        from ..policy.levers import lever_names
+
+        return lever_names(self.world)  # type: ignore[arg-type]
+
+    @choices.setter
+    def choices(self, value: object) -> None:
+        pass  # the registry is the one list
+
+
+def mode_options(world: str, deciders: str) -> Callable[[F], F]:
+    """``--mode`` and ``--lever`` (repeatable) for ``world`` (``match`` or ``rcss``);
+    ``deciders`` says which deciders the levers play for."""
+    def decorate(f: F) -> F:
+        f = click.option("--lever", "levers", type=LeverChoice(world), multiple=True,
+                         help="Play exactly these levers (repeatable; overrides --mode; "
+                              f"they play for {deciders}; docs/levers.md says what each "
+                              "does).")(f)
+        return click.option("--mode", type=click.Choice(MODES), default="paper",
+                            show_default=True,
+                            help="paper: the paper-faithful reading and carrying out of "
+                                 "decisions; navigation: with the levers kept in "
+                                 f"docs/levers.md (they play for {deciders}).")(f)
+    return decorate

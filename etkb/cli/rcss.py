@@ -12,7 +12,7 @@ from typing import Any
 import click
 
 from . import cli
-from .options import errors, json_option, print_json, quiet_option, seed_option
+from .options import errors, json_option, mode_options, print_json, quiet_option, seed_option
 
 __all__ = ["rcss", "rcss_play", "rcss_server", "rcss_doctor"]
 
@@ -81,18 +81,14 @@ def rcss() -> None:
                    "then PATH).")
 @click.option("--protocol", type=click.IntRange(15, 19), default=15, show_default=True,
               help="The protocol version the player, the trainer and the rivals speak.")
-@click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
-              show_default=True,
-              help="paper: decisions carried out as the homes say; navigation: also a sticky "
-                   "reading, a shot from range on a clear line and an evasive carry "
-                   "(docs/navigation.md; kb and engine only, straight plays the same).")
+@mode_options("rcss", "the kb and engine deciders")
 @json_option
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
               rules: tuple[Path, ...], out: Path, replay: bool, start_server: bool,
               noise: bool, server_binary: Path | None, protocol: int, mode: str,
-              as_json: bool, quiet: bool) -> None:
+              levers: tuple[str, ...], as_json: bool, quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -108,14 +104,15 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
               kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet, mode, rules)
+              quiet, mode, rules, levers)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
           cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
           out: Path, replay: bool, start_server: bool, noise: bool,
           server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
-          mode: str = "paper", rules: tuple[Path, ...] = ()) -> None:
+          mode: str = "paper", rules: tuple[Path, ...] = (),
+          levers: tuple[str, ...] = ()) -> None:
     from ..files import OutputFolder
     from ..match.play import make_mapper, match_pitch
     from ..match.sim import MatchConfig
@@ -126,7 +123,8 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     from ..rcss.transport import ServerGone
 
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
-                        seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode)
+                        seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode,
+                        levers=levers or None)
     # The field comes first: rules of different fields are refused before anything
     # is written or started.
     field = play_field(rules, kb_path if decider == "kb" else None)

@@ -1,77 +1,27 @@
-"""Navigation that beats the straight line: the levers of the ``navigation`` mode.
+"""The own match's navigation mode: its parameters, its shot model, and the levers carried out.
 
 The paper's fourth stage reads the continuous world as its 16 place homes and
 carries out the knowledge base's decisions one home at a time (the ``paper``
 mode, which ``etkb reproduce`` and every table of ``docs/match.md`` play). The
 ``navigation`` mode keeps the knowledge base and its rules, and changes how the
-continuous world is read and how decisions are carried out. Each change is a
-*lever* (:data:`LEVERS`), measured alone and together in ``docs/navigation.md``:
+continuous world is read and how decisions are carried out, one *lever* at a time.
+The levers and the modes are declared once, in :mod:`etkb.policy.levers` (and listed
+in ``docs/levers.md``); here are the own match's parameters of them
+(:class:`Navigation`, with named presets in :data:`PRESETS`), the chance that a shot
+scores on the match's physics (:class:`ShotModel`) and :class:`NavigationDecider`,
+which carries out every lever of the match but ``reading`` (the match's reading),
+``offball`` (:class:`etkb.policy.EngineDecider`) and ``background``
+(:class:`etkb.decide.learning.LearningDecider`), and calls the hooks of the levers
+of one's own.
 
-``reading``
-    the reading of a robot on the ball's home is kept while the robot stays on it,
-    the ball stays in its home and possession does not change
-    (:class:`etkb.control.StickyReading`); it no longer flips between two
-    neighbours from one tick to the next (seed 174 of ``docs/match.md``);
-``commit``
-    a decision is kept until it is carried out or no longer valid (a walk until
-    the robot is in its home, a dribble until the ball is in its home; it ends
-    when its target fills, the ball moves away from the home it was in (a walk),
-    possession changes, or after ``commit_ticks``); the knowledge base is asked
-    again only then (match 42 of ``docs/match.md``: a diagonal dribble that clips
-    a third home is carried on instead of being undone);
-``shoot``
-    the carrier shoots when the line from the ball to the shot's aim is clear
-    (no agent counted as an obstacle within ``clearance`` of it) and the chance
-    of a goal from the ball's place (:class:`ShotModel`) is at least
-    ``shot_chance``; the knowledge base's ``Goal`` from a goal home is taken as
-    it stands;
-``geometry``
-    occupancy from positions (:func:`etkb.control.geometric_blocked`): a candidate
-    home of the move is blocked when an obstacle stands within ``centre_radius``
-    of its centre or within ``path_radius`` of the line to it, as well as when an
-    obstacle stands in it;
-``contested``
-    a rival within ``contest_radius`` of the ball makes the ball *contested*: the
-    carrier then shoots from ``contest_chance`` on (a tackle is near, so a lower
-    chance beats keeping the ball);
-``contested-rules``
-    a rival within ``contest_radius`` of the ball makes the ball *contested* as a
-    fact the knowledge base reads (``View.contested``, passed to the engine): its
-    contested rules, learned by the race model (:mod:`etkb.learner.synthesis.situations`) and
-    added to the knowledge base when the match starts, then decide;
-``evade``
-    a carrier with a rival within ``evade_radius`` of the ball carries it around
-    the rival: the dribble keeps its target home, and its heading is the one
-    nearest the target's on which a rival running at the ball stays out of
-    tackling reach over the next ``evade_horizon`` ticks
-    (:func:`etkb.control.evasive_point`).
-``on-ball``
-    the carrier standing on the ball's home, unless it brought the ball there from a
-    neighbour home (:func:`etkb.control.carried_in`), is read as on it (``robot B ball B``),
-    every other agent's home but the ball's occupied, and the knowledge base
-    starts with the rules of the robot on the ball's home learned against its
-    rules (:func:`etkb.learner.synthesis.situations.on_ball_traces`): such a rule then
-    decides (the robot dribbles the ball to a neighbour home and stays, or shoots
-    from a goal home). Where no rule of the robot on the ball's home gives a legal
-    move, the robot is read beside the ball as without the lever
-    (:func:`etkb.control.read_robot_home`, sticky with ``reading``);
-``offball``
-    a robot off the ball whose walks go round a loop while the ball stays in its
-    home (robot 2 ball 11 to 5, robot 5 ball 11 back to 2) waits where it is until
-    its situation changes (:class:`etkb.match.deciders.EngineDecider`); the loop is
-    counted in every mode;
-``background``
-    learning on a miss runs off the tick (:class:`etkb.decide.learning.LearningDecider`
-    ``defer``): the robot plays the safe move and the rule is stored ``learn_ticks``
-    ticks after the miss, whatever the machine's speed.
-
-The straight baseline is played as it is in every mode.
+The straight baseline is played as it is in every mode; the heuristic decider
+(:class:`etkb.policy.HeuristicDecider`) is the straight runner with the same levers.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any
@@ -81,23 +31,23 @@ import numpy as np
 from ..control import cell_of, contested, evasive_point, geometric_blocked, line_clear, shot_aim
 from ..mapping.geometry import HalfField
 from ..policy import COMMITMENTS, Choice, Commitment, Decider, View
+from ..policy.levers import MODES as POLICY_MODES
+from ..policy.levers import check_levers, lever_names, levers_for, mode_levers, mode_of, own_hooks
 from ..validate import number, probability, whole
 from .physics import Physics
 
-__all__ = ["LEVERS", "MODES", "Navigation", "ShotModel", "NavigationDecider", "navigation_mode"]
+__all__ = ["LEVERS", "MODES", "PRESETS", "Navigation", "ShotModel", "NavigationDecider",
+           "navigation_mode"]
 
-LEVERS: tuple[str, ...] = ("reading", "commit", "shoot", "geometry", "contested", "evade",
-                           "contested-rules", "on-ball", "offball", "background")
-"""Every lever of the navigation mode, in the order ``docs/navigation.md`` measures them."""
+LEVERS: tuple[str, ...] = lever_names("match")
+"""Every lever the own match plays (:data:`etkb.policy.levers.LEVERS`), in their order."""
 
-MODES: dict[str, frozenset[str]] = {
-    "paper": frozenset(),
-    "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background"}),
-}
-"""The named modes: the paper-faithful reading (no lever) and the levers kept."""
+MODES: dict[str, frozenset[str]] = {name: mode_levers(name, "match") for name in POLICY_MODES}
+"""The named modes (:data:`etkb.policy.levers.MODES`) as the own match plays them."""
 
-_DECIDER_LEVERS = frozenset({"commit", "shoot", "geometry", "contested", "evade",
-                             "contested-rules", "on-ball"})
+_WORLD_SIDE = frozenset({"reading", "offball", "background"})
+"""levers the match itself carries out (its reading, the engine decider, the learning);
+every other lever is carried out by :class:`NavigationDecider`"""
 
 
 @dataclass(frozen=True)
@@ -131,10 +81,7 @@ class Navigation:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "levers", frozenset(self.levers))
-        unknown = sorted(self.levers - set(LEVERS))
-        if unknown:
-            raise ValueError(f"levers must be among {', '.join(LEVERS)}, actual value: "
-                             f"{', '.join(unknown)}")
+        check_levers(self.levers, "match")
         for name in ("shot_chance", "contest_chance"):
             probability(getattr(self, name), name)
         for name in ("clearance", "contest_radius", "centre_radius", "path_radius",
@@ -146,10 +93,7 @@ class Navigation:
     @property
     def mode(self) -> str:
         """The named mode these levers are, or ``custom``."""
-        for name, levers in MODES.items():
-            if levers == self.levers:
-                return name
-        return "custom"
+        return mode_of(self.levers, "match")
 
     @property
     def on(self) -> bool:
@@ -159,7 +103,7 @@ class Navigation:
     @property
     def decides(self) -> bool:
         """Whether a lever changes how a decider's choice is made (not only the reading)."""
-        return bool(self.levers & _DECIDER_LEVERS)
+        return bool(self.levers - _WORLD_SIDE)
 
     def as_dict(self) -> dict[str, Any]:
         return {"mode": self.mode, "levers": sorted(self.levers),
@@ -176,11 +120,19 @@ class Navigation:
         return self.learn_ticks if "background" in self.levers else 0
 
 
-def navigation_mode(mode: str, levers: tuple[str, ...] | None = None) -> Navigation:
-    """The :class:`Navigation` of a named mode, or of exactly ``levers`` when given."""
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {', '.join(MODES)}, actual value: {mode!r}")
-    return Navigation(frozenset(levers) if levers is not None else MODES[mode])
+PRESETS: dict[str, Navigation] = {"default": Navigation()}
+"""Named parameter sets of the match's levers (``default``: those measured in
+docs/navigation.md); a preset's levers are set by the mode."""
+
+
+def navigation_mode(mode: str, levers: Iterable[str] | None = None, *,
+                    preset: str = "default") -> Navigation:
+    """The :class:`Navigation` of a named mode, or of exactly ``levers`` when given, with
+    the parameters of ``preset`` (:data:`PRESETS`)."""
+    if preset not in PRESETS:
+        raise ValueError(f"preset must be one of {', '.join(PRESETS)}, actual value: "
+                         f"{preset!r}")
+    return replace(PRESETS[preset], levers=levers_for("match", mode, levers))
 
 
 class ShotModel:
@@ -286,6 +238,9 @@ class NavigationDecider:
             self.centres = [self.pitch.centre(h) for h in self.pitch.grid.homes]
         self._levers = self.navigation.levers
         self._commit = replace(COMMITMENTS["match"], max_age=self.navigation.commit_ticks)
+        self._reads = own_hooks(self._levers, "read")
+        self._decides = own_hooks(self._levers, "decide")
+        self._carries = own_hooks(self._levers, "carry")
 
     @property
     def offball_loops(self) -> int:
@@ -330,12 +285,18 @@ class NavigationDecider:
         if "contested-rules" in lv and contested(view.ball_position, view.rivals,
                                                  nav.contest_radius):
             view = replace(view, contested=True)
+        for read in self._reads:
+            view = read(view)
+        for decide in self._decides:
+            own = decide(view)
+            if own is not None:
+                self._plan = None
+                return self._carry(view, own)
         if "commit" in lv and self._plan is not None:
             plan = self._plan
             if self._holds(plan, view):
                 self.kept += 1
-                kept = replace(plan.choice, kb="")
-                return self._evade(view, kept) if "evade" in lv else kept
+                return self._carry(view, replace(plan.choice, kb=""))
             self._plan = None
         choice = None
         if view.on_ball is not None and "on-ball" in lv:
@@ -345,7 +306,15 @@ class NavigationDecider:
         if "commit" in lv and choice.kind in ("move", "dribble"):
             self._plan = Commitment(choice, self._tick, view.robot, view.ball,
                                     has_ball=view.has_ball)
-        return self._evade(view, choice) if "evade" in lv else choice
+        return self._carry(view, choice)
+
+    def _carry(self, view: View, choice: Choice) -> Choice:
+        """The choice as the carry levers carry it out (``evade``, then one's own)."""
+        if "evade" in self._levers:
+            choice = self._evade(view, choice)
+        for carry in self._carries:
+            choice = carry(view, choice)
+        return choice
 
     def _evade(self, view: View, choice: Choice) -> Choice:
         if not view.has_ball or choice.kind != "dribble":

@@ -1,53 +1,49 @@
-"""The navigation mode in the simulator: a sticky reading, a shot from range, an evasive carry.
+"""The navigation mode in the simulator: its parameters and the levers :func:`navigate` plays.
 
-The own match's levers (:mod:`etkb.match.navigation`) carried over to rcssserver,
-each cycle, on top of the kept plan (:class:`etkb.rcss.adapter.Plan`, which the
-client has in every mode):
+The levers and the modes are declared once, in :mod:`etkb.policy.levers` (listed in
+``docs/levers.md``). The simulator client plays ``reading`` (the adapter's sticky
+reading), ``guard`` (:mod:`etkb.rcss.guard`, last on every command) and, each cycle on
+top of the kept plan (:class:`etkb.rcss.adapter.Plan`, which the client has in every
+mode), in :func:`navigate`:
 
-- **reading**: the adapter keeps the reading of the robot on the ball's home
-  (:class:`etkb.control.StickyReading`);
-- **shoot**: on the ball, the robot shoots when the ball is within
-  :data:`SHOT_RANGE` of a point of the goal mouth and no other player stands within
-  :data:`CLEARANCE` of the line from the ball to it (the point is the most open of
-  :data:`AIMS` from post to post, :func:`open_aim`). The success model is a range,
-  not a simulation: with noise off a kick at 2.7 m/cycle (``ball_accel_max``)
-  slows by ``ball_decay`` 0.94 a cycle and rolls 45 m, so from 25 m it reaches the
-  line at about 1.2 m/cycle even from a weak kick, and the rivals of
-  ``etkb rcss play`` keep no goal;
-- **contested**: off the ball, with a rival within :data:`CONTEST_RADIUS` of it, or
-  no farther from it than the robot is plus :data:`CONTEST_MARGIN`, the ball is
-  contested, and a walk toward a home beside the ball becomes a run straight at the
-  ball when that way crosses no occupied home but the ball's (else the rules' walk
-  home by home goes round them): the race for it is lost walking home by home. The
-  run goes to where it meets the ball (:func:`etkb.rcss.act.intercept_point`);
-- **blocked shot**: the rules' own shot (the ``Shoot`` of a goal home) on a line a
-  rival stands within :data:`CLEARANCE` of becomes a carry at the goal's most open
-  point (evading as below) until a line is clear; on a clear line it is aimed there;
-- **evade**: a dribble with a rival within :data:`EVADE_RADIUS` of the ball is
-  carried around it (:func:`etkb.control.evasive_point`), each rival assumed to run
-  at the ball at the speed it has now (a standing rival is an obstacle to pass
-  :data:`EVADE_SAFE` from; a chaser is one to outrun).
+- ``race``: off the ball, with a rival near it, a walk toward a home beside the ball
+  becomes a run straight at where it meets the ball (:func:`etkb.rcss.act.intercept_point`)
+  when that way crosses no occupied home but the ball's;
+- ``blocked-shot``: the rules' own shot on a line a rival stands near becomes a carry at
+  the goal's most open point; on a clear line it is aimed there;
+- ``shoot``: on the ball, a shot when the ball is within ``shot_range`` of the most open
+  point of the goal mouth (:func:`open_aim`) and no other player stands within
+  ``clearance`` of its line. The success model is a range, not a simulation: with noise
+  off a kick at 2.7 m/cycle (``ball_accel_max``) slows by ``ball_decay`` 0.94 a cycle
+  and rolls 45 m, so from 25 m it reaches the line at about 1.2 m/cycle even from a
+  weak kick;
+- ``evade``: a dribble with a rival within ``evade_radius`` of the ball is carried
+  around it (:func:`etkb.control.evasive_point`), each rival assumed to run at the
+  ball at the speed it has now;
+- the hooks of the levers of one's own (``decide`` before the rules' choice is
+  carried, ``carry`` after).
 
-The straight baseline plays the same in every mode.
+The parameters are one record, :class:`RcssNavigation`, with named presets
+(:data:`PRESETS`). The straight baseline plays the same in every mode.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from collections.abc import Set
+from dataclasses import dataclass, replace
 
 from ..control import evasive_point, point_segment_distance
 from ..mapping.geometry import HalfField
 from ..policy import Choice
+from ..policy.levers import own_hooks
+from ..validate import number, whole
 from .act import DRIBBLE_SPEED, clear_way
 from .adapter import Situation
 
 __all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "CONTEST_MARGIN", "EVADE_RADIUS",
-           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate", "MODES"]
-
-MODES = ("paper", "navigation")
-"""``paper``: the decisions carried out as the paper's homes say; ``navigation``: with
-the levers above."""
+           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate",
+           "RcssNavigation", "PRESETS", "NAVIGATE_LEVERS"]
 
 SHOT_RANGE = 25.0
 """metres from the goal centre within which the robot on the ball shoots on a clear line"""
@@ -69,6 +65,33 @@ AIMS = 13
 """points of the goal mouth a shot may aim at, from post to post (:func:`open_aim`)"""
 AIM_INSIDE = 1.0
 """... each at least this far inside the posts, metres"""
+
+
+@dataclass(frozen=True)
+class RcssNavigation:
+    """The simulator's parameters of the navigation levers (see the module doc)."""
+
+    shot_range: float = SHOT_RANGE
+    clearance: float = CLEARANCE
+    contest_radius: float = CONTEST_RADIUS
+    contest_margin: float = CONTEST_MARGIN
+    evade_radius: float = EVADE_RADIUS
+    evade_safe: float = EVADE_SAFE
+    evade_horizon: int = EVADE_HORIZON
+
+    def __post_init__(self) -> None:
+        for name in ("shot_range", "clearance", "contest_radius", "contest_margin",
+                     "evade_radius", "evade_safe"):
+            number(getattr(self, name), name, low=0)
+        whole(self.evade_horizon, "evade_horizon", low=1)
+
+
+PRESETS: dict[str, RcssNavigation] = {"default": RcssNavigation()}
+"""Named parameter sets of the simulator's levers (``default``: the measured ones of
+docs/rcss.md)."""
+
+NAVIGATE_LEVERS = frozenset({"race", "blocked-shot", "shoot", "evade"})
+"""The levers :func:`navigate` carries out (the navigation mode's, in the simulator)."""
 
 
 def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
@@ -96,12 +119,31 @@ def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
     return best
 
 
-def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
-    """The choice to carry out this cycle: a shot, ``choice`` around a rival, or ``choice``."""
+def navigate(choice: Choice, s: Situation, pitch: HalfField,
+             levers: Set[str] = NAVIGATE_LEVERS,
+             params: RcssNavigation = PRESETS["default"]) -> Choice:
+    """The choice to carry out this cycle with ``levers``: a shot, ``choice`` around a
+    rival, or ``choice``; then the carry hooks of the levers of one's own."""
+    for decide in own_hooks(levers, "decide"):
+        own = decide(s.view)
+        if own is not None:
+            choice = own
+            break
+    else:
+        choice = _navigate(choice, s, pitch, levers, params)
+    for carry in own_hooks(levers, "carry"):
+        choice = carry(s.view, choice)
+    return choice
+
+
+def _navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Set[str],
+              p: RcssNavigation) -> Choice:
     v = s.view
     bx, by = s.ball[0], s.ball[1]
     if not v.has_ball:
-        reach = max(CONTEST_RADIUS, s.ball_dist + CONTEST_MARGIN)
+        if "race" not in levers:
+            return choice
+        reach = max(p.contest_radius, s.ball_dist + p.contest_margin)
         if choice.kind == "move" and any(math.hypot(r.x - bx, r.y - by) <= reach
                                          for r in s.rivals) \
                 and clear_way(pitch, (s.me.x, s.me.y), (bx, by),
@@ -111,27 +153,28 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
         return choice
     others = [(r.x, r.y) for r in s.rivals]
     goal, room = open_aim((bx, by), others, pitch)
-    clear = room > CLEARANCE
-    if choice.kind == "shoot":
+    clear = room > p.clearance
+    if choice.kind == "shoot" and "blocked-shot" in levers:
         if clear:
             return replace(choice, point=goal)
         # The rules' shot (from a goal home) through a rival is the rival's ball: carry
         # it at the goal around the rival instead, and shoot once a line is clear.
         choice = Choice("dribble", point=goal, rule=choice.rule, kb=choice.kb,
                         note="the shot's line is blocked: carry the ball round the rival")
-    elif math.hypot(goal[0] - bx, goal[1] - by) <= SHOT_RANGE and clear:
+    elif choice.kind != "shoot" and "shoot" in levers \
+            and math.hypot(goal[0] - bx, goal[1] - by) <= p.shot_range and clear:
         return Choice("shoot", point=goal, rule="navigation: shoot",
-                      note=f"a line to the goal is clear within {SHOT_RANGE:g} m: shoot")
-    if choice.kind != "dribble":
+                      note=f"a line to the goal is clear within {p.shot_range:g} m: shoot")
+    if choice.kind != "dribble" or "evade" not in levers:
         return choice
-    near = [r for r in s.rivals if math.hypot(r.x - bx, r.y - by) <= EVADE_RADIUS]
+    near = [r for r in s.rivals if math.hypot(r.x - bx, r.y - by) <= p.evade_radius]
     if not near:
         return choice
     target = choice.point if choice.point is not None else (
         pitch.centre(choice.ball_to) if choice.ball_to is not None else goal)
     speed = max(math.hypot(r.vx, r.vy) for r in near)
     point = evasive_point((bx, by), target, [(r.x, r.y) for r in near], speed=DRIBBLE_SPEED,
-                          rival_speed=speed, safe=EVADE_SAFE, horizon=EVADE_HORIZON,
+                          rival_speed=speed, safe=p.evade_safe, horizon=p.evade_horizon,
                           length=pitch.length, half_width=pitch.width / 2)
     return replace(choice, point=point,
                    note=f"carries the ball around a rival toward home {choice.ball_to}")

@@ -35,11 +35,12 @@ import numpy as np
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from ..policy import COMMITMENTS, Choice
+from ..policy.levers import MODES, levers_for
 from ..validate import choice, whole
 from .act import Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
-from .navigation import MODES, navigate
+from .navigation import navigate
 from .player import Player
 from .protocol import SeeGlobal
 from .rivals import RivalProcess
@@ -84,13 +85,19 @@ class Scenario:
     max_plan_cycles: int = COMMITMENTS["rcss"].max_age
     """a kept decision older than this is decided again"""
     mode: str = "paper"
-    """``paper`` or ``navigation`` (:mod:`etkb.rcss.navigation`; kb and engine only)"""
+    """a named mode of :data:`etkb.policy.levers.MODES` (``paper``, ``navigation``; its
+    levers play for kb and engine only, the straight line is the same in every mode)"""
+    levers: tuple[str, ...] | None = None
+    """exactly these levers instead of the mode's (:mod:`etkb.rcss.navigation`)"""
 
     def __post_init__(self) -> None:
         for name in ("episodes", "cycles", "seed", "max_plan_cycles"):
             whole(getattr(self, name), name, low=0 if name == "seed" else 1)
         choice(self.rivals, "rivals", RIVALS)
         choice(self.mode, "mode", MODES)
+        if self.levers is not None:
+            object.__setattr__(self, "levers", tuple(sorted(levers_for("rcss", self.mode,
+                                                                     self.levers))))
         choice(self.decider, "decider", DECIDERS)
         if not isinstance(self.episode_seconds, int | float) or not self.episode_seconds > 0:
             raise ValueError(f"episode_seconds must be a number > 0, "
@@ -325,14 +332,16 @@ class _Game:
         self.rival_unums = rival_unums
         self.decider = decider
         self.pitch = pitch
-        # The navigation mode's levers play for the deciders that reason in homes; the
-        # straight baseline is the same in every mode.
-        self.navigation = scenario.mode == "navigation" and scenario.decider != "straight"
+        # The levers play for the deciders that reason in homes; the straight baseline
+        # is the same in every mode.
+        self.levers = frozenset() if scenario.decider == "straight" else levers_for(
+            "rcss", scenario.mode, scenario.levers)
+        self.navigates = bool(self.levers - {"reading", "guard"})
         self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch,
-                               sticky=self.navigation)
+                               sticky="reading" in self.levers)
         self.act = Act(pitch, self.adapter.centres,
                        avoids_occupied=decider.avoids_occupied,
-                       race=self.navigation, guarded=self.navigation)
+                       race="race" in self.levers, guarded="guard" in self.levers)
         self.run = run
         self.record = record
         self.mapper = mapper
@@ -445,8 +454,8 @@ class _Game:
                     fallbacks += 1
                     plan = None  # the safe move is re-aimed every cycle until learned
             choice = plan.choice if plan is not None else choice
-            if self.navigation:
-                steered = navigate(choice, s, self.pitch)
+            if self.navigates:
+                steered = navigate(choice, s, self.pitch, self.levers)
                 if steered.kind == "shoot" and choice.kind != "shoot":
                     plan = Plan(steered, s.time, s.view.robot, s.view.ball, s.view.occupied)
                     decisions += 1

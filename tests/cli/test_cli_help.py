@@ -38,8 +38,10 @@ def test_the_cli_names_the_library_s_choices():
     assert set(learn._CONFIGS) == set(CONFIGS)
     assert match.KINDS == play.KINDS and match.MAPPERS == play.MAPPERS
     assert set(match.SCENARIOS) == set(play.SCENARIOS)
-    from etkb.match import navigation
-    assert match.MODES == tuple(navigation.MODES) and match.LEVERS == navigation.LEVERS
+    from etkb.cli import options
+    from etkb.policy import levers
+
+    assert options.MODES == tuple(levers.MODES)
 
 
 def test_help_imports_no_library_module():

@@ -1,0 +1,89 @@
+"""A lever of one's own, added in one module: both worlds play it, both CLIs offer it."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+from click.testing import CliRunner
+
+from etkb.cli import cli
+from etkb.mapping.geometry import RCSS
+from etkb.match.navigation import navigation_mode
+from etkb.match.play import SCENARIOS, play_match
+from etkb.match.sim import MatchConfig
+from etkb.policy import Choice, View
+from etkb.policy.levers import LEVERS, MODES, Lever, levers_for, register, unregister
+from etkb.rcss import protocol as P
+from etkb.rcss.adapter import Adapter
+from etkb.rcss.navigation import navigate
+from etkb.rcss.runner import Scenario
+
+
+@pytest.fixture
+def slow_carry():
+    """The dummy lever: every dribble is carried at the goal centre, and each call counted."""
+    calls: list[str] = []
+
+    def carry(view: View, choice: Choice) -> Choice:
+        calls.append(choice.kind)
+        if choice.kind != "dribble":
+            return choice
+        return replace(choice, point=(RCSS.length, 0.0), note="the dummy lever's carry")
+
+    register(Lever("dummy", "carry", "carries every dribble at the goal centre", carry=carry))
+    yield calls
+    unregister("dummy")
+    assert "dummy" not in LEVERS
+
+
+def test_the_own_match_plays_a_lever_of_ones_own(slow_carry):
+    config = MatchConfig(ticks=120, rivals=SCENARIOS["zones"],
+                         navigation=navigation_mode("paper", ["dummy"]))
+    run = play_match(3, decider="kb", config=config)
+    assert slow_carry and "dribble" in slow_carry
+    # the match carries a dribble with a point of its own around the home's centre
+    actions = [d["action"] for t in run.log["ticks"] for d in t["decisions"]]
+    assert any(a.endswith(", around a rival") for a in actions)
+    plain = play_match(3, decider="kb", config=replace(config, navigation=navigation_mode(
+        "paper")))
+    assert not any(d["action"].endswith(", around a rival")
+                   for t in plain.log["ticks"] for d in t["decisions"])
+
+
+def test_the_simulator_client_plays_the_same_lever(slow_carry):
+    assert Scenario(levers=("dummy",), decider="engine").levers == ("dummy",)
+    text = '(see_global 7 ((b) 30.5 0 0 0) ((p "A" 1) 30 0 0 0 0 0))'
+    seen = P.parse(text.encode() + b"\0")
+    s = Adapter("A", 1).read(seen)  # type: ignore[arg-type]
+    assert s.view.has_ball
+    out = navigate(Choice("dribble", robot_to=s.view.ball, ball_to=2), s, RCSS,
+                   levers_for("rcss", levers=["dummy"]))
+    assert out.point == (RCSS.length, 0.0) and slow_carry == ["dribble"]
+
+
+def test_both_commands_offer_the_lever_and_refuse_an_unknown_one(slow_carry, tmp_path):
+    runner = CliRunner()
+    for command in (["match"], ["rcss", "play"]):
+        assert "dummy" in runner.invoke(cli, [*command, "--help"]).output
+        bad = runner.invoke(cli, [*command, "--lever", "no-such-lever"])
+        assert bad.exit_code == 2 and "no-such-lever" in bad.output
+    got = runner.invoke(cli, ["match", "--lever", "dummy", "--decider", "kb", "--ticks",
+                              "60", "--out", str(tmp_path / "m"), "--json"])
+    assert got.exit_code == 0, got.output
+    assert slow_carry
+
+
+def test_modes_are_defined_once_and_each_world_plays_the_levers_it_has():
+    assert levers_for("match", "navigation") == {"reading", "commit", "shoot", "evade",
+                                                 "offball", "background"}
+    assert levers_for("rcss", "navigation") == {"reading", "shoot", "evade", "race",
+                                                "blocked-shot", "guard"}
+    assert levers_for("match", "paper") == levers_for("rcss", "paper") == frozenset()
+    assert set(MODES["navigation"]) <= set(LEVERS)
+    with pytest.raises(ValueError, match="race"):
+        levers_for("match", levers=["race"])
+    with pytest.raises(ValueError, match="taken"):
+        register(Lever("commit", "decide", "again"))
+    with pytest.raises(ValueError, match="carry function only"):
+        Lever("x", "carry", "wrong hook", read=lambda v: v)
