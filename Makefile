@@ -6,7 +6,10 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: run test lint typecheck bench clean architecture
+GFOOTBALL ?= gfootball==2.10.2
+GFOOTBALL_WHEELS ?= .cache/gfootball
+
+.PHONY: run test lint typecheck bench clean architecture football
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -38,3 +41,16 @@ architecture: $(VENV)/.installed
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info
+
+# Google Research Football (the football extra, docs/football.md). Its engine compiles
+# from the sdist, and its build script imports psutil with the python3 on PATH, so the
+# wheel is built once without build isolation into a git-ignored cache and installed
+# from there; the Debian packages of docs/football.md must be installed first.
+football: $(VENV)/.installed
+	$(BIN)/python -m pip install --quiet psutil six wheel
+	@if ! ls '$(GFOOTBALL_WHEELS)'/gfootball-*.whl >/dev/null 2>&1; then \
+	    echo "building $(GFOOTBALL) into $(GFOOTBALL_WHEELS) (several minutes)"; \
+	    PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pip wheel --quiet --no-deps \
+	        --no-build-isolation '$(GFOOTBALL)' -w '$(GFOOTBALL_WHEELS)'; fi
+	$(BIN)/python -m pip install --quiet '$(GFOOTBALL_WHEELS)'/gfootball-*.whl
+	$(BIN)/python -m pip install --quiet -e '.[test,football]'
