@@ -11,7 +11,15 @@ from typing import Any
 import click
 
 from . import cli
-from .options import errors, json_option, print_json, quiet_option, reporter, seed_option
+from .options import (
+    errors,
+    json_option,
+    out_option,
+    print_json,
+    quiet_option,
+    reporter,
+    seed_option,
+)
 
 __all__ = ["football", "football_play", "football_compare"]
 
@@ -49,10 +57,9 @@ def _options(f: Any) -> Any:
                      help="Rule files of the kb and engine deciders (default: the paper's "
                           "Tables 2-17); their field header sets the place homes."),
         seed_option,
-        click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-                     default=Path("out/football"), show_default=True,
-                     help="Folder for results.json, results.md, the kb's knowledge base and "
-                          "the replay pages. Only files etkb wrote there are ever replaced."),
+        out_option("out/football",
+                   "Folder for results.json, results.md, the kb's knowledge base and the "
+                   "replay pages. Only files etkb wrote there are ever replaced."),
         click.option("--replays", type=click.IntRange(min=0), default=3, show_default=True,
                      help="Write the replay page of the first N episodes of each decider."),
         click.option("--dump", is_flag=True,
