@@ -161,21 +161,11 @@ def _markdown(args: argparse.Namespace, final: dict[str, Comparison],
 
 
 def _straight_with_levers(matches: int, seed: int) -> str:
-    """The straight runner's choices carried out with the navigation levers, per line-up."""
+    """The straight runner's choices carried out with the navigation levers, per line-up
+    (the ``heuristic`` decider)."""
     from etkb.match import play as P
     from etkb.match.compare import summarise
-    from etkb.match.navigation import NavigationDecider
 
-    plain = P.build_deciders
-
-    def build(kind: str, **kw: object) -> list[object]:
-        deciders = plain(kind, **kw)  # type: ignore[arg-type]
-        config = kw["config"]
-        shots = P._shot_model(config.pitch, config.physics)  # type: ignore[attr-defined]
-        return [NavigationDecider(d, config.pitch, config.navigation, shots,  # type: ignore[attr-defined]
-                                  config.physics) for d in deciders]  # type: ignore[attr-defined]
-
-    P.build_deciders = build  # type: ignore[assignment]
     lines = [f"`python benchmarks/navigation_table.py --matches {matches} --seed {seed} "
              f"--straight-with-levers`", "",
              "| line-up | straight with the levers, goals/attack [95%] | goals/match "
@@ -183,13 +173,12 @@ def _straight_with_levers(matches: int, seed: int) -> str:
     for lu in LINE_UPS:
         config = MatchConfig(ticks=200, rivals=SCENARIOS[lu], navigation=Navigation(MODES[
             "navigation"]))
-        results = [P.play_match(seed + k, decider="straight", config=config,
+        results = [P.play_match(seed + k, decider="heuristic", config=config,
                                 record=False).result for k in range(matches)]
-        r = summarise("straight", results)
+        r = summarise("heuristic", results)
         lo, hi = r.goal_rate_interval
         lines.append(f"| {lu} | {r.goal_rate:.3f} [{lo:.3f}, {hi:.3f}] | "
                      f"{r.goals_per_match:.2f} | {r.collisions_per_match:.2f} |")
-    P.build_deciders = plain
     return "\n".join(lines)
 
 

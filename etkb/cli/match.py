@@ -20,6 +20,7 @@ __all__ = ["match", "match_compare"]
 # The choices of etkb.match.play, named here so that `etkb --help` need not import the
 # match (a test checks that they agree).
 KINDS = ("kb", "engine", "straight", "random")
+DECIDERS = (*KINDS, "heuristic")
 SCENARIOS = ("mixed", "press", "zones")
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
@@ -88,9 +89,10 @@ def _bar(length: int, label: str, show: bool) -> Any:
                          "figure5.png (one tick).")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=600, show_default=True,
               help="Length of the match in ticks (100 ms each; at most 36,000, an hour).")
-@click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
+@click.option("--decider", type=click.Choice(DECIDERS), default="kb", show_default=True,
               help="How our robots decide: kb (rules + learning on a miss), engine (rules "
-                   "only), straight, random.")
+                   "only), straight, random, heuristic (the straight runner with the "
+                   "--mode's or --lever's levers).")
 @click.option("--rivals", "scenario", type=click.Choice(SCENARIOS), default="mixed",
               show_default=True, help="The rivals' line-up (see docs/match.md).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
@@ -197,8 +199,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Length of each match in ticks (at most 36,000).")
 @click.option("--rivals", "scenarios", type=click.Choice(SCENARIOS), multiple=True,
               help="Line-up(s) to play against (repeatable; default: all).")
-@click.option("--decider", "deciders", type=click.Choice(KINDS), multiple=True,
-              help="Decider kind(s) to compare (repeatable; default: all).")
+@click.option("--decider", "deciders", type=click.Choice(DECIDERS), multiple=True,
+              help="Decider kind(s) to compare (repeatable; default: the paper's kb, "
+                   "engine, straight and random).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=0, show_default=True,
               help="Robots of ours besides the striker.")
 @click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,

@@ -51,10 +51,11 @@ def rcss() -> None:
                    "running at the ball. Each rival is its own process, ended by the run. "
                    "external: no process of ours; every player of whatever other team is "
                    "connected (see --rival-places).")
-@click.option("--decider", type=click.Choice(["kb", "engine", "straight"]), default="kb",
-              show_default=True,
+@click.option("--decider", type=click.Choice(["kb", "engine", "straight", "heuristic"]),
+              default="kb", show_default=True,
               help="kb: the knowledge base, learning on a miss in the background; engine: "
-                   "the paper's rules only; straight: straight at the ball, then the goal.")
+                   "the paper's rules only; straight: straight at the ball, then the goal; "
+                   "heuristic: the straight runner with the --mode's or --lever's levers.")
 @seed_option
 @click.option("--cycles", type=click.IntRange(1, 6000), default=300, show_default=True,
               help="An episode not over after this many server cycles (at most 6000) is a "
@@ -103,7 +104,7 @@ def rcss() -> None:
               help="With --start-server: a server parameter (repeatable), e.g. "
                    "use_offside=true, half_time=300, player_rand=0.05 (server:: is "
                    "implied). The run reports what the server says it uses.")
-@mode_options("rcss", "the kb and engine deciders")
+@mode_options("rcss", "the kb, engine and heuristic deciders")
 @json_option
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,

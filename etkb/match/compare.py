@@ -41,7 +41,7 @@ from typing import Any
 
 from ..files import OutputFolder, atomic_write
 from ..validate import whole
-from .play import KINDS, RuleSource, play_match, rule_sources, rules_for
+from .play import DECIDERS, KINDS, RuleSource, play_match, rule_sources, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise",
@@ -285,8 +285,9 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
     whole(matches, "matches", low=1, high=MAX_MATCHES)
     whole(seed, "seed", low=0)
     for kind in deciders:
-        if kind not in KINDS:
-            raise ValueError(f"deciders must be among {', '.join(KINDS)}, actual value: {kind!r}")
+        if kind not in DECIDERS:
+            raise ValueError(f"deciders must be among {', '.join(DECIDERS)}, actual value: "
+                             f"{kind!r}")
     # Checked against the field once, here; the rules learned for a field are made once
     # and handed to the workers with their tasks.
     resolved: list[RuleSource | None] = []

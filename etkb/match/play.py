@@ -20,7 +20,10 @@ The decider kinds:
 ``straight``
     straight to the ball, then straight at the goal, ignoring obstacles;
 ``random``
-    a random legal move of the discrete model.
+    a random legal move of the discrete model;
+``heuristic``
+    the straight runner carried out with the mode's levers (not in the paper's
+    comparison: the baseline of ``docs/navigation.md``).
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ from ..files import atomic_open
 from ..lang.printer import format_rule
 from ..mapping.grid import GridMapper, Mapper
 from ..pages import write_replay
-from ..policy import Decider, EngineDecider, RandomDecider, StraightDecider
+from ..policy import Decider, EngineDecider, HeuristicDecider, RandomDecider, StraightDecider
 from ..policy.rules import (
     SITUATION_KINDS,
     RuleSource,
@@ -58,14 +61,18 @@ from ..policy.rules import (
 from .rivals import Role
 from .sim import Match, MatchConfig, MatchResult
 
-__all__ = ["KINDS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource", "play_match",
-           "write_match", "default_rules", "build_deciders", "open_match_kb", "make_mapper",
+__all__ = ["KINDS", "DECIDERS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource",
+           "play_match", "write_match", "default_rules", "build_deciders", "open_match_kb",
+           "make_mapper",
            "match_pitch", "learned_rules", "rules_for", "rule_file_field", "rule_sources",
            "match_engine", "situation_rules_for", "SITUATION_KINDS", "Situations"]
 
-Kind = Literal["kb", "engine", "straight", "random"]
+Kind = Literal["kb", "engine", "straight", "random", "heuristic"]
 KINDS: tuple[Kind, ...] = ("kb", "engine", "straight", "random")
-"""Every decider kind, the paper's first."""
+"""The decider kinds the paper's comparison plays, the paper's first."""
+DECIDERS: tuple[Kind, ...] = (*KINDS, "heuristic")
+"""Every decider kind: the paper's comparison's and the heuristic (the straight runner
+with the mode's levers, :class:`etkb.policy.HeuristicDecider`)."""
 
 SCENARIOS: dict[str, tuple[Role, ...]] = {
     "zones": ("keeper", "zone", "zone", "zone"),
@@ -123,11 +130,20 @@ def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = N
         return [NavigationDecider(e, pitch, nav, shots, config.physics) for e in engines]
     if kind == "straight":
         return [StraightDecider(pitch.grid, pitch.goal_centre) for _ in range(robots)]
+    if kind == "heuristic":
+        runners = [HeuristicDecider(pitch.grid, pitch.goal_centre) for _ in range(robots)]
+        if not config.navigation.decides:
+            return list(runners)
+        from .navigation import NavigationDecider
+
+        shots = _shot_model(pitch, config.physics)
+        return [NavigationDecider(r, pitch, config.navigation, shots, config.physics)
+                for r in runners]
     if kind == "random":
         # Child 2 of the match's seed sequence: the match itself uses children 0 and 1.
         ss = np.random.SeedSequence(seed).spawn(3)[2]
         return [RandomDecider(pitch.grid, np.random.default_rng(s)) for s in ss.spawn(robots)]
-    raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {kind!r}")
+    raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, actual value: {kind!r}")
 
 
 _SHOT_MODELS: dict[tuple[Any, Any], Any] = {}
@@ -193,8 +209,9 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     from ..decide.learning import LearningDecider
 
     config = config or MatchConfig()
-    if decider not in KINDS:
-        raise ValueError(f"decider must be one of {', '.join(KINDS)}, actual value: {decider!r}")
+    if decider not in DECIDERS:
+        raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, actual value: "
+                         f"{decider!r}")
     grid = config.pitch.grid
     if decider == "kb" and source is None:
         from ..learner.algorithm.mdp import check_learnable

@@ -8,9 +8,9 @@ never from each other (the import contract in ``pyproject.toml``).
 
 from .choice import KINDS, Choice, Decider, DeciderBase, Kind, View
 from .commitment import COMMITMENTS, Commitment, CommitmentRules
-from .deciders import EngineDecider, RandomDecider, StraightDecider
+from .deciders import EngineDecider, HeuristicDecider, RandomDecider, StraightDecider
 from .world import PolicyPlayer, Scene, World
 
 __all__ = ["KINDS", "Kind", "View", "Choice", "Decider", "DeciderBase", "Commitment",
-           "CommitmentRules", "COMMITMENTS", "EngineDecider", "StraightDecider",
+           "CommitmentRules", "COMMITMENTS", "EngineDecider", "StraightDecider", "HeuristicDecider",
            "RandomDecider", "World", "Scene", "PolicyPlayer"]

@@ -10,6 +10,9 @@ home's centre to a diagonal neighbour's would clip the homes beside them.
   occupied)`` and the decision is carried out.
 - :class:`StraightDecider`: straight to the ball, then straight at the goal,
   ignoring every obstacle; shoots from a goal home, as the engine's ``Goal`` does.
+- :class:`HeuristicDecider`: the straight runner carried out with the levers of the
+  world's mode (a shot from range on a clear line, the evasive carry, ...): the
+  strongest baseline with the knowledge base's continuous skills and none of its rules.
 - :class:`RandomDecider`: a uniformly random legal move of the discrete model
   (a free neighbour home off the ball; a free neighbour of the ball's home, or the
   goal from a goal home, on the ball). The draw is kept while the situation
@@ -27,7 +30,7 @@ from ..decide.learning import AttackHistory
 from ..field import Field
 from .choice import Choice, DeciderBase, View
 
-__all__ = ["EngineDecider", "StraightDecider", "RandomDecider"]
+__all__ = ["EngineDecider", "StraightDecider", "HeuristicDecider", "RandomDecider"]
 
 
 def _rule_name(decision: Any) -> str:
@@ -206,6 +209,23 @@ class StraightDecider(DeciderBase):
             return Choice("shoot", rule="straight", note="the ball is in a goal home: shoot")
         return Choice("dribble", point=self.goal_point, rule="straight",
                       note="carry the ball straight at the goal centre")
+
+
+class HeuristicDecider(StraightDecider):
+    """The straight runner, which every world carries out with its mode's levers.
+
+    It chooses as :class:`StraightDecider` does; the difference is the world's: the
+    straight baseline plays the same in every mode, the heuristic plays the levers
+    (in the own match :class:`etkb.match.navigation.NavigationDecider` wraps it, in the
+    simulator :func:`etkb.rcss.navigation.navigate` steers it), so that it has every
+    continuous skill the knowledge base's decisions are carried out with.
+    """
+
+    name = "heuristic"
+
+    def choose(self, view: View) -> Choice:
+        c = super().choose(view)
+        return Choice(c.kind, point=c.point, rule="heuristic", note=c.note)
 
 
 class RandomDecider(DeciderBase):

@@ -11,7 +11,8 @@
   choice says which happened (``kb``: ``hit``, ``miss`` or ``loop``; ``note``).
 - ``engine``: the rules only (the paper's, or those given), through
   :class:`~etkb.engine.core.Engine` (a miss is no legal move: the robot stays).
-- ``straight``: :class:`~etkb.policy.StraightDecider`, the baseline.
+- ``straight``: :class:`~etkb.policy.StraightDecider`, the baseline, the same in every
+  mode; ``heuristic``: the same runner carried out with the mode's levers.
 
 :func:`build_decider` also warms the chosen decider: the engine's tables are built,
 the ten conditions the paper's tables lack are learned and stored before the first
@@ -36,14 +37,14 @@ from ..engine.core import Engine
 from ..field import DEFAULT_FIELD, Field
 from ..kb.store import KnowledgeBase, field_text, same_field
 from ..mapping.geometry import HalfField
-from ..policy import Choice, DeciderBase, EngineDecider, StraightDecider, View
+from ..policy import Choice, DeciderBase, EngineDecider, HeuristicDecider, StraightDecider, View
 from ..policy.rules import match_engine, open_match_kb, rule_file_field, rules_for
 
 __all__ = ["DeciderKind", "DECIDERS", "BackgroundLearner", "build_decider", "Warmup",
            "play_field"]
 
-DeciderKind = Literal["kb", "engine", "straight"]
-DECIDERS: tuple[DeciderKind, ...] = ("kb", "engine", "straight")
+DeciderKind = Literal["kb", "engine", "straight", "heuristic"]
+DECIDERS: tuple[DeciderKind, ...] = ("kb", "engine", "straight", "heuristic")
 
 Key = tuple[int, int, frozenset[int]]
 
@@ -172,13 +173,16 @@ class RulesOnly(DeciderBase):
 
 
 class Straight(DeciderBase):
-    """The straight-line baseline (no knowledge base)."""
+    """The straight-line baseline (no knowledge base); ``heuristic``: the same runner,
+    which the client carries out with the mode's levers (:class:`~etkb.policy.HeuristicDecider`)."""
 
     name = "straight"
     avoids_occupied = False
 
-    def __init__(self, pitch: HalfField) -> None:
-        self.inner = StraightDecider(pitch.grid, pitch.goal_centre)
+    def __init__(self, pitch: HalfField, *, heuristic: bool = False) -> None:
+        runner = HeuristicDecider if heuristic else StraightDecider
+        self.inner = runner(pitch.grid, pitch.goal_centre)
+        self.name = self.inner.name
         self.hits = self.misses = self.fallbacks = 0
 
     def choose(self, view: View) -> Choice:
@@ -251,8 +255,9 @@ def build_decider(kind: str, pitch: HalfField, *, kb_path: Path | None = None,
     t0 = time.perf_counter()
     field = pitch.grid
     source = _rules_source(rules)
-    if kind == "straight":
-        return Straight(pitch), Warmup(time.perf_counter() - t0, 0, None)
+    if kind in ("straight", "heuristic"):
+        return (Straight(pitch, heuristic=kind == "heuristic"),
+                Warmup(time.perf_counter() - t0, 0, None))
     if kind == "engine":
         engine = match_engine(field, source)
         _touch(engine, field)

@@ -42,6 +42,7 @@ def test_the_cli_names_the_library_s_choices():
     assert (learn.MAX_SEEDS, learn.MAX_RUNS) == (experiments.MAX_SEEDS, sweep.MAX_RUNS)
     assert (learn.MAX_LAYOUTS, learn.MAX_WORKERS) == (obstacles.MAX_LAYOUTS, backend.MAX_WORKERS)
     assert match.KINDS == play.KINDS and match.MAPPERS == play.MAPPERS
+    assert match.DECIDERS == play.DECIDERS
     from etkb.match import compare
     assert match.MAX_MATCHES == compare.MAX_MATCHES
     assert set(match.SCENARIOS) == set(play.SCENARIOS)

@@ -73,7 +73,7 @@ def test_the_table_has_a_row_per_decider(small):
     ({"matches": 0}, "matches must be a whole number >= 1, actual value: 0"),
     ({"seed": -2}, "seed must be a whole number >= 0, actual value: -2"),
     ({"deciders": ("kb", "magic")}, "deciders must be among kb, engine, straight, random, "
-                                    "actual value: 'magic'"),
+                                    "heuristic, actual value: 'magic'"),
 ])
 def test_bad_comparison_input_is_refused(kwargs, message):
     args = {"matches": 1, **kwargs}
