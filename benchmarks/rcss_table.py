@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from etkb.rcss.server import find_server, private_network
+from etkb.rcss.server import ServerNotFound, find_server, private_network
 
 RIVALS = ("none", "static", "chasers")
 DECIDERS = ("kb", "engine", "straight")
@@ -62,6 +62,10 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("out/rcss-table"))
     a = ap.parse_args()
+    try:
+        find_server()
+    except ServerNotFound as exc:
+        raise SystemExit(f"rcss_table: {exc}") from None
     t0 = time.monotonic()
     print(f"{os.cpu_count()} cores; {a.episodes} episodes per cell, seed {a.seed}, "
           f"noise off, synch mode", flush=True)

@@ -554,9 +554,9 @@ class _Game:
                 if time.monotonic() >= deadline:
                     break
                 raise
-            # A world that does not change from step to step is a world the client
-            # no longer reads (a dropped see_global keeps the last one).
-            stale = stale + 1 if raw is last else 0
+            # In play a world that does not change from step to step is a world the
+            # client no longer reads (a dropped see_global keeps the last one).
+            stale = stale + 1 if raw is last and t0 is not None else 0
             last = raw
             if stale >= STALE_STEPS:
                 ending = "stalled"
