@@ -49,6 +49,7 @@ def _rules(rules: tuple[str, ...]) -> str | tuple[str, ...] | None:
     return None if not rules else rules[0] if len(rules) == 1 else rules
 
 
+_RIVALS = options.rivals_choice("match", SCENARIOS)
 mode_options = options.mode_options("match", "the kb, engine and heuristic deciders")
 
 
@@ -93,8 +94,10 @@ def _bar(length: int, label: str, show: bool) -> Any:
               help="How our robots decide: kb (rules + learning on a miss), engine (rules "
                    "only), straight, random, heuristic (the straight runner with the "
                    "--mode's or --lever's levers).")
-@click.option("--rivals", "scenario", type=click.Choice(SCENARIOS), default="mixed",
-              show_default=True, help="The rivals' line-up (see docs/match.md).")
+@click.option("--rivals", "scenario", type=_RIVALS[0], callback=_RIVALS[1], default="mixed",
+              show_default=True,
+              help="The rivals' line-up (see docs/match.md); static is zones and chasers is "
+                   "press, as etkb rcss play names them.")
 @click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
               help="Robots of ours besides the striker.")
 @click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,
@@ -197,8 +200,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Match k plays seed SEED + k.")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=200, show_default=True,
               help="Length of each match in ticks (at most 36,000).")
-@click.option("--rivals", "scenarios", type=click.Choice(SCENARIOS), multiple=True,
-              help="Line-up(s) to play against (repeatable; default: all).")
+@click.option("--rivals", "scenarios", type=_RIVALS[0], callback=_RIVALS[1], multiple=True,
+              help="Line-up(s) to play against (repeatable; default: all; static is zones "
+                   "and chasers is press).")
 @click.option("--decider", "deciders", type=click.Choice(DECIDERS), multiple=True,
               help="Decider kind(s) to compare (repeatable; default: the paper's kb, "
                    "engine, straight and random).")

@@ -322,3 +322,26 @@ def mode_options(world: str, deciders: str) -> Callable[[F], F]:
                                  "decisions; navigation: with the levers kept in "
                                  f"docs/levers.md (they play for {deciders}).")(f)
     return decorate
+
+
+RIVAL_WORDS: dict[str, dict[str, str]] = {
+    "match": {"static": "zones", "chasers": "press"},
+    "rcss": {"zones": "static", "press": "chasers"},
+}
+"""The words of one world's line-ups that the other world's ``--rivals`` also takes, for
+the line-up of the same kind: standing rivals (the match's ``zones``, the simulator's
+``static``) and rivals that run at the ball (``press``, ``chasers``)."""
+
+
+def rivals_choice(world: str, words: tuple[str, ...]
+                  ) -> tuple[click.Choice, Callable[..., Any]]:  # type: ignore[type-arg]
+    """The ``--rivals`` type of ``world`` (its own ``words`` and the other world's for the
+    same kind of line-up) and the callback that turns the other world's into its own."""
+    aliases = RIVAL_WORDS[world]
+
+    def own(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+        if isinstance(value, tuple):
+            return tuple(dict.fromkeys(aliases.get(v, v) for v in value))
+        return aliases.get(value, value) if value is not None else None
+
+    return click.Choice([*words, *aliases]), own

@@ -19,6 +19,7 @@ from .options import (
     out_option,
     print_json,
     quiet_option,
+    rivals_choice,
     seed_option,
 )
 
@@ -36,6 +37,9 @@ def rcss() -> None:
     """
 
 
+_RIVALS = rivals_choice("rcss", ("none", "static", "wall", "chasers", "external"))
+
+
 @rcss.command("play")
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="The server's host; the trainer's port is --port + 1.")
@@ -44,11 +48,12 @@ def rcss() -> None:
 @click.option("--episodes", type=click.IntRange(1, 10_000), default=30, show_default=True,
               help="Episodes to play (at most 10000: each writes a log and a replay page); "
                    "each starts from a seeded random placement.")
-@click.option("--rivals", type=click.Choice(["none", "static", "wall", "chasers", "external"]),
+@click.option("--rivals", type=_RIVALS[0], callback=_RIVALS[1],
               default="none", show_default=True,
-              help="none; static: 3 rivals standing in random homes; wall: 3 rivals "
-                   "standing on the line from the ball to the goal; chasers: 2 rivals "
-                   "running at the ball. Each rival is its own process, ended by the run. "
+              help="none; static (or zones, as etkb match names it): 3 rivals standing in "
+                   "random homes; wall: 3 rivals standing on the line from the ball to the "
+                   "goal; chasers (or press): 2 rivals running at the ball. Each rival is its "
+                   "own process, ended by the run. "
                    "external: no process of ours; every player of whatever other team is "
                    "connected (see --rival-places).")
 @click.option("--decider", type=click.Choice(["kb", "engine", "straight", "heuristic"]),

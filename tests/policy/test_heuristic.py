@@ -54,3 +54,14 @@ def test_the_simulator_client_and_both_commands_offer_it():
     runner = CliRunner()
     for command in (["match"], ["rcss", "play"]):
         assert "heuristic" in runner.invoke(cli, [*command, "--help"]).output
+
+
+def test_the_rivals_words_of_one_world_name_the_same_line_up_in_the_other(tmp_path):
+    runner = CliRunner()
+    for word, own in (("static", "zones"), ("chasers", "press")):
+        got = runner.invoke(cli, ["match", "compare", "--matches", "1", "--rivals", word,
+                                  "--decider", "straight", "--workers", "1", "--json"])
+        assert got.exit_code == 0, got.output
+        assert f'"{own}"' in got.output
+    rcss_help = runner.invoke(cli, ["rcss", "play", "--help"]).output
+    assert "zones" in rcss_help and "press" in rcss_help
