@@ -172,6 +172,33 @@ def test_a_two_process_cluster_gives_the_serial_rules():
     assert cluster.text == serial.text and cluster.stats == serial.stats
 
 
+def test_the_8x6_solve_on_a_real_two_worker_cluster_equals_serial_on_a_subset():
+    """`etkb learn exact --field 8x6 --max-rivals 3` is a cluster's job (18,473 layouts):
+    its solve tasks, on a local cluster of 2 worker processes, give the serial arrays
+    bit for bit on layouts of every rival count."""
+    pytest.importorskip("distributed")
+    from etkb.lang.printer import format_rule_file
+    from etkb.learner.algorithm.mdp import Rewards
+    from etkb.learner.studies.backend import map_tasks
+    from etkb.learner.synthesis.exact import _solve_chunk, _SolveTask
+
+    f = Field(8, 6)
+    text = format_rule_file(obstacle_free_rules(f), "plain")
+    every = layouts(f, 3)
+    rng = random.Random(0)
+    subset = [every[0]] + [lay for k in (1, 2, 3)
+                           for lay in rng.sample([x for x in every if len(x) == k], 5)]
+    tasks = [_SolveTask(f, Rewards(), text, tuple(subset[i:i + 4]))
+             for i in range(0, len(subset), 4)]
+    serial = map_tasks(_solve_chunk, tasks)
+    cluster = map_tasks(_solve_chunk, tasks, workers=2)
+    assert len(cluster) == len(serial) == 4
+    for ours, theirs in zip(serial, cluster, strict=True):
+        for a, b in zip(ours, theirs, strict=True):
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+    assert serial[0][0].shape == (4, 48 * 48)
+
+
 def test_the_rules_import_into_a_knowledge_base_with_their_reasons(tmp_path, k2):
     path = tmp_path / "exact.etr"
     path.write_text(k2.text, encoding="utf-8")
