@@ -95,6 +95,9 @@ class DeciderPlayer:
         self.commit = commit
         self.warmup_s = warmup_s
         self.avoids = bool(getattr(decider, "avoids_occupied", True))
+        source = getattr(decider, "source", None)
+        self.engine = getattr(source, "engine", source)
+        """the rules the decider asks (the smoothed way follows them on), if any"""
         self.reset()
 
     @property
@@ -145,7 +148,7 @@ class DeciderPlayer:
         else:
             assert plan is not None
             choice = plan.choice
-        choice = navigate(choice, s, self.pitch, self.levers)
+        choice = navigate(choice, s, self.pitch, self.levers, self.engine)
         command, doing = command_for(choice, s, self.pitch, self.centres,
                                      avoids_occupied=self.avoids)
         if command.kick == "shot" and self._plan is not None and s.view.has_ball:
