@@ -63,6 +63,9 @@ OURS, THEIRS, NOBODY = 0, 1, -1
 """``ball_owned_team``: the left team (ours), the right team, no one"""
 
 
+_SCALE = np.array([X_METRES, Y_METRES])
+
+
 def metres(x: float, y: float) -> tuple[float, float]:
     """A point of the game's frame in metres on the attacked half's frame."""
     return (round(x * X_METRES, 6), round(y * Y_METRES, 6))
@@ -133,7 +136,7 @@ def _points(obs: Mapping[str, Any], key: str) -> tuple[tuple[float, float], ...]
     if a.ndim != 2 or a.shape[1] != 2 or not np.isfinite(a).all():
         raise ValueError(f"observation[{key!r}] must be an (n, 2) array of finite positions, "
                          f"actual shape: {a.shape}")
-    return tuple(metres(float(x), float(y)) for x, y in a)
+    return tuple(map(tuple, (a * _SCALE).tolist()))  # type: ignore[arg-type]
 
 
 def _array(obs: Mapping[str, Any], key: str) -> np.ndarray:

@@ -176,3 +176,26 @@ def test_bad_observations_are_refused_naming_the_key():
         read_frame({**obs, "left_team": [[float("nan"), 0.0]]})
     with pytest.raises(ValueError, match="must be a mapping"):
         read_frame([1, 2])  # type: ignore[arg-type]
+
+
+def test_the_smooth_lever_carries_the_ball_at_the_farthest_home_of_the_rules_way():
+    from etkb import Engine, paper_rules_path
+    from etkb.football.navigation import MODES, Levers, ball_way, navigate
+    from etkb.policy import EngineDecider
+
+    engine = Engine.from_rule_file(paper_rules_path())
+    ep = next(e for e in episodes() if e["scenario"] == "academy_run_to_score_with_keeper"
+              and e["decider"] == "scripted")
+    adapter = Adapter()
+    s = next(s for k, f in enumerate(frames(ep)) if (s := adapter.read(f, k)).view.has_ball)
+    choice = EngineDecider(engine).choose(s.view)
+    assert choice.kind == "dribble" and choice.ball_to is not None
+    way = ball_way(engine, s.view.ball, choice.ball_to, s.view.occupied)
+    assert way and way[-1] is None  # the rules' way ends in a goal
+    smooth = navigate(choice, s, FOOTBALL, Levers(frozenset({"smooth"})), engine)
+    # nobody stands ahead but the keeper: straight at the shot's aim, past every home
+    assert smooth.point is not None and smooth.point[0] == pytest.approx(FOOTBALL.length)
+    assert "carried straight at the goal" in smooth.note
+    # without the lever, or for a decider without rules, the choice stays the home's
+    assert navigate(choice, s, FOOTBALL, MODES["paper"], engine) is choice
+    assert navigate(choice, s, FOOTBALL, Levers(frozenset({"smooth"}))) == choice
