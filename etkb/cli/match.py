@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from . import cli
-from .options import errors, field_option, json_option, print_json
+from . import cli, options
+from .options import errors, field_option, json_option, out_option, print_json
 
 if TYPE_CHECKING:
     from ..field import Field
@@ -20,16 +20,13 @@ __all__ = ["match", "match_compare"]
 # The choices of etkb.match.play, named here so that `etkb --help` need not import the
 # match (a test checks that they agree).
 KINDS = ("kb", "engine", "straight", "random")
+DECIDERS = (*KINDS, "heuristic")
 SCENARIOS = ("mixed", "press", "zones")
 MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 MAX_MATCHES = 100_000
 """The most matches of a comparison (:data:`etkb.match.compare.MAX_MATCHES`)."""
-MODES = ("paper", "navigation")
-LEVERS = ("reading", "commit", "shoot", "geometry", "contested", "evade", "contested-rules",
-          "on-ball", "offball", "background")
-"""The modes and levers of :mod:`etkb.match.navigation`."""
 
 
 def _config(ticks: int, scenario: str, teammates: int, field: Field, mode: str = "paper",
@@ -52,16 +49,7 @@ def _rules(rules: tuple[str, ...]) -> str | tuple[str, ...] | None:
     return None if not rules else rules[0] if len(rules) == 1 else rules
 
 
-def mode_options(f: Any) -> Any:
-    """``--mode`` and ``--lever``, shared by ``etkb match`` and ``etkb match compare``."""
-    f = click.option("--lever", "levers", type=click.Choice(LEVERS), multiple=True,
-                     help="Play exactly these levers of the navigation mode (repeatable; "
-                          "overrides --mode; for ablations, see docs/navigation.md).")(f)
-    return click.option("--mode", type=click.Choice(MODES), default="paper", show_default=True,
-                        help="paper: the paper-faithful reading and carrying out of "
-                             "decisions; navigation: with the levers kept in "
-                             "docs/navigation.md (kb and engine deciders; the baselines "
-                             "play the same in both).")(f)
+mode_options = options.mode_options("match", "the kb, engine and heuristic deciders")
 
 
 def _field_words(config: MatchConfig) -> str:
@@ -97,15 +85,14 @@ def _bar(length: int, label: str, show: bool) -> Any:
 @cli.group(invoke_without_command=True)
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed of the match: the same seed plays the same match.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              default=Path("out/match"), show_default=True,
-              help="Folder for match.json (every tick), replay.html (the page) and "
-                   "figure5.png (one tick).")
+@out_option("out/match", "Folder for match.json (every tick), replay.html (the page) and "
+                         "figure5.png (one tick).")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=600, show_default=True,
               help="Length of the match in ticks (100 ms each; at most 36,000, an hour).")
-@click.option("--decider", type=click.Choice(KINDS), default="kb", show_default=True,
+@click.option("--decider", type=click.Choice(DECIDERS), default="kb", show_default=True,
               help="How our robots decide: kb (rules + learning on a miss), engine (rules "
-                   "only), straight, random.")
+                   "only), straight, random, heuristic (the straight runner with the "
+                   "--mode's or --lever's levers).")
 @click.option("--rivals", "scenario", type=click.Choice(SCENARIOS), default="mixed",
               show_default=True, help="The rivals' line-up (see docs/match.md).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
@@ -212,8 +199,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Length of each match in ticks (at most 36,000).")
 @click.option("--rivals", "scenarios", type=click.Choice(SCENARIOS), multiple=True,
               help="Line-up(s) to play against (repeatable; default: all).")
-@click.option("--decider", "deciders", type=click.Choice(KINDS), multiple=True,
-              help="Decider kind(s) to compare (repeatable; default: all).")
+@click.option("--decider", "deciders", type=click.Choice(DECIDERS), multiple=True,
+              help="Decider kind(s) to compare (repeatable; default: the paper's kb, "
+                   "engine, straight and random).")
 @click.option("--teammates", type=click.IntRange(0, 4), default=0, show_default=True,
               help="Robots of ours besides the striker.")
 @click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,
@@ -221,8 +209,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
                    "in order; default: the paper's Tables 2-17).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per decider, at most the CPUs).")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Also write comparison.json and comparison.md here.")
+@out_option(None, "Also write comparison.json and comparison.md into this folder.")
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "
                    "learns on it (--no-loops: only where no rule applies).")

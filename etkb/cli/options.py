@@ -23,7 +23,7 @@ from typing import Any, TypeVar
 import click
 
 __all__ = ["F", "HOME", "situation_options", "parse_homes", "json_option", "seed_option",
-           "quiet_option", "progress_option", "out_option",
+           "quiet_option", "progress_option", "out_option", "output_option",
            "friendly", "errors", "print_json", "emit", "ClickReporter", "reporter"]
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -76,10 +76,44 @@ def progress_option(f: F) -> F:
                         help="Show progress bars on long runs (only on a terminal).")(f)
 
 
-def out_option(default: str, what: str) -> Callable[[F], F]:
-    """``--out DIR``: the folder a command writes into."""
+def out_option(default: str | None, what: str) -> Callable[[F], F]:
+    """``--out DIR``: the folder a command writes into (``--out`` always names a folder;
+    one file is ``-o/--output FILE``, :func:`output_option`)."""
     return click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-                        default=Path(default), show_default=True, help=what)
+                        default=None if default is None else Path(default),
+                        show_default=default is not None, help=what)
+
+
+def output_option(what: str, default: str | None = None, *, old_out: bool = False
+                  ) -> Callable[[F], F]:
+    """``-o/--output FILE``: the one file a command writes (a rule file, a report); the
+    command receives it as ``out`` (a :class:`~pathlib.Path`, or None without a default).
+
+    ``old_out``: the command once spelled it ``--out``, still read as a hidden alias so
+    that no script breaks (both at once is a usage error).
+    """
+
+    def decorate(f: F) -> F:
+        @functools.wraps(f)
+        def run(*args: Any, **kwargs: Any) -> Any:
+            alias = kwargs.pop("out_alias", None)
+            if alias is not None:
+                if kwargs["out"] is not None:
+                    raise click.UsageError("give -o/--output once (--out is its old name)")
+                kwargs["out"] = alias
+            if kwargs["out"] is None and default is not None:
+                kwargs["out"] = Path(default)
+            return f(*args, **kwargs)
+
+        shown = f"{what}  [default: {default}]" if default is not None else what
+        if old_out:
+            run = click.option("--out", "out_alias", hidden=True, default=None,
+                               type=click.Path(dir_okay=False, path_type=Path))(run)
+        return click.option("-o", "--output", "out", default=None, metavar="FILE",
+                            type=click.Path(dir_okay=False, path_type=Path),
+                            help=shown)(run)  # type: ignore[return-value]
+
+    return decorate
 
 
 def _message(err: BaseException) -> str:
@@ -246,4 +280,45 @@ def field_option(default: str = "4x4") -> Callable[[F], F]:
                            help="The half field: W homes along the goal line, H rows.")(run)
         return run  # type: ignore[return-value]
 
+    return decorate
+
+
+MODES = ("paper", "navigation")
+"""The named modes of :data:`etkb.policy.levers.MODES`, spelled here so that ``etkb --help``
+imports no library module (a test checks that they agree)."""
+
+
+class LeverChoice(click.Choice):  # type: ignore[type-arg]
+    """The levers a world plays, read from the registry (:mod:`etkb.policy.levers`) the
+    first time they are needed (a command's help, a parse), so that a lever registered
+    anywhere is offered and ``etkb --help`` imports nothing."""
+
+    def __init__(self, world: str) -> None:
+        super().__init__(())
+        self.world = world
+
+    @property  # type: ignore[override]
+    def choices(self) -> tuple[str, ...]:
+        from ..policy.levers import lever_names
+
+        return lever_names(self.world)  # type: ignore[arg-type]
+
+    @choices.setter
+    def choices(self, value: object) -> None:
+        pass  # the registry is the one list
+
+
+def mode_options(world: str, deciders: str) -> Callable[[F], F]:
+    """``--mode`` and ``--lever`` (repeatable) for ``world`` (``match`` or ``rcss``);
+    ``deciders`` says which deciders the levers play for."""
+    def decorate(f: F) -> F:
+        f = click.option("--lever", "levers", type=LeverChoice(world), multiple=True,
+                         help="Play exactly these levers (repeatable; overrides --mode; "
+                              f"they play for {deciders}; docs/levers.md says what each "
+                              "does).")(f)
+        return click.option("--mode", type=click.Choice(MODES), default="paper",
+                            show_default=True,
+                            help="paper: the paper-faithful reading and carrying out of "
+                                 "decisions; navigation: with the levers kept in "
+                                 f"docs/levers.md (they play for {deciders}).")(f)
     return decorate

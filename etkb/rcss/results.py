@@ -113,9 +113,8 @@ def results_markdown(run: RunResult) -> str:
         "Endings: " + (", ".join(f"{k} {v}" for k, v in s["endings"].items() if v) or "none")
         + f". Side: {'right (the pitch mirrored)' if s['side'] == 'r' else 'left'}."
         + (f" The run failed: {s['failure']}." if s["failure"] else ""), "",
-        f"Decisions {s['decisions']} ({s['hits']} hits, {s['misses']} misses of which "
-        f"{s['loops']} loops, "
-        f"{s['fallback_cycles']} cycles of the safe move while learning). Collisions (entries "
+        f"{decisions_text(s['decisions'], s['hits'], s['misses'], s['loops']).capitalize()}; "
+        f"{s['fallback_cycles']} cycles of the safe move while learning. Collisions (entries "
         f"into a home a rival held): {s['collisions']}; commands the guard replaced: "
         f"{s['guarded_cycles']}. Rules learned "
         f"before kick-off {s['learned_before_kickoff']}, during play {s['learned']}. "
@@ -129,6 +128,21 @@ def results_markdown(run: RunResult) -> str:
         lines.append(f"| {e.episode + 1} | {e.ending} | {e.cycles} | {e.decisions} | {e.hits} "
                      f"| {e.misses} | {e.start['ball']} | {e.start['player']} |")
     return "\n".join(lines) + "\n"
+
+
+def decisions_text(decisions: int, hits: int, misses: int, loops: int) -> str:
+    """``116 decisions: 112 answered by the knowledge base, 0 missed, 4 not asked of it
+    (...)``: parts that add up to the whole, each noun in its number."""
+    def n(count: int, word: str) -> str:
+        return f"{count} {word}{'' if count == 1 else 's'}"
+
+    other = decisions - hits - misses
+    text = (f"{n(decisions, 'decision')}: {hits} answered by the knowledge base, "
+            f"{misses} missed" + (f" ({n(loops, 'loop')})" if loops else ""))
+    if other:
+        text += (f", {other} not asked of it (a shot the navigation took, a wait, or a "
+                 "decider that does not use it)")
+    return text
 
 
 def _us(value: float | None) -> str:
