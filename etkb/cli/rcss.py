@@ -12,7 +12,15 @@ from typing import Any
 import click
 
 from . import cli
-from .options import errors, json_option, out_option, print_json, quiet_option, seed_option
+from .options import (
+    errors,
+    json_option,
+    mode_options,
+    out_option,
+    print_json,
+    quiet_option,
+    seed_option,
+)
 
 __all__ = ["rcss", "rcss_play", "rcss_server", "rcss_doctor"]
 
@@ -43,10 +51,11 @@ def rcss() -> None:
                    "running at the ball. Each rival is its own process, ended by the run. "
                    "external: no process of ours; every player of whatever other team is "
                    "connected (see --rival-places).")
-@click.option("--decider", type=click.Choice(["kb", "engine", "straight"]), default="kb",
-              show_default=True,
+@click.option("--decider", type=click.Choice(["kb", "engine", "straight", "heuristic"]),
+              default="kb", show_default=True,
               help="kb: the knowledge base, learning on a miss in the background; engine: "
-                   "the paper's rules only; straight: straight at the ball, then the goal.")
+                   "the paper's rules only; straight: straight at the ball, then the goal; "
+                   "heuristic: the straight runner with the --mode's or --lever's levers.")
 @seed_option
 @click.option("--cycles", type=click.IntRange(1, 6000), default=300, show_default=True,
               help="An episode not over after this many server cycles (at most 6000) is a "
@@ -95,18 +104,15 @@ def rcss() -> None:
               help="With --start-server: a server parameter (repeatable), e.g. "
                    "use_offside=true, half_time=300, player_rand=0.05 (server:: is "
                    "implied). The run reports what the server says it uses.")
-@click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
-              show_default=True,
-              help="paper: decisions carried out as the homes say; navigation: also a sticky "
-                   "reading, a shot from range on a clear line and an evasive carry "
-                   "(docs/navigation.md; kb and engine only, straight plays the same).")
+@mode_options("rcss", "the kb, engine and heuristic deciders")
 @json_option
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
               rules: tuple[Path, ...], out: Path, replay: bool, start_server: bool,
               noise: bool, server_binary: Path | None, protocol: int, rival_places: str,
-              server_params: tuple[str, ...], mode: str, as_json: bool, quiet: bool) -> None:
+              server_params: tuple[str, ...], mode: str, levers: tuple[str, ...],
+              as_json: bool, quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -126,7 +132,8 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
               kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet, mode, rules, rival_places=rival_places, server_params=server_params)
+              quiet, mode, rules, rival_places=rival_places, server_params=server_params,
+              levers=levers)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
@@ -134,7 +141,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
           out: Path, replay: bool, start_server: bool, noise: bool,
           server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
           mode: str = "paper", rules: tuple[Path, ...] = (), *, rival_places: str = "fair",
-          server_params: tuple[str, ...] = ()) -> None:
+          server_params: tuple[str, ...] = (), levers: tuple[str, ...] = ()) -> None:
     from ..files import OutputFolder
     from ..match.play import make_mapper, match_pitch
     from ..match.sim import MatchConfig
@@ -155,7 +162,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         raise ValueError("--rival-places is for --rivals external")
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
                         seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode,
-                        rival_places=places)
+                        rival_places=places, levers=levers or None)
     # The field comes first: rules of different fields are refused before anything
     # is written or started.
     field = play_field(rules, kb_path if decider == "kb" else None)
