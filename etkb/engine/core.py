@@ -70,12 +70,13 @@ from typing import Any, Literal, overload
 
 import numpy as np
 
-from ..field import DEFAULT_FIELD, Field
+from ..field import DEFAULT_FIELD, MAX_FIELD_HOMES, Field
 from ..files import display_path, openable_path
 from ..kb.store import KnowledgeBase
 from ..lang.parser import load_rule_file, paused_gc
 from ..lang.printer import format_condition, format_trace
 from ..lang.syntax import Goal, Home, Joint, Rule, RuleFile, Step, Trace
+from ..validate import whole
 from . import kernels
 
 __all__ = ["Decision", "Engine", "EngineRule", "BatchDecisions", "occupied_mask",
@@ -236,12 +237,33 @@ def _explain(d: Decision) -> str:
     return "\n".join(lines)
 
 
-def occupied_mask(homes: Iterable[int]) -> int:
-    """The bit mask the batch API takes: bit ``h - 1`` set for each occupied home ``h``."""
+def occupied_mask(homes: Iterable[int], size: int = MAX_FIELD_HOMES) -> int:
+    """The bit mask the batch API takes: bit ``h - 1`` set for each occupied home ``h``.
+
+    Each home must be a whole number 1..``size`` (by default the most homes a field may
+    have), else ``ValueError`` naming ``homes``: the mask never grows past the field.
+
+    >>> occupied_mask([1, 3]), occupied_mask(np.array([16]), 16)
+    (5, 32768)
+    """
+    size = whole(size, "size", low=1, high=MAX_FIELD_HOMES)
     mask = 0
-    for h in homes:
-        mask |= 1 << (int(h) - 1)
+    for h in _homes_of(homes, "homes"):
+        mask |= 1 << (_as_home(h, "homes", size) - 1)
     return mask
+
+
+def _homes_of(homes: object, name: str) -> Iterable[Any]:
+    """``homes`` as an iterable of home numbers: a 1-d numpy array as a list, a string or
+    anything not iterable a ``ValueError`` naming ``name``."""
+    if isinstance(homes, np.ndarray):
+        if homes.ndim != 1:
+            raise ValueError(f"{name} must be a sequence of home numbers, actual value: "
+                             f"array of shape {homes.shape}")
+        return homes.tolist()  # type: ignore[no-any-return]
+    if isinstance(homes, str | bytes) or not hasattr(homes, "__iter__"):
+        raise ValueError(f"{name} must be a sequence of home numbers, actual value: {homes!r}")
+    return homes  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -513,8 +535,8 @@ class Engine:
         self._cpairs: list[_Pair | None] = [None] * (self._stride * self._stride)
         """Per (robot, ball) with a contested rule: its rules when the ball is contested
         (the contested ones first, then the others); None where it has none."""
-        self._arrays: tuple[np.ndarray | int, ...] | None = None
-        self._carrays: tuple[np.ndarray | int, ...] | None = None
+        self._layout: kernels.BatchLayout | None = None
+        self._clayout: kernels.BatchLayout | None = None
         self._no_rule: dict[int, Decision] = {}
         self._add(range(len(self.rules)))
 
@@ -537,7 +559,7 @@ class Engine:
         out._stride, out._words = self._stride, self._words
         out._pairs = list(self._pairs)
         out._cpairs = list(self._cpairs)
-        out._arrays = out._carrays = None
+        out._layout = out._clayout = None
         out._no_rule = self._no_rule
         out._add(range(len(self.rules), len(out.rules)))
         return out
@@ -743,10 +765,10 @@ class Engine:
             pair = self._pairs[key]
         bits = pair.bits if pair is not None else None
         mask = index = 0
+        cls = occupied.__class__
+        if cls is not tuple and cls is not list and cls is not set and cls is not frozenset:
+            occupied = _homes_of(occupied, "occupied")  # an array, a generator; else refused
         if occupied:
-            if isinstance(occupied, str | bytes) or not hasattr(occupied, "__iter__"):
-                raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
-                                f"{occupied!r}")
             if bits is not None:
                 for h in occupied:
                     if type(h) is not int or not 0 < h <= size:
@@ -801,27 +823,27 @@ class Engine:
 
     # -- the batch API ------------------------------------------------------------
 
-    def _batch_arrays(self, contested: bool = False) -> tuple[np.ndarray | int, ...]:
+    def _batch_layout(self, contested: bool = False) -> kernels.BatchLayout:
         if contested:
-            if self._carrays is None:
-                self._carrays = self._build_arrays(
+            if self._clayout is None:
+                self._clayout = self._build_layout(
                     [c if c is not None else p for c, p in zip(self._cpairs, self._pairs,
                                                                strict=True)])
-            return self._carrays
-        if self._arrays is None:
-            self._arrays = self._build_arrays(self._pairs)
-        return self._arrays
+            return self._clayout
+        if self._layout is None:
+            self._layout = self._build_layout(self._pairs)
+        return self._layout
 
-    def _build_arrays(self, all_pairs: list[_Pair | None]) -> tuple[np.ndarray | int, ...]:
-        pairs = self._stride * self._stride
-        words = self._words
-        p_kind = np.zeros(pairs, dtype=np.int8)
-        p_first = np.zeros(pairs, dtype=np.int64)
-        p_last = np.zeros(pairs, dtype=np.int64)
-        p_table = np.zeros(pairs, dtype=np.int64)
+    def _build_layout(self, all_pairs: list[_Pair | None]) -> kernels.BatchLayout:
+        """The pairs laid out for the batch loop, with the records of the outcomes their
+        tables and scans can reach (see :mod:`etkb.engine.kernels`)."""
+        pairs = np.zeros((self._stride * self._stride, 5), dtype=np.int64)
         homes: list[int] = []
-        tables: list[np.ndarray] = []
+        locals_: list[np.ndarray] = []
+        reach: list[np.ndarray] = []  # the outcome of each record past row 0, in order
         n_table = 0
+        n_records = 1
+        widest = 0
         r_occ: list[int] = []
         r_free: list[int] = []
         r_start: list[int] = []
@@ -831,17 +853,24 @@ class Engine:
         for p, pair in enumerate(all_pairs):
             if pair is None:
                 continue
+            row = pairs[p]
             if pair.table_index is not None:
-                p_kind[p] = 1
-                p_first[p] = len(homes)
+                # Each distinct outcome of the table once, its patterns by local number.
+                distinct, local = np.unique(pair.table_index, return_inverse=True)
+                row[kernels.KIND] = 1
+                row[kernels.FIRST] = len(homes)
                 homes.extend(pair.homes)
-                p_last[p] = len(homes)
-                p_table[p] = n_table
-                tables.append(pair.table_index)
-                n_table += len(pair.table_index)
+                row[kernels.LAST] = len(homes)
+                row[kernels.START] = n_table
+                row[kernels.BASE] = n_records
+                locals_.append(local.reshape(-1))
+                reach.append(distinct)
+                n_table += len(local)
+                n_records += len(distinct)
+                widest = max(widest, len(distinct))
                 continue
-            p_kind[p] = 2
-            p_first[p] = len(r_occ)
+            row[kernels.KIND] = 2
+            row[kernels.FIRST] = len(r_occ)
             for occ, free, plan, base in pair.rules:
                 r_occ.append(occ)
                 r_free.append(free)
@@ -850,17 +879,35 @@ class Engine:
                 for k, bit in enumerate(plan.needs):
                     c_home.append(bit.bit_length())
                     c_out.append(base + k)
-            p_last[p] = len(r_occ)
+            row[kernels.LAST] = len(r_occ)
         r_start.append(len(c_home))
-        o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes = self._outcome_columns()
-        return (
-            p_kind, p_first, p_last, np.array(homes, dtype=np.int64), p_table,
-            np.concatenate(tables) if tables else np.zeros(0, dtype=np.int32),
-            _words_of(r_occ, words), _words_of(r_free, words),
-            np.array(r_start, dtype=np.int64), np.array(r_none, dtype=np.int32),
-            np.array(c_home, dtype=np.int64), np.array(c_out, dtype=np.int32),
-            o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n_outcomes,
-        )
+        # The scans' outcomes get records too, each distinct one once.
+        scanned = np.array(r_none + c_out, dtype=np.int64)
+        distinct, at = np.unique(scanned, return_inverse=True)
+        at = (at.reshape(-1) + n_records).astype(np.int32)
+        reach.append(distinct)
+        words = self._words
+        return kernels.BatchLayout(
+            pairs=pairs, homes=np.array(homes, dtype=np.int64),
+            tables=(np.concatenate(locals_) if locals_ else np.zeros(0, dtype=np.int64)
+                    ).astype(np.uint16 if widest <= 1 << 16 else np.int32),
+            r_occ=_words_of(r_occ, words), r_free=_words_of(r_free, words),
+            r_start=np.array(r_start, dtype=np.int64), r_none=at[:len(r_none)],
+            c_home=np.array(c_home, dtype=np.int64), c_out=at[len(r_none):],
+            records=self._records(np.concatenate(reach)))
+
+    def _records(self, reached: np.ndarray) -> np.ndarray:
+        """Row 0 "no rule", then one row per outcome of ``reached`` (-1: no rule)."""
+        o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n = self._outcome_columns()
+        at = np.where(reached < 0, n, reached)  # column entry n is "no rule"
+        rec = np.zeros((len(reached) + 1, 8), dtype=np.int32)
+        rec[0, :kernels.REC_LEGAL] = -1  # outcome, rule, robot_to, ball_to, tier; not legal
+        rec[1:, kernels.REC_OUTCOME] = np.where(reached < 0, -1, reached)
+        for column, values in ((kernels.REC_RULE, o_rule), (kernels.REC_ROBOT_TO, o_robot),
+                               (kernels.REC_BALL_TO, o_ball), (kernels.REC_TIER, o_tier),
+                               (kernels.REC_LEGAL, o_legal), (kernels.REC_GOAL, o_goal)):
+            rec[1:, column] = values[at]  # type: ignore[index]
+        return rec
 
     def _outcome_columns(self) -> tuple[np.ndarray | int, ...]:
         """Every outcome's robot_to, ball_to, legal, goal, rule and tier, and their count.
@@ -918,17 +965,21 @@ class Engine:
             raise ValueError(f"contested must be a bool or a bool array of the shape of robots "
                              f"{r.shape}, actual value: array of dtype {c.dtype} and shape "
                              f"{c.shape}")
-        r = np.ascontiguousarray(r.astype(np.int64, copy=False))
-        b = np.ascontiguousarray(b.astype(np.int64, copy=False))
-        arrays = self._batch_arrays()
+        # Read as given (an int8 row stays 1 byte); only uint64, which numba cannot mix
+        # with signed numbers, becomes int64 (a value past 2**63 is then off the field).
+        if r.dtype == np.uint64:
+            r = r.astype(np.int64)
+        if b.dtype == np.uint64:
+            b = b.astype(np.int64)
+        layout = self._batch_layout()
         n = r.shape[0]
-        outs: tuple[np.ndarray[Any, Any], ...] = (
-            np.empty(n, np.int32), np.empty(n, np.int16), np.empty(n, np.int16),
-            np.empty(n, np.bool_), np.empty(n, np.bool_), np.empty(n, np.int32),
-            np.empty(n, np.int16))
+        outs = kernels.BatchOut(
+            outcome=np.empty(n, np.int32), robot_to=np.empty(n, np.int16),
+            ball_to=np.empty(n, np.int16), legal=np.empty(n, np.bool_),
+            goal=np.empty(n, np.bool_), rule=np.empty(n, np.int32), tier=np.empty(n, np.int16))
         # One compiled pass checks every entry and decides it; the first bad entry stops it.
         bad = np.zeros(2, dtype=np.int64)
-        kernels.decide_batch(r, b, m, size, self._stride, *arrays, *outs, bad)
+        kernels.decide_batch(r, b, m, size, self._stride, layout, outs, bad)
         if bad[0]:
             kind, i = int(bad[0]), int(bad[1])
             value: object = {1: r, 2: b}[kind][i] if kind < 4 else _mask_value(m[i])
@@ -941,10 +992,10 @@ class Engine:
         which = np.flatnonzero(np.broadcast_to(c, r.shape)) if c.any() else None
         if which is not None and len(which):
             # The contested entries again, over the pairs with their contested rules.
-            sub = tuple(np.empty(len(which), o.dtype) for o in outs)
+            sub = kernels.BatchOut(*(np.empty(len(which), o.dtype) for o in outs))
             kernels.decide_batch(np.ascontiguousarray(r[which]), np.ascontiguousarray(b[which]),
                                  np.ascontiguousarray(m[which]), size, self._stride,
-                                 *self._batch_arrays(contested=True), *sub, bad)
+                                 self._batch_layout(contested=True), sub, bad)
             for o, part in zip(outs, sub, strict=True):
                 o[which] = part
         outcome, robot_to, ball_to, legal, goal, rule, tier = outs

@@ -2,19 +2,75 @@
 
 Both are plain Python over numpy arrays, compiled by numba on first use (and cached
 on disk), so importing the engine stays quick and the code still runs without numba.
+Their arguments are named records (:class:`BatchLayout`, :class:`BatchOut`), which
+numba compiles as tuples of arrays.
 
 Occupancy in the batch loop is an array of 64-bit words per query: bit ``(h - 1) % 64``
 of word ``(h - 1) // 64`` is set when home ``h`` is occupied, so a field of any size
 fits (a 10 x 7 field takes two words).
+
+What a row reads is kept small whatever the number of rules: the pair's entry (one
+row of :attr:`BatchLayout.pairs`), one entry of its pattern table (2 bytes when every
+table has fewer than 65,536 distinct outcomes), and one 32-byte record of the outcome
+it reaches. The records hold only the outcomes some pattern or scan can reach, not
+every outcome of every rule.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["fill_table", "decide_batch"]
+__all__ = ["BatchLayout", "BatchOut", "fill_table", "decide_batch", "KIND", "FIRST", "LAST",
+           "START", "BASE", "REC_OUTCOME", "REC_RULE", "REC_ROBOT_TO", "REC_BALL_TO",
+           "REC_TIER", "REC_LEGAL", "REC_GOAL"]
+
+# The columns of BatchLayout.pairs, one row per (robot, ball).
+KIND, FIRST, LAST, START, BASE = 0, 1, 2, 3, 4
+"""kind (0 no rule, 1 a table, 2 a scan); the table's homes ``homes[FIRST:LAST]`` or the
+scanned rules ``FIRST:LAST``; the table's first entry in ``tables``; its first record."""
+
+# The columns of BatchLayout.records, one row per reachable outcome (row 0: no rule).
+REC_OUTCOME, REC_RULE, REC_ROBOT_TO, REC_BALL_TO, REC_TIER, REC_LEGAL, REC_GOAL = range(7)
+
+
+class BatchLayout(NamedTuple):
+    """An engine laid out for the batch loop (see the module doc)."""
+
+    pairs: np.ndarray
+    """``(stride * stride, 5)`` int64, per (robot, ball): KIND, FIRST, LAST, START, BASE"""
+    homes: np.ndarray
+    """int64: the homes each table's patterns read, pair after pair"""
+    tables: np.ndarray
+    """uint16 or int32: per pattern, its outcome's record less the pair's BASE"""
+    r_occ: np.ndarray
+    """``(rules, words)`` uint64: the occupied homes each scanned rule's condition names"""
+    r_free: np.ndarray
+    """``(rules, words)`` uint64: the free homes each scanned rule's condition names"""
+    r_start: np.ndarray
+    """int64: each scanned rule's first scan step (one entry past the last rule)"""
+    r_none: np.ndarray
+    """int32: each scanned rule's record when every step is blocked"""
+    c_home: np.ndarray
+    """int64: the home each scan step needs free (0: always legal)"""
+    c_out: np.ndarray
+    """int32: each scan step's record"""
+    records: np.ndarray
+    """``(reachable outcomes + 1, 8)`` int32: REC_OUTCOME ... REC_GOAL; row 0 is no rule"""
+
+
+class BatchOut(NamedTuple):
+    """The batch loop's output columns, one entry per query."""
+
+    outcome: np.ndarray
+    robot_to: np.ndarray
+    ball_to: np.ndarray
+    legal: np.ndarray
+    goal: np.ndarray
+    rule: np.ndarray
+    tier: np.ndarray
 
 
 def _fill_table_py(n_patterns, r_occ, r_free, r_start, r_none, c_bit, c_out,  # type: ignore[no-untyped-def]  # noqa: E501
@@ -41,26 +97,26 @@ def _fill_table_py(n_patterns, r_occ, r_free, r_start, r_none, c_bit, c_out,  # 
         table[p] = res
 
 
-def _decide_batch_py(r, b, m, size, stride, p_kind, p_first, p_last, homes, p_table,  # type: ignore[no-untyped-def]  # noqa: E501
-                     tables, r_occ, r_free, r_start, r_none, c_home, c_out, o_robot, o_ball,
-                     o_legal, o_goal, o_rule, o_tier, n_outcomes, out, out_robot, out_ball,
-                     out_legal, out_goal, out_rule, out_tier, bad):
-    """The batch loop: check, look up (a table, or a short scan), copy the outcome out.
+def _decide_batch_py(r, b, m, size, stride, t, out, bad):  # type: ignore[no-untyped-def]
+    """The batch loop: check, look up (a table, or a short scan), copy the record out.
 
-    ``p_kind`` per (robot, ball): 0 no rule, 1 a table over the homes
-    ``homes[p_first:p_last]`` starting at ``tables[p_table]``, 2 a scan of the rules
-    ``p_first:p_last``. ``bad`` receives ``(kind, index)`` of the first bad entry:
-    1 robot off the field, 2 ball off the field, 4 mask bits past the field. (A robot
-    on the ball's home finds no rule, and an obstacle on the robot's or the ball's own
-    home is left out: they are facts of the continuous world, see ``Engine.decide``.)
+    ``t`` is a :class:`BatchLayout`, ``out`` a :class:`BatchOut`. ``bad`` receives
+    ``(kind, index)`` of the first bad entry: 1 robot off the field, 2 ball off the
+    field, 4 mask bits past the field. (A robot on the ball's home finds no rule, and
+    an obstacle on the robot's or the ball's own home is left out: they are facts of
+    the continuous world, see ``Engine.decide``.)
     """
     one = np.uint64(1)
     words = m.shape[1]
     top = size - 64 * (words - 1)  # bits used in the last word
     high = np.uint64(0) if top >= 64 else ~((one << np.uint64(top)) - one)
+    pairs = t.pairs
+    homes = t.homes
+    tables = t.tables
+    records = t.records
     for i in range(r.shape[0]):
-        robot = r[i]
-        ball = b[i]
+        robot = np.int64(r[i])
+        ball = np.int64(b[i])
         if robot < 1 or robot > size:
             bad[0], bad[1] = 1, i
             return
@@ -72,46 +128,45 @@ def _decide_batch_py(r, b, m, size, stride, p_kind, p_first, p_last, homes, p_ta
             return
         rb, bb = robot - 1, ball - 1
         p = robot * stride + ball
-        kind = p_kind[p]
-        res = -1
+        kind = pairs[p, KIND]
+        at = 0
         if kind == 1:
             index = 0
-            first = p_first[p]
-            for j in range(first, p_last[p]):
+            first = pairs[p, FIRST]
+            for j in range(first, pairs[p, LAST]):
                 h = homes[j] - 1
                 if h != rb and h != bb and (m[i, h >> 6] >> np.uint64(h & 63)) & one:
                     index |= 1 << (j - first)
-            res = tables[p_table[p] + index]
+            at = pairs[p, BASE] + np.int64(tables[pairs[p, START] + index])
         elif kind == 2:
-            for k in range(p_first[p], p_last[p]):
+            for k in range(pairs[p, FIRST], pairs[p, LAST]):
                 holds = True
                 for w in range(words):
-                    occ = r_occ[k, w]
+                    occ = t.r_occ[k, w]
                     mw = m[i, w]
                     if w == rb >> 6:
                         mw &= ~(one << np.uint64(rb & 63))
                     if w == bb >> 6:
                         mw &= ~(one << np.uint64(bb & 63))
-                    if (occ & mw) != occ or (r_free[k, w] & mw) != 0:
+                    if (occ & mw) != occ or (t.r_free[k, w] & mw) != 0:
                         holds = False
                         break
                 if holds:
-                    res = r_none[k]
-                    for c in range(r_start[k], r_start[k + 1]):
-                        h = c_home[c] - 1
+                    at = t.r_none[k]
+                    for c in range(t.r_start[k], t.r_start[k + 1]):
+                        h = t.c_home[c] - 1
                         if h < 0 or h == rb or h == bb \
                                 or not (m[i, h >> 6] >> np.uint64(h & 63)) & one:
-                            res = c_out[c]
+                            at = t.c_out[c]
                             break
                     break
-        out[i] = res
-        at = n_outcomes if res < 0 else res
-        out_robot[i] = o_robot[at]
-        out_ball[i] = o_ball[at]
-        out_legal[i] = o_legal[at]
-        out_goal[i] = o_goal[at]
-        out_rule[i] = o_rule[at]
-        out_tier[i] = o_tier[at]
+        out.outcome[i] = records[at, REC_OUTCOME]
+        out.rule[i] = records[at, REC_RULE]
+        out.robot_to[i] = records[at, REC_ROBOT_TO]
+        out.ball_to[i] = records[at, REC_BALL_TO]
+        out.tier[i] = records[at, REC_TIER]
+        out.legal[i] = records[at, REC_LEGAL]
+        out.goal[i] = records[at, REC_GOAL]
 
 
 _compiled: dict[str, Callable[..., None]] = {}
@@ -135,6 +190,7 @@ def fill_table(*args: object) -> None:
     _jit("fill", _fill_table_py)(*args)
 
 
-def decide_batch(*args: object) -> None:
+def decide_batch(r: np.ndarray, b: np.ndarray, m: np.ndarray, size: int, stride: int,
+                 layout: BatchLayout, out: BatchOut, bad: np.ndarray) -> None:
     """:func:`_decide_batch_py`, compiled on first use."""
-    _jit("batch", _decide_batch_py)(*args)
+    _jit("batch", _decide_batch_py)(r, b, m, size, stride, layout, out, bad)
