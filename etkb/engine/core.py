@@ -838,7 +838,8 @@ class Engine:
         """The pairs laid out for the batch loop, with the records of the outcomes their
         tables and scans can reach (see :mod:`etkb.engine.kernels`)."""
         pairs = np.zeros((self._stride * self._stride, 5), dtype=np.int64)
-        homes: list[int] = []
+        lut_byte: list[int] = []
+        luts: list[np.ndarray] = []
         locals_: list[np.ndarray] = []
         reach: list[np.ndarray] = []  # the outcome of each record past row 0, in order
         n_table = 0
@@ -858,9 +859,11 @@ class Engine:
                 # Each distinct outcome of the table once, its patterns by local number.
                 distinct, local = np.unique(pair.table_index, return_inverse=True)
                 row[kernels.KIND] = 1
-                row[kernels.FIRST] = len(homes)
-                homes.extend(pair.homes)
-                row[kernels.LAST] = len(homes)
+                row[kernels.FIRST] = len(lut_byte)
+                for k, lut in _byte_luts(pair.homes, _pair_homes(pair)):
+                    lut_byte.append(k)
+                    luts.append(lut)
+                row[kernels.LAST] = len(lut_byte)
                 row[kernels.START] = n_table
                 row[kernels.BASE] = n_records
                 locals_.append(local.reshape(-1))
@@ -888,7 +891,8 @@ class Engine:
         reach.append(distinct)
         words = self._words
         return kernels.BatchLayout(
-            pairs=pairs, homes=np.array(homes, dtype=np.int64),
+            pairs=pairs, lut_byte=np.array(lut_byte, dtype=np.int64),
+            lut=np.array(luts, dtype=np.uint16).reshape(-1, 256),
             tables=(np.concatenate(locals_) if locals_ else np.zeros(0, dtype=np.int64)
                     ).astype(np.uint16 if widest <= 1 << 16 else np.int32),
             r_occ=_words_of(r_occ, words), r_free=_words_of(r_free, words),
@@ -897,17 +901,12 @@ class Engine:
             records=self._records(np.concatenate(reach)))
 
     def _records(self, reached: np.ndarray) -> np.ndarray:
-        """Row 0 "no rule", then one row per outcome of ``reached`` (-1: no rule)."""
+        """Row 0 "no rule", then one record per outcome of ``reached`` (-1: no rule)."""
         o_robot, o_ball, o_legal, o_goal, o_rule, o_tier, n = self._outcome_columns()
-        at = np.where(reached < 0, n, reached)  # column entry n is "no rule"
-        rec = np.zeros((len(reached) + 1, 8), dtype=np.int32)
-        rec[0, :kernels.REC_LEGAL] = -1  # outcome, rule, robot_to, ball_to, tier; not legal
-        rec[1:, kernels.REC_OUTCOME] = np.where(reached < 0, -1, reached)
-        for column, values in ((kernels.REC_RULE, o_rule), (kernels.REC_ROBOT_TO, o_robot),
-                               (kernels.REC_BALL_TO, o_ball), (kernels.REC_TIER, o_tier),
-                               (kernels.REC_LEGAL, o_legal), (kernels.REC_GOAL, o_goal)):
-            rec[1:, column] = values[at]  # type: ignore[index]
-        return rec
+        at = np.concatenate([[n], np.where(reached < 0, n, reached)])  # entry n: no rule
+        return kernels.pack_record(np.concatenate([[-1], np.where(reached < 0, -1, reached)]),
+                                   o_rule[at], o_robot[at], o_ball[at], o_tier[at],  # type: ignore[index]
+                                   o_legal[at], o_goal[at])  # type: ignore[index]
 
     def _outcome_columns(self) -> tuple[np.ndarray | int, ...]:
         """Every outcome's robot_to, ball_to, legal, goal, rule and tier, and their count.
@@ -1135,6 +1134,29 @@ def _table_pair(indices: tuple[int, ...], rules: tuple[_Compiled, ...], no_rule:
             bits[h] = 1 << j
     return _Pair(indices, rules, no_rule, (), homes, tuple(bits), looked_up, table,
                  [None] * len(table))
+
+
+def _pair_homes(pair: _Pair) -> tuple[int, int]:
+    """The robot's and the ball's homes of a pair (an obstacle there is left out)."""
+    return pair.no_rule.robot, pair.no_rule.ball
+
+
+def _byte_luts(homes: tuple[int, ...], skip: tuple[int, int]) -> list[tuple[int, np.ndarray]]:
+    """For each byte of occupancy that holds one of a table's ``homes`` (home ``homes[j]``
+    is the pattern's bit ``j``): the byte's number and the 256 patterns its values give;
+    the homes of ``skip`` give no bit."""
+    by_byte: dict[int, list[tuple[int, int]]] = {}
+    for j, h in enumerate(homes):
+        if h not in skip:
+            by_byte.setdefault((h - 1) // 8, []).append(((h - 1) % 8, j))
+    values = np.arange(256, dtype=np.int64)
+    out = []
+    for k, bits in sorted(by_byte.items()):
+        lut = np.zeros(256, dtype=np.int64)
+        for bit, j in bits:
+            lut |= ((values >> bit) & 1) << j
+        out.append((k, lut))
+    return out
 
 
 def _words_of(masks: Sequence[int], words: int) -> np.ndarray:

@@ -10,10 +10,13 @@ of word ``(h - 1) // 64`` is set when home ``h`` is occupied, so a field of any 
 fits (a 10 x 7 field takes two words).
 
 What a row reads is kept small whatever the number of rules: the pair's entry (one
-row of :attr:`BatchLayout.pairs`), one entry of its pattern table (2 bytes when every
-table has fewer than 65,536 distinct outcomes), and one 32-byte record of the outcome
-it reaches. The records hold only the outcomes some pattern or scan can reach, not
-every outcome of every rule.
+row of :attr:`BatchLayout.pairs`), a 256-entry look-up per byte of occupancy its table
+reads (which turns the byte into the pattern's bits at once), one 2-byte entry of the
+pattern table (when every table has fewer than 65,536 distinct outcomes), and one
+16-byte record of the outcome it reaches. The records hold only the outcomes some
+pattern or scan can reach, not every outcome of every rule (at 200,000 rules on the
+4 x 4 field, 226,000 of 919,000), and the loop looks the records up in blocks of rows,
+so the memory waits of a block overlap.
 """
 
 from __future__ import annotations
@@ -23,17 +26,31 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["BatchLayout", "BatchOut", "fill_table", "decide_batch", "KIND", "FIRST", "LAST",
-           "START", "BASE", "REC_OUTCOME", "REC_RULE", "REC_ROBOT_TO", "REC_BALL_TO",
-           "REC_TIER", "REC_LEGAL", "REC_GOAL"]
+__all__ = ["BatchLayout", "BatchOut", "fill_table", "decide_batch", "pack_record", "KIND",
+           "FIRST", "LAST", "START", "BASE"]
 
 # The columns of BatchLayout.pairs, one row per (robot, ball).
 KIND, FIRST, LAST, START, BASE = 0, 1, 2, 3, 4
-"""kind (0 no rule, 1 a table, 2 a scan); the table's homes ``homes[FIRST:LAST]`` or the
-scanned rules ``FIRST:LAST``; the table's first entry in ``tables``; its first record."""
+"""kind (0 no rule, 1 a table, 2 a scan); the table's byte look-ups ``FIRST:LAST`` or
+the scanned rules ``FIRST:LAST``; the table's first entry in ``tables``; its first
+record."""
 
-# The columns of BatchLayout.records, one row per reachable outcome (row 0: no rule).
-REC_OUTCOME, REC_RULE, REC_ROBOT_TO, REC_BALL_TO, REC_TIER, REC_LEGAL, REC_GOAL = range(7)
+BLOCK = 256
+"""Rows whose records are looked up together (their cache misses overlap)."""
+
+
+def pack_record(outcome: np.ndarray, rule: np.ndarray, robot_to: np.ndarray,
+                ball_to: np.ndarray, tier: np.ndarray, legal: np.ndarray,
+                goal: np.ndarray) -> np.ndarray:
+    """Records of 4 int32: outcome, rule, ``robot_to + 1 | (ball_to + 1) << 16``,
+    ``tier + 1 | legal << 16 | goal << 17`` (-1 stands for None in each)."""
+    rec = np.zeros((len(outcome), 4), dtype=np.int32)
+    rec[:, 0] = outcome
+    rec[:, 1] = rule
+    rec[:, 2] = (robot_to.astype(np.int32) + 1) | ((ball_to.astype(np.int32) + 1) << 16)
+    rec[:, 3] = ((tier.astype(np.int32) + 1) | (legal.astype(np.int32) << 16)
+                 | (goal.astype(np.int32) << 17))
+    return rec
 
 
 class BatchLayout(NamedTuple):
@@ -41,8 +58,10 @@ class BatchLayout(NamedTuple):
 
     pairs: np.ndarray
     """``(stride * stride, 5)`` int64, per (robot, ball): KIND, FIRST, LAST, START, BASE"""
-    homes: np.ndarray
-    """int64: the homes each table's patterns read, pair after pair"""
+    lut_byte: np.ndarray
+    """int64, per byte look-up: which byte of a row's occupancy it reads (8 per word)"""
+    lut: np.ndarray
+    """``(look-ups, 256)`` uint16: a byte's value as the bits of the table's pattern"""
     tables: np.ndarray
     """uint16 or int32: per pattern, its outcome's record less the pair's BASE"""
     r_occ: np.ndarray
@@ -58,7 +77,7 @@ class BatchLayout(NamedTuple):
     c_out: np.ndarray
     """int32: each scan step's record"""
     records: np.ndarray
-    """``(reachable outcomes + 1, 8)`` int32: REC_OUTCOME ... REC_GOAL; row 0 is no rule"""
+    """``(reachable outcomes + 1, 4)`` int32 (:func:`pack_record`); row 0 is no rule"""
 
 
 class BatchOut(NamedTuple):
@@ -104,69 +123,79 @@ def _decide_batch_py(r, b, m, size, stride, t, out, bad):  # type: ignore[no-unt
     ``(kind, index)`` of the first bad entry: 1 robot off the field, 2 ball off the
     field, 4 mask bits past the field. (A robot on the ball's home finds no rule, and
     an obstacle on the robot's or the ball's own home is left out: they are facts of
-    the continuous world, see ``Engine.decide``.)
+    the continuous world, see ``Engine.decide``.) Rows go in blocks of :data:`BLOCK`:
+    first each row's record number, then the records, so their memory waits overlap.
     """
     one = np.uint64(1)
+    byte = np.uint64(255)
     words = m.shape[1]
     top = size - 64 * (words - 1)  # bits used in the last word
     high = np.uint64(0) if top >= 64 else ~((one << np.uint64(top)) - one)
     pairs = t.pairs
-    homes = t.homes
+    lut = t.lut
+    lut_byte = t.lut_byte
     tables = t.tables
     records = t.records
-    for i in range(r.shape[0]):
-        robot = np.int64(r[i])
-        ball = np.int64(b[i])
-        if robot < 1 or robot > size:
-            bad[0], bad[1] = 1, i
-            return
-        if ball < 1 or ball > size:
-            bad[0], bad[1] = 2, i
-            return
-        if m[i, words - 1] & high:
-            bad[0], bad[1] = 4, i
-            return
-        rb, bb = robot - 1, ball - 1
-        p = robot * stride + ball
-        kind = pairs[p, KIND]
-        at = 0
-        if kind == 1:
-            index = 0
-            first = pairs[p, FIRST]
-            for j in range(first, pairs[p, LAST]):
-                h = homes[j] - 1
-                if h != rb and h != bb and (m[i, h >> 6] >> np.uint64(h & 63)) & one:
-                    index |= 1 << (j - first)
-            at = pairs[p, BASE] + np.int64(tables[pairs[p, START] + index])
-        elif kind == 2:
-            for k in range(pairs[p, FIRST], pairs[p, LAST]):
-                holds = True
-                for w in range(words):
-                    occ = t.r_occ[k, w]
-                    mw = m[i, w]
-                    if w == rb >> 6:
-                        mw &= ~(one << np.uint64(rb & 63))
-                    if w == bb >> 6:
-                        mw &= ~(one << np.uint64(bb & 63))
-                    if (occ & mw) != occ or (t.r_free[k, w] & mw) != 0:
-                        holds = False
-                        break
-                if holds:
-                    at = t.r_none[k]
-                    for c in range(t.r_start[k], t.r_start[k + 1]):
-                        h = t.c_home[c] - 1
-                        if h < 0 or h == rb or h == bb \
-                                or not (m[i, h >> 6] >> np.uint64(h & 63)) & one:
-                            at = t.c_out[c]
+    n = r.shape[0]
+    ats = np.empty(BLOCK, dtype=np.int64)
+    for start in range(0, n, BLOCK):
+        stop = min(start + BLOCK, n)
+        for i in range(start, stop):
+            robot = np.int64(r[i])
+            ball = np.int64(b[i])
+            if robot < 1 or robot > size:
+                bad[0], bad[1] = 1, i
+                return
+            if ball < 1 or ball > size:
+                bad[0], bad[1] = 2, i
+                return
+            if m[i, words - 1] & high:
+                bad[0], bad[1] = 4, i
+                return
+            p = robot * stride + ball
+            kind = pairs[p, KIND]
+            at = 0
+            if kind == 1:
+                index = 0
+                for j in range(pairs[p, FIRST], pairs[p, LAST]):
+                    k = lut_byte[j]
+                    index |= lut[j, (m[i, k >> 3] >> np.uint64((k & 7) * 8)) & byte]
+                at = pairs[p, BASE] + np.int64(tables[pairs[p, START] + index])
+            elif kind == 2:
+                rb, bb = robot - 1, ball - 1
+                for k in range(pairs[p, FIRST], pairs[p, LAST]):
+                    holds = True
+                    for w in range(words):
+                        occ = t.r_occ[k, w]
+                        mw = m[i, w]
+                        if w == rb >> 6:
+                            mw &= ~(one << np.uint64(rb & 63))
+                        if w == bb >> 6:
+                            mw &= ~(one << np.uint64(bb & 63))
+                        if (occ & mw) != occ or (t.r_free[k, w] & mw) != 0:
+                            holds = False
                             break
-                    break
-        out.outcome[i] = records[at, REC_OUTCOME]
-        out.rule[i] = records[at, REC_RULE]
-        out.robot_to[i] = records[at, REC_ROBOT_TO]
-        out.ball_to[i] = records[at, REC_BALL_TO]
-        out.tier[i] = records[at, REC_TIER]
-        out.legal[i] = records[at, REC_LEGAL]
-        out.goal[i] = records[at, REC_GOAL]
+                    if holds:
+                        at = t.r_none[k]
+                        for c in range(t.r_start[k], t.r_start[k + 1]):
+                            h = t.c_home[c] - 1
+                            if h < 0 or h == rb or h == bb \
+                                    or not (m[i, h >> 6] >> np.uint64(h & 63)) & one:
+                                at = t.c_out[c]
+                                break
+                        break
+            ats[i - start] = at
+        for i in range(start, stop):
+            at = ats[i - start]
+            out.outcome[i] = records[at, 0]
+            out.rule[i] = records[at, 1]
+            moved = records[at, 2]
+            out.robot_to[i] = (moved & 0xFFFF) - 1
+            out.ball_to[i] = (moved >> 16) - 1
+            how = records[at, 3]
+            out.tier[i] = (how & 0xFFFF) - 1
+            out.legal[i] = (how >> 16) & 1
+            out.goal[i] = (how >> 17) & 1
 
 
 _compiled: dict[str, Callable[..., None]] = {}
