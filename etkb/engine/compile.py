@@ -28,13 +28,19 @@ from ..lang.syntax import Goal, Home, Joint, Rule, Step, Trace
 from . import kernels
 from .decision import Decision, EngineRule, Move, decision_without_rule
 
-__all__ = ["TABLE_MIN_RULES", "TABLE_MAX_HOMES", "Compilation", "CompiledRule", "OutcomeGroup",
-           "Outcomes", "Pair", "Plan", "ScanStep", "read_trace", "resolve_step", "words_of"]
+__all__ = ["TABLE_MIN_RULES", "TABLE_MAX_HOMES", "TABLE_SMALL_HOMES", "Compilation",
+           "CompiledRule", "OutcomeGroup", "Outcomes", "Pair", "Plan", "ScanStep", "read_trace",
+           "resolve_step", "words_of"]
 
 # -- compiling rules into outcomes --------------------------------------------
 
 TABLE_MIN_RULES = 9
-"""A condition with fewer rules than this is answered by scanning them (a bounded scan)."""
+"""A condition with fewer rules than this is answered by scanning them (a bounded scan),
+unless its rules name at most :data:`TABLE_SMALL_HOMES` homes."""
+
+TABLE_SMALL_HOMES = 8
+"""A condition whose rules name this few homes gets a table however few its rules: 256
+patterns at most, and a query is then one look-up instead of a scan in Python."""
 
 TABLE_MAX_HOMES = 16
 """A condition's outcome table covers at most this many relevant homes (2**16 patterns).
@@ -403,13 +409,13 @@ class Compilation:
 
     def _tabulate(self, indices: tuple[int, ...], rules: tuple[CompiledRule, ...],
                   no_rule: Decision) -> Pair:
-        """One (robot, ball)'s rules, with the table of outcomes when they are many."""
+        """One (robot, ball)'s rules, with the table of outcomes when they are many or
+        name few homes."""
         outcomes = self.outcomes
-        if len(rules) >= TABLE_MIN_RULES:
-            pair = table_pair(indices, rules, no_rule, self.words, self.field.size,
-                               no_rule.robot, no_rule.ball)
-            if pair is not None:
-                return pair
+        pair = table_pair(indices, rules, no_rule, self.words, self.field.size,
+                          no_rule.robot, no_rule.ball)
+        if pair is not None:
+            return pair
         outcomes._own()
         made = outcomes.made
         make = outcomes.make
@@ -601,7 +607,7 @@ def table_pair(indices: tuple[int, ...], rules: tuple[CompiledRule, ...], no_rul
     for m in (*occ_masks, *free_masks, *dict.fromkeys(needs)):
         named |= m
     homes = tuple(bits_of(named))
-    if len(homes) > TABLE_MAX_HOMES:
+    if len(homes) > TABLE_MAX_HOMES or (n < TABLE_MIN_RULES and len(homes) > TABLE_SMALL_HOMES):
         return None
     # Every mask rewritten in the pattern's bits (home homes[j] is bit j), all at once.
     occ, free, need = (_column(m, words) for m in (occ_masks, free_masks, needs))

@@ -179,6 +179,7 @@ class Engine:
         outcomes are the ones its rules lead to."""
         self._outcomes = compiled.outcomes
         self._made = compiled.outcomes.made
+        self._size = compiled.field.size
         self._stride = compiled.stride
         self._words = compiled.words
         self._pairs = compiled.pairs
@@ -271,7 +272,7 @@ class Engine:
         robot's or the ball's own home is left out (no move of the discrete model
         enters the robot's home, and going into the ball's is going for the ball).
         """
-        size = self.field.size
+        size = self._size
         if type(robot) is not int or not 0 < robot <= size:
             robot = _as_home(robot, "robot", size)
         if type(ball) is not int or not 0 < ball <= size:

@@ -10,6 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from etkb.engine import compile as compile_module
+from etkb.engine.compile import TABLE_SMALL_HOMES
 from etkb.engine.core import (
     TABLE_MIN_RULES,
     Engine,
@@ -143,12 +145,18 @@ def test_extending_leaves_the_original_engine_as_it_was():
         base.extended([rules[0].rule])  # type: ignore[list-item]
 
 
+@pytest.mark.parametrize("small", [0, TABLE_SMALL_HOMES])
 @pytest.mark.parametrize("width,height", [(10, 7), (12, 8)])
-def test_fields_past_64_homes_decide_with_scalar_and_batch_queries(width, height):
+def test_fields_past_64_homes_decide_with_scalar_and_batch_queries(width, height, small,
+                                                                   monkeypatch):
+    # With no small tables, the conditions of few rules are scanned: both paths are met.
+    monkeypatch.setattr(compile_module, "TABLE_SMALL_HOMES", small)
     field = Field(width, height)
     rules = crowded(field, 3000, seed=7)
     engine = Engine([EngineRule(r) for r in rules], field)
-    assert sum(p is not None and p.table is not None for p in engine._pairs) == 6
+    tables = sum(p is not None and p.table is not None for p in engine._pairs)
+    scans = sum(p is not None and p.table is None for p in engine._pairs)
+    assert tables == 6 and scans if small == 0 else tables > 6
     qs = queries(field, 400, 8)
     qs += [(r, b, o) for r in (1, 2) for b in (3,) for _, _, o in queries(field, 100, 9)
            if r not in o and b not in o]
