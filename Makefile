@@ -27,7 +27,7 @@ test: $(VENV)/.installed
 
 # Every benchmark script, the ones that write the docs' tables included (harness.py is
 # what they share, not a benchmark); each prints its machine, cores and load.
-BENCHMARKS := $(filter-out benchmarks/harness.py benchmarks/baseline.py,$(sort $(wildcard benchmarks/*.py)))
+BENCHMARKS := $(filter-out benchmarks/harness.py,$(sort $(wildcard benchmarks/*.py)))
 
 bench: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

@@ -30,8 +30,6 @@ Run ``python benchmarks/bench_kb.py`` (``--quick``: up to 20,000 rules).
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
-import os
 import statistics
 import sys
 import tempfile
@@ -41,7 +39,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from baseline import module_from_git, peak_rss_kib
+import harness
+from harness import module_from_git
 
 from etkb.decide.learning import LearningDecider
 from etkb.engine.core import Engine
@@ -72,26 +71,11 @@ def baseline_store(rev: str) -> ModuleType | None:
     return store
 
 
-clock = time.perf_counter
-"""What the steps are timed with: wall clock, or the child's CPU time (``--clock cpu``)."""
-
-
-def _child(fn: Callable[[], object], conn: Any) -> None:
-    before = peak_rss_kib()
-    t = clock()
-    fn()
-    conn.send((clock() - t, (peak_rss_kib() - before) / 1024))
-
-
 def in_child(fn: Callable[[], object]) -> tuple[float, float]:
-    """Seconds ``fn`` took and the MiB it added to the peak RSS, in a forked child."""
-    ctx = mp.get_context("fork")
-    parent, child = ctx.Pipe()
-    p = ctx.Process(target=_child, args=(fn, child))
-    p.start()
-    out = parent.recv()
-    p.join()
-    return out  # type: ignore[no-any-return]
+    """Seconds ``fn`` took (on the chosen clock) and the MiB it added to the peak RSS, in a
+    forked child (``harness.in_child``)."""
+    child = harness.in_child(fn)
+    return child.cpu if harness.clock is time.process_time else child.wall, child.peak_mib or 0.0
 
 
 def list_all(kb_class: Any, path: Path) -> None:
@@ -190,11 +174,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                         help="time with the wall clock, or with each child's CPU time")
     args = parser.parse_args(argv)
-    global clock
-    clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    harness.set_clock(args.clock)
     sizes = (2_000, 20_000) if args.quick else (2_000, 20_000, 100_000)
     old = baseline_store(args.baseline) if args.baseline else None
-    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {args.clock} clock; "
+    print(f"{harness.machine()}; {args.clock} clock; "
           f"every step in a forked child, the stores taking turns step by step; medians of "
           f"{args.rounds} rounds up to 20,000 rules, one round above")
     print("| rules | store | import | rules/s | import + lint | rules/s | list | peak memory "

@@ -19,9 +19,8 @@ Then a match on a 10 x 7 field (70 homes): the rules learned exactly for it, in 
 knowledge base, played by the learning decider for 2,000 ticks; it prints the cost
 of a tick beside the same match on the 4 x 4 field with the paper's rules.
 
-With ``--baseline REV`` (default ``0fc6915``, the engine that made every decision at build),
-the engine of that commit is loaded from git and timed on the same rules in the
-same run, interleaved chunk by chunk with today's, so the ratios hold under load.
+The ratios are against 211 rules in the same run. ``bench_decide.py`` times ``decide``
+and ``decide_batch`` against an older tree of etkb in the same run.
 
 Run ``python benchmarks/bench_scale.py`` (``--quick``: up to 20,000 rules).
 """
@@ -29,20 +28,15 @@ Run ``python benchmarks/bench_scale.py`` (``--quick``: up to 20,000 rules).
 from __future__ import annotations
 
 import argparse
-import gc
-import multiprocessing as mp
-import os
 import statistics
 import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import ModuleType
-from typing import Any
 
+import harness
 import numpy as np
-from baseline import module_from_git, peak_rss_kib
 
 from etkb.engine.core import Engine, EngineRule, occupied_mask
 from etkb.engine.synthetic import occupancy_rules
@@ -53,16 +47,6 @@ from etkb.lang.syntax import RuleFile
 
 FIELD = Field()
 Query = tuple[int, int, tuple[int, ...]]
-
-clock = time.perf_counter
-"""What the samples are timed with: wall clock, or this process's CPU time (``--clock cpu``,
-which leaves out the time other processes on a shared machine held the core)."""
-
-
-def baseline_engine(rev: str) -> ModuleType | None:
-    """``etkb/engine/core.py`` of commit ``rev``, loaded beside today's (None: no git)."""
-    return module_from_git(rev, "etkb/engine/core.py", "etkb.engine._baseline_core")
-
 
 def make_queries(n: int, seed: int) -> list[Query]:
     rng = np.random.default_rng(seed)
@@ -75,51 +59,14 @@ def make_queries(n: int, seed: int) -> list[Query]:
     return out
 
 
-def interleaved(fns: dict[str, Callable[[int, int, tuple[int, ...]], object]],
-                queries: Sequence[Query], chunk: int = 1000) -> dict[str, list[float]]:
-    """Seconds per query of each function, chunk by chunk in turn (load hits all alike)."""
-    samples: dict[str, list[float]] = {name: [] for name in fns}
-    for start in range(0, len(queries), chunk):
-        part = queries[start:start + chunk]
-        for name, fn in fns.items():
-            t = clock()
-            for r, b, occ in part:
-                fn(r, b, occ)
-            samples[name].append((clock() - t) / len(part))
-    return samples
+def decide_rounds(decide: Callable[..., object], queries: Sequence[Query]) -> harness.Timing:
+    """Seconds per query of one pass over ``queries``, chunk by chunk (1,000 each)."""
+    return harness.alternate({"decide": harness.chunked(decide, queries)},
+                             -(-len(queries) // 1000))["decide"]
 
 
-def _parse_child(text: str, conn: Any) -> None:
-    before = peak_rss_kib()
-    t = clock()
+def _parse(text: str) -> None:
     parse_rule_file(text)
-    conn.send((clock() - t, (peak_rss_kib() - before) / 1024))
-
-
-def parse_cost(text: str) -> tuple[float, float | None]:
-    """Seconds to parse ``text`` and the MiB its parse added to the peak (forked child)."""
-    if "fork" not in mp.get_all_start_methods() or not os.path.exists("/proc/self/status"):
-        t = clock()
-        parse_rule_file(text)
-        return clock() - t, None
-    ctx = mp.get_context("fork")
-    parent, child = ctx.Pipe()
-    p = ctx.Process(target=_parse_child, args=(text, child))
-    p.start()
-    seconds, mib = parent.recv()
-    p.join()
-    return seconds, mib
-
-
-def timed(fn: Callable[[], object], runs: int) -> tuple[float, object]:
-    best: list[float] = []
-    out: object = None
-    for _ in range(runs):
-        gc.collect()
-        t = clock()
-        out = fn()
-        best.append(clock() - t)
-    return statistics.median(best), out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -131,22 +78,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                         help="time with the wall clock, or with this process's CPU time "
                              "(steadier on a machine shared with other work)")
-    parser.add_argument("--baseline", default="0fc6915",
-                        help="the commit whose engine to time beside today's ('' for none)")
     parser.add_argument("--parse-up-to", type=int, default=20_000,
                         help="parse only rule sets up to this size (the parser is not the "
                              "engine's; 200,000 rules take minutes)")
     args = parser.parse_args(argv)
-    global clock
-    clock = time.process_time if args.clock == "cpu" else time.perf_counter
+    harness.set_clock(args.clock)
     if args.ticks:
-        print(f"a tick that learns a rule, 211 paper rules, {os.cpu_count()} cores, "
-              f"load average {os.getloadavg()[0]:.1f} (median of 3 x 20 misses each)")
+        print(f"a tick that learns a rule, 211 paper rules, {harness.machine()} "
+              f"(median of 3 x 20 misses each)")
         for name, (wall, cpu) in learned_ticks().items():
             print(f"  {name:8} wall {wall * 1e3:6.2f} ms   CPU {cpu * 1e3:6.2f} ms")
         return 0
     sizes = (211, 2_000, 20_000) if args.quick else (211, 2_000, 20_000, 200_000)
-    old = baseline_engine(args.baseline) if args.baseline else None
     queries = make_queries(100_000, args.seed)
     robots = np.array([q[0] for q in queries * 10])
     balls = np.array([q[1] for q in queries * 10])
@@ -162,77 +105,44 @@ def main(argv: Sequence[str] | None = None) -> int:
         per_pair = n / (FIELD.size * (FIELD.size - 1))
         parse_s, parse_mib = (None, None)
         if n <= args.parse_up_to:
-            parse_s, parse_mib = parse_cost(format_rule_file(RuleFile(tuple(rules)), "paper"))
+            child = harness.in_child(_parse, format_rule_file(RuleFile(tuple(rules)), "paper"))
+            parse_s = child.cpu if args.clock == "cpu" else child.wall
+            parse_mib = child.peak_mib
         runs = 3 if n <= 20_000 else 1
-        build_s, engine = timed(lambda ers=ers: Engine(ers, FIELD), runs)
-        assert isinstance(engine, Engine)
-        fns: dict[str, Callable[..., object]] = {"new": engine.decide}
-        old_engine: Any = None
-        old_build = None
-        if old is not None:
-            old_build, old_engine = timed(lambda ers=ers: old.Engine(ers, FIELD), runs)
-            fns["old"] = old_engine.decide
-            for r, b, occ in queries[:3000]:
-                a, o = engine.decide(r, b, occ), old_engine.decide(r, b, occ)
-                assert (a.rule, a.robot_to, a.ball_to) == (o.rule, o.robot_to, o.ball_to)
-        first = interleaved(fns, queries)
-        samples = interleaved(fns, queries)
-        # Alone: no other engine's chunk in between to take the cache.
-        alone = interleaved({"new": engine.decide}, queries)
-        t = clock()
-        engine.decide_batch(robots[:10], balls[:10], masks[:10])
-        arrays_s = clock() - t
-        if old_engine is not None:
-            old_engine.decide_batch(robots[:10], balls[:10], masks[:10])
-        batch: list[float] = []
-        ob: list[float] = []
-        for i in range(5):  # the two engines' runs in turn
-            pair = [(engine, batch), (old_engine, ob)] if old_engine is not None else \
-                [(engine, batch)]
-            for e, out in pair[::1 if i % 2 == 0 else -1]:
-                t = clock()
-                e.decide_batch(robots, balls, masks)
-                out.append((clock() - t) / len(robots))
-        old_batch = statistics.median(ob) if ob else None
+        engine = Engine(ers, FIELD)
+        build_s = harness.measure(lambda ers=ers: Engine(ers, FIELD), rounds=runs - 1,
+                                  warmup=0).median if runs > 1 else None
+        first = decide_rounds(engine.decide, queries)  # makes the decisions it reaches
+        samples = decide_rounds(engine.decide, queries)
+        arrays = harness.measure(lambda e=engine: e.decide_batch(robots[:10], balls[:10],
+                                                                 masks[:10]), rounds=1, warmup=0)
+        batch = harness.measure(lambda e=engine: e.decide_batch(robots, balls, masks), rounds=5)
         rows.append({
             "rules": n, "per_pair": per_pair, "parse": parse_s, "parse_mib": parse_mib,
-            "build": build_s, "decide": statistics.median(samples["new"]),
-            "first": statistics.median(first["new"]), "arrays": arrays_s,
-            "alone": statistics.median(alone["new"]),
-            "batch": statistics.median(batch), "old_build": old_build,
-            "old_decide": statistics.median(samples["old"]) if "old" in samples else None,
-            "old_batch": old_batch,
+            "build": build_s, "decide": samples.median, "first": first.median,
+            "arrays": arrays.median, "batch": batch.median / len(robots),
         })
-        del engine, old_engine
+        del engine
         print(f"  {n:,} rules done", file=sys.stderr)
 
     def fmt(v: float | None, unit: str, scale: float, digits: int = 2) -> str:
         return "—" if v is None else f"{v * scale:,.{digits}f} {unit}"
 
     base = rows[0]
-    print(f"{len(queries):,} queries, {len(robots):,} in each batch run; {os.cpu_count()} cores; "
-          f"{args.clock} clock; "
-          f"ratios against 211 rules in this run" +
-          (f", old = engine of {args.baseline} in this run" if old else ""))
-    print("| rules | per (robot, ball) | parse | memory while parsing | build | build (old) "
-          "| `decide`, first pass | `decide` | ×211 | `decide` (old) | `decide` alone | ×211 "
-          "| arrays "
-          "| `decide_batch` | ×211 | `decide_batch` (old) |")
-    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: "
-          "| ---: | ---: | ---: | ---: |")
+    print(f"{len(queries):,} queries, {len(robots):,} in each batch run; {harness.machine()}; "
+          f"{args.clock} clock; ratios against 211 rules in this run")
+    print("| rules | per (robot, ball) | parse | memory while parsing | build "
+          "| `decide`, first pass | `decide` | ×211 | arrays | `decide_batch` | ×211 |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for r in rows:
         print(f"| {r['rules']:,} | {r['per_pair']:.0f} | {fmt(r['parse'], 's', 1)} "
               f"| {fmt(r['parse_mib'], 'MiB', 1, 0)} | {fmt(r['build'], 's', 1)} "
-              f"| {fmt(r['old_build'], 's', 1)} | {fmt(r['first'], 'µs', 1e6)} "
-              f"| {fmt(r['decide'], 'µs', 1e6)} "
-              f"| {r['decide'] / base['decide']:.2f} | {fmt(r['old_decide'], 'µs', 1e6)} "
-              f"| {fmt(r['alone'], 'µs', 1e6)} | {r['alone'] / base['alone']:.2f} "
-              f"| {fmt(r['arrays'], 's', 1)} "
-              f"| {fmt(r['batch'], 'ns', 1e9, 0)} | {r['batch'] / base['batch']:.2f} "
-              f"| {fmt(r['old_batch'], 'ns', 1e9, 0)} |")
+              f"| {fmt(r['first'], 'µs', 1e6)} | {fmt(r['decide'], 'µs', 1e6)} "
+              f"| {r['decide'] / base['decide']:.2f} | {fmt(r['arrays'], 's', 1)} "
+              f"| {fmt(r['batch'], 'ns', 1e9, 0)} | {r['batch'] / base['batch']:.2f} |")
     top = rows[-1]
     print(f"at {top['rules']:,} rules: {1 / top['batch'] / 1e6:.1f} M decisions/s in batch")
-    print(f"load average {' / '.join(f'{v:.1f}' for v in os.getloadavg())} at the end")
+    print(f"{harness.machine()} at the end")
     print()
     for label, tick in field_matches():
         print(f"match, {label}: {tick * 1e6:.0f} µs per tick (median of 3 matches of 2,000 ticks)")
@@ -264,11 +174,12 @@ def field_matches() -> list[tuple[str, float]]:
             decider = LearningDecider(kb)
             config = MatchConfig(pitch=pitch, ticks=2000)
             play_match(0, decider="kb", config=config, source=decider, record=False)
-            times = []
-            for seed in (1, 2, 3):
-                t = clock()
-                play_match(seed, decider="kb", config=config, source=decider, record=False)
-                times.append((clock() - t) / 2000)
+            seeds = iter((1, 2, 3))
+            ticks = harness.measure(
+                lambda s=seeds, c=config, d=decider: play_match(next(s), decider="kb", config=c,
+                                                                source=d, record=False),
+                rounds=3, warmup=0)
+            times = [s / 2000 for s in ticks.samples()]
             kb.close()
         out.append((f"{label} ({len(kb_rules(rules))} rules)", statistics.median(times)))
     return out

@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import importlib
+import importlib.util
 import io
 import itertools
 import json
@@ -38,6 +39,7 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,7 +47,8 @@ ROOT = Path(__file__).resolve().parent.parent
 HERE = Path(__file__).resolve().parent
 
 __all__ = ["ROOT", "Timing", "TreeWorker", "alternate", "chunked", "clock", "in_child",
-           "interleaved", "machine", "measure", "older_tree", "peak_rss_kib", "set_clock",
+           "interleaved", "machine", "measure", "module_from_git", "older_tree", "peak_rss_kib",
+           "set_clock",
            "workers"]
 
 clock: Callable[[], float] = time.perf_counter
@@ -232,6 +235,25 @@ def older_tree(ref: str) -> Path | None:
         tar.extractall(into, filter="data")
     _TREES[ref] = into
     return into
+
+
+def module_from_git(rev: str, path: str, name: str) -> ModuleType | None:
+    """The one file ``path`` of commit ``rev``, imported here as module ``name`` (None: no
+    git). Lighter than :class:`TreeWorker`, but its relative imports reach today's
+    modules: use it only for a module whose neighbours kept their interfaces."""
+    try:
+        text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{path}"],
+                              check=True, capture_output=True, text=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    copy = Path(tempfile.mkdtemp(prefix="etkb-baseline-")) / Path(path).name
+    copy.write_text(text, encoding="utf-8")
+    spec = importlib.util.spec_from_file_location(name, copy)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 class TreeWorker:
