@@ -41,12 +41,16 @@ from typing import Any
 
 from ..files import OutputFolder, atomic_write
 from ..validate import whole
-from .play import KINDS, RuleSource, play_match, rule_sources, rules_for
+from .play import DECIDERS, KINDS, RuleSource, play_match, rule_sources, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise",
            "comparison_table", "comparison_markdown", "write_comparison", "rate_interval",
-           "versus_line"]
+           "versus_line", "MAX_MATCHES"]
+
+MAX_MATCHES = 100_000
+"""The most matches per decider and line-up of one comparison: every match's result is
+kept for the pooled interval, and a series of ``kb`` plays in one process."""
 
 
 @dataclass(frozen=True)
@@ -278,11 +282,12 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
     other kinds of every comparison fill the other workers). A comparison's
     ``seconds`` is the time from the start until its last match was played.
     """
-    whole(matches, "matches", low=1)
+    whole(matches, "matches", low=1, high=MAX_MATCHES)
     whole(seed, "seed", low=0)
     for kind in deciders:
-        if kind not in KINDS:
-            raise ValueError(f"deciders must be among {', '.join(KINDS)}, actual value: {kind!r}")
+        if kind not in DECIDERS:
+            raise ValueError(f"deciders must be among {', '.join(DECIDERS)}, actual value: "
+                             f"{kind!r}")
     # Checked against the field once, here; the rules learned for a field are made once
     # and handed to the workers with their tasks.
     resolved: list[RuleSource | None] = []

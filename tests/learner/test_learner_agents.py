@@ -19,10 +19,11 @@ def run_tiny(alg, trace, n_steps, next_state, reward, q, alpha=0.5, lam=0.5, com
     fn = core.run_block_jit if compiled else core.run_block
     steps, rets = np.zeros(1, np.int64), np.zeros(1)
     with np.errstate(over="ignore"):
-        fn(q, next_state, reward, mask, terminal, np.array([0], np.int64), alg, trace, n_steps,
-           lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, 0, 1, np.array([7], np.uint64), steps, rets,
-           -1.0, -1.0, np.zeros(q.shape[0], np.int64), np.zeros(q.shape, np.int64),
-           np.zeros(q.shape, np.int64))
+        fn(core.LoopTables(next_state, reward, mask, terminal, np.array([0], np.int64)),
+           core.LoopParams(alg, trace, n_steps, lam, 1.0, 0.0, 0.0, alpha, 0.0, 100, -1.0, -1.0),
+           core.LoopState(q, np.array([7], np.uint64), np.zeros(q.shape[0], np.int64),
+                          np.zeros(q.shape, np.int64), np.zeros(q.shape, np.int64)),
+           0, 1, steps, rets)
     return q, int(steps[0]), float(rets[0])
 
 
@@ -179,7 +180,7 @@ def test_glie_q_lambda_reaches_an_all_optimal_policy():
     ({"lam": 1.5}, r"lam must be a number in \[0.0, 1.0\], actual value: 1.5"),
     ({"gamma": 0.0}, r"gamma must be a number in \(0.0, 1.0\]"),
     ({"algorithm": "nstep_sarsa", "n_steps": 0}, "n_steps must be >= 1 for nstep_sarsa"),
-    ({"n_steps": -1}, "n_steps must be a whole number >= 0"),
+    ({"n_steps": -1}, "n_steps must be a whole number 0..1000000"),
 ])
 def test_config_rejects_bad_values_naming_the_field(kwargs, message):
     with pytest.raises(ValueError, match=message):
