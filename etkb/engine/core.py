@@ -103,8 +103,8 @@ def occupied_mask(homes: Iterable[int], size: int = MAX_FIELD_HOMES) -> int:
     size = whole(size, "size", low=1, high=MAX_FIELD_HOMES)
     mask = 0
     for h in _homes_of(homes, "homes"):
-        if not (isinstance(h, numbers.Integral) and not isinstance(h, bool | np.bool_)
-                and 1 <= h <= size):
+        if not isinstance(h, numbers.Integral) or isinstance(h, bool | np.bool_) \
+                or not 1 <= int(h) <= size:
             raise ValueError(f"homes must be home numbers 1..{size}, actual value: {h!r}")
         mask |= 1 << (int(h) - 1)
     return mask
