@@ -16,7 +16,12 @@ mode), in :func:`navigate`:
   ``clearance`` of its line. The success model is a range, not a simulation: with noise
   off a kick at 2.7 m/cycle (``ball_accel_max``) slows by ``ball_decay`` 0.94 a cycle
   and rolls 45 m, so from 25 m it reaches the line at about 1.2 m/cycle even from a
-  weak kick;
+  weak kick. **Against a keeper** (a rival the server marks ``goalie``) range and
+  clearance do not decide: the robot shoots only where the ball reaches the goal
+  line before the keeper can reach its path (:mod:`etkb.control.keeper`, with the
+  ball's decay and the keeper's speed and catchable area the server reports), at the
+  aim with the largest such margin among those clear of the other rivals
+  (:func:`keeper_aim`); with none, the rules' shot is carried on toward the best;
 - ``evade``: a dribble with a rival within ``evade_radius`` of the ball is carried
   around it (:func:`etkb.control.evasive_point`), each rival assumed to run at the
   ball at the speed it has now;
@@ -34,6 +39,7 @@ from collections.abc import Set
 from dataclasses import dataclass, replace
 
 from ..control import evasive_point, point_segment_distance
+from ..control.keeper import ShotOutlook, ShotPhysics, best_shot
 from ..mapping.geometry import HalfField
 from ..policy import Choice
 from ..policy.levers import own_hooks
@@ -43,7 +49,7 @@ from .adapter import Situation
 
 __all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "CONTEST_MARGIN", "EVADE_RADIUS",
            "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate",
-           "RcssNavigation", "PRESETS", "NAVIGATE_LEVERS"]
+           "RcssNavigation", "PRESETS", "NAVIGATE_LEVERS", "keeper_aim", "aim_points"]
 
 SHOT_RANGE = 25.0
 """metres from the goal centre within which the robot on the ball shoots on a clear line"""
@@ -94,6 +100,38 @@ NAVIGATE_LEVERS = frozenset({"race", "blocked-shot", "shoot", "evade"})
 """The levers :func:`navigate` carries out (the navigation mode's, in the simulator)."""
 
 
+def aim_points(pitch: HalfField) -> list[tuple[float, float]]:
+    """The :data:`AIMS` points of the goal mouth a shot may aim at, the centre first."""
+    half = pitch.goal_width / 2 - AIM_INSIDE
+    mid = (AIMS - 1) / 2
+    return [(pitch.length, half * (k - mid) / mid)
+            for k in sorted(range(AIMS), key=lambda k: abs(2 * k - (AIMS - 1)))]
+
+
+def keeper_aim(ball: tuple[float, float], others: list[tuple[float, float]],
+               keepers: list[tuple[float, float]], pitch: HalfField, physics: ShotPhysics,
+               clearance: float = CLEARANCE
+               ) -> tuple[tuple[float, float], ShotOutlook | None]:
+    """The aim whose shot beats the keepers by the most, among those whose line passes
+    ``clearance`` from every player of ``others``; with none clear, the most open aim
+    (:func:`open_aim`) and ``None``.
+
+    >>> from etkb.mapping.geometry import RCSS
+    >>> aim, outlook = keeper_aim((45.0, -5.0), [], [(51.5, 3.0)], RCSS, ShotPhysics())
+    >>> aim[1] < 0 and outlook.beats_keeper
+    True
+    >>> keeper_aim((30.0, 0.0), [], [(51.5, 0.0)], RCSS, ShotPhysics())[1].beats_keeper
+    False
+    """
+    clear = [a for a in aim_points(pitch)
+             if min((point_segment_distance(p, ball, a) for p in others), default=math.inf)
+             > clearance]
+    found = best_shot(ball, clear, keepers, physics)
+    if found is None:
+        return open_aim(ball, others + keepers, pitch)[0], None
+    return found
+
+
 def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
              pitch: HalfField) -> tuple[tuple[float, float], float]:
     """The point of the goal mouth whose line from ``ball`` passes farthest from every
@@ -107,11 +145,8 @@ def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
     >>> abs(y) > 4.0 and room > 2.0
     True
     """
-    half = pitch.goal_width / 2 - AIM_INSIDE
     best: tuple[tuple[float, float], float] | None = None
-    for k in sorted(range(AIMS), key=lambda k: abs(2 * k - (AIMS - 1))):
-        mid = (AIMS - 1) / 2
-        aim = (pitch.length, half * (k - mid) / mid)
+    for aim in aim_points(pitch):
         room = min((point_segment_distance(p, ball, aim) for p in others), default=math.inf)
         if best is None or room > best[1]:
             best = (aim, room)
@@ -121,23 +156,29 @@ def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
 
 def navigate(choice: Choice, s: Situation, pitch: HalfField,
              levers: Set[str] = NAVIGATE_LEVERS,
-             params: RcssNavigation = PRESETS["default"]) -> Choice:
+             params: RcssNavigation = PRESETS["default"],
+             physics: ShotPhysics | None = None) -> Choice:
     """The choice to carry out this cycle with ``levers``: a shot, ``choice`` around a
-    rival, or ``choice``; then the carry hooks of the levers of one's own."""
+    rival, or ``choice``; then the carry hooks of the levers of one's own.
+
+    ``physics``: the ball's and the keeper's numbers a shot against a keeper is judged
+    by, as the server reports them (:meth:`ShotPhysics.from_server`; rcssserver's
+    defaults when None)."""
     for decide in own_hooks(levers, "decide"):
         own = decide(s.view)
         if own is not None:
             choice = own
             break
     else:
-        choice = _navigate(choice, s, pitch, levers, params)
+        choice = _navigate(choice, s, pitch, levers, params,
+                           physics if physics is not None else ShotPhysics())
     for carry in own_hooks(levers, "carry"):
         choice = carry(s.view, choice)
     return choice
 
 
 def _navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Set[str],
-              p: RcssNavigation) -> Choice:
+              p: RcssNavigation, physics: ShotPhysics) -> Choice:
     v = s.view
     bx, by = s.ball[0], s.ball[1]
     if not v.has_ball:
@@ -151,20 +192,28 @@ def _navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Set[str],
             return Choice("chase", point=(bx, by), rule="navigation: contested ball",
                           note="a rival is near the ball: run straight at it")
         return choice
-    others = [(r.x, r.y) for r in s.rivals]
-    goal, room = open_aim((bx, by), others, pitch)
-    clear = room > p.clearance
+    keepers = [(r.x, r.y) for r in s.rivals if r.goalie]
+    if keepers:
+        # A keeper: the shot is decided by whether the ball beats it to the line.
+        outfield = [(r.x, r.y) for r in s.rivals if not r.goalie]
+        goal, outlook = keeper_aim((bx, by), outfield, keepers, pitch, physics, p.clearance)
+        clear = in_range = outlook is not None and outlook.beats_keeper
+    else:
+        goal, room = open_aim((bx, by), [(r.x, r.y) for r in s.rivals], pitch)
+        clear = room > p.clearance
+        in_range = math.hypot(goal[0] - bx, goal[1] - by) <= p.shot_range
     if choice.kind == "shoot" and "blocked-shot" in levers:
         if clear:
             return replace(choice, point=goal)
         # The rules' shot (from a goal home) through a rival is the rival's ball: carry
         # it at the goal around the rival instead, and shoot once a line is clear.
         choice = Choice("dribble", point=goal, rule=choice.rule, kb=choice.kb,
-                        note="the shot's line is blocked: carry the ball round the rival")
-    elif choice.kind != "shoot" and "shoot" in levers \
-            and math.hypot(goal[0] - bx, goal[1] - by) <= p.shot_range and clear:
+                        note="the keeper would reach the shot: carry the ball on" if keepers
+                        else "the shot's line is blocked: carry the ball round the rival")
+    elif choice.kind != "shoot" and "shoot" in levers and in_range and clear:
         return Choice("shoot", point=goal, rule="navigation: shoot",
-                      note=f"a line to the goal is clear within {p.shot_range:g} m: shoot")
+                      note="the ball beats the keeper to the line: shoot" if keepers else
+                      f"a line to the goal is clear within {p.shot_range:g} m: shoot")
     if choice.kind != "dribble" or "evade" not in levers:
         return choice
     near = [r for r in s.rivals if math.hypot(r.x - bx, r.y - by) <= p.evade_radius]
