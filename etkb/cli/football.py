@@ -24,7 +24,7 @@ from .options import (
 __all__ = ["football", "football_play", "football_compare"]
 
 DECIDERS = ("kb", "engine", "heuristic", "scripted", "random", "builtin")
-LEVERS = ("reading", "shoot", "contested", "evade")
+LEVERS = ("reading", "shoot", "evade", "race", "smooth")  # etkb.policy.levers, football
 
 
 @cli.group()

@@ -11,7 +11,7 @@ each measured alone and together in ``docs/football.md``:
     with the ball within :attr:`Levers.shot_range` of the goal centre and no field
     player of theirs within :attr:`Levers.clearance` of the line to the shot's aim,
     the robot shoots (the rules' ``Goal`` waits for a goal home, 13.6 m deep here);
-``contested``
+``race``
     off the ball, with a rival within :attr:`Levers.contest_radius` of the ball, a
     walk toward a home becomes a run straight at the ball: walking home by home
     loses the race for it;
@@ -27,8 +27,10 @@ each measured alone and together in ``docs/football.md``:
     passes no field player of theirs within :attr:`Levers.clearance` (the shot's
     aim when the trace ends in a goal), instead of home by home.
 
-Every decider but ``scripted`` and ``builtin`` plays with the same levers (the
-heuristic "with the same levers" of the navigation issue).
+The levers are those of the policy's registry (:mod:`etkb.policy.levers`) that the
+``football`` world plays; the modes are the registry's. Every decider but
+``scripted`` and ``builtin`` plays with the same levers (the heuristic "with the
+same levers" of the navigation issue).
 """
 
 from __future__ import annotations
@@ -40,11 +42,13 @@ from typing import Any
 from ..control import cell_of, evasive_point, line_clear, onto, shot_aim
 from ..mapping.geometry import HalfField
 from ..policy import Choice
+from ..policy.levers import MODES as POLICY_MODES
+from ..policy.levers import check_levers, lever_names, mode_levers
 from .adapter import Situation
 
 __all__ = ["LEVERS", "MODES", "Levers", "navigate", "ball_way"]
 
-LEVERS: tuple[str, ...] = ("reading", "shoot", "contested", "evade", "smooth")
+LEVERS: tuple[str, ...] = lever_names("football")
 
 
 @dataclass(frozen=True)
@@ -67,10 +71,8 @@ class Levers:
     rival_speed: float = 0.7
 
     def __post_init__(self) -> None:
-        unknown = sorted(set(self.on) - set(LEVERS))
-        if unknown:
-            raise ValueError(f"levers must be among {', '.join(LEVERS)}, "
-                             f"actual value: {', '.join(unknown)}")
+        object.__setattr__(self, "on", frozenset(self.on))
+        check_levers(self.on, "football")
 
     @classmethod
     def of(cls, names: tuple[str, ...] | list[str]) -> Levers:
@@ -88,10 +90,7 @@ class Levers:
         return "custom"
 
 
-MODES: dict[str, Levers] = {
-    "paper": Levers(),
-    "navigation": Levers(frozenset(LEVERS)),
-}
+MODES: dict[str, Levers] = {name: Levers(mode_levers(name, "football")) for name in POLICY_MODES}
 
 
 def ball_way(engine: Any, robot: int, ball: int, occupied: tuple[int, ...],
@@ -165,7 +164,7 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
     v = s.view
     bx, by = v.ball_position
     if not v.has_ball:
-        if "contested" in levers.on and choice.kind == "move" and any(
+        if "race" in levers.on and choice.kind == "move" and any(
                 math.hypot(r[0] - bx, r[1] - by) <= levers.contest_radius for r in v.rivals):
             return Choice("chase", rule="navigation: contested ball", kb=choice.kb,
                           note="a rival is near the ball: run straight at it")

@@ -39,8 +39,8 @@ __all__ = ["Hook", "World", "WORLDS", "Lever", "LEVERS", "MODES", "register", "u
            "lever_names", "mode_levers", "levers_for", "mode_of", "check_levers", "own_hooks"]
 
 Hook = Literal["read", "decide", "carry"]
-World = Literal["match", "rcss"]
-WORLDS: tuple[World, ...] = ("match", "rcss")
+World = Literal["match", "rcss", "football"]
+WORLDS: tuple[World, ...] = ("match", "rcss", "football")
 
 ReadHook = Callable[["View"], "View"]
 DecideHook = Callable[["View"], "Choice | None"]
@@ -117,6 +117,7 @@ def unregister(name: str) -> None:
 
 _MATCH: frozenset[World] = frozenset({"match"})
 _RCSS: frozenset[World] = frozenset({"rcss"})
+_FOOTBALL: frozenset[World] = frozenset({"football"})
 
 for _lever in (
     Lever("reading", "read",
@@ -135,8 +136,10 @@ for _lever in (
           "the carrier shoots when the line from the ball to the shot's aim is clear of "
           "obstacles and a shot from there is likely to score: in the own match at least "
           "shot_chance by the match's own physics (ShotModel); in the simulator within "
-          "shot_range of the most open point of the goal mouth",
-          where="NavigationDecider (match), etkb.rcss.navigation.navigate (rcss)"),
+          "shot_range of the most open point of the goal mouth; in the football game within "
+          "shot_range of the shot's aim on a line no field player of theirs is near",
+          where="NavigationDecider (match), etkb.rcss.navigation.navigate (rcss), "
+                "etkb.football.navigation.navigate (football)"),
     Lever("geometry", "read",
           "occupancy from positions: a candidate home of the move is blocked when an "
           "obstacle stands within centre_radius of its centre or within path_radius of the "
@@ -151,7 +154,7 @@ for _lever in (
           "rival: the dribble keeps its target home, and its heading is the one nearest the "
           "target's on which a rival running at the ball stays out of tackling reach over "
           "the next evade_horizon ticks (etkb.control.evasive_point)",
-          where="NavigationDecider (match), navigate (rcss)"),
+          where="NavigationDecider (match), navigate (rcss and football)"),
     Lever("contested-rules", "read",
           "a rival within contest_radius of the ball makes the ball contested as a fact the "
           "knowledge base reads (View.contested): its contested rules, learned by the race "
@@ -176,7 +179,9 @@ for _lever in (
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
           "a run straight at where the robot meets the ball, when that way crosses no "
-          "occupied home but the ball's", _RCSS, "navigate, etkb.rcss.act.Act"),
+          "occupied home but the ball's (in the football game: a walk with a rival within "
+          "contest_radius of the ball becomes a run at the ball)", _RCSS | _FOOTBALL,
+          "navigate, etkb.rcss.act.Act (rcss); etkb.football.navigation.navigate"),
     Lever("blocked-shot", "carry",
           "the rules' own shot (the Shoot of a goal home) on a line a rival stands near "
           "becomes a carry at the goal's most open point until a line is clear",
@@ -184,13 +189,19 @@ for _lever in (
     Lever("guard", "carry",
           "every command passes the guard last, so the robot never coasts into a home a "
           "rival holds (the ball's aside)", _RCSS, "etkb.rcss.guard"),
+    Lever("smooth", "carry",
+          "a dribble of the rules is carried out as a smoothed path: the rules' way from here "
+          "is followed on (the ball's homes of the engine's next decisions, to the goal), and "
+          "the ball is carried straight at the farthest of them a clear line reaches (the "
+          "shot's aim when the way ends in a goal), instead of home by home",
+          _FOOTBALL, "etkb.football.navigation.navigate"),
 ):
     LEVERS[_lever.name] = _lever
 
 MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
-                             "race", "blocked-shot", "guard"}),
+                             "race", "blocked-shot", "guard", "smooth"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""

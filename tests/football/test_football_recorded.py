@@ -199,3 +199,10 @@ def test_the_smooth_lever_carries_the_ball_at_the_farthest_home_of_the_rules_way
     # without the lever, or for a decider without rules, the choice stays the home's
     assert navigate(choice, s, FOOTBALL, MODES["paper"], engine) is choice
     assert navigate(choice, s, FOOTBALL, Levers(frozenset({"smooth"}))) == choice
+
+
+def test_the_command_line_offers_the_levers_the_football_world_plays():
+    from etkb.cli.football import LEVERS
+    from etkb.policy.levers import lever_names
+
+    assert LEVERS == lever_names("football")
