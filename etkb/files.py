@@ -413,6 +413,17 @@ class OutputFolder:
             except FileNotFoundError:
                 pass
 
+    def prune(self) -> None:
+        """Drop from the list the names whose files are gone (a scratch file a run wrote
+        and deleted again); call it when every writer of the run is done, so that the
+        list names only files that exist."""
+        with _locked(self.root):
+            files = set(self._files or ())
+            if self.manifest.exists():
+                files |= self._load()
+            self._files = {f for f in files if os.path.lexists(self.root / f)}
+            self._write_list()
+
     def _save(self) -> None:
         # Another process of the same run (a stage run beside the others) may have
         # added names since this one read the list: the list only grows, so the names
@@ -422,10 +433,13 @@ class OutputFolder:
             if self.manifest.exists():
                 files |= self._load()
             self._files = files
-            text = json.dumps({"format": "etkb-files", "files": sorted(files)},
-                              indent=1) + "\n"
-            with atomic_open(self.manifest, "w") as handle:
-                handle.write(text)
+            self._write_list()
+
+    def _write_list(self) -> None:
+        text = json.dumps({"format": "etkb-files", "files": sorted(self._files or ())},
+                          indent=1) + "\n"
+        with atomic_open(self.manifest, "w") as handle:
+            handle.write(text)
 
 
 @contextmanager

@@ -18,7 +18,7 @@ from markupsafe import Markup
 
 from .files import atomic_write
 
-__all__ = ["render", "script_json", "replay_html", "write_replay", "LEGEND"]
+__all__ = ["render", "script_json", "replay_html", "write_replay", "LEGEND", "legend"]
 
 _SCRIPT_UNSAFE = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026",
                   "\u2028": "\\u2028", "\u2029": "\\u2029"}
@@ -59,18 +59,36 @@ def render(name: str, **context: Any) -> str:
     return _environment().get_template(name).render(**context)
 
 
-LEGEND = (("#1f5fd1", "ours"), ("#d0312d", "defenders"), ("#f29d12", "goalkeeper"),
-          ("#ffffff", "ball"))
+LEGEND = (("#1f5fd1", "ours"), ("#f29d12", "their goalkeeper"),
+          ("#d0312d", "their field players"), ("#ffffff", "the ball"))
 """The colours of the page's legend, as the script draws them."""
 
 
+def legend(roster: list[dict[str, Any]]) -> tuple[tuple[str, str], ...]:
+    """:data:`LEGEND`'s entries for what the match has: no goalkeeper in the legend of a
+    match without one, no field players for a keeper alone."""
+    roles = {a.get("role") for a in roster if a.get("team") != "us"}
+    keep = {"ours", "the ball"}
+    if "keeper" in roles:
+        keep.add("their goalkeeper")
+    if roles - {"keeper"}:
+        keep.add("their field players")
+    return tuple(e for e in LEGEND if e[1] in keep)
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def _summary_line(summary: dict[str, Any]) -> str:
-    bits = [f"{summary.get('goals', 0)} goals in {summary.get('attacks', 0)} attacks"]
+    bits = [f"{_count(summary.get('goals', 0), 'goal')} in "
+            f"{_count(summary.get('attacks', 0), 'attack')}"]
     if "kb_rules_before" in summary:
-        bits.append(f"knowledge base {summary['kb_rules_before']} → "
-                    f"{summary['kb_rules_after']} rules ({summary.get('hits', 0)} hits, "
-                    f"{summary.get('misses', 0)} misses)")
-    bits.append(f"{summary.get('collisions', 0)} collisions with occupied homes")
+        before, after = summary["kb_rules_before"], summary["kb_rules_after"]
+        bits.append(f"knowledge base: {_count(summary.get('hits', 0), 'decision')} answered, "
+                    f"{summary.get('misses', 0)} missed; {before} rules at the start, "
+                    + (f"{after} at the end" if after != before else "none learned"))
+    bits.append(f"{_count(summary.get('collisions', 0), 'collision')} with occupied homes")
     return " · ".join(bits)
 
 
@@ -84,7 +102,8 @@ def replay_html(log: dict[str, Any], *, title: str = "etkb match") -> str:
     header, summary = log["header"], log.get("summary", {})
     return render("replay.html.j2", title=title, seed=header.get("seed"),
                   deciders=", ".join(dict.fromkeys(header.get("deciders", []))) or "?",
-                  summary_line=_summary_line(summary), legend=LEGEND, log=log)
+                  summary_line=_summary_line(summary), legend=legend(header.get("roster", [])),
+                  log=log)
 
 
 def write_replay(path: str | Path, log: dict[str, Any], *, title: str = "etkb match") -> Path:

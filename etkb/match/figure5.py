@@ -27,6 +27,25 @@ def telling_tick(log: dict[str, Any]) -> int:
     return 0
 
 
+def _legend(ax: Any, plt: Any) -> None:
+    """What each mark is, on the pitch's green so that the white marks show."""
+    from matplotlib.lines import Line2D
+
+    def dot(colour: str, edge: str = "white", size: float = 9) -> Line2D:
+        return Line2D([], [], ls="none", marker="o", ms=size, mfc=colour, mec=edge, mew=1.5)
+
+    handles = [dot(_COLOURS["us"]), dot(_COLOURS["keeper"]), dot(_COLOURS["them"]),
+               dot("white", "black", 7),
+               Line2D([], [], color="white", lw=1.6, marker=">", ms=5),
+               Line2D([], [], color="#ffe14d", lw=1.6, marker=">", ms=5)]
+    labels = ["our robots", "their goalkeeper", "their field players", "the ball (ringed)",
+              "where a robot runs", "where the ball goes"]
+    legend = ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.01),
+                       ncol=3, fontsize=8, frameon=True, facecolor="#2f7d3b",
+                       edgecolor="none", labelcolor="white")
+    legend.set_zorder(8)
+
+
 def draw_tick(log: dict[str, Any], index: int, path: str | Path) -> Path:
     """Draw tick ``index`` of ``log`` (``{"header", "ticks"}``) to the PNG ``path``."""
     import matplotlib
@@ -59,7 +78,10 @@ def draw_tick(log: dict[str, Any], index: int, path: str | Path) -> Path:
                                alpha=0.75 * ball_u[h - 1], lw=0, zorder=1))
         ax.add_patch(Rectangle((x0, y0), cw, cl, fill=False, ec="white", lw=0.8, ls="--",
                                alpha=0.6, zorder=2))
-        ax.text(x0 + 0.6, y0 + cl - 0.8, str(h), color="white", fontsize=9, va="top", zorder=3)
+        # Above the markers, on a dark patch: a robot standing there never hides the number.
+        ax.text(x0 + 0.6, y0 + cl - 0.8, str(h), color="white", fontsize=9, va="top", zorder=7,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "#1b4d24", "ec": "none",
+                      "alpha": 0.8})
         if ball_u[h - 1] >= 0.005:
             ax.text(x0 + cw - 0.6, y0 + 0.6, f"{ball_u[h - 1]:.2f}", color="#222",
                     fontsize=7, ha="right", zorder=3)
@@ -85,8 +107,13 @@ def draw_tick(log: dict[str, Any], index: int, path: str | Path) -> Path:
         colour = _COLOURS["us"] if agent["team"] == "us" else _COLOURS.get(agent["role"],
                                                                             _COLOURS["them"])
         ax.scatter([y], [x], s=90, color=colour, edgecolors="white", linewidths=1.5, zorder=5)
-        ax.text(y + 1.0, x + 1.0, agent["name"], color="white", fontsize=8, zorder=6)
-    ax.scatter([by], [bx], s=30, color="white", edgecolors="black", linewidths=1, zorder=6)
+        # On a dark patch: the keeper's name, beyond the goal line, stays readable too.
+        ax.text(y + 1.0, x + 1.0, agent["name"], color="white", fontsize=8, zorder=6,
+                bbox={"boxstyle": "round,pad=0.2", "fc": "#222", "ec": "none", "alpha": 0.6})
+    ax.scatter([by], [bx], s=320, facecolors="none", edgecolors="#ffe14d", linewidths=2,
+               zorder=6)  # a ring: the ball is found at a glance
+    ax.scatter([by], [bx], s=60, color="white", edgecolors="black", linewidths=1.2, zorder=6)
+    _legend(ax, plt)
     ax.set_xlim(-width / 2 - 1, width / 2 + 1)
     ax.set_ylim(-1, length + 4)
     ax.set_aspect("equal")

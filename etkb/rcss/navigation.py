@@ -102,12 +102,14 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField) -> Choice:
     bx, by = s.ball[0], s.ball[1]
     if not v.has_ball:
         reach = max(CONTEST_RADIUS, s.ball_dist + CONTEST_MARGIN)
-        if choice.kind == "move" and any(math.hypot(r.x - bx, r.y - by) <= reach
-                                         for r in s.rivals) \
+        nearest = min((math.hypot(r.x - bx, r.y - by) for r in s.rivals), default=math.inf)
+        if choice.kind == "move" and nearest <= reach \
                 and clear_way(pitch, (s.me.x, s.me.y), (bx, by),
                               frozenset(s.rival_homes) - {v.ball}):
+            # Said in metres: "near" is as near as this robot is, which may be rows away.
             return Choice("chase", point=(bx, by), rule="navigation: contested ball",
-                          note="a rival is near the ball: run straight at it")
+                          note=f"a rival is {nearest:.0f} m from the ball and this robot "
+                               f"{s.ball_dist:.0f} m: the race is on, run straight at it")
         return choice
     others = [(r.x, r.y) for r in s.rivals]
     goal, room = open_aim((bx, by), others, pitch)

@@ -68,14 +68,16 @@ def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = S
     first = g4["median_first_all_optimal"]
     headline = [
         {"what": "episode the greedy policy becomes all-optimal (4 steps)",
-         "ours": (f"GLIE Q(lambda): median {first:.0f}, {g4['stayed_all_optimal']}/{g4['runs']}"
-                  f" runs stay" if first is not None else "GLIE Q(lambda): not reached"),
+         "ours": (f"GLIE Q(λ): median {first:.0f}, {g4['stayed_all_optimal']}/{g4['runs']}"
+                  f" runs stay" if first is not None else "GLIE Q(λ): not reached"),
          "paper": "about 57,800 of 80,000"},
-        {"what": "paper's set-up (SARSA(lambda), eps 0.1): runs all-optimal, 4 steps",
+        {"what": "paper's set-up (SARSA(λ), ε 0.1): runs all-optimal, 4 steps",
          "ours": f"{p4['stayed_all_optimal']}/{p4['runs']} (final {p4['final_percent_mean']:.1f}"
                  f" % optimal)", "paper": "optimal at about 57,800"},
-        {"what": "rows / conditions", "ours": f"{t['rows']} / {t['conditions']}",
-         "paper": f"211 / {t['conditions'] - h['uncovered_conditions']}"},
+        {"what": f"rows / the robot-ball conditions they cover (of {t['conditions']})",
+         "ours": f"{t['rows']} / {t['conditions']}",
+         "paper": f"211 / {t['conditions'] - h['uncovered_conditions']} "
+                  f"({h['uncovered_conditions']} of {t['conditions']} have no row)"},
         {"what": "traces by the count rule (paper convention)",
          "ours": f"{t['traces']} ({t['traces_paper_convention']})", "paper": "761"},
         {"what": "apart conditions: top-1 / exact ties / ceiling",

@@ -33,6 +33,31 @@ PAPER_CLAIM = ("no figures; \"online experience and high decision-making power i
                "new situations\" (Section 5)")
 
 
+def versus(kb_rate: float, straight_rate: float, kb_match: float, straight_match: float,
+           rivals: tuple[str, ...] = ()) -> str:
+    """The word beside the knowledge base's goal rates against the straight line's: who
+    scores more per attack and per match, and why the two can disagree."""
+    def more(a: float, b: float) -> str:
+        if abs(a - b) <= 0.02 * max(a, b, 1e-9):
+            return "as much as"
+        return "more than" if a > b else "less than"
+
+    per_attack, per_match = more(kb_rate, straight_rate), more(kb_match, straight_match)
+    text = f"the knowledge base scores {per_attack} the straight line per attack"
+    text += " and per match" if per_match == per_attack else f", {per_match} it per match"
+    if per_match != per_attack and kb_rate > 0 and straight_rate > 0:
+        # goals a match = goals an attack x attacks a match: the attacks tell the two apart
+        kb_attacks, straight_attacks = kb_match / kb_rate, straight_match / straight_rate
+        text += (f": it plays {kb_attacks:.1f} attacks a match, the straight line "
+                 f"{straight_attacks:.1f}")
+        if kb_attacks < straight_attacks:
+            text += " (its attacks are longer: routing around rivals through the homes takes time)"
+    if "chaser" in rivals and kb_rate < straight_rate:
+        text += ("; the chaser stands in the ball's own home, which no trace can avoid, and "
+                 "catches the traces' longer, turning paths (docs/match.md)")
+    return text
+
+
 def reproduce_stage(out: Path, *, seed: int, quick: bool, progress: Reporter = SILENT,
                     pitch: HalfField = RCSS, rules: RuleSource | None = None) -> dict[str, Any]:
     """Play the demonstration match and the comparison under ``out``; return what they measured.
@@ -62,7 +87,7 @@ def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter,
     with progress.bar(demo_ticks, "match") as update:
         run = play_match(seed, decider="kb", config=config, kb_path=kb_path, progress=update,
                          rules=rules)
-    paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO}, seed {seed})")
+    paths = write_match(out, run, title=f"etkb match ({DEMO_SCENARIO} line-up)")
     assert run.log is not None
     draw_tick(run.log, telling_tick(run.log), out / "figure5.png")
 
@@ -101,10 +126,16 @@ def _reproduce(out: Path, *, seed: int, quick: bool, progress: Reporter,
         rates[c.scenario] = {row.decider: round(row.goal_rate, 4) for row in c.rows}
         kb, straight, rnd = c.row("kb"), c.row("straight"), c.row("random")
         headline.append({
-            "what": f"{c.scenario} ({', '.join(c.config.rivals)}): goal rate kb / engine only / "
-                    f"straight / random ({c.matches} matches)",
+            "what": f"{c.scenario} ({', '.join(c.config.rivals)}): goals per attack, kb / "
+                    f"engine only / straight / random ({c.matches} matches)",
             "ours": " / ".join(f"{c.row(k).goal_rate:.3f}" for k in KINDS),
             "paper": PAPER_CLAIM})
+        headline.append({
+            "what": f"{c.scenario}: goals per match, kb / straight; what the two rates say",
+            "ours": f"{kb.goals_per_match:.2f} / {straight.goals_per_match:.2f}; "
+                    + versus(kb.goal_rate, straight.goal_rate, kb.goals_per_match,
+                             straight.goals_per_match, tuple(c.config.rivals)),
+            "paper": ""})
         headline.append({
             "what": f"{c.scenario}: collisions with occupied homes per match, kb / straight / "
                     "random",

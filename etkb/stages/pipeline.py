@@ -59,14 +59,15 @@ STAGES: tuple[Stage, ...] = (
           language.reproduce_stage, ("rows transcribed", "traces in the count column"),
           beside=True),
     Stage("learn", "Stages 1-2: learning, traces and compression (Figures 3-4, Tables 2-17)",
-          learning.reproduce_stage, ("all-optimal", "rows / conditions", "count rule", "top-1"),
+          learning.reproduce_stage, ("all-optimal", "rows / the robot-ball", "count rule", "top-1"),
           beside=True),
     Stage("kb", "Stage 3: the knowledge base and the inference engine", knowledge.reproduce_stage,
           ("conditions of Tables 2-17 answered", "learned on a miss"), beside=True),
     Stage("mapping", "Stage 4a: mapping positions to place homes (Figure 6)",
           mapping.reproduce_stage,
           ("ARI, fixed grid", "ARI, MKFC (the paper", "ARI, k-means", "E&C queries")),
-    Stage("match", "Stage 4b: the match (Figure 5)", match.reproduce_stage, ("goal rate",)),
+    Stage("match", "Stage 4b: the match (Figure 5)", match.reproduce_stage,
+          ("goals per attack",)),
 )
 
 
@@ -154,6 +155,7 @@ def run_pipeline(
         summary.update({"stages": results, "seconds": seconds})
         atomic_write(out / "results.json", json.dumps(summary, indent=2, default=str) + "\n")
         write_report(out, summary, stages)
+        folder.prune()  # every stage is done: the list names only files that exist
     return summary
 
 
@@ -325,7 +327,7 @@ def field_stages(on: Field) -> tuple[Stage, ...]:
               functools.partial(on_field.kb_stage, field=on),
               ("answered before", "learned on a miss")),
         Stage("match", f"Stage 4 on the {size} field: the match",
-              functools.partial(on_field.match_stage_on, field=on), ("goal rate",)),
+              functools.partial(on_field.match_stage_on, field=on), ("goals per attack",)),
     )
 
 

@@ -15,7 +15,54 @@ from typing import Any, Protocol
 
 from ..pages import render
 
-__all__ = ["Figure", "Section", "Report", "report_model", "report_html", "report_markdown"]
+__all__ = ["Figure", "Section", "Report", "GLOSSARY", "report_model", "report_html",
+           "report_markdown", "plain_value"]
+
+GLOSSARY: tuple[tuple[str, str], ...] = (
+    ("ARI", "adjusted Rand index: how well the homes a method gives the positions agree with "
+            "their true homes; 1 is perfect agreement, 0 what random labels score"),
+    ("MKFC", "multiple-kernel fuzzy c-means, the paper's clustering of positions into place "
+             "homes (Section 4, fourth stage): fuzzy c-means in a space of several kernels"),
+    ("MPCK-means", "metric pairwise-constrained k-means: k-means that also learns from answers "
+                   "to must-link / cannot-link queries about pairs of positions"),
+    ("E&C", "Explore & Consolidate, the way of choosing which pairs of positions to ask about: "
+            "first far-apart positions (one per home), then positions beside those"),
+    ("GLIE", "greedy in the limit with infinite exploration: exploration that falls to zero "
+             "while every action is still tried now and then, so the greedy policy becomes "
+             "optimal"),
+    ("SARSA(λ)", "the paper's learner: on-policy temporal-difference learning with "
+                 "eligibility traces (λ: how far back a reward reaches)"),
+    ("Q(λ)", "Watkins' off-policy learner with eligibility traces, cut at each exploring "
+             "step"),
+    ("apart conditions", "conditions where the robot is not next to the ball, so it walks; "
+                         "the others are dribbling conditions (robot next to the ball)"),
+    ("top-1", "the paper's first home is one of our best homes"),
+    ("exact ties", "the ranked tiers, ties included, are the same as the paper's"),
+    ("ceiling", "the most conditions a left-right symmetric model can match: where the "
+                "paper's traces for mirror conditions disagree, it matches at most one"),
+    ("goals per attack", "goals divided by the attacks that finished (a goal, the ball lost, "
+                         "out of play or the time up)"),
+    ("goals per match", "goals a match: goals per attack times the attacks a decider plays; "
+                        "a decider with shorter attacks plays more of them"),
+    ("kb / engine only / straight / random", "the deciders: the knowledge base learning on a "
+     "miss; its rules without learning; a run straight at the ball and the goal that reads no "
+     "homes; a random legal move"),
+    ("hits / misses", "decisions a rule answered / decisions no rule answered (or every home "
+                      "it lists was occupied), where the knowledge base learns"),
+)
+"""The report's words a newcomer may not know, each explained once (``What the words
+mean``), in the order a reader meets them."""
+
+
+def plain_value(value: object) -> str:
+    """A measured value as a person reads it: yes / no, not ``True``; thousands grouped."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int) and abs(value) >= 10_000:
+        return f"{value:,}"
+    if isinstance(value, float) and value.is_integer() and abs(value) >= 10_000:
+        return f"{int(value):,}"
+    return str(value)
 
 
 class StageLike(Protocol):
@@ -53,6 +100,24 @@ class Report:
     title: str
     glance: tuple[tuple[str, str, str], ...]
     sections: tuple[Section, ...]
+    words: tuple[tuple[str, str, str], ...] = ()
+    """(term, anchor, meaning): the words of :data:`GLOSSARY` the report uses"""
+
+
+def _anchor(term: str) -> str:
+    return "word-" + "".join(c if c.isalnum() else "-" for c in term.lower()).strip("-")
+
+
+def _words(text: str) -> tuple[tuple[str, str, str], ...]:
+    """The glossary's terms that ``text`` uses (``E&C``, ``top-1``...)."""
+    import re
+
+    used = []
+    for term, meaning in GLOSSARY:
+        parts = [re.escape(p) for p in re.split(r"\s*/\s*", term)]
+        if all(re.search(rf"(?<![\w-]){p}(?![\w-])", text) for p in parts):
+            used.append((term, _anchor(term), meaning))
+    return tuple(used)
 
 
 def _rows(result: dict[str, Any]) -> tuple[tuple[str, str, str], ...]:
@@ -62,8 +127,8 @@ def _rows(result: dict[str, Any]) -> tuple[tuple[str, str, str], ...]:
     else:
         rows = [{"what": k.replace("_", " "), "ours": v, "paper": ""}
                 for k, v in result.items() if isinstance(v, (int, float, str, bool))]
-    return tuple((str(r.get("what", "")), str(r.get("ours", "")), str(r.get("paper", "")))
-                 for r in rows)
+    return tuple((str(r.get("what", "")), plain_value(r.get("ours", "")),
+                  plain_value(r.get("paper", ""))) for r in rows)
 
 
 def _figures(result: dict[str, Any], prefix: str) -> tuple[Figure, ...]:
@@ -102,7 +167,9 @@ def report_model(summary: dict[str, Any], stages: Sequence[StageLike], prefix: s
         sections.append(Section(stage.title, rows, _figures(result, where),
                                 _artefacts(result, where),
                                 float(summary["seconds"].get(stage.key, 0))))
-    return Report(title, tuple(glance), tuple(sections))
+    text = " ".join(" ".join(r) for sec in sections for r in sec.rows)
+    text += " ".join(f.caption for sec in sections for f in sec.figures)
+    return Report(title, tuple(glance), tuple(sections), _words(text))
 
 
 def report_html(report: Report) -> str:

@@ -70,9 +70,7 @@ function draw(i){
   const who = +shadeSel.value, u = k.memberships[who];
   for (let h = 1; h <= u.length; h++) if (u[h-1] > 0.005) {
     const [x, y, w, hh] = cellRect(h); cx.fillStyle = 'rgba(255,235,59,' + (0.75*u[h-1]) + ')';
-    cx.fillRect(x, y, w, hh);
-    cx.fillStyle = 'rgba(0,0,0,.55)'; cx.font = '11px sans-serif';
-    cx.fillText(u[h-1].toFixed(2), x + w - 34, y + hh - 6); }
+    cx.fillRect(x, y, w, hh); }
   // Each object's place home: an outline in its colour.
   k.homes.forEach((h, j) => { const [x, y, w, hh] = cellRect(h);
     cx.strokeStyle = j < N ? colour(H.roster[j]) : '#fff'; cx.lineWidth = j === who ? 3 : 1.5;
@@ -95,18 +93,34 @@ function draw(i){
   const b = k.positions[N];
   cx.fillStyle = '#fff'; cx.strokeStyle = '#000'; cx.lineWidth = 1.5;
   cx.beginPath(); cx.arc(X(b[1]), Y(b[0]), 5, 0, 2*Math.PI); cx.fill(); cx.stroke();
-  document.getElementById('tick').textContent = 'tick ' + k.t + ' / ' + (T.length - 1) +
+  // The membership degrees last, each on a light plate: no name label ever covers one.
+  cx.font = '11px sans-serif';
+  for (let h = 1; h <= u.length; h++) if (u[h-1] > 0.005) {
+    const [x, y, w, hh] = cellRect(h), text = u[h-1].toFixed(2);
+    const tw = cx.measureText(text).width;
+    cx.fillStyle = 'rgba(255,255,255,.8)'; cx.fillRect(x + w - tw - 8, y + hh - 18, tw + 4, 14);
+    cx.fillStyle = '#111'; cx.fillText(text, x + w - tw - 6, y + hh - 7); }
+  // Both numbers are ticks of the match (the jump list's "@t" too), never a row index.
+  document.getElementById('tick').textContent = 'tick ' + k.t + ' of ' + T[T.length - 1].t +
     ' · attack ' + (k.attack + 1) + ' · goals ' + k.score;
   document.getElementById('events').textContent = k.events.join(' · ');
   document.getElementById('decisions').innerHTML = k.decisions.map(d => {
     // The heading says what the robot does this tick; the decision behind it follows,
     // so a card never reads as if the robot did what it only decided.
-    const a = H.roster[d.robot], v = d.view;
+    const a = H.roster[d.robot], v = d.view, act = d.action || d.kind;
     const decided = esc(d.kind) + (d.robot_to ? ' → home ' + d.robot_to : '') +
       (d.ball_to ? ', ball → ' + d.ball_to : '');
-    return '<div class="card"><h2>' + esc(a.name) + ': ' + esc(d.action || d.kind) + '</h2>' +
-      '<div>decided: ' + decided + kbNote(d) + '</div>' +
-      '<table><tr><td>robot home</td><td>' + v.robot + '</td><td>ball home</td><td>' + v.ball +
+    // A robot that waits (a teammate has the ball) carries out nothing of its rule's move.
+    const waits = act.startsWith('waits');
+    const line = waits
+      ? '<div class="not-done">its rule would have it ' + decided + kbNote(d) +
+        ', not carried out: it waits</div>'
+      : '<div>decided: ' + decided + kbNote(d) + '</div>';
+    const here = k.homes[d.robot];
+    const home = v.robot === here ? String(v.robot)
+      : v.robot + ' as the rules read it (it stands in ' + here + ')';
+    return '<div class="card"><h2>' + esc(a.name) + ': ' + esc(act) + '</h2>' + line +
+      '<table><tr><td>robot home</td><td>' + home + '</td><td>ball home</td><td>' + v.ball +
       '</td><td>occupied</td><td>' + (v.occupied.join(', ') || 'none') + '</td></tr></table>' +
       '<div>rule: ' + esc(d.rule || '—') + '</div>' +
       '<pre>' + esc(d.explanation) + '</pre></div>';

@@ -71,7 +71,7 @@ def test_the_browser_runs_the_page_script_to_the_end(replay, tmp_path):
     paths, _ = replay
     done = _chromium("--dump-dom", paths["replay"].as_uri() + "?t=20", tmp_path=tmp_path)
     assert 'data-drawn="yes"' in done.stdout, done.stderr[-2000:]
-    assert "tick 20 / 79" in done.stdout
+    assert "tick 20 of 79" in done.stdout
     assert "striker:" in done.stdout  # the decision card of our robot
 
 

@@ -1,6 +1,7 @@
 """The real pipeline, every stage, on the quick budget, through the CLI."""
 
 import json
+import re
 from typing import Any
 
 from click.testing import CliRunner
@@ -42,6 +43,17 @@ def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):
     page = (out / "index.html").read_text()
     for stage in STAGES:
         assert stage.title.split(":")[0] in page
+    # what a newcomer reads: one heading per stage, every term explained, no raw values
+    headings = re.findall(r"<h2>(.*?)</h2>", page)
+    assert len({h.split(":")[0] for h in headings}) == len(headings), headings
+    for term in ("ARI", "MKFC", "E&amp;C", "GLIE", "apart conditions", "goals per attack"):
+        assert f">{term}</dt>" in page, term
+    assert "<td>True</td>" not in page and "<td>False</td>" not in page
+    assert not re.search(r"<td>\d{5,}</td>", page)
+    assert "what the two rates say" in page
+    # the list of etkb's files names only files that exist
+    listed = json.loads((out / "etkb-files.json").read_text())["files"]
+    assert listed and all((out / name).exists() for name in listed), listed
     # the figures the report links to exist
     for name in ("learn/figure3.png", "mapping/figure6.png", "match/replay.html",
                  "kb/kb.sqlite"):

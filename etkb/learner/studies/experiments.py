@@ -156,7 +156,7 @@ def figure3(out: Path, *, seed: int = 0, episodes: int = 80_000, config: AgentCo
     ax.plot(cum, stats.episodes, lw=1.2)
     ax.set_xlabel("cumulative steps")
     ax.set_ylabel("cumulative episodes")
-    ax.set_title(f"Figure 3: timeline ({config.algorithm}, {config.n_steps} steps, seed {seed})")
+    ax.set_title(f"Figure 3: timeline ({_named(config)[0]}, {config.n_steps} steps, seed {seed})")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     save_figure(fig, out / "figure3.png")
@@ -166,6 +166,13 @@ def figure3(out: Path, *, seed: int = 0, episodes: int = 80_000, config: AgentCo
     return {"episodes": episodes, "steps": int(cum[-1]) if cum.size else 0,
             "mean_steps_first_1pct": early, "mean_steps_last_1pct": late,
             "csv": "figure3.csv", "png": "figure3.png"}
+
+
+def _named(config: AgentConfig) -> tuple[str, str]:
+    """The algorithm and its exploration as the captions write them (``SARSA(λ)``,
+    ``ε 0.1``), never the configuration's identifier (``sarsa_lambda``)."""
+    algorithm, _, eps, *_ = config.describe().split(", ")
+    return algorithm, eps.replace("eps ", "ε ")
 
 
 # -- Figure 4 ------------------------------------------------------------------
@@ -217,8 +224,7 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
         ax.fill_between(x, c.min(axis=0), c.max(axis=0), color=line.get_color(), alpha=0.15)
     ax.set_xlabel("episodes")
     ax.set_ylabel("% optimal (greedy policy vs Q*)")
-    ax.set_title(f"Figure 4: {config.algorithm}, eps {config.epsilon}"
-                 f"{' decaying' if config.epsilon_decay else ''}, {len(seeds)} seeds")
+    ax.set_title(f"Figure 4: {', '.join(_named(config))}, {len(seeds)} seeds")
     ax.set_ylim(0, 101)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", title="line: mean; band: min-max over seeds",
