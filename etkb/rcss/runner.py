@@ -32,15 +32,17 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..control.keeper import ShotPhysics
 from ..mapping.geometry import RCSS, HalfField
 from ..mapping.grid import GridMapper, Mapper
 from ..policy import COMMITMENTS, Choice
+from ..policy.levers import MODES, levers_for
 from ..validate import choice, whole
-from .act import Act
+from .act import SHOT_SPEED, Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
 from .frame import mirrored, to_server
-from .navigation import MODES, navigate
+from .navigation import navigate
 from .player import Player
 from .protocol import GlobalPlayer, SeeGlobal
 from .referee import REFEREE_ENDINGS
@@ -106,7 +108,10 @@ class Scenario:
     max_plan_cycles: int = COMMITMENTS["rcss"].max_age
     """a kept decision older than this is decided again"""
     mode: str = "paper"
-    """``paper`` or ``navigation`` (:mod:`etkb.rcss.navigation`; kb and engine only)"""
+    """a named mode of :data:`etkb.policy.levers.MODES` (``paper``, ``navigation``; its
+    levers play for kb and engine only, the straight line is the same in every mode)"""
+    levers: tuple[str, ...] | None = None
+    """exactly these levers instead of the mode's (:mod:`etkb.rcss.navigation`)"""
     rival_places: tuple[tuple[int, float, float], ...] | None = None
     """``external`` rivals: ``(unum, x, y)`` places in the attacked goal's frame (the
     rivals defend ``x = 52.5``) the trainer puts them at each episode, a unum 0 for
@@ -119,6 +124,9 @@ class Scenario:
             whole(getattr(self, name), name, low=0 if name == "seed" else 1)
         choice(self.rivals, "rivals", RIVALS)
         choice(self.mode, "mode", MODES)
+        if self.levers is not None:
+            object.__setattr__(self, "levers", tuple(sorted(levers_for("rcss", self.mode,
+                                                                     self.levers))))
         choice(self.decider, "decider", DECIDERS)
         if self.rival_places is not None:
             for place in self.rival_places:
@@ -377,18 +385,22 @@ class _Game:
         # player always attacks x = +52.5 and only its own side's goals count.
         self.side = player.state.side or "l"
         run.side = self.side
-        # The navigation mode's levers play for the deciders that reason in homes; the
-        # straight baseline is the same in every mode.
-        self.navigation = scenario.mode == "navigation" and scenario.decider != "straight"
+        # The levers play for the deciders that reason in homes; the straight baseline
+        # is the same in every mode.
+        self.levers = frozenset() if scenario.decider == "straight" else levers_for(
+            "rcss", scenario.mode, scenario.levers)
+        self.navigates = bool(self.levers - {"reading", "guard"})
         self.adapter = Adapter(TEAM, player.state.unum or 1, mapper=mapper, pitch=pitch,
-                               sticky=self.navigation)
+                               sticky="reading" in self.levers)
         self.act = Act(pitch, self.adapter.centres,
                        avoids_occupied=decider.avoids_occupied,
-                       race=self.navigation, guarded=self.navigation)
+                       race="race" in self.levers, guarded="guard" in self.levers)
         self.run = run
         self.record = record
         self.mapper = mapper
         self.kickable = KICKABLE
+        self.shot = ShotPhysics()
+        """the ball's roll and the keeper's reach a shot is judged by (the server's)"""
         self.stall = ""
 
     def _step(self, timeout: float) -> SeeGlobal:
@@ -507,6 +519,8 @@ class _Game:
         self.act.noise = _player_rand(params)
         self.kickable = _kickable(params, self.player.state.player_types.get(0, {}))
         self.adapter.kickable = self.kickable
+        self.shot = ShotPhysics.from_server(params, self.player.state.player_types.get(0),
+                                            ball_speed=SHOT_SPEED)
         self.run.server = {k: params[k] for k in REPORTED if k in params}
 
     def episode(self, episode: int) -> tuple[EpisodeResult, list[dict[str, Any]] | None]:
@@ -585,8 +599,8 @@ class _Game:
                     fallbacks += 1
                     plan = None  # the safe move is re-aimed every cycle until learned
             choice = plan.choice if plan is not None else choice
-            if self.navigation:
-                steered = navigate(choice, s, self.pitch)
+            if self.navigates:
+                steered = navigate(choice, s, self.pitch, self.levers, physics=self.shot)
                 if steered.kind == "shoot" and choice.kind != "shoot":
                     plan = Plan(steered, s.time, s.view.robot, s.view.ball, s.view.occupied)
                     decisions += 1
