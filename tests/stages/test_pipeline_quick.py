@@ -1,6 +1,7 @@
 """The real pipeline, every stage, on the quick budget, through the CLI."""
 
 import json
+import re
 from typing import Any
 
 from click.testing import CliRunner
@@ -33,11 +34,26 @@ def test_quick_reproduce_writes_the_report_and_every_stage(tmp_path):
     result = CliRunner().invoke(
         cli, ["reproduce", "--quick", "--out", str(out), "--seed", "0", "--no-progress"])
     assert result.exit_code == 0, result.output
+    # one block per stage, in the stages' order, whichever process ran it; few lines
+    heads = [line for line in result.output.splitlines() if line.startswith("[")]
+    assert heads == [f"[{i}/{len(STAGES)}] {s.title}" for i, s in enumerate(STAGES, 1)]
+    assert len(result.output.splitlines()) <= 25, result.output
     summary = json.loads((out / "results.json").read_text())
     assert set(summary["stages"]) == {s.key for s in STAGES}
     page = (out / "index.html").read_text()
     for stage in STAGES:
         assert stage.title.split(":")[0] in page
+    # what a newcomer reads: one heading per stage, every term explained, no raw values
+    headings = re.findall(r"<h2>(.*?)</h2>", page)
+    assert len({h.split(":")[0] for h in headings}) == len(headings), headings
+    for term in ("ARI", "MKFC", "E&amp;C", "GLIE", "apart conditions", "goals per attack"):
+        assert f">{term}</dt>" in page, term
+    assert "<td>True</td>" not in page and "<td>False</td>" not in page
+    assert not re.search(r"<td>\d{5,}</td>", page)
+    assert "what the two rates say" in page
+    # the list of etkb's files names only files that exist
+    listed = json.loads((out / "etkb-files.json").read_text())["files"]
+    assert listed and all((out / name).exists() for name in listed), listed
     # the figures the report links to exist
     for name in ("learn/figure3.png", "mapping/figure6.png", "match/replay.html",
                  "kb/kb.sqlite"):
