@@ -28,7 +28,15 @@ from typing import Any
 
 import numpy as np
 
-from ..control import cell_of, contested, evasive_point, geometric_blocked, line_clear, shot_aim
+from ..control import (
+    cell_of,
+    contested,
+    evasive_point,
+    geometric_blocked,
+    line_clear,
+    onto,
+    shot_aim,
+)
 from ..mapping.geometry import HalfField
 from ..policy import COMMITMENTS, Choice, Commitment, Decider, View
 from ..policy.levers import MODES as POLICY_MODES
@@ -285,6 +293,11 @@ class NavigationDecider:
         if "contested-rules" in lv and contested(view.ball_position, view.rivals,
                                                  nav.contest_radius):
             view = replace(view, contested=True)
+        if "free-run" in lv:
+            run = self._free_run(view)
+            if run is not None:
+                self._plan = None
+                return self._carry(view, run)
         for read in self._reads:
             view = read(view)
         for decide in self._decides:
@@ -336,6 +349,21 @@ class NavigationDecider:
 
     # -- the levers ----------------------------------------------------------------
 
+    def _free_run(self, view: View) -> Choice | None:
+        """The straight run where its way enters no home an obstacle stands in."""
+        start = view.ball_position if view.has_ball else view.position
+        end = shot_aim(self.pitch, view.keeper[1] if view.keeper is not None else None) \
+            if view.has_ball else view.ball_position
+        here = cell_of(self.pitch, *view.position)
+        taken = {cell_of(self.pitch, *onto(self.pitch, *p)) for p in view.obstacles} - {here}
+        if not _way_clear(self.pitch, start, end, taken):
+            return None
+        if view.has_ball:
+            return Choice("dribble", point=end, rule="navigation: free run",
+                          note="no obstacle's home on the way to the goal: carry it straight")
+        return Choice("chase", point=end, rule="navigation: free run",
+                      note="no obstacle's home on the way to the ball: run straight at it")
+
     def _on_ball(self, view: View) -> tuple[Choice | None, View]:
         """The choice of the reading on the ball and its view, or ``None`` and the view of
         the reading beside it where no rule of the robot on the ball's home gives a move."""
@@ -386,3 +414,19 @@ class NavigationDecider:
         return plan.over(self._tick, self._commit, robot=view.robot,
                          robot_home=cell_of(self.pitch, *view.position), ball=view.ball,
                          has_ball=view.has_ball, taken=view.occupied, ball_dist=0.0) is None
+
+
+def _way_clear(pitch: HalfField, start: tuple[float, float], end: tuple[float, float],
+               taken: set[int], step: float = 0.5) -> bool:
+    """Whether the straight way from ``start`` to ``end`` enters none of the ``taken`` homes
+    (looked at every ``step`` metres)."""
+    if not taken:
+        return True
+    d = math.dist(start, end)
+    n = max(1, int(d / step))
+    for k in range(1, n + 1):
+        x = start[0] + (end[0] - start[0]) * k / n
+        y = start[1] + (end[1] - start[1]) * k / n
+        if cell_of(pitch, *onto(pitch, x, y)) in taken:
+            return False
+    return True

@@ -172,6 +172,11 @@ for _lever in (
           "is stored learn_ticks ticks after the miss, whatever the machine's speed "
           "(the simulator client learns in the background in every mode)",
           _MATCH, "etkb.decide.learning.LearningDecider"),
+    Lever("free-run", "decide",
+          "where the straight way from the ball to the shot's aim (on the ball) or from the "
+          "robot to the ball (off it) enters no home an obstacle stands in, the robot runs "
+          "it straight instead of home by home; elsewhere the rules decide",
+          _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "

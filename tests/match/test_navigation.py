@@ -449,3 +449,19 @@ def test_the_move_of_a_rule_of_the_robot_on_the_balls_home_goes_on_the_attacks_h
         assert (decider.hits, decider.misses, decider.learned) == (2, 0, 0)
     finally:
         kb.close()
+
+
+def test_the_free_run_carries_straight_where_no_obstacles_home_is_on_the_way():
+    rule = Choice("dribble", robot_to=10, ball_to=7, rule="rule")
+    d, inner = _decider({"free-run"}, rule)
+    free = _view(10, 14, me=(20.0, -5.0), at=(21.0, -5.0))
+    run = d.choose(free)
+    assert (run.kind, run.rule, inner.calls) == ("dribble", "navigation: free run", 0)
+    assert run.point is not None and run.point[0] == RCSS.length
+    # a zone defender in a home on the straight way: the rules decide, home by home
+    blocked = _view(10, 14, me=(20.0, -5.0), at=(21.0, -5.0), obstacles=[RCSS.centre(
+        RCSS.home_of(36.0, -5.0))])
+    assert d.choose(blocked) is rule and inner.calls == 1
+    # off the ball it runs at the ball the same way
+    off = d.choose(_view(10, 14, me=(10.0, 0.0), at=(21.0, -5.0), has_ball=False))
+    assert (off.kind, off.point) == ("chase", (21.0, -5.0))
