@@ -1,10 +1,12 @@
-"""How fast ``etkb`` starts, as whole processes, against ``python -c "import click"``.
+"""How fast ``etkb`` starts, as whole processes, against ``python -c pass``.
 
 Run: ``python benchmarks/bench_startup.py``. Times each command as a fresh process
 (the way a user or an editor runs it), interleaved round by round with the baseline
 so that a change of load on the machine touches both alike, and prints the medians
-and their ratios. Goals: ``etkb --help`` within 2x of importing click, ``etkb lint
-rules/paper/tables.etr`` within 4x.
+and their ratios. Goals: ``etkb --version`` within 1.5x of ``python -c pass`` (it
+imports nothing but etkb's version), ``etkb lint rules/paper/tables.etr`` within 3x
+(a canonical file is read without Lark, and only the rule-file commands are
+imported); ``etkb --help`` within 2x of ``python -c "import click"``, which it needs.
 
 ``--before DIR`` also times an older etkb: DIR is a folder holding its ``etkb``
 package (and ``learner``, for 0.1), imported ahead of the installed one.
@@ -26,12 +28,17 @@ ROOT = Path(__file__).resolve().parents[1]
 ROUNDS = 15
 
 COMMANDS: dict[str, list[str]] = {
-    "python -c 'import click' (baseline)": [sys.executable, "-c", "import click"],
+    "python -c pass (baseline)": [sys.executable, "-c", "pass"],
+    "python -c 'import click'": [sys.executable, "-c", "import click"],
+    "etkb --version": [sys.executable, "-m", "etkb", "--version"],
     "etkb --help": [sys.executable, "-m", "etkb", "--help"],
     "etkb lint rules/paper/tables.etr": [sys.executable, "-m", "etkb", "lint",
                                          str(ROOT / "rules" / "paper" / "tables.etr")],
 }
-GOALS = {"etkb --help": 2.0, "etkb lint rules/paper/tables.etr": 4.0}
+GOALS = {"etkb --version": 1.5, "etkb lint rules/paper/tables.etr": 3.0}
+"""Each goal's ratio to the baseline, ``python -c pass``."""
+CLICK_GOALS = {"etkb --help": 2.0}
+"""Each goal's ratio to ``python -c "import click"``."""
 
 
 Command = tuple[list[str], dict[str, str] | None]
@@ -62,13 +69,17 @@ def main() -> None:
                                  for name, (argv, env) in commands.items()}, rounds=ROUNDS)
     base_name = next(iter(commands))
     base = times[base_name].median
+    click_base = times["python -c 'import click'"].median
     print(f"whole processes, median of {ROUNDS} interleaved rounds; {harness.machine()}")
     for name, timing in times.items():
         median = timing.median
         line = f"{name:40} {median * 1000:7.1f} ms  {median / base:5.2f}x baseline"
-        if name in GOALS:
-            met = "met" if median / base <= GOALS[name] else "NOT met"
-            line += f"  (goal <= {GOALS[name]:.0f}x: {met})"
+        for goals, against, what in ((GOALS, base, "python -c pass"),
+                                     (CLICK_GOALS, click_base, "import click")):
+            if name in goals:
+                ratio = median / against
+                met = "met" if ratio <= goals[name] else "NOT met"
+                line += f"  ({ratio:.2f}x {what}; goal <= {goals[name]:g}x: {met})"
         print(line)
 
 

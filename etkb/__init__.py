@@ -14,11 +14,14 @@ command) pays only for what it touches.
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING, Any
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING, without importing typing at start-up
 
 __version__ = "0.2.0"
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from .decide.learning import LearningDecider
     from .decide.why import explain
     from .engine.core import Decision, Engine

@@ -2,7 +2,11 @@
 
 Each command parses its arguments, calls one library function and prints.
 Library errors become CLI errors (a message and a non-zero exit) only here.
-Commands live in one module per area and register themselves on :data:`cli`.
+Commands live in one module per area and register themselves on :data:`cli`
+(:mod:`etkb.cli.app`), which imports a command's module only when it runs.
+
+This module is the entry point and stays light: ``etkb --version`` answers before
+click or any command is imported, and :data:`cli` is loaded on first use.
 """
 
 from __future__ import annotations
@@ -11,28 +15,19 @@ import errno
 import os
 import sys
 
-import click
+TYPE_CHECKING = False  # typing.TYPE_CHECKING, without importing typing (`--version`)
+if TYPE_CHECKING:
+    from typing import Any
 
-from .. import __version__
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
-@click.version_option(__version__, prog_name="etkb")
-def cli() -> None:
-    """etkb: eligibility-trace navigation knowledge bases for soccer robots.
-
-    Learn navigation traces on a half field of place homes, write them as rule
-    files in the paper's trace notation, lint and format those files, keep them
-    in an SQLite knowledge base, and decide moves under obstacles.
-    """
+    from .app import cli as cli
 
 
-def _register() -> None:
-    # Importing a command module registers its commands on ``cli``.
-    from . import football, kb, lang, learn, lsp, match, pipeline, rcss  # noqa: F401
+def __getattr__(name: str) -> Any:
+    if name == "cli":  # the group, with click: loaded when a command module asks for it
+        from .app import cli
 
-
-_register()
+        return cli
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
@@ -42,6 +37,13 @@ def main() -> None:
     this is the last resort for the ones nobody expected. ``ETKB_TRACEBACK=1`` shows
     the traceback for a bug report.
     """
+    if sys.argv[1:] == ["--version"]:  # a question a shell script asks often: no click
+        from .. import __version__
+
+        _answer(f"etkb, version {__version__}\n")
+        return
+    from .app import cli
+
     try:
         try:
             cli(prog_name="etkb")
@@ -70,6 +72,21 @@ def main() -> None:
 
 _FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
 """What writing standard output can fail with, short of a bug: no room left."""
+
+
+def _answer(text: str) -> None:
+    """Print ``text`` as click would, a full or closed standard output said in one line."""
+    try:
+        if sys.stdout is not None:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+        sys.exit(1)
+    except OSError as err:
+        _silence_stdout()
+        _say(f"Error: cannot write to standard output: {err.strerror or err}\n")
+        sys.exit(1)
 
 
 def _flush_stdout() -> None:

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import os
 import re
-import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -132,6 +131,8 @@ def _shown(value: object) -> str:
 
 
 def _read_toml(path: Path) -> dict[str, object]:
+    import tomllib  # only where there is a pyproject.toml to read
+
     from ..files import read_bounded
 
     try:
