@@ -4,9 +4,10 @@ Run: ``python benchmarks/bench_football.py [--scenario NAME] [--episodes N]``. P
 seeded episodes with the kb decider in the navigation mode and times, every step,
 etkb's parts (reading the observation, mapping it to homes and the view, the
 decider's ``choose`` where a decision is taken, the levers and the game's action)
-and the game's ``step``, in the same run. Prints the mean of each per step and etkb's
-share of a step; the goal is at most 5%. Without the football extra it says so and
-exits 0 (``make bench`` runs every benchmark).
+and the game's ``step``, in the same run. Prints the mean and median of each per step and
+etkb's share of a step (of the mean step, and of the median step, which a loaded
+machine's pauses touch less); the goal is at most 5% of the mean step. Without the
+football extra it says so and exits 0 (``make bench`` runs every benchmark).
 """
 
 from __future__ import annotations
@@ -77,8 +78,11 @@ def main() -> None:
     etkb = statistics.fmean(parts["read"]) + statistics.fmean(parts["adapter+decide+act"])
     game = statistics.fmean(parts["game"])
     share = etkb / (etkb + game)
-    print(f"etkb's share of a step: {share:.1%} (goal <= {GOAL:.0%}); "
-          f"etkb/game = {etkb / game:.3f}")
+    typical = [r + a for r, a in zip(parts["read"], parts["adapter+decide+act"], strict=True)]
+    median = statistics.median(typical) / (statistics.median(typical)
+                                           + statistics.median(parts["game"]))
+    print(f"etkb's share of a step: {share:.1%} of the mean step, {median:.1%} of the median "
+          f"step (goal <= {GOAL:.0%}); etkb/game = {etkb / game:.3f}")
     sys.exit(0 if share <= GOAL else 1)
 
 
