@@ -95,10 +95,14 @@ class DeciderPlayer:
         self.commit = commit
         self.warmup_s = warmup_s
         self.avoids = bool(getattr(decider, "avoids_occupied", True))
-        source = getattr(decider, "source", None)
-        self.engine = getattr(source, "engine", source)
-        """the rules the decider asks (the smoothed way follows them on), if any"""
+        self._source = getattr(decider, "source", None)
         self.reset()
+
+    @property
+    def engine(self) -> Any:
+        """The rules the decider asks now (the smoothed way follows them on), if any: a
+        knowledge base's engine grows with every rule it learns."""
+        return getattr(self._source, "engine", self._source)
 
     @property
     def learned(self) -> int:
