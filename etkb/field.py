@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
 
+from .pictures import Picture, field_svg
 from .validate import whole
 
 if TYPE_CHECKING:
@@ -60,6 +61,25 @@ class Field:
     width: int = 4
     height: int = 4
     goal_homes: tuple[int, ...] | None = field(default=None)
+
+    def picture(self, *, robot: int | None = None, ball: int | None = None,
+                occupied: Iterable[int] = (), robot_to: int | None = None,
+                ball_to: int | None = None) -> Picture:
+        """The field as a picture a notebook shows: the robot, the ball, the occupied
+        homes and an arrow where each goes (each optional)."""
+        for name, home in (("robot", robot), ("ball", ball), ("robot_to", robot_to),
+                           ("ball_to", ball_to)):
+            if home is not None:
+                self.check(home, name)
+        occupied = tuple(occupied)
+        for home in occupied:
+            self.check(home, "occupied")
+        return Picture(field_svg(self.width, self.height, self.goals, robot=robot, ball=ball,
+                                 occupied=occupied, robot_to=robot_to, ball_to=ball_to,
+                                 title=f"the {self.width}x{self.height} half field"))
+
+    def _repr_svg_(self) -> str:
+        return self.picture().svg
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):

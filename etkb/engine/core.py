@@ -71,6 +71,7 @@ from ..field import DEFAULT_FIELD, MAX_FIELD_HOMES, Field
 from ..kb.store import KnowledgeBase
 from ..lang.parser import load_rule_file
 from ..lang.syntax import Rule, RuleFile
+from ..pictures import Picture
 from ..validate import whole
 from . import kernels
 from .compile import (
@@ -253,6 +254,13 @@ class Engine:
             return engine
 
     # -- queries ----------------------------------------------------------------
+
+    def picture(self, decision: Decision, occupied: Iterable[int] = ()) -> Picture:
+        """``decision`` drawn on this engine's field: the robot, the ball, the occupied
+        homes and an arrow where each goes (a notebook shows it)."""
+        return self.field.picture(robot=decision.robot, ball=decision.ball,
+                                  occupied=occupied, robot_to=decision.robot_to,
+                                  ball_to=decision.ball_to)
 
     def _no_rule_decision(self, robot: int, ball: int) -> Decision:
         return self._compiled.no_rule_decision(robot, ball)

@@ -79,6 +79,16 @@ class Decision:
         """The row number of the rule that fired (``None`` for anonymous or no rule)."""
         return None if self.rule is None else self.rule.id
 
+    def _repr_html_(self) -> str:
+        """In a notebook: the move in bold, then the explanation (a decision does not
+        know its field; ``engine.picture(decision, occupied)`` draws it)."""
+        from html import escape
+
+        head = (f"{self.move}: the robot to {self.robot_to}"
+                + (f", the ball to {self.ball_to}" if self.ball_to is not None else "")
+                if self.legal else "no legal move")
+        return (f"<div><b>{escape(head)}</b><pre>{escape(self.explanation)}</pre></div>")
+
     @cached_property
     def explanation(self) -> str:
         """Why this move: the condition matched, the tier chosen, homes skipped, ties."""

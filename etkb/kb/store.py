@@ -209,6 +209,28 @@ class KnowledgeBase:
     def __len__(self) -> int:
         return reads.count_rules(self)
 
+    def _repr_html_(self) -> str:
+        """In a notebook: the summary of ``stats()`` and the field with the rules each
+        robot home has."""
+        from html import escape
+
+        from ..pictures import field_svg
+
+        s, f = self.stats(), self.field
+        picture = field_svg(f.width, f.height, f.goals,
+                            labels={h: f"{n} rules" for h, n in s["rules_per_robot"].items()},
+                            title="rules per robot home")
+        rows = [("rules", f"{s['rules']} ({s['general_rules']} general, {s['specific_rules']} "
+                          f"with occupancy conditions)"),
+                ("from rule files / learned", f"{s['rules_from_files']} / {s['learned_rules']}"),
+                ("coverage", f"{s['covered']} of {s['conditions']} robot/ball conditions have "
+                             "a general rule"),
+                ("field", str(s["field"]))]
+        table = "".join(f"<tr><th style='text-align:left'>{escape(k)}</th><td>{escape(v)}</td>"
+                        "</tr>" for k, v in rows)
+        return (f"<div><b>{escape(str(self.path))}</b><table>{table}</table>{picture}"
+                "<div>the number in a home: rules for the robot on it</div></div>")
+
     @guarded
     def count_rules(self, *, up_to: int | None = None) -> int:
         """How many rules are stored (with ``up_to``: with an id up to that one)."""

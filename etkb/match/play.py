@@ -175,6 +175,19 @@ class MatchRun:
     tick_cpu: tuple[float, ...] = field(default=())
     """with ``timing``: each tick's CPU time of the playing thread, seconds"""
 
+    def _repr_html_(self) -> str:
+        """In a notebook: the replay page inline (an ``iframe`` of its own document, so
+        its script and styles stay apart from the notebook's)."""
+        from html import escape
+
+        from .replay import replay_html
+
+        if self.log is None:
+            return f"<pre>{escape(str(self.summary()))}</pre>"
+        page = replay_html(self.log, title="etkb match")
+        return (f'<iframe srcdoc="{escape(page, quote=True)}" width="100%" height="680" '
+                'style="border:0" title="etkb match replay"></iframe>')
+
     def summary(self) -> dict[str, Any]:
         """The result and the knowledge base's growth, JSON-ready."""
         out = self.result.as_dict()
