@@ -114,8 +114,9 @@ class Scenario:
     """exactly these levers instead of the mode's (:mod:`etkb.rcss.navigation`)"""
     rival_places: tuple[tuple[int, float, float], ...] | None = None
     """``external`` rivals: ``(unum, x, y)`` places in the attacked goal's frame (the
-    rivals defend ``x = 52.5``) the trainer puts them at each episode, a unum 0 for
-    every player without a place of its own; ``None`` leaves them where they stand"""
+    rivals defend ``x = 52.5``) the trainer puts them at each episode (a goalie without
+    a place of its own goes to :data:`GOALIE_PLACE`, any other player stays where it
+    stands); ``None`` leaves them all where they stand"""
 
     def __post_init__(self) -> None:
         whole(self.episodes, "episodes", low=1, high=MAX_EPISODES)
@@ -404,7 +405,8 @@ class _Game:
         self.stall = ""
 
     def _step(self, timeout: float) -> SeeGlobal:
-        """Wait for both thinks of this step; the trainer's world of this step, ours."""
+        """Wait for both thinks of this step; the trainer's world of this step (the
+        server's frame: :meth:`_ours` turns it for a player on the right)."""
         if not (self.player.pump(timeout) and self.trainer.pump(timeout)):
             raise ServerGone(f"the server sent no think within {timeout:g} s")
         world = self.trainer.world

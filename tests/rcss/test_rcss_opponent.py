@@ -93,13 +93,11 @@ def test_a_world_that_stalls_fails_the_run_with_its_reason():
 
 def test_a_stall_without_dropped_datagrams_names_the_stall():
     steps = attack([])
-    g, trainer, _ = game(steps, cycles=200)
-    world = trainer.world
     steps += [[] for _ in range(STALE_STEPS + 2)]  # the server steps, the world never comes
     g, trainer, _ = game(steps, cycles=200)
     result, _ = g.episode(0)
-    assert result.ending == "stalled" and world is None
-    assert "no new world for" in g.failure(result)
+    assert result.ending == "stalled" and trainer.conn.malformed == 0
+    assert "no new world for 20 steps" in g.failure(result)
 
 
 def test_more_than_a_handful_of_dropped_datagrams_stop_the_run():
