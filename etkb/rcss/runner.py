@@ -1,8 +1,11 @@
 """Episodes against a running rcssserver: the trainer places, the player plays, rivals run.
 
 :func:`play_episodes` connects the rival processes (each its own player on the
-``Rivals`` team), then the trainer, then our player, and plays ``episodes``
-episodes in synch mode. Each episode:
+``Rivals`` team; none with ``external``, where whatever team is connected plays),
+then the trainer, then our player, and plays ``episodes`` episodes in synch mode.
+The side is the server's (``init``): on the right, every position is read and
+placed turned half a turn (:mod:`etkb.rcss.frame`), so the player always attacks
+``x = +52.5``. Each episode:
 
 1. the trainer puts the ball and our player at seeded random places on the
    attacked half (ball ``x`` in [10, 45] m, player ``x`` in [5, 45] m, both ``y``
@@ -10,15 +13,20 @@ episodes in synch mode. Each episode:
    their places (static rivals on the centres of distinct random homes of the
    paper's 4 x 4 grid, :data:`PLACES`, that hold neither the ball nor the player,
    whatever the field the knowledge base plays on; a wall of three standing rivals on the line from
-   the ball to the goal, :func:`wall_places`; chasers in front of the goal), restores
-   stamina and sets ``play_on``;
+   the ball to the goal, :func:`wall_places`; chasers in front of the goal; an outside
+   team at its ``rival_places`` or where it stands, never within :data:`KICK_OFF_GAP`
+   of the ball), restores stamina and sets ``play_on``;
 2. every cycle the adapter reads the trainer's ``see_global``, the decider chooses
    (a choice is kept as a :class:`~etkb.rcss.adapter.Plan` until carried out or no
    longer valid), and one command goes to the server;
-3. the episode ends with a **goal** (the referee's ``goal_l_N``), the ball **out**
-   over a touchline or the goal line, **back** over the halfway line, a **tackle**
-   (a rival within kicking distance of the ball: it has won it), or a **timeout**
-   after ``cycles`` cycles; a wall-clock bound ends it as **stalled**.
+3. the episode ends on the referee's first call that stops play, with that call's
+   ending (:mod:`etkb.rcss.referee`: a goal of our side, the keeper's catch, a
+   kick-in, a foul...), else the ball seen past a line (**goal** inside the mouth,
+   **out**), **back** over the halfway line, a **tackle** (a player of the other
+   team within the kickable distance of the ball), or a **timeout** after ``cycles``
+   cycles; no new world for :data:`STALE_STEPS` steps, or none by the wall-clock
+   bound, is **stalled**, and stops the run (:attr:`RunResult.failure`), as do more
+   than :data:`MAX_DROPPED` malformed datagrams.
 """
 
 from __future__ import annotations
