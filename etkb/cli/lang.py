@@ -59,13 +59,27 @@ def _parse(path: str) -> RuleFile:
 
 
 def _read_stdin() -> bytes:
+    """Standard input, bounded as a rule file is; closed or unreadable, a CLI error."""
     from ..lang.lint import MAX_FILE_BYTES
 
-    data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    if sys.stdin is None:  # started with standard input closed (`<&-`)
+        raise click.ClickException("standard input is closed; give a file, or pipe the "
+                                   "rules in")
+    try:
+        data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        raise click.ClickException(
+            f"standard input: cannot read it: {err.strerror or err}") from None
     if len(data) > MAX_FILE_BYTES:
         raise click.ClickException(f"standard input: larger than "
                                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
     return data
+
+
+class SettingsProblem(click.ClickException):
+    """A pyproject.toml whose settings cannot be used: one line, exit status 2."""
+
+    exit_code = 2
 
 
 def _codes_option(name: str, text: str) -> Callable[[F], F]:
@@ -110,10 +124,19 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     """
     from ..files import rule_files
     from ..lang.lint import Diagnostic, read_rule_bytes
-    from ..lang.selection import Settings, find_settings, lint_selected, parse_codes
+    from ..lang.selection import (
+        Settings,
+        SettingsError,
+        find_settings,
+        lint_selected,
+        parse_codes,
+    )
 
     try:
         settings = Settings() if isolated else find_settings()
+    except SettingsError as err:
+        raise SettingsProblem(str(err)) from None
+    try:
         selection = settings.selection(
             select=parse_codes(codes_select, "--select"),
             extend_select=parse_codes(codes_extend_select, "--extend-select"),
@@ -124,7 +147,9 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     to_stdout = fix and "-" in paths  # the fixed text goes there; the findings to stderr
     if to_stdout and (as_json or output != "text"):
         raise click.UsageError("--fix with `-` prints the fixed text; use --format text")
-    files = rule_files(paths)
+    links: list[str] = []
+    files = rule_files(paths, links)
+    _say_skipped(links)
     diagnostics: list[Diagnostic] = []
     fixed = 0
     for path in files:
@@ -219,7 +244,10 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
     from ..files import rule_files, write_text_atomic
 
     changed, failed = [], 0
-    for path in rule_files(paths):
+    links: list[str] = []
+    found = rule_files(paths, links)
+    _say_skipped(links)
+    for path in found:
         shown = (stdin_filename or "-") if path == "-" else path
         try:
             if path == "-":
@@ -256,6 +284,12 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
             failed += 1
     if failed or ((check or diff) and changed):
         sys.exit(1)
+
+
+def _say_skipped(links: list[str]) -> None:
+    for link in links:
+        click.echo(f"skipped {link}: a link inside a folder is not followed (name it to "
+                   "read it)", err=True)
 
 
 def _canonical(path: str, text: str, style: str) -> str:
