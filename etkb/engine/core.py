@@ -281,37 +281,32 @@ class Engine:
         if type(ball) is not int or not 0 < ball <= size:
             ball = _as_home(ball, "ball", size)
         key = robot * self._stride + ball
-        pair = None
-        if contested is not False:
+        if contested is False:
+            pair = self._pairs[key]
+        else:
             if not isinstance(contested, bool | np.bool_):
                 raise ValueError(f"contested must be a bool, actual value: {contested!r}")
-            if contested:
-                pair = self._cpairs[key]
-        if pair is None:
-            pair = self._pairs[key]
-        bits = pair.bits if pair is not None else None
-        mask = index = 0
+            pair = (self._cpairs[key] if contested else None) or self._pairs[key]
         cls = occupied.__class__
         if cls is not tuple and cls is not list and cls is not set and cls is not frozenset:
             occupied = _homes_of(occupied, "occupied")  # an array, a generator; else refused
-        if occupied:
-            if bits is not None:
-                for h in occupied:
-                    if type(h) is not int or not 0 < h <= size:
-                        h = _as_home(h, "occupied", size)
-                    index |= bits[h]
-            else:
-                for h in occupied:
-                    if type(h) is not int or not 0 < h <= size:
-                        h = _as_home(h, "occupied", size)
-                    if h != robot and h != ball:
-                        mask |= 1 << (h - 1)
+        if pair is not None and pair.seen is not None:  # a table: one look-up
+            bits = pair.bits
+            index = 0
+            for h in occupied:
+                if type(h) is not int or not 0 < h <= size:
+                    h = _as_home(h, "occupied", size)
+                index |= bits[h]  # type: ignore[index]
+            d = pair.seen[index]
+            return d if d is not None else self._pattern(pair, index)
+        mask = 0
+        for h in occupied:
+            if type(h) is not int or not 0 < h <= size:
+                h = _as_home(h, "occupied", size)
+            if h != robot and h != ball:
+                mask |= 1 << (h - 1)
         if pair is None:
             return self._no_rule_decision(robot, ball)
-        seen = pair.seen
-        if seen is not None:
-            d = seen[index]
-            return d if d is not None else self._pattern(pair, index)
         for occ, free, scan, none in pair.scan:
             if occ & mask == occ and not free & mask:
                 for bit, d in scan:

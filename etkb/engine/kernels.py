@@ -136,6 +136,8 @@ def _decide_batch_py(r, b, m, size, stride, t, out, bad):  # type: ignore[no-unt
     lut_byte = t.lut_byte
     tables = t.tables
     records = t.records
+    o_outcome, o_rule, o_robot, o_ball = out.outcome, out.rule, out.robot_to, out.ball_to
+    o_tier, o_legal, o_goal = out.tier, out.legal, out.goal
     n = r.shape[0]
     ats = np.empty(BLOCK, dtype=np.int64)
     for start in range(0, n, BLOCK):
@@ -187,15 +189,15 @@ def _decide_batch_py(r, b, m, size, stride, t, out, bad):  # type: ignore[no-unt
             ats[i - start] = at
         for i in range(start, stop):
             at = ats[i - start]
-            out.outcome[i] = records[at, 0]
-            out.rule[i] = records[at, 1]
+            o_outcome[i] = records[at, 0]
+            o_rule[i] = records[at, 1]
             moved = records[at, 2]
-            out.robot_to[i] = (moved & 0xFFFF) - 1
-            out.ball_to[i] = (moved >> 16) - 1
+            o_robot[i] = (moved & 0xFFFF) - 1
+            o_ball[i] = (moved >> 16) - 1
             how = records[at, 3]
-            out.tier[i] = (how & 0xFFFF) - 1
-            out.legal[i] = (how >> 16) & 1
-            out.goal[i] = (how >> 17) & 1
+            o_tier[i] = (how & 0xFFFF) - 1
+            o_legal[i] = (how >> 16) & 1
+            o_goal[i] = (how >> 17) & 1
 
 
 _compiled: dict[str, Callable[..., None]] = {}
