@@ -296,7 +296,11 @@ class TreeWorker:
         if self._proc.poll() is None:
             assert self._proc.stdin is not None
             self._proc.stdin.close()
-            self._proc.wait(timeout=60)
+            try:
+                self._proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait()
 
     def __enter__(self) -> TreeWorker:
         return self
@@ -324,6 +328,10 @@ def _serve() -> None:
             text = json.dumps({"error": f"{type(e).__name__}: {e}"})
         out.write(text + "\n")
         out.flush()
+    # Leave without tearing the heap down: freeing an engine of 200,000 rules object by
+    # object takes longer than the benchmark's own rounds.
+    sys.stderr.flush()
+    os._exit(0)
 
 
 @contextlib.contextmanager
