@@ -289,6 +289,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
 
     occ = _homes(occupied)
     learned: dict[str, object] | None = None
+    learned_text = ""
     not_learned: str | None = None
     paper = None if learn else _paper_fallback(kb_path, rules_path)
     if paper is not None:
@@ -309,8 +310,10 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
                     d = decider.decide(robot, ball, occ, contested=contested)
                     event = decider.events[-1] if decider.events else None
                     if event is not None and event.rule_id is not None:
+                        rule = base.get(event.rule_id).rule
+                        learned_text = format_rule(rule, "paper")  # as the files write it
                         learned = {"kb_rule": event.rule_id, "kb": kb_path,
-                                   "rule": format_rule(base.get(event.rule_id).rule, "plain"),
+                                   "rule": format_rule(rule, "plain"),
                                    "reason": event.reason, "detail": event.detail}
                     elif event is not None:
                         not_learned = event.detail
@@ -324,12 +327,8 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
                     "hint": hint})
     else:
         if learned is not None:
-            from ..lang.parser import parse_rule
-            from ..lang.printer import format_rule
-
-            text = format_rule(parse_rule(str(learned["rule"])), "paper")
             click.echo(f"learned knowledge-base rule {learned['kb_rule']} and stored it in "
-                       f"{kb_path}: {text} ({learned['detail']})")
+                       f"{kb_path}: {learned_text} ({learned['detail']})")
         elif not_learned is not None:
             click.echo(f"nothing learned: {not_learned}")
         click.echo(_show(d))
