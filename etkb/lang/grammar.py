@@ -8,6 +8,7 @@ that meets only canonical lines never imports Lark.
 from __future__ import annotations
 
 from functools import cache
+from importlib import resources
 from typing import Any
 
 from lark import Lark, Token, v_args
@@ -23,7 +24,7 @@ from lark.tree import Meta
 from lark.visitors import Transformer_NonRecursive
 
 from ..errors import RuleSyntaxError
-from .parser import _EXPECTED_NAMES, MAX_NESTING, MAX_NUMBER_DIGITS, grammar_text
+from .bounds import MAX_NESTING, MAX_NUMBER_DIGITS
 from .syntax import (
     Blank,
     Block,
@@ -44,7 +45,18 @@ from .syntax import (
     Trace,
 )
 
-__all__ = ["run"]
+__all__ = ["run", "grammar_text"]
+
+_EXPECTED_NAMES = {
+    "INT": "a number", "_NL": "end of line", "$END": "end of input", "COMMENT": "a comment",
+    "MINUS": "'-'", "LPAR": "'('", "RPAR": "')'", "LSQB": "'['", "RSQB": "']'",
+    "COLON": "':'", "EQUAL": "'='", "PLUS": "'+'", "TIMES": "'×'", "GOAL": "'Goal'",
+}
+
+
+def grammar_text() -> str:
+    """The text of the grammar, read from the installed package."""
+    return resources.files("etkb.grammar").joinpath("trace.lark").read_text(encoding="utf-8")
 
 
 def _span(meta: Meta) -> Span | None:

@@ -16,12 +16,12 @@ import dataclasses
 import gc
 from collections.abc import Iterator
 from contextlib import contextmanager
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from ..errors import RuleSyntaxError
 from ..files import read_bounded
+from .bounds import MAX_NESTING, MAX_NUMBER_DIGITS
 from .canonical import scan_line, scan_rule, scan_trace
 from .syntax import (
     Entry,
@@ -33,28 +33,19 @@ from .syntax import (
 
 __all__ = ["parse_trace", "parse_rule", "parse_rule_file", "load_rule_file", "read_rule_text",
            "decode_rule_bytes", "grammar_text", "shift_lines", "paused_gc", "MAX_FILE_BYTES",
-           "MAX_LINE_LENGTH"]
+           "MAX_LINE_LENGTH", "MAX_NUMBER_DIGITS", "MAX_NESTING"]
 
-MAX_NUMBER_DIGITS = 9
-"""Home numbers and counts longer than this are syntax errors, not huge ints."""
-
-MAX_NESTING = 32
-"""Deepest parenthesis nesting a count expression may have."""
 
 MAX_LINE_LENGTH = 10_000
 """Longest line a rule file may have: a rule is a line a person reads, and the limit
 keeps a runaway line (a 10 MB blob) from being lexed at all."""
 
-_EXPECTED_NAMES = {
-    "INT": "a number", "_NL": "end of line", "$END": "end of input", "COMMENT": "a comment",
-    "MINUS": "'-'", "LPAR": "'('", "RPAR": "')'", "LSQB": "'['", "RSQB": "']'",
-    "COLON": "':'", "EQUAL": "'='", "PLUS": "'+'", "TIMES": "'×'", "GOAL": "'Goal'",
-}
-
 
 def grammar_text() -> str:
     """The text of the grammar, read from the installed package."""
-    return resources.files("etkb.grammar").joinpath("trace.lark").read_text(encoding="utf-8")
+    from .grammar import grammar_text
+
+    return grammar_text()
 
 
 def _run(start: str, text: str, path: str | None) -> Any:
