@@ -62,8 +62,6 @@ def _options(f: Any) -> Any:
                    "replay pages. Only files etkb wrote there are ever replaced."),
         click.option("--replays", type=click.IntRange(min=0), default=3, show_default=True,
                      help="Write the replay page of the first N episodes of each decider."),
-        click.option("--dump", is_flag=True,
-                     help="Also keep the game's own episode dumps (in --out/dumps)."),
         json_option, quiet_option,
     ]):
         f = option(f)
@@ -101,7 +99,7 @@ def football_compare(deciders: tuple[str, ...], **kw: Any) -> None:
 
 def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
          levers: tuple[str, ...], rules: tuple[Path, ...], seed: int, out: Path, replays: int,
-         dump: bool, as_json: bool, quiet: bool) -> None:
+         as_json: bool, quiet: bool) -> None:
     from ..files import OutputFolder
     from ..football.deciders import run_pitch
     from ..football.game import load
@@ -120,7 +118,6 @@ def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
                                                                                  episodes))]
         outdir.check_all(out / n for n in names)
         kb_path = outdir.claim(out / "kb.sqlite") if "kb" in deciders else None
-        dumps = str(outdir.claim(out / "dumps")) if dump else None
         summaries = []
         for run in runs:
             pitch = run_pitch(run)
@@ -135,7 +132,7 @@ def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
                                  replay_page(log, title=f"etkb football · {run.decider}"))
 
             result = play(run, kb_path=kb_path, reporter=rep,
-                          record=lambda i: i < replays, on_episode=on_episode, dump=dumps)
+                          record=lambda i: i < replays, on_episode=on_episode)
             s = result.summary()
             s["run"] = run_dict(run)
             s["episodes_detail"] = [

@@ -83,7 +83,7 @@ def episode_seed(seed: int, episode: int) -> int:
 class Game:
     """One scenario of the game, played an episode at a time (a context manager)."""
 
-    def __init__(self, scenario: str, *, dump: str | None = None) -> None:
+    def __init__(self, scenario: str) -> None:
         choice(scenario, "scenario", SCENARIOS)
         self.scenario = scenario
         football_env = load()
@@ -98,9 +98,9 @@ class Game:
         self._config = cfg.Config({
             "level": scenario, "action_set": "full", "render": False,
             "players": ["agent:left_players=1"], "real_time": False,
-            "tracesdir": dump or self._tmp, "logdir": dump or self._tmp,
-            "write_video": False, "write_full_episode_dumps": dump is not None,
-            "dump_full_episodes": dump is not None, "dump_scores": False,
+            "tracesdir": self._tmp, "logdir": self._tmp, "write_video": False,
+            "write_full_episode_dumps": False, "dump_full_episodes": False,
+            "dump_scores": False,
             "game_engine_random_seed": 1,
         })
         try:

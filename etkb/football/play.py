@@ -171,21 +171,20 @@ def interval(values: list[int]) -> tuple[float, float, float]:
 
 def play(run: Run, *, kb_path: Path | None = None, reporter: Reporter = SILENT,
          record: Callable[[int], bool] = lambda i: False,
-         on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None] | None = None,
-         dump: str | None = None) -> RunResult:
+         on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None] | None = None
+         ) -> RunResult:
     """Play ``run`` (see the module doc).
 
     ``kb_path``: the knowledge base of the ``kb`` decider (it learns there on a miss).
     ``record(i)``: whether to keep episode ``i``'s per-step records, which
-    ``on_episode(result, records)`` is then given (``None`` otherwise). ``dump``: a
-    folder for the game's own episode dumps (none by default).
+    ``on_episode(result, records)`` is then given (``None`` otherwise).
     """
     from .deciders import build_player
 
     player = build_player(run, kb_path=kb_path)
     result = RunResult(run, warmup_s=player.warmup_s)
     try:
-        with Game(run.scenario, dump=dump) as game, \
+        with Game(run.scenario) as game, \
                 reporter.bar(run.episodes, f"{run.scenario} · {run.decider}") as update:
             for i in range(run.episodes):
                 records: list[dict[str, Any]] | None = [] if record(i) else None
