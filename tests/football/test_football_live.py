@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 import tempfile
-from pathlib import Path
 
 import pytest
 
@@ -42,8 +41,6 @@ def _children() -> set[int]:
     return {p.pid for p in psutil.Process().children(recursive=True)}
 
 
-def _ours_in_tmp() -> set[str]:
-    return {p.name for p in Path(tempfile.gettempdir()).glob("etkb-football-*")}
 
 
 def test_the_adapter_reads_every_observation_of_two_scenarios():
@@ -67,8 +64,12 @@ def test_the_adapter_reads_every_observation_of_two_scenarios():
             assert n == game.steps and n > 5
 
 
-def test_builtin_and_kb_score_on_the_empty_goal(tmp_path):
-    before, files = _children(), _ours_in_tmp()
+def test_builtin_and_kb_score_on_the_empty_goal(tmp_path, monkeypatch):
+    # A temporary folder of this test's own: whatever the game or etkb leave in it stays.
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    before = _children()
     results = {}
     for decider in ("builtin", "kb"):
         run = Run(scenario=EMPTY, episodes=3, decider=decider, seed=11)
@@ -82,7 +83,7 @@ def test_builtin_and_kb_score_on_the_empty_goal(tmp_path):
     kb = results["kb"].summary()
     assert kb["decisions"] > 0 and kb["hits"] + kb["misses"] > 0
     assert _children() <= before  # no process left behind
-    assert _ours_in_tmp() <= files  # the game's temporary folders are gone
+    assert list(tmp.iterdir()) == []  # the game's temporary folders are gone
 
 
 def test_the_kb_plays_whole_seeded_episodes_with_a_keeper(tmp_path):
