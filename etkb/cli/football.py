@@ -24,7 +24,8 @@ from .options import (
 __all__ = ["football", "football_play", "football_compare"]
 
 DECIDERS = ("kb", "engine", "heuristic", "scripted", "random", "builtin")
-LEVERS = ("reading", "shoot", "evade", "race", "smooth")  # etkb.policy.levers, football
+# etkb.policy.levers, the football world's (a test checks they are the same)
+LEVERS = ("reading", "shoot", "evade", "race", "smooth", "keeper-shot", "pass")
 
 
 @cli.group()

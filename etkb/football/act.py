@@ -13,6 +13,8 @@ terms (:mod:`etkb.football.actions`):
 - ``shoot``: with the ball, face the shot's aim (the choice's point, else inside the
   far post from the keeper, :func:`etkb.control.shot_aim`) and shoot; without it,
   run at the ball first;
+- ``pass``: with the ball, face the teammate at the choice's point and pass (a short
+  pass within :data:`SHORT` of it, a long one beyond); without it, run at the ball first;
 - ``hold``: stand.
 
 :func:`command_for` returns the :class:`~etkb.football.actions.Command` and a few
@@ -29,7 +31,7 @@ from ..policy import Choice
 from .actions import Command, direction_of
 from .adapter import Situation
 
-__all__ = ["command_for", "CLOSE", "LEAD", "STEP"]
+__all__ = ["command_for", "CLOSE", "LEAD", "STEP", "SHORT"]
 
 CLOSE = 4.0
 """a rival this near the ball makes the carrier keep it close (no sprint), metres"""
@@ -37,6 +39,8 @@ LEAD = 3
 """steps of the ball's own motion a chase runs ahead of it"""
 STEP = 1.0
 """the length of the step the steering checks against occupied homes, metres"""
+SHORT = 25.0
+"""a pass to a teammate this near is a short pass, metres"""
 
 
 def _toward(s: Situation, tx: float, ty: float, pitch: HalfField, avoid: bool) -> str | None:
@@ -57,7 +61,7 @@ def command_for(choice: Choice, s: Situation, pitch: HalfField, centres: list[tu
     """The command that carries ``choice`` out in situation ``s``, and what it does."""
     f, v = s.frame, s.view
     bx, by = f.ball_xy
-    if choice.kind in ("dribble", "shoot") and not v.has_ball or choice.kind == "chase":
+    if choice.kind in ("dribble", "shoot", "pass") and not v.has_ball or choice.kind == "chase":
         lx, ly = bx + LEAD * f.ball_direction[0], by + LEAD * f.ball_direction[1]
         if choice.point is not None and choice.kind == "chase":
             lx, ly = choice.point
@@ -67,6 +71,11 @@ def command_for(choice: Choice, s: Situation, pitch: HalfField, centres: list[tu
         gx, gy = choice.point if choice.point is not None else shot_aim(
             pitch, v.keeper[1] if v.keeper is not None else None)
         return Command(direction_of(gx - f.me[0], gy - f.me[1]), kick="shot"), "shoots"
+    if choice.kind == "pass" and choice.point is not None:
+        px, py = choice.point
+        far = math.hypot(px - bx, py - by) > SHORT
+        return Command(direction_of(px - f.me[0], py - f.me[1]) if (px, py) != f.me else None,
+                       kick="long_pass" if far else "short_pass"), "passes"
     if choice.kind == "hold":
         return Command(None), "stands"
     if choice.kind == "move":

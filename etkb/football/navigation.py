@@ -25,7 +25,20 @@ each measured alone and together in ``docs/football.md``:
     next decisions take it through, to the goal), and the ball is carried straight
     at the farthest of them it can reach on a line that crosses no occupied home and
     passes no field player of theirs within :attr:`Levers.clearance` (the shot's
-    aim when the trace ends in a goal), instead of home by home.
+    aim when the trace ends in a goal), instead of home by home;
+``keeper-shot``
+    a shot is taken only where it beats their keeper by the keeper model of
+    :mod:`etkb.control.keeper` (the ball's roll against the keeper's reach, with the
+    game's numbers, :data:`GAME_SHOT`), at the point of the goal mouth the keeper is
+    farthest from reaching (:func:`etkb.control.keeper.best_shot`): the ``shoot``
+    lever's shot, and the rules' own;
+``pass``
+    a carrier whose way to the goal is blocked (a field player of theirs within
+    :attr:`Levers.block_radius` of the ball, ahead of it and near the line to the
+    shot's aim) passes to the teammate on the attacked half with a clear lane from the
+    ball and the clearest line from itself to the goal (:func:`pass_target`). This is a
+    lever of how a decision is carried out, in this world only: passing in the trace
+    language itself (a ``Pass`` step of the rules) is not built.
 
 The levers are those of the policy's registry (:mod:`etkb.policy.levers`) that the
 ``football`` world plays; the modes are the registry's. Every decider but
@@ -40,15 +53,25 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..control import cell_of, evasive_point, line_clear, onto, shot_aim
+from ..control.geometry import point_segment_distance
+from ..control.keeper import ShotPhysics, best_shot
 from ..mapping.geometry import HalfField
 from ..policy import Choice
 from ..policy.levers import MODES as POLICY_MODES
 from ..policy.levers import check_levers, lever_names, mode_levers
 from .adapter import Situation
 
-__all__ = ["LEVERS", "MODES", "Levers", "navigate", "ball_way"]
+__all__ = ["LEVERS", "MODES", "Levers", "navigate", "ball_way", "pass_target", "GAME_SHOT",
+           "shot_aims"]
 
 LEVERS: tuple[str, ...] = lever_names("football")
+
+GAME_SHOT = ShotPhysics(ball_speed=2.1, ball_decay=0.96, keeper_speed=0.77, catch_reach=1.5,
+                        reaction=1)
+"""The game's shot against its keeper, in metres a step, read off the recorded episodes
+(``tests/data/football_episodes.json.gz``): a shot leaves the foot at 2.1-3.4 m a step and
+keeps 0.95-0.97 of its speed a step; their keeper runs at up to 0.77 m a step. The
+slowest shot seen is the model's, and the reach (1.5 m) is a keeper's dive."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +92,19 @@ class Levers:
     dribble_speed: float = 0.7
     """metres a step the carrier runs (sprinting, about 7 m/s)"""
     rival_speed: float = 0.7
+    shot: ShotPhysics = GAME_SHOT
+    """the keeper model's numbers (``keeper-shot``)"""
+    keeper_margin: float = 0.0
+    """``keeper-shot`` shoots when the keeper stays at least this short of the ball's
+    path, metres (negative: a shot the model gives the keeper by that much)"""
+    block_radius: float = 8.0
+    """``pass``: a field player of theirs this near the ball, ahead of it, blocks the way"""
+    block_clearance: float = 3.0
+    """``pass``: ... when it stands this near the line from the ball to the shot's aim"""
+    pass_lane: float = 2.0
+    """``pass``: no player of theirs this near the lane from the ball to the teammate"""
+    pass_range: tuple[float, float] = (4.0, 35.0)
+    """``pass``: the teammates this far from the ball, metres"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "on", frozenset(self.on))
@@ -155,6 +191,53 @@ def _smoothed(choice: Choice, s: Situation, pitch: HalfField, levers: Levers, en
     return choice
 
 
+def shot_aims(pitch: HalfField, n: int = 7, inside: float = 0.6) -> tuple[tuple[float, float],
+                                                                          ...]:
+    """``n`` points of the goal mouth, ``inside`` metres within the posts.
+
+    >>> [y for _, y in shot_aims(HalfField(goal_width=7.32), n=3)]
+    [-3.06, 0.0, 3.06]
+    """
+    half = max(pitch.goal_width / 2 - inside, 0.0)
+    return tuple((pitch.length, round(-half + 2 * half * k / (n - 1), 6)) for k in range(n))
+
+
+def _blocked(ball: tuple[float, float], aim: tuple[float, float],
+             rivals: tuple[tuple[float, float], ...], levers: Levers) -> bool:
+    return any(math.hypot(r[0] - ball[0], r[1] - ball[1]) <= levers.block_radius
+               and r[0] > ball[0] and point_segment_distance(r, ball, aim)
+               <= levers.block_clearance for r in rivals)
+
+
+def pass_target(s: Situation, pitch: HalfField, levers: Levers) -> tuple[float, float] | None:
+    """The teammate a carrier whose way is blocked passes to (see ``pass`` in the module
+    doc), or None: the way is open, or no teammate on the attacked half has a clear lane
+    from the ball and a line to the goal clearer than the carrier's."""
+    v = s.view
+    ball = v.ball_position
+    aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
+    if not _blocked(ball, aim, v.rivals, levers):
+        return None
+    theirs = v.rivals + ((v.keeper,) if v.keeper is not None else ())
+    lo, hi = levers.pass_range
+
+    def openness(p: tuple[float, float]) -> float:
+        goal = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
+        return min((point_segment_distance(r, p, goal) for r in v.rivals), default=math.inf)
+
+    mine = openness(ball)
+    best: tuple[float, tuple[float, float]] | None = None
+    for mate in s.frame.teammates:
+        d = math.hypot(mate[0] - ball[0], mate[1] - ball[1])
+        if mate[0] < 0.0 or not lo <= d <= hi \
+                or not line_clear(ball, mate, theirs, levers.pass_lane):
+            continue
+        o = openness(mate)
+        if o > max(mine, levers.block_clearance) and (best is None or o > best[0]):
+            best = (o, mate)
+    return None if best is None else best[1]
+
+
 def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
              engine: Any = None) -> Choice:
     """The choice to carry out this step, with ``levers`` (``engine``: the rules the
@@ -170,11 +253,24 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
                           note="a rival is near the ball: run straight at it")
         return choice
     aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
-    if "shoot" in levers.on and choice.kind != "shoot" \
+    beats = True
+    if "keeper-shot" in levers.on and v.keeper is not None:
+        found = best_shot((bx, by), shot_aims(pitch), [v.keeper], levers.shot)
+        if found is not None:
+            aim, outlook = found
+            beats = outlook.reaches and outlook.margin >= levers.keeper_margin
+        if choice.kind == "shoot":
+            return replace(choice, point=aim)
+    if "shoot" in levers.on and choice.kind != "shoot" and beats \
             and math.hypot(aim[0] - bx, aim[1] - by) <= levers.shot_range \
             and line_clear((bx, by), aim, v.rivals, levers.clearance):
         return Choice("shoot", point=aim, rule="navigation: shoot", kb=choice.kb,
                       note=f"a clear line within {levers.shot_range:g} m of the goal: shoot")
+    if "pass" in levers.on and choice.kind in ("dribble", "shoot"):
+        mate = pass_target(s, pitch, levers)
+        if mate is not None:
+            return Choice("pass", point=mate, rule="navigation: pass", kb=choice.kb,
+                          note="the way to the goal is blocked: pass to the free teammate")
     if "smooth" in levers.on and choice.kind == "dribble" and engine is not None \
             and choice.decision is not None:
         choice = _smoothed(choice, s, pitch, levers, engine, aim)

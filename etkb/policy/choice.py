@@ -9,7 +9,9 @@ the choice out in its continuous world. The kinds of a choice:
   for a decider that ignores the homes, toward ``point``);
 - ``shoot``: take the ball and kick it at the goal (at ``point`` when given);
 - ``chase``: run at the ball (or at ``point``, where it will be met);
-- ``hold``: stay (no legal move).
+- ``hold``: stay (no legal move);
+- ``pass``: kick the ball to a teammate at ``point`` (made by a world's own lever, the
+  football game's ``pass``, and carried out by that world; not a step of the rules).
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from typing import Any, Literal, Protocol
 
 __all__ = ["Kind", "KINDS", "View", "Choice", "Decider", "DeciderBase"]
 
-Kind = Literal["move", "dribble", "shoot", "chase", "hold"]
-KINDS: tuple[Kind, ...] = ("move", "dribble", "shoot", "chase", "hold")
+Kind = Literal["move", "dribble", "shoot", "chase", "hold", "pass"]
+KINDS: tuple[Kind, ...] = ("move", "dribble", "shoot", "chase", "hold", "pass")
 
 
 @dataclass(frozen=True, slots=True)

@@ -200,6 +200,16 @@ for _lever in (
           "the ball is carried straight at the farthest of them a clear line reaches (the "
           "shot's aim when the way ends in a goal), instead of home by home",
           _FOOTBALL, "etkb.football.navigation.navigate"),
+    Lever("keeper-shot", "decide",
+          "a shot is taken only where the ball beats the keeper to its path by the keeper "
+          "model (etkb.control.keeper: the ball's roll against the keeper's reach, with the "
+          "game's numbers), aimed at the point of the goal mouth the keeper is farthest from "
+          "reaching", _FOOTBALL, "etkb.football.navigation.navigate"),
+    Lever("pass", "carry",
+          "a carrier whose way to the goal is blocked by a rival near the ball passes to the "
+          "teammate with a clear lane from the ball and the clearest line to the goal (a "
+          "lever of how a decision is carried out; passing in the trace language is not "
+          "built)", _FOOTBALL, "etkb.football.navigation.navigate"),
 ):
     LEVERS[_lever.name] = _lever
 

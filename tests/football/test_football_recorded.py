@@ -206,3 +206,74 @@ def test_the_command_line_offers_the_levers_the_football_world_plays():
     from etkb.policy.levers import lever_names
 
     assert LEVERS == lever_names("football")
+
+
+def _carrier_with(f, ball, keeper, rivals=None):
+    """Frame ``f`` of the recorded game with our player on the ball at ``ball``, their
+    keeper at ``keeper`` and (when given) their field players at ``rivals``."""
+    ours = list(f.ours)
+    ours[f.active] = ball
+    roles = list(f.their_roles)
+    theirs = list(f.theirs)
+    k = roles.index(0)
+    theirs[k] = keeper
+    if rivals is not None:
+        theirs = [keeper, *rivals]
+        roles = [0] + [1] * len(rivals)
+    return replace(f, ours=tuple(ours), theirs=tuple(theirs), their_roles=tuple(roles),
+                   ball=(ball[0], ball[1], 0.1), owner_team=0, owner_player=f.active)
+
+
+def test_the_keeper_shot_shoots_only_past_the_keeper_and_aims_away_from_it():
+    from etkb.football.navigation import Levers, navigate
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_run_to_score_with_keeper")
+    f = frames(ep)[0]
+    dribble = Choice("dribble", ball_to=2)
+    shoot = Levers(frozenset({"shoot"}))
+    both = Levers(frozenset({"shoot", "keeper-shot"}))
+    # 16 m out with the keeper 5 m ahead, on the line: the plain lever shoots, and the
+    # keeper model says the keeper reaches the ball
+    s = Adapter().read(_carrier_with(f, (38.0, 0.0), (43.0, 0.0)))
+    assert s.view.has_ball
+    assert navigate(dribble, s, FOOTBALL, shoot).kind == "shoot"
+    assert navigate(dribble, s, FOOTBALL, both) == dribble
+    # 10 m out on the left with the keeper at the left post: a shot at the far side
+    s = Adapter().read(_carrier_with(f, (45.0, -4.0), (54.0, -3.6)))
+    c = navigate(dribble, s, FOOTBALL, both)
+    assert c.kind == "shoot" and c.point is not None and c.point[1] > 2.0
+    # the rules' own shot is aimed away from the keeper too, and left alone without it
+    own = Choice("shoot", point=(54.4, -3.0))
+    assert navigate(own, s, FOOTBALL, both).point == c.point
+    assert navigate(own, s, FOOTBALL, shoot) is own
+
+
+def test_a_blocked_carrier_passes_to_the_free_teammate():
+    from etkb.football.act import command_for
+    from etkb.football.navigation import Levers, navigate, pass_target
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_3_vs_1_with_keeper")
+    f = frames(ep)[4]  # three of ours on the edge of the box, their defender before the goal
+    adapter = Adapter()
+    s = adapter.read(f, 4)
+    assert s.view.has_ball and len(s.view.rivals) == 1
+    dribble = Choice("dribble", ball_to=2)
+    lever = Levers(frozenset({"pass"}))
+    c = navigate(dribble, s, FOOTBALL, lever)
+    mate = pass_target(s, FOOTBALL, lever)
+    assert c.kind == "pass" and c.point == mate and mate in f.teammates
+    assert abs(mate[1]) > 8.0  # a wing player, away from the defender
+    assert navigate(dribble, s, FOOTBALL, MODES_PAPER()) is dribble
+    cmd, doing = command_for(c, s, FOOTBALL, adapter.centres)
+    assert cmd.kick == "short_pass" and doing == "passes"
+    assert cmd.direction == direction_of(mate[0] - f.me[0], mate[1] - f.me[1])
+    # with the defender out of the way there is nothing to pass around
+    away = Adapter().read(_carrier_with(f, f.me, f.keeper, rivals=[(20.0, 30.0)]))
+    assert pass_target(away, FOOTBALL, lever) is None
+    assert navigate(dribble, away, FOOTBALL, lever) is dribble
+
+
+def MODES_PAPER():  # noqa: N802
+    from etkb.football.navigation import MODES
+
+    return MODES["paper"]
