@@ -109,9 +109,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             parse_s = child.cpu if args.clock == "cpu" else child.wall
             parse_mib = child.peak_mib
         runs = 3 if n <= 20_000 else 1
-        engine = Engine(ers, FIELD)
-        build_s = harness.measure(lambda ers=ers: Engine(ers, FIELD), rounds=runs - 1,
-                                  warmup=0).median if runs > 1 else None
+        build, engine = harness.timed(lambda ers=ers: Engine(ers, FIELD))
+        if runs > 1:
+            more = harness.measure(lambda ers=ers: Engine(ers, FIELD), rounds=runs - 1, warmup=0)
+            build.wall += more.wall
+            build.cpu += more.cpu
+        build_s = build.median
         first = decide_rounds(engine.decide, queries)  # makes the decisions it reaches
         samples = decide_rounds(engine.decide, queries)
         arrays = harness.measure(lambda e=engine: e.decide_batch(robots[:10], balls[:10],
