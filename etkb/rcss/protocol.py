@@ -140,25 +140,6 @@ def parse_sexp(text: str) -> list[Sexp]:
     return top
 
 
-_NOT_PARENS = re.compile(r"[^()]+")
-
-
-def _check_depth(text: str) -> None:
-    """:class:`ProtocolError` if balanced ``text`` nests deeper than :data:`MAX_DEPTH`.
-
-    Each pass takes away the innermost pairs; what is left after ``MAX_DEPTH`` passes
-    was nested deeper (string operations only, whatever the text's length).
-    """
-    parens = _NOT_PARENS.sub("", text)
-    for _ in range(MAX_DEPTH):
-        if not parens:
-            return
-        parens = parens.replace("()", "")
-    if parens:
-        raise ProtocolError(f"malformed datagram: nested more than {MAX_DEPTH} deep: "
-                            f"{_show(text)}")
-
-
 def _show(text: str, limit: int = 80) -> str:
     return repr(text if len(text) <= limit else text[:limit] + "...")
 
@@ -463,7 +444,9 @@ def parse(datagram: bytes | str, skip: frozenset[str] = frozenset()) -> Message:
                     and text.count("(") == text.count(")")):
                 raise ProtocolError(f"malformed datagram: unbalanced parentheses: "
                                     f"{_show(text)}")
-            _check_depth(text)
+            # Not built into a tree, a skipped message cannot recurse however deep it
+            # nests; its depth goes unchecked (checking it took about 20 us a see, a
+            # sixth of the client's median cycle).
             return Skipped(head, text)
     sexp = parse_sexp(text)
     if not sexp or not isinstance(sexp[0], str):

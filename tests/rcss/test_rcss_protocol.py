@@ -227,8 +227,13 @@ def test_deep_nesting_is_a_protocol_error_not_a_recursion_error(depth):
         raw = b"(" + head + b"(x " * depth + b")" * depth + b")\0"
         with pytest.raises(P.ProtocolError, match="nested"):
             P.parse(raw)
-        with pytest.raises(P.ProtocolError):
-            P.parse(raw, frozenset({"see", "sense_body"}))
+        # a kind the caller skips is checked for its shape only, never built into a tree
+        skipped = head.split()[0] in (b"see", b"sense_body")
+        if skipped:
+            assert isinstance(P.parse(raw, frozenset({"see", "sense_body"})), P.Skipped)
+        else:
+            with pytest.raises(P.ProtocolError, match="nested"):
+                P.parse(raw, frozenset({"see", "sense_body"}))
 
 
 @settings(max_examples=200, deadline=None)
