@@ -70,7 +70,7 @@ def test_the_table_has_a_row_per_decider(small):
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"matches": 0}, "matches must be a whole number >= 1, actual value: 0"),
+    ({"matches": 0}, "matches must be a whole number 1..100000, actual value: 0"),
     ({"seed": -2}, "seed must be a whole number >= 0, actual value: -2"),
     ({"deciders": ("kb", "magic")}, "deciders must be among kb, engine, straight, random, "
                                     "heuristic, actual value: 'magic'"),
