@@ -17,9 +17,11 @@ from __future__ import annotations
 import argparse
 import compileall
 import os
+import resource
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import harness
@@ -44,16 +46,27 @@ CLICK_GOALS = {"etkb --help": 2.0}
 Command = tuple[list[str], dict[str, str] | None]
 
 
-def run_once(argv: list[str], env: dict[str, str] | None) -> None:
+def run_once(argv: list[str], env: dict[str, str] | None) -> harness.Timing:
+    """One run of ``argv`` as a fresh process: its wall time and the CPU time it used."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = time.perf_counter()
     # From a neutral folder: `python -c` puts the working folder first on sys.path.
     subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False,
                    env=env, cwd=tempfile.gettempdir())
+    wall = time.perf_counter() - wall
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return harness.Timing([wall], [cpu])
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", type=Path, help="a folder holding an older etkb to time too")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="the wall clock a user waits (default), or the CPU time each "
+                             "process used (steadier on a loaded machine)")
     args = parser.parse_args()
+    harness.set_clock(args.clock)
     commands: dict[str, Command] = {name: (argv, None) for name, argv in COMMANDS.items()}
     if args.before is not None:
         env = {**os.environ, "PYTHONPATH": str(args.before.resolve())}
@@ -64,13 +77,16 @@ def main() -> None:
     # An installed wheel has its bytecode compiled at install time; so must the trees here.
     for tree in (ROOT / "etkb", *([args.before] if args.before else [])):
         compileall.compile_dir(str(tree), quiet=1)
-    # Warmed once each (the file cache), then in turn, by the wall clock a user waits.
-    times = harness.interleaved({name: lambda argv=argv, env=env: run_once(argv, env)
-                                 for name, (argv, env) in commands.items()}, rounds=ROUNDS)
+    # Warmed once each (the file cache), then in turn; each round is one fresh process.
+    for argv, env in commands.values():
+        run_once(argv, env)
+    times = harness.alternate({name: lambda argv=argv, env=env: run_once(argv, env)
+                               for name, (argv, env) in commands.items()}, ROUNDS)
     base_name = next(iter(commands))
     base = times[base_name].median
     click_base = times["python -c 'import click'"].median
-    print(f"whole processes, median of {ROUNDS} interleaved rounds; {harness.machine()}")
+    print(f"whole processes, median of {ROUNDS} interleaved rounds, {args.clock} clock; "
+          f"{harness.machine()}")
     for name, timing in times.items():
         median = timing.median
         line = f"{name:40} {median * 1000:7.1f} ms  {median / base:5.2f}x baseline"
