@@ -6,23 +6,17 @@
   fresh knowledge base, the file's parse included, without the linter and (up to
   ``--lint-up-to`` rules) with it: rules/s;
 * **list**: what ``etkb kb list`` does, every stored rule read back and printed;
-* **peak memory** of each step (the process's peak RSS growth, each step in a forked
-  child);
+* **peak memory** of each step (the growth of the peak RSS of the forked child that ran it);
 * **learn**: :class:`etkb.decide.learning.LearningDecider` on a miss over the paper's
   211 rules: the tick's cost split into the learner, the write to the KB and the
   engine's update, against rebuilding the engine from the KB as before.
 
-With ``--baseline REV`` (default ``9a04cea``) the store of that commit is loaded from
-git and timed the same way in the same run (up to ``--baseline-up-to`` rules: its
-import slows with the square of the size), its files parsed as every file was before
-canonical lines were read without the grammar (:mod:`etkb.lang.canonical`): by the
-grammar alone.
-
-``--clock cpu`` times each step with the child's CPU time instead of the wall clock
-(on a machine other work loads).
-
-The stores take turns step by step (so a change of the machine's load falls on
-both), and up to 20,000 rules each figure is the median of ``--rounds`` rounds.
+Each step runs in a fresh child forked from a worker of the benchmark harness
+(``benchmarks/harness.py``): one worker imports today's etkb, one the tree of
+``--baseline`` (default ``f6f7982``, etkb 0.2) unpacked from git, and the two take turns
+round by round, so both sides of a ratio are measured in the same run under the same
+load. Figures are on each child's CPU time (``--clock wall`` for the wall clock), the
+median of ``--rounds`` rounds.
 
 Run ``python benchmarks/bench_kb.py`` (``--quick``: up to 20,000 rules).
 """
@@ -30,94 +24,80 @@ Run ``python benchmarks/bench_kb.py`` (``--quick``: up to 20,000 rules).
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import os
+import shutil
 import statistics
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
-from baseline import module_from_git, peak_rss_kib
+import harness
 
-from etkb.decide.learning import LearningDecider
-from etkb.engine.core import Engine
-from etkb.engine.synthetic import occupancy_rules
-from etkb.field import Field
-from etkb.kb.store import KnowledgeBase
-from etkb.lang.paper import paper_rules_path
-from etkb.lang.printer import format_rule, format_rule_file
-from etkb.lang.syntax import FieldHeader, RuleFile
-
-FIELD = Field()
+GOAL = 25_000
+"""Issue 26's goal: rules/s of ``kb import`` at 100,000 rules, on CPU time."""
 
 
-def baseline_store(rev: str) -> ModuleType | None:
-    """``etkb/kb/store.py`` of commit ``rev``, loaded beside today's (None: no git), its
-    imports linting with the linter of the same commit."""
-    store = module_from_git(rev, "etkb/kb/store.py", "etkb.kb._baseline_store")
-    lint = module_from_git(rev, "etkb/lang/lint.py", "etkb.lang._baseline_lint")
-    if store is None or lint is None:
-        return store
+def _import(rules: str, path: str, lint: bool) -> None:
+    from etkb.kb.store import KnowledgeBase
 
-    def old_lint(self: Any, rf: RuleFile) -> None:
-        errors = store._lint_errors(lint, rf)
-        if errors:
-            raise ValueError("the linter reports errors:\n" + "\n".join(errors))
-
-    store.KnowledgeBase._lint = old_lint
-    return store
+    with KnowledgeBase(path) as kb:
+        kb.import_file(rules, lint=lint)
 
 
-clock = time.perf_counter
-"""What the steps are timed with: wall clock, or the child's CPU time (``--clock cpu``)."""
+def _list(path: str) -> None:
+    from etkb.kb.store import KnowledgeBase
 
-
-def _child(fn: Callable[[], object], conn: Any) -> None:
-    before = peak_rss_kib()
-    t = clock()
-    fn()
-    conn.send((clock() - t, (peak_rss_kib() - before) / 1024))
-
-
-def in_child(fn: Callable[[], object]) -> tuple[float, float]:
-    """Seconds ``fn`` took and the MiB it added to the peak RSS, in a forked child."""
-    ctx = mp.get_context("fork")
-    parent, child = ctx.Pipe()
-    p = ctx.Process(target=_child, args=(fn, child))
-    p.start()
-    out = parent.recv()
-    p.join()
-    return out  # type: ignore[no-any-return]
-
-
-def list_all(kb_class: Any, path: Path) -> None:
-    with kb_class(path, create=False) as kb:
+    with KnowledgeBase(path, create=False) as kb:
         for s in kb.rules():
             where = f"{s.source.file}:{s.line}" if s.source.kind == "file" else ""
-            # What `etkb kb list` prints (an older store's rules have no text: printed).
-            text = s.text if hasattr(s, "text") else format_rule(s.rule)
-            f"{s.id:>5}  {text}    [{where}]"  # noqa: B018 - what list prints
+            f"{s.id:>5}  {s.text}    [{where}]"  # noqa: B018 - what `etkb kb list` prints
 
 
-def import_all(kb_class: Any, path: Path, rules: Path, lint: bool, *, grammar_only: bool
-               ) -> None:
-    """Import the rule file ``rules`` into a new knowledge base at ``path``;
-    ``grammar_only``: parse it as before :mod:`etkb.lang.canonical` (a forked child's
-    patch)."""
-    if grammar_only:
-        import contextlib
+_WARM: list[str] = []
 
-        from etkb.lang import parser
 
-        parser._entries = lambda text, path: tuple(  # type: ignore[assignment]
-            parser._run("start", text, path))
-        parser.paused_gc = contextlib.nullcontext  # type: ignore[assignment]
-    with kb_class(path) as kb:
-        kb.import_file(rules, lint=lint)
+def _warm_up(folder: str) -> None:
+    """Import a small file once in this worker, so that every module an import loads
+    (the parser, the grammar, the linter) is loaded before a child is forked: the
+    steps time the import, not Python's start-up."""
+    if _WARM:
+        return
+    small = Path(folder) / "warm.etr"
+    write_rules(50, 1, small)
+    for lint in (False, True):
+        path = Path(folder) / f"warm-{lint}.sqlite"
+        _import(str(small), str(path), lint)
+        _list(str(path))
+    _WARM.append(folder)
+
+
+def step(name: str, rules: str, folder: str, lint: bool = False) -> dict[str, Any]:
+    """One step (``import`` into a new KB in ``folder``, or ``list`` of that KB) in a
+    child forked from this worker: its seconds on both clocks and its peak memory."""
+    _warm_up(folder)
+    path = str(Path(folder) / "kb.sqlite")
+    if name == "import":
+        for suffix in ("", "-wal", "-shm"):
+            if os.path.exists(path + suffix):
+                os.remove(path + suffix)
+        child = harness.in_child(_import, rules, path, lint)
+    else:
+        child = harness.in_child(_list, path)
+    return {"wall": [child.wall], "cpu": [child.cpu], "peak": child.peak_mib}
+
+
+def write_rules(n: int, seed: int, path: Path) -> None:
+    from etkb.engine.synthetic import occupancy_rules
+    from etkb.field import Field
+    from etkb.lang.printer import format_rule_file
+    from etkb.lang.syntax import FieldHeader, RuleFile
+
+    f = Field()
+    rf = RuleFile((FieldHeader(f.width, f.height, f.goals), *occupancy_rules(f, n, seed=seed)))
+    path.write_text(format_rule_file(rf), encoding="utf-8")
 
 
 def learn_tick(runs: int) -> dict[str, float]:
@@ -128,7 +108,13 @@ def learn_tick(runs: int) -> dict[str, float]:
     stored. The learner's exact solve is timed on its own first (then forgotten, so
     the tick solves again).
     """
-    from etkb.decide.learning import _learn_exact
+    from etkb.decide.learning import LearningDecider, _learn_exact
+    from etkb.engine.core import Engine
+    from etkb.field import Field
+    from etkb.kb.store import KnowledgeBase
+    from etkb.lang.paper import paper_rules_path
+
+    FIELD = Field()  # noqa: N806 - the paper's field, as the rest of the benchmarks name it
 
     parts: dict[str, list[float]] = {"learner (exact solve)": [], "whole tick": [],
                                      "store": [], "engine update": [],
@@ -184,53 +170,60 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="up to 20,000 rules")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--lint-up-to", type=int, default=20_000)
-    parser.add_argument("--baseline", default="9a04cea")
-    parser.add_argument("--baseline-up-to", type=int, default=20_000)
+    parser.add_argument("--baseline", default="f6f7982",
+                        help="git ref of the older tree to time beside today's ('' none)")
     parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                        help="time with the wall clock, or with each child's CPU time")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="cpu",
+                        help="report each child's CPU time (default) or the wall clock")
     args = parser.parse_args(argv)
-    global clock
-    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     sizes = (2_000, 20_000) if args.quick else (2_000, 20_000, 100_000)
-    old = baseline_store(args.baseline) if args.baseline else None
-    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {args.clock} clock; "
-          f"every step in a forked child, the stores taking turns step by step; medians of "
-          f"{args.rounds} rounds up to 20,000 rules, one round above")
-    print("| rules | store | import | rules/s | import + lint | rules/s | list | peak memory "
+    print(f"{harness.machine()}; {args.clock} clock; every step in a child forked from a "
+          f"worker of its tree, the trees taking turns; medians of {args.rounds} rounds")
+    print("| rules | tree | import | rules/s | import + lint | rules/s | list | peak memory "
           "(import / list) |")
     print("| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for n in sizes:
-        rf = RuleFile((FieldHeader(FIELD.width, FIELD.height, FIELD.goals),
-                       *occupancy_rules(FIELD, n, seed=args.seed)))
-        stores: list[tuple[str, Any]] = [("new", KnowledgeBase)]
-        if old is not None and n <= args.baseline_up_to:
-            stores.append((f"{args.baseline}", old.KnowledgeBase))
-        times: dict[str, dict[str, list[float]]] = {name: {} for name, _ in stores}
-        for _ in range(args.rounds if n <= 20_000 else 1):
-            with tempfile.TemporaryDirectory() as tmp:
-                rules = Path(tmp) / f"rules-{n}.etr"
-                rules.write_text(format_rule_file(rf), encoding="utf-8")
-                steps: list[tuple[str, Callable[..., None]]] = [
-                    ("import", lambda cls, d, r=rules: import_all(
-                        cls, d / "kb.sqlite", r, False, grammar_only=cls is not KnowledgeBase))]
-                if n <= args.lint_up_to:
-                    steps.append(("lint", lambda cls, d, r=rules: import_all(
-                        cls, d / "lint.sqlite", r, True, grammar_only=cls is not KnowledgeBase)))
-                # Fork after the import: the child opens the file afresh.
-                steps.append(("list", lambda cls, d: list_all(cls, d / "kb.sqlite")))
-                for step, fn in steps:
-                    for name, cls in stores:
-                        folder = Path(tmp) / name
-                        folder.mkdir(exist_ok=True)
-                        secs, mib = in_child(lambda fn=fn, cls=cls, folder=folder: fn(cls, folder))
-                        times[name].setdefault(step, []).append(secs)
-                        times[name].setdefault(step + " MiB", []).append(mib)
-        for name, _ in stores:
-            t = {k: statistics.median(v) for k, v in times[name].items()}
-            lint = (f"{t['lint']:.2f} s | {n / t['lint']:,.0f}" if "lint" in t else "— | —")
-            print(f"| {n:,} | {name} | {t['import']:.2f} s | {n / t['import']:,.0f} | {lint} | "
-                  f"{t['list']:.2f} s | {t['import MiB']:.0f} / {t['list MiB']:.0f} MiB |")
+    goal_line = ""
+    with harness.workers(args.baseline or None) as (today, older), \
+            tempfile.TemporaryDirectory() as tmp:
+        trees = {"today": today}
+        if older is not None:
+            trees[args.baseline] = older
+        for tree, worker in trees.items():
+            print(f"{tree}: {worker.call('harness:origin', 'etkb.kb.store')}")
+        for n in sizes:
+            rules = Path(tmp) / f"rules-{n}.etr"
+            write_rules(n, args.seed, rules)
+            steps = [("import", False)] + ([("lint", True)] if n <= args.lint_up_to else [])
+            steps.append(("list", False))
+            got: dict[str, dict[str, list[Any]]] = {t: {} for t in trees}
+            for _ in range(args.rounds):
+                for name, lint in steps:
+                    order = list(trees.items())
+                    for tree, worker in order if _ % 2 == 0 else order[::-1]:
+                        folder = Path(tmp) / tree / ("lint" if lint else "plain")
+                        folder.mkdir(parents=True, exist_ok=True)
+                        kind = "list" if name == "list" else "import"
+                        r = worker.call("bench_kb:step", kind, str(rules), str(folder), lint)
+                        got[tree].setdefault(name, []).append(r[args.clock][0])
+                        got[tree].setdefault(name + " MiB", []).append(r["peak"] or 0.0)
+            for tree in trees:
+                t = {k: statistics.median(v) for k, v in got[tree].items()}
+                lint_cell = (f"{t['lint']:.2f} s | {n / t['lint']:,.0f}" if "lint" in t
+                             else "— | —")
+                print(f"| {n:,} | {tree} | {t['import']:.2f} s | {n / t['import']:,.0f} | "
+                      f"{lint_cell} | {t['list']:.2f} s | {t['import MiB']:.0f} / "
+                      f"{t['list MiB']:.0f} MiB |")
+            if len(trees) == 2:
+                a = statistics.median(got["today"]["import"])
+                b = statistics.median(got[args.baseline]["import"])
+                print(f"| {n:,} | today against {args.baseline} | {b / a:.2f}x faster | | | | | |")
+            if n == 100_000:
+                rate = n / statistics.median(got["today"]["import"])
+                goal_line = (f"kb import at 100,000 rules: {rate:,.0f} rules/s ({args.clock}); "
+                             f"goal >= {GOAL:,}: {'met' if rate >= GOAL else 'NOT met'}")
+        shutil.rmtree(Path(tmp), ignore_errors=True)
+    if goal_line:
+        print(goal_line)
     tick = learn_tick(5 if args.quick else 20)
     print()
     print(f"a tick that learns a rule, 211 paper rules (median ms of "

@@ -27,12 +27,12 @@ from ..files import display_path
 from ..lang.canonical import is_canonical_rule
 from ..lang.parser import MAX_LINE_LENGTH, paused_gc
 from ..lang.printer import format_condition, format_count, format_rule, format_trace
-from ..lang.syntax import Count, Home, Rule, RuleFile, Step, Trace
+from ..lang.syntax import Home, Rule, RuleFile, Step, Trace
 from .keys import ConditionKey, condition_keys, field_text, key_condition, same_field
 from .reads import off_field
 from .records import ImportReport
 from .schema import now
-from .tree import count_json, rule_json, text_digest, trace_json
+from .tree import count_json, text_digest, trace_json, tree_json
 
 if TYPE_CHECKING:
     from .handle import Handle
@@ -62,46 +62,76 @@ def _lint_errors(lint: Any, rf: RuleFile) -> list[str]:
     return [d.format() for d in lint.lint_rule_file(rf) if d.severity == "error"]
 
 
+def _source_text(lines: Sequence[str], span: Any) -> str | None:
+    """The text a one-line ``span`` covers in ``lines`` (None: no span)."""
+    if span is None or span.line != span.end_line:
+        return None
+    return lines[span.line - 1][span.column - 1:span.end_column - 1]
+
+
 def _check_rules(kb: Handle, rules: Sequence[Rule], path: str | None,
-                 source_lines: Sequence[str] | None = None) -> list[str]:
+                 source_lines: Sequence[str] | None = None
+                 ) -> tuple[list[str], list[str | None], list[str | None]]:
     """Refuse rules that name homes off the field, before anything is written.
 
-    Returns each rule's canonical text (what is stored). ``source_lines`` are the
-    lines of the text the rules were just parsed from: a rule whose line is
-    canonical already (:func:`etkb.lang.canonical.is_canonical_rule`) is stored
-    as that line, which is what printing it would give."""
+    Returns each rule's canonical text (what is stored), and the source text of its
+    trace and its count (what the import's memos of each distinct trace and count are
+    keyed by: the same text parses to the same tree; None for a rule not parsed from
+    ``source_lines``). ``source_lines`` are the lines of the text the rules were just
+    parsed from: a rule whose line is canonical already
+    (:func:`etkb.lang.canonical.is_canonical_rule`) is stored as that line, which is
+    what printing it would give."""
     problems = []
-    texts = []
+    texts: list[str] = []
+    trace_keys: list[str | None] = []
+    count_keys: list[str | None] = []
     f = kb.field
-    traces: dict[str, list[int]] | None = None if source_lines is None else {}
+    size = f.size
+    traces: dict[str, list[int]] = {}
     for r in rules:
-        line = r.span.line if r.span else "?"
-        text = None
+        text = key = count_key = None
+        c = r.condition
         if source_lines is not None and r.span is not None:
             text = source_lines[r.span.line - 1]
             if not is_canonical_rule(text):
                 text = None
+            key = _source_text(source_lines, r.trace.span)
+            if r.count is not None:
+                count_key = _source_text(source_lines, r.count.span)
         if text is None:
             text = format_rule(r, "paper")
         texts.append(text)
-        # Parsed rules hold plain ints: a trace's homes are checked once per trace,
-        # the trace known by its span in the line (the same text, the same trace).
-        span = r.trace.span
-        key = None if traces is None or span is None else \
-            source_lines[span.line - 1][span.column - 1:span.end_column - 1]  # type: ignore[index]
-        bad = off_field(r, f, traces, key)
+        trace_keys.append(key)
+        count_keys.append(count_key)
+        if key is not None and 0 < c.robot <= size and _homes_in(c.balls, size) \
+                and _homes_in(c.occupied, size) and _homes_in(c.free, size):
+            # Parsed rules hold plain ints: only the trace is left, walked once a trace.
+            found = traces.get(key)
+            if found is None:
+                found = traces[key] = off_field(r, f)
+            bad = found
+        else:
+            bad = off_field(r, f)
         if bad:
-            column = r.condition.span.column if r.condition.span else 1
+            line = r.span.line if r.span else "?"
+            column = c.span.column if c.span else 1
             problems.append(f"{path or '<rules>'}:{line}:{column}: E101 homes "
                             f"{', '.join(map(str, bad))} are not on the "
                             f"{f.width}x{f.height} field")
         elif len(text) > MAX_LINE_LENGTH:
             # Stored as its canonical line, the rule could never be read back.
+            line = r.span.line if r.span else "?"
             problems.append(f"{path or '<rules>'}:{line}: the rule's canonical text is "
                             f"longer than {MAX_LINE_LENGTH} characters")
     if problems:
         raise KnowledgeBaseError("nothing imported:\n" + "\n".join(problems))
-    return texts
+    return texts, trace_keys, count_keys
+
+
+def _homes_in(homes: tuple[int, ...], size: int) -> bool:
+    """Every one of ``homes`` from 1 to ``size``, for a rule just parsed (whose homes the
+    parser made plain ints)."""
+    return not homes or (0 < min(homes) and max(homes) <= size)
 
 
 def _read_rules(path: str | Path) -> tuple[RuleFile, list[str], str]:
@@ -160,20 +190,21 @@ def import_file(kb: Handle, source: str | Path | RuleFile, *, lint: bool = True,
                 raise KnowledgeBaseError(
                     f"nothing imported: {rf.path or 'the rule file'} is written for the field "
                     f"{field_text(theirs)}, the knowledge base for {field_text(kb.field)}")
-        texts = _check_rules(kb, rules, rf.path, source_lines)
+        texts, trace_keys, count_keys = _check_rules(kb, rules, rf.path, source_lines)
         if lint:
             kb._lint(rf)
         src = {"kind": "file", "file": display_path(rf.path) if rf.path else None,
                "sha256": digest}
         lines = [r.span.line if r.span else None for r in rules]
-        return _write(kb, rules, texts, src, lines, [None] * len(rules), progress, rf.path)
+        return _write(kb, rules, texts, src, lines, [None] * len(rules), progress, rf.path,
+                      trace_keys, count_keys)
 
 
 def add_rule(kb: Handle, rule: Rule, *, algorithm: str,
              params: dict[str, Any] | None = None, seed: int | None = None,
              episodes: int | None = None, q_values: Sequence[float] | None = None) -> int:
     """Store a learned rule with its learning run; returns its KB id."""
-    texts = _check_rules(kb, [rule], None)
+    texts, _, _ = _check_rules(kb, [rule], None)
     src = {"kind": "learned", "algorithm": algorithm,
            "params": json.dumps(params or {}, sort_keys=True, default=str),
            "seed": seed, "episodes": episodes}
@@ -197,10 +228,20 @@ _CONDITION_INSERT = ("insert into conditions (rule_id, robot, ball, contested, o
 
 def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[str, Any],
            lines: Sequence[int | None], q_values: Sequence[list[float] | None],
-           progress: Callable[[int, Rule], None] | None, path: str | None) -> ImportReport:
-    """Store ``rules`` (with their canonical ``texts``) in one transaction."""
-    traces: dict[Trace, tuple[str, str, str]] = {}
-    counts: dict[Count, tuple[str, str]] = {}
+           progress: Callable[[int, Rule], None] | None, path: str | None,
+           trace_keys: Sequence[str | None] | None = None,
+           count_keys: Sequence[str | None] | None = None) -> ImportReport:
+    """Store ``rules`` (with their canonical ``texts``) in one transaction.
+
+    Each distinct trace is printed and serialised once, and each distinct count: found
+    again by the source text of the trace or count (``trace_keys``, ``count_keys``,
+    from :func:`_check_rules`), or by the tree itself when a rule has none."""
+    no_keys: list[str | None] = [None] * len(rules)
+    trace_keys = trace_keys or no_keys
+    count_keys = count_keys or no_keys
+    traces: dict[object, tuple[str, str, str]] = {}
+    counts: dict[object, tuple[str, str]] = {}
+    homes: dict[tuple[int, ...], tuple[str, str]] = {(): ("", "[]")}
     conn = kb.db.conn
     with kb.transaction():
         last = kb.db.table("sources").insert({**src, "created_at": now()}).last_pk
@@ -211,9 +252,9 @@ def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[st
             raise KnowledgeBaseError(
                 f"{kb.path}: nothing imported: stored rule id {first_id} leaves no room for "
                 f"{len(rules)} more under SQLite's largest id ({MAX_RULE_ID})")
-        keys_of = [condition_keys(r.condition) for r in rules]
         present: set[int] = set()
         if first_id:
+            keys_of = [condition_keys(r.condition) for r in rules]
             present = _present(kb, conn, rules, keys_of, lines, path)
         rule_rows: list[tuple[Any, ...]] = []
         condition_rows: list[tuple[Any, ...]] = []
@@ -221,31 +262,47 @@ def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[st
         for i, rule in enumerate(rules):
             if i in present:
                 continue
-            keys = keys_of[i]
             next_id += 1
             trace = rule.trace
-            known = traces.get(trace)
+            memo: object = trace_keys[i] or trace
+            known = traces.get(memo)
             if known is None:
-                known = traces[trace] = (format_trace(trace, "paper"), tiers_json(trace),
-                                         trace_json(trace))
+                known = traces[memo] = (format_trace(trace, "paper"), tiers_json(trace),
+                                        trace_json(trace))
             count = rule.count
             count_text = count_tree = None
             if count is not None:
-                shown = counts.get(count)
+                memo = count_keys[i] or count
+                shown = counts.get(memo)
                 if shown is None:
-                    shown = counts[count] = (format_count(count), count_json(count))
+                    shown = counts[memo] = (format_count(count), count_json(count))
                 count_text, count_tree = shown
             c = rule.condition
-            _, _, contested, occupied, free = keys[0]
+            robot, balls, contested = c.robot, c.balls, 1 if c.contested else 0
+            # Each distinct tuple of homes: its column text (sorted, each once) and JSON.
+            parts = []
+            for group in (balls, c.occupied, c.free):
+                found = homes.get(group)
+                if found is None:
+                    found = homes[group] = (" ".join(map(str, sorted(set(group)))),
+                                            "[" + ",".join(map(str, group)) + "]")
+                parts.append(found)
+            occupied, free = parts[1][0], parts[2][0]
+            tree = (f'{{"c":[{robot},{parts[0][1]},{parts[1][1]},{parts[2][1]}'
+                    f'{",1" if contested else ""}],"t":{known[2]}')
             text = texts[i]
             q = q_values[i]
             rule_rows.append((
-                next_id, rule.id, c.robot, "-".join(map(str, c.balls)), contested, occupied,
+                next_id, rule.id, robot, "-".join(map(str, balls)), contested, occupied,
                 free, c.specificity, known[0], known[1],
                 None if count is None else count.total, count_text, rule.comment, text,
                 source_id, lines[i], None if q is None else json.dumps(q),
-                rule_json(rule, trace=known[2], count=count_tree), text_digest(text)))
-            condition_rows.extend((next_id, *k) for k in keys)
+                tree_json(tree, rule, count_tree), text_digest(text)))
+            if len(balls) == 1:
+                condition_rows.append((next_id, robot, balls[0], contested, occupied, free))
+            else:
+                condition_rows.extend((next_id, robot, b, contested, occupied, free)
+                                      for b in dict.fromkeys(balls))
             if progress is not None:
                 progress(i, rule)
         # Written together at the end: one statement each for the whole import.

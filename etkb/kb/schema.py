@@ -20,7 +20,8 @@
 Version 2 added each rule's tree (``parsed``, ``parsed_from``) and the indexes on the
 text and the whole condition; version 3 the ``contested`` column (before it, the
 word ``contested`` opened the ``occupied`` column) and the whole condition's index
-with it, and dropped the index on the text. An older file opened for writing
+with it, and dropped the indexes on the text and on (robot, ball), which the whole
+condition's index answers. An older file opened for writing
 is upgraded in one transaction; opened read-only it is read as it is.
 """
 
@@ -208,7 +209,6 @@ def setup(kb: Handle, requested: Field | None) -> None:
             if name not in tables:
                 db.table(name).create(columns, **options)
         if "conditions" not in tables:
-            db.table("conditions").create_index(["robot", "ball"], if_not_exists=True)
             db.table("rules").create_index(["robot"], if_not_exists=True)
             _create_indexes(db.conn)
         if "schema_version" not in meta(kb):
@@ -256,7 +256,8 @@ def _check_version(kb: Handle) -> None:
 
 
 def _create_indexes(conn: sqlite3.Connection) -> None:
-    """The index an import's duplicate and conflict checks read."""
+    """The index of the whole condition: an import's duplicate and conflict checks, and
+    (its first two columns) every look-up by robot and ball."""
     conn.execute("create index if not exists idx_conditions_whole on conditions "
                  "(robot, ball, contested, occupied, free)")
 
@@ -300,6 +301,8 @@ def _upgrade(kb: Handle) -> None:
         # are now found by condition and trace, on the index of the whole condition.
         conn.execute("drop index if exists idx_rules_text")
         conn.execute("drop index if exists idx_conditions_whole")
+        # The whole condition's index opens with (robot, ball): it answers those look-ups.
+        conn.execute("drop index if exists idx_conditions_robot_ball")
         _create_indexes(conn)
         conn.execute("update meta set value = ? where key = 'schema_version'",
                      [str(SCHEMA_VERSION)])

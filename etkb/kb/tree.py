@@ -40,7 +40,8 @@ from ..lang.syntax import (
     Trace,
 )
 
-__all__ = ["rule_json", "trace_json", "count_json", "rule_from_json", "text_digest"]
+__all__ = ["rule_json", "tree_json", "trace_json", "count_json", "rule_from_json",
+           "text_digest"]
 
 
 def text_digest(text: str) -> str:
@@ -103,8 +104,15 @@ def rule_json(rule: Rule, *, trace: str | None = None, count: str | None = None)
     """
     c = rule.condition
     flag = ",1" if c.contested else ""
-    out = [f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}{flag}],"t":',
-           trace_json(rule.trace) if trace is None else trace]
+    head = (f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}{flag}],"t":'
+            + (trace_json(rule.trace) if trace is None else trace))
+    return tree_json(head, rule, count)
+
+
+def tree_json(head: str, rule: Rule, count: str | None = None) -> str:
+    """:func:`rule_json` of ``rule`` from its first members ``head`` (the condition and
+    the trace, ``{"c":[...],"t":[...]``, as :func:`rule_json` writes them) on."""
+    out = [head]
     if rule.id is not None:
         out.append(f',"id":{rule.id}')
     if rule.count is not None:
@@ -142,6 +150,23 @@ def _from_expr(data: Any) -> Expr:
     return Sum(parts) if kind == "+" else Product(parts)
 
 
+_TRACES: dict[str, Trace] = {}
+"""Traces already built from their JSON, by the JSON's ``repr``: a knowledge base of
+100,000 rules has about 28,000 distinct traces, and equal traces may share one
+(immutable) tree."""
+_MAX_TRACES = 200_000
+
+
+def _trace(data: Any) -> Trace:
+    key = repr(data)
+    trace = _TRACES.get(key)
+    if trace is None:
+        if len(_TRACES) >= _MAX_TRACES:
+            _TRACES.clear()
+        trace = _TRACES[key] = Trace(tuple(_from_item(i) for i in data))
+    return trace
+
+
 def rule_from_json(text: str) -> Rule:
     """The rule :func:`rule_json` wrote. Raises ``ValueError`` on anything else."""
     try:
@@ -151,7 +176,7 @@ def rule_from_json(text: str) -> Rule:
             raise ValueError(f"not a condition: {data['c']!r}")
         condition = Condition(int(robot), tuple(map(int, balls)), tuple(map(int, occupied)),
                               tuple(map(int, free)), contested=bool(flag))
-        trace = Trace(tuple(_from_item(i) for i in data["t"]))
+        trace = _trace(data["t"])
         count = None
         if "n" in data:
             total, expr = data["n"]
