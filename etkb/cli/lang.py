@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from . import cli
-from .options import F, print_json
+from .options import F, output_option, print_json
 
 if TYPE_CHECKING:
     from ..lang.syntax import RuleFile
@@ -59,13 +59,27 @@ def _parse(path: str) -> RuleFile:
 
 
 def _read_stdin() -> bytes:
+    """Standard input, bounded as a rule file is; closed or unreadable, a CLI error."""
     from ..lang.lint import MAX_FILE_BYTES
 
-    data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    if sys.stdin is None:  # started with standard input closed (`<&-`)
+        raise click.ClickException("standard input is closed; give a file, or pipe the "
+                                   "rules in")
+    try:
+        data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
+    except OSError as err:
+        raise click.ClickException(
+            f"standard input: cannot read it: {err.strerror or err}") from None
     if len(data) > MAX_FILE_BYTES:
         raise click.ClickException(f"standard input: larger than "
                                    f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
     return data
+
+
+class SettingsProblem(click.ClickException):
+    """A pyproject.toml whose settings cannot be used: one line, exit status 2."""
+
+    exit_code = 2
 
 
 def _codes_option(name: str, text: str) -> Callable[[F], F]:
@@ -110,10 +124,19 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     """
     from ..files import rule_files
     from ..lang.lint import Diagnostic, read_rule_bytes
-    from ..lang.selection import Settings, find_settings, lint_selected, parse_codes
+    from ..lang.selection import (
+        Settings,
+        SettingsError,
+        find_settings,
+        lint_selected,
+        parse_codes,
+    )
 
     try:
         settings = Settings() if isolated else find_settings()
+    except SettingsError as err:
+        raise SettingsProblem(str(err)) from None
+    try:
         selection = settings.selection(
             select=parse_codes(codes_select, "--select"),
             extend_select=parse_codes(codes_extend_select, "--extend-select"),
@@ -124,7 +147,9 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     to_stdout = fix and "-" in paths  # the fixed text goes there; the findings to stderr
     if to_stdout and (as_json or output != "text"):
         raise click.UsageError("--fix with `-` prints the fixed text; use --format text")
-    files = rule_files(paths)
+    links: list[str] = []
+    files = rule_files(paths, links)
+    _say_skipped(links)
     diagnostics: list[Diagnostic] = []
     fixed = 0
     for path in files:
@@ -219,7 +244,10 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
     from ..files import rule_files, write_text_atomic
 
     changed, failed = [], 0
-    for path in rule_files(paths):
+    links: list[str] = []
+    found = rule_files(paths, links)
+    _say_skipped(links)
+    for path in found:
         shown = (stdin_filename or "-") if path == "-" else path
         try:
             if path == "-":
@@ -258,6 +286,12 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
         sys.exit(1)
 
 
+def _say_skipped(links: list[str]) -> None:
+    for link in links:
+        click.echo(f"skipped {link}: a link inside a folder is not followed (name it to "
+                   "read it)", err=True)
+
+
 def _canonical(path: str, text: str, style: str) -> str:
     """The canonical text of a rule file, checked to parse back to the same rules."""
     from ..errors import RuleSyntaxError
@@ -290,7 +324,7 @@ def show(file: str, output: str, as_json: bool) -> None:
     A joint move a<>b is shown in the tiers as the home the ball goes to (the
     robot's home); Goal has no tiers and `"goal": true`.
     """
-    from ..lang.printer import format_count
+    from ..lang.printer import format_count, format_trace
     from ..lang.tiers import rule_records
 
     rule_file = _parse(file)
@@ -307,19 +341,18 @@ def show(file: str, output: str, as_json: bool) -> None:
                              for k in ("occupied", "free") if record[k])
         click.echo(f"{head} (line {record['line']}): robot {record['robot']} ball "
                    f"{'-'.join(map(str, record['balls']))}{occupancy}: "  # type: ignore[call-overload]
-                   f"{record['trace']}  tiers {tiers or 'Goal'}{count}")
+                   f"{format_trace(rule.trace, 'paper')}  tiers {tiers or 'Goal'}{count}")
 
 
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
-              help="Write the mirrored file here instead of printing it.")
+@output_option("Write the mirrored file here instead of printing it.")
 @click.option("--style", type=click.Choice(STYLES), default="paper", show_default=True,
               help="Ties as <u>6-2</u> and × (paper) or [6-2] and x (plain).")
 @click.option("--drop-ids", is_flag=True,
               help="Write the mirrored rules as `rule:` without the source's row numbers.")
-def mirror(file: str, out: str | None, style: str, drop_ids: bool) -> None:
+def mirror(file: str, out: Path | None, style: str, drop_ids: bool) -> None:
     """Mirror a rule file left to right (1 <-> 4, 2 <-> 3, 5 <-> 8 on 4x4).
 
     Every home of every condition and trace is mirrored on the field of the file's

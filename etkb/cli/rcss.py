@@ -12,7 +12,16 @@ from typing import Any
 import click
 
 from . import cli
-from .options import errors, json_option, print_json, quiet_option, seed_option
+from .options import (
+    errors,
+    json_option,
+    mode_options,
+    out_option,
+    print_json,
+    quiet_option,
+    rivals_choice,
+    seed_option,
+)
 
 __all__ = ["rcss", "rcss_play", "rcss_server", "rcss_doctor"]
 
@@ -28,6 +37,9 @@ def rcss() -> None:
     """
 
 
+_RIVALS = rivals_choice("rcss", ("none", "static", "wall", "chasers", "external"))
+
+
 @rcss.command("play")
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="The server's host; the trainer's port is --port + 1.")
@@ -36,17 +48,19 @@ def rcss() -> None:
 @click.option("--episodes", type=click.IntRange(1, 10_000), default=30, show_default=True,
               help="Episodes to play (at most 10000: each writes a log and a replay page); "
                    "each starts from a seeded random placement.")
-@click.option("--rivals", type=click.Choice(["none", "static", "wall", "chasers", "external"]),
+@click.option("--rivals", type=_RIVALS[0], callback=_RIVALS[1],
               default="none", show_default=True,
-              help="none; static: 3 rivals standing in random homes; wall: 3 rivals "
-                   "standing on the line from the ball to the goal; chasers: 2 rivals "
-                   "running at the ball. Each rival is its own process, ended by the run. "
+              help="none; static (or zones, as etkb match names it): 3 rivals standing in "
+                   "random homes; wall: 3 rivals standing on the line from the ball to the "
+                   "goal; chasers (or press): 2 rivals running at the ball. Each rival is its "
+                   "own process, ended by the run. "
                    "external: no process of ours; every player of whatever other team is "
                    "connected (see --rival-places).")
-@click.option("--decider", type=click.Choice(["kb", "engine", "straight"]), default="kb",
-              show_default=True,
+@click.option("--decider", type=click.Choice(["kb", "engine", "straight", "heuristic"]),
+              default="kb", show_default=True,
               help="kb: the knowledge base, learning on a miss in the background; engine: "
-                   "the paper's rules only; straight: straight at the ball, then the goal.")
+                   "the paper's rules only; straight: straight at the ball, then the goal; "
+                   "heuristic: the straight runner with the --mode's or --lever's levers.")
 @seed_option
 @click.option("--cycles", type=click.IntRange(1, 6000), default=300, show_default=True,
               help="An episode not over after this many server cycles (at most 6000) is a "
@@ -68,10 +82,9 @@ def rcss() -> None:
                    "files of one field, read in order; default: the paper's Tables 2-17). "
                    "Its field header decides the pitch's place homes (rules/learned/8x6.etr "
                    "plays on 8x6); rules of different fields are refused.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              default=Path("out/rcss"), show_default=True,
-              help="Folder for results.json, results.md and episodes/ (a log and a replay "
-                   "page per episode). Only files etkb wrote there are ever replaced.")
+@out_option("out/rcss",
+            "Folder for results.json, results.md and episodes/ (a log and a replay "
+            "page per episode). Only files etkb wrote there are ever replaced.")
 @click.option("--replay/--no-replay", default=True, show_default=True,
               help="Write each episode's replay page (episodes/episode-NNNN.html).")
 @click.option("--start-server", is_flag=True,
@@ -96,18 +109,15 @@ def rcss() -> None:
               help="With --start-server: a server parameter (repeatable), e.g. "
                    "use_offside=true, half_time=300, player_rand=0.05 (server:: is "
                    "implied). The run reports what the server says it uses.")
-@click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
-              show_default=True,
-              help="paper: decisions carried out as the homes say; navigation: also a sticky "
-                   "reading, a shot from range on a clear line and an evasive carry "
-                   "(docs/navigation.md; kb and engine only, straight plays the same).")
+@mode_options("rcss", "the kb, engine and heuristic deciders")
 @json_option
 @quiet_option
 def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
               cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
               rules: tuple[Path, ...], out: Path, replay: bool, start_server: bool,
               noise: bool, server_binary: Path | None, protocol: int, rival_places: str,
-              server_params: tuple[str, ...], mode: str, as_json: bool, quiet: bool) -> None:
+              server_params: tuple[str, ...], mode: str, levers: tuple[str, ...],
+              as_json: bool, quiet: bool) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -127,7 +137,8 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     with errors():
         _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
               kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet, mode, rules, rival_places=rival_places, server_params=server_params)
+              quiet, mode, rules, rival_places=rival_places, server_params=server_params,
+              levers=levers)
 
 
 def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
@@ -135,7 +146,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
           out: Path, replay: bool, start_server: bool, noise: bool,
           server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
           mode: str = "paper", rules: tuple[Path, ...] = (), *, rival_places: str = "fair",
-          server_params: tuple[str, ...] = ()) -> None:
+          server_params: tuple[str, ...] = (), levers: tuple[str, ...] = ()) -> None:
     from ..files import OutputFolder
     from ..match.play import make_mapper, match_pitch
     from ..match.sim import MatchConfig
@@ -156,7 +167,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
         raise ValueError("--rival-places is for --rivals external")
     scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
                         seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode,
-                        rival_places=places)
+                        rival_places=places, levers=levers or None)
     # The field comes first: rules of different fields are refused before anything
     # is written or started.
     field = play_field(rules, kb_path if decider == "kb" else None)
@@ -175,11 +186,14 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
             lambda text: click.echo(text, err=True))
         sc = scenario_dict(scenario)
 
+        from ..rcss.results import decisions_text
+
         def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
             if log is not None:
                 write_episode(outdir, result, log, scenario=sc, replay=replay, pitch=pitch)
+            counts = decisions_text(result.decisions, result.hits, result.misses, result.loops)
             say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
-                f"{result.cycles} cycles ({result.decisions} decisions, {result.misses} misses)")
+                f"{result.cycles} cycles ({counts})")
 
         def on_term(signum: int, frame: object) -> None:
             raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended
