@@ -240,25 +240,14 @@ def has_condition(kb: Handle, condition: Condition) -> bool:
     return False
 
 
-def off_field(rule: Rule, f: Field, traces: dict[str, list[int]] | None = None,
-              trace_text: str | None = None) -> list[int]:
-    """The homes of ``rule`` (condition and trace) that are not on the field ``f``.
-
-    With ``traces`` (for rules just parsed, whose homes are plain ints) and the text
-    of the rule's trace, the trace's part is looked up by that text, each distinct
-    trace walked once."""
+def off_field(rule: Rule, f: Field) -> list[int]:
+    """The homes of ``rule`` (condition and trace) that are not on the field ``f``."""
     c = rule.condition
     size = f.size
     # Plain ints in range are on the field; anything else is asked of the field.
     odd = [h for h in (c.robot, *c.balls, *c.occupied, *c.free)
            if type(h) is not int or not 1 <= h <= size]
-    if traces is None or trace_text is None:
-        odd += _odd_steps(rule.trace, size)
-    else:
-        found = traces.get(trace_text)
-        if found is None:
-            found = traces[trace_text] = _odd_steps(rule.trace, size)
-        odd += found
+    odd += _odd_steps(rule.trace, size)
     return sorted({h for h in odd if not f.contains(h)}) if odd else []
 
 
