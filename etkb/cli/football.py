@@ -63,6 +63,11 @@ def _options(f: Any) -> Any:
                    "replay pages. Only files etkb wrote there are ever replaced."),
         click.option("--replays", type=click.IntRange(min=0), default=3, show_default=True,
                      help="Write the replay page of the first N episodes of each decider."),
+        click.option("--dump", "dumps", type=click.IntRange(min=0), default=0,
+                     show_default=True,
+                     help="Write the game's own dump of the first N episodes of each decider "
+                          "(dumps/DECIDER-NNNN.dump: the game's trace, read by gfootball's "
+                          "replay tools)."),
         json_option, quiet_option,
     ]):
         f = option(f)
@@ -100,7 +105,7 @@ def football_compare(deciders: tuple[str, ...], **kw: Any) -> None:
 
 def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
          levers: tuple[str, ...], rules: tuple[Path, ...], seed: int, out: Path, replays: int,
-         as_json: bool, quiet: bool) -> None:
+         dumps: int, as_json: bool, quiet: bool) -> None:
     from ..files import OutputFolder
     from ..football.deciders import run_pitch
     from ..football.game import load
@@ -116,7 +121,8 @@ def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
     with OutputFolder(out) as outdir:
         names = ["results.json", "results.md"] + [
             f"replays/{d}-{i + 1:04d}.html" for d in deciders for i in range(min(replays,
-                                                                                 episodes))]
+                                                                                 episodes))
+        ] + [f"dumps/{d}-{i + 1:04d}.dump" for d in deciders for i in range(min(dumps, episodes))]
         outdir.check_all(out / n for n in names)
         kb_path = outdir.claim(out / "kb.sqlite") if "kb" in deciders else None
         summaries = []
@@ -132,8 +138,12 @@ def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
                     outdir.write(f"replays/{run.decider}-{ep.episode + 1:04d}.html",
                                  replay_page(log, title=f"etkb football · {run.decider}"))
 
+            def on_dump(ep: Any, data: bytes, run: Any = run) -> None:
+                outdir.write(f"dumps/{run.decider}-{ep.episode + 1:04d}.dump", data)
+
             result = play(run, kb_path=kb_path, reporter=rep,
-                          record=lambda i: i < replays, on_episode=on_episode)
+                          record=lambda i: i < replays, on_episode=on_episode,
+                          dumps=dumps, on_dump=on_dump)
             s = result.summary()
             s["run"] = run_dict(run)
             s["episodes_detail"] = [
@@ -150,5 +160,6 @@ def _run(deciders: tuple[str, ...], *, scenario: str, episodes: int, mode: str,
         print_json(doc if len(summaries) > 1 else {**summaries[0], "wall_s": doc["wall_s"]})
     else:
         click.echo(table.rstrip())
-        click.echo(f"\nwritten: {out}/results.json, results.md, replays/")
+        click.echo(f"\nwritten: {out}/results.json, results.md, replays/"
+                   + (", dumps/" if dumps else ""))
 

@@ -25,6 +25,7 @@ each frame (:class:`~etkb.football.adapter.Adapter`), keeps a choice as a
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,8 @@ from .navigation import MODES, Levers, navigate
 from .observation import Frame, pitch_for
 from .scripted import ScriptedDecider
 
-__all__ = ["DECIDERS", "MODES", "COMMITMENT", "BuiltinPlayer", "DeciderPlayer", "build_player"]
+__all__ = ["DECIDERS", "MODES", "COMMITMENT", "KICK_WAIT", "BuiltinPlayer", "DeciderPlayer",
+           "build_player"]
 
 DECIDERS: tuple[str, ...] = ("kb", "engine", "heuristic", "scripted", "random", "builtin")
 
@@ -55,6 +57,11 @@ COMMITMENT = CommitmentRules(max_age=30, lost_at=None, keeps_point_dribble=False
 the own match); 30 steps are 3 s of play."""
 
 _BUILTIN = index("builtin_ai")
+
+KICK_WAIT = 8
+"""steps a kick is pressed once for: the game kicks three steps or more after the press,
+and a kick pressed again meanwhile is held, which only delays it (the ball leaves a step
+or two after the last press)"""
 
 
 class BuiltinPlayer:
@@ -119,6 +126,7 @@ class DeciderPlayer:
         self._before: tuple[int, frozenset[int]] | None = None
         self._active: int | None = None
         self._last: tuple[Situation, Choice, str] | None = None
+        self._kicked = -KICK_WAIT
         self.decisions = self.collisions = self.hits = self.misses = 0
         self.decide_s = 0.0
 
@@ -158,7 +166,12 @@ class DeciderPlayer:
         if command.kick == "shot" and self._plan is not None and s.view.has_ball:
             self._plan.kicked = True
         self._last = (s, choice, doing)
-        return action(command, frame.sticky)
+        if command.kick is not None and step - self._kicked < KICK_WAIT:
+            command = replace(command, kick=None, sprint=False, dribble=False)
+        act = action(command, frame.sticky)
+        if command.kick is not None and ACTIONS[act] == command.kick:
+            self._kicked = step
+        return act
 
     def record(self, frame: Frame, act: int) -> dict[str, Any]:
         assert self._last is not None

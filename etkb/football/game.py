@@ -11,8 +11,10 @@ The game is driven through ``gfootball.env.football_env.FootballEnv`` with a
 ``gym`` 0.26 wrappers whose ``reset`` breaks). Its action set is ``full`` (so the
 game's own AI can play our player, ``builtin_ai``), nothing is rendered, and every
 file the game would write (its dumps and logs) goes to a private temporary folder
-removed on :meth:`Game.close`. Each episode is seeded: the engine's random seed of
-episode ``k`` of a run with seed ``s`` is :func:`episode_seed` ``(s, k)``.
+removed on :meth:`Game.close`; with ``dumps=True`` the game writes its own dump of
+every episode there, which :meth:`Game.take_dump` hands over. Each episode is seeded:
+the engine's random seed of episode ``k`` of a run with seed ``s`` is
+:func:`episode_seed` ``(s, k)``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import os
 import shutil
 import tempfile
 from collections.abc import Mapping
@@ -83,9 +86,10 @@ def episode_seed(seed: int, episode: int) -> int:
 class Game:
     """One scenario of the game, played an episode at a time (a context manager)."""
 
-    def __init__(self, scenario: str) -> None:
+    def __init__(self, scenario: str, *, dumps: bool = False) -> None:
         choice(scenario, "scenario", SCENARIOS)
         self.scenario = scenario
+        self.dumps = bool(dumps)
         football_env = load()
         from gfootball.env import config as cfg
         from gfootball.env import football_action_set
@@ -99,7 +103,7 @@ class Game:
             "level": scenario, "action_set": "full", "render": False,
             "players": ["agent:left_players=1"], "real_time": False,
             "tracesdir": self._tmp, "logdir": self._tmp, "write_video": False,
-            "write_full_episode_dumps": False, "dump_full_episodes": False,
+            "write_full_episode_dumps": self.dumps, "dump_full_episodes": self.dumps,
             "dump_scores": False,
             "game_engine_random_seed": 1,
         })
@@ -133,6 +137,20 @@ class Game:
         self.steps += 1
         self.done = bool(done)
         return obs[0], float(reward[0]), self.done
+
+    def take_dump(self) -> bytes | None:
+        """The game's own dump of the episode just played (``dumps=True``: its trace of
+        every step, a pickle gfootball's replay tools read), removed from the game's
+        folder; None when the game wrote none."""
+        names = sorted(n for n in os.listdir(self._tmp)
+                       if n.startswith("episode_done_") and n.endswith(".dump"))
+        data = None
+        for name in names:
+            path = os.path.join(self._tmp, name)
+            with open(path, "rb") as f:
+                data = f.read()
+            os.remove(path)
+        return data
 
     def close(self) -> None:
         """Hand the engine back and remove every file the game wrote for us."""

@@ -105,6 +105,10 @@ class Levers:
     """``pass``: no player of theirs this near the lane from the ball to the teammate"""
     pass_range: tuple[float, float] = (4.0, 35.0)
     """``pass``: the teammates this far from the ball, metres"""
+    pass_slack: float = 3.0
+    """``pass``: a teammate at most this much farther from the shot's aim than the ball"""
+    receive_reach: float = 2.0
+    """``pass``: off the ball, a ball rolling to within this of our player is waited for"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "on", frozenset(self.on))
@@ -226,16 +230,32 @@ def pass_target(s: Situation, pitch: HalfField, levers: Levers) -> tuple[float, 
         return min((point_segment_distance(r, p, goal) for r in v.rivals), default=math.inf)
 
     mine = openness(ball)
+    to_goal = math.hypot(aim[0] - ball[0], aim[1] - ball[1]) + levers.pass_slack
     best: tuple[float, tuple[float, float]] | None = None
     for mate in s.frame.teammates:
         d = math.hypot(mate[0] - ball[0], mate[1] - ball[1])
         if mate[0] < 0.0 or not lo <= d <= hi \
+                or math.hypot(aim[0] - mate[0], aim[1] - mate[1]) > to_goal \
                 or not line_clear(ball, mate, theirs, levers.pass_lane):
             continue
         o = openness(mate)
         if o > max(mine, levers.block_clearance) and (best is None or o > best[0]):
             best = (o, mate)
     return None if best is None else best[1]
+
+
+def coming(s: Situation, reach: float) -> bool:
+    """Whether the ball, no one's, rolls toward our player and passes within ``reach`` of it
+    (a pass on its way: the receiver waits for it rather than running back at it)."""
+    f = s.frame
+    if f.owner_team != -1:
+        return False
+    dx, dy = f.ball_direction
+    speed = math.hypot(dx, dy)
+    mx, my = f.me[0] - f.ball[0], f.me[1] - f.ball[1]
+    if speed < 0.2 or mx * dx + my * dy <= 0:
+        return False
+    return abs(mx * dy - my * dx) / speed <= reach
 
 
 def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
@@ -247,6 +267,9 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
     v = s.view
     bx, by = v.ball_position
     if not v.has_ball:
+        if "pass" in levers.on and coming(s, levers.receive_reach):
+            return Choice("hold", rule="navigation: receive", kb=choice.kb,
+                          note="the ball rolls to our player: wait for it")
         if "race" in levers.on and choice.kind == "move" and any(
                 math.hypot(r[0] - bx, r[1] - by) <= levers.contest_radius for r in v.rivals):
             return Choice("chase", rule="navigation: contested ball", kb=choice.kb,

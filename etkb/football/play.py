@@ -171,25 +171,33 @@ def interval(values: list[int]) -> tuple[float, float, float]:
 
 def play(run: Run, *, kb_path: Path | None = None, reporter: Reporter = SILENT,
          record: Callable[[int], bool] = lambda i: False,
-         on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None] | None = None
+         on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None] | None = None,
+         dumps: int = 0, on_dump: Callable[[EpisodeResult, bytes], None] | None = None
          ) -> RunResult:
     """Play ``run`` (see the module doc).
 
     ``kb_path``: the knowledge base of the ``kb`` decider (it learns there on a miss).
     ``record(i)``: whether to keep episode ``i``'s per-step records, which
     ``on_episode(result, records)`` is then given (``None`` otherwise).
+    ``dumps``: the game writes its own dump of each of the first ``dumps`` episodes,
+    which ``on_dump(result, data)`` is given (the game's dump of an episode is its
+    pickled trace, gfootball's replay tools' format).
     """
+    whole(dumps, "dumps", low=0)
     from .deciders import build_player
 
     player = build_player(run, kb_path=kb_path)
     result = RunResult(run, warmup_s=player.warmup_s)
     try:
-        with Game(run.scenario) as game, \
+        with Game(run.scenario, dumps=dumps > 0) as game, \
                 reporter.bar(run.episodes, f"{run.scenario} · {run.decider}") as update:
             for i in range(run.episodes):
                 records: list[dict[str, Any]] | None = [] if record(i) else None
                 ep = _episode(game, player, i, episode_seed(run.seed, i), records)
                 result.episodes.append(ep)
+                data = game.take_dump() if game.dumps else None
+                if data is not None and i < dumps and on_dump is not None:
+                    on_dump(ep, data)
                 if on_episode is not None:
                     on_episode(ep, records)
                 update(1)

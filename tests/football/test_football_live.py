@@ -133,9 +133,18 @@ def test_the_cli_plays_and_writes_a_replay(tmp_path):
     out = tmp_path / "out"
     result = CliRunner().invoke(cli, ["football", "compare", "--scenario", EMPTY, "--episodes",
                                       "2", "--decider", "scripted", "--decider", "random",
-                                      "--replays", "1", "--out", str(out), "--json", "-q"])
+                                      "--replays", "1", "--dump", "1", "--out", str(out),
+                                      "--json", "-q"])
     assert result.exit_code == 0, result.output
     doc = json.loads(result.output)
     assert [r["decider"] for r in doc["runs"]] == ["scripted", "random"]
     assert (out / "replays" / "scripted-0001.html").read_text().count("match-log") >= 1
     assert json.loads((out / "results.json").read_text())["runs"][0]["episodes"] == 2
+    # the game's own dump, only of the episodes asked for
+    import pickle
+
+    dumps = sorted(p.name for p in (out / "dumps").iterdir())
+    assert dumps == ["random-0001.dump", "scripted-0001.dump"]
+    with open(out / "dumps" / "scripted-0001.dump", "rb") as f:
+        first = pickle.load(f)  # the game's trace: one pickled step after another
+    assert "observation" in first and "debug" in first

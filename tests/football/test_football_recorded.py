@@ -277,3 +277,28 @@ def MODES_PAPER():  # noqa: N802
     from etkb.football.navigation import MODES
 
     return MODES["paper"]
+
+
+def test_a_kick_is_pressed_once_and_not_held():
+    # The game kicks a few steps after the press, and a kick pressed again meanwhile is
+    # held (which delays it): a player asked to shoot every step presses it once.
+    from etkb.football.actions import index
+    from etkb.football.deciders import KICK_WAIT, DeciderPlayer
+    from etkb.football.navigation import MODES
+
+    class Shooter:
+        name = "shooter"
+        avoids_occupied = False
+
+        def choose(self, view):
+            return Choice("shoot", point=(54.4, 0.0))
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_run_to_score_with_keeper")
+    f = _carrier_with(frames(ep)[0], (40.0, 0.0), (54.0, 0.0))
+    player = DeciderPlayer(Shooter(), FOOTBALL, levers=MODES["paper"], commit=False)
+    facing = list(STICKY).index("right")
+    f = replace(f, sticky=tuple(int(i == facing) for i in range(len(STICKY))))
+    acts = [ACTIONS[player.act(f, step)] for step in range(2 * KICK_WAIT + 1)]
+    assert acts[0] == "shot" and acts[KICK_WAIT] == "shot" and acts[2 * KICK_WAIT] == "shot"
+    assert acts.count("shot") == 3
+    assert index("shot") == ACTIONS.index("shot")
