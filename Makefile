@@ -9,7 +9,7 @@ OUT ?= out
 GFOOTBALL ?= gfootball==2.10.2
 GFOOTBALL_WHEELS ?= .cache/gfootball
 
-.PHONY: run test lint typecheck bench clean architecture football
+.PHONY: run test lint typecheck bench clean architecture football studio
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -40,7 +40,18 @@ architecture: $(VENV)/.installed
 	$(BIN)/python docs/tools/import_graph.py docs/architecture.png
 
 clean:
-	rm -rf $(VENV) $(OUT) build *.egg-info
+	rm -rf $(VENV) $(OUT) build *.egg-info studio/node_modules etkb/studio/static
+
+# The rule studio's editor (etkb studio, docs/studio.md): CodeMirror 6 and its LSP client
+# from npm, at the versions of studio/package-lock.json, bundled by esbuild into the
+# package's static files. The bundle is a build product: git-ignored, never committed.
+STUDIO_BUNDLE := etkb/studio/static/studio.js
+
+studio: $(STUDIO_BUNDLE)
+
+$(STUDIO_BUNDLE): studio/package.json studio/package-lock.json studio/src/studio.js
+	cd studio && npm ci --no-audit --no-fund
+	cd studio && npm run --silent build
 
 # Google Research Football (the football extra, docs/football.md). Its engine compiles
 # from the sdist, and its build script imports psutil with the python3 on PATH, so the

@@ -13,6 +13,7 @@ nav:
   - Architecture: architecture.md
   - The trace language: language.md
   - Rule files in an editor: editors.md
+  - The rule studio: studio.md
   - How the paper maps onto the code: paper-map.md
   - Stages:
       - Learning: learning.md

@@ -25,7 +25,8 @@ def field_svg(width: int, height: int, goals: Iterable[int] = (), *,
               title: str = "") -> str:
     """An SVG of a ``width`` x ``height`` half field: home numbers, the goal homes
     (gold along the goal line), occupied homes (red), the robot (blue) and the ball
-    (white), an arrow where each goes, and a small ``labels[h]`` in a home's corner."""
+    (white), an arrow where each goes, and a small ``labels[h]`` in a home's corner.
+    Each home's square carries ``data-home``, so that a page finds the home clicked."""
     for name, value in (("width", width), ("height", height)):
         if not isinstance(value, int) or isinstance(value, bool) or not 1 <= value <= 100:
             raise ValueError(f"{name} must be a whole number 1..100, actual value: {value!r}")
@@ -52,7 +53,8 @@ def field_svg(width: int, height: int, goals: Iterable[int] = (), *,
         x, y = corner(home)
         fill = "#b8322c" if home in occupied else ("#338641" if (x // CELL + y // CELL) % 2
                                                    else "#2c7638")
-        out.append(f'<rect x="{x}" y="{y}" width="{CELL}" height="{CELL}" fill="{fill}" '
+        out.append(f'<rect data-home="{home}" x="{x}" y="{y}" width="{CELL}" height="{CELL}" '
+                   f'fill="{fill}" '
                    f'stroke="#fff" stroke-opacity=".5" stroke-dasharray="3 2"/>')
         out.append(f'<text x="{x + 4}" y="{y + 13}" font-size="11" fill="#fff">{home}</text>')
         if home in goals:

@@ -19,7 +19,7 @@ COMMANDS = {
     "decide": "kb", "explain": "kb", "kb": "kb",
     "fmt": "lang", "lint": "lang", "mirror": "lang", "show": "lang", "symmetry": "lang",
     "football": "football", "learn": "learn", "lsp": "lsp", "match": "match",
-    "rcss": "rcss", "reproduce": "pipeline",
+    "rcss": "rcss", "reproduce": "pipeline", "studio": "studio",
 }
 """Each command's module in :mod:`etkb.cli`."""
 

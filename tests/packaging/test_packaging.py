@@ -64,6 +64,10 @@ def test_the_wheel_holds_only_etkb_at_the_top_with_its_data(tmp_path):
     for data in ("etkb/grammar/trace.lark", "etkb/rules/paper/tables.etr",
                  "etkb/rules/learned/4x4.etr", "etkb/templates/replay.html.j2",
                  "etkb/templates/report.html.j2", "etkb/learner/algorithm/core.py",
-                 "etkb/py.typed"):
+                 "etkb/py.typed", "etkb/studio/page.html"):
         assert data in names, data
+    # the studio's editor ships in the wheel once `make studio` has built it
+    built = (root / "etkb" / "studio" / "static" / "studio.js").is_file()
+    assert ("etkb/studio/static/studio.js" in names) == built
+    assert not any("node_modules" in n for n in names)
     assert any(n.endswith("dist-info/licenses/LICENSE") for n in names)
