@@ -25,8 +25,9 @@ mode), in :func:`navigate`:
 - ``evade``: a dribble with a rival within ``evade_radius`` of the ball is carried
   around it (:func:`etkb.control.evasive_point`), each rival assumed to run at the
   ball at the speed it has now;
-- the hooks of the levers of one's own (``decide`` before the rules' choice is
-  carried, ``carry`` after).
+- the hooks of the levers of one's own: ``read`` on each cycle's view before the
+  decider reads it (:func:`read`), ``decide`` before the rules' choice is carried,
+  ``carry`` after.
 
 The parameters are one record, :class:`RcssNavigation`, with named presets
 (:data:`PRESETS`). The straight baseline plays the same in every mode.
@@ -48,7 +49,7 @@ from .act import DRIBBLE_SPEED, clear_way
 from .adapter import Situation
 
 __all__ = ["SHOT_RANGE", "CLEARANCE", "CONTEST_RADIUS", "CONTEST_MARGIN", "EVADE_RADIUS",
-           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "navigate",
+           "EVADE_SAFE", "EVADE_HORIZON", "AIMS", "AIM_INSIDE", "open_aim", "read", "navigate",
            "RcssNavigation", "PRESETS", "NAVIGATE_LEVERS", "keeper_aim", "aim_points"]
 
 SHOT_RANGE = 25.0
@@ -152,6 +153,14 @@ def open_aim(ball: tuple[float, float], others: list[tuple[float, float]],
             best = (aim, room)
     assert best is not None
     return best
+
+
+def read(s: Situation, levers: Set[str]) -> Situation:
+    """``s`` with its view as the read hooks of the levers of one's own among ``levers``
+    change it (``s`` itself when there are none)."""
+    for hook in own_hooks(levers, "read"):
+        s = replace(s, view=hook(s.view))
+    return s
 
 
 def navigate(choice: Choice, s: Situation, pitch: HalfField,

@@ -50,7 +50,7 @@ from .act import SHOT_SPEED, Act
 from .adapter import KICKABLE, Adapter, Plan, Situation
 from .deciders import DECIDERS, build_decider
 from .frame import mirrored, to_server
-from .navigation import navigate
+from .navigation import navigate, read
 from .player import Player
 from .protocol import GlobalPlayer, SeeGlobal
 from .referee import REFEREE_ENDINGS
@@ -587,7 +587,7 @@ class _Game:
                 ending = end
                 self._done()
                 break
-            s = self.adapter.read(world)
+            s = read(self.adapter.read(world), self.levers)
             if before is not None and s.robot_home != before[0] and s.robot_home in before[1]:
                 collisions += 1
             before = (s.robot_home, frozenset(h for h in s.rival_homes if h != s.view.ball))

@@ -16,7 +16,7 @@ from etkb.policy import Choice, View
 from etkb.policy.levers import LEVERS, MODES, Lever, levers_for, register, unregister
 from etkb.rcss import protocol as P
 from etkb.rcss.adapter import Adapter
-from etkb.rcss.navigation import navigate
+from etkb.rcss.navigation import navigate, read
 from etkb.rcss.runner import Scenario
 
 
@@ -35,6 +35,34 @@ def slow_carry():
     yield calls
     unregister("dummy")
     assert "dummy" not in LEVERS
+
+
+@pytest.fixture
+def wary_read():
+    """A dummy read lever: every view is read as contested, and each call counted."""
+    calls: list[int] = []
+
+    def wary(view: View) -> View:
+        calls.append(view.robot)
+        return replace(view, contested=True)
+
+    register(Lever("dummy-read", "read", "reads every view as contested", read=wary))
+    yield calls
+    unregister("dummy-read")
+
+
+def test_a_read_lever_of_ones_own_changes_the_view_in_both_worlds(wary_read):
+    run = play_match(3, decider="kb", config=MatchConfig(
+        ticks=60, rivals=SCENARIOS["zones"], navigation=navigation_mode("paper",
+                                                                        ["dummy-read"])))
+    assert run.log["ticks"] and len(wary_read) > 0
+    wary_read.clear()
+    text = '(see_global 7 ((b) 30.5 0 0 0) ((p "A" 1) 30 0 0 0 0 0))'
+    s = Adapter("A", 1).read(P.parse(text.encode() + b"\0"))  # type: ignore[arg-type]
+    assert not s.view.contested
+    assert read(s, levers_for("rcss")) is s
+    got = read(s, levers_for("rcss", levers=["dummy-read"]))
+    assert got.view.contested and wary_read == [s.view.robot]
 
 
 def test_the_own_match_plays_a_lever_of_ones_own(slow_carry):
