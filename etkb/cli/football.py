@@ -12,20 +12,21 @@ import click
 
 from . import cli
 from .options import (
+    decider_option,
     errors,
     json_option,
+    mode_options,
     out_option,
     print_json,
     quiet_option,
     reporter,
+    rules_option,
     seed_option,
 )
 
 __all__ = ["football", "football_play", "football_compare"]
 
 DECIDERS = ("kb", "engine", "heuristic", "scripted", "random", "builtin")
-# etkb.policy.levers, the football world's (a test checks they are the same)
-LEVERS = ("reading", "shoot", "evade", "race", "smooth", "keeper-shot", "pass")
 
 
 @cli.group()
@@ -47,16 +48,9 @@ def _options(f: Any) -> Any:
                           "11_vs_11_easy_stochastic (goal difference per game)."),
         click.option("--episodes", type=click.IntRange(min=1), default=10, show_default=True,
                      help="Episodes to play, each seeded from --seed."),
-        click.option("--mode", type=click.Choice(["paper", "navigation"]), default="paper",
-                     show_default=True,
-                     help="paper: decisions carried out as the homes say; navigation: with "
-                          "the levers (docs/football.md)."),
-        click.option("--lever", "levers", type=click.Choice(LEVERS), multiple=True,
-                     help="Play with exactly these levers (repeatable) instead of the mode's."),
-        click.option("--rules", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-                     multiple=True,
-                     help="Rule files of the kb and engine deciders (default: the paper's "
-                          "Tables 2-17); their field header sets the place homes."),
+        mode_options("football", "the kb, engine, heuristic and scripted deciders"),
+        rules_option("Rule files of the kb and engine deciders (default: the paper's "
+                     "Tables 2-17); their field header sets the place homes."),
         seed_option,
         out_option("out/football",
                    "Folder for results.json, results.md, the kb's knowledge base and the "
@@ -70,11 +64,11 @@ def _options(f: Any) -> Any:
 
 
 @football.command("play")
-@click.option("--decider", type=click.Choice(DECIDERS), default="kb", show_default=True,
-              help="kb: the knowledge base, learning on a miss; engine: the rules only; "
-                   "heuristic: straight at the ball and the goal, with the same levers; "
-                   "scripted: run at the ball, dribble at the goal, shoot inside 0.3 of it; "
-                   "random: a random legal move of the homes; builtin: the game's own AI.")
+@decider_option(DECIDERS, "kb: the knowledge base, learning on a miss; engine: the rules "
+                          "only; heuristic: straight at the ball and the goal, with the same "
+                          "levers; scripted: run at the ball, dribble at the goal, shoot "
+                          "inside 0.3 of it; random: a random legal move of the homes; "
+                          "builtin: the game's own AI.")
 @_options
 def football_play(decider: str, **kw: Any) -> None:
     """Play seeded episodes of a scenario with one decider and write the results.
@@ -88,9 +82,8 @@ def football_play(decider: str, **kw: Any) -> None:
 
 
 @football.command("compare")
-@click.option("--decider", "deciders", type=click.Choice(DECIDERS), multiple=True,
-              help="Deciders to play, side by side on the same seeds (repeatable; default: "
-                   "kb, heuristic, scripted, builtin).")
+@decider_option(DECIDERS, "Deciders to play, side by side on the same seeds (repeatable; "
+                          "default: kb, heuristic, scripted, builtin).", several=True)
 @_options
 def football_compare(deciders: tuple[str, ...], **kw: Any) -> None:
     """Play several deciders on the same seeded episodes, in one run, and compare them."""

@@ -18,9 +18,11 @@ from .options import (
     errors,
     field_option,
     json_option,
+    kb_option,
     output_option,
     parse_homes,
     print_json,
+    rules_option,
     situation_options,
 )
 
@@ -37,9 +39,7 @@ that ``etkb --help`` need not import the store)."""
 
 
 def _kb_option(f: F) -> F:
-    return click.option("--kb", "kb_path", default=DEFAULT_KB, show_default=True,
-                        type=click.Path(dir_okay=False),
-                        help="The knowledge-base file.")(f)
+    return kb_option("The knowledge-base file.", DEFAULT_KB)(f)
 
 
 def _open(path: str, *, create: bool = False, readonly: bool = False,
@@ -205,8 +205,8 @@ def kb_diff(other: str, kb_path: str) -> None:
 
 def _decide_options(f: F) -> F:
     f = json_option(f)
-    f = click.option("--rules", "rules_path", type=click.Path(exists=True, dir_okay=False),
-                     help="Decide from this rule file instead of a knowledge base.")(f)
+    f = rules_option("Decide from this rule file instead of a knowledge base.", "rules_path",
+                     several=False)(f)
     f = _kb_option(f)
     f = click.option("--contested", is_flag=True,
                      help="The ball is contested (a rival in the ball's home or next to it): "
@@ -232,7 +232,7 @@ PAPER_NOTE = ("note: no knowledge base {kb} here, so the paper's Tables 2-17 dec
 """What ``decide`` and ``explain`` say when they fall back on the paper's tables."""
 
 
-def _paper_fallback(kb_path: str, rules_path: str | None) -> str | None:
+def _paper_fallback(kb_path: str, rules_path: str | Path | None) -> str | Path | None:
     """The paper's tables when neither --rules nor --kb is given and the default knowledge
     base does not exist: a first query needs no set-up. An explicit --kb that does not
     exist stays an error (a typo must not answer from other rules)."""
@@ -273,7 +273,7 @@ def _hint(robot: int, ball: int, occ: tuple[int, ...], kb_path: str, from_rules:
 @click.option("--learn", is_flag=True,
               help="On a miss, learn a rule, store it in the knowledge base and use it.")
 def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb_path: str,
-           rules_path: str | None, as_json: bool, learn: bool) -> None:
+           rules_path: str | Path | None, as_json: bool, learn: bool) -> None:
     """Where the robot goes now: the move, the rule that fired, and why.
 
     With --learn, a miss (no rule for the situation, or every listed home taken)
@@ -341,7 +341,7 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
 @cli.command()
 @_decide_options
 def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb_path: str,
-            rules_path: str | None, as_json: bool) -> None:
+            rules_path: str | Path | None, as_json: bool) -> None:
     """Why: the decision, the rule behind it, where it came from and its values."""
     from ..engine.core import Engine
 

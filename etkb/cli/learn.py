@@ -26,6 +26,7 @@ from .options import (
     parse_homes,
     progress_option,
     reporter,
+    rules_option,
     seed_option,
     situation_options,
 )
@@ -480,14 +481,13 @@ def reproduction(out: Path, scan: bool, as_json: bool) -> None:
 @field_option()
 @click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
               help="The rule file to follow  [default: the rules learned on the empty field].")
-@click.option("--rules", "extra", type=click.Path(exists=True, dir_okay=False), multiple=True,
-              help="More rules to follow on top of the base, repeatable (for example the "
-                   "exact obstacle-aware rules of `etkb learn exact`).")
+@rules_option("More rules to follow on top of the base, repeatable (for example the exact "
+              "obstacle-aware rules of `etkb learn exact`).", "extra")
 @seed_option
 @json_option
 @friendly
 def obstacles(layouts: int, max_obstacles: int, min_obstacles: int, field: Any,
-              base: str | None, extra: tuple[str, ...], seed: int, as_json: bool) -> None:
+              base: str | None, extra: tuple[Path, ...], seed: int, as_json: bool) -> None:
     """Obstacle-free traces resolved by occupancy vs the optimum with obstacles known.
 
     \b
@@ -516,7 +516,7 @@ def _learnable(field: Any) -> Any:
     return check_learnable(field)
 
 
-def _engine(field: Any, base: str | None, extra: tuple[str, ...]) -> Any:
+def _engine(field: Any, base: str | None, extra: tuple[Path, ...]) -> Any:
     """The engine over ``base`` (default: learned on the empty field) and ``extra`` files."""
     from ..lang.parser import load_rule_file
     from ..learner.synthesis.exact import exact_engine, obstacle_free_rules

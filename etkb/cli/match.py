@@ -9,7 +9,17 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from . import cli, options
-from .options import errors, field_option, json_option, out_option, print_json
+from .options import (
+    decider_option,
+    errors,
+    field_option,
+    json_option,
+    kb_option,
+    mapper_option,
+    out_option,
+    print_json,
+    rules_option,
+)
 
 if TYPE_CHECKING:
     from ..field import Field
@@ -22,7 +32,6 @@ __all__ = ["match", "match_compare"]
 KINDS = ("kb", "engine", "straight", "random")
 DECIDERS = (*KINDS, "heuristic")
 SCENARIOS = ("mixed", "press", "zones")
-MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
 MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 MAX_MATCHES = 100_000
@@ -44,7 +53,7 @@ def _config(ticks: int, scenario: str, teammates: int, field: Field, mode: str =
         raise click.ClickException(str(err)) from None
 
 
-def _rules(rules: tuple[str, ...]) -> str | tuple[str, ...] | None:
+def _rules(rules: tuple[Path, ...]) -> Path | tuple[Path, ...] | None:
     """``--rules`` as :mod:`etkb.match.play` takes it: none, one file, or several."""
     return None if not rules else rules[0] if len(rules) == 1 else rules
 
@@ -90,31 +99,27 @@ def _bar(length: int, label: str, show: bool) -> Any:
                          "figure5.png (one tick).")
 @click.option("--ticks", type=click.IntRange(1, MAX_TICKS), default=600, show_default=True,
               help="Length of the match in ticks (100 ms each; at most 36,000, an hour).")
-@click.option("--decider", type=click.Choice(DECIDERS), default="kb", show_default=True,
-              help="How our robots decide: kb (rules + learning on a miss), engine (rules "
-                   "only), straight, random, heuristic (the straight runner with the "
-                   "--mode's or --lever's levers).")
+@decider_option(DECIDERS, "How our robots decide: kb (rules + learning on a miss), engine "
+                          "(rules only), straight, random, heuristic (the straight runner "
+                          "with the --mode's or --lever's levers).")
 @click.option("--rivals", "scenario", type=_RIVALS[0], callback=_RIVALS[1], default="mixed",
               show_default=True,
               help="The rivals' line-up (see docs/match.md); static is zones and chasers is "
                    "press, as etkb rcss play names them.")
 @click.option("--teammates", type=click.IntRange(0, 4), default=1, show_default=True,
               help="Robots of ours besides the striker.")
-@click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,
-              help="Rule file to decide with (repeatable: the files of one field, read in "
-                   "order; default: the paper's Tables 2-17).")
-@click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Knowledge base file to decide from and grow (created from --rules if "
-                   "missing; default: a fresh one in the output folder).")
-@click.option("--mapper", type=click.Choice(MAPPERS), default="grid", show_default=True,
-              help="Positions to place homes: the fixed grid, or a clustering method fitted "
-                   "on 1,000 synthetic field positions (mkfc is the paper's).")
+@rules_option("Rule file to decide with (repeatable: the files of one field, read in "
+              "order; default: the paper's Tables 2-17).")
+@kb_option("Knowledge base file to decide from and grow (created from --rules if "
+           "missing; default: a fresh one in the output folder).")
+@mapper_option("Positions to place homes: the fixed grid, or a clustering method fitted "
+               "on 1,000 synthetic field positions (mkfc is the paper's).")
 @field_option()
 @mode_options
 @json_option
 @click.pass_context
 def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, scenario: str,
-          teammates: int, rules: tuple[str, ...], kb_path: Path | None, mapper: str,
+          teammates: int, rules: tuple[Path, ...], kb_path: Path | None, mapper: str,
           field: Field,
           mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Play a seeded match on the half field and write its replay page and log.
@@ -203,14 +208,12 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @click.option("--rivals", "scenarios", type=_RIVALS[0], callback=_RIVALS[1], multiple=True,
               help="Line-up(s) to play against (repeatable; default: all; static is zones "
                    "and chasers is press).")
-@click.option("--decider", "deciders", type=click.Choice(DECIDERS), multiple=True,
-              help="Decider kind(s) to compare (repeatable; default: the paper's kb, "
-                   "engine, straight and random).")
+@decider_option(DECIDERS, "Decider kind(s) to compare (repeatable; default: the paper's "
+                          "kb, engine, straight and random).", several=True)
 @click.option("--teammates", type=click.IntRange(0, 4), default=0, show_default=True,
               help="Robots of ours besides the striker.")
-@click.option("--rules", type=click.Path(exists=True, dir_okay=False), multiple=True,
-              help="Rule file for kb and engine (repeatable: the files of one field, read "
-                   "in order; default: the paper's Tables 2-17).")
+@rules_option("Rule file for kb and engine (repeatable: the files of one field, read "
+              "in order; default: the paper's Tables 2-17).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per decider, at most the CPUs).")
 @out_option(None, "Also write comparison.json and comparison.md into this folder.")
@@ -221,7 +224,7 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
 @mode_options
 @json_option
 def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...],
-                  deciders: tuple[str, ...], teammates: int, rules: tuple[str, ...],
+                  deciders: tuple[str, ...], teammates: int, rules: tuple[Path, ...],
                   workers: int | None, out: Path | None, loops: bool, field: Field,
                   mode: str, levers: tuple[str, ...], as_json: bool) -> None:
     """Compare the knowledge base with the baselines over many seeded matches.

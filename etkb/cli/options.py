@@ -24,6 +24,7 @@ import click
 
 __all__ = ["F", "HOME", "situation_options", "parse_homes", "json_option", "seed_option",
            "quiet_option", "progress_option", "out_option", "output_option",
+           "MAPPERS", "decider_option", "mapper_option", "rules_option", "kb_option",
            "friendly", "errors", "print_json", "emit", "ClickReporter", "reporter"]
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -114,6 +115,47 @@ def output_option(what: str, default: str | None = None, *, old_out: bool = Fals
                             help=shown)(run)  # type: ignore[return-value]
 
     return decorate
+
+
+MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
+"""The mappers of :data:`etkb.match.play.MAPPERS`, spelled here so that ``etkb --help``
+imports no library module (a test checks that they agree)."""
+
+
+def decider_option(choices: tuple[str, ...], help: str, *, several: bool = False
+                   ) -> Callable[[F], F]:
+    """``--decider`` among ``choices``: one (``decider``, default ``kb``), or with
+    ``several`` repeatable (``deciders``, default none: the command's own list)."""
+    if several:
+        return click.option("--decider", "deciders", type=click.Choice(choices),
+                            multiple=True, help=help)
+    return click.option("--decider", type=click.Choice(choices), default="kb",
+                        show_default=True, help=help)
+
+
+def mapper_option(help: str) -> Callable[[F], F]:
+    """``--mapper``: how positions become place homes (:data:`MAPPERS`)."""
+    return click.option("--mapper", type=click.Choice(MAPPERS), default="grid",
+                        show_default=True, help=help)
+
+
+def rules_option(help: str, name: str = "rules", *, several: bool = True
+                 ) -> Callable[[F], F]:
+    """``--rules FILE``: a rule file that exists (repeatable unless not ``several``),
+    given to the command as ``name`` (paths)."""
+    return click.option("--rules", name, type=click.Path(exists=True, dir_okay=False,
+                                                         path_type=Path),
+                        multiple=several, help=help)
+
+
+def kb_option(help: str, default: str | None = None) -> Callable[[F], F]:
+    """``--kb FILE`` as ``kb_path``: a knowledge-base file (a path; ``default``, when
+    given, as text, the way the command shows it)."""
+    if default is None:
+        return click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path),
+                            default=None, help=help)
+    return click.option("--kb", "kb_path", type=click.Path(dir_okay=False), default=default,
+                        show_default=True, help=help)
 
 
 def _message(err: BaseException) -> str:

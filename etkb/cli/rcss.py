@@ -13,17 +13,25 @@ import click
 
 from . import cli
 from .options import (
+    decider_option,
     errors,
     json_option,
+    kb_option,
+    mapper_option,
     mode_options,
     out_option,
     print_json,
     quiet_option,
     rivals_choice,
+    rules_option,
     seed_option,
 )
 
 __all__ = ["rcss", "rcss_play", "rcss_server", "rcss_doctor"]
+
+DECIDERS = ("kb", "engine", "straight", "heuristic")
+"""The deciders of :data:`etkb.rcss.deciders.DECIDERS`, spelled here so that ``etkb --help``
+imports no library module (a test checks that they agree)."""
 
 
 @cli.group()
@@ -56,11 +64,10 @@ _RIVALS = rivals_choice("rcss", ("none", "static", "wall", "chasers", "external"
                    "own process, ended by the run. "
                    "external: no process of ours; every player of whatever other team is "
                    "connected (see --rival-places).")
-@click.option("--decider", type=click.Choice(["kb", "engine", "straight", "heuristic"]),
-              default="kb", show_default=True,
-              help="kb: the knowledge base, learning on a miss in the background; engine: "
-                   "the paper's rules only; straight: straight at the ball, then the goal; "
-                   "heuristic: the straight runner with the --mode's or --lever's levers.")
+@decider_option(DECIDERS, "kb: the knowledge base, learning on a miss in the background; "
+                          "engine: the paper's rules only; straight: straight at the ball, "
+                          "then the goal; heuristic: the straight runner with the --mode's "
+                          "or --lever's levers.")
 @seed_option
 @click.option("--cycles", type=click.IntRange(1, 6000), default=300, show_default=True,
               help="An episode not over after this many server cycles (at most 6000) is a "
@@ -68,20 +75,13 @@ _RIVALS = rivals_choice("rcss", ("none", "static", "wall", "chasers", "external"
 @click.option("--episode-seconds", type=click.FloatRange(0.1, 3600.0), default=60.0,
               show_default=True, help="Wall-clock bound of one episode, at most 3600 s (then: "
                                       "stalled, and the run fails).")
-@click.option("--mapper", type=click.Choice(["grid", "mkfc", "fcm", "kmeans", "ward"]),
-              default="grid", show_default=True,
-              help="How positions become place homes: the grid, or a clustering mapper.")
-@click.option("--kb", "kb_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None,
-              help="Knowledge base the kb decider uses and grows (default: kb.sqlite in "
-                   "--out, filled with --rules when new). An existing one plays on the "
-                   "field it records.")
-@click.option("--rules", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              multiple=True,
-              help="Rule file for kb (a new knowledge base) and engine (repeatable: the "
-                   "files of one field, read in order; default: the paper's Tables 2-17). "
-                   "Its field header decides the pitch's place homes (rules/learned/8x6.etr "
-                   "plays on 8x6); rules of different fields are refused.")
+@mapper_option("How positions become place homes: the grid, or a clustering mapper.")
+@kb_option("Knowledge base the kb decider uses and grows (default: kb.sqlite in --out, "
+           "filled with --rules when new). An existing one plays on the field it records.")
+@rules_option("Rule file for kb (a new knowledge base) and engine (repeatable: the files of "
+              "one field, read in order; default: the paper's Tables 2-17). Its field "
+              "header decides the pitch's place homes (rules/learned/8x6.etr plays on "
+              "8x6); rules of different fields are refused.")
 @out_option("out/rcss",
             "Folder for results.json, results.md and episodes/ (a log and a replay "
             "page per episode). Only files etkb wrote there are ever replaced.")

@@ -41,7 +41,7 @@ def test_the_cli_names_the_library_s_choices():
     assert (learn.MAX_EPISODES, learn.MAX_STEPS) == (agents.MAX_EPISODES, agents.MAX_STEPS)
     assert (learn.MAX_SEEDS, learn.MAX_RUNS) == (experiments.MAX_SEEDS, sweep.MAX_RUNS)
     assert (learn.MAX_LAYOUTS, learn.MAX_WORKERS) == (obstacles.MAX_LAYOUTS, backend.MAX_WORKERS)
-    assert match.KINDS == play.KINDS and match.MAPPERS == play.MAPPERS
+    assert match.KINDS == play.KINDS
     assert match.DECIDERS == play.DECIDERS
     from etkb.match import compare
     assert match.MAX_MATCHES == compare.MAX_MATCHES
@@ -50,6 +50,13 @@ def test_the_cli_names_the_library_s_choices():
     from etkb.policy import levers
 
     assert options.MODES == tuple(levers.MODES)
+    assert options.MAPPERS == play.MAPPERS
+    from etkb.cli import football, rcss
+    from etkb.football import deciders as football_deciders
+    from etkb.rcss import deciders as rcss_deciders
+
+    assert rcss.DECIDERS == rcss_deciders.DECIDERS
+    assert football.DECIDERS == football_deciders.DECIDERS
 
 
 def test_help_imports_no_library_module():

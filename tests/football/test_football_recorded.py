@@ -202,10 +202,14 @@ def test_the_smooth_lever_carries_the_ball_at_the_farthest_home_of_the_rules_way
 
 
 def test_the_command_line_offers_the_levers_the_football_world_plays():
-    from etkb.cli.football import LEVERS
+    from click.testing import CliRunner
+
+    from etkb.cli import cli
     from etkb.policy.levers import lever_names
 
-    assert LEVERS == lever_names("football")
+    shown = CliRunner().invoke(cli, ["football", "play", "--help"], terminal_width=400).output
+    offered = shown.split("--lever [", 1)[1].split("]", 1)[0].split("|")
+    assert tuple(offered) == lever_names("football")
 
 
 def _carrier_with(f, ball, keeper, rivals=None):
