@@ -1,15 +1,19 @@
-"""Reading the recorded rcssserver 19.0.0 transcripts (``../shared/rcss/`` beside the repo)."""
+"""Reading the recorded rcssserver 19.0.0 transcripts (``../shared/rcss/`` beside the repo).
+
+``ETKB_RCSS_TRANSCRIPTS`` names another folder of them (a checkout that is not beside
+``shared/``, such as a second work tree of the repository)."""
 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared"
-TRANSCRIPTS = SHARED / "rcss"
+TRANSCRIPTS = Path(os.environ.get("ETKB_RCSS_TRANSCRIPTS") or SHARED / "rcss")
 
 FILES = (
     "episode_v15_nonoise.player.jsonl", "episode_v15_nonoise.trainer.jsonl",
