@@ -30,11 +30,13 @@ from typing import Any
 
 import numpy as np
 
+from ..decide.learning import LearningDecider
 from ..mapping.geometry import HalfField
 from ..policy import (
     Choice,
     Commitment,
     CommitmentRules,
+    Decider,
     EngineDecider,
     RandomDecider,
     StraightDecider,
@@ -84,7 +86,7 @@ class BuiltinPlayer:
 class DeciderPlayer:
     """A decider's choices carried out with the game's actions (see the module doc)."""
 
-    def __init__(self, decider: Any, pitch: HalfField, *, levers: Levers,
+    def __init__(self, decider: Decider, pitch: HalfField, *, levers: Levers,
                  commit: bool = True, warmup_s: float = 0.0) -> None:
         self.decider = decider
         self.name = str(decider.name)
@@ -94,27 +96,28 @@ class DeciderPlayer:
         self.centres = self.adapter.centres
         self.commit = commit
         self.warmup_s = warmup_s
-        self.avoids = bool(getattr(decider, "avoids_occupied", True))
-        self._source = getattr(decider, "source", None)
+        self.avoids = decider.avoids_occupied
+        # The rules behind a decider that carries out an engine's decisions (an engine,
+        # or a knowledge base that learns on a miss).
+        self._source = decider.source if isinstance(decider, EngineDecider) else None
         self.reset()
 
     @property
     def engine(self) -> Any:
         """The rules the decider asks now (the smoothed way follows them on), if any: a
         knowledge base's engine grows with every rule it learns."""
-        return getattr(self._source, "engine", self._source)
+        source = self._source
+        return source.engine if isinstance(source, LearningDecider) else source
 
     @property
     def learned(self) -> int:
-        source = getattr(self.decider, "source", None)
-        return int(getattr(source, "learned", 0))
+        source = self._source
+        return source.learned if isinstance(source, LearningDecider) else 0
 
     def reset(self) -> None:
         """A new episode."""
         self.adapter.reset()
-        reset = getattr(self.decider, "reset", None)
-        if reset is not None:
-            reset()
+        self.decider.reset()
         self._plan: Commitment | None = None
         self._before: tuple[int, frozenset[int]] | None = None
         self._active: int | None = None
@@ -166,13 +169,9 @@ class DeciderPlayer:
         return _record(frame, s, choice, ACTIONS[act], doing)
 
     def close(self) -> None:
-        close = getattr(self.decider, "close", None)
-        if close is not None:
-            close()
-        source = getattr(self.decider, "source", None)
-        kb = getattr(source, "kb", None)
-        if kb is not None:
-            kb.close()
+        self.decider.close()
+        if isinstance(self._source, LearningDecider):
+            self._source.kb.close()
 
 
 def _record(frame: Frame, s: Situation | None, c: Choice | None, act: str,
@@ -208,8 +207,6 @@ def build_player(run: Any, *, kb_path: Path | None = None) -> BuiltinPlayer | De
     if run.decider == "kb":
         if kb_path is None:
             raise ValueError("kb_path must be given for the kb decider, actual value: None")
-        from ..decide.learning import LearningDecider
-
         kb = open_match_kb(Path(kb_path), rules, field_)
         learning = LearningDecider(kb)
         for r in field_.homes:
