@@ -22,7 +22,7 @@ home's centre to a diagonal neighbour's would clip the homes beside them.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -30,26 +30,28 @@ from ..decide.learning import AttackHistory
 from ..field import Field
 from .choice import Choice, DeciderBase, View
 
+if TYPE_CHECKING:
+    from ..engine.decision import Decision
+
 __all__ = ["EngineDecider", "StraightDecider", "HeuristicDecider", "RandomDecider"]
 
 
-def _rule_name(decision: Any) -> str:
+def _rule_name(decision: Decision) -> str:
     """A short, stable name for the rule behind a decision.
 
     ``file:line`` for a rule from a file, else ``row N``, else ``kb rule N`` (a rule
     learned into a knowledge base, by its id there).
     """
-    source = getattr(decision, "source", None)
+    source = decision.source
     if source and source[0] is not None:
         file = str(source[0]).replace("\\", "/").rsplit("/", 1)[-1]
         return f"{file}:{source[1]}" if source[1] else file
-    rule = getattr(decision, "rule", None)
+    rule = decision.rule
     if rule is None:
         return ""
-    if getattr(rule, "id", None) is not None:
+    if rule.id is not None:
         return f"row {rule.id}"
-    ref = getattr(decision, "ref", None)
-    return f"kb rule {ref}" if ref is not None else "rule"
+    return f"kb rule {decision.ref}" if decision.ref is not None else "rule"
 
 
 class EngineDecider(DeciderBase):
