@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import errno
 import importlib.util
+import signal
 from pathlib import Path
 
 import click
 
 from . import cli
 from .options import errors
+
+
+def _stop(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 @cli.command()
@@ -55,6 +60,7 @@ def studio(rules_path: Path | None, port: int, no_browser: bool) -> None:
         import webbrowser
 
         webbrowser.open(server.url)
+    signal.signal(signal.SIGTERM, _stop)  # a service manager's stop ends the servers too
     try:
         server.serve_forever()
     except KeyboardInterrupt:

@@ -192,3 +192,47 @@ def test_a_port_in_use_is_one_line(monkeypatch, tmp_path):
     assert result.exit_code == 1
     assert result.output == (f"Error: port {port} on 127.0.0.1 is in use; choose another "
                              "with --port N (0: any free port)\n")
+
+
+def test_stopping_the_command_ends_its_language_servers(tmp_path):
+    """`etkb studio` stopped (SIGTERM, as a service manager or Ctrl-C's SIGINT does) ends
+    the language server it started for a page, and prints no traceback."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    if not studio_server.bundle_path().is_file():
+        pytest.skip("the studio's bundle is not built (make studio)")
+    proc = subprocess.Popen([sys.executable, "-m", "etkb", "studio", "--port", "0",
+                             "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("etkb studio: http://127.0.0.1:"), line
+        port = int(line.split("127.0.0.1:")[1].split("/")[0])
+        server = type("S", (), {"port": port})
+        sock, stream = _events(server)
+        assert stream.readline().startswith(b"HTTP/1.1 200")
+        assert _next_event(stream)[0] == "session"
+        children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                                  text=True).stdout.split()
+        assert len(children) == 1
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+        sock.close()
+        assert proc.returncode == 0 and err == "" and out == ""
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            try:
+                os.kill(int(children[0]), 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            raise AssertionError("the language server outlived the studio")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
