@@ -19,6 +19,7 @@ Three promises live here, so that every command keeps them the same way:
 from __future__ import annotations
 
 import contextvars
+import errno
 import io
 import json
 import os
@@ -184,11 +185,12 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
     flushed, fsynced and renamed over ``path`` (the folder is fsynced too). If the
     block raises, or the process dies, ``path`` is untouched and the temporary file
     is removed (or, after a kill, left as a hidden ``.NAME.*.tmp`` beside it). An
-    existing file keeps its identity: its permissions, its owner and group (or the
-    write is refused, if they cannot be given to the new file); a new one gets the
-    umask's. Refuses a target that is read-only, not a regular file, or has other
-    hard links (a new file would split them: the other names would keep the old data). Inside an
-    :class:`OutputFolder`, the target is first claimed (:func:`claim`).
+    existing file keeps its identity: its permissions, its owner and group, its extended
+    attributes (ACLs, labels), or the write is refused if they cannot be given to the
+    new file; a new one gets the umask's. Refuses a target that is read-only, not a
+    regular file, or has other hard links (a new file would split them: the other names
+    would keep the old data). Inside an :class:`OutputFolder`, the target is first
+    claimed (:func:`claim`).
     """
     if mode not in ("w", "wb"):
         raise ValueError(f"mode must be 'w' or 'wb', actual value: {mode!r}")
@@ -225,6 +227,8 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
         if info is not None:
             _same_owner(tmp, info, target)
         os.chmod(tmp, permissions)  # after chown, which clears set-id bits
+        if info is not None:
+            _same_attributes(tmp, target)  # after chmod: an ACL sets the group's bits
         os.replace(tmp, target)
     except BaseException as err:
         try:
@@ -250,6 +254,25 @@ def _same_owner(tmp: str, info: os.stat_result, target: Path) -> None:
             f"{target}: belongs to user {info.st_uid}, group {info.st_gid}, and a new file "
             f"written now would belong to user {mine.st_uid}, group {mine.st_gid}; not "
             "changed") from None
+
+
+def _same_attributes(tmp: str, target: Path) -> None:
+    """Give ``tmp`` every extended attribute of ``target`` (its ACLs, its labels, a
+    user's notes), or refuse: a replaced file would silently lose them."""
+    try:
+        names = os.listxattr(target)
+    except OSError as err:
+        if err.errno in (errno.ENOTSUP, errno.ENOSYS):
+            return  # a file system without extended attributes: there are none to keep
+        raise
+    for name in names:
+        try:
+            os.setxattr(tmp, name, os.getxattr(target, name))
+        except OSError as err:
+            raise OutputConflictError(
+                f"{target}: its extended attribute {name!r} cannot be given to a new file "
+                f"({err.strerror or err}), and replacing the file would lose it; not "
+                "changed") from None
 
 
 def _unwritten(err: OSError, target: Path, kept: str) -> OSError:
