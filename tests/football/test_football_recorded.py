@@ -289,8 +289,9 @@ def test_a_kick_is_pressed_once_and_not_held():
     from etkb.football.actions import index
     from etkb.football.deciders import KICK_WAIT, DeciderPlayer
     from etkb.football.navigation import MODES
+    from etkb.policy import DeciderBase
 
-    class Shooter:
+    class Shooter(DeciderBase):
         name = "shooter"
         avoids_occupied = False
 
