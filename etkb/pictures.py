@@ -9,7 +9,7 @@ numbers the homes.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from html import escape
 
 __all__ = ["field_svg", "Picture"]
@@ -22,11 +22,14 @@ def field_svg(width: int, height: int, goals: Iterable[int] = (), *,
               robot: int | None = None, ball: int | None = None,
               occupied: Iterable[int] = (), robot_to: int | None = None,
               ball_to: int | None = None, labels: Mapping[int, str] | None = None,
+              robot_path: Sequence[int] = (), ball_path: Sequence[int] = (),
               title: str = "") -> str:
     """An SVG of a ``width`` x ``height`` half field: home numbers, the goal homes
     (gold along the goal line), occupied homes (red), the robot (blue) and the ball
     (white), an arrow where each goes, and a small ``labels[h]`` in a home's corner.
-    Each home's square carries ``data-home``, so that a page finds the home clicked."""
+    Each home's square carries ``data-home``, so that a page finds the home clicked.
+    ``robot_path`` and ``ball_path`` are the homes each went through, in order (an
+    episode): a line through their middles, the robot's solid, the ball's dashed."""
     for name, value in (("width", width), ("height", height)):
         if not isinstance(value, int) or isinstance(value, bool) or not 1 <= value <= 100:
             raise ValueError(f"{name} must be a whole number 1..100, actual value: {value!r}")
@@ -62,6 +65,13 @@ def field_svg(width: int, height: int, goals: Iterable[int] = (), *,
         if labels and home in labels:
             out.append(f'<text x="{x + CELL - 4}" y="{y + CELL - 5}" font-size="10" '
                        f'text-anchor="end" fill="#fff">{escape(str(labels[home]))}</text>')
+    for path, colour, dashes in ((robot_path, "#8fb8ff", ""),
+                                 (ball_path, "#ffffff", ' stroke-dasharray="5 3"')):
+        moved = [h for i, h in enumerate(path) if i == 0 or h != path[i - 1]]  # stays: one
+        if len(moved) > 1:
+            points = " ".join(f"{x:g},{y:g}" for x, y in map(middle, moved))
+            out.append(f'<polyline points="{points}" fill="none" stroke="{colour}" '
+                       f'stroke-width="3" stroke-linejoin="round" stroke-opacity=".85"{dashes}/>')
     for start, end in ((robot, robot_to), (ball, ball_to)):
         if start is not None and end is not None and start != end:
             (x0, y0), (x1, y1) = middle(start), middle(end)

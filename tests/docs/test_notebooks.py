@@ -44,7 +44,7 @@ def test_the_first_steps_show_each_object_as_a_picture_or_a_page():
     nb = _run(ROOT / "docs" / "examples" / "first-steps.ipynb")
     shown = [o.get("data", {}) for c in nb.cells if c.cell_type == "code" for o in c.outputs
              if o.output_type == "execute_result"]
-    field, decision, picture, rule, kb, match = shown
+    field, decision, picture, rule, kb, episode, match = shown
     assert field["image/svg+xml"].startswith("<svg") and ">16</text>" in field["image/svg+xml"]
     assert "<b>walk: the robot to 6</b>" in decision["text/html"]
     assert "skipped as occupied: 2" in decision["text/html"]
@@ -54,6 +54,31 @@ def test_the_first_steps_show_each_object_as_a_picture_or_a_page():
     assert "tiers, the best first: {6, 2} &gt; {5}" in rule["text/html"]
     assert "211 (" in kb["text/html"] and "rules per robot home" in kb["text/html"]
     assert match["text/html"].startswith("<iframe srcdoc=") and "match-log" in match["text/html"]
+    # the greedy episode from robot 1, ball 12: the paths drawn, the ball scored
+    svg = episode["image/svg+xml"]
+    assert "<title>episode: 4 steps (goal)</title>" in svg
+    assert svg.count("<polyline") == 2 and 'stroke-dasharray="5 3"' in svg
+
+
+def test_an_episode_draws_where_the_robot_and_the_ball_went():
+    from etkb.field import Field
+    from etkb.learner.algorithm.env import HalfFieldEnv
+    from etkb.learner.algorithm.mdp import HalfFieldMDP
+
+    env = HalfFieldEnv(HalfFieldMDP(Field(), occupied=frozenset({6})))
+    assert "no episode yet" in env._repr_svg_() and "<polyline" not in env._repr_svg_()
+    env.reset(options={"robot": 1, "ball": 12})
+    assert "episode: 0 steps" in env._repr_svg_() and "<polyline" not in env._repr_svg_()
+    env.step(env.mdp.action_to(1, 2))
+    env.step(env.mdp.action_to(2, 7))
+    assert env.episode == ((1, 12), (2, 12), (7, 12))
+    svg = env._repr_svg_()
+    assert "<title>episode: 2 steps</title>" in svg
+    # the robot's line goes through the middles of homes 1, 2 and 7; the ball stayed
+    assert '<polyline points="22,32 66,32 110,76"' in svg and svg.count("<polyline") == 1
+    assert 'data-home="6" x="44" y="54" width="44" height="44" fill="#b8322c"' in svg
+    env.reset(options={"robot": 5, "ball": 10})
+    assert env.episode == ((5, 10),)
 
 
 def test_a_picture_of_a_home_off_the_field_is_refused():

@@ -76,3 +76,11 @@ def test_tabular_q_learning_through_the_gymnasium_api_learns_to_score():
     # The greedy policy scores from nearly every start within the limit.
     assert sum(s is not None for s in scored) >= 0.9 * len(starts)
     env.close()
+
+
+def test_the_gymnasium_env_shows_its_episode_in_a_notebook():
+    env = HalfFieldGymEnv()
+    env.reset(seed=0, options={"robot": 1, "ball": 12})
+    env.step(env.mdp.action_to(1, 6))
+    svg = env._repr_svg_()
+    assert "<title>episode: 1 step</title>" in svg and svg.count("<polyline") == 1

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import EtkbError
+from ...pictures import Picture, field_svg
 from ...validate import whole
 from .mdp import HalfFieldMDP
 
@@ -46,11 +47,37 @@ class HalfFieldEnv:
         self._state: tuple[int, int] | None = None
         self._steps = 0
         self._done = True
+        self._path: list[tuple[int, int]] = []
 
     def _info(self) -> dict[str, Any]:
         assert self._state is not None
         return {"robot": self._state[0], "ball": self._state[1],
                 "action_mask": self.action_masks()}
+
+    @property
+    def episode(self) -> tuple[tuple[int, int], ...]:
+        """The ``(robot, ball)`` states of the episode so far, the start first."""
+        return tuple(self._path)
+
+    def picture(self) -> Picture:
+        """The episode so far on the field (a notebook shows it): the obstacles, where the
+        robot and the ball went, and where they are now."""
+        f = self.mdp.field
+        robot, ball = self._state if self._state is not None else (None, None)
+        steps = len(self._path) - 1
+        if self._state is None:
+            title = "no episode yet: call reset()"
+        else:
+            ending = (" (goal)" if self._done and self.mdp.terminal(*self._state) else
+                      " (truncated)" if self._done else "")
+            title = f"episode: {steps} step{'s' if steps != 1 else ''}{ending}"
+        return Picture(field_svg(f.width, f.height, f.goals, robot=robot, ball=ball,
+                                 occupied=self.mdp.occupied,
+                                 robot_path=[r for r, _ in self._path],
+                                 ball_path=[b for _, b in self._path], title=title))
+
+    def _repr_svg_(self) -> str:
+        return self.picture().svg
 
     def action_masks(self) -> np.ndarray:
         """bool [n_actions]: the actions allowed in the current state."""
@@ -75,6 +102,7 @@ class HalfFieldEnv:
                 raise ValueError("mdp has no state to start from (every home is blocked)")
             r, b = self.mdp.state(int(starts[self.np_random.integers(starts.size)]))
         self._state, self._steps, self._done = (r, b), 0, False
+        self._path = [(r, b)]
         return self.mdp.index(r, b), self._info()
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
@@ -86,6 +114,7 @@ class HalfFieldEnv:
             raise ValueError(f"action must be allowed in robot {self._state[0]}, ball "
                              f"{self._state[1]} (see action_masks()), actual value: {action!r}")
         self._state = t.next_state
+        self._path.append(t.next_state)
         self._steps += 1
         truncated = not t.terminal and self._steps >= self.max_episode_steps
         self._done = t.terminal or truncated

@@ -89,6 +89,10 @@ class HalfFieldGymEnv(gymnasium.Env[np.int64, np.int64]):
         return (np.int64(obs), float(reward), bool(terminated), bool(truncated),
                 self._info(illegal_action=False, away=info["away"], dribble=info["dribble"]))
 
+    def _repr_svg_(self) -> str:
+        """In a notebook: the episode so far (:meth:`HalfFieldEnv.picture`)."""
+        return self.inner.picture().svg
+
     def render(self) -> str | None:
         """With ``render_mode="ansi"``: the field as text, R the robot, B the ball."""
         if self.render_mode != "ansi" or self._state is None:
