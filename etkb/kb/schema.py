@@ -185,6 +185,13 @@ def _check_rows(kb: Handle) -> None:
         ("select rule_id, null, robot, ball from conditions where robot not between 1 and ? "
          "or ball not between 1 and ? limit 1",
          "names robot {2!r} and ball {3!r}, not both homes of the field"),
+        # The condition rows are the index every query and import reads: a rule without
+        # one, or with one of another robot, would be missed or found where it is not.
+        ("select id, line from rules where id not in (select rule_id from conditions) "
+         "limit 1", "has no condition row (the index that queries and imports read)"),
+        ("select c.rule_id, r.line, c.robot, r.robot from conditions c join rules r on "
+         "r.id = c.rule_id where c.robot != r.robot limit 1",
+         "has a condition row of robot {2!r}, but the rule is robot {3!r}'s"),
     )
     size = kb.field.size
     for sql, what in checks:

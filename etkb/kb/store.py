@@ -82,6 +82,9 @@ class KnowledgeBase:
                                      f"(create one with 'etkb kb init')")
         if existed and not self.path.is_file():
             raise KnowledgeBaseError(f"{self.path}: not a regular file, not a knowledge base")
+        if not existed and not self.path.absolute().parent.is_dir():
+            raise KnowledgeBaseError(f"{self.path}: could not create the knowledge base: the "
+                                     f"folder {self.path.parent} does not exist")
         try:
             conn = schema.connect(self.path, timeout, readonly)
             conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
@@ -335,6 +338,10 @@ def _on_disk(path: str | Path) -> Path:
     opens it by its absolute path, so SQLite never reads it as a URI."""
     if not isinstance(path, str | Path):
         raise TypeError(f"path must be a str or a Path, actual value: {path!r}")
+    if "\0" in str(path):
+        raise ValueError(f"path must name a file on disk, actual value: {str(path)[:200]!r} "
+                         "(a NUL character ends a name for SQLite, which would open another "
+                         "file)")
     if str(path) in _NOT_PATHS:
         raise ValueError(f"path must name a file on disk, actual value: {str(path)!r} (SQLite "
                          "reads it as a database in memory, which keeps nothing)")
