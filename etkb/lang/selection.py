@@ -196,6 +196,10 @@ def load_settings(pyproject: str | Path) -> Settings:
                     coverage=coverage, source=path)
 
 
+_PATH_MAX = 4096
+"""The longest path Linux opens (PATH_MAX, the terminating NUL included)."""
+
+
 def find_settings(start: str | Path | None = None) -> Settings:
     """The settings of the nearest pyproject.toml with ``[tool.etkb.lint]``, from ``start``
     (the working folder) up; none found, the defaults.
@@ -203,11 +207,17 @@ def find_settings(start: str | Path | None = None) -> Settings:
     A pyproject.toml that cannot be read or checked is a :class:`SettingsError`, not
     passed over: the settings it may hold would be silently lost.
     """
+    name = str(start or Path.cwd())
+    if len(name) > _PATH_MAX:
+        # No folder of a longer name can be opened (the system refuses it), and looking
+        # at each of its parents would cost its length squared: start where one can.
+        name = name[:name.rfind(os.sep, 0, _PATH_MAX) + 1] or os.sep
     try:
-        here = Path(start or Path.cwd()).resolve()
-    except OSError:  # the working folder is gone: there is nowhere to look
+        here = Path(name).resolve()
+    except (OSError, ValueError):  # the working folder is gone: there is nowhere to look
         return Settings()
-    for folder in (here, *here.parents):
+    folder = here
+    while True:
         candidate = folder / "pyproject.toml"
         try:
             exists = os.path.lexists(candidate)
@@ -217,7 +227,9 @@ def find_settings(start: str | Path | None = None) -> Settings:
             settings = load_settings(candidate)
             if settings.source is not None:
                 return settings
-    return Settings()
+        if folder.parent == folder:
+            return Settings()
+        folder = folder.parent
 
 
 def _codes_of(match: re.Match[str]) -> frozenset[str] | None:

@@ -38,7 +38,7 @@ from ..lang.incremental import LineParser
 from ..lang.parser import MAX_FILE_BYTES
 from ..lang.selection import Selection, find_settings
 from . import features
-from .transport import LockedWriter, MessageFilter
+from .transport import TOO_LARGE, LockedWriter, MessageFilter
 
 __all__ = ["build_server", "serve"]
 
@@ -85,10 +85,6 @@ def _guarded(handler: H) -> H:
     return run  # type: ignore[return-value]
 
 
-TOO_LARGE = (f"the document is larger than the {MAX_FILE_BYTES // (1024 * 1024)} MB a rule "
-             "file may have (the cap of `etkb lint`); it is not checked")
-
-
 def build_server(style: str = "paper") -> EtkbServer:
     """A language server for rule files; ``style`` is how formatting prints ties."""
     server = EtkbServer("etkb", __version__,
@@ -126,7 +122,7 @@ def build_server(style: str = "paper") -> EtkbServer:
             raise JsonRpcInvalidParams(f"the document {uri[:200]} is not open; etkb reads "
                                        "only what the client sends")
         if server.filter is not None and uri in server.filter.oversized:
-            raise JsonRpcInvalidParams(f"{uri[:200]}: {TOO_LARGE}")
+            raise JsonRpcInvalidParams(f"{uri[:200]}: {server.filter.oversized[uri]}")
         path = _path(uri)
         folder = str(Path(path).parent) if uri.startswith("file:") else str(Path.cwd())
         return features.Document(text, path, parser, selection(folder))
@@ -136,15 +132,18 @@ def build_server(style: str = "paper") -> EtkbServer:
         if text is None:
             return
         if len(text) > MAX_FILE_BYTES and server.filter is not None:
-            server.filter.oversized.add(uri)  # grown past the cap by small changes
+            server.filter.oversized[uri] = TOO_LARGE  # grown past the cap by small changes
             server.workspace.remove_text_document(uri)
             server.workspace.put_text_document(types.TextDocumentItem(uri, "etr", version or 0,
                                                                       ""))
         if server.filter is not None and uri in server.filter.oversized:
             found = [types.Diagnostic(types.Range(types.Position(0, 0), types.Position(0, 0)),
-                                      TOO_LARGE, types.DiagnosticSeverity.Error, "E002",
+                                      server.filter.oversized[uri],
+                                      types.DiagnosticSeverity.Error, "E002",
                                       source=features.SOURCE)]
         else:
+            if server.filter is not None:
+                server.filter.sizes[uri] = len(text)  # the bound of its edits' cost, made exact
             found = features.diagnostics(document(uri))
         server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
             uri=uri, version=version, diagnostics=found))
@@ -168,7 +167,7 @@ def build_server(style: str = "paper") -> EtkbServer:
     @_guarded
     def did_close(ls: LanguageServer, params: types.DidCloseTextDocumentParams) -> None:
         if server.filter is not None:
-            server.filter.oversized.discard(params.text_document.uri)
+            server.filter.oversized.pop(params.text_document.uri, None)
         server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
             uri=params.text_document.uri, diagnostics=[]))
 

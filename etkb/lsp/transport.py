@@ -25,8 +25,17 @@ What is refused, and how (JSON-RPC 2.0 and LSP 3.17):
 * a request before ``initialize``: ``-32002`` (server not initialized); after
   ``shutdown``: ``-32600``; notifications then are dropped, ``exit`` aside;
 * a document opened or changed to more than :data:`~etkb.lang.parser.MAX_FILE_BYTES`
-  (the CLI's cap): passed on empty, and :attr:`MessageFilter.oversized` names it, so
-  that the server reports it instead of linting it.
+  (the CLI's cap), or opened while the open documents hold :data:`MAX_OPEN_BYTES`
+  already: passed on empty, and :attr:`MessageFilter.oversized` names it, so that the
+  server reports it instead of linting it;
+* a ``didChange`` whose ranged edits would cost more than :data:`MAX_CHANGE_WORK`
+  (pygls applies each one by rebuilding the whole text, so ten thousand one-character
+  edits of a large document take an hour): passed on as an empty text, and the
+  document is :attr:`MessageFilter.oversized` until it is opened again or sent whole.
+
+``didChange`` messages of one document already waiting in the input are merged into
+one before pygls sees them (their edits in order, the last version), so that a burst
+of edits is linted once, not once per edit.
 
 A notification cannot be answered: a malformed one is dropped with a
 ``window/logMessage`` saying why.
@@ -34,8 +43,10 @@ A notification cannot be answered: a malformed one is dropped with a
 
 from __future__ import annotations
 
+import io
 import json
 import re
+import select
 import threading
 from collections.abc import Callable
 from typing import Any, BinaryIO
@@ -43,6 +54,7 @@ from typing import Any, BinaryIO
 from ..lang.parser import MAX_FILE_BYTES
 
 __all__ = ["MessageFilter", "LockedWriter", "MAX_HEADER_LINE", "MAX_MESSAGE_BYTES",
+           "MAX_OPEN_BYTES", "MAX_CHANGE_WORK", "TOO_LARGE",
            "PARSE_ERROR", "INVALID_REQUEST", "INVALID_PARAMS", "SERVER_NOT_INITIALIZED"]
 
 PARSE_ERROR = -32700
@@ -54,6 +66,14 @@ MAX_HEADER_LINE = 1024
 """Longest header line read; a longer one is a malformed header."""
 MAX_MESSAGE_BYTES = 2 * MAX_FILE_BYTES + 1024 * 1024
 """Largest body read: a document at the cap, its JSON escapes, and room for the rest."""
+TOO_LARGE = (f"the document is larger than the {MAX_FILE_BYTES // (1024 * 1024)} MB a rule "
+             "file may have (the cap of `etkb lint`); it is not checked")
+MAX_OPEN_BYTES = 4 * MAX_FILE_BYTES
+"""Most text the open documents may hold together (characters); a document opened past
+it is reported, not kept, so that a client opening hundreds cannot exhaust memory."""
+MAX_CHANGE_WORK = 16 * MAX_FILE_BYTES
+"""Most work one ``didChange`` may ask of pygls: its ranged edits times the document's
+length (each edit rebuilds the text), a few seconds at most."""
 
 _CHUNK = 64 * 1024
 _SYNC = re.compile(rb"content-length:", re.IGNORECASE)
@@ -107,8 +127,13 @@ class MessageFilter:
         self._pushback = b""
         self.initialized = False
         self.shut_down = False
-        self.oversized: set[str] = set()
-        """URIs of documents opened or changed past the cap (until opened again)."""
+        self.oversized: dict[str, str] = {}
+        """URIs of documents opened or changed past a bound (until opened again), each
+        with why it is not followed."""
+        self.sizes: dict[str, int] = {}
+        """An upper bound of each open document's length (characters)."""
+        self._waiting: tuple[bytes, dict[str, Any] | None] | None = None
+        """A message read ahead (looking for a change to merge), to pass on next."""
         self.refused: list[tuple[int, str]] = []
         """(code, message) of everything refused, in order: for tests and logs."""
 
@@ -221,6 +246,30 @@ class MessageFilter:
 
     def _next_message(self) -> bytes | None:
         """The next good message's body (re-encoded if changed); None at the end."""
+        if self._waiting is not None:
+            body, message = self._waiting
+            self._waiting = None
+        else:
+            got = self._next_judged()
+            if got is None:
+                return None
+            body, message = got
+        while self._is_change(message) and self._ready():
+            got = self._next_judged()
+            if got is None:
+                break
+            merged = self._merged(message, got[1])
+            if merged is None:
+                self._waiting = got
+                break
+            message = merged
+            body = b""  # re-encoded below
+        if message is not None and self._is_change(message):
+            return self._bounded(message, "textDocument/didChange", body)
+        return body
+
+    def _next_judged(self) -> tuple[bytes, dict[str, Any] | None] | None:
+        """The next good message, its body and (a didChange) the message itself."""
         while True:
             ended = False
             try:
@@ -242,8 +291,9 @@ class MessageFilter:
 
     # -- one message -----------------------------------------------------------------
 
-    def _judge(self, body: bytes) -> bytes | None:
-        """``body`` to pass on, changed or not; None when it was dealt with here."""
+    def _judge(self, body: bytes) -> tuple[bytes, dict[str, Any] | None] | None:
+        """``body`` to pass on, changed or not, and the message if it is a didChange
+        (to be merged and bounded); None when it was dealt with here."""
         try:
             text = body.decode("utf-8")
         except UnicodeDecodeError as err:
@@ -277,7 +327,7 @@ class MessageFilter:
         method = message.get("method")
         if "method" not in message:
             if request:
-                return body  # a response to one of the server's requests
+                return body, None  # a response to one of the server's requests
             self._drop("a message with neither id nor method")
             return None
         if not isinstance(method, str):
@@ -294,9 +344,13 @@ class MessageFilter:
                 raise _Refused(INVALID_PARAMS, f"{reason}: {detail}", reply_id) from None
             self._drop(f"{reason}: {detail}")
             return None
-        if method in ("textDocument/didOpen", "textDocument/didChange"):
-            return self._bounded(message, method, body)
-        return body
+        if method == "textDocument/didOpen":
+            return self._bounded(message, method, body), None
+        if method == "textDocument/didChange":
+            return body, message  # bounded once merged with the changes waiting
+        if method == "textDocument/didClose":
+            self.sizes.pop(str(message["params"]["textDocument"]["uri"]), None)
+        return body, None
 
     def _lifecycle(self, method: str, request: bool, reply_id: object) -> bool:
         """Pass this message on at this stage of the session? (answers it if not)"""
@@ -308,6 +362,9 @@ class MessageFilter:
                                "takes only exit now", reply_id)
             return False
         if method == "initialize":
+            if not request:
+                self._drop("initialize sent as a notification (it is a request)")
+                return False
             if self.initialized:
                 raise _Refused(INVALID_REQUEST, "initialize was already received", reply_id)
             if request:
@@ -323,22 +380,85 @@ class MessageFilter:
         return True
 
     def _bounded(self, message: dict[str, Any], method: str, body: bytes) -> bytes:
-        """A didOpen or didChange whose text is over the cap, passed on empty."""
+        """A didOpen or didChange within the bounds as it is (``body``, or re-encoded
+        when empty); one past them, passed on empty."""
         params = message["params"]
         document = params["textDocument"]
         uri = document["uri"]
+        why = None
         if method == "textDocument/didOpen":
-            self.oversized.discard(uri)
-            if not _over(document["text"]):
-                return body
+            self.oversized.pop(uri, None)
+            self.sizes.pop(uri, None)
+            text = document["text"]
+            if _over(text):
+                why = TOO_LARGE
+            elif len(text) + sum(self.sizes.values()) > MAX_OPEN_BYTES:
+                why = (f"the open documents hold more than the {MAX_OPEN_BYTES // 2**20} MB "
+                       "of text the server keeps; close some and open this one again")
+            if why is None:
+                self.sizes[uri] = len(text)
+                return body or json.dumps(message).encode("utf-8")
             document["text"] = ""
         else:
             changes = params["contentChanges"]
-            if uri not in self.oversized and not any(_over(c["text"]) for c in changes):
-                return body
+            whole = [i for i, c in enumerate(changes) if "range" not in c]
+            if whole:  # a whole text replaces what came before, and mends a document
+                changes = params["contentChanges"] = changes[whole[-1]:]
+                self.oversized.pop(uri, None)
+                size = len(changes[0]["text"])
+            else:
+                size = self.sizes.get(uri, 0) + sum(len(c["text"]) for c in changes)
+            ranged = len(changes) - (1 if whole else 0)
+            if uri in self.oversized:
+                why = self.oversized[uri]
+            elif any(_over(c["text"]) for c in changes) or size > 2 * MAX_FILE_BYTES:
+                why = TOO_LARGE
+            elif ranged * max(size, 1) > MAX_CHANGE_WORK:
+                why = (f"one change of {len(changes):,} edits is more than the server follows "
+                       "in a document this long; close and open it again")
+            if why is None:
+                self.sizes[uri] = size
+                return body or json.dumps(message).encode("utf-8")
             params["contentChanges"] = [{"text": ""}]
-        self.oversized.add(uri)
+        self.oversized[uri] = why
+        self.sizes.pop(uri, None)
         return json.dumps(message).encode("utf-8")
+
+    # -- merging the changes already waiting ---------------------------------------
+
+    @staticmethod
+    def _is_change(message: dict[str, Any] | None) -> bool:
+        return message is not None and message.get("method") == "textDocument/didChange"
+
+    def _merged(self, first: dict[str, Any] | None, then: dict[str, Any] | None
+                ) -> dict[str, Any] | None:
+        """One didChange doing ``first`` and then ``then`` (both of one document), or
+        None when they cannot be one."""
+        if first is None or then is None or not self._is_change(then):
+            return None
+        a, b = first["params"], then["params"]
+        if a["textDocument"]["uri"] != b["textDocument"]["uri"]:
+            return None
+        changes = [*a["contentChanges"], *b["contentChanges"]]
+        whole = [i for i, c in enumerate(changes) if "range" not in c]
+        if whole:
+            changes = changes[whole[-1]:]  # a whole text replaces every edit before it
+        elif len(changes) * max(self.sizes.get(a["textDocument"]["uri"], 0), 1) \
+                > MAX_CHANGE_WORK:
+            return None  # each within the bound, but not both: one at a time
+        return {**then, "params": {**b, "contentChanges": changes}}
+
+    def _ready(self) -> bool:
+        """Is more input there to read without waiting for the client?"""
+        if self._pushback:
+            return True
+        stream = self._in
+        if isinstance(stream, io.BytesIO):
+            return stream.tell() < len(stream.getbuffer())
+        try:
+            return bool(select.select([stream.fileno()], [], [], 0)[0])
+        except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
+            return False
 
     # -- answers ---------------------------------------------------------------------
 

@@ -66,7 +66,7 @@ def test_a_document_over_the_cap_is_passed_on_empty_and_named():
     data = hostile.INIT + hostile.did_open("file:///big.etr", text)
     f, answers, passed = _filter(data)
     assert json.loads(passed[1])["params"]["textDocument"]["text"] == ""
-    assert f.oversized == {"file:///big.etr"}
+    assert set(f.oversized) == {"file:///big.etr"}
 
 
 @pytest.mark.parametrize("settings", ["tool = 3\n", "[tool.etkb.lint]\nselect = [1]\n",
