@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import sys
 import time
@@ -112,12 +111,7 @@ _RIVALS = rivals_choice("rcss", ("none", "static", "wall", "chasers", "external"
 @mode_options("rcss", "the kb, engine and heuristic deciders")
 @json_option
 @quiet_option
-def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
-              cycles: int, episode_seconds: float, mapper: str, kb_path: Path | None,
-              rules: tuple[Path, ...], out: Path, replay: bool, start_server: bool,
-              noise: bool, server_binary: Path | None, protocol: int, rival_places: str,
-              server_params: tuple[str, ...], mode: str, levers: tuple[str, ...],
-              as_json: bool, quiet: bool) -> None:
+def rcss_play(as_json: bool, quiet: bool, **options: Any) -> None:
     """Play episodes against a running rcssserver and write the results.
 
     The server must run in synch mode with the trainer on (`etkb rcss server` starts
@@ -134,132 +128,32 @@ def rcss_play(host: str, port: int, episodes: int, rivals: str, decider: str, se
     field of --rules (e.g. rules/learned/8x6.etr) or of an existing --kb, else the
     paper's 4x4. Rules and a knowledge base of different fields are refused.
     """
+    from ..rcss.session import PlayRequest, play_run
+
+    request = PlayRequest(**options)
+    say = (lambda text: None) if quiet or as_json else (
+        lambda text: click.echo(text, err=True))
+
+    def on_term(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended
+
+    signal.signal(signal.SIGTERM, on_term)
     with errors():
-        _play(host, port, episodes, rivals, decider, seed, cycles, episode_seconds, mapper,
-              kb_path, out, replay, start_server, noise, server_binary, protocol, as_json,
-              quiet, mode, rules, rival_places=rival_places, server_params=server_params,
-              levers=levers)
-
-
-def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: int,
-          cycles: int, episode_seconds: float, mapper_name: str, kb_path: Path | None,
-          out: Path, replay: bool, start_server: bool, noise: bool,
-          server_binary: Path | None, protocol: int, as_json: bool, quiet: bool,
-          mode: str = "paper", rules: tuple[Path, ...] = (), *, rival_places: str = "fair",
-          server_params: tuple[str, ...] = (), levers: tuple[str, ...] = ()) -> None:
-    from ..files import OutputFolder
-    from ..match.play import make_mapper, match_pitch
-    from ..match.sim import MatchConfig
-    from ..rcss.deciders import play_field
-    from ..rcss.formation import read_places
-    from ..rcss.results import planned_names, results_markdown, write_episode
-    from ..rcss.runner import FAIR_PLACES, Scenario, play_episodes, scenario_dict
-    from ..rcss.server import LocalServer, user_options
-    from ..rcss.transport import ServerGone
-
-    extra = user_options(server_params)
-    if server_params and not start_server:
-        raise ValueError("--server-param is for --start-server; a server you started "
-                         "yourself takes its parameters on its own command line")
-    places = (None if rival_places == "leave" else FAIR_PLACES if rival_places == "fair"
-              else read_places(rival_places))
-    if rivals != "external" and rival_places != "fair":
-        raise ValueError("--rival-places is for --rivals external")
-    scenario = Scenario(episodes=episodes, rivals=rivals, decider=decider,  # type: ignore[arg-type]
-                        seed=seed, cycles=cycles, episode_seconds=episode_seconds, mode=mode,
-                        rival_places=places, levers=levers or None)
-    # The field comes first: rules of different fields are refused before anything
-    # is written or started.
-    field = play_field(rules, kb_path if decider == "kb" else None)
-    pitch = match_pitch(field)
-    with OutputFolder(out) as outdir:
-        # Every file of the run is checked before the first episode: a run that would
-        # stop at its end on a file of the user's stops before it starts.
-        outdir.check_all(out / name for name in planned_names(episodes))
-        if decider == "kb" and kb_path is None:
-            kb_path = outdir.claim(out / "kb.sqlite")
-            field = play_field(rules, kb_path)  # a kb.sqlite left in --out by an earlier run
-            pitch = match_pitch(field)
-        mapper = None if mapper_name == "grid" else make_mapper(
-            mapper_name, config=MatchConfig(pitch=pitch), seed=seed)
-        say = (lambda text: None) if quiet or as_json else (
-            lambda text: click.echo(text, err=True))
-        sc = scenario_dict(scenario)
-
-        from ..rcss.results import decisions_text
-
-        def on_episode(result: Any, log: list[dict[str, Any]] | None) -> None:
-            if log is not None:
-                write_episode(outdir, result, log, scenario=sc, replay=replay, pitch=pitch)
-            counts = decisions_text(result.decisions, result.hits, result.misses, result.loops)
-            say(f"episode {result.episode + 1}/{episodes}: {result.ending} after "
-                f"{result.cycles} cycles ({counts})")
-
-        def on_term(signum: int, frame: object) -> None:
-            raise SystemExit(128 + signum)  # unwinds: the server and the rivals are ended
-
-        signal.signal(signal.SIGTERM, on_term)
-        server = None
-        processes: dict[str, Any] = {}
-        t0 = time.monotonic()
-        if rivals == "external":
-            say("external rivals: " + ("left where they stand at each kick-off"
-                                       if places is None else
-                                       f"placed at each kick-off ({rival_places} places)"))
-        try:
-            if start_server:
-                server = LocalServer(server_binary, port=port, noise=noise, extra=extra).start()
-                host = "127.0.0.1"
-                say(f"rcssserver started (pid {server.pid}, ports {port}-{port + 2}, noise "
-                    f"{'on' if noise else 'off'})")
-            try:
-                run = play_episodes(scenario, host=host, port=port, kb_path=kb_path,
-                                    mapper=mapper, pitch=pitch, record=True,
-                                    on_episode=on_episode, version=protocol, rules=rules)
-            except ServerGone as exc:
-                raise click.ClickException(f"{exc} (is an rcssserver running in synch mode with "
-                                           f"server::coach=true at {host}:{port}? `etkb rcss "
-                                           f"server` starts one)") from None
-        finally:
-            if server is not None:
-                code = server.stop()
-                processes["server"] = {"pid": server.pid, "exit": code, "ended": server.ended,
-                                       "missed_cycles": server.console.count("missed a cycle")}
-        processes["rivals"] = [{"pid": pid} for pid in run.rival_pids]
-        processes["rivals_ended"] = run.rivals_ended
-        summary = run.summary()
-        summary["wall_s"] = round(time.monotonic() - t0, 2)
-        summary["errors"] = [list(e) for e in run.server_errors]
-        summary["warnings"] = [list(w) for w in run.warnings]
-        summary["processes"] = processes
-        summary["scenario"] = sc
-        summary["protocol"] = protocol
-        summary["mapper"] = mapper_name
-        summary["goal_homes"] = list(field.goals)
-        summary["rules"] = [str(r) for r in rules]
-        summary["out"] = str(out)
-        summary["rival_places"] = rival_places if rivals == "external" else None
-        summary["episodes_detail"] = [
-            {"episode": e.episode + 1, "ending": e.ending, "cycles": e.cycles,
-             "decisions": e.decisions, "hits": e.hits, "misses": e.misses, "loops": e.loops,
-             "collisions": e.collisions, "guarded": e.guarded,
-             "fallbacks": e.fallbacks, "start": e.start} for e in run.episodes]
-        outdir.write("results.json", json.dumps(summary, indent=1) + "\n")
-        table = results_markdown(run)
-        outdir.write("results.md", table)
-        if as_json:
-            print_json(summary)
-        else:
-            click.echo(table.split("\n\n| episode |")[0].rstrip())
-            click.echo(f"\nwritten: {out}/results.json, results.md, episodes/")
-        if run.failure is not None:
-            click.echo(f"Error: the run failed after {len(run.episodes)} of {episodes} "
-                       f"episode(s): {run.failure}", err=True)
-            sys.exit(1)
-        if run.server_errors:
-            click.echo(f"the server refused {len(run.server_errors)} command(s): "
-                       f"{run.server_errors[:3]}", err=True)
-            sys.exit(1)
+        outcome = play_run(request, say=say)
+    run = outcome.run
+    if as_json:
+        print_json(outcome.summary)
+    else:
+        click.echo(outcome.table.split("\n\n| episode |")[0].rstrip())
+        click.echo(f"\nwritten: {request.out}/results.json, results.md, episodes/")
+    if run.failure is not None:
+        click.echo(f"Error: the run failed after {len(run.episodes)} of {request.episodes} "
+                   f"episode(s): {run.failure}", err=True)
+        sys.exit(1)
+    if run.server_errors:
+        click.echo(f"the server refused {len(run.server_errors)} command(s): "
+                   f"{run.server_errors[:3]}", err=True)
+        sys.exit(1)
 
 
 @rcss.command("server")

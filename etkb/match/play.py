@@ -41,7 +41,8 @@ import numpy as np
 from ..field import Field
 from ..files import atomic_open
 from ..lang.printer import format_rule
-from ..mapping.grid import GridMapper, Mapper
+from ..mapping.grid import Mapper
+from ..mapping.named import MAPPERS, named_mapper
 from ..pages import write_replay
 from ..policy import Decider, EngineDecider, HeuristicDecider, RandomDecider, StraightDecider
 from ..policy.rules import (
@@ -82,28 +83,11 @@ SCENARIOS: dict[str, tuple[Role, ...]] = {
 """Named rival line-ups: static zone defenders (the obstacles of the paper's second
 stage), a pressing chaser with a marker, and a mix of both."""
 
-MAPPERS = ("grid", "mkfc", "fcm", "kmeans", "ward")
-"""How positions become place homes: the fixed grid (the run-time default) or a
-clustering method fitted on a synthetic sample of field positions (the paper's own
-method is ``mkfc``, multiple-kernel fuzzy c-means)."""
-
 
 def make_mapper(name: str, *, config: MatchConfig, seed: int = 0, sample: int = 1000) -> Mapper:
-    """The mapper called ``name`` (:data:`MAPPERS`) for ``config``'s field.
-
-    A clustering mapper is fitted on ``sample`` positions drawn around the home
-    centres (:func:`etkb.mapping.synthetic.field_sample`, seeded), its clusters matched
-    to the place homes; the grid needs no fitting.
-    """
-    if name == "grid":
-        return GridMapper(config.pitch)
-    if name not in MAPPERS:
-        raise ValueError(f"mapper must be one of {', '.join(MAPPERS)}, actual value: {name!r}")
-    from ..mapping.clustering import ClusterMapper, method
-    from ..mapping.synthetic import field_sample
-
-    data = field_sample(sample, seed=seed, geometry=config.pitch)
-    return ClusterMapper(method(name, seed=seed), geometry=config.pitch).fit(data.points)
+    """The mapper called ``name`` (:data:`MAPPERS`) for ``config``'s field
+    (:func:`etkb.mapping.named.named_mapper`)."""
+    return named_mapper(name, config.pitch, seed=seed, sample=sample)
 
 
 def build_deciders(kind: str, *, config: MatchConfig, seed: int, source: Any = None,

@@ -11,6 +11,7 @@ from click.testing import CliRunner
 
 from etkb.cli import cli
 from etkb.rcss import runner as R
+from etkb.rcss import session
 from etkb.rcss.formation import read_places
 from etkb.rcss.server import LocalServer, user_options
 
@@ -82,7 +83,7 @@ def test_a_run_that_failed_exits_non_zero_with_its_reason(tmp_path, monkeypatch)
                       "datagrams dropped)"
         return run
 
-    monkeypatch.setattr(R, "play_episodes", failed)
+    monkeypatch.setattr(session, "play_episodes", failed)
     out = CliRunner().invoke(cli, ["rcss", "play", "--episodes", "3", "--decider", "straight",
                                    "--json", "--out", str(tmp_path / "o")])
     assert out.exit_code == 1
