@@ -4,6 +4,7 @@ import click
 import pytest
 
 from etkb.cli import cli
+from etkb.cli.app import load_all
 
 
 def _commands(group: click.Group, prefix: tuple[str, ...] = ()):
@@ -13,6 +14,7 @@ def _commands(group: click.Group, prefix: tuple[str, ...] = ()):
             yield from _commands(command, prefix + (name,))
 
 
+load_all()  # the group registers a command when it is first asked for: ask for them all
 COMMANDS = list(_commands(cli))
 
 
