@@ -159,3 +159,15 @@ def test_the_decision_follows_the_edited_rules(studio):
                      f"{headline(after)!r}")
     assert "robot 1 ball 12 -> 5-2-6" in browser.js(
         "document.querySelector('#decision .rule').textContent")
+
+
+def test_a_hover_over_a_rule_shows_its_ranked_tiers(studio):
+    browser, _ = studio
+    x, y = browser.js("(() => { const v = studio.editor;"
+                      " const c = v.coordsAtPos(v.state.doc.line(2).from + 8);"
+                      " return [c.left + 2, (c.top + c.bottom) / 2] })()")
+    for dx in (0, 1):  # the editor waits for the mouse to rest on the text
+        browser.call("Input.dispatchMouseEvent", session=True, type="mouseMoved", x=x + dx,
+                     y=y)
+    tip = browser.wait_for("document.querySelector('.cm-tooltip-hover')?.textContent")
+    assert "Ranked tiers (best first): {6} > {2} > {5}" in tip
