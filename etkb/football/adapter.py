@@ -23,11 +23,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..control import BallTrack, StickyReading, read_robot_home
 from ..mapping.geometry import HalfField
-from ..mapping.grid import GridMapper, Mapper
+from ..mapping.grid import GridMapper, Mapper, mapped_homes
 from ..policy import View
 from .observation import FOOTBALL, KEEPER_ROLE, Frame
 
@@ -87,7 +85,7 @@ class Adapter:
                   if p[0] >= 0.0]
         mates = [p for i, p in enumerate(frame.ours) if i != frame.active and p[0] >= 0.0]
         points = [me, ball, *(p for p, _ in theirs), *mates]
-        homes = _homes(self.mapper, self._onto(points))
+        homes = mapped_homes(self.mapper, self.pitch.onto(points))
         robot_home, ball_home = homes[0], homes[1]
         rival_homes = tuple(homes[2:2 + len(theirs)])
         mate_homes = tuple(homes[2 + len(theirs):])
@@ -110,19 +108,3 @@ class Adapter:
                     obstacles=rivals + tuple(mates), rivals=rivals, keeper=keeper)
         dist = math.hypot(me[0] - ball[0], me[1] - ball[1])
         return Situation(step, frame, view, robot_home, rival_homes, mate_homes, dist)
-
-    def _onto(self, points: list[tuple[float, float]]) -> np.ndarray:
-        # Our own half and beyond the lines map onto the half field's border homes.
-        xy = np.asarray(points, dtype=np.float64)
-        half = self.pitch.width / 2
-        np.clip(xy[:, 0], 0.0, self.pitch.length, out=xy[:, 0])
-        np.clip(xy[:, 1], -half, half, out=xy[:, 1])
-        return xy
-
-
-def _homes(mapper: Mapper, xy: np.ndarray) -> list[int]:
-    fast = getattr(mapper, "homes", None)
-    if fast is not None:
-        out: list[int] = fast(xy).tolist()
-        return out
-    return [int(h) for h in mapper.map(xy)[0]]

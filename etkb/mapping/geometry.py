@@ -175,6 +175,16 @@ class HalfField:
                 )
         return clipped
 
+    def onto(self, points: ArrayLike) -> NDArray[np.float64]:
+        """``points`` as an ``(n, 2)`` float array, each beyond a line (our own half too)
+        moved onto the nearest point of the field: a world's own positions every cycle,
+        with none of :meth:`clip`'s checks."""
+        xy = np.array(points, dtype=np.float64)
+        half = self.width / 2
+        np.clip(xy[:, 0], 0.0, self.length, out=xy[:, 0])
+        np.clip(xy[:, 1], -half, half, out=xy[:, 1])
+        return xy
+
     def homes_of(self, points: ArrayLike, *, outside: Outside = "raise") -> NDArray[np.int64]:
         """The home of every point of an ``(n, 2)`` array (vectorised :meth:`home_of`).
 

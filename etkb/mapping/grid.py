@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .geometry import RCSS, HalfField, Outside, as_points
 
-__all__ = ["Mapper", "GridMapper", "fcm_memberships", "check_fuzzifier"]
+__all__ = ["Mapper", "GridMapper", "mapped_homes", "fcm_memberships", "check_fuzzifier"]
 
 
 @runtime_checkable
@@ -162,3 +162,12 @@ class GridMapper:
 
 def _is_f64(points: object) -> bool:
     return isinstance(points, np.ndarray) and points.dtype == np.float64
+
+
+def mapped_homes(mapper: Mapper, points: ArrayLike) -> list[int]:
+    """The place home of each of ``points``: the grid's own look-up (no memberships),
+    any other mapper's :meth:`~Mapper.map`."""
+    if isinstance(mapper, GridMapper):
+        homes: list[int] = mapper.homes(points).tolist()
+        return homes
+    return mapper.map(np.asarray(points, dtype=np.float64))[0].tolist()  # type: ignore[no-any-return]

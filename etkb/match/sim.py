@@ -51,7 +51,7 @@ from ..control import (
 )
 from ..control import target_point as _target
 from ..mapping.geometry import RCSS, HalfField
-from ..mapping.grid import GridMapper, Mapper
+from ..mapping.grid import GridMapper, Mapper, mapped_homes
 from ..policy import Choice, Decider, View
 from ..validate import whole
 from .navigation import Navigation
@@ -295,7 +295,7 @@ class Match:
             homes_a, memberships = self.mapper.map(np.array(points))
             homes = homes_a.tolist()
         else:
-            homes = _homes(self.mapper, points)
+            homes = mapped_homes(self.mapper, points)
         ball_home = homes[-1]
         self._track.update(ball_home)
         self._count_collisions(homes)
@@ -607,11 +607,3 @@ def _mapper_name(mapper: Mapper) -> str:
         return "grid"
     inner = getattr(mapper, "clusterer", None)
     return type(inner if inner is not None else mapper).__name__
-
-
-def _homes(mapper: Mapper, points: list[tuple[float, float]]) -> list[int]:
-    fast = getattr(mapper, "homes", None)
-    if fast is not None:
-        homes: list[int] = fast(np.array(points)).tolist()
-        return homes
-    return mapper.map(np.array(points))[0].tolist()  # type: ignore[no-any-return]

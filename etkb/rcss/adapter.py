@@ -18,11 +18,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from ..control import BallTrack, StickyReading, read_robot_home
 from ..mapping.geometry import RCSS, HalfField
-from ..mapping.grid import GridMapper, Mapper
+from ..mapping.grid import GridMapper, Mapper, mapped_homes
 from ..policy import COMMITMENTS, Commitment, View
 from .protocol import GlobalPlayer, SeeGlobal
 
@@ -87,7 +85,7 @@ class Adapter:
         rivals = tuple(p for p in world.players
                        if p.team and not (p.team == self.team and p.unum == self.unum))
         points = [(me.x, me.y), (b.x, b.y), *((r.x, r.y) for r in rivals)]
-        homes = _homes(self.mapper, self._onto(points))
+        homes = mapped_homes(self.mapper, self.pitch.onto(points))
         robot_home, ball_home = homes[0], homes[1]
         rival_homes = tuple(homes[2:])
         self.track.update(ball_home)
@@ -106,22 +104,6 @@ class Adapter:
         view = View(robot, ball_home, occupied, (me.x, me.y), (b.x, b.y), has_ball)
         return Situation(world.time, me, (b.x, b.y, b.vx, b.vy), rivals, view, robot_home,
                          rival_homes, dist)
-
-    def _onto(self, points: list[tuple[float, float]]) -> np.ndarray:
-        # The own half and beyond the lines map onto the half field's border homes.
-        xy = np.asarray(points, dtype=np.float64)
-        half = self.pitch.width / 2
-        np.clip(xy[:, 0], 0.0, self.pitch.length, out=xy[:, 0])
-        np.clip(xy[:, 1], -half, half, out=xy[:, 1])
-        return xy
-
-
-def _homes(mapper: Mapper, xy: np.ndarray) -> list[int]:
-    fast = getattr(mapper, "homes", None)
-    if fast is not None:
-        out: list[int] = fast(xy).tolist()
-        return out
-    return [int(h) for h in mapper.map(xy)[0]]
 
 
 class Plan(Commitment):
