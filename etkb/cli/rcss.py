@@ -154,13 +154,15 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
     from ..rcss.formation import read_places
     from ..rcss.results import planned_names, results_markdown, write_episode
     from ..rcss.runner import FAIR_PLACES, Scenario, play_episodes, scenario_dict
-    from ..rcss.server import LocalServer, user_options
+    from ..rcss.server import LocalServer, find_server, user_options
     from ..rcss.transport import ServerGone
 
     extra = user_options(server_params)
     if server_params and not start_server:
         raise ValueError("--server-param is for --start-server; a server you started "
                          "yourself takes its parameters on its own command line")
+    # A run that cannot start its server stops before it makes its output folder.
+    binary = find_server(server_binary) if start_server else None
     places = (None if rival_places == "leave" else FAIR_PLACES if rival_places == "fair"
               else read_places(rival_places))
     if rivals != "external" and rival_places != "fair":
@@ -208,7 +210,7 @@ def _play(host: str, port: int, episodes: int, rivals: str, decider: str, seed: 
                                        f"placed at each kick-off ({rival_places} places)"))
         try:
             if start_server:
-                server = LocalServer(server_binary, port=port, noise=noise, extra=extra).start()
+                server = LocalServer(binary, port=port, noise=noise, extra=extra).start()
                 host = "127.0.0.1"
                 say(f"rcssserver started (pid {server.pid}, ports {port}-{port + 2}, noise "
                     f"{'on' if noise else 'off'})")

@@ -24,8 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["find_server", "server_options", "LocalServer", "ServerNotFound", "NOISE_OFF",
-           "private_network", "check_server", "banner_version", "namespace_usable",
+__all__ = ["find_server", "server_options", "LocalServer", "ServerNotFound", "ServerFailed",
+           "NOISE_OFF", "private_network", "check_server", "banner_version", "namespace_usable",
            "user_options", "OWN_OPTIONS"]
 
 NOISE_OFF = {
@@ -40,6 +40,11 @@ class ServerNotFound(FileNotFoundError):
     """No rcssserver binary where it was looked for."""
 
 
+class ServerFailed(ChildProcessError):
+    """The server etkb started exited at start, or never opened its ports (a one-line
+    message: the commands print it as their error)."""
+
+
 def find_server(explicit: str | Path | None = None) -> Path:
     """The rcssserver binary: ``explicit``, else ``$ETKB_RCSSSERVER``, else ``PATH``.
 
@@ -52,7 +57,10 @@ def find_server(explicit: str | Path | None = None) -> Path:
             p = Path(candidate)
             if p.is_file() and os.access(p, os.X_OK):
                 return p
-            raise ServerNotFound(f"no executable rcssserver at {p} (from {where})")
+            fix = ("give the path of an installed rcssserver" if where == "--server" else
+                   "point it at an installed rcssserver, or unset it to use the one on PATH")
+            raise ServerNotFound(f"no executable rcssserver at {p} (from {where}); {fix} "
+                                 "(docs/rcss.md)")
     found = shutil.which("rcssserver")
     if found:
         return Path(found)
@@ -233,13 +241,15 @@ class LocalServer:
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
                 self.stop()
-                raise RuntimeError(f"rcssserver exited with status {self.proc.returncode} "
-                                   f"at start: {self.console[-400:]}")
+                said = [ln.strip() for ln in self.console.splitlines() if ln.strip()]
+                raise ServerFailed(f"rcssserver exited with status {self.proc.returncode} "
+                                   "at start" + (f"; its last words: {said[-1][:300]}"
+                                                 if said else ""))
             if _port_bound(self.port + 1):
                 return self
             time.sleep(0.05)
         self.stop()
-        raise RuntimeError(f"rcssserver did not open its ports within {timeout:g} s")
+        raise ServerFailed(f"rcssserver did not open its ports within {timeout:g} s")
 
     def stop(self, grace: float = 3.0) -> int | None:
         """End the server (INT, then KILL after ``grace`` s); its exit status."""

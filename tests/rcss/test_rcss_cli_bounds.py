@@ -89,3 +89,24 @@ def test_a_run_that_failed_exits_non_zero_with_its_reason(tmp_path, monkeypatch)
     assert "the run failed after 0 of 3 episode(s): episode 1 stalled" in out.output
     summary = json.loads((tmp_path / "o" / "results.json").read_text())
     assert summary["failure"].startswith("episode 1 stalled")  # the results are kept
+
+
+def test_the_users_server_parameters_reach_the_server_etkb_starts(tmp_path):
+    # A stand-in that writes down its command line and exits, as a server refusing
+    # an option would: the command says so in one line, and the options were passed.
+    args = tmp_path / "args"
+    binary = tmp_path / "rcssserver"
+    binary.write_text(f'#!/bin/sh\nfor a in "$@"; do echo "$a"; done > {args}\n'
+                      'echo rcssserver-19.0.0; echo; echo "Unknown option: x"; exit 3\n')
+    binary.chmod(binary.stat().st_mode | stat.S_IXUSR)
+    out = CliRunner().invoke(cli, ["rcss", "server", "--server", str(binary), "--seconds",
+                                   "1", "--server-param", "half_time=-1", "--server-param",
+                                   "use_offside=true", "--server-param",
+                                   "server::player_rand=0.05"])
+    assert out.exit_code == 1 and isinstance(out.exception, SystemExit), out.output
+    assert out.output.strip().splitlines() == [
+        "Error: rcssserver exited with status 3 at start; its last words: Unknown option: x"]
+    passed = args.read_text().split()
+    assert {"server::half_time=-1", "server::use_offside=true",
+            "server::player_rand=0.05", "server::synch_mode=true"} <= set(passed)
+    assert "server::use_offside=false" not in passed and "server::half_time=300" not in passed

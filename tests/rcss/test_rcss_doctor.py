@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 import os
 import stat
+import subprocess
+import sys
 
 import pytest
 from click.testing import CliRunner
@@ -56,13 +58,21 @@ def test_a_named_server_that_is_missing_is_an_error_not_a_fall_through(no_server
 
 
 def test_no_build_cache_is_looked_at(no_server, monkeypatch):
-    # a binary where the old build recipe put one is not found: only the variable and PATH
-    cache = no_server / ".cache" / "rcssserver" / "build"
-    cache.mkdir(parents=True)
-    _script(cache / "rcssserver", "echo rcssserver-19.0.0\n")
-    monkeypatch.setenv("XDG_CACHE_HOME", str(no_server / ".cache"))
+    # binaries where the old build recipe put them (a checkout's .cache/rcssserver/build,
+    # the user's cache, etkb/rcssserver-19.0.0/build) are not found: only the variable
+    # and PATH
+    for base in (no_server / ".cache" / "rcssserver",
+                 no_server / "xdg" / "etkb" / "rcssserver-19.0.0",
+                 no_server / "home" / ".cache" / "etkb" / "rcssserver-19.0.0"):
+        (base / "build").mkdir(parents=True)
+        _script(base / "build" / "rcssserver", "echo rcssserver-19.0.0\n")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(no_server / "xdg"))
+    monkeypatch.setenv("HOME", str(no_server / "home"))
     monkeypatch.chdir(no_server)
-    with pytest.raises(ServerNotFound):
+    with pytest.raises(ServerNotFound, match="none is on PATH"):
+        find_server()
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    with pytest.raises(ServerNotFound, match="none is on PATH"):
         find_server()
 
 
@@ -110,4 +120,45 @@ def test_commands_that_need_a_server_say_so_in_one_line(no_server, argv):
     assert result.exit_code != 0
     lines = [ln for ln in result.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and "no rcssserver found" in lines[0], result.output
-    assert not os.path.exists(no_server / "out" / "results.json")
+    assert isinstance(result.exception, SystemExit)  # refused, not crashed
+    assert not os.path.exists(no_server / "out")  # nothing made before the server is found
+
+
+MISSING = {"empty PATH": {"PATH": "/nonexistent"},
+           "bogus ETKB_RCSSSERVER": {"PATH": "/usr/bin:/bin",
+                                     "ETKB_RCSSSERVER": "/nowhere/rcssserver"}}
+
+
+@pytest.mark.parametrize("missing", list(MISSING))
+@pytest.mark.parametrize("argv", [
+    ["rcss", "server", "--seconds", "0.1"],
+    ["rcss", "play", "--start-server", "--episodes", "1", "--decider", "straight"],
+])
+def test_a_real_process_without_a_server_says_so_in_one_line_and_fails(tmp_path, missing, argv):
+    env = {k: v for k, v in os.environ.items() if k != "ETKB_RCSSSERVER"}
+    env.update(MISSING[missing], PYTHONPATH=os.pathsep.join(sys.path))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "etkb", *argv, *(
+        ["--out", str(out)] if "play" in argv else [])], env=env, cwd=tmp_path,
+        capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and proc.stdout == "", (proc.stdout, proc.stderr)
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: no "), proc.stderr
+    assert "rcssserver" in lines[0] and "docs/rcss.md" in lines[0]
+    assert "Traceback" not in proc.stderr and not out.exists()
+
+
+@pytest.mark.parametrize(("missing", "advice"), [
+    ("empty PATH", "install one from https://github.com/rcsoccersim/rcssserver"),
+    ("bogus ETKB_RCSSSERVER", "point it at an installed rcssserver, or unset it"),
+])
+def test_doctor_in_a_real_process_says_what_to_do(tmp_path, missing, advice):
+    env = {k: v for k, v in os.environ.items() if k != "ETKB_RCSSSERVER"}
+    env.update(MISSING[missing], PYTHONPATH=os.pathsep.join(sys.path))
+    proc = subprocess.run([sys.executable, "-m", "etkb", "rcss", "doctor"], env=env,
+                          cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    said = dict(line.split(":", 1) for line in proc.stdout.splitlines()[:3])
+    assert said["server"].strip() == "not found" and said["unshare"].strip()
+    assert any(advice in line for line in proc.stdout.splitlines()
+               if line.startswith("to do:")), proc.stdout

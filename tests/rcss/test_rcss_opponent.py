@@ -202,6 +202,13 @@ def test_the_kickable_distance_is_the_servers_not_a_constant():
     assert result.ending == "tackle"
     assert g.kickable == pytest.approx(2.0)
     assert g.run.server["use_offside"] == 1 and g.run.server["half_time"] == 300
+    # ... and so are the ball's roll and the keeper's reach a shot is judged by
+    physics = ("(server_param (ball_decay 0.9) (ball_speed_max 2.5) (catchable_area_l 1.5)"
+               " (catchable_area_w 1.2))")
+    g, _, _ = game(steps, player_steps=[[physics]] + [[] for _ in steps[1:]], cycles=1)
+    assert g.episode(0)[0].ending == "timeout"
+    assert (g.shot.ball_decay, g.shot.ball_speed) == (0.9, 2.5)
+    assert g.shot.catch_reach == pytest.approx(math.hypot(1.5, 1.2 / 2))
     # with the server's default type, 1.8 m is out of reach
     g, _, _ = game(attack([], [], [], others=(near,)), cycles=3)
     assert g.episode(0)[0].ending == "timeout"

@@ -139,6 +139,18 @@ def test_a_world_that_stops_coming_fails_the_run_in_one_line(tmp_path):
     assert summary["failure"] == said[0].split(": ", 1)[1].split(": ", 1)[1]
 
 
+def test_a_world_that_stops_changing_fails_the_run_with_the_stall(tmp_path):
+    # after kick-off the server steps on, and sends the trainer no see_global any more
+    steps = _steps()
+    steps += [[] for _ in range(30)]
+    result, summary, _ = play(tmp_path, steps, "--cycles", "300")
+    assert result.exit_code == 1, result.output
+    said = [ln for ln in result.output.splitlines() if ln.startswith("Error:")]
+    assert said == ["Error: the run failed after 1 of 1 episode(s): episode 1 stalled: no new "
+                    "world for 20 steps (0 of the trainer's datagrams dropped)"], result.output
+    assert _ending(summary) == "stalled" and summary["malformed_datagrams"] == 0
+
+
 # -- 4. the referee's calls end the episode with their own ending ----------------------------
 
 
