@@ -24,7 +24,7 @@ from .deciders import play_field
 from .formation import read_places
 from .results import decisions_text, planned_names, results_markdown, write_episode
 from .runner import FAIR_PLACES, RunResult, Scenario, play_episodes, scenario_dict
-from .server import LocalServer, user_options
+from .server import LocalServer, find_server, user_options
 from .transport import ServerGone
 
 __all__ = ["PlayRequest", "PlayOutcome", "play_run"]
@@ -86,6 +86,8 @@ def play_run(request: PlayRequest, *, say: Callable[[str], None] = _quiet) -> Pl
               else read_places(r.rival_places))
     if r.rivals != "external" and r.rival_places != "fair":
         raise ValueError("--rival-places is for --rivals external")
+    # A run that cannot start its server stops before it makes its output folder.
+    binary = find_server(r.server_binary) if r.start_server else None
     scenario = Scenario(episodes=r.episodes, rivals=r.rivals,  # type: ignore[arg-type]
                         decider=r.decider, seed=r.seed,  # type: ignore[arg-type]
                         cycles=r.cycles, episode_seconds=r.episode_seconds, mode=r.mode,
@@ -125,7 +127,7 @@ def play_run(request: PlayRequest, *, say: Callable[[str], None] = _quiet) -> Pl
                                        f"placed at each kick-off ({r.rival_places} places)"))
         try:
             if r.start_server:
-                server = LocalServer(r.server_binary, port=r.port, noise=r.noise,
+                server = LocalServer(binary, port=r.port, noise=r.noise,
                                      extra=extra).start()
                 host = "127.0.0.1"
                 say(f"rcssserver started (pid {server.pid}, ports {r.port}-{r.port + 2}, "
