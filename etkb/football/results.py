@@ -44,10 +44,7 @@ def replay_log(records: list[dict[str, Any]], *, pitch: HalfField, scenario: str
         "format": "etkb-match-log", "version": 1, "seed": seed,
         "config": {"ticks": len(records), "attack_ticks": len(records), "teammates": n_mates,
                    "rivals": [r["role"] for r in roster[1:1 + n_theirs]],
-                   "pitch": {"length": pitch.length, "width": pitch.width,
-                             "goal_width": pitch.goal_width,
-                             "grid": [pitch.grid.width, pitch.grid.height],
-                             "goals": list(pitch.grid.goals)}},
+                   "pitch": pitch.log_dict()},
         "centres": [[round(x, 4), round(y, 4)] for x, y in
                     (pitch.centre(h) for h in pitch.grid.homes)],
         "roster": roster, "deciders": [decider], "mapper": "grid",

@@ -136,6 +136,12 @@ class HalfField:
         out.setflags(write=False)
         return out
 
+    def log_dict(self) -> dict[str, object]:
+        """The pitch as a match log's header writes it (every world's, read by the replay
+        page): its size, goal mouth, grid and goal homes."""
+        return {"length": self.length, "width": self.width, "goal_width": self.goal_width,
+                "grid": [self.grid.width, self.grid.height], "goals": list(self.grid.goals)}
+
     def bounds(self, home: int) -> tuple[float, float, float, float]:
         """``(x_min, x_max, y_min, y_max)`` of a home's cell, metres."""
         row, col = self.grid.cell(home)

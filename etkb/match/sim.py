@@ -132,8 +132,7 @@ class MatchConfig:
             "ticks": self.ticks, "attack_ticks": self.attack_ticks, "teammates": self.teammates,
             "rivals": list(self.rivals), "keeper_occupies": self.keeper_occupies,
             "physics": asdict(self.physics),
-            "pitch": {"length": p.length, "width": p.width, "goal_width": p.goal_width,
-                      "grid": [p.grid.width, p.grid.height], "goals": list(p.grid.goals)},
+            "pitch": p.log_dict(),
         } | ({"navigation": self.navigation.as_dict()} if self.navigation.on else {})
 
 
