@@ -18,6 +18,7 @@ Three promises live here, so that every command keeps them the same way:
 
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import errno
 import io
@@ -356,10 +357,13 @@ class OutputFolder:
         self.root = Path(root)
         self._files: set[str] | None = None
         self._token: contextvars.Token[tuple[OutputFolder, ...]] | None = None
+        self._made = False
+        """This run made the folder (so it may take it away again, empty)."""
 
     def __enter__(self) -> OutputFolder:
         if self.root.exists() and not self.root.is_dir():
             raise OutputConflictError(f"{self.root}: exists and is not a folder")
+        self._made = not self.root.exists()
         self.root.mkdir(parents=True, exist_ok=True)
         self._files = self._load()
         self._token = _ACTIVE.set((*_ACTIVE.get(), self))
@@ -369,6 +373,11 @@ class OutputFolder:
         if self._token is not None:
             _ACTIVE.reset(self._token)
             self._token = None
+        if exc[0] is not None and self._made:
+            # A run refused before it wrote anything leaves no folder behind either
+            # (only the one this run made, and only while it is empty).
+            with contextlib.suppress(OSError):
+                self.root.rmdir()
 
     @property
     def manifest(self) -> Path:

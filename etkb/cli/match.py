@@ -36,6 +36,8 @@ MAX_TICKS = 36_000
 """The longest match (:data:`etkb.match.sim.MAX_TICKS`)."""
 MAX_MATCHES = 100_000
 """The most matches of a comparison (:data:`etkb.match.compare.MAX_MATCHES`)."""
+MAX_WORKERS = 256
+"""The most worker processes of a comparison (:data:`etkb.match.compare.MAX_WORKERS`)."""
 
 
 def _config(ticks: int, scenario: str, teammates: int, field: Field, mode: str = "paper",
@@ -214,8 +216,9 @@ def match(ctx: click.Context, seed: int, out: Path, ticks: int, decider: str, sc
               help="Robots of ours besides the striker.")
 @rules_option("Rule file for kb and engine (repeatable: the files of one field, read "
               "in order; default: the paper's Tables 2-17).")
-@click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Worker processes (default: one per decider, at most the CPUs).")
+@click.option("--workers", type=click.IntRange(1, MAX_WORKERS), default=None,
+              help="Worker processes (default: one per decider, at most the CPUs; at most "
+                   "256).")
 @out_option(None, "Also write comparison.json and comparison.md into this folder.")
 @click.option("--loops/--no-loops", default=True, show_default=True,
               help="Whether kb counts a loop of its traces within an attack as a miss and "

@@ -48,6 +48,8 @@ __all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise"
            "comparison_table", "comparison_markdown", "write_comparison", "rate_interval",
            "versus_line", "MAX_MATCHES"]
 
+MAX_WORKERS = 256
+"""The most worker processes of one comparison: a machine's cores, not a cluster's."""
 MAX_MATCHES = 100_000
 """The most matches per decider and line-up of one comparison: every match's result is
 kept for the pooled interval, and a series of ``kb`` plays in one process."""
@@ -284,6 +286,8 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
     """
     whole(matches, "matches", low=1, high=MAX_MATCHES)
     whole(seed, "seed", low=0)
+    if workers is not None:
+        whole(workers, "workers", low=1, high=MAX_WORKERS)
     for kind in deciders:
         if kind not in DECIDERS:
             raise ValueError(f"deciders must be among {', '.join(DECIDERS)}, actual value: "

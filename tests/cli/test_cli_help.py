@@ -46,7 +46,7 @@ def test_the_cli_names_the_library_s_choices():
     assert match.KINDS == play.KINDS
     assert match.DECIDERS == play.DECIDERS
     from etkb.match import compare
-    assert match.MAX_MATCHES == compare.MAX_MATCHES
+    assert (match.MAX_MATCHES, match.MAX_WORKERS) == (compare.MAX_MATCHES, compare.MAX_WORKERS)
     assert set(match.SCENARIOS) == set(play.SCENARIOS)
     from etkb.cli import options
     from etkb.policy import levers

@@ -9,7 +9,8 @@ The classes, as the corpus counts them:
 * ``hang``: still running at the wall-clock limit;
 * ``memory``: ran out of its address space (a ``MemoryError``, or killed by it);
 * ``leak``: printed a secret the case planted;
-* ``clear``: a non-zero exit and one line on standard error, matching the case;
+* ``clear``: a non-zero exit and one line on standard error, matching the case (a
+  usage error's usage and hint before it aside);
 * ``accepted``: exit 0 and what the case checks holds;
 * ``wrong``: anything else (a wrong exit, an unclear message, a wrong result).
 """
@@ -86,5 +87,7 @@ def classify(run: Run, says: str = "", check: Callable[[Run], bool] | None = Non
         return "leak"
     if run.status != 0:
         lines = [line for line in run.stderr.splitlines() if line.strip()]
+        if run.status == 2 and lines[:1] and lines[0].startswith("Usage: "):
+            lines = lines[2:]  # click's usage error: its usage and hint, then the one line
         return "clear" if len(lines) == 1 and re.search(says, lines[0]) else "wrong"
     return "accepted" if check is None or check(run) else "wrong"

@@ -189,6 +189,9 @@ def figure4(out: Path, *, seeds: Sequence[int] = tuple(range(20)), episodes: int
     if not seeds:
         raise ValueError("seeds must name at least one seed, actual value: ()")
     whole(len(seeds), "the number of seeds", high=MAX_SEEDS)
+    whole(episodes, "episodes", low=1)
+    whole(eval_every, "eval_every", low=1, high=episodes, unit="of episodes (a point of "
+          "the curve needs one score)")
     mdp = mdp or HalfFieldMDP()
     q_star = value_iteration(mdp, config.gamma)
     curves: dict[int, np.ndarray] = {}
