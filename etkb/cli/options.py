@@ -11,6 +11,7 @@ is imported inside each command.
 
 from __future__ import annotations
 
+import errno
 import functools
 import json
 import sqlite3
@@ -172,7 +173,14 @@ def errors() -> Iterator[None]:
 
     try:
         yield
-    except (EtkbError, ValueError, TypeError, OSError) as err:
+    except OSError as err:
+        if err.filename is None and err.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+            # Commands name the files they write; a full disk without a name is the
+            # standard output (``> /dev/full``), as etkb.cli.main says it.
+            raise click.ClickException(f"cannot write to standard output: "
+                                       f"{err.strerror or err}") from None
+        raise click.ClickException(_message(err)) from None
+    except (EtkbError, ValueError, TypeError) as err:
         raise click.ClickException(_message(err)) from None
     except sqlite3.Error as err:  # the library names the file; this is the safety net
         raise click.ClickException(f"SQLite: {err}") from None

@@ -153,10 +153,12 @@ def _read_rules(path: str | Path) -> tuple[RuleFile, list[str], str]:
     more = (f" (and {len(found) - 1} more; `etkb lint {path}` lists every one)"
             if len(found) > 1 else "")
     lines = text.split("\n")
+    # The linter quotes a line only of a rule file (first.context); a file of another
+    # kind, a secret's say, is named by position alone.
+    quoted = first.context is not None and first.line <= len(lines)
     raise RuleSyntaxError(f"{first.message}{more}", path=str(path), code=first.code,
                           line=first.line, column=first.column,
-                          source_line=lines[first.line - 1] if first.line <= len(lines)
-                          else "")
+                          source_line=lines[first.line - 1] if quoted else "")
 
 
 def lint_file(rf: RuleFile) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 from ..errors import RuleSyntaxError
 from ..validate import whole
 from .lint import Diagnostic, line_syntax_diagnostic, lint_rule_file
-from .parser import parse_rule_file, shift_lines
+from .parser import parse_lines, shift_lines, starts_like_a_rule
 from .syntax import Blank, Entry, FieldHeader, Rule, RuleFile
 
 __all__ = ["LineParser", "MAX_CACHED_LINES"]
@@ -43,7 +43,7 @@ class LineParser:
         cached = self._cache.get(line)
         if cached is None:
             try:
-                entries = parse_rule_file(line).entries
+                entries = parse_lines(line).entries
                 cached = entries[0] if len(entries) == 1 else RuleSyntaxError(
                     "a line parsed as more than one entry")  # a line-oriented grammar cannot
             except RuleSyntaxError as err:
@@ -80,7 +80,8 @@ class LineParser:
                 and not text.endswith("\n"):
             entries.pop()  # as parse_leniently: a bad last line, blanked, ends the file
         # As parse_leniently: a file with no rule and no header is not quoted.
-        ours = any(isinstance(e, Rule | FieldHeader) for e in entries)
+        ours = any(isinstance(e, Rule | FieldHeader) for e in entries) or any(
+            starts_like_a_rule(line) for _, _, line in failures)
         errors = [line_syntax_diagnostic(err, path, number, line, quote=ours)
                   for err, number, line in failures]
         return RuleFile(tuple(entries) or (Blank(),), path), errors

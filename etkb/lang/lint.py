@@ -21,7 +21,6 @@ lint with no errors; their inconsistencies are warnings (``docs/paper-findings.m
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,7 +28,13 @@ from ..errors import RuleSyntaxError
 from ..field import MAX_FIELD_HOMES as _MAX_FIELD_HOMES
 from ..files import read_bounded
 from .checks import FileView, RuleView, field_of
-from .parser import MAX_FILE_BYTES, decode_rule_bytes, parse_rule_file
+from .parser import (
+    MAX_FILE_BYTES,
+    decode_rule_bytes,
+    parse_lines,
+    starts_like_a_rule,
+    unquoted,
+)
 from .registry import CHECKS, Diagnostic, Severity
 from .syntax import Blank, RuleFile
 
@@ -108,33 +113,28 @@ def parse_leniently(text: str, path: str = "<string>") -> tuple[RuleFile, list[D
     line's text or the token found there.
     """
     try:
-        return parse_rule_file(text, path=path), []
+        return parse_lines(text, path=path), []
     except RuleSyntaxError:
         pass
     lines = text.split("\n")
     failures = []
     for number, line in enumerate(lines, start=1):
         try:
-            parse_rule_file(line)
+            parse_lines(line)
         except RuleSyntaxError as err:
             failures.append((err, number, line))
             lines[number - 1] = ""
     try:
-        rule_file = parse_rule_file("\n".join(lines), path=path)
+        rule_file = parse_lines("\n".join(lines), path=path)
     except RuleSyntaxError as err:  # cannot happen for a line-oriented grammar; stay safe
         return RuleFile((Blank(),), path), [Diagnostic(path, err.line, err.column, "E001",
-                                                       _unquoted(err.message))]
-    ours = rule_file.header is not None or bool(rule_file.rules)
+                                                       unquoted(err.message))]
+    ours = rule_file.header is not None or bool(rule_file.rules) or any(
+        starts_like_a_rule(line) for _, _, line in failures)
     return rule_file, [line_syntax_diagnostic(err, path, number, line, quote=ours)
                        for err, number, line in failures]
 
 
-_QUOTED = re.compile(r"""^unexpected (?:character )?(?:'(?:[^'\\]|\\.)*'|"(?:[^"\\]|\\.)*")""")
-
-
-def _unquoted(message: str) -> str:
-    """A syntax error's message without the token it quotes from the line."""
-    return _QUOTED.sub("unexpected text", message)
 
 
 def line_syntax_diagnostic(err: RuleSyntaxError, path: str, number: int, line: str, *,
@@ -145,7 +145,7 @@ def line_syntax_diagnostic(err: RuleSyntaxError, path: str, number: int, line: s
     message = err.message.replace("end of input", "end of line")
     message = message.replace("end of line, end of line", "end of line")
     if not quote:
-        message = _unquoted(message)
+        message = unquoted(message)
     return Diagnostic(path, number, err.column, "E001", message,
                       context=err.context() if err.source_line and quote else None,
                       end_line=number, end_column=_word_end(line, err.column))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import re
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,13 +26,15 @@ from .bounds import MAX_NESTING, MAX_NUMBER_DIGITS
 from .canonical import scan_line, scan_rule, scan_trace
 from .syntax import (
     Entry,
+    FieldHeader,
     Rule,
     RuleFile,
     Span,
     Trace,
 )
 
-__all__ = ["parse_trace", "parse_rule", "parse_rule_file", "load_rule_file", "read_rule_text",
+__all__ = ["parse_trace", "parse_rule", "parse_rule_file", "parse_lines", "load_rule_file",
+           "read_rule_text",
            "decode_rule_bytes", "grammar_text", "shift_lines", "paused_gc", "MAX_FILE_BYTES",
            "MAX_LINE_LENGTH", "MAX_NUMBER_DIGITS", "MAX_NESTING"]
 
@@ -56,9 +59,17 @@ def _run(start: str, text: str, path: str | None) -> Any:
     return run(start, text, path)
 
 
+def _text(text: object, name: str = "text") -> str:
+    """``text`` if it is a string; else a ``TypeError`` naming it (bytes: decode them)."""
+    if isinstance(text, str):
+        return text
+    hint = " (decode bytes first, e.g. as UTF-8)" if isinstance(text, bytes | bytearray) else ""
+    raise TypeError(f"{name} must be a str, actual value: {repr(text)[:80]}{hint}")
+
+
 def parse_trace(text: str, *, path: str | None = None) -> Trace:
     """Parse one trace in either notation (``<u>6-2</u>-5`` or ``[6-2]-5``)."""
-    text = text.strip()
+    text = _text(text).strip()
     result = scan_trace(text)
     if result is None:
         result = _run("trace", text, path)
@@ -67,7 +78,7 @@ def parse_trace(text: str, *, path: str | None = None) -> Trace:
 
 def parse_rule(text: str, *, path: str | None = None) -> Rule:
     """Parse one rule line, e.g. ``rule: robot 1 ball 12 -> [6-2]-5``."""
-    text = text.strip()
+    text = _text(text).strip()
     result = scan_rule(text)
     if result is None:
         result = _run("rule", text, path)
@@ -155,8 +166,23 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
 
     Raises :class:`~etkb.errors.RuleSyntaxError` at the first syntax error, with
     path, line and column; :mod:`etkb.lang.lint` reports every line's error instead.
+    The error quotes its line only if the text is a rule file with a bad line: one in
+    which no line is a rule or a field header (a key, a password file) is named by
+    position alone, as `etkb lint` names it.
     """
-    if text.startswith("\ufeff"):
+    try:
+        return parse_lines(text, path=path)
+    except RuleSyntaxError as err:
+        if not err.source_line or _holds_a_rule(text):
+            raise
+        raise RuleSyntaxError(unquoted(err.message), path=err.path, line=err.line,
+                              column=err.column, expected=err.expected) from None
+
+
+def parse_lines(text: str, *, path: str | None = None) -> RuleFile:
+    """:func:`parse_rule_file`, its error always quoting the line (for the linter, which
+    parses a bad file's lines one at a time and judges the file itself)."""
+    if _text(text).startswith("\ufeff"):
         text = text[1:]
     if text.endswith("\n"):
         text = text[:-1]
@@ -172,6 +198,37 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
         raise RuleSyntaxError(message, path=err.path, line=err.line, column=err.column,
                               source_line=err.source_line, expected=err.expected) from None
     return RuleFile(tuple(entries), path)
+
+
+_QUOTED = re.compile(r"""^unexpected (?:character )?(?:'(?:[^'\\]|\\.)*'|"(?:[^"\\]|\\.)*")""")
+
+
+def unquoted(message: str) -> str:
+    """A syntax error's message without the token it quotes from the line."""
+    return _QUOTED.sub("unexpected text", message)
+
+
+_RULE_START = re.compile(r"\s*(?:row\s+\d+\s*:|rule\s*:|field\s+\d)")
+
+
+def starts_like_a_rule(line: str) -> bool:
+    """Does ``line`` begin as a rule or a field header does (a rule with a typo)?"""
+    return _RULE_START.match(line) is not None
+
+
+def _holds_a_rule(text: str) -> bool:
+    """Does any line of ``text`` parse as a rule or a field header, or begin as one (a
+    rule file with a bad line, rather than a file of another kind)?"""
+    for line in text.split("\n"):
+        if starts_like_a_rule(line):
+            return True
+        try:
+            entries = _entries(line, None)
+        except RuleSyntaxError:
+            continue
+        if any(isinstance(e, Rule | FieldHeader) for e in entries):
+            return True
+    return False
 
 
 MAX_FILE_BYTES = 8 * 1024 * 1024
