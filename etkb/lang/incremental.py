@@ -1,10 +1,13 @@
-"""Parse a rule file line by line, reusing the parse of every line seen before.
+"""Parse and lint a rule file line by line, reusing what was found on lines seen before.
 
 The trace language is line-oriented: a line's syntax never depends on another's.
 An editor re-parses a file on every keystroke, so :class:`LineParser` keeps each
 distinct line's parse (at line 1) and only moves its positions to where the line
 stands now; a change to one line of the paper's 211-row file re-parses one line.
 The result equals :func:`etkb.lang.lint.parse_leniently`'s, positions included.
+Likewise a rule's own checks read only the rule and the field, so :meth:`LineParser.lint`
+keeps them for each line where it stands and runs them again only on changed lines;
+the checks of rules against each other run on the whole file every time.
 
 >>> parser = LineParser()
 >>> rule_file, errors = parser.parse("row 1: robot 1 ball 2 -> Goal\\nrow 2: robot\\n")
@@ -18,8 +21,10 @@ The result equals :func:`etkb.lang.lint.parse_leniently`'s, positions included.
 from __future__ import annotations
 
 from ..errors import RuleSyntaxError
+from ..field import Field
 from ..validate import whole
-from .lint import Diagnostic, line_syntax_diagnostic, lint_rule_file
+from .checks import FileView
+from .lint import Diagnostic, file_diagnostics, line_syntax_diagnostic, rule_diagnostics
 from .parser import parse_rule_file, shift_lines
 from .syntax import Blank, Entry, FieldHeader, Rule, RuleFile
 
@@ -38,6 +43,9 @@ class LineParser:
         self._cache: dict[str, Entry | RuleSyntaxError] = {}
         self._placed: dict[tuple[str, int], Entry] = {}
         """Entries moved to their line: most edits leave the other lines where they were."""
+        self._checked: dict[tuple[str, Field], dict[tuple[str, int], list[Diagnostic]]] = {}
+        """A rule's own findings, by path and field, then by its line's text and number."""
+        self._checked_count = 0
 
     def _line(self, line: str) -> Entry | RuleSyntaxError:
         cached = self._cache.get(line)
@@ -55,6 +63,10 @@ class LineParser:
 
     def parse(self, text: str, path: str = "<string>") -> tuple[RuleFile, list[Diagnostic]]:
         """The rule file and its syntax errors, as :func:`parse_leniently` gives them."""
+        rule_file, errors, _ = self._parse(text, path)
+        return rule_file, errors
+
+    def _parse(self, text: str, path: str) -> tuple[RuleFile, list[Diagnostic], list[str]]:
         if not isinstance(text, str):
             raise TypeError(f"text must be a str, actual value: {type(text).__name__}")
         lines = text.split("\n")
@@ -83,11 +95,25 @@ class LineParser:
         ours = any(isinstance(e, Rule | FieldHeader) for e in entries)
         errors = [line_syntax_diagnostic(err, path, number, line, quote=ours)
                   for err, number, line in failures]
-        return RuleFile(tuple(entries) or (Blank(),), path), errors
+        return RuleFile(tuple(entries) or (Blank(),), path), errors, lines
 
     def lint(self, text: str, path: str = "<string>", *, coverage: bool = False
              ) -> list[Diagnostic]:
         """What :func:`etkb.lang.lint.lint_text` finds, re-parsing only new lines."""
-        rule_file, diagnostics = self.parse(text, path)
-        diagnostics += lint_rule_file(rule_file, coverage=coverage)
+        rule_file, diagnostics, lines = self._parse(text, path)
+        view = FileView(rule_file, path)
+        checked = self._checked.setdefault((path, view.field), {})
+        for rule in rule_file.rules:
+            number = rule.span.line if rule.span is not None else 0
+            key = (lines[number - 1] if 0 < number <= len(lines) else "", number)
+            found = checked.get(key)
+            if found is None:
+                if self._checked_count >= self.max_lines:
+                    self._checked.clear()
+                    self._checked_count = 0
+                    checked = self._checked.setdefault((path, view.field), {})
+                found = checked[key] = rule_diagnostics(rule, view)
+                self._checked_count += 1
+            diagnostics += found
+        diagnostics += file_diagnostics(view, coverage=coverage)
         return sorted(diagnostics, key=lambda d: (d.line, d.column, d.code))

@@ -31,10 +31,10 @@ from ..files import read_bounded
 from .checks import FileView, RuleView, field_of
 from .parser import MAX_FILE_BYTES, decode_rule_bytes, parse_rule_file
 from .registry import CHECKS, Diagnostic, Severity
-from .syntax import Blank, RuleFile
+from .syntax import Blank, Rule, RuleFile
 
 __all__ = ["Severity", "Code", "CODES", "Diagnostic", "lint_text", "lint_file", "lint_bytes",
-           "lint_rule_file",
+           "lint_rule_file", "rule_diagnostics", "file_diagnostics",
            "field_of", "parse_leniently", "line_syntax_diagnostic", "read_rule_bytes",
            "MAX_FIELD_HOMES", "MAX_FILE_BYTES"]
 
@@ -159,7 +159,7 @@ def _word_end(line: str, column: int) -> int:
     return max(end, column + 1)
 
 
-_RULE_CHECKS = [c for c in CHECKS.values() if c.scope == "rule"]
+_RULE_RUNS = [(c.run, c.diagnostic) for c in CHECKS.values() if c.scope == "rule" and c.run]
 _FILE_CHECKS = [c for c in CHECKS.values() if c.scope == "file"]
 
 
@@ -168,16 +168,21 @@ def lint_rule_file(rule_file: RuleFile, *, coverage: bool = False) -> list[Diagn
 
     ``coverage`` runs the checks that are only run when asked for (W601).
     """
-    path = rule_file.path or "<string>"
-    view = FileView(rule_file, path)
-    out: list[Diagnostic] = []
-    rule_checks = [(c.run, c.diagnostic) for c in _RULE_CHECKS if c.run is not None]
-    for rule in rule_file.rules:
-        rule_view = RuleView(rule, view)
-        for run, diagnostic in rule_checks:
-            for found in run(rule_view):
-                out.append(diagnostic(path, found))
-    for c in _FILE_CHECKS:
-        if c.run is not None and (coverage or not c.opt_in):
-            out.extend(c.diagnostic(path, f) for f in c.run(view))
+    view = FileView(rule_file, rule_file.path or "<string>")
+    out = [d for rule in rule_file.rules for d in rule_diagnostics(rule, view)]
+    out += file_diagnostics(view, coverage=coverage)
     return sorted(out, key=lambda d: (d.line, d.column, d.code))
+
+
+def rule_diagnostics(rule: Rule, view: FileView) -> list[Diagnostic]:
+    """The checks of one rule: they read the rule and the file's field, nothing else
+    (so an editor may keep them for a line that did not change)."""
+    rule_view = RuleView(rule, view)
+    return [diagnostic(view.path, found) for run, diagnostic in _RULE_RUNS
+            for found in run(rule_view)]
+
+
+def file_diagnostics(view: FileView, *, coverage: bool = False) -> list[Diagnostic]:
+    """The checks of rules against each other and of the header, on the whole file."""
+    return [c.diagnostic(view.path, f) for c in _FILE_CHECKS
+            if c.run is not None and (coverage or not c.opt_in) for f in c.run(view)]

@@ -13,7 +13,7 @@ from etkb.lang.lint import lint_text, parse_leniently
 from etkb.lang.paper import paper_rules_path
 
 LINES = st.sampled_from([
-    "", "# a comment", "field 4x4 goal 2 3", "row 1: robot 1 ball 2 -> Goal",
+    "", "# a comment", "field 4x4 goal 2 3", "field 5x5 goal 3", "row 1: robot 1 ball 2 -> Goal",
     "row 2: robot 1 ball 12 -> <u>6-2</u>-5 count 2×1=2",
     "rule: robot 6 ball 7 occupied 2 3 -> [11-10]-8",
     "row 3: robot 1 ball 5 -> 2-6-1<>5 count 1", "row 4: robot",
@@ -47,6 +47,8 @@ def test_a_shared_cache_parses_and_lints_like_a_fresh_parse(files, final_newline
         assert spans(got_file.entries) == spans(expected_file.entries)
         assert got_errors == expected_errors
         assert parser.lint(text) == lint_text(text)
+        # The rule checks kept for a line belong to its file and field.
+        assert parser.lint(text, "other.etr") == lint_text(text, "other.etr")
 
 
 def test_the_paper_tables_lint_the_same_through_the_cache():
