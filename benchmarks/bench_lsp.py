@@ -59,13 +59,15 @@ def _rows(text: str) -> list[int]:
 
 
 def edited(text: str, edits: int) -> list[str]:
-    """The document after each of ``edits`` one-space edits, a different row each time."""
+    """The document after each of ``edits`` one-space edits, each to the original text on
+    a different row (so a from-scratch lint sees one changed line, as in an editor)."""
     lines = text.split("\n")
     rows = _rows(text)
     out = []
     for n in range(edits):
-        lines[rows[n % len(rows)]] += " "
-        out.append("\n".join(lines))
+        changed = list(lines)
+        changed[rows[n % len(rows)]] += " " * (1 + n // len(rows))
+        out.append("\n".join(changed))
     return out
 
 
