@@ -11,6 +11,7 @@ import os
 import stat
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -162,3 +163,18 @@ def test_doctor_in_a_real_process_says_what_to_do(tmp_path, missing, advice):
     assert said["server"].strip() == "not found" and said["unshare"].strip()
     assert any(advice in line for line in proc.stdout.splitlines()
                if line.startswith("to do:")), proc.stdout
+
+
+def test_live_tests_fail_instead_of_skipping_where_they_are_required(tmp_path):
+    # No server (an empty PATH, no ETKB_RCSSSERVER): each live test says why, and fails.
+    env = {k: v for k, v in os.environ.items() if k != "ETKB_RCSSSERVER"}
+    env.update(PATH="/nonexistent", ETKB_LIVE_REQUIRED="1",
+               PYTHONPATH=os.pathsep.join(sys.path))
+    live = Path(__file__).with_name("test_rcss_live.py")
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           "-o", "addopts=", str(live)], env=env, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1, proc.stdout[-2000:]
+    assert "the live tests must run here (ETKB_LIVE_REQUIRED=1), but no rcssserver found" \
+        in proc.stdout
+    assert " passed" not in proc.stdout and " skipped" not in proc.stdout

@@ -65,3 +65,13 @@ def test_every_referee_ending_is_some_call():
 ])
 def test_a_call_of_one_side_reads_for_the_side_we_play(call, left, right):
     assert (call_ending(call, "l"), call_ending(call, "r")) == (left, right)
+
+
+def test_the_guide_names_every_ending_the_client_can_give():
+    from pathlib import Path
+
+    from etkb.rcss.runner import ENDINGS
+
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "rcss.md").read_text("utf-8")
+    section = guide.split("## What an episode is", 1)[1].split("\n## ", 1)[0]
+    assert [e for e in ENDINGS if f"**{e}**" not in section] == []
