@@ -41,6 +41,8 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from ..validate import number, whole
+
 __all__ = ["ShotPhysics", "ShotOutlook", "shot_margin", "best_shot"]
 
 
@@ -63,16 +65,9 @@ class ShotPhysics:
 
     def __post_init__(self) -> None:
         for name in ("ball_speed", "keeper_speed", "catch_reach"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not (
-                    math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, actual value: {v!r}")
-        d = self.ball_decay
-        if isinstance(d, bool) or not isinstance(d, int | float) or not 0 <= d < 1:
-            raise ValueError(f"ball_decay must be a number in [0, 1), actual value: {d!r}")
-        r = self.reaction
-        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r <= 100:
-            raise ValueError(f"reaction must be a whole number 0..100, actual value: {r!r}")
+            number(getattr(self, name), name, low=0, finite=True)
+        number(self.ball_decay, "ball_decay", low=0, high=1, high_open=True)
+        whole(self.reaction, "reaction", low=0, high=100)
 
     @classmethod
     def from_server(cls, server_param: Mapping[str, object],
