@@ -1,8 +1,15 @@
 """The trace language: AST, parser, printer, counting, tiers, linter, and the paper's tables."""
 
+from ..exports import lazy_exports
 from .printer import format_condition, format_trace
 from .syntax import Rule
 from .tiers import rule_tiers
+
+_later, __getattr__ = lazy_exports(__name__, {
+    "parser": ("parse_rule_file", "load_rule_file"),
+    "lint": ("lint_text", "lint_file"),
+})
+__all__ = ["Rule", "format_condition", "format_trace", "rule_tiers", *_later]
 
 
 def _rule_html(rule: Rule) -> str:

@@ -24,7 +24,7 @@ when touched).
 
 from __future__ import annotations
 
-from .lazy import lazy_exports
+from ..exports import lazy_exports
 
 __all__, __getattr__ = lazy_exports(__name__, {
     "algorithm.mdp": ("HalfFieldMDP", "Rewards", "Tables"),

@@ -15,7 +15,7 @@ The names below load on first use (the agents pull in numba only when touched);
 
 from __future__ import annotations
 
-from ..lazy import lazy_exports
+from ...exports import lazy_exports
 
 __all__, __getattr__ = lazy_exports(__name__, {
     "mdp": ("DIRECTIONS", "Rewards", "HalfFieldMDP", "Tables", "Transition", "DribbleAway",

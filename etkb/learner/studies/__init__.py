@@ -14,7 +14,7 @@ Both :mod:`~etkb.learner.studies.obstacles` and :mod:`~etkb.learner.studies.swee
 
 from __future__ import annotations
 
-from ..lazy import lazy_exports
+from ...exports import lazy_exports
 
 __all__, __getattr__ = lazy_exports(__name__, {
     "experiments": ("PAPER", "GLIE_Q_LAMBDA", "GLIE_SARSA", "DEFAULT", "GLIE_SARSA_VISITS",

@@ -9,7 +9,7 @@ backend of :mod:`etkb.learner.studies`.
 
 from __future__ import annotations
 
-from ..lazy import lazy_exports
+from ...exports import lazy_exports
 
 __all__, __getattr__ = lazy_exports(__name__, {
     "solve": ("LearnedRule", "learn_rule", "solve"),

@@ -1,9 +1,10 @@
-"""Public names that load on first use, so importing a package of the learner stays cheap.
+"""Public names that load on first use, so importing a package of etkb stays cheap.
 
 A package lists where each of its names lives; :func:`lazy_exports` gives it the
 ``__all__`` and the module ``__getattr__`` (PEP 562) that import the module only when a
-name is first read. The loop's module pulls in numba and the studies pull in numpy's
-heavier users, so ``import etkb.learner`` must not import them.
+name is first read. The learner's loop pulls in numba, the knowledge base sqlite-utils,
+the worlds numpy's heavier users: ``import etkb.kb`` (or any package) must not import
+them, and ``etkb --help`` imports no library module at all.
 """
 
 from __future__ import annotations
