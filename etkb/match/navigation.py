@@ -41,7 +41,7 @@ from ..mapping.geometry import HalfField
 from ..policy import COMMITMENTS, Choice, Commitment, Decider, View
 from ..policy.levers import MODES as POLICY_MODES
 from ..policy.levers import check_levers, lever_names, levers_for, mode_levers, mode_of, own_hooks
-from ..policy.way import ball_way, crosses, farthest_reachable
+from ..policy.way import ball_way, gate, hits_box
 from ..validate import number, probability, whole
 from .physics import Physics
 
@@ -53,6 +53,9 @@ LEVERS: tuple[str, ...] = lever_names("match")
 
 MODES: dict[str, frozenset[str]] = {name: mode_levers(name, "match") for name in POLICY_MODES}
 """The named modes (:data:`etkb.policy.levers.MODES`) as the own match plays them."""
+
+SMOOTH_MARGIN = 0.3
+"""metres the ``smooth`` lever's straight ways keep off an occupied home"""
 
 _WORLD_SIDE = frozenset({"reading", "offball", "background"})
 """levers the match itself carries out (its reading, the engine decider, the learning);
@@ -87,14 +90,11 @@ class Navigation:
     """... over this many ticks ahead"""
     learn_ticks: int = 2
     """``background``: a rule learned on a miss is stored this many ticks after it"""
-    place_chance: float = 0.8
-    """``shot-place``: a dribble at the goal goes for the nearest place a shot scores
-    from at least this likely"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "levers", frozenset(self.levers))
         check_levers(self.levers, "match")
-        for name in ("shot_chance", "contest_chance", "place_chance"):
+        for name in ("shot_chance", "contest_chance"):
             probability(getattr(self, name), name)
         for name in ("clearance", "contest_radius", "centre_radius", "path_radius",
                      "evade_radius", "evade_safe"):
@@ -124,7 +124,7 @@ class Navigation:
                 "centre_radius": self.centre_radius, "path_radius": self.path_radius,
                 "commit_ticks": self.commit_ticks, "evade_radius": self.evade_radius,
                 "evade_safe": self.evade_safe, "evade_horizon": self.evade_horizon,
-                "learn_ticks": self.learn_ticks, "place_chance": self.place_chance}
+                "learn_ticks": self.learn_ticks}
 
     @property
     def learn_defer(self) -> int:
@@ -170,25 +170,10 @@ class ShotModel:
         self.physics = physics
         self.samples = samples
         self._chance = lru_cache(maxsize=8192)(self._estimate)
-        self._places: dict[float, tuple[tuple[float, float], ...]] = {}
 
     def chance(self, x: float, y: float) -> float:
         """The chance of a goal from the ball at ``(x, y)``."""
         return float(self._chance(round(x / self.CELL), round(y / self.CELL)))
-
-    def places(self, at_least: float) -> tuple[tuple[float, float], ...]:
-        """The centres of the lattice's cells on the field a shot scores from at least
-        ``at_least`` likely (estimated once per threshold)."""
-        found = self._places.get(at_least)
-        if found is None:
-            p, c = self.pitch, self.CELL
-            reach = self.physics.shot_speed / (1.0 - self.physics.ball_decay)
-            xs = range(max(0, math.ceil((p.length - reach) / c)), math.floor(p.length / c) + 1)
-            ys = range(-math.floor(p.width / 2 / c), math.floor(p.width / 2 / c) + 1)
-            found = tuple((ix * c, iy * c) for ix in xs for iy in ys
-                          if ix * c < p.length and self._chance(ix, iy) >= at_least)
-            self._places[at_least] = found
-        return found
 
     def _estimate(self, ix: int, iy: int) -> float:
         p, sp = self.pitch, self.physics
@@ -345,8 +330,6 @@ class NavigationDecider:
         own)."""
         if "smooth" in self._levers:
             choice = self._smooth(view, choice)
-        if "shot-place" in self._levers:
-            choice = self._shot_place(view, choice)
         if "evade" in self._levers:
             choice = self._evade(view, choice)
         for carry in self._carries:
@@ -381,72 +364,56 @@ class NavigationDecider:
 
     def _blocked_way(self, view: View) -> Any:
         """``clear(start, end)``: whether neither the ball's nor the robot's straight way
-        to ``end`` enters a home an obstacle stands in."""
-        blocked = frozenset(view.occupied) - {view.ball}
-        pitch = self.pitch
-
-        def home_of(x: float, y: float) -> int:
-            return cell_of(pitch, *onto(pitch, x, y))
+        to ``end`` enters a home an obstacle stands in (kept ``SMOOTH_MARGIN`` off)."""
+        m = SMOOTH_MARGIN
+        boxes = [(x0 - m, x1 + m, y0 - m, y1 + m) for x0, x1, y0, y1 in
+                 (self.pitch.bounds(h) for h in set(view.occupied) - {view.ball})]
 
         def clear(start: tuple[float, float], end: tuple[float, float]) -> bool:
-            return not crosses(home_of, start, end, blocked) \
-                and not crosses(home_of, view.position, end, blocked)
+            return not any(hits_box(start, end, b) or hits_box(view.position, end, b)
+                           for b in boxes)
 
         return clear
 
     def _smooth(self, view: View, choice: Choice) -> Choice:
-        """A dribble of the rules carried straight at the farthest home of the rules' way
-        from here that neither the ball nor the robot enters an occupied home to reach
-        (with ``shot-place``, the shot's place when the way ends in the rules' Goal)."""
+        """A dribble of the rules carried along the shortest way through the homes of the
+        rules' way from here: straight at the farthest of them, or of the edges between
+        them, that neither the ball nor the robot enters an occupied home to reach."""
         if not view.has_ball or choice.kind != "dribble" or choice.ball_to is None:
             return choice
         engine = self._engine()
         if engine is None:
             return choice
-        way: tuple[int | None, ...] = (choice.ball_to,)
+        way: tuple[int, ...] = (choice.ball_to,)
+        goal = False
         for home in ball_way(engine, view.ball, choice.ball_to, view.occupied):
+            if home is None:
+                goal = True
+                break
             if home == view.ball:  # a way back to here
                 break
             way += (home,)
-            if home is None:
-                break
         clear = self._blocked_way(view)
-        points: list[tuple[float, float]] = [self.centres[h - 1] for h in way if h is not None]
-        if way[-1] is None and "shot-place" in self._levers:
-            place = self._place(view, clear)
-            if place is not None:
-                points.append(place)
-        k = farthest_reachable(view.ball_position, points, clear)
-        if not k:  # none, or the first home: carried as the rules say
-            return choice
-        home = way[k]
-        return replace(choice, point=points[k],
-                       note=f"the rules' way {'-'.join(str(h or 'goal') for h in way)}, "
-                            f"carried straight at {f'home {home}' if home else 'the shot place'}")
-
-    def _place(self, view: View, clear: Any = None) -> tuple[float, float] | None:
-        """The nearest place a shot scores from at least ``place_chance`` that the carrier
-        reaches on a clear way (``clear``, when given), or ``None``; none when the ball is
-        already there (the shot is the ``shoot`` lever's)."""
         ball = view.ball_position
-        places = self.shots.places(self.navigation.place_chance)
-        near = sorted(places, key=lambda p: math.dist(p, ball))
-        for p in near[:40]:
-            if math.dist(p, ball) < 1.5:
-                return None
-            if clear is None or clear(ball, p):
-                return p
-        return None
-
-    def _shot_place(self, view: View, choice: Choice) -> Choice:
-        """A dribble at the goal (the straight runner's) carried at the shot's place."""
-        if not view.has_ball or choice.kind != "dribble" or choice.ball_to is not None \
-                or choice.point is None:
-            return choice
-        place = self._place(view)
-        if place is None:
-            return choice
-        return replace(choice, point=place, note="carries the ball to where a shot scores")
+        final = self.centres[way[-1] - 1]
+        described = "-".join(str(h) for h in way) + ("-goal" if goal else "")
+        if clear(ball, final):
+            if len(way) == 1 and final == self.centres[way[0] - 1]:
+                return choice
+            return replace(choice, point=final,
+                           note=f"the rules' way {described}, carried straight at its end")
+        homes = (view.ball, *way)
+        bounds = self.pitch.bounds
+        for j in range(len(way), 0, -1):
+            seen = [p for p in gate(bounds(homes[j - 1]), bounds(homes[j])) if clear(ball, p)]
+            if not seen:
+                continue
+            after = final if j == len(way) else self.centres[homes[j + 1] - 1]
+            point = min(seen, key=lambda p: math.dist(ball, p) + math.dist(p, after))
+            return replace(choice, point=point,
+                           note=f"the rules' way {described}, carried straight into home "
+                                f"{homes[j]}")
+        return choice
 
     def _free_run(self, view: View) -> Choice | None:
         """The straight run where its way enters no home an obstacle stands in."""

@@ -180,12 +180,6 @@ for _lever in (
           "robot to the ball (off it) enters no home an obstacle stands in, the robot runs "
           "it straight instead of home by home; elsewhere the rules decide",
           _MATCH, "NavigationDecider"),
-    Lever("shot-place", "carry",
-          "a dribble at the goal goes for the nearest place a shot scores from at least "
-          "place_chance by the match's own physics (ShotModel), the keeper's reach in it, "
-          "instead of the goal centre: the straight runner's dribble, and with smooth the "
-          "rules' way where it ends in the Goal, on a way that enters no occupied home",
-          _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "

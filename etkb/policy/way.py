@@ -15,9 +15,11 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["ball_way", "crosses", "farthest_reachable"]
+__all__ = ["ball_way", "crosses", "farthest_reachable", "hits_box", "gate", "Box"]
 
 Point = tuple[float, float]
+Box = tuple[float, float, float, float]
+"""``(x_min, x_max, y_min, y_max)``: a home's cell"""
 
 
 def ball_way(engine: Any, robot: int, ball: int, occupied: tuple[int, ...],
@@ -74,3 +76,62 @@ def farthest_reachable(start: Point, targets: Sequence[Point],
         if clear(start, targets[k]):
             return k
     return None
+
+
+def hits_box(a: Point, b: Point, box: Box) -> bool:
+    """Whether the segment from ``a`` to ``b`` passes through the inside of ``box``
+    (Liang-Barsky clipping; touching its border is not passing through).
+
+    >>> hits_box((0.0, 0.0), (4.0, 4.0), (1.0, 2.0, 1.0, 2.0))
+    True
+    >>> hits_box((0.0, 0.0), (4.0, 0.0), (1.0, 2.0, 1.0, 2.0))
+    False
+    """
+    x0, x1, y0, y1 = box
+    t0, t1 = 0.0, 1.0
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    for p, q in ((-dx, a[0] - x0), (dx, x1 - a[0]), (-dy, a[1] - y0), (dy, y1 - a[1])):
+        if p == 0.0:
+            if q <= 0.0:
+                return False
+            continue
+        t = q / p
+        if p < 0.0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+        if t0 >= t1:
+            return False
+    return True
+
+
+def gate(a: Box, b: Box, *, margin: float = 1.5, depth: float = 1.0,
+         step: float = 2.0) -> list[Point]:
+    """Points to aim at to go from cell ``a`` into the neighbour cell ``b``: along the
+    edge they share, ``margin`` from its ends and ``depth`` inside ``b`` (the shared
+    corner, ``depth`` inside ``b`` diagonally, for cells that meet at a corner only).
+
+    >>> gate((0.0, 10.0, 0.0, 10.0), (10.0, 20.0, 0.0, 10.0), margin=2.0, step=3.0)
+    [(11.0, 2.0), (11.0, 5.0), (11.0, 8.0)]
+    """
+    ax0, ax1, ay0, ay1 = a
+    bx0, bx1, by0, by1 = b
+    lo_x, hi_x = max(ax0, bx0), min(ax1, bx1)
+    lo_y, hi_y = max(ay0, by0), min(ay1, by1)
+    sx = 1.0 if bx0 >= ax1 else -1.0 if bx1 <= ax0 else 0.0
+    sy = 1.0 if by0 >= ay1 else -1.0 if by1 <= ay0 else 0.0
+    if sx and sy:  # a corner only
+        k = depth / math.sqrt(2.0)
+        return [(lo_x + sx * k, lo_y + sy * k)]
+    if sx:  # the shared edge runs along y at x = lo_x
+        ys = _samples(lo_y + margin, hi_y - margin, step)
+        return [(lo_x + sx * depth, y) for y in ys]
+    xs = _samples(lo_x + margin, hi_x - margin, step)
+    return [(x, lo_y + sy * depth) for x in xs]
+
+
+def _samples(lo: float, hi: float, step: float) -> list[float]:
+    if hi <= lo:
+        return [(lo + hi) / 2]
+    n = max(1, round((hi - lo) / step))
+    return [lo + (hi - lo) * k / n for k in range(n + 1)]
