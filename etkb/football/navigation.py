@@ -59,6 +59,7 @@ from ..mapping.geometry import HalfField
 from ..policy import Choice
 from ..policy.levers import MODES as POLICY_MODES
 from ..policy.levers import check_levers, lever_names, mode_levers
+from ..policy.way import ball_way
 from .adapter import Situation
 
 __all__ = ["LEVERS", "MODES", "Levers", "navigate", "ball_way", "pass_target", "GAME_SHOT",
@@ -127,33 +128,6 @@ class Levers:
 
 
 MODES: dict[str, Levers] = {name: Levers(mode_levers(name, "football")) for name in POLICY_MODES}
-
-
-def ball_way(engine: Any, robot: int, ball: int, occupied: tuple[int, ...],
-             limit: int = 12) -> tuple[int | None, ...]:
-    """The ball's homes along the rules' trace from ``robot``, ``ball``: each next
-    decision of ``engine`` with the robot where the dribble leaves it, ``None`` last for
-    the trace's ``Goal``; it stops at a move without the ball, no legal move, a home met
-    again or ``limit`` homes.
-
-    >>> from etkb import Engine, paper_rules_path
-    >>> ball_way(Engine.from_rule_file(paper_rules_path()), 14, 15, (3,))
-    (11, 7, 2, None)
-    """
-    way: list[int | None] = []
-    r, b = robot, ball
-    for _ in range(limit):
-        d = engine.decide(r, b, occupied)
-        if not d.legal:
-            break
-        if d.goal:
-            way.append(None)
-            break
-        if d.ball_to is None or d.ball_to in way or d.ball_to == ball:
-            break
-        way.append(d.ball_to)
-        r, b = b, d.ball_to
-    return tuple(way)
 
 
 def _crosses(pitch: HalfField, a: tuple[float, float], b: tuple[float, float],

@@ -198,8 +198,10 @@ for _lever in (
           "a dribble of the rules is carried out as a smoothed path: the rules' way from here "
           "is followed on (the ball's homes of the engine's next decisions, to the goal), and "
           "the ball is carried straight at the farthest of them a clear line reaches (the "
-          "shot's aim when the way ends in a goal; in the own match the goal centre, on a "
-          "line that enters no occupied home), instead of home by home",
+          "shot's aim when the way ends in a goal), instead of home by home; in the own match "
+          "at the farthest centre of the way's homes, or point of the edge between two of "
+          "them, that neither the ball's nor the robot's line passes an occupied home to "
+          "reach (etkb.policy.way)",
           _FOOTBALL | _MATCH, "etkb.football.navigation.navigate, NavigationDecider (match)"),
     Lever("keeper-shot", "decide",
           "a shot is taken only where the ball beats the keeper to its path by the keeper "

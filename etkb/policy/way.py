@@ -1,21 +1,21 @@
-"""The rules' way from a situation, and the farthest home of it a straight carry reaches.
+"""The rules' way from a situation, and the geometry of carrying it out straight.
 
 A trace of the knowledge base is a walk home by home (the paper's fourth stage).
-Carried out home by home in a continuous world, it zig-zags between the homes'
-centres. The ``smooth`` lever (:mod:`etkb.policy.levers`) follows the rules' trace
-on from here (:func:`ball_way`: the ball's homes the engine's next decisions take it
-through) and carries the ball straight at the farthest of them that a straight line
-reaches without entering an occupied home (:func:`farthest_reachable`). The trace
-decides where the ball goes; the line only skips the homes the robot can see past.
+Carried out home by home in a continuous world, it goes from one home's centre to the
+next. The ``smooth`` lever (:mod:`etkb.policy.levers`) follows the rules' trace on from
+here (:func:`ball_way`: the ball's homes the engine's next decisions take it through)
+and carries the ball straight at the farthest point of that way a straight line
+reaches without passing through an occupied home (:func:`hits_box`): a home's centre,
+or a point of the edge between two homes of the way (:func:`gate`). The trace decides
+which homes the ball goes through; the line only cuts the corners between them.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["ball_way", "crosses", "farthest_reachable", "hits_box", "gate", "Box"]
+__all__ = ["ball_way", "hits_box", "gate", "Box"]
 
 Point = tuple[float, float]
 Box = tuple[float, float, float, float]
@@ -47,35 +47,6 @@ def ball_way(engine: Any, robot: int, ball: int, occupied: tuple[int, ...],
         way.append(d.ball_to)
         r, b = b, d.ball_to
     return tuple(way)
-
-
-def crosses(home_of: Callable[[float, float], int], a: Point, b: Point,
-            blocked: frozenset[int] | set[int], step: float = 0.5) -> bool:
-    """Whether the straight way from ``a`` to ``b`` enters one of the ``blocked`` homes
-    (``home_of(x, y)``: the home of a point), looked at every ``step`` metres."""
-    if not blocked:
-        return False
-    n = max(1, int(math.dist(a, b) / step))
-    for k in range(1, n + 1):
-        t = k / n
-        if home_of(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])) in blocked:
-            return True
-    return False
-
-
-def farthest_reachable(start: Point, targets: Sequence[Point],
-                       clear: Callable[[Point, Point], bool]) -> int | None:
-    """The index of the last of ``targets`` (a way's points, in order) that the straight
-    line from ``start`` reaches with ``clear(start, target)``, or ``None``.
-
-    >>> farthest_reachable((0.0, 0.0), [(1.0, 0.0), (2.0, 0.0), (3.0, 1.0)],
-    ...                    lambda a, b: b[1] == 0.0)
-    1
-    """
-    for k in range(len(targets) - 1, -1, -1):
-        if clear(start, targets[k]):
-            return k
-    return None
 
 
 def hits_box(a: Point, b: Point, box: Box) -> bool:
