@@ -54,6 +54,10 @@ LEVERS: tuple[str, ...] = lever_names("match")
 MODES: dict[str, frozenset[str]] = {name: mode_levers(name, "match") for name in POLICY_MODES}
 """The named modes (:data:`etkb.policy.levers.MODES`) as the own match plays them."""
 
+STUCK_TICKS = 10
+STUCK_METRES = 2.0
+"""``unstick``: a ball carried this many ticks that went less than this far is stuck"""
+
 SMOOTH_MARGIN = 0.3
 """metres the ``smooth`` lever's straight ways keep off an occupied home"""
 
@@ -238,6 +242,7 @@ class NavigationDecider:
     centres: list[tuple[float, float]] = field(default_factory=list)
     _plan: Commitment | None = field(default=None, repr=False)
     _tick: int = field(default=0, repr=False)
+    _carried: list[tuple[float, float]] = field(default_factory=list, repr=False)
     shots_taken: int = 0
     kept: int = 0
     on_ball: int = 0
@@ -281,11 +286,14 @@ class NavigationDecider:
     def reset(self) -> None:
         """A new attack: no plan, and the inner decider's history forgotten."""
         self._plan = None
+        self._carried.clear()
         self.inner.reset()
 
     def choose(self, view: View) -> Choice:
         nav, lv = self.navigation, self._levers
         self._tick += 1
+        if "unstick" in lv:
+            self._track(view)
         if view.has_ball and "shoot" in lv:
             shot = self._shot(view)
             if shot is not None:
@@ -449,6 +457,8 @@ class NavigationDecider:
         if "contested" in self._levers and contested(view.ball_position, view.rivals,
                                                      nav.contest_radius):
             need = min(need, nav.contest_chance)
+        if "unstick" in self._levers and self._stuck():
+            need = min(need, nav.contest_chance)
         if chance < need:
             return None
         aim = shot_aim(self.pitch, view.keeper[1] if view.keeper is not None else None)
@@ -457,6 +467,20 @@ class NavigationDecider:
         return Choice("shoot", rule="navigation: shoot",
                       note=f"the line to the goal is clear and a shot from here scores "
                            f"{chance:.0%} of the time: shoot")
+
+    def _track(self, view: View) -> None:
+        """Keep the ball's places while this robot carries it (``unstick``)."""
+        if not view.has_ball:
+            self._carried.clear()
+            return
+        self._carried.append(view.ball_position)
+        del self._carried[:-STUCK_TICKS - 1]
+
+    def _stuck(self) -> bool:
+        """Whether the ball, carried for ``STUCK_TICKS`` ticks, has gone less than
+        ``STUCK_METRES`` in them: the carry goes back and forth at a home's border."""
+        c = self._carried
+        return len(c) > STUCK_TICKS and math.dist(c[0], c[-1]) < STUCK_METRES
 
     def _geometric(self, view: View) -> View:
         nav, field_ = self.navigation, self.pitch.grid

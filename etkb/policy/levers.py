@@ -180,6 +180,10 @@ for _lever in (
           "robot to the ball (off it) enters no home an obstacle stands in, the robot runs "
           "it straight instead of home by home; elsewhere the rules decide",
           _MATCH, "NavigationDecider"),
+    Lever("unstick", "decide",
+          "a carrier whose ball has gone less than 2 m in its last 10 ticks (the carry goes "
+          "back and forth at a home's border) shoots from contest_chance on, on a clear line",
+          _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
