@@ -17,7 +17,7 @@ from etkb.match.navigation import (
 from etkb.match.physics import Physics
 from etkb.match.play import SCENARIOS, play_match
 from etkb.match.sim import MatchConfig
-from etkb.policy import EngineDecider, View
+from etkb.policy import Choice, EngineDecider, View
 from etkb.policy.way import ball_way, gate, hits_box
 
 ENGINE = Engine.from_rule_file(paper_rules_path())
@@ -104,3 +104,43 @@ def test_smoothed_the_knowledge_base_scores_sooner_against_the_press_and_collide
     assert goals["smooth"] > goals["plain"]
     assert sum(ticks["smooth"]) / len(ticks["smooth"]) < sum(ticks["plain"]) / len(
         ticks["plain"])
+
+
+# -- the unstick lever: a carrier boxed in at a home's border shoots sooner ---------------
+
+
+class _Dribble:
+    """An inner decider that always dribbles to home 2 (as the rules of robot 9 ball 5
+    with 1 and 6 occupied do: a diagonal step between two occupied homes)."""
+
+    name = "kb"
+    avoids_occupied = True
+    offball_loops = offball_waits = learned = 0
+    learn_seconds: tuple[float, ...] = ()
+
+    def choose(self, view: View) -> Choice:
+        return Choice("dribble", robot_to=view.ball, ball_to=2, rule="rule")
+
+    def reset(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _back_and_forth(levers: set[str]) -> list[str]:
+    d = NavigationDecider(_Dribble(), RCSS, Navigation(frozenset(levers)),  # type: ignore[arg-type]
+                          ShotModel(RCSS, Physics(), samples=200))
+    assert 0.3 <= d.shots.chance(33.5, -16.5) < 0.7  # no shot from range by the rule
+    kinds = []
+    for t in range(14):
+        ball = (33.5 + (0.6 if t % 2 else 0.0), -16.5)
+        view = View(9, 5, (1, 6), (ball[0] - 0.7, ball[1]), ball, True, (), (), (51.5, -6.5))
+        kinds.append(d.choose(view).kind)
+    return kinds
+
+
+def test_a_carrier_going_back_and_forth_at_a_border_shoots_after_ten_ticks_with_unstick():
+    assert _back_and_forth({"shoot"}) == ["dribble"] * 14
+    kinds = _back_and_forth({"shoot", "unstick"})
+    assert kinds[:10] == ["dribble"] * 10 and kinds[10] == "shoot"
