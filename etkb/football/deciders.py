@@ -25,16 +25,19 @@ each frame (:class:`~etkb.football.adapter.Adapter`), keeps a choice as a
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..decide.learning import LearningDecider
 from ..mapping.geometry import HalfField
 from ..policy import (
     Choice,
     Commitment,
     CommitmentRules,
+    Decider,
     EngineDecider,
     RandomDecider,
     StraightDecider,
@@ -46,7 +49,8 @@ from .navigation import MODES, Levers, navigate
 from .observation import Frame, pitch_for
 from .scripted import ScriptedDecider
 
-__all__ = ["DECIDERS", "MODES", "COMMITMENT", "BuiltinPlayer", "DeciderPlayer", "build_player"]
+__all__ = ["DECIDERS", "MODES", "COMMITMENT", "KICK_WAIT", "BuiltinPlayer", "DeciderPlayer",
+           "build_player"]
 
 DECIDERS: tuple[str, ...] = ("kb", "engine", "heuristic", "scripted", "random", "builtin")
 
@@ -55,6 +59,11 @@ COMMITMENT = CommitmentRules(max_age=30, lost_at=None, keeps_point_dribble=False
 the own match); 30 steps are 3 s of play."""
 
 _BUILTIN = index("builtin_ai")
+
+KICK_WAIT = 8
+"""steps a kick is pressed once for: the game kicks three steps or more after the press,
+and a kick pressed again meanwhile is held, which only delays it (the ball leaves a step
+or two after the last press)"""
 
 
 class BuiltinPlayer:
@@ -84,7 +93,7 @@ class BuiltinPlayer:
 class DeciderPlayer:
     """A decider's choices carried out with the game's actions (see the module doc)."""
 
-    def __init__(self, decider: Any, pitch: HalfField, *, levers: Levers,
+    def __init__(self, decider: Decider, pitch: HalfField, *, levers: Levers,
                  commit: bool = True, warmup_s: float = 0.0) -> None:
         self.decider = decider
         self.name = str(decider.name)
@@ -94,31 +103,33 @@ class DeciderPlayer:
         self.centres = self.adapter.centres
         self.commit = commit
         self.warmup_s = warmup_s
-        self.avoids = bool(getattr(decider, "avoids_occupied", True))
-        self._source = getattr(decider, "source", None)
+        self.avoids = decider.avoids_occupied
+        # The rules behind a decider that carries out an engine's decisions (an engine,
+        # or a knowledge base that learns on a miss).
+        self._source = decider.source if isinstance(decider, EngineDecider) else None
         self.reset()
 
     @property
     def engine(self) -> Any:
         """The rules the decider asks now (the smoothed way follows them on), if any: a
         knowledge base's engine grows with every rule it learns."""
-        return getattr(self._source, "engine", self._source)
+        source = self._source
+        return source.engine if isinstance(source, LearningDecider) else source
 
     @property
     def learned(self) -> int:
-        source = getattr(self.decider, "source", None)
-        return int(getattr(source, "learned", 0))
+        source = self._source
+        return source.learned if isinstance(source, LearningDecider) else 0
 
     def reset(self) -> None:
         """A new episode."""
         self.adapter.reset()
-        reset = getattr(self.decider, "reset", None)
-        if reset is not None:
-            reset()
+        self.decider.reset()
         self._plan: Commitment | None = None
         self._before: tuple[int, frozenset[int]] | None = None
         self._active: int | None = None
         self._last: tuple[Situation, Choice, str] | None = None
+        self._kicked = -KICK_WAIT
         self.decisions = self.collisions = self.hits = self.misses = 0
         self.decide_s = 0.0
 
@@ -158,7 +169,12 @@ class DeciderPlayer:
         if command.kick == "shot" and self._plan is not None and s.view.has_ball:
             self._plan.kicked = True
         self._last = (s, choice, doing)
-        return action(command, frame.sticky)
+        if command.kick is not None and step - self._kicked < KICK_WAIT:
+            command = replace(command, kick=None, sprint=False, dribble=False)
+        act = action(command, frame.sticky)
+        if command.kick is not None and ACTIONS[act] == command.kick:
+            self._kicked = step
+        return act
 
     def record(self, frame: Frame, act: int) -> dict[str, Any]:
         assert self._last is not None
@@ -166,13 +182,9 @@ class DeciderPlayer:
         return _record(frame, s, choice, ACTIONS[act], doing)
 
     def close(self) -> None:
-        close = getattr(self.decider, "close", None)
-        if close is not None:
-            close()
-        source = getattr(self.decider, "source", None)
-        kb = getattr(source, "kb", None)
-        if kb is not None:
-            kb.close()
+        self.decider.close()
+        if isinstance(self._source, LearningDecider):
+            self._source.kb.close()
 
 
 def _record(frame: Frame, s: Situation | None, c: Choice | None, act: str,
@@ -208,8 +220,6 @@ def build_player(run: Any, *, kb_path: Path | None = None) -> BuiltinPlayer | De
     if run.decider == "kb":
         if kb_path is None:
             raise ValueError("kb_path must be given for the kb decider, actual value: None")
-        from ..decide.learning import LearningDecider
-
         kb = open_match_kb(Path(kb_path), rules, field_)
         learning = LearningDecider(kb)
         for r in field_.homes:
