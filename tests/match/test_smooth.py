@@ -82,13 +82,13 @@ def test_a_way_back_to_the_balls_home_is_not_followed():
     assert choice.point is None or RCSS.home_of(*choice.point) != 5
 
 
-def test_the_smooth_lever_is_in_the_navigation_mode_and_the_paper_mode_has_none():
-    assert "smooth" in MODES["navigation"] and MODES["paper"] == frozenset()
-    assert "smooth" in navigation_mode("navigation").levers
+def test_smooth_and_unstick_are_in_the_navigation_mode_and_the_paper_mode_has_none():
+    assert {"smooth", "unstick"} <= MODES["navigation"] and MODES["paper"] == frozenset()
+    assert {"smooth", "unstick"} <= navigation_mode("navigation").levers
 
 
 def test_smoothed_the_knowledge_base_scores_sooner_against_the_press_and_collides_never():
-    smooth = navigation_mode("navigation")
+    smooth = Navigation(navigation_mode("navigation").levers - {"unstick"})
     plain = Navigation(smooth.levers - {"smooth"})
     ticks: dict[str, list[int]] = {"smooth": [], "plain": []}
     goals = dict.fromkeys(ticks, 0)

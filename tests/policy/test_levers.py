@@ -104,7 +104,8 @@ def test_both_commands_offer_the_lever_and_refuse_an_unknown_one(slow_carry, tmp
 
 def test_modes_are_defined_once_and_each_world_plays_the_levers_it_has():
     assert levers_for("match", "navigation") == {"reading", "commit", "shoot", "evade",
-                                                 "offball", "background"}
+                                                 "offball", "background", "smooth",
+                                                 "unstick"}
     assert levers_for("rcss", "navigation") == {"reading", "shoot", "evade", "race",
                                                 "blocked-shot", "guard"}
     assert levers_for("match", "paper") == levers_for("rcss", "paper") == frozenset()
