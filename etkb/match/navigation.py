@@ -41,6 +41,7 @@ from ..mapping.geometry import HalfField
 from ..policy import COMMITMENTS, Choice, Commitment, Decider, View
 from ..policy.levers import MODES as POLICY_MODES
 from ..policy.levers import check_levers, lever_names, levers_for, mode_levers, mode_of, own_hooks
+from ..policy.way import ball_way, gate, hits_box
 from ..validate import number, probability, whole
 from .physics import Physics
 
@@ -52,6 +53,13 @@ LEVERS: tuple[str, ...] = lever_names("match")
 
 MODES: dict[str, frozenset[str]] = {name: mode_levers(name, "match") for name in POLICY_MODES}
 """The named modes (:data:`etkb.policy.levers.MODES`) as the own match plays them."""
+
+STUCK_TICKS = 10
+STUCK_METRES = 2.0
+"""``unstick``: a ball carried this many ticks that went less than this far is stuck"""
+
+SMOOTH_MARGIN = 0.3
+"""metres the ``smooth`` lever's straight ways keep off an occupied home"""
 
 _WORLD_SIDE = frozenset({"reading", "offball", "background"})
 """levers the match itself carries out (its reading, the engine decider, the learning);
@@ -234,6 +242,7 @@ class NavigationDecider:
     centres: list[tuple[float, float]] = field(default_factory=list)
     _plan: Commitment | None = field(default=None, repr=False)
     _tick: int = field(default=0, repr=False)
+    _carried: list[tuple[float, float]] = field(default_factory=list, repr=False)
     shots_taken: int = 0
     kept: int = 0
     on_ball: int = 0
@@ -277,11 +286,14 @@ class NavigationDecider:
     def reset(self) -> None:
         """A new attack: no plan, and the inner decider's history forgotten."""
         self._plan = None
+        self._carried.clear()
         self.inner.reset()
 
     def choose(self, view: View) -> Choice:
         nav, lv = self.navigation, self._levers
         self._tick += 1
+        if "unstick" in lv:
+            self._track(view)
         if view.has_ball and "shoot" in lv:
             shot = self._shot(view)
             if shot is not None:
@@ -322,7 +334,10 @@ class NavigationDecider:
         return self._carry(view, choice)
 
     def _carry(self, view: View, choice: Choice) -> Choice:
-        """The choice as the carry levers carry it out (``evade``, then one's own)."""
+        """The choice as the carry levers carry it out (``smooth``, ``evade``, then one's
+        own)."""
+        if "smooth" in self._levers:
+            choice = self._smooth(view, choice)
         if "evade" in self._levers:
             choice = self._evade(view, choice)
         for carry in self._carries:
@@ -348,6 +363,65 @@ class NavigationDecider:
                        note=f"carries the ball around a rival toward home {choice.ball_to}")
 
     # -- the levers ----------------------------------------------------------------
+
+    def _engine(self) -> Any:
+        """The rules the inner decider asks (a learning decider's engine), or ``None``."""
+        source = getattr(self.inner, "source", None)
+        engine = getattr(source, "engine", source)
+        return engine if callable(getattr(engine, "decide", None)) else None
+
+    def _blocked_way(self, view: View) -> Any:
+        """``clear(start, end)``: whether neither the ball's nor the robot's straight way
+        to ``end`` enters a home an obstacle stands in (kept ``SMOOTH_MARGIN`` off)."""
+        m = SMOOTH_MARGIN
+        boxes = [(x0 - m, x1 + m, y0 - m, y1 + m) for x0, x1, y0, y1 in
+                 (self.pitch.bounds(h) for h in set(view.occupied) - {view.ball})]
+
+        def clear(start: tuple[float, float], end: tuple[float, float]) -> bool:
+            return not any(hits_box(start, end, b) or hits_box(view.position, end, b)
+                           for b in boxes)
+
+        return clear
+
+    def _smooth(self, view: View, choice: Choice) -> Choice:
+        """A dribble of the rules carried along the shortest way through the homes of the
+        rules' way from here: straight at the farthest of them, or of the edges between
+        them, that neither the ball nor the robot enters an occupied home to reach."""
+        if not view.has_ball or choice.kind != "dribble" or choice.ball_to is None:
+            return choice
+        engine = self._engine()
+        if engine is None:
+            return choice
+        way: tuple[int, ...] = (choice.ball_to,)
+        goal = False
+        for home in ball_way(engine, view.ball, choice.ball_to, view.occupied):
+            if home is None:
+                goal = True
+                break
+            if home == view.ball:  # a way back to here
+                break
+            way += (home,)
+        clear = self._blocked_way(view)
+        ball = view.ball_position
+        final = self.centres[way[-1] - 1]
+        described = "-".join(str(h) for h in way) + ("-goal" if goal else "")
+        if clear(ball, final):
+            if len(way) == 1 and final == self.centres[way[0] - 1]:
+                return choice
+            return replace(choice, point=final,
+                           note=f"the rules' way {described}, carried straight at its end")
+        homes = (view.ball, *way)
+        bounds = self.pitch.bounds
+        for j in range(len(way), 0, -1):
+            seen = [p for p in gate(bounds(homes[j - 1]), bounds(homes[j])) if clear(ball, p)]
+            if not seen:
+                continue
+            after = final if j == len(way) else self.centres[homes[j + 1] - 1]
+            point = min(seen, key=lambda p: math.dist(ball, p) + math.dist(p, after))
+            return replace(choice, point=point,
+                           note=f"the rules' way {described}, carried straight into home "
+                                f"{homes[j]}")
+        return choice
 
     def _free_run(self, view: View) -> Choice | None:
         """The straight run where its way enters no home an obstacle stands in."""
@@ -383,6 +457,8 @@ class NavigationDecider:
         if "contested" in self._levers and contested(view.ball_position, view.rivals,
                                                      nav.contest_radius):
             need = min(need, nav.contest_chance)
+        if "unstick" in self._levers and self._stuck():
+            need = min(need, nav.contest_chance)
         if chance < need:
             return None
         aim = shot_aim(self.pitch, view.keeper[1] if view.keeper is not None else None)
@@ -391,6 +467,20 @@ class NavigationDecider:
         return Choice("shoot", rule="navigation: shoot",
                       note=f"the line to the goal is clear and a shot from here scores "
                            f"{chance:.0%} of the time: shoot")
+
+    def _track(self, view: View) -> None:
+        """Keep the ball's places while this robot carries it (``unstick``)."""
+        if not view.has_ball:
+            self._carried.clear()
+            return
+        self._carried.append(view.ball_position)
+        del self._carried[:-STUCK_TICKS - 1]
+
+    def _stuck(self) -> bool:
+        """Whether the ball, carried for ``STUCK_TICKS`` ticks, has gone less than
+        ``STUCK_METRES`` in them: the carry goes back and forth at a home's border."""
+        c = self._carried
+        return len(c) > STUCK_TICKS and math.dist(c[0], c[-1]) < STUCK_METRES
 
     def _geometric(self, view: View) -> View:
         nav, field_ = self.navigation, self.pitch.grid
