@@ -196,3 +196,20 @@ def test_the_kickable_distance_is_the_one_the_server_reports(tmp_path):
     assert summary["server"]["use_offside"] == 1  # reported as the server gave it
     result, summary, _ = play(tmp_path / "2", steps, "--cycles", "3")
     assert _ending(summary) == "timeout", result.output
+
+
+def test_with_no_server_at_the_port_the_command_says_what_to_check_in_one_line(tmp_path):
+    # Ports bound but silent, as when nothing of rcssserver's listens there.
+    player, trainer = server([], [], timeout=0.5)
+    try:
+        result = CliRunner().invoke(cli, [
+            "rcss", "play", "--port", str(player.port), "--episodes", "1", "--decider",
+            "straight", "--out", str(tmp_path / "out")])
+    finally:
+        player.close()
+        trainer.close()
+    assert result.exit_code == 1 and isinstance(result.exception, SystemExit), result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "no answer from the server" in lines[0], result.output
+    assert "is an rcssserver running in synch mode with server::coach=true" in lines[0]
+    assert not (tmp_path / "out" / "results.json").exists()
