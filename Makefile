@@ -34,7 +34,8 @@ BENCHMARKS := $(filter-out benchmarks/harness.py,$(sort $(wildcard benchmarks/*.
 
 bench: $(VENV)/.installed
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
-	for b in $(BENCHMARKS); do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+	@failed=""; for b in $(BENCHMARKS); do echo "== $$b"; $(BIN)/python $$b || failed="$$failed $$b"; \
+	done; if [ -n "$$failed" ]; then echo "failed:$$failed"; exit 1; fi
 
 architecture: $(VENV)/.installed
 	$(BIN)/python docs/tools/import_graph.py docs/architecture.png
