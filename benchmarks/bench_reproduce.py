@@ -1,7 +1,7 @@
 """``etkb reproduce --seed 0``: this tree against an older commit's, in the same run.
 
-The older tree is taken from git (``git archive REV``) into a temporary folder; both
-run with this interpreter and its packages, each as its own process
+The older tree is taken from git (``git archive REV``, :func:`harness.older_tree`) into a
+temporary folder; both run with this interpreter and its packages, each as its own process
 (``python -c 'from etkb.cli import main; ...'`` with ``PYTHONPATH`` on the tree), first
 once with ``--quick`` (numba's and Lark's caches filled, as after an install), then
 ``--rounds`` times in turn (older, this, older, this ...). Each run's wall time and
@@ -20,45 +20,28 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import statistics
-import subprocess
 import sys
-import tarfile
 import tempfile
-import time
 from collections.abc import Sequence
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+import harness
+
+ROOT = harness.ROOT
 
 RUN = ("import sys; from etkb.cli import main; sys.argv = ['etkb', 'reproduce', '--seed', '0', "
        "'--no-progress', '--out', sys.argv[1]] + sys.argv[2:]; main()")
 
 
-def export(rev: str, into: Path) -> Path:
-    """The tree of commit ``rev`` (git archive), unpacked into ``into``."""
-    archive = into / "tree.tar"
-    with archive.open("wb") as f:
-        subprocess.run(["git", "-C", str(ROOT), "archive", rev], stdout=f, check=True)
-    with tarfile.open(archive) as tar:
-        tar.extractall(into / "tree", filter="data")
-    return into / "tree"
-
-
 def run(tree: Path, quick: bool) -> tuple[float, float]:
     """Wall and CPU seconds of one ``etkb reproduce --seed 0`` of ``tree``."""
     with tempfile.TemporaryDirectory() as out:
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-c", RUN, str(Path(out) / "out"),
-                        *(["--quick"] if quick else [])], cwd=tree, check=True,
-                       env={**os.environ, "PYTHONPATH": str(tree)},
-                       stdout=subprocess.DEVNULL)
-        wall = time.perf_counter() - t
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu
+        t = harness.run_process([sys.executable, "-c", RUN, str(Path(out) / "out"),
+                                 *(["--quick"] if quick else [])],
+                                {**os.environ, "PYTHONPATH": str(tree)}, tree, check=True,
+                                stderr=None)
+    return t.wall[0], t.cpu[0]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -67,27 +50,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=2, help="runs of each tree, in turn")
     parser.add_argument("--quick", action="store_true", help="time the quick pipeline")
     args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory(prefix="etkb-before-") as tmp:
-        trees = [(args.baseline, export(args.baseline, Path(tmp))), ("this tree", ROOT)]
-        for _, tree in trees:
-            run(tree, quick=True)  # caches filled
-        print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the start")
-        print("| run | tree | wall | CPU | cores busy |")
-        print("| ---: | --- | ---: | ---: | ---: |")
-        times: dict[str, list[tuple[float, float]]] = {name: [] for name, _ in trees}
-        for i in range(args.rounds):
-            for name, tree in trees:
-                wall, cpu = run(tree, quick=args.quick)
-                times[name].append((wall, cpu))
-                print(f"| {i + 1} | {name} | {wall:.1f} s | {cpu:.1f} s | {cpu / wall:.2f} |",
-                      flush=True)
-        (old, _), (new, _) = trees
-        med = {n: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
-               for n, v in times.items()}
-        print(f"\nmedians: {old} {med[old][0]:.1f} s wall, {med[old][1]:.1f} s CPU; this tree "
-              f"{med[new][0]:.1f} s wall, {med[new][1]:.1f} s CPU; {old} / this: "
-              f"{med[old][0] / med[new][0]:.2f}x wall, {med[old][1] / med[new][1]:.2f}x CPU; "
-              f"load average {os.getloadavg()[0]:.1f} at the end")
+    older = harness.older_tree(args.baseline, paths=())
+    if older is None:
+        parser.error(f"git has no commit {args.baseline!r} here")
+    trees = [(args.baseline, older), ("this tree", ROOT)]
+    for _, tree in trees:
+        run(tree, quick=True)  # caches filled
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the start")
+    print("| run | tree | wall | CPU | cores busy |")
+    print("| ---: | --- | ---: | ---: | ---: |")
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name, _ in trees}
+    for i in range(args.rounds):
+        for name, tree in trees:
+            wall, cpu = run(tree, quick=args.quick)
+            times[name].append((wall, cpu))
+            print(f"| {i + 1} | {name} | {wall:.1f} s | {cpu:.1f} s | {cpu / wall:.2f} |",
+                  flush=True)
+    (old, _), (new, _) = trees
+    med = {n: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
+           for n, v in times.items()}
+    print(f"\nmedians: {old} {med[old][0]:.1f} s wall, {med[old][1]:.1f} s CPU; this tree "
+          f"{med[new][0]:.1f} s wall, {med[new][1]:.1f} s CPU; {old} / this: "
+          f"{med[old][0] / med[new][0]:.2f}x wall, {med[old][1] / med[new][1]:.2f}x CPU; "
+          f"load average {os.getloadavg()[0]:.1f} at the end")
     return 0
 
 

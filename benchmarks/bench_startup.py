@@ -17,11 +17,7 @@ from __future__ import annotations
 import argparse
 import compileall
 import os
-import resource
-import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 import harness
@@ -48,15 +44,7 @@ Command = tuple[list[str], dict[str, str] | None]
 
 def run_once(argv: list[str], env: dict[str, str] | None) -> harness.Timing:
     """One run of ``argv`` as a fresh process: its wall time and the CPU time it used."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    wall = time.perf_counter()
-    # From a neutral folder: `python -c` puts the working folder first on sys.path.
-    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False,
-                   env=env, cwd=tempfile.gettempdir())
-    wall = time.perf_counter() - wall
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
-    return harness.Timing([wall], [cpu])
+    return harness.run_process(argv, env)
 
 
 def main() -> None:

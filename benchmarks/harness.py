@@ -13,6 +13,10 @@ on ``sys.path`` and they ``import harness``. The rules it keeps for them:
   :class:`Timing` keeps both; :func:`set_clock` picks the one a script reports.
 * **Say the machine.** :func:`machine` is the line every report starts with: the cores and
   the load average while it ran.
+* **Time a stretch, a call, a process.** :func:`stopwatch` times a block on the wall clock,
+  this process's CPU and the calling thread's CPU; a :class:`Latency` collects one sample a
+  call of a hot path (a tick, a cycle) and gives its percentiles on both clocks;
+  :func:`run_process` times a whole child process with the CPU time it used.
 * **The older tree is a whole tree.** :func:`older_tree` unpacks a git ref with
   ``git archive`` into a temporary folder; a :class:`TreeWorker` runs a benchmark's own
   function in a child process that imports etkb from that tree (and a second one from
@@ -21,6 +25,7 @@ on ``sys.path`` and they ``import harness``. The rules it keeps for them:
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import gc
 import importlib
@@ -30,6 +35,8 @@ import itertools
 import json
 import multiprocessing as mp
 import os
+import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -46,9 +53,10 @@ ROOT = Path(__file__).resolve().parent.parent
 """The tree these benchmarks belong to (today's etkb)."""
 HERE = Path(__file__).resolve().parent
 
-__all__ = ["ROOT", "Timing", "TreeWorker", "alternate", "chunked", "clock", "in_child",
-           "interleaved", "machine", "measure", "module_from_git", "older_tree", "peak_rss_kib",
-           "set_clock", "timed", "workers"]
+__all__ = ["ROOT", "Latency", "Stopwatch", "Timing", "TreeWorker", "alternate", "chunked",
+           "clock", "cpu_seconds", "in_child", "interleaved", "machine", "measure",
+           "module_from_git", "older_tree", "peak_rss_kib", "quantile", "run_process",
+           "set_clock", "stopwatch", "timed", "workers"]
 
 T = TypeVar("T")
 
@@ -95,12 +103,110 @@ class Timing:
     def best(self) -> float:
         return min(self.samples())
 
+    def quantile(self, q: float, on: str | None = None) -> float:
+        """The ``q`` quantile (0.99: the 99th percentile) on clock ``on`` (``"wall"`` or
+        ``"cpu"``; None: the one the script reports in)."""
+        values = self.samples() if on is None else {"wall": self.wall, "cpu": self.cpu}[on]
+        return quantile(values, q)
+
     def as_dict(self) -> dict[str, list[float]]:
         return {"wall": self.wall, "cpu": self.cpu}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, list[float]]) -> Timing:
         return cls(list(d["wall"]), list(d["cpu"]))
+
+
+def quantile(values: Sequence[float], q: float) -> float:
+    """The ``q`` quantile of ``values`` as one of them, the sample at rank ``q * n`` (no
+    interpolation: a 99th percentile is a tick that happened)."""
+    if not values or not 0.0 <= q <= 1.0:
+        raise ValueError(f"quantile needs samples and 0 <= q <= 1, got {len(values)} and {q}")
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+class Latency(Timing):
+    """One sample a call of a hot path (a tick, a cycle), on the wall clock and the CPU time
+    of the thread that made the call (``thread_time``: the other threads and processes
+    holding a core meanwhile do not count in it). Time a call with ``with latency: ...``;
+    the two clocks are read at each end and nothing else, so the sample is the call's."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._start = (0.0, 0.0)
+
+    def __enter__(self) -> Latency:
+        self._start = (time.perf_counter(), time.thread_time())
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        wall, cpu = time.perf_counter(), time.thread_time()
+        self.wall.append(wall - self._start[0])
+        self.cpu.append(cpu - self._start[1])
+
+    def clear(self) -> None:
+        """Forget the samples so far (a warm-up's)."""
+        self.wall.clear()
+        self.cpu.clear()
+
+
+@dataclass
+class Stopwatch:
+    """What :func:`stopwatch` measured: seconds of wall time, of this process's CPU and of
+    the calling thread's CPU (filled in when the block ends)."""
+
+    wall: float = 0.0
+    cpu: float = 0.0
+    thread: float = 0.0
+
+
+@contextlib.contextmanager
+def stopwatch() -> Iterator[Stopwatch]:
+    """``with stopwatch() as sw: ...``: the block timed on all three clocks (``sw.wall``,
+    ``sw.cpu``, ``sw.thread``), for a stretch whose set-up is not timed (a loop's tables
+    built before it) or one timed once (a warm-up, a whole run)."""
+    sw = Stopwatch()
+    w, c, t = time.perf_counter(), time.process_time(), time.thread_time()
+    try:
+        yield sw
+    finally:
+        sw.wall = time.perf_counter() - w
+        sw.cpu = time.process_time() - c
+        sw.thread = time.thread_time() - t
+
+
+def run_process(argv: Sequence[str], env: Mapping[str, str] | None = None,
+                cwd: Path | str | None = None, *, check: bool = False,
+                stdout: int | None = subprocess.DEVNULL,
+                stderr: int | None = subprocess.DEVNULL) -> Timing:
+    """One run of ``argv`` as a fresh process: its wall time and the CPU time (user and
+    system) it and the processes it waited for used, from ``resource.getrusage``.
+
+    ``cwd`` None runs it from a neutral folder: ``python -c`` puts the working folder first
+    on ``sys.path``. ``check`` raises on a non-zero exit (a benchmark of a failing run is
+    no benchmark); by default the run's output is dropped."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = time.perf_counter()
+    subprocess.run(list(argv), stdout=stdout, stderr=stderr, check=check,
+                   env=None if env is None else dict(env),
+                   cwd=tempfile.gettempdir() if cwd is None else cwd)
+    wall = time.perf_counter() - wall
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return Timing([wall], [cpu])
+
+
+def cpu_seconds(pids: Sequence[int]) -> dict[int, float]:
+    """The CPU seconds (user and system) each of the running processes ``pids`` has used so
+    far (needs psutil): read before and after a stretch, for where a pool's CPU went."""
+    import psutil
+
+    out = {}
+    for pid in pids:
+        t = psutil.Process(pid).cpu_times()
+        out[pid] = t.user + t.system
+    return out
 
 
 def _once(fn: Callable[[], object], number: int) -> tuple[float, float]:
@@ -226,23 +332,31 @@ def in_child(fn: Callable[..., object], *args: object) -> Child:
         p.join()
 
 
-_TREES: dict[str, Path] = {}
+_TREES: dict[tuple[str, tuple[str, ...]], Path] = {}
 
 
-def older_tree(ref: str) -> Path | None:
-    """The tree of git ``ref`` unpacked into a temporary folder (kept for this process),
-    or None when there is no git or no such ref: the benchmark then says so and goes on."""
-    if ref in _TREES:
-        return _TREES[ref]
+@atexit.register
+def _remove_trees() -> None:
+    for into in _TREES.values():
+        shutil.rmtree(into, ignore_errors=True)
+
+
+def older_tree(ref: str, paths: Sequence[str] = ("etkb",)) -> Path | None:
+    """The ``paths`` of git ``ref`` (``()``: its whole tree) unpacked into a temporary
+    folder, kept for this process and removed when it ends; None when there is no git or
+    no such ref: the benchmark then says so and goes on."""
+    key = (ref, tuple(paths))
+    if key in _TREES:
+        return _TREES[key]
     try:
-        data = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", ref, "etkb"],
-                              check=True, capture_output=True).stdout
+        data = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", ref,
+                               *paths], check=True, capture_output=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
     into = Path(tempfile.mkdtemp(prefix=f"etkb-{ref.replace('/', '-')[:20]}-"))
     with tarfile.open(fileobj=io.BytesIO(data)) as tar:
         tar.extractall(into, filter="data")
-    _TREES[ref] = into
+    _TREES[key] = into
     return into
 
 
