@@ -180,6 +180,10 @@ for _lever in (
           "robot to the ball (off it) enters no home an obstacle stands in, the robot runs "
           "it straight instead of home by home; elsewhere the rules decide",
           _MATCH, "NavigationDecider"),
+    Lever("unstick", "decide",
+          "a carrier whose ball has gone less than 2 m in its last 10 ticks (the carry goes "
+          "back and forth at a home's border) shoots from contest_chance on, on a clear line",
+          _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
@@ -198,8 +202,11 @@ for _lever in (
           "a dribble of the rules is carried out as a smoothed path: the rules' way from here "
           "is followed on (the ball's homes of the engine's next decisions, to the goal), and "
           "the ball is carried straight at the farthest of them a clear line reaches (the "
-          "shot's aim when the way ends in a goal), instead of home by home",
-          _FOOTBALL, "etkb.football.navigation.navigate"),
+          "shot's aim when the way ends in a goal), instead of home by home; in the own match "
+          "at the farthest centre of the way's homes, or point of the edge between two of "
+          "them, that neither the ball's nor the robot's line passes an occupied home to "
+          "reach (etkb.policy.way)",
+          _FOOTBALL | _MATCH, "etkb.football.navigation.navigate, NavigationDecider (match)"),
     Lever("keeper-shot", "decide",
           "a shot is taken only where the ball beats the keeper to its path by the keeper "
           "model (etkb.control.keeper: the ball's roll against the keeper's reach, with the "
@@ -216,7 +223,7 @@ for _lever in (
 MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
-                             "race", "blocked-shot", "guard", "smooth", "pass"}),
+                             "race", "blocked-shot", "guard", "smooth", "pass", "unstick"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""
