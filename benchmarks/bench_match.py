@@ -22,10 +22,9 @@ from __future__ import annotations
 import argparse
 import statistics
 import tempfile
-import time
-import timeit
 from pathlib import Path
 
+import harness
 import numpy as np
 
 from etkb.decide.learning import LearningDecider
@@ -47,25 +46,24 @@ def tick_times(scenario: str, teammates: int, record: bool, ticks: int = 3000,
               seed=99, config=config, record=False).play()
         match = Match(build_deciders("kb", config=config, seed=0, source=source, loops=loops),
                       seed=0, config=config, record=record)
-        times = []
+        ticks_taken = harness.Latency()
         for _ in range(ticks):
-            t0 = time.perf_counter()
-            match.step()
-            times.append(time.perf_counter() - t0)
+            with ticks_taken:
+                match.step()
         kb.close()
-    return statistics.median(times), match
+    return statistics.median(ticks_taken.wall), match
 
 
 def parts(match: Match) -> tuple[float, float]:
     """Seconds for the tick's grid mapping alone and one engine decision alone."""
     grid = GridMapper(match.pitch)
     points = [(a.x, a.y) for a in match.agents] + [(match.ball.x, match.ball.y)]
-    mapping = min(timeit.repeat(lambda: grid.homes(np.array(points)), number=5000,
-                                repeat=5)) / 5000
+    mapping = harness.measure(lambda: grid.homes(np.array(points)), rounds=5, number=5000,
+                              warmup=0)
     engine = match.deciders[0].source.engine  # type: ignore[attr-defined]
-    decide = min(timeit.repeat(lambda: engine.decide(14, 10, (6, 7)), number=20000,
-                               repeat=5)) / 20000
-    return mapping, decide
+    decide = harness.measure(lambda: engine.decide(14, 10, (6, 7)), rounds=5, number=20000,
+                             warmup=0)
+    return mapping.best, decide.best
 
 
 def main() -> None:
@@ -91,9 +89,10 @@ def main() -> None:
     matches = 100 if args.quick else 1000
     config = MatchConfig(ticks=200, rivals=SCENARIOS[args.scenario])
     for workers in (None, 1):
-        t0 = time.perf_counter()
-        cmp = compare(matches, seed=0, config=config, workers=workers, scenario=args.scenario)
-        wall = time.perf_counter() - t0
+        with harness.stopwatch() as sw:
+            cmp = compare(matches, seed=0, config=config, workers=workers,
+                          scenario=args.scenario)
+        wall = sw.wall
         label = "one process per decider" if workers is None else "one process"
         per = ", ".join(f"{r.decider} {r.seconds:.1f} s" for r in cmp.rows)
         ticks = matches * 200 * len(cmp.rows)

@@ -129,19 +129,24 @@ def quantile(values: Sequence[float], q: float) -> float:
 class Latency(Timing):
     """One sample a call of a hot path (a tick, a cycle), on the wall clock and the CPU time
     of the thread that made the call (``thread_time``: the other threads and processes
-    holding a core meanwhile do not count in it). Time a call with ``with latency: ...``;
-    the two clocks are read at each end and nothing else, so the sample is the call's."""
+    holding a core meanwhile do not count in it). Time a call with ``with latency: ...``:
+    the two clocks are read at each end and nothing else, so the sample is the call's
+    (the calls may nest: one Latency for a cycle, another for the decision inside it)."""
 
     def __init__(self) -> None:
         super().__init__()
         self._start = (0.0, 0.0)
 
     def __enter__(self) -> Latency:
-        self._start = (time.perf_counter(), time.thread_time())
+        # The thread clock is a system call; read outside the wall clock's span, it does
+        # not count in the wall sample.
+        cpu = time.thread_time()
+        self._start = (time.perf_counter(), cpu)
         return self
 
     def __exit__(self, *exc: object) -> None:
-        wall, cpu = time.perf_counter(), time.thread_time()
+        wall = time.perf_counter()
+        cpu = time.thread_time()
         self.wall.append(wall - self._start[0])
         self.cpu.append(cpu - self._start[1])
 
