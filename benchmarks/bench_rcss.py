@@ -25,8 +25,9 @@ import os
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+import harness
 
 from etkb.mapping.geometry import RCSS
 from etkb.rcss.act import Act
@@ -65,59 +66,53 @@ def main() -> None:
     a = ap.parse_args()
     cycles = steps()
     with tempfile.TemporaryDirectory() as tmp:
-        t = time.perf_counter()
-        decider, warm = build_decider("kb", RCSS, kb_path=Path(tmp) / "kb.sqlite")
-        warm_s = time.perf_counter() - t
+        with harness.stopwatch() as warm_up:
+            decider, warm = build_decider("kb", RCSS, kb_path=Path(tmp) / "kb.sqlite")
         adapter = Adapter("PyKB", 1)
         act = Act(RCSS, adapter.centres)
-        first_ms: float | None = None
-        full: list[float] = []
-        cpu: list[float] = []
-        base: list[float] = []
+        client = harness.Latency()  # a cycle of the client: parse, map, decide, command
+        baseline = harness.Latency()  # the same cycle's datagrams parsed in full
+        first = harness.Latency()  # the first decision after connect
         decisions = 0
         for rep in range(a.repeat + 1):  # the first replay warms the caches; not counted
+            if rep == 1:
+                client.clear()
+                baseline.clear()
             adapter.reset()
             decider.reset()
             plan: Plan | None = None
             for cycle in cycles:
-                c0 = time.thread_time_ns()
-                t0 = time.perf_counter_ns()
-                world = None
-                for d in cycle:
-                    m = parse(d, SKIP)
-                    if isinstance(m, SeeGlobal):
-                        world = m
-                    elif isinstance(m, Think):
-                        pass
-                assert world is not None
-                s = adapter.read(world)
-                why = plan.finished(s, 60) if plan is not None else "start"
-                if why is not None:
-                    t_dec = time.perf_counter_ns()
-                    choice = decider.choose(s.view)
-                    if first_ms is None:
-                        first_ms = (time.perf_counter_ns() - t_dec) / 1e6
-                    plan = Plan(choice, s.time, s.view.robot, s.view.ball, s.view.occupied)
-                    decisions += 1
-                assert plan is not None
-                act.command(plan.choice, s)
-                dt = (time.perf_counter_ns() - t0) / 1000
-                dc = (time.thread_time_ns() - c0) / 1000
-                t1 = time.perf_counter_ns()
-                parse_only(cycle)
-                db = (time.perf_counter_ns() - t1) / 1000
-                if rep:
-                    cpu.append(dc)
-                    full.append(dt)
-                    base.append(db)
+                with client:
+                    world = None
+                    for d in cycle:
+                        m = parse(d, SKIP)
+                        if isinstance(m, SeeGlobal):
+                            world = m
+                        elif isinstance(m, Think):
+                            pass
+                    assert world is not None
+                    s = adapter.read(world)
+                    why = plan.finished(s, 60) if plan is not None else "start"
+                    if why is not None:
+                        if first.wall:
+                            choice = decider.choose(s.view)
+                        else:
+                            with first:
+                                choice = decider.choose(s.view)
+                        plan = Plan(choice, s.time, s.view.robot, s.view.ball, s.view.occupied)
+                        decisions += 1
+                    assert plan is not None
+                    act.command(plan.choice, s)
+                with baseline:
+                    parse_only(cycle)
         decider.close()
-    full.sort()
-    base.sort()
-    cpu.sort()
-    cmed, cp99 = statistics.median(cpu), cpu[int(0.99 * len(cpu))]
-    med, p99 = statistics.median(full), full[int(0.99 * len(full))]
-    bmed, bp99 = statistics.median(base), base[int(0.99 * len(base))]
-    print(f"bench_rcss: {len(full)} cycles ({len(cycles)} per replay x {a.repeat}), "
+    us = 1e6
+    warm_s = warm_up.wall
+    first_ms = first.wall[0] * 1000 if first.wall else None
+    cmed, cp99 = statistics.median(client.cpu) * us, client.quantile(0.99, "cpu") * us
+    med, p99 = statistics.median(client.wall) * us, client.quantile(0.99, "wall") * us
+    bmed, bp99 = statistics.median(baseline.wall) * us, baseline.quantile(0.99, "wall") * us
+    print(f"bench_rcss: {len(client.wall)} cycles ({len(cycles)} per replay x {a.repeat}), "
           f"{decisions} decisions, {os.cpu_count()} cores, Python {sys.version.split()[0]}")
     print(f"  warm-up before kick-off: {warm_s * 1000:.0f} ms ({warm.learned} conditions "
           f"learned, {warm.kb_rules} rules)")
