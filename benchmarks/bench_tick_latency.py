@@ -12,7 +12,7 @@ interleaved (one knowledge base per series, as ``etkb match compare`` plays it):
 - **off the tick**: the ``background`` lever, the solve in a background thread and
   the rule stored ``learn_ticks`` ticks later (``LearningDecider(defer=2)``).
 
-Each tick is timed by :class:`etkb.match.sim.Match` (``timing``): its wall time
+Each tick (``Match.step``) is one :class:`harness.Latency` sample: its wall time
 and the CPU time of the thread playing it (``time.thread_time``: the background
 thread's work and the other processes of a loaded machine do not count in it).
 What a process or a series computes once (the learner's imports, the shot model's
@@ -33,10 +33,11 @@ import argparse
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import harness  # noqa: E402
 
 from etkb.decide.learning import LearningDecider, _learn_exact  # noqa: E402
 from etkb.field import DEFAULT_FIELD  # noqa: E402
@@ -56,10 +57,9 @@ class Series:
         self.kb = open_match_kb(path)
         self.source = LearningDecider(self.kb, defer=defer)
         _ = self.source.engine  # built before the first tick (once a series, not a miss)
-        self.wall: list[float] = []
-        self.cpu: list[float] = []
-        self.learning_wall: list[float] = []
-        self.learning_cpu: list[float] = []
+        self.ticks = harness.Latency()
+        self.learning = harness.Timing()
+        """the ticks that solved a situation (in the tick) or stored a rule (off it)"""
         self.goals = self.attacks = 0
 
     def play(self, seed: int) -> None:
@@ -70,17 +70,16 @@ class Series:
         solve.cache_clear()
         deciders = build_deciders("kb", config=config, seed=seed, source=src)
         match = Match(deciders, seed=seed, config=config, record=False,
-                      on_tick=src.advance if src.defer else None, timing=True)
+                      on_tick=src.advance if src.defer else None)
+        ticks = self.ticks
         for _ in range(config.ticks):
             # A tick that learned: it solved a situation (in the tick) or stored a rule.
             before = src.learned + src.unlearnable - src.remembered
-            match.step()
+            with ticks:
+                match.step()
             if src.learned + src.unlearnable - src.remembered != before:
-                self.learning_wall.append(match.tick_seconds[-1])
-                self.learning_cpu.append(match.tick_cpu[-1])
+                self.learning.add(ticks.wall[-1], ticks.cpu[-1])
         src.settle()
-        self.wall += match.tick_seconds
-        self.cpu += match.tick_cpu
         result = match.result()
         self.goals += result.goals
         self.attacks += result.attacks
@@ -102,23 +101,18 @@ def warm_up(config: MatchConfig) -> None:
                 shots.chance(ix * cell, iy * cell)
 
 
-def quantile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
-
-
 def line(name: str, s: Series) -> str:
     us = 1e6
 
     def stats(values: list[float]) -> str:
         return (f"median {statistics.median(values) * us:6.0f}  "
-                f"p99 {quantile(values, 0.99) * us:6.0f}  worst {max(values) * us:7.0f}")
+                f"p99 {harness.quantile(values, 0.99) * us:6.0f}  worst {max(values) * us:7.0f}")
 
-    learn = (f"{max(s.learning_cpu) * us:7.0f} cpu / {max(s.learning_wall) * us:7.0f} wall"
-             if s.learning_cpu else "      —")
+    learn = (f"{max(s.learning.cpu) * us:7.0f} cpu / {max(s.learning.wall) * us:7.0f} wall"
+             if s.learning.cpu else "      —")
     rate = s.goals / s.attacks if s.attacks else 0.0
-    return (f"  {name:13s} cpu us: {stats(s.cpu)} | wall us: {stats(s.wall)}\n"
-            f"  {'':13s} worst learning tick ({len(s.learning_cpu)}): {learn};"
+    return (f"  {name:13s} cpu us: {stats(s.ticks.cpu)} | wall us: {stats(s.ticks.wall)}\n"
+            f"  {'':13s} worst learning tick ({len(s.learning.cpu)}): {learn};"
             f" goal rate {rate:.3f}; rules {len(s.kb)}; waits {s.source.waits},"
             f" safe-move answers {s.source.deferred}")
 
@@ -136,25 +130,25 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.matches < 1 or args.learn_ticks < 1:
         ap.error("--matches and --learn-ticks must be at least 1")
-    t0 = time.perf_counter()
-    print(f"kb series, {args.matches} matches of 200 ticks per line-up, seed {args.seed}, "
-          f"{args.mode} mode; in the tick and off it ({args.learn_ticks} ticks), interleaved")
-    for line_up in args.rivals or LINE_UPS:
-        config = MatchConfig(ticks=200, rivals=SCENARIOS[line_up],
-                             navigation=navigation_mode(args.mode))
-        warm_up(config)
-        with tempfile.TemporaryDirectory() as tmp:
-            inside = Series(Path(tmp) / "a.sqlite", config, 0)
-            off = Series(Path(tmp) / "b.sqlite", config, args.learn_ticks)
-            for k in range(args.matches):
-                inside.play(args.seed + k)
-                off.play(args.seed + k)
-            print(f"{line_up}:")
-            print(line("in the tick", inside))
-            print(line("off the tick", off))
-            inside.close()
-            off.close()
-    print(f"({time.perf_counter() - t0:.0f} s)")
+    with harness.stopwatch() as run:
+        print(f"kb series, {args.matches} matches of 200 ticks per line-up, seed {args.seed}, "
+              f"{args.mode} mode; in the tick and off it ({args.learn_ticks} ticks), interleaved")
+        for line_up in args.rivals or LINE_UPS:
+            config = MatchConfig(ticks=200, rivals=SCENARIOS[line_up],
+                                 navigation=navigation_mode(args.mode))
+            warm_up(config)
+            with tempfile.TemporaryDirectory() as tmp:
+                inside = Series(Path(tmp) / "a.sqlite", config, 0)
+                off = Series(Path(tmp) / "b.sqlite", config, args.learn_ticks)
+                for k in range(args.matches):
+                    inside.play(args.seed + k)
+                    off.play(args.seed + k)
+                print(f"{line_up}:")
+                print(line("in the tick", inside))
+                print(line("off the tick", off))
+                inside.close()
+                off.close()
+    print(f"({run.wall:.0f} s)")
     return 0
 
 
