@@ -36,10 +36,10 @@ import argparse
 import contextlib
 import os
 import random
-import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
+import harness
 import numpy as np
 from numba import njit
 
@@ -52,9 +52,9 @@ N_STEPS, LAM, GAMMA, EPS, ALPHA = 4, 0.9, 1.0, 0.1, 0.1
 
 def bench_compiled(mdp: HalfFieldMDP, episodes: int, compiled: bool = True) -> tuple[int, float]:
     agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(0), compiled=compiled)
-    t0 = time.perf_counter()
-    agent.run(episodes)
-    return agent.steps_done, time.perf_counter() - t0
+    with harness.stopwatch() as sw:
+        agent.run(episodes)
+    return agent.steps_done, sw.wall
 
 
 @njit(cache=True)
@@ -222,13 +222,12 @@ def bench_minimal(mdp: HalfFieldMDP, episodes: int, seed_from: Agent, runtime: b
     q = np.zeros((t.n_states, t.n_actions))
     rs = seed_from._rs.copy() if rs is None else rs
     args = (q, t.next_state, t.reward, t.mask, t.terminal, t.starts, episodes, rs)
-    with np.errstate(over="ignore"):
-        t0 = time.process_time()
+    with np.errstate(over="ignore"), harness.stopwatch() as sw:
         if runtime:
             steps = _minimal_sarsa_p(*args, N_STEPS, EPS, ALPHA, LAM, GAMMA)
         else:
             steps = _minimal_sarsa(*args)
-        return int(steps), time.process_time() - t0, q
+    return int(steps), sw.cpu, q
 
 
 def bench_careful(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
@@ -252,33 +251,33 @@ def bench_careful(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
         return choice([a for a in acts if row[a] == best])
 
     steps = 0
-    t0 = time.perf_counter()
-    for _ in range(episodes):
-        s = choice(starts)
-        a = choose(s)
-        window: list[tuple[int, int]] = []
-        while True:
-            s2 = nxt[s][a]
-            r = rew[s][a]
-            steps += 1
-            if (s, a) in window:
-                window.remove((s, a))  # replacing: the latest visit only
-            window.append((s, a))
-            if len(window) > N_STEPS:
-                window.pop(0)
-            if term[s2]:
-                delta = r - q[s][a]
-            else:
-                a2 = choose(s2)
-                delta = r + GAMMA * q[s2][a2] - q[s][a]
-            w = ALPHA * delta
-            for ps, pa in reversed(window):
-                q[ps][pa] += w
-                w *= decay
-            if term[s2]:
-                break
-            s, a = s2, a2
-    return steps, time.perf_counter() - t0
+    with harness.stopwatch() as sw:
+        for _ in range(episodes):
+            s = choice(starts)
+            a = choose(s)
+            window: list[tuple[int, int]] = []
+            while True:
+                s2 = nxt[s][a]
+                r = rew[s][a]
+                steps += 1
+                if (s, a) in window:
+                    window.remove((s, a))  # replacing: the latest visit only
+                window.append((s, a))
+                if len(window) > N_STEPS:
+                    window.pop(0)
+                if term[s2]:
+                    delta = r - q[s][a]
+                else:
+                    a2 = choose(s2)
+                    delta = r + GAMMA * q[s2][a2] - q[s][a]
+                w = ALPHA * delta
+                for ps, pa in reversed(window):
+                    q[ps][pa] += w
+                    w *= decay
+                if term[s2]:
+                    break
+                s, a = s2, a2
+    return steps, sw.wall
 
 
 def bench_textbook(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
@@ -294,23 +293,23 @@ def bench_textbook(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float]:
         return int(rng.choice(acts[vals == vals.max()]))
 
     steps = 0
-    t0 = time.perf_counter()
-    for _ in range(episodes):
-        e = np.zeros_like(q)
-        s = int(rng.choice(t.starts))
-        a = choose(s)
-        while True:
-            s2, r = int(t.next_state[s, a]), float(t.reward[s, a])
-            steps += 1
-            e[s, a] = 1.0
-            if t.terminal[s2]:
-                q += ALPHA * (r - q[s, a]) * e
-                break
-            a2 = choose(s2)
-            q += ALPHA * (r + GAMMA * q[s2, a2] - q[s, a]) * e
-            e *= GAMMA * LAM
-            s, a = s2, a2
-    return steps, time.perf_counter() - t0
+    with harness.stopwatch() as sw:
+        for _ in range(episodes):
+            e = np.zeros_like(q)
+            s = int(rng.choice(t.starts))
+            a = choose(s)
+            while True:
+                s2, r = int(t.next_state[s, a]), float(t.reward[s, a])
+                steps += 1
+                e[s, a] = 1.0
+                if t.terminal[s2]:
+                    q += ALPHA * (r - q[s, a]) * e
+                    break
+                a2 = choose(s2)
+                q += ALPHA * (r + GAMMA * q[s2, a2] - q[s, a]) * e
+                e *= GAMMA * LAM
+                s, a = s2, a2
+    return steps, sw.wall
 
 
 def bench_mushroom(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float] | str:
@@ -347,9 +346,9 @@ def bench_mushroom(mdp: HalfFieldMDP, episodes: int) -> tuple[int, float] | str:
     env = HalfField()
     agent = SARSALambda(env.info, EpsGreedy(epsilon=Parameter(EPS)), Parameter(ALPHA),
                         lambda_coeff=LAM, trace="replacing")
-    t0 = time.perf_counter()
-    Core(agent, env).learn(n_episodes=episodes, n_steps_per_fit=1, quiet=True)
-    return counter["steps"], time.perf_counter() - t0
+    with harness.stopwatch() as sw:
+        Core(agent, env).learn(n_episodes=episodes, n_steps_per_fit=1, quiet=True)
+    return counter["steps"], sw.wall
 
 
 def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
@@ -363,9 +362,9 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
     the experiments and sweeps run it) and with them (the default, which ``etkb
     learn diagnose`` reads); and ``Agent.run`` itself, which also allocates and
     returns the per-episode statistics (10,000 episodes a block). Times are the
-    process's CPU time (``time.process_time``): on a shared machine a loop's wall
-    time also counts the moments another process held its core, which moved this
-    ratio by a factor of two between runs.
+    process's CPU time (``time.process_time``, read by :func:`harness.stopwatch`): on a
+    shared machine a loop's wall time also counts the moments another process held its
+    core, which moved this ratio by a factor of two between runs.
     """
     probe = Agent(mdp, AgentConfig(), np.random.default_rng(0))
     bench_minimal(mdp, 10, probe)  # compile both
@@ -381,12 +380,12 @@ def compiled_vs_minimal(mdp: HalfFieldMDP, episodes: int, repeats: int) -> None:
             agent = Agent(mdp, AgentConfig(n_steps=N_STEPS), np.random.default_rng(r),
                           counts=counts)
             rs = agent._rs.copy()
-            t0 = time.process_time()
-            if name == "Agent.run":
-                agent.run(episodes)
-            else:
-                agent._block(episodes, out_steps, out_returns)
-            rates[name].append(agent.steps_done / (time.process_time() - t0))
+            with harness.stopwatch() as sw:
+                if name == "Agent.run":
+                    agent.run(episodes)
+                else:
+                    agent._block(episodes, out_steps, out_returns)
+            rates[name].append(agent.steps_done / sw.cpu)
             agents.append(agent)
         for name, runtime in (("minimal", False), ("minimal-runtime", True)):
             steps, secs, q = bench_minimal(mdp, episodes, agent, runtime, rs=rs.copy())
@@ -416,19 +415,9 @@ def _timed_task(task: object) -> tuple[dict[str, object], float, float]:
     those of the thread that ran it (the rest: the worker's own threads meanwhile)."""
     from etkb.learner.studies.sweep import run_task
 
-    t0, c0 = time.process_time(), time.thread_time()
-    row = run_task(task)  # type: ignore[arg-type]
-    return row, time.process_time() - t0, time.thread_time() - c0
-
-
-def _cpu_seconds(pids: list[int]) -> dict[int, float]:
-    import psutil
-
-    out = {}
-    for pid in pids:
-        t = psutil.Process(pid).cpu_times()
-        out[pid] = t.user + t.system
-    return out
+    with harness.stopwatch() as sw:
+        row = run_task(task)  # type: ignore[arg-type]
+    return row, sw.cpu, sw.thread
 
 
 def sweep_throughput(n_tasks: int, rounds: int = 1) -> None:
@@ -479,11 +468,11 @@ def sweep_throughput(n_tasks: int, rounds: int = 1) -> None:
             client.run(_warm_worker)
             pids = [me.pid, *(int(p) for p in client.run(os.getpid).values())]
             load0 = os.getloadavg()[0]
-            cpu0 = _cpu_seconds(pids)
-            t0 = time.perf_counter()
-            out = map_tasks(_timed_task, tasks, client=client, batch=0)
-            secs = time.perf_counter() - t0
-            cpu1 = _cpu_seconds(pids)
+            cpu0 = harness.cpu_seconds(pids)
+            with harness.stopwatch() as sw:
+                out = map_tasks(_timed_task, tasks, client=client, batch=0)
+            secs = sw.wall
+            cpu1 = harness.cpu_seconds(pids)
         used = {p: cpu1[p] - cpu0[p] for p in pids}
         rows[name] = [r for r, _, _ in out]
         thread_cpu = sum(c for _, _, c in out)
@@ -545,9 +534,9 @@ def main() -> None:
                     help="rounds of the sweep set-ups taking turns (the best of each is kept)")
     args = ap.parse_args()
     mdp = HalfFieldMDP()
-    t0 = time.perf_counter()
-    bench_compiled(mdp, 10)  # load (or compile) the cached JIT
-    warm = time.perf_counter() - t0
+    with harness.stopwatch() as warm_up:
+        bench_compiled(mdp, 10)  # load (or compile) the cached JIT
+    warm = warm_up.wall
     n = args.episodes
     compiled_vs_minimal(mdp, n, args.repeats)
     if args.sweep_tasks:
