@@ -18,11 +18,8 @@ from __future__ import annotations
 import argparse
 import compileall
 import os
-import resource
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import harness
@@ -30,18 +27,10 @@ import harness
 ARGS = ["learn", "optimal", "--field", "4x4", "--seeds", "3", "--no-progress"]
 
 
-def _children_cpu() -> float:
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
-
-
 def process_round(argv: list[str], env: dict[str, str] | None, out: Path) -> harness.Timing:
     """One fresh process: its wall time and its own CPU time (user + system)."""
-    c, w = _children_cpu(), time.perf_counter()
-    subprocess.run([*argv, "--out", str(out)] if "learn" in argv else argv,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True, env=env,
-                   cwd=tempfile.gettempdir())
-    return harness.Timing([time.perf_counter() - w], [_children_cpu() - c])
+    return harness.run_process([*argv, "--out", str(out)] if "learn" in argv else argv, env,
+                               check=True)
 
 
 def command(baseline: str | None, rounds: int) -> None:
