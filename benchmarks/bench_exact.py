@@ -18,7 +18,6 @@ import json
 import os
 import random
 import sys
-import time
 from pathlib import Path
 
 import harness
@@ -62,12 +61,11 @@ def main() -> int:
     h = base.header
     f = Field(h.width, h.height, h.goals or None) if h else Field(4, 4)
     exact = load_rule_file(a.exact)
-    t = time.perf_counter()
-    plain = Engine.from_rule_file(base, f)
-    t_plain = time.perf_counter() - t
-    t = time.perf_counter()
-    both = exact_engine(base, exact, f)
-    t_both = time.perf_counter() - t
+    with harness.stopwatch() as build_plain:
+        plain = Engine.from_rule_file(base, f)
+    with harness.stopwatch() as build_both:
+        both = exact_engine(base, exact, f)
+    t_plain, t_both = build_plain.wall, build_both.wall
     qs = queries(f, a.rivals, a.chunk, 0)
     # One chunk of every query per round, the engines in turn (harness.alternate).
     times = harness.alternate({"base": harness.chunked(plain.decide, qs, len(qs)),
@@ -87,9 +85,10 @@ def main() -> int:
     if a.precompute:
         secs = {}
         for workers in (0, a.workers):
-            t = time.perf_counter()
-            build_exact(f, a.max_rivals, base if h else obstacle_free_rules(f), workers=workers)
-            secs[f"workers={workers}"] = round(time.perf_counter() - t, 2)
+            with harness.stopwatch() as sw:
+                build_exact(f, a.max_rivals, base if h else obstacle_free_rules(f),
+                            workers=workers)
+            secs[f"workers={workers}"] = round(sw.wall, 2)
         out["precompute_s"] = secs
         out["load_average_after"] = os.getloadavg()
     print(json.dumps(out, indent=2))

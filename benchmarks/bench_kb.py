@@ -29,7 +29,6 @@ import shutil
 import statistics
 import sys
 import tempfile
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -134,14 +133,14 @@ def learn_tick(runs: int) -> dict[str, float]:
         for r, b, occ in misses:
             if len(parts["whole tick"]) == runs:
                 break
-            t = time.perf_counter()
-            result = _learn_exact(FIELD, r, b, frozenset(occ))
-            solve = time.perf_counter() - t
+            with harness.stopwatch() as solving:
+                result = _learn_exact(FIELD, r, b, frozenset(occ))
+            solve = solving.wall
             _learn_exact.cache_clear()
             n = len(kb)
-            t = time.perf_counter()
-            decider.decide(r, b, occ)
-            whole = time.perf_counter() - t
+            with harness.stopwatch() as tick:
+                decider.decide(r, b, occ)
+            whole = tick.wall
             if len(kb) != n + 1 or not result.reaches_goal:
                 continue
             parts["learner (exact solve)"].append(solve)
@@ -151,16 +150,16 @@ def learn_tick(runs: int) -> dict[str, float]:
             with KnowledgeBase(Path(tmp) / f"copy{n}.sqlite") as other:
                 other.import_file(paper_rules_path())
                 before = Engine.from_kb(other)
-                t = time.perf_counter()
-                other.add_rule(rule, algorithm="exact")
-                parts["store"].append(time.perf_counter() - t)
-                t = time.perf_counter()
-                after = Engine.from_kb(other)
-                parts["engine update"].append(time.perf_counter() - t)
+                with harness.stopwatch() as store:
+                    other.add_rule(rule, algorithm="exact")
+                parts["store"].append(store.wall)
+                with harness.stopwatch() as update:
+                    after = Engine.from_kb(other)
+                parts["engine update"].append(update.wall)
                 assert after is not before and len(after.rules) == len(before.rules) + 1
-                t = time.perf_counter()
-                Engine(after.rules, FIELD)
-                parts["engine rebuild (before)"].append(time.perf_counter() - t)
+                with harness.stopwatch() as rebuild:
+                    Engine(after.rules, FIELD)
+                parts["engine rebuild (before)"].append(rebuild.wall)
         kb.close()
     return {k: statistics.median(v) * 1e3 for k, v in parts.items() if v}
 

@@ -7,14 +7,13 @@ differs. Prints the median of repeated runs and the ratio, measured in this run.
 
 from __future__ import annotations
 
-import time
-
 import harness
 from lark import Lark
 
+from etkb.lang.grammar import _Build, _parser, grammar_text
 from etkb.lang.lint import lint_text
 from etkb.lang.paper import paper_rules_path
-from etkb.lang.parser import _Build, _parser, grammar_text, parse_rule_file
+from etkb.lang.parser import parse_rule_file
 
 REPEATS = 15
 
@@ -27,10 +26,10 @@ def main() -> None:
     lalr = _parser()
     assert _Build().transform(earley.parse(text)) == _Build().transform(lalr.parse(text, "start"))
 
-    build_lalr = time.perf_counter()
-    Lark(grammar_text(), start=["start", "trace", "rule"], parser="lalr", lexer="contextual",
-         propagate_positions=True, maybe_placeholders=False)
-    build_lalr = time.perf_counter() - build_lalr
+    with harness.stopwatch() as build:
+        Lark(grammar_text(), start=["start", "trace", "rule"], parser="lalr", lexer="contextual",
+             propagate_positions=True, maybe_placeholders=False)
+    build_lalr = build.wall
 
     # Warmed up once each (grammar compiled, caches filled), then in turn round by round.
     timings = harness.interleaved({

@@ -12,7 +12,6 @@ of one tick.
 from __future__ import annotations
 
 import argparse
-import time
 
 import harness
 import numpy as np
@@ -40,9 +39,9 @@ def speed() -> None:
     print(f"grid      homes(23) only                    {homes * 1e6:8.1f} us"
           f"  ({base / homes:5.1f}x faster than baseline)")
     data = field_sample(1000, seed=0)
-    t0 = time.perf_counter()
-    mk = MultipleKernelFCM(seed=0).fit(data.points)
-    fit = time.perf_counter() - t0
+    with harness.stopwatch() as fitting:
+        mk = MultipleKernelFCM(seed=0).fit(data.points)
+    fit = fitting.wall
     km = ClusterMapper(method("kmeans", seed=0)).fit(data.points)
     t = harness.interleaved({"mk": lambda: mk.memberships(tick), "km": lambda: km.map(tick)},
                             rounds=5, number=200)
@@ -92,11 +91,11 @@ def camera_failures(n: int = 800, seeds: int = 12) -> None:
 
 
 def figure(n: int, seeds: int) -> None:
-    t0 = time.perf_counter()
-    scores = ari_vs_queries(n=n, seeds=tuple(range(seeds)), queries=(0, 200),
-                            methods=("grid", "kmeans", "ward", "fcm", "mkfc", "mpck_ec"))
-    ari = summarise(scores)
-    print(f"\nARI on {n} points, {seeds} seeds ({time.perf_counter() - t0:.0f} s):")
+    with harness.stopwatch() as run:
+        scores = ari_vs_queries(n=n, seeds=tuple(range(seeds)), queries=(0, 200),
+                                methods=("grid", "kmeans", "ward", "fcm", "mkfc", "mpck_ec"))
+        ari = summarise(scores)
+    print(f"\nARI on {n} points, {seeds} seeds ({run.wall:.0f} s):")
     for m, by_q in ari.items():
         cells = "  ".join(f"{q:>3} queries {mean:.3f} ± {std:.3f}"
                           for q, (mean, std) in by_q.items())

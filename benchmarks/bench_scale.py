@@ -31,7 +31,6 @@ import argparse
 import statistics
 import sys
 import tempfile
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -217,11 +216,10 @@ def learned_ticks(rounds: int = 3, misses: int = 20) -> dict[str, tuple[float, f
                         todo += [(r, b, (c,)) for c in sorted(around - {r, b})]
             for r, b, occ in todo[:misses]:
                 n = len(kb)
-                wall, cpu = time.perf_counter(), time.process_time()
-                decider.decide(r, b, occ)
-                wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+                with harness.stopwatch() as sw:
+                    decider.decide(r, b, occ)
                 if len(kb) == n + 1:
-                    found[durable].append((wall, cpu))
+                    found[durable].append((sw.wall, sw.cpu))
             kb.close()
     return {("durable" if d else "default"): (statistics.median(w for w, _ in v),
                                                statistics.median(c for _, c in v))
