@@ -32,7 +32,6 @@ import argparse
 import heapq
 import json
 import random
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -65,16 +64,14 @@ def _sample_tasks(text: str, chunk: int, n: int) -> list[Any]:
 def _on_cluster(workers: int, tasks: Sequence[Any], warm: Any, nbytes: int,
                 overhead_tasks: int) -> dict[str, float]:
     with backend.session(workers=workers) as client:
-        t = time.perf_counter()
-        backend.map_tasks(exact._solve_chunk, [warm] * workers, client=client)  # engines
-        warmup = time.perf_counter() - t
-        t = time.perf_counter()
-        backend.map_tasks(exact._solve_chunk, tasks, client=client)
-        solve = time.perf_counter() - t
-        t = time.perf_counter()
-        backend.map_tasks(_echo, [nbytes] * overhead_tasks, client=client)
-        overhead = (time.perf_counter() - t) / overhead_tasks
-    return {"warmup_s": warmup, "solve_s": solve, "overhead_per_task_s": overhead}
+        with harness.stopwatch() as warmup:
+            backend.map_tasks(exact._solve_chunk, [warm] * workers, client=client)  # engines
+        with harness.stopwatch() as solve:
+            backend.map_tasks(exact._solve_chunk, tasks, client=client)
+        with harness.stopwatch() as echo:
+            backend.map_tasks(_echo, [nbytes] * overhead_tasks, client=client)
+    return {"warmup_s": warmup.wall, "solve_s": solve.wall,
+            "overhead_per_task_s": echo.wall / overhead_tasks}
 
 
 def _schedule(times: Sequence[float], workers: int, overhead: float) -> float:
@@ -98,23 +95,22 @@ def _full_job(chunk: int) -> dict[str, Any]:
     def timing(fn: Callable[[Any], Any], items: Sequence[Any], **_: Any) -> list[Any]:
         out = []
         for item in items:
-            t = time.process_time()
-            out.append(fn(item))
-            timed.setdefault(fn.__name__, []).append(time.process_time() - t)
+            with harness.stopwatch() as sw:
+                out.append(fn(item))
+            timed.setdefault(fn.__name__, []).append(sw.cpu)
         return out
 
     exact.map_tasks = timing  # type: ignore[assignment]
     try:
-        t = time.process_time()
-        base = exact.obstacle_free_rules(FIELD)
-        base_s = time.process_time() - t
-        t0 = time.perf_counter()
-        result = exact.build_exact(FIELD, RIVALS, base, chunk=chunk)
-        wall = time.perf_counter() - t0
+        with harness.stopwatch() as base_rules:
+            base = exact.obstacle_free_rules(FIELD)
+        with harness.stopwatch() as job:
+            result = exact.build_exact(FIELD, RIVALS, base, chunk=chunk)
     finally:
         exact.map_tasks = real
-    return {"base_rules_s": base_s, "solve": timed["_solve_chunk"], "cover": timed["_cover_robot"],
-            "check_s": result.seconds["check"], "wall_s": wall, "rules": len(result.rules),
+    return {"base_rules_s": base_rules.cpu, "solve": timed["_solve_chunk"],
+            "cover": timed["_cover_robot"], "check_s": result.seconds["check"],
+            "wall_s": job.wall, "rules": len(result.rules),
             "layouts": result.summary()["layouts"]}
 
 

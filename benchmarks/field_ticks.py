@@ -28,6 +28,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import harness  # noqa: E402
+
 from etkb.decide.learning import LearningDecider  # noqa: E402
 from etkb.field import Field  # noqa: E402
 from etkb.match.navigation import MODES, Navigation  # noqa: E402
@@ -79,10 +81,10 @@ def main(argv: list[str] | None = None) -> int:
                 for config, _kb, source, rounds in series.values():
                     cpu = 0.0
                     for k in range(a.matches):
-                        t = time.process_time()
-                        play_match(a.seed + k, decider="kb", config=config, source=source,
-                                   record=False)
-                        cpu += time.process_time() - t
+                        with harness.stopwatch() as sw:
+                            play_match(a.seed + k, decider="kb", config=config, source=source,
+                                       record=False)
+                        cpu += sw.cpu
                     rounds.append(cpu / (a.matches * TICKS) * 1e6)
             for name, (_config, kb, _source, rounds) in series.items():
                 print(f"| {line_up} | {name} | {len(kb)} | {statistics.median(rounds):.0f} | "
