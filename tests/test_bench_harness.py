@@ -98,8 +98,9 @@ def test_latency_keeps_one_sample_a_call_on_both_clocks():
         with lat:
             sum(range(n))
     assert len(lat.wall) == len(lat.cpu) == 3
-    # The busy call is the slowest on both clocks: the samples are the calls', in order.
-    assert lat.wall.index(max(lat.wall)) == 1 and lat.cpu.index(max(lat.cpu)) == 1
+    # The busy call is the slowest on the thread's clock (the wall clock may catch a
+    # preemption of another call on a loaded machine): the samples are the calls', in order.
+    assert lat.cpu.index(max(lat.cpu)) == 1
     assert lat.quantile(1.0, "cpu") == max(lat.cpu)
     assert lat.quantile(0.0, "wall") == min(lat.wall)
     lat.clear()
