@@ -72,7 +72,8 @@ def main() -> None:
     ap.add_argument("--scenario", default="zones", choices=sorted(SCENARIOS))
     args = ap.parse_args()
 
-    print("one tick (median of 3,000; kb decider with learning on a miss or a loop, grid mapper)")
+    print("one tick (median of 3,000; kb decider with learning on a miss or a loop, grid mapper); "
+          f"{harness.machine()}")
     base: float | None = None
     for teammates, record, loops in ((0, False, True), (0, False, False), (1, False, True),
                                      (3, False, True), (1, True, True)):
