@@ -136,6 +136,12 @@ class HalfField:
         out.setflags(write=False)
         return out
 
+    def log_dict(self) -> dict[str, object]:
+        """The pitch as a match log's header writes it (every world's, read by the replay
+        page): its size, goal mouth, grid and goal homes."""
+        return {"length": self.length, "width": self.width, "goal_width": self.goal_width,
+                "grid": [self.grid.width, self.grid.height], "goals": list(self.grid.goals)}
+
     def bounds(self, home: int) -> tuple[float, float, float, float]:
         """``(x_min, x_max, y_min, y_max)`` of a home's cell, metres."""
         row, col = self.grid.cell(home)
@@ -174,6 +180,16 @@ class HalfField:
                     f"of it), actual value at index {i}: ({xy[i, 0]:g}, {xy[i, 1]:g})"
                 )
         return clipped
+
+    def onto(self, points: ArrayLike) -> NDArray[np.float64]:
+        """``points`` as an ``(n, 2)`` float array, each beyond a line (our own half too)
+        moved onto the nearest point of the field: a world's own positions every cycle,
+        with none of :meth:`clip`'s checks."""
+        xy = np.array(points, dtype=np.float64)
+        half = self.width / 2
+        np.clip(xy[:, 0], 0.0, self.length, out=xy[:, 0])
+        np.clip(xy[:, 1], -half, half, out=xy[:, 1])
+        return xy
 
     def homes_of(self, points: ArrayLike, *, outside: Outside = "raise") -> NDArray[np.int64]:
         """The home of every point of an ``(n, 2)`` array (vectorised :meth:`home_of`).

@@ -4,6 +4,7 @@ import click
 import pytest
 
 from etkb.cli import cli
+from etkb.cli.app import load_all
 
 
 def _commands(group: click.Group, prefix: tuple[str, ...] = ()):
@@ -13,6 +14,7 @@ def _commands(group: click.Group, prefix: tuple[str, ...] = ()):
             yield from _commands(command, prefix + (name,))
 
 
+load_all()  # the group registers a command when it is first asked for: ask for them all
 COMMANDS = list(_commands(cli))
 
 
@@ -44,7 +46,7 @@ def test_the_cli_names_the_library_s_choices():
     assert match.KINDS == play.KINDS
     assert match.DECIDERS == play.DECIDERS
     from etkb.match import compare
-    assert match.MAX_MATCHES == compare.MAX_MATCHES
+    assert (match.MAX_MATCHES, match.MAX_WORKERS) == (compare.MAX_MATCHES, compare.MAX_WORKERS)
     assert set(match.SCENARIOS) == set(play.SCENARIOS)
     from etkb.cli import options
     from etkb.policy import levers

@@ -139,6 +139,18 @@ def test_a_world_that_stops_coming_fails_the_run_in_one_line(tmp_path):
     assert summary["failure"] == said[0].split(": ", 1)[1].split(": ", 1)[1]
 
 
+def test_a_world_that_stops_changing_fails_the_run_with_the_stall(tmp_path):
+    # after kick-off the server steps on, and sends the trainer no see_global any more
+    steps = _steps()
+    steps += [[] for _ in range(30)]
+    result, summary, _ = play(tmp_path, steps, "--cycles", "300")
+    assert result.exit_code == 1, result.output
+    said = [ln for ln in result.output.splitlines() if ln.startswith("Error:")]
+    assert said == ["Error: the run failed after 1 of 1 episode(s): episode 1 stalled: no new "
+                    "world for 20 steps (0 of the trainer's datagrams dropped)"], result.output
+    assert _ending(summary) == "stalled" and summary["malformed_datagrams"] == 0
+
+
 # -- 4. the referee's calls end the episode with their own ending ----------------------------
 
 
@@ -184,3 +196,20 @@ def test_the_kickable_distance_is_the_one_the_server_reports(tmp_path):
     assert summary["server"]["use_offside"] == 1  # reported as the server gave it
     result, summary, _ = play(tmp_path / "2", steps, "--cycles", "3")
     assert _ending(summary) == "timeout", result.output
+
+
+def test_with_no_server_at_the_port_the_command_says_what_to_check_in_one_line(tmp_path):
+    # Ports bound but silent, as when nothing of rcssserver's listens there.
+    player, trainer = server([], [], timeout=0.5)
+    try:
+        result = CliRunner().invoke(cli, [
+            "rcss", "play", "--port", str(player.port), "--episodes", "1", "--decider",
+            "straight", "--out", str(tmp_path / "out")])
+    finally:
+        player.close()
+        trainer.close()
+    assert result.exit_code == 1 and isinstance(result.exception, SystemExit), result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "no answer from the server" in lines[0], result.output
+    assert "is an rcssserver running in synch mode with server::coach=true" in lines[0]
+    assert not (tmp_path / "out" / "results.json").exists()
