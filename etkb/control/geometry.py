@@ -105,29 +105,53 @@ def evasive_point(ball: Point, target: Point, rivals: Sequence[Point], *, speed:
     for turn in EVASION_TURNS:
         a = base + turn
         ux, uy = math.cos(a), math.sin(a)
-        bx, by = ball
-        rs = [list(r) for r in rivals]
-        closest = math.inf
-        inside = True
-        for _ in range(horizon):
-            for r in rs:
-                dx, dy = bx - r[0], by - r[1]
-                d = math.hypot(dx, dy)
-                step = min(rival_speed, d)
-                if d > 1e-9:
-                    r[0] += step * dx / d
-                    r[1] += step * dy / d
-            bx, by = bx + speed * ux, by + speed * uy
-            if bx < 1.0 or abs(by) > half_width - 1.0 or bx > length:
-                inside = False
-                break
-            for r in rs:
-                closest = min(closest, math.hypot(bx - r[0], by - r[1]))
-        if not inside:
+        track = _carried(ball, speed * ux, speed * uy, horizon, length, half_width)
+        if track is None:
             continue
+        # A heading whose approach falls to the fallback's is neither kept nor returned
+        # (the fallback's is below ``safe``): stop playing it there.
+        floor = -math.inf if best is None else best[0]
+        closest = _closest(track, rivals, rival_speed, floor)
         if closest >= safe:
             return (ball[0] + reach * ux, ball[1] + reach * uy)
-        if best is None or closest > best[0]:
+        if closest > floor:
             best = (closest, a)
     a = base if best is None else best[1]
     return (ball[0] + reach * math.cos(a), ball[1] + reach * math.sin(a))
+
+
+def _carried(ball: Point, sx: float, sy: float, horizon: int, length: float,
+             half_width: float) -> list[tuple[float, float, float, float]] | None:
+    """The ball's ``horizon`` ticks of ``(sx, sy)`` a tick, each as (from x, from y, to x,
+    to y), or None when it leaves the field (the rivals run independently of one another
+    toward it, so the ball's way comes first)."""
+    bx, by = ball
+    track = []
+    for _ in range(horizon):
+        nx, ny = bx + sx, by + sy
+        if nx < 1.0 or abs(ny) > half_width - 1.0 or nx > length:
+            return None
+        track.append((bx, by, nx, ny))
+        bx, by = nx, ny
+    return track
+
+
+def _closest(track: list[tuple[float, float, float, float]], rivals: Sequence[Point],
+             rival_speed: float, floor: float) -> float:
+    """The closest any rival running ``rival_speed`` a tick at the ball comes to it along
+    ``track``; once at or below ``floor``, that much (the caller has no use for less)."""
+    closest = math.inf
+    for rx, ry in rivals:
+        for bx, by, nx, ny in track:
+            dx, dy = bx - rx, by - ry
+            d = math.hypot(dx, dy)
+            step = min(rival_speed, d)
+            if d > 1e-9:
+                rx += step * dx / d
+                ry += step * dy / d
+            c = math.hypot(nx - rx, ny - ry)
+            if c < closest:
+                closest = c
+                if closest <= floor:
+                    return closest
+    return closest

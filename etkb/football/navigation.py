@@ -52,7 +52,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-from ..control import cell_of, evasive_point, line_clear, onto, shot_aim
+from ..control import evasive_point, line_clear, shot_aim
 from ..control.geometry import point_segment_distance
 from ..control.keeper import ShotPhysics, best_shot
 from ..mapping.geometry import HalfField
@@ -136,11 +136,22 @@ MODES: dict[str, Levers] = {name: Levers(mode_levers(name, "football")) for name
 
 def _crosses(pitch: HalfField, a: tuple[float, float], b: tuple[float, float],
              blocked: frozenset[int]) -> bool:
+    """Whether the line ``a``-``b``, sampled every 2 m or so, enters a ``blocked`` home
+    (:func:`etkb.control.onto` and :func:`etkb.control.cell_of` written out: this runs
+    on most steps with the ball)."""
+    if not blocked:
+        return False
     n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / 2.0))
+    length, half = pitch.length, pitch.width / 2
+    cl, cw = pitch.cell_length, pitch.cell_width
+    width, last_row, last_col = pitch.grid.width, pitch.grid.height - 1, pitch.grid.width - 1
     for k in range(1, n + 1):
         t = k / n
-        x, y = onto(pitch, a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
-        if cell_of(pitch, x, y) in blocked:
+        x = min(max(a[0] + t * (b[0] - a[0]), 0.0), length)
+        y = min(max(a[1] + t * (b[1] - a[1]), -half), half)
+        row = min(int((length - x) / cl), last_row)
+        col = min(int((y + half) / cw), last_col)
+        if row * width + col + 1 in blocked:
             return True
     return False
 

@@ -6,6 +6,8 @@ import math
 from dataclasses import replace
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from etkb.control import (
     StickyReading,
@@ -17,6 +19,7 @@ from etkb.control import (
     line_clear,
     read_robot_home,
 )
+from etkb.control.geometry import EVASION_TURNS
 from etkb.mapping.geometry import RCSS
 from etkb.match.navigation import (
     LEVERS,
@@ -228,6 +231,58 @@ def test_the_evasive_carry_keeps_a_chaser_out_of_reach_where_the_straight_carry_
         return best
 
     assert closest(goal) < 1.2 < 2.0 <= closest(point)
+
+
+def _evasive_played_out(ball, target, rivals, *, speed, rival_speed, safe, horizon, length,
+                        half_width, reach=5.0):
+    """evasive_point's rule played out whole: every heading, every tick, every rival."""
+    base = math.atan2(target[1] - ball[1], target[0] - ball[0])
+    best = None
+    for turn in EVASION_TURNS:
+        a = base + turn
+        ux, uy = math.cos(a), math.sin(a)
+        bx, by = ball
+        rs = [list(r) for r in rivals]
+        closest, inside = math.inf, True
+        for _ in range(horizon):
+            for r in rs:
+                dx, dy = bx - r[0], by - r[1]
+                d = math.hypot(dx, dy)
+                step = min(rival_speed, d)
+                if d > 1e-9:
+                    r[0] += step * dx / d
+                    r[1] += step * dy / d
+            bx, by = bx + speed * ux, by + speed * uy
+            if bx < 1.0 or abs(by) > half_width - 1.0 or bx > length:
+                inside = False
+                break
+            for r in rs:
+                closest = min(closest, math.hypot(bx - r[0], by - r[1]))
+        if not inside:
+            continue
+        if closest >= safe:
+            return (ball[0] + reach * ux, ball[1] + reach * uy)
+        if best is None or closest > best[0]:
+            best = (closest, a)
+    a = base if best is None else best[1]
+    return (ball[0] + reach * math.cos(a), ball[1] + reach * math.sin(a))
+
+
+_xy = st.tuples(st.floats(0.0, 52.5), st.floats(-34.0, 34.0))
+
+
+@given(_xy, _xy, st.lists(st.tuples(st.floats(-8.0, 8.0), st.floats(-8.0, 8.0)), max_size=4),
+       st.sampled_from([0.5, 0.75]), st.sampled_from([0.4, 0.6, 0.9]),
+       st.sampled_from([1.0, 2.0, 4.0]), st.integers(0, 16))
+def test_the_evasive_carry_is_its_rule_played_out_whole(ball, target, offsets, speed, rival,
+                                                        safe, horizon):
+    # the cut-short search (a heading stops once it is no better than the fallback) picks
+    # the very point of the whole one
+    rivals = [(ball[0] + dx, ball[1] + dy) for dx, dy in offsets]
+    kw = dict(speed=speed, rival_speed=rival, safe=safe, horizon=horizon, length=52.5,
+              half_width=34.0)
+    assert evasive_point(ball, target, rivals, **kw) == _evasive_played_out(
+        ball, target, rivals, **kw)
 
 
 def test_the_evade_lever_turns_a_dribble_and_keeps_its_target_home():
