@@ -150,6 +150,9 @@ def _array(obs: Mapping[str, Any], key: str) -> np.ndarray:
 
 
 def _int(obs: Mapping[str, Any], key: str) -> int:
+    v = obs.get(key)
+    if type(v) is int or isinstance(v, np.integer):  # the game's own: no array to build
+        return int(v)
     a = _array(obs, key)
     if a.shape != () or not float(a).is_integer():
         raise ValueError(f"observation[{key!r}] must be a whole number, actual value: "
@@ -186,7 +189,7 @@ def read_frame(obs: Mapping[str, Any]) -> Frame:
     sticky = _array(obs, "sticky_actions").astype(np.int64)
     bx, by = metres(float(ball[0]), float(ball[1]))
     dx, dy = metres(float(direction[0]), float(direction[1]))
-    return Frame(ours, theirs, tuple(int(r) for r in roles), (bx, by, float(ball[2])),
+    return Frame(ours, theirs, tuple(roles.tolist()), (bx, by, float(ball[2])),
                  (dx, dy), owner, _int(obs, "ball_owned_player"), active,
                  _int(obs, "game_mode"), (int(score[0]), int(score[1])),
-                 _int(obs, "steps_left"), tuple(int(s) for s in sticky.ravel()))
+                 _int(obs, "steps_left"), tuple(sticky.ravel().tolist()))
