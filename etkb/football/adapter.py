@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..control import BallTrack, StickyReading, read_robot_home
+from ..control import BallTrack, StickyReading, cell_of, onto, read_robot_home
 from ..mapping.geometry import HalfField
 from ..mapping.grid import GridMapper, Mapper, mapped_homes
 from ..policy import View
@@ -61,6 +61,9 @@ class Adapter:
         self.pitch = pitch
         self.field = pitch.grid
         self.mapper: Mapper = mapper if mapper is not None else GridMapper(pitch, outside="clip")
+        # The grid's own homes, a handful of points a step: cell_of on the clipped point
+        # is the grid mapper's rule in floats, without an array's overhead.
+        self._grid = mapper is None
         self.centres = [pitch.centre(h) for h in self.field.homes]
         self.track = BallTrack()
         self.sticky = StickyReading() if sticky else None
@@ -85,7 +88,10 @@ class Adapter:
                   if p[0] >= 0.0]
         mates = [p for i, p in enumerate(frame.ours) if i != frame.active and p[0] >= 0.0]
         points = [me, ball, *(p for p, _ in theirs), *mates]
-        homes = mapped_homes(self.mapper, self.pitch.onto(points))
+        if self._grid:
+            homes = [cell_of(self.pitch, *onto(self.pitch, x, y)) for x, y in points]
+        else:
+            homes = mapped_homes(self.mapper, self.pitch.onto(points))
         robot_home, ball_home = homes[0], homes[1]
         rival_homes = tuple(homes[2:2 + len(theirs)])
         mate_homes = tuple(homes[2 + len(theirs):])
