@@ -43,7 +43,7 @@ def main() -> None:
         return
     from etkb.football.deciders import build_player
     from etkb.football.observation import read_frame
-    from etkb.football.play import Run
+    from etkb.football.play import Run, steady_heap
 
     cpu: dict[str, list[float]] = {p: [] for p in PARTS}
     wall: dict[str, list[float]] = {p: [] for p in PARTS}
@@ -53,7 +53,7 @@ def main() -> None:
         run = Run(scenario=args.scenario, episodes=args.episodes, decider="kb",
                   mode="navigation")
         player = build_player(run, kb_path=Path(tmp) / "kb.sqlite")
-        with Game(run.scenario) as game:
+        with Game(run.scenario) as game, steady_heap():  # as play() runs
             for i in range(args.episodes):
                 obs = game.reset(episode_seed(args.seed, i))
                 player.reset()

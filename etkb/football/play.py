@@ -21,9 +21,11 @@ of etkb's share of a step (reading, mapping, deciding, acting) beside the game's
 
 from __future__ import annotations
 
+import gc
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,7 +36,7 @@ from .endings import ENDINGS, ending
 from .game import SCENARIOS, Game, episode_seed
 from .observation import read_frame
 
-__all__ = ["Run", "EpisodeResult", "RunResult", "play", "interval", "MAX_STEPS"]
+__all__ = ["Run", "EpisodeResult", "RunResult", "play", "interval", "MAX_STEPS", "steady_heap"]
 
 MAX_STEPS = 3100
 """no episode runs longer than this many steps (a full game is 3000)"""
@@ -169,6 +171,20 @@ def interval(values: list[int]) -> tuple[float, float, float]:
     return (mean, mean - z * sd / math.sqrt(n), mean + z * sd / math.sqrt(n))
 
 
+@contextmanager
+def steady_heap() -> Iterator[None]:
+    """While a run plays: what is alive at its start (the game's engine, the knowledge
+    base, the modules) is left out of the cyclic collector's full passes, which would
+    otherwise walk all of it and stall whichever step they fall in by tens of
+    milliseconds. Back to the collector at the end."""
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
 def play(run: Run, *, kb_path: Path | None = None, reporter: Reporter = SILENT,
          record: Callable[[int], bool] = lambda i: False,
          on_episode: Callable[[EpisodeResult, list[dict[str, Any]] | None], None] | None = None,
@@ -189,7 +205,7 @@ def play(run: Run, *, kb_path: Path | None = None, reporter: Reporter = SILENT,
     player = build_player(run, kb_path=kb_path)
     result = RunResult(run, warmup_s=player.warmup_s)
     try:
-        with Game(run.scenario, dumps=dumps > 0) as game, \
+        with Game(run.scenario, dumps=dumps > 0) as game, steady_heap(), \
                 reporter.bar(run.episodes, f"{run.scenario} · {run.decider}") as update:
             for i in range(run.episodes):
                 records: list[dict[str, Any]] | None = [] if record(i) else None
