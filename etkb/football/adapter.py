@@ -20,7 +20,6 @@ The view's ``rivals`` are their players but the keeper, ``keeper`` is theirs, an
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from ..control import BallTrack, StickyReading, cell_of, onto, read_robot_home
@@ -112,5 +111,5 @@ class Adapter:
         rivals = tuple(p for p, r in theirs if r != KEEPER_ROLE)
         view = View(robot, ball_home, occupied, me, ball, has_ball,
                     obstacles=rivals + tuple(mates), rivals=rivals, keeper=keeper)
-        dist = math.hypot(me[0] - ball[0], me[1] - ball[1])
-        return Situation(step, frame, view, robot_home, rival_homes, mate_homes, dist)
+        return Situation(step, frame, view, robot_home, rival_homes, mate_homes,
+                         frame.ball_distance)

@@ -123,6 +123,7 @@ class Frame:
 
     @property
     def ball_distance(self) -> float:
+        """Metres from our controlled player to the ball, along the ground."""
         m = self.me
         return math.hypot(m[0] - self.ball[0], m[1] - self.ball[1])
 
