@@ -108,7 +108,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             parse_s = child.cpu if args.clock == "cpu" else child.wall
             parse_mib = child.peak_mib
         runs = 3 if n <= 20_000 else 1
-        build, engine = harness.timed(lambda ers=ers: Engine(ers, FIELD))
+        with harness.stopwatch() as first_build:  # the build kept, timed once
+            engine = Engine(ers, FIELD)
+        build = harness.Timing([first_build.wall], [first_build.cpu])
         if runs > 1:
             more = harness.measure(lambda ers=ers: Engine(ers, FIELD), rounds=runs - 1, warmup=0)
             build.wall += more.wall

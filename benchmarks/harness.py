@@ -47,7 +47,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
-from typing import Any, TypeVar
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 """The tree these benchmarks belong to (today's etkb)."""
@@ -56,9 +56,8 @@ HERE = Path(__file__).resolve().parent
 __all__ = ["ROOT", "Latency", "Stopwatch", "Timing", "TreeWorker", "alternate", "chunked",
            "clock", "cpu_seconds", "in_child", "interleaved", "machine", "measure",
            "module_from_git", "older_tree", "peak_rss_kib", "quantile", "run_process",
-           "set_clock", "stopwatch", "timed", "workers"]
+           "set_clock", "stopwatch", "workers"]
 
-T = TypeVar("T")
 
 clock: Callable[[], float] = time.perf_counter
 """The clock a script reports in: wall time unless :func:`set_clock` chose CPU time."""
@@ -231,14 +230,6 @@ def measure(fn: Callable[[], object], *, rounds: int = 5, number: int = 1,
     for _ in range(rounds):
         t.add(*_once(fn, number))
     return t
-
-
-def timed(fn: Callable[[], T]) -> tuple[Timing, T]:
-    """One call of ``fn`` timed on both clocks, and what it returned (a build to keep)."""
-    gc.collect()
-    w, c = time.perf_counter(), time.process_time()
-    value = fn()
-    return Timing([time.perf_counter() - w], [time.process_time() - c]), value
 
 
 def alternate(rounds: Mapping[str, Callable[[], Timing]], count: int) -> dict[str, Timing]:
