@@ -47,8 +47,24 @@ def point_segment_distance(p: Point, a: Point, b: Point) -> float:
 
 
 def line_clear(a: Point, b: Point, points: Iterable[Point], clearance: float) -> bool:
-    """Whether no point of ``points`` lies within ``clearance`` of the segment ``a``-``b``."""
-    return all(point_segment_distance(p, a, b) > clearance for p in points)
+    """Whether no point of ``points`` lies within ``clearance`` of the segment ``a``-``b``
+    (:func:`point_segment_distance` written out, the segment's numbers taken once: the
+    levers ask it of every rival on most steps with the ball)."""
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    dd = dx * dx + dy * dy
+    hypot = math.hypot
+    for p in points:
+        px, py = p[0], p[1]
+        if dd == 0:
+            t = 0.0
+        else:
+            t = ((px - ax) * dx + (py - ay) * dy) / dd
+            t = t if t < 1.0 else 1.0
+            t = t if t > 0.0 else 0.0
+        if hypot(px - (ax + t * dx), py - (ay + t * dy)) <= clearance:
+            return False
+    return True
 
 
 def contested(ball: Point, rivals: Iterable[Point], radius: float) -> bool:
@@ -105,13 +121,13 @@ def evasive_point(ball: Point, target: Point, rivals: Sequence[Point], *, speed:
     for turn in EVASION_TURNS:
         a = base + turn
         ux, uy = math.cos(a), math.sin(a)
-        track = _carried(ball, speed * ux, speed * uy, horizon, length, half_width)
-        if track is None:
-            continue
         # A heading whose approach falls to the fallback's is neither kept nor returned
         # (the fallback's is below ``safe``): stop playing it there.
         floor = -math.inf if best is None else best[0]
-        closest = _closest(track, rivals, rival_speed, floor)
+        closest = _approach(ball, speed * ux, speed * uy, rivals, rival_speed, horizon,
+                            length, half_width - 1.0, floor)
+        if closest is None:
+            continue
         if closest >= safe:
             return (ball[0] + reach * ux, ball[1] + reach * uy)
         if closest > floor:
@@ -120,38 +136,51 @@ def evasive_point(ball: Point, target: Point, rivals: Sequence[Point], *, speed:
     return (ball[0] + reach * math.cos(a), ball[1] + reach * math.sin(a))
 
 
-def _carried(ball: Point, sx: float, sy: float, horizon: int, length: float,
-             half_width: float) -> list[tuple[float, float, float, float]] | None:
-    """The ball's ``horizon`` ticks of ``(sx, sy)`` a tick, each as (from x, from y, to x,
-    to y), or None when it leaves the field (the rivals run independently of one another
-    toward it, so the ball's way comes first)."""
-    bx, by = ball
-    track = []
-    for _ in range(horizon):
-        nx, ny = bx + sx, by + sy
-        if nx < 1.0 or abs(ny) > half_width - 1.0 or nx > length:
-            return None
-        track.append((bx, by, nx, ny))
-        bx, by = nx, ny
-    return track
-
-
-def _closest(track: list[tuple[float, float, float, float]], rivals: Sequence[Point],
-             rival_speed: float, floor: float) -> float:
-    """The closest any rival running ``rival_speed`` a tick at the ball comes to it along
-    ``track``; once at or below ``floor``, that much (the caller has no use for less)."""
+def _approach(ball: Point, sx: float, sy: float, rivals: Sequence[Point], rival_speed: float,
+              horizon: int, length: float, side: float, floor: float) -> float | None:
+    """The closest any rival running ``rival_speed`` a tick straight at the ball comes to it
+    while the ball goes ``(sx, sy)`` a tick for ``horizon`` ticks; None when the ball
+    leaves the field (``x`` below 1 or beyond ``length``, ``|y|`` beyond ``side``). Once
+    the approach is at or below ``floor`` the heading is lost either way, so that much is
+    returned then (or None, no matter which: the caller keeps neither). The rivals run
+    independently of one another, so each is played out alone."""
+    if not rivals:
+        return _chase(ball, sx, sy, (math.inf, math.inf), rival_speed, horizon, length, side,
+                      floor)
     closest = math.inf
-    for rx, ry in rivals:
-        for bx, by, nx, ny in track:
-            dx, dy = bx - rx, by - ry
-            d = math.hypot(dx, dy)
-            step = min(rival_speed, d)
-            if d > 1e-9:
-                rx += step * dx / d
-                ry += step * dy / d
-            c = math.hypot(nx - rx, ny - ry)
-            if c < closest:
-                closest = c
-                if closest <= floor:
-                    return closest
+    for rival in rivals:
+        c = _chase(ball, sx, sy, rival, rival_speed, horizon, length, side, floor)
+        if c is None or c <= floor:
+            return c
+        closest = c if c < closest else closest
+    return closest
+
+
+def _chase(ball: Point, sx: float, sy: float, rival: Point, rival_speed: float, horizon: int,
+           length: float, side: float, floor: float) -> float | None:
+    """:func:`_approach` of one rival (one at infinity: the ball's way alone). The innermost
+    loop of the evasive carry, written without calls but ``hypot``."""
+    bx, by = ball
+    rx, ry = rival[0], rival[1]
+    hypot = math.hypot
+    closest = math.inf
+    for _ in range(horizon):
+        nx = bx + sx
+        ny = by + sy
+        if nx < 1.0 or ny > side or -ny > side or nx > length:
+            return None
+        dx = bx - rx
+        dy = by - ry
+        d = hypot(dx, dy)
+        if d > 1e-9:
+            step = rival_speed if rival_speed < d else d
+            rx += step * dx / d
+            ry += step * dy / d
+        c = hypot(nx - rx, ny - ry)
+        if c < closest:
+            closest = c
+            if closest <= floor:
+                return closest
+        bx = nx
+        by = ny
     return closest

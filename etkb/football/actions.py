@@ -51,6 +51,9 @@ Kick = Literal["shot", "short_pass", "long_pass", "high_pass"]
 KICKS: tuple[str, ...] = ("shot", "short_pass", "long_pass", "high_pass")
 
 _INDEX = {name: i for i, name in enumerate(ACTIONS)}
+_FACING = tuple((STICKY.index(d), d) for d in DIRECTIONS)
+"""each direction's flag in ``sticky_actions``, in the order of :data:`DIRECTIONS`"""
+_SPRINT, _DRIBBLE = STICKY.index("sprint"), STICKY.index("dribble")
 
 
 def index(name: str) -> int:
@@ -99,8 +102,7 @@ def action(command: Command, sticky: tuple[int, ...]) -> int:
                          f"actual length: {len(sticky)}")
     if command.builtin:
         return _INDEX["builtin_ai"]
-    on = {name for name, flag in zip(STICKY, sticky, strict=True) if flag}
-    facing = next((d for d in DIRECTIONS if d in on), None)
+    facing = next((d for i, d in _FACING if sticky[i]), None)
     if command.direction is None:
         if command.kick is not None:
             return _INDEX[command.kick]
@@ -109,8 +111,8 @@ def action(command: Command, sticky: tuple[int, ...]) -> int:
         return _INDEX[command.direction]
     if command.kick is not None:
         return _INDEX[command.kick]
-    if command.sprint != ("sprint" in on):
+    if command.sprint != bool(sticky[_SPRINT]):
         return _INDEX["sprint" if command.sprint else "release_sprint"]
-    if command.dribble != ("dribble" in on):
+    if command.dribble != bool(sticky[_DRIBBLE]):
         return _INDEX["dribble" if command.dribble else "release_dribble"]
     return _INDEX[command.direction]

@@ -20,9 +20,11 @@ The view's ``rivals`` are their players but the keeper, ``keeper`` is theirs, an
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..control import BallTrack, StickyReading, cell_of, onto, read_robot_home
+from ..control import BallTrack, StickyReading, read_robot_home
 from ..mapping.geometry import HalfField
 from ..mapping.grid import GridMapper, Mapper, mapped_homes
 from ..policy import View
@@ -31,9 +33,10 @@ from .observation import FOOTBALL, KEEPER_ROLE, Frame
 __all__ = ["Adapter", "Situation"]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Situation:
-    """One step of the game, in metres and in place homes."""
+    """One step of the game, in metres and in place homes (built afresh every step and not
+    changed after; not frozen, as :class:`~etkb.football.observation.Frame`)."""
 
     step: int
     frame: Frame
@@ -45,11 +48,8 @@ class Situation:
     mate_homes: tuple[int, ...]
     """the homes of our other players on the attacked half"""
     ball_dist: float
-
-    @property
-    def taken(self) -> frozenset[int]:
-        """Every home another player stands in."""
-        return frozenset(self.rival_homes) | frozenset(self.mate_homes)
+    taken: frozenset[int]
+    """every home another player stands in (the rivals' and the mates')"""
 
 
 class Adapter:
@@ -60,9 +60,10 @@ class Adapter:
         self.pitch = pitch
         self.field = pitch.grid
         self.mapper: Mapper = mapper if mapper is not None else GridMapper(pitch, outside="clip")
-        # The grid's own homes, a handful of points a step: cell_of on the clipped point
-        # is the grid mapper's rule in floats, without an array's overhead.
+        # The grid's own homes, a handful of points a step: the grid mapper's rule in
+        # floats (cell_of on the clipped point), without an array's overhead.
         self._grid = mapper is None
+        self._home = grid_home(pitch)
         self.centres = [pitch.centre(h) for h in self.field.homes]
         self.track = BallTrack()
         self.sticky = StickyReading() if sticky else None
@@ -83,17 +84,36 @@ class Adapter:
                 self.sticky.reset()
         me, ball = frame.me, frame.ball_xy
         # Players on the attacked half only: one in our own half stands on no home.
-        theirs = [(p, r) for p, r in zip(frame.theirs, frame.their_roles, strict=True)
-                  if p[0] >= 0.0]
-        mates = [p for i, p in enumerate(frame.ours) if i != frame.active and p[0] >= 0.0]
-        points = [me, ball, *(p for p, _ in theirs), *mates]
+        keeper = None
+        rivals: list[tuple[float, float]] = []
+        rival_homes: list[int] = []
+        mates: list[tuple[float, float]] = []
+        mate_homes: list[int] = []
         if self._grid:
-            homes = [cell_of(self.pitch, *onto(self.pitch, x, y)) for x, y in points]
+            home = self._home
+            robot_home, ball_home = home(*me), home(*ball)
+            for p, r in zip(frame.theirs, frame.their_roles, strict=True):
+                if p[0] >= 0.0:
+                    rival_homes.append(home(*p))
+                    if r == KEEPER_ROLE and keeper is None:
+                        keeper = p
+                    elif r != KEEPER_ROLE:
+                        rivals.append(p)
+            for i, p in enumerate(frame.ours):
+                if i != frame.active and p[0] >= 0.0:
+                    mates.append(p)
+                    mate_homes.append(home(*p))
         else:
-            homes = mapped_homes(self.mapper, self.pitch.onto(points))
-        robot_home, ball_home = homes[0], homes[1]
-        rival_homes = tuple(homes[2:2 + len(theirs)])
-        mate_homes = tuple(homes[2 + len(theirs):])
+            theirs = [(p, r) for p, r in zip(frame.theirs, frame.their_roles, strict=True)
+                      if p[0] >= 0.0]
+            mates = [p for i, p in enumerate(frame.ours) if i != frame.active and p[0] >= 0.0]
+            homes = mapped_homes(self.mapper, self.pitch.onto(
+                [me, ball, *(p for p, _ in theirs), *mates]))
+            robot_home, ball_home = homes[0], homes[1]
+            rival_homes = homes[2:2 + len(theirs)]
+            mate_homes = homes[2 + len(theirs):]
+            keeper = next((p for p, r in theirs if r == KEEPER_ROLE), None)
+            rivals = [p for p, r in theirs if r != KEEPER_ROLE]
         self.track.update(ball_home)
         has_ball = frame.we_have_ball
         robot = robot_home
@@ -105,11 +125,36 @@ class Adapter:
                                     carrier=has_ball, ball_from=self.track.came_from)
         elif self.sticky is not None:
             self.sticky.reset()
-        others = set(rival_homes) | set(mate_homes)
-        occupied = tuple(sorted(h for h in others if h != robot and h != ball_home))
-        keeper = next((p for p, r in theirs if r == KEEPER_ROLE), None)
-        rivals = tuple(p for p, r in theirs if r != KEEPER_ROLE)
+        taken = frozenset(rival_homes).union(mate_homes)
+        occupied = tuple(sorted(h for h in taken if h != robot and h != ball_home))
+        them = tuple(rivals)
         view = View(robot, ball_home, occupied, me, ball, has_ball,
-                    obstacles=rivals + tuple(mates), rivals=rivals, keeper=keeper)
-        return Situation(step, frame, view, robot_home, rival_homes, mate_homes,
-                         frame.ball_distance)
+                    obstacles=them + tuple(mates), rivals=them, keeper=keeper)
+        return Situation(step, frame, view, robot_home, tuple(rival_homes), tuple(mate_homes),
+                         math.hypot(me[0] - ball[0], me[1] - ball[1]), taken)
+
+
+def grid_home(pitch: HalfField) -> Callable[[float, float], int]:
+    """The home of ``pitch``'s grid a point stands in, clipped onto the half field first:
+    :func:`etkb.control.cell_of` of :func:`etkb.control.onto`, the pitch's numbers read
+    once (it runs for every player every step).
+
+    >>> home = grid_home(FOOTBALL)
+    >>> from etkb.control import cell_of, onto
+    >>> [home(x, y) for x, y in ((54.0, 0.0), (-3.0, 40.0), (20.0, -10.0))] == [
+    ...     cell_of(FOOTBALL, *onto(FOOTBALL, x, y)) for x, y in ((54.0, 0.0), (-3.0, 40.0),
+    ...                                                           (20.0, -10.0))]
+    True
+    """
+    length, half = pitch.length, pitch.width / 2
+    cl, cw = pitch.cell_length, pitch.cell_width
+    width, last_row, last_col = pitch.grid.width, pitch.grid.height - 1, pitch.grid.width - 1
+
+    def home(x: float, y: float) -> int:
+        x = 0.0 if x < 0.0 else length if x > length else x
+        y = -half if y < -half else half if y > half else y
+        row, col = int((length - x) / cl), int((y + half) / cw)
+        return (last_row if row > last_row else row) * width + (
+            last_col if col > last_col else col) + 1
+
+    return home

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Any
 
 from ..control import evasive_point, line_clear, shot_aim
@@ -137,23 +138,41 @@ MODES: dict[str, Levers] = {name: Levers(mode_levers(name, "football")) for name
 def _crosses(pitch: HalfField, a: tuple[float, float], b: tuple[float, float],
              blocked: frozenset[int]) -> bool:
     """Whether the line ``a``-``b``, sampled every 2 m or so, enters a ``blocked`` home
-    (:func:`etkb.control.onto` and :func:`etkb.control.cell_of` written out: this runs
-    on most steps with the ball)."""
+    (:func:`etkb.control.onto` and :func:`etkb.control.cell_of` written out without a
+    call: this runs on most steps with the ball)."""
     if not blocked:
         return False
     n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / 2.0))
     length, half = pitch.length, pitch.width / 2
     cl, cw = pitch.cell_length, pitch.cell_width
     width, last_row, last_col = pitch.grid.width, pitch.grid.height - 1, pitch.grid.width - 1
+    ax, ay, dx, dy = a[0], a[1], b[0] - a[0], b[1] - a[1]
     for k in range(1, n + 1):
         t = k / n
-        x = min(max(a[0] + t * (b[0] - a[0]), 0.0), length)
-        y = min(max(a[1] + t * (b[1] - a[1]), -half), half)
-        row = min(int((length - x) / cl), last_row)
-        col = min(int((y + half) / cw), last_col)
-        if row * width + col + 1 in blocked:
+        x = ax + t * dx
+        x = 0.0 if x < 0.0 else length if x > length else x
+        y = ay + t * dy
+        y = -half if y < -half else half if y > half else y
+        row = int((length - x) / cl)
+        col = int((y + half) / cw)
+        if (last_row if row > last_row else row) * width + (
+                last_col if col > last_col else col) + 1 in blocked:
             return True
     return False
+
+
+@lru_cache(maxsize=64)
+def _way(engine: Any, pitch: HalfField, ball: int, ball_to: int, occupied: tuple[int, ...]
+         ) -> tuple[tuple[tuple[int | None, tuple[float, float] | None], ...], str,
+                    frozenset[int]]:
+    """The rules' way of a dribble from ``ball`` to ``ball_to`` (:func:`ball_way`), farthest
+    home first, each with its centre (None: the goal); its words; and the homes a straight
+    line must not cross. Asked once for the many steps a dribble is carried out: the same
+    homes ask the same engine the same (an engine is never changed; one that learns is a
+    new one)."""
+    way = (ball_to, *ball_way(engine, ball, ball_to, occupied))
+    return (tuple((h, None if h is None else pitch.centre(h)) for h in reversed(way)),
+            "-".join(str(h or "goal") for h in way), frozenset(occupied) - {ball})
 
 
 def _smoothed(choice: Choice, s: Situation, pitch: HalfField, levers: Levers, engine: Any,
@@ -161,6 +180,21 @@ def _smoothed(choice: Choice, s: Situation, pitch: HalfField, levers: Levers, en
     v = s.view
     if choice.ball_to is None:
         return choice
+    homes, words, blocked = _way(engine, pitch, v.ball, choice.ball_to, v.occupied)
+    ball = v.ball_position
+    for home, centre in homes:
+        target = aim if centre is None else centre
+        # a rival at the ball's back is the race's business, not the way's
+        d = math.hypot(target[0] - ball[0], target[1] - ball[1])
+        start = ball if d <= 2.0 else (ball[0] + 2.0 * (target[0] - ball[0]) / d,
+                                       ball[1] + 2.0 * (target[1] - ball[1]) / d)
+        if line_clear(start, target, v.rivals, levers.clearance) and not _crosses(
+                pitch, ball, target, blocked):
+            if home == choice.ball_to:
+                return choice
+            return replace(choice, point=target, note=f"the rules' way {words}, carried "
+                                                      f"straight at {home or 'the goal'}")
+    return choice
     way = (choice.ball_to, *ball_way(engine, v.ball, choice.ball_to, v.occupied))
     ball = v.ball_position
     blocked = frozenset(v.occupied) - {v.ball}
@@ -198,21 +232,23 @@ def _blocked(ball: tuple[float, float], aim: tuple[float, float],
                <= levers.block_clearance for r in rivals)
 
 
-def pass_target(s: Situation, pitch: HalfField, levers: Levers) -> tuple[float, float] | None:
+def pass_target(s: Situation, pitch: HalfField, levers: Levers,
+                aim: tuple[float, float] | None = None) -> tuple[float, float] | None:
     """The teammate a carrier whose way is blocked passes to (see ``pass`` in the module
     doc), or None: the way is open, or no teammate on the attacked half has a clear lane
-    from the ball and a line to the goal clearer than the carrier's."""
+    from the ball and a line to the goal clearer than the carrier's. ``aim``: the shot's
+    aim (:func:`etkb.control.shot_aim` of their keeper), when the caller has it."""
     v = s.view
     ball = v.ball_position
-    aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
+    if aim is None:
+        aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
     if not _blocked(ball, aim, v.rivals, levers):
         return None
     theirs = v.rivals + ((v.keeper,) if v.keeper is not None else ())
     lo, hi = levers.pass_range
 
     def openness(p: tuple[float, float]) -> float:
-        goal = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
-        return min((point_segment_distance(r, p, goal) for r in v.rivals), default=math.inf)
+        return min((point_segment_distance(r, p, aim) for r in v.rivals), default=math.inf)
 
     mine = openness(ball)
     to_goal = math.hypot(aim[0] - ball[0], aim[1] - ball[1]) + levers.pass_slack
@@ -260,7 +296,7 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
             return Choice("chase", rule="navigation: contested ball", kb=choice.kb,
                           note="a rival is near the ball: run straight at it")
         return choice
-    aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
+    aim = plain = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
     beats = True
     if "keeper-shot" in levers.on and v.keeper is not None:
         found = best_shot((bx, by), shot_aims(pitch), [v.keeper], levers.shot)
@@ -275,7 +311,7 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
         return Choice("shoot", point=aim, rule="navigation: shoot", kb=choice.kb,
                       note=f"a clear line within {levers.shot_range:g} m of the goal: shoot")
     if "pass" in levers.on and choice.kind in ("dribble", "shoot"):
-        mate = pass_target(s, pitch, levers)
+        mate = pass_target(s, pitch, levers, plain)
         if mate is not None:
             return Choice("pass", point=mate, rule="navigation: pass", kb=choice.kb,
                           note="the way to the goal is blocked: pass to the free teammate")

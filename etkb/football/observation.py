@@ -63,17 +63,17 @@ OURS, THEIRS, NOBODY = 0, 1, -1
 """``ball_owned_team``: the left team (ours), the right team, no one"""
 
 
-_SCALE = np.array([X_METRES, Y_METRES])
-
-
 def metres(x: float, y: float) -> tuple[float, float]:
     """A point of the game's frame in metres on the attacked half's frame."""
     return (round(x * X_METRES, 6), round(y * Y_METRES, 6))
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Frame:
-    """One step of the game as our controlled player sees it, positions in metres."""
+    """One step of the game as our controlled player sees it, positions in metres.
+
+    Read afresh every step and not changed after; not a frozen dataclass, whose every
+    field costs a call to set (a fifth of reading the observation)."""
 
     ours: tuple[tuple[float, float], ...]
     """our team's players, the game's order (index 0 is usually our keeper)"""
@@ -134,20 +134,49 @@ class Frame:
 
 def _points(obs: Mapping[str, Any], key: str) -> tuple[tuple[float, float], ...]:
     a = _array(obs, key)
-    if a.ndim != 2 or a.shape[1] != 2 or not np.isfinite(a).all():
+    if a.ndim != 2 or a.shape[1] != 2:
         raise ValueError(f"observation[{key!r}] must be an (n, 2) array of finite positions, "
                          f"actual shape: {a.shape}")
-    return tuple(map(tuple, (a * _SCALE).tolist()))  # type: ignore[arg-type]
+    # One pass over the numbers as floats: metres, and a sum that is finite only when
+    # every number is (an overflow of finite ones is looked at again, number by number).
+    points = tuple([(x * X_METRES, y * Y_METRES) for x, y in a.tolist()])
+    if not math.isfinite(sum([x + y for x, y in points])) and not all(
+            math.isfinite(v) for p in points for v in p):
+        raise ValueError(f"observation[{key!r}] must be an (n, 2) array of finite positions, "
+                         f"actual value: {obs[key]!r:.60}")
+    return points
 
 
 def _array(obs: Mapping[str, Any], key: str) -> np.ndarray:
     if key not in obs:
         raise ValueError(f"observation must have {key!r}, actual keys: {sorted(obs)}")
+    v = obs[key]
+    if type(v) is np.ndarray and v.dtype.kind in "iuf":  # the game's own: read as it is
+        return v
     try:
-        return np.asarray(obs[key], dtype=np.float64)
+        return np.asarray(v, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"observation[{key!r}] must hold numbers, "
                          f"actual value: {obs[key]!r:.60}") from None
+
+
+def _numbers(obs: Mapping[str, Any], key: str, n: int) -> list[float]:
+    """``n`` finite numbers as floats."""
+    a = _array(obs, key)
+    xs = a.tolist() if a.shape == (n,) else []
+    if len(xs) != n or not math.isfinite(sum(xs)) and not all(map(math.isfinite, xs)):
+        raise ValueError(f"observation[{key!r}] must be {n} finite numbers, "
+                         f"actual value: {obs[key]!r:.60}")
+    return [float(x) for x in xs]
+
+
+def _whole(obs: Mapping[str, Any], key: str) -> tuple[int, ...]:
+    """A row of whole numbers (the game's roles and sticky flags)."""
+    a = _array(obs, key)
+    if a.ndim != 1:
+        raise ValueError(f"observation[{key!r}] must be a row of whole numbers, "
+                         f"actual shape: {a.shape}")
+    return tuple(a.tolist() if a.dtype.kind in "iu" else a.astype(np.int64).tolist())
 
 
 def _int(obs: Mapping[str, Any], key: str) -> int:
@@ -166,16 +195,12 @@ def read_frame(obs: Mapping[str, Any]) -> Frame:
     if not isinstance(obs, Mapping):
         raise ValueError(f"observation must be a mapping, actual value: {obs!r:.60}")
     ours, theirs = _points(obs, "left_team"), _points(obs, "right_team")
-    roles = _array(obs, "right_team_roles").astype(np.int64)
-    if roles.shape != (len(theirs),):
+    roles = _whole(obs, "right_team_roles")
+    if len(roles) != len(theirs):
         raise ValueError(f"observation['right_team_roles'] must hold one role per player of "
-                         f"'right_team' ({len(theirs)}), actual shape: {roles.shape}")
-    ball = _array(obs, "ball")
-    direction = _array(obs, "ball_direction")
-    if ball.shape != (3,) or direction.shape != (3,) or not (
-            np.isfinite(ball).all() and np.isfinite(direction).all()):
-        raise ValueError(f"observation['ball'] and ['ball_direction'] must be 3 finite numbers, "
-                         f"actual shapes: {ball.shape}, {direction.shape}")
+                         f"'right_team' ({len(theirs)}), actual length: {len(roles)}")
+    bx, by, bz = _numbers(obs, "ball", 3)
+    dx, dy, _ = _numbers(obs, "ball_direction", 3)
     active = _int(obs, "active")
     if not 0 <= active < len(ours):
         raise ValueError(f"observation['active'] must index 'left_team' (0..{len(ours) - 1}), "
@@ -184,13 +209,15 @@ def read_frame(obs: Mapping[str, Any]) -> Frame:
     if owner not in (NOBODY, OURS, THEIRS):
         raise ValueError(f"observation['ball_owned_team'] must be -1, 0 or 1, "
                          f"actual value: {owner}")
-    score = _array(obs, "score")
-    if score.shape != (2,):
-        raise ValueError(f"observation['score'] must be two numbers, actual shape: {score.shape}")
-    sticky = _array(obs, "sticky_actions").astype(np.int64)
-    bx, by = metres(float(ball[0]), float(ball[1]))
-    dx, dy = metres(float(direction[0]), float(direction[1]))
-    return Frame(ours, theirs, tuple(roles.tolist()), (bx, by, float(ball[2])),
-                 (dx, dy), owner, _int(obs, "ball_owned_player"), active,
-                 _int(obs, "game_mode"), (int(score[0]), int(score[1])),
-                 _int(obs, "steps_left"), tuple(sticky.ravel().tolist()))
+    score = obs.get("score")
+    if not (type(score) is list and len(score) == 2 and type(score[0]) is int
+            and type(score[1]) is int):  # the game's own is a list of two ints
+        a = _array(obs, "score")
+        if a.shape != (2,):
+            raise ValueError(f"observation['score'] must be two numbers, "
+                             f"actual shape: {a.shape}")
+        score = [int(a[0]), int(a[1])]
+    return Frame(ours, theirs, roles, (*metres(bx, by), bz), metres(dx, dy), owner,
+                 _int(obs, "ball_owned_player"), active, _int(obs, "game_mode"),
+                 (score[0], score[1]), _int(obs, "steps_left"),
+                 _whole(obs, "sticky_actions"))
