@@ -708,6 +708,84 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
         raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
 
 
+_PLAY_RIVALS = ("zones", "mixed", "press")  # etkb.match.play.SCENARIOS
+MAX_PLAY_EPISODES = 100_000  # etkb.match.learn.MAX_EPISODES
+_PLAY_MARK = "# Rules learned from play in the own match"  # etkb.match.learn.PLAY_MARK
+
+
+@learn.command()
+@click.option("--rivals", type=click.Choice(_PLAY_RIVALS), default="press", show_default=True,
+              help="The line-up of the own match to learn against.")
+@click.option("--episodes", type=click.IntRange(1, MAX_PLAY_EPISODES), default=300,
+              show_default=True, help="Matches of 200 ticks to learn from.")
+@click.option("--seed", type=click.IntRange(0, 2**32 - 1 - MAX_PLAY_EPISODES), default=100_000,
+              show_default=True,
+              help="The first match's seed (then seed+1, ...) and the exploration's: the same "
+                   "seed, the same rules. The default keeps the matches apart from those "
+                   "the docs compare on.")
+@click.option("--alpha", type=click.FloatRange(0, 1, min_open=True), default=0.1,
+              show_default=True, help="SARSA(lambda)'s step size.")
+@click.option("--lambda", "lam", type=click.FloatRange(0, 1), default=0.8, show_default=True,
+              help="The eligibility traces' decay per decision.")
+@click.option("--epsilon", type=click.FloatRange(0, 1), default=0.1, show_default=True,
+              help="The chance of a random allowed action.")
+@click.option("--min-visits", type=click.IntRange(2, 1_000_000), default=30,
+              show_default=True,
+              help="A learned move is written only where it and the base rules' move were "
+                   "each tried this often ...")
+@click.option("--confidence", type=click.FloatRange(0, 100), default=2.0, show_default=True,
+              help="... and its value is higher by more than this many standard errors; "
+                   "every other condition keeps the base rules' trace.")
+@click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="The rules whose traces the conditions played too seldom keep  "
+                   "[default: the paper's Tables 2-17].")
+@output_option("The rule file to write  [default: rules/learned/play-RIVALS.etr].",
+               old_out=True)
+@progress_option
+@json_option
+@friendly
+def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilon: float,
+         min_visits: int, confidence: float, base: str | None, out: Path | None,
+         progress: bool,
+         as_json: bool) -> None:
+    """Learn the rules from play: SARSA(lambda) in the own match against moving rivals.
+
+    The striker plays the navigation mode with the learner's choice as the rules'
+    decision, over the rules' own states (robot home, ball home, the occupied
+    candidate homes) and actions (walk, dribble, joint, Goal); the reward is a goal,
+    a cost per tick and a penalty for an attack lost. The learned values are
+    compressed into a rule file as `etkb learn rules` compresses the grid's, and the
+    file is checked to lint clean. Play it with `etkb match compare --rules FILE`.
+    See docs/learning.md, "Learning from play".
+
+    \b
+    etkb learn play --rivals press --episodes 2000 -o rules/learned/play-press.etr
+    etkb match compare --matches 150 --seed 7000 --mode navigation --rivals press \\
+        --decider kb --decider heuristic --rules rules/learned/play-press.etr
+    """
+    from ..lang.lint import lint_text
+    from ..match.learn import PlaySettings, learn_from_play
+
+    out = _own_output(out or Path(f"rules/learned/play-{rivals}.etr"), _PLAY_MARK, "play")
+    settings = PlaySettings(alpha=alpha, lam=lam, epsilon=epsilon, min_visits=min_visits,
+                            confidence=confidence)
+    rep = reporter(progress, as_json=as_json)
+    with rep.bar(episodes, f"learning from {episodes} matches against {rivals}") as tell:
+        result = learn_from_play(rivals, episodes, seed, base=base, settings=settings,
+                                 progress=tell)
+    text = result.text
+    problems = [str(d) for d in lint_text(text, str(out))]
+    if problems:
+        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
+    _write_output(out, text)
+    summary = {**result.summary(), "path": str(out), "lint": problems}
+    emit(summary, as_json,
+         f"wrote {out}: {summary['rows']} rows ({summary['learned_conditions']} conditions "
+         f"learned), {summary['occupancy_rules']} occupancy rules, from {summary['states']} "
+         f"states met; {summary['goals_per_match']:.2f} goals a match while learning "
+         f"(exploring); lint: 0 diagnostics")
+
+
 def _histogram(counts: dict[Any, int]) -> str:
     """``{1: 20, 2: 5}`` as ``1: 20 layouts, 2: 5 layouts``."""
     return ", ".join(f"{k}: {v} layout{'s' * (v != 1)}" for k, v in counts.items()) or "none"

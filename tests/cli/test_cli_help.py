@@ -48,6 +48,10 @@ def test_the_cli_names_the_library_s_choices():
     from etkb.match import compare
     assert (match.MAX_MATCHES, match.MAX_WORKERS) == (compare.MAX_MATCHES, compare.MAX_WORKERS)
     assert set(match.SCENARIOS) == set(play.SCENARIOS)
+    from etkb.match import learn as play_learning
+    assert set(learn._PLAY_RIVALS) == set(play.SCENARIOS)
+    assert learn.MAX_PLAY_EPISODES == play_learning.MAX_EPISODES
+    assert learn._PLAY_MARK == play_learning.PLAY_MARK
     from etkb.cli import options
     from etkb.policy import levers
 

@@ -1,0 +1,189 @@
+"""Learning from play: SARSA(λ) in the own match, compressed into a rule file."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from etkb.field import DEFAULT_FIELD
+from etkb.lang.lint import lint_text
+from etkb.lang.parser import parse_rule_file
+from etkb.match.learn import (
+    GOAL,
+    PlayLearner,
+    PlayRewards,
+    PlaySettings,
+    PlayValues,
+    base_rule_file,
+    learn_from_play,
+    play_rules,
+)
+from etkb.match.navigation import navigation_mode
+from etkb.match.play import SCENARIOS, play_match
+from etkb.match.sim import MatchConfig
+
+
+def _values() -> PlayValues:
+    from etkb.engine.core import Engine
+
+    base = base_rule_file(DEFAULT_FIELD)
+    return PlayValues(DEFAULT_FIELD, PlayRewards(), Engine.from_rule_file(base, DEFAULT_FIELD))
+
+
+def test_sarsa_lambda_updates_the_step_and_the_trace_behind_it():
+    values = _values()
+    settings = PlaySettings(alpha=0.1, lam=0.5, epsilon=0.0)
+    learner = PlayLearner(values, settings, np.random.default_rng(0), lambda: True)
+    # robot 10 next to the ball in 11: a dribble; then robot 11 ball 7 (goal home 3 next).
+    first = learner.decide(10, 11, ())
+    s1 = (10, 11, ())
+    a1 = first.ball_to
+    assert a1 == values.base_pick(s1)  # play starts as the base rules play
+    for _ in range(3):
+        learner.tick()
+    second = learner.decide(11, 7, ())
+    s2, a2 = (11, 7, ()), second.ball_to
+    # The first update replaces the start (step 1 / tries): three ticks, then Q(s2, a2).
+    assert values.q[(s1, a1)] == pytest.approx(3 * -0.01 + values.value(s2, a2))
+    q1 = values.q[(s1, a1)]
+    before2 = values.value(s2, a2)
+    for _ in range(2):
+        learner.tick()
+    learner.end("goal")
+    delta = (1.0 - 0.02) - before2
+    assert values.q[(s2, a2)] == pytest.approx(before2 + delta)  # its first update: step 1
+    # the pair before it, half eligible (lambda 0.5), its step max(alpha, 1/1) = 1
+    assert values.q[(s1, a1)] == pytest.approx(q1 + 0.5 * delta)
+    # the same state keeps its action; a new attack starts with no trace
+    assert learner._pair is None and not learner._traces
+
+
+def test_a_lost_attack_and_a_cut_one():
+    values = _values()
+    learner = PlayLearner(values, PlaySettings(epsilon=0.0), np.random.default_rng(0),
+                          lambda: True)
+    d = learner.decide(10, 11, ())
+    learner.tick()
+    learner.end("tackle")
+    assert values.q[((10, 11, ()), d.ball_to)] == pytest.approx(-0.01 - 0.1)
+    learner.decide(6, 7, ())
+    learner.tick()
+    learner.cut()  # the match ended: nothing learned from the attack's end
+    assert ((6, 7, ()), values.base_pick((6, 7, ()))) not in values.q
+
+
+def test_goal_condition_is_the_goal_action():
+    values = _values()
+    learner = PlayLearner(values, PlaySettings(epsilon=1.0), np.random.default_rng(0),
+                          lambda: True)
+    d = learner.decide(6, 2, ())  # the ball in goal home 2, the robot next to it
+    assert d.goal and values.allowed((6, 2, ())) == (GOAL,)
+
+
+def test_same_seed_same_rules_and_values():
+    a = learn_from_play("press", episodes=3, seed=11)
+    b = learn_from_play("press", episodes=3, seed=11)
+    assert a.text == b.text
+    assert a.values.q == b.values.q and a.goals == b.goals
+    c = learn_from_play("press", episodes=3, seed=12)
+    assert c.values.q != a.values.q
+
+
+def test_learned_rules_lint_clean_with_coverage():
+    learned = learn_from_play("mixed", episodes=6, seed=3,
+                              settings=PlaySettings(min_visits=2, confidence=0.0))
+    assert learned.stats["learned_conditions"] + learned.stats["learned_occupancy_rules"] > 0
+    assert lint_text(learned.text, "play.etr", coverage=True) == []
+    assert learned.text.startswith("# Rules learned from play in the own match\n")
+    parse_rule_file(learned.text)
+
+
+def test_nothing_learned_reads_as_the_base_rules():
+    """Where play learned nothing, the file's engine makes the base rules' every move."""
+    from etkb.engine.core import Engine
+
+    learned = learn_from_play("press", episodes=1, seed=5,
+                              settings=PlaySettings(min_visits=1_000_000))
+    assert learned.stats["learned_conditions"] == learned.stats["learned_occupancy_rules"] == 0
+    assert lint_text(learned.text, "play.etr", coverage=True) == []
+    ours = Engine.from_rule_file(parse_rule_file(learned.text), DEFAULT_FIELD)
+    base = Engine.from_rule_file(base_rule_file(DEFAULT_FIELD), DEFAULT_FIELD)
+    rng = np.random.default_rng(0)
+    compared = 0
+    for robot in DEFAULT_FIELD.homes:
+        for ball in DEFAULT_FIELD.homes:
+            if robot == ball:
+                continue
+            others = [h for h in DEFAULT_FIELD.homes if h not in (robot, ball)]
+            for _ in range(8):
+                occupied = tuple(sorted(int(h) for h in rng.choice(others, 3, replace=False)))
+                theirs = base.decide(robot, ball, occupied)
+                if theirs.rule is None or not theirs.legal:
+                    continue  # no base rule, or every home it names taken: the file ranks on
+                mine = ours.decide(robot, ball, occupied)
+                assert (mine.robot_to, mine.ball_to, mine.goal) == \
+                    (theirs.robot_to, theirs.ball_to, theirs.goal), (robot, ball, occupied)
+                compared += 1
+    assert compared > 1500
+
+
+def test_nothing_learned_plays_the_match_as_the_base_rules():
+    learned = learn_from_play("press", episodes=1, seed=5,
+                              settings=PlaySettings(min_visits=1_000_000))
+    config = MatchConfig(ticks=200, rivals=SCENARIOS["press"],
+                         navigation=navigation_mode("navigation"))
+    rf = parse_rule_file(learned.text)
+    ours = play_match(7000, config=config, rules=rf, record=False).result
+    paper = play_match(7000, config=config, record=False).result
+    assert (ours.goals, ours.attacks, ours.endings, ours.ticks_to_goal) == \
+        (paper.goals, paper.attacks, paper.endings, paper.ticks_to_goal)
+
+
+@pytest.mark.parametrize(("call", "name"), [
+    (lambda: learn_from_play("wall", episodes=1), "rivals"),
+    (lambda: learn_from_play("press", episodes=0), "episodes"),
+    (lambda: learn_from_play("press", episodes=200_000), "episodes"),
+    (lambda: learn_from_play("press", episodes=1, seed=-1), "seed"),
+    (lambda: learn_from_play("press", episodes=1, settings="fast"), "settings"),
+    (lambda: PlaySettings(alpha=0.0), "alpha"),
+    (lambda: PlaySettings(lam=1.5), "lam"),
+    (lambda: PlaySettings(epsilon=-0.1), "epsilon"),
+    (lambda: PlaySettings(min_visits=1), "min_visits"),
+    (lambda: PlaySettings(confidence=float("nan")), "confidence"),
+    (lambda: PlaySettings(ticks=0), "ticks"),
+    (lambda: PlayRewards(goal=-1.0), "goal"),
+    (lambda: PlayRewards(tick=float("inf")), "tick"),
+    (lambda: play_rules(_values(), base_rule_file(DEFAULT_FIELD), min_visits=0), "min_visits"),
+])
+def test_bad_arguments_name_themselves(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
+
+
+def test_command_writes_a_clean_file_and_refuses_a_strangers(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    from etkb.cli import cli
+
+    runner = CliRunner()
+    monkeypatch.chdir(tmp_path)
+    out = runner.invoke(cli, ["learn", "play", "--rivals", "zones", "--episodes", "2",
+                              "--seed", "9", "--out", "play.etr", "--json"])
+    assert out.exit_code == 0, out.output
+    summary = json.loads(out.output)
+    assert summary["lint"] == [] and summary["episodes"] == 2 and summary["rivals"] == "zones"
+    text = open("play.etr").read()
+    assert lint_text(text, "play.etr", coverage=True) == []
+    again = runner.invoke(cli, ["learn", "play", "--rivals", "zones", "--episodes", "2",
+                                "--seed", "9", "-o", "play.etr"])
+    assert again.exit_code == 0 and open("play.etr").read() == text
+    open("mine.etr", "w").write("# my rules\n")
+    refused = runner.invoke(cli, ["learn", "play", "--episodes", "1", "-o", "mine.etr"])
+    assert refused.exit_code == 1 and "was not written by `etkb learn play`" in refused.output
+    assert open("mine.etr").read() == "# my rules\n"
+    bad = runner.invoke(cli, ["learn", "play", "--episodes", "0"])
+    assert bad.exit_code == 2 and "--episodes" in bad.output
+    bad = runner.invoke(cli, ["learn", "play", "--rivals", "wall"])
+    assert bad.exit_code == 2 and "--rivals" in bad.output
