@@ -27,7 +27,7 @@ from ..files import display_path
 from ..lang.canonical import is_canonical_rule
 from ..lang.parser import MAX_LINE_LENGTH, paused_gc
 from ..lang.printer import format_condition, format_count, format_rule, format_trace
-from ..lang.syntax import Home, Rule, RuleFile, Step, Trace
+from ..lang.syntax import Count, Home, Rule, RuleFile, Step, Trace
 from .keys import ConditionKey, condition_keys, field_text, key_condition, same_field
 from .reads import off_field
 from .records import ImportReport
@@ -69,35 +69,46 @@ def _source_text(lines: Sequence[str], span: Any) -> str | None:
     return lines[span.line - 1][span.column - 1:span.end_column - 1]
 
 
+def _tree_key(lines: Sequence[str], node: Trace | Count) -> object:
+    """What the import's memos know a trace or a count just parsed from ``lines`` by:
+    the source text its span covers (the same text parses to the same tree), or, for a
+    tree the reader shared among the rules of its text (it has no span), the tree
+    itself by its identity, which is cheaper to hash than its value (every tree
+    outlives the import)."""
+    if node.span is None:
+        return id(node)
+    return _source_text(lines, node.span)
+
+
 def _check_rules(kb: Handle, rules: Sequence[Rule], path: str | None,
                  source_lines: Sequence[str] | None = None
-                 ) -> tuple[list[str], list[str | None], list[str | None]]:
+                 ) -> tuple[list[str], list[object], list[object]]:
     """Refuse rules that name homes off the field, before anything is written.
 
-    Returns each rule's canonical text (what is stored), and the source text of its
-    trace and its count (what the import's memos of each distinct trace and count are
-    keyed by: the same text parses to the same tree; None for a rule not parsed from
-    ``source_lines``). ``source_lines`` are the lines of the text the rules were just
-    parsed from: a rule whose line is canonical already
-    (:func:`etkb.lang.canonical.is_canonical_rule`) is stored as that line, which is
-    what printing it would give."""
+    Returns each rule's canonical text (what is stored), and the keys of its trace and
+    its count (:func:`_tree_key`; what the import's memos of each distinct trace and
+    count are keyed by; None for a rule not parsed from ``source_lines``).
+    ``source_lines`` are the lines of the text the rules were just parsed from: a rule
+    whose line is canonical already (:func:`etkb.lang.canonical.is_canonical_rule`;
+    every rule whose trace the reader shared is) is stored as that line, which is what
+    printing it would give."""
     problems = []
     texts: list[str] = []
-    trace_keys: list[str | None] = []
-    count_keys: list[str | None] = []
+    trace_keys: list[object] = []
+    count_keys: list[object] = []
     f = kb.field
     size = f.size
-    traces: dict[str, list[int]] = {}
+    traces: dict[object, list[int]] = {}
     for r in rules:
         text = key = count_key = None
         c = r.condition
         if source_lines is not None and r.span is not None:
             text = source_lines[r.span.line - 1]
-            if not is_canonical_rule(text):
+            if r.trace.span is not None and not is_canonical_rule(text):
                 text = None
-            key = _source_text(source_lines, r.trace.span)
+            key = _tree_key(source_lines, r.trace)
             if r.count is not None:
-                count_key = _source_text(source_lines, r.count.span)
+                count_key = _tree_key(source_lines, r.count)
         if text is None:
             text = format_rule(r, "paper")
         texts.append(text)
@@ -134,10 +145,12 @@ def _homes_in(homes: tuple[int, ...], size: int) -> bool:
     return not homes or (0 < min(homes) and max(homes) <= size)
 
 
-def _read_rules(path: str | Path) -> tuple[RuleFile, list[str], str]:
+def _read_rules(path: str | Path, shared: bool) -> tuple[RuleFile, list[str], str]:
     """Parse a rule file: the rules, the lines they were parsed from and the SHA-256
-    of the bytes read. What does not parse raises :class:`RuleSyntaxError` in the
-    linter's words, with its code (E001, E002), as ``etkb lint`` prints it."""
+    of the bytes read (``shared``: the trees of equal traces and counts shared, without
+    spans, :func:`etkb.lang.parser.parse_lines`). What does not parse raises
+    :class:`RuleSyntaxError` in the linter's words, with its code (E001, E002), as
+    ``etkb lint`` prints it."""
     from ..lang import lint
 
     data = lint.read_rule_bytes(path)
@@ -146,7 +159,7 @@ def _read_rules(path: str | Path) -> tuple[RuleFile, list[str], str]:
     except UnicodeDecodeError:
         found, text = lint.lint_bytes(data, str(path)), ""
     else:
-        rf, found = lint.parse_leniently(text, str(path))
+        rf, found = lint.parse_leniently(text, str(path), shared=shared)
         if not found:
             return rf, text.split("\n"), hashlib.sha256(data).hexdigest()
     first = found[0]
@@ -183,7 +196,9 @@ def import_file(kb: Handle, source: str | Path | RuleFile, *, lint: bool = True,
             if rf.path is not None and Path(rf.path).exists():
                 digest = hashlib.sha256(Path(rf.path).read_bytes()).hexdigest()
         else:
-            rf, source_lines, digest = _read_rules(source)
+            # The linter reports positions inside traces: only an import without it
+            # reads each distinct trace once.
+            rf, source_lines, digest = _read_rules(source, shared=not lint)
         rules = rf.rules  # a new tuple each time it is asked for
         header = rf.header
         if header is not None:
@@ -231,19 +246,19 @@ _CONDITION_INSERT = ("insert into conditions (rule_id, robot, ball, contested, o
 def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[str, Any],
            lines: Sequence[int | None], q_values: Sequence[list[float] | None],
            progress: Callable[[int, Rule], None] | None, path: str | None,
-           trace_keys: Sequence[str | None] | None = None,
-           count_keys: Sequence[str | None] | None = None) -> ImportReport:
+           trace_keys: Sequence[object] | None = None,
+           count_keys: Sequence[object] | None = None) -> ImportReport:
     """Store ``rules`` (with their canonical ``texts``) in one transaction.
 
     Each distinct trace is printed and serialised once, and each distinct count: found
     again by the source text of the trace or count (``trace_keys``, ``count_keys``,
     from :func:`_check_rules`), or by the tree itself when a rule has none."""
-    no_keys: list[str | None] = [None] * len(rules)
+    no_keys: list[object] = [None] * len(rules)
     trace_keys = trace_keys or no_keys
     count_keys = count_keys or no_keys
     traces: dict[object, tuple[str, str, str]] = {}
     counts: dict[object, tuple[str, str]] = {}
-    homes: dict[tuple[int, ...], tuple[str, str]] = {(): ("", "[]")}
+    homes: dict[tuple[int, ...], tuple[str, str, str]] = {(): ("", "[]", "")}
     conn = kb.db.conn
     with kb.transaction():
         last = kb.db.table("sources").insert({**src, "created_at": now()}).last_pk
@@ -281,13 +296,15 @@ def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[st
                 count_text, count_tree = shown
             c = rule.condition
             robot, balls, contested = c.robot, c.balls, 1 if c.contested else 0
-            # Each distinct tuple of homes: its column text (sorted, each once) and JSON.
+            # Each distinct tuple of homes: its column text (sorted, each once), JSON and
+            # the balls' column text.
             parts = []
             for group in (balls, c.occupied, c.free):
                 found = homes.get(group)
                 if found is None:
                     found = homes[group] = (" ".join(map(str, sorted(set(group)))),
-                                            "[" + ",".join(map(str, group)) + "]")
+                                            "[" + ",".join(map(str, group)) + "]",
+                                            "-".join(map(str, group)))
                 parts.append(found)
             occupied, free = parts[1][0], parts[2][0]
             tree = (f'{{"c":[{robot},{parts[0][1]},{parts[1][1]},{parts[2][1]}'
@@ -295,7 +312,7 @@ def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[st
             text = texts[i]
             q = q_values[i]
             rule_rows.append((
-                next_id, rule.id, robot, "-".join(map(str, balls)), contested, occupied,
+                next_id, rule.id, robot, parts[0][2], contested, occupied,
                 free, c.specificity, known[0], known[1],
                 None if count is None else count.total, count_text, rule.comment, text,
                 source_id, lines[i], None if q is None else json.dumps(q),

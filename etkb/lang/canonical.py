@@ -47,7 +47,7 @@ from .syntax import (
     Trace,
 )
 
-__all__ = ["scan_line", "scan_rule", "scan_trace", "is_canonical_rule"]
+__all__ = ["scan_line", "scan_rule", "scan_trace", "is_canonical_rule", "Shared"]
 
 _N = r"(?:0|[1-9][0-9]{0,8})"
 """A number as the printer writes it: no leading zero, at most the grammar's 9 digits."""
@@ -76,10 +76,13 @@ _SPAN = tuple(Span.__dict__[name].__set__ for name in ("line", "column", "end_li
 _HOME = tuple(Home.__dict__[name].__set__ for name in ("number", "span"))
 
 
-def _span(line: int, column: int, end_column: int) -> Span:
+def _span(line: int | None, column: int, end_column: int) -> Span | None:
     """``Span(line, column, line, end_column)``, made without the dataclass's
     ``__init__``: its fields set through their slots, in half the time (a file of
-    100,000 rules has more than a million spans)."""
+    100,000 rules has more than a million spans). No line: no span (a shared tree,
+    :func:`scan_rule`)."""
+    if line is None:
+        return None
     span = _new(Span)
     a, b, c, d = _SPAN
     a(span, line)
@@ -89,7 +92,7 @@ def _span(line: int, column: int, end_column: int) -> Span:
     return span  # type: ignore[no-any-return]
 
 
-def _home(number: int, span: Span) -> Home:
+def _home(number: int, span: Span | None) -> Home:
     """``Home(number, span)``, made as :func:`_span` makes a span."""
     home = _new(Home)
     a, b = _HOME
@@ -107,7 +110,7 @@ def _ints(text: str, sep: str) -> tuple[int, ...]:
     return tuple(map(int, text.split(sep)))
 
 
-def _step(text: str, line: int, at: int) -> Step:
+def _step(text: str, line: int | None, at: int) -> Step:
     """The home or joint ``text`` (``6``, ``1<>6``) at column ``at``."""
     where = _span(line, at, at + len(text))
     if "<" not in text:
@@ -116,7 +119,7 @@ def _step(text: str, line: int, at: int) -> Step:
     return Joint(int(first), int(second), where)
 
 
-def _trace(text: str, line: int, base: int) -> Trace:
+def _trace(text: str, line: int | None, base: int) -> Trace:
     """The trace ``text`` (already matched by ``_TRACE``), its first character at column
     ``base`` of ``line``.
 
@@ -167,11 +170,13 @@ class _Declined(Exception):
     """A count this scanner does not read (the grammar does)."""
 
 
-def _expr(text: str, pos: int, line: int, base: int, depth: int) -> tuple[Expr, int]:
+def _expr(text: str, pos: int, line: int | None, base: int, depth: int) -> tuple[Expr, int]:
     """The count expression at ``text[pos:]``: the grammar's ``expr`` (``+`` of ``×``)."""
     terms = []
+    start = pos
     while True:
         factors = []
+        term_start = pos
         while True:
             if pos < len(text) and text[pos] == "(":
                 if depth >= MAX_DEPTH:
@@ -195,18 +200,14 @@ def _expr(text: str, pos: int, line: int, base: int, depth: int) -> tuple[Expr, 
         if len(factors) == 1:
             terms.append(factors[0])
         else:
-            first, last = factors[0].span, factors[-1].span
-            assert first is not None and last is not None
-            terms.append(Product(tuple(factors), _span(line, first.column, last.end_column)))
+            terms.append(Product(tuple(factors), _span(line, base + term_start, base + pos)))
         if pos < len(text) and text[pos] == "+":
             pos += 1
             continue
         break
     if len(terms) == 1:
         return terms[0], pos
-    first, last = terms[0].span, terms[-1].span
-    assert first is not None and last is not None
-    return Sum(tuple(terms), _span(line, first.column, last.end_column)), pos
+    return Sum(tuple(terms), _span(line, base + start, base + pos)), pos
 
 
 def _number(text: str) -> bool:
@@ -214,7 +215,7 @@ def _number(text: str) -> bool:
     return 0 < len(text) <= 9 and (text[0] != "0" or text == "0")
 
 
-def _flat(text: str, line: int, base: int) -> Expr | None:
+def _flat(text: str, line: int | None, base: int) -> Expr | None:
     """A count expression without parentheses (``2×1``, ``1+2×3``): a sum of products
     of numbers, read by splitting (``None``: not one)."""
     terms: list[Expr] = []
@@ -240,7 +241,7 @@ def _flat(text: str, line: int, base: int) -> Expr | None:
     return Sum(tuple(terms), _span(line, base, base + len(text)))
 
 
-def _count(text: str, line: int, base: int) -> Count | None:
+def _count(text: str, line: int | None, base: int) -> Count | None:
     """The count column ``text`` after ``count `` (which starts at column ``base - 6``)."""
     start = base - 6
     expr_text, equals, total = text.rpartition("=")
@@ -261,10 +262,45 @@ def _count(text: str, line: int, base: int) -> Count | None:
     return Count(int(total), found, span)
 
 
-def scan_rule(text: str, line: int = 1) -> Rule | None:
+class Shared:
+    """What :func:`scan_rule` has read already, by its text: traces and counts (built
+    without spans) and tuples of homes. A file of 100,000 generated rules has about
+    28,000 distinct traces, a few dozen counts and a few hundred tuples of homes."""
+
+    __slots__ = ("traces", "counts", "homes")
+
+    def __init__(self) -> None:
+        self.traces: dict[str, Trace] = {}
+        self.counts: dict[str, Count | None] = {}
+        self.homes: dict[str, tuple[int, ...]] = {}
+
+    def trace(self, text: str) -> Trace:
+        found = self.traces.get(text)
+        if found is None:
+            found = self.traces[text] = _trace(text, None, 1)
+        return found
+
+    def count(self, text: str) -> Count | None:
+        if text in self.counts:
+            return self.counts[text]
+        found = self.counts[text] = _count(text, None, 7)
+        return found
+
+    def ints(self, text: str, sep: str) -> tuple[int, ...]:
+        found = self.homes.get(text)
+        if found is None:
+            found = self.homes[text] = _ints(text, sep)
+        return found
+
+
+def scan_rule(text: str, line: int = 1, shared: Shared | None = None) -> Rule | None:
     """The rule ``text`` is, when it is a canonical rule line; ``None`` otherwise.
 
-    ``line`` is the line number its spans get."""
+    ``line`` is the line number its spans get. With ``shared``, the rule's trace and
+    count are read once per distinct text and kept there: every rule of that text gets
+    the same tree, which has no spans (one tree cannot stand on every line; the rule
+    and its condition keep theirs), for a reader that needs no position inside a trace
+    or a count (an import without the linter)."""
     m = _RULE.fullmatch(text)
     if m is None:
         return None
@@ -272,16 +308,19 @@ def scan_rule(text: str, line: int = 1) -> Rule | None:
         m.groups()
     if comment is not None and comment != comment.rstrip():
         return None  # the grammar drops a comment's trailing blanks: not what is printed
+    ints = _ints if shared is None else shared.ints
     count = None
     if count_text is not None:
-        count = _count(count_text, line, m.start(9) + 1)
+        count = (_count(count_text, line, m.start(9) + 1) if shared is None
+                 else shared.count(count_text))
         if count is None:
             return None
-    condition = Condition(int(robot), _ints(balls, "-"),
-                          () if occupied is None else _ints(occupied, " "),
-                          () if free is None else _ints(free, " "),
+    condition = Condition(int(robot), ints(balls, "-"),
+                          () if occupied is None else ints(occupied, " "),
+                          () if free is None else ints(free, " "),
                           _span(line, m.start(2) + 1, m.end(2) + 1), contested is not None)
-    trace = _trace(trace_text, line, m.start(8) + 1)
+    trace = (_trace(trace_text, line, m.start(8) + 1) if shared is None
+             else shared.trace(trace_text))
     return Rule(condition, trace, None if row is None else int(row), count, comment,
                 _span(line, 1, len(text) + 1))
 
@@ -293,11 +332,11 @@ def scan_trace(text: str) -> Trace | None:
     return _trace(text, 1, 1)
 
 
-def scan_line(text: str, line: int) -> Entry | None:
+def scan_line(text: str, line: int, shared: Shared | None = None) -> Entry | None:
     """The entry of one line of a rule file (spans on ``line``), when the line is in the
-    canonical form; ``None`` for any other line."""
+    canonical form; ``None`` for any other line. ``shared``: as :func:`scan_rule`."""
     if text.startswith("r"):
-        return scan_rule(text, line)
+        return scan_rule(text, line, shared)
     if not text:
         return Blank(None)
     if text.startswith("#"):

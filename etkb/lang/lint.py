@@ -100,7 +100,8 @@ def lint_text(text: str, path: str = "<string>", *, coverage: bool = False) -> l
     return sorted(diagnostics, key=lambda d: (d.line, d.column, d.code))
 
 
-def parse_leniently(text: str, path: str = "<string>") -> tuple[RuleFile, list[Diagnostic]]:
+def parse_leniently(text: str, path: str = "<string>", *, shared: bool = False
+                    ) -> tuple[RuleFile, list[Diagnostic]]:
     """Parse what parses; every line that does not becomes an E001 and is left out.
 
     The language is line-oriented, so a line's syntax never depends on another's:
@@ -111,9 +112,11 @@ def parse_leniently(text: str, path: str = "<string>") -> tuple[RuleFile, list[D
     a key, a password file, a binary): its lines are not quoted. Each bad line is
     still reported, by position and what the grammar expected there, without the
     line's text or the token found there.
+
+    ``shared``: as :func:`etkb.lang.parser.parse_lines` (for a text that parses).
     """
     try:
-        return parse_lines(text, path=path), []
+        return parse_lines(text, path=path, shared=shared), []
     except RuleSyntaxError:
         pass
     lines = text.split("\n")

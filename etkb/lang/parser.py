@@ -23,7 +23,7 @@ from typing import Any
 from ..errors import RuleSyntaxError
 from ..files import read_bounded
 from .bounds import MAX_NESTING, MAX_NUMBER_DIGITS
-from .canonical import scan_line, scan_rule, scan_trace
+from .canonical import Shared, scan_line, scan_rule, scan_trace
 from .syntax import (
     Entry,
     FieldHeader,
@@ -125,17 +125,20 @@ def paused_gc() -> Iterator[None]:
             gc.enable()
 
 
-def _entries(text: str, path: str | None) -> tuple[Entry, ...]:
+def _entries(text: str, path: str | None, shared: bool = False) -> tuple[Entry, ...]:
     """The entries of a whole rule file's text, one a line.
 
-    Canonical lines are read by :mod:`etkb.lang.canonical`; any other line is parsed
-    by the grammar on its own (the language is line-oriented: a line's syntax never
-    depends on another's) and its spans moved to its line. Should a line not parse,
-    the whole text goes to the grammar, which raises the error as it always has.
+    Canonical lines are read by :mod:`etkb.lang.canonical` (``shared``: each distinct
+    trace and count once, the same tree without spans for every rule of its text); any
+    other line is parsed by the grammar on its own (the language is line-oriented: a
+    line's syntax never depends on another's) and its spans moved to its line. Should a
+    line not parse, the whole text goes to the grammar, which raises the error as it
+    always has.
     """
     entries: list[Entry] = []
+    trees = Shared() if shared else None
     for number, line in enumerate(text.split("\n"), start=1):
-        entry = scan_line(line, number)
+        entry = scan_line(line, number, trees)
         if entry is None:
             try:
                 parsed = _run("start", line, path)
@@ -179,9 +182,13 @@ def parse_rule_file(text: str, *, path: str | None = None) -> RuleFile:
                               column=err.column, expected=err.expected) from None
 
 
-def parse_lines(text: str, *, path: str | None = None) -> RuleFile:
+def parse_lines(text: str, *, path: str | None = None, shared: bool = False) -> RuleFile:
     """:func:`parse_rule_file`, its error always quoting the line (for the linter, which
-    parses a bad file's lines one at a time and judges the file itself)."""
+    parses a bad file's lines one at a time and judges the file itself).
+
+    ``shared``: the rules of canonical lines share one tree for each distinct trace and
+    count, without spans (:func:`etkb.lang.canonical.scan_rule`); for a reader that
+    needs no position inside a trace or a count (an import without the linter)."""
     if _text(text).startswith("\ufeff"):
         text = text[1:]
     if text.endswith("\n"):
@@ -189,7 +196,7 @@ def parse_lines(text: str, *, path: str | None = None) -> RuleFile:
     _check_line_lengths(text, path)
     try:
         with paused_gc():
-            entries = _entries(text, path)
+            entries = _entries(text, path, shared)
     except RuleSyntaxError as err:
         # A file's last line ends where the input does: say what the reader sees, in
         # the words `etkb lint` uses for the same line.

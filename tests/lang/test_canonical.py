@@ -16,6 +16,7 @@ from etkb.lang.canonical import is_canonical_rule, scan_line, scan_rule, scan_tr
 from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import (
     _run,
+    parse_lines,
     parse_rule,
     parse_rule_file,
     parse_trace,
@@ -167,3 +168,44 @@ def test_mixed_lines_keep_their_positions() -> None:
             "row 2:  robot 1 ball 3 -> [2-4]-7 count 2x1=2\r\n"
             "rule: robot 6 ball 7 occupied 2 3 -> <u>11-10</u>-8\n")
     assert tree(parse_rule_file(text).entries) == tree(grammar_file(text))
+
+
+def _spanless(node: Any) -> Any:
+    """``tree`` of a node with every span replaced by None."""
+    if isinstance(node, Span):
+        return None
+    if isinstance(node, tuple):
+        return tuple(_spanless(n) for n in node)
+    if dataclasses.is_dataclass(node) and not isinstance(node, type):
+        return (type(node).__name__,
+                *(_spanless(getattr(node, f.name)) for f in dataclasses.fields(node)))
+    return node
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(S.rule_files(), st.sampled_from(["paper", "plain"]))
+def test_a_shared_read_gives_the_same_rules_each_trace_read_once(rule_file: Any, style: str
+                                                                 ) -> None:
+    text = format_rule_file(rule_file, style)  # type: ignore[arg-type]
+    text += "".join(f"\n{format_entry(r)}" for r in rule_file.rules)  # every trace twice
+    alone, shared = parse_lines(text).entries, parse_lines(text, shared=True).entries
+    assert shared == alone
+    traces: dict[str, Any] = {}
+    # The lines added are canonical unless a count is too deep for the scanner.
+    assert any(isinstance(s, Rule) and s.trace.span is None for s in shared) == any(
+        is_canonical_rule(format_entry(r)) for r in rule_file.rules)
+    for a, s in zip(alone, shared, strict=True):
+        if not isinstance(s, Rule) or s.trace.span is not None:
+            # Not a shared tree (a line the grammar reads): exactly the unshared read.
+            assert tree(s) == tree(a)
+            continue
+        # The rule and its condition keep their spans; the trace and count have none.
+        assert (s.span, s.condition.span) == (a.span, a.condition.span)
+        assert _spanless((s.trace, s.count)) == tree((s.trace, s.count))
+        assert _spanless((s.trace, s.count)) == _spanless((a.trace, a.count))
+        # Every rule of one trace text holds the same tree.
+        key = format_trace(s.trace, "paper")
+        assert traces.setdefault(key, s.trace) is s.trace
+        # Only a canonical line is read into shared trees (the import stores it as is).
+        line = text.split("\n")[s.span.line - 1]
+        assert is_canonical_rule(line) and format_entry(s) == line
