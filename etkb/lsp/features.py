@@ -187,10 +187,12 @@ def _text_edit(doc: Document, edit: Edit) -> types.TextEdit:
                           edit.text)
 
 
-def code_actions(doc: Document, uri: str, wanted: types.Range) -> list[types.CodeAction]:
-    """A quick fix for each finding in ``wanted`` whose ``fix:`` is an edit."""
+def code_actions(doc: Document, uri: str, wanted: types.Range,
+                 found: list[Diagnostic] | None = None) -> list[types.CodeAction]:
+    """A quick fix for each finding in ``wanted`` whose ``fix:`` is an edit (of ``found``,
+    the document's lint, or linted now)."""
     actions = []
-    for d in doc.lint():
+    for d in (doc.lint() if found is None else found):
         if not _overlaps(doc, d, wanted):
             continue
         edit = fix_edit(d, doc.text, doc.parser)

@@ -12,14 +12,19 @@ was never opened is refused (``-32602``), never read from the disk behind its UR
 What reaches pygls has passed :class:`~etkb.lsp.transport.MessageFilter` (malformed
 messages answered, sizes bounded); a document over the CLI's cap is reported, not
 linted; settings that cannot be used are named in a message and the defaults used.
+A long document is linted off the loop (:mod:`etkb.lsp.linting`), its latest version
+only, and a request on it waits for that lint without holding other documents'
+messages; ``exit`` ends the server at once, mid-lint or not.
 """
 
 from __future__ import annotations
 
+import asyncio
 import functools
+import inspect
 import logging
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from pathlib import Path
 from typing import Any, BinaryIO, TypeVar
 from urllib.parse import unquote, urlparse
@@ -30,17 +35,20 @@ from pygls.exceptions import (
     JsonRpcException,
     JsonRpcInternalError,
     JsonRpcInvalidParams,
+    JsonRpcRequestCancelled,
 )
 from pygls.lsp.server import LanguageServer
 
 from .. import __version__
 from ..lang.incremental import LineParser
+from ..lang.lint import Diagnostic
 from ..lang.parser import MAX_FILE_BYTES
 from ..lang.selection import Selection, find_settings
 from . import features
+from .linting import Lints
 from .transport import TOO_LARGE, LockedWriter, MessageFilter
 
-__all__ = ["build_server", "serve"]
+__all__ = ["build_server", "serve", "INLINE_LINES", "INLINE_CHARS"]
 
 
 def _path(uri: str) -> str:
@@ -49,6 +57,7 @@ def _path(uri: str) -> str:
 
 
 H = TypeVar("H", bound=Callable[..., Any])
+R = TypeVar("R")
 
 
 class EtkbServer(LanguageServer):
@@ -56,6 +65,8 @@ class EtkbServer(LanguageServer):
 
     filter: MessageFilter | None = None
     """The reader in front of pygls, once :func:`serve` has started it."""
+    lints: Lints
+    """Each open document's latest lint, on the loop or off it."""
 
     def report_server_error(self, error: Exception, source: Any) -> None:
         # One line to the client's log, never a traceback in a message box; a request's
@@ -70,8 +81,35 @@ class EtkbServer(LanguageServer):
             pass
 
 
+def _one_line(err: Exception) -> JsonRpcInternalError:
+    return JsonRpcInternalError(f"etkb: {type(err).__name__}: "
+                                f"{str(err).splitlines()[0][:300] if str(err) else ''}")
+
+
 def _guarded(handler: H) -> H:
-    """A handler whose unexpected failure is one line of JSON-RPC error, no traceback."""
+    """A handler whose unexpected failure is one line of JSON-RPC error, no traceback
+    (a plain function, a coroutine function or a generator, as pygls runs them)."""
+    if inspect.iscoroutinefunction(handler):
+        @functools.wraps(handler)
+        async def wait(*args: Any) -> Any:
+            try:
+                return await handler(*args)
+            except JsonRpcException:
+                raise
+            except Exception as err:  # noqa: BLE001 - the client gets a message, not a trace
+                raise _one_line(err) from None
+        return wait  # type: ignore[return-value]
+    if inspect.isgeneratorfunction(handler):
+        @functools.wraps(handler)
+        def step(*args: Any) -> Any:
+            try:
+                return (yield from handler(*args))
+            except JsonRpcException:
+                raise
+            except Exception as err:  # noqa: BLE001 - the client gets a message, not a trace
+                raise _one_line(err) from None
+        return step  # type: ignore[return-value]
+
     @functools.wraps(handler)
     def run(*args: Any) -> Any:
         try:
@@ -79,10 +117,23 @@ def _guarded(handler: H) -> H:
         except JsonRpcException:
             raise
         except Exception as err:  # noqa: BLE001 - the client gets a message, not a trace
-            raise JsonRpcInternalError(f"etkb: {type(err).__name__}: "
-                                       f"{str(err).splitlines()[0][:300] if str(err) else ''}"
-                                       ) from None
+            raise _one_line(err) from None
     return run  # type: ignore[return-value]
+
+
+INLINE_LINES = 5_000
+INLINE_CHARS = 512 * 1024
+"""A document of fewer lines and characters is linted at once, in the loop (about a
+second at most, its lines all new to the parser; its diagnostics come in the order of
+the messages); a longer one is linted on the worker of :mod:`etkb.lsp.linting`, so
+that the loop answers meanwhile."""
+
+Linted = tuple[features.Document, list[Diagnostic]]
+"""A lint's outcome: the document parsed, and the findings ``etkb lint`` reports."""
+
+
+def _inline(text: str) -> bool:
+    return len(text) < INLINE_CHARS and text.count("\n") < INLINE_LINES
 
 
 def build_server(style: str = "paper") -> EtkbServer:
@@ -90,6 +141,7 @@ def build_server(style: str = "paper") -> EtkbServer:
     server = EtkbServer("etkb", __version__,
                         text_document_sync_kind=types.TextDocumentSyncKind.Incremental)
     parser = LineParser()
+    far = LineParser()  # the worker's own: neither thread touches the other's caches
     told: set[str] = set()
 
     @functools.lru_cache(maxsize=256)
@@ -116,16 +168,31 @@ def build_server(style: str = "paper") -> EtkbServer:
         doc = server.workspace.text_documents.get(unquote(uri))
         return None if doc is None else doc.source
 
-    def document(uri: str) -> features.Document:
-        text = opened(uri)
-        if text is None:
-            raise JsonRpcInvalidParams(f"the document {uri[:200]} is not open; etkb reads "
-                                       "only what the client sends")
-        if server.filter is not None and uri in server.filter.oversized:
-            raise JsonRpcInvalidParams(f"{uri[:200]}: {server.filter.oversized[uri]}")
+    def lint_of(uri: str, text: str) -> Callable[[], Linted]:
+        """The document's lint, to run later (in the loop, or on the worker with its own
+        parser); its settings are read now, in the loop, which alone tells the client."""
         path = _path(uri)
         folder = str(Path(path).parent) if uri.startswith("file:") else str(Path.cwd())
-        return features.Document(text, path, parser, selection(folder))
+        chosen = selection(folder)
+        on = parser if _inline(text) else far
+
+        def lint() -> Linted:
+            doc = features.Document(text, path, on, chosen)
+            return doc, doc.lint()
+        return lint
+
+    def send(uri: str, version: int | None, linted: Linted) -> None:
+        doc, found = linted
+        server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
+            uri=uri, version=version, diagnostics=features.diagnostics(doc, found)))
+
+    lints = server.lints = Lints(send, lambda error: server.report_server_error(error, None))
+
+    def refuse(uri: str) -> types.Diagnostic:
+        assert server.filter is not None
+        return types.Diagnostic(types.Range(types.Position(0, 0), types.Position(0, 0)),
+                                server.filter.oversized[uri], types.DiagnosticSeverity.Error,
+                                "E002", source=features.SOURCE)
 
     def publish(uri: str, version: int | None = None) -> None:
         text = opened(uri)
@@ -137,16 +204,44 @@ def build_server(style: str = "paper") -> EtkbServer:
             server.workspace.put_text_document(types.TextDocumentItem(uri, "etr", version or 0,
                                                                       ""))
         if server.filter is not None and uri in server.filter.oversized:
-            found = [types.Diagnostic(types.Range(types.Position(0, 0), types.Position(0, 0)),
-                                      server.filter.oversized[uri],
-                                      types.DiagnosticSeverity.Error, "E002",
-                                      source=features.SOURCE)]
+            lints.forget(uri)
+            server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
+                uri=uri, version=version, diagnostics=[refuse(uri)]))
+            return
+        if server.filter is not None:
+            server.filter.sizes[uri] = len(text)  # the bound of its edits' cost, made exact
+        lint = lint_of(uri, text)
+        if _inline(text):
+            lints.now(uri, version, text, lint())
         else:
-            if server.filter is not None:
-                server.filter.sizes[uri] = len(text)  # the bound of its edits' cost, made exact
-            found = features.diagnostics(document(uri))
-        server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
-            uri=uri, version=version, diagnostics=found))
+            lints.later(uri, version, text, lint)
+
+    def answer(uri: str, compute: Callable[[features.Document, list[Diagnostic]], R]
+               ) -> Generator[Any, Any, R]:
+        """``compute`` on the document's latest lint: at once if it was linted in the
+        loop, else once its lint is done, off the loop (a pygls generator handler: it
+        yields the coroutine that pygls is to wait for)."""
+        text = opened(uri)
+        if text is None:
+            raise JsonRpcInvalidParams(f"the document {uri[:200]} is not open; etkb reads "
+                                       "only what the client sends")
+        if server.filter is not None and uri in server.filter.oversized:
+            raise JsonRpcInvalidParams(f"{uri[:200]}: {server.filter.oversized[uri]}")
+        done, linted = lints.ready(uri, text)
+        if done:
+            return compute(*linted)
+
+        @_guarded
+        async def later() -> R:
+            try:
+                return await lints.answer(uri, text, lint_of(uri, text),
+                                          lambda linted: compute(*linted))
+            except asyncio.CancelledError:
+                # exit dropped its lint, or the loop is ending: an answer, not a
+                # cancelled task (which pygls's generator handlers cannot take)
+                raise JsonRpcRequestCancelled("the server is ending; the request was not "
+                                              "answered") from None
+        return (yield later, (), None)
 
     @server.feature(types.TEXT_DOCUMENT_DID_OPEN)
     @_guarded
@@ -168,33 +263,49 @@ def build_server(style: str = "paper") -> EtkbServer:
     def did_close(ls: LanguageServer, params: types.DidCloseTextDocumentParams) -> None:
         if server.filter is not None:
             server.filter.oversized.pop(params.text_document.uri, None)
+        lints.forget(params.text_document.uri)
         server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(
             uri=params.text_document.uri, diagnostics=[]))
+
+    @server.feature(types.SHUTDOWN)
+    def on_shutdown(ls: LanguageServer, params: None) -> Generator[Any, Any, None]:
+        # Answered at once unless requests wait for lints (answered first, then this).
+        if lints.drop_unwaited():
+            yield lints.shutdown, (), None
+
+    @server.feature(types.EXIT)
+    def on_exit(ls: LanguageServer, params: None) -> None:
+        lints.exit()  # a lint still running is left to the ending process
 
     @server.feature(types.TEXT_DOCUMENT_FORMATTING)
     @_guarded
     def formatting(ls: LanguageServer, params: types.DocumentFormattingParams
-                   ) -> list[types.TextEdit] | None:
-        return features.formatting(document(params.text_document.uri), style)
+                   ) -> Generator[Any, Any, list[types.TextEdit] | None]:
+        return (yield from answer(params.text_document.uri,
+                                  lambda doc, found: features.formatting(doc, style)))
 
     @server.feature(types.TEXT_DOCUMENT_HOVER)
     @_guarded
-    def hover(ls: LanguageServer, params: types.HoverParams) -> types.Hover | None:
-        return features.hover(document(params.text_document.uri), params.position)
+    def hover(ls: LanguageServer, params: types.HoverParams
+              ) -> Generator[Any, Any, types.Hover | None]:
+        return (yield from answer(params.text_document.uri,
+                                  lambda doc, found: features.hover(doc, params.position)))
 
     @server.feature(types.TEXT_DOCUMENT_CODE_ACTION,
                     types.CodeActionOptions(code_action_kinds=[types.CodeActionKind.QuickFix]))
     @_guarded
     def code_action(ls: LanguageServer, params: types.CodeActionParams
-                    ) -> list[types.CodeAction]:
+                    ) -> Generator[Any, Any, list[types.CodeAction]]:
         uri = params.text_document.uri
-        return features.code_actions(document(uri), uri, params.range)
+        return (yield from answer(uri, lambda doc, found: features.code_actions(
+            doc, uri, params.range, found)))
 
     @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
     @_guarded
     def document_symbol(ls: LanguageServer, params: types.DocumentSymbolParams
-                        ) -> list[types.DocumentSymbol]:
-        return features.symbols(document(params.text_document.uri))
+                        ) -> Generator[Any, Any, list[types.DocumentSymbol]]:
+        return (yield from answer(params.text_document.uri,
+                                  lambda doc, found: features.symbols(doc)))
 
     return server
 
@@ -208,4 +319,7 @@ def serve(style: str = "paper", stdin: BinaryIO | None = None,
     writer = LockedWriter(stdout or sys.stdout.buffer)
     server.filter = MessageFilter(stdin or sys.stdin.buffer, writer.write,
                                   server.protocol.structure_message)
-    server.start_io(server.filter, writer)  # type: ignore[arg-type]
+    try:
+        server.start_io(server.filter, writer)  # type: ignore[arg-type]
+    finally:
+        server.lints.exit()  # the input ended without exit: the same

@@ -89,19 +89,30 @@ class LockedWriter:
     def __init__(self, stream: BinaryIO) -> None:
         self._stream = stream
         self._lock = threading.Lock()
+        self._closed = False
 
     def write(self, data: bytes) -> int:
         with self._lock:
+            if self._closed:  # at exit: the answers of requests cut short go nowhere
+                return len(data)
             n = self._stream.write(data)
             self._stream.flush()
         return n or len(data)
 
     def flush(self) -> None:
         with self._lock:
-            self._stream.flush()
+            if not self._closed:
+                self._stream.flush()
 
     def close(self) -> None:
-        self._stream.close()
+        self._closed = True
+        # Not waiting long for a write stuck on a client that no longer reads: exit
+        # ends the process whatever the output's state.
+        if self._lock.acquire(timeout=1.0):
+            try:
+                self._stream.close()
+            finally:
+                self._lock.release()
 
 
 class _Refused(Exception):

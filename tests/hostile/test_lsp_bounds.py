@@ -25,6 +25,7 @@ from tests.lsp.hostile import (  # noqa: E402
     CAP,
     GOOD_RULE,
     Case,
+    asked,
     classify,
     did_open,
     notify,
@@ -136,16 +137,28 @@ def test_incremental_edits_waiting_in_the_input_are_merged_in_order(tmp_path):
 
 def test_hundreds_of_documents_at_the_cap_do_not_exhaust_memory_and_a_close_makes_room(
         tmp_path):
-    doc = "#" * (CAP - 10)  # one line over the longest a line may be: linted at once
+    doc = "#" * (CAP - 10)  # one line over the longest a line may be: one finding
     kept = (MAX_OPEN_BYTES - len(GOOD_RULE)) // len(doc)  # beside the probe's document
-    data = b"".join(did_open(f"file:///m{i}.etr", doc) for i in range(kept + 2))
+    # Each kept document is asked about, so that its lint (off the loop, at this length)
+    # is done before shutdown drops the lints nobody waits for.
+    data = b"".join(did_open(f"file:///m{i}.etr", doc) + (asked(f"file:///m{i}.etr")
+                                                          if 0 < i < kept else b"")
+                    for i in range(kept + 2))
     data += notify("textDocument/didClose", {"textDocument": {"uri": "file:///m0.etr"}})
-    data += did_open("file:///late.etr", doc)
-    verdict, messages = run(Case("many", data, ["diag:E001"] * kept + ["diag:E002"] * 2
-                                 + ["diag:", "diag:E001"]), tmp_path)
-    assert verdict == "answered"
+    data += did_open("file:///late.etr", doc) + asked("file:///late.etr")
+    case = Case("many", data)
+    messages, stderr, status = hostile.run_server(hostile.halves([case]), tmp_path)
+    verdict = classify([case], messages, stderr, status)["many"]
+    assert verdict.split()[0] in ("answered", "wrong"), verdict  # heard, in its memory cap:
+    # "wrong" only as the diagnostics of the lints off the loop come after the others
+    codes = {uri: [[d["code"] for d in p["diagnostics"]] for p in diagnostics_of(messages, uri)]
+             for uri in [f"file:///m{i}.etr" for i in range(kept + 2)] + ["file:///late.etr"]}
+    assert codes.pop("file:///m0.etr")[-1] == []  # closed: its diagnostics cleared
     refused = diagnostics_of(messages, f"file:///m{kept + 1}.etr")[0]["diagnostics"]
     assert "the open documents hold more than" in refused[0]["message"]  # type: ignore[index]
+    assert codes == {**{f"file:///m{i}.etr": [["E001"]] for i in range(1, kept)},
+                     f"file:///m{kept}.etr": [["E002"]], f"file:///m{kept + 1}.etr": [["E002"]],
+                     "file:///late.etr": [["E001"]]}
 
 
 @pytest.mark.parametrize("uri", ["file:///" + "a/" * 50_000 + "x.etr",

@@ -23,9 +23,12 @@ import resource
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 MEMORY_BYTES = 1536 * 1024 ** 2
 """Address-space cap of the server process (pygls, lsprotocol, the linter and a
@@ -63,6 +66,11 @@ def on(uri: str) -> dict[str, object]:
 def did_open(uri: str, text: str) -> bytes:
     return notify("textDocument/didOpen", {"textDocument": {
         "uri": uri, "languageId": "etr", "version": 1, "text": text}})
+
+
+def asked(uri: str) -> bytes:
+    """A request on ``uri`` (its answer is not counted)."""
+    return request(f"asked {uri}", "textDocument/documentSymbol", {"textDocument": {"uri": uri}})
 
 
 INIT = request("init", "initialize", {"capabilities": {}, "processId": None, "rootUri": None})
@@ -224,8 +232,11 @@ def build_cases(root: Path) -> list[Case]:
                                                {"textDocument": {"uri": uri}}))
 
     # -- sizes: the CLI's 8 MB cap
-    add("open-at-the-cap", did_open("file:///cap.etr", "# a comment\n" * (CAP // 12)),
-        "diag:")
+    # A long document is linted off the server's loop: a request on it answers once its
+    # lint is done (and published), so shutdown, which drops the lints no request waits
+    # for, comes after it.
+    add("open-at-the-cap", did_open("file:///cap.etr", "# a comment\n" * (CAP // 12))
+        + asked("file:///cap.etr"), "diag:")
     add("open-over-the-cap", did_open("file:///over.etr", "#" * (CAP + 10)), "diag:E002")
     add("open-over-the-cap-multibyte", did_open("file:///over2.etr", "é" * (CAP // 2 + 10)),
         "diag:E002")
@@ -236,7 +247,8 @@ def build_cases(root: Path) -> list[Case]:
         "textDocument/didChange", {"textDocument": {"uri": "file:///grow.etr", "version": 2},
                                    "contentChanges": [{"text": "#" * (CAP + 1)}]}),
         "diag:", "diag:E002")
-    add("many-lines", did_open("file:///lines.etr", "\n" * 1_000_000), "diag:")
+    add("many-lines", did_open("file:///lines.etr", "\n" * 1_000_000)
+        + asked("file:///lines.etr"), "diag:")
     add("one-long-line", did_open("file:///long.etr", "row 1: robot 1 ball 12 -> 6" + "-6" *
                                   100_000 + "\n"), "diag:E001")
 
@@ -259,6 +271,12 @@ def probe(i: int) -> bytes:
 
 def stream(cases: list[Case], *, shutdown: bool = True) -> bytes:
     """The whole input of one run: the stages in order, a probe after each session case."""
+    return b"".join(halves(cases, shutdown=shutdown))
+
+
+def halves(cases: list[Case], *, shutdown: bool = True) -> tuple[bytes, bytes]:
+    """:func:`stream` in two: up to ``shutdown``, and what follows it (which a client
+    sends once ``shutdown`` is answered)."""
     parts = [c.data for c in cases if c.stage == "before"]
     parts += [INIT, INITIALIZED, did_open(PROBE_URI, GOOD_RULE)]
     for i, c in enumerate(cases):
@@ -267,25 +285,54 @@ def stream(cases: list[Case], *, shutdown: bool = True) -> bytes:
     after = [c.data for c in cases if c.stage == "after"]
     if shutdown or after:
         parts.append(request("bye", "shutdown"))
-    parts += after
+    rest = after
     ends = [c.data for c in cases if c.stage == "end"]
     if not ends:
-        parts.append(notify("exit"))
-    parts += ends[:1]
-    return b"".join(parts)
+        rest.append(notify("exit"))
+    rest += ends[:1]
+    return b"".join(parts), b"".join(rest)
 
 
 def _limits() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_BYTES, MEMORY_BYTES))
 
 
-def run_server(data: bytes, cwd: Path) -> tuple[list[dict[str, object]], str, int | None]:
-    """Everything the server wrote (messages), its stderr, its exit status (None: hung)."""
+BYE = b'"id": "bye"'
+"""How the answer to the runner's shutdown begins (as pygls writes JSON)."""
+
+
+def _answered(out: IO[bytes], deadline: float) -> None:
+    """Wait until the server's output holds the answer to shutdown (or the deadline)."""
+    seen = 0
+    while time.monotonic() < deadline:
+        size = os.fstat(out.fileno()).st_size
+        if size > seen:
+            tail = os.pread(out.fileno(), size - seen + len(BYE), max(seen - len(BYE), 0))
+            if BYE in tail:
+                return
+            seen = size
+        time.sleep(0.05)
+
+
+def run_server(data: bytes | tuple[bytes, bytes], cwd: Path
+               ) -> tuple[list[dict[str, object]], str, int | None]:
+    """Everything the server wrote (messages), its stderr, its exit status (None: hung).
+
+    ``data`` in two halves (:func:`halves`): the second is sent once shutdown is
+    answered, as a client does (exit drops every lint still wanted)."""
+    first, then = data if isinstance(data, tuple) else (data, b"")
+    deadline = time.monotonic() + SECONDS
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         proc = subprocess.Popen([sys.executable, "-m", "etkb", "lsp"], stdin=subprocess.PIPE,
                                 stdout=out, stderr=err, cwd=cwd, preexec_fn=_limits)
         try:
-            proc.communicate(data, timeout=SECONDS)
+            if then:
+                feed = threading.Thread(target=_feed, args=(proc, first), daemon=True)
+                feed.start()
+                _answered(out, deadline)
+                feed.join(max(deadline - time.monotonic(), 0))
+                first = then
+            proc.communicate(first, timeout=max(deadline - time.monotonic(), 1))
             status: int | None = proc.returncode
         except subprocess.TimeoutExpired:
             proc.kill()
@@ -296,6 +343,15 @@ def run_server(data: bytes, cwd: Path) -> tuple[list[dict[str, object]], str, in
         out.seek(0)
         err.seek(0)
         return parse_messages(out.read()), err.read().decode("utf-8", "replace"), status
+
+
+def _feed(proc: subprocess.Popen[bytes], data: bytes) -> None:
+    try:
+        assert proc.stdin is not None
+        proc.stdin.write(data)
+        proc.stdin.flush()
+    except (BrokenPipeError, ValueError):
+        pass
 
 
 def parse_messages(data: bytes) -> list[dict[str, object]]:
@@ -329,7 +385,13 @@ def answers(message: dict[str, object]) -> object | None:
 def classify(cases: list[Case], messages: list[dict[str, object]], stderr: str,
              status: int | None) -> dict[str, str]:
     """Each case's class: ``answered`` when it got exactly its answers and the server
-    went on; else what went wrong."""
+    went on; else what went wrong.
+
+    An answer goes to the case between whose probes it came, but diagnostics go to the
+    case that opened their document, and an answer with an id to the case that sent
+    it: a long document is linted off the server's loop, so its diagnostics and the
+    answers that wait for them may come after later cases' answers.
+    """
     text = json.dumps(messages) + stderr
     classes: dict[str, str] = {}
     by_case: dict[int, list[object]] = {}
@@ -341,6 +403,13 @@ def classify(cases: list[Case], messages: list[dict[str, object]], stderr: str,
     before: list[object] = []
     after: list[object] = []
     state = "before"
+    owners: dict[bytes, int | None] = {}
+
+    def owner(named: bytes) -> int | None:
+        if named not in owners:
+            owners[named] = next((i for i in session if named in cases[i].data), None)
+        return owners[named]
+
     for m in messages:
         if m.get("id") == "init":
             state = "session"
@@ -355,6 +424,15 @@ def classify(cases: list[Case], messages: list[dict[str, object]], stderr: str,
             continue
         got = answers(m)
         if got is None:
+            continue
+        if m.get("method") == "textDocument/publishDiagnostics":
+            uri = m["params"]["uri"]  # type: ignore[index]
+            case = owner(b'"uri": ' + json.dumps(uri, ensure_ascii=False).encode())
+        else:  # a string id is its case's own; a number may be another's too
+            case = owner(b'"id": ' + json.dumps(mid, ensure_ascii=False).encode()) \
+                if isinstance(mid, str) else None
+        if case is not None and state != "before":
+            by_case.setdefault(case, []).append(got)
             continue
         if state == "before":
             before.append(got)
@@ -396,7 +474,7 @@ def run_corpus(root: Path, *, separate: bool = False) -> dict[str, str]:
     groups = [[c] for c in session] if separate else [session]
     groups += [[c] for c in ends]
     for group in groups:
-        messages, stderr, status = run_server(stream(group), root)
+        messages, stderr, status = run_server(halves(group), root)
         classes.update(classify(group, messages, stderr, status))
     return classes
 
