@@ -31,11 +31,12 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
 
-from .pictures import Picture, field_svg
 from .validate import whole
 
 if TYPE_CHECKING:
     import networkx as nx
+
+    from .pictures import Picture
 
 __all__ = ["Field", "DEFAULT_FIELD", "MAX_FIELD_HOMES"]
 
@@ -74,6 +75,8 @@ class Field:
         occupied = tuple(occupied)
         for home in occupied:
             self.check(home, "occupied")
+        from .pictures import Picture, field_svg  # only where a picture is drawn
+
         return Picture(field_svg(self.width, self.height, self.goals, robot=robot, ball=ball,
                                  occupied=occupied, robot_to=robot_to, ball_to=ball_to,
                                  title=f"the {self.width}x{self.height} half field"))

@@ -22,10 +22,8 @@ import contextlib
 import contextvars
 import errno
 import io
-import json
 import os
 import stat
-import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -214,6 +212,8 @@ def atomic_open(path: str | Path, mode: str = "w", *, encoding: str | None = "ut
     permissions = stat.S_IMODE(info.st_mode) if info is not None else 0o666 & ~_umask()
     folder = target.parent
     kept = "the file was left as it was" if info is not None else "no file was written"
+    import tempfile  # loaded by the commands that write, not by those that only read
+
     try:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
     except OSError as err:
@@ -384,6 +384,8 @@ class OutputFolder:
         return self.root / MANIFEST
 
     def _load(self) -> set[str]:
+        import json
+
         if not self.manifest.exists():
             return set()
         try:
@@ -501,6 +503,8 @@ class OutputFolder:
             self._write_list()
 
     def _write_list(self) -> None:
+        import json
+
         text = json.dumps({"format": "etkb-files", "files": sorted(self._files or ())},
                           indent=1) + "\n"
         with atomic_open(self.manifest, "w") as handle:

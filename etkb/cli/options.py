@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import errno
 import functools
-import json
-import sqlite3
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -182,13 +180,18 @@ def errors() -> Iterator[None]:
         raise click.ClickException(_message(err)) from None
     except (EtkbError, ValueError, TypeError) as err:
         raise click.ClickException(_message(err)) from None
-    except sqlite3.Error as err:  # the library names the file; this is the safety net
-        raise click.ClickException(f"SQLite: {err}") from None
     except MemoryError:
         raise click.ClickException("out of memory; the input is too large for this "
                                    "machine") from None
     except RecursionError:
         raise click.ClickException("the input is nested too deeply") from None
+    except Exception as err:
+        # The library names the file; this is the safety net. A command that never
+        # loaded SQLite (``etkb lint``) raised no SQLite error, and does not load it here.
+        sqlite3 = sys.modules.get("sqlite3")
+        if sqlite3 is None or not isinstance(err, sqlite3.Error):
+            raise
+        raise click.ClickException(f"SQLite: {err}") from None
 
 
 class HomeNumber(click.ParamType):
@@ -227,6 +230,8 @@ def friendly(f: F) -> F:
 
 def print_json(data: object) -> None:
     """One JSON document on stdout."""
+    import json
+
     click.echo(json.dumps(data, indent=2, ensure_ascii=False, default=str))
 
 

@@ -65,7 +65,6 @@ _RULE = re.compile(
 (the count is checked by :func:`_count`, the comment's end by :func:`scan_rule`)."""
 
 _HEADER = re.compile(rf"field ({_N})x({_N})(?: goal ({_N}(?: {_N})*))?")
-_TRACE_RE = re.compile(_TRACE)
 _FLAT_COUNT = re.compile(rf"{_N}(?:[×+]{_N})*={_N}|{_N}")
 """A count column without parentheses, as printed (what :func:`_flat` reads)."""
 _NUMBER = re.compile(_N)
@@ -327,7 +326,8 @@ def scan_rule(text: str, line: int = 1, shared: Shared | None = None) -> Rule | 
 
 def scan_trace(text: str) -> Trace | None:
     """The trace ``text`` is, when it is printed in the canonical paper style (line 1)."""
-    if _TRACE_RE.fullmatch(text) is None:
+    # Compiled on first use and kept in re's cache: reading a rule file never needs it.
+    if re.fullmatch(_TRACE, text) is None:
         return None
     return _trace(text, 1, 1)
 

@@ -52,6 +52,31 @@ def test_lint_of_a_canonical_file_imports_neither_lark_nor_other_commands():
                 "etkb.cli.football", "etkb.cli.pipeline", "etkb.cli.lsp"} & modules
 
 
+def test_lint_loads_nothing_of_writing_sqlite_json_or_pictures():
+    """What a lint that writes nothing does not use stays unloaded: the atomic writer's
+    temporary files, SQLite (the error wrapper's safety net), JSON (``--json``) and the
+    field's pictures."""
+    _, modules = _modules("lint", str(paper_rules_path()))
+    assert "etkb.lang.lint" in modules
+    assert not {"tempfile", "shutil", "sqlite3", "json", "html", "etkb.pictures"} & modules
+
+
+def test_the_error_wrapper_still_turns_a_sqlite_error_into_a_message():
+    import sqlite3
+
+    import click
+    import pytest
+
+    from etkb.cli.options import errors
+
+    with pytest.raises(click.ClickException, match="^SQLite: disk I/O error$"):
+        with errors():
+            raise sqlite3.OperationalError("disk I/O error")
+    with pytest.raises(KeyError):  # not a SQLite error: not the wrapper's
+        with errors():
+            raise KeyError("x")
+
+
 def test_a_line_that_is_not_canonical_still_goes_to_the_grammar(tmp_path):
     path = tmp_path / "r.etr"
     path.write_text("row 3:  robot 1 ball 12 -> [6-2]-5 count 2x1=2\n")  # plain, spaced
