@@ -26,8 +26,9 @@ def page() -> str:
            "declared once, in `etkb.policy.levers`, with its **hook** (`read`: the view the "
            "decider reads; `decide`: before or instead of the rules, or keeping a decision; "
            "`carry`: how a choice is carried out) and the **worlds** that play it (`match`: "
-           "the own match; `rcss`: the rcssserver client). Both `etkb match` and `etkb rcss "
-           "play` take `--mode NAME` and `--lever NAME` (repeatable: exactly those levers). "
+           "the own match; `rcss`: the rcssserver client; `football`: Google Research "
+           "Football). `etkb match`, `etkb rcss play` and `etkb football play` take "
+           "`--mode NAME` and `--lever NAME` (repeatable: exactly those levers). "
            "The straight baseline plays the same in every mode; `--decider heuristic` is the "
            "straight runner carried out with the levers. What each lever earns is measured "
            "in [navigation.md](navigation.md).", "",
@@ -68,7 +69,8 @@ def page() -> str:
             "register(Lever('to-goal', 'carry', 'every dribble at the goal centre', "
             "carry=to_goal))",
             "```", "",
-            "Both worlds then play it (`--lever to-goal`), and both commands offer it "
+            "Every world then plays it (`--lever to-goal`: the own match, the simulator "
+            "client and the football game call its hook), and every command offers it "
             "(`tests/policy/test_levers.py`).", ""]
     return "\n".join(out)
 

@@ -45,7 +45,7 @@ from ..policy import (
 from .act import command_for
 from .actions import ACTIONS, action, index
 from .adapter import Adapter, Situation
-from .navigation import MODES, Levers, navigate
+from .navigation import MODES, Levers, navigate, read
 from .observation import Frame, pitch_for
 from .scripted import ScriptedDecider
 
@@ -135,7 +135,7 @@ class DeciderPlayer:
 
     def act(self, frame: Frame, step: int) -> int:
         """The step's action."""
-        s = self.adapter.read(frame, step)
+        s = read(self.adapter.read(frame, step), self.levers)
         if self._before is not None and s.robot_home != self._before[0] \
                 and s.robot_home in self._before[1]:
             self.collisions += 1

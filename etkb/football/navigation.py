@@ -43,13 +43,17 @@ each measured alone and together in ``docs/football.md``:
 The levers are those of the policy's registry (:mod:`etkb.policy.levers`) that the
 ``football`` world plays; the modes are the registry's. Every decider but
 ``scripted`` and ``builtin`` plays with the same levers (the heuristic "with the
-same levers" of the navigation issue).
+same levers" of the navigation issue). A lever of one's own registered there for this
+world plays here as in the other worlds: its ``read`` hook changes the view the decider
+reads (:func:`read`), its ``decide`` hook decides instead of the levers above, and its
+``carry`` hook changes the choice last (:func:`navigate`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any
 
@@ -57,13 +61,13 @@ from ..control import evasive_point, line_clear, shot_aim
 from ..control.geometry import point_segment_distance
 from ..control.keeper import ShotPhysics, best_shot
 from ..mapping.geometry import HalfField
-from ..policy import Choice
+from ..policy import Choice, View
 from ..policy.levers import MODES as POLICY_MODES
-from ..policy.levers import check_levers, lever_names, mode_levers
+from ..policy.levers import check_levers, lever_names, mode_levers, own_hooks
 from ..policy.way import ball_way
 from .adapter import Situation
 
-__all__ = ["LEVERS", "MODES", "Levers", "navigate", "ball_way", "pass_target", "GAME_SHOT",
+__all__ = ["LEVERS", "MODES", "Levers", "navigate", "read", "ball_way", "pass_target", "GAME_SHOT",
            "shot_aims"]
 
 LEVERS: tuple[str, ...] = lever_names("football")
@@ -112,9 +116,18 @@ class Levers:
     receive_reach: float = 2.0
     """``pass``: off the ball, a ball rolling to within this of our player is waited for"""
 
+    reads: tuple[Callable[[View], View], ...] = field(init=False, repr=False, compare=False)
+    """the read hooks of the levers of one's own among ``on`` (:mod:`etkb.policy.levers`)"""
+    decides: tuple[Callable[[View], Choice | None], ...] = field(init=False, repr=False,
+                                                                 compare=False)
+    carries: tuple[Callable[[View, Choice], Choice], ...] = field(init=False, repr=False,
+                                                                  compare=False)
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "on", frozenset(self.on))
         check_levers(self.on, "football")
+        for name, hook in (("reads", "read"), ("decides", "decide"), ("carries", "carry")):
+            object.__setattr__(self, name, tuple(own_hooks(self.on, hook)))  # type: ignore[arg-type]
 
     @classmethod
     def of(cls, names: tuple[str, ...] | list[str]) -> Levers:
@@ -279,10 +292,34 @@ def coming(s: Situation, reach: float) -> bool:
     return abs(mx * dy - my * dx) / speed <= reach
 
 
+def read(s: Situation, levers: Levers) -> Situation:
+    """``s`` with its view as the read hooks of the levers of one's own among ``levers``
+    change it (``s`` itself when there are none)."""
+    for hook in levers.reads:
+        s = replace(s, view=hook(s.view))
+    return s
+
+
 def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
              engine: Any = None) -> Choice:
     """The choice to carry out this step, with ``levers`` (``engine``: the rules the
-    decider asks, for ``smooth``)."""
+    decider asks, for ``smooth``): the first choice a decide hook of a lever of one's own
+    makes, else the library's levers' (see the module doc); then the carry hooks of the
+    levers of one's own, in the registry's order."""
+    for decide in levers.decides:
+        own = decide(s.view)
+        if own is not None:
+            choice = own
+            break
+    else:
+        choice = _navigate(choice, s, pitch, levers, engine)
+    for carry in levers.carries:
+        choice = carry(s.view, choice)
+    return choice
+
+
+def _navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
+              engine: Any) -> Choice:
     if not levers.on:
         return choice
     v = s.view

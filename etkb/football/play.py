@@ -57,16 +57,16 @@ class Run:
     """rule files of the kb and engine deciders (the paper's Tables 2-17 by default)"""
 
     def __post_init__(self) -> None:
+        from ..policy.levers import lever_names
         from .deciders import DECIDERS, MODES
-        from .navigation import LEVERS
 
         choice(self.scenario, "scenario", SCENARIOS)
         whole(self.episodes, "episodes", low=1)
         whole(self.seed, "seed", low=0)
         choice(self.decider, "decider", DECIDERS)
         choice(self.mode, "mode", MODES)
-        for lever in self.levers or ():
-            choice(lever, "levers", LEVERS)
+        for lever in self.levers or ():  # the registry's now: a lever of one's own too
+            choice(lever, "levers", lever_names("football"))
 
 
 @dataclass(frozen=True)

@@ -13,15 +13,16 @@ and keeps the knowledge base and its rules. Each lever has one **hook**:
     it changes how a :class:`~etkb.policy.Choice` is carried out.
 
 and names the **worlds** that play it (``match``: the own match; ``rcss``: the
-rcssserver client). A world plays the levers of a mode that it has and refuses a
-lever asked for by name that it does not have. Its parameters are the world's
-parameter record (:class:`etkb.match.navigation.Navigation`,
-:class:`etkb.rcss.navigation.RcssNavigation`), each with named presets.
+rcssserver client; ``football``: Google Research Football). A world plays the levers
+of a mode that it has and refuses a lever asked for by name that it does not have.
+Its parameters are the world's parameter record
+(:class:`etkb.match.navigation.Navigation`, :class:`etkb.rcss.navigation.RcssNavigation`,
+each with named presets, and :class:`etkb.football.navigation.Levers`).
 
 :data:`MODES` are named sets of levers, defined here only. A lever of one's own is
 one :func:`register` call (a test does it in a few lines): with a ``read``,
-``decide`` or ``carry`` function, every world listed plays it, and both
-``etkb match --lever`` and ``etkb rcss play --lever`` offer it.
+``decide`` or ``carry`` function, every world listed plays it, and ``etkb match
+--lever``, ``etkb rcss play --lever`` and ``etkb football play --lever`` offer it.
 
 This module imports nothing heavy: the command line reads it for ``--lever``.
 """

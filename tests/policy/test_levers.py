@@ -1,4 +1,4 @@
-"""A lever of one's own, added in one module: both worlds play it, both CLIs offer it."""
+"""A lever of one's own, added in one module: every world plays it, every CLI offers it."""
 
 from __future__ import annotations
 
@@ -90,9 +90,77 @@ def test_the_simulator_client_plays_the_same_lever(slow_carry):
     assert out.point == (RCSS.length, 0.0) and slow_carry == ["dribble"]
 
 
-def test_both_commands_offer_the_lever_and_refuse_an_unknown_one(slow_carry, tmp_path):
+@pytest.fixture
+def stand_on_ball():
+    """A dummy decide lever: a carrier stands (the rules decide off the ball), each call
+    counted."""
+    calls: list[bool] = []
+
+    def stand(view: View) -> Choice | None:
+        calls.append(view.has_ball)
+        return Choice("hold", note="the dummy lever stands") if view.has_ball else None
+
+    register(Lever("dummy-stand", "decide", "a carrier stands", decide=stand))
+    yield calls
+    unregister("dummy-stand")
+
+
+def _football_player(levers: tuple[str, ...]):
+    """The heuristic's player of the football world with exactly ``levers`` (no game
+    needed), and the recorded observations of an episode with the ball carried."""
+    import gzip
+    import json
+
+    from etkb.football.deciders import build_player
+    from etkb.football.play import Run
+    from tests.support import DATA
+
+    with gzip.open(DATA / "football_episodes.json.gz") as f:
+        episodes = json.load(f)["episodes"]
+    ep = next(e for e in episodes if e["scenario"] == "academy_run_to_score_with_keeper")
+    run = Run(scenario=ep["scenario"], decider="heuristic", levers=levers)
+    return build_player(run), [s["obs"] for s in ep["steps"]]
+
+
+def _played(player, observations):
+    """Every step's (situation, choice carried out, action) of ``observations``."""
+    from etkb.football.observation import read_frame
+
+    player.reset()
+    out = []
+    for k, obs in enumerate(observations):
+        act = player.act(read_frame(obs), k)
+        s, choice, _ = player._last
+        out.append((s, choice, act))
+    return out
+
+
+def test_the_football_world_plays_levers_of_ones_own(slow_carry, wary_read, stand_on_ball):
+    from etkb.football.actions import ACTIONS
+
+    player, observations = _football_player(("race", "dummy"))
+    steps = _played(player, observations)
+    carried = [c for _, c, _ in steps if c.note == "the dummy lever's carry"]
+    assert carried and all(c.point == (RCSS.length, 0.0) for c in carried)
+    assert len(slow_carry) == len(steps) and "dribble" in slow_carry
+    plain, _ = _football_player(("race",))
+    assert not any(c.note == "the dummy lever's carry" for _, c, _ in _played(plain, observations))
+    # a read lever changes the view every step, before the decider reads it
+    player, _ = _football_player(("dummy-read",))
+    steps = _played(player, observations)
+    assert len(wary_read) == len(steps) and all(s.view.contested for s, _, _ in steps)
+    # a decide lever decides instead of the world's levers: the carrier stands
+    player, _ = _football_player(("shoot", "dummy-stand"))
+    steps = _played(player, observations)
+    on_ball = [(c, a) for s, c, a in steps if s.view.has_ball]
+    assert on_ball and len(stand_on_ball) == len(steps)
+    assert all(c.kind == "hold" and ACTIONS[a] in ("idle", "release_direction")
+               for c, a in on_ball)
+
+
+def test_every_command_offers_the_lever_and_refuses_an_unknown_one(slow_carry, tmp_path):
     runner = CliRunner()
-    for command in (["match"], ["rcss", "play"]):
+    for command in (["match"], ["rcss", "play"], ["football", "play"]):
         assert "dummy" in runner.invoke(cli, [*command, "--help"]).output
         bad = runner.invoke(cli, [*command, "--lever", "no-such-lever"])
         assert bad.exit_code == 2 and "no-such-lever" in bad.output
