@@ -30,7 +30,7 @@ from ..mapping.grid import GridMapper, Mapper, mapped_homes
 from ..policy import View
 from .observation import FOOTBALL, KEEPER_ROLE, Frame
 
-__all__ = ["Adapter", "Situation"]
+__all__ = ["Adapter", "Situation", "grid_home"]
 
 
 @dataclass(slots=True)
