@@ -48,6 +48,7 @@ from etkb.learner.algorithm.agents import Agent, AgentConfig
 from etkb.learner.algorithm.mdp import HalfFieldMDP
 
 N_STEPS, LAM, GAMMA, EPS, ALPHA = 4, 0.9, 1.0, 0.1, 0.1
+core.run_block_jit  # noqa: B018 - makes the compiled loop, registering next_u01 with numba
 
 
 def bench_compiled(mdp: HalfFieldMDP, episodes: int, compiled: bool = True) -> tuple[int, float]:

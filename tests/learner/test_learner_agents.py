@@ -86,12 +86,13 @@ def reference_lambda(mdp, alg, trace, episodes, eps, alpha, lam, seed):
     """Sutton & Barto's full-table eligibility traces (12.7, 12.10), same random draws."""
     t = mdp.tables
     q = np.zeros((t.n_states, t.n_actions))
+    mask, n_a = t.mask.reshape(-1), t.n_actions  # the loop reads the pairs' rows flat
     rs = np.array([seed], np.uint64)
     with np.errstate(over="ignore"):
         for _ in range(episodes):
             e = np.zeros_like(q)
             s = int(t.starts[int(core.next_u01(rs) * t.starts.size)])
-            a = core._choose(q, t.mask, s, eps, rs)
+            a = core._choose(q.reshape(-1), mask, s * n_a, n_a, eps, rs)
             while True:
                 s2, r = int(t.next_state[s, a]), t.reward[s, a]
                 if trace == "replacing":
@@ -101,8 +102,8 @@ def reference_lambda(mdp, alg, trace, episodes, eps, alpha, lam, seed):
                 if t.terminal[s2]:
                     q += alpha * (r - q[s, a]) * e
                     break
-                a2 = core._choose(q, t.mask, s2, eps, rs)
-                best = core._max_q(q, t.mask, s2)
+                a2 = core._choose(q.reshape(-1), mask, s2 * n_a, n_a, eps, rs)
+                best = core._max_q(q.reshape(-1), mask, s2 * n_a, n_a)
                 greedy = q[s2, a2] == best
                 target = r + (best if alg == "q_lambda" else q[s2, a2])
                 q += alpha * (target - q[s, a]) * e
@@ -194,3 +195,85 @@ def test_loading_something_that_is_not_a_checkpoint_raises_checkpoint_error(tmp_
     np.savez(bad, q=np.zeros(3))
     with pytest.raises(CheckpointError, match="not an agent checkpoint"):
         Agent.load(bad)
+
+
+# Digests of what the loop played before its tables were read flat and its plain path ran
+# on lists (no pow in these: the bits are IEEE arithmetic's on any machine).
+PLAYED = {
+    ("sarsa-replacing-4", (4, 4)): "316f5799d9f687e0",
+    ("sarsa-replacing-4", (6, 5)): "511005aca7be4b62",
+    ("sarsa-accumulating-0", (4, 4)): "8c7c2dd5ae94ae6e",
+    ("sarsa-accumulating-0", (6, 5)): "b0d8f142c8bab422",
+    ("q-lambda-3", (4, 4)): "d67ec1f4a3371b6a",
+    ("q-lambda-3", (6, 5)): "2639cad51f4723c3",
+    ("nstep-2", (4, 4)): "199512edfc813118",
+    ("nstep-2", (6, 5)): "d4ff76687b4b8652",
+}
+PLAYED_CONFIGS = {
+    "sarsa-replacing-4": AgentConfig(),
+    "sarsa-accumulating-0": AgentConfig(trace="accumulating", n_steps=0, epsilon=0.3),
+    "q-lambda-3": AgentConfig(algorithm="q_lambda", n_steps=3, epsilon=0.25, epsilon_decay=0.01),
+    "nstep-2": AgentConfig(algorithm="nstep_sarsa", n_steps=2, alpha_decay=0.01),
+}
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize("name, size", sorted(PLAYED))
+def test_the_loop_plays_what_it_played_before(name, size, compiled):
+    import hashlib
+
+    from etkb.field import Field
+
+    agent = Agent(HalfFieldMDP(Field(*size)), PLAYED_CONFIGS[name], np.random.default_rng(11),
+                  compiled=compiled)
+    stats = agent.run(300)
+    digest = hashlib.sha256()
+    for array in (agent.q, agent._rs, agent.state_visits, agent.pair_visits, agent.last_tried,
+                  stats.steps, stats.returns):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    assert digest.hexdigest()[:16] == PLAYED[name, size]
+
+
+def test_the_random_stream_draws_what_it_drew_before_on_arrays_and_on_lists():
+    expected = ["0x1.8f2f879164c82p-2", "0x1.130f35fd0f180p-6", "0x1.cd30810175625p-1"]
+    on_array = np.array([7], np.uint64)
+    with np.errstate(over="ignore"):
+        assert [float.hex(core.next_u01(on_array)) for _ in range(3)] == expected
+    on_list = [7]
+    assert [float.hex(core.next_u01(on_list)) for _ in range(3)] == expected
+    assert int(on_array[0]) == on_list[0] < 2**64
+
+
+AUTO = """
+import sys
+import numpy as np
+from dataclasses import asdict
+from etkb.learner.algorithm import core
+from etkb.learner.algorithm.mdp import HalfFieldMDP
+from etkb.learner.studies.experiments import DEFAULT, run_to_optimal
+
+def run():
+    r = asdict(run_to_optimal(HalfFieldMDP(), DEFAULT, 3))
+    r.pop("seconds")
+    return r
+
+plain = run()
+assert "numba" not in sys.modules, "a short job started numba"
+core.PLAIN_STEPS = core._plain_played + 4000  # the next run moves to numba part way
+mixed = run()
+assert "numba" in sys.modules and core.compiled_loaded()
+compiled = run()
+assert plain == mixed == compiled, (plain, mixed, compiled)
+print(plain["episode"], plain["steps"])
+"""
+
+
+def test_a_short_job_plays_in_plain_python_and_a_long_one_moves_to_numba_alike():
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", AUTO], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    episode, steps = map(int, run.stdout.split())
+    assert 0 < episode and 0 < steps

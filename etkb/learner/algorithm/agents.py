@@ -2,7 +2,8 @@
 
 An :class:`Agent` owns its action-value table and its random stream; it plays
 episodes on a :class:`~etkb.learner.algorithm.mdp.HalfFieldMDP` through the loop of
-:mod:`etkb.learner.algorithm.core`, compiled (numba) or as plain Python, with identical results.
+:mod:`etkb.learner.algorithm.core`, compiled (numba) or as plain Python, with identical results
+(``compiled="auto"``: plain Python for a process's first steps, then compiled).
 
 >>> import numpy as np
 >>> from etkb.learner.algorithm.mdp import HalfFieldMDP
@@ -193,9 +194,12 @@ class Agent:
     """A tabular agent on one model, with its table, its config and its random stream."""
 
     def __init__(self, mdp: HalfFieldMDP, config: AgentConfig = AgentConfig(),
-                 rng: np.random.Generator | None = None, *, compiled: bool = True,
-                 counts: bool = True) -> None:
-        """``counts`` False keeps only the visit counts the schedules read (none with
+                 rng: np.random.Generator | None = None, *,
+                 compiled: bool | Literal["auto"] = True, counts: bool = True) -> None:
+        """``compiled``: the loop numba compiled (True), the plain-Python one (False), or
+        the plain one until the process has played enough steps for numba's start-up to
+        pay (``"auto"``, :func:`etkb.learner.algorithm.core.run_block_auto`); the results
+        are the same. ``counts`` False keeps only the visit counts the schedules read (none with
         per-episode schedules): the loop runs about 5 % faster, and
         :attr:`state_visits`, :attr:`pair_visits` and :attr:`last_tried` stay zero
         where nothing reads them (``etkb learn diagnose`` needs them all)."""
@@ -268,7 +272,8 @@ class Agent:
 
     def _block(self, n: int, out_steps: np.ndarray, out_returns: np.ndarray) -> None:
         c, t = self.config, self.tables
-        fn = core.run_block_jit if self.compiled else core.run_block
+        fn = (core.run_block_auto if self.compiled == "auto" else
+              core.run_block_jit if self.compiled else core.run_block)
         # Counters nothing reads go as None: numba compiles the loop without them.
         n_state = (self.state_visits if self.counts or c.epsilon_schedule == "visits"
                    else None)

@@ -26,18 +26,22 @@ The updates follow Sutton & Barto (2018):
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from .mdp import Tables
+
+    run_block_jit: Callable[..., int]
+    score_greedy_jit: Callable[..., float]
 
 __all__ = ["SARSA_LAMBDA", "NSTEP_SARSA", "Q_LAMBDA", "ACCUMULATING", "REPLACING",
            "LoopTables", "LoopParams", "LoopState", "run_block", "run_block_jit", "next_u01",
-           "score_greedy", "score_greedy_jit"]
+           "score_greedy", "score_greedy_jit", "run_block_auto", "PLAIN_STEPS", "tier_up_due",
+           "compiled_loaded"]
 
 SARSA_LAMBDA, NSTEP_SARSA, Q_LAMBDA = 0, 1, 2
 ACCUMULATING, REPLACING = 0, 1
@@ -107,45 +111,46 @@ class LoopState(NamedTuple):
     last_pair: np.ndarray | None
     """int64 [S, A]: the episode (1-based) each pair was last taken in, 0: never"""
 
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_GOLDEN = 0x9E3779B97F4A7C15
+_M1 = 0xBF58476D1CE4E5B9
+_M2 = 0x94D049BB133111EB
+_MASK = 0xFFFFFFFFFFFFFFFF
+"""SplitMix64's constants as Python ints: numba types each as ``uint64`` (it is over
+``2**63``), so its arithmetic wraps there, and the masks keep plain Python's ints to 64
+bits; the two paths draw the same numbers."""
 _TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 
 
-@register_jitable
-def next_u01(rs: np.ndarray) -> float:
-    """The next SplitMix64 draw as a float in [0, 1) (53 random bits)."""
-    s = rs[0] + _GOLDEN
+def next_u01(rs: Any) -> float:
+    """The next SplitMix64 draw as a float in [0, 1) (53 random bits); ``rs[0]`` is the
+    state (a ``uint64`` array, or a list holding an int)."""
+    s = (rs[0] + _GOLDEN) & _MASK
     rs[0] = s
-    z = (s ^ (s >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
-    z = z ^ (z >> _S31)
-    return float(z >> _S11) * _TO_UNIT
+    z = ((s ^ (s >> 30)) * _M1) & _MASK
+    z = ((z ^ (z >> 27)) * _M2) & _MASK
+    z = z ^ (z >> 31)
+    return float(z >> 11) * _TO_UNIT
 
 
-@register_jitable
-def _max_q(q: np.ndarray, mask: np.ndarray, s: int) -> float:
+def _max_q(q: Any, mask: Any, base: int, n_actions: int) -> float:
     best = -np.inf
-    for a in range(q.shape[1]):
-        if mask[s, a] and q[s, a] > best:
-            best = q[s, a]
+    for a in range(n_actions):
+        if mask[base + a] and q[base + a] > best:
+            best = q[base + a]
     return best
 
 
-@register_jitable
-def _choose(q: np.ndarray, mask: np.ndarray, s: int, eps: float, rs: np.ndarray) -> int:
-    """Epsilon-greedy over the allowed actions; greedy ties broken uniformly at random."""
-    n_actions = q.shape[1]
+def _choose(q: Any, mask: Any, base: int, n_actions: int, eps: float, rs: Any) -> int:
+    """Epsilon-greedy over the allowed actions of the state whose row starts at ``base``
+    (its number times ``n_actions``); greedy ties broken uniformly at random."""
     if next_u01(rs) < eps:
         k = 0
         for a in range(n_actions):
-            if mask[s, a]:
+            if mask[base + a]:
                 k += 1
         j = int(next_u01(rs) * k)
         for a in range(n_actions):
-            if mask[s, a]:
+            if mask[base + a]:
                 if j == 0:
                     return a
                 j -= 1
@@ -153,8 +158,8 @@ def _choose(q: np.ndarray, mask: np.ndarray, s: int, eps: float, rs: np.ndarray)
     nb = 0
     first = -1
     for a in range(n_actions):
-        if mask[s, a]:
-            v = q[s, a]
+        if mask[base + a]:
+            v = q[base + a]
             if v > best:
                 best = v
                 nb = 1
@@ -165,15 +170,14 @@ def _choose(q: np.ndarray, mask: np.ndarray, s: int, eps: float, rs: np.ndarray)
         return first
     j = int(next_u01(rs) * nb)
     for a in range(n_actions):
-        if mask[s, a] and q[s, a] == best:
+        if mask[base + a] and q[base + a] == best:
             if j == 0:
                 return a
             j -= 1
     return first
 
 
-@register_jitable
-def _eps_at(s: int, eps: float, eps_power: float, n_state: np.ndarray | None) -> float:
+def _eps_at(s: int, eps: float, eps_power: float, n_state: Any) -> float:
     """Count a visit to ``s``; its exploration rate: the episode's, or ``eps * N(s)^-eps_power``.
 
     ``eps_power <= 0`` selects the episode's rate; otherwise the visit is counted
@@ -188,14 +192,14 @@ def _eps_at(s: int, eps: float, eps_power: float, n_state: np.ndarray | None) ->
     return eps * float(n_state[s]) ** (-eps_power)
 
 
-@register_jitable
-def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_power, alpha,
-                         alpha_power, n, gamma, max_steps, rs, buf_s, buf_a, buf_r, n_state,
-                         n_pair, last_pair, episode):
+def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, n_actions, s, eps, eps_power,
+                         alpha, alpha_power, n, gamma, max_steps, rs, buf_s, buf_a, buf_r,
+                         n_state, n_pair, last_pair, episode):
     """One episode of n-step SARSA (Sutton & Barto, Section 7.2); returns (steps, return)."""
     m = n + 1
     buf_s[0] = s
-    buf_a[0] = _choose(q, mask, s, _eps_at(s, eps, eps_power, n_state), rs)
+    buf_a[0] = _choose(q, mask, s * n_actions, n_actions, _eps_at(s, eps, eps_power, n_state),
+                       rs)
     big = max_steps + n + 2
     end = big  # T of the book; stays big until the episode ends
     truncated = False
@@ -204,21 +208,21 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_powe
     while True:
         if t < end:
             st = buf_s[t % m]
-            at = buf_a[t % m]
-            s2 = next_state[st, at]
-            r = reward[st, at]
+            pair = st * n_actions + buf_a[t % m]
+            s2 = next_state[pair]
+            r = reward[pair]
             total += r
             if n_pair is not None:
-                n_pair[st, at] += 1
+                n_pair[pair] += 1
             if last_pair is not None:
-                last_pair[st, at] = episode
+                last_pair[pair] = episode
             buf_s[(t + 1) % m] = s2
             buf_r[(t + 1) % m] = r
             if terminal[s2]:
                 end = t + 1
             else:
-                buf_a[(t + 1) % m] = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state),
-                                             rs)
+                buf_a[(t + 1) % m] = _choose(q, mask, s2 * n_actions, n_actions,
+                                             _eps_at(s2, eps, eps_power, n_state), rs)
                 if t + 1 >= max_steps:
                     end = t + 1
                     truncated = True
@@ -231,17 +235,41 @@ def _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps, eps_powe
                 g += disc * buf_r[i % m]
                 disc *= gamma
             if tau + n < end or truncated:
-                g += disc * q[buf_s[last % m], buf_a[last % m]]
-            ps = buf_s[tau % m]
-            pa = buf_a[tau % m]
+                g += disc * q[buf_s[last % m] * n_actions + buf_a[last % m]]
+            pp = buf_s[tau % m] * n_actions + buf_a[tau % m]
             step = alpha
             if n_pair is not None:
                 if alpha_power >= 0.0:
-                    step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
-            q[ps, pa] += step * (g - q[ps, pa])
+                    step = alpha * float(n_pair[pp]) ** (-alpha_power)
+            q[pp] += step * (g - q[pp])
         if tau == end - 1:
             return end, total
         t += 1
+
+
+def _flat(a):
+    """A 2-D array as a flat view of its rows, None as None (numba keeps the type None,
+    so that a counter nothing reads is compiled out)."""
+    if a is None:
+        return None
+    return a.reshape(-1)
+
+
+def _run_arrays(tables: LoopTables, params: LoopParams, state: LoopState, episode0: int,
+                n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
+    """:func:`run_block` on the arrays themselves, for numba (:data:`run_block_jit`)."""
+    p, t = params, tables
+    cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
+    # The lambda methods keep the last ``cap`` pairs, n-step SARSA ``n + 1``; exact-size
+    # buffers (not slices) keep them contiguous for the compiled loop.
+    size = cap if p.alg != NSTEP_SARSA else cap + 1
+    return _play(state.q.reshape(-1), t.next_state.reshape(-1), t.reward.reshape(-1),
+                 t.mask.reshape(-1), t.terminal, t.starts, t.next_state.shape[1], p.alg,
+                 p.trace_kind, p.n_steps, p.lam, p.gamma, p.eps0, p.eps_decay, p.alpha0,
+                 p.alpha_decay, p.max_steps, episode0, n_episodes, state.rs, out_steps,
+                 out_returns, p.eps_power, p.alpha_power, state.n_state, _flat(state.n_pair),
+                 _flat(state.last_pair), np.zeros(size, dtype=np.int64),
+                 np.zeros(size, dtype=np.int64), np.zeros(cap + 1, dtype=np.float64))
 
 
 def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0: int,
@@ -252,33 +280,51 @@ def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0
     counter that is not None (``n_state`` is needed with ``params.eps_power >= 0``,
     ``n_pair`` with ``params.alpha_power >= 0``). Each episode's length and
     undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
+
+    This is the plain-Python path: the loop runs on Python lists of the arrays, written
+    back at the end (about 3 µs a step, five times faster than on the arrays).
+    :data:`run_block_jit` is the compiled one, on the arrays.
     """
-    p = params
-    return _play(state.q, tables.next_state, tables.reward, tables.mask, tables.terminal,
-                 tables.starts, p.alg, p.trace_kind, p.n_steps, p.lam, p.gamma, p.eps0,
-                 p.eps_decay, p.alpha0, p.alpha_decay, p.max_steps, episode0, n_episodes,
-                 state.rs, out_steps, out_returns, p.eps_power, p.alpha_power, state.n_state,
-                 state.n_pair, state.last_pair)
+    p, t = params, tables
+    cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
+    size = cap if p.alg != NSTEP_SARSA else cap + 1
+    # Python lists: a list item is read several times faster than an array's.
+    next_state, reward, mask, terminal, starts = (a.ravel().tolist() for a in t)
+    q = state.q.ravel().tolist()
+    rs = [int(state.rs[0])]
+    arrays = (state.n_state, state.n_pair, state.last_pair)
+    n_state, n_pair, last_pair = counters = [None if c is None else c.ravel().tolist()
+                                             for c in arrays]
+    steps = [0] * n_episodes
+    returns = [0.0] * n_episodes
+    total = _play(q, next_state, reward, mask, terminal, starts, t.next_state.shape[1], p.alg,
+                  p.trace_kind, p.n_steps, p.lam, p.gamma, p.eps0, p.eps_decay, p.alpha0,
+                  p.alpha_decay, p.max_steps, episode0, n_episodes, rs, steps, returns,
+                  p.eps_power, p.alpha_power, n_state, n_pair, last_pair, [0] * size,
+                  [0] * size, [0.0] * (cap + 1))
+    state.q.flat[:] = q
+    state.rs[0] = rs[0]
+    for array, values in zip(arrays, counters, strict=True):
+        if array is not None:
+            array.flat[:] = values
+    out_steps[:n_episodes] = steps
+    out_returns[:n_episodes] = returns
+    return int(total)
 
 
-@register_jitable
-def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_steps, lam, gamma,
-          eps0, eps_decay, alpha0, alpha_decay, max_steps, episode0, n_episodes, rs, out_steps,
-          out_returns, eps_power, alpha_power, n_state, n_pair, last_pair):
-    """:func:`run_block` on the records' fields, one argument each.
+def _play(q, next_state, reward, mask, terminal, starts, n_actions, alg, trace_kind, n_steps,
+          lam, gamma, eps0, eps_decay, alpha0, alpha_decay, max_steps, episode0, n_episodes,
+          rs, out_steps, out_returns, eps_power, alpha_power, n_state, n_pair, last_pair,
+          buf_s, buf_a, buf_r):
+    """The loop of :func:`run_block`, on the records' fields, one argument each.
 
-    numba drops the code of a counter only where the counter is an argument typed None
-    (its branch pruning reads argument types, not a record's fields), so the loop
-    itself takes them one by one; :func:`run_block` is the interface.
+    The tables of state-action pairs are flat (pair ``s * n_actions + a``): a 1-D array
+    for numba, a list for plain Python, indexed alike. numba drops the code of a counter
+    only where the counter is an argument typed None (its branch pruning reads argument
+    types, not a record's fields), so the loop takes them one by one.
     """
     cap = n_steps if n_steps > 0 else max_steps + 1
-    # The lambda methods keep the last ``cap`` pairs, n-step SARSA ``n + 1``; exact-size
-    # buffers (not slices) keep them contiguous for the compiled loop.
-    size = cap if alg != NSTEP_SARSA else cap + 1
-    buf_s = np.zeros(size, dtype=np.int64)
-    buf_a = np.zeros(size, dtype=np.int64)
-    buf_r = np.zeros(cap + 1, dtype=np.float64)
-    n_starts = starts.shape[0]
+    n_starts = len(starts)
     decay = gamma * lam
     per_pair = alpha_power >= 0.0
     steps_total = 0
@@ -288,8 +334,8 @@ def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_step
         alpha = alpha0 / (1.0 + alpha_decay * k)
         s = starts[int(next_u01(rs) * n_starts)]
         if alg == NSTEP_SARSA:
-            t, total = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, s, eps,
-                                            eps_power, alpha, alpha_power, n_steps, gamma,
+            t, total = _nstep_sarsa_episode(q, next_state, reward, mask, terminal, n_actions, s,
+                                            eps, eps_power, alpha, alpha_power, n_steps, gamma,
                                             max_steps, rs, buf_s, buf_a, buf_r, n_state, n_pair,
                                             last_pair, k + 1)
         else:
@@ -298,17 +344,19 @@ def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_step
             head = 0  # the slot the next pair goes to; the ring holds the last ``length``
             length = 0
             total = 0.0
-            a = _choose(q, mask, s, _eps_at(s, eps, eps_power, n_state), rs)
+            a = _choose(q, mask, s * n_actions, n_actions, _eps_at(s, eps, eps_power, n_state),
+                        rs)
             t = 0
             while True:
-                s2 = next_state[s, a]
-                r = reward[s, a]
+                pair = s * n_actions + a
+                s2 = next_state[pair]
+                r = reward[pair]
                 total += r
                 t += 1
                 if n_pair is not None:
-                    n_pair[s, a] += 1
+                    n_pair[pair] += 1
                 if last_pair is not None:
-                    last_pair[s, a] = k + 1
+                    last_pair[pair] = k + 1
                 buf_s[head] = s
                 buf_a[head] = a
                 head += 1
@@ -322,14 +370,16 @@ def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_step
                 if done:
                     target = r
                 else:
-                    a2 = _choose(q, mask, s2, _eps_at(s2, eps, eps_power, n_state), rs)
+                    base2 = s2 * n_actions
+                    a2 = _choose(q, mask, base2, n_actions, _eps_at(s2, eps, eps_power, n_state),
+                                 rs)
                     if alg == Q_LAMBDA:  # Watkins Q(lambda): bootstrap on the greedy value
-                        best = _max_q(q, mask, s2)
-                        greedy = q[s2, a2] == best
+                        best = _max_q(q, mask, base2, n_actions)
+                        greedy = q[base2 + a2] == best
                         target = r + gamma * best
                     else:
-                        target = r + gamma * q[s2, a2]
-                delta = target - q[s, a]
+                        target = r + gamma * q[base2 + a2]
+                delta = target - q[pair]
                 # Newest pair first: its eligibility is 1, then (γλ)^j for j steps back.
                 w = 1.0
                 p = head
@@ -346,11 +396,12 @@ def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_step
                                 use = False
                                 break
                     if use:
+                        back = ps * n_actions + pa
                         step = alpha
                         if n_pair is not None:
                             if per_pair:
-                                step = alpha * float(n_pair[ps, pa]) ** (-alpha_power)
-                        q[ps, pa] += step * delta * w
+                                step = alpha * float(n_pair[back]) ** (-alpha_power)
+                        q[back] += step * delta * w
                     w *= decay
                 if done or t >= max_steps:
                     break
@@ -364,11 +415,6 @@ def _play(q, next_state, reward, mask, terminal, starts, alg, trace_kind, n_step
     return steps_total
 
 
-run_block_jit = njit(cache=True, nogil=True)(run_block)
-"""The compiled :func:`run_block` (numba, cached on disk after the first compile)."""
-
-
-@register_jitable
 def score_greedy(q: np.ndarray, states: np.ndarray, mask: np.ndarray, bad: np.ndarray) -> float:
     """% of ``states`` whose greedy actions of ``q`` (ties included) avoid every ``bad`` action.
 
@@ -395,5 +441,60 @@ def score_greedy(q: np.ndarray, states: np.ndarray, mask: np.ndarray, bad: np.nd
     return 100.0 * (good / n)  # the order numpy uses: 100 * mean
 
 
-score_greedy_jit = njit(cache=True, nogil=True)(score_greedy)
-"""The compiled :func:`score_greedy`."""
+PLAIN_STEPS = 200_000
+"""Steps a process plays with the plain-Python loop before :func:`run_block_auto` makes the
+compiled one. numba's start-up (its import, its typing and target contexts, the loop
+loaded from the disk cache: about 0.7 s of CPU) is paid back after some 250,000 steps
+(about 3 µs a step in plain Python, 0.15 µs compiled), so a short job never pays it and a
+long one loses at most about 0.6 s."""
+
+_plain_played = 0
+"""Steps this process has played through :func:`run_block_auto` in plain Python."""
+
+
+def run_block_auto(tables: LoopTables, params: LoopParams, state: LoopState, episode0: int,
+                   n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
+    """:func:`run_block` until this process has played :data:`PLAIN_STEPS` steps with it (or
+    has made the compiled loop for another reason), then :data:`run_block_jit`. Both draw
+    the same numbers in the same order, so a run is the same whichever loop plays it."""
+    global _plain_played
+    if tier_up_due() or _COMPILED:
+        return int(_compile()["run_block_jit"](tables, params, state, episode0, n_episodes,
+                                               out_steps, out_returns))
+    steps = run_block(tables, params, state, episode0, n_episodes, out_steps, out_returns)
+    _plain_played += steps
+    return steps
+
+
+def tier_up_due() -> bool:
+    """:func:`run_block_auto` has played its :data:`PLAIN_STEPS` and will make the compiled
+    loop next (a caller that times its blocks makes it first, untimed)."""
+    return not _COMPILED and _plain_played >= PLAIN_STEPS
+
+
+_COMPILED: dict[str, Any] = {}
+
+
+def _compile() -> dict[str, Any]:
+    """numba's versions, made on first use (importing numba and loading the loop from its
+    disk cache take about 0.7 s of CPU: a process that never asks pays nothing)."""
+    if not _COMPILED:
+        from numba import njit
+        from numba.extending import register_jitable
+
+        for fn in (next_u01, _max_q, _choose, _eps_at, _nstep_sarsa_episode, _flat, _play):
+            register_jitable(fn)  # registered for the compiled callers; returned unchanged
+        _COMPILED["run_block_jit"] = njit(cache=True, nogil=True)(_run_arrays)
+        _COMPILED["score_greedy_jit"] = njit(cache=True, nogil=True)(score_greedy)
+    return _COMPILED
+
+
+def compiled_loaded() -> bool:
+    """Whether this process has made the compiled loop (and so imported numba)."""
+    return bool(_COMPILED)
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("run_block_jit", "score_greedy_jit"):
+        return _compile()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,6 +12,8 @@ non-terminal states in which every greedy action of ``Q`` is optimal under Q*.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
 from ...validate import number
@@ -96,17 +98,27 @@ def optimal_actions(q_star: np.ndarray, tables: Tables, tol: float = _TOL) -> np
 class Scorer:
     """:func:`percent_optimal` against one fixed Q*, with the optimal actions precomputed."""
 
-    def __init__(self, q_star: np.ndarray, tables: Tables, *, compiled: bool = False) -> None:
+    def __init__(self, q_star: np.ndarray, tables: Tables, *,
+                 compiled: bool | Literal["auto"] = False) -> None:
+        """``compiled``: score with the learning loop's compiled twin (numba, for long
+        sweeps); ``"auto"``: with it once this process has made the compiled loop
+        (:func:`etkb.learner.algorithm.core.run_block_auto`). The scores are the same."""
         self.states = tables.starts[np.isfinite(q_star[tables.starts].max(axis=1))]
         self.mask = np.ascontiguousarray(tables.mask[self.states])
         self.bad = np.ascontiguousarray(self.mask & ~optimal_actions(q_star, tables)[self.states])
         self._fn = None
-        if compiled:  # the learning loop's compiled twin (numba), for long sweeps
+        self._auto = compiled == "auto"
+        if compiled is True:
             from .core import score_greedy_jit
 
             self._fn = score_greedy_jit
 
     def __call__(self, q: np.ndarray) -> float:
+        if self._fn is None and self._auto:
+            from . import core
+
+            if core.compiled_loaded():
+                self._fn = core.score_greedy_jit
         if self._fn is not None:
             return float(self._fn(q, self.states, self.mask, self.bad))
         if self.states.size == 0:

@@ -30,6 +30,7 @@ import numpy as np
 from ...files import atomic_figure, atomic_write
 from ...progress import SILENT, Reporter
 from ...validate import whole
+from ..algorithm import core
 from ..algorithm.agents import MAX_EPISODES, Agent, AgentConfig
 from ..algorithm.mdp import HalfFieldMDP
 from ..algorithm.values import value_iteration
@@ -330,15 +331,18 @@ def run_to_optimal(mdp: HalfFieldMDP, config: AgentConfig, seed: int, *,
         raise ValueError("mdp has no state to start from (every home is blocked)")
     every = eval_every or max(100, int(mdp.tables.starts.size // 10))
     q_star = value_iteration(mdp, config.gamma) if q_star is None else q_star
-    score = Scorer(q_star, mdp.tables, compiled=True)
-    _warm_jit(config)
-    agent = Agent(mdp, config, np.random.default_rng(seed), counts=False)
+    # A short job plays in plain Python and never starts numba; a long one moves to the
+    # compiled loop (core.run_block_auto), which is loaded before a block is timed.
+    score = Scorer(q_star, mdp.tables, compiled="auto")
+    agent = Agent(mdp, config, np.random.default_rng(seed), counts=False, compiled="auto")
     learning = 0.0
     first: int | None = None
     at_first = (0.0, 0)
     percent = 0.0
     while agent.episodes_done < max_episodes:
         n = min(every, max_episodes - agent.episodes_done)
+        if core.compiled_loaded() or core.tier_up_due():
+            _warm_jit(config)
         t0 = time.perf_counter()
         agent.run(n)
         learning += time.perf_counter() - t0

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import json
+import statistics
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -177,6 +178,8 @@ _CELL = ("field", "goals", "config", "schedule", "n_steps")
 
 def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per grid cell: runs, all-optimal and staying, median and max episodes, seconds."""
+    # statistics.median, not numpy's, which loads numpy.ma (10 ms) to look for a masked
+    # array; the two agree (the middle value, or the mean of the middle two).
     cells: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
     for r in rows:
         cells.setdefault(tuple(r[k] for k in _CELL), []).append(r)
@@ -187,9 +190,9 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         secs = [r["seconds"] for r in ok]
         out.append({**dict(zip(_CELL, key, strict=True)), "runs": len(runs),
                     "all_optimal": len(ok),
-                    "median_episodes": float(np.median(eps)) if eps else None,
+                    "median_episodes": float(statistics.median(eps)) if eps else None,
                     "max_episodes": max(eps) if eps else None,
-                    "median_seconds": float(np.median(secs)) if secs else None,
+                    "median_seconds": float(statistics.median(secs)) if secs else None,
                     "max_seconds": max(secs) if secs else None,
                     "final_percent_min": min(r["final_percent"] for r in runs),
                     "budget": runs[0]["max_episodes"]})
