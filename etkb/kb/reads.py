@@ -18,7 +18,7 @@ from ..lang.parser import MAX_LINE_LENGTH, parse_rule_file
 from ..lang.printer import format_rule
 from ..lang.syntax import Condition, Joint, Rule, Trace
 from .guard import damaged
-from .keys import condition_key, key_columns
+from .keys import condition_key, homes_text, key_columns
 from .records import Source, StoredRule
 from .tree import rule_from_json, text_digest
 
@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from .handle import Handle
 
 __all__ = ["sources", "rules", "get", "query", "has_condition", "count_rules", "parse_stored",
-           "from_tree", "off_field", "read_columns"]
+           "from_tree", "off_field", "read_columns", "check_condition"]
 
 
 def _source(row: dict[str, Any]) -> Source:
@@ -75,6 +75,29 @@ def stored(kb: Handle, rows: list[dict[str, Any]]) -> list[StoredRule]:
             StoredRule(r["id"], cache[r["text"]], by_id[r["source_id"]], r["line"],
                        _q_values(kb, r))
             for s, r in zip(out, rows, strict=True)]
+
+
+def check_condition(kb: Handle, row: dict[str, Any], rule: Rule) -> None:
+    """Refuse a rule whose text does not give the condition columns of its row
+    (``robot``, ``balls``, ``contested``, ``occupied``, ``free``: what its condition
+    rows are checked against)."""
+    c = rule.condition
+    given = (c.robot, "-".join(map(str, c.balls)), int(c.contested), homes_text(c.occupied),
+             homes_text(c.free))
+    key = (row["robot"], row["balls"], row["contested"], row["occupied"] or "",
+           row["free"] or "")
+    if key != given:
+        raise damaged(kb.path, row, f"is indexed under a condition ({_condition(key)}) that "
+                                    f"its text does not give ({_condition(given)})")
+
+
+def _condition(key: tuple[object, ...]) -> str:
+    robot, balls, contested, occupied, free = key
+    words = [f"robot {robot} ball {balls}"]
+    words += [f"occupied {occupied}"] if occupied else []
+    words += [f"free {free}"] if free else []
+    words += ["contested"] if contested else []
+    return " ".join(words)
 
 
 MAX_TREE_LENGTH = 8 * MAX_LINE_LENGTH

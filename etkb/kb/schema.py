@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 from ..errors import KnowledgeBaseError, SchemaVersionError
 from ..field import DEFAULT_FIELD, Field
 from .guard import damaged
-from .keys import field_text, parse_field_text, same_field
+from .keys import field_text, key_columns, parse_field_text, same_field
 from .tree import rule_json, text_digest
 
 if TYPE_CHECKING:
@@ -198,6 +198,73 @@ def _check_rows(kb: Handle) -> None:
         row = kb.db.execute(sql, [size, size] if "?" in sql else []).fetchone()
         if row is not None:
             raise damaged(kb.path, {"id": row[0], "line": row[1]}, what.format(*row))
+    _check_index(kb)
+
+
+def _check_index(kb: Handle) -> None:
+    """Refuse condition rows that are not the condition the rule's text gives.
+
+    In two steps, both over the whole file at SQL's speed: each rule's condition
+    columns (``robot``, ``balls``, ``contested``, ``occupied``, ``free``) are its
+    text's, and its condition rows are those columns, one row per ball home. A text
+    is compared as etkb prints it (``row 3: robot 1 ball 12 -> ...``); the few that
+    are not printed so (homes out of order, an older etkb's) are parsed."""
+    version = version_of(kb)
+    c_contested, c_occupied = key_columns(version, "c")
+    r_contested, r_occupied = key_columns(version, "r")
+    printed = (f"'robot ' || r.robot || ' ball ' || r.balls || case when {r_contested} "
+               f"then ' contested' else '' end || case when coalesce({r_occupied}, '') != '' "
+               f"then ' occupied ' || {r_occupied} else '' end || case when "
+               f"coalesce(r.free, '') != '' then ' free ' || r.free else '' end")
+    odd = [dict(zip(("id", "line", "text", "robot", "balls", "contested", "occupied", "free"),
+                    row[:8], strict=True))
+           for row in kb.db.execute(
+               f"select r.id, r.line, r.text, r.robot, r.balls, {r_contested}, {r_occupied}, "
+               f"r.free, ': ' || {printed} || ' -> ' as head from rules r where "
+               f"typeof(r.text) != 'text' or instr(r.text, head) = 0 or "
+               f"instr(r.text, ': ') != instr(r.text, head)")]
+    if odd:
+        from .reads import check_condition, parse_stored
+
+        texts = list(dict.fromkeys(r["text"] for r in odd))
+        parsed = parse_stored(kb, odd, texts)
+        for row in odd:
+            check_condition(kb, row, parsed[row["text"]])
+    row = kb.db.execute(
+        f"select c.rule_id, r.line, r.robot, c.ball, {c_contested}, {c_occupied}, c.free, "
+        f"r.balls, {r_contested}, {r_occupied}, r.free from conditions c join rules r on "
+        f"r.id = c.rule_id where instr('-' || r.balls || '-', '-' || c.ball || '-') = 0 or "
+        f"{c_contested} != {r_contested} or coalesce({c_occupied}, '') != "
+        f"coalesce({r_occupied}, '') or coalesce(c.free, '') != coalesce(r.free, '') "
+        f"limit 1").fetchone()
+    if row is not None:
+        robot = row[2]
+        raise damaged(kb.path, {"id": row[0], "line": row[1]},
+                      f"has a condition row ({_shown(robot, row[3], *row[4:7])}) that is "
+                      f"not its condition ({_shown(robot, row[7], *row[8:11])})")
+    # A rule of several ball homes has a row for each (one of one home has its row: the
+    # checks above found it, and that it is of that home).
+    for rule_id, line, balls, indexed in kb.db.execute(
+            "select r.id, r.line, r.balls, group_concat(c.ball, ' ') from rules r join "
+            "conditions c on c.rule_id = r.id where r.balls like '%-%' group by r.id"):
+        missing = sorted(set(str(balls).split("-")) - set(str(indexed).split()), key=str)
+        if missing:
+            raise damaged(kb.path, {"id": rule_id, "line": line},
+                          f"has no condition row for its ball home {missing[0]} (of "
+                          f"{balls}): the index that queries and imports read")
+
+
+def _shown(robot: object, balls: object, contested: object, occupied: object,
+           free: object) -> str:
+    """A condition as its columns give it: ``robot 1 ball 12 occupied 2 6``."""
+    words = [f"robot {robot} ball {balls}"]
+    if occupied:
+        words.append(f"occupied {occupied}")
+    if free:
+        words.append(f"free {free}")
+    if contested:
+        words.append("contested")
+    return " ".join(words)
 
 
 def setup(kb: Handle, requested: Field | None) -> None:

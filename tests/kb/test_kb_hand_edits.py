@@ -87,9 +87,11 @@ def test_hand_edits_found_on_opening_name_the_rule(kb_path, sql, message):
     ("update rules set q_values = '[oops'", "q_values"),
 ])
 def test_stored_rule_text_is_checked_on_load_like_a_rule_file(kb_path, sql, message):
+    # On opening (a text whose condition is not the one etkb printed is parsed then, to
+    # check its condition rows) or on reading the rule.
     _edit(kb_path, sql)
-    with KnowledgeBase(kb_path, readonly=True) as kb, \
-            pytest.raises(KnowledgeBaseError, match=f"stored rule id 1 .*{message}"):
+    with pytest.raises(KnowledgeBaseError, match=f"stored rule id 1 .*{message}"), \
+            KnowledgeBase(kb_path, readonly=True) as kb:
         kb.rules()
 
 

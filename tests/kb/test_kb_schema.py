@@ -106,8 +106,10 @@ def test_reading_uses_the_stored_tree_and_not_the_parser(tmp_path, monkeypatch):
 def test_a_hand_edited_text_is_the_truth_its_stale_tree_is_not_used(tmp_path):
     with KnowledgeBase(tmp_path / "kb.sqlite") as kb:
         kb.import_file(paper_rules_path())
-        rid = kb.rules(robot=1)[0].id
-    edited = "row 3: robot 1 ball 12 -> 5-<u>6-2</u> count 2×1=2"
+        first = kb.rules(robot=1)[0]
+        rid = first.id
+    # The same condition (what its condition rows index), another trace.
+    edited = first.text.split(" -> ")[0] + " -> 5-<u>6-2</u>"
     with sqlite3.connect(tmp_path / "kb.sqlite") as db:
         db.execute("update rules set text = ? where id = ?", [edited, rid])
         # A damaged tree whose digest matches its text: the text decides too.
