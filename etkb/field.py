@@ -28,7 +28,7 @@ import math
 import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cache, cached_property
 from typing import TYPE_CHECKING
 
 from .pictures import Picture, field_svg
@@ -207,6 +207,19 @@ class Field:
             f"metric must be 'euclidean', 'chebyshev' or 'manhattan', actual value: {metric!r}"
         )
 
+    def lane(self, a: int, b: int) -> tuple[int, ...]:
+        """The homes a pass from ``a`` to ``b`` crosses, ``a`` and ``b`` left out: those
+        whose inside the straight line between the two centres runs through (touching
+        a corner is not crossing). Empty for neighbours. A pass is open when no
+        obstacle stands on its lane (``docs/language.md``, "Passing to a teammate").
+
+        >>> Field().lane(1, 16), Field().lane(7, 9), Field().lane(6, 7)
+        ((6, 11), (6, 10), ())
+        """
+        self.check(a, "a")
+        self.check(b, "b")
+        return _lane(self.width, a, b)
+
     # -- symmetry ------------------------------------------------------------
 
     def mirror(self, home: int) -> int:
@@ -246,3 +259,22 @@ class Field:
 
 DEFAULT_FIELD = Field()
 """The paper's 4 x 4 half field with goal homes 2 and 3."""
+
+
+@cache
+def _lane(width: int, a: int, b: int) -> tuple[int, ...]:
+    """:meth:`Field.lane` on a field ``width`` homes wide: the line sampled finely
+    enough that no cell it crosses is missed (a cell is at least 1/(64 n) of the line
+    long where the line crosses it by more than a touch)."""
+    (ar, ac), (br, bc) = divmod(a - 1, width), divmod(b - 1, width)
+    steps = 64 * (abs(br - ar) + abs(bc - ac) + 1)
+    out: dict[int, None] = {}
+    for k in range(steps):
+        t = (k + 0.5) / steps
+        x, y = ac + 0.5 + t * (bc - ac), ar + 0.5 + t * (br - ar)
+        if abs(x - round(x)) < 1e-9 and abs(y - round(y)) < 1e-9:
+            continue  # a corner: the line touches the four cells there, crosses none
+        h = math.floor(y) * width + math.floor(x) + 1
+        if h != a and h != b:
+            out[h] = None
+    return tuple(out)

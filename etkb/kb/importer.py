@@ -27,12 +27,12 @@ from ..files import display_path
 from ..lang.canonical import is_canonical_rule
 from ..lang.parser import MAX_LINE_LENGTH, paused_gc
 from ..lang.printer import format_condition, format_count, format_rule, format_trace
-from ..lang.syntax import Home, Rule, RuleFile, Step, Trace
+from ..lang.syntax import Home, Pass, Rule, RuleFile, Step, Trace
 from .keys import ConditionKey, condition_keys, field_text, key_condition, same_field
 from .reads import off_field
 from .records import ImportReport
 from .schema import now
-from .tree import count_json, text_digest, trace_json, tree_json
+from .tree import condition_flags, count_json, text_digest, trace_json, tree_json
 
 if TYPE_CHECKING:
     from .handle import Handle
@@ -44,11 +44,15 @@ MAX_RULE_ID = 2**63 - 1
 
 
 def _step_json(step: Step) -> str:
-    return str(step.number) if isinstance(step, Home) else f'"{step.first}<>{step.second}"'
+    if isinstance(step, Home):
+        return str(step.number)
+    return f'"{step.first}>{step.second}"' if isinstance(step, Pass) \
+        else f'"{step.first}<>{step.second}"'
 
 
 def tiers_json(trace: Trace) -> str:
-    """The trace's ranked tiers as JSON: ``[[6, 2], [5]]``; joints as ``"2<>6"``.
+    """The trace's ranked tiers as JSON: ``[[6, 2], [5]]``; joints as ``"2<>6"``, passes
+    as ``"7>9"``.
 
     Written directly (what :func:`json.dumps` writes, a test checks)."""
     if trace.is_goal:
@@ -104,7 +108,8 @@ def _check_rules(kb: Handle, rules: Sequence[Rule], path: str | None,
         trace_keys.append(key)
         count_keys.append(count_key)
         if key is not None and 0 < c.robot <= size and _homes_in(c.balls, size) \
-                and _homes_in(c.occupied, size) and _homes_in(c.free, size):
+                and _homes_in(c.occupied, size) and _homes_in(c.free, size) \
+                and _homes_in(c.teammates, size):
             # Parsed rules hold plain ints: only the trace is left, walked once a trace.
             found = traces.get(key)
             if found is None:
@@ -221,11 +226,11 @@ def add_rule(kb: Handle, rule: Rule, *, algorithm: str,
 
 
 _RULE_INSERT = (
-    "insert into rules (id, row, robot, balls, contested, occupied, free, specificity, trace, "
-    "tiers, count, count_text, comment, text, source_id, line, q_values, parsed, parsed_from) "
-    "values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
-_CONDITION_INSERT = ("insert into conditions (rule_id, robot, ball, contested, occupied, free) "
-                     "values (?, ?, ?, ?, ?, ?)")
+    "insert into rules (id, row, robot, balls, contested, occupied, free, teammates, "
+    "specificity, trace, tiers, count, count_text, comment, text, source_id, line, q_values, "
+    "parsed, parsed_from) values (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
+_CONDITION_INSERT = ("insert into conditions (rule_id, robot, ball, contested, occupied, free, "
+                     "teammates) values (?, ?, ?, ?, ?, ?, ?)")
 
 
 def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[str, Any],
@@ -281,6 +286,7 @@ def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[st
                 count_text, count_tree = shown
             c = rule.condition
             robot, balls, contested = c.robot, c.balls, 1 if c.contested else 0
+            mates = " ".join(map(str, sorted(set(c.teammates))))
             # Each distinct tuple of homes: its column text (sorted, each once) and JSON.
             parts = []
             for group in (balls, c.occupied, c.free):
@@ -291,19 +297,20 @@ def _write(kb: Handle, rules: Sequence[Rule], texts: Sequence[str], src: dict[st
                 parts.append(found)
             occupied, free = parts[1][0], parts[2][0]
             tree = (f'{{"c":[{robot},{parts[0][1]},{parts[1][1]},{parts[2][1]}'
-                    f'{",1" if contested else ""}],"t":{known[2]}')
+                    f'{condition_flags(c.contested, c.teammates)}],"t":{known[2]}')
             text = texts[i]
             q = q_values[i]
             rule_rows.append((
                 next_id, rule.id, robot, "-".join(map(str, balls)), contested, occupied,
-                free, c.specificity, known[0], known[1],
+                free, mates, c.specificity, known[0], known[1],
                 None if count is None else count.total, count_text, rule.comment, text,
                 source_id, lines[i], None if q is None else json.dumps(q),
                 tree_json(tree, rule, count_tree), text_digest(text)))
             if len(balls) == 1:
-                condition_rows.append((next_id, robot, balls[0], contested, occupied, free))
+                condition_rows.append((next_id, robot, balls[0], contested, occupied, free,
+                                       mates))
             else:
-                condition_rows.extend((next_id, robot, b, contested, occupied, free)
+                condition_rows.extend((next_id, robot, b, contested, occupied, free, mates)
                                       for b in dict.fromkeys(balls))
             if progress is not None:
                 progress(i, rule)
@@ -328,7 +335,7 @@ def _present(kb: Handle, conn: sqlite3.Connection, rules: Sequence[Rule],
     to report, and the engine follows the first."""
     conn.execute("create temp table if not exists import_keys (pos integer primary key, "
                  "rule integer, robot integer, ball integer, contested integer, "
-                 "occupied text, free text, trace text)")
+                 "occupied text, free text, teammates text, trace text)")
     conn.execute("delete from temp.import_keys")
     shown: dict[Trace, str] = {}
     rows: list[tuple[Any, ...]] = []
@@ -338,21 +345,22 @@ def _present(kb: Handle, conn: sqlite3.Connection, rules: Sequence[Rule],
             trace = shown[rule.trace] = format_trace(rule.trace, "paper")
         for k in keys:
             rows.append((len(rows), i, *k, trace))
-    conn.executemany("insert into temp.import_keys values (?, ?, ?, ?, ?, ?, ?, ?)", rows)
+    conn.executemany("insert into temp.import_keys values (?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
     same_condition = ("from conditions c join rules r on r.id = c.rule_id where "
                       "c.robot = k.robot and c.ball = k.ball and c.contested = k.contested and "
-                      "c.occupied = k.occupied and c.free = k.free")
+                      "c.occupied = k.occupied and c.free = k.free and "
+                      "c.teammates = k.teammates")
     found = conn.execute(
-        f"select k.rule, k.robot, k.ball, k.contested, k.occupied, k.free, "
+        f"select k.rule, k.robot, k.ball, k.contested, k.occupied, k.free, k.teammates, "
         f"exists(select 1 {same_condition} and r.trace = k.trace), "
         f"(select r.text {same_condition} and r.trace != k.trace order by r.id limit 1) "
         f"from temp.import_keys k order by k.pos").fetchall()
     conn.execute("delete from temp.import_keys")
     answered: dict[int, bool] = {}
-    for i, robot, ball, contested, occupied, free, same, other in found:
+    for i, robot, ball, contested, occupied, free, mates, same, other in found:
         if other is not None and not same:
             where = f"{path}:{lines[i]}: " if path else ""
-            key = key_condition((robot, ball, contested, occupied, free))
+            key = key_condition((robot, ball, contested, occupied, free, mates))
             raise KnowledgeBaseError(f"nothing imported: {where}{format_condition(key)}"
                                      f" is already answered by another trace: {other}")
         answered[i] = answered.get(i, True) and bool(same)

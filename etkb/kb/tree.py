@@ -32,6 +32,7 @@ from ..lang.syntax import (
     Item,
     Joint,
     Num,
+    Pass,
     Product,
     Rule,
     Step,
@@ -41,7 +42,7 @@ from ..lang.syntax import (
 )
 
 __all__ = ["rule_json", "tree_json", "trace_json", "count_json", "rule_from_json",
-           "text_digest"]
+           "text_digest", "condition_flags"]
 
 
 def text_digest(text: str) -> str:
@@ -50,12 +51,25 @@ def text_digest(text: str) -> str:
 
 
 def _step(step: Step) -> str:
-    return str(step.number) if isinstance(step, Home) else f"[{step.first},{step.second}]"
+    if isinstance(step, Home):
+        return str(step.number)
+    if isinstance(step, Pass):
+        return f'{{">":[{step.first},{step.second}]}}'
+    return f"[{step.first},{step.second}]"
+
+
+def condition_flags(contested: bool, teammates: tuple[int, ...]) -> str:
+    """What follows the free homes in a tree's ``"c"``: nothing, ``,1`` for a contested
+    ball, and ``,0,[9,14]`` or ``,1,[9,14]`` when the condition names teammates (a
+    tree an older etkb wrote has no teammates and reads as before)."""
+    if teammates:
+        return f",{int(contested)},{_ints(teammates)}"
+    return ",1" if contested else ""
 
 
 def _item(item: Item) -> str:
     kind = type(item)
-    if kind is Home or kind is Joint:
+    if kind is Home or kind is Joint or kind is Pass:
         return _step(item)  # type: ignore[arg-type]
     if kind is Tie:
         return '{"tie":[' + ",".join(_step(s) for s in item.members) + "]}"  # type: ignore[union-attr]
@@ -103,7 +117,7 @@ def rule_json(rule: Rule, *, trace: str | None = None, count: str | None = None)
     count, worked out before (an import has many rules with the same trace).
     """
     c = rule.condition
-    flag = ",1" if c.contested else ""
+    flag = condition_flags(c.contested, c.teammates)
     head = (f'{{"c":[{c.robot},{_ints(c.balls)},{_ints(c.occupied)},{_ints(c.free)}{flag}],"t":'
             + (trace_json(rule.trace) if trace is None else trace))
     return tree_json(head, rule, count)
@@ -126,6 +140,9 @@ def tree_json(head: str, rule: Rule, count: str | None = None) -> str:
 def _from_step(data: Any) -> Step:
     if isinstance(data, int):
         return Home(data)
+    if isinstance(data, dict):
+        first, second = data[">"]
+        return Pass(int(first), int(second))
     first, second = data
     return Joint(int(first), int(second))
 
@@ -134,6 +151,8 @@ def _from_item(data: Any) -> Item:
     if data == "Goal":
         return Goal()
     if isinstance(data, dict):
+        if ">" in data:
+            return _from_step(data)
         if "tie" in data:
             return Tie(tuple(_from_step(s) for s in data["tie"]))
         return Block(tuple(_from_item(s) for s in data["block"]))  # type: ignore[misc]
@@ -172,10 +191,14 @@ def rule_from_json(text: str) -> Rule:
     try:
         data = json.loads(text)
         robot, balls, occupied, free, *flag = data["c"]
+        mates: list[int] = []
+        if len(flag) == 2 and flag[0] in (0, 1) and isinstance(flag[1], list) and flag[1]:
+            flag, mates = flag[:1] if flag[0] else [], flag[1]
         if flag not in ([], [1]):
             raise ValueError(f"not a condition: {data['c']!r}")
         condition = Condition(int(robot), tuple(map(int, balls)), tuple(map(int, occupied)),
-                              tuple(map(int, free)), contested=bool(flag))
+                              tuple(map(int, free)), contested=bool(flag),
+                              teammates=tuple(map(int, mates)))
         trace = _trace(data["t"])
         count = None
         if "n" in data:

@@ -38,6 +38,7 @@ from .syntax import (
     Home,
     Joint,
     Num,
+    Pass,
     Product,
     Rule,
     Span,
@@ -51,7 +52,7 @@ __all__ = ["scan_line", "scan_rule", "scan_trace", "is_canonical_rule"]
 
 _N = r"(?:0|[1-9][0-9]{0,8})"
 """A number as the printer writes it: no leading zero, at most the grammar's 9 digits."""
-_STEP = rf"{_N}(?:<>{_N})?"
+_STEP = rf"{_N}(?:<>{_N}|>{_N})?"
 _TIE = rf"<u>{_STEP}(?:-{_STEP})*</u>"
 _BLOCK_ITEM = rf"(?:{_STEP}|{_TIE})"
 _ITEM = rf"(?:{_STEP}|{_TIE}|\({_BLOCK_ITEM}(?:-{_BLOCK_ITEM})*\))"
@@ -59,7 +60,8 @@ _TRACE = rf"(?:Goal|{_ITEM}(?:-{_ITEM})*)"
 
 _RULE = re.compile(
     rf"(?:row ({_N}):|rule:) (robot ({_N}) ball ({_N}(?:-{_N})*)( contested)?"
-    rf"(?: occupied ({_N}(?: {_N})*))?(?: free ({_N}(?: {_N})*))?) -> ({_TRACE})"
+    rf"(?: teammates ({_N}(?: {_N})*))?(?: occupied ({_N}(?: {_N})*))?"
+    rf"(?: free ({_N}(?: {_N})*))?) -> ({_TRACE})"
     r"(?: count ([0-9()+×]+=[0-9]+|[0-9]+))?(?:  #(.*))?")
 """A rule line as :func:`etkb.lang.printer.format_rule` prints it in the paper's style
 (the count is checked by :func:`_count`, the comment's end by :func:`scan_rule`)."""
@@ -108,12 +110,15 @@ def _ints(text: str, sep: str) -> tuple[int, ...]:
 
 
 def _step(text: str, line: int, at: int) -> Step:
-    """The home or joint ``text`` (``6``, ``1<>6``) at column ``at``."""
+    """The home, joint or pass ``text`` (``6``, ``1<>6``, ``7>9``) at column ``at``."""
     where = _span(line, at, at + len(text))
-    if "<" not in text:
+    if ">" not in text:
         return _home(int(text), where)
-    first, _, second = text.partition("<>")
-    return Joint(int(first), int(second), where)
+    if "<" in text:
+        first, _, second = text.partition("<>")
+        return Joint(int(first), int(second), where)
+    first, _, second = text.partition(">")
+    return Pass(int(first), int(second), where)
 
 
 def _trace(text: str, line: int, base: int) -> Trace:
@@ -268,20 +273,21 @@ def scan_rule(text: str, line: int = 1) -> Rule | None:
     m = _RULE.fullmatch(text)
     if m is None:
         return None
-    row, _, robot, balls, contested, occupied, free, trace_text, count_text, comment = \
-        m.groups()
+    row, _, robot, balls, contested, teammates, occupied, free, trace_text, count_text, \
+        comment = m.groups()
     if comment is not None and comment != comment.rstrip():
         return None  # the grammar drops a comment's trailing blanks: not what is printed
     count = None
     if count_text is not None:
-        count = _count(count_text, line, m.start(9) + 1)
+        count = _count(count_text, line, m.start(10) + 1)
         if count is None:
             return None
     condition = Condition(int(robot), _ints(balls, "-"),
                           () if occupied is None else _ints(occupied, " "),
                           () if free is None else _ints(free, " "),
-                          _span(line, m.start(2) + 1, m.end(2) + 1), contested is not None)
-    trace = _trace(trace_text, line, m.start(8) + 1)
+                          _span(line, m.start(2) + 1, m.end(2) + 1), contested is not None,
+                          () if teammates is None else _ints(teammates, " "))
+    trace = _trace(trace_text, line, m.start(9) + 1)
     return Rule(condition, trace, None if row is None else int(row), count, comment,
                 _span(line, 1, len(text) + 1))
 
@@ -322,9 +328,9 @@ def is_canonical_rule(text: str) -> bool:
     m = _RULE.fullmatch(text)
     if m is None:
         return False
-    comment, count_text = m.group(10), m.group(9)
+    comment, count_text = m.group(11), m.group(10)
     if comment is not None and comment != comment.rstrip():
         return False
     if count_text is None or _FLAT_COUNT.fullmatch(count_text):
         return True
-    return "(" in count_text and _count(count_text, 1, m.start(9) + 1) is not None
+    return "(" in count_text and _count(count_text, 1, m.start(10) + 1) is not None

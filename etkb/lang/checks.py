@@ -24,7 +24,7 @@ from ..field import DEFAULT_FIELD, Field
 from .counting import implied_split, paper_count, split_ties, tie_sizes
 from .printer import format_count, format_trace
 from .registry import CHECKS, Finding, check, reader_check
-from .syntax import FieldHeader, Home, Joint, Rule, RuleFile, Span, Step, Trace
+from .syntax import FieldHeader, Home, Joint, Pass, Rule, RuleFile, Span, Step, Trace
 
 __all__ = ["FileView", "RuleView", "Reading", "field_of"]
 
@@ -132,7 +132,7 @@ class RuleView:
     def _off_field(self) -> bool:
         c = self.rule.condition
         size = self.field.size
-        homes = [c.robot, *c.balls, *c.occupied, *c.free]
+        homes = [c.robot, *c.balls, *c.occupied, *c.free, *c.teammates]
         for step in self.steps:
             homes.extend(_step_homes(step))
         # Plain ints in range are on the field: only a rule with another home looks closer.
@@ -161,7 +161,16 @@ class RuleView:
             problems: list[tuple[str, Step, str]] = []
             destinations: Counter[int] = Counter()
             for step in () if rule.trace.is_goal else self.steps:
-                if isinstance(step, Joint):
+                if isinstance(step, Pass):
+                    # A pass is not a move to a neighbour: it reaches a teammate's home
+                    # anywhere, from the ball's home, the robot holding the ball.
+                    if not adjacent:
+                        problems.append(("E209", step, "apart"))
+                    elif step.first != ball:
+                        problems.append(("E209", step, "from"))
+                    if step.second not in c.teammates:
+                        problems.append(("E208", step, ""))
+                elif isinstance(step, Joint):
                     if on_ball:
                         problems.append(("E204", step, "on-ball"))
                     elif step.homes != frozenset((c.robot, ball)):
@@ -244,7 +253,8 @@ def home_outside_the_field(view: RuleView) -> Iterator[Finding]:
         return
     c, field = view.rule.condition, view.field
     for role, named in (("robot", (c.robot,)), ("ball", c.balls),
-                        ("occupied", c.occupied), ("free", c.free)):
+                        ("teammate", c.teammates), ("occupied", c.occupied),
+                        ("free", c.free)):
         for h in named:
             if not field.contains(h):
                 yield Finding(c.span, {"role": role, "home": h, "size": field.size})
@@ -334,13 +344,14 @@ def neighbour_omitted(view: RuleView) -> Iterator[Finding]:
     of the ball's home 5`.
     *Fix:* rank every neighbour.
     """
-    occupied = set(view.rule.condition.occupied)
+    # An occupied home is left out on purpose: the condition says it is blocked; so is
+    # a teammate's home (a pass reaches it, a dribble cannot).
+    occupied = set(view.rule.condition.occupied) | set(view.rule.condition.teammates)
 
     def found() -> Iterator[Finding]:
         for r in view.readings:
             if view.rule.trace.is_goal:
                 continue
-            # An occupied home is left out on purpose: the condition says it is blocked.
             missing = sorted(r.expected - set(r.destinations) - occupied)
             if missing:
                 which = (f"neighbour{'s' if len(missing) > 1 else ''} "
@@ -410,6 +421,56 @@ def robot_leaves_the_ball(view: RuleView) -> Iterator[Finding]:
         Finding(step.span, {"home": step.number, "ball": r.ball, "robot": robot,
                             "for_ball": r.for_ball})
         for r, step, _ in _problems(view, "W207") if isinstance(step, Home))
+
+
+# -- passes ------------------------------------------------------------------------
+
+
+@check("E208", "pass to a home with no teammate",
+       "pass {move} goes to home {home}, where the condition names no teammate "
+       "(teammates: {teammates})", scope="rule",
+       good="rule: robot 7 ball 7 teammates 9 -> 7>9-2-3-4-6-8-10-11-12\n",
+       bad="rule: robot 7 ball 7 teammates 9 -> 7>14-2-3-4-6-8-10-11-12\n")
+def pass_without_teammate(view: RuleView) -> Iterator[Finding]:
+    """
+    *What:* a pass step `a>b` whose home `b` is not among the condition's `teammates`.
+    *Why:* a pass goes to a teammate; the engine only passes to a home the condition
+    says a teammate stands on, so the step is never taken.
+    *Example:* `rule: robot 7 ball 7 teammates 9 -> 7>14-…` → `pass 7>14 goes to home
+    14, where the condition names no teammate (teammates: 9)`.
+    *Fix:* name the teammate (`teammates 9 14`), or pass to one the condition names.
+    """
+    teammates = view.rule.condition.teammates
+    yield from _once(
+        Finding(step.span, {"move": f"{step.first}>{step.second}", "home": step.second,
+                            "teammates": _homes(teammates) or "none"},
+                fix=f"teammates {' '.join(map(str, (*teammates, step.second)))}")
+        for _, step, _ in _problems(view, "E208") if isinstance(step, Pass))
+
+
+@check("E209", "pass from a home where the robot does not hold the ball", {
+    "from": "pass {move} starts from home {home}, but the ball is in home {ball}{for_ball}",
+    "apart": "pass {move}, but ball {ball} is not next to robot {robot} (nor under it): "
+             "the robot does not hold the ball"},
+    scope="rule", good="rule: robot 6 ball 7 teammates 9 -> 7>9-2-3-4-8-10-11-12-6<>7\n",
+    bad="rule: robot 6 ball 7 teammates 9 -> 6>9-2-3-4-8-10-11-12-6<>7\n")
+def pass_without_the_ball(view: RuleView) -> Iterator[Finding]:
+    """
+    *What:* a pass step `a>b` where `a` is not the ball's home, or where the ball is
+    neither next to the robot nor under it.
+    *Why:* the robot passes the ball it holds: the ball at its feet (`robot 7 ball 7`)
+    or next to it (where a trace lists where the ball goes). From anywhere else there is
+    nothing to kick.
+    *Example:* `rule: robot 6 ball 7 teammates 9 -> 6>9-…` → `pass 6>9 starts from home
+    6, but the ball is in home 7` (fix: `7>9`).
+    """
+    robot = view.rule.condition.robot
+    yield from _once(
+        Finding(step.span, {"move": f"{step.first}>{step.second}", "home": step.first,
+                            "ball": r.ball, "robot": robot, "for_ball": r.for_ball},
+                variant=variant,
+                fix=f"{r.ball}>{step.second}" if variant == "from" else None)
+        for r, step, variant in _problems(view, "E209") if isinstance(step, Pass))
 
 
 # -- goals -------------------------------------------------------------------------
@@ -672,32 +733,45 @@ def contest_decides_nothing(view: RuleView) -> Iterator[Finding]:
 
 
 @check("E501", "occupancy home on the robot's or the ball's home",
-       "occupancy home {home} is the {whose} own home; an obstacle cannot stand there",
+       "{role} home {home} is the {whose} own home; {what} cannot stand there",
        scope="rule", good="rule: robot 1 ball 12 occupied 6 -> 2-5\n",
        bad="rule: robot 1 ball 12 occupied 1 -> 6-2-5\n")
 def occupancy_on_robot_or_ball(view: RuleView) -> Iterator[Finding]:
     """
-    *What:* `occupied` or `free` naming the robot's or a ball's home.
-    *Why:* an obstacle cannot stand where the robot or the ball is; the condition is never
-    (or always) true. *Example:* `rule: robot 1 ball 12 occupied 1 -> …`. *Fix:* remove it.
+    *What:* `occupied`, `free` or `teammates` naming the robot's or a ball's home.
+    *Why:* an obstacle (or a teammate) cannot stand where the robot or the ball is; the
+    condition is never (or always) true. *Example:* `rule: robot 1 ball 12 occupied 1 ->
+    …`. *Fix:* remove it.
     """
     c = view.rule.condition
-    for h in sorted((set(c.occupied) | set(c.free)) & ({c.robot} | set(c.balls))):
-        yield Finding(c.span, {"home": h, "whose": "robot's" if h == c.robot else "ball's"},
+    own = {c.robot} | set(c.balls)
+    for h in sorted((set(c.occupied) | set(c.free)) & own):
+        yield Finding(c.span, {"role": "occupancy", "home": h, "what": "an obstacle",
+                               "whose": "robot's" if h == c.robot else "ball's"},
                       fix=f"remove {h} from the occupancy lists")
+    for h in sorted(set(c.teammates) & own):
+        yield Finding(c.span, {"role": "teammate", "home": h, "what": "a teammate",
+                               "whose": "robot's" if h == c.robot else "ball's"},
+                      fix=f"remove {h} from the teammates")
 
 
-@check("E502", "home both occupied and free", "home {home} is both occupied and free",
+@check("E502", "home both occupied and free", {
+    "": "home {home} is both occupied and free",
+    "teammate": "home {home} is both a teammate's and free"},
        scope="rule", good="rule: robot 1 ball 12 occupied 6 free 5 -> 2-5\n",
        bad="rule: robot 1 ball 12 occupied 6 free 6 -> 2-5\n")
 def occupied_and_free(view: RuleView) -> Iterator[Finding]:
     """
-    *What:* a home in both lists. *Why:* the condition can never hold.
+    *What:* a home in both lists (or both a teammate's and free). *Why:* the condition
+    can never hold.
     *Fix:* keep it in one list.
     """
     c = view.rule.condition
     for h in sorted(set(c.occupied) & set(c.free)):
         yield Finding(c.span, {"home": h}, fix="keep it in one list")
+    for h in sorted(set(c.teammates) & set(c.free)):
+        yield Finding(c.span, {"home": h}, variant="teammate",
+                      fix="keep it in one list")
 
 
 # -- coverage ----------------------------------------------------------------------
@@ -722,7 +796,7 @@ def condition_without_rule(view: FileView) -> Iterator[Finding]:
     """
     covered = {(r.condition.robot, b) for r in view.rules
                if not r.condition.specificity and not r.condition.contested
-               for b in r.condition.balls}
+               and not r.condition.teammates for b in r.condition.balls}
     for robot in view.field.homes:
         for ball in view.field.homes:
             if ball != robot and (robot, ball) not in covered:
@@ -735,7 +809,7 @@ def condition_without_rule(view: FileView) -> Iterator[Finding]:
 def _identity(rule: Rule) -> tuple[object, ...]:
     c = rule.condition
     return (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free), c.contested,
-            rule.trace)
+            frozenset(c.teammates), rule.trace)
 
 
 def _lines(rules: list[Rule], shown: int = 5) -> str:
@@ -755,13 +829,13 @@ def _clashes(rules: tuple[Rule, ...]) -> Iterator[tuple[str, Finding]]:
     checked in about linear time.
     """
     seen: set[tuple[object, ...]] = set()
-    buckets: dict[tuple[int, int, tuple[int, int]], _Bucket] = {}
+    buckets: dict[tuple[int, int, tuple[int, int, int]], _Bucket] = {}
     traces: dict[Trace, int] = {}  # each trace hashed once per rule, then a number
     for rule in rules:
         trace = traces.setdefault(rule.trace, len(traces))
         c = rule.condition
         key = (c.robot, frozenset(c.balls), frozenset(c.occupied), frozenset(c.free),
-               c.contested, trace)
+               c.contested, frozenset(c.teammates), trace)
         if key in seen:
             continue  # an exact copy: W401's, and it clashes as its original does
         seen.add(key)

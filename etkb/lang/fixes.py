@@ -70,9 +70,11 @@ def _condition_without(rule: Rule, homes: set[int], *, balls: bool) -> Edit | No
         new = dataclasses.replace(c, balls=kept)
     else:
         new = dataclasses.replace(c, occupied=tuple(h for h in c.occupied if h not in homes),
-                                  free=tuple(h for h in c.free if h not in homes))
+                                  free=tuple(h for h in c.free if h not in homes),
+                                  teammates=tuple(h for h in c.teammates if h not in homes))
     return _replace(c.span, format_condition(Condition(new.robot, new.balls, new.occupied,
-                                                       new.free, contested=new.contested)),
+                                                       new.free, contested=new.contested,
+                                                       teammates=new.teammates)),
                     f"remove {', '.join(map(str, sorted(homes)))} from the condition")
 
 
@@ -108,7 +110,8 @@ def fix_edit(diagnostic: Diagnostic, text: str, parser: LineParser | None = None
             return None
         return Edit(d.line, equals + 1, d.line, span.end_column, fix, f"make the total {fix[1:]}")
     if d.code == "E501":
-        return _condition_without(rule, set(rule.condition.occupied + rule.condition.free)
+        c = rule.condition
+        return _condition_without(rule, set(c.occupied + c.free + c.teammates)
                                   & ({rule.condition.robot} | set(rule.condition.balls)),
                                   balls=False)
     if d.code == "E102":

@@ -37,6 +37,7 @@ from .syntax import (
     Home,
     Joint,
     Num,
+    Pass,
     Product,
     Rule,
     Span,
@@ -106,6 +107,9 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
     def joint(self, meta: Meta, c: list[Token]) -> Joint:
         return Joint(_int(c[0]), _int(c[1]), _span(meta))
 
+    def pass_step(self, meta: Meta, c: list[Token]) -> Pass:
+        return Pass(_int(c[0]), _int(c[1]), _span(meta))
+
     def tie_markup(self, meta: Meta, c: list[Any]) -> Tie:
         return Tie(tuple(c), _span(meta))
 
@@ -166,10 +170,14 @@ class _Build(Transformer_NonRecursive):  # type: ignore[misc]
     def contested(self, meta: Meta, c: list[Any]) -> tuple[str, bool]:
         return ("contested", True)
 
+    def teammates(self, meta: Meta, c: list[Token]) -> tuple[str, tuple[int, ...]]:
+        return ("teammates", tuple(_int(t) for t in c))
+
     def condition(self, meta: Meta, c: list[Any]) -> Condition:
         extra = dict(c[2:])
         return Condition(_int(c[0]), c[1], extra.get("occupied", ()), extra.get("free", ()),
-                         _span(meta), bool(extra.get("contested", False)))
+                         _span(meta), bool(extra.get("contested", False)),
+                         extra.get("teammates", ()))
 
     def rule(self, meta: Meta, c: list[Any]) -> Rule:
         rule_id, condition, trace, *rest = c

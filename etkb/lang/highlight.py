@@ -45,11 +45,12 @@ class EtrLexer(RegexLexer):
             (r"(row)([ \t]+)(\d+)([ \t]*)(:)",
              bygroups(Keyword.Declaration, Whitespace, Name.Label, Whitespace, Punctuation)),
             (r"(rule)([ \t]*)(:)", bygroups(Keyword.Declaration, Whitespace, Punctuation)),
-            (r"\b(goal|robot|ball|contested|occupied|free|count)\b", Keyword),
+            (r"\b(goal|robot|ball|contested|teammates|occupied|free|count)\b", Keyword),
             (r"\bGoal\b", Keyword.Constant),
             (r"->", Operator),
             (r"</?u>|[\[\]]", Name.Tag),  # a tie group: the paper's underline
             (r"<>", Operator),  # a joint move: ball and robot swap homes
+            (r">", Operator),  # a pass: the ball alone to a teammate's home
             (r"\d+", Number.Integer),
             (r"[×x*+=]", Operator),
             (r"[-():]", Punctuation),

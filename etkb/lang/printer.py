@@ -30,6 +30,7 @@ from .syntax import (
     Item,
     Joint,
     Num,
+    Pass,
     Product,
     Rule,
     RuleFile,
@@ -55,7 +56,9 @@ def _check(style: str) -> None:
 
 
 def _step(s: Step) -> str:
-    return str(s.number) if isinstance(s, Home) else f"{s.first}<>{s.second}"
+    if isinstance(s, Home):
+        return str(s.number)
+    return f"{s.first}<>{s.second}" if isinstance(s, Joint) else f"{s.first}>{s.second}"
 
 
 def _item(item: Item | Step, style: Style) -> str:
@@ -64,7 +67,7 @@ def _item(item: Item | Step, style: Style) -> str:
         return str(item.number)  # type: ignore[union-attr]
     if kind is Joint:
         return f"{item.first}<>{item.second}"  # type: ignore[union-attr]
-    if isinstance(item, (Home, Joint)):
+    if isinstance(item, (Home, Joint, Pass)):
         return _step(item)
     if isinstance(item, Tie):
         left, right = _TIE[style]
@@ -103,10 +106,13 @@ def format_count(count: Count, style: Style = "paper") -> str:
 
 
 def format_condition(condition: Condition) -> str:
-    """``robot 6 ball 7 occupied 2 3``; ``robot 14 ball 7 contested occupied 10``."""
+    """``robot 6 ball 7 occupied 2 3``; ``robot 14 ball 7 contested occupied 10``;
+    ``robot 7 ball 7 teammates 9 occupied 10``."""
     text = f"robot {condition.robot} ball {'-'.join(map(str, condition.balls))}"
     if condition.contested:
         text += " contested"
+    if condition.teammates:
+        text += " teammates " + " ".join(map(str, condition.teammates))
     if condition.occupied:
         text += " occupied " + " ".join(map(str, condition.occupied))
     if condition.free:

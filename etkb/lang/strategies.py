@@ -31,6 +31,7 @@ from .syntax import (
     Home,
     Joint,
     Num,
+    Pass,
     Product,
     Rule,
     RuleFile,
@@ -40,7 +41,7 @@ from .syntax import (
 )
 
 __all__ = [
-    "numbers", "homes", "joints", "steps", "ties", "blocks", "items", "traces",
+    "numbers", "homes", "joints", "passes", "steps", "ties", "blocks", "items", "traces",
     "expressions", "counts", "conditions", "comments", "rules", "headers", "entries",
     "rule_files", "field_homes", "field_rules",
 ]
@@ -61,8 +62,12 @@ def joints(max_value: int = BIG) -> st.SearchStrategy[Joint]:
     return st.builds(Joint, numbers(max_value), numbers(max_value))
 
 
-def steps(max_value: int = BIG) -> st.SearchStrategy[Home | Joint]:
-    return st.one_of(homes(max_value), joints(max_value))
+def passes(max_value: int = BIG) -> st.SearchStrategy[Pass]:
+    return st.builds(Pass, numbers(max_value), numbers(max_value))
+
+
+def steps(max_value: int = BIG) -> st.SearchStrategy[Home | Joint | Pass]:
+    return st.one_of(homes(max_value), joints(max_value), passes(max_value))
 
 
 def ties(max_value: int = BIG) -> st.SearchStrategy[Tie]:
@@ -74,7 +79,7 @@ def blocks(max_value: int = BIG) -> st.SearchStrategy[Block]:
     return st.builds(Block, st.lists(inner, min_size=1, max_size=6).map(tuple))
 
 
-def items(max_value: int = BIG) -> st.SearchStrategy[Home | Joint | Tie | Block]:
+def items(max_value: int = BIG) -> st.SearchStrategy[Home | Joint | Pass | Tie | Block]:
     return st.one_of(steps(max_value), ties(max_value), blocks(max_value))
 
 
@@ -110,6 +115,7 @@ def conditions(max_value: int = BIG) -> st.SearchStrategy[Condition]:
         st.one_of(st.just(()), _home_lists(max_value, 1)),
         st.one_of(st.just(()), _home_lists(max_value, 1)),
         contested=st.booleans(),
+        teammates=st.one_of(st.just(()), _home_lists(max_value, 1)),
     )
 
 

@@ -13,6 +13,8 @@ A trace ranks candidate homes::
     '- Home 2                (1<>6 is a Joint: ball and robot swap homes)
 
     <u>6-2</u>-5             a Tie of 6 and 2, then Home 5
+
+    7>9-11-10                a Pass from 7 to the teammate's home 9, then Home 11, 10
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from dataclasses import dataclass, field
 from typing import TypeAlias
 
 __all__ = [
-    "Span", "Home", "Joint", "Tie", "Block", "Goal", "Trace",
+    "Span", "Home", "Joint", "Pass", "Tie", "Block", "Goal", "Trace",
     "Num", "Group", "Sum", "Product", "Count",
     "Condition", "Rule", "FieldHeader", "Comment", "Blank", "RuleFile",
     "Step", "Item", "Expr", "Entry",
@@ -66,7 +68,17 @@ class Joint:
         return frozenset((self.first, self.second))
 
 
-Step: TypeAlias = Home | Joint
+@dataclass(frozen=True, slots=True)
+class Pass:
+    """``a>b``: the ball goes alone from ``a`` (the ball's home, where the robot holds
+    it) to ``b``, a teammate's home the condition names; the robot stays."""
+
+    first: int
+    second: int
+    span: Span | None = _span()
+
+
+Step: TypeAlias = Home | Joint | Pass
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,7 +104,7 @@ class Goal:
     span: Span | None = _span()
 
 
-Item: TypeAlias = Home | Joint | Tie | Block | Goal
+Item: TypeAlias = Home | Joint | Pass | Tie | Block | Goal
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,7 +122,7 @@ class Trace:
         """Every home and joint move in printed order, ties and blocks opened."""
         out: list[Step] = []
         for item in self.items:
-            if isinstance(item, (Home, Joint)):
+            if isinstance(item, (Home, Joint, Pass)):
                 out.append(item)
             elif isinstance(item, Tie):
                 out.extend(item.members)
@@ -123,7 +135,7 @@ class Trace:
         """The trace as ranked tiers: each tie one tier, every other step a tier of one."""
         tiers: list[tuple[Step, ...]] = []
         for item in self.items:
-            if isinstance(item, (Home, Joint)):
+            if isinstance(item, (Home, Joint, Pass)):
                 tiers.append((item,))
             elif isinstance(item, Tie):
                 tiers.append(item.members)
@@ -131,6 +143,10 @@ class Trace:
                 for sub in item.items:
                     tiers.append(sub.members if isinstance(sub, Tie) else (sub,))
         return tuple(tiers)
+
+    def passes(self) -> tuple[Pass, ...]:
+        """Every pass step, in printed order."""
+        return tuple(s for s in self.steps() if isinstance(s, Pass))
 
     def ties(self) -> tuple[Tie, ...]:
         """Every tie group, in printed order (inside blocks too)."""
@@ -208,13 +224,17 @@ class Count:
 
 @dataclass(frozen=True, slots=True)
 class Condition:
-    """When a rule applies: robot home, ball home(s), the contested ball, and occupancy.
+    """When a rule applies: robot home, ball home(s), the contested ball, teammates and
+    occupancy.
 
     ``occupied`` homes must hold an obstacle and ``free`` homes must not, for the
     rule to match; a rule with neither is general. ``contested``: the rule applies
     only when the ball is contested (a rival in the ball's home or next to it), and
     then it beats every rule without the word. A robot home that is the one ball
-    home (``robot 7 ball 7``) is the robot on the ball's home.
+    home (``robot 7 ball 7``) is the robot on the ball's home. ``teammates``: a
+    teammate stands on each of these homes (the homes a pass step may go to); a rule
+    naming teammates holds only when they are there, and then beats every rule that
+    names fewer.
     """
 
     robot: int
@@ -223,6 +243,7 @@ class Condition:
     free: tuple[int, ...] = ()
     span: Span | None = _span()
     contested: bool = False
+    teammates: tuple[int, ...] = ()
 
     @property
     def specificity(self) -> int:
@@ -233,9 +254,11 @@ class Condition:
         return len(self.occupied) + len(self.free)
 
     @property
-    def precedence(self) -> tuple[int, int]:
-        """``(contested, specificity)``: of the rules that hold, the highest decides."""
-        return (int(self.contested), len(self.occupied) + len(self.free))
+    def precedence(self) -> tuple[int, int, int]:
+        """``(teammates, contested, specificity)``: of the rules that hold, the highest
+        decides. A rule naming teammates (a pass is open) beats every rule naming fewer;
+        a rule naming none has ``(contested, specificity)`` as before."""
+        return (len(self.teammates), int(self.contested), len(self.occupied) + len(self.free))
 
     @property
     def on_ball(self) -> bool:

@@ -15,18 +15,21 @@ to the robot's home. ``Goal`` has no tiers.
 from __future__ import annotations
 
 from .printer import format_trace
-from .syntax import Home, Joint, Rule, RuleFile, Step, Trace
+from .syntax import Home, Joint, Pass, Rule, RuleFile, Step, Trace
 
 __all__ = ["destination", "tiers", "rule_tiers", "rule_records"]
 
 
 def destination(step: Step, robot: int) -> int:
-    """The home a step sends the ball or robot to (a joint: the robot's home)."""
+    """The home a step sends the ball or robot to (a joint: the robot's home; a pass:
+    the teammate's home)."""
     if isinstance(step, Home):
         return step.number
     if isinstance(step, Joint):
         return robot
-    raise TypeError(f"step must be a Home or a Joint, actual value: {step!r}")
+    if isinstance(step, Pass):
+        return step.second
+    raise TypeError(f"step must be a Home, a Joint or a Pass, actual value: {step!r}")
 
 
 def tiers(trace: Trace, robot: int) -> tuple[tuple[int, ...], ...]:
@@ -54,6 +57,7 @@ def rule_records(rule_file: RuleFile) -> list[dict[str, object]]:
             "occupied": list(c.occupied),
             "free": list(c.free),
             "contested": c.contested,
+            "teammates": list(c.teammates),
             "trace": format_trace(rule.trace, "plain"),
             "tiers": [list(t) for t in rule_tiers(rule)],
             "goal": rule.trace.is_goal,

@@ -55,6 +55,7 @@ from .syntax import (
     Home,
     Item,
     Joint,
+    Pass,
     Rule,
     RuleFile,
     Step,
@@ -89,11 +90,13 @@ def _checked(field: Field, fn: HomeMap, what: str) -> HomeMap:
 def _map_step(step: Step, m: HomeMap) -> Step:
     if isinstance(step, Home):
         return Home(m(step.number))
+    if isinstance(step, Pass):
+        return Pass(m(step.first), m(step.second))
     return Joint(m(step.first), m(step.second))
 
 
 def _map_item(item: Item, m: HomeMap) -> Item:
-    if isinstance(item, (Home, Joint)):
+    if isinstance(item, (Home, Joint, Pass)):
         return _map_step(item, m)
     if isinstance(item, Tie):
         # Printed order kept: the right-to-left scan then prefers the mirrored home of
@@ -113,7 +116,8 @@ def _map_trace(trace: Trace, m: HomeMap) -> Trace:
 def _map_condition(condition: Condition, m: HomeMap) -> Condition:
     return Condition(m(condition.robot), tuple(map(m, condition.balls)),
                      tuple(map(m, condition.occupied)), tuple(map(m, condition.free)),
-                     contested=condition.contested)
+                     contested=condition.contested,
+                     teammates=tuple(map(m, condition.teammates)))
 
 
 def _map_rule(rule: Rule, m: HomeMap, keep_ids: bool) -> Rule:

@@ -107,7 +107,7 @@ def test_show_json_gives_the_documented_fields(runner):
     records = json.loads(result.output)
     assert len(records) == 211
     assert set(records[0]) == {"id", "line", "robot", "balls", "occupied", "free", "contested",
-                               "trace", "tiers", "goal", "count"}
+                               "teammates", "trace", "tiers", "goal", "count"}
     by_id = {r["id"]: r for r in records}
     assert by_id[3]["trace"] == "[6-2]-5" and by_id[3]["tiers"] == [[6, 2], [5]]
     assert by_id[19]["tiers"][0] == [2]  # 2<>6: the ball goes to the robot's home

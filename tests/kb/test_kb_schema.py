@@ -16,7 +16,7 @@ from etkb.lang.paper import paper_rules_path
 from etkb.lang.parser import load_rule_file, parse_rule
 from etkb.lang.printer import format_rule
 from etkb.lang.strategies import rules
-from etkb.lang.syntax import Block, Group, Home, Joint, Num, Sum, Tie
+from etkb.lang.syntax import Block, Group, Home, Joint, Num, Pass, Sum, Tie
 
 SCHEMA_1 = Path(__file__).parent.parent / "data" / "kb_schema1.sqlite"
 """The paper's 211 rules and one learned rule, written by etkb's schema-1 store."""
@@ -33,10 +33,12 @@ def _json_tree(rule):
     import json
 
     def step(s):
+        if isinstance(s, Pass):
+            return {">": [s.first, s.second]}
         return s.number if isinstance(s, Home) else [s.first, s.second]
 
     def item(i):
-        if isinstance(i, (Home, Joint)):
+        if isinstance(i, (Home, Joint, Pass)):
             return step(i)
         if isinstance(i, Tie):
             return {"tie": [step(s) for s in i.members]}
@@ -54,7 +56,8 @@ def _json_tree(rule):
 
     c = rule.condition
     data = {"c": [c.robot, list(c.balls), list(c.occupied), list(c.free)]
-            + ([1] if c.contested else []),
+            + ([int(c.contested), list(c.teammates)] if c.teammates else
+               [1] if c.contested else []),
             "t": [item(i) for i in rule.trace.items]}
     if rule.id is not None:
         data["id"] = rule.id
@@ -70,7 +73,8 @@ def _json_tiers(rule):
 
     if rule.trace.is_goal:
         return json.dumps(["Goal"])
-    return json.dumps([[s.number if isinstance(s, Home) else f"{s.first}<>{s.second}"
+    return json.dumps([[s.number if isinstance(s, Home) else f"{s.first}>{s.second}"
+                        if isinstance(s, Pass) else f"{s.first}<>{s.second}"
                         for s in tier] for tier in rule.trace.ranked()])
 
 
@@ -128,7 +132,7 @@ def test_a_schema_1_file_is_upgraded_in_place_and_reads_the_same(tmp_path):
         before = db.execute("select id, text, source_id, line, q_values from rules "
                             "order by id").fetchall()
     with KnowledgeBase(path) as kb:
-        assert kb.schema_version == SCHEMA_VERSION == 3
+        assert kb.schema_version == SCHEMA_VERSION == 4
         stored = kb.rules()
         assert [(s.id, format_rule(s.rule, "paper"), s.source.id, s.line) for s in stored] \
             == [(i, t, src, line) for i, t, src, line, _ in before]
@@ -142,7 +146,7 @@ def test_a_schema_1_file_is_upgraded_in_place_and_reads_the_same(tmp_path):
         assert db.execute("select count(*) from rules where parsed is null or parsed_from "
                           "is null").fetchone() == (0,)
     with KnowledgeBase(path) as kb:  # opening again changes nothing
-        assert kb.schema_version == 3 and len(kb) == len(before)
+        assert kb.schema_version == SCHEMA_VERSION and len(kb) == len(before)
 
 
 def test_an_import_writes_every_rule_in_one_go_and_refuses_a_clash_whole(tmp_path):

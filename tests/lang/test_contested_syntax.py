@@ -20,7 +20,7 @@ def codes(text: str) -> list[str]:
 def test_contested_parses_into_the_condition_and_prints_canonically():
     r = parse_rule("rule:  robot 14 ball 7   contested occupied 10 -> 9-11")
     c = r.condition
-    assert (c.contested, c.occupied, c.specificity, c.precedence) == (True, (10,), 1, (1, 1))
+    assert (c.contested, c.occupied, c.specificity, c.precedence) == (True, (10,), 1, (0, 1, 1))
     assert format_rule(r) == "rule: robot 14 ball 7 contested occupied 10 -> 9-11"
     assert not parse_rule("rule: robot 14 ball 7 -> 9").condition.contested
 
