@@ -61,6 +61,12 @@ def _open(path: str, *, create: bool = False, readonly: bool = False,
 def _homes(values: tuple[str, ...]) -> tuple[int, ...]:
     return parse_homes(values, "--occupied")
 
+def _teammates_option(f: F) -> F:
+    return click.option("--teammates", multiple=True, metavar="HOMES",
+                        help="Homes the robot's teammates stand on: the rules naming them "
+                             "hold (first), and their pass steps go to them. Repeat the "
+                             "option, or give '9,14'.")(f)
+
 
 @cli.group()
 def kb() -> None:
@@ -133,9 +139,10 @@ def kb_export(kb_path: str, out: Path | None, style: str) -> None:
 @click.option("--contested", is_flag=True,
               help="With --robot, --ball and --occupied: the ball is contested, so the "
                    "contested rules hold too (first).")
+@_teammates_option
 @json_option
 def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[str, ...],
-            contested: bool, as_json: bool) -> None:
+            contested: bool, teammates: tuple[str, ...], as_json: bool) -> None:
     """List stored rules (all, one robot's, or those matching a condition)."""
     from ..lang.printer import format_rule
 
@@ -144,8 +151,9 @@ def kb_list(kb_path: str, robot: int | None, ball: int | None, occupied: tuple[s
         if ball is not None:
             if robot is None:
                 raise click.UsageError("--ball needs --robot")
-            occ = _homes(occupied) if occupied or contested else None
-            stored = base.query(robot, ball, occ, contested=contested)
+            mates = parse_homes(teammates, "--teammates")
+            occ = _homes(occupied) if occupied or contested or mates else None
+            stored = base.query(robot, ball, occ, contested=contested, teammates=mates)
         else:
             stored = base.rules(robot=robot)
     if as_json:
@@ -211,7 +219,9 @@ def _decide_options(f: F) -> F:
     f = click.option("--contested", is_flag=True,
                      help="The ball is contested (a rival in the ball's home or next to it): "
                           "the contested rules decide where they hold.")(f)
+    f = _teammates_option(f)
     return situation_options(f)
+
 
 
 def _show(d: Decision) -> str:
@@ -222,6 +232,8 @@ def _show(d: Decision) -> str:
         head = f"goal: score from home {d.robot}"
     elif d.move == "walk":
         head = f"walk: the robot to {d.robot_to}"
+    elif d.move == "pass":
+        head = f"pass: the ball to the teammate on {d.ball_to}, the robot stays on {d.robot_to}"
     else:
         head = f"{d.move}: the ball to {d.ball_to}, the robot to {d.robot_to}"
     return f"{head}\n{d.explanation}"
@@ -272,8 +284,9 @@ def _hint(robot: int, ball: int, occ: tuple[int, ...], kb_path: str, from_rules:
 @_decide_options
 @click.option("--learn", is_flag=True,
               help="On a miss, learn a rule, store it in the knowledge base and use it.")
-def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb_path: str,
-           rules_path: str | Path | None, as_json: bool, learn: bool) -> None:
+def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool,
+           teammates: tuple[str, ...], kb_path: str, rules_path: str | Path | None,
+           as_json: bool, learn: bool) -> None:
     """Where the robot goes now: the move, the rule that fired, and why.
 
     With --learn, a miss (no rule for the situation, or every listed home taken)
@@ -288,6 +301,9 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
     from ..engine.core import Engine
 
     occ = _homes(occupied)
+    mates = parse_homes(teammates, "--teammates")
+    if learn and mates:
+        raise click.UsageError("--learn learns rules without teammates; drop --teammates")
     learned: dict[str, object] | None = None
     learned_text = ""
     not_learned: str | None = None
@@ -299,7 +315,8 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
         if rules_path is not None:
             if learn:
                 raise click.UsageError("--learn stores rules in a knowledge base, not --rules")
-            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested)
+            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested,
+                                                         teammates=mates)
         else:
             with _open(kb_path, readonly=not learn, rules_option=not learn) as base:
                 if learn:
@@ -318,7 +335,8 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
                     elif event is not None:
                         not_learned = event.detail
                 else:
-                    d = Engine.from_kb(base).decide(robot, ball, occ, contested=contested)
+                    d = Engine.from_kb(base).decide(robot, ball, occ, contested=contested,
+                                                    teammates=mates)
     hint = None
     if not d.legal and not_learned is None:
         hint = _hint(robot, ball, occ, kb_path, rules_path is not None, paper is not None)
@@ -340,19 +358,22 @@ def decide(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb
 
 @cli.command()
 @_decide_options
-def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, kb_path: str,
-            rules_path: str | Path | None, as_json: bool) -> None:
+def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool,
+            teammates: tuple[str, ...], kb_path: str, rules_path: str | Path | None,
+            as_json: bool) -> None:
     """Why: the decision, the rule behind it, where it came from and its values."""
     from ..engine.core import Engine
 
     occ = _homes(occupied)
+    mates = parse_homes(teammates, "--teammates")
     paper = _paper_fallback(kb_path, rules_path)
     if paper is not None:
         _say_note(PAPER_NOTE.format(kb=kb_path), as_json)
         rules_path = paper
     with errors():
         if rules_path is not None:
-            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested)
+            d = Engine.from_rule_file(rules_path).decide(robot, ball, occ, contested=contested,
+                                                         teammates=mates)
             if as_json:
                 print_json({"decision": d.as_dict()})
             else:
@@ -361,7 +382,8 @@ def explain(robot: int, ball: int, occupied: tuple[str, ...], contested: bool, k
         from ..decide.why import explain as explain_decision
 
         with _open(kb_path, readonly=True, rules_option=True) as base:
-            why = explain_decision(base, robot, ball, occ, contested=contested)
+            why = explain_decision(base, robot, ball, occ, contested=contested,
+                                   teammates=mates)
     if as_json:
         print_json(why.as_dict())
     else:

@@ -88,16 +88,16 @@ def _plain(value: Any, top: bool = True) -> str:
 
 
 def explain(kb: KnowledgeBase, robot: int, ball: int, occupied: Iterable[int] = (), *,
-            contested: bool = False) -> Why:
+            contested: bool = False, teammates: Iterable[int] = ()) -> Why:
     """Why the engine over ``kb`` decides what it does: rule, provenance, values
-    (``contested``: for a contested ball, see :meth:`etkb.engine.core.Engine.decide`)."""
+    (``contested``, ``teammates``: see :meth:`etkb.engine.core.Engine.decide`)."""
     if occupied is None:
         occupied = ()
     if isinstance(occupied, str | bytes) or not isinstance(occupied, Iterable):
         raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
                         f"{occupied!r}")
     occ = tuple(occupied)
-    d = Engine.from_kb(kb).decide(robot, ball, occ, contested=contested)
+    d = Engine.from_kb(kb).decide(robot, ball, occ, contested=contested, teammates=teammates)
     stored = kb.get(d.ref) if d.ref is not None else None
     others = tuple(s for s in kb.query(d.robot, d.ball)
                    if stored is None or s.id != stored.id)

@@ -24,13 +24,13 @@ import numpy as np
 
 from ..field import Field
 from ..lang.parser import paused_gc
-from ..lang.syntax import Goal, Home, Joint, Rule, Step, Trace
+from ..lang.syntax import Goal, Home, Joint, Pass, Rule, Step, Trace
 from . import kernels
 from .decision import Decision, EngineRule, Move, decision_without_rule
 
 __all__ = ["TABLE_MIN_RULES", "TABLE_MAX_HOMES", "TABLE_SMALL_HOMES", "Compilation",
            "CompiledRule", "OutcomeGroup", "Outcomes", "Pair", "Plan", "ScanStep", "read_trace",
-           "resolve_step", "words_of"]
+           "resolve_step", "pass_lane", "words_of"]
 
 # -- compiling rules into outcomes --------------------------------------------
 
@@ -288,6 +288,13 @@ class Compilation:
     (the contested ones first, then the others); None where it has none."""
     no_rule: dict[int, Decision] = dataclasses.field(default_factory=dict)
     """Per (robot, ball): its decision when no rule holds (one object, made on first use)."""
+    team: tuple[int, ...] = ()
+    """The teammate homes every rule of this compilation names (sorted, each once); empty
+    for an engine's own compilation, which holds the rules naming no teammates."""
+    mates: dict[tuple[int, ...], Compilation] = dataclasses.field(default_factory=dict)
+    """The rules naming teammates, compiled apart by the teammate homes they name: such
+    a rule holds only where those teammates stand, and then beats the rules naming fewer
+    (:meth:`etkb.engine.core.Engine.decide`)."""
 
     def __post_init__(self) -> None:
         if not self.pairs:
@@ -315,16 +322,32 @@ class Compilation:
         """This compilation with ``rules`` added after its own; only the pairs they name
         are rebuilt, and this one is left as it was."""
         out = dataclasses.replace(self, rules=self.rules + tuple(rules),
-                                  pairs=list(self.pairs), cpairs=list(self.cpairs))
+                                  pairs=list(self.pairs), cpairs=list(self.cpairs),
+                                  mates=dict(self.mates))
         out.add(range(len(self.rules), len(out.rules)))
         return out
 
     def add(self, indices: Iterable[int]) -> None:
         """Compile the rules at ``indices`` (new, after every rule already compiled)."""
+        plain: list[int] = []
+        teamed: dict[tuple[int, ...], list[EngineRule]] = {}
+        field = self.field
+        for index in indices:
+            er = self.rules[index]
+            mates = er.rule.condition.teammates
+            if self.team or not mates:
+                plain.append(index)
+            elif all(field.contains(h) for h in mates):  # else it can never hold
+                teamed.setdefault(tuple(sorted(set(mates))), []).append(er)
         # Everything built here lives as long as the engine and holds no cycle, so the
         # collector's passes over a growing heap are paused (a third of a large build).
         with paused_gc():
-            self._compile_pairs(self._by_pair(indices))
+            self._compile_pairs(self._by_pair(plain))
+        for team, new in teamed.items():
+            sub = self.mates.get(team)
+            if sub is None:
+                sub = Compilation(field, (), team=team)
+            self.mates[team] = sub.extended(new)
 
     def _by_pair(self, indices: Iterable[int]) -> dict[int, list[int]]:
         """The rules at ``indices`` by the (robot, ball) they name, off-field ones left out."""
@@ -565,8 +588,24 @@ def read_trace(f: Field, rule: Rule, robot: int, ball: int, resolved: dict[Step,
                 needs.append(0)
             break
     goals = f.goals
+    mates = rule.condition.teammates
     for t, tier in enumerate(trace.ranked()):
         for step in reversed(tier):  # right to left inside a tie
+            if type(step) is Pass:
+                lane = pass_lane(f, robot, ball, adjacent, step, mates)
+                if lane is None:
+                    continue
+                # The ball to the teammate, the robot where it is; open while no
+                # obstacle stands on the lane (several homes: a mask, not one bit).
+                steps.append(ScanStep("pass", robot, step.second, False, False, t,
+                                      len(skipped), None))
+                need = 0
+                for h in lane:
+                    need |= 1 << (h - 1)
+                needs.append(need)
+                if not need:
+                    break
+                continue
             try:
                 move = resolved[step]
             except KeyError:
@@ -672,14 +711,35 @@ Resolved = tuple[Move, int, "int | None", "int | None"] | None
 
 
 def step_home(step: Step) -> int:
-    return step.number if isinstance(step, Home) else step.first
+    """The home a step is shown by: a home's number, a joint's first, a pass's target."""
+    if isinstance(step, Home):
+        return step.number
+    return step.second if isinstance(step, Pass) else step.first
+
+
+def pass_lane(f: Field, robot: int, ball: int, adjacent: bool, step: Pass,
+              teammates: tuple[int, ...]) -> tuple[int, ...] | None:
+    """The homes that must be free for a pass step, or None when it is unusable here.
+
+    A pass goes from the ball's home, which the robot holds (the ball next to it or
+    under it), to a teammate's home of the condition; the robot's own home on the lane
+    is no obstacle."""
+    to = step.second
+    if not adjacent or step.first != ball or to not in teammates or not f.contains(to) \
+            or to in (robot, ball):
+        return None
+    return tuple(h for h in f.lane(ball, to) if h != robot)
 
 
 def resolve_step(f: Field, robot: int, ball: int, adjacent: bool, step: Step) -> Resolved:
     """``(move, robot_to, ball_to, home that must be free)`` for a step, or None if unusable.
 
     The robot on the ball's home (``robot == ball``) dribbles the ball to a neighbour
-    of its home and stays where it is; a joint has nothing to swap there."""
+    of its home and stays where it is; a joint has nothing to swap there. A pass needs
+    its rule's teammates and a lane of homes (:func:`pass_lane`), so it is read by
+    :func:`read_trace` and never here."""
+    if isinstance(step, Pass):
+        return None
     if isinstance(step, Joint):
         if robot != ball and step.homes == frozenset((robot, ball)) and adjacent:
             return ("joint", ball, robot, None)

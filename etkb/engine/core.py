@@ -190,6 +190,17 @@ class Engine:
         self._cpairs = compiled.cpairs
         self._layout: kernels.BatchLayout | None = None
         self._clayout: kernels.BatchLayout | None = None
+        # The rules naming teammates, one engine per set of teammate homes, the sets of
+        # most homes first (equal sizes in the order their first rule came).
+        teams = sorted(compiled.mates.items(), key=lambda kv: -len(kv[0]))
+        self._mates: tuple[tuple[frozenset[int], Engine], ...] = tuple(
+            (frozenset(team), Engine._over(sub)) for team, sub in teams)
+
+    @classmethod
+    def _over(cls, compiled: Compilation) -> Engine:
+        engine = cls.__new__(cls)
+        engine._use(compiled)
+        return engine
 
     def extended(self, rules: Iterable[EngineRule]) -> Engine:
         """This engine with ``rules`` added after its own; only their conditions are rebuilt.
@@ -266,14 +277,17 @@ class Engine:
         return self._compiled.no_rule_decision(robot, ball)
 
     def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
-               contested: bool = False) -> Decision:
+               contested: bool = False, teammates: Iterable[int] = ()) -> Decision:
         """Where the robot goes now, and why.
 
-        ``occupied`` lists the homes holding an obstacle (team mates, opponents,
-        anything else); ``contested`` says that a rival stands in the ball's home or
-        next to it (the caller reads it from the world): then a contested rule that
-        holds decides before any other. Raises ``ValueError`` naming the argument for
-        a home off the field or a ``contested`` that is not a bool.
+        ``occupied`` lists the homes holding an obstacle (opponents, anything else);
+        ``contested`` says that a rival stands in the ball's home or next to it (the
+        caller reads it from the world): then a contested rule that holds decides
+        before any other. ``teammates`` lists the homes the robot's teammates stand on:
+        a rule naming teammates holds when they all stand there, and then decides
+        before every rule naming fewer (its pass steps go to them); every teammate is
+        an obstacle to the other steps, as ``occupied`` is. Raises ``ValueError`` naming
+        the argument for a home off the field or a ``contested`` that is not a bool.
 
         The continuous world has situations the discrete model does not, and they are
         facts, not errors: a robot standing on the ball's home is answered by a rule
@@ -283,6 +297,8 @@ class Engine:
         robot's or the ball's own home is left out (no move of the discrete model
         enters the robot's home, and going into the ball's is going for the ball).
         """
+        if teammates:
+            return self._with_teammates(robot, ball, occupied, contested, teammates)
         size = self._size
         if type(robot) is not int or not 0 < robot <= size:
             robot = _as_home(robot, "robot", size)
@@ -322,6 +338,22 @@ class Engine:
                         return d
                 return none
         return pair.no_rule
+
+    def _with_teammates(self, robot: int, ball: int, occupied: Iterable[int],
+                        contested: bool, teammates: Iterable[int]) -> Decision:
+        """:meth:`decide` where teammates stand on the field: the rules naming the most
+        of them first, then the others, with every teammate an obstacle."""
+        size = self._size
+        mates = {_as_home(h, "teammates", size) for h in _homes_of(teammates, "teammates")}
+        if not isinstance(occupied, tuple | list | set | frozenset):
+            occupied = _homes_of(occupied, "occupied")
+        occ = [*occupied, *mates]
+        for team, engine in self._mates:
+            if team <= mates:
+                d = engine.decide(robot, ball, occ, contested=contested)
+                if d.rule is not None:
+                    return d
+        return self.decide(robot, ball, occ, contested=contested)
 
     def _pattern(self, pair: Pair, index: int) -> Decision:
         """The decision of a table's pattern met for the first time (kept in ``seen``)."""
@@ -372,7 +404,9 @@ class Engine:
         one): an integer array with one mask per query, one integer for all, or, for a
         field of any size, a ``(n, words)`` array of 64-bit words per query, bit
         ``(h - 1) % 64`` of word ``(h - 1) // 64`` (:func:`occupancy_words` builds
-        one). ``contested`` is one bool for all or a bool array of the robots' shape:
+        one). The batch takes no teammates: it answers as :meth:`decide` does with none
+        on the field (a rule naming teammates never holds here; a teammate's home is
+        told as occupied). ``contested`` is one bool for all or a bool array of the robots' shape:
         where true, the ball is contested (see :meth:`decide`). The same bad input as
         :meth:`decide` raises ``ValueError`` naming the argument and the first bad index.
         """

@@ -13,7 +13,7 @@ from ..lang.syntax import Rule
 
 __all__ = ["Decision", "EngineRule", "Move", "decision_without_rule"]
 
-Move = Literal["walk", "dribble", "joint", "goal", "none"]
+Move = Literal["walk", "dribble", "joint", "pass", "goal", "none"]
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,8 @@ class Decision:
     """The answer to one query: the move, the rule that fired, and why.
 
     ``robot_to`` is where the robot goes (``None`` when there is no legal move);
-    ``ball_to`` is where the ball goes, ``None`` when the robot moves without it.
+    ``ball_to`` is where the ball goes, ``None`` when the robot moves without it; for a
+    pass (``move == "pass"``) the teammate's home, the robot staying where it is.
     ``goal`` is true for a ``Goal`` trace (the ball lies in a goal home next to the
     robot: score). ``tier`` is the index (from 0) of the tier that gave the move;
     ``skipped`` the occupied homes passed over before it, in scanning order.
@@ -68,6 +69,11 @@ class Decision:
         """The robot stands on the ball's home: a rule ``robot B ball B`` answers it,
         else it is a fact of the continuous world with no move."""
         return self.robot == self.ball
+
+    @property
+    def pass_to(self) -> int | None:
+        """The teammate's home the ball is passed to (``None``: the move is no pass)."""
+        return self.ball_to if self.move == "pass" else None
 
     @property
     def contested(self) -> bool:
@@ -141,6 +147,10 @@ def _explain(d: Decision) -> str:
         lines.append("  the ball is contested, so this contested rule beats every rule "
                      "without the word")
     spec = d.rule.condition.specificity
+    mates = d.rule.condition.teammates
+    if mates:
+        lines.append(f"  teammates stand on {', '.join(map(str, mates))}, so this rule beats "
+                     f"every rule naming fewer teammates")
     if spec:
         lines.append(f"  the rule names {spec} occupancy fact(s), so it beats a general rule")
     lines.append(f"trace: {format_trace(d.rule.trace, 'paper')}")  # as the rule files write it
@@ -153,6 +163,11 @@ def _explain(d: Decision) -> str:
     tier = d._tiers[d.tier] if d.tier < len(d._tiers) else ()
     if d.move == "goal":
         lines.append(f"tier 1 (Goal): the ball lies in goal home {d.ball}; score")
+        return "\n".join(lines)
+    if d.move == "pass":
+        lines.append(f"tier {d.tier + 1}: pass {d.ball}>{d.ball_to}: the robot kicks the ball "
+                     f"from {d.ball} to the teammate on {d.ball_to} and stays in home "
+                     f"{d.robot_to}; no obstacle stands on the lane")
         return "\n".join(lines)
     if d.move == "joint":
         lines.append(f"tier {d.tier + 1}: joint move {d.robot}<>{d.ball}: the ball goes to "

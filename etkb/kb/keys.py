@@ -1,8 +1,8 @@
 """How the knowledge base writes a field and a condition in its columns.
 
 A rule's condition is stored exploded, one row per ball home: ``(robot, ball,
-contested, occupied, free)``, the homes as sorted space-separated numbers and
-``contested`` as 0 or 1. That tuple (a :data:`ConditionKey`) is what every index,
+contested, occupied, free, teammates)``, the homes as sorted space-separated numbers
+and ``contested`` as 0 or 1. That tuple (a :data:`ConditionKey`) is what every index,
 look-up, conflict check and diff compares.
 """
 
@@ -14,10 +14,11 @@ from ..field import Field
 from ..lang.syntax import Condition
 
 __all__ = ["ConditionKey", "field_text", "parse_field_text", "same_field", "homes_text",
-           "condition_key", "condition_keys", "key_condition", "key_columns"]
+           "condition_key", "condition_keys", "key_condition", "key_columns",
+           "teammates_column"]
 
-ConditionKey = tuple[int, int, int, str, str]
-"""``(robot, ball, contested, occupied, free)``: one exploded condition."""
+ConditionKey = tuple[int, int, int, str, str, str]
+"""``(robot, ball, contested, occupied, free, teammates)``: one exploded condition."""
 
 
 def field_text(f: Field) -> str:
@@ -45,7 +46,7 @@ def homes_text(values: Iterable[int]) -> str:
 def condition_key(condition: Condition, ball: int) -> ConditionKey:
     """``condition`` for the ball home ``ball``, as the KB indexes it."""
     return (condition.robot, ball, int(condition.contested), homes_text(condition.occupied),
-            homes_text(condition.free))
+            homes_text(condition.free), homes_text(condition.teammates))
 
 
 def condition_keys(condition: Condition) -> list[ConditionKey]:
@@ -54,20 +55,22 @@ def condition_keys(condition: Condition) -> list[ConditionKey]:
     contested = 1 if c.contested else 0
     occupied = homes_text(c.occupied) if c.occupied else ""
     free = homes_text(c.free) if c.free else ""
+    mates = homes_text(c.teammates) if c.teammates else ""
     balls = c.balls
     if len(balls) == 1:
-        return [(c.robot, balls[0], contested, occupied, free)]
-    return list(dict.fromkeys((c.robot, b, contested, occupied, free) for b in balls))
+        return [(c.robot, balls[0], contested, occupied, free, mates)]
+    return list(dict.fromkeys((c.robot, b, contested, occupied, free, mates) for b in balls))
 
 
 def key_condition(key: ConditionKey) -> Condition:
     """The one-ball condition of a :func:`condition_key` (``ValueError`` for anything else)."""
-    robot, ball, contested, occupied, free = key
-    words = (*occupied.split(), *free.split())
+    robot, ball, contested, occupied, free, mates = key
+    words = (*occupied.split(), *free.split(), *mates.split())
     if contested not in (0, 1) or not all(w.isdigit() and w.isascii() for w in words):
         raise ValueError(f"not a condition: {key!r}")
     return Condition(robot, (ball,), tuple(map(int, occupied.split())),
-                     tuple(map(int, free.split())), contested=bool(contested))
+                     tuple(map(int, free.split())), contested=bool(contested),
+                     teammates=tuple(map(int, mates.split())))
 
 
 def key_columns(version: int, table: str = "") -> tuple[str, str]:
@@ -83,3 +86,11 @@ def key_columns(version: int, table: str = "") -> tuple[str, str]:
     return (f"({t}occupied = 'contested' or {t}occupied like 'contested %')",
             f"(case when {t}occupied = 'contested' then '' when {t}occupied like "
             f"'contested %' then substr({t}occupied, 11) else {t}occupied end)")
+
+
+def teammates_column(version: int, table: str = "") -> str:
+    """SQL of the ``teammates`` of a ``conditions`` or ``rules`` row in a file of schema
+    ``version``: before version 4 no condition named teammates (a file opened
+    read-only is read as it is)."""
+    return f"{table}.teammates" if table and version >= 4 else (
+        "teammates" if version >= 4 else "''")

@@ -16,9 +16,9 @@ from ..errors import KnowledgeBaseError, RuleSyntaxError
 from ..field import Field
 from ..lang.parser import MAX_LINE_LENGTH, parse_rule_file
 from ..lang.printer import format_rule
-from ..lang.syntax import Condition, Joint, Rule, Trace
+from ..lang.syntax import Condition, Home, Rule, Trace
 from .guard import damaged
-from .keys import condition_key, key_columns
+from .keys import condition_key, key_columns, teammates_column
 from .records import Source, StoredRule
 from .tree import rule_from_json, text_digest
 
@@ -200,7 +200,7 @@ def count_rules(kb: Handle, up_to: int | None = None) -> int:
 
 
 def query(kb: Handle, robot: int, ball: int, occupied: Iterable[int] | None = None, *,
-          contested: bool = False) -> list[StoredRule]:
+          contested: bool = False, teammates: Iterable[int] = ()) -> list[StoredRule]:
     """Rules whose condition names this robot and ball, most specific first (see
     ``Handle.query``)."""
     robot = kb.field.check(robot, "robot")
@@ -219,9 +219,14 @@ def query(kb: Handle, robot: int, ball: int, occupied: Iterable[int] | None = No
         if isinstance(occupied, str | bytes) or not hasattr(occupied, "__iter__"):
             raise TypeError(f"occupied must be an iterable of home numbers, actual value: "
                             f"{occupied!r}")
-        occ = {kb.field.check(h, "occupied") for h in occupied}
+        if isinstance(teammates, str | bytes) or not hasattr(teammates, "__iter__"):
+            raise TypeError(f"teammates must be an iterable of home numbers, actual value: "
+                            f"{teammates!r}")
+        mates = {kb.field.check(h, "teammates") for h in teammates}
+        occ = {kb.field.check(h, "occupied") for h in occupied} | mates
         found = [s for s in found if set(s.condition.occupied) <= occ
                  and not set(s.condition.free) & occ
+                 and set(s.condition.teammates) <= mates
                  and (contested or not s.condition.contested)]
     # Stable: equal precedence keeps KB order.
     found.sort(key=lambda s: tuple(-p for p in s.condition.precedence))
@@ -231,11 +236,13 @@ def query(kb: Handle, robot: int, ball: int, occupied: Iterable[int] | None = No
 def has_condition(kb: Handle, condition: Condition) -> bool:
     """True when some stored rule has exactly this condition for one of its balls."""
     contested, occupied = key_columns(kb._layout)
+    mates_column = teammates_column(kb._layout)
     for b in condition.balls:
-        robot, ball, c, occ, free = condition_key(condition, b)
+        robot, ball, c, occ, free, mates = condition_key(condition, b)
         if kb.db.execute(f"select 1 from conditions where robot = ? and ball = ? and "
-                         f"{contested} = ? and {occupied} = ? and free = ? limit 1",
-                         [robot, ball, c, occ, free]).fetchone():
+                         f"{contested} = ? and {occupied} = ? and free = ? and "
+                         f"{mates_column} = ? limit 1",
+                         [robot, ball, c, occ, free, mates]).fetchone():
             return True
     return False
 
@@ -245,7 +252,7 @@ def off_field(rule: Rule, f: Field) -> list[int]:
     c = rule.condition
     size = f.size
     # Plain ints in range are on the field; anything else is asked of the field.
-    odd = [h for h in (c.robot, *c.balls, *c.occupied, *c.free)
+    odd = [h for h in (c.robot, *c.balls, *c.occupied, *c.free, *c.teammates)
            if type(h) is not int or not 1 <= h <= size]
     odd += _odd_steps(rule.trace, size)
     return sorted({h for h in odd if not f.contains(h)}) if odd else []
@@ -255,5 +262,5 @@ def _odd_steps(trace: Trace, size: int) -> list[int]:
     """The homes of ``trace`` that are not plain ints from 1 to ``size``."""
     homes: list[int] = []
     for s in trace.steps():
-        homes.extend((s.first, s.second) if isinstance(s, Joint) else (s.number,))
+        homes.extend((s.number,) if isinstance(s, Home) else (s.first, s.second))
     return [h for h in homes if type(h) is not int or not 1 <= h <= size]

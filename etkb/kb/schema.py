@@ -7,7 +7,7 @@
     a learning run (``kind = 'learned'``: algorithm, parameters, seed, episodes).
 ``rules``
     one row per rule: its condition (robot, ball homes, contested, occupied, free,
-    specificity), the trace (paper text and tiers as JSON), the count column, the
+    teammates, specificity), the trace (paper text and tiers as JSON), the count column, the
     rule's full text (the source of truth, so export gives back the same rule), its
     syntax tree as JSON with the digest of the text it was made from
     (:mod:`etkb.kb.tree`), its source and line, and for learned rules the values
@@ -21,8 +21,10 @@ Version 2 added each rule's tree (``parsed``, ``parsed_from``) and the indexes o
 text and the whole condition; version 3 the ``contested`` column (before it, the
 word ``contested`` opened the ``occupied`` column) and the whole condition's index
 with it, and dropped the indexes on the text and on (robot, ball), which the whole
-condition's index answers. An older file opened for writing
-is upgraded in one transaction; opened read-only it is read as it is.
+condition's index answers; version 4 the ``teammates`` column (the homes a pass may go
+to, empty for every rule before it) and the whole condition's index with it. An older
+file opened for writing is upgraded in one transaction; opened read-only it is read as
+it is.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ if TYPE_CHECKING:
 
 __all__ = ["SCHEMA_VERSION", "TABLES", "connect", "setup", "check_schema", "meta", "now"]
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """The schema this etkb writes; files with a higher version are refused, older ones upgraded."""
 
 TABLES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
@@ -54,13 +56,14 @@ TABLES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
                  "params": str, "seed": int, "episodes": int, "created_at": str},
                 {"pk": "id", "not_null": {"kind"}}),
     "rules": ({"id": int, "row": int, "robot": int, "balls": str, "contested": int,
-               "occupied": str, "free": str, "specificity": int, "trace": str, "tiers": str,
+               "occupied": str, "free": str, "teammates": str, "specificity": int,
+               "trace": str, "tiers": str,
                "count": int, "count_text": str, "comment": str, "text": str, "source_id": int,
                "line": int, "q_values": str, "parsed": str, "parsed_from": str},
               {"pk": "id", "not_null": {"robot", "balls", "trace", "text", "source_id"},
                "foreign_keys": [("source_id", "sources", "id")]}),
     "conditions": ({"rule_id": int, "robot": int, "ball": int, "contested": int, "occupied": str,
-                    "free": str},
+                    "free": str, "teammates": str},
                    {"pk": ("rule_id", "ball"), "foreign_keys": [("rule_id", "rules", "id")]}),
 }
 """Every table of :data:`SCHEMA_VERSION`: its columns and sqlite-utils' options."""
@@ -135,7 +138,8 @@ def check_schema(kb: Handle) -> None:
     _check_pages(kb)
 
 
-_LEGACY_COLUMNS = {"rules": {"contested", "parsed", "parsed_from"}, "conditions": {"contested"}}
+_LEGACY_COLUMNS = {"rules": {"contested", "teammates", "parsed", "parsed_from"},
+                   "conditions": {"contested", "teammates"}}
 """Columns a file of an older schema may lack (its upgrade adds them)."""
 
 
@@ -266,7 +270,7 @@ def _create_indexes(conn: sqlite3.Connection) -> None:
     """The index of the whole condition: an import's duplicate and conflict checks, and
     (its first two columns) every look-up by robot and ball."""
     conn.execute("create index if not exists idx_conditions_whole on conditions "
-                 "(robot, ball, contested, occupied, free)")
+                 "(robot, ball, contested, occupied, free, teammates)")
 
 
 def _columns(conn: sqlite3.Connection, table: str) -> set[str]:
@@ -278,7 +282,8 @@ def _upgrade(kb: Handle) -> None:
 
     Version 1 to 2: the ``parsed`` and ``parsed_from`` columns, filled by parsing
     every stored text once. Version 2 to 3: the ``contested`` column of ``rules`` and
-    ``conditions``, the word taken out of ``occupied``. Then the indexes.
+    ``conditions``, the word taken out of ``occupied``. Version 3 to 4: the
+    ``teammates`` column of both, empty. Then the indexes.
     """
     from .reads import parse_stored
 
@@ -301,9 +306,13 @@ def _upgrade(kb: Handle) -> None:
             if "contested" not in _columns(conn, table):
                 conn.execute(f"ALTER TABLE {table} ADD COLUMN contested INTEGER NOT NULL "
                              "DEFAULT 0")
-            conn.execute(f"update {table} set contested = 1, occupied = case when occupied = "
-                         "'contested' then '' else substr(occupied, 11) end where occupied = "
-                         "'contested' or occupied like 'contested %'")
+            if version < 3:
+                conn.execute(f"update {table} set contested = 1, occupied = case when "
+                             "occupied = 'contested' then '' else substr(occupied, 11) end "
+                             "where occupied = 'contested' or occupied like 'contested %'")
+            if "teammates" not in _columns(conn, table):
+                conn.execute(f"ALTER TABLE {table} ADD COLUMN teammates TEXT NOT NULL "
+                             "DEFAULT ''")
         # Version 2's index on the text served a duplicate check by text; duplicates
         # are now found by condition and trace, on the index of the whole condition.
         conn.execute("drop index if exists idx_rules_text")

@@ -241,15 +241,18 @@ class KnowledgeBase:
 
     @guarded
     def query(self, robot: int, ball: int, occupied: Iterable[int] | None = None, *,
-              contested: bool = False) -> list[StoredRule]:
+              contested: bool = False, teammates: Iterable[int] = ()) -> list[StoredRule]:
         """Rules whose condition names this robot and ball, most specific first.
 
         With ``occupied``, only the rules whose condition holds for that occupancy
         (their occupied homes all occupied, their free homes all free) and for
         ``contested`` (a contested rule holds only when the ball is); the first of the
-        list is the one the engine follows. Contested rules come before the others.
+        list is the one the engine follows. Contested rules come before the others,
+        and rules naming teammates before both; with ``occupied``, a rule naming
+        teammates holds only when they all stand on ``teammates``.
         """
-        return reads.query(self, robot, ball, occupied, contested=contested)
+        return reads.query(self, robot, ball, occupied, contested=contested,
+                           teammates=teammates)
 
     @guarded
     def has_condition(self, condition: Condition) -> bool:

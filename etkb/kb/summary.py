@@ -12,7 +12,14 @@ from ..lang.parser import load_rule_file
 from ..lang.printer import format_condition, format_trace
 from ..lang.syntax import Comment, FieldHeader, RuleFile
 from .guard import damaged
-from .keys import ConditionKey, condition_key, field_text, key_columns, key_condition
+from .keys import (
+    ConditionKey,
+    condition_key,
+    field_text,
+    key_columns,
+    key_condition,
+    teammates_column,
+)
 from .records import KBDiff
 
 if TYPE_CHECKING:
@@ -55,10 +62,12 @@ def _is_key(key: ConditionKey) -> bool:
 def exploded(kb: Handle) -> dict[ConditionKey, str]:
     """Every exploded condition and the trace the KB follows for it (first rule wins)."""
     contested, occupied = key_columns(kb._layout, "c")
+    mates = teammates_column(kb._layout, "c")
     out: dict[ConditionKey, str] = {}
     f = kb.field
     for rule_id, *key, trace in kb.db.execute(
-            f"select c.rule_id, c.robot, c.ball, {contested}, {occupied}, c.free, r.trace "
+            f"select c.rule_id, c.robot, c.ball, {contested}, {occupied}, c.free, {mates}, "
+            "r.trace "
             "from conditions c join rules r on r.id = c.rule_id order by r.id"):
         k = tuple(key)
         if not (f.contains(k[0]) and f.contains(k[1]) and k[2] in (0, 1)
@@ -103,7 +112,7 @@ def stats(kb: Handle) -> dict[str, Any]:
                          "tiers, count, source_id from rules"))
     pairs = {(r["robot"], r["ball"]) for r in db.query(
         f"select distinct robot, ball from conditions where {occupied} = '' and free = '' "
-        f"and not {contested}")}
+        f"and not {contested} and {teammates_column(kb._layout)} = ''")}
     any_pairs = {(r["robot"], r["ball"]) for r in db.query(
         "select distinct robot, ball from conditions")}
     all_pairs = [(r, b) for r in f.homes for b in f.homes if r != b]

@@ -133,13 +133,16 @@ def _empty_field_move(rule: Rule, rule_file: RuleFile, path: str) -> str:
     try:
         engine = Engine([EngineRule(rule, path, rule.span.line if rule.span else None)],
                         field_of(rule_file))
-        decision = engine.decide(c.robot, ball, c.occupied, contested=c.contested)
+        decision = engine.decide(c.robot, ball, c.occupied, contested=c.contested,
+                                 teammates=c.teammates)
     except ValueError as err:
         return f"The engine cannot follow this rule: {err}."
     where = "an empty field"
     if c.occupied:
         verb = "is" if len(c.occupied) == 1 else "are"
         where = f"a field where only {', '.join(map(str, c.occupied))} {verb} occupied"
+    if c.teammates:
+        where += f", teammates on {', '.join(map(str, c.teammates))}"
     if c.contested:
         where += ", the ball contested,"
     head = f"On {where}, robot {c.robot} ball {ball}"

@@ -9,7 +9,7 @@ import pytest
 
 from etkb.engine.core import Engine
 from etkb.errors import KnowledgeBaseError
-from etkb.kb.store import KnowledgeBase, condition_key, key_condition
+from etkb.kb.store import SCHEMA_VERSION, KnowledgeBase, condition_key, key_condition
 from etkb.lang.parser import parse_rule, parse_rule_file
 
 SCHEMA_1 = Path(__file__).parent.parent / "data" / "kb_schema1.sqlite"
@@ -32,11 +32,12 @@ def kb(tmp_path):
 def test_the_condition_key_says_contested_and_reads_back():
     c = parse_rule("rule: robot 14 ball 7 contested occupied 10 free 9 -> 11").condition
     key = condition_key(c, 7)
-    assert key == (14, 7, 1, "10", "9")
+    assert key == (14, 7, 1, "10", "9", "")
     back = key_condition(key)
     assert (back.contested, back.occupied, back.free) == (True, (10,), (9,))
-    assert condition_key(parse_rule("rule: robot 14 ball 7 -> 9").condition, 7)[2:] == (0, "", "")
-    for bad in ((1, 2, 1, "contested x", ""), (1, 2, 2, "", "")):
+    plain = parse_rule("rule: robot 14 ball 7 -> 9").condition
+    assert condition_key(plain, 7)[2:] == (0, "", "", "")
+    for bad in ((1, 2, 1, "contested x", "", ""), (1, 2, 2, "", "", "")):
         with pytest.raises(ValueError):
             key_condition(bad)
 
@@ -142,6 +143,7 @@ def _as_schema_2(path: Path) -> None:
         db.execute("drop index idx_conditions_whole")
         for table in ("rules", "conditions"):
             db.execute(f"alter table {table} drop column contested")
+            db.execute(f"alter table {table} drop column teammates")
         db.execute("create index idx_rules_text on rules (text)")
         db.execute("create index idx_conditions_whole on conditions (robot, ball, occupied, free)")
         db.execute("update meta set value = '2' where key = 'schema_version'")
@@ -167,7 +169,7 @@ def test_a_schema_2_file_keeps_its_contested_rules_read_only_and_upgraded(kb, tm
             == {k: v for k, v in before[2].items() if k not in ("path", "schema_version")}
         assert ro.has_condition(probe)
     with KnowledgeBase(old) as up:  # upgraded in place
-        assert up.schema_version == 3
+        assert up.schema_version == SCHEMA_VERSION
         assert ([s.text for s in up.rules()], up.exploded()) == before[:2]
         assert [Engine.from_kb(up).decide(14, 7, [10], contested=c).robot_to
                 for c in (False, True)] == before[3]
