@@ -50,7 +50,8 @@ EDITS = {
        for name, change, shown in [("other-ball", "ball = 11", "11"),
                                    ("occupied", "occupied = '2 6'", "12 occupied 2 6"),
                                    ("free", "free = '5'", "12 free 5"),
-                                   ("contested", "contested = 1", "12 contested")]},
+                                   ("contested", "contested = 1", "12 contested"),
+                                   ("teammates", "teammates = '6'", "12 teammates 6")]},
     "rule-1-one-ball-row-deleted": ("delete from conditions where rule_id = 1 and ball = 4",
                                     r"stored rule id 1 \(from line 15\) has no condition row "
                                     r"for its ball home 4 \(of 3-4-7-8\): the index that "
