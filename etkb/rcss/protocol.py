@@ -37,7 +37,7 @@ __all__ = [
     "Init", "Reconnect", "ServerParam", "PlayerParam", "PlayerType", "See", "Seen",
     "SeeGlobal", "GlobalObject", "GlobalPlayer", "SenseBody", "Hear", "Ok", "WarningReply",
     "ErrorReply", "Think", "Score", "ChangePlayerType", "Unknown", "Skipped",
-    "PLAY_MODES", "MAX_DEPTH", "ACTIONS", "CARDS",
+    "PLAY_MODES", "MAX_DEPTH", "MAX_UNUM", "ACTIONS", "CARDS",
 ]
 
 Sexp: TypeAlias = "str | list[Sexp]"
@@ -47,6 +47,8 @@ class ProtocolError(EtkbError, ValueError):
     """A datagram that is not a well-formed server message."""
 
 
+MAX_UNUM = 11
+"""The largest uniform number (rcssserver's ``MAX_PLAYER``): a team has 11 players."""
 MAX_DEPTH = 16
 """The deepest nesting of parentheses read; the server's messages nest at most 4 deep,
 and anything deeper is a malformed datagram, not a reason to recurse."""
@@ -495,6 +497,24 @@ def _int(x: Sexp, what: str) -> int:
                             f"got {s!r}") from None
 
 
+def _time(x: Sexp, kind: str) -> int:
+    """A message's simulation cycle: a whole number from 0 (the server counts up)."""
+    time = _int(x, "time")
+    if time < 0:
+        raise ProtocolError(f"malformed {kind}: time {time} is negative (the server's cycles "
+                            "count from 0)")
+    return time
+
+
+def _unum(x: Sexp, kind: str) -> int:
+    """A player's uniform number: 1 to :data:`MAX_UNUM`."""
+    unum = _int(x, "player number")
+    if not 1 <= unum <= MAX_UNUM:
+        raise ProtocolError(f"malformed {kind}: player number {unum} is not one of 1 to "
+                            f"{MAX_UNUM}")
+    return unum
+
+
 _INT = re.compile(r"-?\d+\Z")
 
 
@@ -527,7 +547,7 @@ def _init(s: list[Sexp]) -> Init:
         raise ProtocolError(f"malformed init reply: expected (init l|r unum mode) or (init ok), "
                             f"got {len(s) - 1} fields")
     side: Literal["l", "r"] = "l" if s[1] == "l" else "r"
-    return Init(side, _int(s[2], "unum"), _atom(s[3], "play mode"))
+    return Init(side, _unum(s[2], "init reply"), _atom(s[3], "play mode"))
 
 
 def _reconnect(s: list[Sexp]) -> Reconnect:
@@ -579,6 +599,8 @@ def _seen(item: Sexp) -> Seen:
     if kind is None:
         raise ProtocolError(f"malformed see: unknown object kind {letter!r}")
     parts = tuple(_atom(p, "object name") for p in name[1:])
+    if kind == "player" and len(parts) >= 2:
+        _unum(parts[1], "see")
     behind = letter.isupper()
     vals, action, card = _flags(item[1:])
     nums = [_num(v, "see value") for v in vals]
@@ -596,10 +618,10 @@ def _seen(item: Sexp) -> Seen:
 def _see(s: list[Sexp]) -> See:
     if len(s) < 2:
         raise ProtocolError("malformed see: no time")
-    return See(_int(s[1], "time"), tuple(_seen(item) for item in s[2:]))
+    return See(_time(s[1], "see"), tuple(_seen(item) for item in s[2:]))
 
 
-def _global(time: int, items: list[Sexp]) -> SeeGlobal:
+def _global(time: int, items: list[Sexp], message: str = "see_global") -> SeeGlobal:
     ball: GlobalObject | None = None
     players: list[GlobalPlayer] = []
     goals: dict[str, GlobalObject] = {}
@@ -633,7 +655,7 @@ def _global(time: int, items: list[Sexp]) -> SeeGlobal:
                 raise ProtocolError(f"malformed see_global: a player has {len(nums)} values, "
                                     f"expected 6 or 7")
             players.append(_global_player(
-                _atom(name[1], "team").strip('"'), _int(name[2], "unum"),
+                _atom(name[1], "team").strip('"'), _unum(name[2], message),
                 len(name) > 3 and name[3] == "goalie", nums, action, card))
         else:
             raise ProtocolError(f"malformed see_global: unknown object kind {kind!r}")
@@ -650,7 +672,7 @@ def _global_player(team: str, unum: int, goalie: bool, nums: list[float],
 def _see_global(s: list[Sexp]) -> SeeGlobal:
     if len(s) < 2:
         raise ProtocolError("malformed see_global: no time")
-    return _global(_int(s[1], "time"), s[2:])
+    return _global(_time(s[1], "see_global"), s[2:])
 
 
 def _body_value(item: list[Sexp]) -> object:
@@ -675,7 +697,7 @@ def _sense_body(s: list[Sexp]) -> SenseBody:
         if not isinstance(item, list) or not item or not isinstance(item[0], str):
             raise ProtocolError("malformed sense_body: each group must be (name values...)")
         fields[item[0]] = _body_value(item)
-    return SenseBody(_int(s[1], "time"), fields)
+    return SenseBody(_time(s[1], "sense_body"), fields)
 
 
 def _text(x: Sexp) -> str:
@@ -687,14 +709,14 @@ def _hear(s: list[Sexp]) -> Hear:
     if len(s) < 4:
         raise ProtocolError(f"malformed hear: {len(s) - 1} fields, expected at least 3")
     if s[1] == "referee":  # the trainer's order: (hear referee T msg)
-        return Hear(_int(s[2], "time"), "referee", _text(s[3]))
-    time = _int(s[1], "time")
+        return Hear(_time(s[2], "hear"), "referee", _text(s[3]))
+    time = _time(s[1], "hear")
     who = s[2]
     if isinstance(who, list):  # the trainer hears (p "Team" N)
         if len(who) < 3 or who[0] != "p":
             raise ProtocolError("malformed hear: the speaker must be (p \"Team\" N)")
         return Hear(time, "player", _text(s[3]), team=_atom(who[1], "team").strip('"'),
-                    unum=_int(who[2], "unum"))
+                    unum=_unum(who[2], "hear"))
     if who in ("referee", "self", "coach", "online_coach_left", "online_coach_right"):
         return Hear(time, who, _text(s[3]))
     # (hear T dir our|opp unum "msg"), or (hear T dir "msg") from an unknown speaker
@@ -706,7 +728,7 @@ def _hear(s: list[Sexp]) -> Hear:
         raise ProtocolError(f"malformed hear: expected our or opp, got {side!r}")
     if len(s) == 5:
         return Hear(time, side, _text(s[4]), direction=direction)
-    return Hear(time, side, _text(s[5]), direction=direction, unum=_int(s[4], "unum"))
+    return Hear(time, side, _text(s[5]), direction=direction, unum=_unum(s[4], "hear"))
 
 
 def _ok(s: list[Sexp]) -> Ok | SeeGlobal:
@@ -714,7 +736,7 @@ def _ok(s: list[Sexp]) -> Ok | SeeGlobal:
         raise ProtocolError("malformed ok: no command")
     cmd = _atom(s[1], "command")
     if cmd == "look" and len(s) >= 3:
-        return _global(_int(s[2], "time"), s[3:])
+        return _global(_time(s[2], "ok look"), s[3:], "ok look")
     return Ok(cmd, tuple(s[2:]))
 
 
@@ -739,15 +761,15 @@ _THINK = Think()
 def _score(s: list[Sexp]) -> Score:
     if len(s) != 4:
         raise ProtocolError("malformed score: expected (score T ours theirs)")
-    return Score(_int(s[1], "time"), _int(s[2], "ours"), _int(s[3], "theirs"))
+    return Score(_time(s[1], "score"), _int(s[2], "ours"), _int(s[3], "theirs"))
 
 
 def _change_player_type(s: list[Sexp]) -> ChangePlayerType:
     if len(s) == 2:
-        return ChangePlayerType(_int(s[1], "unum"), None)
+        return ChangePlayerType(_unum(s[1], "change_player_type"), None)
     if len(s) != 3:
         raise ProtocolError("malformed change_player_type: expected (change_player_type unum type)")
-    return ChangePlayerType(_int(s[1], "unum"), _int(s[2], "type"))
+    return ChangePlayerType(_unum(s[1], "change_player_type"), _int(s[2], "type"))
 
 
 _READERS: dict[str, Callable[[list[Sexp]], Message]] = {
