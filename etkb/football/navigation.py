@@ -43,26 +43,31 @@ each measured alone and together in ``docs/football.md``:
 The levers are those of the policy's registry (:mod:`etkb.policy.levers`) that the
 ``football`` world plays; the modes are the registry's. Every decider but
 ``scripted`` and ``builtin`` plays with the same levers (the heuristic "with the
-same levers" of the navigation issue).
+same levers" of the navigation issue). A lever of one's own registered there for this
+world plays here as in the other worlds: its ``read`` hook changes the view the decider
+reads (:func:`read`), its ``decide`` hook decides instead of the levers above, and its
+``carry`` hook changes the choice last (:func:`navigate`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any
 
 from ..control import evasive_point, line_clear, shot_aim
 from ..control.geometry import point_segment_distance
 from ..control.keeper import ShotPhysics, best_shot
 from ..mapping.geometry import HalfField
-from ..policy import Choice
+from ..policy import Choice, View
 from ..policy.levers import MODES as POLICY_MODES
-from ..policy.levers import check_levers, lever_names, mode_levers
+from ..policy.levers import check_levers, lever_names, mode_levers, own_hooks
 from ..policy.way import ball_way
 from .adapter import Situation
 
-__all__ = ["LEVERS", "MODES", "Levers", "navigate", "ball_way", "pass_target", "GAME_SHOT",
+__all__ = ["LEVERS", "MODES", "Levers", "navigate", "read", "ball_way", "pass_target", "GAME_SHOT",
            "shot_aims"]
 
 LEVERS: tuple[str, ...] = lever_names("football")
@@ -111,9 +116,18 @@ class Levers:
     receive_reach: float = 2.0
     """``pass``: off the ball, a ball rolling to within this of our player is waited for"""
 
+    reads: tuple[Callable[[View], View], ...] = field(init=False, repr=False, compare=False)
+    """the read hooks of the levers of one's own among ``on`` (:mod:`etkb.policy.levers`)"""
+    decides: tuple[Callable[[View], Choice | None], ...] = field(init=False, repr=False,
+                                                                 compare=False)
+    carries: tuple[Callable[[View, Choice], Choice], ...] = field(init=False, repr=False,
+                                                                  compare=False)
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "on", frozenset(self.on))
         check_levers(self.on, "football")
+        for name, hook in (("reads", "read"), ("decides", "decide"), ("carries", "carry")):
+            object.__setattr__(self, name, tuple(own_hooks(self.on, hook)))  # type: ignore[arg-type]
 
     @classmethod
     def of(cls, names: tuple[str, ...] | list[str]) -> Levers:
@@ -137,23 +151,41 @@ MODES: dict[str, Levers] = {name: Levers(mode_levers(name, "football")) for name
 def _crosses(pitch: HalfField, a: tuple[float, float], b: tuple[float, float],
              blocked: frozenset[int]) -> bool:
     """Whether the line ``a``-``b``, sampled every 2 m or so, enters a ``blocked`` home
-    (:func:`etkb.control.onto` and :func:`etkb.control.cell_of` written out: this runs
-    on most steps with the ball)."""
+    (:func:`etkb.control.onto` and :func:`etkb.control.cell_of` written out without a
+    call: this runs on most steps with the ball)."""
     if not blocked:
         return False
     n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / 2.0))
     length, half = pitch.length, pitch.width / 2
     cl, cw = pitch.cell_length, pitch.cell_width
     width, last_row, last_col = pitch.grid.width, pitch.grid.height - 1, pitch.grid.width - 1
+    ax, ay, dx, dy = a[0], a[1], b[0] - a[0], b[1] - a[1]
     for k in range(1, n + 1):
         t = k / n
-        x = min(max(a[0] + t * (b[0] - a[0]), 0.0), length)
-        y = min(max(a[1] + t * (b[1] - a[1]), -half), half)
-        row = min(int((length - x) / cl), last_row)
-        col = min(int((y + half) / cw), last_col)
-        if row * width + col + 1 in blocked:
+        x = ax + t * dx
+        x = 0.0 if x < 0.0 else length if x > length else x
+        y = ay + t * dy
+        y = -half if y < -half else half if y > half else y
+        row = int((length - x) / cl)
+        col = int((y + half) / cw)
+        if (last_row if row > last_row else row) * width + (
+                last_col if col > last_col else col) + 1 in blocked:
             return True
     return False
+
+
+@lru_cache(maxsize=64)
+def _way(engine: Any, pitch: HalfField, ball: int, ball_to: int, occupied: tuple[int, ...]
+         ) -> tuple[tuple[tuple[int | None, tuple[float, float] | None], ...], str,
+                    frozenset[int]]:
+    """The rules' way of a dribble from ``ball`` to ``ball_to`` (:func:`ball_way`), farthest
+    home first, each with its centre (None: the goal); its words; and the homes a straight
+    line must not cross. Asked once for the many steps a dribble is carried out: the same
+    homes ask the same engine the same (an engine is never changed; one that learns is a
+    new one)."""
+    way = (ball_to, *ball_way(engine, ball, ball_to, occupied))
+    return (tuple((h, None if h is None else pitch.centre(h)) for h in reversed(way)),
+            "-".join(str(h or "goal") for h in way), frozenset(occupied) - {ball})
 
 
 def _smoothed(choice: Choice, s: Situation, pitch: HalfField, levers: Levers, engine: Any,
@@ -161,6 +193,21 @@ def _smoothed(choice: Choice, s: Situation, pitch: HalfField, levers: Levers, en
     v = s.view
     if choice.ball_to is None:
         return choice
+    homes, words, blocked = _way(engine, pitch, v.ball, choice.ball_to, v.occupied)
+    ball = v.ball_position
+    for home, centre in homes:
+        target = aim if centre is None else centre
+        # a rival at the ball's back is the race's business, not the way's
+        d = math.hypot(target[0] - ball[0], target[1] - ball[1])
+        start = ball if d <= 2.0 else (ball[0] + 2.0 * (target[0] - ball[0]) / d,
+                                       ball[1] + 2.0 * (target[1] - ball[1]) / d)
+        if line_clear(start, target, v.rivals, levers.clearance) and not _crosses(
+                pitch, ball, target, blocked):
+            if home == choice.ball_to:
+                return choice
+            return replace(choice, point=target, note=f"the rules' way {words}, carried "
+                                                      f"straight at {home or 'the goal'}")
+    return choice
     way = (choice.ball_to, *ball_way(engine, v.ball, choice.ball_to, v.occupied))
     ball = v.ball_position
     blocked = frozenset(v.occupied) - {v.ball}
@@ -198,21 +245,23 @@ def _blocked(ball: tuple[float, float], aim: tuple[float, float],
                <= levers.block_clearance for r in rivals)
 
 
-def pass_target(s: Situation, pitch: HalfField, levers: Levers) -> tuple[float, float] | None:
+def pass_target(s: Situation, pitch: HalfField, levers: Levers,
+                aim: tuple[float, float] | None = None) -> tuple[float, float] | None:
     """The teammate a carrier whose way is blocked passes to (see ``pass`` in the module
     doc), or None: the way is open, or no teammate on the attacked half has a clear lane
-    from the ball and a line to the goal clearer than the carrier's."""
+    from the ball and a line to the goal clearer than the carrier's. ``aim``: the shot's
+    aim (:func:`etkb.control.shot_aim` of their keeper), when the caller has it."""
     v = s.view
     ball = v.ball_position
-    aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
+    if aim is None:
+        aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
     if not _blocked(ball, aim, v.rivals, levers):
         return None
     theirs = v.rivals + ((v.keeper,) if v.keeper is not None else ())
     lo, hi = levers.pass_range
 
     def openness(p: tuple[float, float]) -> float:
-        goal = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
-        return min((point_segment_distance(r, p, goal) for r in v.rivals), default=math.inf)
+        return min((point_segment_distance(r, p, aim) for r in v.rivals), default=math.inf)
 
     mine = openness(ball)
     to_goal = math.hypot(aim[0] - ball[0], aim[1] - ball[1]) + levers.pass_slack
@@ -243,10 +292,34 @@ def coming(s: Situation, reach: float) -> bool:
     return abs(mx * dy - my * dx) / speed <= reach
 
 
+def read(s: Situation, levers: Levers) -> Situation:
+    """``s`` with its view as the read hooks of the levers of one's own among ``levers``
+    change it (``s`` itself when there are none)."""
+    for hook in levers.reads:
+        s = replace(s, view=hook(s.view))
+    return s
+
+
 def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
              engine: Any = None) -> Choice:
     """The choice to carry out this step, with ``levers`` (``engine``: the rules the
-    decider asks, for ``smooth``)."""
+    decider asks, for ``smooth``): the first choice a decide hook of a lever of one's own
+    makes, else the library's levers' (see the module doc); then the carry hooks of the
+    levers of one's own, in the registry's order."""
+    for decide in levers.decides:
+        own = decide(s.view)
+        if own is not None:
+            choice = own
+            break
+    else:
+        choice = _navigate(choice, s, pitch, levers, engine)
+    for carry in levers.carries:
+        choice = carry(s.view, choice)
+    return choice
+
+
+def _navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
+              engine: Any) -> Choice:
     if not levers.on:
         return choice
     v = s.view
@@ -260,7 +333,7 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
             return Choice("chase", rule="navigation: contested ball", kb=choice.kb,
                           note="a rival is near the ball: run straight at it")
         return choice
-    aim = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
+    aim = plain = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
     beats = True
     if "keeper-shot" in levers.on and v.keeper is not None:
         found = best_shot((bx, by), shot_aims(pitch), [v.keeper], levers.shot)
@@ -275,7 +348,7 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
         return Choice("shoot", point=aim, rule="navigation: shoot", kb=choice.kb,
                       note=f"a clear line within {levers.shot_range:g} m of the goal: shoot")
     if "pass" in levers.on and choice.kind in ("dribble", "shoot"):
-        mate = pass_target(s, pitch, levers)
+        mate = pass_target(s, pitch, levers, plain)
         if mate is not None:
             return Choice("pass", point=mate, rule="navigation: pass", kb=choice.kb,
                           note="the way to the goal is blocked: pass to the free teammate")
