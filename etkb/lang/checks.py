@@ -89,7 +89,7 @@ class FileView:
 
     @cached_property
     def clashes(self) -> list[tuple[str, Finding]]:
-        """E402's and W403's findings, by code, as :func:`_clashes` finds them."""
+        """E402's, W403's and W407's findings, by code, as :func:`_clashes` finds them."""
         return list(_clashes(self.rules))
 
 
@@ -729,6 +729,31 @@ def contest_decides_nothing(view: RuleView) -> Iterator[Finding]:
             return
 
 
+@check("W407", "rules for different teammates both hold, and no rule names them all",
+       "{name} (teammates {teammates}) and {other} (teammates {other_teammates}) both hold "
+       "for robot {robot} ball {balls} where teammates stand on {union}, and no rule names "
+       "them all; {other} comes first and decides there", scope="file",
+       good="rule: robot 7 ball 7 teammates 9 -> 7>9-2-3-4-6-8-10-11-12\n"
+            "rule: robot 7 ball 7 teammates 14 -> 7>14-2-3-4-6-8-10-11-12\n"
+            "rule: robot 7 ball 7 teammates 9 14 -> 7>14-7>9-2-3-4-6-8-10-11-12\n",
+       bad="rule: robot 7 ball 7 teammates 9 -> 7>9-2-3-4-6-8-10-11-12\n"
+           "rule: robot 7 ball 7 teammates 14 -> 7>14-2-3-4-6-8-10-11-12\n")
+def teammate_rules_overlap(view: FileView) -> Iterator[Finding]:
+    """
+    *What:* two rules for the same robot and ball naming different teammates, as many of
+    them, with different traces, where no rule names every teammate of both.
+    *Why it is a warning, not an error:* both hold where all those teammates stand, and
+    the engine follows the first; a rule naming them all would decide there instead (it
+    names more teammates, so it comes first), and then the two do not clash. A learned
+    file orders such rules best pass first (`etkb learn passes`), so the first is the
+    one to follow; a file written by hand may not mean it.
+    *Example:* `teammates 9 -> 7>9-…` and `teammates 14 -> 7>14-…` for robot 7 ball 7,
+    with no rule `teammates 9 14`.
+    *Fix:* add the rule naming them all, or order the two as meant.
+    """
+    return (f for code, f in view.clashes if code == "W407")
+
+
 # -- occupancy ---------------------------------------------------------------------
 
 
@@ -829,6 +854,10 @@ def _clashes(rules: tuple[Rule, ...]) -> Iterator[tuple[str, Finding]]:
     checked in about linear time.
     """
     seen: set[tuple[object, ...]] = set()
+    # Where all the teammates of two rules stand, a general rule naming them all decides.
+    covered = {(r.condition.robot, b, r.condition.contested, frozenset(r.condition.teammates))
+               for r in rules if r.condition.teammates and not r.condition.specificity
+               for b in r.condition.balls}
     buckets: dict[tuple[int, int, tuple[int, int, int]], _Bucket] = {}
     traces: dict[Trace, int] = {}  # each trace hashed once per rule, then a number
     for rule in rules:
@@ -848,7 +877,7 @@ def _clashes(rules: tuple[Rule, ...]) -> Iterator[tuple[str, Finding]]:
             if bucket is None:
                 bucket = buckets[(c.robot, ball, c.precedence)] = _Bucket()
             for earlier in bucket.clashing(probe):
-                found = _pair(earlier, rule)
+                found = _pair(earlier, rule, covered)
                 if found is not None:
                     code, finding = found
                     said_key = (code, tuple(finding.args.items()), finding.fix)
@@ -936,10 +965,14 @@ class _Bucket:
         return [rule for _, _, rule in found]
 
 
-def _pair(first: Rule, second: Rule) -> tuple[str, Finding] | None:
-    """How ``second`` clashes with the earlier ``first``: E402, W403, or not at all.
+def _pair(first: Rule, second: Rule,
+          covered: set[tuple[int, int, bool, frozenset[int]]] | None = None
+          ) -> tuple[str, Finding] | None:
+    """How ``second`` clashes with the earlier ``first``: E402, W403, W407, or not at all.
 
     Exact copies never get here (W401's); equal traces on overlapping conditions agree.
+    ``covered``: the (robot, ball, contested, teammates) of the general rules naming
+    teammates, which decide where all their teammates stand.
     """
     a, b = first.condition, second.condition
     shared = sorted(set(a.balls) & set(b.balls))
@@ -948,6 +981,15 @@ def _pair(first: Rule, second: Rule) -> tuple[str, Finding] | None:
     if set(a.occupied) & set(b.free) or set(b.occupied) & set(a.free):
         return None  # no occupancy satisfies both
     balls = _homes(shared)
+    if set(a.teammates) != set(b.teammates):
+        union = frozenset(a.teammates) | frozenset(b.teammates)
+        if covered and all((a.robot, ball, a.contested, union) in covered for ball in shared):
+            return None  # where both hold, the rule naming all their teammates decides
+        return "W407", Finding(second.span, {
+            "name": _name(second), "teammates": _homes(b.teammates), "other": _name(first),
+            "other_teammates": _homes(a.teammates), "robot": a.robot, "balls": balls,
+            "union": _homes(sorted(union))},
+            fix="add the rule naming them all, or order the two as meant")
     general = not a.specificity
     if general and len(a.balls) < len(b.balls):
         # A row for fewer ball homes, first in the file, decides (the engine takes the

@@ -127,4 +127,11 @@ def test_rules_for_different_teammates_clash_only_at_equal_precedence():
     base = "rule: robot 7 ball 7 -> 2-3-4-6-8-10-11-12\n"
     assert found(base + CLEAN) == []  # a rule naming a teammate beats one naming none
     other = "rule: robot 7 ball 7 teammates 10 -> 7>10-2-3-4-6-8-11-12\n"
-    assert [c for _, _, c in found(CLEAN + other)] == ["E402"]  # both hold with 9 and 10
+    # Both hold where teammates stand on 9 and 10: the first decides, a warning ...
+    assert [c for _, _, c in found(CLEAN + other)] == ["W407"]
+    # ... unless a rule naming both decides there.
+    both = "rule: robot 7 ball 7 teammates 9 10 -> 7>10-2-3-4-6-8-11-12\n"
+    assert found(CLEAN + other + both) == []
+    # Equal teammates, different traces: an error, as without teammates.
+    again = "rule: robot 7 ball 7 teammates 9 -> 2-3-4-6-8-10-11-12-7>9\n"
+    assert [c for _, _, c in found(CLEAN + again)] == ["E402"]
