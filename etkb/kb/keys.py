@@ -15,7 +15,7 @@ from ..lang.syntax import Condition
 
 __all__ = ["ConditionKey", "field_text", "parse_field_text", "same_field", "homes_text",
            "condition_key", "condition_keys", "key_condition", "key_columns",
-           "teammates_column"]
+           "teammates_column", "condition_shown"]
 
 ConditionKey = tuple[int, int, int, str, str, str]
 """``(robot, ball, contested, occupied, free, teammates)``: one exploded condition."""
@@ -94,3 +94,15 @@ def teammates_column(version: int, table: str = "") -> str:
     read-only is read as it is)."""
     return f"{table}.teammates" if table and version >= 4 else (
         "teammates" if version >= 4 else "''")
+
+
+def condition_shown(columns: Iterable[object]) -> str:
+    """A condition as its columns give it, ``(robot, balls, contested, teammates,
+    occupied, free)``, in the words of a rule file: ``robot 1 ball 12 occupied 2 6``."""
+    robot, balls, contested, mates, occupied, free = columns
+    words = [f"robot {robot} ball {balls}"]
+    words += ["contested"] if contested else []
+    words += [f"teammates {mates}"] if mates else []
+    words += [f"occupied {occupied}"] if occupied else []
+    words += [f"free {free}"] if free else []
+    return " ".join(words)
