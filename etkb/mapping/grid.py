@@ -23,6 +23,7 @@ sides (the paper's "allocating a set of membership degrees to each object").
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -103,6 +104,8 @@ class GridMapper:
     _scale: NDArray[np.float64] = field(init=False, repr=False, compare=False)
     _last: NDArray[np.int64] = field(init=False, repr=False, compare=False)
     _stride: NDArray[np.int64] = field(init=False, repr=False, compare=False)
+    _plain: tuple[float, float, float, float, float, float, float, int, int, int] = field(
+        init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.geometry, HalfField):
@@ -121,6 +124,11 @@ class GridMapper:
         object.__setattr__(self, "_scale", np.array([-g.cell_length, g.cell_width]))
         object.__setattr__(self, "_last", np.array([g.grid.height - 1, g.grid.width - 1]))
         object.__setattr__(self, "_stride", np.array([g.grid.width, 1]))
+        # The same numbers as Python floats, for a tick's few points (:meth:`home_list`).
+        object.__setattr__(self, "_plain", (
+            *map(float, self._origin), *map(float, self._scale), float(self._lo[1]),
+            float(self._hi[0]), float(self._hi[1]), g.grid.height - 1, g.grid.width - 1,
+            g.grid.width))
 
     @property
     def n_homes(self) -> int:
@@ -149,6 +157,25 @@ class GridMapper:
         rc = np.minimum(((xy - self._origin) / self._scale).astype(np.int64), self._last)
         return rc @ self._stride + 1
 
+    def home_list(self, points: Sequence[Sequence[float]]) -> list[int] | None:
+        """:meth:`homes` of a few points on the field, in plain Python: the same
+        arithmetic (each coordinate minus the origin, divided by the cell, truncated,
+        capped at the last row and column), without numpy's per-call cost, which is most
+        of a tick's few points. ``None`` when a point is not a pair of numbers on the
+        field (off it, or not finite): :meth:`homes` then clips or refuses it."""
+        ox, oy, sx, sy, y_lo, x_hi, y_hi, last_row, last_col, width = self._plain
+        out = []
+        try:
+            for px, py in points:
+                x, y = float(px), float(py)  # as numpy reads them: float64
+                if not (x >= 0.0 and y >= y_lo and x <= x_hi and y <= y_hi):
+                    return None
+                out.append(min(int((x - ox) / sx), last_row) * width
+                           + min(int((y - oy) / sy), last_col) + 1)
+        except (TypeError, ValueError):
+            return None
+        return out
+
     def map(self, points: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         xy = self._onto_field(points)
         rc = np.minimum(((xy - self._origin) / self._scale).astype(np.int64), self._last)
@@ -164,10 +191,19 @@ def _is_f64(points: object) -> bool:
     return isinstance(points, np.ndarray) and points.dtype == np.float64
 
 
+_PLAIN_POINTS = 64
+"""Up to this many points in a list, the grid's homes are worked out in plain Python
+(:meth:`GridMapper.home_list`), which is cheaper for them than numpy's calls."""
+
+
 def mapped_homes(mapper: Mapper, points: ArrayLike) -> list[int]:
     """The place home of each of ``points``: the grid's own look-up (no memberships),
     any other mapper's :meth:`~Mapper.map`."""
     if isinstance(mapper, GridMapper):
+        if isinstance(points, list) and len(points) <= _PLAIN_POINTS:
+            plain = mapper.home_list(points)
+            if plain is not None:
+                return plain
         homes: list[int] = mapper.homes(points).tolist()
         return homes
     return mapper.map(np.asarray(points, dtype=np.float64))[0].tolist()  # type: ignore[no-any-return]

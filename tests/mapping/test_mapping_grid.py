@@ -123,3 +123,31 @@ def test_grid_ari_on_a_seeded_synthetic_set():
     assert 0.85 < ari < 0.92
     typical = data.kind == 0
     assert adjusted_rand_score(data.truth[typical], homes[typical]) > ari
+
+
+def test_a_ticks_homes_in_plain_python_are_numpys_on_borders_corners_and_odd_fields():
+    from etkb.mapping.grid import mapped_homes
+
+    for geometry in (RCSS, HalfField(length=6.0, width=9.0, goal_width=1.8, grid=Field(6, 3))):
+        g = GridMapper(geometry)
+        rng = np.random.default_rng(1)
+        xs = geometry.length - np.arange(geometry.grid.height + 1) * geometry.cell_length
+        ys = -geometry.width / 2 + np.arange(geometry.grid.width + 1) * geometry.cell_width
+        lines = [(float(x), float(y)) for x in xs for y in ys]  # every corner of every cell
+        random = rng.uniform([0, -geometry.width / 2], [geometry.length, geometry.width / 2],
+                             size=(500, 2))
+        points = lines + [tuple(p) for p in random.tolist()] + [(0, 0), (np.float32(3.3), 1)]
+        for chunk in range(0, len(points), 7):
+            part = points[chunk:chunk + 7]
+            want = g.homes(np.asarray(part, dtype=np.float64)).tolist()
+            assert g.home_list(part) == want
+            assert mapped_homes(g, part) == want
+    # off the field, not finite or not a pair: numpy's path clips or refuses, as before
+    g = GridMapper()
+    assert g.home_list([(10.0, 0.0), (-0.5, 0.0)]) is None
+    clipped = g.homes([(10.0, 0.0), (0.0, 0.0)]).tolist()
+    assert mapped_homes(g, [(10.0, 0.0), (-0.5, 0.0)]) == clipped
+    for bad in ([(float("nan"), 0.0)], [(1.0, 2.0, 3.0)], [("a", 1.0)], [(99.0, 0.0)]):
+        assert g.home_list(bad) is None
+        with pytest.raises(ValueError):
+            mapped_homes(g, bad)

@@ -1,0 +1,122 @@
+"""One stage's own work of ``etkb reproduce --seed 0``, this tree against an older commit's.
+
+Each workload runs in one process (no pool: the CPU it takes is the stage's own work, not
+the way it is spread over cores), as a fresh ``python -c`` with ``PYTHONPATH`` on a tree,
+the trees taking turns round by round (the one that goes first changing each round). It
+prints each run's CPU time (user + system, ``getrusage``) and wall time, the medians,
+the ratio older / this, and checks that both trees computed the same results (a digest of
+every score, or of every comparison row, printed by the run itself):
+
+- ``match``: ``compare_all`` of the default run's three line-ups and four deciders, 200
+  ticks, ``--matches`` matches each (the default run plays 300);
+- ``mapping``: one seed of Figure 6 (1,000 points, every method and query budget) and
+  of the camera frame (the default run does five);
+- ``learn``: the whole learning stage (Figures 3 and 4, the rules, the layouts).
+
+Run ``python benchmarks/bench_stage_work.py match --baseline main --rounds 3``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import harness
+
+ROOT = harness.ROOT
+
+_DIGEST = ("import hashlib, json\n"
+           "def untimed(v):\n"  # timings are the machine's, not the results
+           "    if isinstance(v, dict):\n"
+           "        return {k: untimed(x) for k, x in v.items()\n"
+           "                if k not in ('seconds', 'timing') and not k.endswith(('_seconds', "
+           "'_per_s', '_us'))}\n"
+           "    return [untimed(x) for x in v] if isinstance(v, (list, tuple)) else v\n"
+           "def digest(value):\n"
+           "    text = json.dumps(untimed(json.loads(json.dumps(value, default=repr))), "
+           "sort_keys=True)\n"
+           "    print('digest', hashlib.sha256(text.encode()).hexdigest()[:16])\n")
+
+WORKLOADS = {
+    "match": _DIGEST + (
+        "import sys\n"
+        "from etkb.match.compare import compare_all\n"
+        "from etkb.match.play import SCENARIOS\n"
+        "from etkb.match.sim import MatchConfig\n"
+        "configs = [(n, MatchConfig(ticks=200, rivals=SCENARIOS[n])) for n in sorted(SCENARIOS)]\n"
+        "cs = compare_all(int(sys.argv[1]), configs, seed=0, workers=1)\n"
+        "digest([c.as_dict() for c in cs])\n"),
+    "mapping": _DIGEST + (
+        "from etkb.mapping.figure6 import ari_vs_queries, camera_frame\n"
+        "scores = ari_vs_queries(n=1000, seeds=(0,), workers=1)\n"
+        "cam = camera_frame(n=1000, seeds=(0,), workers=1)\n"
+        "digest([s.__dict__ for s in scores + cam])\n"),
+    "learn": _DIGEST + (
+        "import sys, tempfile\n"
+        "from etkb.stages.learning import reproduce_stage\n"
+        "with tempfile.TemporaryDirectory() as out:\n"
+        "    r = reproduce_stage(out, seed=0, quick=False)\n"
+        "r.pop('seconds', None)\n"
+        "digest(r)\n"),
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("stage", choices=sorted(WORKLOADS))
+    parser.add_argument("--baseline", default="main", help="the older commit")
+    parser.add_argument("--rounds", type=int, default=3, help="runs of each tree, in turn")
+    parser.add_argument("--matches", type=int, default=40,
+                        help="matches per line-up and decider (match)")
+    args = parser.parse_args(argv)
+    older = harness.older_tree(args.baseline, paths=())
+    if older is None:
+        parser.error(f"git has no commit {args.baseline!r} here")
+    trees = [(args.baseline, older), ("this tree", ROOT)]
+    print(f"{args.stage}: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
+          "at the start")
+    print("| round | tree | CPU | wall | digest |")
+    print("| ---: | --- | ---: | ---: | --- |")
+    times: dict[str, list[float]] = {name: [] for name, _ in trees}
+    digests: dict[str, set[str]] = {name: set() for name, _ in trees}
+    for i in range(args.rounds):
+        for name, tree in (trees if i % 2 == 0 else trees[::-1]):
+            wall, cpu, digest = _timed(tree, args.stage, args.matches)
+            times[name].append(cpu)
+            digests[name].add(digest)
+            print(f"| {i + 1} | {name} | {cpu:.2f} s | {wall:.2f} s | {digest} |", flush=True)
+    (old, _), (new, _) = trees
+    a, b = statistics.median(times[old]), statistics.median(times[new])
+    same = digests[old] == digests[new] and len(digests[new]) == 1
+    print(f"\nmedian CPU: {old} {a:.2f} s, this tree {b:.2f} s: {old} / this {a / b:.2f}x; "
+          f"results {'the same' if same else 'DIFFERENT'}; load average "
+          f"{os.getloadavg()[0]:.1f} at the end")
+    return 0 if same else 1
+
+
+def _timed(tree: Path, stage: str, matches: int) -> tuple[float, float, str]:
+    """One run: its wall and CPU seconds (``getrusage`` of the child) and its digest."""
+    import resource
+    import time
+
+    env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1",
+           "OPENBLAS_NUM_THREADS": "1"}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", WORKLOADS[stage], str(matches)], env=env,
+                          cwd=str(tree), check=True, capture_output=True, text=True)
+    wall = time.perf_counter() - wall
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    digest = next((line.split()[1] for line in done.stdout.splitlines()
+                   if line.startswith("digest ")), "?")
+    return wall, cpu, digest
+
+
+if __name__ == "__main__":
+    sys.exit(main())
