@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 __all__ = ["EtkbError", "RuleSyntaxError", "KnowledgeBaseError", "SchemaVersionError",
-           "UnreadableFileError", "OutputConflictError"]
+           "KnowledgeBaseWriteError", "UnreadableFileError", "OutputConflictError"]
 
 
 class EtkbError(Exception):
@@ -58,6 +58,15 @@ class RuleSyntaxError(EtkbError, ValueError):
 
 class KnowledgeBaseError(EtkbError, RuntimeError):
     """A knowledge base that cannot be opened, read or written as asked."""
+
+
+class KnowledgeBaseWriteError(KnowledgeBaseError):
+    """A write to a knowledge base that failed (a full disk, an I/O error); what the
+    write was doing was rolled back. ``reason`` is SQLite's own word for it."""
+
+    def __init__(self, message: str, reason: str = "") -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 class SchemaVersionError(KnowledgeBaseError):

@@ -24,6 +24,7 @@ import errno
 import io
 import os
 import stat
+import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -283,6 +284,29 @@ def _unwritten(err: OSError, target: Path, kept: str) -> OSError:
                    str(target))
 
 
+_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+"""A write the disk could not take: no room, over a quota or the largest file allowed."""
+
+
+def _unwritten_error(error: object) -> bool:
+    """Did ``error`` stop a run because the disk could not take a write?"""
+    from .errors import KnowledgeBaseWriteError
+
+    if isinstance(error, KnowledgeBaseWriteError):
+        return True
+    return isinstance(error, OSError) and error.errno in _FULL and error.filename is not None
+
+
+def _with_note(error: object, note: str) -> BaseException:
+    """``error`` (a full disk's) saying also what its run left in the output folder."""
+    from .errors import KnowledgeBaseWriteError
+
+    if isinstance(error, KnowledgeBaseWriteError):
+        return KnowledgeBaseWriteError(f"{error}; {note}", error.reason)
+    assert isinstance(error, OSError)
+    return OSError(error.errno, f"{error.strerror}; {note}", error.filename)
+
+
 def _fsync_folder(folder: Path) -> None:
     # The rename is durable only once the folder's entry is on disk; some file
     # systems cannot open a folder for that, which costs durability, not atomicity.
@@ -359,6 +383,8 @@ class OutputFolder:
         self._token: contextvars.Token[tuple[OutputFolder, ...]] | None = None
         self._made = False
         """This run made the folder (so it may take it away again, empty)."""
+        self._started = 0
+        """When the run began (ns): a file changed since then is this run's."""
 
     def __enter__(self) -> OutputFolder:
         if self.root.exists() and not self.root.is_dir():
@@ -366,18 +392,45 @@ class OutputFolder:
         self._made = not self.root.exists()
         self.root.mkdir(parents=True, exist_ok=True)
         self._files = self._load()
+        self._started = time.time_ns()
         self._token = _ACTIVE.set((*_ACTIVE.get(), self))
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, error: object, trace: object) -> None:
         if self._token is not None:
             _ACTIVE.reset(self._token)
             self._token = None
-        if exc[0] is not None and self._made:
+        if error is None:
+            return
+        full = _unwritten_error(error)
+        if full and self.manifest.exists():
+            with contextlib.suppress(OSError, OutputConflictError):
+                self.prune()  # the list names only the files that are there
+                if self._made and not self._files:
+                    self.manifest.unlink()
+        if self._made:
             # A run refused before it wrote anything leaves no folder behind either
             # (only the one this run made, and only while it is empty).
             with contextlib.suppress(OSError):
                 self.root.rmdir()
+        if full:
+            raise _with_note(error, self._kept())
+
+    def _kept(self) -> str:
+        """What a run stopped by a full disk leaves in the folder, in words."""
+        if not self.root.exists():
+            return f"the folder {self.root} was removed (this run made it and kept nothing in it)"
+        mine = []
+        for name in sorted(self._files or ()):
+            try:
+                if os.stat(self.root / name).st_mtime_ns >= self._started:
+                    mine.append(name)
+            except OSError:
+                continue
+        rest = "the other files there are as they were"
+        if not mine:
+            return f"this run wrote no file in {self.root}; {rest}"
+        return f"{self.root} keeps {', '.join(mine)}, written by this run before it stopped; {rest}"
 
     @property
     def manifest(self) -> Path:

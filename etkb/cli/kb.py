@@ -105,12 +105,18 @@ def kb_init(kb_path: str, field: Field, paper: bool) -> None:
 @click.option("--no-lint", is_flag=True, help="Import without running the linter first.")
 def kb_import(files: tuple[str, ...], kb_path: str, no_lint: bool) -> None:
     """Import rule files, each in one transaction: all its rules or none."""
+    from ..errors import KnowledgeBaseWriteError
     from ..kb.store import KnowledgeBase
 
     with errors(), KnowledgeBase(kb_path) as base:
-        for f in files:
-            report = base.import_file(f, lint=not no_lint)
-            click.echo(f"{f}: {report.added} rules added, {report.unchanged} already present")
+        try:
+            for f in files:
+                report = base.import_file(f, lint=not no_lint)
+                click.echo(f"{f}: {report.added} rules added, {report.unchanged} already "
+                           "present")
+        except KnowledgeBaseWriteError as err:
+            # a full disk: a knowledge base this command was creating is not left empty
+            raise base._removed_if_new(err) from None
 
 
 @kb.command("export")

@@ -15,9 +15,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol, TypeVar, cast
 
-from ..errors import KnowledgeBaseError
+from ..errors import KnowledgeBaseError, KnowledgeBaseWriteError
 
-__all__ = ["guarded", "sqlite_message", "damaged", "BUSY_TIMEOUT_S"]
+__all__ = ["guarded", "sqlite_message", "damaged", "unwritten", "BUSY_TIMEOUT_S"]
 
 BUSY_TIMEOUT_S = 30.0
 """How long a writer waits for another writer's transaction before giving up."""
@@ -27,6 +27,12 @@ M = TypeVar("M", bound=Callable[..., Any])
 
 class _HasPath(Protocol):
     path: Path
+
+
+def unwritten(err: sqlite3.Error) -> bool:
+    """Did ``err`` come of a write the disk could not take (full, or an I/O error)?"""
+    text = str(err)
+    return "full" in text or "disk I/O" in text
 
 
 def sqlite_message(path: Path, err: sqlite3.Error) -> str:
@@ -64,6 +70,8 @@ def guarded(method: M) -> M:
         try:
             return method(self, *args, **kwargs)
         except sqlite3.Error as err:
+            if unwritten(err):
+                raise KnowledgeBaseWriteError(sqlite_message(self.path, err), str(err)) from None
             raise KnowledgeBaseError(sqlite_message(self.path, err)) from None
         except (KeyError, IndexError, json.JSONDecodeError, UnicodeDecodeError) as err:
             raise KnowledgeBaseError(f"{self.path}: inconsistent contents ({type(err).__name__}: "

@@ -33,11 +33,11 @@ from typing import Any
 
 import sqlite_utils
 
-from ..errors import KnowledgeBaseError
+from ..errors import KnowledgeBaseError, KnowledgeBaseWriteError
 from ..field import Field
 from ..lang.syntax import Condition, Rule, RuleFile
 from . import importer, reads, schema, summary
-from .guard import BUSY_TIMEOUT_S, guarded, sqlite_message
+from .guard import BUSY_TIMEOUT_S, guarded, sqlite_message, unwritten
 from .keys import (
     ConditionKey,
     condition_key,
@@ -103,8 +103,11 @@ class KnowledgeBase:
             if not existed:
                 self._forget()
             if isinstance(err, sqlite3.Error):
-                raise KnowledgeBaseError(self._unopened(err, existed)) from None
+                kind = KnowledgeBaseWriteError if unwritten(err) else KnowledgeBaseError
+                raise kind(self._unopened(err, existed)) from None
             raise
+        self._created = not existed
+        """This open created the file (an import that cannot be kept removes it again)."""
 
     def _unopened(self, err: sqlite3.Error, existed: bool) -> str:
         """Why the file could not be opened (or, new, created), in the user's words."""
@@ -279,6 +282,24 @@ class KnowledgeBase:
         the end of it.
         """
         return importer.import_file(self, source, lint=lint, progress=progress)
+
+    def _removed_if_new(self, err: KnowledgeBaseWriteError) -> KnowledgeBaseWriteError:
+        """After a write the disk could not take: a knowledge base this open created and
+        that holds no rule is closed and removed (etkb removes only what it created),
+        and the error says so; any other is left as it is, and ``err`` returned."""
+        if not self._created or self.readonly or self._holds_rules():
+            return err
+        self._forget()
+        return KnowledgeBaseWriteError(
+            f"{self.path}: could not be written ({err.reason}; is the disk full?); no rule "
+            "was imported, and the new knowledge base was removed: no file was left behind",
+            err.reason)
+
+    def _holds_rules(self) -> bool:
+        try:
+            return self.db.execute("select 1 from rules limit 1").fetchone() is not None
+        except sqlite3.Error:
+            return True  # unreadable now: kept, not guessed about
 
     def _lint(self, rf: RuleFile) -> None:
         importer.lint_file(rf)

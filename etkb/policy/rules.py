@@ -199,6 +199,7 @@ def open_match_kb(path: Path, rules: RuleSource | None = None,
     base written for another field is refused (:class:`~etkb.errors.KnowledgeBaseError`
     naming both fields).
     """
+    from ..errors import KnowledgeBaseWriteError
     from ..kb.store import KnowledgeBase
 
     fresh = not path.exists()
@@ -209,6 +210,10 @@ def open_match_kb(path: Path, rules: RuleSource | None = None,
                 kb.import_file(source)
             if situations:
                 kb.import_file(situation_rules_for(field, rules, kinds=situations))
+        except KnowledgeBaseWriteError as err:  # a full disk: not left behind empty
+            removed = kb._removed_if_new(err)
+            kb.close()
+            raise removed from None
         except BaseException:
             kb.close()
             raise

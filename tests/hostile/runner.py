@@ -44,24 +44,32 @@ class Run:
     stderr: str
 
 
-def _limits() -> None:
+def _limits(file_bytes: int | None = None) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_BYTES, MEMORY_BYTES))
     resource.setrlimit(resource.RLIMIT_CPU, (CPU_SECONDS, CPU_SECONDS))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    if file_bytes is not None:
+        # A full disk, as far as this process can tell: a write past file_bytes in any
+        # file fails with EFBIG (Python ignores SIGXFSZ; SQLite says "disk I/O error").
+        resource.setrlimit(resource.RLIMIT_FSIZE, (file_bytes, file_bytes))
 
 
 def etkb(*argv: str, cwd: Path, stdin: bytes | IO[bytes] | None = None,
-         stdout: IO[bytes] | None = None, seconds: float = SECONDS) -> Run:
-    """``etkb ARGV`` in ``cwd``, capped; ``stdin`` bytes to feed or a file to read."""
+         stdout: IO[bytes] | None = None, seconds: float = SECONDS,
+         file_bytes: int | None = None) -> Run:
+    """``etkb ARGV`` in ``cwd``, capped; ``stdin`` bytes to feed or a file to read;
+    ``file_bytes``: no file may grow past it (a full disk)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "COLUMNS": "200",
            "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    if file_bytes is not None:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"  # no cache written where the case writes
     env.pop("ETKB_TRACEBACK", None)
     feed = stdin if isinstance(stdin, bytes) else None
     proc = subprocess.Popen([sys.executable, "-m", "etkb", *argv], cwd=cwd, env=env,
                             stdin=subprocess.PIPE if feed is not None else
                             (stdin or subprocess.DEVNULL),
                             stdout=stdout or subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=_limits, start_new_session=True)
+                            preexec_fn=lambda: _limits(file_bytes), start_new_session=True)
     try:
         out, err = proc.communicate(feed, timeout=seconds)
         status: int | None = proc.returncode
