@@ -227,17 +227,18 @@ def _check_index(kb: Handle) -> None:
     c_mates, r_mates = teammates_column(version, "c"), teammates_column(version, "r")
     columns = (f"r.robot, r.balls, {r_contested}, coalesce({r_mates}, ''), "
                f"coalesce({r_occupied}, ''), coalesce(r.free, '')")
+    # NULL columns print as empty ones (a CASE on NULL takes its ELSE); each term is
+    # evaluated once a row, the slow part being the text built for it.
     printed = (f"'robot ' || r.robot || ' ball ' || r.balls || case when {r_contested} "
-               f"then ' contested' else '' end || case when coalesce({r_mates}, '') != '' "
-               f"then ' teammates ' || {r_mates} else '' end || case when "
-               f"coalesce({r_occupied}, '') != '' then ' occupied ' || {r_occupied} else '' "
-               f"end || case when coalesce(r.free, '') != '' then ' free ' || r.free else '' "
-               f"end")
+               f"then ' contested' else '' end || case when {r_mates} != '' then "
+               f"' teammates ' || {r_mates} else '' end || case when {r_occupied} != '' then "
+               f"' occupied ' || {r_occupied} else '' end || case when r.free != '' then "
+               f"' free ' || r.free else '' end")
     odd = [{"id": row[0], "line": row[1], "text": row[2], "key": tuple(row[3:9])}
            for row in kb.db.execute(
-               f"select r.id, r.line, r.text, {columns}, ': ' || {printed} || ' -> ' as head "
-               f"from rules r where typeof(r.text) != 'text' or instr(r.text, head) = 0 or "
-               f"instr(r.text, ': ') != instr(r.text, head)")]
+               f"select r.id, r.line, r.text, {columns} from rules r where "
+               f"typeof(r.text) != 'text' or instr(r.text, ': ') = 0 or "
+               f"instr(r.text, ': ' || {printed} || ' -> ') != instr(r.text, ': ')")]
     if odd:
         from .reads import check_condition, parse_stored
 
