@@ -713,20 +713,26 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
 @click.option("--teammates", type=click.IntRange(1, 3), default=2, show_default=True,
               help="The most teammates one rule names (a rule for each set of that many "
                    "teammates' homes, or fewer, where a pass pays).")
+@click.option("--pass-reward", type=click.FloatRange(max=0.0), default=-0.5, show_default=True,
+              help="The reward of a pass in the pass model (a dribble's step is -1: the "
+                   "ball rolls faster than a robot dribbles it).")
 @output_option("The rule file to write  [default: rules/learned/WxH-passes.etr].")
 @json_option
 @friendly
-def passes(field: Any, teammates: int, out: Path | None, as_json: bool) -> None:
+def passes(field: Any, teammates: int, pass_reward: float, out: Path | None,
+           as_json: bool) -> None:
     """Rules with a pass step: the robot holding the ball passes to a teammate.
 
     A rule ``robot R ball B teammates T... -> B>T-...`` is written where the pass
-    model (a pass is a step, then the teammate carries the ball on from its home)
-    values a pass above the best dribble; the dribbles follow, for a lane an
+    model (a pass is worth --pass-reward, then the teammate carries the ball on from
+    its home) values a pass above the best dribble; the dribbles follow, for a lane an
     obstacle holds. See docs/navigation.md, "Passing".
 
     \b
     etkb learn passes --field 4x4 -o rules/learned/4x4-passes.etr
     """
+    import math
+
     from ..lang.lint import lint_text
     from ..lang.printer import format_rule_file
     from ..learner.synthesis.passes import PASSES_MARK, pass_rules
@@ -734,13 +740,16 @@ def passes(field: Any, teammates: int, out: Path | None, as_json: bool) -> None:
     f = _learnable(field)
     out = _own_output(out or Path(f"rules/learned/{f.width}x{f.height}-passes.etr"),
                       PASSES_MARK, "passes")
-    result = pass_rules(f, teammates=teammates)
+    if not math.isfinite(pass_reward):
+        raise click.BadParameter(f"must be a finite number, actual value: {pass_reward}",
+                                 param_hint="--pass-reward")
+    result = pass_rules(f, teammates=teammates, pass_reward=pass_reward)
     text = format_rule_file(result)
     _write_output(out, text)
     # With more teammates on the field than a rule names, the order decides: W407.
     problems = [str(d) for d in lint_text(text, str(out)) if d.code != "W407"]
     summary = {"path": str(out), "field": f"{f.width}x{f.height}", "teammates": teammates,
-               "rules": len(result.rules),
+               "pass_reward": pass_reward, "rules": len(result.rules),
                "on_ball_rules": sum(r.condition.on_ball for r in result.rules),
                "lint": problems}
     emit(summary, as_json, f"wrote {out}: {summary['rules']} rules with a pass step "

@@ -302,7 +302,8 @@ class LearningDecider:
             self._pool = None
 
     def decide(self, robot: int, ball: int, occupied: Iterable[int] = (), *,
-               history: AttackHistory | None = None, contested: bool = False) -> Decision:
+               history: AttackHistory | None = None, contested: bool = False,
+               teammates: Iterable[int] = ()) -> Decision:
         """The engine's decision, learning a rule first when the KB has none that applies.
 
         With ``history`` (the robot's :class:`AttackHistory` for this attack, which
@@ -315,10 +316,23 @@ class LearningDecider:
 
         ``contested``: the ball is contested, so the KB's contested rules decide where
         they hold (:meth:`etkb.engine.core.Engine.decide`); a miss learns the plain
-        rule of the situation, as without it.
+        rule of the situation, as without it. ``teammates``: where the robot's teammates
+        stand (also among ``occupied``), so the KB's rules naming them decide where they
+        hold; such a rule's move is a hit, and the ball passed to a teammate ends the
+        robot's chain on the ball (its history is interrupted).
         """
         if history is not None and not isinstance(history, AttackHistory):
             raise ValueError(f"history must be an AttackHistory, actual value: {history!r}")
+        if teammates:
+            d = self.engine.decide(robot, ball, occupied, contested=contested,
+                                   teammates=teammates)
+            if d.rule is not None and d.rule.condition.teammates and d.legal:
+                self.hits += 1
+                if d.move == "pass":
+                    if history is not None:
+                        history.interrupt()
+                    return d
+                return _followed(d, history)
         d = self.engine.decide(robot, ball, occupied, contested=contested)  # validates input
         if d.on_ball:
             # The KB's rule for the robot on the ball's home, or a fact of the continuous

@@ -13,8 +13,10 @@ terms (:mod:`etkb.football.actions`):
 - ``shoot``: with the ball, face the shot's aim (the choice's point, else inside the
   far post from the keeper, :func:`etkb.control.shot_aim`) and shoot; without it,
   run at the ball first;
-- ``pass``: with the ball, face the teammate at the choice's point and pass (a short
-  pass within :data:`SHORT` of it, a long one beyond); without it, run at the ball first;
+- ``pass``: with the ball, face the teammate at the choice's point (a rule's pass
+  step: the teammate on the choice's ``ball_to`` home, the nearest its centre) and
+  pass (a short pass within :data:`SHORT` of it, a long one beyond); without it, run
+  at the ball first;
 - ``hold``: stand.
 
 :func:`command_for` returns the :class:`~etkb.football.actions.Command` and a few
@@ -25,13 +27,13 @@ from __future__ import annotations
 
 import math
 
-from ..control import shot_aim, steer, target_point
+from ..control import cell_of, onto, shot_aim, steer, target_point
 from ..mapping.geometry import HalfField
 from ..policy import Choice
 from .actions import Command, direction_of
 from .adapter import Situation
 
-__all__ = ["command_for", "CLOSE", "LEAD", "STEP", "SHORT"]
+__all__ = ["command_for", "mate_on", "CLOSE", "LEAD", "STEP", "SHORT"]
 
 CLOSE = 4.0
 """a rival this near the ball makes the carrier keep it close (no sprint), metres"""
@@ -56,6 +58,15 @@ def _toward(s: Situation, tx: float, ty: float, pitch: HalfField, avoid: bool) -
     return direction_of(tx - x, ty - y)
 
 
+def mate_on(s: Situation, pitch: HalfField, centres: list[tuple[float, float]], home: int
+            ) -> tuple[float, float] | None:
+    """Where our teammate on ``home`` stands (the nearest its centre), or None."""
+    cx, cy = centres[home - 1]
+    on = [p for p in s.frame.teammates
+          if p[0] >= 0.0 and cell_of(pitch, *onto(pitch, *p)) == home]
+    return min(on, key=lambda p: math.hypot(p[0] - cx, p[1] - cy), default=None)
+
+
 def command_for(choice: Choice, s: Situation, pitch: HalfField, centres: list[tuple[float,
                 float]], *, avoids_occupied: bool = True) -> tuple[Command, str]:
     """The command that carries ``choice`` out in situation ``s``, and what it does."""
@@ -71,8 +82,11 @@ def command_for(choice: Choice, s: Situation, pitch: HalfField, centres: list[tu
         gx, gy = choice.point if choice.point is not None else shot_aim(
             pitch, v.keeper[1] if v.keeper is not None else None)
         return Command(direction_of(gx - f.me[0], gy - f.me[1]), kick="shot"), "shoots"
-    if choice.kind == "pass" and choice.point is not None:
-        px, py = choice.point
+    point = choice.point
+    if choice.kind == "pass" and point is None and choice.ball_to is not None:
+        point = mate_on(s, pitch, centres, choice.ball_to)
+    if choice.kind == "pass" and point is not None:
+        px, py = point
         far = math.hypot(px - bx, py - by) > SHORT
         return Command(direction_of(px - f.me[0], py - f.me[1]) if (px, py) != f.me else None,
                        kick="long_pass" if far else "short_pass"), "passes"

@@ -128,8 +128,10 @@ class Adapter:
         taken = frozenset(rival_homes).union(mate_homes)
         occupied = tuple(sorted(h for h in taken if h != robot and h != ball_home))
         them = tuple(rivals)
+        mates_on = tuple(sorted({h for h in mate_homes if h != robot and h != ball_home}))
         view = View(robot, ball_home, occupied, me, ball, has_ball,
-                    obstacles=them + tuple(mates), rivals=them, keeper=keeper)
+                    obstacles=them + tuple(mates), rivals=them, keeper=keeper,
+                    teammates=mates_on)
         return Situation(step, frame, view, robot_home, tuple(rival_homes), tuple(mate_homes),
                          math.hypot(me[0] - ball[0], me[1] - ball[1]), taken)
 

@@ -48,6 +48,9 @@ class Physics:
     """initial speed of a shot, m/tick (below the simulator's 3.0 maximum)"""
     shot_error: float = 0.06
     """standard deviation of a shot's direction error, radians"""
+    pass_arrival: float = 1.0
+    """the speed a pass is kicked to arrive with at its teammate, m/tick (under
+    ``control_max_ball_speed``, so that the teammate traps it)"""
     ball_decay: float = 0.94
     """a free ball keeps this fraction of its speed each tick"""
     ball_stop: float = 0.05

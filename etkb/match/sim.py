@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -362,15 +362,17 @@ class Match:
             self._sticky[i].reset()  # off the ball's home: the next reading is a fresh one
         occupied = tuple(sorted({homes[j] for j in self._obstacles
                                  if j != i and homes[j] != robot and homes[j] != ball_home}))
+        mates = tuple(sorted({homes[j] for j in range(len(self.ours))
+                              if j != i and homes[j] != robot and homes[j] != ball_home}))
         if not self._positions:
             return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
-                        self.ball.owner == i)
+                        self.ball.owner == i, teammates=mates)
         agents = self.agents
         return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
                     self.ball.owner == i,
                     tuple((agents[j].x, agents[j].y) for j in self._obstacles if j != i),
                     tuple((a.x, a.y) for a in self.rivals if a.role != "keeper"),
-                    self._keeper_xy(), on_ball=on_ball)
+                    self._keeper_xy(), on_ball=on_ball, teammates=mates)
 
     def _keeper_xy(self) -> tuple[float, float] | None:
         for a in self.rivals:
@@ -413,6 +415,12 @@ class Match:
         if kind == "shoot":
             self._shoot(me, events)
             return "shoots"
+        if kind == "pass":
+            mate = self._mate_on(i, choice.ball_to)
+            if mate is not None:
+                self._pass(mate, events)
+                return f"passes to {mate.name} on home {choice.ball_to}"
+            choice = replace(choice, kind="dribble")  # nobody there now: carry it on
         # dribble with the ball
         tx, ty = _target(self.centres, choice.ball_to, choice.point)
         where = (f"home {choice.ball_to}, around a rival"
@@ -440,6 +448,30 @@ class Match:
         if at is not None:
             self.ball.x, self.ball.y = at
         self.ball.vx = self.ball.vy = 0.0
+
+    def _mate_on(self, i: int, home: int | None) -> Agent | None:
+        """The teammate of robot ``i`` standing on ``home`` (the nearest its centre)."""
+        if home is None:
+            return None
+        cx, cy = self.centres[home - 1]
+        on = [a for j, a in enumerate(self.ours)
+              if j != i and cell_of(self.pitch, a.x, a.y) == home]
+        return min(on, key=lambda a: math.hypot(a.x - cx, a.y - cy), default=None)
+
+    def _pass(self, mate: Agent, events: list[str]) -> None:
+        """Kick the ball at ``mate``: fast enough to reach it, slow enough there
+        (``pass_arrival`` m/tick, under the speed a robot can trap) to be taken."""
+        sp, ball = self.config.physics, self.ball
+        dx, dy = mate.x - ball.x, mate.y - ball.y
+        d = math.hypot(dx, dy)
+        if d <= 0:
+            return
+        # A free ball loses (1 - ball_decay) of its speed each tick, so it covers
+        # distance d when it starts (1 - ball_decay) * d faster than it arrives.
+        speed = min(sp.shot_speed, (1 - sp.ball_decay) * d + sp.pass_arrival)
+        ball.vx, ball.vy = speed * dx / d, speed * dy / d
+        ball.owner = None
+        events.append(f"pass to {mate.name}")
 
     def _shoot(self, me: Agent, events: list[str]) -> None:
         sp, ball = self.config.physics, self.ball

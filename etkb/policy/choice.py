@@ -10,8 +10,8 @@ the choice out in its continuous world. The kinds of a choice:
 - ``shoot``: take the ball and kick it at the goal (at ``point`` when given);
 - ``chase``: run at the ball (or at ``point``, where it will be met);
 - ``hold``: stay (no legal move);
-- ``pass``: kick the ball to a teammate at ``point`` (made by a world's own lever, the
-  football game's ``pass``, and carried out by that world; not a step of the rules).
+- ``pass``: kick the ball to a teammate: the one on home ``ball_to`` (a rule's pass
+  step, ``b>t``), or at ``point`` (a world's own lever, the football game's ``pass``).
 """
 
 from __future__ import annotations
@@ -60,6 +60,10 @@ class View:
     (:func:`etkb.control.carried_in`): the occupied homes of the reading on the ball
     (``robot`` = ``ball``; every other agent's home but the ball's), for the rules of the
     robot on the ball's home"""
+    teammates: tuple[int, ...] = ()
+    """homes of the robot's teammates, sorted, without the robot's and the ball's homes
+    (also among ``occupied``): the rules naming teammates hold where they stand, and
+    their pass steps go to them"""
 
 
 @dataclass(frozen=True, slots=True)

@@ -119,8 +119,11 @@ class EngineDecider(DeciderBase):
     def choose(self, view: View) -> Choice:
         misses = self.source.misses if self._counts else 0
         loops = self.source.loop_misses if self._loops else 0
-        # Only a contested view says so: a source without the word is asked as before.
+        # Only a contested view says so: a source without the word is asked as before;
+        # so with teammates, where they stand.
         kw: dict[str, Any] = {"contested": True} if view.contested else {}
+        if view.teammates:
+            kw["teammates"] = view.teammates
         if self._history is not None and not view.has_ball:
             # Off the ball the robot's trace cannot make the attack go on or stall: a
             # teammate carries the ball (this robot waits or walks where the carrier's
@@ -182,6 +185,9 @@ class EngineDecider(DeciderBase):
             return Choice("hold", rule=rule, kb=kb, decision=d)
         if d.goal:
             return Choice("shoot", rule=rule, kb=kb, decision=d)
+        if d.move == "pass":
+            return Choice("pass", robot_to=d.robot_to, ball_to=d.ball_to, rule=rule, kb=kb,
+                          decision=d)
         if d.ball_to is not None:
             return Choice("dribble", robot_to=d.robot_to, ball_to=d.ball_to, rule=rule, kb=kb,
                           decision=d)

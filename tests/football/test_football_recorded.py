@@ -307,3 +307,34 @@ def test_a_kick_is_pressed_once_and_not_held():
     assert acts[0] == "shot" and acts[KICK_WAIT] == "shot" and acts[2 * KICK_WAIT] == "shot"
     assert acts.count("shot") == 3
     assert index("shot") == ACTIONS.index("shot")
+
+
+def test_a_rules_pass_step_is_carried_out_with_the_games_pass_to_that_teammate():
+    from etkb.control import cell_of, onto
+    from etkb.engine.core import Engine
+    from etkb.football.act import command_for
+    from etkb.lang.parser import parse_rule_file
+    from etkb.policy.deciders import EngineDecider
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_3_vs_1_with_keeper")
+    f = frames(ep)[4]  # three of ours on the edge of the box, in the carrier's two homes
+    assert not Adapter().read(f, 4).view.teammates  # on 4 x 4 no teammate has a home apart
+    # One wing player runs on toward the goal line, into a home of its own.
+    ours = list(f.ours)
+    wing = next(i for i, p in enumerate(ours) if i != f.active and p[1] > 8.0)
+    ours[wing] = (47.0, ours[wing][1])
+    f = replace(f, ours=tuple(ours))
+    adapter = Adapter()
+    s = adapter.read(f, 4)
+    v = s.view
+    assert v.has_ball and v.teammates  # the teammates' homes, read for the rules
+    mate_home = v.teammates[0]
+    rule = (f"rule: robot {v.robot} ball {v.ball} teammates {mate_home} -> "
+            f"{v.ball}>{mate_home}\n")
+    choice = EngineDecider(Engine.from_rule_file(parse_rule_file(rule))).choose(v)
+    assert (choice.kind, choice.ball_to) == ("pass", mate_home)
+    cmd, doing = command_for(choice, s, FOOTBALL, adapter.centres)
+    on_home = [p for p in f.teammates
+               if p[0] >= 0.0 and cell_of(FOOTBALL, *onto(FOOTBALL, *p)) == mate_home]
+    assert on_home and cmd.kick in ("short_pass", "long_pass") and doing == "passes"
+    assert any(cmd.direction == direction_of(p[0] - f.me[0], p[1] - f.me[1]) for p in on_home)

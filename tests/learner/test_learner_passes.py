@@ -17,19 +17,23 @@ from etkb.learner.synthesis.passes import pass_rules, pass_values
 F = Field(4, 4)
 
 
-def _by_situation():
-    return {(p.robot, p.ball, p.teammates): p for p in pass_values(F)}
+def _by_situation(pass_reward=-0.5):
+    return {(p.robot, p.ball, p.teammates): p
+            for p in pass_values(F, pass_reward=pass_reward)}
 
 
 def test_a_forward_pass_is_learned_where_it_beats_the_dribble():
     # Robot 14 on the ball's home, a teammate on 6: its best dribble scores in three
-    # steps, the pass in two (the pass, then the teammate's dribble into goal home 2).
+    # steps (-2), the pass in half a step and the teammate's dribble into goal home 2.
     found = _by_situation()
     p = found[(14, 14, (6,))]
-    assert p.passes == ((6, -1.0),) and p.dribble == -2.0
+    assert p.passes == ((6, -0.5),) and p.dribble == -2.0
     assert format_trace(p.trace).startswith("14>6-(")
-    # Beside the ball on 10 a dribble to 7 scores in two steps too: no rule there.
-    assert (14, 10, (6,)) not in found
+    # Beside the ball on 10 a dribble to 7 scores in two steps (-1): the pass still pays.
+    assert found[(14, 10, (6,))].passes == ((6, -0.5),)
+    # A pass worth a whole step pays only where it saves one: not there.
+    whole = _by_situation(pass_reward=-1.0)
+    assert (14, 10, (6,)) not in whole and whole[(14, 14, (6,))].passes == ((6, -1.0),)
 
 
 def test_no_pass_where_a_dribble_is_as_good_and_none_backwards():
@@ -59,7 +63,8 @@ def test_the_engine_over_the_learned_rules_passes_and_falls_back_on_the_dribble(
     assert e.decide(14, 14, [9], teammates=[6]).move == "pass"  # 9 is off the lane
     blocked = e.decide(14, 14, [10], teammates=[6])  # the lane 14-6 crosses 10
     assert blocked.move == "dribble" and blocked.rule.condition.teammates == (6,)
-    assert e.decide(14, 10, teammates=[6]).rule == base.decide(14, 10).rule
+    # A teammate behind the ball: no pass pays, the rules without teammates decide.
+    assert e.decide(6, 7, teammates=[16]).rule == base.decide(6, 7, [16]).rule
 
 
 def test_learn_passes_writes_the_file_it_ships(tmp_path):

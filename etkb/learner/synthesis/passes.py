@@ -15,11 +15,15 @@ costs and gives:
   line from ``b`` to ``t`` crosses (:meth:`etkb.field.Field.lane`). On the empty
   field of a general rule every lane is open; at run time the engine skips a pass
   whose lane an obstacle holds, and the rule's dribbles decide.
-* **What a pass is worth.** One step (``Rewards.step``), then the teammate holds the
-  ball on ``t`` and carries it on as the robot on the ball's home does (its best
-  dribble, the plain model's value after it), with the passer's home now an obstacle;
-  a teammate on a goal home scores (the robot on a goal home with the ball, ``Goal``).
-  The receiver does not pass again in this model (one pass looked ahead).
+* **What a pass is worth.** Its own reward, ``pass_reward`` (default -0.5: half a
+  dribble's step, since the ball rolls faster than a robot dribbles it; in the own
+  match a 30 m pass takes some 18 ticks, a dribble across one 13-17 m home 17 to 23),
+  then the teammate holds the ball on ``t`` and carries it on as the robot on the
+  ball's home does (its best dribble, the plain model's value after it), with the
+  passer's home now an obstacle; a teammate on a goal home scores (the robot on a goal
+  home with the ball, ``Goal``). The receiver does not pass again in this model (one
+  pass looked ahead). With ``pass_reward`` equal to the step's, a pass pays only where
+  it saves a whole step.
 
 A rule names a set of teammates' homes (one, two, up to ``teammates``) and is written
 where a pass to one of them is worth more than the best dribble: its trace is the
@@ -49,13 +53,15 @@ import numpy as np
 from ...field import Field
 from ...lang.counting import canonical_count
 from ...lang.syntax import Block, Condition, Item, Pass, Rule, RuleFile, Tie, Trace
+from ...validate import number as number_of
 from ...validate import whole
 from ..algorithm.compress import rule_file
 from ..algorithm.extract import EXACT_TOL, Tier, rank, trace_from_tiers
 from ..algorithm.mdp import HalfFieldMDP, Rewards, check_learnable
 from .solve import solve
 
-__all__ = ["PassValue", "pass_values", "pass_rules", "PASSES_MARK", "MAX_TEAMMATES"]
+__all__ = ["PassValue", "pass_values", "pass_rules", "PASSES_MARK", "MAX_TEAMMATES",
+           "PASS_REWARD"]
 
 PASSES_MARK = "# Rules with a pass step: the robot holding the ball and its teammates"
 """The first line of every file :func:`pass_rules` writes."""
@@ -142,12 +148,17 @@ MAX_TEAMMATES = 3
 number of such sets of homes: 14 + 91 + 364 on 4 x 4)."""
 
 
-def pass_values(field: Field, rewards: Rewards | None = None, *, teammates: int = 2
-                ) -> list[PassValue]:
+PASS_REWARD = -0.5
+"""The reward of a pass in the pass model: half a dribble's step (see the module doc)."""
+
+
+def pass_values(field: Field, rewards: Rewards | None = None, *, teammates: int = 2,
+                pass_reward: float = PASS_REWARD) -> list[PassValue]:
     """Every situation (the robot holding the ball, up to ``teammates`` teammates) where
     a pass beats the best dribble (see the module doc), robot-major."""
     f = check_learnable(field)
     number = whole(teammates, "teammates", low=1, high=MAX_TEAMMATES)
+    cost = number_of(pass_reward, "pass_reward", high=0.0, finite=True)
     rw = rewards or Rewards()
     plain = HalfFieldMDP(f, frozenset(), rw)
     receivers: dict[tuple[int, frozenset[int]], float] = {}
@@ -169,7 +180,7 @@ def pass_values(field: Field, rewards: Rewards | None = None, *, teammates: int 
                         blocked = (mates - {to}) | {robot}
                         key = (to, blocked)
                         if key not in receivers:
-                            receivers[key] = rw.step + _receiver_value(f, rw, to, blocked)
+                            receivers[key] = cost + _receiver_value(f, rw, to, blocked)
                         value = receivers[key]
                         if math.isfinite(value) and (not math.isfinite(best) or value > best
                                                      + EXACT_TOL * max(1.0, abs(best))):
@@ -182,11 +193,11 @@ def pass_values(field: Field, rewards: Rewards | None = None, *, teammates: int 
     return out
 
 
-def pass_rules(field: Field, *, rewards: Rewards | None = None, teammates: int = 2
-               ) -> RuleFile:
+def pass_rules(field: Field, *, rewards: Rewards | None = None, teammates: int = 2,
+               pass_reward: float = PASS_REWARD) -> RuleFile:
     """The rules with a pass step (:func:`pass_values`), as one rule file in the
     learner's layout: one rule a situation."""
-    found = pass_values(field, rewards, teammates=teammates)
+    found = pass_values(field, rewards, teammates=teammates, pass_reward=pass_reward)
     # For one robot and ball, the best pass first: where more teammates stand than a
     # rule names, the first of the rules that hold decides (lint W407).
     found.sort(key=lambda p: (p.robot, p.ball != p.robot, p.ball, -p.passes[0][1],
@@ -199,13 +210,14 @@ def pass_rules(field: Field, *, rewards: Rewards | None = None, teammates: int =
         f"on the {field.width}x{field.height} half field, from the exact values of the "
         "pass model",
         "(docs/navigation.md, etkb.learner.synthesis.passes): the robot holding the ball",
-        "(next to it or on its home) passes to a teammate when the pass, a step and then",
-        "the teammate carrying the ball on, is worth more than its best dribble; the",
+        f"(next to it or on its home) passes to a teammate when the pass (reward "
+        f"{pass_reward:g}) and then",
+        "the teammate carrying the ball on is worth more than its best dribble; the",
         "dribbles follow, for a lane an obstacle holds. A rule for each set of up to",
         f"{teammates} teammates' homes where a pass pays: {len(rules)} rules, {on_ball} of "
         "them",
         "for the robot on the ball's home.",
-        f"Regenerate: etkb learn passes --teammates {teammates}",
+        f"Regenerate: etkb learn passes --teammates {teammates} --pass-reward {pass_reward:g}",
         f"etkb: noqa: W407 (more than {teammates} teammates on the field: the first rule "
         "that holds decides)",
     )
