@@ -11,7 +11,9 @@ every score, or of every comparison row, printed by the run itself):
   ticks, ``--matches`` matches each (the default run plays 300);
 - ``mapping``: one seed of Figure 6 (1,000 points, every method and query budget) and
   of the camera frame (the default run does five);
-- ``learn``: the whole learning stage (Figures 3 and 4, the rules, the layouts).
+- ``learn``: the whole learning stage (Figures 3 and 4, the rules, the layouts), after
+  one untimed run of each tree (numba's cache of the compiled loop is per tree, as after
+  an install).
 
 Run ``python benchmarks/bench_stage_work.py match --baseline main --rounds 3``.
 """
@@ -78,6 +80,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if older is None:
         parser.error(f"git has no commit {args.baseline!r} here")
     trees = [(args.baseline, older), ("this tree", ROOT)]
+    if args.stage == "learn":
+        for _, tree in trees:  # numba's disk cache is per tree: filled first, untimed
+            _timed(tree, args.stage, args.matches)
     print(f"{args.stage}: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
           "at the start")
     print("| round | tree | CPU | wall | digest |")

@@ -257,21 +257,26 @@ class Agent:
         done = 0
         score = (Scorer(q_star, self.tables, compiled=self.compiled)
                  if q_star is not None else None)
-        while done < episodes:
-            n = min(block, episodes - done)
-            self._block(n, steps[done:done + n], returns[done:done + n])
-            done += n
-            if score is not None and eval_every and self.episodes_done % eval_every == 0:
-                ev_ep.append(self.episodes_done)
-                ev_pc.append(score(self.q))
-            if on_block is not None:
-                on_block(n)
+        play = self._player()
+        with np.errstate(over="ignore"):  # SplitMix64 relies on wrapping uint64 arithmetic
+            while done < episodes:
+                n = min(block, episodes - done)
+                play(n, steps[done:done + n], returns[done:done + n])
+                done += n
+                if score is not None and eval_every and self.episodes_done % eval_every == 0:
+                    ev_ep.append(self.episodes_done)
+                    ev_pc.append(score(self.q))
+                if on_block is not None:
+                    on_block(n)
         first = self.episodes_done - episodes + 1
         return RunStats(np.arange(first, self.episodes_done + 1, dtype=np.int64), steps, returns,
                         np.array(ev_ep, dtype=np.int64), np.array(ev_pc, dtype=np.float64))
 
-    def _block(self, n: int, out_steps: np.ndarray, out_returns: np.ndarray) -> None:
-        c, t = self.config, self.tables
+    def _player(self) -> Callable[[int, np.ndarray, np.ndarray], None]:
+        """The loop, ready to play block after block: what it reads of the model, the
+        config and the counters made once for a run, not once a block (a sweep scored
+        every 50 episodes plays 100,000 blocks, each a few microseconds of learning)."""
+        c = self.config
         fn = (core.run_block_auto if self.compiled == "auto" else
               core.run_block_jit if self.compiled else core.run_block)
         # Counters nothing reads go as None: numba compiles the loop without them.
@@ -280,11 +285,14 @@ class Agent:
         n_pair = self.pair_visits if self.counts or c.alpha_schedule == "visits" else None
         last = self.last_tried if self.counts else None
         state = core.LoopState(self.q, self._rs, n_state, n_pair, last)
-        with np.errstate(over="ignore"):  # SplitMix64 relies on wrapping uint64 arithmetic
-            total = fn(core.LoopTables.of(t), c.loop_params(), state, self.episodes_done, n,
-                       out_steps, out_returns)
-        self.episodes_done += n
-        self.steps_done += int(total)
+        tables, params = core.LoopTables.of(self.tables), c.loop_params()
+
+        def play(n: int, out_steps: np.ndarray, out_returns: np.ndarray) -> None:
+            total = fn(tables, params, state, self.episodes_done, n, out_steps, out_returns)
+            self.episodes_done += n
+            self.steps_done += int(total)
+
+        return play
 
     # -- checkpoints -------------------------------------------------------------
 
