@@ -9,8 +9,9 @@ every score, or of every comparison row, printed by the run itself):
 
 - ``match``: ``compare_all`` of the default run's three line-ups and four deciders, 200
   ticks, ``--matches`` matches each (the default run plays 300);
-- ``mapping``: one seed of Figure 6 (1,000 points, every method and query budget) and
-  of the camera frame (the default run does five);
+- ``mapping``: ``--seeds`` seeds of Figure 6 (1,000 points, every method and query
+  budget) and of the camera frame (default one; the default run does five, which
+  ``--seeds 5 --rounds 1`` checks);
 - ``learn``: the whole learning stage (Figures 3 and 4, the rules, the layouts), after
   one untimed run of each tree (numba's cache of the compiled loop is per tree, as after
   an install).
@@ -54,9 +55,11 @@ WORKLOADS = {
         "cs = compare_all(int(sys.argv[1]), configs, seed=0, workers=1)\n"
         "digest([c.as_dict() for c in cs])\n"),
     "mapping": _DIGEST + (
+        "import sys\n"
         "from etkb.mapping.figure6 import ari_vs_queries, camera_frame\n"
-        "scores = ari_vs_queries(n=1000, seeds=(0,), workers=1)\n"
-        "cam = camera_frame(n=1000, seeds=(0,), workers=1)\n"
+        "seeds = tuple(range(int(sys.argv[2])))\n"
+        "scores = ari_vs_queries(n=1000, seeds=seeds, workers=1)\n"
+        "cam = camera_frame(n=1000, seeds=seeds, workers=1)\n"
         "digest([s.__dict__ for s in scores + cam])\n"),
     "learn": _DIGEST + (
         "import sys, tempfile\n"
@@ -75,6 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=3, help="runs of each tree, in turn")
     parser.add_argument("--matches", type=int, default=40,
                         help="matches per line-up and decider (match)")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds of Figure 6 (mapping)")
     args = parser.parse_args(argv)
     older = harness.older_tree(args.baseline, paths=())
     if older is None:
@@ -82,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     trees = [(args.baseline, older), ("this tree", ROOT)]
     if args.stage == "learn":
         for _, tree in trees:  # numba's disk cache is per tree: filled first, untimed
-            _timed(tree, args.stage, args.matches)
+            _timed(tree, args.stage, args.matches, args.seeds)
     print(f"{args.stage}: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
           "at the start")
     print("| round | tree | CPU | wall | digest |")
@@ -91,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     digests: dict[str, set[str]] = {name: set() for name, _ in trees}
     for i in range(args.rounds):
         for name, tree in (trees if i % 2 == 0 else trees[::-1]):
-            wall, cpu, digest = _timed(tree, args.stage, args.matches)
+            wall, cpu, digest = _timed(tree, args.stage, args.matches, args.seeds)
             times[name].append(cpu)
             digests[name].add(digest)
             print(f"| {i + 1} | {name} | {cpu:.2f} s | {wall:.2f} s | {digest} |", flush=True)
@@ -104,7 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0 if same else 1
 
 
-def _timed(tree: Path, stage: str, matches: int) -> tuple[float, float, str]:
+def _timed(tree: Path, stage: str, matches: int, seeds: int) -> tuple[float, float, str]:
     """One run: its wall and CPU seconds (``getrusage`` of the child) and its digest."""
     import resource
     import time
@@ -113,8 +117,9 @@ def _timed(tree: Path, stage: str, matches: int) -> tuple[float, float, str]:
            "OPENBLAS_NUM_THREADS": "1"}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", WORKLOADS[stage], str(matches)], env=env,
-                          cwd=str(tree), check=True, capture_output=True, text=True)
+    argv = [sys.executable, "-c", WORKLOADS[stage], str(matches), str(seeds)]
+    done = subprocess.run(argv, env=env, cwd=str(tree), check=True, capture_output=True,
+                          text=True)
     wall = time.perf_counter() - wall
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)

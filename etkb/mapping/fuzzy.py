@@ -41,7 +41,7 @@ from threadpoolctl import threadpool_limits
 
 from ..validate import number, whole
 from .grid import check_fuzzifier, fcm_memberships
-from .kernels import Gaussian, Kernel, default_kernels
+from .kernels import Gaussian, Kernel, Linear, default_kernels
 from .kernels import _sq_dists as _gram_sq_dists
 
 __all__ = ["FuzzyCMeans", "MultipleKernelFCM", "kmeanspp"]
@@ -162,6 +162,28 @@ class FuzzyCMeans:
                                check_fuzzifier(self.m))
 
 
+@dataclass(frozen=True)
+class _Grams:
+    """The scaled Gram matrices of MKFC's kernels on the training points: those kept
+    whole (``full``: their kernels' positions) and the linear ones (position, scale)."""
+
+    full_matrices: Array
+    full: list[int]
+    linear: list[tuple[int, float]]
+    train: Array
+
+    def times(self, a: Array) -> Array:
+        """``K_l a`` for every kernel ``l``: ``(L, n, c)``."""
+        if not self.linear:
+            return self.full_matrices @ a  # type: ignore[no-any-return]
+        out = np.empty((len(self.full) + len(self.linear), *a.shape))
+        if self.full:
+            out[self.full] = self.full_matrices @ a  # one batched product
+        for l_, s in self.linear:
+            out[l_] = (self.train @ (self.train.T @ a)) * s
+        return out
+
+
 @dataclass
 class MultipleKernelFCM:
     """Multiple-kernel fuzzy c-means (Huang, Chuang & Chen 2012); see the module text."""
@@ -212,7 +234,11 @@ class MultipleKernelFCM:
             raise ValueError("kernels must name at least one kernel, actual value: ()")
         # The scaled Gram matrices are written straight into one (L, n, n) array: no
         # list of copies stacked afterwards (the same numbers, half the memory traffic).
-        G = np.empty((len(kernels), len(train), len(train)))
+        # A linear kernel's matrix is X X^T, whose product with the centres' coefficients
+        # is X (X^T a): two thin products instead of a pass over an n x n matrix, so its
+        # matrix is made only for its scale and is not kept.
+        full = [l_ for l_, kern in enumerate(kernels) if type(kern) is not Linear]
+        G = np.empty((len(full), len(train), len(train)))
         Gd = np.empty((len(kernels), len(train)))
         scales = []
         d2: Array | None = None  # the Gaussians share one matrix of squared distances
@@ -226,10 +252,13 @@ class MultipleKernelFCM:
             # Feature-space scatter: trace of the centred Gram matrix over n.
             scatter = float(np.trace(K) / len(K) - K.mean())
             s = 1.0 / scatter if scatter > 1e-12 else 1.0
-            np.multiply(K, s, out=G[l_])
+            if l_ in full:
+                np.multiply(K, s, out=G[full.index(l_)])
             np.multiply(np.diag(K), s, out=Gd[l_])
             scales.append(s)
             del K
+        grams = _Grams(G, full, [(l_, scales[l_]) for l_ in range(len(kernels))
+                                 if l_ not in full], train)
         best: tuple[float, Array, Array, list[float]] | None = None
         for _ in range(self.n_init):
             v0 = _initial_centres(train, self.n_clusters, rng, self.init_centres)
@@ -237,7 +266,7 @@ class MultipleKernelFCM:
             w = np.full(len(kernels), 1.0 / len(kernels))
             history: list[float] = []
             for _ in range(self.max_iter):
-                D = self._distances(u, m, G, Gd)            # step 1: centres
+                D = self._distances(u, m, grams, Gd)        # step 1: centres
                 beta = np.einsum("ic,lic->l", u**m, D)
                 w = self._weights(beta)                              # step 2: weights
                 Dw = np.einsum("l,lic->ic", w**2, D)
@@ -258,7 +287,7 @@ class MultipleKernelFCM:
         self._train_sq = (train * train).sum(1)
         um = u_train**m
         self._a = um / um.sum(0)
-        self._cnorm = (self._a[None] * (G @ self._a)).sum(1)
+        self._cnorm = (self._a[None] * grams.times(self._a)).sum(1)
         self._m = m
         self.centres_ = self._a.T @ train  # input-space view of the centres, for matching
         self.memberships_ = self.memberships(data)
@@ -266,11 +295,11 @@ class MultipleKernelFCM:
         return self
 
     @staticmethod
-    def _distances(u: Array, m: float, grams: Array, diags: Array) -> Array:
+    def _distances(u: Array, m: float, grams: _Grams, diags: Array) -> Array:
         """``D[l, i, c]``: squared feature-space distance of point i to centre c in kernel l."""
         um = u**m
         a = um / um.sum(0)
-        Ka = grams @ a                      # (L, n, c), one batched product
+        Ka = grams.times(a)                 # (L, n, c)
         out = diags[:, :, None] - 2.0 * Ka + (a[None] * Ka).sum(1)[:, None, :]
         return np.maximum(out, 0.0)  # type: ignore[no-any-return]
 
