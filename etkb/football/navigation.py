@@ -37,8 +37,8 @@ each measured alone and together in ``docs/football.md``:
     :attr:`Levers.block_radius` of the ball, ahead of it and near the line to the
     shot's aim) passes to the teammate on the attacked half with a clear lane from the
     ball and the clearest line from itself to the goal (:func:`pass_target`). This is a
-    lever of how a decision is carried out, in this world only: passing in the trace
-    language itself (a ``Pass`` step of the rules) is not built.
+    lever of how a decision is carried out, in this world only; a rule's own pass step
+    (``b>t``, docs/language.md) is carried out by :func:`etkb.football.act.command_for`.
 
 The levers are those of the policy's registry (:mod:`etkb.policy.levers`) that the
 ``football`` world plays; the modes are the registry's. Every decider but

@@ -180,6 +180,8 @@ class MatchResult:
     :class:`~etkb.match.deciders.EngineDecider`)"""
     offball_waits: int = 0
     """decisions that waited to break such a loop (the ``offball`` lever)"""
+    passes: int = 0
+    """passes kicked to a teammate (a rule's pass step)"""
 
     @property
     def goal_rate(self) -> float:
@@ -266,6 +268,7 @@ class Match:
         self.ticks_to_goal: list[int] = []
         self.collisions = 0
         self.decisions = self.hits = self.misses = self.holds = self.loops = 0
+        self.passes = 0
         self.log: list[Record] = []
 
     # -- one tick ----------------------------------------------------------------
@@ -471,6 +474,7 @@ class Match:
         speed = min(sp.shot_speed, (1 - sp.ball_decay) * d + sp.pass_arrival)
         ball.vx, ball.vy = speed * dx / d, speed * dy / d
         ball.owner = None
+        self.passes += 1
         events.append(f"pass to {mate.name}")
 
     def _shoot(self, me: Agent, events: list[str]) -> None:
@@ -593,7 +597,7 @@ class Match:
             collisions=self.collisions, decisions=self.decisions, hits=self.hits,
             misses=self.misses, holds=self.holds, loops=self.loops,
             offball_loops=sum(d.offball_loops for d in self.deciders),
-            offball_waits=sum(d.offball_waits for d in self.deciders),
+            offball_waits=sum(d.offball_waits for d in self.deciders), passes=self.passes,
         )
 
     # -- the log -----------------------------------------------------------------

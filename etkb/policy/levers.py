@@ -216,8 +216,8 @@ for _lever in (
     Lever("pass", "carry",
           "a carrier whose way to the goal is blocked by a rival near the ball passes to the "
           "teammate with a clear lane from the ball and the clearest line to the goal (a "
-          "lever of how a decision is carried out; passing in the trace language is not "
-          "built)", _FOOTBALL, "etkb.football.navigation.navigate"),
+          "lever of how a decision is carried out; a rule's own pass step, b>t, is carried "
+          "out without it)", _FOOTBALL, "etkb.football.navigation.navigate"),
 ):
     LEVERS[_lever.name] = _lever
 
