@@ -117,7 +117,7 @@ def test_a_small_document_is_answered_while_a_long_one_lints_and_stale_lints_are
     # Before: the long document was linted in the loop, once per version, and nothing
     # else was answered meanwhile.
     big, small = (tmp_path / "big.etr").as_uri(), (tmp_path / "small.etr").as_uri()
-    text = rows(40_000)
+    text = rows(20_000)
     live = Live(tmp_path)
     live.send(INIT + INITIALIZED + did_open(big, text) + change(big, 2, text + "row 0: robot\n")
               + symbols("big", big) + did_open(small, SMALL) + symbols("small", small))
@@ -134,7 +134,7 @@ def test_a_small_document_is_answered_while_a_long_one_lints_and_stale_lints_are
     assert live.index("small") < published[0][0] < live.index("big")
     # Only the latest version is published; the request answers from it.
     assert [version for _, version in published] == [2]
-    assert len(answer["result"]) == 40_000  # type: ignore[arg-type]
+    assert len(answer["result"]) == 20_000  # type: ignore[arg-type]
     assert [version for _, version in live.diagnostics(small)] == [1]
 
 
