@@ -24,11 +24,12 @@ rivals.
   wide, the ball out). With the goal's reward 1 and the tick's cost 0.01, the return of
   an attack is its goal less a hundredth of its ticks: about what goals per match weigh.
 
-Play starts from the base rules (the paper's Tables 2-17 by default): an action never
-tried is valued below anything play gives, in the grid's order (Q* of the half-field MDP
-with the state's occupied candidates blocked, at :data:`TICKS_PER_STEP` ticks a step),
-with the base rules' own move first. So the striker plays as the knowledge base plays,
-and leaves it only where exploration (epsilon-greedy) finds better.
+Play starts from the base rules (the paper's Tables 2-17 by default): their move in a
+state is valued from the grid's steps to the goal (Q* of the half-field MDP with the
+state's occupied candidates blocked, at :data:`TICKS_PER_STEP` ticks a step), every
+other move a little below the base's move's value as play has learned it
+(:meth:`PlayValues.prior`). So the striker plays as the knowledge base plays, and leaves
+it only where exploration (epsilon-greedy) finds better.
 
 :func:`play_rules` compresses the values as stage 2 does
 (:func:`etkb.learner.algorithm.compress.compress` and the printer): where play learned
@@ -63,7 +64,8 @@ from .navigation import navigation_mode
 from .sim import ENDINGS, Match, MatchConfig
 
 __all__ = ["PlayRewards", "PlaySettings", "PlayValues", "PlayLearner", "PlayLearned",
-           "learn_from_play", "play_rules", "PLAY_MARK", "MAX_EPISODES", "TICKS_PER_STEP"]
+           "learn_from_play", "play_rules", "play_episode", "base_rule_file", "PLAY_MARK",
+           "MAX_EPISODES", "TICKS_PER_STEP"]
 
 PLAY_MARK = "# Rules learned from play in the own match"
 """The first line of every file ``etkb learn play`` writes (it replaces only those)."""
@@ -75,19 +77,19 @@ TICKS_PER_STEP = 12.0
 """Ticks a home step takes in the match, for the grid's values as a start (a 4 x 4 home
 is 13 m deep; a dribble goes 0.75 m a tick, the smoothed way cuts corners)."""
 
-# The grid's values as a start are those of an attack *lost* when the goal home is
-# reached (PlayRewards.lost, less the ticks on the way there): below what play gives (its
-# returns are about -0.2 to 0.3), so an action never tried is never preferred for being
-# untried, and the grid's order decides only between untried actions. A pair's first
-# update replaces its start (the step size is max(alpha, 1 / tries)).
+START_CHANCE = 0.5
+"""An action not learned yet is valued as if an attack that reaches a goal home scored
+this often (the knowledge base scores 0.55-0.68 of its attacks in the match) ..."""
 
-MAX_PRIOR_TICKS = 100
-"""... and a move away from the ball, or into a dead end, as an attack lost after this
-many ticks."""
+GAP = 0.05
+"""... and any move but the base rules' this far below the base's move's value (and the
+ticks of its extra steps): play starts as the base rules play and leaves them only
+where exploration finds better, and bootstrapping on a move never tried is off by about
+this much, not by a guess of the scale. A pair's first update replaces its start (the
+step size is max(alpha, 1 / tries))."""
 
-BASE_BONUS = 0.5
-"""... and the base rules' own move above every other untried one: play starts as the
-base rules play, and leaves them only where it learns better."""
+MAX_PRIOR_STEPS = 8
+"""... a move away from the ball, or into a dead end, as this many extra steps."""
 
 GOAL = 0
 """The action of a ``Goal`` condition (home numbers start at 1)."""
@@ -163,7 +165,8 @@ class PlayValues:
         the returns they aimed at"""
         self._candidates = lru_cache(maxsize=None)(self._candidates_of)
         self._grid = lru_cache(maxsize=4096)(self._grid_values)
-        self._priors: dict[tuple[State, int], float] = {}
+        self._steps: dict[tuple[State, int], float] = {}
+        self._base_picks: dict[State, int | None] = {}
 
     def _candidates_of(self, robot: int, ball: int) -> tuple[int, ...]:
         if self.mdp.terminal(robot, ball):
@@ -185,47 +188,53 @@ class PlayValues:
     def _grid_values(self, occupied: tuple[int, ...]) -> np.ndarray:
         return value_iteration(HalfFieldMDP(self.field, occupied=frozenset(occupied)))
 
-    def prior(self, s: State, action: int) -> float:
-        """The grid's value of ``action``: the exact steps to the goal with the state's
-        occupied candidates blocked, at :data:`TICKS_PER_STEP` ticks a step."""
-        v = self._priors.get((s, action))
+    def steps(self, s: State, action: int) -> float:
+        """The grid's steps to the goal after ``action`` (Q* of the half-field MDP with the
+        state's occupied candidates blocked); ``inf`` for a move away from the ball or
+        into a dead end."""
+        v = self._steps.get((s, action))
         if v is None:
-            v = self._priors[(s, action)] = self._prior(s, action)
+            robot, ball, occ = s
+            q = self._grid(occ)
+            best = -math.inf
+            for t in self.mdp.transitions(robot, ball):
+                if t.target == action:
+                    best = float(q[self.mdp.index(robot, ball), t.action])
+                    break
+            v = self._steps[(s, action)] = -best if math.isfinite(best) and best > -50 \
+                else math.inf
         return v
+
+    def prior(self, s: State, action: int) -> float:
+        """The value of an action not yet learned: the base rules' move from the grid's
+        steps (:meth:`steps`, at :data:`TICKS_PER_STEP` ticks a step, an attack that
+        reaches a goal home scoring :data:`START_CHANCE` of the time); any other move
+        :data:`GAP` below the base's move's value now, and the ticks of its extra steps."""
+        rw = self.rewards
+        end = START_CHANCE * rw.goal + (1 - START_CHANCE) * rw.lost
+        if action == GOAL:
+            return end
+        base = self.base_pick(s)
+        if base is None or base == action or base == GOAL:
+            steps = self.steps(s, action)
+            return end + rw.tick * TICKS_PER_STEP * (steps if math.isfinite(steps)
+                                                     else MAX_PRIOR_STEPS)
+        extra = self.steps(s, action) - self.steps(s, base)
+        extra = MAX_PRIOR_STEPS if not math.isfinite(extra) else max(0.0, extra)
+        return self.value(s, base) - GAP + rw.tick * TICKS_PER_STEP * extra
 
     def base_pick(self, s: State) -> int | None:
         """The action the base rules' reading takes in ``s`` (``None``: none, or no base)."""
         if self.base is None:
             return None
-        r, b, occ = s
-        d = self.base.decide(r, b, occ)
-        if not d.legal:
-            return None
-        if d.goal:
-            return GOAL
-        return d.ball_to if d.ball_to is not None else d.robot_to
-
-    def _prior(self, s: State, action: int) -> float:
-        if action != GOAL and action == self.base_pick(s):
-            return self._grid_prior(s, action) + BASE_BONUS
-        return self._grid_prior(s, action)
-
-    def _grid_prior(self, s: State, action: int) -> float:
-        rw = self.rewards
-        if action == GOAL:
-            return rw.goal
-        robot, ball, occ = s
-        q = self._grid(occ)
-        best = -math.inf
-        for t in self.mdp.transitions(robot, ball):
-            if t.target == action:
-                best = float(q[self.mdp.index(robot, ball), t.action])
-                break
-        end = rw.lost
-        floor = rw.lost + rw.tick * MAX_PRIOR_TICKS
-        if not math.isfinite(best) or best < -50:
-            return floor  # a move away from the ball, or into a dead end
-        return max(floor, end + rw.tick * TICKS_PER_STEP * -best)
+        pick = self._base_picks.get(s, -1)
+        if pick == -1:
+            r, b, occ = s
+            d = self.base.decide(r, b, occ)
+            pick = None if not d.legal else GOAL if d.goal else \
+                d.ball_to if d.ball_to is not None else d.robot_to
+            self._base_picks[s] = pick
+        return pick
 
     def value(self, s: State, action: int) -> float:
         v = self.q.get((s, action))

@@ -60,6 +60,19 @@ def test_sarsa_lambda_updates_the_step_and_the_trace_behind_it():
     assert learner._pair is None and not learner._traces
 
 
+def test_play_starts_as_the_base_rules_play_and_untried_moves_stay_just_below():
+    values = _values()
+    s = (10, 11, ())
+    base = values.base_pick(s)
+    assert values.greedy(s) == base
+    others = [a for a in values.allowed(s) if a != base]
+    assert others and all(values.value(s, a) < values.value(s, base) for a in others)
+    values.q[(s, base)] = -0.9  # play learned the base's move is poor here
+    assert all(values.value(s, a) <= -0.9 - 0.05 for a in others)
+    values.q[(s, others[0])] = -0.2  # and another move better: it is the greedy one now
+    assert values.greedy(s) == others[0]
+
+
 def test_a_lost_attack_and_a_cut_one():
     values = _values()
     learner = PlayLearner(values, PlaySettings(epsilon=0.0), np.random.default_rng(0),
@@ -139,6 +152,66 @@ def test_nothing_learned_plays_the_match_as_the_base_rules():
     paper = play_match(7000, config=config, record=False).result
     assert (ours.goals, ours.attacks, ours.endings, ours.ticks_to_goal) == \
         (paper.goals, paper.attacks, paper.endings, paper.ticks_to_goal)
+
+
+PLAY_PRESS = "rules/learned/play-press.etr"
+GRID_ROW = "robot 11 ball 15 -> 10-12-11<>15-(14-16) count 1"
+"""Tables 2-17's row 146 (robot 11 beside the ball in 15: dribble it to 10, diagonally)"""
+
+
+def _learned_row() -> str:
+    """The row play learned against the press for robot 11 ball 15, as the shipped file
+    has it: straight on, the joint swap first (the ball to 11)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    text = (root / PLAY_PRESS).read_text()
+    (line,) = [x for x in text.splitlines() if x.split(": ", 1)[-1].startswith(
+        "robot 11 ball 15 ->")]
+    return line.split(": ", 1)[1]
+
+
+def _first_attack(rules, seed):
+    """How the first attack of a seeded press match ends, and at which tick, and the
+    striker's first decision."""
+    from etkb.match.sim import ENDINGS
+
+    config = MatchConfig(ticks=200, rivals=SCENARIOS["press"],
+                         navigation=navigation_mode("navigation"))
+    run = play_match(seed, config=config, rules=rules, record=True)
+    first = run.log["ticks"][0]["decisions"][0]
+    for tick in run.log["ticks"]:
+        for event in tick["events"]:
+            if event in ENDINGS:
+                return event, tick["t"] + 1, first
+    raise AssertionError("the first attack did not end")
+
+
+def test_a_rule_learned_from_play_beats_the_grids_on_named_seeds():
+    """Robot 11 beside the ball in 15 at the kick-off, against the press: Tables 2-17
+    dribble it diagonally to 10; play learned to carry it straight on (the joint swap,
+    the ball to 11). Only that row changed, in Tables 2-17, on seed 7040 the grid's row
+    ends the attack with a shot wide at tick 62 and the learned one scores at tick 52;
+    on seed 7055 both score, the learned row 19 ticks sooner."""
+    from etkb import paper_rules_path
+
+    learned = _learned_row()
+    assert learned.startswith("robot 11 ball 15 -> 11<>15-")
+    text = paper_rules_path().read_text()
+    assert GRID_ROW in text
+    swapped = parse_rule_file(text.replace(GRID_ROW, learned), path="tables-learned.etr")
+    grid = parse_rule_file(text, path="tables.etr")
+    ending, ticks, first = _first_attack(swapped, 7040)
+    g_ending, g_ticks, g_first = _first_attack(grid, 7040)
+    assert first["view"]["robot"] == g_first["view"]["robot"] == 11
+    assert first["view"]["ball"] == g_first["view"]["ball"] == 15
+    assert (first["ball_to"], g_first["ball_to"]) == (11, 10)
+    assert (g_ending, g_ticks) == ("wide", 62)
+    assert (ending, ticks) == ("goal", 52)
+    ending, ticks, first = _first_attack(swapped, 7055)
+    g_ending, g_ticks, _ = _first_attack(grid, 7055)
+    assert first["ball_to"] == 11 and ending == g_ending == "goal"
+    assert ticks + 15 <= g_ticks
 
 
 @pytest.mark.parametrize(("call", "name"), [
