@@ -7,7 +7,7 @@
     a learning run (``kind = 'learned'``: algorithm, parameters, seed, episodes).
 ``rules``
     one row per rule: its condition (robot, ball homes, contested, occupied, free,
-    specificity), the trace (paper text and tiers as JSON), the count column, the
+    teammates, specificity), the trace (paper text and tiers as JSON), the count column, the
     rule's full text (the source of truth, so export gives back the same rule), its
     syntax tree as JSON with the digest of the text it was made from
     (:mod:`etkb.kb.tree`), its source and line, and for learned rules the values
@@ -21,8 +21,10 @@ Version 2 added each rule's tree (``parsed``, ``parsed_from``) and the indexes o
 text and the whole condition; version 3 the ``contested`` column (before it, the
 word ``contested`` opened the ``occupied`` column) and the whole condition's index
 with it, and dropped the indexes on the text and on (robot, ball), which the whole
-condition's index answers. An older file opened for writing
-is upgraded in one transaction; opened read-only it is read as it is.
+condition's index answers; version 4 the ``teammates`` column (the homes a pass may go
+to, empty for every rule before it) and the whole condition's index with it. An older
+file opened for writing is upgraded in one transaction; opened read-only it is read as
+it is.
 """
 
 from __future__ import annotations
@@ -37,7 +39,14 @@ from typing import TYPE_CHECKING, Any
 from ..errors import KnowledgeBaseError, SchemaVersionError
 from ..field import DEFAULT_FIELD, Field
 from .guard import damaged
-from .keys import field_text, parse_field_text, same_field
+from .keys import (
+    condition_shown,
+    field_text,
+    key_columns,
+    parse_field_text,
+    same_field,
+    teammates_column,
+)
 from .tree import rule_json, text_digest
 
 if TYPE_CHECKING:
@@ -45,7 +54,7 @@ if TYPE_CHECKING:
 
 __all__ = ["SCHEMA_VERSION", "TABLES", "connect", "setup", "check_schema", "meta", "now"]
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """The schema this etkb writes; files with a higher version are refused, older ones upgraded."""
 
 TABLES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
@@ -54,13 +63,14 @@ TABLES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
                  "params": str, "seed": int, "episodes": int, "created_at": str},
                 {"pk": "id", "not_null": {"kind"}}),
     "rules": ({"id": int, "row": int, "robot": int, "balls": str, "contested": int,
-               "occupied": str, "free": str, "specificity": int, "trace": str, "tiers": str,
+               "occupied": str, "free": str, "teammates": str, "specificity": int,
+               "trace": str, "tiers": str,
                "count": int, "count_text": str, "comment": str, "text": str, "source_id": int,
                "line": int, "q_values": str, "parsed": str, "parsed_from": str},
               {"pk": "id", "not_null": {"robot", "balls", "trace", "text", "source_id"},
                "foreign_keys": [("source_id", "sources", "id")]}),
     "conditions": ({"rule_id": int, "robot": int, "ball": int, "contested": int, "occupied": str,
-                    "free": str},
+                    "free": str, "teammates": str},
                    {"pk": ("rule_id", "ball"), "foreign_keys": [("rule_id", "rules", "id")]}),
 }
 """Every table of :data:`SCHEMA_VERSION`: its columns and sqlite-utils' options."""
@@ -135,7 +145,8 @@ def check_schema(kb: Handle) -> None:
     _check_pages(kb)
 
 
-_LEGACY_COLUMNS = {"rules": {"contested", "parsed", "parsed_from"}, "conditions": {"contested"}}
+_LEGACY_COLUMNS = {"rules": {"contested", "teammates", "parsed", "parsed_from"},
+                   "conditions": {"contested", "teammates"}}
 """Columns a file of an older schema may lack (its upgrade adds them)."""
 
 
@@ -198,6 +209,65 @@ def _check_rows(kb: Handle) -> None:
         row = kb.db.execute(sql, [size, size] if "?" in sql else []).fetchone()
         if row is not None:
             raise damaged(kb.path, {"id": row[0], "line": row[1]}, what.format(*row))
+    _check_index(kb)
+
+
+def _check_index(kb: Handle) -> None:
+    """Refuse condition rows that are not the condition the rule's text gives.
+
+    In two steps, both over the whole file at SQL's speed: each rule's condition
+    columns (``robot``, ``balls``, ``contested``, ``teammates``, ``occupied``,
+    ``free``) are its text's, and its condition rows are those columns, one row per
+    ball home. A text is compared as etkb prints it (``row 3: robot 1 ball 12 ->
+    ...``); the few that are not printed so (homes out of order, an older etkb's) are
+    parsed."""
+    version = version_of(kb)
+    c_contested, c_occupied = key_columns(version, "c")
+    r_contested, r_occupied = key_columns(version, "r")
+    c_mates, r_mates = teammates_column(version, "c"), teammates_column(version, "r")
+    columns = (f"r.robot, r.balls, {r_contested}, coalesce({r_mates}, ''), "
+               f"coalesce({r_occupied}, ''), coalesce(r.free, '')")
+    # NULL columns print as empty ones (a CASE on NULL takes its ELSE); each term is
+    # evaluated once a row, the slow part being the text built for it.
+    printed = (f"'robot ' || r.robot || ' ball ' || r.balls || case when {r_contested} "
+               f"then ' contested' else '' end || case when {r_mates} != '' then "
+               f"' teammates ' || {r_mates} else '' end || case when {r_occupied} != '' then "
+               f"' occupied ' || {r_occupied} else '' end || case when r.free != '' then "
+               f"' free ' || r.free else '' end")
+    odd = [{"id": row[0], "line": row[1], "text": row[2], "key": tuple(row[3:9])}
+           for row in kb.db.execute(
+               f"select r.id, r.line, r.text, {columns} from rules r where "
+               f"typeof(r.text) != 'text' or instr(r.text, ': ') = 0 or "
+               f"instr(r.text, ': ' || {printed} || ' -> ') != instr(r.text, ': ')")]
+    if odd:
+        from .reads import check_condition, parse_stored
+
+        texts = list(dict.fromkeys(r["text"] for r in odd))
+        parsed = parse_stored(kb, odd, texts)
+        for row in odd:
+            check_condition(kb, row, parsed[row["text"]])
+    row = kb.db.execute(
+        f"select c.rule_id, r.line, c.robot, c.ball, {c_contested}, "
+        f"coalesce({c_mates}, ''), coalesce({c_occupied}, ''), coalesce(c.free, ''), "
+        f"{columns} from conditions c join rules r on r.id = c.rule_id where "
+        f"instr('-' || r.balls || '-', '-' || c.ball || '-') = 0 or "
+        f"{c_contested} != {r_contested} or coalesce({c_occupied}, '') != "
+        f"coalesce({r_occupied}, '') or coalesce(c.free, '') != coalesce(r.free, '') or "
+        f"coalesce({c_mates}, '') != coalesce({r_mates}, '') limit 1").fetchone()
+    if row is not None:
+        raise damaged(kb.path, {"id": row[0], "line": row[1]},
+                      f"has a condition row ({condition_shown(row[2:8])}) that is not its "
+                      f"condition ({condition_shown(row[8:14])})")
+    # A rule of several ball homes has a row for each (one of one home has its row: the
+    # checks above found it, and that it is of that home).
+    for rule_id, line, balls, indexed in kb.db.execute(
+            "select r.id, r.line, r.balls, group_concat(c.ball, ' ') from rules r join "
+            "conditions c on c.rule_id = r.id where r.balls like '%-%' group by r.id"):
+        missing = sorted(set(str(balls).split("-")) - set(str(indexed).split()), key=str)
+        if missing:
+            raise damaged(kb.path, {"id": rule_id, "line": line},
+                          f"has no condition row for its ball home {missing[0]} (of "
+                          f"{balls}): the index that queries and imports read")
 
 
 def setup(kb: Handle, requested: Field | None) -> None:
@@ -266,7 +336,7 @@ def _create_indexes(conn: sqlite3.Connection) -> None:
     """The index of the whole condition: an import's duplicate and conflict checks, and
     (its first two columns) every look-up by robot and ball."""
     conn.execute("create index if not exists idx_conditions_whole on conditions "
-                 "(robot, ball, contested, occupied, free)")
+                 "(robot, ball, contested, occupied, free, teammates)")
 
 
 def _columns(conn: sqlite3.Connection, table: str) -> set[str]:
@@ -278,7 +348,8 @@ def _upgrade(kb: Handle) -> None:
 
     Version 1 to 2: the ``parsed`` and ``parsed_from`` columns, filled by parsing
     every stored text once. Version 2 to 3: the ``contested`` column of ``rules`` and
-    ``conditions``, the word taken out of ``occupied``. Then the indexes.
+    ``conditions``, the word taken out of ``occupied``. Version 3 to 4: the
+    ``teammates`` column of both, empty. Then the indexes.
     """
     from .reads import parse_stored
 
@@ -301,9 +372,13 @@ def _upgrade(kb: Handle) -> None:
             if "contested" not in _columns(conn, table):
                 conn.execute(f"ALTER TABLE {table} ADD COLUMN contested INTEGER NOT NULL "
                              "DEFAULT 0")
-            conn.execute(f"update {table} set contested = 1, occupied = case when occupied = "
-                         "'contested' then '' else substr(occupied, 11) end where occupied = "
-                         "'contested' or occupied like 'contested %'")
+            if version < 3:
+                conn.execute(f"update {table} set contested = 1, occupied = case when "
+                             "occupied = 'contested' then '' else substr(occupied, 11) end "
+                             "where occupied = 'contested' or occupied like 'contested %'")
+            if "teammates" not in _columns(conn, table):
+                conn.execute(f"ALTER TABLE {table} ADD COLUMN teammates TEXT NOT NULL "
+                             "DEFAULT ''")
         # Version 2's index on the text served a duplicate check by text; duplicates
         # are now found by condition and trace, on the index of the whole condition.
         conn.execute("drop index if exists idx_rules_text")
