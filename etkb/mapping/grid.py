@@ -170,8 +170,12 @@ class GridMapper:
                 x, y = float(px), float(py)  # as numpy reads them: float64
                 if not (x >= 0.0 and y >= y_lo and x <= x_hi and y <= y_hi):
                     return None
-                out.append(min(int((x - ox) / sx), last_row) * width
-                           + min(int((y - oy) / sy), last_col) + 1)
+                row, col = int((x - ox) / sx), int((y - oy) / sy)
+                if row > last_row:  # on the halfway line (min() costs a call)
+                    row = last_row
+                if col > last_col:  # on the far touchline
+                    col = last_col
+                out.append(row * width + col + 1)
         except (TypeError, ValueError):
             return None
         return out
