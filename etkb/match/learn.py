@@ -71,7 +71,7 @@ PLAY_MARK = "# Rules learned from play in the own match"
 """The first line of every file ``etkb learn play`` writes (it replaces only those)."""
 
 MAX_EPISODES = 100_000
-"""The most matches one run learns from (about an hour on one core)."""
+"""The most matches one run learns from (about two hours on one core, at 70-90 ms a match)."""
 
 TICKS_PER_STEP = 12.0
 """Ticks a home step takes in the match, for the grid's values as a start (a 4 x 4 home
@@ -150,7 +150,7 @@ class PlaySettings:
 class PlayValues:
     """The learned action values ``Q(state, action)`` and how often each was tried.
 
-    A value never learned is the grid's (:meth:`prior`)."""
+    A value not learned yet is its start (:meth:`prior`)."""
 
     def __init__(self, field_: Field, rewards: PlayRewards, base: Any = None) -> None:
         self.field = field_
@@ -278,12 +278,6 @@ class PlayValues:
             return None
         se = math.sqrt(vb / nb + vo / no)
         return best if self.value(s, best) - self.value(s, base) > z * se else None
-
-    def settled(self, s: State, min_visits: int) -> bool:
-        """Whether ``s``'s best action was tried ``min_visits`` times or more: its values
-        are then play's, not the start's."""
-        best = self.greedy(s)
-        return best is not None and self.visits.get((s, best), 0) >= min_visits
 
     def states(self) -> list[State]:
         """Every state decided in, in a stable order."""
