@@ -501,9 +501,23 @@ class NavigationDecider:
 
     def _holds(self, plan: Commitment, view: View) -> bool:
         """Whether the kept decision is still to be carried out (not done, still valid)."""
+        if "passed" in self._levers and self._passed(plan, view):
+            return False
         return plan.over(self._tick, self._commit, robot=view.robot,
                          robot_home=cell_of(self.pitch, *view.position), ball=view.ball,
                          has_ball=view.has_ball, taken=view.occupied, ball_dist=0.0) is None
+
+    def _passed(self, plan: Commitment, view: View) -> bool:
+        """``passed``: whether the ball of a kept dribble is in a home of the rules' way
+        beyond the dribble's own: a smoothed line cut past that home, which the ball will
+        then never enter (kept, the dribble would be carried back to it)."""
+        c = plan.choice
+        if c.kind != "dribble" or c.ball_to is None or view.ball in (plan.ball, c.ball_to):
+            return False
+        engine = self._engine()
+        if engine is None:
+            return False
+        return view.ball in ball_way(engine, plan.ball, c.ball_to, view.occupied)
 
 
 def _way_clear(pitch: HalfField, start: tuple[float, float], end: tuple[float, float],

@@ -185,6 +185,11 @@ for _lever in (
           "a carrier whose ball has gone less than 2 m in its last 10 ticks (the carry goes "
           "back and forth at a home's border) shoots from contest_chance on, on a clear line",
           _MATCH, "NavigationDecider"),
+    Lever("passed", "decide",
+          "a kept dribble (commit) ends once the ball is in a home of the rules' way beyond "
+          "the dribble's own home (a smoothed line cut past that home, which the ball then "
+          "never enters), and the rules decide again from there",
+          _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
