@@ -16,7 +16,8 @@ every score, or of every comparison row, printed by the run itself):
   one untimed run of each tree (numba's cache of the compiled loop is per tree, as after
   an install).
 
-Run ``python benchmarks/bench_stage_work.py match --baseline main --rounds 3``.
+Run ``python benchmarks/bench_stage_work.py match --baseline main --rounds 3`` (no stage:
+each in turn).
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -73,7 +74,8 @@ WORKLOADS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("stage", choices=sorted(WORKLOADS))
+    parser.add_argument("stage", nargs="?", choices=sorted(WORKLOADS),
+                        help="one workload (default: each in turn)")
     parser.add_argument("--baseline", default="main", help="the older commit")
     parser.add_argument("--rounds", type=int, default=3, help="runs of each tree, in turn")
     parser.add_argument("--matches", type=int, default=40,
@@ -84,10 +86,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if older is None:
         parser.error(f"git has no commit {args.baseline!r} here")
     trees = [(args.baseline, older), ("this tree", ROOT)]
-    if args.stage == "learn":
+    stages = [args.stage] if args.stage else sorted(WORKLOADS)
+    return max(compare(stage, trees, args) for stage in stages)
+
+
+def compare(stage: str, trees: list[tuple[str, Path]], args: argparse.Namespace) -> int:
+    """Time ``stage``'s workload on both trees in turn; 1 if their results differ."""
+    if stage == "learn":
         for _, tree in trees:  # numba's disk cache is per tree: filled first, untimed
-            _timed(tree, args.stage, args.matches, args.seeds)
-    print(f"{args.stage}: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
+            _timed(tree, stage, args.matches, args.seeds)
+    print(f"\n{stage}: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
           "at the start")
     print("| round | tree | CPU | wall | digest |")
     print("| ---: | --- | ---: | ---: | --- |")
@@ -95,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     digests: dict[str, set[str]] = {name: set() for name, _ in trees}
     for i in range(args.rounds):
         for name, tree in (trees if i % 2 == 0 else trees[::-1]):
-            wall, cpu, digest = _timed(tree, args.stage, args.matches, args.seeds)
+            wall, cpu, digest = _timed(tree, stage, args.matches, args.seeds)
             times[name].append(cpu)
             digests[name].add(digest)
             print(f"| {i + 1} | {name} | {cpu:.2f} s | {wall:.2f} s | {digest} |", flush=True)
@@ -104,28 +112,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     same = digests[old] == digests[new] and len(digests[new]) == 1
     print(f"\nmedian CPU: {old} {a:.2f} s, this tree {b:.2f} s: {old} / this {a / b:.2f}x; "
           f"results {'the same' if same else 'DIFFERENT'}; load average "
-          f"{os.getloadavg()[0]:.1f} at the end")
+          f"{os.getloadavg()[0]:.1f} at the end", flush=True)
     return 0 if same else 1
 
 
 def _timed(tree: Path, stage: str, matches: int, seeds: int) -> tuple[float, float, str]:
-    """One run: its wall and CPU seconds (``getrusage`` of the child) and its digest."""
-    import resource
-    import time
-
+    """One run (:func:`harness.run_process`): its wall and CPU seconds and its digest."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1",
            "OPENBLAS_NUM_THREADS": "1"}
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    wall = time.perf_counter()
     argv = [sys.executable, "-c", WORKLOADS[stage], str(matches), str(seeds)]
-    done = subprocess.run(argv, env=env, cwd=str(tree), check=True, capture_output=True,
-                          text=True)
-    wall = time.perf_counter() - wall
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
-    digest = next((line.split()[1] for line in done.stdout.splitlines()
-                   if line.startswith("digest ")), "?")
-    return wall, cpu, digest
+    with tempfile.TemporaryFile("w+") as out:
+        t = harness.run_process(argv, env, tree, check=True, stdout=out.fileno(), stderr=None)
+        out.seek(0)
+        digest = next((line.split()[1] for line in out if line.startswith("digest ")), "?")
+    return t.wall[0], t.cpu[0], digest
 
 
 if __name__ == "__main__":
