@@ -31,9 +31,11 @@ def test_select_a_code_over_a_folder(runner):
     assert result.exit_code == 0
     found = codes(result.output)
     assert found and set(found) == {"W202"}
-    # tables.etr, the learned 4x4.etr and its exact obstacle-aware rules 4x4-exact-k3.etr,
-    # and the learned rules of the finer fields 8x6.etr, 8x8.etr and 10x7.etr
-    assert "6 files:" in result.output
+    # every shipped rule file: the paper's tables and each learned one (the folder walk
+    # finds them all, however many the project ships)
+    shipped = sorted(RULES.rglob("*.etr"))
+    assert len(shipped) >= 6
+    assert f"{len(shipped)} files:" in result.output
 
 
 def test_prefixes_ignore_and_extend_select(runner, tmp_path):
