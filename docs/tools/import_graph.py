@@ -8,7 +8,7 @@ another. Usage: ``python docs/tools/import_graph.py docs/architecture.png``.
 
 from __future__ import annotations
 
-import sys
+import argparse
 import tomllib
 from pathlib import Path
 
@@ -33,8 +33,13 @@ def layers() -> list[list[str]]:
     return out
 
 
-def main(argv: list[str]) -> int:
-    target = Path(argv[0]) if argv else ROOT / "docs" / "architecture.png"
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Draw etkb's layers and the imports "
+                                     "between its rooms.")
+    parser.add_argument("target", nargs="?", type=Path,
+                        default=ROOT / "docs" / "architecture.png",
+                        help="the picture to write (default: docs/architecture.png)")
+    target = parser.parse_args(argv).target
     graph = grimp.build_graph("etkb")
     rows = [[m for m in row if m in graph.modules] for row in layers()]
     rows = [row for row in rows if row]
@@ -66,4 +71,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    raise SystemExit(main())

@@ -6,8 +6,8 @@ parameter record: the page is generated, so that the levers are defined once.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
-import sys
 from pathlib import Path
 
 
@@ -76,7 +76,11 @@ def page() -> str:
 
 
 if __name__ == "__main__":
-    target = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/levers.md")
+    parser = argparse.ArgumentParser(description="Write the levers' reference page "
+                                     "from the lever registry.")
+    parser.add_argument("target", nargs="?", type=Path, default=Path("docs/levers.md"),
+                        help="the page to write (default: docs/levers.md)")
+    target = parser.parse_args().target
     from etkb.files import atomic_write
 
     atomic_write(target, page())
