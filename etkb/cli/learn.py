@@ -16,6 +16,7 @@ from . import cli
 from .options import (
     F,
     FieldType,
+    LeverChoice,
     emit,
     errors,
     field_option,
@@ -790,14 +791,17 @@ _PLAY_MARK = "# Rules learned from play in the own match"  # etkb.match.learn.PL
 @click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
               help="The rules whose traces the conditions played too seldom keep  "
                    "[default: the paper's Tables 2-17].")
+@click.option("--lever", "levers", type=LeverChoice("match"), multiple=True,
+              help="The striker plays exactly these levers (repeatable)  [default: the "
+                   "navigation mode's; docs/levers.md]. The rule file's header names them.")
 @output_option("The rule file to write  [default: rules/learned/play-RIVALS.etr].",
                old_out=True)
 @progress_option
 @json_option
 @friendly
 def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilon: float,
-         min_visits: int, confidence: float, base: str | None, out: Path | None,
-         progress: bool,
+         min_visits: int, confidence: float, base: str | None, levers: tuple[str, ...],
+         out: Path | None, progress: bool,
          as_json: bool) -> None:
     """Learn the rules from play: SARSA(lambda) in the own match against moving rivals.
 
@@ -823,7 +827,7 @@ def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilo
     rep = reporter(progress, as_json=as_json)
     with rep.bar(episodes, f"learning from {episodes} matches against {rivals}") as tell:
         result = learn_from_play(rivals, episodes, seed, base=base, settings=settings,
-                                 progress=tell)
+                                 levers=levers or None, progress=tell)
     text = result.text
     problems = [str(d) for d in lint_text(text, str(out))]
     if problems:

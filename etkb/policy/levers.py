@@ -229,7 +229,8 @@ for _lever in (
 MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
-                             "race", "blocked-shot", "guard", "smooth", "pass", "unstick"}),
+                             "race", "blocked-shot", "guard", "smooth", "pass", "unstick",
+                             "passed"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""

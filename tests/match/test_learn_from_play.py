@@ -146,7 +146,7 @@ def test_nothing_learned_plays_the_match_as_the_base_rules():
     learned = learn_from_play("press", episodes=1, seed=5,
                               settings=PlaySettings(min_visits=1_000_000))
     config = MatchConfig(ticks=200, rivals=SCENARIOS["press"],
-                         navigation=navigation_mode("navigation"))
+                         navigation=navigation_mode("navigation", LEARNED_WITH))
     rf = parse_rule_file(learned.text)
     ours = play_match(7000, config=config, rules=rf, record=False).result
     paper = play_match(7000, config=config, record=False).result
@@ -171,13 +171,19 @@ def _learned_row() -> str:
     return line.split(": ", 1)[1]
 
 
+# The levers the shipped play rules were learned with (their header says so); the mode
+# has gained `passed` since, which changes these seeds' attacks.
+LEARNED_WITH = ("background", "commit", "evade", "offball", "reading", "shoot", "smooth",
+                "unstick")
+
+
 def _first_attack(rules, seed):
     """How the first attack of a seeded press match ends, and at which tick, and the
     striker's first decision."""
     from etkb.match.sim import ENDINGS
 
     config = MatchConfig(ticks=200, rivals=SCENARIOS["press"],
-                         navigation=navigation_mode("navigation"))
+                         navigation=navigation_mode("navigation", LEARNED_WITH))
     run = play_match(seed, config=config, rules=rules, record=True)
     first = run.log["ticks"][0]["decisions"][0]
     for tick in run.log["ticks"]:
@@ -197,6 +203,10 @@ def test_a_rule_learned_from_play_beats_the_grids_on_named_seeds():
 
     learned = _learned_row()
     assert learned.startswith("robot 11 ball 15 -> 11<>15-")
+    from pathlib import Path
+
+    header = (Path(__file__).resolve().parents[2] / PLAY_PRESS).read_text(encoding="utf-8")
+    assert f"# the levers {', '.join(LEARNED_WITH)}." in header
     text = paper_rules_path().read_text()
     assert GRID_ROW in text
     swapped = parse_rule_file(text.replace(GRID_ROW, learned), path="tables-learned.etr")
@@ -260,3 +270,10 @@ def test_command_writes_a_clean_file_and_refuses_a_strangers(tmp_path, monkeypat
     assert bad.exit_code == 2 and "--episodes" in bad.output
     bad = runner.invoke(cli, ["learn", "play", "--rivals", "wall"])
     assert bad.exit_code == 2 and "--rivals" in bad.output
+    # The levers the striker learns with are the user's to name, and the header says so.
+    named = runner.invoke(cli, ["learn", "play", "--episodes", "1", "--lever", "commit",
+                                "--lever", "evade", "-o", "named.etr"])
+    assert named.exit_code == 0, named.output
+    assert "# the levers commit, evade.\n" in open("named.etr").read()
+    bad = runner.invoke(cli, ["learn", "play", "--lever", "race"])  # the simulator's only
+    assert bad.exit_code == 2 and "--lever" in bad.output

@@ -56,5 +56,6 @@ def test_a_home_off_the_rules_way_still_keeps_the_dribble():
     assert decider.kept == 1 and choice.ball_to == 11
 
 
-def test_passed_is_a_lever_in_no_mode():
-    assert all("passed" not in levers for levers in MODES.values())
+def test_passed_is_a_lever_of_the_navigation_mode_only():
+    assert "passed" in MODES["navigation"]
+    assert all("passed" not in levers for mode, levers in MODES.items() if mode != "navigation")
