@@ -182,7 +182,9 @@ async function main() {
       ],
     }),
   })
-  $("field").addEventListener("click", clicked)
+  // pointerup, not click: an answer redraws the field, and a click whose press landed on
+  // the drawing it replaced is never fired (the home under the release is what was meant)
+  $("field").addEventListener("pointerup", event => { if (event.button === 0) clicked(event) })
   $("contested").addEventListener("change", decide)
   window.studio = {editor, situation, decide}  // for a console (and the browser test)
   await decide()
