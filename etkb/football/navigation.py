@@ -208,23 +208,6 @@ def _smoothed(choice: Choice, s: Situation, pitch: HalfField, levers: Levers, en
             return replace(choice, point=target, note=f"the rules' way {words}, carried "
                                                       f"straight at {home or 'the goal'}")
     return choice
-    way = (choice.ball_to, *ball_way(engine, v.ball, choice.ball_to, v.occupied))
-    ball = v.ball_position
-    blocked = frozenset(v.occupied) - {v.ball}
-    for home in reversed(way):
-        target = aim if home is None else pitch.centre(home)
-        # a rival at the ball's back is the race's business, not the way's
-        d = math.hypot(target[0] - ball[0], target[1] - ball[1])
-        start = ball if d <= 2.0 else (ball[0] + 2.0 * (target[0] - ball[0]) / d,
-                                       ball[1] + 2.0 * (target[1] - ball[1]) / d)
-        if line_clear(start, target, v.rivals, levers.clearance) and not _crosses(
-                pitch, ball, target, blocked):
-            if home == choice.ball_to:
-                return choice
-            return replace(choice, point=target,
-                           note=f"the rules' way {'-'.join(str(h or 'goal') for h in way)}, "
-                                f"carried straight at {home or 'the goal'}")
-    return choice
 
 
 def shot_aims(pitch: HalfField, n: int = 7, inside: float = 0.6) -> tuple[tuple[float, float],
