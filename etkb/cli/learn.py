@@ -586,7 +586,6 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
         -o rules/learned/4x4-exact-k3.etr
     etkb learn exact --max-rivals 2 --base rules/paper/tables.etr -o paper-exact.etr --workers 2
     """
-    from ..lang.lint import lint_text
     from ..lang.parser import load_rule_file
     from ..learner.synthesis.exact import build_exact
 
@@ -604,7 +603,7 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
                          scheduler=scheduler, chunk=chunk,
                          progress=reporter(progress, as_json=as_json), base_name=base)
     _write_output(out, result.text)
-    problems = [str(d) for d in lint_text(result.text, str(out))]
+    problems = _lint_problems(result.text, out)
     summary = {**result.summary(), "path": str(out), "lint": problems}
     lines = [f"wrote {out}: {len(result.rules)} rules, {summary['bytes']:,} bytes, "
              f"{summary['layouts']:,} layouts of up to {max_rivals} rivals"]
@@ -618,8 +617,7 @@ def exact(field: Any, max_rivals: int, base: str | None, out: Path | None, worke
     lines.append(f"solve {secs['solve']:.1f} s, cover {secs['cover']:.1f} s, check "
                  f"{secs['check']:.1f} s; lint: {len(problems)} diagnostics")
     emit(summary, as_json, "\n".join(lines))
-    if problems:
-        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
+    _refuse_unclean(problems)
 
 
 def _written_by(path: Path, mark: str) -> bool:
@@ -637,6 +635,20 @@ def _own_output(out: Path, mark: str, command: str) -> Path:
         raise click.ClickException(f"{out}: exists and was not written by `etkb learn "
                                    f"{command}`; choose another --output or move it away")
     return out
+
+
+def _lint_problems(text: str, out: Path, expected: str | None = None) -> list[str]:
+    """The diagnostics of a rule file the command wrote (or is about to write), as
+    printed; ``expected`` is a code such a file holds by design."""
+    from ..lang.lint import lint_text
+
+    return [str(d) for d in lint_text(text, str(out)) if d.code != expected]
+
+
+def _refuse_unclean(problems: list[str]) -> None:
+    """A learned file that does not lint clean fails the command, its problems listed."""
+    if problems:
+        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
 
 
 def _write_output(out: Path, text: str) -> None:
@@ -676,7 +688,6 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
     import math
 
     from ..engine.core import Engine
-    from ..lang.lint import lint_text
     from ..lang.parser import load_rule_file
     from ..lang.printer import format_rule_file
     from ..learner.synthesis.situations import SITUATIONS_MARK, situation_rules
@@ -696,7 +707,7 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
     text = format_rule_file(result)
     _write_output(out, text)
     # The uncontested rules are the base's: W405 is expected in this file alone.
-    problems = [str(d) for d in lint_text(text, str(out)) if d.code != "W405"]
+    problems = _lint_problems(text, out, expected="W405")
     n_contested = sum(r.condition.contested for r in result.rules)
     summary = {"path": str(out), "field": f"{f.width}x{f.height}", "base": base,
                "contested_rules": n_contested,
@@ -705,8 +716,7 @@ def situations(field: Any, base: str | None, lost: float, out: Path | None,
     emit(summary, as_json, f"wrote {out}: {n_contested} contested rules, "
                            f"{summary['on_ball_rules']} rules of the robot on the ball's home; "
                            f"lint: {len(problems)} diagnostics")
-    if problems:
-        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
+    _refuse_unclean(problems)
 
 
 @learn.command()
@@ -734,7 +744,6 @@ def passes(field: Any, teammates: int, pass_reward: float, out: Path | None,
     """
     import math
 
-    from ..lang.lint import lint_text
     from ..lang.printer import format_rule_file
     from ..learner.synthesis.passes import PASSES_MARK, pass_rules
 
@@ -748,7 +757,7 @@ def passes(field: Any, teammates: int, pass_reward: float, out: Path | None,
     text = format_rule_file(result)
     _write_output(out, text)
     # With more teammates on the field than a rule names, the order decides: W407.
-    problems = [str(d) for d in lint_text(text, str(out)) if d.code != "W407"]
+    problems = _lint_problems(text, out, expected="W407")
     summary = {"path": str(out), "field": f"{f.width}x{f.height}", "teammates": teammates,
                "pass_reward": pass_reward, "rules": len(result.rules),
                "on_ball_rules": sum(r.condition.on_ball for r in result.rules),
@@ -756,8 +765,7 @@ def passes(field: Any, teammates: int, pass_reward: float, out: Path | None,
     emit(summary, as_json, f"wrote {out}: {summary['rules']} rules with a pass step "
                            f"({summary['on_ball_rules']} of the robot on the ball's home); "
                            f"lint: {len(problems)} diagnostics")
-    if problems:
-        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
+    _refuse_unclean(problems)
 
 
 _PLAY_RIVALS = ("zones", "mixed", "press")  # etkb.match.play.SCENARIOS
@@ -818,7 +826,6 @@ def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilo
     etkb match compare --matches 150 --seed 7000 --mode navigation --rivals press \\
         --decider kb --decider heuristic --rules rules/learned/play-press.etr
     """
-    from ..lang.lint import lint_text
     from ..match.learn import PlaySettings, learn_from_play
 
     out = _own_output(out or Path(f"rules/learned/play-{rivals}.etr"), _PLAY_MARK, "play")
@@ -829,9 +836,8 @@ def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilo
         result = learn_from_play(rivals, episodes, seed, base=base, settings=settings,
                                  levers=levers or None, progress=tell)
     text = result.text
-    problems = [str(d) for d in lint_text(text, str(out))]
-    if problems:
-        raise click.ClickException("the rule file does not lint clean:\n" + "\n".join(problems))
+    problems = _lint_problems(text, out)
+    _refuse_unclean(problems)
     _write_output(out, text)
     summary = {**result.summary(), "path": str(out), "lint": problems}
     emit(summary, as_json,
