@@ -29,8 +29,8 @@ from . import kernels
 from .decision import Decision, EngineRule, Move, decision_without_rule
 
 __all__ = ["TABLE_MIN_RULES", "TABLE_MAX_HOMES", "TABLE_SMALL_HOMES", "Compilation",
-           "CompiledRule", "OutcomeGroup", "Outcomes", "Pair", "Plan", "ScanStep", "read_trace",
-           "resolve_step", "pass_lane", "words_of"]
+           "CompiledRule", "Look", "OutcomeGroup", "Outcomes", "Pair", "Plan", "ScanStep",
+           "read_trace", "resolve_step", "pass_lane", "words_of"]
 
 # -- compiling rules into outcomes --------------------------------------------
 
@@ -188,6 +188,16 @@ class Pair:
     """``table`` as a numpy array, for the batch API."""
     seen: list[Decision | None] | None = None
     """Per pattern, its decision once a query has met it (None until then)."""
+    look: Look | None = None
+    """``(bits, seen)`` of a table: what :meth:`etkb.engine.core.Engine.decide` reads."""
+
+
+Look = tuple[tuple[int, ...], list[Decision | None]]
+"""A table's ``bits`` and ``seen``, which a query reads (see :attr:`Compilation.looks`)."""
+
+
+_NOWHERE = (None, None)
+"""The source of a rule with no file and no line (one tuple for all their decisions)."""
 
 
 class Outcomes(Sequence[Decision]):
@@ -258,11 +268,20 @@ class Outcomes(Sequence[Decision]):
         g = self.owner[i]
         er, _, robot, ball, plan = self.groups[g]
         d = object.__new__(Decision)
-        # Not through __init__: a frozen dataclass sets each field with object.__setattr__.
-        fields = d.__dict__
-        fields.update(plan.fields(i - self.bases[g]))
-        fields.update(robot=robot, ball=ball, rule=er.rule, source=(er.file, er.line),
-                      ref=er.ref, index=i)
+        # Each field set on the object itself, never through d.__dict__, which would give
+        # every decision a dict of its own: without one, the decisions queries return lie
+        # close together in memory, and at 200,000 rules a query's cost is mostly
+        # reaching its decision.
+        put = object.__setattr__
+        for name, value in plan.fields(i - self.bases[g]).items():
+            put(d, name, value)
+        put(d, "robot", robot)
+        put(d, "ball", ball)
+        put(d, "rule", er.rule)
+        put(d, "source", (er.file, er.line) if er.file is not None or er.line is not None
+            else _NOWHERE)
+        put(d, "ref", er.ref)
+        put(d, "index", i)
         return self.made.setdefault(i, d)  # one object per outcome, even across threads
 
 
@@ -286,6 +305,12 @@ class Compilation:
     cpairs: list[Pair | None] = dataclasses.field(default_factory=list)
     """Per (robot, ball) with a contested rule: its rules when the ball is contested
     (the contested ones first, then the others); None where it has none."""
+    looks: list[Look | None] = dataclasses.field(default_factory=list)
+    """Per (robot, ball): the table a query without ``contested`` reads (None: its rules
+    are scanned, or it has none)."""
+    clooks: list[Look | None] = dataclasses.field(default_factory=list)
+    """Per (robot, ball): the table a contested query reads (its contested pair's, else
+    its pair's)."""
     no_rule: dict[int, Decision] = dataclasses.field(default_factory=dict)
     """Per (robot, ball): its decision when no rule holds (one object, made on first use)."""
     team: tuple[int, ...] = ()
@@ -300,6 +325,8 @@ class Compilation:
         if not self.pairs:
             self.pairs = [None] * (self.stride * self.stride)
             self.cpairs = [None] * (self.stride * self.stride)
+            self.looks = [None] * (self.stride * self.stride)
+            self.clooks = [None] * (self.stride * self.stride)
 
     @property
     def stride(self) -> int:
@@ -323,6 +350,7 @@ class Compilation:
         are rebuilt, and this one is left as it was."""
         out = dataclasses.replace(self, rules=self.rules + tuple(rules),
                                   pairs=list(self.pairs), cpairs=list(self.cpairs),
+                                  looks=list(self.looks), clooks=list(self.clooks),
                                   mates=dict(self.mates))
         out.add(range(len(self.rules), len(out.rules)))
         return out
@@ -413,6 +441,10 @@ class Compilation:
                 entries_c = sorted(base + made, key=order)
                 self.cpairs[p] = self._tabulate(tuple(e[0] for e in entries_c),
                                                  tuple(e[1] for e in entries_c), no_rule)
+            pair = self.pairs[p]
+            either = self.cpairs[p] or pair
+            self.looks[p] = pair.look if pair is not None else None
+            self.clooks[p] = either.look if either is not None else None
 
     def _compile(self, robot: int, ball: int, index: int, plans: dict[Trace, Plan],
                  resolved: dict[Step, Resolved]) -> CompiledRule:
@@ -670,8 +702,10 @@ def table_pair(indices: tuple[int, ...], rules: tuple[CompiledRule, ...], no_rul
     for j, h in enumerate(homes):
         if h != robot and h != ball:  # an obstacle there is left out (see Engine.decide)
             bits[h] = 1 << j
-    return Pair(indices, rules, no_rule, (), homes, tuple(bits), looked_up, table,
-                 [None] * len(table))
+    seen: list[Decision | None] = [None] * len(table)
+    by_home = tuple(bits)
+    return Pair(indices, rules, no_rule, (), homes, by_home, looked_up, table, seen,
+                (by_home, seen))
 
 
 def _pair_homes(pair: Pair) -> tuple[int, int]:

@@ -188,6 +188,10 @@ class Engine:
         self._words = compiled.words
         self._pairs = compiled.pairs
         self._cpairs = compiled.cpairs
+        # The tables a query reads, by robot then ball (see decide).
+        stride = compiled.stride
+        self._rows = [compiled.looks[r * stride:(r + 1) * stride] for r in range(stride)]
+        self._crows = [compiled.clooks[r * stride:(r + 1) * stride] for r in range(stride)]
         self._layout: kernels.BatchLayout | None = None
         self._clayout: kernels.BatchLayout | None = None
         # The rules naming teammates, one engine per set of teammate homes, the sets of
@@ -297,6 +301,29 @@ class Engine:
         robot's or the ball's own home is left out (no move of the discrete model
         enters the robot's home, and going into the ball's is going for the ball).
         """
+        if type(robot) is int and type(ball) is int and not teammates \
+                and (contested is False or contested is True):
+            # The common query, read in one pass: whole-number homes on a table.
+            # Anything else (a home off the field, a scanned pair, a pattern met for
+            # the first time) is left to the checked reading below, which answers it
+            # or refuses it.
+            cls = type(occupied)
+            if (cls is tuple or cls is list) and robot > 0 and ball > 0:
+                try:
+                    look = (self._crows if contested else self._rows)[robot][ball]
+                    if look is not None:
+                        by_home, seen = look
+                        index = 0
+                        for h in occupied:
+                            if type(h) is not int or h <= 0:
+                                break
+                            index |= by_home[h]
+                        else:
+                            d = seen[index]
+                            if d is not None:
+                                return d
+                except IndexError:  # a robot, ball or home past the field
+                    pass
         if teammates:
             return self._with_teammates(robot, ball, occupied, contested, teammates)
         size = self._size
@@ -305,13 +332,13 @@ class Engine:
         if type(ball) is not int or not 0 < ball <= size:
             ball = _as_home(ball, "ball", size)
         key = robot * self._stride + ball
+        cls = occupied.__class__
         if contested is False:
             pair = self._pairs[key]
         else:
             if not isinstance(contested, bool | np.bool_):
                 raise ValueError(f"contested must be a bool, actual value: {contested!r}")
             pair = (self._cpairs[key] if contested else None) or self._pairs[key]
-        cls = occupied.__class__
         if cls is not tuple and cls is not list and cls is not set and cls is not frozenset:
             occupied = _homes_of(occupied, "occupied")  # an array, a generator; else refused
         if pair is not None and pair.seen is not None:  # a table: one look-up
