@@ -69,15 +69,16 @@ class Plan:
         self.trace = trace
         self.why = why
         self._columns: tuple[tuple[int, ...], ...] | None = None
-        self._fields: list[dict[str, object] | None] | None = None
+        self._fields: list[tuple[object, ...] | None] | None = None
         self._shown: tuple[tuple[int, ...], ...] | None = None
 
     def __len__(self) -> int:
         """The number of outcomes: one per step, and "blocked"."""
         return len(self.steps) + 1
 
-    def fields(self, k: int) -> dict[str, object]:
-        """The fields of outcome ``k``'s :class:`Decision` that the rule does not give."""
+    def fields(self, k: int) -> tuple[object, ...]:
+        """The fields of outcome ``k``'s :class:`Decision` that the rule does not give, in
+        the order of :data:`PLAN_FIELDS`."""
         made = self._fields
         if made is None:
             made = self._fields = [None] * len(self)
@@ -86,16 +87,13 @@ class Plan:
             f = made[k] = self._make_fields(k)
         return f
 
-    def _make_fields(self, k: int) -> dict[str, object]:
+    def _make_fields(self, k: int) -> tuple[object, ...]:
         if k < len(self.steps):
             s = self.steps[k]
-            return {"legal": True, "robot_to": s.robot_to, "ball_to": s.ball_to, "goal": s.goal,
-                    "scores": s.scores, "move": s.move, "tier": s.tier,
-                    "skipped": self.skipped[:s.skipped],
-                    "_tiers": self.shown() if s.tiers is None else s.tiers, "_why_none": ""}
-        return {"legal": False, "robot_to": None, "ball_to": None, "goal": False,
-                "scores": False, "move": "none", "tier": None, "skipped": self.skipped,
-                "_tiers": self.shown(), "_why_none": self.why}
+            return (True, s.robot_to, s.ball_to, s.goal, s.scores, s.move, s.tier,
+                    self.skipped[:s.skipped], self.shown() if s.tiers is None else s.tiers, "")
+        return (False, None, None, False, False, "none", None, self.skipped, self.shown(),
+                self.why)
 
     def shown(self) -> tuple[tuple[int, ...], ...]:
         """The trace's tiers as printed (a joint by its first home), for the explanation."""
@@ -116,6 +114,11 @@ class Plan:
                 (*(s.tier for s in steps), -1),
             )
         return self._columns
+
+
+PLAN_FIELDS = ("legal", "robot_to", "ball_to", "goal", "scores", "move", "tier", "skipped",
+               "_tiers", "_why_none")
+"""The fields of a :class:`Decision` its plan gives (:meth:`Plan.fields`)."""
 
 
 class ScanStep(NamedTuple):
@@ -273,7 +276,7 @@ class Outcomes(Sequence[Decision]):
         # close together in memory, and at 200,000 rules a query's cost is mostly
         # reaching its decision.
         put = object.__setattr__
-        for name, value in plan.fields(i - self.bases[g]).items():
+        for name, value in zip(PLAN_FIELDS, plan.fields(i - self.bases[g]), strict=True):
             put(d, name, value)
         put(d, "robot", robot)
         put(d, "ball", ball)
