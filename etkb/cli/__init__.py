@@ -6,7 +6,9 @@ Commands live in one module per area and register themselves on :data:`cli`
 (:mod:`etkb.cli.app`), which imports a command's module only when it runs.
 
 This module is the entry point and stays light: ``etkb --version`` answers before
-click or any command is imported, and :data:`cli` is loaded on first use.
+click or any command is imported, ``etkb lint PATH ...`` runs the lint's one definition
+(:mod:`etkb.cli.linting`) without click when click would run it alike, and :data:`cli`
+is loaded on first use.
 """
 
 from __future__ import annotations
@@ -42,11 +44,12 @@ def main() -> None:
 
         _answer(f"etkb, version {__version__}\n")
         return
-    from .app import cli
-
     try:
         try:
-            cli(prog_name="etkb")
+            if not _lint_directly(sys.argv[1:]):
+                from .app import cli
+
+                cli(prog_name="etkb")
         finally:
             _flush_stdout()  # a full disk shows here, not in the interpreter's last flush
     except BrokenPipeError:  # the reader of stdout went away (``etkb kb list | head``)
@@ -68,6 +71,16 @@ def main() -> None:
              "This is a bug: please report it with the command that caused it "
              "(ETKB_TRACEBACK=1 shows the traceback).\n")
         sys.exit(2)
+
+
+def _lint_directly(args: list[str]) -> bool:
+    """``etkb lint PATH ...`` without click, when click would run it alike (most lints:
+    an editor's, a hook's); False for click to run (:func:`etkb.cli.linting.run_directly`)."""
+    if args[:1] != ["lint"]:
+        return False
+    from .linting import run_directly
+
+    return run_directly(args)
 
 
 _FULL = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import click
 
@@ -60,20 +60,12 @@ def _parse(path: str) -> RuleFile:
 
 def _read_stdin() -> bytes:
     """Standard input, bounded as a rule file is; closed or unreadable, a CLI error."""
-    from ..lang.lint import MAX_FILE_BYTES
+    from .linting import Problem, read_stdin
 
-    if sys.stdin is None:  # started with standard input closed (`<&-`)
-        raise click.ClickException("standard input is closed; give a file, or pipe the "
-                                   "rules in")
     try:
-        data = sys.stdin.buffer.read(MAX_FILE_BYTES + 1)
-    except OSError as err:
-        raise click.ClickException(
-            f"standard input: cannot read it: {err.strerror or err}") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise click.ClickException(f"standard input: larger than "
-                                   f"{MAX_FILE_BYTES // (1024 * 1024)} MB")
-    return data
+        return read_stdin()
+    except Problem as problem:
+        raise click.ClickException(str(problem)) from None
 
 
 class SettingsProblem(click.ClickException):
@@ -122,95 +114,22 @@ def lint(paths: tuple[str, ...], output: str, as_json: bool, codes_select: tuple
     Exit status: 0 when no error is reported (warnings only, or clean), 1 when
     any reported finding is an error, 2 for a bad option or setting.
     """
-    from ..files import rule_files
-    from ..lang.lint import Diagnostic, read_rule_bytes
-    from ..lang.selection import (
-        Settings,
-        SettingsError,
-        find_settings,
-        lint_selected,
-        parse_codes,
-    )
+    from .linting import Problem, run, selection
 
     try:
-        settings = Settings() if isolated else find_settings()
-    except SettingsError as err:
-        raise SettingsProblem(str(err)) from None
-    try:
-        selection = settings.selection(
-            select=parse_codes(codes_select, "--select"),
-            extend_select=parse_codes(codes_extend_select, "--extend-select"),
-            ignore=parse_codes(codes_ignore, "--ignore"))
-    except ValueError as err:
-        raise click.UsageError(str(err)) from None
-    coverage = coverage or settings.coverage
-    to_stdout = fix and "-" in paths  # the fixed text goes there; the findings to stderr
-    if to_stdout and (as_json or output != "text"):
-        raise click.UsageError("--fix with `-` prints the fixed text; use --format text")
-    links: list[str] = []
-    files = rule_files(paths, links)
-    _say_skipped(links)
-    diagnostics: list[Diagnostic] = []
-    fixed = 0
-    for path in files:
-        shown = (stdin_filename or "-") if path == "-" else path
-        if path == "-":
-            data = _read_stdin()
-        else:
-            try:
-                data = read_rule_bytes(path)
-            except OSError as err:
-                reason = ("is a folder" if Path(path).is_dir() else
-                          err.strerror or str(err).removeprefix(f"{path}: "))
-                diagnostics.append(Diagnostic(path, 1, 1, "E002",
-                                              f"cannot read the file: {reason}"))
-                continue
-        if fix:
-            data, count = _fix(data, shown, path, selection, coverage)
-            fixed += count
-        diagnostics += lint_selected(data, shown, selection, coverage=coverage)
-    errors = sum(d.severity == "error" for d in diagnostics)
-    warnings = len(diagnostics) - errors
-    if as_json or output == "json":
-        print_json([d.as_dict() for d in diagnostics])
-    elif output == "sarif":
-        from .. import __version__
-        from ..lang.sarif import sarif_log
-
-        print_json(sarif_log(diagnostics, __version__))
-    else:
-        for d in diagnostics:
-            click.echo(d.format(), err=to_stdout)
-        click.echo(f"{len(files)} file{'s' * (len(files) != 1)}: {errors} error"
-                   f"{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}"
-                   + (f"; fixed {fixed}" if fix else ""), err=True)
-    if not files:
-        click.echo("no rule files (*.etr) found under the given folders", err=True)
-    sys.exit(1 if errors else 0)
-
-
-def _fix(data: bytes, shown: str, path: str, selection: Any, coverage: bool
-         ) -> tuple[bytes, int]:
-    """Apply the fixes to one file's bytes; a file is replaced whole, `-` is printed."""
-    from ..files import write_text_atomic
-    from ..lang.fixes import fix_text
-    from ..lang.selection import lint_selected
-
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        return data, 0  # E002: nothing to fix
-    new, count = fix_text(text, lambda t: lint_selected(t.encode("utf-8"), shown, selection,
-                                                         coverage=coverage))
-    if path == "-":
-        click.echo(new, nl=False)
-    elif count:
-        try:
-            write_text_atomic(path, new)
-        except OSError as err:
-            raise click.ClickException(
-                f"{path}: cannot write the file: {err.strerror or err}") from None
-    return new.encode("utf-8"), count
+        chosen, coverage = selection(isolated=isolated, select=codes_select,
+                                     extend_select=codes_extend_select, ignore=codes_ignore,
+                                     coverage=coverage)
+        status = run(paths, chosen, coverage, echo=click.echo,
+                     output="json" if as_json else output, stdin_filename=stdin_filename,
+                     fix=fix)
+    except Problem as problem:
+        if problem.usage:
+            raise click.UsageError(str(problem)) from None
+        if problem.exit_code == SettingsProblem.exit_code:
+            raise SettingsProblem(str(problem)) from None
+        raise click.ClickException(str(problem)) from None
+    sys.exit(status)
 
 
 @cli.command()
@@ -287,9 +206,9 @@ def fmt(paths: tuple[str, ...], check: bool, diff: bool, style: str,
 
 
 def _say_skipped(links: list[str]) -> None:
-    for link in links:
-        click.echo(f"skipped {link}: a link inside a folder is not followed (name it to "
-                   "read it)", err=True)
+    from .linting import say_skipped
+
+    say_skipped(links, click.echo)
 
 
 def _canonical(path: str, text: str, style: str) -> str:

@@ -43,10 +43,10 @@ def test_version_says_what_click_says():
     assert CliRunner().invoke(cli, ["--version"]).output == f"etkb, version {__version__}\n"
 
 
-def test_lint_of_a_canonical_file_imports_neither_lark_nor_other_commands():
+def test_lint_of_a_canonical_file_imports_neither_click_nor_lark_nor_other_commands():
     out, modules = _modules("lint", str(paper_rules_path()))
     assert "W202" in out
-    heavy = {"lark", "numpy", "numba", "scipy", "networkx", "matplotlib", "pygls"}
+    heavy = {"click", "lark", "numpy", "numba", "scipy", "networkx", "matplotlib", "pygls"}
     assert not heavy & {m.split(".")[0] for m in modules}
     assert not {"etkb.cli.learn", "etkb.cli.match", "etkb.cli.kb", "etkb.cli.rcss",
                 "etkb.cli.football", "etkb.cli.pipeline", "etkb.cli.lsp"} & modules
