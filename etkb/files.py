@@ -93,10 +93,11 @@ def rule_files(paths: Iterable[str | Path], skipped: list[str] | None = None) ->
     """
     out: list[str] = []
     for path in paths:
-        p = Path(path)
-        if str(path) != "-" and p.is_dir():
+        # os.path.isdir: a name that cannot be looked at (too long, in a folder that
+        # cannot be searched) is no folder; reading it says why.
+        if str(path) != "-" and os.path.isdir(path):
             found = []
-            for root, dirs, files in os.walk(p):  # followlinks=False: linked folders stay
+            for root, dirs, files in os.walk(path):  # followlinks=False: linked folders stay
                 dirs[:] = sorted(d for d in dirs if not d.startswith("."))
                 for name in [*dirs, *sorted(files)]:
                     full = os.path.join(root, name)

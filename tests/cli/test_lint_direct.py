@@ -114,6 +114,8 @@ def test_each_file_of_the_corpus_alone_and_all_at_once(corpus, tmp_path):
     assert statuses[(str(paper_rules_path()),)] == 0
     assert statuses[(str(corpus / "missing.etr"),)] == 1
     assert statuses[(str(corpus / "huge-field.etr"),)] == 1
+    long = next(r for r in results if r["args"] == ["lint", "x" * 5000])["direct"]
+    assert b"E002 cannot read the file: File name too long" in bytes.fromhex(long["out"])
     assert {0, 1} <= set(statuses.values())
 
 
