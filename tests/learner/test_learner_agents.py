@@ -277,3 +277,61 @@ def test_a_short_job_plays_in_plain_python_and_a_long_one_moves_to_numba_alike()
     assert run.returncode == 0, run.stderr[-2000:]
     episode, steps = map(int, run.stdout.split())
     assert 0 < episode and 0 < steps
+
+
+def _reference_block(tables, params, q, seed, episodes):
+    """The loop as numba compiles it (``core._play``), run as Python on lists."""
+    p, t = params, tables
+    cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
+    lists = [a.ravel().tolist() for a in t]
+    qs, rs = q.ravel().tolist(), [seed]
+    steps, returns = [0] * episodes, [0.0] * episodes
+    n_state = [0] * t.terminal.size
+    core._play(qs, *lists, t.next_state.shape[1], p.alg, p.trace_kind, p.n_steps, p.lam,
+               p.gamma, p.eps0, p.eps_decay, p.alpha0, p.alpha_decay, p.max_steps, 0,
+               episodes, rs, steps, returns, p.eps_power, p.alpha_power, n_state, None, None,
+               [0] * cap, [0] * cap, [0.0] * (cap + 1))
+    return np.array(qs).reshape(q.shape), rs[0], steps, returns, n_state
+
+
+@pytest.mark.parametrize("alg", [core.SARSA_LAMBDA, core.Q_LAMBDA])
+@pytest.mark.parametrize("odd", ["-inf", "nan", "no-action"])
+def test_the_plain_loop_plays_what_the_compiled_ones_source_plays_on_odd_values(alg, odd):
+    """The interpreter's loop (``_play_plain``) against ``_play``, the source numba compiles,
+    where the plain one hands the choice back to the scan: values of -inf or NaN, and a
+    state with no allowed action."""
+    rng = np.random.default_rng(1)
+    n, a = 12, 4
+    next_state = rng.integers(0, n, size=(n, a))
+    next_state[rng.random((n, a)) < 0.3] = -1  # disallowed
+    next_state[:, 0] = np.where(next_state[:, 0] < 0, n - 1, next_state[:, 0])
+    if odd == "no-action":
+        next_state[3] = -1
+    next_state[n - 1] = -1
+    terminal = np.zeros(n, dtype=np.bool_)
+    terminal[n - 1] = True
+    reward = rng.normal(size=(n, a))
+    q = rng.integers(-2, 2, size=(n, a)).astype(np.float64)  # ties
+    if odd != "no-action":
+        q[rng.random((n, a)) < 0.25] = -np.inf if odd == "-inf" else np.nan
+    tables = core.LoopTables(next_state, reward, next_state >= 0, terminal,
+                             np.arange(n - 1, dtype=np.int64))
+    params = core.LoopParams(alg, core.REPLACING, 3, 0.7, 0.9, 0.4, 0.0, 0.3, 0.0, 50, 0.5,
+                             -1.0)
+    want_q, want_rs, want_steps, want_returns, want_visits = _reference_block(
+        tables, params, q.copy(), 99, 40)
+    state = core.LoopState(q, np.array([99], np.uint64), np.zeros(n, np.int64), None, None)
+    steps, returns = np.zeros(40, np.int64), np.zeros(40)
+    with np.errstate(over="ignore", invalid="ignore"):
+        core.run_block(tables, params, state, 0, 40, steps, returns)
+    np.testing.assert_array_equal(state.q, want_q)  # NaN where NaN
+    assert int(state.rs[0]) == want_rs
+    assert steps.tolist() == want_steps and state.n_state.tolist() == want_visits
+    np.testing.assert_array_equal(returns, want_returns)
+
+
+def test_the_draws_made_at_once_are_the_streams_draws_one_by_one():
+    rs = [12345]
+    one_by_one = [core.next_u01(rs) for _ in range(1000)]
+    assert core.draws(12345, 1000) == one_by_one
+    assert rs[0] == (12345 + 1000 * core._GOLDEN) % 2**64

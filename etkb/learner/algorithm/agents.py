@@ -216,6 +216,7 @@ class Agent:
         self.compiled = compiled
         self.counts = bool(counts)
         self.tables = mdp.tables
+        self._plain: core.PlainTables | None = None
         self.q = np.full((self.tables.n_states, self.tables.n_actions), float(config.init_q))
         # The loop's own stream, seeded once from the caller's Generator.
         self._rs = np.array([rng.integers(0, 2**63, dtype=np.int64)], dtype=np.uint64)
@@ -287,8 +288,16 @@ class Agent:
         state = core.LoopState(self.q, self._rs, n_state, n_pair, last)
         tables, params = core.LoopTables.of(self.tables), c.loop_params()
 
+        # The plain loop's lists, made once for all the agent's blocks (its tables stay).
+        plain: tuple[core.PlainTables, ...] = ()
+        if self.compiled is not True:
+            if self._plain is None:
+                self._plain = core.PlainTables.of(tables)
+            plain = (self._plain,)
+
         def play(n: int, out_steps: np.ndarray, out_returns: np.ndarray) -> None:
-            total = fn(tables, params, state, self.episodes_done, n, out_steps, out_returns)
+            total = fn(tables, params, state, self.episodes_done, n, out_steps, out_returns,
+                       *plain)
             self.episodes_done += n
             self.steps_done += int(total)
 

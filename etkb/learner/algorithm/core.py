@@ -26,20 +26,21 @@ The updates follow Sutton & Barto (2018):
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from operator import itemgetter
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-
     from .mdp import Tables
 
     run_block_jit: Callable[..., int]
     score_greedy_jit: Callable[..., float]
 
 __all__ = ["SARSA_LAMBDA", "NSTEP_SARSA", "Q_LAMBDA", "ACCUMULATING", "REPLACING",
-           "LoopTables", "LoopParams", "LoopState", "run_block", "run_block_jit", "next_u01",
+           "LoopTables", "LoopParams", "LoopState", "PlainTables", "run_block", "run_block_jit",
+           "next_u01",
            "score_greedy", "score_greedy_jit", "run_block_auto", "PLAIN_STEPS", "tier_up_due",
            "compiled_loaded"]
 
@@ -154,6 +155,12 @@ def _choose(q: Any, mask: Any, base: int, n_actions: int, eps: float, rs: Any) -
                 if j == 0:
                     return a
                 j -= 1
+    return _greedy(q, mask, base, n_actions, rs)
+
+
+def _greedy(q: Any, mask: Any, base: int, n_actions: int, rs: Any) -> int:
+    """The greedy action of :func:`_choose`: the allowed action of the highest value, ties
+    broken uniformly at random."""
     best = -np.inf
     nb = 0
     first = -1
@@ -272,8 +279,46 @@ def _run_arrays(tables: LoopTables, params: LoopParams, state: LoopState, episod
                  np.zeros(size, dtype=np.int64), np.zeros(cap + 1, dtype=np.float64))
 
 
+class PlainTables(NamedTuple):
+    """The tables as the plain-Python loop reads them (``PlainTables.of(loop_tables)``):
+    lists, whose items are read several times faster than an array's, and each state's
+    allowed actions. Made once for the blocks of a run (:class:`etkb.learner.algorithm.
+    agents.Agent` keeps it), not once a block."""
+
+    next_state: list[int]
+    reward: list[float]
+    mask: list[bool]
+    terminal: list[bool]
+    starts: list[int]
+    actions: list[tuple[int, ...]]
+    """each state's allowed actions, in order"""
+    values: list[Callable[[list[float]], tuple[float, ...]]]
+    """each state's reader of its allowed actions' values from the flat ``q`` (in C)"""
+    n_actions: int
+
+    @classmethod
+    def of(cls, tables: LoopTables) -> PlainTables:
+        next_state, reward, mask, terminal, starts = (a.ravel().tolist() for a in tables)
+        n_actions = int(tables.next_state.shape[1])
+        actions = [tuple(a for a in range(n_actions) if mask[base + a])
+                   for base in range(0, len(mask), n_actions)]
+        values = [_reader([s * n_actions + a for a in acts]) for s, acts in enumerate(actions)]
+        return cls(next_state, reward, mask, terminal, starts, actions, values, n_actions)
+
+
+def _reader(pairs: list[int]) -> Callable[[list[float]], tuple[float, ...]]:
+    """``lambda q: tuple(q[p] for p in pairs)``, as ``operator.itemgetter`` does it."""
+    if not pairs:  # a state with no allowed action: never read (see _play_plain)
+        return lambda q: ()
+    if len(pairs) == 1:
+        only = pairs[0]
+        return lambda q: (q[only],)
+    return itemgetter(*pairs)
+
+
 def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0: int,
-              n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
+              n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray,
+              plain: PlainTables | None = None) -> int:
     """Play ``n_episodes`` episodes (global numbers ``episode0 ...``); returns the steps taken.
 
     ``state`` is updated in place: the action values, the random stream, and each
@@ -281,15 +326,15 @@ def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0
     ``n_pair`` with ``params.alpha_power >= 0``). Each episode's length and
     undiscounted return go to ``out_steps[i]``, ``out_returns[i]``.
 
-    This is the plain-Python path: the loop runs on Python lists of the arrays, written
-    back at the end (about 3 µs a step, five times faster than on the arrays).
-    :data:`run_block_jit` is the compiled one, on the arrays.
+    This is the plain-Python path: the loop runs on Python lists (``plain``, the
+    tables' :class:`PlainTables`, made here if not given), written back at the end;
+    SARSA(lambda) and Watkins Q(lambda) by :func:`_play_plain`, n-step SARSA by
+    :func:`_play`. :data:`run_block_jit` is the compiled one, on the arrays.
     """
-    p, t = params, tables
+    p = params
+    t = PlainTables.of(tables) if plain is None else plain
     cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
     size = cap if p.alg != NSTEP_SARSA else cap + 1
-    # Python lists: a list item is read several times faster than an array's.
-    next_state, reward, mask, terminal, starts = (a.ravel().tolist() for a in t)
     q = state.q.ravel().tolist()
     rs = [int(state.rs[0])]
     arrays = (state.n_state, state.n_pair, state.last_pair)
@@ -297,12 +342,24 @@ def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0
                                              for c in arrays]
     steps = [0] * n_episodes
     returns = [0.0] * n_episodes
-    total = _play(q, next_state, reward, mask, terminal, starts, t.next_state.shape[1], p.alg,
-                  p.trace_kind, p.n_steps, p.lam, p.gamma, p.eps0, p.eps_decay, p.alpha0,
-                  p.alpha_decay, p.max_steps, episode0, n_episodes, rs, steps, returns,
-                  p.eps_power, p.alpha_power, n_state, n_pair, last_pair, [0] * size,
-                  [0] * size, [0.0] * (cap + 1))
-    state.q.flat[:] = q
+    if p.alg == NSTEP_SARSA:
+        total = _play(q, t.next_state, t.reward, t.mask, t.terminal, t.starts, t.n_actions,
+                      p.alg, p.trace_kind, p.n_steps, p.lam, p.gamma, p.eps0, p.eps_decay,
+                      p.alpha0, p.alpha_decay, p.max_steps, episode0, n_episodes, rs, steps,
+                      returns, p.eps_power, p.alpha_power, n_state, n_pair, last_pair,
+                      [0] * size, [0] * size, [0.0] * (cap + 1))
+        state.q.flat[:] = q
+    else:
+        changed: set[int] = set()
+        total = _play_plain(q, t, p, episode0, n_episodes, rs, steps, returns, n_state,
+                            n_pair, last_pair, changed)
+        # Only the values the block changed go back (a list of 2,000 floats made into an
+        # array costs more than a short block's steps).
+        if state.q.flags.c_contiguous:
+            pairs = list(changed)
+            state.q.reshape(-1)[pairs] = [q[i] for i in pairs]
+        else:
+            state.q.flat[:] = q
     state.rs[0] = rs[0]
     for array, values in zip(arrays, counters, strict=True):
         if array is not None:
@@ -310,6 +367,210 @@ def run_block(tables: LoopTables, params: LoopParams, state: LoopState, episode0
     out_steps[:n_episodes] = steps
     out_returns[:n_episodes] = returns
     return int(total)
+
+
+_CHUNK = 4096
+"""The most draws :func:`_play_plain` makes at once."""
+
+
+def draws(state: int, count: int) -> list[float]:
+    """The next ``count`` draws of :func:`next_u01` from the stream whose state is ``state``,
+    made at once with numpy (SplitMix64's ``n``-th draw depends on ``state + n * golden``
+    alone); the stream's state after them is ``(state + count * golden) % 2**64``."""
+    s = np.uint64(state) + np.arange(1, count + 1, dtype=np.uint64) * np.uint64(_GOLDEN)
+    z = (s ^ (s >> np.uint64(30))) * np.uint64(_M1)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(_M2)
+    z = z ^ (z >> np.uint64(31))
+    out: list[float] = ((z >> np.uint64(11)).astype(np.float64) * _TO_UNIT).tolist()
+    return out
+
+
+def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_episodes: int,
+                rs: list[int], out_steps: list[int], out_returns: list[float],
+                n_state: list[int] | None, n_pair: list[int] | None,
+                last_pair: list[int] | None, changed: set[int]) -> int:
+    """:func:`_play` for SARSA(lambda) and Watkins Q(lambda), written for the interpreter;
+    each pair whose value it changes is added to ``changed``.
+
+    The same updates in the same order, drawing the same numbers from the same stream,
+    so that it plays exactly what :func:`_play` plays (tests compare the two). What
+    differs is how: the random draws are made a few thousand at a time with numpy
+    (:func:`draws`) and read from a list, each state's allowed actions are read from a
+    list instead of the mask, and the greedy action's value, which Watkins' target needs,
+    is taken from the choice that found it. A state with no allowed action, or whose best
+    value is not above -inf (or is NaN), is left to :func:`_greedy` and :func:`_max_q`,
+    whose scan decides such values as it always has.
+    """
+    next_state, reward, mask, terminal, starts = t.next_state, t.reward, t.mask, t.terminal, \
+        t.starts
+    actions, reader, n_actions = t.actions, t.values, t.n_actions
+    alg, trace_kind, gamma, eps_power, alpha_power = p.alg, p.trace_kind, p.gamma, \
+        p.eps_power, p.alpha_power
+    cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
+    max_steps = p.max_steps
+    watkins = alg == Q_LAMBDA
+    replacing = trace_kind == REPLACING
+    decay = gamma * p.lam
+    per_pair = alpha_power >= 0.0 and n_pair is not None
+    n_starts = len(starts)
+    buf_s = [0] * cap
+    buf_a = [0] * cap
+    neg_inf = -np.inf
+    start = rs[0]  # the stream's state before the first draw of the block
+    made = 0  # draws made from it so far; ``pool`` holds the last ones
+    pool: list[float] = []
+    at = 0  # the next draw's place in ``pool``
+    last = -2  # ``at`` beyond which fewer than three draws are left in ``pool``
+    chunk = 256  # the next refill's draws: doubled each time up to _CHUNK (a short block
+    # needs a few hundred)
+
+    def refill() -> None:
+        """At least three draws ahead in ``pool`` (a choice takes two at most)."""
+        nonlocal pool, at, made, last, chunk
+        pool = pool[at:] + draws((start + made * _GOLDEN) & _MASK, chunk)
+        made += chunk
+        chunk = min(2 * chunk, _CHUNK)
+        at = 0
+        last = len(pool) - 3
+
+    def by_the_scan(fn: Any, *args: Any) -> Any:
+        """``fn(..., rs)``, one of the reference functions that draw from ``rs``, on the
+        stream where this block stands; the pool starts again after its draws."""
+        nonlocal pool, at, made, start, last
+        used = made - (len(pool) - at)
+        rs[0] = (start + used * _GOLDEN) & _MASK
+        out = fn(*args, rs)
+        start, made, pool, at, last = rs[0], 0, [], 0, -2
+        return out
+
+    def choose(s: int, eps: float) -> tuple[int, float]:
+        """:func:`_choose` on state ``s``: the action, and the best value when the choice
+        was greedy (-inf when it explored: Watkins' target then asks :func:`_max_q`)."""
+        nonlocal at
+        if at > last:
+            refill()
+        acts = actions[s]
+        if not acts:
+            return by_the_scan(_choose, q, mask, s * n_actions, n_actions, eps), neg_inf
+        u = pool[at]
+        at += 1
+        if u < eps:
+            u = pool[at]
+            at += 1
+            return acts[int(u * len(acts))], neg_inf
+        values = reader[s](q)
+        best = max(values)
+        if not best > neg_inf:  # -inf or NaN: the scan's own reading
+            return by_the_scan(_greedy, q, mask, s * n_actions, n_actions), neg_inf
+        ties = values.count(best)
+        if ties == 1:
+            return acts[values.index(best)], best
+        j = int(pool[at] * ties)
+        at += 1
+        for a, v in zip(acts, values, strict=True):
+            if v == best:
+                if j == 0:
+                    return a, best
+                j -= 1
+        return acts[values.index(best)], best  # not reached: j < ties
+
+    def first_state() -> int:
+        nonlocal at
+        if at > last:
+            refill()
+        at += 1
+        return starts[int(pool[at - 1] * n_starts)]
+
+    steps_total = 0
+    for i in range(n_episodes):
+        k = episode0 + i
+        eps = p.eps0 / (1.0 + p.eps_decay * k)
+        alpha = p.alpha0 / (1.0 + p.alpha_decay * k)
+        s = first_state()
+        head = 0  # the slot the next pair goes to; the ring holds the last ``length``
+        length = 0
+        total = 0.0
+        e = eps  # _eps_at's rate
+        if n_state is not None:
+            n_state[s] += 1
+            if not eps_power <= 0.0:
+                e = eps * float(n_state[s]) ** (-eps_power)
+        a, _ = choose(s, e)
+        steps = 0
+        while True:
+            pair = s * n_actions + a
+            s2 = next_state[pair]
+            r = reward[pair]
+            total += r
+            steps += 1
+            if n_pair is not None:
+                n_pair[pair] += 1
+            if last_pair is not None:
+                last_pair[pair] = k + 1
+            buf_s[head] = s
+            buf_a[head] = a
+            head += 1
+            if head == cap:
+                head = 0
+            if length < cap:
+                length += 1
+            done = terminal[s2]
+            a2 = -1
+            greedy = True
+            if done:
+                target = r
+            else:
+                e = eps
+                if n_state is not None:
+                    n_state[s2] += 1
+                    if not eps_power <= 0.0:
+                        e = eps * float(n_state[s2]) ** (-eps_power)
+                a2, best = choose(s2, e)
+                base2 = s2 * n_actions
+                if watkins:  # bootstrap on the greedy value
+                    if not best > neg_inf:
+                        best = _max_q(q, mask, base2, n_actions)
+                    greedy = q[base2 + a2] == best
+                    target = r + gamma * best
+                else:
+                    target = r + gamma * q[base2 + a2]
+            delta = target - q[pair]
+            # Newest pair first: its eligibility is 1, then (γλ)^j for j steps back.
+            w = 1.0
+            back_at = head
+            for j in range(length):
+                back_at = back_at - 1 if back_at > 0 else cap - 1
+                ps = buf_s[back_at]
+                pa = buf_a[back_at]
+                if replacing and j > 0:  # only the latest visit counts
+                    m = head
+                    seen = False
+                    for _ in range(j):
+                        m = m - 1 if m > 0 else cap - 1
+                        if buf_s[m] == ps and buf_a[m] == pa:
+                            seen = True
+                            break
+                    if seen:
+                        w *= decay
+                        continue
+                back = ps * n_actions + pa
+                if per_pair:
+                    q[back] += alpha * float(n_pair[back]) ** (-alpha_power) * delta * w  # type: ignore[index]
+                else:
+                    q[back] += alpha * delta * w
+                changed.add(back)
+                w *= decay
+            if done or steps >= max_steps:
+                break
+            if watkins and not greedy:
+                length = 0  # Watkins: an exploratory action cuts the traces
+            s = s2
+            a = a2
+        out_steps[i] = steps
+        out_returns[i] = total
+        steps_total += steps
+    rs[0] = (start + (made - (len(pool) - at)) * _GOLDEN) & _MASK  # the draws taken
+    return steps_total
 
 
 def _play(q, next_state, reward, mask, terminal, starts, n_actions, alg, trace_kind, n_steps,
@@ -453,15 +714,18 @@ _plain_played = 0
 
 
 def run_block_auto(tables: LoopTables, params: LoopParams, state: LoopState, episode0: int,
-                   n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray) -> int:
+                   n_episodes: int, out_steps: np.ndarray, out_returns: np.ndarray,
+                   plain: PlainTables | None = None) -> int:
     """:func:`run_block` until this process has played :data:`PLAIN_STEPS` steps with it (or
     has made the compiled loop for another reason), then :data:`run_block_jit`. Both draw
-    the same numbers in the same order, so a run is the same whichever loop plays it."""
+    the same numbers in the same order, so a run is the same whichever loop plays it.
+    ``plain``: as :func:`run_block`'s."""
     global _plain_played
     if tier_up_due() or _COMPILED:
         return int(_compile()["run_block_jit"](tables, params, state, episode0, n_episodes,
                                                out_steps, out_returns))
-    steps = run_block(tables, params, state, episode0, n_episodes, out_steps, out_returns)
+    steps = run_block(tables, params, state, episode0, n_episodes, out_steps, out_returns,
+                      plain)
     _plain_played += steps
     return steps
 
@@ -482,7 +746,8 @@ def _compile() -> dict[str, Any]:
         from numba import njit
         from numba.extending import register_jitable
 
-        for fn in (next_u01, _max_q, _choose, _eps_at, _nstep_sarsa_episode, _flat, _play):
+        for fn in (next_u01, _max_q, _choose, _greedy, _eps_at, _nstep_sarsa_episode, _flat,
+                   _play):
             register_jitable(fn)  # registered for the compiled callers; returned unchanged
         _COMPILED["run_block_jit"] = njit(cache=True, nogil=True)(_run_arrays)
         _COMPILED["score_greedy_jit"] = njit(cache=True, nogil=True)(score_greedy)
