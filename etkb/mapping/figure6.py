@@ -23,7 +23,7 @@ import csv
 import multiprocessing as mp
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -35,10 +35,10 @@ from ..files import atomic_figure, atomic_open
 from ..progress import SILENT, Reporter
 from ..validate import whole
 from .clustering import MPCK, ClusterMapper, method
-from .fuzzy import MultipleKernelFCM
+from .fuzzy import MultipleKernelFCM, shared_grams
 from .geometry import RCSS, HalfField
 from .grid import GridMapper
-from .mpck import explore_consolidate, random_queries, truth_oracle
+from .mpck import Constraints, explore_consolidate, random_queries, truth_oracle
 from .synthetic import field_sample, random_camera
 
 __all__ = ["Score", "ari_vs_queries", "camera_frame", "summarise", "FIXED_METHODS", "QUERY_METHODS"]
@@ -90,9 +90,11 @@ def ari_vs_queries(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
                    workers: int = 1) -> list[Score]:
     """Score ``methods`` on ``field_sample(n, seed=s)`` for each seed and query budget.
 
-    The work splits into one task per seed and method that asks no queries, and one
-    per seed and query budget; ``workers`` > 1 runs them in that many processes. The
-    scores are the same, in the same order, for any number of workers.
+    The work splits into one task per seed and method that asks no queries, one per
+    seed and query budget for MPCK-means, and one per seed for MKFC (with and without
+    queries: its fits share the sample's Gram matrices); ``workers`` > 1 runs them in
+    that many processes. The scores are the same, in the same order, for any number of
+    workers.
     """
     unknown = set(methods) - set(FIXED_METHODS) - set(QUERY_METHODS)
     if unknown:
@@ -102,16 +104,30 @@ def ari_vs_queries(*, n: int = 1000, seeds: Sequence[int] = (0, 1, 2, 3, 4),
         raise ValueError(f"queries must be whole numbers >= 0, actual value: {list(queries)}")
     fixed = [m for m in methods if m in FIXED_METHODS]
     asking = [m for m in methods if m in QUERY_METHODS]
+    # MKFC's fits of a sample, without queries and seeded by E&C at every budget, go in
+    # one task: they share the sample's Gram matrices, and the fit without queries is
+    # the fit seeded by E&C at a budget of 0 (no neighbourhoods to seed from).
+    mkfc = [m for m in ("mkfc", "mkfc_ec") if m in fixed + asking]
+    mpck = tuple(m for m in asking if m not in mkfc)
     tasks: list[tuple[Any, ...]] = []
     for seed in seeds:
-        tasks += [(_fixed_scores, seed, n, name, tuple(queries), geometry) for name in fixed]
-        if asking:
-            tasks += [(_query_scores, seed, n, q, tuple(asking), geometry) for q in queries]
-    scores: list[Score] = []
+        if mkfc:
+            tasks.append((_mkfc_scores, seed, n, tuple(queries), tuple(mkfc), geometry))
+        tasks += [(_fixed_scores, seed, n, name, tuple(queries), geometry)
+                  for name in fixed if name not in mkfc]
+        if mpck:
+            tasks += [(_query_scores, seed, n, q, mpck, geometry) for q in queries]
+    found: dict[tuple[int, str, int], Score] = {}
     with progress.bar(len(tasks), "figure 6") as advance:  # a bar, not a line per part
         for part in run_tasks(tasks, workers):
-            scores += part
+            found.update(((s.seed, s.method, s.queries), s) for s in part)
             advance(1)
+    # In the order of the scores of one task per method or budget: per seed, the fixed
+    # methods at every budget, then every budget's query-using methods.
+    scores: list[Score] = []
+    for seed in seeds:
+        scores += [found[seed, name, q] for name in fixed for q in queries]
+        scores += [found[seed, name, q] for q in queries for name in asking]
     return scores
 
 
@@ -125,25 +141,57 @@ def _fixed_scores(seed: int, n: int, name: str, queries: tuple[int, ...],
 
 def _query_scores(seed: int, n: int, q: int, methods: tuple[str, ...],
                   geometry: HalfField) -> list[Score]:
-    """The methods that ask queries, on one seed's sample with a budget of ``q`` queries."""
+    """MPCK-means with E&C and with random queries, on one seed's sample with a budget of
+    ``q`` queries (the same constraints, as at a budget of 0, fit once)."""
     data = field_sample(n, seed=seed, geometry=geometry)
     X, truth = data.points, data.truth
     oracle = truth_oracle(truth)
     ec = explore_consolidate(X, geometry.n_homes, q, oracle, seed=seed)
     out: list[Score] = []
+    fits: dict[Constraints, Score] = {}
     for name in methods:
-        if name == "mpck_ec" or name == "mpck_random":
-            cons = ec if name == "mpck_ec" else random_queries(len(X), q, oracle, seed=seed)
+        cons = ec if name == "mpck_ec" else random_queries(len(X), q, oracle, seed=seed)
+        done = fits.get(cons)
+        if done is None:
             mapper = ClusterMapper(MPCK(cons, geometry.n_homes, seed=seed), geometry)
             mapper.fit(X)
-            out.append(_score(name, q, seed, truth, mapper.clusterer.labels_,
-                              mapper.fitted_homes()))
-        elif name == "mkfc_ec":
-            seeds_xy = np.array([X[list(h)].mean(0) for h in ec.neighbourhoods]) \
-                if ec.neighbourhoods else None
-            mk = MultipleKernelFCM(geometry.n_homes, seed=seed, init_centres=seeds_xy)
+            done = fits[cons] = _score(name, q, seed, truth, mapper.clusterer.labels_,
+                                       mapper.fitted_homes())
+        out.append(replace(done, method=name))
+    return out
+
+
+def _mkfc_scores(seed: int, n: int, queries: tuple[int, ...], methods: tuple[str, ...],
+                 geometry: HalfField) -> list[Score]:
+    """MKFC on one seed's sample: ``mkfc`` (no queries: the same at every budget) and
+    ``mkfc_ec`` (started from the E&C neighbourhoods' centroids) at each budget, every
+    fit over the sample's one set of Gram matrices, each start fitted once."""
+    data = field_sample(n, seed=seed, geometry=geometry)
+    X, truth = data.points, data.truth
+    oracle = truth_oracle(truth)
+    fits: dict[tuple[int, bytes | None], tuple[NDArray[np.int64], NDArray[np.int64]]] = {}
+
+    def fit(n_clusters: int, start: NDArray[np.float64] | None) -> tuple[
+            NDArray[np.int64], NDArray[np.int64]]:
+        key = (n_clusters, None if start is None else start.tobytes())
+        if key not in fits:
+            mk = MultipleKernelFCM(n_clusters, seed=seed, init_centres=start)
             mapper = ClusterMapper(mk, geometry).fit(X)
-            out.append(_score(name, q, seed, truth, mk.labels_, mapper.fitted_homes()))
+            fits[key] = (mk.labels_, mapper.fitted_homes())
+        return fits[key]
+
+    out: list[Score] = []
+    with shared_grams():
+        if "mkfc" in methods:
+            clusterer = method("mkfc", seed=seed)  # what _fixed fits
+            labels, homes = fit(clusterer.n_clusters, None)
+            out += [_score("mkfc", q, seed, truth, labels, homes) for q in queries]
+        if "mkfc_ec" in methods:
+            for q in queries:
+                ec = explore_consolidate(X, geometry.n_homes, q, oracle, seed=seed)
+                start = np.array([X[list(h)].mean(0) for h in ec.neighbourhoods]) \
+                    if ec.neighbourhoods else None
+                out.append(_score("mkfc_ec", q, seed, truth, *fit(geometry.n_homes, start)))
     return out
 
 

@@ -32,8 +32,11 @@ point is then mapped out of sample against the fitted centres.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -165,12 +168,18 @@ class FuzzyCMeans:
 @dataclass(frozen=True)
 class _Grams:
     """The scaled Gram matrices of MKFC's kernels on the training points: those kept
-    whole (``full``: their kernels' positions) and the linear ones (position, scale)."""
+    whole (``full``: their kernels' positions) and the linear ones (position, scale);
+    each kernel's diagonal and scale; and, when they are shared (:func:`shared_grams`),
+    the Gaussians' matrices before scaling, which are the kernel values the fitted
+    model maps the training points themselves with."""
 
     full_matrices: Array
     full: list[int]
     linear: list[tuple[int, float]]
     train: Array
+    diags: Array
+    scales: list[float]
+    plain: dict[int, Array] = field(default_factory=dict)
 
     def times(self, a: Array) -> Array:
         """``K_l a`` for every kernel ``l``: ``(L, n, c)``."""
@@ -182,6 +191,78 @@ class _Grams:
         for l_, s in self.linear:
             out[l_] = (self.train @ (self.train.T @ a)) * s
         return out
+
+
+def _build_grams(train: Array, kernels: tuple[Kernel, ...], keep_plain: bool) -> _Grams:
+    """The scaled Gram matrices of ``kernels`` on ``train`` (see :class:`_Grams`)."""
+    # The scaled Gram matrices are written straight into one (L, n, n) array: no
+    # list of copies stacked afterwards (the same numbers, half the memory traffic).
+    # A linear kernel's matrix is X X^T, whose product with the centres' coefficients
+    # is X (X^T a): two thin products instead of a pass over an n x n matrix, so its
+    # matrix is made only for its scale and is not kept.
+    full = [l_ for l_, kern in enumerate(kernels) if type(kern) is not Linear]
+    G = np.empty((len(full), len(train), len(train)))
+    Gd = np.empty((len(kernels), len(train)))
+    scales = []
+    plain: dict[int, Array] = {}
+    d2: Array | None = None  # the Gaussians share one matrix of squared distances
+    for l_, kern in enumerate(kernels):
+        if type(kern) is Gaussian:
+            if d2 is None:
+                d2 = _gram_sq_dists(train, train)
+            K = np.exp(d2 * (-0.5 / kern.sigma**2))  # what Gaussian.matrix computes
+            if keep_plain:
+                plain[l_] = K
+        else:
+            K = kern.matrix(train, train)
+        # Feature-space scatter: trace of the centred Gram matrix over n.
+        scatter = float(np.trace(K) / len(K) - K.mean())
+        s = 1.0 / scatter if scatter > 1e-12 else 1.0
+        if l_ in full:
+            np.multiply(K, s, out=G[full.index(l_)])
+        np.multiply(np.diag(K), s, out=Gd[l_])
+        scales.append(s)
+        del K
+    return _Grams(G, full, [(l_, scales[l_]) for l_ in range(len(kernels)) if l_ not in full],
+                  train, Gd, scales, plain)
+
+
+_SHARED: ContextVar[dict[Any, _Grams] | None] = ContextVar("etkb_shared_grams", default=None)
+
+
+@contextmanager
+def shared_grams() -> Iterator[None]:
+    """Inside this block, MKFC fits on the same training points with the same kernels
+    build their Gram matrices once, and map those points with the kernel values already
+    computed: the same numbers as fits made apart, without building the matrices again.
+
+    Figure 6 fits MKFC on each sample once without queries and once per query budget,
+    from different starting centres (:mod:`etkb.mapping.figure6`). The matrices of the
+    last training points are kept until the block ends (about ``L n^2`` numbers twice:
+    48 MB for 1,000 points and three Gaussians).
+    """
+    token = _SHARED.set({})
+    try:
+        yield
+    finally:
+        _SHARED.reset(token)
+
+
+def _grams_for(train: Array, kernels: tuple[Kernel, ...]) -> _Grams:
+    """:func:`_build_grams`, or the matrices built already inside :func:`shared_grams`."""
+    shared = _SHARED.get()
+    if shared is None:
+        return _build_grams(train, kernels, keep_plain=False)
+    try:
+        key = (train.shape, train.tobytes(), kernels)
+        hash(key)
+    except TypeError:  # a kernel of the caller's that does not hash: nothing to share by
+        return _build_grams(train, kernels, keep_plain=False)
+    grams = shared.get(key)
+    if grams is None:
+        shared.clear()  # one training set at a time: the memory stays bounded
+        grams = shared[key] = _build_grams(train, kernels, keep_plain=True)
+    return grams
 
 
 @dataclass
@@ -232,33 +313,8 @@ class MultipleKernelFCM:
         kernels = tuple(self.kernels) if self.kernels is not None else default_kernels(train)
         if not kernels:
             raise ValueError("kernels must name at least one kernel, actual value: ()")
-        # The scaled Gram matrices are written straight into one (L, n, n) array: no
-        # list of copies stacked afterwards (the same numbers, half the memory traffic).
-        # A linear kernel's matrix is X X^T, whose product with the centres' coefficients
-        # is X (X^T a): two thin products instead of a pass over an n x n matrix, so its
-        # matrix is made only for its scale and is not kept.
-        full = [l_ for l_, kern in enumerate(kernels) if type(kern) is not Linear]
-        G = np.empty((len(full), len(train), len(train)))
-        Gd = np.empty((len(kernels), len(train)))
-        scales = []
-        d2: Array | None = None  # the Gaussians share one matrix of squared distances
-        for l_, kern in enumerate(kernels):
-            if type(kern) is Gaussian:
-                if d2 is None:
-                    d2 = _gram_sq_dists(train, train)
-                K = np.exp(d2 * (-0.5 / kern.sigma**2))  # what Gaussian.matrix computes
-            else:
-                K = kern.matrix(train, train)
-            # Feature-space scatter: trace of the centred Gram matrix over n.
-            scatter = float(np.trace(K) / len(K) - K.mean())
-            s = 1.0 / scatter if scatter > 1e-12 else 1.0
-            if l_ in full:
-                np.multiply(K, s, out=G[full.index(l_)])
-            np.multiply(np.diag(K), s, out=Gd[l_])
-            scales.append(s)
-            del K
-        grams = _Grams(G, full, [(l_, scales[l_]) for l_ in range(len(kernels))
-                                 if l_ not in full], train)
+        grams = _grams_for(train, kernels)
+        Gd, scales = grams.diags, grams.scales
         best: tuple[float, Array, Array, list[float]] | None = None
         for _ in range(self.n_init):
             v0 = _initial_centres(train, self.n_clusters, rng, self.init_centres)
@@ -290,7 +346,10 @@ class MultipleKernelFCM:
         self._cnorm = (self._a[None] * grams.times(self._a)).sum(1)
         self._m = m
         self.centres_ = self._a.T @ train  # input-space view of the centres, for matching
-        self.memberships_ = self.memberships(data)
+        # The training points themselves (all the data, up to max_train points) with the
+        # kernel values of the fit when they were kept: the numbers distances() computes.
+        known = grams.plain if data is train else {}
+        self.memberships_ = fcm_memberships(self._distances_of(data, known), m)
         self.labels_ = self.memberships_.argmax(1)
         return self
 
@@ -314,12 +373,18 @@ class MultipleKernelFCM:
 
     def distances(self, X: ArrayLike) -> Array:
         """Combined kernel-space squared distances ``(n, n_clusters)`` of (new) points."""
-        data = np.asarray(X, dtype=np.float64)
+        return self._distances_of(np.asarray(X, dtype=np.float64), {})
+
+    def _distances_of(self, data: Array, known: dict[int, Array]) -> Array:
+        """:meth:`distances`, with ``known[l]`` the Gaussian kernel ``l``'s values of
+        ``data`` against the training points when they are known already."""
         out = np.zeros((len(data), self.n_clusters))
         d2: Array | None = None
         for l_, kern in enumerate(self.kernels_):
             s = self._scales[l_]
-            if isinstance(kern, Gaussian):
+            if l_ in known:
+                Kx = known[l_]
+            elif isinstance(kern, Gaussian):
                 # Every Gaussian shares one matrix of squared distances to the training
                 # points (with their norms kept from the fit): most of a tick's cost.
                 if d2 is None:

@@ -247,3 +247,27 @@ def test_mkfc_fits_with_shared_distances_as_with_each_kernel_on_its_own():
     a = MultipleKernelFCM(16, kernels=kernels, seed=5).fit(X)
     b = MultipleKernelFCM(16, kernels=own, seed=5).fit(X)
     assert np.array_equal(a.memberships_, b.memberships_) and a.objective_ == b.objective_
+
+
+def test_mkfc_fits_sharing_their_gram_matrices_are_the_fits_made_apart():
+    from threadpoolctl import threadpool_limits
+
+    from etkb.mapping.fuzzy import MultipleKernelFCM, shared_grams
+    from etkb.mapping.synthetic import field_sample
+
+    X = field_sample(300, seed=2).points
+    starts = [None, X[:5].copy(), X[10:26].copy()]
+    apart = [MultipleKernelFCM(16, seed=2, init_centres=s).fit(X) for s in starts]
+    with shared_grams():
+        together = [MultipleKernelFCM(16, seed=2, init_centres=s).fit(X) for s in starts]
+        other = MultipleKernelFCM(16, seed=3).fit(X[:250])  # other points: built afresh
+    for a, b in zip(apart, together, strict=True):
+        assert a.objective_ == b.objective_
+        assert np.array_equal(a.memberships_, b.memberships_)
+        assert np.array_equal(a.weights_, b.weights_) and np.array_equal(a.labels_, b.labels_)
+        # the training points mapped with the kept kernel values, as mapped afresh (with
+        # the fit's one BLAS thread: more threads round the products another way)
+        with threadpool_limits(1):
+            assert np.array_equal(b.memberships_, b.memberships(X.copy()))
+    assert np.array_equal(other.memberships_, MultipleKernelFCM(16, seed=3).fit(X[:250])
+                          .memberships_)
