@@ -176,6 +176,12 @@ class Comparison:
 
 _COUNTER: Any = None
 
+_ENGINES: dict[Any, Any] = {}
+"""The ``engine`` decider's engines of the comparison being played, by field, rules and
+situations: made once, before its pool forks (the workers inherit them), instead of once
+a chunk of matches; emptied when the comparison ends, so that a rule file changed between
+two comparisons is read again."""
+
 
 def _init_worker(counter: Any) -> None:
     global _COUNTER
@@ -200,7 +206,7 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
                rules: RuleSource | None, loops: bool = True) -> _Part:
     """Play matches ``first .. first + count - 1`` of a comparison with one decider kind."""
     from ..decide.learning import LearningDecider
-    from .play import match_engine, open_match_kb
+    from .play import open_match_kb
 
     grid = config.pitch.grid
 
@@ -215,7 +221,7 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
                                situations=config.situations)
             source = LearningDecider(kb, defer=config.navigation.learn_defer)
         elif kind == "engine":
-            source = match_engine(grid, rules, situations=config.situations)
+            source = _engine_for(grid, rules, config.situations)
         before = len(kb) if kb is not None else None
         for k in range(first, first + count):
             run = play_match(seed + k, decider=kind, config=config, source=source, record=False,
@@ -234,6 +240,16 @@ def _run_chunk(kind: str, seed: int, first: int, count: int, config: MatchConfig
             kb.close()
     return _Part(tuple(results), learned, before, after, n_learned, n_loops,
                  time.perf_counter() - start, n_waits)
+
+
+def _engine_for(grid: Any, rules: RuleSource | None, situations: frozenset[str]) -> Any:
+    """The engine of :data:`_ENGINES` for these rules, or one made now."""
+    from .play import match_engine
+
+    try:
+        return _ENGINES[grid, rules, situations]
+    except (KeyError, TypeError):  # not made before the pool, or rules that do not hash
+        return match_engine(grid, rules, situations=situations)
 
 
 def _pooled(kind: str, parts: Sequence[_Part]) -> tuple[DeciderSummary, tuple[str, ...]]:
@@ -313,6 +329,27 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
         resolved.append(given)
     if workers is None:
         workers = os.cpu_count() or 1
+    try:
+        if "engine" in deciders:
+            from .play import match_engine
+
+            for c, (_, config) in enumerate(configs):
+                key = (config.pitch.grid, resolved[c], config.situations)
+                try:
+                    if key not in _ENGINES:
+                        _ENGINES[key] = match_engine(key[0], key[1], situations=key[2])
+                except TypeError:  # rules that do not hash: each chunk makes its engine
+                    pass
+        return _compare_all(matches, configs, seed, deciders, resolved, workers, progress,
+                            loops)
+    finally:
+        _ENGINES.clear()
+
+
+def _compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], seed: int,
+                 deciders: Sequence[str], resolved: list[RuleSource | None], workers: int,
+                 progress: Callable[[int], None] | None, loops: bool) -> list[Comparison]:
+    """:func:`compare_all` once its arguments are checked and the engines made."""
     start = time.perf_counter()
     # (comparison, kind, first, count): the kb series first, the longest tasks.
     tasks = [(c, kind, first, count) for c in range(len(configs)) for kind in deciders

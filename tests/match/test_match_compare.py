@@ -80,3 +80,30 @@ def test_bad_comparison_input_is_refused(kwargs, message):
     with pytest.raises(ValueError) as err:
         compare(**args)
     assert str(err.value) == message
+
+
+def test_a_comparison_makes_the_engine_deciders_engine_once(monkeypatch):
+    # Once for every line-up and chunk of matches (made before the pool forks), and
+    # not kept after the comparison: a rule file changed between two is read again.
+    from dataclasses import replace
+
+    from etkb.match import compare as compare_module
+    from etkb.match import play
+    from etkb.match.compare import compare_all
+    from etkb.match.play import SCENARIOS
+    from etkb.match.sim import MatchConfig
+
+    made = []
+    real = play.match_engine
+    monkeypatch.setattr(play, "match_engine", lambda *a, **k: made.append(a) or real(*a, **k))
+    configs = [(n, MatchConfig(ticks=120, rivals=SCENARIOS[n])) for n in sorted(SCENARIOS)]
+    first = compare_all(2, configs, deciders=("engine",), workers=1)
+    assert len(made) == 1 and not compare_module._ENGINES
+    compare_all(2, configs, deciders=("engine",), workers=1)
+    assert len(made) == 2
+    monkeypatch.setattr(play, "match_engine", real)
+    again = compare_all(2, configs, deciders=("engine",), workers=1)
+
+    def played(cs):  # the rows but their wall time
+        return [replace(r, seconds=0.0) for c in cs for r in c.rows]
+    assert played(again) == played(first) and sum(r.attacks for r in played(first)) > 0
