@@ -279,6 +279,21 @@ class _Child:
         return got
 
 
+def _shared_imports() -> None:
+    """Load what both processes load, once, before the child is forked (it inherits them):
+    pyplot (both draw figures) and numba with the engine's compiled loops (both build
+    engines; loading numba and its first compiled function costs about 0.7 s of CPU)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+
+    from ..engine.core import Engine
+    from ..lang.paper import paper_rules_path
+
+    Engine.from_rule_file(paper_rules_path())
+
+
 class _NoChild(_Child):
     def __init__(self) -> None:
         self._left = 0
@@ -299,6 +314,8 @@ def _beside(stages: Sequence[tuple[int, Stage]], out: Path, seed: int, quick: bo
         yield _NoChild()
         return
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    if ctx.get_start_method() == "fork":
+        _shared_imports()
     parent, child = ctx.Pipe(duplex=False)
     functions = [(s.key, s.function) for _, s in stages]
     # Not a daemon: a stage may start worker processes of its own.
