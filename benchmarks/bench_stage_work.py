@@ -16,6 +16,9 @@ every score, or of every comparison row, printed by the run itself):
   one untimed run of each tree (numba's cache of the compiled loop is per tree, as after
   an install).
 
+``--workers 2`` runs the match's and the mapping's pools as ``etkb reproduce`` does on
+two cores (their worker processes' CPU counted too): what the pools cost over the work.
+
 Run ``python benchmarks/bench_stage_work.py match --baseline main --rounds 3`` (no stage:
 each in turn).
 """
@@ -53,14 +56,14 @@ WORKLOADS = {
         "from etkb.match.play import SCENARIOS\n"
         "from etkb.match.sim import MatchConfig\n"
         "configs = [(n, MatchConfig(ticks=200, rivals=SCENARIOS[n])) for n in sorted(SCENARIOS)]\n"
-        "cs = compare_all(int(sys.argv[1]), configs, seed=0, workers=1)\n"
+        "cs = compare_all(int(sys.argv[1]), configs, seed=0, workers=int(sys.argv[3]))\n"
         "digest([c.as_dict() for c in cs])\n"),
     "mapping": _DIGEST + (
         "import sys\n"
         "from etkb.mapping.figure6 import ari_vs_queries, camera_frame\n"
         "seeds = tuple(range(int(sys.argv[2])))\n"
-        "scores = ari_vs_queries(n=1000, seeds=seeds, workers=1)\n"
-        "cam = camera_frame(n=1000, seeds=seeds, workers=1)\n"
+        "scores = ari_vs_queries(n=1000, seeds=seeds, workers=int(sys.argv[3]))\n"
+        "cam = camera_frame(n=1000, seeds=seeds, workers=int(sys.argv[3]))\n"
         "digest([s.__dict__ for s in scores + cam])\n"),
     "learn": _DIGEST + (
         "import sys, tempfile\n"
@@ -81,6 +84,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--matches", type=int, default=40,
                         help="matches per line-up and decider (match)")
     parser.add_argument("--seeds", type=int, default=1, help="seeds of Figure 6 (mapping)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes of the match's and the mapping's pools (default 1: "
+                             "no pool; 2 on two cores is what etkb reproduce runs)")
     args = parser.parse_args(argv)
     older = harness.older_tree(args.baseline, paths=())
     if older is None:
@@ -94,7 +100,7 @@ def compare(stage: str, trees: list[tuple[str, Path]], args: argparse.Namespace)
     """Time ``stage``'s workload on both trees in turn; 1 if their results differ."""
     if stage == "learn":
         for _, tree in trees:  # numba's disk cache is per tree: filled first, untimed
-            _timed(tree, stage, args.matches, args.seeds)
+            _timed(tree, stage, args)
     print(f"\n{stage}: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
           "at the start")
     print("| round | tree | CPU | wall | digest |")
@@ -103,7 +109,7 @@ def compare(stage: str, trees: list[tuple[str, Path]], args: argparse.Namespace)
     digests: dict[str, set[str]] = {name: set() for name, _ in trees}
     for i in range(args.rounds):
         for name, tree in (trees if i % 2 == 0 else trees[::-1]):
-            wall, cpu, digest = _timed(tree, stage, args.matches, args.seeds)
+            wall, cpu, digest = _timed(tree, stage, args)
             times[name].append(cpu)
             digests[name].add(digest)
             print(f"| {i + 1} | {name} | {cpu:.2f} s | {wall:.2f} s | {digest} |", flush=True)
@@ -116,11 +122,13 @@ def compare(stage: str, trees: list[tuple[str, Path]], args: argparse.Namespace)
     return 0 if same else 1
 
 
-def _timed(tree: Path, stage: str, matches: int, seeds: int) -> tuple[float, float, str]:
-    """One run (:func:`harness.run_process`): its wall and CPU seconds and its digest."""
+def _timed(tree: Path, stage: str, args: argparse.Namespace) -> tuple[float, float, str]:
+    """One run (:func:`harness.run_process`): its wall and CPU seconds (its pool's worker
+    processes included) and its digest."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1",
            "OPENBLAS_NUM_THREADS": "1"}
-    argv = [sys.executable, "-c", WORKLOADS[stage], str(matches), str(seeds)]
+    argv = [sys.executable, "-c", WORKLOADS[stage], str(args.matches), str(args.seeds),
+            str(args.workers)]
     with tempfile.TemporaryFile("w+") as out:
         t = harness.run_process(argv, env, tree, check=True, stdout=out.fileno(), stderr=None)
         out.seek(0)
