@@ -192,6 +192,17 @@ class Field:
         self.check(home)
         raise AssertionError("unreachable")
 
+    @cached_property
+    def _sorted_neighbours(self) -> dict[int, tuple[int, ...]]:
+        return {h: tuple(sorted(around)) for h, around in self._neighbours.items()}
+
+    def neighbour_list(self, home: int) -> tuple[int, ...]:
+        """:meth:`neighbours` of ``home`` in increasing order (kept: a world asks every tick)."""
+        if type(home) is int and home in self._sorted_neighbours:
+            return self._sorted_neighbours[home]
+        self.check(home)
+        raise AssertionError("unreachable")
+
     def adjacent(self, a: int, b: int) -> bool:
         """True when ``a`` and ``b`` are one king move apart."""
         return b in self.neighbours(a)

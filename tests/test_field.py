@@ -70,3 +70,35 @@ def test_bad_field_size_is_a_value_error_naming_the_argument():
 def test_default_goal_homes_compare_equal_to_the_same_homes_given():
     assert Field(4, 4) == Field(4, 4, (3, 2))
     assert hash(Field(6, 5)) == hash(Field(6, 5, (3, 4)))
+
+
+def test_neighbour_list_is_the_neighbours_in_order_and_refuses_a_bad_home():
+    import pytest
+
+    from etkb.field import Field
+
+    for f in (Field(4, 4), Field(10, 7), Field(2, 2)):
+        for h in f.homes:
+            assert f.neighbour_list(h) == tuple(sorted(f.neighbours(h)))
+        with pytest.raises(ValueError, match="home must be a home"):
+            f.neighbour_list(f.size + 1)
+
+
+def test_the_reading_beside_the_ball_is_the_first_nearest_neighbour():
+    import numpy as np
+
+    from etkb.control import read_robot_home
+    from etkb.mapping.geometry import RCSS
+
+    centres = [RCSS.centre(h) for h in RCSS.grid.homes]
+    rng = np.random.default_rng(0)
+    points = [(float(x), float(y)) for x, y in rng.uniform([0, -34], [52.5, 34], (300, 2))]
+    points += [(39.375, 0.0), (26.25, -17.0)]  # ties: equally near two or more centres
+    for x, y in points:
+        for ball in (1, 6, 11, 16):
+            want = min(sorted(RCSS.grid.neighbours(ball)),
+                       key=lambda h: (centres[h - 1][0] - x) ** 2 + (centres[h - 1][1] - y) ** 2)
+            assert read_robot_home(RCSS.grid, centres, ball, x=x, y=y, carrier=False,
+                                   ball_from=None) == want
+            assert read_robot_home(RCSS.grid, centres, ball, x=x, y=y, carrier=True,
+                                   ball_from=want) == want

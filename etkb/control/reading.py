@@ -56,11 +56,16 @@ def read_robot_home(field: Field, centres: Sequence[tuple[float, float]], ball_h
     home (``None`` when unknown). Ties between equally near neighbours go to the
     lowest home number.
     """
-    if carried_in(field, ball_home, carrier=carrier, ball_from=ball_from):
-        assert ball_from is not None
-        return ball_from
-    return min(sorted(field.neighbours(ball_home)), key=lambda h: (centres[h - 1][0] - x) ** 2
-               + (centres[h - 1][1] - y) ** 2)
+    if carrier and ball_from is not None and ball_from in field.neighbours(ball_home):
+        return ball_from  # carried in (carried_in, written out: it is asked every tick)
+    # min(sorted neighbours, key=squared distance), written out: the first nearest
+    best, nearest = 0, 0.0
+    for h in field.neighbour_list(ball_home):
+        cx, cy = centres[h - 1]
+        d = (cx - x) ** 2 + (cy - y) ** 2
+        if not best or d < nearest:
+            best, nearest = h, d
+    return best
 
 
 class BallTrack:

@@ -49,8 +49,17 @@ ZONE_REACH = 6.0
 def keeper(ball: Point, ours: Sequence[Point], carrier: int | None, pitch: HalfField,
            station: Point = (0.0, 0.0)) -> Point:
     """Hold the goal line: one metre out, following the ball's ``y`` inside the posts."""
-    reach = max(pitch.goal_width / 2 - 0.5, 0.0)
-    return (pitch.length - 1.0, round(min(max(ball[1], -reach), reach), 6))
+    # max(goal_width / 2 - 0.5, 0) and min(max(y, -reach), reach), written out (as max
+    # and min choose: the first argument unless the other is strictly beyond it)
+    reach = pitch.goal_width / 2 - 0.5
+    if 0.0 > reach:
+        reach = 0.0
+    y = ball[1]
+    if -reach > y:
+        y = -reach
+    if reach < y:
+        y = reach
+    return (pitch.length - 1.0, round(y, 6))
 
 
 def chaser(ball: Point, ours: Sequence[Point], carrier: int | None, pitch: HalfField,

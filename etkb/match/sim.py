@@ -220,6 +220,10 @@ class Match:
         self.deciders = list(deciders)
         self.pitch = pitch = config.pitch
         self.mapper: Mapper = mapper if mapper is not None else GridMapper(pitch)
+        # A tick's few positions go to the grid's homes in plain Python (mapped_homes'
+        # own path for the grid, without its checks of the mapper every tick).
+        self._home_list = (self.mapper.home_list if type(self.mapper) is GridMapper
+                           else None)
         self.record = record
         self.on_tick = on_tick
         """called at the start of every tick, before anything is read (a knowledge base
@@ -297,7 +301,8 @@ class Match:
             homes_a, memberships = self.mapper.map(np.array(points))
             homes = homes_a.tolist()
         else:
-            homes = mapped_homes(self.mapper, points)
+            plain = self._home_list(points) if self._home_list is not None else None
+            homes = plain if plain is not None else mapped_homes(self.mapper, points)
         ball_home = homes[-1]
         self._track.update(ball_home)
         self._count_collisions(homes)
@@ -365,8 +370,9 @@ class Match:
             self._sticky[i].reset()  # off the ball's home: the next reading is a fresh one
         occupied = tuple(sorted({homes[j] for j in self._obstacles
                                  if j != i and homes[j] != robot and homes[j] != ball_home}))
-        mates = tuple(sorted({homes[j] for j in range(len(self.ours))
-                              if j != i and homes[j] != robot and homes[j] != ball_home}))
+        mates = () if len(self.ours) == 1 else tuple(sorted(
+            {homes[j] for j in range(len(self.ours))
+             if j != i and homes[j] != robot and homes[j] != ball_home}))
         if not self._positions:
             return View(robot, ball_home, occupied, (me.x, me.y), (self.ball.x, self.ball.y),
                         self.ball.owner == i, teammates=mates)
@@ -395,7 +401,8 @@ class Match:
                                carrier=self.ball.owner == i, ball_from=self._track.came_from)
 
     def _act(self, i: int, choice: Choice, view: View, events: list[str]) -> str:
-        """Carry out one robot's choice; return what it did, in a few words."""
+        """Carry out one robot's choice; return what it did, in a few words (for the
+        log: not written out when the match is not recorded)."""
         me, ball, sp = self.ours[i], self.ball, self.config.physics
         has_ball = ball.owner == i
         kind = choice.kind
@@ -409,7 +416,7 @@ class Match:
             self._run(me, cx, cy, sp.robot_speed, blocked)
             if has_ball:
                 self._carry(me, cx, cy)
-            return f"runs toward the centre of home {choice.robot_to}"
+            return f"runs toward the centre of home {choice.robot_to}" if self.record else ""
         if kind == "chase" or not has_ball:
             if ball.owner is not None and ball.owner != i:
                 return "waits: a teammate has the ball"
@@ -422,16 +429,18 @@ class Match:
             mate = self._mate_on(i, choice.ball_to)
             if mate is not None:
                 self._pass(mate, events)
-                return f"passes to {mate.name} on home {choice.ball_to}"
+                return f"passes to {mate.name} on home {choice.ball_to}" if self.record else ""
             choice = replace(choice, kind="dribble")  # nobody there now: carry it on
         # dribble with the ball
         tx, ty = _target(self.centres, choice.ball_to, choice.point)
+        self._run(me, tx, ty, sp.dribble_speed, blocked)
+        self._carry(me, tx, ty)
+        if not self.record:
+            return ""
         where = (f"home {choice.ball_to}, around a rival"
                  if choice.point is not None and choice.ball_to is not None
                  else "the goal centre" if choice.point is not None
                  else f"the centre of home {choice.ball_to}")
-        self._run(me, tx, ty, sp.dribble_speed, blocked)
-        self._carry(me, tx, ty)
         return f"carries the ball toward {where}"
 
     def _run(self, me: Agent, tx: float, ty: float, speed: float, blocked: frozenset[int]
@@ -532,9 +541,9 @@ class Match:
                     self.collisions += 1
         self._prev_homes = homes
         ball_home = homes[-1]
-        self._obstacle_homes = [frozenset(homes[j] for j in self._obstacles
-                                         if j != i and homes[j] != ball_home)
-                               for i in range(len(self.ours))]
+        around = [(j, homes[j]) for j in self._obstacles if homes[j] != ball_home]
+        self._obstacle_homes = [frozenset([h for j, h in around if j != i])
+                                for i in range(len(self.ours))]
 
     # -- attacks -----------------------------------------------------------------
 

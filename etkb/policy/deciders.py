@@ -208,15 +208,18 @@ class StraightDecider(DeciderBase):
     def __init__(self, field: Field, goal_point: tuple[float, float]) -> None:
         self.goals = frozenset(field.goals)
         self.goal_point = goal_point
+        # A choice is a frozen record: the two that do not depend on the view, made once.
+        self._shoot = Choice("shoot", rule=self.name, note="the ball is in a goal home: shoot")
+        self._dribble = Choice("dribble", point=goal_point, rule=self.name,
+                               note="carry the ball straight at the goal centre")
 
     def choose(self, view: View) -> Choice:
         if not view.has_ball:
-            return Choice("chase", point=view.ball_position, rule="straight",
+            return Choice("chase", point=view.ball_position, rule=self.name,
                           note="run straight at the ball")
         if view.ball in self.goals:
-            return Choice("shoot", rule="straight", note="the ball is in a goal home: shoot")
-        return Choice("dribble", point=self.goal_point, rule="straight",
-                      note="carry the ball straight at the goal centre")
+            return self._shoot
+        return self._dribble
 
 
 class HeuristicDecider(StraightDecider):
@@ -230,10 +233,6 @@ class HeuristicDecider(StraightDecider):
     """
 
     name = "heuristic"
-
-    def choose(self, view: View) -> Choice:
-        c = super().choose(view)
-        return Choice(c.kind, point=c.point, rule="heuristic", note=c.note)
 
 
 class RandomDecider(DeciderBase):

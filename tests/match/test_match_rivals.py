@@ -68,3 +68,14 @@ def test_in_a_match_the_chaser_closes_on_the_ball():
         return math.hypot(cx - bx, cy - by)
 
     assert gap(later) < gap(first)
+
+
+def test_the_keeper_follows_the_ball_inside_its_reach_as_min_and_max_would():
+    from etkb.mapping.geometry import HalfField
+    from etkb.match.rivals import keeper
+
+    for pitch in (HalfField(), HalfField(goal_width=0.6)):  # a reach of 6.51 m, of 0
+        reach = max(pitch.goal_width / 2 - 0.5, 0.0)
+        for y in (-40.0, -6.51, -3.0, -0.0, 0.0, 2.5, 6.51, 6.52, 40.0):
+            want = (pitch.length - 1.0, round(min(max(y, -reach), reach), 6))
+            assert keeper((30.0, y), (), None, pitch) == want
