@@ -279,22 +279,30 @@ def _run_arrays(tables: LoopTables, params: LoopParams, state: LoopState, episod
                  np.zeros(size, dtype=np.int64), np.zeros(cap + 1, dtype=np.float64))
 
 
-class PlainTables(NamedTuple):
+class PlainTables:
     """The tables as the plain-Python loop reads them (``PlainTables.of(loop_tables)``):
     lists, whose items are read several times faster than an array's, and each state's
     allowed actions. Made once for the blocks of a run (:class:`etkb.learner.algorithm.
-    agents.Agent` keeps it), not once a block."""
+    agents.Agent` keeps it), not once a block. (A plain class: a ``NamedTuple`` costs a
+    millisecond and a half at import.)"""
 
-    next_state: list[int]
-    reward: list[float]
-    mask: list[bool]
-    terminal: list[bool]
-    starts: list[int]
-    actions: list[tuple[int, ...]]
-    """each state's allowed actions, in order"""
-    values: list[Callable[[list[float]], tuple[float, ...]]]
-    """each state's reader of its allowed actions' values from the flat ``q`` (in C)"""
-    n_actions: int
+    __slots__ = ("next_state", "reward", "mask", "terminal", "starts", "actions", "values",
+                 "n_actions")
+
+    def __init__(self, next_state: list[int], reward: list[float], mask: list[bool],
+                 terminal: list[bool], starts: list[int], actions: list[tuple[int, ...]],
+                 values: list[Callable[[list[float]], tuple[float, ...]]],
+                 n_actions: int) -> None:
+        self.next_state = next_state
+        self.reward = reward
+        self.mask = mask
+        self.terminal = terminal
+        self.starts = starts
+        self.actions = actions
+        """each state's allowed actions, in order"""
+        self.values = values
+        """each state's reader of its allowed actions' values from the flat ``q`` (in C)"""
+        self.n_actions = n_actions
 
     @classmethod
     def of(cls, tables: LoopTables) -> PlainTables:
