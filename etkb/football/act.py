@@ -50,11 +50,18 @@ def _toward(s: Situation, tx: float, ty: float, pitch: HalfField, avoid: bool) -
     if math.hypot(tx - x, ty - y) < 0.5:
         return None
     if avoid:
+        # The straight step first, as in every world: steered only when it would enter a
+        # home another player stands in (steer tries turned headings only).
         here = s.robot_home
         blocked = s.taken - {here, s.view.ball}
-        nx, ny = steer(pitch, max(x, 0.0), y, tx, ty, STEP, here, blocked)
-        if (nx, ny) != (max(x, 0.0), y):
-            return direction_of(nx - x, ny - y)
+        x0 = max(x, 0.0)
+        d = math.hypot(tx - x0, ty - y)
+        ahead = cell_of(pitch, *onto(pitch, x0 + STEP * (tx - x0) / d, y + STEP * (ty - y) / d)
+                        ) if d > 1e-9 else here
+        if ahead != here and ahead in blocked:
+            nx, ny = steer(pitch, x0, y, tx, ty, STEP, here, blocked)
+            if (nx, ny) != (x0, y):
+                return direction_of(nx - x, ny - y)
     return direction_of(tx - x, ty - y)
 
 
@@ -68,11 +75,15 @@ def mate_on(s: Situation, pitch: HalfField, centres: list[tuple[float, float]], 
 
 
 def command_for(choice: Choice, s: Situation, pitch: HalfField, centres: list[tuple[float,
-                float]], *, avoids_occupied: bool = True) -> tuple[Command, str]:
-    """The command that carries ``choice`` out in situation ``s``, and what it does."""
+                float]], *, avoids_occupied: bool = True, taker: bool = False
+                ) -> tuple[Command, str]:
+    """The command that carries ``choice`` out in situation ``s``, and what it does
+    (``taker``: our player takes a set piece, its ball at its feet although the game gives
+    it no one)."""
     f, v = s.frame, s.view
     bx, by = f.ball_xy
-    if choice.kind in ("dribble", "shoot", "pass") and not v.has_ball or choice.kind == "chase":
+    holds = v.has_ball or taker
+    if choice.kind in ("dribble", "shoot", "pass") and not holds or choice.kind == "chase":
         lx, ly = bx + LEAD * f.ball_direction[0], by + LEAD * f.ball_direction[1]
         if choice.point is not None and choice.kind == "chase":
             lx, ly = choice.point

@@ -45,7 +45,7 @@ from ..policy import (
 from .act import command_for
 from .actions import ACTIONS, action, index
 from .adapter import Adapter, Situation
-from .navigation import MODES, Levers, navigate, read
+from .navigation import MODES, Levers, navigate, read, taking
 from .observation import Frame, pitch_for
 from .scripted import ScriptedDecider
 
@@ -165,7 +165,8 @@ class DeciderPlayer:
             choice = plan.choice
         choice = navigate(choice, s, self.pitch, self.levers, self.engine)
         command, doing = command_for(choice, s, self.pitch, self.centres,
-                                     avoids_occupied=self.avoids)
+                                     avoids_occupied=self.avoids,
+                                     taker="set-piece" in self.levers.on and taking(s))
         if command.kick == "shot" and self._plan is not None and s.view.has_ball:
             self._plan.kicked = True
         self._last = (s, choice, doing)

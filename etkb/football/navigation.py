@@ -32,6 +32,18 @@ each measured alone and together in ``docs/football.md``:
     game's numbers, :data:`GAME_SHOT`), at the point of the goal mouth the keeper is
     farthest from reaching (:func:`etkb.control.keeper.best_shot`): the ``shoot``
     lever's shot, and the rules' own;
+``intercept``
+    off the ball, a run at the ball goes to where our player meets it
+    (:func:`meeting_point`: the first step at which the ball's way, a loose ball
+    rolling on with its speed kept :attr:`Levers.roll_decay` a step, one a player
+    carries going on at its speed, comes within our player's sprint of it), instead of
+    :data:`etkb.football.act.LEAD` steps of the ball's motion ahead of it;
+``set-piece``
+    a set piece of ours (a goal kick, a free kick, a corner, a throw-in, a penalty: the
+    game waits for its taker to kick, and kicks for it after 20 steps) is taken at once
+    by our player when it is the taker: the rules' shot is shot (but from a throw-in), any
+    other choice of theirs is carried out as a pass to the teammate with a clear lane
+    whose way from the ball is nearest the choice's (:func:`set_piece_pass`);
 ``pass``
     a carrier whose way to the goal is blocked (a field player of theirs within
     :attr:`Levers.block_radius` of the ball, ahead of it and near the line to the
@@ -66,9 +78,11 @@ from ..policy.levers import MODES as POLICY_MODES
 from ..policy.levers import check_levers, lever_names, mode_levers, own_hooks
 from ..policy.way import ball_way
 from .adapter import Situation
+from .observation import NOBODY, THEIRS
 
 __all__ = ["LEVERS", "MODES", "Levers", "navigate", "read", "ball_way", "pass_target", "GAME_SHOT",
-           "shot_aims"]
+           "shot_aims", "meeting_point",
+           "set_piece_pass", "taking"]
 
 LEVERS: tuple[str, ...] = lever_names("football")
 
@@ -115,6 +129,16 @@ class Levers:
     """``pass``: a teammate at most this much farther from the shot's aim than the ball"""
     receive_reach: float = 2.0
     """``pass``: off the ball, a ball rolling to within this of our player is waited for"""
+    run_speed: float = 0.75
+    """``intercept``: metres a step our player sprints off the ball (the recorded episodes'
+    top speed, reached about 15 steps from a standstill)"""
+    meet_reach: float = 1.0
+    """``intercept``: the ball this near our player is met, metres"""
+    roll_decay: float = 0.943
+    """``intercept``: the share of its speed a loose ball on the ground keeps a step (the
+    recorded episodes: 0.94-0.943)"""
+    meet_horizon: int = 40
+    """``intercept``: a ball not met within this many steps is run at where its way is then"""
 
     reads: tuple[Callable[[View], View], ...] = field(init=False, repr=False, compare=False)
     """the read hooks of the levers of one's own among ``on`` (:mod:`etkb.policy.levers`)"""
@@ -275,6 +299,59 @@ def coming(s: Situation, reach: float) -> bool:
     return abs(mx * dy - my * dx) / speed <= reach
 
 
+SET_PIECES = frozenset({2, 3, 4, 5, 6})
+"""the game modes of a set piece the taker kicks: goal kick, free kick, corner, throw-in,
+penalty"""
+THROW_IN = 5
+
+
+def taking(s: Situation) -> bool:
+    """Whether our player takes a set piece now: the game is in one and the ball is ours,
+    at our player's feet."""
+    f = s.frame
+    return f.game_mode in SET_PIECES and f.owner_team != THEIRS and s.ball_dist <= 2.0
+
+
+def set_piece_pass(s: Situation, pitch: HalfField, levers: Levers,
+                   toward: tuple[float, float]) -> tuple[float, float] | None:
+    """The teammate a set piece is passed to: of those :attr:`Levers.pass_range` from the
+    ball on a lane no player of theirs is within :attr:`Levers.pass_lane` of, the one
+    whose way from the ball turns least from the way to ``toward`` (where the rules'
+    choice takes the ball); None when no teammate has such a lane."""
+    f = s.frame
+    bx, by = f.ball[0], f.ball[1]
+    lo, hi = levers.pass_range
+    heading = math.atan2(toward[1] - by, toward[0] - bx)
+    best: tuple[float, tuple[float, float]] | None = None
+    for mate in f.teammates:
+        d = math.hypot(mate[0] - bx, mate[1] - by)
+        if not lo <= d <= hi or not line_clear((bx, by), mate, f.theirs, levers.pass_lane):
+            continue
+        turn = abs(math.remainder(math.atan2(mate[1] - by, mate[0] - bx) - heading, math.tau))
+        if best is None or turn < best[0]:
+            best = (turn, mate)
+    return None if best is None else best[1]
+
+
+def meeting_point(s: Situation, levers: Levers) -> tuple[float, float]:
+    """Where our player, sprinting :attr:`Levers.run_speed` a step, first meets the ball (see
+    ``intercept`` in the module doc): the ball's place ``t`` steps on, the first ``t`` at
+    which it is within :attr:`Levers.meet_reach` plus ``t`` steps' sprint of our player;
+    where its way is after :attr:`Levers.meet_horizon` steps when no step is."""
+    f = s.frame
+    x, y = f.me
+    px, py = f.ball[0], f.ball[1]
+    vx, vy = f.ball_direction
+    decay = levers.roll_decay if f.owner_team == NOBODY else 1.0
+    reach, speed = levers.meet_reach, levers.run_speed
+    for t in range(levers.meet_horizon + 1):
+        if math.hypot(px - x, py - y) <= reach + speed * t:
+            break
+        px, py = px + vx, py + vy
+        vx, vy = vx * decay, vy * decay
+    return (px, py)
+
+
 def read(s: Situation, levers: Levers) -> Situation:
     """``s`` with its view as the read hooks of the levers of one's own among ``levers``
     change it (``s`` itself when there are none)."""
@@ -301,20 +378,45 @@ def navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
     return choice
 
 
+def _set_piece(choice: Choice, s: Situation, pitch: HalfField, levers: Levers) -> Choice:
+    f = s.frame
+    if choice.kind == "shoot" and f.game_mode != THROW_IN:
+        return choice
+    if choice.point is not None:
+        toward = choice.point
+    elif choice.ball_to is not None:
+        toward = pitch.centre(choice.ball_to)
+    else:
+        toward = pitch.goal_centre
+    mate = set_piece_pass(s, pitch, levers, toward)
+    if mate is None:  # no clear lane: the nearest teammate, as the game's own kick would
+        mate = min(f.teammates, key=lambda p: math.hypot(p[0] - f.ball[0], p[1] - f.ball[1]),
+                   default=None)
+    if mate is None:
+        return choice
+    return Choice("pass", point=mate, rule="navigation: set piece", kb=choice.kb,
+                  decision=choice.decision, note="our set piece: pass it on at once")
+
+
 def _navigate(choice: Choice, s: Situation, pitch: HalfField, levers: Levers,
               engine: Any) -> Choice:
     if not levers.on:
         return choice
     v = s.view
     bx, by = v.ball_position
+    if "set-piece" in levers.on and taking(s):
+        return _set_piece(choice, s, pitch, levers)
     if not v.has_ball:
         if "pass" in levers.on and coming(s, levers.receive_reach):
             return Choice("hold", rule="navigation: receive", kb=choice.kb,
                           note="the ball rolls to our player: wait for it")
         if "race" in levers.on and choice.kind == "move" and any(
                 math.hypot(r[0] - bx, r[1] - by) <= levers.contest_radius for r in v.rivals):
-            return Choice("chase", rule="navigation: contested ball", kb=choice.kb,
-                          note="a rival is near the ball: run straight at it")
+            choice = Choice("chase", rule="navigation: contested ball", kb=choice.kb,
+                            note="a rival is near the ball: run straight at it")
+        if "intercept" in levers.on and choice.kind in ("chase", "dribble", "shoot", "pass"):
+            return replace(choice, kind="chase", point=meeting_point(s, levers),
+                           note="run to where the ball is met")
         return choice
     aim = plain = shot_aim(pitch, v.keeper[1] if v.keeper is not None else None)
     beats = True

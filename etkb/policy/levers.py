@@ -197,6 +197,19 @@ for _lever in (
           "occupied home but the ball's (in the football game: a walk with a rival within "
           "contest_radius of the ball becomes a run at the ball)", _RCSS | _FOOTBALL,
           "navigate, etkb.rcss.act.Act (rcss); etkb.football.navigation.navigate"),
+    Lever("intercept", "carry",
+          "off the ball, a run at the ball goes to where the player meets it: the first step "
+          "at which the ball's way (a loose ball rolling on, its speed kept roll_decay a "
+          "step; a carried one going on at its speed) comes within the player's sprint of "
+          "it, instead of a fixed few steps of the ball's motion ahead of it",
+          _FOOTBALL, "etkb.football.navigation.navigate"),
+    Lever("set-piece", "carry",
+          "a set piece of ours (goal kick, free kick, corner, throw-in, penalty) whose taker "
+          "the player is, is kicked at once: the rules' shot is shot (not from a throw-in), "
+          "any other choice is carried out as a pass to the teammate with a clear lane whose "
+          "way from the ball turns least from the choice's (the game itself waits for the taker, "
+          "then kicks a short pass for it)",
+          _FOOTBALL, "etkb.football.navigation.navigate"),
     Lever("blocked-shot", "carry",
           "the rules' own shot (the Shoot of a goal home) on a line a rival stands near "
           "becomes a carry at the goal's most open point until a line is clear",

@@ -21,7 +21,7 @@ from etkb.football.actions import ACTIONS, DIRECTIONS, STICKY, Command, action, 
 from etkb.football.adapter import Adapter
 from etkb.football.endings import ENDINGS, ending
 from etkb.football.observation import FOOTBALL, X_METRES, Y_METRES, metres, read_frame
-from etkb.policy import Choice
+from etkb.policy import Choice, DeciderBase
 from tests.support import DATA
 
 
@@ -338,3 +338,116 @@ def test_a_rules_pass_step_is_carried_out_with_the_games_pass_to_that_teammate()
                if p[0] >= 0.0 and cell_of(FOOTBALL, *onto(FOOTBALL, *p)) == mate_home]
     assert on_home and cmd.kick in ("short_pass", "long_pass") and doing == "passes"
     assert any(cmd.direction == direction_of(p[0] - f.me[0], p[1] - f.me[1]) for p in on_home)
+
+
+def test_a_loose_ball_is_run_at_where_the_player_meets_it():
+    # The scripted runner's touch ahead in the recorded episode: the ball rolls alone
+    # (steps 44-57) and the runner takes it again at step 58.
+    from etkb.football.act import LEAD, command_for
+    from etkb.football.navigation import Levers, meeting_point, navigate
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_run_to_score_with_keeper"
+              and e["decider"] == "scripted")
+    f = frames(ep)
+    k = 46
+    assert f[k].owner_team == -1 and f[k + 12].owner_team == 0
+    lever = Levers(frozenset({"intercept"}))
+    s = Adapter().read(f[k], k)
+    mx, my = meeting_point(s, lever)
+    # the point is where the ball will be when the player can reach it: the recorded ball
+    # is there within 0.3 m t steps on, and t is the first step the player's sprint
+    # (plus its reach) covers the way to the ball then
+    me = f[k].me
+    t = next(t for t in range(1, 30)
+             if math.hypot(f[k + t].ball[0] - me[0], f[k + t].ball[1] - me[1])
+             <= lever.meet_reach + lever.run_speed * t)
+    assert math.hypot(f[k + t].ball[0] - mx, f[k + t].ball[1] - my) < 0.3
+    assert math.hypot(mx - me[0], my - me[1]) <= lever.meet_reach + lever.run_speed * t
+    # a fixed lead of three steps of the ball's motion stops well short of it
+    lead = (f[k].ball[0] + LEAD * f[k].ball_direction[0],
+            f[k].ball[1] + LEAD * f[k].ball_direction[1])
+    assert mx - lead[0] > 1.5
+    # carried out: the kb's dribble off the ball (and a chase) runs at the meeting point
+    c = navigate(Choice("dribble", robot_to=s.view.ball, ball_to=2), s, FOOTBALL, lever)
+    assert c.kind == "chase" and c.point == (mx, my)
+    cmd, doing = command_for(c, s, FOOTBALL, Adapter().centres)
+    assert cmd.direction == direction_of(mx - me[0], my - me[1]) and cmd.sprint
+    assert navigate(Choice("chase"), s, FOOTBALL, MODES_PAPER()).point is None
+    # a ball a player of theirs carries goes on at its speed: no roll's slowing
+    carried = Adapter().read(replace(f[k], owner_team=1, owner_player=1), k)
+    cx, _ = meeting_point(carried, lever)
+    assert cx > mx
+
+
+def test_our_throw_in_is_taken_at_once_with_a_pass_to_a_free_teammate():
+    # The game waits for the taker of a set piece (and kicks a short pass for it after 20
+    # steps): with the lever our player, holding the ball for a throw-in, passes at once,
+    # to the teammate with a clear lane nearest the way the rules' dribble takes the ball.
+    from etkb.football.deciders import DeciderPlayer
+    from etkb.football.navigation import Levers, navigate, set_piece_pass, taking
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_3_vs_1_with_keeper")
+    f0 = frames(ep)[4]
+    me, wing, back = (30.0, 35.0), (38.7, 16.6), (20.0, 25.0)  # on the touchline
+
+    def throw_in(rival, mode=5):
+        ours = [f0.ours[0], me, wing, back]
+        f = replace(f0, ours=tuple(ours), active=1)
+        return replace(_carrier_with(f, me, f0.keeper, rivals=[rival]), game_mode=mode)
+
+    lever = Levers(frozenset({"set-piece"}))
+    f = throw_in((25.0, 31.0))
+    s = Adapter().read(f, 4)
+    assert taking(s) and not taking(Adapter().read(replace(f, game_mode=0), 4))
+    dribble = Choice("dribble", ball_to=2)  # toward the goal: the wing's way
+    c = navigate(dribble, s, FOOTBALL, lever)
+    assert (c.kind, c.point) == ("pass", wing)
+    assert set_piece_pass(s, FOOTBALL, lever, FOOTBALL.centre(2)) == wing
+    assert navigate(dribble, s, FOOTBALL, MODES_PAPER()) is dribble
+    # a rival in the wing's lane: the other teammate
+    blocked = Adapter().read(throw_in((34.4, 25.8)), 4)
+    assert navigate(dribble, blocked, FOOTBALL, lever).point == back
+    # a throw-in is never shot; a free kick the rules shoot is
+    shoot = Choice("shoot")
+    assert navigate(shoot, s, FOOTBALL, lever).kind == "pass"
+    assert navigate(shoot, Adapter().read(throw_in((25.0, 31.0), 3), 4), FOOTBALL,
+                    lever) is shoot
+
+    class Dribbler(DeciderBase):
+        name = "dribbler"
+
+        def choose(self, view):
+            return dribble
+
+    facing = list(STICKY).index(direction_of(wing[0] - me[0], wing[1] - me[1]))
+    f = replace(f, sticky=tuple(int(i == facing) for i in range(len(STICKY))))
+    player = DeciderPlayer(Dribbler(), FOOTBALL, levers=lever, commit=False)
+    assert ACTIONS[player.act(f, 0)] == "short_pass"
+    # without the lever the player presses no kick: the game waits, then kicks for it
+    plain = DeciderPlayer(Dribbler(), FOOTBALL, levers=MODES_PAPER(), commit=False)
+    assert not any(ACTIONS[plain.act(f, k)] in ("short_pass", "long_pass") for k in range(20))
+
+
+def test_a_walk_goes_straight_unless_its_next_step_enters_an_occupied_home():
+    # A carrier 23 m out (where the receiver of academy_pass_and_shoot_with_keeper takes
+    # the ball): the rules' dribble to home 3 (the keeper stands in it) heads straight at
+    # its centre; the steering turns it only where the straight step would enter a home
+    # another player stands in.
+    from etkb.football.act import command_for
+
+    ep = next(e for e in episodes() if e["scenario"] == "academy_run_to_score_with_keeper")
+    adapter = Adapter()
+    me = (32.3, -9.0)
+    f = _carrier_with(frames(ep)[0], me, (53.0, 0.0), rivals=[(20.0, 30.0)])
+    s = adapter.read(f, 0)
+    tx, ty = FOOTBALL.centre(3)
+    cmd, _ = command_for(Choice("dribble", ball_to=3), s, FOOTBALL, adapter.centres)
+    assert cmd.direction == direction_of(tx - me[0], ty - me[1]) == "bottom_right"
+    # a rival on the home the straight step enters: the walk turns aside
+    f = _carrier_with(frames(ep)[0], (40.5, -9.0), (53.0, 0.0), rivals=[(45.0, -9.0)])
+    s = adapter.read(f, 0)
+    assert 2 in s.taken and s.robot_home == 6
+    cmd, _ = command_for(Choice("dribble", ball_to=2), s, FOOTBALL, adapter.centres)
+    assert direction_of(*(a - b for a, b in zip(FOOTBALL.centre(2), (40.5, -9.0),
+                                                strict=True))) == "right"
+    assert cmd.direction == "bottom"
