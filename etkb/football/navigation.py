@@ -305,11 +305,16 @@ penalty"""
 THROW_IN = 5
 
 
+TAKER_REACH = 3.0
+"""metres from the ball the game stands the taker of a set piece (2.3 m at a free kick; a
+player of the other side stands 9 m off)"""
+
+
 def taking(s: Situation) -> bool:
-    """Whether our player takes a set piece now: the game is in one and the ball is ours,
-    at our player's feet."""
+    """Whether our player takes a set piece now: the game is in one, and the ball, no one
+    of theirs holding it, lies within :data:`TAKER_REACH` of our player."""
     f = s.frame
-    return f.game_mode in SET_PIECES and f.owner_team != THEIRS and s.ball_dist <= 2.0
+    return f.game_mode in SET_PIECES and f.owner_team != THEIRS and s.ball_dist <= TAKER_REACH
 
 
 def set_piece_pass(s: Situation, pitch: HalfField, levers: Levers,
