@@ -294,9 +294,11 @@ def _reference_block(tables, params, q, seed, episodes):
     return np.array(qs).reshape(q.shape), rs[0], steps, returns, n_state
 
 
+@pytest.mark.parametrize("n_steps", [1, 3])
 @pytest.mark.parametrize("alg", [core.SARSA_LAMBDA, core.Q_LAMBDA])
 @pytest.mark.parametrize("odd", ["-inf", "nan", "no-action"])
-def test_the_plain_loop_plays_what_the_compiled_ones_source_plays_on_odd_values(alg, odd):
+def test_the_plain_loop_plays_what_the_compiled_ones_source_plays_on_odd_values(alg, odd,
+                                                                                  n_steps):
     """The interpreter's loop (``_play_plain``) against ``_play``, the source numba compiles,
     where the plain one hands the choice back to the scan: values of -inf or NaN, and a
     state with no allowed action."""
@@ -316,8 +318,8 @@ def test_the_plain_loop_plays_what_the_compiled_ones_source_plays_on_odd_values(
         q[rng.random((n, a)) < 0.25] = -np.inf if odd == "-inf" else np.nan
     tables = core.LoopTables(next_state, reward, next_state >= 0, terminal,
                              np.arange(n - 1, dtype=np.int64))
-    params = core.LoopParams(alg, core.REPLACING, 3, 0.7, 0.9, 0.4, 0.0, 0.3, 0.0, 50, 0.5,
-                             -1.0)
+    params = core.LoopParams(alg, core.REPLACING, n_steps, 0.7, 0.9, 0.4, 0.0, 0.3, 0.0, 50,
+                             0.5, -1.0)
     want_q, want_rs, want_steps, want_returns, want_visits = _reference_block(
         tables, params, q.copy(), 99, 40)
     state = core.LoopState(q, np.array([99], np.uint64), np.zeros(n, np.int64), None, None)

@@ -415,6 +415,7 @@ def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_
     alg, trace_kind, gamma, eps_power, alpha_power = p.alg, p.trace_kind, p.gamma, \
         p.eps_power, p.alpha_power
     cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
+    one = cap == 1  # the trace is the pair just taken (times 1.0, which changes no bit)
     max_steps = p.max_steps
     watkins = alg == Q_LAMBDA
     replacing = trace_kind == REPLACING
@@ -515,13 +516,14 @@ def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_
                 n_pair[pair] += 1
             if last_pair is not None:
                 last_pair[pair] = k + 1
-            buf_s[head] = s
-            buf_a[head] = a
-            head += 1
-            if head == cap:
-                head = 0
-            if length < cap:
-                length += 1
+            if not one:
+                buf_s[head] = s
+                buf_a[head] = a
+                head += 1
+                if head == cap:
+                    head = 0
+                if length < cap:
+                    length += 1
             done = terminal[s2]
             a2 = -1
             greedy = True
@@ -543,6 +545,17 @@ def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_
                 else:
                     target = r + gamma * q[base2 + a2]
             delta = target - q[pair]
+            if one:  # a trace of one pair, the one just taken: its eligibility is 1
+                if per_pair:
+                    q[pair] += alpha * float(n_pair[pair]) ** (-alpha_power) * delta  # type: ignore[index]
+                else:
+                    q[pair] += alpha * delta
+                changed.add(pair)
+                if done or steps >= max_steps:
+                    break
+                s = s2
+                a = a2
+                continue
             # Newest pair first: its eligibility is 1, then (γλ)^j for j steps back.
             w = 1.0
             back_at = head
