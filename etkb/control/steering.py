@@ -25,10 +25,14 @@ TURNS = tuple(s * math.radians(a) for a in (20, 40, 60, 80, 100) for s in (1, -1
 
 def cell_of(pitch: HalfField, x: float, y: float) -> int:
     """The grid home of a position on the field (the grid mapper's rule, in floats)."""
-    g = pitch.grid
-    row = min(int((pitch.length - x) / pitch.cell_length), g.height - 1)
-    col = min(int((y + pitch.width / 2) / pitch.cell_width), g.width - 1)
-    return row * g.width + col + 1
+    length, cell_length, half, cell_width, width, height = pitch.cell_numbers
+    row = int((length - x) / cell_length)
+    if row > height - 1:  # on the halfway line (a comparison: min() costs a call)
+        row = height - 1
+    col = int((y + half) / cell_width)
+    if col > width - 1:  # on the far touchline
+        col = width - 1
+    return row * width + col + 1
 
 
 def onto(pitch: HalfField, x: float, y: float) -> tuple[float, float]:

@@ -339,7 +339,7 @@ class LearningDecider:
             # world, not a gap in the KB: nothing to learn. A rule's move is followed:
             # the situation it leads to, the robot beside the ball, goes on the chain.
             return _followed(d, history) if d.legal else d
-        occ = tuple(h for h in occupied if h != robot and h != ball)
+        occ = tuple([h for h in occupied if h != robot and h != ball])
         if not d.legal:
             # Another process may have added rules since: reread (cheap if unchanged).
             self._engine = Engine.from_kb(self.kb)

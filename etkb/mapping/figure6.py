@@ -136,7 +136,12 @@ def _fixed_scores(seed: int, n: int, name: str, queries: tuple[int, ...],
     """One method that asks no queries, on one seed's sample (the same at every budget)."""
     data = field_sample(n, seed=seed, geometry=geometry)
     labels, homes = _fixed(name, data.points, seed, geometry)
-    return [_score(name, q, seed, data.truth, labels, homes) for q in queries]
+    return _every_budget(_score(name, 0, seed, data.truth, labels, homes), queries)
+
+
+def _every_budget(score: Score, queries: tuple[int, ...]) -> list[Score]:
+    """A method's score that asks no queries, at each budget (scored once)."""
+    return [replace(score, queries=q) for q in queries]
 
 
 def _query_scores(seed: int, n: int, q: int, methods: tuple[str, ...],
@@ -185,7 +190,7 @@ def _mkfc_scores(seed: int, n: int, queries: tuple[int, ...], methods: tuple[str
         if "mkfc" in methods:
             clusterer = method("mkfc", seed=seed)  # what _fixed fits
             labels, homes = fit(clusterer.n_clusters, None)
-            out += [_score("mkfc", q, seed, truth, labels, homes) for q in queries]
+            out += _every_budget(_score("mkfc", 0, seed, truth, labels, homes), queries)
         if "mkfc_ec" in methods:
             for q in queries:
                 ec = explore_consolidate(X, geometry.n_homes, q, oracle, seed=seed)

@@ -113,6 +113,13 @@ class HalfField:
         """Extent of one home along y (across the field), metres."""
         return self.width / self.grid.width
 
+    @cached_property
+    def cell_numbers(self) -> tuple[float, float, float, float, int, int]:
+        """``(length, cell_length, width / 2, cell_width, grid width, grid height)``: what
+        finding a position's cell reads, kept (a world asks it several times a tick)."""
+        return (self.length, self.cell_length, self.width / 2, self.cell_width,
+                self.grid.width, self.grid.height)
+
     @property
     def goal_centre(self) -> tuple[float, float]:
         """The centre of the goal mouth."""

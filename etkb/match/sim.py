@@ -243,7 +243,16 @@ class Match:
         self.rivals = [Agent(f"{role} {i + 1}", "them", role)
                        for i, role in enumerate(config.rivals)]
         self.agents = self.ours + self.rivals
-        self._behaviour = [BEHAVIOURS[a.role] for a in self.rivals]
+        sp = config.physics
+        # Per rival, what its run and its challenge read every tick: its behaviour and
+        # speed; its reach, its chance and whether it saves (the keeper) or tackles.
+        self._runs = [(a, BEHAVIOURS[a.role],
+                       sp.keeper_speed if a.role == "keeper" else sp.defender_speed)
+                      for a in self.rivals]
+        self._challenges = [(a, sp.catch_radius, sp.catch_probability, True)
+                            if a.role == "keeper"
+                            else (a, sp.tackle_radius, sp.tackle_probability, False)
+                            for a in self.rivals]
         self._avoids = [bool(d.avoids_occupied) for d in self.deciders]
         # Indices of the agents that occupy their homes (all but, by default, the keeper).
         self._obstacles = [j for j, a in enumerate(self.agents)
@@ -330,10 +339,9 @@ class Match:
         ours_xy = [(a.x, a.y) for a in self.ours]
         ball_xy = (self.ball.x, self.ball.y)
         carrier = self.ball.owner
-        sp = self.config.physics
-        for agent, behaviour in zip(self.rivals, self._behaviour, strict=True):
-            tx, ty = behaviour(ball_xy, ours_xy, carrier, self.pitch, agent.station)
-            speed = sp.keeper_speed if agent.role == "keeper" else sp.defender_speed
+        pitch = self.pitch
+        for agent, behaviour, speed in self._runs:
+            tx, ty = behaviour(ball_xy, ours_xy, carrier, pitch, agent.station)
             # Targets lie on the field and the field is convex: no clipping needed.
             agent.x, agent.y = step_toward(agent.x, agent.y, tx, ty, speed)
 
@@ -509,14 +517,11 @@ class Match:
             return outcome
         # Rivals challenge first: a ball within reach of a rival's run this tick.
         moved = abs(ball.x - bx0) + abs(ball.y - by0)
-        for agent in self.rivals:
-            keeper = agent.role == "keeper"
-            reach = sp.catch_radius if keeper else sp.tackle_radius
+        for agent, reach, p, keeper in self._challenges:
             # Cheap rejection first: too far from the ball's end point to touch its path.
             if abs(agent.x - ball.x) + abs(agent.y - ball.y) > 2 * reach + moved:
                 continue
             if segment_distance(agent.x, agent.y, bx0, by0, ball.x, ball.y) <= reach:
-                p = sp.catch_probability if keeper else sp.tackle_probability
                 if float(self.play_rng.random()) < p:
                     events.append(f"{'save' if keeper else 'tackle'} by {agent.name}")
                     return "save" if keeper else "tackle"
