@@ -1,6 +1,7 @@
 """Where an attack's ticks go: the phases of the striker's attacks, kb and heuristic.
 
     python benchmarks/attack_phases.py --matches 60 --seed 7000 [--rivals zones ...] [--lever ...]
+        [--rules FILE] [--field WxH]
 
 plays ``--matches`` seeded matches of 200 ticks per line-up with the knowledge base
 (``kb``) and the straight runner with the same levers (``heuristic``), in the
@@ -40,10 +41,12 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from etkb.decide.learning import LearningDecider  # noqa: E402
+from etkb.field import DEFAULT_FIELD, Field  # noqa: E402
 from etkb.match.navigation import Navigation, navigation_mode  # noqa: E402
-from etkb.match.play import SCENARIOS, build_deciders, open_match_kb  # noqa: E402
+from etkb.match.play import SCENARIOS, build_deciders, config_rules, open_match_kb  # noqa: E402
 from etkb.match.sim import Match, MatchConfig  # noqa: E402
 from etkb.policy import Choice, View  # noqa: E402
+from etkb.policy.rules import match_pitch  # noqa: E402
 
 SLOW = 0.5
 """a carrying tick whose ball goes less than this fraction of the dribble speed is slow"""
@@ -143,16 +146,21 @@ HEADER = ["decider", "goals/match", "goals/attack", "ticks/attack", "ticks to go
           "held", "decisions", "shot dist m", "shot angle °", "collisions"]
 
 
-def play(kind: str, line_up: str, nav: Navigation, matches: int, seed: int) -> Phases:
-    """``matches`` seeded matches of ``kind`` against ``line_up``, their goals' phases."""
-    config = MatchConfig(ticks=200, rivals=SCENARIOS[line_up], navigation=nav)
+def play(kind: str, line_up: str, nav: Navigation, matches: int, seed: int,
+         rules: Path | None = None, field: Field = DEFAULT_FIELD) -> Phases:
+    """``matches`` seeded matches of ``kind`` against ``line_up`` on ``field``'s homes,
+    their goals' phases (the knowledge base filled from ``rules``, the field's default
+    without)."""
+    config = MatchConfig(ticks=200, rivals=SCENARIOS[line_up], navigation=nav,
+                         pitch=match_pitch(field))
     sp = config.physics
     out = Phases(matches=matches)
     with tempfile.TemporaryDirectory() as tmp:
         source: Any = None
         kb = None
         if kind == "kb":
-            kb = open_match_kb(Path(tmp) / "kb.sqlite", None, config.pitch.grid,
+            kb = open_match_kb(Path(tmp) / "kb.sqlite", config_rules(config, rules),
+                               config.pitch.grid,
                                situations=config.situations)
             source = LearningDecider(kb, defer=nav.learn_defer)
         for k in range(matches):
@@ -220,16 +228,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rivals", action="append", choices=sorted(SCENARIOS))
     ap.add_argument("--decider", action="append", choices=("kb", "heuristic"))
     ap.add_argument("--lever", action="append", help="exactly these levers (default: the mode's)")
+    ap.add_argument("--rules", type=Path, default=None,
+                    help="the knowledge base's rule file (default: the field's)")
+    ap.add_argument("--field", default="4x4", help="the place homes, WxH (default: 4x4)")
     args = ap.parse_args(argv)
+    width, height = (int(v) for v in args.field.lower().split("x"))
+    field = Field(width, height)
     nav = navigation_mode("navigation", args.lever)
     goal_x = MatchConfig().pitch.length
     print(f"{args.matches} matches from seed {args.seed}, 200 ticks, levers: "
-          f"{', '.join(sorted(nav.levers))}; per goal (means) unless said")
+          f"{', '.join(sorted(nav.levers))}; field {args.field}, rules: "
+          f"{args.rules or 'the field default'}; per goal (means) unless said")
     print("| line-up | " + " | ".join(HEADER) + " |")
     print("| --- " * (len(HEADER) + 1) + "|")
     for line_up in args.rivals or ["zones", "mixed", "press"]:
         for kind in args.decider or ["kb", "heuristic"]:
-            phases = play(kind, line_up, nav, args.matches, args.seed)
+            phases = play(kind, line_up, nav, args.matches, args.seed, args.rules, field)
             print(f"| {line_up} | " + " | ".join(phases.row(kind, goal_x)) + " |", flush=True)
     return 0
 

@@ -847,6 +847,68 @@ def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilo
          f"(exploring); lint: 0 diagnostics")
 
 
+_METRIC_MARK = "# Rules learned in the own match's metric"  # etkb.match.metric.METRIC_MARK
+
+
+@learn.command()
+@field_option()
+@click.option("--steps", type=click.Choice(["length", "even"]), default="length",
+              show_default=True,
+              help="What a step costs: its length between home centres on the match's "
+                   "pitch, in home depths (length), or -1 whatever its way (even, the paper's).")
+@click.option("--shots/--no-shots", default=False, show_default=True,
+              help="Value a goal by the chance of the own match's shot from the home the "
+                   "ball comes from (times --goal-worth), not 0 from anywhere.")
+@click.option("--goal-worth", type=click.FloatRange(0, 1000), default=6.0, show_default=True,
+              help="With --shots: a goal's worth in home depths of carry.")
+@click.option("--ties", type=click.Choice(["learned", "straight"]), default="learned",
+              show_default=True,
+              help="Order inside a tie group: the learner's, or the step closest to the "
+                   "straight line (to the goal for a dribble, to the ball for a walk) tried "
+                   "first.")
+@output_option("The rule file to write  [default: rules/learned/WxH-metric.etr].")
+@json_option
+@friendly
+def metric(field: Any, steps: str, shots: bool, goal_worth: float, ties: str,
+           out: Path | None, as_json: bool) -> None:
+    """Rules learned in the own match's metric: value iteration with a step's cost its
+    continuous length and/or a goal's worth the shot's chance, compressed (stage 2).
+
+    See docs/navigation.md, "Rules learned in the world's metric".
+
+    \b
+    etkb learn metric -o rules/learned/4x4-metric.etr
+    etkb match compare --mode navigation --decider kb --rules rules/learned/4x4-metric.etr
+    """
+    from ..lang.printer import format_rule_file
+    from ..match.metric import metric_rules
+    from ..policy.rules import match_pitch
+
+    f = _learnable(field)
+    out = _own_output(out or Path(f"rules/learned/{f.width}x{f.height}-metric.etr"),
+                      _METRIC_MARK, "metric")
+    words = [f"etkb learn metric --field {f.width}x{f.height}", f"--steps {steps}"]
+    if shots:
+        words += ["--shots", f"--goal-worth {goal_worth:g}"]
+    words += [f"--ties {ties}", f"-o {out.as_posix()}"]
+    rf = metric_rules(match_pitch(f), lengths=steps == "length", shots=shots,
+                      goal_worth=goal_worth, ties=ties, command=" ".join(words))  # type: ignore[arg-type]
+    text = format_rule_file(rf)
+    problems = [str(d) for d in _lint_coverage(text, out)]
+    _refuse_unclean(problems)
+    _write_output(out, text)
+    summary = {"path": str(out), "field": f"{f.width}x{f.height}", "steps": steps,
+               "shots": shots, "goal_worth": goal_worth if shots else None, "ties": ties,
+               "rows": len(rf.rules), "lint": problems}
+    emit(summary, as_json, f"wrote {out}: {len(rf.rules)} rows; lint: 0 diagnostics")
+
+
+def _lint_coverage(text: str, out: Path) -> list[Any]:
+    from ..lang.lint import lint_text
+
+    return list(lint_text(text, str(out), coverage=True))
+
+
 def _histogram(counts: dict[Any, int]) -> str:
     """``{1: 20, 2: 5}`` as ``1: 20 layouts, 2: 5 layouts``."""
     return ", ".join(f"{k}: {v} layout{'s' * (v != 1)}" for k, v in counts.items()) or "none"

@@ -41,7 +41,7 @@ from typing import Any
 
 from ..files import OutputFolder, atomic_write
 from ..validate import whole
-from .play import DECIDERS, KINDS, RuleSource, play_match, rule_sources, rules_for
+from .play import DECIDERS, KINDS, RuleSource, config_rules, play_match, rule_sources, rules_for
 from .sim import ENDINGS, MatchConfig, MatchResult
 
 __all__ = ["DeciderSummary", "Comparison", "compare", "compare_all", "summarise",
@@ -303,7 +303,7 @@ def compare_all(matches: int, configs: Sequence[tuple[str, MatchConfig]], *, see
             check_learnable(grid)  # the kb decider learns on the field: refuse one it cannot
         found: RuleSource | None = None
         if "kb" in deciders or "engine" in deciders:
-            found = rules_for(grid, rules)
+            found = rules_for(grid, config_rules(config, rules))
         given: RuleSource | None = None
         if found is not None:
             # Paths as text for the workers; several files stay several, in order.

@@ -61,8 +61,9 @@ STUCK_METRES = 2.0
 SMOOTH_MARGIN = 0.3
 """metres the ``smooth`` lever's straight ways keep off an occupied home"""
 
-_WORLD_SIDE = frozenset({"reading", "offball", "background"})
-"""levers the match itself carries out (its reading, the engine decider, the learning);
+_WORLD_SIDE = frozenset({"reading", "offball", "background", "metric-rules"})
+"""levers the match itself carries out (its reading, the engine decider, the learning,
+the rules the knowledge base starts from);
 every other lever is carried out by :class:`NavigationDecider`"""
 
 

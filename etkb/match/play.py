@@ -38,7 +38,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..field import Field
+from ..field import DEFAULT_FIELD, Field
 from ..files import atomic_open
 from ..lang.printer import format_rule
 from ..mapping.grid import Mapper
@@ -64,7 +64,7 @@ from .sim import Match, MatchConfig, MatchResult
 
 __all__ = ["KINDS", "DECIDERS", "Kind", "SCENARIOS", "MAPPERS", "MatchRun", "RuleSource",
            "play_match", "write_match", "default_rules", "build_deciders", "open_match_kb",
-           "make_mapper",
+           "make_mapper", "config_rules",
            "match_pitch", "learned_rules", "rules_for", "rule_file_field", "rule_sources",
            "match_engine", "situation_rules_for", "SITUATION_KINDS", "Situations"]
 
@@ -182,6 +182,20 @@ class MatchRun:
         return out
 
 
+def config_rules(config: MatchConfig, rules: RuleSource | None = None) -> RuleSource | None:
+    """The rules a match of ``config`` decides with: ``rules`` when given; without, on a
+    field other than the paper's with the ``metric-rules`` lever, those learned in the
+    world's metric (:func:`etkb.match.metric.world_rules`); else ``None`` (the field's
+    default: :func:`rules_for`)."""
+    if rules is not None or "metric-rules" not in config.navigation.levers:
+        return rules
+    if config.pitch.grid == DEFAULT_FIELD:
+        return None
+    from .metric import world_rules
+
+    return world_rules(config.pitch)
+
+
 def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None = None,
                rules: RuleSource | None = None, kb: Any = None, kb_path: Path | None = None,
                record: bool = True, source: Any = None, mapper: Mapper | None = None,
@@ -206,6 +220,7 @@ def play_match(seed: int = 0, *, decider: str = "kb", config: MatchConfig | None
     from ..decide.learning import LearningDecider
 
     config = config or MatchConfig()
+    rules = config_rules(config, rules)
     if decider not in DECIDERS:
         raise ValueError(f"decider must be one of {', '.join(DECIDERS)}, actual value: "
                          f"{decider!r}")

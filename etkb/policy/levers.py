@@ -190,6 +190,13 @@ for _lever in (
           "the dribble's own home (a smoothed line cut past that home, which the ball then "
           "never enters), and the rules decide again from there",
           _MATCH, "NavigationDecider"),
+    Lever("metric-rules", "decide",
+          "on a field other than the paper's 4 x 4 (which plays Tables 2-17) and with no rule "
+          "file given, the knowledge base starts from the rules learned in the world's "
+          "metric instead of the even-step grid's: value iteration with a step costing its "
+          "length between home centres and each tie ordered so that the step closest to the "
+          "straight line is tried first (etkb learn metric)",
+          _MATCH, "etkb.match.metric.world_rules"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
@@ -230,7 +237,7 @@ MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
                              "race", "blocked-shot", "guard", "smooth", "pass", "unstick",
-                             "passed"}),
+                             "passed", "metric-rules"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""

@@ -52,6 +52,8 @@ def test_the_cli_names_the_library_s_choices():
     assert set(learn._PLAY_RIVALS) == set(play.SCENARIOS)
     assert learn.MAX_PLAY_EPISODES == play_learning.MAX_EPISODES
     assert learn._PLAY_MARK == play_learning.PLAY_MARK
+    from etkb.match import metric
+    assert learn._METRIC_MARK == metric.METRIC_MARK
     from etkb.cli import options
     from etkb.policy import levers
 

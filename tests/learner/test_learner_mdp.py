@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -112,11 +114,56 @@ def test_the_numpy_tables_equal_the_transition_by_transition_reading(
         assert a.dtype == b.dtype and np.array_equal(a, b), name
 
 
+@settings(max_examples=40, deadline=None)
+@given(w=st.integers(2, 6), h=st.integers(2, 5), data=st.data(),
+       depth=st.floats(1.0, 20.0), width=st.floats(1.0, 20.0), shots=st.booleans())
+def test_the_numpy_tables_equal_the_transition_by_transition_reading_in_a_metric(
+        w, h, data, depth, width, shots):
+    field = Field(w, h, tuple(data.draw(st.sets(st.integers(1, w), min_size=1, max_size=w))))
+    occupied = frozenset(data.draw(st.sets(st.integers(1, w * h), max_size=2)))
+    values = tuple(data.draw(st.lists(st.floats(0.0, 6.0), min_size=w * h, max_size=w * h))) \
+        if shots else None
+    m = HalfFieldMDP(field, occupied, Rewards(lengths=(depth, width), shots=values))
+    fast, slow = Tables.build(m), Tables.by_transitions(m)
+    for name in ("next_state", "reward", "mask", "terminal", "valid", "starts"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert a.dtype == b.dtype and np.allclose(a, b), name
+
+
+def test_a_step_costs_its_length_and_a_goal_the_shot_from_where_the_ball_comes():
+    # 4 x 4 homes of 13.125 m by 17 m: robot 14 beside the ball in 10
+    shots = tuple(0.5 if h == 6 else 0.1 for h in range(1, 17))
+    m = HalfFieldMDP(rewards=Rewards(lengths=(13.125, 17.0), shots=shots))
+    forward, diagonal, sideways = (move(m, 14, 10, h) for h in (6, 7, 11))
+    assert forward.reward == -1.0
+    assert sideways.reward == pytest.approx(-17.0 / 13.125)
+    assert diagonal.reward == pytest.approx(-math.hypot(13.125, 17.0) / 13.125)
+    # into a goal home: the goal's 0 plus the shot's value from the ball's home
+    assert move(m, 10, 6, 2).reward == 0.5
+    assert move(m, 11, 7, 3).reward == 0.1
+    # ... less what its last step is longer than one toward the goal
+    assert move(m, 10, 6, 3).reward == pytest.approx(0.5 + diagonal.reward + 1.0)
+    plain = Rewards()
+    assert plain.as_dict() == {"goal": 0.0, "step": -1.0, "away": -100.0,
+                               "metric": "euclidean", "dribble_away": "never"}
+    assert Rewards(**m.rewards.as_dict()) == m.rewards  # a checkpoint reads it back
+
+
 def test_rewards_reject_bad_values():
     with pytest.raises(ValueError, match="metric must be"):
         Rewards(metric="taxicab")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="away must be a number"):
         Rewards(away="x")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="lengths must be"):
+        Rewards(lengths=(13.1, 0.0))
+    with pytest.raises(ValueError, match="lengths must be"):
+        Rewards(lengths=(13.1,))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="shots must be a sequence of numbers"):
+        Rewards(shots=("x",))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="shots must be finite"):
+        Rewards(shots=(float("nan"),))
+    with pytest.raises(ValueError, match="one value per home"):
+        HalfFieldMDP(rewards=Rewards(shots=(0.5,) * 15))
 
 
 def test_env_follows_the_gymnasium_contract():

@@ -106,6 +106,18 @@ class Rewards:
     2-17 ``"never"`` agrees far better (rows 46, 104, 129 put a separating push in
     the best tier), see ``docs/reproduction.md``"""
 
+    lengths: tuple[float, float] | None = None
+    """the continuous size of a home, ``(depth, width)`` in metres (a pitch's
+    ``cell_length`` and ``cell_width``): a step then costs ``step`` times the length of
+    the mover's step between home centres over the depth (on the simulator's 4 x 4
+    field a step toward the goal 1, a sideways one 1.30, a diagonal one 1.64), the
+    world's metric; ``None`` (default): every step costs ``step``, as in the paper"""
+    shots: tuple[float, ...] | None = None
+    """one value per home (home ``h`` at index ``h - 1``): a goal scored by a dribble
+    from home ``h`` into a goal home is worth ``goal + shots[h - 1]`` (the chance that
+    the continuous world's shot scores from about there, times what a goal is worth);
+    ``None`` (default): every goal is worth ``goal``, as in the paper"""
+
     def __post_init__(self) -> None:
         for name in ("goal", "step", "away"):
             value = getattr(self, name)
@@ -117,10 +129,68 @@ class Rewards:
         if self.dribble_away not in ("separation", "never"):
             raise ValueError("dribble_away must be 'separation' or 'never', "
                              f"actual value: {self.dribble_away!r}")
+        if self.lengths is not None:
+            lengths = _numbers(self.lengths, "lengths")
+            if len(lengths) != 2 or min(lengths) <= 0 or not all(map(math.isfinite, lengths)):
+                raise ValueError("lengths must be a home's (depth, width), two positive "
+                                 f"metres, actual value: {self.lengths!r}")
+            object.__setattr__(self, "lengths", lengths)
+        if self.shots is not None:
+            shots = _numbers(self.shots, "shots")
+            if not all(map(math.isfinite, shots)):
+                raise ValueError(f"shots must be finite numbers, actual value: {self.shots!r}")
+            object.__setattr__(self, "shots", shots)
+
+    def step_cost(self, d_row: int, d_col: int) -> float:
+        """The reward of a step by ``(d_row, d_col)`` homes that neither ends the episode
+        nor moves away from the ball: ``step``, or with :attr:`lengths` ``step`` per
+        home depth of its continuous length."""
+        if self.lengths is None:
+            return float(self.step)
+        depth, width = self.lengths
+        return float(self.step) * math.hypot(d_row * depth, d_col * width) / depth
+
+    def goal_value(self, home: int, d_row: int = -1, d_col: int = 0) -> float:
+        """The reward of a goal scored by a step of ``(d_row, d_col)`` homes from ``home``
+        (the ball's home before it): ``goal``, plus :meth:`shot_value`, plus
+        :meth:`last_step`."""
+        return float(self.goal) + self.shot_value(home) + self.last_step(d_row, d_col)
+
+    def shot_value(self, home: int) -> float:
+        """``shots[home - 1]`` with :attr:`shots`, else 0."""
+        if self.shots is None:
+            return 0.0
+        if not 1 <= home <= len(self.shots):
+            raise ValueError(f"home must be 1..{len(self.shots)} (one shot value a home), "
+                             f"actual value: {home!r}")
+        return self.shots[home - 1]
+
+    def last_step(self, d_row: int, d_col: int) -> float:
+        """What a goal's step of ``(d_row, d_col)`` homes costs beyond a step toward the
+        goal: 0 without :attr:`lengths` (the goal's reward replaces the step's, as in
+        the paper); with them a diagonal or sideways last step costs its extra length."""
+        if self.lengths is None:
+            return 0.0
+        return self.step_cost(d_row, d_col) - float(self.step)
 
     def as_dict(self) -> dict[str, object]:
-        return {"goal": self.goal, "step": self.step, "away": self.away,
-                "metric": self.metric, "dribble_away": self.dribble_away}
+        out: dict[str, object] = {"goal": self.goal, "step": self.step, "away": self.away,
+                                  "metric": self.metric, "dribble_away": self.dribble_away}
+        if self.lengths is not None:  # the paper's rewards keep the paper's five keys
+            out["lengths"] = list(self.lengths)
+        if self.shots is not None:
+            out["shots"] = list(self.shots)
+        return out
+
+
+def _numbers(values: object, name: str) -> tuple[float, ...]:
+    if not isinstance(values, Iterable) or isinstance(values, str):
+        raise ValueError(f"{name} must be a sequence of numbers, actual value: {values!r}")
+    out: tuple[object, ...] = tuple(values)
+    numbers = tuple(v for v in out if isinstance(v, (int, float)) and not isinstance(v, bool))
+    if len(numbers) != len(out):
+        raise ValueError(f"{name} must be a sequence of numbers, actual value: {values!r}")
+    return tuple(float(v) for v in numbers)
 
 
 @dataclass(frozen=True)
@@ -159,6 +229,10 @@ class HalfFieldMDP:
         object.__setattr__(self, "occupied", occ)
         if not isinstance(self.rewards, Rewards):
             raise ValueError(f"rewards must be a Rewards, actual value: {self.rewards!r}")
+        shots = self.rewards.shots
+        if shots is not None and len(shots) != self.field.size:
+            raise ValueError(f"rewards.shots must hold one value per home ({self.field.size}), "
+                             f"actual value: {len(shots)} values")
 
     # -- states ----------------------------------------------------------------
 
@@ -251,7 +325,9 @@ class HalfFieldMDP:
         away = self._away(robot, ball, new_robot, new_ball, dribble)
         terminal = self.terminal(new_robot, new_ball)
         rw = self.rewards
-        reward = rw.goal if terminal else (rw.away if away else rw.step)
+        dr, dc = DIRECTIONS[int(action)]
+        reward = rw.goal_value(ball, dr, dc) if terminal else (rw.away if away else
+                                                               rw.step_cost(dr, dc))
         return Transition((robot, ball), int(action), (new_robot, new_ball), float(reward),
                           terminal, away, dribble)
 
@@ -348,6 +424,11 @@ class Tables:
             return np.maximum(dx, dy) if rewards.metric == "chebyshev" else dx + dy
 
         valid = (robot != ball) & free[robot] & free[ball]
+        if rewards.shots is not None and len(rewards.shots) != n:
+            raise ValueError(f"rewards.shots must hold one value per home ({n}), actual "
+                             f"value: {len(rewards.shots)} values")
+        scored = np.array([float(rewards.goal) + rewards.shot_value(h) for h in field.homes],
+                          dtype=np.float64)
         dribble = adjacent(robot, ball)
         term = valid & goal[ball] & dribble
         mover = np.where(dribble, ball, robot)
@@ -366,8 +447,8 @@ class Tables:
             if rewards.dribble_away == "never":
                 away &= ~dribble
             ends = goal[new_ball] & adjacent(new_robot, new_ball)
-            reward = np.where(ends, float(rewards.goal),
-                              np.where(away, float(rewards.away), float(rewards.step)))
+            reward = np.where(ends, scored[ball] + rewards.last_step(dr, dc),
+                              np.where(away, float(rewards.away), rewards.step_cost(dr, dc)))
             nxt[:, a] = np.where(ok, new_robot * n + new_ball, -1)
             rew[:, a] = np.where(ok, reward, 0.0)
         mask = nxt >= 0
