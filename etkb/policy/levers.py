@@ -190,6 +190,13 @@ for _lever in (
           "the dribble's own home (a smoothed line cut past that home, which the ball then "
           "never enters), and the rules decide again from there",
           _MATCH, "NavigationDecider"),
+    Lever("metric-rules", "decide",
+          "on a field other than the paper's 4 x 4 (which plays Tables 2-17) and with no rule "
+          "file given, the knowledge base starts from the rules learned in the world's "
+          "metric instead of the even-step grid's: value iteration with a step costing its "
+          "length between home centres and each tie ordered so that the step closest to the "
+          "straight line is tried first (etkb learn metric)",
+          _MATCH, "etkb.match.metric.world_rules"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
@@ -197,6 +204,19 @@ for _lever in (
           "occupied home but the ball's (in the football game: a walk with a rival within "
           "contest_radius of the ball becomes a run at the ball)", _RCSS | _FOOTBALL,
           "navigate, etkb.rcss.act.Act (rcss); etkb.football.navigation.navigate"),
+    Lever("intercept", "carry",
+          "off the ball, a run at the ball goes to where the player meets it: the first step "
+          "at which the ball's way (a loose ball rolling on, its speed kept roll_decay a "
+          "step; a carried one going on at its speed) comes within the player's sprint of "
+          "it, instead of a fixed few steps of the ball's motion ahead of it",
+          _FOOTBALL, "etkb.football.navigation.navigate"),
+    Lever("set-piece", "carry",
+          "a set piece of ours (goal kick, free kick, corner, throw-in, penalty) whose taker "
+          "the player is, is kicked at once: the rules' shot is shot (not from a throw-in), "
+          "any other choice is carried out as a pass to the teammate with a clear lane whose "
+          "way from the ball turns least from the choice's (the game itself waits for the taker, "
+          "then kicks a short pass for it)",
+          _FOOTBALL, "etkb.football.navigation.navigate"),
     Lever("blocked-shot", "carry",
           "the rules' own shot (the Shoot of a goal home) on a line a rival stands near "
           "becomes a carry at the goal's most open point until a line is clear",
@@ -230,7 +250,7 @@ MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
                              "race", "blocked-shot", "guard", "smooth", "pass", "unstick",
-                             "passed"}),
+                             "passed", "metric-rules"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""
