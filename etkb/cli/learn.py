@@ -776,6 +776,7 @@ _PLAY_MARK = "# Rules learned from play in the own match"  # etkb.match.learn.PL
 @learn.command()
 @click.option("--rivals", type=click.Choice(_PLAY_RIVALS), default="press", show_default=True,
               help="The line-up of the own match to learn against.")
+@field_option()
 @click.option("--episodes", type=click.IntRange(1, MAX_PLAY_EPISODES), default=300,
               show_default=True, help="Matches of 200 ticks to learn from.")
 @click.option("--seed", type=click.IntRange(0, 2**32 - 1 - MAX_PLAY_EPISODES), default=100_000,
@@ -797,20 +798,22 @@ _PLAY_MARK = "# Rules learned from play in the own match"  # etkb.match.learn.PL
               help="... and its value is higher by more than this many standard errors; "
                    "every other condition keeps the base rules' trace.")
 @click.option("--base", type=click.Path(exists=True, dir_okay=False), default=None,
-              help="The rules whose traces the conditions played too seldom keep  "
-                   "[default: the paper's Tables 2-17].")
+              help="The rules play starts from, whose traces the conditions played too "
+                   "seldom keep (written for --field)  [default: the rules the navigation "
+                   "mode plays on the field: the paper's Tables 2-17 on 4x4, the rules "
+                   "learned in the match's metric on another].")
 @click.option("--lever", "levers", type=LeverChoice("match"), multiple=True,
               help="The striker plays exactly these levers (repeatable)  [default: the "
                    "navigation mode's; docs/levers.md]. The rule file's header names them.")
-@output_option("The rule file to write  [default: rules/learned/play-RIVALS.etr].",
+@output_option("The rule file to write  [default: rules/learned/play-RIVALS.etr; off 4x4 "
+               "play-WxH-RIVALS.etr].",
                old_out=True)
 @progress_option
 @json_option
 @friendly
-def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilon: float,
-         min_visits: int, confidence: float, base: str | None, levers: tuple[str, ...],
-         out: Path | None, progress: bool,
-         as_json: bool) -> None:
+def play(rivals: str, field: Any, episodes: int, seed: int, alpha: float, lam: float,
+         epsilon: float, min_visits: int, confidence: float, base: str | None,
+         levers: tuple[str, ...], out: Path | None, progress: bool, as_json: bool) -> None:
     """Learn the rules from play: SARSA(lambda) in the own match against moving rivals.
 
     The striker plays the navigation mode with the learner's choice as the rules'
@@ -825,16 +828,24 @@ def play(rivals: str, episodes: int, seed: int, alpha: float, lam: float, epsilo
     etkb learn play --rivals press --episodes 2000 -o rules/learned/play-press.etr
     etkb match compare --matches 150 --seed 7000 --mode navigation --rivals press \\
         --decider kb --decider heuristic --rules rules/learned/play-press.etr
+    etkb learn play --field 8x6 --rivals press --episodes 2000 -o play-8x6-press.etr
     """
     from ..match.learn import PlaySettings, learn_from_play
 
-    out = _own_output(out or Path(f"rules/learned/play-{rivals}.etr"), _PLAY_MARK, "play")
+    f = _learnable(field)
+    if base is not None:
+        from ..lang.parser import load_rule_file
+
+        _same_field(load_rule_file(base), f, "--base")
+    name = "" if (f.width, f.height) == (4, 4) else f"{f.width}x{f.height}-"
+    out = _own_output(out or Path(f"rules/learned/play-{name}{rivals}.etr"), _PLAY_MARK,
+                      "play")
     settings = PlaySettings(alpha=alpha, lam=lam, epsilon=epsilon, min_visits=min_visits,
                             confidence=confidence)
     rep = reporter(progress, as_json=as_json)
     with rep.bar(episodes, f"learning from {episodes} matches against {rivals}") as tell:
         result = learn_from_play(rivals, episodes, seed, base=base, settings=settings,
-                                 levers=levers or None, progress=tell)
+                                 levers=levers or None, field_=f, progress=tell)
     text = result.text
     problems = _lint_problems(text, out)
     _refuse_unclean(problems)

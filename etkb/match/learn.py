@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from ..engine.decision import Decision
-from ..field import Field
+from ..field import DEFAULT_FIELD, Field
 from ..lang.counting import canonical_count
 from ..lang.printer import format_rule_file
 from ..lang.syntax import Block, Condition, Joint, Rule, RuleFile, Tie
@@ -484,7 +484,7 @@ class PlayLearned:
 
 def learn_from_play(rivals: str = "press", episodes: int = 300, seed: int = 100_000, *,
                     base: Any = None, settings: PlaySettings | None = None,
-                    levers: Any = None,
+                    levers: Any = None, field_: Field | None = None,
                     progress: Callable[[int], None] | None = None) -> PlayLearned:
     """Learn the striker's rules from ``episodes`` matches against ``rivals`` with SARSA(λ).
 
@@ -492,18 +492,22 @@ def learn_from_play(rivals: str = "press", episodes: int = 300, seed: int = 100_
     ``mixed``, ``press``); the matches are seeded ``seed``, ``seed + 1``, ... (the
     default keeps them apart from the seeds the docs compare on), and the exploration
     is drawn from ``seed`` too, so the same arguments learn the same rules. The
-    striker plays the navigation mode (or exactly ``levers``). ``base`` is the rule
-    source play starts from and whose traces every condition keeps where play did not
-    learn better (default: the paper's Tables 2-17, which the match's knowledge base
-    plays). ``progress(n)`` is told of every finished match. Returns the values and
-    the rule file (:func:`play_rules`), which lints clean and loads into a knowledge
-    base (``etkb match compare --rules FILE``).
+    striker plays the navigation mode (or exactly ``levers``) on ``field_``'s half field
+    (default: the paper's 4 x 4; :func:`etkb.policy.rules.match_pitch`). ``base`` is the
+    rule source play starts from and whose traces every condition keeps where play did
+    not learn better (default: the rules the match's knowledge base plays on the field,
+    :func:`etkb.match.play.config_rules`: the paper's Tables 2-17 on 4 x 4, the rules
+    learned in the world's metric on another field with the ``metric-rules`` lever).
+    ``progress(n)`` is told of every finished match. Returns the values and the rule
+    file (:func:`play_rules`), which lints clean and loads into a knowledge base
+    (``etkb match compare --rules FILE``).
 
     >>> learned = learn_from_play("press", episodes=2, seed=7)
     >>> learned.rules.rules[0].condition.robot, learned.summary()["episodes"]
     (1, 2)
     """
-    from .play import SCENARIOS
+    from ..policy.rules import match_pitch
+    from .play import SCENARIOS, config_rules
 
     if rivals not in SCENARIOS:
         raise ValueError(f"rivals must be one of {', '.join(SCENARIOS)}, actual value: "
@@ -513,10 +517,13 @@ def learn_from_play(rivals: str = "press", episodes: int = 300, seed: int = 100_
     settings = settings or PlaySettings()
     if not isinstance(settings, PlaySettings):
         raise ValueError(f"settings must be a PlaySettings, actual value: {settings!r}")
+    if field_ is not None and not isinstance(field_, Field):
+        raise ValueError(f"field_ must be an etkb Field, actual value: {field_!r}")
     nav = navigation_mode("navigation", levers)
-    config = MatchConfig(ticks=settings.ticks, rivals=SCENARIOS[rivals], navigation=nav)
+    config = MatchConfig(ticks=settings.ticks, rivals=SCENARIOS[rivals], navigation=nav,
+                         pitch=match_pitch(field_ or DEFAULT_FIELD))
     f = config.pitch.grid
-    base_file = base_rule_file(f, base)
+    base_file = base_rule_file(f, config_rules(config, base))
     values = PlayValues(f, settings.rewards, _engine(base_file, f))
     rng = np.random.default_rng(seed)
     learners: list[PlayLearner] = []
@@ -538,13 +545,14 @@ def learn_from_play(rivals: str = "press", episodes: int = 300, seed: int = 100_
             progress(1)
     rf, stats = play_rules(values, base_file, min_visits=settings.min_visits,
                            confidence=settings.confidence,
-                           header=_header(rivals, episodes, seed, settings, nav.levers))
+                           header=_header(rivals, episodes, seed, settings, nav.levers, f,
+                                          base if isinstance(base, str) else None))
     return PlayLearned(rf, values, rivals, episodes, seed, settings, tuple(goals),
                        tuple(attacks), learners[0].updates if learners else 0, stats)
 
 
 def _header(rivals: str, episodes: int, seed: int, settings: PlaySettings,
-            levers: frozenset[str]) -> tuple[str, ...]:
+            levers: frozenset[str], field_: Field, base: str | None) -> tuple[str, ...]:
     rw = settings.rewards
     return (
         PLAY_MARK[2:],
@@ -560,8 +568,19 @@ def _header(rivals: str, episodes: int, seed: int, settings: PlaySettings,
         "the rows (no occupied",
         "candidate) or as an occupancy rule; every other condition keeps the base rules' "
         "trace.",
-        f"Regenerate: etkb learn play --rivals {rivals} --episodes {episodes} --seed {seed}",
+        f"Regenerate: etkb learn play{_field_words(field_)} --rivals {rivals} "
+        f"--episodes {episodes} --seed {seed}" + (f" --base {base}" if base else ""),
     )
+
+
+def _field_words(field_: Field) -> str:
+    """`` --field 8x6`` (and ``--goals``) off the paper's field; nothing on it."""
+    if field_ == DEFAULT_FIELD:
+        return ""
+    words = f" --field {field_.width}x{field_.height}"
+    if field_.goals != Field(field_.width, field_.height).goals:
+        words += f" --goals {','.join(map(str, field_.goals))}"
+    return words
 
 
 def base_rule_file(field_: Field, base: Any = None) -> RuleFile:

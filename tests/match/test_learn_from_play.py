@@ -277,3 +277,70 @@ def test_command_writes_a_clean_file_and_refuses_a_strangers(tmp_path, monkeypat
     assert "# the levers commit, evade.\n" in open("named.etr").read()
     bad = runner.invoke(cli, ["learn", "play", "--lever", "race"])  # the simulator's only
     assert bad.exit_code == 2 and "--lever" in bad.output
+
+
+def test_off_the_papers_field_play_starts_from_the_metric_rules():
+    """On 8x6 the striker learns on that field's pitch, from the rules the navigation
+    mode plays there (learned in the match's metric): where play learned nothing, the
+    file makes their every move, and its header regenerates it on that field."""
+    from etkb.engine.core import Engine
+    from etkb.field import Field
+    from etkb.match.metric import world_rules
+    from etkb.policy.rules import match_pitch
+
+    f = Field(8, 6)
+    learned = learn_from_play("press", episodes=1, seed=5, field_=f,
+                              settings=PlaySettings(min_visits=1_000_000))
+    assert learned.stats["learned_conditions"] == learned.stats["learned_occupancy_rules"] == 0
+    assert "field 8x6 goal 4 5" in learned.text
+    assert "# Regenerate: etkb learn play --field 8x6 --rivals press --episodes 1 --seed 5\n" \
+        in learned.text
+    ours = Engine.from_rule_file(parse_rule_file(learned.text), f)
+    metric = Engine.from_rule_file(world_rules(match_pitch(f)), f)
+    paper_grid = Engine.from_rule_file(base_rule_file(f), f)  # learned for 8x6, even steps
+    rng = np.random.default_rng(0)
+    compared = differ = 0
+    for robot in f.homes:
+        for ball in f.homes:
+            if robot == ball:
+                continue
+            others = [h for h in f.homes if h not in (robot, ball)]
+            occupied = tuple(sorted(int(h) for h in rng.choice(others, 3, replace=False)))
+            theirs = metric.decide(robot, ball, occupied)
+            if theirs.rule is None or not theirs.legal:
+                continue
+            mine = ours.decide(robot, ball, occupied)
+            assert (mine.robot_to, mine.ball_to, mine.goal) == \
+                (theirs.robot_to, theirs.ball_to, theirs.goal), (robot, ball, occupied)
+            grid = paper_grid.decide(robot, ball, occupied)
+            differ += (grid.robot_to, grid.ball_to) != (theirs.robot_to, theirs.ball_to)
+            compared += 1
+    assert compared > 2000 and differ > 50  # the metric rules, not the even-step ones
+
+
+def test_the_field_must_be_a_field():
+    with pytest.raises(ValueError, match="field_"):
+        learn_from_play("press", episodes=1, field_="8x6")
+
+
+def test_command_learns_on_another_field_and_refuses_a_base_of_another(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from click.testing import CliRunner
+
+    from etkb import paper_rules_path
+    from etkb.cli import cli
+
+    runner = CliRunner()
+    monkeypatch.chdir(tmp_path)
+    Path("rules/learned").mkdir(parents=True)
+    out = runner.invoke(cli, ["learn", "play", "--field", "6x5", "--rivals", "zones",
+                              "--episodes", "1", "--json"])
+    assert out.exit_code == 0, out.output
+    path = json.loads(out.output)["path"]
+    assert path == str(Path("rules/learned/play-6x5-zones.etr"))
+    assert "field 6x5" in open(path).read()
+    bad = runner.invoke(cli, ["learn", "play", "--field", "6x5", "--episodes", "1",
+                              "--base", str(paper_rules_path()), "-o", "x.etr"])
+    assert bad.exit_code == 2 and "--base" in bad.output and "4x4" in bad.output
+    assert not Path("x.etr").exists()
