@@ -204,10 +204,16 @@ class MPCKMeans:
         rng = np.random.default_rng(self.seed)
         ml = np.array(cons.must_link, dtype=np.int64).reshape(-1, 2)
         cl = np.array(cons.cannot_link, dtype=np.int64).reshape(-1, 2)
-        partners: dict[int, list[tuple[int, bool]]] = {}
+        # Each point's partners: (partner, must-link?, the row of their difference, point
+        # minus partner, in ``diffs``: the same every iteration, taken once).
+        partners: dict[int, list[tuple[int, bool, int]]] = {}
+        ends: list[tuple[int, int]] = []
         for (i, j), is_ml in [(p, True) for p in ml.tolist()] + [(p, False) for p in cl.tolist()]:
-            partners.setdefault(i, []).append((j, is_ml))
-            partners.setdefault(j, []).append((i, is_ml))
+            for a, b in ((i, j), (j, i)):
+                partners.setdefault(a, []).append((b, is_ml, len(ends)))
+                ends.append((a, b))
+        pair_ends = np.array(ends, dtype=np.int64).reshape(-1, 2)
+        diffs = data[pair_ends[:, 0]] - data[pair_ends[:, 1]]
         constrained = np.array(sorted(partners), dtype=np.int64)
 
         # Initialise: neighbourhood centroids (largest first), then k-means++ for the rest.
@@ -230,12 +236,14 @@ class MPCKMeans:
             new[free] = self._assign_free(data[free], centres, metrics)
             far = self._far(data, metrics)
             base = self._point_costs(data[constrained], centres, metrics)
+            # Every (point, partner) distance under every metric at once: row p is what
+            # einsum("a,hab,b->h", diffs[p], metrics, diffs[p]) gives, the same numbers.
+            dists = np.einsum("pa,hab,pb->ph", diffs, metrics, diffs)
             for row in rng.permutation(len(constrained)):
                 i = int(constrained[row])
                 cost = base[row].copy()
-                for j, is_ml in partners[i]:
-                    diff = data[i] - data[j]
-                    dist_h = np.einsum("a,hab,b->h", diff, metrics, diff)
+                for j, is_ml, p in partners[i]:
+                    dist_h = dists[p]
                     if is_ml:
                         # Violated when i goes anywhere but j's current cluster.
                         pen = 0.5 * (dist_h + dist_h[new[j]])

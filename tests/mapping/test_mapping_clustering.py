@@ -271,3 +271,17 @@ def test_mkfc_fits_sharing_their_gram_matrices_are_the_fits_made_apart():
             assert np.array_equal(b.memberships_, b.memberships(X.copy()))
     assert np.array_equal(other.memberships_, MultipleKernelFCM(16, seed=3).fit(X[:250])
                           .memberships_)
+
+
+def test_every_pair_distance_at_once_is_each_pair_distance_on_its_own():
+    # MPCK-means' greedy assignment reads each (point, partner) distance under every
+    # metric from one einsum per iteration: the numbers of one einsum a pair.
+    rng = np.random.default_rng(7)
+    for n_pairs, k in ((1, 1), (40, 16), (600, 16)):
+        diffs = rng.normal(scale=20.0, size=(n_pairs, 2))
+        B = rng.normal(size=(k, 2, 2))
+        metrics = B @ B.transpose(0, 2, 1) / rng.uniform(1, 400, (k, 1, 1))
+        together = np.einsum("pa,hab,pb->ph", diffs, metrics, diffs)
+        for p in range(n_pairs):
+            alone = np.einsum("a,hab,b->h", diffs[p], metrics, diffs[p])
+            assert np.array_equal(together[p], alone)
