@@ -101,7 +101,7 @@ EVASION_TURNS = tuple(math.radians(a) * s for a in range(0, 181, 15) for s in (1
 
 def evasive_point(ball: Point, target: Point, rivals: Sequence[Point], *, speed: float,
                   rival_speed: float, safe: float, horizon: int, length: float,
-                  half_width: float, reach: float = 5.0) -> Point:
+                  half_width: float, reach: float = 5.0, ahead: Point | None = None) -> Point:
     """Where to carry the ball so that no rival running at it comes within ``safe``.
 
     Each heading of :data:`EVASION_TURNS` off the line to ``target`` is played
@@ -110,16 +110,26 @@ def evasive_point(ball: Point, target: Point, rivals: Sequence[Point], *, speed:
     kept is the one nearest the target's whose closest approach stays above
     ``safe`` and which stays on the field (a metre inside the touchlines and the
     halfway line); when none does, the one with the largest closest approach.
-    Returns the point ``reach`` metres along it.
+    Returns the point ``reach`` metres along it. With ``ahead`` (the goal), a heading
+    that goes away from it (more than 90 degrees off the line from the ball to it) is
+    tried only after every other.
 
     >>> evasive_point((20.0, 0.0), (40.0, 0.0), [(30.0, 0.0)], speed=0.75, rival_speed=0.6,
     ...               safe=2.0, horizon=10, length=52.5, half_width=34.0)[1] != 0.0
     True
     """
     base = math.atan2(target[1] - ball[1], target[0] - ball[0])
+    headings = [base + turn for turn in EVASION_TURNS]
+    if ahead is not None:
+        # Off the goal's line by the angle itself, not by a dot product's sign: a
+        # heading square to it (90 degrees off, which a carry at the goal tries) is
+        # toward it or across, whatever the rounding.
+        goal = math.atan2(ahead[1] - ball[1], ahead[0] - ball[0])
+        on = [a for a in headings
+              if abs(math.remainder(a - goal, math.tau)) <= math.pi / 2 + 1e-9]
+        headings = on + [a for a in headings if a not in on]
     best: tuple[float, float] | None = None  # (closest approach, heading) of the fallback
-    for turn in EVASION_TURNS:
-        a = base + turn
+    for a in headings:
         ux, uy = math.cos(a), math.sin(a)
         # A heading whose approach falls to the fallback's is neither kept nor returned
         # (the fallback's is below ``safe``): stop playing it there.

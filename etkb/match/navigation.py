@@ -61,6 +61,11 @@ STUCK_METRES = 2.0
 SMOOTH_MARGIN = 0.3
 """metres the ``smooth`` lever's straight ways keep off an occupied home"""
 
+CHASE_STEP = 0.3
+CHASE_COS = 0.9
+"""``foresight``: an obstacle whose last step was longer than ``CHASE_STEP`` metres and
+within about 25 degrees of the line to the ball (cosine above ``CHASE_COS``) runs at it"""
+
 _WORLD_SIDE = frozenset({"reading", "offball", "background"})
 """levers the match itself carries out (its reading, the engine decider, the learning);
 every other lever is carried out by :class:`NavigationDecider`"""
@@ -94,6 +99,8 @@ class Navigation:
     """... over this many ticks ahead"""
     learn_ticks: int = 2
     """``background``: a rule learned on a miss is stored this many ticks after it"""
+    foresight_ticks: int = 20
+    """``foresight``: an obstacle's last step is continued for at most this many ticks"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "levers", frozenset(self.levers))
@@ -103,7 +110,7 @@ class Navigation:
         for name in ("clearance", "contest_radius", "centre_radius", "path_radius",
                      "evade_radius", "evade_safe"):
             number(getattr(self, name), name, low=0)
-        for name in ("commit_ticks", "evade_horizon", "learn_ticks"):
+        for name in ("commit_ticks", "evade_horizon", "learn_ticks", "foresight_ticks"):
             whole(getattr(self, name), name, low=1)
 
     @property
@@ -128,7 +135,7 @@ class Navigation:
                 "centre_radius": self.centre_radius, "path_radius": self.path_radius,
                 "commit_ticks": self.commit_ticks, "evade_radius": self.evade_radius,
                 "evade_safe": self.evade_safe, "evade_horizon": self.evade_horizon,
-                "learn_ticks": self.learn_ticks}
+                "learn_ticks": self.learn_ticks, "foresight_ticks": self.foresight_ticks}
 
     @property
     def learn_defer(self) -> int:
@@ -243,6 +250,8 @@ class NavigationDecider:
     _plan: Commitment | None = field(default=None, repr=False)
     _tick: int = field(default=0, repr=False)
     _carried: list[tuple[float, float]] = field(default_factory=list, repr=False)
+    _seen: tuple[tuple[float, float], ...] | None = field(default=None, repr=False)
+    _steps: tuple[tuple[float, float], ...] = field(default=(), repr=False)
     shots_taken: int = 0
     kept: int = 0
     on_ball: int = 0
@@ -253,6 +262,7 @@ class NavigationDecider:
         self.avoids_occupied = self.inner.avoids_occupied
         if not self.centres:
             self.centres = [self.pitch.centre(h) for h in self.pitch.grid.homes]
+        self._bounds = [self.pitch.bounds(h) for h in self.pitch.grid.homes]
         self._levers = self.navigation.levers
         self._commit = replace(COMMITMENTS["match"], max_age=self.navigation.commit_ticks)
         self._reads = own_hooks(self._levers, "read")
@@ -287,6 +297,7 @@ class NavigationDecider:
         """A new attack: no plan, and the inner decider's history forgotten."""
         self._plan = None
         self._carried.clear()
+        self._seen, self._steps = None, ()
         self.inner.reset()
 
     def choose(self, view: View) -> Choice:
@@ -294,6 +305,8 @@ class NavigationDecider:
         self._tick += 1
         if "unstick" in lv:
             self._track(view)
+        if "foresight" in lv:
+            self._follow(view)
         if view.has_ball and "shoot" in lv:
             shot = self._shot(view)
             if shot is not None:
@@ -302,6 +315,8 @@ class NavigationDecider:
                 return shot
         if "geometry" in lv:
             view = self._geometric(view)
+        if "foresight" in lv:
+            view = self._foreseen(view)
         if "contested-rules" in lv and contested(view.ball_position, view.rivals,
                                                  nav.contest_radius):
             view = replace(view, contested=True)
@@ -358,7 +373,8 @@ class NavigationDecider:
         point = evasive_point(view.ball_position, target, near, speed=sp.dribble_speed,
                               rival_speed=sp.defender_speed, safe=nav.evade_safe,
                               horizon=nav.evade_horizon, length=self.pitch.length,
-                              half_width=self.pitch.width / 2)
+                              half_width=self.pitch.width / 2,
+                              ahead=self.pitch.goal_centre if "ahead" in self._levers else None)
         return replace(choice, point=point,
                        note=f"carries the ball around a rival toward home {choice.ball_to}")
 
@@ -482,6 +498,50 @@ class NavigationDecider:
         c = self._carried
         return len(c) > STUCK_TICKS and math.dist(c[0], c[-1]) < STUCK_METRES
 
+    def _follow(self, view: View) -> None:
+        """Keep each obstacle's last step (``foresight``): where it stood a tick ago to
+        where it stands now; none on an attack's first tick."""
+        now, seen = view.obstacles, self._seen
+        if seen is not None and len(seen) == len(now):
+            self._steps = tuple((p[0] - q[0], p[1] - q[1]) for p, q in zip(now, seen,
+                                                                             strict=True))
+        else:
+            self._steps = tuple((0.0, 0.0) for _ in now)
+        self._seen = now
+
+    def _foreseen(self, view: View) -> View:
+        """``foresight``: the occupied homes with each chaser read where it will be when
+        the robot gets there. An obstacle whose last step ran at the ball
+        (:func:`_runs_at`) occupies each home its step, continued for the ticks the robot
+        needs to reach the home's nearest point at its speed (at most
+        ``foresight_ticks``), ends in, and not the home it is leaving; every other
+        obstacle occupies the home it stands in."""
+        if not view.obstacles:
+            return view
+        pitch, sp, horizon = self.pitch, self.physics, self.navigation.foresight_ticks
+        ball = view.ball_position
+        skip = {view.robot, view.ball}
+        chasers = []
+        taken = set()
+        for p, step in zip(view.obstacles, self._steps, strict=True):
+            if _runs_at(p, step, ball):
+                chasers.append((p, step))
+            else:
+                taken.add(cell_of(pitch, *onto(pitch, *p)))
+        if chasers:
+            px, py = view.position
+            speed = sp.dribble_speed if view.has_ball else sp.robot_speed
+            for h, (x0, x1, y0, y1) in enumerate(self._bounds, 1):
+                if h in skip or h in taken:
+                    continue
+                gap = math.hypot(max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1))
+                t = min(gap / speed, horizon)
+                if any(cell_of(pitch, *onto(pitch, x + dx * t, y + dy * t)) == h
+                       for (x, y), (dx, dy) in chasers):
+                    taken.add(h)
+        occupied = tuple(sorted(taken - skip))
+        return view if occupied == view.occupied else replace(view, occupied=occupied)
+
     def _geometric(self, view: View) -> View:
         nav, field_ = self.navigation, self.pitch.grid
         if view.robot == view.ball or not view.obstacles:
@@ -518,6 +578,16 @@ class NavigationDecider:
         if engine is None:
             return False
         return view.ball in ball_way(engine, plan.ball, c.ball_to, view.occupied)
+
+
+def _runs_at(at: tuple[float, float], step: tuple[float, float],
+             ball: tuple[float, float]) -> bool:
+    """Whether an obstacle at ``at`` whose last step was ``step`` runs at the ``ball``
+    (``foresight``: a chaser, whose place a tick ahead follows the ball)."""
+    n = math.hypot(*step)
+    dx, dy = ball[0] - at[0], ball[1] - at[1]
+    d = math.hypot(dx, dy)
+    return n > CHASE_STEP and d > 0.0 and (dx * step[0] + dy * step[1]) / (d * n) > CHASE_COS
 
 
 def _way_clear(pitch: HalfField, start: tuple[float, float], end: tuple[float, float],

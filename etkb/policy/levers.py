@@ -190,6 +190,16 @@ for _lever in (
           "the dribble's own home (a smoothed line cut past that home, which the ball then "
           "never enters), and the rules decide again from there",
           _MATCH, "NavigationDecider"),
+    Lever("foresight", "read",
+          "occupancy from where the rivals will be: an obstacle whose last step ran at the "
+          "ball (a chaser) is read in each home that step, continued for the ticks the robot "
+          "needs to reach the home (at most foresight_ticks), ends in, not in the home it is "
+          "leaving; every other obstacle in the home it stands in",
+          _MATCH, "NavigationDecider"),
+    Lever("ahead", "carry",
+          "the evasive carry (evade) tries the headings that go toward the goal, or across, "
+          "before any that goes away from it (more than 90 degrees off the line from the "
+          "ball to the goal)", _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
