@@ -240,7 +240,7 @@ MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
                              "race", "blocked-shot", "guard", "smooth", "pass", "unstick",
-                             "passed"}),
+                             "passed", "ahead"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""

@@ -94,6 +94,7 @@ def test_the_rules_dribble_through_the_home_a_rival_is_leaving():
 
 
 def test_foresight_is_a_lever_of_the_match_in_no_mode():
+    assert LEVERS["foresight"].worlds == {"match"} and LEVERS["foresight"].hook == "read"
     assert all("foresight" not in levers for levers in MODES.values())
 
 
@@ -133,5 +134,7 @@ def test_ahead_changes_nothing_for_a_carry_at_the_goal():
             evasive_point(ball, RCSS.goal_centre, rivals, ahead=RCSS.goal_centre, **EVADE)
 
 
-def test_ahead_is_a_lever_of_the_match():
+def test_ahead_is_a_lever_of_the_match_in_the_navigation_mode():
     assert LEVERS["ahead"].worlds == {"match"} and LEVERS["ahead"].hook == "carry"
+    assert "ahead" in MODES["navigation"]
+    assert all("ahead" not in levers for mode, levers in MODES.items() if mode != "navigation")

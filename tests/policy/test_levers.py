@@ -173,7 +173,7 @@ def test_every_command_offers_the_lever_and_refuses_an_unknown_one(slow_carry, t
 def test_modes_are_defined_once_and_each_world_plays_the_levers_it_has():
     assert levers_for("match", "navigation") == {"reading", "commit", "shoot", "evade",
                                                  "offball", "background", "smooth",
-                                                 "unstick", "passed"}
+                                                 "unstick", "passed", "ahead"}
     assert levers_for("rcss", "navigation") == {"reading", "shoot", "evade", "race",
                                                 "blocked-shot", "guard"}
     assert levers_for("match", "paper") == levers_for("rcss", "paper") == frozenset()
