@@ -66,8 +66,9 @@ CHASE_COS = 0.9
 """``foresight``: an obstacle whose last step was longer than ``CHASE_STEP`` metres and
 within about 25 degrees of the line to the ball (cosine above ``CHASE_COS``) runs at it"""
 
-_WORLD_SIDE = frozenset({"reading", "offball", "background"})
-"""levers the match itself carries out (its reading, the engine decider, the learning);
+_WORLD_SIDE = frozenset({"reading", "offball", "background", "metric-rules"})
+"""levers the match itself carries out (its reading, the engine decider, the learning,
+the rules the knowledge base starts from);
 every other lever is carried out by :class:`NavigationDecider`"""
 
 
