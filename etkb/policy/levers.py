@@ -197,6 +197,16 @@ for _lever in (
           "length between home centres and each tie ordered so that the step closest to the "
           "straight line is tried first (etkb learn metric)",
           _MATCH, "etkb.match.metric.world_rules"),
+    Lever("foresight", "read",
+          "occupancy from where the rivals will be: an obstacle whose last step ran at the "
+          "ball (a chaser) is read in each home that step, continued for the ticks the robot "
+          "needs to reach the home (at most foresight_ticks), ends in, not in the home it is "
+          "leaving; every other obstacle in the home it stands in",
+          _MATCH, "NavigationDecider"),
+    Lever("ahead", "carry",
+          "the evasive carry (evade) tries the headings that go toward the goal, or across, "
+          "before any that goes away from it (more than 90 degrees off the line from the "
+          "ball to the goal)", _MATCH, "NavigationDecider"),
     Lever("race", "carry",
           "off the ball, with a rival near it (within contest_radius, or no farther from it "
           "than the robot plus contest_margin), a walk toward a home beside the ball becomes "
@@ -250,7 +260,7 @@ MODES: dict[str, frozenset[str]] = {
     "paper": frozenset(),
     "navigation": frozenset({"reading", "commit", "shoot", "evade", "offball", "background",
                              "race", "blocked-shot", "guard", "smooth", "pass", "unstick",
-                             "passed", "metric-rules"}),
+                             "passed", "metric-rules", "ahead"}),
 }
 """The named modes: the paper-faithful reading (no lever) and the levers kept (each
 world plays those of them it has)."""
