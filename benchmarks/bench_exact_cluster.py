@@ -7,10 +7,11 @@ task of the whole job serially, which the prediction needs; ``--json``).
 
 What it measures, in one run:
 
-* **2 workers against 1.** The same ``--sample`` solve tasks (spread over the job: every
-  rival count) on a local cluster of 1 worker process and on one of 2, in turn, each
-  cluster started and warmed outside the timing (a worker builds the base rules' engine
-  once, on its first task). Wall time; goal >= 1.8x.
+* **2 workers against 1, and against none.** The same ``--sample`` solve tasks (spread
+  over the job: every rival count) on a local cluster of 1 worker process, on one of 2,
+  and serially in this process, in turn, each cluster started and warmed outside the
+  timing (a worker builds the base rules' engine once, on its first task; this process
+  has built it before the first round). Wall time; goal >= 1.8x against 1 worker.
 * **The scheduler's overhead per task**: tasks that do nothing but return an array the
   size of a solve task's result, through the 2-worker cluster, wall time per task.
 * **Every task of the job** (``--full``): the whole ``build_exact`` in this process with
@@ -74,6 +75,14 @@ def _on_cluster(workers: int, tasks: Sequence[Any], warm: Any, nbytes: int,
             "overhead_per_task_s": echo.wall / overhead_tasks}
 
 
+def _serial(tasks: Sequence[Any]) -> dict[str, float]:
+    """The same tasks in this process, one after another (its engine already built)."""
+    with harness.stopwatch() as solve:
+        kept = [exact._solve_chunk(task) for task in tasks]  # held, as a client holds them
+    del kept
+    return {"solve_s": solve.wall, "solve_cpu_s": solve.cpu}
+
+
 def _schedule(times: Sequence[float], workers: int, overhead: float) -> float:
     """Tasks in order, each to the first worker free; the scheduler adds ``overhead`` a task
     in series (it is one process)."""
@@ -128,22 +137,27 @@ def main() -> None:
     text = format_rule_file(exact.obstacle_free_rules(FIELD), "plain")
     tasks = _sample_tasks(text, a.chunk, a.sample + 1)
     warm, tasks = tasks[0], tasks[1:]
-    nbytes = sum(x.nbytes for x in exact._solve_chunk(warm))
-    runs: dict[int, list[dict[str, float]]] = {1: [], 2: []}
+    nbytes = sum(x.nbytes for x in exact._solve_chunk(warm))  # this process's engine, built
+    runs: dict[int, list[dict[str, float]]] = {0: [], 1: [], 2: []}
     for r in range(a.rounds):  # in turn, the first to go changing each round
-        for workers in ((1, 2) if r % 2 == 0 else (2, 1)):
-            runs[workers].append(_on_cluster(workers, tasks, warm, nbytes, 4 * a.sample))
+        for workers in (1, 2, 0)[r % 3:] + (1, 2, 0)[:r % 3]:
+            runs[workers].append(_serial(tasks) if workers == 0 else
+                                 _on_cluster(workers, tasks, warm, nbytes, 4 * a.sample))
     best = {w: min(x["solve_s"] for x in v) for w, v in runs.items()}
     overhead = min(x["overhead_per_task_s"] for x in runs[2])
     speedup = best[1] / best[2]
     out: dict[str, Any] = {"machine": harness.machine(), "sample_tasks": len(tasks),
                            "layouts_per_task": a.chunk, "solve_s": best,
-                           "speedup_2_vs_1": speedup, "overhead_per_task_s": overhead,
+                           "speedup_2_vs_1": speedup, "speedup_2_vs_serial": best[0] / best[2],
+                           "serial_cpu_s": min(x["solve_cpu_s"] for x in runs[0]),
+                           "overhead_per_task_s": overhead,
                            "result_bytes_per_task": nbytes,
                            "warmup_s": max(x["warmup_s"] for x in runs[2])}
     print(f"{len(tasks)} solve tasks of {a.chunk} layouts: 1 worker {best[1]:.2f} s, 2 workers "
           f"{best[2]:.2f} s wall (best of {a.rounds}): {speedup:.2f}x "
-          f"(goal >= 1.8x: {'met' if speedup >= 1.8 else 'NOT met'})")
+          f"(goal >= 1.8x: {'met' if speedup >= 1.8 else 'NOT met'}); serially in this process "
+          f"{best[0]:.2f} s ({out['serial_cpu_s']:.2f} s of CPU): 2 workers "
+          f"{best[0] / best[2]:.2f}x, 1 worker {best[1] / best[0]:.2f}x its time")
     print(f"scheduler overhead {overhead * 1000:.1f} ms a task (returning {nbytes / 1e6:.2f} MB, "
           f"a solve result); a worker's warm-up (its engine) {out['warmup_s']:.1f} s")
     if a.full:
