@@ -41,9 +41,9 @@ each measured alone and together in ``docs/football.md``:
 ``set-piece``
     a set piece of ours (a goal kick, a free kick, a corner, a throw-in, a penalty: the
     game waits for its taker to kick, and kicks for it after 20 steps) is taken at once
-    by our player when it is the taker: the rules' shot is shot (but from a throw-in), any
-    other choice of theirs is carried out as a pass to the teammate with a clear lane
-    whose way from the ball is nearest the choice's (:func:`set_piece_pass`);
+    by our player when it is the taker (:func:`taking`): the rules' shot is shot (but from
+    a throw-in), any other choice of theirs is carried out as a pass to the teammate with
+    a clear lane whose way from the ball is nearest the choice's (:func:`set_piece_pass`);
 ``pass``
     a carrier whose way to the goal is blocked (a field player of theirs within
     :attr:`Levers.block_radius` of the ball, ahead of it and near the line to the
@@ -81,8 +81,7 @@ from .adapter import Situation
 from .observation import NOBODY, THEIRS
 
 __all__ = ["LEVERS", "MODES", "Levers", "navigate", "read", "ball_way", "pass_target", "GAME_SHOT",
-           "shot_aims", "meeting_point",
-           "set_piece_pass", "taking"]
+           "shot_aims", "meeting_point", "set_piece_pass", "taking", "SET_PIECES", "TAKER_REACH"]
 
 LEVERS: tuple[str, ...] = lever_names("football")
 
@@ -303,8 +302,7 @@ SET_PIECES = frozenset({2, 3, 4, 5, 6})
 """the game modes of a set piece the taker kicks: goal kick, free kick, corner, throw-in,
 penalty"""
 THROW_IN = 5
-
-
+"""the game mode of a throw-in (the game lets its taker pass, not shoot)"""
 TAKER_REACH = 3.0
 """metres from the ball the game stands the taker of a set piece (2.3 m at a free kick; a
 player of the other side stands 9 m off)"""
