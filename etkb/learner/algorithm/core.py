@@ -279,22 +279,30 @@ def _run_arrays(tables: LoopTables, params: LoopParams, state: LoopState, episod
                  np.zeros(size, dtype=np.int64), np.zeros(cap + 1, dtype=np.float64))
 
 
-class PlainTables(NamedTuple):
+class PlainTables:
     """The tables as the plain-Python loop reads them (``PlainTables.of(loop_tables)``):
     lists, whose items are read several times faster than an array's, and each state's
     allowed actions. Made once for the blocks of a run (:class:`etkb.learner.algorithm.
-    agents.Agent` keeps it), not once a block."""
+    agents.Agent` keeps it), not once a block. (A plain class: a ``NamedTuple`` costs a
+    millisecond and a half at import.)"""
 
-    next_state: list[int]
-    reward: list[float]
-    mask: list[bool]
-    terminal: list[bool]
-    starts: list[int]
-    actions: list[tuple[int, ...]]
-    """each state's allowed actions, in order"""
-    values: list[Callable[[list[float]], tuple[float, ...]]]
-    """each state's reader of its allowed actions' values from the flat ``q`` (in C)"""
-    n_actions: int
+    __slots__ = ("next_state", "reward", "mask", "terminal", "starts", "actions", "values",
+                 "n_actions")
+
+    def __init__(self, next_state: list[int], reward: list[float], mask: list[bool],
+                 terminal: list[bool], starts: list[int], actions: list[tuple[int, ...]],
+                 values: list[Callable[[list[float]], tuple[float, ...]]],
+                 n_actions: int) -> None:
+        self.next_state = next_state
+        self.reward = reward
+        self.mask = mask
+        self.terminal = terminal
+        self.starts = starts
+        self.actions = actions
+        """each state's allowed actions, in order"""
+        self.values = values
+        """each state's reader of its allowed actions' values from the flat ``q`` (in C)"""
+        self.n_actions = n_actions
 
     @classmethod
     def of(cls, tables: LoopTables) -> PlainTables:
@@ -407,6 +415,7 @@ def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_
     alg, trace_kind, gamma, eps_power, alpha_power = p.alg, p.trace_kind, p.gamma, \
         p.eps_power, p.alpha_power
     cap = p.n_steps if p.n_steps > 0 else p.max_steps + 1
+    one = cap == 1  # the trace is the pair just taken (times 1.0, which changes no bit)
     max_steps = p.max_steps
     watkins = alg == Q_LAMBDA
     replacing = trace_kind == REPLACING
@@ -507,13 +516,14 @@ def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_
                 n_pair[pair] += 1
             if last_pair is not None:
                 last_pair[pair] = k + 1
-            buf_s[head] = s
-            buf_a[head] = a
-            head += 1
-            if head == cap:
-                head = 0
-            if length < cap:
-                length += 1
+            if not one:
+                buf_s[head] = s
+                buf_a[head] = a
+                head += 1
+                if head == cap:
+                    head = 0
+                if length < cap:
+                    length += 1
             done = terminal[s2]
             a2 = -1
             greedy = True
@@ -535,6 +545,17 @@ def _play_plain(q: list[float], t: PlainTables, p: LoopParams, episode0: int, n_
                 else:
                     target = r + gamma * q[base2 + a2]
             delta = target - q[pair]
+            if one:  # a trace of one pair, the one just taken: its eligibility is 1
+                if per_pair:
+                    q[pair] += alpha * float(n_pair[pair]) ** (-alpha_power) * delta  # type: ignore[index]
+                else:
+                    q[pair] += alpha * delta
+                changed.add(pair)
+                if done or steps >= max_steps:
+                    break
+                s = s2
+                a = a2
+                continue
             # Newest pair first: its eligibility is 1, then (γλ)^j for j steps back.
             w = 1.0
             back_at = head
