@@ -99,3 +99,30 @@ def test_decide_batch_refuses_a_robot_past_the_int8_range_read_as_negative(paper
     with pytest.raises(ValueError, match="robots must be homes 1..16 of the field, actual value "
                                          "at index 0: -56"):
         paper.decide_batch(np.array([200], dtype=np.uint8).view(np.int8), np.array([3]), 0)
+
+
+@pytest.mark.parametrize("n_rules", [0, 2000])
+def test_decide_on_a_tuple_is_decide_on_its_array_everywhere(paper, n_rules):
+    """A tuple or list of whole numbers is read in one pass, an array on the checked path:
+    the same decision for every robot and ball, with repeated homes and the robot's and
+    the ball's own homes among the occupied ones."""
+    from etkb.engine.core import EngineRule
+    from etkb.engine.synthetic import occupancy_rules
+    from etkb.field import Field
+
+    field = Field(4, 4)
+    engine = paper if not n_rules else Engine(
+        [EngineRule(r) for r in occupancy_rules(field, n_rules, seed=3)], field)
+    rng = np.random.default_rng(n_rules)
+    for robot in range(1, 17):
+        for ball in range(1, 17):
+            others = [int(h) for h in rng.integers(1, 17, 12)]
+            for occupied in ([], [others[0]], [others[0], others[0]], [robot], [ball],
+                             [others[1], robot, others[2], others[1]], others[3:8],
+                             [ball, *others[8:]]):
+                for contested in (False, True):
+                    want = engine.decide(robot, ball, np.array(occupied, dtype=np.int64),
+                                         contested=contested)
+                    assert engine.decide(robot, ball, tuple(occupied),
+                                         contested=contested) is want
+                    assert engine.decide(robot, ball, occupied, contested=contested) is want
