@@ -12,7 +12,7 @@ import re
 import pytest
 
 from etkb.rcss import protocol as P
-from tests.rcss.transcripts import FILES, records
+from tests.rcss.transcripts import FILES, TRANSCRIPTS, records
 
 # (kind, where the number stands in a recorded message, the word the error uses)
 FIELDS = [
@@ -41,9 +41,12 @@ WRITTEN = [  # shapes of the trainer and the referee, as the server prints them
 
 
 def _recorded() -> dict[tuple[str, str], str]:
-    """For each field, the first message a server sent that holds it."""
+    """For each field, the first message a server sent that holds it (none without the
+    recorded transcripts: this runs at collection, where ``records`` cannot skip)."""
     found: dict[tuple[str, str], str] = {}
     for name in FILES:
+        if not (TRANSCRIPTS / name).is_file():
+            continue
         for record in records(name):
             msg = record.get("msg")
             if record.get("dir") != "recv" or not isinstance(msg, str):
