@@ -48,6 +48,28 @@ def test_a_two_process_cluster_gives_the_serial_numbers(tmp_path):
     assert (tmp_path / "sweep.csv").read_text().count("\n") == 9
 
 
+def _results_held(_: int) -> int:
+    """How many results the worker running this task holds, after a pause that lets the
+    client read the ones before."""
+    import time
+
+    from distributed import get_worker
+
+    time.sleep(0.3)
+    return len(get_worker().data)
+
+
+def test_a_worker_frees_each_result_once_it_is_read():
+    # A worker that kept every result until the whole map ended ran its later tasks up
+    # to three times slower (etkb learn exact on 1 worker: 0.30 s a task, then 0.99 s).
+    pytest.importorskip("distributed")
+    from etkb.learner.studies.backend import session
+
+    with session(workers=1) as client:
+        held = map_tasks(_results_held, list(range(8)), client=client)
+    assert max(held) <= 2, held
+
+
 def test_summary_counts_runs_that_stay():
     rows = [{"field": "4x4", "goals": "2,3", "config": "c", "schedule": "own", "n_steps": 1,
              "seed": s, "max_episodes": 10, "eval_every": 0, "episode": e, "seconds": 0.1,

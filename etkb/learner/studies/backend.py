@@ -203,6 +203,7 @@ def _run(client: Any, fn: Callable[[T], R], items: list[T], progress: Reporter,
                 results[i] = future.result()
             else:
                 results[starts[i]:starts[i + 1]] = future.result()
+            future.release()  # the worker frees the result now, not when the call ends
             update(sizes[i])
     return results
 
