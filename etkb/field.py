@@ -126,6 +126,20 @@ class Field:
         assert self.goal_homes is not None  # resolved in __post_init__
         return self.goal_homes
 
+    def option_words(self) -> str:
+        """`` --field WxH`` (and `` --goals``) naming this field on a command line, or
+        nothing for the paper's field: what a command's "Regenerate" line adds.
+
+        >>> Field(8, 6).option_words(), Field(8, 6, (4,)).option_words(), Field().option_words()
+        (' --field 8x6', ' --field 8x6 --goals 4', '')
+        """
+        if self == DEFAULT_FIELD:
+            return ""
+        words = f" --field {self.width}x{self.height}"
+        if self.goals != Field(self.width, self.height).goals:
+            words += f" --goals {','.join(map(str, self.goals))}"
+        return words
+
     def contains(self, home: object) -> bool:
         """True when ``home`` is a home number of this field."""
         return isinstance(home, int) and not isinstance(home, bool) and 1 <= home <= self.size

@@ -637,12 +637,15 @@ def _own_output(out: Path, mark: str, command: str) -> Path:
     return out
 
 
-def _lint_problems(text: str, out: Path, expected: str | None = None) -> list[str]:
+def _lint_problems(text: str, out: Path, expected: str | None = None, *,
+                   coverage: bool = False) -> list[str]:
     """The diagnostics of a rule file the command wrote (or is about to write), as
-    printed; ``expected`` is a code such a file holds by design."""
+    printed; ``expected`` is a code such a file holds by design, ``coverage`` the lint's
+    check that every condition has its rule."""
     from ..lang.lint import lint_text
 
-    return [str(d) for d in lint_text(text, str(out)) if d.code != expected]
+    return [str(d) for d in lint_text(text, str(out), coverage=coverage)
+            if d.code != expected]
 
 
 def _refuse_unclean(problems: list[str]) -> None:
@@ -905,19 +908,13 @@ def metric(field: Any, steps: str, shots: bool, goal_worth: float, ties: str,
     rf = metric_rules(match_pitch(f), lengths=steps == "length", shots=shots,
                       goal_worth=goal_worth, ties=ties, command=" ".join(words))  # type: ignore[arg-type]
     text = format_rule_file(rf)
-    problems = [str(d) for d in _lint_coverage(text, out)]
+    problems = _lint_problems(text, out, coverage=True)
     _refuse_unclean(problems)
     _write_output(out, text)
     summary = {"path": str(out), "field": f"{f.width}x{f.height}", "steps": steps,
                "shots": shots, "goal_worth": goal_worth if shots else None, "ties": ties,
                "rows": len(rf.rules), "lint": problems}
     emit(summary, as_json, f"wrote {out}: {len(rf.rules)} rows; lint: 0 diagnostics")
-
-
-def _lint_coverage(text: str, out: Path) -> list[Any]:
-    from ..lang.lint import lint_text
-
-    return list(lint_text(text, str(out), coverage=True))
 
 
 def _histogram(counts: dict[Any, int]) -> str:

@@ -76,17 +76,6 @@ def _field_words(config: MatchConfig) -> str:
             f"goal mouth {pitch.goal_width:g} m)")
 
 
-def _field_option_words(field: Field) -> str:
-    """`` --field 10x7`` (and ``--goals``) as the command was given; nothing for the default."""
-    from ..field import DEFAULT_FIELD, Field
-
-    if field == DEFAULT_FIELD:
-        return ""
-    words = f" --field {field.width}x{field.height}"
-    if field.goals != Field(field.width, field.height).goals:
-        words += f" --goals {','.join(map(str, field.goals))}"
-    return words
-
 
 def _bar(length: int, label: str, show: bool) -> Any:
     # Only on a terminal: piped output stays clean.
@@ -253,7 +242,7 @@ def match_compare(matches: int, seed: int, ticks: int, scenarios: tuple[str, ...
                + (f" --teammates {teammates}" if teammates else "")
                + "".join(f" --rules {r}" for r in rules)
                + ("" if loops else " --no-loops")
-               + _field_option_words(field)
+               + field.option_words()
                + (f" --mode {mode}" if mode != "paper" and not levers else "")
                + "".join(f" --lever {lv}" for lv in levers))
     md = comparison_markdown(results, command)

@@ -568,19 +568,10 @@ def _header(rivals: str, episodes: int, seed: int, settings: PlaySettings,
         "the rows (no occupied",
         "candidate) or as an occupancy rule; every other condition keeps the base rules' "
         "trace.",
-        f"Regenerate: etkb learn play{_field_words(field_)} --rivals {rivals} "
+        f"Regenerate: etkb learn play{field_.option_words()} --rivals {rivals} "
         f"--episodes {episodes} --seed {seed}" + (f" --base {base}" if base else ""),
     )
 
-
-def _field_words(field_: Field) -> str:
-    """`` --field 8x6`` (and ``--goals``) off the paper's field; nothing on it."""
-    if field_ == DEFAULT_FIELD:
-        return ""
-    words = f" --field {field_.width}x{field_.height}"
-    if field_.goals != Field(field_.width, field_.height).goals:
-        words += f" --goals {','.join(map(str, field_.goals))}"
-    return words
 
 
 def base_rule_file(field_: Field, base: Any = None) -> RuleFile:
